@@ -1,0 +1,11 @@
+//! `cellc`: the cellarray model compiler as a library.
+//!
+//! Data flows one way: text → [`syntax`] (pest parse tree → AST with spans) → [`sema`]
+//! (name resolution and checks) → [`ir`] (cell types as equations, arrays as topologies)
+//! with [`topology`] holding incidence matrices and fingerprints. Problems at any stage are
+//! [`diagnostics::Diagnostic`]s, rendered in one place. The CLI and the proc macro call the
+//! same entry points in [`driver`].
+
+pub mod diagnostics;
+pub mod syntax;
+pub mod topology;

@@ -1,0 +1,148 @@
+//! The abstract syntax tree of a `.cell` file: what was written, with a span on everything.
+//!
+//! No meaning is attached yet: names are strings, numbers are as written. `sema` resolves
+//! names and checks the model.
+
+use crate::diagnostics::Span;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    pub name: String,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct File {
+    pub items: Vec<Item>,
+}
+
+#[derive(Clone, Debug)]
+pub enum Item {
+    Cell(CellDef),
+    Array(ArrayDef),
+}
+
+#[derive(Clone, Debug)]
+pub struct CellDef {
+    pub name: Ident,
+    pub stmts: Vec<CellStmt>,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ForceKind {
+    /// `force = T`: a tension, `E_L = T`, `E_R = -T`.
+    Tension,
+    Left,
+    Right,
+}
+
+#[derive(Clone, Debug)]
+pub enum CellStmt {
+    Param { name: Ident, value: Expr, span: Span },
+    Input { names: Vec<Ident>, span: Span },
+    State { name: Ident, init: Option<Expr>, span: Span },
+    Let { name: Ident, value: Expr, span: Span },
+    Der { state: Ident, value: Expr, span: Span },
+    Force { kind: ForceKind, kind_span: Span, value: Expr, span: Span },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Pow,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CmpOp {
+    Lt,
+    Le,
+    Gt,
+    Ge,
+    Eq,
+    Ne,
+}
+
+#[derive(Clone, Debug)]
+pub struct Expr {
+    pub kind: ExprKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum ExprKind {
+    /// A literal; `text` is kept so diagnostics can quote it.
+    Num(f64),
+    Var(String),
+    Neg(Box<Expr>),
+    Bin(BinOp, Box<Expr>, Box<Expr>),
+    /// Comparisons are only meaningful as the condition of `if(…)`; sema checks that.
+    Cmp(CmpOp, Box<Expr>, Box<Expr>),
+    Call(Ident, Vec<Expr>),
+}
+
+#[derive(Clone, Debug)]
+pub struct ArrayDef {
+    pub name: Ident,
+    pub stmts: Vec<ArrayStmt>,
+    pub span: Span,
+}
+
+/// An integer as written, with its span (`None` value when it overflowed).
+#[derive(Clone, Copy, Debug)]
+pub struct Int {
+    pub value: u64,
+    pub span: Span,
+}
+
+/// `3` or `3..6` in an index list.
+#[derive(Clone, Copy, Debug)]
+pub enum IndexItem {
+    One(Int),
+    Range(Int, Int, Span),
+}
+
+#[derive(Clone, Debug)]
+pub struct CellRef {
+    pub cell: Ident,
+    pub params: Vec<(Ident, Expr)>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum ArrayStmt {
+    DefaultCell(CellRef, Span),
+    CellOverride(Vec<IndexItem>, CellRef, Span),
+    DefaultMass(Expr, Span),
+    MassOverride(Vec<IndexItem>, Expr, Span),
+    Fingerprint(FingerprintAst, Span),
+    Connect { cell: Int, from: Int, to: Int, span: Span },
+    Group(GroupDef),
+}
+
+#[derive(Clone, Debug)]
+pub struct GroupDef {
+    pub name: Ident,
+    pub members: Vec<IndexItem>,
+    pub members_span: Span,
+    pub gain: Option<Expr>,
+    pub drives: Option<Ident>,
+    pub span: Span,
+}
+
+/// A fingerprint as written: two rows of layers of entries.
+#[derive(Clone, Debug)]
+pub struct FingerprintAst {
+    pub front: Vec<LayerAst>,
+    pub back: Vec<LayerAst>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub struct LayerAst {
+    pub entries: Vec<(String, Span)>,
+    pub span: Span,
+}
