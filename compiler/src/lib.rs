@@ -7,5 +7,11 @@
 //! same entry points in [`driver`].
 
 pub mod diagnostics;
+pub mod driver;
+pub mod ir;
+pub mod sema;
 pub mod syntax;
+pub use syntax::ast;
 pub mod topology;
+
+pub use driver::{compile_file, compile_str, fingerprint_str, Compilation};

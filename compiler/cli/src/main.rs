@@ -1,1 +1,31 @@
-fn main(){}
+//! `cellc`: the command-line front end of the cellarray compiler.
+//!
+//! Parses arguments (clap), calls the `cellc` library's entry points, prints results on
+//! stdout and diagnostics on stderr. Exit codes: 0 success, 1 user error (bad model, bad
+//! arguments), 2 internal error (a bug: a panic is caught and reported as one).
+
+mod commands;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+fn main() -> ExitCode {
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("internal error: {info}");
+        eprintln!("this is a bug in cellc; please report it with the input that caused it");
+    }));
+    let cli = match commands::Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 1 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match std::panic::catch_unwind(move || commands::run(cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(commands::Failure::User)) => ExitCode::from(1),
+        Err(_) => ExitCode::from(2),
+    }
+}

@@ -214,11 +214,13 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
     let mut d = Diagnostic::error("E0001", format!("syntax error: expected {wanted}, found {found}"))
         .at(span, format!("expected {wanted}"));
     let before = text[..lo.min(text.len())].trim_end();
-    if found != "end of file"
+    if ["`<`", "`>`", "`=`", "`!`"].contains(&found.as_str()) && expected.iter().any(|w| w.starts_with("an operator")) {
+        d = d.help("comparisons are only allowed as the condition of `if(a < b, value_if_true, value_if_false)`");
+    } else if found != "end of file"
         && !before.ends_with([';', '{', '}', ','])
         && expected.iter().any(|w| w.starts_with("an operator"))
     {
-        d = d.help("is a `;` missing at the end of the previous statement?");
+        d = d.help("is a `;` missing here?");
     }
     if found == "end of file" && text.matches('{').count() > text.matches('}').count() {
         d = d.help("a `}` is missing");

@@ -402,7 +402,12 @@ impl Fingerprint {
                     };
                     let span = match e.at {
                         FpEntryRef::Whole => ast.span,
-                        FpEntryRef::Layer(r, k) => row(r).get(k).map_or(ast.span, |l| l.span),
+                        FpEntryRef::Layer(r, k) => row(r).get(k).map_or(ast.span, |l| {
+                            match (l.entries.first(), l.entries.last()) {
+                                (Some(a), Some(b)) => a.1.to(b.1),
+                                _ => l.span,
+                            }
+                        }),
                         FpEntryRef::Entry(r, k, i) => row(r)
                             .get(k)
                             .and_then(|l| l.entries.get(i))

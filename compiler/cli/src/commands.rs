@@ -1,0 +1,199 @@
+//! The subcommands of `cellc` and how each prints its result.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+use cellc::topology::{Fingerprint, Topology};
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// A user error whose message has already been printed.
+pub enum Failure {
+    User,
+}
+
+type Outcome = Result<(), Failure>;
+
+#[derive(Parser)]
+#[command(
+    name = "cellc",
+    version,
+    about = "Model compiler for cellular actuator arrays",
+    long_about = "Model compiler for cellular actuator arrays: checks .cell models, shows their topology.\n\n\
+                  Example:\n  cellc check examples/thesis6.cell\n  cellc topology '[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]'"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Format {
+    Text,
+    Json,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Check a model file and summarise each array.
+    #[command(after_help = "Example:\n  cellc check examples/thesis6.cell\n\n\
+                            Prints one line per array (cells, masses, control inputs, states) and exits 0,\n\
+                            or prints every diagnostic on stderr and exits 1.")]
+    Check {
+        /// The `.cell` file.
+        file: PathBuf,
+    },
+    /// Show the incidence matrices G and H of a fingerprint or of an array in a file.
+    #[command(after_help = "Examples:\n  cellc topology '[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]'\n  \
+                            cellc topology --from examples/thesis6.cell --array Explicit --format json\n\n\
+                            G (M×N): G[m][n] = 1 iff mass m is at the left of cell n.\n\
+                            H (N×M): H[n][m] = 1 iff mass m is at the right of cell n.")]
+    Topology {
+        /// A fingerprint such as `[# | 3 | 1 ; 2 | 1 | #]` (quote it in the shell).
+        #[arg(required_unless_present = "from", conflicts_with = "from")]
+        fingerprint: Option<String>,
+        /// Read the array from this `.cell` file instead.
+        #[arg(long, requires = "array")]
+        from: Option<PathBuf>,
+        /// The array to show (with `--from`).
+        #[arg(long, requires = "from")]
+        array: Option<String>,
+        #[arg(long, value_enum, default_value = "text")]
+        format: Format,
+    },
+}
+
+pub fn run(cli: Cli) -> Outcome {
+    match cli.command {
+        Command::Check { file } => check(file),
+        Command::Topology {
+            fingerprint,
+            from,
+            array,
+            format,
+        } => topology(fingerprint, from, array, format),
+    }
+}
+
+fn color() -> bool {
+    std::io::stderr().is_terminal()
+}
+
+/// Compile a file, print its diagnostics, and give back the model when it has no errors.
+fn compile(file: &std::path::Path) -> Result<cellc::ir::Model, Failure> {
+    let c = cellc::compile_file(file);
+    if !c.diagnostics.is_empty() {
+        eprint!("{}", c.render(color()));
+    }
+    if c.has_errors() {
+        let n = c.errors().count();
+        eprintln!("error: {} has {n} error{}", file.display(), if n == 1 { "" } else { "s" });
+        return Err(Failure::User);
+    }
+    c.model.ok_or(Failure::User)
+}
+
+fn check(file: PathBuf) -> Outcome {
+    let model = compile(&file)?;
+    let mut out = std::io::stdout().lock();
+    for a in &model.arrays {
+        let ctrl = a.controls.len();
+        let _ = writeln!(
+            out,
+            "{}: {} cells, {} masses, {} control input{}, {} states",
+            a.name,
+            a.topology.cells(),
+            a.topology.masses,
+            ctrl,
+            if ctrl == 1 { "" } else { "s" },
+            a.state_count(&model.cells)
+        );
+    }
+    if model.arrays.is_empty() {
+        let _ = writeln!(
+            out,
+            "{}: {} cell type{}, no arrays",
+            file.display(),
+            model.cells.len(),
+            if model.cells.len() == 1 { "" } else { "s" }
+        );
+    }
+    Ok(())
+}
+
+fn topology(fingerprint: Option<String>, from: Option<PathBuf>, array: Option<String>, format: Format) -> Outcome {
+    let (topo, fp, renumbered): (Topology, Option<Fingerprint>, bool) = match (fingerprint, from, array) {
+        (Some(text), _, _) => {
+            let (sources, r) = cellc::fingerprint_str("<fingerprint>", &text);
+            match r {
+                Ok(fp) => (fp.to_topology(), Some(fp), false),
+                Err(d) => {
+                    eprint!("{}", sources.render(&d, color()));
+                    return Err(Failure::User);
+                }
+            }
+        }
+        (None, Some(file), Some(name)) => {
+            let model = compile(&file)?;
+            let Some(a) = model.array(&name) else {
+                let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+                eprintln!(
+                    "error: {} has no array `{name}`; its arrays are: {}",
+                    file.display(),
+                    if names.is_empty() { "(none)".to_string() } else { names.join(", ") }
+                );
+                return Err(Failure::User);
+            };
+            let layered = Fingerprint::from_topology(&a.topology);
+            let renumbered = layered.as_ref().is_some_and(|l| {
+                l.cell_order.iter().enumerate().any(|(i, &c)| i != c)
+                    || l.mass_order.iter().enumerate().any(|(i, &m)| i != m)
+            });
+            (a.topology.clone(), layered.map(|l| l.fingerprint), renumbered)
+        }
+        _ => {
+            eprintln!("error: give a FINGERPRINT, or --from FILE --array NAME");
+            return Err(Failure::User);
+        }
+    };
+    let mut out = std::io::stdout().lock();
+    match format {
+        Format::Json => {
+            let v = serde_json::json!({
+                "masses": topo.masses,
+                "cells": topo.cells(),
+                "G": topo.g(),
+                "H": topo.h(),
+                "fingerprint": fp.as_ref().map(|f| f.to_string()),
+            });
+            let _ = writeln!(out, "{v}");
+        }
+        Format::Text => {
+            match &fp {
+                Some(f) if renumbered => {
+                    let _ = writeln!(out, "fingerprint: {f}  (layered after renumbering cells and masses)");
+                }
+                Some(f) => {
+                    let _ = writeln!(out, "fingerprint: {f}");
+                }
+                None => {
+                    let _ = writeln!(out, "fingerprint: none (not a layered array)");
+                }
+            }
+            let _ = writeln!(out, "masses: {}, cells: {}", topo.masses, topo.cells());
+            let _ = writeln!(out);
+            let _ = writeln!(out, "G ({}×{}): G[m][n] = 1 iff mass m is at the left of cell n", topo.masses, topo.cells());
+            print_matrix(&mut out, &topo.g());
+            let _ = writeln!(out);
+            let _ = writeln!(out, "H ({}×{}): H[n][m] = 1 iff mass m is at the right of cell n", topo.cells(), topo.masses);
+            print_matrix(&mut out, &topo.h());
+        }
+    }
+    Ok(())
+}
+
+fn print_matrix(out: &mut impl Write, m: &[Vec<u8>]) {
+    for row in m {
+        let line: Vec<String> = row.iter().map(|v| v.to_string()).collect();
+        let _ = writeln!(out, "  {}", line.join(" "));
+    }
+}

@@ -1,0 +1,258 @@
+//! The intermediate representation: a checked model, names resolved, constants evaluated.
+//!
+//! A [`CellType`] is a cell's equations over typed variable references ([`Var`]); an
+//! [`Array`] is a [`Topology`] with, per cell, a [`CellVariant`] (type + evaluated params,
+//! shared by identical cells), per-mass values and the control inputs that drive the cells.
+//! Later stages (symbolic split, stamping, code generation) read only this.
+
+use crate::ast::{BinOp, CmpOp};
+use crate::diagnostics::Span;
+use crate::topology::{Fingerprint, Topology};
+
+/// A variable a cell equation may read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Var {
+    Param(usize),
+    Input(usize),
+    State(usize),
+    Let(usize),
+    /// `xL`, `xR`, `vL`, `vR`: end positions and velocities (displacements).
+    XL,
+    XR,
+    VL,
+    VR,
+    /// `t`: time.
+    T,
+}
+
+/// Built-in functions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Func {
+    Exp,
+    Ln,
+    Sqrt,
+    Sin,
+    Cos,
+    Tan,
+    Tanh,
+    Abs,
+    Min,
+    Max,
+}
+
+impl Func {
+    pub const ALL: [(&'static str, Func, usize); 10] = [
+        ("exp", Func::Exp, 1),
+        ("ln", Func::Ln, 1),
+        ("sqrt", Func::Sqrt, 1),
+        ("sin", Func::Sin, 1),
+        ("cos", Func::Cos, 1),
+        ("tan", Func::Tan, 1),
+        ("tanh", Func::Tanh, 1),
+        ("abs", Func::Abs, 1),
+        ("min", Func::Min, 2),
+        ("max", Func::Max, 2),
+    ];
+    pub fn lookup(name: &str) -> Option<(Func, usize)> {
+        Func::ALL.iter().find(|f| f.0 == name).map(|f| (f.1, f.2))
+    }
+    pub fn name(self) -> &'static str {
+        Func::ALL.iter().find(|f| f.1 == self).map_or("?", |f| f.0)
+    }
+    pub fn apply(self, a: f64, b: f64) -> f64 {
+        match self {
+            Func::Exp => a.exp(),
+            Func::Ln => a.ln(),
+            Func::Sqrt => a.sqrt(),
+            Func::Sin => a.sin(),
+            Func::Cos => a.cos(),
+            Func::Tan => a.tan(),
+            Func::Tanh => a.tanh(),
+            Func::Abs => a.abs(),
+            Func::Min => a.min(b),
+            Func::Max => a.max(b),
+        }
+    }
+}
+
+/// An expression tree over [`Var`]s.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Expr {
+    Const(f64),
+    Var(Var),
+    Neg(Box<Expr>),
+    Bin(BinOp, Box<Expr>, Box<Expr>),
+    Call(Func, Vec<Expr>),
+    /// `if(a <op> b, then, else)`.
+    If(CmpOp, Box<[Expr; 4]>),
+}
+
+impl Expr {
+    /// Evaluate with a lookup for variables.
+    pub fn eval(&self, var: &dyn Fn(Var) -> f64) -> f64 {
+        match self {
+            Expr::Const(c) => *c,
+            Expr::Var(v) => var(*v),
+            Expr::Neg(e) => -e.eval(var),
+            Expr::Bin(op, a, b) => {
+                let (a, b) = (a.eval(var), b.eval(var));
+                match op {
+                    BinOp::Add => a + b,
+                    BinOp::Sub => a - b,
+                    BinOp::Mul => a * b,
+                    BinOp::Div => a / b,
+                    BinOp::Pow => a.powf(b),
+                }
+            }
+            Expr::Call(f, args) => {
+                let a = args.first().map_or(f64::NAN, |e| e.eval(var));
+                let b = args.get(1).map_or(f64::NAN, |e| e.eval(var));
+                f.apply(a, b)
+            }
+            Expr::If(op, parts) => {
+                let [a, b, t, e] = &**parts;
+                let (a, b) = (a.eval(var), b.eval(var));
+                let c = match op {
+                    CmpOp::Lt => a < b,
+                    CmpOp::Le => a <= b,
+                    CmpOp::Gt => a > b,
+                    CmpOp::Ge => a >= b,
+                    CmpOp::Eq => a == b,
+                    CmpOp::Ne => a != b,
+                };
+                if c {
+                    t.eval(var)
+                } else {
+                    e.eval(var)
+                }
+            }
+        }
+    }
+
+    /// Visit every variable the expression reads.
+    pub fn visit_vars(&self, f: &mut dyn FnMut(Var)) {
+        match self {
+            Expr::Const(_) => {}
+            Expr::Var(v) => f(*v),
+            Expr::Neg(e) => e.visit_vars(f),
+            Expr::Bin(_, a, b) => {
+                a.visit_vars(f);
+                b.visit_vars(f);
+            }
+            Expr::Call(_, args) => args.iter().for_each(|a| a.visit_vars(f)),
+            Expr::If(_, parts) => parts.iter().for_each(|a| a.visit_vars(f)),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct Named<T> {
+    pub name: String,
+    pub span: Span,
+    pub value: T,
+}
+
+/// How a cell gives its end forces.
+#[derive(Clone, Debug)]
+pub enum Forces {
+    /// `force = T`: `E_L = T`, `E_R = -T` (thesis eq 55).
+    Tension(Expr),
+    /// `force_left = E_L; force_right = E_R` (thesis eqs 17–18).
+    Ends { left: Expr, right: Expr },
+}
+
+/// A checked cell type. Params are constant expressions over earlier params; states carry an
+/// initial-value expression over params; `der[q]` is the derivative of state `q`.
+#[derive(Clone, Debug)]
+pub struct CellType {
+    pub name: String,
+    pub span: Span,
+    pub params: Vec<Named<Expr>>,
+    pub inputs: Vec<Named<()>>,
+    pub states: Vec<Named<Expr>>,
+    pub lets: Vec<Named<Expr>>,
+    pub forces: Forces,
+    pub der: Vec<Expr>,
+}
+
+impl CellType {
+    /// Evaluate params in order, with overrides (by param index) taking precedence.
+    pub fn eval_params(&self, overrides: &[(usize, f64)]) -> Vec<f64> {
+        let mut vals: Vec<f64> = Vec::with_capacity(self.params.len());
+        for (i, p) in self.params.iter().enumerate() {
+            let v = match overrides.iter().rev().find(|o| o.0 == i) {
+                Some(o) => o.1,
+                None => p.value.eval(&|v| match v {
+                    Var::Param(j) => vals.get(j).copied().unwrap_or(f64::NAN),
+                    _ => f64::NAN,
+                }),
+            };
+            vals.push(v);
+        }
+        vals
+    }
+}
+
+/// One concrete cell: a type with its evaluated params and initial state values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellVariant {
+    pub cell_type: usize,
+    pub params: Vec<f64>,
+    pub init: Vec<f64>,
+}
+
+/// A control input of an array: drives input `input` of each target cell with `gain·u`.
+#[derive(Clone, Debug)]
+pub struct Control {
+    pub name: String,
+    pub span: Span,
+    /// (cell, input index within the cell's type)
+    pub targets: Vec<(usize, usize)>,
+    pub gain: f64,
+}
+
+/// A checked array.
+#[derive(Clone, Debug)]
+pub struct Array {
+    pub name: String,
+    pub span: Span,
+    pub topology: Topology,
+    /// The fingerprint it was written with, or the one recognised from `connect`s.
+    pub fingerprint: Option<Fingerprint>,
+    pub variants: Vec<CellVariant>,
+    /// Variant of each cell.
+    pub cell_variant: Vec<usize>,
+    /// Value of each mass; `None` for the two ends (their motion is an input).
+    pub mass: Vec<Option<f64>>,
+    pub controls: Vec<Control>,
+}
+
+impl Array {
+    /// Number of internal states of the bare array: positions and velocities of the inner
+    /// masses, then every cell's own states.
+    pub fn state_count(&self, cells: &[CellType]) -> usize {
+        let inner = self.topology.masses.saturating_sub(2);
+        let cell_states: usize = self
+            .cell_variant
+            .iter()
+            .map(|&v| cells[self.variants[v].cell_type].states.len())
+            .sum();
+        2 * inner + cell_states
+    }
+}
+
+/// A checked file: cell types and arrays, each in source order.
+#[derive(Clone, Debug, Default)]
+pub struct Model {
+    pub cells: Vec<CellType>,
+    pub arrays: Vec<Array>,
+}
+
+impl Model {
+    pub fn array(&self, name: &str) -> Option<&Array> {
+        self.arrays.iter().find(|a| a.name == name)
+    }
+    pub fn cell(&self, name: &str) -> Option<&CellType> {
+        self.cells.iter().find(|c| c.name == name)
+    }
+}

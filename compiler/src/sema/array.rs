@@ -1,0 +1,654 @@
+//! Checking one `array` definition: its topology (fingerprint or `connect`s), cell types and
+//! param overrides per cell, masses, and control groups.
+
+use std::collections::HashMap;
+
+use super::{const_value, suggest};
+use crate::ast::{self, ArrayStmt, IndexItem};
+use crate::diagnostics::{Diagnostic, Span};
+use crate::ir::{self, CellVariant, Control};
+use crate::topology::{Fingerprint, Topology, TopologyError};
+
+pub(crate) struct Context<'a> {
+    pub cells: &'a [ir::CellType],
+    /// Cell types that exist but failed their own checks.
+    pub broken: &'a [&'a str],
+}
+
+/// Names the array's control inputs may not take: they name the end inputs.
+const END_INPUTS: [&str; 4] = ["zL", "zR", "vL", "vR"];
+
+type Checked = (ir::Array, Vec<Diagnostic>);
+
+pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Vec<Diagnostic>> {
+    let mut errs: Vec<Diagnostic> = Vec::new();
+    let mut warnings: Vec<Diagnostic> = Vec::new();
+    let name = &a.name.name;
+
+    // ---- topology
+    let mut fingerprint: Option<(&ast::FingerprintAst, Span)> = None;
+    let mut connects: Vec<(&ast::Int, &ast::Int, &ast::Int, Span)> = Vec::new();
+    for s in &a.stmts {
+        match s {
+            ArrayStmt::Fingerprint(f, span) => {
+                if let Some((_, first)) = fingerprint {
+                    errs.push(
+                        Diagnostic::error("E0203", format!("array `{name}` has two fingerprints"))
+                            .at(*span, "second fingerprint")
+                            .also(first, "first fingerprint"),
+                    );
+                } else {
+                    fingerprint = Some((f, *span));
+                }
+            }
+            ArrayStmt::Connect { cell, from, to, span } => connects.push((cell, from, to, *span)),
+            _ => {}
+        }
+    }
+    let topo: Option<(Topology, Option<Fingerprint>)> = match (fingerprint, connects.is_empty()) {
+        (None, true) => {
+            errs.push(
+                Diagnostic::error("E0201", format!("array `{name}` has no topology"))
+                    .at(a.name.span, "neither a fingerprint nor `connect` lines")
+                    .help("add `fingerprint = [# | 1 ; 1 | #];` or lines like `connect 1: 1 -> 2;`"),
+            );
+            None
+        }
+        (Some((_, span)), false) => {
+            errs.push(
+                Diagnostic::error("E0202", format!("array `{name}` has both a fingerprint and `connect` lines"))
+                    .at(span, "fingerprint")
+                    .also(connects[0].3, "connect")
+                    .help("describe the topology one way: a fingerprint for layered arrays, `connect` for any"),
+            );
+            None
+        }
+        (Some((f, _)), true) => match Fingerprint::from_ast(f) {
+            Ok(fp) => Some((fp.to_topology(), Some(fp))),
+            Err(mut d) => {
+                errs.append(&mut d);
+                None
+            }
+        },
+        (None, false) => match topology_from_connects(a, &connects) {
+            Ok(t) => {
+                let fp = Fingerprint::from_topology(&t).map(|l| l.fingerprint);
+                Some((t, fp))
+            }
+            Err(mut d) => {
+                errs.append(&mut d);
+                None
+            }
+        },
+    };
+    // Without a topology the other statements are still checked, but not their numbers.
+    let counts = topo.as_ref().map(|(t, _)| (t.cells(), t.masses));
+    let (n_cells, n_masses) = counts.unwrap_or((0, 0));
+    let cell_count = counts.map(|c| c.0);
+    let mass_count = counts.map(|c| c.1);
+
+    // ---- cell types per cell
+    let mut default_cell: Option<(&ast::CellRef, Span)> = None;
+    let mut cell_of: Vec<Option<(usize, Vec<(usize, f64)>, Span)>> = vec![None; n_cells];
+    let resolve_ref = |r: &ast::CellRef, errs: &mut Vec<Diagnostic>| -> Option<(usize, Vec<(usize, f64)>)> {
+        let Some(ti) = cx.cells.iter().position(|c| c.name == r.cell.name) else {
+            if !cx.broken.contains(&r.cell.name.as_str()) {
+                let mut d = Diagnostic::error("E0204", format!("unknown cell type `{}`", r.cell.name))
+                    .at(r.cell.span, "no cell of this name");
+                let names = cx.cells.iter().map(|c| c.name.as_str());
+                d = match suggest(&r.cell.name, names) {
+                    Some(s) => d.help(format!("did you mean `{s}`?")),
+                    None => d.help(format!("define it with `cell {} {{ … }}`", r.cell.name)),
+                };
+                errs.push(d);
+            }
+            return None;
+        };
+        let ct = &cx.cells[ti];
+        let mut overrides: Vec<(usize, f64)> = Vec::new();
+        let mut ok = true;
+        for (p, e) in &r.params {
+            let Some(pi) = ct.params.iter().position(|q| q.name == p.name) else {
+                let mut d = Diagnostic::error("E0205", format!("cell `{}` has no param `{}`", ct.name, p.name))
+                    .at(p.span, "unknown param");
+                d = match suggest(&p.name, ct.params.iter().map(|q| q.name.as_str())) {
+                    Some(s) => d.help(format!("did you mean `{s}`?")),
+                    None if ct.params.is_empty() => d.note(format!("cell `{}` has no params", ct.name)),
+                    None => d.note(format!(
+                        "its params are {}",
+                        ct.params.iter().map(|q| format!("`{}`", q.name)).collect::<Vec<_>>().join(", ")
+                    )),
+                };
+                errs.push(d);
+                ok = false;
+                continue;
+            };
+            if let Some(first) = r.params.iter().find(|(q, _)| q.name == p.name && q.span != p.span) {
+                if first.0.span.lo < p.span.lo {
+                    errs.push(
+                        Diagnostic::error("E0102", format!("param `{}` is set twice", p.name))
+                            .at(p.span, "second setting")
+                            .also(first.0.span, "first setting"),
+                    );
+                    ok = false;
+                    continue;
+                }
+            }
+            match const_value(e, &format!("the value of `{}`", p.name)) {
+                Ok(v) => overrides.push((pi, v)),
+                Err(mut d) => {
+                    errs.append(&mut d);
+                    ok = false;
+                }
+            }
+        }
+        ok.then_some((ti, overrides))
+    };
+    let mut any_cell_error = false;
+    for s in &a.stmts {
+        match s {
+            ArrayStmt::DefaultCell(r, span) => {
+                if let Some((_, first)) = default_cell {
+                    errs.push(
+                        Diagnostic::error("E0214", format!("array `{name}` sets its default cell twice"))
+                            .at(*span, "second default")
+                            .also(first, "first default"),
+                    );
+                } else {
+                    default_cell = Some((r, *span));
+                }
+            }
+            ArrayStmt::CellOverride(idx, r, span) => {
+                let resolved = resolve_ref(r, &mut errs);
+                any_cell_error |= resolved.is_none();
+                for n in expand(idx, cell_count, "cell", name, &mut errs) {
+                    if let Some((_, _, first)) = &cell_of[n] {
+                        errs.push(
+                            Diagnostic::error("E0214", format!("cell {} is given a type twice", n + 1))
+                                .at(*span, "second setting")
+                                .also(*first, "first setting"),
+                        );
+                    } else if let Some((ti, ov)) = &resolved {
+                        cell_of[n] = Some((*ti, ov.clone(), *span));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let default = default_cell.and_then(|(r, span)| {
+        let res = resolve_ref(r, &mut errs);
+        any_cell_error |= res.is_none();
+        res.map(|(t, o)| (t, o, span))
+    });
+    let missing: Vec<usize> = (0..n_cells).filter(|&n| cell_of[n].is_none()).collect();
+    if !missing.is_empty() && default.is_none() && !any_cell_error {
+        errs.push(
+            Diagnostic::error(
+                "E0215",
+                format!("cell{} {} of array `{name}` ha{} no cell type", plural(missing.len()), list(&missing), if missing.len() == 1 { "s" } else { "ve" }),
+            )
+            .at(a.name.span, "no default `cell = …;` in this array")
+            .help("add a default like `cell = DampedHill;`, or set each cell with `cell N = …;`"),
+        );
+    }
+
+    // ---- masses
+    let mut default_mass: Option<(f64, Span)> = None;
+    let mut mass: Vec<Option<(f64, Span)>> = vec![None; n_masses];
+    for s in &a.stmts {
+        match s {
+            ArrayStmt::DefaultMass(e, span) => {
+                if let Some((_, first)) = default_mass {
+                    errs.push(
+                        Diagnostic::error("E0214", format!("array `{name}` sets its default mass twice"))
+                            .at(*span, "second default")
+                            .also(first, "first default"),
+                    );
+                } else if let Some(v) = mass_value(e, &mut errs) {
+                    default_mass = Some((v, *span));
+                }
+            }
+            ArrayStmt::MassOverride(idx, e, span) => {
+                let v = mass_value(e, &mut errs);
+                for m in expand(idx, mass_count, "mass", name, &mut errs) {
+                    if m == 0 || m == n_masses - 1 {
+                        warnings.push(
+                            Diagnostic::warning(
+                                "W0201",
+                                format!("mass {} is the {} end of array `{name}`: its value has no effect", m + 1, if m == 0 { "left" } else { "right" }),
+                            )
+                            .at(*span, "sets an end mass")
+                            .note("the ends of a bare array move as its inputs prescribe; attach a load in a `system` to give an end a mass"),
+                        );
+                    }
+                    if let Some((_, first)) = mass[m] {
+                        errs.push(
+                            Diagnostic::error("E0214", format!("mass {} is given twice", m + 1))
+                                .at(*span, "second value")
+                                .also(first, "first value"),
+                        );
+                    } else if let Some(v) = v {
+                        mass[m] = Some((v, *span));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let inner_missing: Vec<usize> = (1..n_masses.saturating_sub(1))
+        .filter(|&m| mass[m].is_none())
+        .collect();
+    if !inner_missing.is_empty() && default_mass.is_none() {
+        errs.push(
+            Diagnostic::error(
+                "E0217",
+                format!("mass{} {} of array `{name}` ha{} no value", if inner_missing.len() == 1 { "" } else { "es" }, list(&inner_missing), if inner_missing.len() == 1 { "s" } else { "ve" }),
+            )
+            .at(a.name.span, "no default `mass = …;` in this array")
+            .help("add a default like `mass = 0.01;` (kg), or set each with `mass N = …;`"),
+        );
+    }
+
+    // ---- groups
+    let types: Vec<Option<usize>> = (0..n_cells)
+        .map(|n| cell_of[n].as_ref().map(|c| c.0).or(default.as_ref().map(|d| d.0)))
+        .collect();
+    let mut controls: Vec<Control> = Vec::new();
+    let mut driven: HashMap<(usize, usize), (String, Span)> = HashMap::new();
+    let mut group_names: HashMap<&str, Span> = HashMap::new();
+    let mut any_group = false;
+    for s in &a.stmts {
+        let ArrayStmt::Group(g) = s else { continue };
+        any_group = true;
+        let gname = g.name.name.as_str();
+        if END_INPUTS.contains(&gname) {
+            errs.push(
+                Diagnostic::error("E0101", format!("`{gname}` is a reserved name"))
+                    .at(g.name.span, "names an end input of the array")
+                    .note("`zL`, `zR`, `vL`, `vR` are the end positions and velocities")
+                    .help("choose another group name"),
+            );
+            continue;
+        }
+        if let Some(first) = group_names.get(gname) {
+            errs.push(
+                Diagnostic::error("E0218", format!("group `{gname}` is defined twice"))
+                    .at(g.name.span, "second group of this name")
+                    .also(*first, "first defined here"),
+            );
+            continue;
+        }
+        group_names.insert(gname, g.name.span);
+        if g.members.is_empty() {
+            errs.push(
+                Diagnostic::error("E0223", format!("group `{gname}` drives no cells"))
+                    .at(g.members_span, "empty list")
+                    .help("list cell numbers, e.g. `[1, 2]` or `[3..6]`"),
+            );
+            continue;
+        }
+        let gain = match &g.gain {
+            Some(e) => match const_value(e, &format!("the gain of group `{gname}`")) {
+                Ok(v) => v,
+                Err(mut d) => {
+                    errs.append(&mut d);
+                    continue;
+                }
+            },
+            None => 1.0,
+        };
+        let mut targets = Vec::new();
+        let mut seen_here: HashMap<usize, ()> = HashMap::new();
+        for n in expand(&g.members, cell_count, "cell", name, &mut errs) {
+            if seen_here.insert(n, ()).is_some() {
+                errs.push(
+                    Diagnostic::error("E0219", format!("group `{gname}` lists cell {} twice", n + 1))
+                        .at(g.members_span, format!("cell {} appears twice", n + 1)),
+                );
+                continue;
+            }
+            let Some(ti) = types[n] else { continue };
+            let ct = &cx.cells[ti];
+            let input = match (&g.drives, ct.inputs.len()) {
+                (_, 0) => {
+                    errs.push(
+                        Diagnostic::error("E0220", format!("group `{gname}` drives cell {}, which has no input", n + 1))
+                            .at(g.members_span, format!("cell {} is a `{}`", n + 1, ct.name))
+                            .also(ct.span, format!("`{}` declares no `input`", ct.name))
+                            .help("remove the cell from the group, or give its cell type an `input`"),
+                    );
+                    continue;
+                }
+                (Some(d), _) => match ct.inputs.iter().position(|i| i.name == d.name) {
+                    Some(i) => i,
+                    None => {
+                        errs.push(
+                            Diagnostic::error("E0221", format!("cell {} (`{}`) has no input `{}`", n + 1, ct.name, d.name))
+                                .at(d.span, "no such input")
+                                .note(format!(
+                                    "its inputs are {}",
+                                    ct.inputs.iter().map(|i| format!("`{}`", i.name)).collect::<Vec<_>>().join(", ")
+                                )),
+                        );
+                        continue;
+                    }
+                },
+                (None, 1) => 0,
+                (None, _) => {
+                    errs.push(
+                        Diagnostic::error("E0222", format!("cell {} (`{}`) has several inputs: group `{gname}` must say which it drives", n + 1, ct.name))
+                            .at(g.span, "no `drives`")
+                            .help(format!("add `drives {}` (or another input) before the `;`", ct.inputs[0].name)),
+                    );
+                    continue;
+                }
+            };
+            if let Some((other, first)) = driven.get(&(n, input)) {
+                errs.push(
+                    Diagnostic::error("E0219", format!("input `{}` of cell {} is driven by two groups: `{other}` and `{gname}`", ct.inputs[input].name, n + 1))
+                        .at(g.members_span, format!("cell {} again", n + 1))
+                        .also(*first, format!("already in group `{other}`"))
+                        .help("each cell input has one control; remove the cell from one group"),
+                );
+                continue;
+            }
+            driven.insert((n, input), (gname.to_string(), g.members_span));
+            targets.push((n, input));
+        }
+        controls.push(Control {
+            name: gname.to_string(),
+            span: g.name.span,
+            targets,
+            gain,
+        });
+    }
+    if !any_group {
+        for n in 0..n_cells {
+            let Some(ti) = types[n] else { continue };
+            for (i, inp) in cx.cells[ti].inputs.iter().enumerate() {
+                controls.push(Control {
+                    name: format!("{}[{}]", inp.name, n + 1),
+                    span: a.name.span,
+                    targets: vec![(n, i)],
+                    gain: 1.0,
+                });
+            }
+        }
+    } else if errs.is_empty() {
+        let idle: Vec<usize> = (0..n_cells)
+            .filter(|&n| {
+                types[n].is_some_and(|ti| {
+                    (0..cx.cells[ti].inputs.len()).any(|i| !driven.contains_key(&(n, i)))
+                })
+            })
+            .collect();
+        if !idle.is_empty() {
+            warnings.push(
+                Diagnostic::warning(
+                    "W0202",
+                    format!("cell{} {} of array `{name}` {} in no group: {} input stays 0", plural(idle.len()), list(&idle), if idle.len() == 1 { "is" } else { "are" }, if idle.len() == 1 { "its" } else { "their" }),
+                )
+                .at(a.name.span, "some cell inputs are not driven")
+                .help("add the cells to a group if they should be controlled"),
+            );
+        }
+    }
+
+    let Some((topology, fp)) = topo else {
+        return Err(errs);
+    };
+    if !errs.is_empty() {
+        return Err(errs);
+    }
+
+    // ---- variants: identical cells share one
+    let mut variants: Vec<CellVariant> = Vec::new();
+    let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
+    let mut cell_variant = Vec::with_capacity(n_cells);
+    for n in 0..n_cells {
+        let (ti, ov) = match &cell_of[n] {
+            Some((t, o, _)) => (*t, o.as_slice()),
+            None => {
+                let d = default.as_ref().expect("checked above");
+                (d.0, d.1.as_slice())
+            }
+        };
+        let ct = &cx.cells[ti];
+        let params = ct.eval_params(ov);
+        let key = (ti, params.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        let v = match index.get(&key) {
+            Some(&v) => v,
+            None => {
+                if let Some((p, val)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite()) {
+                    errs.push(
+                        Diagnostic::error("E0118", format!("param `{}` of cell {} evaluates to {val}", p.name, n + 1))
+                            .at(cell_of[n].as_ref().map_or(a.name.span, |c| c.2), "with these settings")
+                            .also(p.span, "defined here"),
+                    );
+                    return Err(errs);
+                }
+                let init = ct
+                    .states
+                    .iter()
+                    .map(|s| s.value.eval(&|v| match v {
+                        ir::Var::Param(j) => params[j],
+                        _ => f64::NAN,
+                    }))
+                    .collect();
+                variants.push(CellVariant { cell_type: ti, params, init });
+                index.insert(key, variants.len() - 1);
+                variants.len() - 1
+            }
+        };
+        cell_variant.push(v);
+    }
+    let mass = (0..n_masses)
+        .map(|m| {
+            if m == 0 || m == n_masses - 1 {
+                None
+            } else {
+                mass[m].map(|x| x.0).or(default_mass.map(|x| x.0))
+            }
+        })
+        .collect();
+    Ok((
+        ir::Array {
+            name: name.clone(),
+            span: a.name.span,
+            topology,
+            fingerprint: fp,
+            variants,
+            cell_variant,
+            mass,
+            controls,
+        },
+        warnings,
+    ))
+}
+
+fn mass_value(e: &ast::Expr, errs: &mut Vec<Diagnostic>) -> Option<f64> {
+    match const_value(e, "a mass") {
+        Ok(v) if v > 0.0 => Some(v),
+        Ok(v) => {
+            errs.push(
+                Diagnostic::error("E0216", format!("a mass must be positive, not {v}"))
+                    .at(e.span, "not a positive mass")
+                    .note("massless junctions are not supported yet: give every inner mass a small positive value (kg)"),
+            );
+            None
+        }
+        Err(mut d) => {
+            errs.append(&mut d);
+            None
+        }
+    }
+}
+
+/// 0-based indices of an index list, reporting numbers out of `1..=count`.
+/// With `count` unknown (no valid topology) nothing is expanded or range-checked.
+fn expand(items: &[IndexItem], count: Option<usize>, what: &str, array: &str, errs: &mut Vec<Diagnostic>) -> Vec<usize> {
+    let mut out = Vec::new();
+    let Some(count) = count else {
+        return out;
+    };
+    let check = |i: &ast::Int, errs: &mut Vec<Diagnostic>| -> bool {
+        if i.value == 0 {
+            errs.push(
+                Diagnostic::error("E0207", format!("{what}s are numbered from 1"))
+                    .at(i.span, format!("there is no {what} 0"))
+                    .help(format!("the first {what} is {what} 1")),
+            );
+            false
+        } else if i.value as usize > count {
+            let plural_what = if what == "mass" { "masses" } else { "cells" };
+            errs.push(
+                Diagnostic::error("E0213", format!("there is no {what} {} in array `{array}`", i.value))
+                    .at(i.span, format!("out of range: the array has {count} {plural_what}"))
+                    .help(format!("{plural_what} are numbered 1 to {count}")),
+            );
+            false
+        } else {
+            true
+        }
+    };
+    for it in items {
+        match it {
+            IndexItem::One(i) => {
+                if check(i, errs) {
+                    out.push(i.value as usize - 1);
+                }
+            }
+            IndexItem::Range(lo, hi, span) => {
+                if lo.value > hi.value {
+                    errs.push(
+                        Diagnostic::error("E0224", format!("empty range {}..{}", lo.value, hi.value))
+                            .at(*span, "the first number is larger than the last")
+                            .help(format!("write `{}..{}`", hi.value, lo.value)),
+                    );
+                    continue;
+                }
+                if check(lo, errs) & check(hi, errs) {
+                    out.extend(lo.value as usize - 1..hi.value as usize);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn topology_from_connects(a: &ast::ArrayDef, connects: &[(&ast::Int, &ast::Int, &ast::Int, Span)]) -> Result<Topology, Vec<Diagnostic>> {
+    let mut errs = Vec::new();
+    let n_cells = connects.iter().map(|c| c.0.value as usize).max().unwrap_or(0);
+    let n_masses = connects
+        .iter()
+        .map(|c| c.1.value.max(c.2.value) as usize)
+        .max()
+        .unwrap_or(0);
+    let mut ends: Vec<Option<(usize, usize, Span)>> = vec![None; n_cells];
+    for &(cell, from, to, span) in connects {
+        let mut ok = true;
+        for (i, what) in [(cell, "cell"), (from, "mass"), (to, "mass")] {
+            if i.value == 0 {
+                errs.push(
+                    Diagnostic::error("E0207", format!("{what}s are numbered from 1"))
+                        .at(i.span, format!("there is no {what} 0")),
+                );
+                ok = false;
+            }
+        }
+        if !ok {
+            continue;
+        }
+        let n = cell.value as usize - 1;
+        if from.value == to.value {
+            errs.push(
+                Diagnostic::error("E0210", format!("cell {} connects mass {} to itself", cell.value, from.value))
+                    .at(span, "both ends on one mass")
+                    .help("a cell joins two different masses"),
+            );
+            continue;
+        }
+        if let Some((_, _, first)) = ends[n] {
+            errs.push(
+                Diagnostic::error("E0208", format!("cell {} is connected twice", cell.value))
+                    .at(cell.span, "second connection")
+                    .also(first, "first connection")
+                    .help("each cell has exactly one left and one right mass"),
+            );
+            continue;
+        }
+        ends[n] = Some((from.value as usize - 1, to.value as usize - 1, span));
+    }
+    let unconnected: Vec<usize> = (0..n_cells).filter(|&n| ends[n].is_none()).collect();
+    if !unconnected.is_empty() && errs.is_empty() {
+        errs.push(
+            Diagnostic::error(
+                "E0209",
+                format!("cell{} {} of array `{}` ha{} no left or right mass", plural(unconnected.len()), list(&unconnected), a.name.name, if unconnected.len() == 1 { "s" } else { "ve" }),
+            )
+            .at(a.name.span, format!("cells are numbered 1 to {n_cells} here"))
+            .help("add a `connect N: from -> to;` line for each, or renumber the cells"),
+        );
+    }
+    if !errs.is_empty() {
+        return Err(errs);
+    }
+    let t = Topology {
+        masses: n_masses,
+        left: ends.iter().map(|e| e.expect("checked").0).collect(),
+        right: ends.iter().map(|e| e.expect("checked").1).collect(),
+    };
+    let touching = |m: usize| {
+        connects
+            .iter()
+            .find(|c| c.1.value as usize == m + 1 || c.2.value as usize == m + 1)
+            .map_or(a.name.span, |c| c.3)
+    };
+    for e in t.validate() {
+        errs.push(match e {
+            TopologyError::TooFewMasses | TopologyError::SelfLoop { .. } => {
+                Diagnostic::error("E0210", "an array needs two distinct end masses").at(a.name.span, "here")
+            }
+            TopologyError::Unconnected { mass } => Diagnostic::error(
+                "E0211",
+                format!("mass {} of array `{}` is connected to no cell", mass + 1, a.name.name),
+            )
+            .at(a.name.span, format!("masses are numbered 1 to {n_masses} here"))
+            .help("connect it, or renumber the masses so that they run 1, 2, …, M without gaps"),
+            TopologyError::OffPath { mass } => Diagnostic::error(
+                "E0212",
+                format!(
+                    "mass {} of array `{}` is on no path from the left end (mass 1) to the right end (mass {n_masses})",
+                    mass + 1,
+                    a.name.name
+                ),
+            )
+            .at(touching(mass), format!("mass {} hangs here", mass + 1))
+            .note("cells run from their left mass to their right mass; every mass must lie between the ends")
+            .help("connect it onward towards the right end, or remove it"),
+        });
+    }
+    if errs.is_empty() {
+        Ok(t)
+    } else {
+        Err(errs)
+    }
+}
+
+fn plural(n: usize) -> &'static str {
+    if n == 1 {
+        ""
+    } else {
+        "s"
+    }
+}
+
+/// `1, 2, 5` (1-based) from 0-based indices, cut short for long lists.
+fn list(idx: &[usize]) -> String {
+    let mut s: Vec<String> = idx.iter().take(8).map(|i| (i + 1).to_string()).collect();
+    if idx.len() > 8 {
+        s.push(format!("… ({} in all)", idx.len()));
+    }
+    s.join(", ")
+}

@@ -1,0 +1,446 @@
+//! Checking one `cell` definition: declarations, name resolution in its equations, and the
+//! structural rules (every state has a `der`, a force is given, params are constants that use
+//! only earlier params, reserved names stay reserved).
+
+use std::collections::HashMap;
+
+use super::{suggest, RESERVED};
+use crate::ast::{self, CellStmt, ExprKind, ForceKind};
+use crate::diagnostics::{Diagnostic, Span};
+use crate::ir::{self, Expr, Forces, Func, Named, Var};
+
+/// Lower an AST expression, resolving names with `resolve`. Errors are pushed to `diags`; the
+/// returned tree then has `NaN` in place of the broken parts.
+pub(crate) fn lower(
+    e: &ast::Expr,
+    resolve: &mut dyn FnMut(&str, Span) -> Result<Var, Diagnostic>,
+    diags: &mut Vec<Diagnostic>,
+) -> Expr {
+    match &e.kind {
+        ExprKind::Num(v) => Expr::Const(*v),
+        ExprKind::Var(name) => match resolve(name, e.span) {
+            Ok(v) => Expr::Var(v),
+            Err(d) => {
+                diags.push(d);
+                Expr::Const(f64::NAN)
+            }
+        },
+        ExprKind::Neg(a) => Expr::Neg(Box::new(lower(a, resolve, diags))),
+        ExprKind::Bin(op, a, b) => Expr::Bin(
+            *op,
+            Box::new(lower(a, resolve, diags)),
+            Box::new(lower(b, resolve, diags)),
+        ),
+        ExprKind::Cmp(..) => {
+            diags.push(
+                Diagnostic::error("E0117", "a comparison can only be the condition of `if(…)`")
+                    .at(e.span, "comparison here")
+                    .help("write `if(a < b, value_if_true, value_if_false)`"),
+            );
+            Expr::Const(f64::NAN)
+        }
+        ExprKind::Call(f, args) => {
+            if f.name == "if" {
+                if args.len() != 3 {
+                    diags.push(
+                        Diagnostic::error("E0115", format!("`if` takes 3 arguments, not {}", args.len()))
+                            .at(e.span, "wrong number of arguments")
+                            .help("write `if(a < b, value_if_true, value_if_false)`"),
+                    );
+                    return Expr::Const(f64::NAN);
+                }
+                let ExprKind::Cmp(op, a, b) = &args[0].kind else {
+                    diags.push(
+                        Diagnostic::error("E0116", "the condition of `if` must be a comparison")
+                            .at(args[0].span, "not a comparison")
+                            .help("compare with one of `<`, `<=`, `>`, `>=`, `==`, `!=`"),
+                    );
+                    return Expr::Const(f64::NAN);
+                };
+                let parts = [
+                    lower(a, resolve, diags),
+                    lower(b, resolve, diags),
+                    lower(&args[1], resolve, diags),
+                    lower(&args[2], resolve, diags),
+                ];
+                return Expr::If(*op, Box::new(parts));
+            }
+            let Some((func, arity)) = Func::lookup(&f.name) else {
+                let mut d = Diagnostic::error("E0114", format!("unknown function `{}`", f.name))
+                    .at(f.span, "not a built-in function");
+                let names = Func::ALL.iter().map(|x| x.0).chain(["if"]);
+                d = match suggest(&f.name, names) {
+                    Some(s) => d.help(format!("did you mean `{s}`?")),
+                    None => d.note("functions: exp ln sqrt sin cos tan tanh abs min max if"),
+                };
+                diags.push(d);
+                return Expr::Const(f64::NAN);
+            };
+            if args.len() != arity {
+                diags.push(
+                    Diagnostic::error(
+                        "E0115",
+                        format!(
+                            "`{}` takes {arity} argument{}, not {}",
+                            f.name,
+                            if arity == 1 { "" } else { "s" },
+                            args.len()
+                        ),
+                    )
+                    .at(e.span, "wrong number of arguments"),
+                );
+                return Expr::Const(f64::NAN);
+            }
+            Expr::Call(func, args.iter().map(|a| lower(a, resolve, diags)).collect())
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Kind {
+    Param,
+    Input,
+    State,
+    Let,
+}
+
+#[derive(Clone, Copy)]
+struct Decl {
+    kind: Kind,
+    index: usize,
+    span: Span,
+}
+
+/// Where an expression stands, which decides what it may read.
+#[derive(Clone, Copy, PartialEq)]
+enum Ctx {
+    Param(usize),
+    StateInit,
+    Let(usize),
+    Equation,
+}
+
+fn kind_word(k: Kind) -> &'static str {
+    match k {
+        Kind::Param => "param",
+        Kind::Input => "input",
+        Kind::State => "state",
+        Kind::Let => "let",
+    }
+}
+
+pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnostic>> {
+    let mut diags = Vec::new();
+    let mut names: HashMap<String, Decl> = HashMap::new();
+    let mut counts = [0usize; 4];
+    let mut declare = |id: &ast::Ident, kind: Kind, diags: &mut Vec<Diagnostic>| -> Option<usize> {
+        if RESERVED.contains(&id.name.as_str()) {
+            diags.push(
+                Diagnostic::error("E0101", format!("`{}` is a reserved name", id.name))
+                    .at(id.span, format!("cannot declare a {} named `{}`", kind_word(kind), id.name))
+                    .note("`xL`, `xR`, `vL`, `vR` are the cell's end positions and velocities and `t` is time")
+                    .help("choose another name"),
+            );
+            return None;
+        }
+        if let Some(first) = names.get(id.name.as_str()) {
+            diags.push(
+                Diagnostic::error("E0102", format!("`{}` is declared twice in cell `{}`", id.name, c.name.name))
+                    .at(id.span, format!("second declaration of `{}`", id.name))
+                    .also(first.span, format!("first declared here as a {}", kind_word(first.kind))),
+            );
+            return None;
+        }
+        let slot = &mut counts[kind as usize];
+        let index = *slot;
+        *slot += 1;
+        names.insert(id.name.clone(), Decl { kind, index, span: id.span });
+        Some(index)
+    };
+
+    // Pass 1: declarations.
+    let mut params: Vec<(&ast::Ident, &ast::Expr)> = Vec::new();
+    let mut inputs: Vec<&ast::Ident> = Vec::new();
+    let mut states: Vec<(&ast::Ident, Option<&ast::Expr>)> = Vec::new();
+    let mut lets: Vec<(&ast::Ident, &ast::Expr)> = Vec::new();
+    for s in &c.stmts {
+        match s {
+            CellStmt::Param { name, value, .. } => {
+                if declare(name, Kind::Param, &mut diags).is_some() {
+                    params.push((name, value));
+                }
+            }
+            CellStmt::Input { names: ns, .. } => {
+                for n in ns {
+                    if declare(n, Kind::Input, &mut diags).is_some() {
+                        inputs.push(n);
+                    }
+                }
+            }
+            CellStmt::State { name, init, .. } => {
+                if declare(name, Kind::State, &mut diags).is_some() {
+                    states.push((name, init.as_ref()));
+                }
+            }
+            CellStmt::Let { name, value, .. } => {
+                if declare(name, Kind::Let, &mut diags).is_some() {
+                    lets.push((name, value));
+                }
+            }
+            _ => {}
+        }
+    }
+
+    // Pass 2: expressions.
+    let cell_name = &c.name.name;
+    let lower_in = |e: &ast::Expr, ctx: Ctx, owner: &str, diags: &mut Vec<Diagnostic>| -> Expr {
+        let mut resolve = |name: &str, span: Span| -> Result<Var, Diagnostic> {
+            match name {
+                "xL" | "xR" | "vL" | "vR" | "t" => {
+                    if matches!(ctx, Ctx::Param(_) | Ctx::StateInit) {
+                        return Err(not_constant(owner, ctx, name, span));
+                    }
+                    return Ok(match name {
+                        "xL" => Var::XL,
+                        "xR" => Var::XR,
+                        "vL" => Var::VL,
+                        "vR" => Var::VR,
+                        _ => Var::T,
+                    });
+                }
+                _ => {}
+            }
+            let Some(d) = names.get(name).copied() else {
+                let mut err = Diagnostic::error("E0106", format!("unknown name `{name}` in cell `{cell_name}`"))
+                    .at(span, "not declared in this cell");
+                let cands = names.keys().map(String::as_str).chain(RESERVED);
+                err = match suggest(name, cands) {
+                    Some(s) => err.help(format!("did you mean `{s}`?")),
+                    None => err.help(format!("declare it, e.g. `param {name} = 1.0;`")),
+                };
+                return Err(err);
+            };
+            match (ctx, d.kind) {
+                (Ctx::Param(i), Kind::Param) if d.index == i => Err(Diagnostic::error(
+                    "E0104",
+                    format!("param `{owner}` depends on itself"),
+                )
+                .at(span, format!("`{name}` used in its own definition"))
+                .help("a param is a constant: give it a value that does not refer to itself")),
+                (Ctx::Param(i), Kind::Param) if d.index > i => Err(Diagnostic::error(
+                    "E0103",
+                    format!("param `{owner}` uses `{name}`, which is defined after it"),
+                )
+                .at(span, "used before its definition")
+                .also(d.span, format!("`{name}` is defined here"))
+                .help(format!("move `param {name}` above `param {owner}`"))),
+                (Ctx::Param(_) | Ctx::StateInit, Kind::Param) => Ok(Var::Param(d.index)),
+                (Ctx::Param(_) | Ctx::StateInit, _) => Err(not_constant(owner, ctx, name, span)),
+                (Ctx::Let(i), Kind::Let) if d.index == i => Err(Diagnostic::error(
+                    "E0104",
+                    format!("`let {owner}` depends on itself"),
+                )
+                .at(span, format!("`{name}` used in its own definition"))),
+                (Ctx::Let(i), Kind::Let) if d.index > i => Err(Diagnostic::error(
+                    "E0103",
+                    format!("`let {owner}` uses `{name}`, which is defined after it"),
+                )
+                .at(span, "used before its definition")
+                .also(d.span, format!("`{name}` is defined here"))
+                .help(format!("move `let {name}` above `let {owner}`"))),
+                (_, k) => Ok(match k {
+                    Kind::Param => Var::Param(d.index),
+                    Kind::Input => Var::Input(d.index),
+                    Kind::State => Var::State(d.index),
+                    Kind::Let => Var::Let(d.index),
+                }),
+            }
+        };
+        lower(e, &mut resolve, diags)
+    };
+
+    let params: Vec<Named<Expr>> = params
+        .iter()
+        .enumerate()
+        .map(|(i, (n, e))| Named {
+            name: n.name.clone(),
+            span: n.span,
+            value: lower_in(e, Ctx::Param(i), &n.name, &mut diags),
+        })
+        .collect();
+    let states: Vec<Named<Expr>> = states
+        .iter()
+        .map(|(n, e)| Named {
+            name: n.name.clone(),
+            span: n.span,
+            value: e.map_or(Expr::Const(0.0), |e| lower_in(e, Ctx::StateInit, &n.name, &mut diags)),
+        })
+        .collect();
+    let lets: Vec<Named<Expr>> = lets
+        .iter()
+        .enumerate()
+        .map(|(i, (n, e))| Named {
+            name: n.name.clone(),
+            span: n.span,
+            value: lower_in(e, Ctx::Let(i), &n.name, &mut diags),
+        })
+        .collect();
+
+    let mut der: Vec<Option<(Expr, Span)>> = vec![None; states.len()];
+    let mut forces: [Option<(Expr, Span)>; 3] = [None, None, None];
+    for s in &c.stmts {
+        match s {
+            CellStmt::Der { state, value, span } => {
+                let e = lower_in(value, Ctx::Equation, "der", &mut diags);
+                match names.get(state.name.as_str()) {
+                    Some(d) if d.kind == Kind::State => {
+                        if let Some((_, first)) = &der[d.index] {
+                            diags.push(
+                                Diagnostic::error("E0109", format!("`der({})` is given twice", state.name))
+                                    .at(*span, "second equation")
+                                    .also(*first, "first equation"),
+                            );
+                        } else {
+                            der[d.index] = Some((e, *span));
+                        }
+                    }
+                    Some(d) => diags.push(
+                        Diagnostic::error("E0108", format!("`der({})`: `{}` is not a state", state.name, state.name))
+                            .at(state.span, format!("`{}` is a {}", state.name, kind_word(d.kind)))
+                            .also(d.span, "declared here")
+                            .help("only states have derivatives; declare it with `state …;`"),
+                    ),
+                    None if RESERVED.contains(&state.name.as_str()) => diags.push(
+                        Diagnostic::error("E0108", format!("`der({})`: `{}` is not a state", state.name, state.name))
+                            .at(state.span, "a reserved name, not a state")
+                            .note("the motion of a cell's ends is set by the array, not by the cell"),
+                    ),
+                    None => {
+                        let mut d = Diagnostic::error("E0107", format!("`der({})` of an unknown state", state.name))
+                            .at(state.span, "no state of this name");
+                        let st = states.iter().map(|s| s.name.as_str());
+                        d = match suggest(&state.name, st) {
+                            Some(s) => d.help(format!("did you mean `{s}`?")),
+                            None => d.help(format!("declare it with `state {} = 0.0;`", state.name)),
+                        };
+                        diags.push(d);
+                    }
+                }
+            }
+            CellStmt::Force { kind, kind_span, value, span } => {
+                let e = lower_in(value, Ctx::Equation, "force", &mut diags);
+                let slot = &mut forces[*kind as usize];
+                if let Some((_, first)) = slot {
+                    diags.push(
+                        Diagnostic::error("E0109", format!("`{}` is given twice", force_word(*kind)))
+                            .at(*kind_span, "second equation")
+                            .also(*first, "first equation"),
+                    );
+                } else {
+                    *slot = Some((e, *span));
+                }
+            }
+            _ => {}
+        }
+    }
+    for (q, st) in states.iter().enumerate() {
+        if der[q].is_none() {
+            diags.push(
+                Diagnostic::error("E0110", format!("state `{}` has no `der` equation", st.name))
+                    .at(st.span, "declared here")
+                    .help(format!("add `der({}) = …;` to cell `{cell_name}`", st.name)),
+            );
+        }
+    }
+    let [tension, left, right] = forces;
+    let forces = match (tension, left, right) {
+        (Some((t, _)), None, None) => Some(Forces::Tension(t)),
+        (None, Some((l, _)), Some((r, _))) => Some(Forces::Ends { left: l, right: r }),
+        (None, None, None) => {
+            diags.push(
+                Diagnostic::error("E0111", format!("cell `{cell_name}` gives no force"))
+                    .at(c.name.span, "no `force` equation in this cell")
+                    .help("add `force = …;` (a tension: E_L = force, E_R = -force) or both `force_left = …;` and `force_right = …;`"),
+            );
+            None
+        }
+        (Some((_, t)), l, r) => {
+            let other = l.or(r).map(|x| x.1).unwrap_or(c.name.span);
+            diags.push(
+                Diagnostic::error("E0112", format!("cell `{cell_name}` mixes `force` with `force_left`/`force_right`"))
+                    .at(other, "end force here")
+                    .also(t, "tension here")
+                    .help("give either `force` (a tension) or both end forces, not both kinds"),
+            );
+            None
+        }
+        (None, l, r) => {
+            let (have, missing, span) = match (l, r) {
+                (Some((_, s)), None) => ("force_left", "force_right", s),
+                (None, Some((_, s))) => ("force_right", "force_left", s),
+                _ => unreachable!("both or neither handled above"),
+            };
+            diags.push(
+                Diagnostic::error("E0113", format!("cell `{cell_name}` gives `{have}` but no `{missing}`"))
+                    .at(span, format!("`{have}` here"))
+                    .help(format!("add `{missing} = …;`, or write a tension as `force = …;`")),
+            );
+            None
+        }
+    };
+
+    let ct = ir::CellType {
+        name: cell_name.clone(),
+        span: c.name.span,
+        params,
+        inputs: inputs
+            .iter()
+            .map(|n| Named {
+                name: n.name.clone(),
+                span: n.span,
+                value: (),
+            })
+            .collect(),
+        states,
+        lets,
+        forces: forces.unwrap_or(Forces::Tension(Expr::Const(0.0))),
+        der: der.into_iter().map(|d| d.map_or(Expr::Const(0.0), |x| x.0)).collect(),
+    };
+    if diags.is_empty() {
+        // Default param values must be finite numbers.
+        let vals = ct.eval_params(&[]);
+        for (p, v) in ct.params.iter().zip(&vals) {
+            if !v.is_finite() {
+                diags.push(
+                    Diagnostic::error("E0118", format!("param `{}` evaluates to {v}", p.name))
+                        .at(p.span, "not a finite number")
+                        .help("check for a division by zero or a function outside its domain"),
+                );
+            }
+        }
+    }
+    if diags.is_empty() {
+        Ok(ct)
+    } else {
+        Err(diags)
+    }
+}
+
+fn force_word(k: ForceKind) -> &'static str {
+    match k {
+        ForceKind::Tension => "force",
+        ForceKind::Left => "force_left",
+        ForceKind::Right => "force_right",
+    }
+}
+
+fn not_constant(owner: &str, ctx: Ctx, name: &str, span: Span) -> Diagnostic {
+    let what = if ctx == Ctx::StateInit {
+        format!("the initial value of state `{owner}`")
+    } else {
+        format!("param `{owner}`")
+    };
+    Diagnostic::error("E0105", format!("{what} must be a constant"))
+        .at(span, format!("`{name}` changes during a simulation"))
+        .help("params and initial values may use numbers and params only; use `let` for expressions of the motion")
+}
