@@ -409,10 +409,11 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
     for n in 0..n_cells {
         let (ti, ov) = match &cell_of[n] {
             Some((t, o, _)) => (*t, o.as_slice()),
-            None => {
-                let d = default.as_ref().expect("checked above");
-                (d.0, d.1.as_slice())
-            }
+            None => match &default {
+                Some(d) => (d.0, d.1.as_slice()),
+                // The cell's type failed its own checks; those errors are reported there.
+                None => return Err(errs),
+            },
         };
         let ct = &cx.cells[ti];
         let params = ct.eval_params(ov);

@@ -17,6 +17,9 @@ struct CellParser;
 
 /// Parse a whole `.cell` file. Returns the items that parsed and every syntax error.
 pub fn parse_file(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
+    if let Some(d) = check_limits(file, text) {
+        return (File::default(), vec![d]);
+    }
     let b = Builder { file, base: 0 };
     match CellParser::parse(Rule::file, text) {
         Ok(mut pairs) => {
@@ -37,6 +40,9 @@ pub fn parse_file(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
 
 /// Parse a fingerprint given on its own (e.g. on the command line).
 pub fn parse_fingerprint(file: FileId, text: &str) -> Result<FingerprintAst, Diagnostic> {
+    if let Some(d) = check_limits(file, text) {
+        return Err(d);
+    }
     let b = Builder { file, base: 0 };
     match CellParser::parse(Rule::fingerprint_input, text) {
         Ok(mut pairs) => {
@@ -46,6 +52,57 @@ pub fn parse_fingerprint(file: FileId, text: &str) -> Result<FingerprintAst, Dia
         }
         Err(e) => Err(syntax_error(file, 0, e, text)),
     }
+}
+
+/// Deepest parenthesis nesting, and most operators in one statement, that a model may use.
+/// Parsing and lowering recurse on both; the limits keep them far from any stack's end
+/// (the proc macro runs on rustc's threads) while no real model comes near them.
+pub const MAX_NESTING: usize = 100;
+pub const MAX_OPERATORS: usize = 1000;
+
+fn check_limits(file: FileId, text: &str) -> Option<Diagnostic> {
+    let mut depth = 0usize;
+    let mut ops = 0usize;
+    let mut chars = text.char_indices().peekable();
+    while let Some((i, c)) = chars.next() {
+        if c == '/' && matches!(chars.peek(), Some((_, '/' | '*'))) {
+            let block = chars.next().is_some_and(|(_, d)| d == '*');
+            let mut prev = ' ';
+            for (_, d) in chars.by_ref() {
+                if (!block && d == '\n') || (block && prev == '*' && d == '/') {
+                    break;
+                }
+                prev = d;
+            }
+            continue;
+        }
+        match c {
+            '(' | '[' => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(
+                        Diagnostic::error("E0004", format!("nesting deeper than {MAX_NESTING} levels"))
+                            .at(Span::new(file, i, i + 1), "too deep")
+                            .help("split the expression with `let`"),
+                    );
+                }
+            }
+            ')' | ']' => depth = depth.saturating_sub(1),
+            '+' | '-' | '*' | '/' | '^' => {
+                ops += 1;
+                if ops > MAX_OPERATORS {
+                    return Some(
+                        Diagnostic::error("E0004", format!("more than {MAX_OPERATORS} operators in one statement"))
+                            .at(Span::new(file, i, i + 1), "too long")
+                            .help("split the expression into several `let`s"),
+                    );
+                }
+            }
+            ';' | '{' | '}' => ops = 0,
+            _ => {}
+        }
+    }
+    None
 }
 
 fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
