@@ -23,7 +23,10 @@ fn text(b: &[u8]) -> String {
 fn check_summarises_the_thesis_example() {
     let o = cellc(&["check", "examples/thesis6.cell"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
-    assert_eq!(text(&o.stdout), "Thesis6: 6 cells, 5 masses, 6 control inputs, 12 states\n");
+    assert_eq!(
+        text(&o.stdout),
+        "Thesis6: 6 cells, 5 masses, 6 control inputs, 12 states\n"
+    );
 }
 
 #[test]
@@ -39,7 +42,10 @@ fn check_reports_every_error_with_location_and_exit_1() {
     let o = cellc(&["check", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let err = text(&o.stderr);
-    assert!(err.contains("error[E0110]: state `w` has no `der` equation"), "{err}");
+    assert!(
+        err.contains("error[E0110]: state `w` has no `der` equation"),
+        "{err}"
+    );
     assert!(err.contains("bad.cell:1:16"), "{err}");
     assert!(err.contains("1 │ cell A { state w; force = w; }"), "{err}");
     assert!(err.contains("help: add `der(w) = …;`"), "{err}");
@@ -50,33 +56,70 @@ fn check_reports_every_error_with_location_and_exit_1() {
 fn missing_file_is_a_user_error() {
     let o = cellc(&["check", "no/such/file.cell"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("cannot read no/such/file.cell"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("cannot read no/such/file.cell"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 #[test]
 fn bad_arguments_exit_1() {
     assert_eq!(cellc(&["frobnicate"]).status.code(), Some(1));
     assert_eq!(cellc(&["topology"]).status.code(), Some(1));
-    assert_eq!(cellc(&["topology", "--from", "examples/thesis6.cell"]).status.code(), Some(1));
-    let o = cellc(&["topology", "--from", "examples/thesis6.cell", "--array", "Nope"]);
+    assert_eq!(
+        cellc(&["topology", "--from", "examples/thesis6.cell"])
+            .status
+            .code(),
+        Some(1)
+    );
+    let o = cellc(&[
+        "topology",
+        "--from",
+        "examples/thesis6.cell",
+        "--array",
+        "Nope",
+    ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("its arrays are: Thesis6"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("its arrays are: Thesis6"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 #[test]
 fn topology_of_eq51_is_eq58() {
-    let o = cellc(&["topology", "[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]", "--format", "json"]);
+    let o = cellc(&[
+        "topology",
+        "[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]",
+        "--format",
+        "json",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["masses"], 5);
     assert_eq!(v["cells"], 6);
     assert_eq!(
         v["G"],
-        serde_json::json!([[1, 1, 0, 0, 0, 0], [0, 0, 1, 0, 0, 0], [0, 0, 0, 1, 1, 0], [0, 0, 0, 0, 0, 1], [0, 0, 0, 0, 0, 0]])
+        serde_json::json!([
+            [1, 1, 0, 0, 0, 0],
+            [0, 0, 1, 0, 0, 0],
+            [0, 0, 0, 1, 1, 0],
+            [0, 0, 0, 0, 0, 1],
+            [0, 0, 0, 0, 0, 0]
+        ])
     );
     assert_eq!(
         v["H"],
-        serde_json::json!([[0, 1, 0, 0, 0], [0, 1, 0, 0, 0], [0, 0, 1, 0, 0], [0, 0, 0, 1, 0], [0, 0, 0, 1, 0], [0, 0, 0, 0, 1]])
+        serde_json::json!([
+            [0, 1, 0, 0, 0],
+            [0, 1, 0, 0, 0],
+            [0, 0, 1, 0, 0],
+            [0, 0, 0, 1, 0],
+            [0, 0, 0, 1, 0],
+            [0, 0, 0, 0, 1]
+        ])
     );
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
     assert_eq!(&keys[..4], &["masses", "cells", "G", "H"]);
@@ -87,18 +130,37 @@ fn topology_text_form() {
     let o = cellc(&["topology", "[# | 3 | 1 ; 2 | 1 | #]"]);
     assert_eq!(o.status.code(), Some(0));
     let out = text(&o.stdout);
-    assert!(out.starts_with("fingerprint: [# | 3 | 1 ; 2 | 1 | #]\nmasses: 3, cells: 3\n"), "{out}");
+    assert!(
+        out.starts_with("fingerprint: [# | 3 | 1 ; 2 | 1 | #]\nmasses: 3, cells: 3\n"),
+        "{out}"
+    );
     assert!(out.contains("G (3×3)"), "{out}");
     assert!(out.contains("  1 1 0\n  0 0 1\n  0 0 0\n"), "{out}");
 }
 
 #[test]
 fn topology_from_file_recognises_layered_connects() {
-    let o = cellc(&["topology", "--from", "examples/tour.cell", "--array", "Explicit", "--format", "json"]);
+    let o = cellc(&[
+        "topology",
+        "--from",
+        "examples/tour.cell",
+        "--array",
+        "Explicit",
+        "--format",
+        "json",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["fingerprint"], "[# | 3 | 1 ; 2 | 1 | #]");
-    let o = cellc(&["topology", "--from", "examples/tour.cell", "--array", "Bridge", "--format", "json"]);
+    let o = cellc(&[
+        "topology",
+        "--from",
+        "examples/tour.cell",
+        "--array",
+        "Bridge",
+        "--format",
+        "json",
+    ]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["fingerprint"], serde_json::Value::Null);
     assert_eq!(v["masses"], 4);
@@ -109,19 +171,40 @@ fn malformed_fingerprint_on_the_command_line() {
     let o = cellc(&["topology", "[# | 3 | 1 ; 2 | 1 | 1]"]);
     assert_eq!(o.status.code(), Some(1));
     let err = text(&o.stderr);
-    assert!(err.contains("malformed fingerprint: the last layer is the right end"), "{err}");
+    assert!(
+        err.contains("malformed fingerprint: the last layer is the right end"),
+        "{err}"
+    );
     assert!(err.contains("<fingerprint>:1:22"), "{err}");
     let o = cellc(&["topology", "[# | 3 ; 2 "]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("syntax error"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("syntax error"),
+        "{}",
+        text(&o.stderr)
+    );
 }
 
 #[test]
 fn help_has_examples() {
-    for cmd in [&["--help"][..], &["check", "--help"], &["topology", "--help"]] {
+    for cmd in [
+        &["--help"][..],
+        &["check", "--help"],
+        &["topology", "--help"],
+    ] {
         let o = cellc(cmd);
         assert_eq!(o.status.code(), Some(0));
-        assert!(text(&o.stdout).contains("cellc "), "{:?}: {}", cmd, text(&o.stdout));
-        assert!(text(&o.stdout).contains("Example"), "{:?}: {}", cmd, text(&o.stdout));
+        assert!(
+            text(&o.stdout).contains("cellc "),
+            "{:?}: {}",
+            cmd,
+            text(&o.stdout)
+        );
+        assert!(
+            text(&o.stdout).contains("Example"),
+            "{:?}: {}",
+            cmd,
+            text(&o.stdout)
+        );
     }
 }

@@ -11,9 +11,40 @@ const SEEDS: [&str; 3] = [
 
 /// Fragments that tend to break parsers and checkers.
 const TOKENS: [&str; 34] = [
-    ";", "{", "}", "(", ")", "[", "]", "#", "|", ",", "..", "->", ":", "=", "0", "1",
-    "99999999999999999999", "1e999", "FFFFFFFFFFFFFFFFFFFFFFFF", "&", "xL", "t", "der(", "if(",
-    "force", "force_left", "cell", "array", "state w;", "group g = [1];", "é", "/*", "//", "\u{0}",
+    ";",
+    "{",
+    "}",
+    "(",
+    ")",
+    "[",
+    "]",
+    "#",
+    "|",
+    ",",
+    "..",
+    "->",
+    ":",
+    "=",
+    "0",
+    "1",
+    "99999999999999999999",
+    "1e999",
+    "FFFFFFFFFFFFFFFFFFFFFFFF",
+    "&",
+    "xL",
+    "t",
+    "der(",
+    "if(",
+    "force",
+    "force_left",
+    "cell",
+    "array",
+    "state w;",
+    "group g = [1];",
+    "é",
+    "/*",
+    "//",
+    "\u{0}",
 ];
 
 fn assert_sane(name: &str, text: &str) {
@@ -125,7 +156,11 @@ proptest! {
 
 #[test]
 fn deep_nesting_is_an_error_not_a_crash() {
-    let deep = format!("cell C {{ force = {}1{}; }}", "(".repeat(100_000), ")".repeat(100_000));
+    let deep = format!(
+        "cell C {{ force = {}1{}; }}",
+        "(".repeat(100_000),
+        ")".repeat(100_000)
+    );
     let c = cellc::compile_str("deep.cell", &deep);
     assert!(c.errors().any(|d| d.code == "E0004"), "{}", c.render(false));
     let long = format!("cell C {{ force = 1{}; }}", "+1".repeat(100_000));

@@ -2,7 +2,7 @@
 //! 7 cells (generated here independently of the library, by the rule of DESIGN.md §2.3, which
 //! also reproduces the thesis's counts), random larger ones, and random renumberings.
 
-use cellc::topology::{FpMass, Fingerprint, Topology};
+use cellc::topology::{Fingerprint, FpMass, Topology};
 use proptest::prelude::*;
 
 /// Restricted-growth strings: every set partition of `n` items, blocks ordered by lowest item.
@@ -45,8 +45,16 @@ fn compositions(total: usize, k: usize) -> Vec<Vec<usize>> {
 fn all_fingerprints(n: usize) -> Vec<String> {
     fn go(layers: &mut Vec<Vec<FpMass>>, prev: usize, remaining: usize, out: &mut Vec<String>) {
         if remaining == 0 {
-            layers.push(vec![FpMass { front: Some((0..prev).collect()), back: None }]);
-            out.push(Fingerprint { layers: layers.clone() }.to_string());
+            layers.push(vec![FpMass {
+                front: Some((0..prev).collect()),
+                back: None,
+            }]);
+            out.push(
+                Fingerprint {
+                    layers: layers.clone(),
+                }
+                .to_string(),
+            );
             layers.pop();
             return;
         }
@@ -57,7 +65,10 @@ fn all_fingerprints(n: usize) -> Vec<String> {
                     let layer = blocks
                         .iter()
                         .zip(&comp)
-                        .map(|(b, &c)| FpMass { front: Some(b.clone()), back: Some(c) })
+                        .map(|(b, &c)| FpMass {
+                            front: Some(b.clone()),
+                            back: Some(c),
+                        })
                         .collect();
                     layers.push(layer);
                     go(layers, sent, remaining - sent, out);
@@ -68,7 +79,10 @@ fn all_fingerprints(n: usize) -> Vec<String> {
     }
     let mut out = Vec::new();
     for b in 1..=n {
-        let mut layers = vec![vec![FpMass { front: None, back: Some(b) }]];
+        let mut layers = vec![vec![FpMass {
+            front: None,
+            back: Some(b),
+        }]];
         go(&mut layers, b, n - b, &mut out);
     }
     out
@@ -98,7 +112,10 @@ fn every_topology_up_to_7_cells_round_trips() {
             let back = Fingerprint::from_topology(&t).expect("layered");
             assert_eq!(back.fingerprint.to_string(), text, "G/H: {:?}", t);
             assert!(back.cell_order.iter().enumerate().all(|(i, &c)| i == c));
-            assert!(seen.insert((t.left.clone(), t.right.clone(), t.masses)), "duplicate {text}");
+            assert!(
+                seen.insert((t.left.clone(), t.right.clone(), t.masses)),
+                "duplicate {text}"
+            );
         }
     }
 }
@@ -127,8 +144,15 @@ fn thesis_eq58() {
 
 /// A random layered fingerprint: layer sizes and random set partitions of each layer's cells.
 fn random_fingerprint() -> impl Strategy<Value = Fingerprint> {
-    proptest::collection::vec((1usize..5, proptest::collection::vec(0usize..4, 1..12)), 1..6).prop_map(|spec| {
-        let mut layers = vec![vec![FpMass { front: None, back: Some(spec[0].1.len().min(6)) }]];
+    proptest::collection::vec(
+        (1usize..5, proptest::collection::vec(0usize..4, 1..12)),
+        1..6,
+    )
+    .prop_map(|spec| {
+        let mut layers = vec![vec![FpMass {
+            front: None,
+            back: Some(spec[0].1.len().min(6)),
+        }]];
         let mut prev = spec[0].1.len().min(6);
         for (masses, picks) in spec.iter().skip(1) {
             let k = (*masses).min(prev);
@@ -140,12 +164,18 @@ fn random_fingerprint() -> impl Strategy<Value = Fingerprint> {
             let layer: Vec<FpMass> = blocks
                 .into_iter()
                 .enumerate()
-                .map(|(i, b)| FpMass { front: Some(b), back: Some(1 + picks[i % picks.len()] % 3) })
+                .map(|(i, b)| FpMass {
+                    front: Some(b),
+                    back: Some(1 + picks[i % picks.len()] % 3),
+                })
                 .collect();
             prev = layer.iter().map(|m| m.back.unwrap_or(0)).sum();
             layers.push(layer);
         }
-        layers.push(vec![FpMass { front: Some((0..prev).collect()), back: None }]);
+        layers.push(vec![FpMass {
+            front: Some((0..prev).collect()),
+            back: None,
+        }]);
         for m in layers.iter_mut().flatten() {
             if let Some(f) = &mut m.front {
                 f.sort_unstable();
@@ -156,7 +186,11 @@ fn random_fingerprint() -> impl Strategy<Value = Fingerprint> {
 }
 
 /// Renumber masses (keeping the ends) and cells with the given permutation seeds.
-fn renumber(t: &Topology, mass_keys: &[u32], cell_keys: &[u32]) -> (Topology, Vec<usize>, Vec<usize>) {
+fn renumber(
+    t: &Topology,
+    mass_keys: &[u32],
+    cell_keys: &[u32],
+) -> (Topology, Vec<usize>, Vec<usize>) {
     let m = t.masses;
     let mut inner: Vec<usize> = (1..m - 1).collect();
     inner.sort_by_key(|&i| mass_keys[i % mass_keys.len()].wrapping_mul(i as u32 + 7));
@@ -208,9 +242,17 @@ proptest! {
 #[test]
 fn non_layered_arrays_are_not_fingerprinted() {
     // The Explicit array: cell 3 skips mass 2.
-    let t = Topology { masses: 3, left: vec![0, 1, 0], right: vec![1, 2, 2] };
+    let t = Topology {
+        masses: 3,
+        left: vec![0, 1, 0],
+        right: vec![1, 2, 2],
+    };
     assert!(Fingerprint::from_topology(&t).is_none());
     // A bridge (Wheatstone) is not layered either.
-    let t = Topology { masses: 4, left: vec![0, 1, 0, 2, 1], right: vec![1, 3, 2, 3, 2] };
+    let t = Topology {
+        masses: 4,
+        left: vec![0, 1, 0, 2, 1],
+        right: vec![1, 3, 2, 3, 2],
+    };
     assert!(Fingerprint::from_topology(&t).is_none());
 }

@@ -51,7 +51,10 @@ pub fn compile_file(path: &Path) -> Compilation {
             Ok(text) => compile_str(&shown, &text),
             Err(e) => no_source(Diagnostic::error(
                 "E0003",
-                format!("{shown}: not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()),
+                format!(
+                    "{shown}: not UTF-8 text (invalid byte at offset {})",
+                    e.utf8_error().valid_up_to()
+                ),
             )),
         },
         Err(e) => no_source(
@@ -70,7 +73,10 @@ fn no_source(d: Diagnostic) -> Compilation {
 }
 
 /// Parse and validate a fingerprint given as text (e.g. on the command line).
-pub fn fingerprint_str(name: &str, text: &str) -> (SourceMap, Result<Fingerprint, Vec<Diagnostic>>) {
+pub fn fingerprint_str(
+    name: &str,
+    text: &str,
+) -> (SourceMap, Result<Fingerprint, Vec<Diagnostic>>) {
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let r = crate::syntax::parse_fingerprint(file, text)

@@ -43,10 +43,12 @@ enum Command {
         file: PathBuf,
     },
     /// Show the incidence matrices G and H of a fingerprint or of an array in a file.
-    #[command(after_help = "Examples:\n  cellc topology '[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]'\n  \
+    #[command(
+        after_help = "Examples:\n  cellc topology '[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]'\n  \
                             cellc topology --from examples/thesis6.cell --array Explicit --format json\n\n\
                             G (M×N): G[m][n] = 1 iff mass m is at the left of cell n.\n\
-                            H (N×M): H[n][m] = 1 iff mass m is at the right of cell n.")]
+                            H (N×M): H[n][m] = 1 iff mass m is at the right of cell n."
+    )]
     Topology {
         /// A fingerprint such as `[# | 3 | 1 ; 2 | 1 | #]` (quote it in the shell).
         #[arg(required_unless_present = "from", conflicts_with = "from")]
@@ -86,7 +88,11 @@ fn compile(file: &std::path::Path) -> Result<cellc::ir::Model, Failure> {
     }
     if c.has_errors() {
         let n = c.errors().count();
-        eprintln!("error: {} has {n} error{}", file.display(), if n == 1 { "" } else { "s" });
+        eprintln!(
+            "error: {} has {n} error{}",
+            file.display(),
+            if n == 1 { "" } else { "s" }
+        );
         return Err(Failure::User);
     }
     c.model.ok_or(Failure::User)
@@ -120,41 +126,55 @@ fn check(file: PathBuf) -> Outcome {
     Ok(())
 }
 
-fn topology(fingerprint: Option<String>, from: Option<PathBuf>, array: Option<String>, format: Format) -> Outcome {
-    let (topo, fp, renumbered): (Topology, Option<Fingerprint>, bool) = match (fingerprint, from, array) {
-        (Some(text), _, _) => {
-            let (sources, r) = cellc::fingerprint_str("<fingerprint>", &text);
-            match r {
-                Ok(fp) => (fp.to_topology(), Some(fp), false),
-                Err(d) => {
-                    eprint!("{}", sources.render(&d, color()));
-                    return Err(Failure::User);
+fn topology(
+    fingerprint: Option<String>,
+    from: Option<PathBuf>,
+    array: Option<String>,
+    format: Format,
+) -> Outcome {
+    let (topo, fp, renumbered): (Topology, Option<Fingerprint>, bool) =
+        match (fingerprint, from, array) {
+            (Some(text), _, _) => {
+                let (sources, r) = cellc::fingerprint_str("<fingerprint>", &text);
+                match r {
+                    Ok(fp) => (fp.to_topology(), Some(fp), false),
+                    Err(d) => {
+                        eprint!("{}", sources.render(&d, color()));
+                        return Err(Failure::User);
+                    }
                 }
             }
-        }
-        (None, Some(file), Some(name)) => {
-            let model = compile(&file)?;
-            let Some(a) = model.array(&name) else {
-                let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
-                eprintln!(
-                    "error: {} has no array `{name}`; its arrays are: {}",
-                    file.display(),
-                    if names.is_empty() { "(none)".to_string() } else { names.join(", ") }
-                );
+            (None, Some(file), Some(name)) => {
+                let model = compile(&file)?;
+                let Some(a) = model.array(&name) else {
+                    let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+                    eprintln!(
+                        "error: {} has no array `{name}`; its arrays are: {}",
+                        file.display(),
+                        if names.is_empty() {
+                            "(none)".to_string()
+                        } else {
+                            names.join(", ")
+                        }
+                    );
+                    return Err(Failure::User);
+                };
+                let layered = Fingerprint::from_topology(&a.topology);
+                let renumbered = layered.as_ref().is_some_and(|l| {
+                    l.cell_order.iter().enumerate().any(|(i, &c)| i != c)
+                        || l.mass_order.iter().enumerate().any(|(i, &m)| i != m)
+                });
+                (
+                    a.topology.clone(),
+                    layered.map(|l| l.fingerprint),
+                    renumbered,
+                )
+            }
+            _ => {
+                eprintln!("error: give a FINGERPRINT, or --from FILE --array NAME");
                 return Err(Failure::User);
-            };
-            let layered = Fingerprint::from_topology(&a.topology);
-            let renumbered = layered.as_ref().is_some_and(|l| {
-                l.cell_order.iter().enumerate().any(|(i, &c)| i != c)
-                    || l.mass_order.iter().enumerate().any(|(i, &m)| i != m)
-            });
-            (a.topology.clone(), layered.map(|l| l.fingerprint), renumbered)
-        }
-        _ => {
-            eprintln!("error: give a FINGERPRINT, or --from FILE --array NAME");
-            return Err(Failure::User);
-        }
-    };
+            }
+        };
     let mut out = std::io::stdout().lock();
     match format {
         Format::Json => {
@@ -170,7 +190,10 @@ fn topology(fingerprint: Option<String>, from: Option<PathBuf>, array: Option<St
         Format::Text => {
             match &fp {
                 Some(f) if renumbered => {
-                    let _ = writeln!(out, "fingerprint: {f}  (layered after renumbering cells and masses)");
+                    let _ = writeln!(
+                        out,
+                        "fingerprint: {f}  (layered after renumbering cells and masses)"
+                    );
                 }
                 Some(f) => {
                     let _ = writeln!(out, "fingerprint: {f}");
@@ -181,10 +204,20 @@ fn topology(fingerprint: Option<String>, from: Option<PathBuf>, array: Option<St
             }
             let _ = writeln!(out, "masses: {}, cells: {}", topo.masses, topo.cells());
             let _ = writeln!(out);
-            let _ = writeln!(out, "G ({}×{}): G[m][n] = 1 iff mass m is at the left of cell n", topo.masses, topo.cells());
+            let _ = writeln!(
+                out,
+                "G ({}×{}): G[m][n] = 1 iff mass m is at the left of cell n",
+                topo.masses,
+                topo.cells()
+            );
             print_matrix(&mut out, &topo.g());
             let _ = writeln!(out);
-            let _ = writeln!(out, "H ({}×{}): H[n][m] = 1 iff mass m is at the right of cell n", topo.cells(), topo.masses);
+            let _ = writeln!(
+                out,
+                "H ({}×{}): H[n][m] = 1 iff mass m is at the right of cell n",
+                topo.cells(),
+                topo.masses
+            );
             print_matrix(&mut out, &topo.h());
         }
     }

@@ -19,6 +19,8 @@ pub(crate) struct Context<'a> {
 const END_INPUTS: [&str; 4] = ["zL", "zR", "vL", "vR"];
 
 type Checked = (ir::Array, Vec<Diagnostic>);
+/// A cell's type, its param overrides and where they were set.
+type TypeSetting = (usize, Vec<(usize, f64)>, Span);
 
 pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Vec<Diagnostic>> {
     let mut errs: Vec<Diagnostic> = Vec::new();
@@ -41,7 +43,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                     fingerprint = Some((f, *span));
                 }
             }
-            ArrayStmt::Connect { cell, from, to, span } => connects.push((cell, from, to, *span)),
+            ArrayStmt::Connect {
+                cell,
+                from,
+                to,
+                span,
+            } => connects.push((cell, from, to, *span)),
             _ => {}
         }
     }
@@ -50,7 +57,9 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             errs.push(
                 Diagnostic::error("E0201", format!("array `{name}` has no topology"))
                     .at(a.name.span, "neither a fingerprint nor `connect` lines")
-                    .help("add `fingerprint = [# | 1 ; 1 | #];` or lines like `connect 1: 1 -> 2;`"),
+                    .help(
+                        "add `fingerprint = [# | 1 ; 1 | #];` or lines like `connect 1: 1 -> 2;`",
+                    ),
             );
             None
         }
@@ -89,70 +98,88 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
 
     // ---- cell types per cell
     let mut default_cell: Option<(&ast::CellRef, Span)> = None;
-    let mut cell_of: Vec<Option<(usize, Vec<(usize, f64)>, Span)>> = vec![None; n_cells];
-    let resolve_ref = |r: &ast::CellRef, errs: &mut Vec<Diagnostic>| -> Option<(usize, Vec<(usize, f64)>)> {
-        let Some(ti) = cx.cells.iter().position(|c| c.name == r.cell.name) else {
-            if !cx.broken.contains(&r.cell.name.as_str()) {
-                let mut d = Diagnostic::error("E0204", format!("unknown cell type `{}`", r.cell.name))
-                    .at(r.cell.span, "no cell of this name");
-                let names = cx.cells.iter().map(|c| c.name.as_str());
-                d = match suggest(&r.cell.name, names) {
-                    Some(s) => d.help(format!("did you mean `{s}`?")),
-                    None => d.help(format!("define it with `cell {} {{ … }}`", r.cell.name)),
-                };
-                errs.push(d);
-            }
-            return None;
-        };
-        let ct = &cx.cells[ti];
-        let mut overrides: Vec<(usize, f64)> = Vec::new();
-        let mut ok = true;
-        for (p, e) in &r.params {
-            let Some(pi) = ct.params.iter().position(|q| q.name == p.name) else {
-                let mut d = Diagnostic::error("E0205", format!("cell `{}` has no param `{}`", ct.name, p.name))
-                    .at(p.span, "unknown param");
-                d = match suggest(&p.name, ct.params.iter().map(|q| q.name.as_str())) {
-                    Some(s) => d.help(format!("did you mean `{s}`?")),
-                    None if ct.params.is_empty() => d.note(format!("cell `{}` has no params", ct.name)),
-                    None => d.note(format!(
-                        "its params are {}",
-                        ct.params.iter().map(|q| format!("`{}`", q.name)).collect::<Vec<_>>().join(", ")
-                    )),
-                };
-                errs.push(d);
-                ok = false;
-                continue;
+    let mut cell_of: Vec<Option<TypeSetting>> = vec![None; n_cells];
+    let resolve_ref =
+        |r: &ast::CellRef, errs: &mut Vec<Diagnostic>| -> Option<(usize, Vec<(usize, f64)>)> {
+            let Some(ti) = cx.cells.iter().position(|c| c.name == r.cell.name) else {
+                if !cx.broken.contains(&r.cell.name.as_str()) {
+                    let mut d =
+                        Diagnostic::error("E0204", format!("unknown cell type `{}`", r.cell.name))
+                            .at(r.cell.span, "no cell of this name");
+                    let names = cx.cells.iter().map(|c| c.name.as_str());
+                    d = match suggest(&r.cell.name, names) {
+                        Some(s) => d.help(format!("did you mean `{s}`?")),
+                        None => d.help(format!("define it with `cell {} {{ … }}`", r.cell.name)),
+                    };
+                    errs.push(d);
+                }
+                return None;
             };
-            if let Some(first) = r.params.iter().find(|(q, _)| q.name == p.name && q.span != p.span) {
-                if first.0.span.lo < p.span.lo {
-                    errs.push(
-                        Diagnostic::error("E0102", format!("param `{}` is set twice", p.name))
-                            .at(p.span, "second setting")
-                            .also(first.0.span, "first setting"),
-                    );
+            let ct = &cx.cells[ti];
+            let mut overrides: Vec<(usize, f64)> = Vec::new();
+            let mut ok = true;
+            for (p, e) in &r.params {
+                let Some(pi) = ct.params.iter().position(|q| q.name == p.name) else {
+                    let mut d = Diagnostic::error(
+                        "E0205",
+                        format!("cell `{}` has no param `{}`", ct.name, p.name),
+                    )
+                    .at(p.span, "unknown param");
+                    d = match suggest(&p.name, ct.params.iter().map(|q| q.name.as_str())) {
+                        Some(s) => d.help(format!("did you mean `{s}`?")),
+                        None if ct.params.is_empty() => {
+                            d.note(format!("cell `{}` has no params", ct.name))
+                        }
+                        None => d.note(format!(
+                            "its params are {}",
+                            ct.params
+                                .iter()
+                                .map(|q| format!("`{}`", q.name))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )),
+                    };
+                    errs.push(d);
                     ok = false;
                     continue;
+                };
+                if let Some(first) = r
+                    .params
+                    .iter()
+                    .find(|(q, _)| q.name == p.name && q.span != p.span)
+                {
+                    if first.0.span.lo < p.span.lo {
+                        errs.push(
+                            Diagnostic::error("E0102", format!("param `{}` is set twice", p.name))
+                                .at(p.span, "second setting")
+                                .also(first.0.span, "first setting"),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                }
+                match const_value(e, &format!("the value of `{}`", p.name)) {
+                    Ok(v) => overrides.push((pi, v)),
+                    Err(mut d) => {
+                        errs.append(&mut d);
+                        ok = false;
+                    }
                 }
             }
-            match const_value(e, &format!("the value of `{}`", p.name)) {
-                Ok(v) => overrides.push((pi, v)),
-                Err(mut d) => {
-                    errs.append(&mut d);
-                    ok = false;
-                }
-            }
-        }
-        ok.then_some((ti, overrides))
-    };
+            ok.then_some((ti, overrides))
+        };
     let mut any_cell_error = false;
     for s in &a.stmts {
         match s {
             ArrayStmt::DefaultCell(r, span) => {
                 if let Some((_, first)) = default_cell {
                     errs.push(
-                        Diagnostic::error("E0214", format!("array `{name}` sets its default cell twice"))
-                            .at(*span, "second default")
-                            .also(first, "first default"),
+                        Diagnostic::error(
+                            "E0214",
+                            format!("array `{name}` sets its default cell twice"),
+                        )
+                        .at(*span, "second default")
+                        .also(first, "first default"),
                     );
                 } else {
                     default_cell = Some((r, *span));
@@ -164,9 +191,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                 for n in expand(idx, cell_count, "cell", name, &mut errs) {
                     if let Some((_, _, first)) = &cell_of[n] {
                         errs.push(
-                            Diagnostic::error("E0214", format!("cell {} is given a type twice", n + 1))
-                                .at(*span, "second setting")
-                                .also(*first, "first setting"),
+                            Diagnostic::error(
+                                "E0214",
+                                format!("cell {} is given a type twice", n + 1),
+                            )
+                            .at(*span, "second setting")
+                            .also(*first, "first setting"),
                         );
                     } else if let Some((ti, ov)) = &resolved {
                         cell_of[n] = Some((*ti, ov.clone(), *span));
@@ -186,7 +216,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         errs.push(
             Diagnostic::error(
                 "E0215",
-                format!("cell{} {} of array `{name}` ha{} no cell type", plural(missing.len()), list(&missing), if missing.len() == 1 { "s" } else { "ve" }),
+                format!(
+                    "cell{} {} of array `{name}` ha{} no cell type",
+                    plural(missing.len()),
+                    list(&missing),
+                    if missing.len() == 1 { "s" } else { "ve" }
+                ),
             )
             .at(a.name.span, "no default `cell = …;` in this array")
             .help("add a default like `cell = DampedHill;`, or set each cell with `cell N = …;`"),
@@ -201,9 +236,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             ArrayStmt::DefaultMass(e, span) => {
                 if let Some((_, first)) = default_mass {
                     errs.push(
-                        Diagnostic::error("E0214", format!("array `{name}` sets its default mass twice"))
-                            .at(*span, "second default")
-                            .also(first, "first default"),
+                        Diagnostic::error(
+                            "E0214",
+                            format!("array `{name}` sets its default mass twice"),
+                        )
+                        .at(*span, "second default")
+                        .also(first, "first default"),
                     );
                 } else if let Some(v) = mass_value(e, &mut errs) {
                     default_mass = Some((v, *span));
@@ -243,7 +281,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         errs.push(
             Diagnostic::error(
                 "E0217",
-                format!("mass{} {} of array `{name}` ha{} no value", if inner_missing.len() == 1 { "" } else { "es" }, list(&inner_missing), if inner_missing.len() == 1 { "s" } else { "ve" }),
+                format!(
+                    "mass{} {} of array `{name}` ha{} no value",
+                    if inner_missing.len() == 1 { "" } else { "es" },
+                    list(&inner_missing),
+                    if inner_missing.len() == 1 { "s" } else { "ve" }
+                ),
             )
             .at(a.name.span, "no default `mass = …;` in this array")
             .help("add a default like `mass = 0.01;` (kg), or set each with `mass N = …;`"),
@@ -252,7 +295,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
 
     // ---- groups
     let types: Vec<Option<usize>> = (0..n_cells)
-        .map(|n| cell_of[n].as_ref().map(|c| c.0).or(default.as_ref().map(|d| d.0)))
+        .map(|n| {
+            cell_of[n]
+                .as_ref()
+                .map(|c| c.0)
+                .or(default.as_ref().map(|d| d.0))
+        })
         .collect();
     let mut controls: Vec<Control> = Vec::new();
     let mut driven: HashMap<(usize, usize), (String, Span)> = HashMap::new();
@@ -303,8 +351,11 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         for n in expand(&g.members, cell_count, "cell", name, &mut errs) {
             if seen_here.insert(n, ()).is_some() {
                 errs.push(
-                    Diagnostic::error("E0219", format!("group `{gname}` lists cell {} twice", n + 1))
-                        .at(g.members_span, format!("cell {} appears twice", n + 1)),
+                    Diagnostic::error(
+                        "E0219",
+                        format!("group `{gname}` lists cell {} twice", n + 1),
+                    )
+                    .at(g.members_span, format!("cell {} appears twice", n + 1)),
                 );
                 continue;
             }
@@ -313,10 +364,13 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             let input = match (&g.drives, ct.inputs.len()) {
                 (_, 0) => {
                     errs.push(
-                        Diagnostic::error("E0220", format!("group `{gname}` drives cell {}, which has no input", n + 1))
-                            .at(g.members_span, format!("cell {} is a `{}`", n + 1, ct.name))
-                            .also(ct.span, format!("`{}` declares no `input`", ct.name))
-                            .help("remove the cell from the group, or give its cell type an `input`"),
+                        Diagnostic::error(
+                            "E0220",
+                            format!("group `{gname}` drives cell {}, which has no input", n + 1),
+                        )
+                        .at(g.members_span, format!("cell {} is a `{}`", n + 1, ct.name))
+                        .also(ct.span, format!("`{}` declares no `input`", ct.name))
+                        .help("remove the cell from the group, or give its cell type an `input`"),
                     );
                     continue;
                 }
@@ -324,12 +378,19 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                     Some(i) => i,
                     None => {
                         errs.push(
-                            Diagnostic::error("E0221", format!("cell {} (`{}`) has no input `{}`", n + 1, ct.name, d.name))
-                                .at(d.span, "no such input")
-                                .note(format!(
-                                    "its inputs are {}",
-                                    ct.inputs.iter().map(|i| format!("`{}`", i.name)).collect::<Vec<_>>().join(", ")
-                                )),
+                            Diagnostic::error(
+                                "E0221",
+                                format!("cell {} (`{}`) has no input `{}`", n + 1, ct.name, d.name),
+                            )
+                            .at(d.span, "no such input")
+                            .note(format!(
+                                "its inputs are {}",
+                                ct.inputs
+                                    .iter()
+                                    .map(|i| format!("`{}`", i.name))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            )),
                         );
                         continue;
                     }
@@ -364,8 +425,8 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         });
     }
     if !any_group {
-        for n in 0..n_cells {
-            let Some(ti) = types[n] else { continue };
+        for (n, ty) in types.iter().enumerate() {
+            let Some(ti) = *ty else { continue };
             for (i, inp) in cx.cells[ti].inputs.iter().enumerate() {
                 controls.push(Control {
                     name: format!("{}[{}]", inp.name, n + 1),
@@ -387,7 +448,13 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             warnings.push(
                 Diagnostic::warning(
                     "W0202",
-                    format!("cell{} {} of array `{name}` {} in no group: {} input stays 0", plural(idle.len()), list(&idle), if idle.len() == 1 { "is" } else { "are" }, if idle.len() == 1 { "its" } else { "their" }),
+                    format!(
+                        "cell{} {} of array `{name}` {} in no group: {} input stays 0",
+                        plural(idle.len()),
+                        list(&idle),
+                        if idle.len() == 1 { "is" } else { "are" },
+                        if idle.len() == 1 { "its" } else { "their" }
+                    ),
                 )
                 .at(a.name.span, "some cell inputs are not driven")
                 .help("add the cells to a group if they should be controlled"),
@@ -406,8 +473,8 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
     let mut variants: Vec<CellVariant> = Vec::new();
     let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
     let mut cell_variant = Vec::with_capacity(n_cells);
-    for n in 0..n_cells {
-        let (ti, ov) = match &cell_of[n] {
+    for (n, setting) in cell_of.iter().enumerate() {
+        let (ti, ov) = match setting {
             Some((t, o, _)) => (*t, o.as_slice()),
             None => match &default {
                 Some(d) => (d.0, d.1.as_slice()),
@@ -421,23 +488,36 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         let v = match index.get(&key) {
             Some(&v) => v,
             None => {
-                if let Some((p, val)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite()) {
+                if let Some((p, val)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite())
+                {
                     errs.push(
-                        Diagnostic::error("E0118", format!("param `{}` of cell {} evaluates to {val}", p.name, n + 1))
-                            .at(cell_of[n].as_ref().map_or(a.name.span, |c| c.2), "with these settings")
-                            .also(p.span, "defined here"),
+                        Diagnostic::error(
+                            "E0118",
+                            format!("param `{}` of cell {} evaluates to {val}", p.name, n + 1),
+                        )
+                        .at(
+                            cell_of[n].as_ref().map_or(a.name.span, |c| c.2),
+                            "with these settings",
+                        )
+                        .also(p.span, "defined here"),
                     );
                     return Err(errs);
                 }
                 let init = ct
                     .states
                     .iter()
-                    .map(|s| s.value.eval(&|v| match v {
-                        ir::Var::Param(j) => params[j],
-                        _ => f64::NAN,
-                    }))
+                    .map(|s| {
+                        s.value.eval(&|v| match v {
+                            ir::Var::Param(j) => params[j],
+                            _ => f64::NAN,
+                        })
+                    })
                     .collect();
-                variants.push(CellVariant { cell_type: ti, params, init });
+                variants.push(CellVariant {
+                    cell_type: ti,
+                    params,
+                    init,
+                });
                 index.insert(key, variants.len() - 1);
                 variants.len() - 1
             }
@@ -488,7 +568,13 @@ fn mass_value(e: &ast::Expr, errs: &mut Vec<Diagnostic>) -> Option<f64> {
 
 /// 0-based indices of an index list, reporting numbers out of `1..=count`.
 /// With `count` unknown (no valid topology) nothing is expanded or range-checked.
-fn expand(items: &[IndexItem], count: Option<usize>, what: &str, array: &str, errs: &mut Vec<Diagnostic>) -> Vec<usize> {
+fn expand(
+    items: &[IndexItem],
+    count: Option<usize>,
+    what: &str,
+    array: &str,
+    errs: &mut Vec<Diagnostic>,
+) -> Vec<usize> {
     let mut out = Vec::new();
     let Some(count) = count else {
         return out;
@@ -504,9 +590,15 @@ fn expand(items: &[IndexItem], count: Option<usize>, what: &str, array: &str, er
         } else if i.value as usize > count {
             let plural_what = if what == "mass" { "masses" } else { "cells" };
             errs.push(
-                Diagnostic::error("E0213", format!("there is no {what} {} in array `{array}`", i.value))
-                    .at(i.span, format!("out of range: the array has {count} {plural_what}"))
-                    .help(format!("{plural_what} are numbered 1 to {count}")),
+                Diagnostic::error(
+                    "E0213",
+                    format!("there is no {what} {} in array `{array}`", i.value),
+                )
+                .at(
+                    i.span,
+                    format!("out of range: the array has {count} {plural_what}"),
+                )
+                .help(format!("{plural_what} are numbered 1 to {count}")),
             );
             false
         } else {
@@ -523,9 +615,12 @@ fn expand(items: &[IndexItem], count: Option<usize>, what: &str, array: &str, er
             IndexItem::Range(lo, hi, span) => {
                 if lo.value > hi.value {
                     errs.push(
-                        Diagnostic::error("E0224", format!("empty range {}..{}", lo.value, hi.value))
-                            .at(*span, "the first number is larger than the last")
-                            .help(format!("write `{}..{}`", hi.value, lo.value)),
+                        Diagnostic::error(
+                            "E0224",
+                            format!("empty range {}..{}", lo.value, hi.value),
+                        )
+                        .at(*span, "the first number is larger than the last")
+                        .help(format!("write `{}..{}`", hi.value, lo.value)),
                     );
                     continue;
                 }
@@ -538,9 +633,16 @@ fn expand(items: &[IndexItem], count: Option<usize>, what: &str, array: &str, er
     out
 }
 
-fn topology_from_connects(a: &ast::ArrayDef, connects: &[(&ast::Int, &ast::Int, &ast::Int, Span)]) -> Result<Topology, Vec<Diagnostic>> {
+fn topology_from_connects(
+    a: &ast::ArrayDef,
+    connects: &[(&ast::Int, &ast::Int, &ast::Int, Span)],
+) -> Result<Topology, Vec<Diagnostic>> {
     let mut errs = Vec::new();
-    let n_cells = connects.iter().map(|c| c.0.value as usize).max().unwrap_or(0);
+    let n_cells = connects
+        .iter()
+        .map(|c| c.0.value as usize)
+        .max()
+        .unwrap_or(0);
     let n_masses = connects
         .iter()
         .map(|c| c.1.value.max(c.2.value) as usize)
@@ -564,9 +666,12 @@ fn topology_from_connects(a: &ast::ArrayDef, connects: &[(&ast::Int, &ast::Int, 
         let n = cell.value as usize - 1;
         if from.value == to.value {
             errs.push(
-                Diagnostic::error("E0210", format!("cell {} connects mass {} to itself", cell.value, from.value))
-                    .at(span, "both ends on one mass")
-                    .help("a cell joins two different masses"),
+                Diagnostic::error(
+                    "E0210",
+                    format!("cell {} connects mass {} to itself", cell.value, from.value),
+                )
+                .at(span, "both ends on one mass")
+                .help("a cell joins two different masses"),
             );
             continue;
         }
@@ -586,9 +691,18 @@ fn topology_from_connects(a: &ast::ArrayDef, connects: &[(&ast::Int, &ast::Int, 
         errs.push(
             Diagnostic::error(
                 "E0209",
-                format!("cell{} {} of array `{}` ha{} no left or right mass", plural(unconnected.len()), list(&unconnected), a.name.name, if unconnected.len() == 1 { "s" } else { "ve" }),
+                format!(
+                    "cell{} {} of array `{}` ha{} no left or right mass",
+                    plural(unconnected.len()),
+                    list(&unconnected),
+                    a.name.name,
+                    if unconnected.len() == 1 { "s" } else { "ve" }
+                ),
             )
-            .at(a.name.span, format!("cells are numbered 1 to {n_cells} here"))
+            .at(
+                a.name.span,
+                format!("cells are numbered 1 to {n_cells} here"),
+            )
             .help("add a `connect N: from -> to;` line for each, or renumber the cells"),
         );
     }

@@ -43,9 +43,12 @@ pub(crate) fn lower(
             if f.name == "if" {
                 if args.len() != 3 {
                     diags.push(
-                        Diagnostic::error("E0115", format!("`if` takes 3 arguments, not {}", args.len()))
-                            .at(e.span, "wrong number of arguments")
-                            .help("write `if(a < b, value_if_true, value_if_false)`"),
+                        Diagnostic::error(
+                            "E0115",
+                            format!("`if` takes 3 arguments, not {}", args.len()),
+                        )
+                        .at(e.span, "wrong number of arguments")
+                        .help("write `if(a < b, value_if_true, value_if_false)`"),
                     );
                     return Expr::Const(f64::NAN);
                 }
@@ -91,7 +94,10 @@ pub(crate) fn lower(
                 );
                 return Expr::Const(f64::NAN);
             }
-            Expr::Call(func, args.iter().map(|a| lower(a, resolve, diags)).collect())
+            Expr::Call(
+                func,
+                args.iter().map(|a| lower(a, resolve, diags)).collect(),
+            )
         }
     }
 }
@@ -145,16 +151,29 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
         }
         if let Some(first) = names.get(id.name.as_str()) {
             diags.push(
-                Diagnostic::error("E0102", format!("`{}` is declared twice in cell `{}`", id.name, c.name.name))
-                    .at(id.span, format!("second declaration of `{}`", id.name))
-                    .also(first.span, format!("first declared here as a {}", kind_word(first.kind))),
+                Diagnostic::error(
+                    "E0102",
+                    format!("`{}` is declared twice in cell `{}`", id.name, c.name.name),
+                )
+                .at(id.span, format!("second declaration of `{}`", id.name))
+                .also(
+                    first.span,
+                    format!("first declared here as a {}", kind_word(first.kind)),
+                ),
             );
             return None;
         }
         let slot = &mut counts[kind as usize];
         let index = *slot;
         *slot += 1;
-        names.insert(id.name.clone(), Decl { kind, index, span: id.span });
+        names.insert(
+            id.name.clone(),
+            Decl {
+                kind,
+                index,
+                span: id.span,
+            },
+        );
         Some(index)
     };
 
@@ -211,8 +230,11 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
                 _ => {}
             }
             let Some(d) = names.get(name).copied() else {
-                let mut err = Diagnostic::error("E0106", format!("unknown name `{name}` in cell `{cell_name}`"))
-                    .at(span, "not declared in this cell");
+                let mut err = Diagnostic::error(
+                    "E0106",
+                    format!("unknown name `{name}` in cell `{cell_name}`"),
+                )
+                .at(span, "not declared in this cell");
                 let cands = names.keys().map(String::as_str).chain(RESERVED);
                 err = match suggest(name, cands) {
                     Some(s) => err.help(format!("did you mean `{s}`?")),
@@ -273,7 +295,9 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
         .map(|(n, e)| Named {
             name: n.name.clone(),
             span: n.span,
-            value: e.map_or(Expr::Const(0.0), |e| lower_in(e, Ctx::StateInit, &n.name, &mut diags)),
+            value: e.map_or(Expr::Const(0.0), |e| {
+                lower_in(e, Ctx::StateInit, &n.name, &mut diags)
+            }),
         })
         .collect();
     let lets: Vec<Named<Expr>> = lets
@@ -296,45 +320,70 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
                     Some(d) if d.kind == Kind::State => {
                         if let Some((_, first)) = &der[d.index] {
                             diags.push(
-                                Diagnostic::error("E0109", format!("`der({})` is given twice", state.name))
-                                    .at(*span, "second equation")
-                                    .also(*first, "first equation"),
+                                Diagnostic::error(
+                                    "E0109",
+                                    format!("`der({})` is given twice", state.name),
+                                )
+                                .at(*span, "second equation")
+                                .also(*first, "first equation"),
                             );
                         } else {
                             der[d.index] = Some((e, *span));
                         }
                     }
                     Some(d) => diags.push(
-                        Diagnostic::error("E0108", format!("`der({})`: `{}` is not a state", state.name, state.name))
-                            .at(state.span, format!("`{}` is a {}", state.name, kind_word(d.kind)))
-                            .also(d.span, "declared here")
-                            .help("only states have derivatives; declare it with `state …;`"),
+                        Diagnostic::error(
+                            "E0108",
+                            format!("`der({})`: `{}` is not a state", state.name, state.name),
+                        )
+                        .at(
+                            state.span,
+                            format!("`{}` is a {}", state.name, kind_word(d.kind)),
+                        )
+                        .also(d.span, "declared here")
+                        .help("only states have derivatives; declare it with `state …;`"),
                     ),
                     None if RESERVED.contains(&state.name.as_str()) => diags.push(
-                        Diagnostic::error("E0108", format!("`der({})`: `{}` is not a state", state.name, state.name))
-                            .at(state.span, "a reserved name, not a state")
-                            .note("the motion of a cell's ends is set by the array, not by the cell"),
+                        Diagnostic::error(
+                            "E0108",
+                            format!("`der({})`: `{}` is not a state", state.name, state.name),
+                        )
+                        .at(state.span, "a reserved name, not a state")
+                        .note("the motion of a cell's ends is set by the array, not by the cell"),
                     ),
                     None => {
-                        let mut d = Diagnostic::error("E0107", format!("`der({})` of an unknown state", state.name))
-                            .at(state.span, "no state of this name");
+                        let mut d = Diagnostic::error(
+                            "E0107",
+                            format!("`der({})` of an unknown state", state.name),
+                        )
+                        .at(state.span, "no state of this name");
                         let st = states.iter().map(|s| s.name.as_str());
                         d = match suggest(&state.name, st) {
                             Some(s) => d.help(format!("did you mean `{s}`?")),
-                            None => d.help(format!("declare it with `state {} = 0.0;`", state.name)),
+                            None => {
+                                d.help(format!("declare it with `state {} = 0.0;`", state.name))
+                            }
                         };
                         diags.push(d);
                     }
                 }
             }
-            CellStmt::Force { kind, kind_span, value, span } => {
+            CellStmt::Force {
+                kind,
+                kind_span,
+                value,
+                span,
+            } => {
                 let e = lower_in(value, Ctx::Equation, "force", &mut diags);
                 let slot = &mut forces[*kind as usize];
                 if let Some((_, first)) = slot {
                     diags.push(
-                        Diagnostic::error("E0109", format!("`{}` is given twice", force_word(*kind)))
-                            .at(*kind_span, "second equation")
-                            .also(*first, "first equation"),
+                        Diagnostic::error(
+                            "E0109",
+                            format!("`{}` is given twice", force_word(*kind)),
+                        )
+                        .at(*kind_span, "second equation")
+                        .also(*first, "first equation"),
                     );
                 } else {
                     *slot = Some((e, *span));
@@ -346,9 +395,12 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
     for (q, st) in states.iter().enumerate() {
         if der[q].is_none() {
             diags.push(
-                Diagnostic::error("E0110", format!("state `{}` has no `der` equation", st.name))
-                    .at(st.span, "declared here")
-                    .help(format!("add `der({}) = …;` to cell `{cell_name}`", st.name)),
+                Diagnostic::error(
+                    "E0110",
+                    format!("state `{}` has no `der` equation", st.name),
+                )
+                .at(st.span, "declared here")
+                .help(format!("add `der({}) = …;` to cell `{cell_name}`", st.name)),
             );
         }
     }
@@ -367,10 +419,13 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
         (Some((_, t)), l, r) => {
             let other = l.or(r).map(|x| x.1).unwrap_or(c.name.span);
             diags.push(
-                Diagnostic::error("E0112", format!("cell `{cell_name}` mixes `force` with `force_left`/`force_right`"))
-                    .at(other, "end force here")
-                    .also(t, "tension here")
-                    .help("give either `force` (a tension) or both end forces, not both kinds"),
+                Diagnostic::error(
+                    "E0112",
+                    format!("cell `{cell_name}` mixes `force` with `force_left`/`force_right`"),
+                )
+                .at(other, "end force here")
+                .also(t, "tension here")
+                .help("give either `force` (a tension) or both end forces, not both kinds"),
             );
             None
         }
@@ -381,9 +436,14 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
                 _ => unreachable!("both or neither handled above"),
             };
             diags.push(
-                Diagnostic::error("E0113", format!("cell `{cell_name}` gives `{have}` but no `{missing}`"))
-                    .at(span, format!("`{have}` here"))
-                    .help(format!("add `{missing} = …;`, or write a tension as `force = …;`")),
+                Diagnostic::error(
+                    "E0113",
+                    format!("cell `{cell_name}` gives `{have}` but no `{missing}`"),
+                )
+                .at(span, format!("`{have}` here"))
+                .help(format!(
+                    "add `{missing} = …;`, or write a tension as `force = …;`"
+                )),
             );
             None
         }
@@ -404,7 +464,10 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
         states,
         lets,
         forces: forces.unwrap_or(Forces::Tension(Expr::Const(0.0))),
-        der: der.into_iter().map(|d| d.map_or(Expr::Const(0.0), |x| x.0)).collect(),
+        der: der
+            .into_iter()
+            .map(|d| d.map_or(Expr::Const(0.0), |x| x.0))
+            .collect(),
     };
     if diags.is_empty() {
         // Default param values must be finite numbers.

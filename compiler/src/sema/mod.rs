@@ -68,7 +68,10 @@ pub fn check(file: &ast::File) -> (ir::Model, Vec<Diagnostic>) {
 }
 
 /// The closest candidate to `name` (edit distance ≤ 2, or ≤ a third of its length).
-pub(crate) fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+pub(crate) fn suggest<'a>(
+    name: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
     let limit = (name.chars().count() / 3).max(2);
     candidates
         .into_iter()
@@ -104,9 +107,11 @@ pub(crate) fn const_value(e: &ast::Expr, what: &str) -> Result<f64, Vec<Diagnost
     let ir = cell::lower(
         e,
         &mut |name, span| {
-            Err(Diagnostic::error("E0206", format!("{what} must be a constant"))
-                .at(span, format!("`{name}` is not a number"))
-                .help("write a number or an expression of numbers, e.g. `2.5e-3` or `1/3`"))
+            Err(
+                Diagnostic::error("E0206", format!("{what} must be a constant"))
+                    .at(span, format!("`{name}` is not a number"))
+                    .help("write a number or an expression of numbers, e.g. `2.5e-3` or `1/3`"),
+            )
         },
         &mut diags,
     );
@@ -115,8 +120,11 @@ pub(crate) fn const_value(e: &ast::Expr, what: &str) -> Result<f64, Vec<Diagnost
     }
     let v = ir.eval(&|_| f64::NAN);
     if !v.is_finite() {
-        return Err(vec![Diagnostic::error("E0118", format!("{what} evaluates to {v}"))
-            .at(e.span, "not a finite number")]);
+        return Err(vec![Diagnostic::error(
+            "E0118",
+            format!("{what} evaluates to {v}"),
+        )
+        .at(e.span, "not a finite number")]);
     }
     Ok(v)
 }

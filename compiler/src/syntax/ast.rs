@@ -39,12 +39,36 @@ pub enum ForceKind {
 
 #[derive(Clone, Debug)]
 pub enum CellStmt {
-    Param { name: Ident, value: Expr, span: Span },
-    Input { names: Vec<Ident>, span: Span },
-    State { name: Ident, init: Option<Expr>, span: Span },
-    Let { name: Ident, value: Expr, span: Span },
-    Der { state: Ident, value: Expr, span: Span },
-    Force { kind: ForceKind, kind_span: Span, value: Expr, span: Span },
+    Param {
+        name: Ident,
+        value: Expr,
+        span: Span,
+    },
+    Input {
+        names: Vec<Ident>,
+        span: Span,
+    },
+    State {
+        name: Ident,
+        init: Option<Expr>,
+        span: Span,
+    },
+    Let {
+        name: Ident,
+        value: Expr,
+        span: Span,
+    },
+    Der {
+        state: Ident,
+        value: Expr,
+        span: Span,
+    },
+    Force {
+        kind: ForceKind,
+        kind_span: Span,
+        value: Expr,
+        span: Span,
+    },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,7 +143,12 @@ pub enum ArrayStmt {
     DefaultMass(Expr, Span),
     MassOverride(Vec<IndexItem>, Expr, Span),
     Fingerprint(FingerprintAst, Span),
-    Connect { cell: Int, from: Int, to: Int, span: Span },
+    Connect {
+        cell: Int,
+        from: Int,
+        to: Int,
+        span: Span,
+    },
     Group(GroupDef),
 }
 

@@ -81,9 +81,12 @@ fn check_limits(file: FileId, text: &str) -> Option<Diagnostic> {
                 depth += 1;
                 if depth > MAX_NESTING {
                     return Some(
-                        Diagnostic::error("E0004", format!("nesting deeper than {MAX_NESTING} levels"))
-                            .at(Span::new(file, i, i + 1), "too deep")
-                            .help("split the expression with `let`"),
+                        Diagnostic::error(
+                            "E0004",
+                            format!("nesting deeper than {MAX_NESTING} levels"),
+                        )
+                        .at(Span::new(file, i, i + 1), "too deep")
+                        .help("split the expression with `let`"),
                     );
                 }
             }
@@ -92,9 +95,12 @@ fn check_limits(file: FileId, text: &str) -> Option<Diagnostic> {
                 ops += 1;
                 if ops > MAX_OPERATORS {
                     return Some(
-                        Diagnostic::error("E0004", format!("more than {MAX_OPERATORS} operators in one statement"))
-                            .at(Span::new(file, i, i + 1), "too long")
-                            .help("split the expression into several `let`s"),
+                        Diagnostic::error(
+                            "E0004",
+                            format!("more than {MAX_OPERATORS} operators in one statement"),
+                        )
+                        .at(Span::new(file, i, i + 1), "too long")
+                        .help("split the expression into several `let`s"),
                     );
                 }
             }
@@ -173,7 +179,12 @@ fn split_items(text: &str) -> Vec<(usize, usize)> {
         }
         i += 1;
     }
-    if text[start.min(text.len())..].trim().chars().next().is_some() {
+    if text[start.min(text.len())..]
+        .trim()
+        .chars()
+        .next()
+        .is_some()
+    {
         chunks.push((start.min(text.len()), text.len()));
     }
     chunks
@@ -218,14 +229,18 @@ fn rule_name(rule: &Rule) -> Option<&'static str> {
         | Rule::kw_group => {
             "an array statement (`cell`, `mass`, `fingerprint`, `connect`, `group`)"
         }
-        Rule::group_opt | Rule::group_gain | Rule::group_drives | Rule::kw_gain | Rule::kw_drives => {
-            "`gain` or `drives`"
-        }
+        Rule::group_opt
+        | Rule::group_gain
+        | Rule::group_drives
+        | Rule::kw_gain
+        | Rule::kw_drives => "`gain` or `drives`",
         Rule::cell_ref => "a cell name",
         Rule::param_set => "a parameter setting `name = value`",
         Rule::index_list | Rule::index_item | Rule::range => "a cell or mass number",
         Rule::fingerprint | Rule::fingerprint_input => "a fingerprint `[… ; …]`",
-        Rule::fp_row | Rule::fp_layer | Rule::fp_entry => "a fingerprint entry (`#`, a hex mask or a count)",
+        Rule::fp_row | Rule::fp_layer | Rule::fp_entry => {
+            "a fingerprint entry (`#`, a hex mask or a count)"
+        }
         _ => return None,
     })
 }
@@ -255,7 +270,10 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
         .map(|c| format!("`{}`", c.escape_default()))
         .unwrap_or_else(|| "end of file".to_string());
     let hi = if hi == lo {
-        lo + text[lo.min(text.len())..].chars().next().map_or(0, |c| c.len_utf8())
+        lo + text[lo.min(text.len())..]
+            .chars()
+            .next()
+            .map_or(0, |c| c.len_utf8())
     } else {
         hi
     };
@@ -268,10 +286,15 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
             format!("{} or {}", rest.join(", "), last)
         }
     };
-    let mut d = Diagnostic::error("E0001", format!("syntax error: expected {wanted}, found {found}"))
-        .at(span, format!("expected {wanted}"));
+    let mut d = Diagnostic::error(
+        "E0001",
+        format!("syntax error: expected {wanted}, found {found}"),
+    )
+    .at(span, format!("expected {wanted}"));
     let before = text[..lo.min(text.len())].trim_end();
-    if ["`<`", "`>`", "`=`", "`!`"].contains(&found.as_str()) && expected.iter().any(|w| w.starts_with("an operator")) {
+    if ["`<`", "`>`", "`=`", "`!`"].contains(&found.as_str())
+        && expected.iter().any(|w| w.starts_with("an operator"))
+    {
         d = d.help("comparisons are only allowed as the condition of `if(a < b, value_if_true, value_if_false)`");
     } else if found != "end of file"
         && !before.ends_with([';', '{', '}', ','])
@@ -491,7 +514,9 @@ impl Builder {
         let mut it = p.into_inner();
         it.next();
         let name = self.ident(it.next().expect("array name"));
-        let stmts = it.map(|s| self.array_stmt(s)).collect::<PResult<Vec<_>>>()?;
+        let stmts = it
+            .map(|s| self.array_stmt(s))
+            .collect::<PResult<Vec<_>>>()?;
         Ok(ArrayDef { name, stmts, span })
     }
 
@@ -530,22 +555,33 @@ impl Builder {
         let mut it = p.into_inner();
         it.next(); // keyword
         Ok(match rule {
-            Rule::default_cell => ArrayStmt::DefaultCell(self.cell_ref(it.next().expect("ref"))?, span),
+            Rule::default_cell => {
+                ArrayStmt::DefaultCell(self.cell_ref(it.next().expect("ref"))?, span)
+            }
             Rule::cell_override => {
                 let idx = self.index_list(it.next().expect("indices"))?;
                 ArrayStmt::CellOverride(idx, self.cell_ref(it.next().expect("ref"))?, span)
             }
-            Rule::default_mass => ArrayStmt::DefaultMass(self.expr(it.next().expect("mass"))?, span),
+            Rule::default_mass => {
+                ArrayStmt::DefaultMass(self.expr(it.next().expect("mass"))?, span)
+            }
             Rule::mass_override => {
                 let idx = self.index_list(it.next().expect("indices"))?;
                 ArrayStmt::MassOverride(idx, self.expr(it.next().expect("mass"))?, span)
             }
-            Rule::fingerprint_stmt => ArrayStmt::Fingerprint(self.fingerprint(it.next().expect("fp")), span),
+            Rule::fingerprint_stmt => {
+                ArrayStmt::Fingerprint(self.fingerprint(it.next().expect("fp")), span)
+            }
             Rule::connect_stmt => {
                 let cell = self.int(it.next().expect("cell"))?;
                 let from = self.int(it.next().expect("from"))?;
                 let to = self.int(it.next().expect("to"))?;
-                ArrayStmt::Connect { cell, from, to, span }
+                ArrayStmt::Connect {
+                    cell,
+                    from,
+                    to,
+                    span,
+                }
             }
             Rule::group_stmt => {
                 let name = self.ident(it.next().expect("group name"));
@@ -608,11 +644,19 @@ mod tests {
         let (f, d) = parse_file(0, "cell C { force = -x^2*3 + 1; }");
         assert!(d.is_empty(), "{d:?}");
         let Item::Cell(c) = &f.items[0] else { panic!() };
-        let CellStmt::Force { value, .. } = &c.stmts[0] else { panic!() };
+        let CellStmt::Force { value, .. } = &c.stmts[0] else {
+            panic!()
+        };
         // (-(x^2))*3 + 1
-        let ExprKind::Bin(BinOp::Add, l, _) = &value.kind else { panic!("{value:?}") };
-        let ExprKind::Bin(BinOp::Mul, n, _) = &l.kind else { panic!("{l:?}") };
-        let ExprKind::Neg(p) = &n.kind else { panic!("{n:?}") };
+        let ExprKind::Bin(BinOp::Add, l, _) = &value.kind else {
+            panic!("{value:?}")
+        };
+        let ExprKind::Bin(BinOp::Mul, n, _) = &l.kind else {
+            panic!("{l:?}")
+        };
+        let ExprKind::Neg(p) = &n.kind else {
+            panic!("{n:?}")
+        };
         assert!(matches!(p.kind, ExprKind::Bin(BinOp::Pow, _, _)));
     }
 

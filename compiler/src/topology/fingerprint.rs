@@ -144,8 +144,12 @@ impl Fingerprint {
                 for (row, r) in [(Row::Front, f), (Row::Back, b)] {
                     if r.is_empty() {
                         errs.push(
-                            err(Layer(row, k), format!("layer {} is empty", k + 1), "empty layer")
-                                .help("every layer lists at least one mass; remove the extra `|`"),
+                            err(
+                                Layer(row, k),
+                                format!("layer {} is empty", k + 1),
+                                "empty layer",
+                            )
+                            .help("every layer lists at least one mass; remove the extra `|`"),
                         );
                     }
                 }
@@ -163,7 +167,11 @@ impl Fingerprint {
                             if f.len() == 1 { "" } else { "es" },
                             b.len()
                         ),
-                        format!("{} entr{} here", b.len(), if b.len() == 1 { "y" } else { "ies" }),
+                        format!(
+                            "{} entr{} here",
+                            b.len(),
+                            if b.len() == 1 { "y" } else { "ies" }
+                        ),
                     )
                     .help("each mass of a layer has one front entry and one back entry"),
                 );
@@ -192,7 +200,8 @@ impl Fingerprint {
                             errs.push(
                                 err(
                                     Entry(Row::Front, k, i),
-                                    "the first layer is the left end and has no incoming cells".into(),
+                                    "the first layer is the left end and has no incoming cells"
+                                        .into(),
                                     "expected `#`",
                                 )
                                 .help("write `#` here"),
@@ -201,12 +210,14 @@ impl Fingerprint {
                             None
                         }
                         Some(bits) if bits.is_empty() => {
-                            errs.push(err(
-                                Entry(Row::Front, k, i),
-                                format!("mask `{fe}` in layer {} selects no cells", k + 1),
-                                "empty mask",
-                            )
-                            .help("every mass takes at least one cell of the previous layer"));
+                            errs.push(
+                                err(
+                                    Entry(Row::Front, k, i),
+                                    format!("mask `{fe}` in layer {} selects no cells", k + 1),
+                                    "empty mask",
+                                )
+                                .help("every mass takes at least one cell of the previous layer"),
+                            );
                             ok = false;
                             None
                         }
@@ -413,8 +424,9 @@ impl Fingerprint {
                             .and_then(|l| l.entries.get(i))
                             .map_or(ast.span, |x| x.1),
                     };
-                    let d = Diagnostic::error("E0300", format!("malformed fingerprint: {}", e.message))
-                        .at(span, e.label);
+                    let d =
+                        Diagnostic::error("E0300", format!("malformed fingerprint: {}", e.message))
+                            .at(span, e.label);
                     match e.help {
                         Some(h) => d.help(h),
                         None => d,
@@ -595,7 +607,9 @@ mod tests {
         };
         let (f, b) = (split(front), split(back));
         fn refs(r: &[Vec<String>]) -> Vec<Vec<&str>> {
-            r.iter().map(|l| l.iter().map(String::as_str).collect()).collect()
+            r.iter()
+                .map(|l| l.iter().map(String::as_str).collect())
+                .collect()
         }
         Fingerprint::from_rows(&refs(&f), &refs(&b))
     }
@@ -629,7 +643,10 @@ mod tests {
             left: vec![2, 0, 0],
             right: vec![1, 2, 2],
         };
-        assert!(Fingerprint::from_topology(&t).is_none(), "mass 2 is the right end");
+        assert!(
+            Fingerprint::from_topology(&t).is_none(),
+            "mass 2 is the right end"
+        );
         let t = Topology {
             masses: 3,
             left: vec![1, 0, 0],
@@ -654,11 +671,18 @@ mod tests {
     #[test]
     fn errors_name_the_fault() {
         let e = fp("# | 3 | 1", "2 | 1 | 1").unwrap_err();
-        assert!(e[0].message.contains("last layer is the right end"), "{e:?}");
+        assert!(
+            e[0].message.contains("last layer is the right end"),
+            "{e:?}"
+        );
         let e = fp("# | 7 | 1", "2 | 1 | #").unwrap_err();
         assert!(e[0].message.contains("only 2 cells leave layer 1"), "{e:?}");
         let e = fp("# | 1, 1 | 3", "2 | 1, 1 | #").unwrap_err();
         assert!(e.iter().any(|x| x.message.contains("taken twice")), "{e:?}");
-        assert!(e.iter().any(|x| x.message.contains("cell 2 leaving layer 1")), "{e:?}");
+        assert!(
+            e.iter()
+                .any(|x| x.message.contains("cell 2 leaving layer 1")),
+            "{e:?}"
+        );
     }
 }

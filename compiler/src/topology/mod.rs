@@ -7,7 +7,7 @@
 
 pub mod fingerprint;
 
-pub use fingerprint::{FpEntryRef, FpError, FpMass, Fingerprint, Layered};
+pub use fingerprint::{Fingerprint, FpEntryRef, FpError, FpMass, Layered};
 
 /// An array's connection graph: `left[n]`, `right[n]` are the masses of cell `n`.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -130,7 +130,10 @@ mod tests {
         let e = t.validate();
         assert_eq!(
             e,
-            vec![TopologyError::OffPath { mass: 2 }, TopologyError::Unconnected { mass: 3 }]
+            vec![
+                TopologyError::OffPath { mass: 2 },
+                TopologyError::Unconnected { mass: 3 }
+            ]
         );
     }
 }
