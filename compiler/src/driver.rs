@@ -33,7 +33,9 @@ pub fn compile_str(name: &str, text: &str) -> Compilation {
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let (ast, mut diagnostics) = crate::syntax::parse_file(file, text);
-    let (model, mut more) = crate::sema::check(&ast);
+    let prelude_file = sources.add("<prelude>", crate::sema::PRELUDE);
+    let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
+    let (model, mut more) = crate::sema::check(&ast, &prelude);
     diagnostics.append(&mut more);
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Compilation {

@@ -173,6 +173,10 @@ pub struct CellType {
     pub lets: Vec<Named<Expr>>,
     pub forces: Forces,
     pub der: Vec<Expr>,
+    /// For a macro-cell (`cell Stage = system Inner;`): the system it stands for. Its
+    /// `inputs` and `states` are then the system's controls and states; `forces` and `der`
+    /// are unused.
+    pub system: Option<usize>,
 }
 
 impl CellType {
@@ -239,13 +243,109 @@ impl Array {
             .sum();
         2 * inner + cell_states
     }
+
+    /// State names in state order (thesis eq 22): `p2…`, `v2…`, then state q of every cell
+    /// that has one, `w[3]`, for q = 1, 2, …
+    pub fn state_names(&self, cells: &[CellType]) -> Vec<String> {
+        let m = self.topology.masses;
+        let mut names: Vec<String> = (1..m.saturating_sub(1))
+            .map(|k| format!("p{}", k + 1))
+            .collect();
+        names.extend((1..m.saturating_sub(1)).map(|k| format!("v{}", k + 1)));
+        let types: Vec<&CellType> = self
+            .cell_variant
+            .iter()
+            .map(|&v| &cells[self.variants[v].cell_type])
+            .collect();
+        let qmax = types.iter().map(|t| t.states.len()).max().unwrap_or(0);
+        for q in 0..qmax {
+            for (n, t) in types.iter().enumerate() {
+                if let Some(s) = t.states.get(q) {
+                    names.push(format!("{}[{}]", s.name, n + 1));
+                }
+            }
+        }
+        names
+    }
 }
 
-/// A checked file: cell types and arrays, each in source order.
+/// What a system node is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NodeKind {
+    Fixed,
+    /// Position and velocity prescribed as inputs.
+    Input,
+    /// One of a macro-cell's two ends (an input when the system is simulated on its own).
+    Port,
+    /// A free node with this mass.
+    Mass(f64),
+}
+
+#[derive(Clone, Debug)]
+pub enum ElementKind {
+    /// A cell (possibly a macro-cell) with evaluated params.
+    Cell(CellVariant),
+    /// A whole array (index into `Model::arrays`).
+    Array(usize),
+}
+
+#[derive(Clone, Debug)]
+pub struct Element {
+    pub name: String,
+    pub span: Span,
+    pub kind: ElementKind,
+    pub left: usize,
+    pub right: usize,
+}
+
+/// Which end force of an element an output reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    Left,
+    Right,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputKind {
+    NodeX(usize),
+    NodeV(usize),
+    /// The force an element exerts on its left or right node.
+    Force(usize, End),
+}
+
+/// A checked system: a network of nodes and elements (thesis ch. 4).
+#[derive(Clone, Debug)]
+pub struct System {
+    pub name: String,
+    pub span: Span,
+    pub nodes: Vec<Named<NodeKind>>,
+    pub elements: Vec<Element>,
+    pub outputs: Vec<Named<OutputKind>>,
+    /// Names of the control inputs (`element.input`), in order.
+    pub controls: Vec<String>,
+    /// Names of the states, in order: free-node positions, velocities, element states.
+    pub states: Vec<String>,
+}
+
+impl System {
+    /// The two port nodes (left end, right end), when the system is a macro-cell.
+    pub fn ports(&self) -> Option<(usize, usize)> {
+        let p: Vec<usize> = (0..self.nodes.len())
+            .filter(|&i| self.nodes[i].value == NodeKind::Port)
+            .collect();
+        match p.as_slice() {
+            [a, b] => Some((*a, *b)),
+            _ => None,
+        }
+    }
+}
+
+/// A checked file: cell types, arrays and systems, each in dependency order.
 #[derive(Clone, Debug, Default)]
 pub struct Model {
     pub cells: Vec<CellType>,
     pub arrays: Vec<Array>,
+    pub systems: Vec<System>,
 }
 
 impl Model {
@@ -254,5 +354,8 @@ impl Model {
     }
     pub fn cell(&self, name: &str) -> Option<&CellType> {
         self.cells.iter().find(|c| c.name == name)
+    }
+    pub fn system(&self, name: &str) -> Option<&System> {
+        self.systems.iter().find(|s| s.name == name)
     }
 }

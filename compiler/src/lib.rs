@@ -10,6 +10,8 @@ pub mod diagnostics;
 pub mod driver;
 pub mod ir;
 pub mod sema;
+pub mod stamp;
+pub mod symbolic;
 pub mod syntax;
 pub use syntax::ast;
 pub mod topology;

@@ -12,7 +12,7 @@ use crate::topology::{Fingerprint, Topology, TopologyError};
 pub(crate) struct Context<'a> {
     pub cells: &'a [ir::CellType],
     /// Cell types that exist but failed their own checks.
-    pub broken: &'a [&'a str],
+    pub broken: &'a [String],
 }
 
 /// Names the array's control inputs may not take: they name the end inputs.
@@ -102,7 +102,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
     let resolve_ref =
         |r: &ast::CellRef, errs: &mut Vec<Diagnostic>| -> Option<(usize, Vec<(usize, f64)>)> {
             let Some(ti) = cx.cells.iter().position(|c| c.name == r.cell.name) else {
-                if !cx.broken.contains(&r.cell.name.as_str()) {
+                if !cx.broken.contains(&r.cell.name) {
                     let mut d =
                         Diagnostic::error("E0204", format!("unknown cell type `{}`", r.cell.name))
                             .at(r.cell.span, "no cell of this name");
@@ -230,11 +230,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
 
     // ---- masses
     let mut default_mass: Option<(f64, Span)> = None;
+    let mut default_mass_stmt: Option<Span> = None;
     let mut mass: Vec<Option<(f64, Span)>> = vec![None; n_masses];
     for s in &a.stmts {
         match s {
             ArrayStmt::DefaultMass(e, span) => {
-                if let Some((_, first)) = default_mass {
+                if let Some(first) = default_mass_stmt.replace(*span) {
                     errs.push(
                         Diagnostic::error(
                             "E0214",
@@ -277,7 +278,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
     let inner_missing: Vec<usize> = (1..n_masses.saturating_sub(1))
         .filter(|&m| mass[m].is_none())
         .collect();
-    if !inner_missing.is_empty() && default_mass.is_none() {
+    if !inner_missing.is_empty() && default_mass_stmt.is_none() {
         errs.push(
             Diagnostic::error(
                 "E0217",
@@ -348,6 +349,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         };
         let mut targets = Vec::new();
         let mut seen_here: HashMap<usize, ()> = HashMap::new();
+        let mut said_which = false;
         for n in expand(&g.members, cell_count, "cell", name, &mut errs) {
             if seen_here.insert(n, ()).is_some() {
                 errs.push(
@@ -396,7 +398,9 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                     }
                 },
                 (None, 1) => 0,
+                (None, _) if said_which => continue,
                 (None, _) => {
+                    said_which = true;
                     errs.push(
                         Diagnostic::error("E0222", format!("cell {} (`{}`) has several inputs: group `{gname}` must say which it drives", n + 1, ct.name))
                             .at(g.span, "no `drives`")
@@ -496,7 +500,10 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                             format!("param `{}` of cell {} evaluates to {val}", p.name, n + 1),
                         )
                         .at(
-                            cell_of[n].as_ref().map_or(a.name.span, |c| c.2),
+                            cell_of[n]
+                                .as_ref()
+                                .or(default.as_ref())
+                                .map_or(a.name.span, |c| c.2),
                             "with these settings",
                         )
                         .also(p.span, "defined here"),
@@ -548,7 +555,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
     ))
 }
 
-fn mass_value(e: &ast::Expr, errs: &mut Vec<Diagnostic>) -> Option<f64> {
+pub(crate) fn mass_value(e: &ast::Expr, errs: &mut Vec<Diagnostic>) -> Option<f64> {
     match const_value(e, "a mass") {
         Ok(v) if v > 0.0 => Some(v),
         Ok(v) => {
@@ -582,9 +589,15 @@ fn expand(
     let check = |i: &ast::Int, errs: &mut Vec<Diagnostic>| -> bool {
         if i.value == 0 {
             errs.push(
-                Diagnostic::error("E0207", format!("{what}s are numbered from 1"))
-                    .at(i.span, format!("there is no {what} 0"))
-                    .help(format!("the first {what} is {what} 1")),
+                Diagnostic::error(
+                    "E0207",
+                    format!(
+                        "{} are numbered from 1",
+                        if what == "mass" { "masses" } else { "cells" }
+                    ),
+                )
+                .at(i.span, format!("there is no {what} 0"))
+                .help(format!("the first {what} is {what} 1")),
             );
             false
         } else if i.value as usize > count {
@@ -648,13 +661,37 @@ fn topology_from_connects(
         .map(|c| c.1.value.max(c.2.value) as usize)
         .max()
         .unwrap_or(0);
+    // Numbers far beyond the count of `connect` lines leave gaps: say so without
+    // allocating for them.
+    let absurd = |top: usize, have: usize| top > 4 * have + 64;
+    if absurd(n_cells, connects.len()) || absurd(n_masses, 2 * connects.len()) {
+        let (what, top, have) = if absurd(n_cells, connects.len()) {
+            ("cells", n_cells, connects.len())
+        } else {
+            ("masses", n_masses, 2 * connects.len())
+        };
+        let at = connects
+            .iter()
+            .find(|c| c.0.value as usize == top || c.1.value.max(c.2.value) as usize == top)
+            .map_or(a.name.span, |c| c.3);
+        errs.push(
+            Diagnostic::error(
+                "E0209",
+                format!("array `{}` numbers its {what} up to {top}, but its {} `connect` line{} can join at most {have}", a.name.name, connects.len(), plural(connects.len())),
+            )
+            .at(at, format!("{what} up to {top}"))
+            .help(format!("number the {what} 1, 2, … without gaps")),
+        );
+        return Err(errs);
+    }
     let mut ends: Vec<Option<(usize, usize, Span)>> = vec![None; n_cells];
     for &(cell, from, to, span) in connects {
         let mut ok = true;
         for (i, what) in [(cell, "cell"), (from, "mass"), (to, "mass")] {
             if i.value == 0 {
+                let whats = if what == "mass" { "masses" } else { "cells" };
                 errs.push(
-                    Diagnostic::error("E0207", format!("{what}s are numbered from 1"))
+                    Diagnostic::error("E0207", format!("{whats} are numbered from 1"))
                         .at(i.span, format!("there is no {what} 0")),
                 );
                 ok = false;
@@ -751,7 +788,7 @@ fn topology_from_connects(
     }
 }
 
-fn plural(n: usize) -> &'static str {
+pub(crate) fn plural(n: usize) -> &'static str {
     if n == 1 {
         ""
     } else {

@@ -126,6 +126,11 @@ enum Ctx {
     Equation,
 }
 
+fn with_article(w: &str) -> String {
+    let an = w.starts_with(['a', 'e', 'i', 'o', 'u']);
+    format!("{} {w}", if an { "an" } else { "a" })
+}
+
 fn kind_word(k: Kind) -> &'static str {
     match k {
         Kind::Param => "param",
@@ -158,7 +163,10 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
                 .at(id.span, format!("second declaration of `{}`", id.name))
                 .also(
                     first.span,
-                    format!("first declared here as a {}", kind_word(first.kind)),
+                    format!(
+                        "first declared here as {}",
+                        with_article(kind_word(first.kind))
+                    ),
                 ),
             );
             return None;
@@ -468,6 +476,7 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
             .into_iter()
             .map(|d| d.map_or(Expr::Const(0.0), |x| x.0))
             .collect(),
+        system: None,
     };
     if diags.is_empty() {
         // Default param values must be finite numbers.

@@ -1,13 +1,17 @@
 //! Semantic analysis: name resolution and every model check, AST → [`ir::Model`].
 //!
-//! [`check`] reports all problems of a file at once. Cells are checked first (all of them,
-//! in any order of definition), then arrays, which may name any cell of the file. A cell type
-//! with errors is kept out of the model but remembered, so arrays using it do not cascade.
+//! [`check`] reports all problems of a file at once. Equation cells are checked first; then
+//! arrays, systems and macro-cells in dependency order (an array needs its cell types, a
+//! system its elements, a macro-cell its system), whatever their order in the file; a
+//! dependency cycle is an error. An item with errors is remembered as broken so that items
+//! using it do not report follow-on errors. Built-in cells (`Spring`, `Damper`) come from a
+//! prelude and give way to user definitions of the same name.
 
 mod array;
 mod cell;
+mod system;
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use crate::ast;
 use crate::diagnostics::{Diagnostic, Span};
@@ -16,55 +20,159 @@ use crate::ir;
 /// Reserved names inside a cell.
 pub const RESERVED: [&str; 5] = ["xL", "xR", "vL", "vR", "t"];
 
-/// Check a parsed file. Returns the model of everything that checked, and all diagnostics.
-pub fn check(file: &ast::File) -> (ir::Model, Vec<Diagnostic>) {
+/// The built-in cells, available in every file unless it defines the same names.
+pub const PRELUDE: &str = "\
+// Built-in elements (the prelude): a linear spring and a linear damper.
+cell Spring { param k = 1.0; force = k*(xR - xL); }
+cell Damper { param b = 1.0; force = b*(vR - vL); }
+";
+
+/// Check a parsed file against the prelude. Returns the model of everything that checked,
+/// and all diagnostics.
+pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Model, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let mut seen: HashMap<&str, Span> = HashMap::new();
     for item in &file.items {
-        let (name, kind) = match item {
-            ast::Item::Cell(c) => (&c.name, "cell"),
-            ast::Item::Array(a) => (&a.name, "array"),
-        };
+        let name = item.name();
         if let Some(first) = seen.get(name.name.as_str()) {
             diags.push(
                 Diagnostic::error("E0100", format!("`{}` is defined twice", name.name))
-                    .at(name.span, format!("second {kind} named `{}`", name.name))
+                    .at(
+                        name.span,
+                        format!("second {} named `{}`", item.kind(), name.name),
+                    )
                     .also(*first, "first defined here")
-                    .help("cells and arrays share one namespace: rename one of them"),
+                    .help("cells, arrays and systems share one namespace: rename one of them"),
             );
         } else {
             seen.insert(&name.name, name.span);
         }
     }
+    let items: Vec<&ast::Item> = file
+        .items
+        .iter()
+        .chain(
+            prelude
+                .items
+                .iter()
+                .filter(|p| !seen.contains_key(p.name().name.as_str())),
+        )
+        .collect();
+
     let mut model = ir::Model::default();
-    let mut broken: Vec<&str> = Vec::new();
-    for item in &file.items {
+    let mut broken: Vec<String> = Vec::new();
+    let mut done: HashSet<*const ast::Item> = HashSet::new();
+    for &item in &items {
         if let ast::Item::Cell(c) = item {
+            done.insert(item);
             match cell::check_cell(c) {
                 Ok(ct) => model.cells.push(ct),
                 Err(mut d) => {
-                    broken.push(&c.name.name);
+                    broken.push(c.name.name.clone());
                     diags.append(&mut d);
                 }
             }
         }
     }
-    for item in &file.items {
-        if let ast::Item::Array(a) = item {
-            let cx = array::Context {
-                cells: &model.cells,
-                broken: &broken,
-            };
-            match array::check_array(&cx, a) {
-                Ok((arr, mut warnings)) => {
-                    model.arrays.push(arr);
-                    diags.append(&mut warnings);
-                }
-                Err(mut d) => diags.append(&mut d),
+    let defined: HashSet<&str> = items.iter().map(|i| i.name().name.as_str()).collect();
+    loop {
+        let mut progress = false;
+        for &item in &items {
+            if done.contains(&(item as *const _)) {
+                continue;
             }
+            let ready = dependencies(item).iter().all(|d| {
+                !defined.contains(d.as_str())
+                    || broken.contains(d)
+                    || model.cells.iter().any(|c| &c.name == d)
+                    || model.arrays.iter().any(|a| &a.name == d)
+                    || model.systems.iter().any(|s| &s.name == d)
+            });
+            if !ready {
+                continue;
+            }
+            done.insert(item);
+            progress = true;
+            let name = item.name().name.clone();
+            let result = match item {
+                ast::Item::Array(a) => {
+                    let cx = array::Context {
+                        cells: &model.cells,
+                        broken: &broken,
+                    };
+                    array::check_array(&cx, a).map(|(arr, w)| {
+                        model.arrays.push(arr);
+                        w
+                    })
+                }
+                ast::Item::System(s) => system::check_system(&model, &broken, s).map(|sys| {
+                    model.systems.push(sys);
+                    Vec::new()
+                }),
+                ast::Item::CellAlias { name, system, .. } => {
+                    system::macro_cell(&model, &broken, name, system).map(|ct| {
+                        model.cells.push(ct);
+                        Vec::new()
+                    })
+                }
+                ast::Item::Cell(_) => unreachable!("cells are checked first"),
+            };
+            match result {
+                Ok(mut warnings) => diags.append(&mut warnings),
+                Err(mut d) => {
+                    broken.push(name);
+                    diags.append(&mut d);
+                }
+            }
+        }
+        if !progress {
+            break;
+        }
+    }
+    for &item in &items {
+        if !done.contains(&(item as *const _)) {
+            let n = item.name();
+            let deps = dependencies(item);
+            let via = deps
+                .iter()
+                .find(|d| defined.contains(d.as_str()) && !broken.contains(d));
+            diags.push(
+                Diagnostic::error("E0120", format!("`{}` depends on itself", n.name))
+                    .at(n.span, match via {
+                        Some(v) => format!("uses `{v}`, which in turn needs `{}`", n.name),
+                        None => "part of a cycle".to_string(),
+                    })
+                    .help("an array, system or macro-cell cannot contain itself, directly or through others"),
+            );
         }
     }
     (model, diags)
+}
+
+/// Names an array, system or macro-cell refers to.
+fn dependencies(item: &ast::Item) -> Vec<String> {
+    match item {
+        ast::Item::Cell(_) => vec![],
+        ast::Item::Array(a) => a
+            .stmts
+            .iter()
+            .filter_map(|s| match s {
+                ast::ArrayStmt::DefaultCell(r, _) | ast::ArrayStmt::CellOverride(_, r, _) => {
+                    Some(r.cell.name.clone())
+                }
+                _ => None,
+            })
+            .collect(),
+        ast::Item::System(s) => s
+            .stmts
+            .iter()
+            .filter_map(|st| match st {
+                ast::SystemStmt::Element { target, .. } => Some(target.cell.name.clone()),
+                _ => None,
+            })
+            .collect(),
+        ast::Item::CellAlias { system, .. } => vec![system.name.clone()],
+    }
 }
 
 /// The closest candidate to `name` (edit distance ≤ 2, or ≤ a third of its length).

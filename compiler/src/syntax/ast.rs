@@ -20,6 +20,68 @@ pub struct File {
 pub enum Item {
     Cell(CellDef),
     Array(ArrayDef),
+    System(SystemDef),
+    /// `cell Stage = system Inner;`: a system with two ports used as a cell.
+    CellAlias {
+        name: Ident,
+        system: Ident,
+        span: Span,
+    },
+}
+
+impl Item {
+    pub fn name(&self) -> &Ident {
+        match self {
+            Item::Cell(c) => &c.name,
+            Item::Array(a) => &a.name,
+            Item::System(s) => &s.name,
+            Item::CellAlias { name, .. } => name,
+        }
+    }
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Item::Cell(_) | Item::CellAlias { .. } => "cell",
+            Item::Array(_) => "array",
+            Item::System(_) => "system",
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct SystemDef {
+    pub name: Ident,
+    pub stmts: Vec<SystemStmt>,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum NodeKindAst {
+    Fixed,
+    Input,
+    Port,
+    Mass(Expr),
+}
+
+#[derive(Clone, Debug)]
+pub enum SystemStmt {
+    Node {
+        names: Vec<Ident>,
+        kind: Option<NodeKindAst>,
+        span: Span,
+    },
+    Element {
+        name: Ident,
+        target: CellRef,
+        left: Ident,
+        right: Ident,
+        span: Span,
+    },
+    Output {
+        name: Ident,
+        of: Ident,
+        field: Ident,
+        span: Span,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -71,7 +133,7 @@ pub enum CellStmt {
     },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum BinOp {
     Add,
     Sub,
@@ -80,7 +142,7 @@ pub enum BinOp {
     Pow,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum CmpOp {
     Lt,
     Le,

@@ -24,15 +24,15 @@ pub fn parse_file(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
     match CellParser::parse(Rule::file, text) {
         Ok(mut pairs) => {
             let top = pairs.next().expect("file rule");
-            let items = top
-                .into_inner()
-                .filter(|p| p.as_rule() != Rule::EOI)
-                .map(|p| b.item(p))
-                .collect::<Result<Vec<_>, _>>();
-            match items {
-                Ok(items) => (File { items }, Vec::new()),
-                Err(d) => (File::default(), vec![d]),
+            let mut items = Vec::new();
+            let mut diags = Vec::new();
+            for p in top.into_inner().filter(|p| p.as_rule() != Rule::EOI) {
+                match b.item(p) {
+                    Ok(item) => items.push(item),
+                    Err(d) => diags.push(d),
+                }
             }
+            (File { items }, diags)
         }
         Err(_) => parse_items_separately(file, text),
     }
@@ -193,9 +193,24 @@ fn split_items(text: &str) -> Vec<(usize, usize)> {
 fn rule_name(rule: &Rule) -> Option<&'static str> {
     Some(match rule {
         Rule::EOI => "end of input",
-        Rule::item | Rule::cell_def | Rule::array_def | Rule::kw_cell | Rule::kw_array => {
-            "`cell` or `array`"
-        }
+        Rule::file
+        | Rule::item
+        | Rule::cell_def
+        | Rule::cell_alias
+        | Rule::array_def
+        | Rule::system_def
+        | Rule::kw_cell
+        | Rule::kw_array
+        | Rule::kw_system => "`cell`, `array` or `system`",
+        Rule::system_stmt
+        | Rule::node_decl
+        | Rule::element_decl
+        | Rule::output_decl
+        | Rule::kw_node
+        | Rule::kw_element
+        | Rule::kw_output => "a system statement (`node`, `element`, `output`)",
+        Rule::node_kind | Rule::kw_fixed | Rule::kw_port => "`fixed`, `input`, `port` or `mass …`",
+        Rule::kw_between => "`between`",
         Rule::ident => "a name",
         Rule::number => "a number",
         Rule::integer => "an integer",
@@ -236,7 +251,9 @@ fn rule_name(rule: &Rule) -> Option<&'static str> {
         | Rule::kw_drives => "`gain` or `drives`",
         Rule::cell_ref => "a cell name",
         Rule::param_set => "a parameter setting `name = value`",
-        Rule::index_list | Rule::index_item | Rule::range => "a cell or mass number",
+        Rule::index_list | Rule::index_item | Rule::range | Rule::group_members => {
+            "a cell or mass number"
+        }
         Rule::fingerprint | Rule::fingerprint_input => "a fingerprint `[… ; …]`",
         Rule::fp_row | Rule::fp_layer | Rule::fp_entry => {
             "a fingerprint entry (`#`, a hex mask or a count)"
@@ -262,6 +279,18 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
             if let Some(n) = rule_name(r) {
                 push(n);
             }
+        }
+    }
+    const TOP: &str = "`cell`, `array` or `system`";
+    if expected.len() > 1 && expected.contains(&TOP) {
+        // inside an item, the top-level keywords are not what is missing
+        expected.retain(|w| *w != TOP);
+        if let Some(i) = expected
+            .iter()
+            .position(|w| w.starts_with("an array statement"))
+        {
+            let keep = expected[i];
+            expected.retain(|w| *w == keep || !w.starts_with("end of input"));
         }
     }
     let found = text[lo.min(text.len())..]
@@ -349,6 +378,16 @@ impl Builder {
         match p.as_rule() {
             Rule::cell_def => self.cell_def(p).map(Item::Cell),
             Rule::array_def => self.array_def(p).map(Item::Array),
+            Rule::system_def => self.system_def(p).map(Item::System),
+            Rule::cell_alias => {
+                let span = self.span(p.as_span());
+                let mut it = p.into_inner();
+                it.next();
+                let name = self.ident(it.next().expect("name"));
+                it.next();
+                let system = self.ident(it.next().expect("system"));
+                Ok(Item::CellAlias { name, system, span })
+            }
             r => unreachable!("item {r:?}"),
         }
     }
@@ -520,6 +559,72 @@ impl Builder {
         Ok(ArrayDef { name, stmts, span })
     }
 
+    fn system_def(&self, p: Pair<Rule>) -> PResult<SystemDef> {
+        let span = self.span(p.as_span());
+        let mut it = p.into_inner();
+        it.next();
+        let name = self.ident(it.next().expect("system name"));
+        let mut stmts = Vec::new();
+        for s in it {
+            let sspan = self.span(s.as_span());
+            let rule = s.as_rule();
+            let mut parts = s.into_inner();
+            parts.next(); // keyword
+            stmts.push(match rule {
+                Rule::node_decl => {
+                    let mut names = Vec::new();
+                    let mut kind = None;
+                    for q in parts {
+                        match q.as_rule() {
+                            Rule::ident => names.push(self.ident(q)),
+                            _ => {
+                                let mut k = q.into_inner();
+                                let kw = k.next().expect("node kind");
+                                kind = Some(match kw.as_rule() {
+                                    Rule::kw_fixed => NodeKindAst::Fixed,
+                                    Rule::kw_input => NodeKindAst::Input,
+                                    Rule::kw_port => NodeKindAst::Port,
+                                    _ => NodeKindAst::Mass(self.expr(k.next().expect("mass"))?),
+                                });
+                            }
+                        }
+                    }
+                    SystemStmt::Node {
+                        names,
+                        kind,
+                        span: sspan,
+                    }
+                }
+                Rule::element_decl => {
+                    let name = self.ident(parts.next().expect("element name"));
+                    let target = self.cell_ref(parts.next().expect("element type"))?;
+                    parts.next(); // between
+                    let left = self.ident(parts.next().expect("left node"));
+                    let right = self.ident(parts.next().expect("right node"));
+                    SystemStmt::Element {
+                        name,
+                        target,
+                        left,
+                        right,
+                        span: sspan,
+                    }
+                }
+                _ => {
+                    let name = self.ident(parts.next().expect("output name"));
+                    let of = self.ident(parts.next().expect("node or element"));
+                    let field = self.ident(parts.next().expect("field"));
+                    SystemStmt::Output {
+                        name,
+                        of,
+                        field,
+                        span: sspan,
+                    }
+                }
+            });
+        }
+        Ok(SystemDef { name, stmts, span })
+    }
+
     fn index_list(&self, p: Pair<Rule>) -> PResult<Vec<IndexItem>> {
         p.into_inner()
             .map(|i| match i.as_rule() {
@@ -595,9 +700,11 @@ impl Builder {
                 };
                 for q in it {
                     match q.as_rule() {
-                        Rule::index_list => {
+                        Rule::group_members => {
                             g.members_span = self.span(q.as_span());
-                            g.members = self.index_list(q)?;
+                            if let Some(list) = q.into_inner().next() {
+                                g.members = self.index_list(list)?;
+                            }
                         }
                         Rule::group_gain => {
                             let e = q.into_inner().nth(1).expect("gain");

@@ -12,6 +12,9 @@ use super::Topology;
 use crate::diagnostics::Diagnostic;
 use crate::syntax::ast::FingerprintAst;
 
+/// The most cells a fingerprint may describe.
+pub const MAX_CELLS: usize = 10_000_000;
+
 /// One mass of a fingerprint: its incoming mask (`None` = `#`, the left end) as 0-based
 /// positions among the previous layer's cells, and its outgoing count (`None` = `#`).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -313,6 +316,15 @@ impl Fingerprint {
         if !ok {
             return Err(errs);
         }
+        let total: usize = layers.iter().flatten().filter_map(|m| m.back).sum();
+        if total > MAX_CELLS {
+            errs.push(err(
+                Whole,
+                format!("the fingerprint has {total} cells; at most {MAX_CELLS} are supported"),
+                "too many cells",
+            ));
+            return Err(errs);
+        }
         // Coverage: each cell leaving layer k-1 is taken by exactly one mass of layer k.
         let mut first_cell = 0usize;
         let mut first_mass = 0usize;
@@ -330,14 +342,15 @@ impl Fingerprint {
                             err(
                                 Entry(Row::Front, k, i),
                                 format!(
-                                    "mass {mass_no} (layer {}) takes cell {} of the previous layer, but only {n_prev} cell{} leave layer {k}",
+                                    "mass {mass_no} (layer {}) takes cell {} of the previous layer, but only {n_prev} cell{} leave{} layer {k}",
                                     k + 1,
                                     b + 1,
                                     plural(n_prev),
+                                    if n_prev == 1 { "s" } else { "" },
                                 ),
                                 format!("bit {b} names a cell that does not exist"),
                             )
-                            .help(format!("masks of layer {} use bits 0..{} ", k + 1, n_prev.saturating_sub(1))),
+                            .help(format!("masks of layer {} use bits 0..{}", k + 1, n_prev.saturating_sub(1))),
                         );
                     } else if let Some(o) = owner[b] {
                         errs.push(
@@ -360,11 +373,15 @@ impl Fingerprint {
             }
             let missing: Vec<usize> = (0..n_prev).filter(|&b| owner[b].is_none()).collect();
             if !missing.is_empty() {
-                let list = missing
+                let mut list = missing
                     .iter()
+                    .take(8)
                     .map(|b| (first_cell + b + 1).to_string())
                     .collect::<Vec<_>>()
                     .join(", ");
+                if missing.len() > 8 {
+                    list.push_str(&format!(", … ({} in all)", missing.len()));
+                }
                 errs.push(
                     err(
                         Layer(Row::Front, k),

@@ -1,0 +1,455 @@
+//! Checking a `system` (nodes, elements, outputs; thesis ch. 4) and a macro-cell
+//! (`cell Stage = system Inner;`, thesis §4.4), which turns a two-port system into a cell type.
+
+use std::collections::HashMap;
+
+use super::array::mass_value;
+use super::{const_value, suggest};
+use crate::ast::{self, NodeKindAst, SystemStmt};
+use crate::diagnostics::{Diagnostic, Span};
+use crate::ir::{self, CellVariant, Element, ElementKind, End, Named, NodeKind, OutputKind};
+
+pub(crate) fn check_system(
+    model: &ir::Model,
+    broken: &[String],
+    s: &ast::SystemDef,
+) -> Result<ir::System, Vec<Diagnostic>> {
+    let mut errs = Vec::new();
+    let sname = &s.name.name;
+    // names of nodes and elements share one namespace (outputs say `name.field`)
+    let mut names: HashMap<String, Span> = HashMap::new();
+    let mut dup = |id: &ast::Ident, errs: &mut Vec<Diagnostic>| -> bool {
+        if let Some(first) = names.get(id.name.as_str()) {
+            errs.push(
+                Diagnostic::error(
+                    "E0102",
+                    format!("`{}` is declared twice in system `{sname}`", id.name),
+                )
+                .at(id.span, "second declaration")
+                .also(*first, "first declared here")
+                .help("nodes and elements of a system share one namespace"),
+            );
+            true
+        } else {
+            names.insert(id.name.clone(), id.span);
+            false
+        }
+    };
+
+    let mut nodes: Vec<Named<NodeKind>> = Vec::new();
+    for st in &s.stmts {
+        let SystemStmt::Node {
+            names: ns,
+            kind,
+            span,
+        } = st
+        else {
+            continue;
+        };
+        let k = match kind {
+            None => {
+                errs.push(
+                    Diagnostic::error("E0230", format!("node{} {} of system `{sname}` ha{} no kind", if ns.len() == 1 { "" } else { "s" }, ns.iter().map(|n| format!("`{}`", n.name)).collect::<Vec<_>>().join(", "), if ns.len() == 1 { "s" } else { "ve" }))
+                        .at(*span, "a free node without a mass")
+                        .help("write `fixed`, `input`, `port` or `mass <kg>` before the `;`")
+                        .note("massless junctions are future work: give a free node a small positive mass"),
+                );
+                None
+            }
+            Some(NodeKindAst::Fixed) => Some(NodeKind::Fixed),
+            Some(NodeKindAst::Input) => Some(NodeKind::Input),
+            Some(NodeKindAst::Port) => Some(NodeKind::Port),
+            Some(NodeKindAst::Mass(e)) => mass_value(e, &mut errs).map(NodeKind::Mass),
+        };
+        for n in ns {
+            if !dup(n, &mut errs) {
+                nodes.push(Named {
+                    name: n.name.clone(),
+                    span: n.span,
+                    value: k.unwrap_or(NodeKind::Fixed),
+                });
+            }
+        }
+    }
+    let node_index = |id: &ast::Ident, errs: &mut Vec<Diagnostic>| -> Option<usize> {
+        match nodes.iter().position(|n| n.name == id.name) {
+            Some(i) => Some(i),
+            None => {
+                let mut d = Diagnostic::error(
+                    "E0231",
+                    format!("unknown node `{}` in system `{sname}`", id.name),
+                )
+                .at(id.span, "no node of this name");
+                d = match suggest(&id.name, nodes.iter().map(|n| n.name.as_str())) {
+                    Some(x) => d.help(format!("did you mean `{x}`?")),
+                    None => d.help(format!("declare it, e.g. `node {} mass 0.1;`", id.name)),
+                };
+                errs.push(d);
+                None
+            }
+        }
+    };
+
+    let mut elements: Vec<Element> = Vec::new();
+    let mut controls: Vec<String> = Vec::new();
+    let mut element_states: Vec<String> = Vec::new();
+    for st in &s.stmts {
+        let SystemStmt::Element {
+            name,
+            target,
+            left,
+            right,
+            span,
+        } = st
+        else {
+            continue;
+        };
+        let duplicate = dup(name, &mut errs);
+        let l = node_index(left, &mut errs);
+        let r = node_index(right, &mut errs);
+        if let (Some(a), Some(b)) = (l, r) {
+            if a == b {
+                errs.push(
+                    Diagnostic::error(
+                        "E0232",
+                        format!(
+                            "element `{}` joins node `{}` to itself",
+                            name.name, left.name
+                        ),
+                    )
+                    .at(right.span, "same node at both ends")
+                    .help("an element sits between two different nodes"),
+                );
+            }
+        }
+        let tname = &target.cell.name;
+        let kind = if let Some(ti) = model.cells.iter().position(|c| &c.name == tname) {
+            let ct = &model.cells[ti];
+            let mut ov = Vec::new();
+            for (p, e) in &target.params {
+                match ct.params.iter().position(|q| q.name == p.name) {
+                    Some(pi) => match const_value(e, &format!("the value of `{}`", p.name)) {
+                        Ok(v) => ov.push((pi, v)),
+                        Err(mut d) => errs.append(&mut d),
+                    },
+                    None => errs.push(
+                        Diagnostic::error(
+                            "E0205",
+                            format!("cell `{}` has no param `{}`", ct.name, p.name),
+                        )
+                        .at(p.span, "unknown param")
+                        .note(if ct.params.is_empty() {
+                            format!("cell `{}` has no params", ct.name)
+                        } else {
+                            format!(
+                                "its params are {}",
+                                ct.params
+                                    .iter()
+                                    .map(|q| format!("`{}`", q.name))
+                                    .collect::<Vec<_>>()
+                                    .join(", ")
+                            )
+                        }),
+                    ),
+                }
+            }
+            let params = ct.eval_params(&ov);
+            if let Some((p, v)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite()) {
+                errs.push(
+                    Diagnostic::error(
+                        "E0118",
+                        format!(
+                            "param `{}` of element `{}` evaluates to {v}",
+                            p.name, name.name
+                        ),
+                    )
+                    .at(target.span, "with these settings"),
+                );
+            }
+            let init = ct
+                .states
+                .iter()
+                .map(|st| {
+                    st.value.eval(&|v| match v {
+                        ir::Var::Param(j) => params.get(j).copied().unwrap_or(f64::NAN),
+                        _ => f64::NAN,
+                    })
+                })
+                .collect();
+            controls.extend(
+                ct.inputs
+                    .iter()
+                    .map(|i| format!("{}.{}", name.name, i.name)),
+            );
+            element_states.extend(
+                ct.states
+                    .iter()
+                    .map(|st| format!("{}.{}", name.name, st.name)),
+            );
+            Some(ElementKind::Cell(CellVariant {
+                cell_type: ti,
+                params,
+                init,
+            }))
+        } else if let Some(ai) = model.arrays.iter().position(|a| &a.name == tname) {
+            if let Some((p, _)) = target.params.first() {
+                errs.push(
+                    Diagnostic::error(
+                        "E0235",
+                        format!("`{tname}` is an array: it has no params to set"),
+                    )
+                    .at(p.span, "not a cell param")
+                    .help("set cell params inside the array, e.g. `cell = DampedHill(kse = 400);`"),
+                );
+            }
+            let a = &model.arrays[ai];
+            controls.extend(
+                a.controls
+                    .iter()
+                    .map(|c| format!("{}.{}", name.name, c.name)),
+            );
+            element_states.extend(
+                a.state_names(&model.cells)
+                    .into_iter()
+                    .map(|n| format!("{}.{n}", name.name)),
+            );
+            Some(ElementKind::Array(ai))
+        } else {
+            if !broken.contains(tname) {
+                let mut d = Diagnostic::error("E0204", format!("unknown cell or array `{tname}`"))
+                    .at(target.cell.span, "no cell or array of this name");
+                let cands = model
+                    .cells
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .chain(model.arrays.iter().map(|a| a.name.as_str()));
+                d = match suggest(tname, cands) {
+                    Some(x) => d.help(format!("did you mean `{x}`?")),
+                    None if model.systems.iter().any(|s| &s.name == tname) => {
+                        d.help(format!("`{tname}` is a system: make it a cell with `cell {tname}Cell = system {tname};`"))
+                    }
+                    None => d.help("elements are cells, macro-cells, arrays or the built-in `Spring(k = …)` and `Damper(b = …)`"),
+                };
+                errs.push(d);
+            }
+            None
+        };
+        if let (Some(kind), Some(l), Some(r), false) = (kind, l, r, duplicate) {
+            elements.push(Element {
+                name: name.name.clone(),
+                span: *span,
+                kind,
+                left: l,
+                right: r,
+            });
+        }
+    }
+
+    // every node is used; every free node is held by something prescribed
+    let mut used = vec![false; nodes.len()];
+    let mut parent: Vec<usize> = (0..nodes.len()).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    for e in &elements {
+        used[e.left] = true;
+        used[e.right] = true;
+        let (a, b) = (root(&mut parent, e.left), root(&mut parent, e.right));
+        parent[a] = b;
+    }
+    if errs.is_empty() {
+        for (i, n) in nodes.iter().enumerate() {
+            if !used[i] {
+                errs.push(
+                    Diagnostic::error(
+                        "E0233",
+                        format!("node `{}` of system `{sname}` has no element", n.name),
+                    )
+                    .at(n.span, "nothing is attached here")
+                    .help("attach an element to it with `element … between …`, or remove it"),
+                );
+            }
+        }
+        let mut held = vec![false; nodes.len()];
+        for (i, n) in nodes.iter().enumerate() {
+            if !matches!(n.value, NodeKind::Mass(_)) {
+                let r = root(&mut parent, i);
+                held[r] = true;
+            }
+        }
+        let mut reported = vec![false; nodes.len()];
+        for (i, n) in nodes.iter().enumerate() {
+            let r = root(&mut parent, i);
+            if used[i] && !held[r] && !reported[r] {
+                reported[r] = true;
+                let group: Vec<String> = (0..nodes.len())
+                    .filter(|&j| root(&mut parent, j) == r)
+                    .map(|j| format!("`{}`", nodes[j].name))
+                    .collect();
+                errs.push(
+                    Diagnostic::error("E0234", format!("nothing holds node{} {} of system `{sname}`", if group.len() == 1 { "" } else { "s" }, group.join(", ")))
+                        .at(n.span, "free, and connected to no fixed, input or port node")
+                        .help("attach an element (a spring, say) to a `fixed` node; a floating body has no static equilibrium"),
+                );
+            }
+        }
+    }
+
+    let mut outputs: Vec<Named<OutputKind>> = Vec::new();
+    let mut out_names: HashMap<&str, Span> = HashMap::new();
+    for st in &s.stmts {
+        let SystemStmt::Output {
+            name, of, field, ..
+        } = st
+        else {
+            continue;
+        };
+        if let Some(first) = out_names.get(name.name.as_str()) {
+            errs.push(
+                Diagnostic::error("E0102", format!("output `{}` is declared twice", name.name))
+                    .at(name.span, "second output of this name")
+                    .also(*first, "first declared here"),
+            );
+            continue;
+        }
+        out_names.insert(&name.name, name.span);
+        let kind = if let Some(ni) = nodes.iter().position(|n| n.name == of.name) {
+            match field.name.as_str() {
+                "x" => Some(OutputKind::NodeX(ni)),
+                "v" => Some(OutputKind::NodeV(ni)),
+                _ => {
+                    errs.push(
+                        Diagnostic::error("E0236", format!("a node has no `{}`", field.name))
+                            .at(field.span, "unknown node field")
+                            .help(format!(
+                                "use `{}.x` (position) or `{}.v` (velocity)",
+                                of.name, of.name
+                            )),
+                    );
+                    None
+                }
+            }
+        } else if let Some(ei) = elements.iter().position(|e| e.name == of.name) {
+            match field.name.as_str() {
+                "force" | "force_left" => Some(OutputKind::Force(ei, End::Left)),
+                "force_right" => Some(OutputKind::Force(ei, End::Right)),
+                _ => {
+                    errs.push(
+                        Diagnostic::error("E0236", format!("an element has no `{}`", field.name))
+                            .at(field.span, "unknown element field")
+                            .help(format!("use `{0}.force_left`, `{0}.force_right` or `{0}.force` (= force_left, the tension)", of.name)),
+                    );
+                    None
+                }
+            }
+        } else {
+            if !names.contains_key(of.name.as_str()) {
+                let mut d = Diagnostic::error(
+                    "E0231",
+                    format!("unknown node or element `{}` in system `{sname}`", of.name),
+                )
+                .at(of.span, "not declared in this system");
+                if let Some(x) = suggest(&of.name, names.keys().map(String::as_str)) {
+                    d = d.help(format!("did you mean `{x}`?"));
+                }
+                errs.push(d);
+            }
+            None
+        };
+        if let Some(k) = kind {
+            outputs.push(Named {
+                name: name.name.clone(),
+                span: name.span,
+                value: k,
+            });
+        }
+    }
+    if !errs.is_empty() {
+        return Err(errs);
+    }
+    let free: Vec<&Named<NodeKind>> = nodes
+        .iter()
+        .filter(|n| matches!(n.value, NodeKind::Mass(_)))
+        .collect();
+    let mut states: Vec<String> = free.iter().map(|n| format!("{}.x", n.name)).collect();
+    states.extend(free.iter().map(|n| format!("{}.v", n.name)));
+    states.extend(element_states);
+    Ok(ir::System {
+        name: sname.clone(),
+        span: s.name.span,
+        nodes,
+        elements,
+        outputs,
+        controls,
+        states,
+    })
+}
+
+/// `cell Stage = system Inner;`: a cell type standing for a system with two ports.
+pub(crate) fn macro_cell(
+    model: &ir::Model,
+    broken: &[String],
+    name: &ast::Ident,
+    system: &ast::Ident,
+) -> Result<ir::CellType, Vec<Diagnostic>> {
+    let Some(si) = model.systems.iter().position(|s| s.name == system.name) else {
+        if broken.contains(&system.name) {
+            return Err(vec![]);
+        }
+        let mut d = Diagnostic::error("E0237", format!("unknown system `{}`", system.name))
+            .at(system.span, "no system of this name");
+        if let Some(x) = suggest(&system.name, model.systems.iter().map(|s| s.name.as_str())) {
+            d = d.help(format!("did you mean `{x}`?"));
+        }
+        return Err(vec![d]);
+    };
+    let s = &model.systems[si];
+    let ports: Vec<&Named<NodeKind>> = s
+        .nodes
+        .iter()
+        .filter(|n| n.value == NodeKind::Port)
+        .collect();
+    if ports.len() != 2 {
+        return Err(vec![Diagnostic::error("E0238", format!("system `{}` has {} port node{}; a macro-cell needs exactly two", s.name, ports.len(), if ports.len() == 1 { "" } else { "s" }))
+            .at(system.span, "used as a cell here")
+            .also(s.span, "defined here")
+            .help("declare its two ends as `node left port; node right port;` (the first port is the cell's left end)")]);
+    }
+    if let Some(n) = s.nodes.iter().find(|n| n.value == NodeKind::Input) {
+        return Err(vec![Diagnostic::error("E0238", format!("system `{}` has an `input` node; a macro-cell's only prescribed nodes are its two ports", s.name))
+            .at(system.span, "used as a cell here")
+            .also(n.span, "input node")
+            .help("make the node `fixed`, give it a mass, or make it a port")]);
+    }
+    Ok(ir::CellType {
+        name: name.name.clone(),
+        span: name.span,
+        params: vec![],
+        inputs: s
+            .controls
+            .iter()
+            .map(|c| Named {
+                name: c.clone(),
+                span: name.span,
+                value: (),
+            })
+            .collect(),
+        states: s
+            .states
+            .iter()
+            .map(|c| Named {
+                name: c.clone(),
+                span: name.span,
+                value: ir::Expr::Const(0.0),
+            })
+            .collect(),
+        lets: vec![],
+        forces: ir::Forces::Tension(ir::Expr::Const(0.0)),
+        der: vec![],
+        system: Some(si),
+    })
+}

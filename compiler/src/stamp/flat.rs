@@ -1,0 +1,324 @@
+//! Flattening: any model (array, system, macro-cells nested to any depth) → one network of
+//! nodes and primitive cells, with every state, input and output given its index.
+//!
+//! State order: a bare array follows the thesis (eq 22: inner positions, velocities, then
+//! state q of every cell for q = 1, 2, …); a system lists its free nodes' positions and
+//! velocities, then each element's states in the element's own order. A macro-cell's states
+//! are its system's, so expanding it in place keeps every cell's state slots where the outer
+//! order put them.
+
+use std::ops::Range;
+
+use crate::ir::{CellVariant, ElementKind, End, Model, NodeKind, OutputKind};
+
+/// Where a node's position or velocity comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Pos {
+    State(usize),
+    Input(usize),
+    Zero,
+}
+
+pub(crate) struct FlatNode {
+    pub x: Pos,
+    pub v: Pos,
+    /// Free nodes carry a mass; their `x`, `v` are states.
+    pub mass: Option<f64>,
+}
+
+/// A cell with equations, placed between two nodes.
+pub(crate) struct Prim<'m> {
+    pub variant: &'m CellVariant,
+    pub left: usize,
+    pub right: usize,
+    /// State slot of each of the cell's states.
+    pub states: Vec<usize>,
+    /// For each cell input: the model inputs that drive it, with gains.
+    pub inputs: Vec<Vec<(usize, f64)>>,
+}
+
+pub(crate) enum OutputRef {
+    X(usize),
+    V(usize),
+    /// The force that the primitives in `prims` exert on `node`.
+    Force {
+        node: usize,
+        prims: Range<usize>,
+    },
+}
+
+pub(crate) struct Flat<'m> {
+    pub nodes: Vec<FlatNode>,
+    pub prims: Vec<Prim<'m>>,
+    pub states: Vec<String>,
+    pub inputs: Vec<String>,
+    pub outputs: Vec<OutputRef>,
+    pub outputs_names: Vec<String>,
+    pub x0: Vec<f64>,
+}
+
+type Drive = Vec<(usize, f64)>;
+
+impl<'m> Flat<'m> {
+    fn node(&mut self, x: Pos, v: Pos, mass: Option<f64>) -> usize {
+        self.nodes.push(FlatNode { x, v, mass });
+        self.nodes.len() - 1
+    }
+
+    fn cell(
+        &mut self,
+        model: &'m Model,
+        variant: &'m CellVariant,
+        left: usize,
+        right: usize,
+        slots: &[usize],
+        inputs: Vec<Drive>,
+    ) {
+        let ct = &model.cells[variant.cell_type];
+        match ct.system {
+            Some(si) => {
+                let sys = &model.systems[si];
+                let (lp, rp) = sys.ports().expect("macro-cells have two ports (checked)");
+                let given = (0..sys.nodes.len())
+                    .map(|i| {
+                        if i == lp {
+                            Some(left)
+                        } else if i == rp {
+                            Some(right)
+                        } else {
+                            None
+                        }
+                    })
+                    .collect();
+                self.system(model, si, given, slots, &inputs);
+            }
+            None => {
+                for (q, &s) in slots.iter().enumerate() {
+                    self.x0[s] = variant.init.get(q).copied().unwrap_or(0.0);
+                }
+                self.prims.push(Prim {
+                    variant,
+                    left,
+                    right,
+                    states: slots.to_vec(),
+                    inputs,
+                });
+            }
+        }
+    }
+
+    /// Expand array `ai` between two existing nodes; `slots` are its states in its order,
+    /// `controls[k]` drives its control k.
+    fn array(
+        &mut self,
+        model: &'m Model,
+        ai: usize,
+        left: usize,
+        right: usize,
+        slots: &[usize],
+        controls: &[Drive],
+    ) {
+        let a = &model.arrays[ai];
+        let m = a.topology.masses;
+        let inner = m.saturating_sub(2);
+        let mut node_of = vec![0usize; m];
+        node_of[0] = left;
+        node_of[m - 1] = right;
+        for k in 1..m - 1 {
+            node_of[k] = self.node(
+                Pos::State(slots[k - 1]),
+                Pos::State(slots[inner + k - 1]),
+                a.mass[k],
+            );
+        }
+        // state q of every cell that has one, q = 1, 2, …
+        let nstates: Vec<usize> = a
+            .cell_variant
+            .iter()
+            .map(|&v| model.cells[a.variants[v].cell_type].states.len())
+            .collect();
+        let mut cell_slots: Vec<Vec<usize>> =
+            nstates.iter().map(|&q| Vec::with_capacity(q)).collect();
+        let mut next = 2 * inner;
+        for q in 0..nstates.iter().copied().max().unwrap_or(0) {
+            for (n, &count) in nstates.iter().enumerate() {
+                if q < count {
+                    cell_slots[n].push(slots[next]);
+                    next += 1;
+                }
+            }
+        }
+        let mut drives: Vec<Vec<Drive>> = a
+            .cell_variant
+            .iter()
+            .map(|&v| vec![Vec::new(); model.cells[a.variants[v].cell_type].inputs.len()])
+            .collect();
+        for (k, ctrl) in a.controls.iter().enumerate() {
+            for &(n, i) in &ctrl.targets {
+                drives[n][i].extend(controls[k].iter().map(|&(col, g)| (col, g * ctrl.gain)));
+            }
+        }
+        for (n, d) in drives.into_iter().enumerate() {
+            let variant = &a.variants[a.cell_variant[n]];
+            let (l, r) = (node_of[a.topology.left[n]], node_of[a.topology.right[n]]);
+            self.cell(model, variant, l, r, &cell_slots[n], d);
+        }
+    }
+
+    /// Expand system `si`; `given[i]` is the node standing for its prescribed node i (free
+    /// nodes are made here). Returns the global node of each system node and the primitive
+    /// range of each element.
+    fn system(
+        &mut self,
+        model: &'m Model,
+        si: usize,
+        given: Vec<Option<usize>>,
+        slots: &[usize],
+        controls: &[Drive],
+    ) -> (Vec<usize>, Vec<Range<usize>>) {
+        let sys = &model.systems[si];
+        let nfree = sys
+            .nodes
+            .iter()
+            .filter(|n| matches!(n.value, NodeKind::Mass(_)))
+            .count();
+        let mut free = 0;
+        let mut nodes = Vec::with_capacity(sys.nodes.len());
+        for (i, n) in sys.nodes.iter().enumerate() {
+            let g = match (given[i], n.value) {
+                (Some(g), _) => g,
+                (None, NodeKind::Mass(m)) => {
+                    let id = self.node(
+                        Pos::State(slots[free]),
+                        Pos::State(slots[nfree + free]),
+                        Some(m),
+                    );
+                    free += 1;
+                    id
+                }
+                (None, _) => self.node(Pos::Zero, Pos::Zero, None),
+            };
+            nodes.push(g);
+        }
+        let mut offset = 2 * nfree;
+        let mut ctrl = 0;
+        let mut ranges = Vec::with_capacity(sys.elements.len());
+        for e in &sys.elements {
+            let start = self.prims.len();
+            let (l, r) = (nodes[e.left], nodes[e.right]);
+            match &e.kind {
+                ElementKind::Cell(v) => {
+                    let ct = &model.cells[v.cell_type];
+                    let (q, ni) = (ct.states.len(), ct.inputs.len());
+                    let s = slots[offset..offset + q].to_vec();
+                    self.cell(model, v, l, r, &s, controls[ctrl..ctrl + ni].to_vec());
+                    offset += q;
+                    ctrl += ni;
+                }
+                ElementKind::Array(ai) => {
+                    let a = &model.arrays[*ai];
+                    let (q, ni) = (a.state_count(&model.cells), a.controls.len());
+                    let s = slots[offset..offset + q].to_vec();
+                    self.array(model, *ai, l, r, &s, &controls[ctrl..ctrl + ni]);
+                    offset += q;
+                    ctrl += ni;
+                }
+            }
+            ranges.push(start..self.prims.len());
+        }
+        (nodes, ranges)
+    }
+}
+
+/// A bare array: its end positions and velocities are inputs (thesis eq 23).
+pub(crate) fn from_array(model: &Model, ai: usize) -> Flat<'_> {
+    let a = &model.arrays[ai];
+    let states = a.state_names(&model.cells);
+    let nx = states.len();
+    let mut inputs: Vec<String> = ["zL", "zR", "vL", "vR"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    inputs.extend(a.controls.iter().map(|c| c.name.clone()));
+    let mut f = Flat {
+        nodes: vec![],
+        prims: vec![],
+        states,
+        inputs,
+        outputs: vec![],
+        outputs_names: vec![],
+        x0: vec![0.0; nx],
+    };
+    let left = f.node(Pos::Input(0), Pos::Input(2), None);
+    let right = f.node(Pos::Input(1), Pos::Input(3), None);
+    let slots: Vec<usize> = (0..nx).collect();
+    let controls: Vec<Drive> = (0..a.controls.len()).map(|k| vec![(4 + k, 1.0)]).collect();
+    f.array(model, ai, left, right, &slots, &controls);
+    let all = 0..f.prims.len();
+    f.outputs = vec![
+        OutputRef::Force {
+            node: left,
+            prims: all.clone(),
+        },
+        OutputRef::Force {
+            node: right,
+            prims: all,
+        },
+    ];
+    f.outputs_names = vec!["F_L".into(), "F_R".into()];
+    f
+}
+
+/// A system: prescribed nodes (`input`, `port`) give position and velocity inputs.
+pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
+    let sys = &model.systems[si];
+    let nx = sys.states.len();
+    let prescribed: Vec<usize> = (0..sys.nodes.len())
+        .filter(|&i| matches!(sys.nodes[i].value, NodeKind::Input | NodeKind::Port))
+        .collect();
+    let np = prescribed.len();
+    let mut inputs: Vec<String> = prescribed
+        .iter()
+        .map(|&i| format!("{}.x", sys.nodes[i].name))
+        .collect();
+    inputs.extend(
+        prescribed
+            .iter()
+            .map(|&i| format!("{}.v", sys.nodes[i].name)),
+    );
+    inputs.extend(sys.controls.iter().cloned());
+    let mut f = Flat {
+        nodes: vec![],
+        prims: vec![],
+        states: sys.states.clone(),
+        inputs,
+        outputs: vec![],
+        outputs_names: vec![],
+        x0: vec![0.0; nx],
+    };
+    let mut given = vec![None; sys.nodes.len()];
+    for (k, &i) in prescribed.iter().enumerate() {
+        given[i] = Some(f.node(Pos::Input(k), Pos::Input(np + k), None));
+    }
+    let slots: Vec<usize> = (0..nx).collect();
+    let controls: Vec<Drive> = (0..sys.controls.len())
+        .map(|k| vec![(2 * np + k, 1.0)])
+        .collect();
+    let (nodes, ranges) = f.system(model, si, given, &slots, &controls);
+    for o in &sys.outputs {
+        f.outputs.push(match o.value {
+            OutputKind::NodeX(n) => OutputRef::X(nodes[n]),
+            OutputKind::NodeV(n) => OutputRef::V(nodes[n]),
+            OutputKind::Force(e, end) => {
+                let el = &sys.elements[e];
+                let node = nodes[if end == End::Left { el.left } else { el.right }];
+                OutputRef::Force {
+                    node,
+                    prims: ranges[e].clone(),
+                }
+            }
+        });
+        f.outputs_names.push(o.name.clone());
+    }
+    f
+}

@@ -1,0 +1,364 @@
+//! Stamping: a checked model → sparse state space `dX = A X + B U + f(t, X, U)`,
+//! `Y = C X + D U + g(t, X, U)` (thesis §3.3–3.4, ch. 4).
+//!
+//! Every model — a bare array, a system with loads and several arrays, macro-cells nested to
+//! any depth — is first flattened into one network of nodes and primitive cells
+//! ([`flat`]); hierarchy is the recursion of that flattening, so two arrays sharing a node
+//! share its state by construction (thesis §4.2). Then each primitive cell's affine
+//! coefficients are scattered into triplets: Newton on every free node
+//! (`φ_m p̈_m = Σ E_R of cells ending at m + Σ E_L of cells starting at m`, eq 71), each
+//! cell state's own equation, and the outputs. Cost O(nnz); no dense intermediate.
+
+mod equations;
+mod flat;
+mod sparse;
+
+pub use equations::{cell_equations, CellEquations};
+pub use sparse::Sparse;
+
+use std::collections::HashMap;
+
+use crate::ir::Model;
+use crate::symbolic::{Pool, Tape};
+use flat::{Flat, OutputRef, Pos};
+
+/// Where a nonlinear kernel reads one of its symbols.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    State(usize),
+    /// Σ gain · U[col]
+    Inputs(Vec<(usize, f64)>),
+    Zero,
+    Time,
+}
+
+/// Where a kernel output goes, scaled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Target {
+    Deriv(usize),
+    Output(usize),
+}
+
+/// One use of a kernel by one primitive cell.
+#[derive(Clone, Debug)]
+pub struct KernelInstance {
+    pub kernel: usize,
+    /// The source of each local symbol of the cell.
+    pub syms: Vec<Source>,
+    /// For each tape output, where it is added and with what factor.
+    pub targets: Vec<Vec<(Target, f64)>>,
+}
+
+/// The nonlinear remainders of a model: one tape per distinct cell variant, used by cells.
+#[derive(Clone, Debug, Default)]
+pub struct Nonlinear {
+    pub kernels: Vec<Tape>,
+    pub instances: Vec<KernelInstance>,
+}
+
+impl Nonlinear {
+    pub fn is_empty(&self) -> bool {
+        self.instances.is_empty()
+    }
+}
+
+/// A stamped model.
+#[derive(Clone, Debug)]
+pub struct StateSpace {
+    pub model: String,
+    pub states: Vec<String>,
+    pub inputs: Vec<String>,
+    pub outputs: Vec<String>,
+    pub a: Sparse,
+    pub b: Sparse,
+    pub c: Sparse,
+    pub d: Sparse,
+    /// Initial state.
+    pub x0: Vec<f64>,
+    pub nonlinear: Nonlinear,
+}
+
+/// Why a model could not be stamped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StampError(pub String);
+
+impl std::fmt::Display for StampError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Stamp the array or system called `name`.
+pub fn stamp(model: &Model, name: &str) -> Result<StateSpace, StampError> {
+    let flat = if let Some(ai) = model.arrays.iter().position(|a| a.name == name) {
+        flat::from_array(model, ai)
+    } else if let Some(si) = model.systems.iter().position(|s| s.name == name) {
+        flat::from_system(model, si)
+    } else {
+        let mut names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+        names.extend(model.systems.iter().map(|s| s.name.as_str()));
+        return Err(StampError(format!(
+            "no array or system named `{name}`; the models are: {}",
+            if names.is_empty() {
+                "(none)".to_string()
+            } else {
+                names.join(", ")
+            }
+        )));
+    };
+    stamp_flat(model, name, flat)
+}
+
+fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, StampError> {
+    let nx = flat.states.len();
+    let nu = flat.inputs.len();
+    let ny = flat.outputs.len();
+    let mut pool = Pool::new();
+    let mut cache: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
+    let mut eqs: Vec<CellEquations> = Vec::new();
+    let mut kernel_of: Vec<Option<usize>> = Vec::new();
+    let mut nonlinear = Nonlinear::default();
+    let (mut a, mut b, mut c, mut d) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+
+    // positions integrate velocities
+    for n in &flat.nodes {
+        if let (Pos::State(x), Pos::State(v), Some(_)) = (n.x, n.v, n.mass) {
+            a.push((x, v, 1.0));
+        }
+    }
+    // outputs that read a node's motion directly
+    for (o, out) in flat.outputs.iter().enumerate() {
+        let pos = match out {
+            OutputRef::X(n) => flat.nodes[*n].x,
+            OutputRef::V(n) => flat.nodes[*n].v,
+            OutputRef::Force { .. } => continue,
+        };
+        match pos {
+            Pos::State(j) => c.push((o, j, 1.0)),
+            Pos::Input(j) => d.push((o, j, 1.0)),
+            Pos::Zero => {}
+        }
+    }
+    // end-force outputs by node
+    let mut force_outputs: HashMap<usize, Vec<(usize, std::ops::Range<usize>)>> = HashMap::new();
+    for (o, out) in flat.outputs.iter().enumerate() {
+        if let OutputRef::Force { node, prims } = out {
+            force_outputs
+                .entry(*node)
+                .or_default()
+                .push((o, prims.clone()));
+        }
+    }
+
+    for (pi, p) in flat.prims.iter().enumerate() {
+        let v = &p.variant;
+        let key = (
+            v.cell_type,
+            v.params.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        );
+        let ei = match cache.get(&key) {
+            Some(&e) => e,
+            None => {
+                let ct = &model.cells[v.cell_type];
+                let e = cell_equations(&mut pool, ct, &v.params);
+                for (k, af) in e.eqs.iter().enumerate() {
+                    if let Some(bad) = af.coefs.iter().find(|c| !c.1.is_finite()) {
+                        return Err(StampError(format!(
+                            "cell `{}`: a coefficient of {} in {} is {} (a division by zero in its params?)",
+                            ct.name,
+                            sym_name(ct, bad.0),
+                            eq_name(ct, k),
+                            bad.1
+                        )));
+                    }
+                }
+                let kidx = e.kernel.as_ref().map(|(tape, _)| {
+                    nonlinear.kernels.push(tape.clone());
+                    nonlinear.kernels.len() - 1
+                });
+                kernel_of.push(kidx);
+                eqs.push(e);
+                cache.insert(key, eqs.len() - 1);
+                eqs.len() - 1
+            }
+        };
+        let e = &eqs[ei];
+        let (ln, rn) = (&flat.nodes[p.left], &flat.nodes[p.right]);
+        // rows each equation feeds: (target, scale)
+        let mut rows: Vec<Vec<(Target, f64)>> = vec![Vec::new(); e.eqs.len()];
+        for (k, node_idx, node) in [(0usize, p.left, ln), (1usize, p.right, rn)] {
+            if let (Some(m), Pos::State(vrow)) = (node.mass, node.v) {
+                rows[k].push((Target::Deriv(vrow), 1.0 / m));
+            }
+            if let Some(outs) = force_outputs.get(&node_idx) {
+                for (o, range) in outs {
+                    if range.contains(&pi) {
+                        rows[k].push((Target::Output(*o), 1.0));
+                    }
+                }
+            }
+        }
+        for q in 0..e.states {
+            rows[2 + q].push((Target::Deriv(p.states[q]), 1.0));
+        }
+        // the source of each local symbol
+        let source = |s: u32| -> Source {
+            match s {
+                equations::XL => pos_source(ln.x),
+                equations::XR => pos_source(rn.x),
+                equations::VL => pos_source(ln.v),
+                equations::VR => pos_source(rn.v),
+                equations::T => Source::Time,
+                s if ((s - equations::FIRST_STATE) as usize) < e.states => {
+                    Source::State(p.states[(s - equations::FIRST_STATE) as usize])
+                }
+                s => Source::Inputs(
+                    p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone(),
+                ),
+            }
+        };
+        for (k, af) in e.eqs.iter().enumerate() {
+            for &(s, coef) in &af.coefs {
+                let src = source(s);
+                for &(target, scale) in &rows[k] {
+                    let (mx, mu, row) = match target {
+                        Target::Deriv(r) => (&mut a, &mut b, r),
+                        Target::Output(r) => (&mut c, &mut d, r),
+                    };
+                    match &src {
+                        Source::State(j) => mx.push((row, *j, coef * scale)),
+                        Source::Inputs(cols) => {
+                            for &(j, g) in cols {
+                                mu.push((row, j, coef * g * scale));
+                            }
+                        }
+                        Source::Zero | Source::Time => {}
+                    }
+                }
+            }
+        }
+        if let (Some(kernel), Some((_, which))) = (kernel_of[ei], &e.kernel) {
+            let nsyms = equations::FIRST_STATE as usize + e.states + e.inputs;
+            nonlinear.instances.push(KernelInstance {
+                kernel,
+                syms: (0..nsyms as u32).map(source).collect(),
+                targets: which.iter().map(|&k| rows[k].clone()).collect(),
+            });
+        }
+    }
+    Ok(StateSpace {
+        model: name.to_string(),
+        a: Sparse::from_triplets(nx, nx, a),
+        b: Sparse::from_triplets(nx, nu, b),
+        c: Sparse::from_triplets(ny, nx, c),
+        d: Sparse::from_triplets(ny, nu, d),
+        states: flat.states,
+        inputs: flat.inputs,
+        outputs: flat.outputs_names,
+        x0: flat.x0,
+        nonlinear,
+    })
+}
+
+fn pos_source(p: Pos) -> Source {
+    match p {
+        Pos::State(j) => Source::State(j),
+        Pos::Input(j) => Source::Inputs(vec![(j, 1.0)]),
+        Pos::Zero => Source::Zero,
+    }
+}
+
+fn sym_name(ct: &crate::ir::CellType, s: u32) -> String {
+    let q = ct.states.len() as u32;
+    match s {
+        0 => "xL".into(),
+        1 => "xR".into(),
+        2 => "vL".into(),
+        3 => "vR".into(),
+        4 => "t".into(),
+        s if s - 5 < q => ct.states[(s - 5) as usize].name.clone(),
+        s => ct.inputs[(s - 5 - q) as usize].name.clone(),
+    }
+}
+
+fn eq_name(ct: &crate::ir::CellType, k: usize) -> String {
+    match k {
+        0 => "force_left".into(),
+        1 => "force_right".into(),
+        k => format!("der({})", ct.states[k - 2].name),
+    }
+}
+
+impl StateSpace {
+    fn eval_nonlinear(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        dx: Option<&mut [f64]>,
+        y: Option<&mut [f64]>,
+    ) {
+        let mut dx = dx;
+        let mut y = y;
+        let mut work = Vec::new();
+        for inst in &self.nonlinear.instances {
+            let tape = &self.nonlinear.kernels[inst.kernel];
+            work.resize(tape.slots(), 0.0);
+            let sym = |s: u32| match &inst.syms[s as usize] {
+                Source::State(j) => x[*j],
+                Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
+                Source::Zero => 0.0,
+                Source::Time => t,
+            };
+            tape.eval(&sym, &mut work);
+            for (k, targets) in inst.targets.iter().enumerate() {
+                let v = work[tape.outputs[k]];
+                for &(target, scale) in targets {
+                    match (target, &mut dx, &mut y) {
+                        (Target::Deriv(r), Some(dx), _) => dx[r] += scale * v,
+                        (Target::Output(r), _, Some(y)) => y[r] += scale * v,
+                        _ => {}
+                    }
+                }
+            }
+        }
+    }
+
+    /// `dX/dt` at (t, x, u): the reference evaluation (interpreted kernels).
+    pub fn derivatives(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
+        let mut dx = vec![0.0; self.states.len()];
+        self.a.mul_add(x, &mut dx);
+        self.b.mul_add(u, &mut dx);
+        self.eval_nonlinear(t, x, u, Some(&mut dx), None);
+        dx
+    }
+
+    /// `Y` at (t, x, u).
+    pub fn output(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.outputs.len()];
+        self.c.mul_add(x, &mut y);
+        self.d.mul_add(u, &mut y);
+        self.eval_nonlinear(t, x, u, None, Some(&mut y));
+        y
+    }
+
+    /// The JSON form of `cellc matrices` (0-based indices, zeros left out).
+    pub fn to_json(&self) -> serde_json::Value {
+        let m = |s: &Sparse| {
+            serde_json::json!({
+                "shape": [s.rows, s.cols],
+                "entries": s.entries.iter().map(|&(i, j, v)| serde_json::json!([i, j, v])).collect::<Vec<_>>(),
+            })
+        };
+        serde_json::json!({
+            "model": self.model,
+            "states": self.states,
+            "inputs": self.inputs,
+            "outputs": self.outputs,
+            "A": m(&self.a),
+            "B": m(&self.b),
+            "C": m(&self.c),
+            "D": m(&self.d),
+        })
+    }
+}
