@@ -34,7 +34,10 @@ fn assert_matrix(name: &str, got: &[Vec<f64>], want: &[Vec<f64>]) {
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
         assert_eq!(g.len(), w.len(), "{name}: columns of row {i}");
         for (j, (a, b)) in g.iter().zip(w).enumerate() {
-            assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{name}[{i}][{j}] = {a}, thesis says {b}");
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                "{name}[{i}][{j}] = {a}, thesis says {b}"
+            );
         }
     }
 }
@@ -42,8 +45,15 @@ fn assert_matrix(name: &str, got: &[Vec<f64>], want: &[Vec<f64>]) {
 #[test]
 fn names_and_order_follow_eqs_22_and_23() {
     let s = thesis6();
-    assert_eq!(s.states, ["p2", "p3", "p4", "v2", "v3", "v4", "w[1]", "w[2]", "w[3]", "w[4]", "w[5]", "w[6]"]);
-    let inputs: Vec<String> = ["zL", "zR", "vL", "vR"].iter().map(|s| s.to_string()).chain((1..=6).map(|n| format!("theta[{n}]"))).collect();
+    assert_eq!(
+        s.states,
+        ["p2", "p3", "p4", "v2", "v3", "v4", "w[1]", "w[2]", "w[3]", "w[4]", "w[5]", "w[6]"]
+    );
+    let inputs: Vec<String> = ["zL", "zR", "vL", "vR"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain((1..=6).map(|n| format!("theta[{n}]")))
+        .collect();
     assert_eq!(s.inputs, inputs);
     assert_eq!(s.outputs, ["F_L", "F_R"]);
     assert!(s.nonlinear.is_empty(), "a linear cell leaves no remainder");

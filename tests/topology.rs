@@ -1,92 +1,13 @@
 //! Topology round trips: fingerprint → G/H → fingerprint over every layered topology of up to
-//! 7 cells (generated here independently of the library, by the rule of DESIGN.md §2.3, which
-//! also reproduces the thesis's counts), random larger ones, and random renumberings.
+//! 7 cells (generated independently of the library in `tests/common`, by the rule of DESIGN.md
+//! §2.3, which also reproduces the thesis's counts), random larger ones, and random
+//! renumberings.
+
+mod common;
 
 use cellc::topology::{Fingerprint, FpMass, Topology};
+use common::all_fingerprints;
 use proptest::prelude::*;
-
-/// Restricted-growth strings: every set partition of `n` items, blocks ordered by lowest item.
-fn set_partitions(n: usize) -> Vec<Vec<Vec<usize>>> {
-    fn go(i: usize, n: usize, blocks: &mut Vec<Vec<usize>>, out: &mut Vec<Vec<Vec<usize>>>) {
-        if i == n {
-            out.push(blocks.clone());
-            return;
-        }
-        for b in 0..blocks.len() {
-            blocks[b].push(i);
-            go(i + 1, n, blocks, out);
-            blocks[b].pop();
-        }
-        blocks.push(vec![i]);
-        go(i + 1, n, blocks, out);
-        blocks.pop();
-    }
-    let mut out = Vec::new();
-    go(0, n, &mut Vec::new(), &mut out);
-    out
-}
-
-/// Ordered compositions of `total` into `k` parts, each ≥ 1.
-fn compositions(total: usize, k: usize) -> Vec<Vec<usize>> {
-    if k == 0 {
-        return if total == 0 { vec![vec![]] } else { vec![] };
-    }
-    let mut out = Vec::new();
-    for first in 1..=total.saturating_sub(k - 1) {
-        for mut rest in compositions(total - first, k - 1) {
-            rest.insert(0, first);
-            out.push(rest);
-        }
-    }
-    out
-}
-
-/// Every layered fingerprint with `n` cells, as text, by the thesis's generation rule.
-fn all_fingerprints(n: usize) -> Vec<String> {
-    fn go(layers: &mut Vec<Vec<FpMass>>, prev: usize, remaining: usize, out: &mut Vec<String>) {
-        if remaining == 0 {
-            layers.push(vec![FpMass {
-                front: Some((0..prev).collect()),
-                back: None,
-            }]);
-            out.push(
-                Fingerprint {
-                    layers: layers.clone(),
-                }
-                .to_string(),
-            );
-            layers.pop();
-            return;
-        }
-        for blocks in set_partitions(prev) {
-            let k = blocks.len();
-            for sent in k..=remaining {
-                for comp in compositions(sent, k) {
-                    let layer = blocks
-                        .iter()
-                        .zip(&comp)
-                        .map(|(b, &c)| FpMass {
-                            front: Some(b.clone()),
-                            back: Some(c),
-                        })
-                        .collect();
-                    layers.push(layer);
-                    go(layers, sent, remaining - sent, out);
-                    layers.pop();
-                }
-            }
-        }
-    }
-    let mut out = Vec::new();
-    for b in 1..=n {
-        let mut layers = vec![vec![FpMass {
-            front: None,
-            back: Some(b),
-        }]];
-        go(&mut layers, b, n - b, &mut out);
-    }
-    out
-}
 
 fn parse(text: &str) -> Fingerprint {
     let (sources, r) = cellc::fingerprint_str("fp", text);

@@ -311,6 +311,8 @@ pub enum OutputKind {
     NodeV(usize),
     /// The force an element exerts on its left or right node.
     Force(usize, End),
+    /// The force all elements exert on a node (for a fixed node: its reaction).
+    NodeForce(usize),
 }
 
 /// A checked system: a network of nodes and elements (thesis ch. 4).

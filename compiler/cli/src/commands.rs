@@ -42,6 +42,23 @@ enum Command {
         /// The `.cell` file.
         file: PathBuf,
     },
+    /// Print the stamped state-space matrices A, B, C, D of an array or system.
+    #[command(
+        after_help = "Examples:\n  cellc matrices examples/thesis6.cell --model Thesis6\n  \
+                            cellc matrices examples/loads.cell --model Outside --format text\n\n\
+                            dX = A X + B U, Y = C X + D U. JSON: {\"model\", \"states\", \"inputs\", \"outputs\",\n\
+                            \"A\": {\"shape\": [rows, cols], \"entries\": [[i, j, v], …]}, \"B\", \"C\", \"D\"} with 0-based\n\
+                            indices and zeros left out. Nonlinear remainders are not part of these matrices."
+    )]
+    Matrices {
+        /// The `.cell` file.
+        file: PathBuf,
+        /// The array or system to stamp.
+        #[arg(long)]
+        model: String,
+        #[arg(long, value_enum, default_value = "json")]
+        format: Format,
+    },
     /// Show the incidence matrices G and H of a fingerprint or of an array in a file.
     #[command(
         after_help = "Examples:\n  cellc topology '[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]'\n  \
@@ -67,6 +84,11 @@ enum Command {
 pub fn run(cli: Cli) -> Outcome {
     match cli.command {
         Command::Check { file } => check(file),
+        Command::Matrices {
+            file,
+            model,
+            format,
+        } => matrices(file, model, format),
         Command::Topology {
             fingerprint,
             from,
@@ -114,7 +136,22 @@ fn check(file: PathBuf) -> Outcome {
             a.state_count(&model.cells)
         );
     }
-    if model.arrays.is_empty() {
+    for s in &model.systems {
+        let _ = writeln!(
+            out,
+            "{}: system, {} nodes, {} element{}, {} states, {} control input{}, {} output{}",
+            s.name,
+            s.nodes.len(),
+            s.elements.len(),
+            if s.elements.len() == 1 { "" } else { "s" },
+            s.states.len(),
+            s.controls.len(),
+            if s.controls.len() == 1 { "" } else { "s" },
+            s.outputs.len(),
+            if s.outputs.len() == 1 { "" } else { "s" }
+        );
+    }
+    if model.arrays.is_empty() && model.systems.is_empty() {
         let _ = writeln!(
             out,
             "{}: {} cell type{}, no arrays",
@@ -222,6 +259,95 @@ fn topology(
         }
     }
     Ok(())
+}
+
+fn matrices(file: PathBuf, name: String, format: Format) -> Outcome {
+    let model = compile(&file)?;
+    let ss = match cellc::stamp::stamp(&model, &name) {
+        Ok(ss) => ss,
+        Err(e) => {
+            eprintln!("error: {}: {e}", file.display());
+            return Err(Failure::User);
+        }
+    };
+    let mut out = std::io::stdout().lock();
+    match format {
+        Format::Json => {
+            let _ = writeln!(out, "{}", ss.to_json());
+        }
+        Format::Text => {
+            let _ = writeln!(
+                out,
+                "{}: {} states, {} inputs, {} outputs{}",
+                ss.model,
+                ss.states.len(),
+                ss.inputs.len(),
+                ss.outputs.len(),
+                if ss.nonlinear.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        " ({} cells with nonlinear remainders, not shown)",
+                        ss.nonlinear.instances.len()
+                    )
+                }
+            );
+            let _ = writeln!(out, "states:  {}", ss.states.join(" "));
+            let _ = writeln!(out, "inputs:  {}", ss.inputs.join(" "));
+            let _ = writeln!(out, "outputs: {}", ss.outputs.join(" "));
+            for (label, m, rows, cols) in [
+                ("A", &ss.a, &ss.states, &ss.states),
+                ("B", &ss.b, &ss.states, &ss.inputs),
+                ("C", &ss.c, &ss.outputs, &ss.states),
+                ("D", &ss.d, &ss.outputs, &ss.inputs),
+            ] {
+                let _ = writeln!(out);
+                print_sparse(&mut out, label, m, rows, cols);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Dense with row and column names when small, else one `row col value` line per entry.
+fn print_sparse(
+    out: &mut impl Write,
+    label: &str,
+    m: &cellc::stamp::Sparse,
+    rows: &[String],
+    cols: &[String],
+) {
+    let _ = writeln!(
+        out,
+        "{label} ({}×{}, {} nonzeros):",
+        m.rows,
+        m.cols,
+        m.nnz()
+    );
+    if m.rows <= 30 && m.cols <= 30 {
+        let w = 10;
+        let rw = rows.iter().map(|r| r.len()).max().unwrap_or(1).max(1);
+        let _ = write!(out, "  {:rw$}", "");
+        for c in cols {
+            let _ = write!(out, " {c:>w$}");
+        }
+        let _ = writeln!(out);
+        for (i, row) in m.to_dense().iter().enumerate() {
+            let _ = write!(out, "  {:rw$}", rows[i]);
+            for v in row {
+                if *v == 0.0 {
+                    let _ = write!(out, " {:>w$}", "·");
+                } else {
+                    let _ = write!(out, " {:>w$}", format!("{v:.4e}"));
+                }
+            }
+            let _ = writeln!(out);
+        }
+    } else {
+        for &(i, j, v) in &m.entries {
+            let _ = writeln!(out, "  {} {} {v:e}", rows[i], cols[j]);
+        }
+    }
 }
 
 fn print_matrix(out: &mut impl Write, m: &[Vec<u8>]) {

@@ -321,13 +321,14 @@ pub(crate) fn check_system(
             match field.name.as_str() {
                 "x" => Some(OutputKind::NodeX(ni)),
                 "v" => Some(OutputKind::NodeV(ni)),
+                "force" => Some(OutputKind::NodeForce(ni)),
                 _ => {
                     errs.push(
                         Diagnostic::error("E0236", format!("a node has no `{}`", field.name))
                             .at(field.span, "unknown node field")
                             .help(format!(
-                                "use `{}.x` (position) or `{}.v` (velocity)",
-                                of.name, of.name
+                                "use `{0}.x` (position), `{0}.v` (velocity) or `{0}.force` (what all its elements exert on it)",
+                                of.name
                             )),
                     );
                     None

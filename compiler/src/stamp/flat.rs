@@ -317,6 +317,10 @@ pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
                     prims: ranges[e].clone(),
                 }
             }
+            OutputKind::NodeForce(n) => OutputRef::Force {
+                node: nodes[n],
+                prims: 0..f.prims.len(),
+            },
         });
         f.outputs_names.push(o.name.clone());
     }
