@@ -116,3 +116,19 @@ fn c_and_d_equal_eqs_69_70() {
     assert_matrix("C", &dense(&s.c), &c);
     assert_matrix("D", &dense(&s.d), &d);
 }
+
+#[test]
+fn spellings_of_one_linear_cell_stamp_the_same() {
+    let arr = |force: &str| {
+        let src = format!("cell C {{ param k = 3.5; input u; force = {force}; }}\narray A {{ cell = C; mass = 2; fingerprint = [# | 3 | 1 ; 2 | 1 | #]; }}");
+        let c = cellc::compile_str("c.cell", &src);
+        assert!(!c.has_errors(), "{}", c.render(false));
+        stamp(c.model.as_ref().unwrap(), "A").unwrap()
+    };
+    let base = arr("k*(xR - xL) + u");
+    for f in ["k*xR - k*xL + u", "(xR - xL)*k + u", "u - (xL - xR)*k", "2*k*(xR - xL)/2 + u"] {
+        let s = arr(f);
+        assert!(s.nonlinear.is_empty(), "{f} left a nonlinear remainder");
+        assert_eq!((&s.a, &s.b, &s.c, &s.d), (&base.a, &base.b, &base.c, &base.d), "{f}");
+    }
+}
