@@ -18,8 +18,15 @@ const CELL: &str = "cell DampedHill {
 /// `n` cells as layers of ten in parallel, in series: `[# | 3FF | … ; 10 | 10 | … | #]`.
 pub fn model(n: usize) -> String {
     let layers = n / 10;
-    let front = std::iter::once("#".to_string()).chain((0..layers).map(|_| "3FF".to_string())).collect::<Vec<_>>().join(" | ");
-    let back = (0..layers).map(|_| "10".to_string()).chain(std::iter::once("#".to_string())).collect::<Vec<_>>().join(" | ");
+    let front = std::iter::once("#".to_string())
+        .chain((0..layers).map(|_| "3FF".to_string()))
+        .collect::<Vec<_>>()
+        .join(" | ");
+    let back = (0..layers)
+        .map(|_| "10".to_string())
+        .chain(std::iter::once("#".to_string()))
+        .collect::<Vec<_>>()
+        .join(" | ");
     format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}]; group all = [1..{n}]; }}\n")
 }
 
@@ -51,7 +58,8 @@ fn thesis_dense(n: usize) -> f64 {
     };
     // coe(p_R)_R = -kpe, coe(p_L)_L = -kpe, coe(p_L)_R = kpe, coe(p_R)_L = kpe (eq 56)
     let diag = h.transpose() * &mu * (-kpe) + &g * &mu * (-kpe);
-    let alpha = &phi_inv * (DMatrix::from_diagonal(&diag.column(0)) + (&g * &h * kpe).transpose() + &g * &h * kpe);
+    let alpha = &phi_inv
+        * (DMatrix::from_diagonal(&diag.column(0)) + (&g * &h * kpe).transpose() + &g * &h * kpe);
     // γ = Φ [ (coe(w)_R H)^T + G coe(w)_L ], coe(w)_L = kae, coe(w)_R = -kae (eq 61)
     let gamma = &phi_inv * ((&h * -kae).transpose() + &g * kae);
     // ζ = (G cow(p_L))^T + cow(p_R) H, η likewise, ι, κ diagonal (eqs 63–66)
@@ -88,9 +96,13 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for n in [1_000usize, 10_000, 100_000] {
         let src = model(n);
-        g.bench_with_input(BenchmarkId::new("cellc", n), &src, |b, s| b.iter(|| compile_and_stamp(s)));
+        g.bench_with_input(BenchmarkId::new("cellc", n), &src, |b, s| {
+            b.iter(|| compile_and_stamp(s))
+        });
     }
-    g.bench_function(BenchmarkId::new("thesis-dense-closed-form", 1_000), |b| b.iter(|| thesis_dense(1_000)));
+    g.bench_function(BenchmarkId::new("thesis-dense-closed-form", 1_000), |b| {
+        b.iter(|| thesis_dense(1_000))
+    });
     g.finish();
 }
 

@@ -215,7 +215,10 @@ fn matrices_json_has_the_documented_shape() {
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-    assert_eq!(keys, ["model", "states", "inputs", "outputs", "A", "B", "C", "D"]);
+    assert_eq!(
+        keys,
+        ["model", "states", "inputs", "outputs", "A", "B", "C", "D"]
+    );
     assert_eq!(v["model"], "Thesis6");
     assert_eq!(v["states"][0], "p2");
     assert_eq!(v["states"][6], "w[1]");
@@ -224,17 +227,35 @@ fn matrices_json_has_the_documented_shape() {
     assert_eq!(v["A"]["shape"], serde_json::json!([12, 12]));
     // 0-based [i, j, v]; A[0][3] = 1 (dp2/dt = v2)
     assert_eq!(v["A"]["entries"][0], serde_json::json!([0, 3, 1.0]));
-    assert!(v["D"]["entries"].as_array().unwrap().iter().all(|e| e[2] != 0.0));
+    assert!(v["D"]["entries"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|e| e[2] != 0.0));
 }
 
 #[test]
 fn matrices_of_a_system_and_text_form() {
-    let o = cellc(&["matrices", "examples/loads.cell", "--model", "Outside", "--format", "text"]);
+    let o = cellc(&[
+        "matrices",
+        "examples/loads.cell",
+        "--model",
+        "Outside",
+        "--format",
+        "text",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let out = text(&o.stdout);
-    assert!(out.starts_with("Outside: 14 states, 1 inputs, 2 outputs\n"), "{out}");
+    assert!(
+        out.starts_with("Outside: 14 states, 1 inputs, 2 outputs\n"),
+        "{out}"
+    );
     assert!(out.contains("outputs: x force"), "{out}");
     let o = cellc(&["matrices", "examples/loads.cell", "--model", "Nope"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("no array or system named `Nope`"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("no array or system named `Nope`"),
+        "{}",
+        text(&o.stderr)
+    );
 }

@@ -126,9 +126,18 @@ fn spellings_of_one_linear_cell_stamp_the_same() {
         stamp(c.model.as_ref().unwrap(), "A").unwrap()
     };
     let base = arr("k*(xR - xL) + u");
-    for f in ["k*xR - k*xL + u", "(xR - xL)*k + u", "u - (xL - xR)*k", "2*k*(xR - xL)/2 + u"] {
+    for f in [
+        "k*xR - k*xL + u",
+        "(xR - xL)*k + u",
+        "u - (xL - xR)*k",
+        "2*k*(xR - xL)/2 + u",
+    ] {
         let s = arr(f);
         assert!(s.nonlinear.is_empty(), "{f} left a nonlinear remainder");
-        assert_eq!((&s.a, &s.b, &s.c, &s.d), (&base.a, &base.b, &base.c, &base.d), "{f}");
+        assert_eq!(
+            (&s.a, &s.b, &s.c, &s.d),
+            (&base.a, &base.b, &base.c, &base.d),
+            "{f}"
+        );
     }
 }

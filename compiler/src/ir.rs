@@ -8,6 +8,7 @@
 use crate::ast::{BinOp, CmpOp};
 use crate::diagnostics::Span;
 use crate::topology::{Fingerprint, Topology};
+pub use cellarray_kernel::Func;
 
 /// A variable a cell equation may read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -23,56 +24,6 @@ pub enum Var {
     VR,
     /// `t`: time.
     T,
-}
-
-/// Built-in functions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Func {
-    Exp,
-    Ln,
-    Sqrt,
-    Sin,
-    Cos,
-    Tan,
-    Tanh,
-    Abs,
-    Min,
-    Max,
-}
-
-impl Func {
-    pub const ALL: [(&'static str, Func, usize); 10] = [
-        ("exp", Func::Exp, 1),
-        ("ln", Func::Ln, 1),
-        ("sqrt", Func::Sqrt, 1),
-        ("sin", Func::Sin, 1),
-        ("cos", Func::Cos, 1),
-        ("tan", Func::Tan, 1),
-        ("tanh", Func::Tanh, 1),
-        ("abs", Func::Abs, 1),
-        ("min", Func::Min, 2),
-        ("max", Func::Max, 2),
-    ];
-    pub fn lookup(name: &str) -> Option<(Func, usize)> {
-        Func::ALL.iter().find(|f| f.0 == name).map(|f| (f.1, f.2))
-    }
-    pub fn name(self) -> &'static str {
-        Func::ALL.iter().find(|f| f.1 == self).map_or("?", |f| f.0)
-    }
-    pub fn apply(self, a: f64, b: f64) -> f64 {
-        match self {
-            Func::Exp => a.exp(),
-            Func::Ln => a.ln(),
-            Func::Sqrt => a.sqrt(),
-            Func::Sin => a.sin(),
-            Func::Cos => a.cos(),
-            Func::Tan => a.tan(),
-            Func::Tanh => a.tanh(),
-            Func::Abs => a.abs(),
-            Func::Min => a.min(b),
-            Func::Max => a.max(b),
-        }
-    }
 }
 
 /// An expression tree over [`Var`]s.

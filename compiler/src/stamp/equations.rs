@@ -66,7 +66,7 @@ pub fn cell_equations(pool: &mut Pool, ct: &CellType, params: &[f64]) -> CellEqu
             which.push(k);
         }
     }
-    let kernel = (!roots.is_empty()).then(|| (Tape::new(pool, &roots), which));
+    let kernel = (!roots.is_empty()).then(|| (pool.tape(&roots), which));
     CellEquations {
         states: q,
         inputs: ct.inputs.len(),

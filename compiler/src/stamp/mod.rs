@@ -11,72 +11,15 @@
 
 mod equations;
 mod flat;
-mod sparse;
 
+pub use cellarray_kernel::{KernelInstance, Nonlinear, Source, Sparse, StateSpace, Target};
 pub use equations::{cell_equations, CellEquations};
-pub use sparse::Sparse;
 
 use std::collections::HashMap;
 
 use crate::ir::Model;
-use crate::symbolic::{Pool, Tape};
+use crate::symbolic::Pool;
 use flat::{Flat, OutputRef, Pos};
-
-/// Where a nonlinear kernel reads one of its symbols.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Source {
-    State(usize),
-    /// Σ gain · U[col]
-    Inputs(Vec<(usize, f64)>),
-    Zero,
-    Time,
-}
-
-/// Where a kernel output goes, scaled.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Target {
-    Deriv(usize),
-    Output(usize),
-}
-
-/// One use of a kernel by one primitive cell.
-#[derive(Clone, Debug)]
-pub struct KernelInstance {
-    pub kernel: usize,
-    /// The source of each local symbol of the cell.
-    pub syms: Vec<Source>,
-    /// For each tape output, where it is added and with what factor.
-    pub targets: Vec<Vec<(Target, f64)>>,
-}
-
-/// The nonlinear remainders of a model: one tape per distinct cell variant, used by cells.
-#[derive(Clone, Debug, Default)]
-pub struct Nonlinear {
-    pub kernels: Vec<Tape>,
-    pub instances: Vec<KernelInstance>,
-}
-
-impl Nonlinear {
-    pub fn is_empty(&self) -> bool {
-        self.instances.is_empty()
-    }
-}
-
-/// A stamped model.
-#[derive(Clone, Debug)]
-pub struct StateSpace {
-    pub model: String,
-    pub states: Vec<String>,
-    pub inputs: Vec<String>,
-    pub outputs: Vec<String>,
-    pub a: Sparse,
-    pub b: Sparse,
-    pub c: Sparse,
-    pub d: Sparse,
-    /// Initial state.
-    pub x0: Vec<f64>,
-    pub nonlinear: Nonlinear,
-}
 
 /// Why a model could not be stamped.
 #[derive(Clone, Debug, PartialEq)]
@@ -286,79 +229,5 @@ fn eq_name(ct: &crate::ir::CellType, k: usize) -> String {
         0 => "force_left".into(),
         1 => "force_right".into(),
         k => format!("der({})", ct.states[k - 2].name),
-    }
-}
-
-impl StateSpace {
-    fn eval_nonlinear(
-        &self,
-        t: f64,
-        x: &[f64],
-        u: &[f64],
-        dx: Option<&mut [f64]>,
-        y: Option<&mut [f64]>,
-    ) {
-        let mut dx = dx;
-        let mut y = y;
-        let mut work = Vec::new();
-        for inst in &self.nonlinear.instances {
-            let tape = &self.nonlinear.kernels[inst.kernel];
-            work.resize(tape.slots(), 0.0);
-            let sym = |s: u32| match &inst.syms[s as usize] {
-                Source::State(j) => x[*j],
-                Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
-                Source::Zero => 0.0,
-                Source::Time => t,
-            };
-            tape.eval(&sym, &mut work);
-            for (k, targets) in inst.targets.iter().enumerate() {
-                let v = work[tape.outputs[k]];
-                for &(target, scale) in targets {
-                    match (target, &mut dx, &mut y) {
-                        (Target::Deriv(r), Some(dx), _) => dx[r] += scale * v,
-                        (Target::Output(r), _, Some(y)) => y[r] += scale * v,
-                        _ => {}
-                    }
-                }
-            }
-        }
-    }
-
-    /// `dX/dt` at (t, x, u): the reference evaluation (interpreted kernels).
-    pub fn derivatives(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
-        let mut dx = vec![0.0; self.states.len()];
-        self.a.mul_add(x, &mut dx);
-        self.b.mul_add(u, &mut dx);
-        self.eval_nonlinear(t, x, u, Some(&mut dx), None);
-        dx
-    }
-
-    /// `Y` at (t, x, u).
-    pub fn output(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
-        let mut y = vec![0.0; self.outputs.len()];
-        self.c.mul_add(x, &mut y);
-        self.d.mul_add(u, &mut y);
-        self.eval_nonlinear(t, x, u, None, Some(&mut y));
-        y
-    }
-
-    /// The JSON form of `cellc matrices` (0-based indices, zeros left out).
-    pub fn to_json(&self) -> serde_json::Value {
-        let m = |s: &Sparse| {
-            serde_json::json!({
-                "shape": [s.rows, s.cols],
-                "entries": s.entries.iter().map(|&(i, j, v)| serde_json::json!([i, j, v])).collect::<Vec<_>>(),
-            })
-        };
-        serde_json::json!({
-            "model": self.model,
-            "states": self.states,
-            "inputs": self.inputs,
-            "outputs": self.outputs,
-            "A": m(&self.a),
-            "B": m(&self.b),
-            "C": m(&self.c),
-            "D": m(&self.d),
-        })
     }
 }

@@ -8,14 +8,13 @@
 //! nonlinear remainder (the thesis's `coe`/`cow` and its `f(t, J, Θ)`), [`Pool::diff`]
 //! differentiates, and [`Tape`] is a flat, evaluable form of any set of expressions.
 
-mod tape;
-
-pub use tape::{Op, Tape};
+pub use cellarray_kernel::{Op, Tape};
 
 use std::collections::HashMap;
 
 use crate::ast::CmpOp;
 use crate::ir::Func;
+use cellarray_kernel::powf;
 
 /// An expression in a [`Pool`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -269,7 +268,7 @@ impl Pool {
 
     pub fn if_(&mut self, op: CmpOp, a: Id, b_: Id, then: Id, els: Id) -> Id {
         if let (Some(x), Some(y)) = (self.as_const(a), self.as_const(b_)) {
-            return if compare(op, x, y) { then } else { els };
+            return if op.compare(x, y) { then } else { els };
         }
         if then == els {
             return then;
@@ -438,6 +437,61 @@ impl Pool {
         d
     }
 
+    /// The tape that computes `roots`; shared sub-expressions are computed once.
+    pub fn tape(&self, roots: &[Id]) -> Tape {
+        let pool = self;
+        let max = roots.iter().map(|r| r.index() + 1).max().unwrap_or(0);
+        let mut needed = vec![false; max];
+        let mut stack: Vec<Id> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if needed[id.index()] {
+                continue;
+            }
+            needed[id.index()] = true;
+            match pool.node(id) {
+                Node::Const(_) | Node::Sym(_) => {}
+                Node::Sum { terms, .. } => stack.extend(terms.iter().map(|t| t.0)),
+                Node::Product(fs) => stack.extend(fs.iter().map(|t| t.0)),
+                Node::Pow(a, b) => stack.extend([*a, *b]),
+                Node::Call(_, args) => stack.extend(args.iter().copied()),
+                Node::If(_, p) => stack.extend(p.iter().copied()),
+            }
+        }
+        let mut slot = vec![usize::MAX; max];
+        let mut ops = Vec::new();
+        for i in 0..max {
+            if !needed[i] {
+                continue;
+            }
+            let s = |id: &Id| slot[id.index()];
+            let op = match pool.node(Id(i as u32)) {
+                Node::Const(c) => Op::Const(f64::from_bits(*c)),
+                Node::Sym(x) => Op::Sym(*x),
+                Node::Sum { constant, terms } => Op::Sum(
+                    f64::from_bits(*constant),
+                    terms
+                        .iter()
+                        .map(|(t, k)| (s(t), f64::from_bits(*k)))
+                        .collect(),
+                ),
+                Node::Product(fs) => {
+                    Op::Product(fs.iter().map(|(t, e)| (s(t), f64::from_bits(*e))).collect())
+                }
+                Node::Pow(a, b) => Op::Pow(s(a), s(b)),
+                Node::Call(func, args) => {
+                    Op::Call(*func, s(&args[0]), args.get(1).map_or(usize::MAX, s))
+                }
+                Node::If(op, p) => Op::If(*op, [s(&p[0]), s(&p[1]), s(&p[2]), s(&p[3])]),
+            };
+            slot[i] = ops.len();
+            ops.push(op);
+        }
+        Tape {
+            outputs: roots.iter().map(|r| slot[r.index()]).collect(),
+            ops,
+        }
+    }
+
     /// Evaluate one expression (see [`Tape`] for repeated evaluation).
     pub fn eval(&self, e: Id, syms: &dyn Fn(u32) -> f64) -> f64 {
         let mut vals: Vec<f64> = Vec::with_capacity(e.index() + 1);
@@ -465,7 +519,7 @@ impl Pool {
                 func.apply(a, bb)
             }
             Node::If(op, [a, bb, t, e]) => {
-                if compare(*op, vals[a.index()], vals[bb.index()]) {
+                if op.compare(vals[a.index()], vals[bb.index()]) {
                     vals[t.index()]
                 } else {
                     vals[e.index()]
@@ -536,7 +590,7 @@ impl Pool {
             Node::If(op, [a, bb, t, el]) => format!(
                 "if({} {} {}, {}, {})",
                 self.display(*a, names),
-                cmp_text(*op),
+                op.text(),
                 self.display(*bb, names),
                 self.display(*t, names),
                 self.display(*el, names)
@@ -551,43 +605,6 @@ impl Pool {
             Node::Const(c) if f(*c) < 0.0 => format!("({s})"),
             _ => s,
         }
-    }
-}
-
-/// `x^e`, with small integer exponents by multiplication (exact and fast).
-pub fn powf(x: f64, e: f64) -> f64 {
-    if e == 1.0 {
-        x
-    } else if e == 2.0 {
-        x * x
-    } else if e == -1.0 {
-        1.0 / x
-    } else if e.fract() == 0.0 && e.abs() <= 16.0 {
-        x.powi(e as i32)
-    } else {
-        x.powf(e)
-    }
-}
-
-pub fn compare(op: CmpOp, a: f64, b: f64) -> bool {
-    match op {
-        CmpOp::Lt => a < b,
-        CmpOp::Le => a <= b,
-        CmpOp::Gt => a > b,
-        CmpOp::Ge => a >= b,
-        CmpOp::Eq => a == b,
-        CmpOp::Ne => a != b,
-    }
-}
-
-fn cmp_text(op: CmpOp) -> &'static str {
-    match op {
-        CmpOp::Lt => "<",
-        CmpOp::Le => "<=",
-        CmpOp::Gt => ">",
-        CmpOp::Ge => ">=",
-        CmpOp::Eq => "==",
-        CmpOp::Ne => "!=",
     }
 }
 

@@ -142,15 +142,7 @@ pub enum BinOp {
     Pow,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum CmpOp {
-    Lt,
-    Le,
-    Gt,
-    Ge,
-    Eq,
-    Ne,
-}
+pub use cellarray_kernel::CmpOp;
 
 #[derive(Clone, Debug)]
 pub struct Expr {

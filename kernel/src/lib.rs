@@ -1,0 +1,15 @@
+//! `cellarray-kernel`: the model format shared by the compiler (`cellc`) and the runtime
+//! (`cellarray`), so that neither depends on the other.
+//!
+//! [`StateSpace`] is a stamped model: names, sparse A/B/C/D ([`Sparse`]), the initial state
+//! and the nonlinear remainders as [`Tape`]s with per-cell bindings.
+
+pub mod func;
+pub mod model;
+pub mod sparse;
+pub mod tape;
+
+pub use func::{powf, CmpOp, Func};
+pub use model::{KernelInstance, Nonlinear, Source, StateSpace, Target};
+pub use sparse::Sparse;
+pub use tape::{Op, Tape};
