@@ -55,6 +55,9 @@ pub struct StateSpace {
     pub states: Vec<String>,
     pub inputs: Vec<String>,
     pub outputs: Vec<String>,
+    /// How many of the inputs (the last ones) are control inputs; the others prescribe the
+    /// motion of end or input nodes.
+    pub n_controls: usize,
     pub a: Sparse,
     pub b: Sparse,
     pub c: Sparse,

@@ -1,4 +1,25 @@
 //! `cellarray`: the runtime that generated models and the `cellc` CLI share.
 //!
-//! For now it holds nothing but the crate itself; integrators, signals and analysis arrive
-//! with the simulation work. It never depends on the compiler crate.
+//! - [`Model`]: what any model offers (sizes, names, derivatives, outputs, initial state).
+//! - [`SparseModel`]: a model built from a stamped [`StateSpace`] (sparse A/B/C/D plus
+//!   interpreted nonlinear kernels), allocation-free after construction.
+//! - [`integrate`]: fixed-step RK4, adaptive Dormand–Prince 5(4) with dense output, and the
+//!   implicit trapezoidal rule for stiff linear models.
+//! - [`signal`]: input signals (step, ramp, pulse, sine, SMA sigmoid, CSV table, broadcast).
+//! - [`simulate`]: run a model over time with signals, recording samples.
+//!
+//! The runtime knows nothing of the compiler; the model format comes from
+//! `cellarray-kernel`.
+
+pub mod csr;
+pub mod integrate;
+pub mod model;
+pub mod signal;
+pub mod simulate;
+pub mod sparse_lu;
+pub mod sparse_model;
+
+pub use cellarray_kernel::StateSpace;
+pub use csr::Csr;
+pub use model::Model;
+pub use sparse_model::SparseModel;

@@ -11,7 +11,7 @@ pub enum Failure {
     User,
 }
 
-type Outcome = Result<(), Failure>;
+pub type Outcome = Result<(), Failure>;
 
 #[derive(Parser)]
 #[command(
@@ -42,6 +42,9 @@ enum Command {
         /// The `.cell` file.
         file: PathBuf,
     },
+    /// Simulate an array or system and write its outputs (CSV) and a plot (SVG).
+    #[command(after_help = crate::simulate::HELP)]
+    Simulate(crate::simulate::SimulateArgs),
     /// Print the stamped state-space matrices A, B, C, D of an array or system.
     #[command(
         after_help = "Examples:\n  cellc matrices examples/thesis6.cell --model Thesis6\n  \
@@ -84,6 +87,7 @@ enum Command {
 pub fn run(cli: Cli) -> Outcome {
     match cli.command {
         Command::Check { file } => check(file),
+        Command::Simulate(args) => crate::simulate::run(args),
         Command::Matrices {
             file,
             model,
@@ -103,7 +107,7 @@ fn color() -> bool {
 }
 
 /// Compile a file, print its diagnostics, and give back the model when it has no errors.
-fn compile(file: &std::path::Path) -> Result<cellc::ir::Model, Failure> {
+pub fn compile(file: &std::path::Path) -> Result<cellc::ir::Model, Failure> {
     let c = cellc::compile_file(file);
     if !c.diagnostics.is_empty() {
         eprint!("{}", c.render(color()));

@@ -55,6 +55,8 @@ pub(crate) struct Flat<'m> {
     pub outputs: Vec<OutputRef>,
     pub outputs_names: Vec<String>,
     pub x0: Vec<f64>,
+    /// The last `n_controls` inputs are control inputs.
+    pub n_controls: usize,
 }
 
 type Drive = Vec<(usize, f64)>;
@@ -248,6 +250,7 @@ pub(crate) fn from_array(model: &Model, ai: usize) -> Flat<'_> {
         outputs: vec![],
         outputs_names: vec![],
         x0: vec![0.0; nx],
+        n_controls: a.controls.len(),
     };
     let left = f.node(Pos::Input(0), Pos::Input(2), None);
     let right = f.node(Pos::Input(1), Pos::Input(3), None);
@@ -295,6 +298,7 @@ pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
         outputs: vec![],
         outputs_names: vec![],
         x0: vec![0.0; nx],
+        n_controls: sys.controls.len(),
     };
     let mut given = vec![None; sys.nodes.len()];
     for (k, &i) in prescribed.iter().enumerate() {

@@ -198,6 +198,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         states: flat.states,
         inputs: flat.inputs,
         outputs: flat.outputs_names,
+        n_controls: flat.n_controls,
         x0: flat.x0,
         nonlinear,
     })

@@ -1,0 +1,328 @@
+//! `cellc simulate`: compile, stamp, hand the model to the runtime, integrate, write CSV
+//! and an SVG plot.
+
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::PathBuf;
+
+use cellarray::signal::{Signal, FORMS};
+use cellarray::simulate::{simulate, Drive, Method, SimError};
+use cellarray::{Model, SparseModel};
+
+use crate::commands::{compile, Failure, Outcome};
+
+#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
+pub enum MethodArg {
+    Rk4,
+    Dopri5,
+    Trapezoid,
+}
+
+#[derive(clap::Args)]
+pub struct SimulateArgs {
+    /// The `.cell` file.
+    pub file: PathBuf,
+    /// The array or system to simulate.
+    #[arg(long)]
+    pub model: String,
+    /// End time, s.
+    #[arg(long)]
+    pub t_end: f64,
+    /// Step (rk4, trapezoid) or output interval (dopri5), s.
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Relative tolerance (dopri5).
+    #[arg(long, default_value_t = 1e-6)]
+    pub rtol: f64,
+    /// Absolute tolerance (dopri5).
+    #[arg(long, default_value_t = 1e-9)]
+    pub atol: f64,
+    /// Integrator; default rk4 with --dt, else dopri5.
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+    /// Drive one input: NAME=SIGNAL (repeatable).
+    #[arg(long = "input", value_name = "NAME=SIGNAL")]
+    pub inputs: Vec<String>,
+    /// Drive every control input (groups) with this signal.
+    #[arg(long, value_name = "SIGNAL")]
+    pub all_inputs: Option<String>,
+    /// Write the CSV here instead of stdout.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Draw the outputs against time as an SVG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Keep every K-th step (or output interval).
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
+    /// Also write every state.
+    #[arg(long)]
+    pub states: bool,
+}
+
+pub const HELP: &str = "Examples:
+  cellc simulate examples/thesis6.cell --model Thesis6 --t-end 5 --dt 1e-3 --all-inputs 'step(0.5, 1)' --out f.csv --plot f.svg
+  cellc simulate examples/loads.cell --model Bench --t-end 2 --input 'act.all=sine(0.5, 2, 0)'
+
+Signals: 2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v[, delay])
+         | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column])
+         | broadcast(p, rate_hz, seed[, v])
+Inputs not named stay 0: the ends of a bare array are fixed (the isometric case) unless
+driven with --input zR=… (and vR=…). The CSV header is t,<outputs…>[,<states…>].";
+
+fn bad_signal(what: &str, text: &str, e: &cellarray::signal::SignalError) -> Failure {
+    eprintln!("error: bad signal for {what}: {}", e.message);
+    eprintln!("  {text}");
+    eprintln!("  {}^", " ".repeat(e.at.min(text.len())));
+    eprintln!("  = help: the forms are {FORMS}");
+    Failure::User
+}
+
+pub fn run(args: SimulateArgs) -> Outcome {
+    if !(args.t_end > 0.0 && args.t_end.is_finite()) {
+        eprintln!("error: --t-end must be a positive time, not {}", args.t_end);
+        return Err(Failure::User);
+    }
+    if let Some(dt) = args.dt {
+        if !(dt > 0.0 && dt.is_finite()) {
+            eprintln!("error: --dt must be a positive step, not {dt}");
+            return Err(Failure::User);
+        }
+    }
+    let method = args.method.unwrap_or(if args.dt.is_some() {
+        MethodArg::Rk4
+    } else {
+        MethodArg::Dopri5
+    });
+    let method = match method {
+        MethodArg::Rk4 | MethodArg::Trapezoid => {
+            let Some(dt) = args.dt else {
+                eprintln!(
+                    "error: --method {} needs a step: add --dt",
+                    if method == MethodArg::Rk4 {
+                        "rk4"
+                    } else {
+                        "trapezoid"
+                    }
+                );
+                return Err(Failure::User);
+            };
+            if method == MethodArg::Rk4 {
+                Method::Rk4 { dt }
+            } else {
+                Method::Trapezoid { dt }
+            }
+        }
+        MethodArg::Dopri5 => {
+            if !(args.rtol > 0.0 && args.atol > 0.0) {
+                eprintln!("error: --rtol and --atol must be positive");
+                return Err(Failure::User);
+            }
+            Method::Dopri5 {
+                rtol: args.rtol,
+                atol: args.atol,
+                dt_out: args.dt.unwrap_or(args.t_end / 1000.0),
+            }
+        }
+    };
+    let model = compile(&args.file)?;
+    let ss = cellc::stamp::stamp(&model, &args.model).map_err(|e| {
+        eprintln!("error: {}: {e}", args.file.display());
+        Failure::User
+    })?;
+    let mut signals: Vec<Option<Signal>> = vec![None; ss.inputs.len()];
+    let first_control = ss.inputs.len() - ss.n_controls;
+    if let Some(text) = &args.all_inputs {
+        let s = Signal::parse(text).map_err(|e| bad_signal("--all-inputs", text, &e))?;
+        if ss.n_controls == 0 {
+            eprintln!(
+                "warning: {} has no control inputs; --all-inputs drives nothing",
+                ss.model
+            );
+        }
+        for (k, slot) in signals.iter_mut().enumerate().skip(first_control) {
+            *slot = Some(s.clone().with_stream(k as u64));
+        }
+    }
+    for spec in &args.inputs {
+        let Some((name, text)) = spec.split_once('=') else {
+            eprintln!(
+                "error: --input takes NAME=SIGNAL, e.g. --input 'g1=step(0.1, 11.1)'; got `{spec}`"
+            );
+            return Err(Failure::User);
+        };
+        let name = name.trim();
+        let Some(k) = ss.inputs.iter().position(|i| i == name) else {
+            eprintln!(
+                "error: {} has no input `{name}`; its inputs are: {}",
+                ss.model,
+                ss.inputs.join(", ")
+            );
+            return Err(Failure::User);
+        };
+        let s =
+            Signal::parse(text).map_err(|e| bad_signal(&format!("input `{name}`"), text, &e))?;
+        signals[k] = Some(s.with_stream(k as u64));
+    }
+    if args.plot.is_some() && ss.outputs.is_empty() {
+        eprintln!(
+            "error: {} has no outputs to plot; declare some with `output … = …;`",
+            ss.model
+        );
+        return Err(Failure::User);
+    }
+
+    let mut rt = SparseModel::new(&ss);
+    let mut drive = Drive { signals };
+    let out: Box<dyn Write> = match &args.out {
+        Some(p) => match std::fs::File::create(p) {
+            Ok(f) => Box::new(f),
+            Err(e) => {
+                eprintln!("error: cannot write {}: {e}", p.display());
+                return Err(Failure::User);
+            }
+        },
+        None => Box::new(std::io::stdout().lock()),
+    };
+    let mut out = BufWriter::new(out);
+    let mut header = vec!["t".to_string()];
+    header.extend(ss.outputs.iter().cloned());
+    if args.states {
+        header.extend(ss.states.iter().cloned());
+    }
+    let _ = writeln!(out, "{}", header.join(","));
+    let mut series: Vec<(f64, Vec<f64>)> = Vec::new();
+    let want_plot = args.plot.is_some();
+    let mut write_err = None;
+    let mut on_sample = |t: f64, x: &[f64], y: &[f64]| {
+        let mut line = format!("{t}");
+        for v in y {
+            line.push(',');
+            line.push_str(&format!("{v}"));
+        }
+        if args.states {
+            for v in x {
+                line.push(',');
+                line.push_str(&format!("{v}"));
+            }
+        }
+        if let Err(e) = writeln!(out, "{line}") {
+            write_err.get_or_insert(e);
+        }
+        if want_plot {
+            series.push((t, y.to_vec()));
+        }
+    };
+    let bar = if std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} simulating [{bar:40}] {percent}% ({elapsed} / ~{duration})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let t_end = args.t_end;
+    let result = simulate(
+        &mut rt,
+        &mut drive,
+        method,
+        t_end,
+        args.every,
+        &mut on_sample,
+        &mut |t| {
+            bar.set_position((t / t_end * 1000.0) as u64);
+        },
+    );
+    bar.finish_and_clear();
+    let _ = out.flush();
+    if let Some(e) = write_err {
+        eprintln!("error: writing the CSV failed: {e}");
+        return Err(Failure::User);
+    }
+    match result {
+        Ok(_) => {}
+        Err(SimError::Diverged { t, state, value }) => {
+            eprintln!(
+                "error: the simulation diverged at t = {t:.6e} s: state `{}` became {value}",
+                rt.state_names()[state]
+            );
+            eprintln!("  = help: try a smaller --dt, tighter --rtol, or the implicit --method trapezoid (stiff springs between light masses need it)");
+            return Err(Failure::User);
+        }
+        Err(SimError::Trapezoid(e)) => {
+            eprintln!("error: {e}");
+            return Err(Failure::User);
+        }
+    }
+    if let Some(p) = &args.plot {
+        if let Err(e) = plot(p, &ss.model, &ss.outputs, &series) {
+            eprintln!("error: cannot draw {}: {e}", p.display());
+            return Err(Failure::User);
+        }
+    }
+    Ok(())
+}
+
+/// Outputs against time, one line each, as an SVG.
+fn plot(
+    path: &std::path::Path,
+    title: &str,
+    names: &[String],
+    series: &[(f64, Vec<f64>)],
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    let (t0, t1) = (
+        series.first().map_or(0.0, |s| s.0),
+        series.last().map_or(1.0, |s| s.0),
+    );
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, y) in series {
+        for &v in y {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-12);
+    let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t0..t1.max(t0 + 1e-12), (lo - pad)..(hi + pad))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("t (s)")
+        .y_desc("output")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, name) in names.iter().enumerate() {
+        let color = Palette99::pick(k).to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                series.iter().map(|(t, y)| (*t, y[k])),
+                color.stroke_width(2),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(name.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}

@@ -1,0 +1,69 @@
+//! Compressed sparse row matrices: the runtime's form of A, B, C, D.
+
+use cellarray_kernel::Sparse;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Csr {
+    pub rows: usize,
+    pub cols: usize,
+    pub indptr: Vec<usize>,
+    pub indices: Vec<usize>,
+    pub values: Vec<f64>,
+}
+
+impl Csr {
+    /// From sorted coordinate entries.
+    pub fn from_sparse(s: &Sparse) -> Csr {
+        let mut indptr = vec![0usize; s.rows + 1];
+        for &(i, _, _) in &s.entries {
+            indptr[i + 1] += 1;
+        }
+        for i in 0..s.rows {
+            indptr[i + 1] += indptr[i];
+        }
+        Csr {
+            rows: s.rows,
+            cols: s.cols,
+            indptr,
+            indices: s.entries.iter().map(|e| e.1).collect(),
+            values: s.entries.iter().map(|e| e.2).collect(),
+        }
+    }
+
+    pub fn nnz(&self) -> usize {
+        self.values.len()
+    }
+
+    /// `y = M x` (overwrites `y`).
+    #[inline]
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate().take(self.rows) {
+            let (a, b) = (self.indptr[i], self.indptr[i + 1]);
+            let mut s = 0.0;
+            for k in a..b {
+                s += self.values[k] * x[self.indices[k]];
+            }
+            *yi = s;
+        }
+    }
+
+    /// `y += M x`.
+    #[inline]
+    pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate().take(self.rows) {
+            let (a, b) = (self.indptr[i], self.indptr[i + 1]);
+            let mut s = 0.0;
+            for k in a..b {
+                s += self.values[k] * x[self.indices[k]];
+            }
+            *yi += s;
+        }
+    }
+
+    /// Coordinate entries (row, col, value).
+    pub fn triplets(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        (0..self.rows).flat_map(move |i| {
+            (self.indptr[i]..self.indptr[i + 1]).map(move |k| (i, self.indices[k], self.values[k]))
+        })
+    }
+}

@@ -1,0 +1,34 @@
+//! Integrators: fixed-step RK4, adaptive Dormand–Prince 5(4) with dense output, and the
+//! implicit trapezoidal rule for stiff linear models. Each owns its buffers, sized at
+//! construction: a step allocates nothing.
+
+// Numerical kernels walk several arrays with one index: the index loop is the clear form.
+#![allow(clippy::needless_range_loop)]
+
+mod dopri5;
+mod rk4;
+mod trapezoid;
+
+pub use dopri5::{Dopri5, Dopri5Stats, Sampler};
+pub use rk4::Rk4;
+pub use trapezoid::{Trapezoid, TrapezoidError};
+
+/// Input values at a time: `u(t)` written into a buffer of length `n_inputs`.
+pub trait Inputs {
+    fn eval(&mut self, t: f64, u: &mut [f64]);
+}
+
+impl<F: FnMut(f64, &mut [f64])> Inputs for F {
+    fn eval(&mut self, t: f64, u: &mut [f64]) {
+        self(t, u)
+    }
+}
+
+/// Inputs held at zero.
+pub struct Zero;
+
+impl Inputs for Zero {
+    fn eval(&mut self, _t: f64, u: &mut [f64]) {
+        u.fill(0.0);
+    }
+}

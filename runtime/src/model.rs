@@ -1,0 +1,24 @@
+//! The interface every model offers: generated code, the sparse runtime model, user code.
+
+/// A continuous-time model `dx/dt = f(t, x, u)`, `y = g(t, x, u)`.
+///
+/// `derivatives` and `outputs` take `&mut self` so that a model may keep work buffers; they
+/// must not allocate.
+pub trait Model {
+    fn n_states(&self) -> usize;
+    fn n_inputs(&self) -> usize;
+    fn n_outputs(&self) -> usize;
+    fn state_names(&self) -> Vec<String>;
+    fn input_names(&self) -> Vec<String>;
+    fn output_names(&self) -> Vec<String>;
+    /// Write the initial state into `x0` (length `n_states`).
+    fn initial_state(&self, x0: &mut [f64]);
+    fn derivatives(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]);
+    fn outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]);
+    /// `(row, col)` of every entry of `∂f/∂x` that may be nonzero.
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)>;
+    /// For a linear model (`f = A x + B u`): A and B, for implicit integrators.
+    fn linear_parts(&self) -> Option<(&crate::Csr, &crate::Csr)> {
+        None
+    }
+}

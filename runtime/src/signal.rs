@@ -1,0 +1,472 @@
+//! Input signals: the time courses that drive a model's control inputs.
+//!
+//! Text forms (what `cellc simulate --input NAME=SIGNAL` takes), times in s:
+//! - `2.5` or `const(2.5)` — constant
+//! - `step(t0, v)` — 0 before `t0`, `v` from `t0` on
+//! - `ramp(t0, t1, v)` — 0 before `t0`, linear to `v` at `t1`, then `v`
+//! - `pulse(period, width, v[, delay])` — `v` during `width` of every `period`
+//! - `sine(amp, freq_hz, phase[, offset])` — `amp·sin(2π·freq·t + phase) + offset` (a CPG)
+//! - `sma(F, t_on[, t_off])` — SMA activation `F/(1 + exp(-5(t - t_on) + 6))`, and after
+//!   `t_off` the release `F·(1 − 1/(1 + exp(-5(t - t_off) + 6)))` (thesis §6.2.3)
+//! - `table(file.csv[, column])` — piecewise linear through the rows of a CSV file (first
+//!   column time, then values; a header line is skipped), held constant outside
+//! - `broadcast(p, rate_hz, seed[, v])` — every `1/rate` s the input is redrawn: `v` with
+//!   probability `p`, else 0; reproducible for a seed, independent between inputs
+//!
+//! Evaluating a signal never allocates.
+
+use std::f64::consts::PI;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Signal {
+    Const(f64),
+    Step {
+        t0: f64,
+        v: f64,
+    },
+    Ramp {
+        t0: f64,
+        t1: f64,
+        v: f64,
+    },
+    Pulse {
+        period: f64,
+        width: f64,
+        v: f64,
+        delay: f64,
+    },
+    Sine {
+        amp: f64,
+        freq: f64,
+        phase: f64,
+        offset: f64,
+    },
+    Sma {
+        f: f64,
+        t_on: f64,
+        t_off: f64,
+    },
+    Table {
+        t: Vec<f64>,
+        v: Vec<f64>,
+    },
+    Broadcast {
+        p: f64,
+        rate: f64,
+        seed: u64,
+        v: f64,
+        stream: u64,
+    },
+}
+
+/// A signal text that does not parse: the message and the byte offset it is about.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SignalError {
+    pub message: String,
+    pub at: usize,
+}
+
+impl std::fmt::Display for SignalError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// The signal forms, for help texts.
+pub const FORMS: &str = "2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v[, delay]) | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column]) | broadcast(p, rate_hz, seed[, v])";
+
+fn splitmix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+impl Signal {
+    /// The value at time `t`.
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Signal::Const(v) => *v,
+            Signal::Step { t0, v } => {
+                if t >= *t0 {
+                    *v
+                } else {
+                    0.0
+                }
+            }
+            Signal::Ramp { t0, t1, v } => {
+                if t <= *t0 {
+                    0.0
+                } else if t >= *t1 {
+                    *v
+                } else {
+                    v * (t - t0) / (t1 - t0)
+                }
+            }
+            Signal::Pulse {
+                period,
+                width,
+                v,
+                delay,
+            } => {
+                if t < *delay {
+                    return 0.0;
+                }
+                let phase = (t - delay).rem_euclid(*period);
+                if phase < *width {
+                    *v
+                } else {
+                    0.0
+                }
+            }
+            Signal::Sine {
+                amp,
+                freq,
+                phase,
+                offset,
+            } => amp * (2.0 * PI * freq * t + phase).sin() + offset,
+            Signal::Sma { f, t_on, t_off } => {
+                if t < *t_off {
+                    f / (1.0 + (-5.0 * (t - t_on) + 6.0).exp())
+                } else {
+                    f * (1.0 - 1.0 / (1.0 + (-5.0 * (t - t_off) + 6.0).exp()))
+                }
+            }
+            Signal::Table { t: ts, v } => {
+                let k = ts.partition_point(|&x| x <= t);
+                if k == 0 {
+                    v[0]
+                } else if k == ts.len() {
+                    v[ts.len() - 1]
+                } else {
+                    let (t0, t1) = (ts[k - 1], ts[k]);
+                    v[k - 1] + (v[k] - v[k - 1]) * (t - t0) / (t1 - t0)
+                }
+            }
+            Signal::Broadcast {
+                p,
+                rate,
+                seed,
+                v,
+                stream,
+            } => {
+                if t < 0.0 {
+                    return 0.0;
+                }
+                let k = (t * rate).floor() as u64;
+                let h = splitmix(splitmix(seed ^ splitmix(*stream)) ^ k);
+                let r = (h >> 11) as f64 / (1u64 << 53) as f64;
+                if r < *p {
+                    *v
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// Give a broadcast signal its own random stream (e.g. the input's index), so inputs
+    /// sharing a seed switch independently.
+    pub fn with_stream(mut self, s: u64) -> Signal {
+        if let Signal::Broadcast { stream, .. } = &mut self {
+            *stream = s;
+        }
+        self
+    }
+
+    /// Parse the text form (see the module docs). `table` files are read relative to the
+    /// current directory.
+    pub fn parse(text: &str) -> Result<Signal, SignalError> {
+        let err = |message: String, at: usize| SignalError { message, at };
+        let s = text.trim();
+        let lead = text.len() - text.trim_start().len();
+        if s.is_empty() {
+            return Err(err("empty signal".into(), 0));
+        }
+        if let Ok(v) = s.parse::<f64>() {
+            return finite(v, lead).map(Signal::Const);
+        }
+        let Some(open) = s.find('(') else {
+            return Err(err(
+                format!("`{s}` is neither a number nor a signal like `step(0.1, 1)`"),
+                lead,
+            ));
+        };
+        if !s.ends_with(')') {
+            return Err(err("missing `)` at the end".into(), lead + s.len()));
+        }
+        let name = s[..open].trim();
+        let inner = &s[open + 1..s.len() - 1];
+        let base = lead + open + 1;
+        // split arguments, remembering where each starts
+        let mut args: Vec<(&str, usize)> = Vec::new();
+        let mut start = 0;
+        for (i, c) in inner.char_indices() {
+            if c == ',' {
+                args.push((&inner[start..i], base + start));
+                start = i + 1;
+            }
+        }
+        if !inner.trim().is_empty() || start > 0 {
+            args.push((&inner[start..], base + start));
+        }
+        let num = |k: usize| -> Result<f64, SignalError> {
+            let (a, at) = args[k];
+            let t = a.trim();
+            let at = at + (a.len() - a.trim_start().len());
+            match t.parse::<f64>() {
+                Ok(v) => finite(v, at),
+                Err(_) => Err(err(format!("`{t}` is not a number"), at)),
+            }
+        };
+        let arity = |lo: usize, hi: usize, form: &str| -> Result<(), SignalError> {
+            if args.len() < lo || args.len() > hi {
+                Err(err(
+                    format!(
+                        "`{name}` takes {}, as in `{form}`; got {} argument{}",
+                        if lo == hi {
+                            format!("{lo} arguments")
+                        } else {
+                            format!("{lo} to {hi} arguments")
+                        },
+                        args.len(),
+                        if args.len() == 1 { "" } else { "s" }
+                    ),
+                    lead,
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        let opt = |k: usize, d: f64| -> Result<f64, SignalError> {
+            if k < args.len() {
+                num(k)
+            } else {
+                Ok(d)
+            }
+        };
+        let positive = |v: f64, k: usize, what: &str| -> Result<f64, SignalError> {
+            if v > 0.0 {
+                Ok(v)
+            } else {
+                Err(err(format!("{what} must be positive, not {v}"), args[k].1))
+            }
+        };
+        Ok(match name {
+            "const" => {
+                arity(1, 1, "const(2.5)")?;
+                Signal::Const(num(0)?)
+            }
+            "step" => {
+                arity(2, 2, "step(0.1, 11.1)")?;
+                Signal::Step {
+                    t0: num(0)?,
+                    v: num(1)?,
+                }
+            }
+            "ramp" => {
+                arity(3, 3, "ramp(0, 1, 5)")?;
+                let (t0, t1) = (num(0)?, num(1)?);
+                if t1 <= t0 {
+                    return Err(err(
+                        format!("the ramp must end after it starts ({t1} ≤ {t0})"),
+                        args[1].1,
+                    ));
+                }
+                Signal::Ramp { t0, t1, v: num(2)? }
+            }
+            "pulse" => {
+                arity(3, 4, "pulse(1.0, 0.5, 11.1)")?;
+                let period = positive(num(0)?, 0, "the period")?;
+                let width = num(1)?;
+                if !(0.0..=period).contains(&width) {
+                    return Err(err(
+                        format!("the width must lie between 0 and the period ({period})"),
+                        args[1].1,
+                    ));
+                }
+                Signal::Pulse {
+                    period,
+                    width,
+                    v: num(2)?,
+                    delay: opt(3, 0.0)?,
+                }
+            }
+            "sine" => {
+                arity(3, 4, "sine(0.1, 2.0, 0)")?;
+                Signal::Sine {
+                    amp: num(0)?,
+                    freq: num(1)?,
+                    phase: num(2)?,
+                    offset: opt(3, 0.0)?,
+                }
+            }
+            "sma" => {
+                arity(2, 3, "sma(0.41, 0, 3)")?;
+                Signal::Sma {
+                    f: num(0)?,
+                    t_on: num(1)?,
+                    t_off: opt(2, f64::INFINITY)?,
+                }
+            }
+            "broadcast" => {
+                arity(3, 4, "broadcast(0.5, 10, 42)")?;
+                let p = num(0)?;
+                if !(0.0..=1.0).contains(&p) {
+                    return Err(err(
+                        format!("the probability must lie in [0, 1], not {p}"),
+                        args[0].1,
+                    ));
+                }
+                let rate = positive(num(1)?, 1, "the rate")?;
+                let seed = args[2].0.trim().parse::<u64>().map_err(|_| {
+                    err(
+                        format!("the seed `{}` is not a whole number", args[2].0.trim()),
+                        args[2].1,
+                    )
+                })?;
+                Signal::Broadcast {
+                    p,
+                    rate,
+                    seed,
+                    v: opt(3, 1.0)?,
+                    stream: 0,
+                }
+            }
+            "table" => {
+                arity(1, 2, "table(profile.csv)")?;
+                let path = args[0].0.trim();
+                let column = if args.len() > 1 {
+                    args[1].0.trim().parse::<usize>().map_err(|_| {
+                        err("the column must be a whole number ≥ 1".into(), args[1].1)
+                    })?
+                } else {
+                    1
+                };
+                let text = std::fs::read_to_string(path)
+                    .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
+                table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))?
+            }
+            _ => {
+                return Err(err(
+                    format!("unknown signal `{name}`; the forms are: {FORMS}"),
+                    lead,
+                ))
+            }
+        })
+    }
+}
+
+fn finite(v: f64, at: usize) -> Result<f64, SignalError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(SignalError {
+            message: format!("{v} is not a finite number"),
+            at,
+        })
+    }
+}
+
+/// A table signal from CSV text: column 0 is time, `column` (1-based among the values) the value.
+pub fn table(text: &str, column: usize) -> Result<Signal, String> {
+    let (mut t, mut v) = (Vec::new(), Vec::new());
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let parsed: Option<(f64, f64)> = cells
+            .first()
+            .and_then(|a| a.parse().ok())
+            .zip(cells.get(column).and_then(|b| b.parse().ok()));
+        match parsed {
+            Some((a, b)) => {
+                if let Some(&last) = t.last() {
+                    if a <= last {
+                        return Err(format!(
+                            "line {}: times must increase ({a} after {last})",
+                            n + 1
+                        ));
+                    }
+                }
+                t.push(a);
+                v.push(b);
+            }
+            None if t.is_empty() && n == 0 => continue, // a header
+            None => {
+                return Err(format!(
+                    "line {}: expected numbers in column 1 and column {}",
+                    n + 1,
+                    column + 1
+                ))
+            }
+        }
+    }
+    if t.is_empty() {
+        return Err("no data rows".into());
+    }
+    Ok(Signal::Table { t, v })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forms_evaluate() {
+        assert_eq!(Signal::parse("2.5").unwrap().value(9.0), 2.5);
+        let s = Signal::parse("step(1, 3)").unwrap();
+        assert_eq!((s.value(0.99), s.value(1.0)), (0.0, 3.0));
+        let r = Signal::parse("ramp(1, 3, 4)").unwrap();
+        assert_eq!((r.value(0.0), r.value(2.0), r.value(5.0)), (0.0, 2.0, 4.0));
+        let p = Signal::parse("pulse(1, 0.25, 2, 0.5)").unwrap();
+        assert_eq!(
+            (p.value(0.4), p.value(0.6), p.value(0.8), p.value(1.6)),
+            (0.0, 2.0, 0.0, 2.0)
+        );
+        let s = Signal::parse("sine(2, 0.25, 0)").unwrap();
+        assert!((s.value(1.0) - 2.0).abs() < 1e-12);
+        let m = Signal::parse("sma(1, 0, 3)").unwrap();
+        assert!((m.value(0.0) - 1.0 / (1.0 + 6f64.exp())).abs() < 1e-15);
+        assert!(m.value(2.9) > 0.999 && m.value(6.0) < 1e-3);
+        let t = table("t,u\n0,0\n1,10\n3,30\n", 1).unwrap();
+        assert_eq!(
+            (t.value(-1.0), t.value(0.5), t.value(2.0), t.value(9.0)),
+            (0.0, 5.0, 20.0, 30.0)
+        );
+    }
+
+    #[test]
+    fn broadcast_is_reproducible_and_has_the_right_mean() {
+        let s = Signal::parse("broadcast(0.3, 10, 7)").unwrap();
+        let on = (0..100_000)
+            .filter(|&k| s.value(k as f64 / 10.0 + 0.01) > 0.0)
+            .count();
+        assert!((on as f64 / 1e5 - 0.3).abs() < 0.01, "{on}");
+        assert_eq!(s.value(12.34), s.value(12.34));
+        let other = s.clone().with_stream(1);
+        let same = (0..1000)
+            .filter(|&k| (s.value(k as f64 / 10.0) > 0.0) == (other.value(k as f64 / 10.0) > 0.0))
+            .count();
+        assert!(same < 700, "streams are independent: {same}/1000 agree");
+    }
+
+    #[test]
+    fn bad_text_says_where() {
+        let e = Signal::parse("step(1, x)").unwrap_err();
+        assert_eq!((e.message.as_str(), e.at), ("`x` is not a number", 8));
+        let e = Signal::parse("stp(1, 2)").unwrap_err();
+        assert!(
+            e.message.starts_with("unknown signal `stp`"),
+            "{}",
+            e.message
+        );
+        let e = Signal::parse("step(1)").unwrap_err();
+        assert!(e.message.contains("takes 2 arguments"), "{}", e.message);
+        assert!(Signal::parse("broadcast(1.5, 1, 1)").is_err());
+        assert!(Signal::parse("pulse(0, 1, 1)").is_err());
+        assert!(Signal::parse("step(1, 2").is_err());
+    }
+}
