@@ -1,0 +1,172 @@
+//! Time per RK4 step of a 1,000-cell damped Hill array (~1,000 states): the runtime's
+//! sparse model against, in the same run, a dense nalgebra implementation of the same step
+//! and SciPy's `solve_ivp` (RK45, fixed work per step) on the same matrices; plus the bound
+//! a step cannot beat: the bytes it must move, against this machine's measured bandwidth.
+//!
+//! `cargo bench -p cellarray --bench rk4_step` (SciPy when CELLARRAY_PYTHON names a Python
+//! with numpy and scipy, as `./scripts/test` sets up in `.venv`).
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use cellarray::integrate::Rk4;
+use cellarray::{Model, SparseModel, StateSpace};
+use nalgebra::{DMatrix, DVector};
+
+const CELL: &str = "cell DampedHill {
+    param kpe = 20.0; param kse = 386.52; param kae = 1000.0; param bde = 500.0;
+    input theta; state w = 0.0; let ext = xR - xL;
+    force = kpe*ext + kae*w + theta;
+    der(w) = kse/bde*ext - (kse + kae)/bde*w - theta/bde + (vR - vL);
+}
+";
+
+fn stamped(n: usize) -> StateSpace {
+    let layers = n / 10;
+    let front = std::iter::once("#".to_string()).chain((0..layers).map(|_| "3FF".to_string())).collect::<Vec<_>>().join(" | ");
+    let back = (0..layers).map(|_| "10".to_string()).chain(std::iter::once("#".to_string())).collect::<Vec<_>>().join(" | ");
+    let src = format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}]; group all = [1..{n}]; }}\n");
+    let c = cellc::compile_str("big.cell", &src);
+    cellc::stamp::stamp(c.model.as_ref().expect("compiles"), "Big").expect("stamps")
+}
+
+/// Median seconds per call of `f`, over `reps` batches of `inner` calls.
+fn time(reps: usize, inner: usize, mut f: impl FnMut()) -> f64 {
+    let mut v: Vec<f64> = (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..inner {
+                f();
+            }
+            t.elapsed().as_secs_f64() / inner as f64
+        })
+        .collect();
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[reps / 2]
+}
+
+/// The same RK4 step with dense matrices.
+struct Dense {
+    a: DMatrix<f64>,
+    bu: DVector<f64>,
+    k: [DVector<f64>; 4],
+    tmp: DVector<f64>,
+}
+
+impl Dense {
+    fn deriv(a: &DMatrix<f64>, bu: &DVector<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
+        out.copy_from(bu);
+        out.gemv(1.0, a, x, 1.0);
+    }
+    fn step(&mut self, x: &mut DVector<f64>, h: f64) {
+        let [k1, k2, k3, k4] = &mut self.k;
+        Self::deriv(&self.a, &self.bu, x, k1);
+        self.tmp.copy_from(x);
+        self.tmp.axpy(0.5 * h, k1, 1.0);
+        Self::deriv(&self.a, &self.bu, &self.tmp, k2);
+        self.tmp.copy_from(x);
+        self.tmp.axpy(0.5 * h, k2, 1.0);
+        Self::deriv(&self.a, &self.bu, &self.tmp, k3);
+        self.tmp.copy_from(x);
+        self.tmp.axpy(h, k3, 1.0);
+        Self::deriv(&self.a, &self.bu, &self.tmp, k4);
+        x.axpy(h / 6.0, k1, 1.0);
+        x.axpy(h / 3.0, k2, 1.0);
+        x.axpy(h / 3.0, k3, 1.0);
+        x.axpy(h / 6.0, k4, 1.0);
+    }
+}
+
+/// STREAM-like triad `a = b + s·c` over `len` doubles: bytes moved per second.
+fn bandwidth(len: usize) -> f64 {
+    let (mut a, b, c) = (vec![0.0f64; len], vec![1.0f64; len], vec![2.0f64; len]);
+    let reps = (200_000_000 / len).clamp(3, 20_000);
+    let t = time(7, reps, || {
+        for i in 0..len {
+            a[i] = b[i] + 0.5 * c[i];
+        }
+        black_box(&mut a);
+    });
+    (3 * 8 * len) as f64 / t
+}
+
+fn main() {
+    let n_cells = 1_000;
+    let ss = stamped(n_cells);
+    let nx = ss.states.len();
+    let mut model = SparseModel::new(&ss);
+    let nu = model.n_inputs();
+    let h = 1e-5;
+    let mut rk4 = Rk4::new(nx, nu);
+    let mut x = vec![0.0; nx];
+    let mut inputs = |_t: f64, u: &mut [f64]| {
+        u.fill(0.0);
+        u[4] = 1.0;
+    };
+    let sparse = time(15, 2_000, || {
+        rk4.step(&mut model, &mut inputs, 0.0, &mut x, h);
+        black_box(&x);
+    });
+
+    let mut dense = {
+        let mut a = DMatrix::zeros(nx, nx);
+        for &(i, j, v) in &ss.a.entries {
+            a[(i, j)] = v;
+        }
+        let mut bu = DVector::zeros(nx);
+        for &(i, j, v) in &ss.b.entries {
+            if j == 4 {
+                bu[i] += v;
+            }
+        }
+        Dense { a, bu, k: std::array::from_fn(|_| DVector::zeros(nx)), tmp: DVector::zeros(nx) }
+    };
+    let mut xd = DVector::zeros(nx);
+    let dense_t = time(7, 20, || {
+        dense.step(&mut xd, h);
+        black_box(&xd);
+    });
+
+    // the bound: per step, 4 evaluations read A (value + column index + row pointer) and B,
+    // read x and write dx; the stage updates read and write ~11 vectors of nx doubles
+    let nnz = ss.a.nnz() + ss.b.nnz();
+    let bytes = 4.0 * (nnz as f64 * 16.0 + (nx as f64 + 1.0) * 8.0 + 2.0 * nx as f64 * 8.0) + 11.0 * nx as f64 * 8.0;
+    let flops = 4.0 * 2.0 * nnz as f64 + 15.0 * nx as f64;
+    let work_doubles = (bytes / 8.0) as usize / 4;
+    let bw_cache = bandwidth(work_doubles.max(1024));
+    let bw_dram = bandwidth(8 << 20);
+    let bound = bytes / bw_cache;
+
+    println!("model: {n_cells} damped Hill cells, {nx} states, nnz(A)+nnz(B) = {nnz}");
+    println!("sparse RK4 step (cellarray runtime): {:>10.2} µs", sparse * 1e6);
+    println!("dense RK4 step (nalgebra gemv):      {:>10.2} µs   ratio dense/sparse = {:.0}×", dense_t * 1e6, dense_t / sparse);
+    println!(
+        "bytes per step {:.0} KB, flops {:.0}; bandwidth in cache {:.1} GB/s, DRAM {:.1} GB/s",
+        bytes / 1e3,
+        flops,
+        bw_cache / 1e9,
+        bw_dram / 1e9
+    );
+    println!("bound (bytes / in-cache bandwidth):  {:>10.2} µs   step/bound = {:.2}", bound * 1e6, sparse / bound);
+
+    match std::env::var("CELLARRAY_PYTHON") {
+        Ok(py) => {
+            let dir = std::env::temp_dir().join(format!("cellarray-bench-{}", std::process::id()));
+            std::fs::create_dir_all(&dir).expect("temp dir");
+            let json = dir.join("big.json");
+            std::fs::write(&json, ss.to_json().to_string()).expect("write json");
+            let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../benches/scipy_step.py");
+            let out = std::process::Command::new(py).arg(script).arg(&json).output().expect("run python");
+            let text = String::from_utf8_lossy(&out.stdout);
+            match text.trim().parse::<f64>() {
+                Ok(per_step) => println!(
+                    "SciPy solve_ivp RK45 step:          {:>10.2} µs   ratio scipy/sparse = {:.0}×",
+                    per_step * 1e6,
+                    per_step / sparse
+                ),
+                Err(_) => println!("SciPy run failed: {}{}", text, String::from_utf8_lossy(&out.stderr)),
+            }
+        }
+        Err(_) => println!("SciPy: skipped (set CELLARRAY_PYTHON to a Python with numpy and scipy)"),
+    }
+}
