@@ -259,3 +259,183 @@ fn matrices_of_a_system_and_text_form() {
         text(&o.stderr)
     );
 }
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cellc-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn simulate_writes_csv_and_plot() {
+    let (csv, svg) = (tmp("t6.csv"), tmp("t6.svg"));
+    let o = cellc(&[
+        "simulate",
+        "examples/thesis6.cell",
+        "--model",
+        "Thesis6",
+        "--t-end",
+        "1",
+        "--dt",
+        "1e-3",
+        "--all-inputs",
+        "step(0.5, 1)",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+        "--every",
+        "10",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let data = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = data.lines().collect();
+    assert_eq!(lines[0], "t,F_L,F_R");
+    assert_eq!(
+        lines.len(),
+        1 + 101,
+        "header, t = 0, and every 10th of 1000 steps"
+    );
+    let last: Vec<f64> = lines[101].split(',').map(|v| v.parse().unwrap()).collect();
+    assert!(
+        (last[0] - 1.0).abs() < 1e-12 && last[1] > 0.0 && last[2] < 0.0,
+        "{last:?}"
+    );
+    let before: Vec<f64> = lines[50].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(
+        (before[1], before[2]),
+        (0.0, 0.0),
+        "nothing happens before the step at 0.5 s"
+    );
+    let pic = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        pic.starts_with("<svg") && pic.contains("F_L") && pic.contains("polyline"),
+        "{}",
+        &pic[..200.min(pic.len())]
+    );
+}
+
+#[test]
+fn simulate_to_stdout_with_states_and_dopri5() {
+    let o = cellc(&[
+        "simulate",
+        "examples/loads.cell",
+        "--model",
+        "Bench",
+        "--t-end",
+        "0.5",
+        "--dt",
+        "0.1",
+        "--input",
+        "act.all=sine(1, 2, 0)",
+        "--states",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    let header = out.lines().next().unwrap();
+    assert!(
+        header.starts_with("t,force,x,tip.x,tip.v,act.p2"),
+        "{header}"
+    );
+    assert_eq!(
+        out.lines().count(),
+        1 + 6,
+        "dopri5 samples at 0, 0.1, …, 0.5"
+    );
+}
+
+#[test]
+fn simulate_rejects_bad_input_clearly() {
+    let base = ["simulate", "examples/thesis6.cell", "--model", "Thesis6"];
+    let run = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        cellc(&a)
+    };
+    let o = run(&["--t-end", "1", "--input", "g9=step(0, 1)"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("has no input `g9`; its inputs are: zL, zR, vL, vR, theta[1]"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = run(&["--t-end", "1", "--all-inputs", "step(0.5, x)"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("`x` is not a number") && e.contains("  step(0.5, x)\n            ^"),
+        "{e}"
+    );
+    assert_eq!(run(&["--t-end", "0"]).status.code(), Some(1));
+    assert_eq!(run(&["--t-end", "1", "--dt", "-1"]).status.code(), Some(1));
+    assert_eq!(
+        run(&["--t-end", "1", "--method", "rk4"]).status.code(),
+        Some(1)
+    );
+    let o = run(&["--t-end", "1", "--input", "nonsense"]);
+    assert!(
+        text(&o.stderr).contains("--input takes NAME=SIGNAL"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
+fn simulate_reports_divergence_and_missing_outputs() {
+    let o = cellc(&[
+        "simulate",
+        "examples/thesis6.cell",
+        "--model",
+        "Thesis6",
+        "--t-end",
+        "5000",
+        "--dt",
+        "0.5",
+        "--all-inputs",
+        "1",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("the simulation diverged at t = ")
+            && e.contains("became")
+            && e.contains("--method trapezoid"),
+        "{e}"
+    );
+    let o = cellc(&[
+        "simulate",
+        "examples/thesis6.cell",
+        "--model",
+        "Thesis6",
+        "--t-end",
+        "10",
+        "--dt",
+        "0.5",
+        "--all-inputs",
+        "1",
+        "--method",
+        "trapezoid",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "the implicit method is stable at this step: {}",
+        text(&o.stderr)
+    );
+    let o = cellc(&[
+        "simulate",
+        "examples/pzt_positioner.cell",
+        "--model",
+        "Stage2",
+        "--t-end",
+        "1",
+        "--plot",
+        tmp("none.svg").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("has no outputs to plot"),
+        "{}",
+        text(&o.stderr)
+    );
+}
