@@ -6,6 +6,7 @@
 //! [`diagnostics::Diagnostic`]s, rendered in one place. The CLI and the proc macro call the
 //! same entry points in [`driver`].
 
+pub mod codegen;
 pub mod diagnostics;
 pub mod driver;
 pub mod ir;

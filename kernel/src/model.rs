@@ -68,6 +68,80 @@ pub struct StateSpace {
 }
 
 impl StateSpace {
+    /// `(row, col)` of every entry of `∂f/∂x` that may be nonzero: A's pattern and the
+    /// states each kernel reads, for each derivative it feeds. Sorted, no duplicates.
+    pub fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+        let mut pattern: Vec<(usize, usize)> = self.a.entries.iter().map(|e| (e.0, e.1)).collect();
+        for inst in &self.nonlinear.instances {
+            let reads: Vec<usize> = inst
+                .syms
+                .iter()
+                .filter_map(|s| {
+                    if let Source::State(j) = s {
+                        Some(*j)
+                    } else {
+                        None
+                    }
+                })
+                .collect();
+            for targets in &inst.targets {
+                for (t, _) in targets {
+                    if let Target::Deriv(r) = t {
+                        pattern.extend(reads.iter().map(|&j| (*r, j)));
+                    }
+                }
+            }
+        }
+        pattern.sort_unstable();
+        pattern.dedup();
+        pattern
+    }
+
+    /// For each output (or, with `outputs = false`, each derivative): the states and the
+    /// inputs it may depend on, from C/D (A/B) and the kernels. Sorted.
+    pub fn dependencies(&self, outputs: bool) -> Vec<(Vec<usize>, Vec<usize>)> {
+        let (mx, mu) = if outputs {
+            (&self.c, &self.d)
+        } else {
+            (&self.a, &self.b)
+        };
+        let mut deps: Vec<(Vec<usize>, Vec<usize>)> = vec![(Vec::new(), Vec::new()); mx.rows];
+        for &(i, j, _) in &mx.entries {
+            deps[i].0.push(j);
+        }
+        for &(i, j, _) in &mu.entries {
+            deps[i].1.push(j);
+        }
+        for inst in &self.nonlinear.instances {
+            let mut xs = Vec::new();
+            let mut us = Vec::new();
+            for s in &inst.syms {
+                match s {
+                    Source::State(j) => xs.push(*j),
+                    Source::Inputs(cols) => us.extend(cols.iter().map(|c| c.0)),
+                    _ => {}
+                }
+            }
+            for targets in &inst.targets {
+                for (t, _) in targets {
+                    let row = match (t, outputs) {
+                        (Target::Output(r), true) | (Target::Deriv(r), false) => *r,
+                        _ => continue,
+                    };
+                    deps[row].0.extend(&xs);
+                    deps[row].1.extend(&us);
+                }
+            }
+        }
+        for d in &mut deps {
+            d.0.sort_unstable();
+            d.0.dedup();
+            d.1.sort_unstable();
+            d.1.dedup();
+        }
+        deps
+    }
+
     fn eval_nonlinear(
         &self,
         t: f64,

@@ -30,6 +30,15 @@ impl Csr {
         }
     }
 
+    /// From `(row, col, value)` triplets sorted by row then column (as stamping writes them).
+    pub fn from_triplets(rows: usize, cols: usize, t: &[(usize, usize, f64)]) -> Csr {
+        Csr::from_sparse(&Sparse {
+            rows,
+            cols,
+            entries: t.to_vec(),
+        })
+    }
+
     pub fn nnz(&self) -> usize {
         self.values.len()
     }

@@ -23,3 +23,12 @@ pub use cellarray_kernel::StateSpace;
 pub use csr::Csr;
 pub use model::Model;
 pub use sparse_model::SparseModel;
+
+/// What generated code names, by absolute path (`::cellarray::__private::…`), so that it
+/// compiles under `#![no_implicit_prelude]` and whatever the user calls this crate.
+#[doc(hidden)]
+pub mod __private {
+    pub use crate::csr::Csr;
+    pub use crate::integrate::{Inputs, Trapezoid};
+    pub use crate::model::Model;
+}

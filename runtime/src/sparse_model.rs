@@ -31,29 +31,7 @@ impl SparseModel {
             .map(Tape::slots)
             .max()
             .unwrap_or(0);
-        let mut pattern: Vec<(usize, usize)> = ss.a.entries.iter().map(|e| (e.0, e.1)).collect();
-        for inst in &ss.nonlinear.instances {
-            let reads: Vec<usize> = inst
-                .syms
-                .iter()
-                .filter_map(|s| {
-                    if let Source::State(j) = s {
-                        Some(*j)
-                    } else {
-                        None
-                    }
-                })
-                .collect();
-            for targets in &inst.targets {
-                for (t, _) in targets {
-                    if let Target::Deriv(r) = t {
-                        pattern.extend(reads.iter().map(|&j| (*r, j)));
-                    }
-                }
-            }
-        }
-        pattern.sort_unstable();
-        pattern.dedup();
+        let pattern = ss.jacobian_pattern();
         SparseModel {
             a: Csr::from_sparse(&ss.a),
             b: Csr::from_sparse(&ss.b),

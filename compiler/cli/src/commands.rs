@@ -45,6 +45,9 @@ enum Command {
     /// Simulate an array or system and write its outputs (CSV) and a plot (SVG).
     #[command(after_help = crate::simulate::HELP)]
     Simulate(crate::simulate::SimulateArgs),
+    /// Generate code for an array or system: Rust, C, or an FMI 2.0 source FMU.
+    #[command(after_help = crate::emit::HELP)]
+    Emit(crate::emit::EmitArgs),
     /// Print the stamped state-space matrices A, B, C, D of an array or system.
     #[command(
         after_help = "Examples:\n  cellc matrices examples/thesis6.cell --model Thesis6\n  \
@@ -88,6 +91,7 @@ pub fn run(cli: Cli) -> Outcome {
     match cli.command {
         Command::Check { file } => check(file),
         Command::Simulate(args) => crate::simulate::run(args),
+        Command::Emit(args) => crate::emit::run(args),
         Command::Matrices {
             file,
             model,

@@ -5,6 +5,7 @@
 //! arguments), 2 internal error (a bug: a panic is caught and reported as one).
 
 mod commands;
+mod emit;
 mod simulate;
 
 use std::process::ExitCode;

@@ -40,6 +40,11 @@ pub struct Trapezoid {
 impl Trapezoid {
     pub fn new(model: &dyn Model, h: f64) -> Result<Trapezoid, TrapezoidError> {
         let (a, b) = model.linear_parts().ok_or(TrapezoidError::Nonlinear)?;
+        Trapezoid::from_matrices(a, b, h)
+    }
+
+    /// For `dx = A x + B u` given as matrices.
+    pub fn from_matrices(a: &Csr, b: &Csr, h: f64) -> Result<Trapezoid, TrapezoidError> {
         let n = a.rows;
         // M = I - h/2 A
         let mut entries: Vec<(usize, usize, f64)> =

@@ -1,0 +1,125 @@
+//! `cellc emit`: write a model as Rust, C, or an FMI 2.0 source FMU.
+
+use std::path::{Path, PathBuf};
+
+use cellc::codegen::{self, Options, Strategy};
+
+use crate::commands::{compile, Failure, Outcome};
+
+#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
+pub enum TargetArg {
+    Rust,
+    C,
+    Fmu,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
+pub enum StrategyArg {
+    Auto,
+    Inline,
+    Csr,
+}
+
+#[derive(clap::Args)]
+pub struct EmitArgs {
+    /// The `.cell` file.
+    pub file: PathBuf,
+    /// The array or system to emit.
+    #[arg(long)]
+    pub model: String,
+    #[arg(long, value_enum)]
+    pub target: TargetArg,
+    /// Rust: the `.rs` file; C: the directory for `<model>.h` and `<model>.c`; FMU: the `.fmu` file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Straight-line statements (`inline`) or static CSR tables and loops (`csr`); `auto`
+    /// chooses by size.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub strategy: StrategyArg,
+    /// The FMU's internal RK4 step for co-simulation, s.
+    #[arg(long, default_value_t = 1e-4)]
+    pub cs_step: f64,
+}
+
+pub const HELP: &str = "Examples:
+  cellc emit examples/thesis6.cell --model Thesis6 --target c --out gen/
+  cellc emit examples/thesis6.cell --model Thesis6 --target rust --out src/thesis6.rs
+  cellc emit examples/loads.cell --model Bench --target fmu --out Bench.fmu
+
+The C target is C99 and re-entrant (state in a caller-owned struct, no globals, no malloc).
+The FMU is an FMI 2.0 source FMU for Model Exchange and Co-Simulation (compile it with
+`fmpy compile`); its variables keep the model's names.";
+
+fn write(path: &Path, bytes: &[u8]) -> Outcome {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            eprintln!("error: cannot create {}: {e}", dir.display());
+            return Err(Failure::User);
+        }
+    }
+    std::fs::write(path, bytes).map_err(|e| {
+        eprintln!("error: cannot write {}: {e}", path.display());
+        Failure::User
+    })
+}
+
+pub fn run(args: EmitArgs) -> Outcome {
+    if !(args.cs_step > 0.0 && args.cs_step.is_finite()) {
+        eprintln!(
+            "error: --cs-step must be a positive step, not {}",
+            args.cs_step
+        );
+        return Err(Failure::User);
+    }
+    let model = compile(&args.file)?;
+    let ss = cellc::stamp::stamp(&model, &args.model).map_err(|e| {
+        eprintln!("error: {}: {e}", args.file.display());
+        Failure::User
+    })?;
+    let opts = Options {
+        source: args.file.file_name().map_or_else(
+            || args.file.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        ),
+        strategy: match args.strategy {
+            StrategyArg::Auto => None,
+            StrategyArg::Inline => Some(Strategy::Inline),
+            StrategyArg::Csr => Some(Strategy::Csr),
+        },
+        cs_step: args.cs_step,
+    };
+    let strategy = opts.strategy_for(&ss);
+    match args.target {
+        TargetArg::Rust => write(
+            &args.out,
+            codegen::rust::emit(&ss, &opts, strategy).as_bytes(),
+        ),
+        TargetArg::C => {
+            if args.out.is_file() {
+                eprintln!("error: --out {} is a file; the C target writes a header and a source into a directory", args.out.display());
+                return Err(Failure::User);
+            }
+            for (name, text) in codegen::c::emit(&ss, &opts, strategy) {
+                write(&args.out.join(name), text.as_bytes())?;
+            }
+            Ok(())
+        }
+        TargetArg::Fmu => {
+            if ss.inputs.is_empty() || ss.outputs.is_empty() {
+                eprintln!(
+                    "note: {} has {} inputs and {} outputs; the FMU will expose only its states{}",
+                    ss.model,
+                    ss.inputs.len(),
+                    ss.outputs.len(),
+                    if ss.outputs.is_empty() {
+                        " (declare outputs with `output … = …;`)"
+                    } else {
+                        ""
+                    }
+                );
+            }
+            let bytes = codegen::fmu::emit(&ss, &opts, strategy);
+            write(&args.out, &bytes)
+        }
+    }
+}

@@ -1,0 +1,528 @@
+//! The numeric body of generated code, for C and Rust alike: the linear part as
+//! straight-line statements or as static CSR tables with a loop, and the nonlinear kernels
+//! as straight-line functions driven by static instance tables. The evaluation order
+//! matches the runtime's (`A x`, then `+ B u`, then the kernels) so results agree to
+//! rounding.
+
+use cellarray_kernel::{Func, Op, Source, Sparse, StateSpace, Tape, Target};
+
+/// Which language to write.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Lang {
+    C,
+    Rust,
+}
+
+/// How to write the linear part.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Strategy {
+    /// One statement per row with the coefficients inline: small models.
+    Inline,
+    /// Static CSR arrays and a loop: large models stay small in source and fast to compile.
+    Csr,
+}
+
+impl Strategy {
+    /// Inline up to 2,000 nonzeros, CSR beyond.
+    pub fn auto(ss: &StateSpace) -> Strategy {
+        if ss.a.nnz() + ss.b.nnz() + ss.c.nnz() + ss.d.nnz() <= 2000 {
+            Strategy::Inline
+        } else {
+            Strategy::Csr
+        }
+    }
+}
+
+/// An exactly round-tripping float literal valid in C and Rust.
+pub fn num(v: f64) -> String {
+    let s = format!("{v:?}");
+    if s.contains('.') || s.contains('e') || s.contains("inf") || s.contains("NaN") {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn list<T: std::fmt::Display>(items: impl IntoIterator<Item = T>, per_line: usize) -> String {
+    let v: Vec<String> = items.into_iter().map(|x| x.to_string()).collect();
+    if v.is_empty() {
+        return "0".into();
+    }
+    v.chunks(per_line)
+        .map(|c| c.join(", "))
+        .collect::<Vec<_>>()
+        .join(",\n    ")
+}
+
+/// `(ptr, idx, val)` of a sparse matrix in CSR.
+fn csr(m: &Sparse) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+    let mut ptr = vec![0usize; m.rows + 1];
+    for &(i, _, _) in &m.entries {
+        ptr[i + 1] += 1;
+    }
+    for i in 0..m.rows {
+        ptr[i + 1] += ptr[i];
+    }
+    (
+        ptr,
+        m.entries.iter().map(|e| e.1).collect(),
+        m.entries.iter().map(|e| e.2).collect(),
+    )
+}
+
+pub struct Body {
+    /// File-scope tables (C) — empty for Rust, whose tables live inside functions.
+    pub tables: String,
+    /// Kernel functions and the instance loop.
+    pub kernels: String,
+    pub derivatives: String,
+    pub outputs: String,
+}
+
+fn static_array(lang: Lang, name: &str, ty_c: &str, ty_rs: &str, n: usize, body: &str) -> String {
+    match lang {
+        Lang::C => format!(
+            "static const {ty_c} {name}[{}] = {{\n    {body}\n}};\n",
+            n.max(1)
+        ),
+        Lang::Rust => format!(
+            "static {name}: [{ty_rs}; {}] = [\n    {body}\n];\n",
+            n.max(1)
+        ),
+    }
+}
+
+/// `out = M v` (+ `out` when `add`), as statements.
+#[allow(clippy::too_many_arguments)]
+fn linear(
+    lang: Lang,
+    strategy: Strategy,
+    m: &Sparse,
+    name: &str,
+    v: &str,
+    out: &str,
+    add: bool,
+    prefix: &str,
+) -> (String, String) {
+    let ind = "    ";
+    match strategy {
+        Strategy::Inline => {
+            let mut rows: Vec<Vec<String>> = vec![Vec::new(); m.rows];
+            for &(i, j, val) in &m.entries {
+                // ±1 exactly: multiplying by it changes nothing, so leave it out
+                rows[i].push(match val {
+                    1.0 => format!("{v}[{j}]"),
+                    -1.0 => format!("-{v}[{j}]"),
+                    _ => format!("{} * {v}[{j}]", num(val)),
+                });
+            }
+            let mut s = String::new();
+            for (i, r) in rows.iter().enumerate() {
+                if add {
+                    if !r.is_empty() {
+                        s.push_str(&format!(
+                            "{ind}{out}[{i}] += {};\n",
+                            if r.len() == 1 {
+                                r[0].clone()
+                            } else {
+                                format!("({})", r.join(" + "))
+                            }
+                        ));
+                    }
+                } else {
+                    s.push_str(&format!(
+                        "{ind}{out}[{i}] = {};\n",
+                        if r.is_empty() {
+                            "0.0".into()
+                        } else {
+                            r.join(" + ")
+                        }
+                    ));
+                }
+            }
+            (String::new(), s)
+        }
+        Strategy::Csr => {
+            let (ptr, idx, val) = csr(m);
+            let p = format!("{prefix}{name}");
+            let tables = static_array(
+                lang,
+                &format!("{p}_PTR"),
+                "int",
+                "usize",
+                ptr.len(),
+                &list(&ptr, 16),
+            ) + &static_array(
+                lang,
+                &format!("{p}_IDX"),
+                "int",
+                "usize",
+                idx.len(),
+                &list(&idx, 16),
+            ) + &static_array(
+                lang,
+                &format!("{p}_VAL"),
+                "double",
+                "f64",
+                val.len(),
+                &list(val.iter().map(|v| num(*v)), 6),
+            );
+            let op = if add { "+=" } else { "=" };
+            let code = match lang {
+                Lang::C => format!(
+                    "{ind}{{\n{ind}    int i, k;\n{ind}    for (i = 0; i < {rows}; i++) {{\n{ind}        double s = 0.0;\n{ind}        for (k = {p}_PTR[i]; k < {p}_PTR[i + 1]; k++) s += {p}_VAL[k] * {v}[{p}_IDX[k]];\n{ind}        {out}[i] {op} s;\n{ind}    }}\n{ind}}}\n",
+                    rows = m.rows
+                ),
+                Lang::Rust => format!(
+                    "{tables}{ind}for i in 0..{rows} {{\n{ind}    let mut s = 0.0;\n{ind}    for k in {p}_PTR[i]..{p}_PTR[i + 1] {{\n{ind}        s += {p}_VAL[k] * {v}[{p}_IDX[k]];\n{ind}    }}\n{ind}    {out}[i] {op} s;\n{ind}}}\n",
+                    rows = m.rows,
+                    tables = tables.lines().map(|l| format!("{ind}{l}\n")).collect::<String>()
+                ),
+            };
+            match lang {
+                Lang::C => (tables, code),
+                Lang::Rust => (String::new(), code),
+            }
+        }
+    }
+}
+
+fn power(lang: Lang, v: &str, e: f64) -> String {
+    if e == 1.0 {
+        v.to_string()
+    } else if e == 2.0 {
+        format!("({v} * {v})")
+    } else if e == -1.0 {
+        format!("(1.0 / {v})")
+    } else if e.fract() == 0.0 && e.abs() <= 16.0 {
+        match lang {
+            Lang::C => format!("pow({v}, {})", num(e)),
+            Lang::Rust => format!("{v}.powi({})", e as i32),
+        }
+    } else {
+        match lang {
+            Lang::C => format!("pow({v}, {})", num(e)),
+            Lang::Rust => format!("{v}.powf({})", num(e)),
+        }
+    }
+}
+
+fn call(lang: Lang, f: Func, a: &str, b: &str) -> String {
+    match lang {
+        Lang::C => match f {
+            Func::Exp => format!("exp({a})"),
+            Func::Ln => format!("log({a})"),
+            Func::Sqrt => format!("sqrt({a})"),
+            Func::Sin => format!("sin({a})"),
+            Func::Cos => format!("cos({a})"),
+            Func::Tan => format!("tan({a})"),
+            Func::Tanh => format!("tanh({a})"),
+            Func::Abs => format!("fabs({a})"),
+            Func::Min => format!("fmin({a}, {b})"),
+            Func::Max => format!("fmax({a}, {b})"),
+        },
+        Lang::Rust => match f {
+            Func::Exp => format!("{a}.exp()"),
+            Func::Ln => format!("{a}.ln()"),
+            Func::Sqrt => format!("{a}.sqrt()"),
+            Func::Sin => format!("{a}.sin()"),
+            Func::Cos => format!("{a}.cos()"),
+            Func::Tan => format!("{a}.tan()"),
+            Func::Tanh => format!("{a}.tanh()"),
+            Func::Abs => format!("{a}.abs()"),
+            Func::Min => format!("{a}.min({b})"),
+            Func::Max => format!("{a}.max({b})"),
+        },
+    }
+}
+
+/// One kernel as a straight-line function `(s: symbols) → o: outputs`.
+fn kernel_fn(lang: Lang, prefix: &str, k: usize, tape: &Tape) -> String {
+    let mut body = String::new();
+    let decl = |i: usize, e: String| match lang {
+        Lang::C => format!("    const double v{i} = {e};\n"),
+        Lang::Rust => format!("    let v{i}: f64 = {e};\n"),
+    };
+    for (i, op) in tape.ops.iter().enumerate() {
+        let e = match op {
+            Op::Const(c) => num(*c),
+            Op::Sym(s) => format!("s[{s}]"),
+            Op::Sum(c, terms) => {
+                let mut e = num(*c);
+                for &(t, kk) in terms {
+                    e = format!("{e} + {} * v{t}", num(kk));
+                }
+                e
+            }
+            Op::Product(fs) => {
+                let mut e = "1.0".to_string();
+                for &(t, ex) in fs {
+                    e = format!("{e} * {}", power(lang, &format!("v{t}"), ex));
+                }
+                e
+            }
+            Op::Pow(a, b) => match lang {
+                Lang::C => format!("pow(v{a}, v{b})"),
+                Lang::Rust => format!("v{a}.powf(v{b})"),
+            },
+            Op::Call(f, a, b) => call(
+                lang,
+                *f,
+                &format!("v{a}"),
+                &if *b == usize::MAX {
+                    "0.0".into()
+                } else {
+                    format!("v{b}")
+                },
+            ),
+            Op::If(op, [a, b, t, e]) => match lang {
+                Lang::C => format!("(v{a} {} v{b}) ? v{t} : v{e}", op.text()),
+                Lang::Rust => format!("if v{a} {} v{b} {{ v{t} }} else {{ v{e} }}", op.text()),
+            },
+        };
+        body.push_str(&decl(i, e));
+    }
+    for (j, &slot) in tape.outputs.iter().enumerate() {
+        body.push_str(&format!("    o[{j}] = v{slot};\n"));
+    }
+    match lang {
+        Lang::C => format!("static void {prefix}kernel_{k}(const double *s, double *o)\n{{\n    (void)s;\n{body}}}\n"),
+        Lang::Rust => format!("#[allow(clippy::all, unused_parens)]\nfn {prefix}kernel_{k}(s: &[f64], o: &mut [f64]) {{\n    let _ = s;\n{body}}}\n"),
+    }
+}
+
+/// Generate the numeric body. `prefix` namespaces C file-scope names (`thesis6_`).
+pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Body {
+    let p_up = prefix.to_uppercase();
+    let (t_a, mut deriv) = linear(lang, strategy, &ss.a, "A", "x", "dx", false, &p_up);
+    let (t_b, d2) = linear(lang, strategy, &ss.b, "B", "u", "dx", true, &p_up);
+    deriv.push_str(&d2);
+    let (t_c, mut outs) = linear(lang, strategy, &ss.c, "C", "x", "y", false, &p_up);
+    let (t_d, o2) = linear(lang, strategy, &ss.d, "D", "u", "y", true, &p_up);
+    outs.push_str(&o2);
+    let mut tables = t_a + &t_b + &t_c + &t_d;
+    let mut kernels = String::new();
+    let nl = &ss.nonlinear;
+    let unused = match lang {
+        Lang::C => "    (void)t;\n    (void)u;\n",
+        Lang::Rust => "    let _ = (t, u);\n",
+    };
+    if !nl.is_empty() {
+        for (k, tape) in nl.kernels.iter().enumerate() {
+            kernels.push_str(&kernel_fn(lang, prefix, k, tape));
+        }
+        // instance tables
+        let mut inst_kernel = Vec::new();
+        let (mut sym_off, mut sym_kind, mut sym_idx) = (vec![0usize], Vec::new(), Vec::new());
+        let (mut combo_off, mut combo_col, mut combo_gain) = (vec![0usize], Vec::new(), Vec::new());
+        let (mut out_off, mut tgt_off) = (vec![0usize], vec![0usize]);
+        let (mut tgt_kind, mut tgt_row, mut tgt_scale) = (Vec::new(), Vec::new(), Vec::new());
+        for inst in &nl.instances {
+            inst_kernel.push(inst.kernel);
+            for s in &inst.syms {
+                match s {
+                    Source::State(j) => {
+                        sym_kind.push(0);
+                        sym_idx.push(*j);
+                    }
+                    Source::Inputs(cols) => {
+                        sym_kind.push(1);
+                        sym_idx.push(combo_off.len() - 1);
+                        for &(c, g) in cols {
+                            combo_col.push(c);
+                            combo_gain.push(g);
+                        }
+                        combo_off.push(combo_col.len());
+                    }
+                    Source::Zero => {
+                        sym_kind.push(2);
+                        sym_idx.push(0);
+                    }
+                    Source::Time => {
+                        sym_kind.push(3);
+                        sym_idx.push(0);
+                    }
+                }
+            }
+            sym_off.push(sym_kind.len());
+            for targets in &inst.targets {
+                for &(t, scale) in targets {
+                    let (kind, row) = match t {
+                        Target::Deriv(r) => (0, r),
+                        Target::Output(r) => (1, r),
+                    };
+                    tgt_kind.push(kind);
+                    tgt_row.push(row);
+                    tgt_scale.push(scale);
+                }
+                tgt_off.push(tgt_kind.len());
+            }
+            out_off.push(tgt_off.len() - 1);
+        }
+        let ni = nl.instances.len();
+        let max_syms = nl
+            .instances
+            .iter()
+            .map(|i| i.syms.len())
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        let max_out = nl
+            .kernels
+            .iter()
+            .map(|t| t.outputs.len())
+            .max()
+            .unwrap_or(1)
+            .max(1);
+        let arr = |name: &str, ty_c: &str, ty_rs: &str, n: usize, body: String| {
+            static_array(lang, &format!("{p_up}{name}"), ty_c, ty_rs, n, &body)
+        };
+        let inst_tables = arr("INST_KERNEL", "int", "usize", ni, list(&inst_kernel, 16))
+            + &arr("SYM_OFF", "int", "usize", sym_off.len(), list(&sym_off, 16))
+            + &arr(
+                "SYM_KIND",
+                "unsigned char",
+                "u8",
+                sym_kind.len(),
+                list(&sym_kind, 24),
+            )
+            + &arr("SYM_IDX", "int", "usize", sym_idx.len(), list(&sym_idx, 16))
+            + &arr(
+                "COMBO_OFF",
+                "int",
+                "usize",
+                combo_off.len(),
+                list(&combo_off, 16),
+            )
+            + &arr(
+                "COMBO_COL",
+                "int",
+                "usize",
+                combo_col.len(),
+                list(&combo_col, 16),
+            )
+            + &arr(
+                "COMBO_GAIN",
+                "double",
+                "f64",
+                combo_gain.len(),
+                list(combo_gain.iter().map(|v| num(*v)), 6),
+            )
+            + &arr("OUT_OFF", "int", "usize", out_off.len(), list(&out_off, 16))
+            + &arr("TGT_OFF", "int", "usize", tgt_off.len(), list(&tgt_off, 16))
+            + &arr(
+                "TGT_KIND",
+                "unsigned char",
+                "u8",
+                tgt_kind.len(),
+                list(&tgt_kind, 24),
+            )
+            + &arr("TGT_ROW", "int", "usize", tgt_row.len(), list(&tgt_row, 16))
+            + &arr(
+                "TGT_SCALE",
+                "double",
+                "f64",
+                tgt_scale.len(),
+                list(tgt_scale.iter().map(|v| num(*v)), 6),
+            );
+        let dispatch_c: String = (0..nl.kernels.len())
+            .map(|k| format!("        case {k}: {prefix}kernel_{k}(s, o); break;\n"))
+            .collect();
+        let dispatch_rs: String = (0..nl.kernels.len())
+            .map(|k| format!("            {k} => {prefix}kernel_{k}(&s, &mut o),\n"))
+            .collect();
+        match lang {
+            Lang::C => {
+                tables.push_str(&inst_tables);
+                kernels.push_str(&format!(
+                    "/* Add the kernels' contributions: to dx (which = 0) or to y (which = 1). */
+static void {prefix}kernels(double t, const double *x, const double *u, double *out, int which)
+{{
+    double s[{max_syms}], o[{max_out}];
+    int i, j, c, k, g;
+    for (i = 0; i < {ni}; i++) {{
+        for (j = {p_up}SYM_OFF[i]; j < {p_up}SYM_OFF[i + 1]; j++) {{
+            double v = 0.0;
+            switch ({p_up}SYM_KIND[j]) {{
+            case 0: v = x[{p_up}SYM_IDX[j]]; break;
+            case 1:
+                for (c = {p_up}COMBO_OFF[{p_up}SYM_IDX[j]]; c < {p_up}COMBO_OFF[{p_up}SYM_IDX[j] + 1]; c++) v += {p_up}COMBO_GAIN[c] * u[{p_up}COMBO_COL[c]];
+                break;
+            case 3: v = t; break;
+            default: break;
+            }}
+            s[j - {p_up}SYM_OFF[i]] = v;
+        }}
+        switch ({p_up}INST_KERNEL[i]) {{
+{dispatch_c}        default: break;
+        }}
+        for (k = {p_up}OUT_OFF[i]; k < {p_up}OUT_OFF[i + 1]; k++) {{
+            for (g = {p_up}TGT_OFF[k]; g < {p_up}TGT_OFF[k + 1]; g++) {{
+                if ({p_up}TGT_KIND[g] == which) out[{p_up}TGT_ROW[g]] += {p_up}TGT_SCALE[g] * o[k - {p_up}OUT_OFF[i]];
+            }}
+        }}
+    }}
+}}
+"
+                ));
+            }
+            Lang::Rust => {
+                let tables_rs: String = inst_tables.lines().map(|l| format!("    {l}\n")).collect();
+                kernels.push_str(&format!(
+                    "/// Add the kernels' contributions: to dx (`which` = 0) or to y (`which` = 1).
+#[allow(clippy::all)]
+fn {prefix}kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {{
+{tables_rs}    let mut s = [0.0f64; {max_syms}];
+    let mut o = [0.0f64; {max_out}];
+    for i in 0..{ni} {{
+        for j in {p_up}SYM_OFF[i]..{p_up}SYM_OFF[i + 1] {{
+            let v = match {p_up}SYM_KIND[j] {{
+                0 => x[{p_up}SYM_IDX[j]],
+                1 => {{
+                    let mut v = 0.0;
+                    for c in {p_up}COMBO_OFF[{p_up}SYM_IDX[j]]..{p_up}COMBO_OFF[{p_up}SYM_IDX[j] + 1] {{
+                        v += {p_up}COMBO_GAIN[c] * u[{p_up}COMBO_COL[c]];
+                    }}
+                    v
+                }}
+                3 => t,
+                _ => 0.0,
+            }};
+            s[j - {p_up}SYM_OFF[i]] = v;
+        }}
+        match {p_up}INST_KERNEL[i] {{
+{dispatch_rs}            _ => {{}}
+        }}
+        for k in {p_up}OUT_OFF[i]..{p_up}OUT_OFF[i + 1] {{
+            for g in {p_up}TGT_OFF[k]..{p_up}TGT_OFF[k + 1] {{
+                if {p_up}TGT_KIND[g] == which {{
+                    out[{p_up}TGT_ROW[g]] += {p_up}TGT_SCALE[g] * o[k - {p_up}OUT_OFF[i]];
+                }}
+            }}
+        }}
+    }}
+}}
+"
+                ));
+            }
+        }
+        let (cd, co) = match lang {
+            Lang::C => (
+                format!("    {prefix}kernels(t, x, u, dx, 0);\n"),
+                format!("    {prefix}kernels(t, x, u, y, 1);\n"),
+            ),
+            Lang::Rust => (
+                format!("    {prefix}kernels(t, x, u, dx, 0);\n"),
+                format!("    {prefix}kernels(t, x, u, y, 1);\n"),
+            ),
+        };
+        deriv.push_str(&cd);
+        outs.push_str(&co);
+    }
+    Body {
+        tables,
+        kernels,
+        derivatives: format!("{unused}{deriv}"),
+        outputs: format!("{unused}{outs}"),
+    }
+}

@@ -1,0 +1,88 @@
+//! The Rust target: one self-contained module that needs only the `cellarray` runtime and
+//! implements its `Model` trait. The `cellarray!` macro emits exactly this text.
+
+use cellarray_kernel::StateSpace;
+
+use super::body::{body, num, Lang, Strategy};
+use super::names::{mangle, mangle_all, string_literal};
+use super::{render, Options};
+
+/// The Rust type name of a model: its mangled name.
+pub fn type_name(ss: &StateSpace) -> String {
+    mangle(&ss.model)
+}
+
+fn names(v: &[String]) -> String {
+    v.iter()
+        .map(|n| string_literal(n))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn indent(s: &str, by: &str) -> String {
+    s.lines()
+        .map(|l| {
+            if l.is_empty() {
+                "\n".to_string()
+            } else {
+                format!("{by}{l}\n")
+            }
+        })
+        .collect::<String>()
+        .trim_end()
+        .to_string()
+}
+
+fn triplets(m: &cellarray_kernel::Sparse) -> String {
+    m.entries
+        .iter()
+        .map(|&(i, j, v)| format!("({i}, {j}, {})", num(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The module text.
+pub fn emit(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
+    let ty = type_name(ss);
+    let kprefix = format!("__{}_", ty.to_lowercase());
+    let b = body(ss, Lang::Rust, strategy, &kprefix);
+    let mut accessors = String::new();
+    for (i, m) in mangle_all(&ss.inputs).iter().enumerate() {
+        accessors.push_str(&format!(
+            "\n    /// Set input `{}`.\n    pub fn set_{m}(&mut self, value: f64) {{\n        self.u[{i}] = value;\n    }}\n",
+            ss.inputs[i]
+        ));
+    }
+    for (i, m) in mangle_all(&ss.outputs).iter().enumerate() {
+        accessors.push_str(&format!(
+            "\n    /// Output `{}` at the current time, state and inputs.\n    pub fn output_{m}(&mut self) -> f64 {{\n        Self::eval_outputs(self.t, &self.x, &self.u, &mut self.y);\n        self.y[{i}]\n    }}\n",
+            ss.outputs[i]
+        ));
+    }
+    let pattern = ss.jacobian_pattern();
+    let data = serde_json::json!({
+        "model": ss.model,
+        "version": env!("CARGO_PKG_VERSION"),
+        "source": opts.source,
+        "ty": ty,
+        "nx": ss.states.len(),
+        "nu": ss.inputs.len(),
+        "ny": ss.outputs.len(),
+        "linear": ss.nonlinear.is_empty(),
+        "state_names": names(&ss.states),
+        "input_names": names(&ss.inputs),
+        "output_names": names(&ss.outputs),
+        "x0": ss.x0.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", "),
+        "a_nnz": ss.a.nnz(),
+        "b_nnz": ss.b.nnz(),
+        "a_triplets": triplets(&ss.a),
+        "b_triplets": triplets(&ss.b),
+        "pattern_len": pattern.len(),
+        "pattern": pattern.iter().map(|(i, j)| format!("({i}, {j})")).collect::<Vec<_>>().join(", "),
+        "derivatives": indent(&b.derivatives, "    "),
+        "outputs": indent(&b.outputs, "    "),
+        "accessors": accessors,
+        "kernels": b.kernels,
+    });
+    render(include_str!("../../../templates/rust/model.rs.hbs"), &data)
+}
