@@ -77,17 +77,21 @@ impl Dense {
     }
 }
 
-/// STREAM-like triad `a = b + s·c` over `len` doubles: bytes moved per second.
+/// Read bandwidth: a dot product of two arrays of `len` doubles (what a sparse
+/// matrix–vector product mostly does: stream values and indices), bytes per second.
 fn bandwidth(len: usize) -> f64 {
-    let (mut a, b, c) = (vec![0.0f64; len], vec![1.0f64; len], vec![2.0f64; len]);
+    let (b, c) = (vec![1.0f64; len], vec![2.0f64; len]);
     let reps = (200_000_000 / len).clamp(3, 20_000);
     let t = time(7, reps, || {
-        for i in 0..len {
-            a[i] = b[i] + 0.5 * c[i];
+        let mut s = [0.0f64; 4];
+        for (x, y) in b.chunks_exact(4).zip(c.chunks_exact(4)) {
+            for k in 0..4 {
+                s[k] += x[k] * y[k];
+            }
         }
-        black_box(&mut a);
+        black_box(s);
     });
-    (3 * 8 * len) as f64 / t
+    (2 * 8 * len) as f64 / t
 }
 
 fn main() {
@@ -132,7 +136,7 @@ fn main() {
     let nnz = ss.a.nnz() + ss.b.nnz();
     let bytes = 4.0 * (nnz as f64 * 16.0 + (nx as f64 + 1.0) * 8.0 + 2.0 * nx as f64 * 8.0) + 11.0 * nx as f64 * 8.0;
     let flops = 4.0 * 2.0 * nnz as f64 + 15.0 * nx as f64;
-    let work_doubles = (bytes / 8.0) as usize / 4;
+    let work_doubles = (nnz * 2 + 6 * nx) / 2; // the step's working set, split over two arrays
     let bw_cache = bandwidth(work_doubles.max(1024));
     let bw_dram = bandwidth(8 << 20);
     let bound = bytes / bw_cache;
@@ -141,13 +145,14 @@ fn main() {
     println!("sparse RK4 step (cellarray runtime): {:>10.2} µs", sparse * 1e6);
     println!("dense RK4 step (nalgebra gemv):      {:>10.2} µs   ratio dense/sparse = {:.0}×", dense_t * 1e6, dense_t / sparse);
     println!(
-        "bytes per step {:.0} KB, flops {:.0}; bandwidth in cache {:.1} GB/s, DRAM {:.1} GB/s",
+        "bytes per step {:.0} KB, flops {:.0}; read bandwidth in cache {:.1} GB/s, from DRAM {:.1} GB/s",
         bytes / 1e3,
         flops,
         bw_cache / 1e9,
         bw_dram / 1e9
     );
     println!("bound (bytes / in-cache bandwidth):  {:>10.2} µs   step/bound = {:.2}", bound * 1e6, sparse / bound);
+    println!("(from DRAM the bound would be {:.2} µs; the step's {:.0} KB stay in cache)", bytes / bw_dram * 1e6, bytes / 4.0 / 1e3);
 
     match std::env::var("CELLARRAY_PYTHON") {
         Ok(py) => {

@@ -46,27 +46,28 @@ impl Csr {
     /// `y = M x` (overwrites `y`).
     #[inline]
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
-        for (i, yi) in y.iter_mut().enumerate().take(self.rows) {
-            let (a, b) = (self.indptr[i], self.indptr[i + 1]);
-            let mut s = 0.0;
-            for k in a..b {
-                s += self.values[k] * x[self.indices[k]];
-            }
-            *yi = s;
+        for (yi, w) in y.iter_mut().zip(self.indptr.windows(2)) {
+            *yi = self.row_dot(w[0], w[1], x);
         }
     }
 
     /// `y += M x`.
     #[inline]
     pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
-        for (i, yi) in y.iter_mut().enumerate().take(self.rows) {
-            let (a, b) = (self.indptr[i], self.indptr[i + 1]);
-            let mut s = 0.0;
-            for k in a..b {
-                s += self.values[k] * x[self.indices[k]];
-            }
-            *yi += s;
+        for (yi, w) in y.iter_mut().zip(self.indptr.windows(2)) {
+            *yi += self.row_dot(w[0], w[1], x);
         }
+    }
+
+    /// Σ values[k]·x[indices[k]] over one row, in storage order (so results match the
+    /// generated code's straight-line sums exactly).
+    #[inline]
+    fn row_dot(&self, a: usize, b: usize, x: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (v, &j) in self.values[a..b].iter().zip(&self.indices[a..b]) {
+            s += v * x[j];
+        }
+        s
     }
 
     /// Coordinate entries (row, col, value).
