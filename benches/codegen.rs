@@ -24,8 +24,15 @@ const CELL: &str = "cell DampedHill {
 
 fn stamped(n: usize) -> StateSpace {
     let layers = n / 10;
-    let front = std::iter::once("#".to_string()).chain((0..layers).map(|_| "3FF".to_string())).collect::<Vec<_>>().join(" | ");
-    let back = (0..layers).map(|_| "10".to_string()).chain(std::iter::once("#".to_string())).collect::<Vec<_>>().join(" | ");
+    let front = std::iter::once("#".to_string())
+        .chain((0..layers).map(|_| "3FF".to_string()))
+        .collect::<Vec<_>>()
+        .join(" | ");
+    let back = (0..layers)
+        .map(|_| "10".to_string())
+        .chain(std::iter::once("#".to_string()))
+        .collect::<Vec<_>>()
+        .join(" | ");
     let src = format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}]; group all = [1..{n}]; }}\n");
     let c = cellc::compile_str("big.cell", &src);
     cellc::stamp::stamp(c.model.as_ref().expect("compiles"), "Big").expect("stamps")
@@ -39,7 +46,13 @@ fn secs(f: impl FnOnce()) -> f64 {
 
 fn run_ok(cmd: &mut Command) -> String {
     let out = cmd.output().expect("run");
-    assert!(out.status.success(), "{:?}: {}{}", cmd, String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{:?}: {}{}",
+        cmd,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
@@ -93,7 +106,10 @@ fn main() {
         black_box(&x);
         let runtime = best / STEPS as f64;
         // emit
-        let opts = Options { source: "big.cell".into(), ..Options::default() };
+        let opts = Options {
+            source: "big.cell".into(),
+            ..Options::default()
+        };
         let strategy = opts.strategy_for(&ss);
         let mut c_files = Vec::new();
         let t_emit_c = secs(|| c_files = codegen::c::emit(&ss, &opts, strategy));
@@ -109,9 +125,26 @@ fn main() {
         }
         std::fs::write(cdir.join("driver.c"), c_driver("big")).unwrap();
         let t_gcc = secs(|| {
-            run_ok(Command::new("gcc").current_dir(&cdir).args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-o", "driver", "driver.c", "big.c", "-lm"]));
+            run_ok(Command::new("gcc").current_dir(&cdir).args([
+                "-std=c99",
+                "-O2",
+                "-Wall",
+                "-Wextra",
+                "-Wpedantic",
+                "-Werror",
+                "-o",
+                "driver",
+                "driver.c",
+                "big.c",
+                "-lm",
+            ]));
         });
-        let c_step: f64 = run_ok(&mut Command::new(cdir.join("driver"))).split_whitespace().next().unwrap().parse().unwrap();
+        let c_step: f64 = run_ok(&mut Command::new(cdir.join("driver")))
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
         // Rust: a crate with the generated module; dependencies built first, then the
         // model crate alone is timed
         let rdir = work.join(format!("rust{n}"));
@@ -122,12 +155,20 @@ fn main() {
             format!("[package]\nname = \"gen{n}\"\nversion = \"0.1.0\"\nedition = \"2021\"\n[dependencies]\ncellarray = {{ path = {:?} }}\n[profile.release]\ndebug = 0\n[workspace]\n", runtime_path),
         )
         .unwrap();
-        std::fs::write(rdir.join("src/main.rs"), rust_main(&codegen::rust::type_name(&ss))).unwrap();
+        std::fs::write(
+            rdir.join("src/main.rs"),
+            rust_main(&codegen::rust::type_name(&ss)),
+        )
+        .unwrap();
         std::fs::write(rdir.join("src/big.rs"), &rust).unwrap();
         let target = work.join("rust-target");
         let cargo = |dir: &Path| {
             let mut c = Command::new(env!("CARGO"));
-            c.current_dir(dir).env("CARGO_TARGET_DIR", &target).args(["build", "--release", "--quiet"]);
+            c.current_dir(dir).env("CARGO_TARGET_DIR", &target).args([
+                "build",
+                "--release",
+                "--quiet",
+            ]);
             c
         };
         run_ok(&mut cargo(&rdir));
@@ -136,7 +177,12 @@ fn main() {
         let t_rustc = secs(|| {
             run_ok(&mut cargo(&rdir));
         });
-        let rs_step: f64 = run_ok(&mut Command::new(target.join(format!("release/gen{n}")))).split_whitespace().next().unwrap().parse().unwrap();
+        let rs_step: f64 = run_ok(&mut Command::new(target.join(format!("release/gen{n}"))))
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
         println!(
             "| {n} | {nx} | {:.1} µs | {:.1} µs ({:.2}×) | {:.1} µs ({:.2}×) | {} KB | {:.2} s | {} KB | {:.2} s | {:.1} ms / {:.1} ms |",
             runtime * 1e6,

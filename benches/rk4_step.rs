@@ -23,8 +23,15 @@ const CELL: &str = "cell DampedHill {
 
 fn stamped(n: usize) -> StateSpace {
     let layers = n / 10;
-    let front = std::iter::once("#".to_string()).chain((0..layers).map(|_| "3FF".to_string())).collect::<Vec<_>>().join(" | ");
-    let back = (0..layers).map(|_| "10".to_string()).chain(std::iter::once("#".to_string())).collect::<Vec<_>>().join(" | ");
+    let front = std::iter::once("#".to_string())
+        .chain((0..layers).map(|_| "3FF".to_string()))
+        .collect::<Vec<_>>()
+        .join(" | ");
+    let back = (0..layers)
+        .map(|_| "10".to_string())
+        .chain(std::iter::once("#".to_string()))
+        .collect::<Vec<_>>()
+        .join(" | ");
     let src = format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}]; group all = [1..{n}]; }}\n");
     let c = cellc::compile_str("big.cell", &src);
     cellc::stamp::stamp(c.model.as_ref().expect("compiles"), "Big").expect("stamps")
@@ -123,7 +130,12 @@ fn main() {
                 bu[i] += v;
             }
         }
-        Dense { a, bu, k: std::array::from_fn(|_| DVector::zeros(nx)), tmp: DVector::zeros(nx) }
+        Dense {
+            a,
+            bu,
+            k: std::array::from_fn(|_| DVector::zeros(nx)),
+            tmp: DVector::zeros(nx),
+        }
     };
     let mut xd = DVector::zeros(nx);
     let dense_t = time(7, 20, || {
@@ -134,7 +146,8 @@ fn main() {
     // the bound: per step, 4 evaluations read A (value + column index + row pointer) and B,
     // read x and write dx; the stage updates read and write ~11 vectors of nx doubles
     let nnz = ss.a.nnz() + ss.b.nnz();
-    let bytes = 4.0 * (nnz as f64 * 16.0 + (nx as f64 + 1.0) * 8.0 + 2.0 * nx as f64 * 8.0) + 11.0 * nx as f64 * 8.0;
+    let bytes = 4.0 * (nnz as f64 * 16.0 + (nx as f64 + 1.0) * 8.0 + 2.0 * nx as f64 * 8.0)
+        + 11.0 * nx as f64 * 8.0;
     let flops = 4.0 * 2.0 * nnz as f64 + 15.0 * nx as f64;
     let work_doubles = (nnz * 2 + 6 * nx) / 2; // the step's working set, split over two arrays
     let bw_cache = bandwidth(work_doubles.max(1024));
@@ -142,8 +155,15 @@ fn main() {
     let bound = bytes / bw_cache;
 
     println!("model: {n_cells} damped Hill cells, {nx} states, nnz(A)+nnz(B) = {nnz}");
-    println!("sparse RK4 step (cellarray runtime): {:>10.2} µs", sparse * 1e6);
-    println!("dense RK4 step (nalgebra gemv):      {:>10.2} µs   ratio dense/sparse = {:.0}×", dense_t * 1e6, dense_t / sparse);
+    println!(
+        "sparse RK4 step (cellarray runtime): {:>10.2} µs",
+        sparse * 1e6
+    );
+    println!(
+        "dense RK4 step (nalgebra gemv):      {:>10.2} µs   ratio dense/sparse = {:.0}×",
+        dense_t * 1e6,
+        dense_t / sparse
+    );
     println!(
         "bytes per step {:.0} KB, flops {:.0}; read bandwidth in cache {:.1} GB/s, from DRAM {:.1} GB/s",
         bytes / 1e3,
@@ -151,8 +171,16 @@ fn main() {
         bw_cache / 1e9,
         bw_dram / 1e9
     );
-    println!("bound (bytes / in-cache bandwidth):  {:>10.2} µs   step/bound = {:.2}", bound * 1e6, sparse / bound);
-    println!("(from DRAM the bound would be {:.2} µs; the step's {:.0} KB stay in cache)", bytes / bw_dram * 1e6, bytes / 4.0 / 1e3);
+    println!(
+        "bound (bytes / in-cache bandwidth):  {:>10.2} µs   step/bound = {:.2}",
+        bound * 1e6,
+        sparse / bound
+    );
+    println!(
+        "(from DRAM the bound would be {:.2} µs; the step's {:.0} KB stay in cache)",
+        bytes / bw_dram * 1e6,
+        bytes / 4.0 / 1e3
+    );
 
     match std::env::var("CELLARRAY_PYTHON") {
         Ok(py) => {
@@ -160,8 +188,13 @@ fn main() {
             std::fs::create_dir_all(&dir).expect("temp dir");
             let json = dir.join("big.json");
             std::fs::write(&json, ss.to_json().to_string()).expect("write json");
-            let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../benches/scipy_step.py");
-            let out = std::process::Command::new(py).arg(script).arg(&json).output().expect("run python");
+            let script =
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../benches/scipy_step.py");
+            let out = std::process::Command::new(py)
+                .arg(script)
+                .arg(&json)
+                .output()
+                .expect("run python");
             let text = String::from_utf8_lossy(&out.stdout);
             match text.trim().parse::<f64>() {
                 Ok(per_step) => println!(
@@ -169,9 +202,15 @@ fn main() {
                     per_step * 1e6,
                     per_step / sparse
                 ),
-                Err(_) => println!("SciPy run failed: {}{}", text, String::from_utf8_lossy(&out.stderr)),
+                Err(_) => println!(
+                    "SciPy run failed: {}{}",
+                    text,
+                    String::from_utf8_lossy(&out.stderr)
+                ),
             }
         }
-        Err(_) => println!("SciPy: skipped (set CELLARRAY_PYTHON to a Python with numpy and scipy)"),
+        Err(_) => {
+            println!("SciPy: skipped (set CELLARRAY_PYTHON to a Python with numpy and scipy)")
+        }
     }
 }

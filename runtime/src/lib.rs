@@ -24,6 +24,20 @@ pub use csr::Csr;
 pub use model::Model;
 pub use sparse_model::SparseModel;
 
+/// Embed a `.cell` model at compile time:
+/// `cellarray::cellarray!(file = "models/bench.cell", model = "Bench");` (the path relative
+/// to the crate's `Cargo.toml`) or `cellarray::cellarray!(source = r#"…"#, model = "Thesis6");`,
+/// optionally `strategy = "inline" | "csr"`. Expands to the same code as
+/// `cellc emit --target rust`: a struct named after the model with `new`, `set_input`,
+/// typed `set_<input>`, `output`, `output_<name>`, `step_rk4`, `step_trapezoid` (linear
+/// models) and the [`Model`] trait. Model errors are compile errors that point at the model.
+#[macro_export]
+macro_rules! cellarray {
+    ($($args:tt)*) => {
+        $crate::__private::cellarray_impl!($crate; $($args)*);
+    };
+}
+
 /// What generated code names, by absolute path (`::cellarray::__private::…`), so that it
 /// compiles under `#![no_implicit_prelude]` and whatever the user calls this crate.
 #[doc(hidden)]
@@ -31,4 +45,5 @@ pub mod __private {
     pub use crate::csr::Csr;
     pub use crate::integrate::{Inputs, Trapezoid};
     pub use crate::model::Model;
+    pub use cellarray_macros::cellarray_impl;
 }

@@ -41,8 +41,19 @@ fn triplets(m: &cellarray_kernel::Sparse) -> String {
         .join(", ")
 }
 
-/// The module text.
+/// The module text, naming the runtime `::cellarray`.
 pub fn emit(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
+    emit_with_runtime(ss, opts, strategy, "::cellarray")
+}
+
+/// The module text, naming the runtime by `runtime` (the macro passes a placeholder that
+/// it replaces with `$crate`, so a renamed dependency works).
+pub fn emit_with_runtime(
+    ss: &StateSpace,
+    opts: &Options,
+    strategy: Strategy,
+    runtime: &str,
+) -> String {
     let ty = type_name(ss);
     let kprefix = format!("__{}_", ty.to_lowercase());
     let b = body(ss, Lang::Rust, strategy, &kprefix);
@@ -84,5 +95,10 @@ pub fn emit(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
         "accessors": accessors,
         "kernels": b.kernels,
     });
-    render(include_str!("../../../templates/rust/model.rs.hbs"), &data)
+    let text = render(include_str!("../../../templates/rust/model.rs.hbs"), &data);
+    if runtime == "::cellarray" {
+        text
+    } else {
+        text.replace("::cellarray::", &format!("{runtime}::"))
+    }
 }
