@@ -10,6 +10,9 @@ pub mod sparse;
 pub mod tape;
 
 pub use func::{powf, CmpOp, Func};
-pub use model::{KernelInstance, Nonlinear, Source, StateSpace, Target};
+pub use model::{
+    CellInfo, KernelInstance, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure, Target,
+    VariantInfo,
+};
 pub use sparse::Sparse;
 pub use tape::{Op, Tape};

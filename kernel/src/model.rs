@@ -65,6 +65,57 @@ pub struct StateSpace {
     /// Initial state.
     pub x0: Vec<f64>,
     pub nonlinear: Nonlinear,
+    /// The network the matrices came from, for generators that loop over identical cells.
+    pub structure: Structure,
+}
+
+/// Where a value is read: a state, an input, or nothing (0).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Slot {
+    X(usize),
+    U(usize),
+    Zero,
+}
+
+/// A node of the flattened network.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeInfo {
+    pub x: Slot,
+    pub v: Slot,
+    /// `1/mass` of a free node (whose `x`, `v` are states); `None` for prescribed nodes.
+    pub inv_mass: Option<f64>,
+}
+
+/// One distinct cell variant: its affine equations over local symbols (0 `xL`, 1 `xR`,
+/// 2 `vL`, 3 `vR`, 4 `t`, then its states, then its inputs) — equation 0 is `E_L`, 1 `E_R`,
+/// then `dw_q/dt` — and its nonlinear kernel (index into [`Nonlinear::kernels`], and the
+/// equation each kernel output adds to).
+#[derive(Clone, Debug, PartialEq)]
+pub struct VariantInfo {
+    pub states: usize,
+    pub inputs: usize,
+    pub eqs: Vec<Vec<(u32, f64)>>,
+    pub kernel: Option<(usize, Vec<usize>)>,
+}
+
+/// One primitive cell of the flattened network.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellInfo {
+    pub variant: usize,
+    pub left: usize,
+    pub right: usize,
+    /// State slot of each of its states.
+    pub states: Vec<usize>,
+    /// For each of its inputs: the model inputs driving it, with gains.
+    pub inputs: Vec<Vec<(usize, f64)>>,
+}
+
+/// The network behind a stamped model: nodes, distinct cell variants, and cells.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Structure {
+    pub nodes: Vec<NodeInfo>,
+    pub variants: Vec<VariantInfo>,
+    pub cells: Vec<CellInfo>,
 }
 
 impl StateSpace {

@@ -164,12 +164,13 @@ fn expand(input: TokenStream) -> TokenStream {
         None | Some("auto") => None,
         Some("inline") => Some(cellc::codegen::Strategy::Inline),
         Some("csr") => Some(cellc::codegen::Strategy::Csr),
+        Some("cells") => Some(cellc::codegen::Strategy::Cells),
         Some(other) => {
             let s = args.strategy.as_ref().expect("present").span();
             return error(
                 s,
                 &format!(
-                    "cellarray!: unknown strategy `{other}`; use \"auto\", \"inline\" or \"csr\""
+                    "cellarray!: unknown strategy `{other}`; use \"auto\", \"inline\", \"csr\" or \"cells\""
                 ),
                 &model,
             );

@@ -11,6 +11,7 @@
 //! The runtime knows nothing of the compiler; the model format comes from
 //! `cellarray-kernel`.
 
+pub mod analysis;
 pub mod csr;
 pub mod integrate;
 pub mod model;

@@ -85,6 +85,18 @@ enum Command {
         #[arg(long, value_enum, default_value = "text")]
         format: Format,
     },
+    /// List every layered topology with N cells (one fingerprint per line), or count them.
+    #[command(after_help = crate::explore::ENUMERATE_HELP)]
+    Enumerate(crate::explore::EnumerateArgs),
+    /// Tell whether two arrays are identical, mirror images of each other, or neither.
+    #[command(after_help = crate::explore::SAME_HELP)]
+    Same(crate::explore::SameArgs),
+    /// Print the mirror image of an array (turned end for end).
+    #[command(after_help = crate::explore::MIRROR_HELP)]
+    Mirror(crate::explore::MirrorArgs),
+    /// Static, stochastic and robustness properties of an array (thesis ch. 5).
+    #[command(after_help = crate::analyze::HELP)]
+    Analyze(crate::analyze::AnalyzeArgs),
 }
 
 pub fn run(cli: Cli) -> Outcome {
@@ -103,6 +115,10 @@ pub fn run(cli: Cli) -> Outcome {
             array,
             format,
         } => topology(fingerprint, from, array, format),
+        Command::Enumerate(args) => crate::explore::enumerate(args),
+        Command::Same(args) => crate::explore::same(args),
+        Command::Mirror(args) => crate::explore::mirror(args),
+        Command::Analyze(args) => crate::analyze::run(args),
     }
 }
 

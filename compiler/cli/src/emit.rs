@@ -18,6 +18,7 @@ pub enum StrategyArg {
     Auto,
     Inline,
     Csr,
+    Cells,
 }
 
 #[derive(clap::Args)]
@@ -32,8 +33,8 @@ pub struct EmitArgs {
     /// Rust: the `.rs` file; C: the directory for `<model>.h` and `<model>.c`; FMU: the `.fmu` file.
     #[arg(long)]
     pub out: PathBuf,
-    /// Straight-line statements (`inline`) or static CSR tables and loops (`csr`); `auto`
-    /// chooses by size.
+    /// Straight-line statements (`inline`), static CSR tables and loops (`csr`), or one loop
+    /// per cell variant over index tables (`cells`); `auto` chooses by size.
     #[arg(long, value_enum, default_value = "auto")]
     pub strategy: StrategyArg,
     /// The FMU's internal RK4 step for co-simulation, s.
@@ -85,6 +86,7 @@ pub fn run(args: EmitArgs) -> Outcome {
             StrategyArg::Auto => None,
             StrategyArg::Inline => Some(Strategy::Inline),
             StrategyArg::Csr => Some(Strategy::Csr),
+            StrategyArg::Cells => Some(Strategy::Cells),
         },
         cs_step: args.cs_step,
     };

@@ -4,8 +4,10 @@
 //! stdout and diagnostics on stderr. Exit codes: 0 success, 1 user error (bad model, bad
 //! arguments), 2 internal error (a bug: a panic is caught and reported as one).
 
+mod analyze;
 mod commands;
 mod emit;
+mod explore;
 mod simulate;
 
 use std::process::ExitCode;

@@ -20,13 +20,20 @@ pub enum Strategy {
     Inline,
     /// Static CSR arrays and a loop: large models stay small in source and fast to compile.
     Csr,
+    /// One loop per cell variant (identical cells share their constants, which sit in the
+    /// code), over index tables of the cells' masses, states and inputs: the derivative
+    /// costs what a hand-written loop over cells costs. Outputs use CSR.
+    Cells,
 }
 
 impl Strategy {
-    /// Inline up to 2,000 nonzeros, CSR beyond.
+    /// Inline up to 2,000 nonzeros; beyond, per-variant loops when every cell input has at
+    /// most one driver, else CSR.
     pub fn auto(ss: &StateSpace) -> Strategy {
         if ss.a.nnz() + ss.b.nnz() + ss.c.nnz() + ss.d.nnz() <= 2000 {
             Strategy::Inline
+        } else if cells_supported(ss) {
+            Strategy::Cells
         } else {
             Strategy::Csr
         }
@@ -142,7 +149,7 @@ fn linear(
             }
             (String::new(), s)
         }
-        Strategy::Csr => {
+        Strategy::Csr | Strategy::Cells => {
             let (ptr, idx, val) = csr(m);
             let p = format!("{prefix}{name}");
             let tables = static_array(
@@ -291,21 +298,370 @@ fn kernel_fn(lang: Lang, prefix: &str, k: usize, tape: &Tape) -> String {
     }
 }
 
+/// Whether the per-variant loops can express the model: every cell input has at most one
+/// driving model input, and the structure is present.
+pub fn cells_supported(ss: &StateSpace) -> bool {
+    !ss.structure.cells.is_empty()
+        && ss
+            .structure
+            .cells
+            .iter()
+            .all(|c| c.inputs.iter().all(|d| d.len() <= 1))
+}
+
+/// How one cell reads a symbol: from the state, from an input, or 0 (with the table of
+/// indices it needs).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+enum Read {
+    X,
+    U,
+    Zero,
+}
+
+fn read_of(s: cellarray_kernel::Slot) -> (Read, usize) {
+    match s {
+        cellarray_kernel::Slot::X(j) => (Read::X, j),
+        cellarray_kernel::Slot::U(j) => (Read::U, j),
+        cellarray_kernel::Slot::Zero => (Read::Zero, 0),
+    }
+}
+
+/// The derivative as per-variant loops: `(file-scope tables, statements)`.
+///
+/// Cells are grouped by variant and by how they read their ends and inputs (state, input or
+/// nothing; free or prescribed ends). Each group is one loop whose body holds the variant's
+/// constants inline and reads one packed row of indices per cell (`[[usize; K]; N]`, so a
+/// row read needs no bounds check in Rust).
+fn cells_derivatives(ss: &StateSpace, lang: Lang, prefix: &str) -> (String, String) {
+    use cellarray_kernel::Slot;
+    let st = &ss.structure;
+    let p_up = prefix.to_uppercase();
+    let ind = "    ";
+    let mut tables = String::new();
+    let mut code = String::new();
+    let packed = |name: &str, rows: &[Vec<usize>]| -> String {
+        let k = rows.first().map_or(1, |r| r.len()).max(1);
+        let body = rows
+            .iter()
+            .map(|r| match lang {
+                Lang::C => format!(
+                    "{{ {} }}",
+                    if r.is_empty() {
+                        "0".into()
+                    } else {
+                        list(r, 64)
+                    }
+                ),
+                Lang::Rust => format!(
+                    "[{}]",
+                    if r.is_empty() {
+                        "0".into()
+                    } else {
+                        list(r, 64)
+                    }
+                ),
+            })
+            .collect::<Vec<_>>()
+            .join(",\n    ");
+        match lang {
+            Lang::C => format!(
+                "static const int {p_up}{name}[{}][{k}] = {{\n    {body}\n}};\n",
+                rows.len().max(1)
+            ),
+            Lang::Rust => format!(
+                "static {p_up}{name}: [[usize; {k}]; {}] = [\n    {body}\n];\n",
+                rows.len()
+            ),
+        }
+    };
+    let floats = |name: &str, v: &[f64]| {
+        static_array(
+            lang,
+            &format!("{p_up}{name}"),
+            "double",
+            "f64",
+            v.len(),
+            &list(v.iter().map(|x| num(*x)), 6),
+        )
+    };
+    // free nodes: dp = v, dv starts at 0
+    let free: Vec<Vec<usize>> = st
+        .nodes
+        .iter()
+        .filter_map(|n| match (n.x, n.v, n.inv_mass) {
+            (Slot::X(x), Slot::X(v), Some(_)) => Some(vec![x, v]),
+            _ => None,
+        })
+        .collect();
+    if !free.is_empty() {
+        tables.push_str(&packed("FREE", &free));
+        let n = free.len();
+        code.push_str(&match lang {
+            Lang::C => format!("{ind}{{\n{ind}    int k;\n{ind}    for (k = 0; k < {n}; k++) {{\n{ind}        dx[{p_up}FREE[k][0]] = x[{p_up}FREE[k][1]];\n{ind}        dx[{p_up}FREE[k][1]] = 0.0;\n{ind}    }}\n{ind}}}\n"),
+            Lang::Rust => format!("{ind}for r in {p_up}FREE.iter() {{\n{ind}    dx[r[0]] = x[r[1]];\n{ind}    dx[r[1]] = 0.0;\n{ind}}}\n"),
+        });
+    }
+    type Sig = (usize, [Read; 4], bool, bool, Vec<Read>);
+    let mut groups: Vec<(Sig, Vec<usize>)> = Vec::new();
+    for (ci, c) in st.cells.iter().enumerate() {
+        let (l, r) = (&st.nodes[c.left], &st.nodes[c.right]);
+        let reads = [
+            read_of(l.x).0,
+            read_of(r.x).0,
+            read_of(l.v).0,
+            read_of(r.v).0,
+        ];
+        let ins: Vec<Read> = c
+            .inputs
+            .iter()
+            .map(|d| if d.is_empty() { Read::Zero } else { Read::U })
+            .collect();
+        let sig: Sig = (
+            c.variant,
+            reads,
+            l.inv_mass.is_some(),
+            r.inv_mass.is_some(),
+            ins,
+        );
+        match groups.iter_mut().find(|g| g.0 == sig) {
+            Some(g) => g.1.push(ci),
+            None => groups.push((sig, vec![ci])),
+        }
+    }
+    for (gi, ((vi, reads, lfree, rfree, ins), cells)) in groups.iter().enumerate() {
+        let var = &st.variants[*vi];
+        let n = cells.len();
+        let g = format!("G{gi}_");
+        let mut cols: Vec<Vec<usize>> = Vec::new(); // one per packed column
+        let mut col = |values: Vec<usize>| {
+            cols.push(values);
+            format!("r[{}]", cols.len() - 1)
+        };
+        let mut float_tables = String::new();
+        let mut body = String::new();
+        let decl = |name: &str, e: String| match lang {
+            Lang::C => format!("{ind}    const double {name} = {e};\n"),
+            Lang::Rust => format!("{ind}    let {name}: f64 = {e};\n"),
+        };
+        let nsyms = 5 + var.states + var.inputs;
+        // equations whose value goes somewhere: forces on free ends, every state's derivative
+        let needed = |k: usize| k >= 2 || (k == 0 && *lfree) || (k == 1 && *rfree);
+        if !(0..var.eqs.len()).any(needed) {
+            continue; // a stateless cell between prescribed nodes moves nothing
+        }
+        let kernel_needed = var
+            .kernel
+            .as_ref()
+            .is_some_and(|(_, w)| w.iter().any(|&k| needed(k)));
+        let mut used = vec![kernel_needed; nsyms];
+        for (k, eq) in var.eqs.iter().enumerate() {
+            if needed(k) {
+                for &(sym, _) in eq {
+                    used[sym as usize] = true;
+                }
+            }
+        }
+        let slot_of = |ci: usize, k: usize| {
+            let c = &st.cells[ci];
+            let node = &st.nodes[if k.is_multiple_of(2) { c.left } else { c.right }];
+            if k < 2 {
+                node.x
+            } else {
+                node.v
+            }
+        };
+        for k in 0..4 {
+            if !used[k] {
+                continue;
+            }
+            let e = match reads[k] {
+                Read::Zero => "0.0".to_string(),
+                src => {
+                    let r = col(cells.iter().map(|&ci| read_of(slot_of(ci, k)).1).collect());
+                    format!("{}[{r}]", if src == Read::X { "x" } else { "u" })
+                }
+            };
+            body.push_str(&decl(&format!("s{k}"), e));
+        }
+        if used[4] {
+            body.push_str(&decl("s4", "t".into()));
+        }
+        let mut state_cols = Vec::new();
+        for q in 0..var.states {
+            let r = col(cells.iter().map(|&ci| st.cells[ci].states[q]).collect());
+            if used[5 + q] {
+                body.push_str(&decl(&format!("s{}", 5 + q), format!("x[{r}]")));
+            }
+            state_cols.push(r);
+        }
+        for (i, rd) in ins.iter().enumerate() {
+            let sym = 5 + var.states + i;
+            if !used[sym] {
+                continue;
+            }
+            let e = match rd {
+                Read::U => {
+                    let r = col(cells
+                        .iter()
+                        .map(|&ci| st.cells[ci].inputs[i][0].0)
+                        .collect());
+                    let gains: Vec<f64> = cells
+                        .iter()
+                        .map(|&ci| st.cells[ci].inputs[i][0].1)
+                        .collect();
+                    if gains.iter().all(|&v| v == gains[0]) {
+                        if gains[0] == 1.0 {
+                            format!("u[{r}]")
+                        } else {
+                            format!("{} * u[{r}]", num(gains[0]))
+                        }
+                    } else {
+                        float_tables.push_str(&floats(&format!("{g}GAIN{i}"), &gains));
+                        format!("{p_up}{g}GAIN{i}[c] * u[{r}]")
+                    }
+                }
+                _ => "0.0".to_string(),
+            };
+            body.push_str(&decl(&format!("s{sym}"), e));
+        }
+        for (k, eq) in var.eqs.iter().enumerate() {
+            if !needed(k) {
+                continue;
+            }
+            let mut e = String::new();
+            for &(sym, coef) in eq {
+                let term = format!("{} * s{sym}", num(coef));
+                e = if e.is_empty() {
+                    term
+                } else {
+                    format!("{e} + {term}")
+                };
+            }
+            if e.is_empty() {
+                e = "0.0".into();
+            }
+            let adds = var.kernel.as_ref().is_some_and(|(_, w)| w.contains(&k));
+            body.push_str(&match (lang, adds) {
+                (Lang::C, _) => format!("{ind}    double e{k} = {e};\n"),
+                (Lang::Rust, true) => format!("{ind}    let mut e{k}: f64 = {e};\n"),
+                (Lang::Rust, false) => format!("{ind}    let e{k}: f64 = {e};\n"),
+            });
+        }
+        if let Some((kernel, which)) = var.kernel.as_ref().filter(|_| kernel_needed) {
+            let syms: Vec<String> = (0..nsyms).map(|k| format!("s{k}")).collect();
+            let nout = which.len().max(1);
+            body.push_str(&match lang {
+                Lang::C => format!("{ind}    const double sv[{nsyms}] = {{ {} }};\n{ind}    double o[{nout}];\n{ind}    {prefix}kernel_{kernel}(sv, o);\n", syms.join(", ")),
+                Lang::Rust => format!("{ind}    let sv: [f64; {nsyms}] = [{}];\n{ind}    let mut o = [0.0f64; {nout}];\n{ind}    {prefix}kernel_{kernel}(&sv, &mut o);\n", syms.join(", ")),
+            });
+            for (j, &k) in which.iter().enumerate() {
+                if needed(k) {
+                    body.push_str(&format!("{ind}    e{k} += o[{j}];\n"));
+                }
+            }
+        }
+        for (k, free_end) in [(0usize, *lfree), (1usize, *rfree)] {
+            if !free_end {
+                continue;
+            }
+            let side = if k == 0 { "L" } else { "R" };
+            let (rows, invm): (Vec<usize>, Vec<f64>) = cells
+                .iter()
+                .map(|&ci| {
+                    let c = &st.cells[ci];
+                    let node = &st.nodes[if k == 0 { c.left } else { c.right }];
+                    let v = match node.v {
+                        Slot::X(j) => j,
+                        _ => unreachable!("free nodes have velocity states"),
+                    };
+                    (v, node.inv_mass.unwrap_or(0.0))
+                })
+                .unzip();
+            let r = col(rows);
+            if invm.iter().all(|&m| m == invm[0]) {
+                body.push_str(&format!("{ind}    dx[{r}] += e{k} * {};\n", num(invm[0])));
+            } else {
+                float_tables.push_str(&floats(&format!("{g}INVM{side}"), &invm));
+                body.push_str(&format!(
+                    "{ind}    dx[{r}] += e{k} * {p_up}{g}INVM{side}[c];\n"
+                ));
+            }
+        }
+        for (q, r) in state_cols.iter().enumerate() {
+            body.push_str(&format!("{ind}    dx[{r}] = e{};\n", 2 + q));
+        }
+        // the packed index rows of this group
+        let rows: Vec<Vec<usize>> = (0..n)
+            .map(|c| cols.iter().map(|col| col[c]).collect())
+            .collect();
+        let table = packed(&format!("{g}IDX"), &rows) + &float_tables;
+        match lang {
+            Lang::C => {
+                tables.push_str(&table);
+                let body: String = body.lines().map(|l| format!("    {l}\n")).collect();
+                code.push_str(&format!(
+                    "{ind}{{\n{ind}    int c;\n{ind}    for (c = 0; c < {n}; c++) {{\n{ind}        const int *r = {p_up}{g}IDX[c];\n{body}{ind}    }}\n{ind}}}\n"
+                ));
+            }
+            Lang::Rust => {
+                let table: String = table.lines().map(|l| format!("{ind}{l}\n")).collect();
+                code.push_str(&format!("{table}{ind}for c in 0..{n} {{\n{ind}    let r = &{p_up}{g}IDX[c];\n{body}{ind}}}\n"));
+            }
+        }
+    }
+    let code = match lang {
+        Lang::C => code,
+        Lang::Rust => {
+            let free_table: String = if free.is_empty() {
+                String::new()
+            } else {
+                packed("FREE", &free)
+                    .lines()
+                    .map(|l| format!("{ind}{l}\n"))
+                    .collect()
+            };
+            format!("{free_table}{code}")
+        }
+    };
+    let tables = match lang {
+        Lang::C => tables,
+        Lang::Rust => String::new(),
+    };
+    (tables, code)
+}
+
 /// Generate the numeric body. `prefix` namespaces C file-scope names (`thesis6_`).
 pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Body {
     let p_up = prefix.to_uppercase();
-    let (t_a, mut deriv) = linear(lang, strategy, &ss.a, "A", "x", "dx", false, &p_up);
-    let (t_b, d2) = linear(lang, strategy, &ss.b, "B", "u", "dx", true, &p_up);
-    deriv.push_str(&d2);
+    let (strategy, out_strategy) = match strategy {
+        Strategy::Cells if !cells_supported(ss) => (Strategy::Csr, Strategy::Csr),
+        Strategy::Cells => (Strategy::Cells, Strategy::Csr),
+        s => (s, s),
+    };
+    let use_cells = strategy == Strategy::Cells;
+    let (t_a, mut deriv) = if use_cells {
+        cells_derivatives(ss, lang, prefix)
+    } else {
+        let (t_a, mut deriv) = linear(lang, strategy, &ss.a, "A", "x", "dx", false, &p_up);
+        let (t_b, d2) = linear(lang, strategy, &ss.b, "B", "u", "dx", true, &p_up);
+        deriv.push_str(&d2);
+        (t_a + &t_b, deriv)
+    };
+    let strategy = out_strategy;
     let (t_c, mut outs) = linear(lang, strategy, &ss.c, "C", "x", "y", false, &p_up);
     let (t_d, o2) = linear(lang, strategy, &ss.d, "D", "u", "y", true, &p_up);
     outs.push_str(&o2);
-    let mut tables = t_a + &t_b + &t_c + &t_d;
+    let mut tables = t_a + &t_c + &t_d;
     let mut kernels = String::new();
     let nl = &ss.nonlinear;
     let unused = match lang {
-        Lang::C => "    (void)t;\n    (void)u;\n",
-        Lang::Rust => "    let _ = (t, u);\n",
+        Lang::C => "    (void)t;\n    (void)x;\n    (void)u;\n",
+        Lang::Rust => "    let _ = (t, &x, &u);\n",
+    };
+    // a model without states (or without outputs) writes nothing into dx (y)
+    let (unused_d, unused_o) = match lang {
+        Lang::C => ("    (void)dx;\n", "    (void)y;\n"),
+        Lang::Rust => ("    let _ = &dx;\n", "    let _ = &y;\n"),
     };
     if !nl.is_empty() {
         for (k, tape) in nl.kernels.iter().enumerate() {
@@ -516,13 +872,16 @@ fn {prefix}kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {{
                 format!("    {prefix}kernels(t, x, u, y, 1);\n"),
             ),
         };
-        deriv.push_str(&cd);
+        if !use_cells {
+            // the per-variant loops evaluate each cell's kernel in place
+            deriv.push_str(&cd);
+        }
         outs.push_str(&co);
     }
     Body {
         tables,
         kernels,
-        derivatives: format!("{unused}{deriv}"),
-        outputs: format!("{unused}{outs}"),
+        derivatives: format!("{unused}{unused_d}{deriv}"),
+        outputs: format!("{unused}{unused_o}{outs}"),
     }
 }

@@ -58,7 +58,19 @@ pub fn emit_with_runtime(
     let kprefix = format!("__{}_", ty.to_lowercase());
     let b = body(ss, Lang::Rust, strategy, &kprefix);
     let mut accessors = String::new();
-    for (i, m) in mangle_all(&ss.inputs).iter().enumerate() {
+    // typed accessors `set_<input>` must not collide with the fixed methods
+    let fixed = ["input", "rk4", "trapezoid"];
+    let inputs: Vec<String> = mangle_all(&ss.inputs)
+        .into_iter()
+        .map(|m| {
+            if fixed.contains(&m.as_str()) {
+                format!("{m}_")
+            } else {
+                m
+            }
+        })
+        .collect();
+    for (i, m) in inputs.iter().enumerate() {
         accessors.push_str(&format!(
             "\n    /// Set input `{}`.\n    pub fn set_{m}(&mut self, value: f64) {{\n        self.u[{i}] = value;\n    }}\n",
             ss.inputs[i]

@@ -12,6 +12,7 @@
 mod equations;
 mod flat;
 
+use cellarray_kernel::{CellInfo, NodeInfo, Slot, Structure, VariantInfo};
 pub use cellarray_kernel::{KernelInstance, Nonlinear, Source, Sparse, StateSpace, Target};
 pub use equations::{cell_equations, CellEquations};
 
@@ -93,6 +94,18 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         }
     }
 
+    let mut structure = Structure {
+        nodes: flat
+            .nodes
+            .iter()
+            .map(|n| NodeInfo {
+                x: slot(n.x),
+                v: slot(n.v),
+                inv_mass: n.mass.map(|m| 1.0 / m),
+            })
+            .collect(),
+        ..Structure::default()
+    };
     for (pi, p) in flat.prims.iter().enumerate() {
         let v = &p.variant;
         let key = (
@@ -120,12 +133,30 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                     nonlinear.kernels.len() - 1
                 });
                 kernel_of.push(kidx);
+                structure.variants.push(VariantInfo {
+                    states: e.states,
+                    inputs: e.inputs,
+                    eqs: e.eqs.iter().map(|a| a.coefs.clone()).collect(),
+                    kernel: kidx.map(|k| {
+                        (
+                            k,
+                            e.kernel.as_ref().map(|x| x.1.clone()).unwrap_or_default(),
+                        )
+                    }),
+                });
                 eqs.push(e);
                 cache.insert(key, eqs.len() - 1);
                 eqs.len() - 1
             }
         };
         let e = &eqs[ei];
+        structure.cells.push(CellInfo {
+            variant: ei,
+            left: p.left,
+            right: p.right,
+            states: p.states.clone(),
+            inputs: p.inputs.clone(),
+        });
         let (ln, rn) = (&flat.nodes[p.left], &flat.nodes[p.right]);
         // rows each equation feeds: (target, scale)
         let mut rows: Vec<Vec<(Target, f64)>> = vec![Vec::new(); e.eqs.len()];
@@ -201,7 +232,16 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         n_controls: flat.n_controls,
         x0: flat.x0,
         nonlinear,
+        structure,
     })
+}
+
+fn slot(p: Pos) -> Slot {
+    match p {
+        Pos::State(j) => Slot::X(j),
+        Pos::Input(j) => Slot::U(j),
+        Pos::Zero => Slot::Zero,
+    }
 }
 
 fn pos_source(p: Pos) -> Source {

@@ -5,6 +5,8 @@
 //! a cell) and `H` (N×M, mass at the right) are views of it. [`fingerprint`] converts to and
 //! from the layered fingerprint form.
 
+pub mod canon;
+pub mod enumerate;
 pub mod fingerprint;
 
 pub use fingerprint::{Fingerprint, FpEntryRef, FpError, FpMass, Layered};

@@ -1,0 +1,496 @@
+//! `cellc analyze`: the static, stochastic and robustness properties of a bare array
+//! (thesis ch. 5, DESIGN.md §2.8) as JSON or text, and optionally SVG plots.
+//!
+//! The numbers come from `cellarray::analysis`; this layer compiles the model, hands the
+//! runtime the array's topology and control wiring, and re-stamps the modified arrays the
+//! runtime asks for (the array without its broken cells, one lone cell for RAF/RAD), since
+//! only the compiler can stamp.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use cellarray::analysis::{self, AnalysisError, Layout, Properties, SubArray};
+use cellarray::StateSpace;
+use cellc::ir::{Array, Model};
+use cellc::topology::Topology;
+use serde_json::{json, Value};
+
+use crate::commands::{compile, Failure, Outcome};
+
+#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
+pub enum FormatArg {
+    Json,
+    Text,
+}
+
+#[derive(clap::Args)]
+pub struct AnalyzeArgs {
+    /// The `.cell` file.
+    pub file: PathBuf,
+    /// The array to analyse (a bare array of linear cells).
+    #[arg(long)]
+    pub model: String,
+    #[arg(long, value_enum, default_value = "json")]
+    pub format: FormatArg,
+    /// Also give the exact probability mass function of the tension at this probability.
+    #[arg(long, value_name = "P")]
+    pub pmf: Option<f64>,
+    /// Write SVG plots into this directory: variance.svg, pmf.svg, recruitment.svg.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+}
+
+pub const HELP: &str = "Examples:
+  cellc analyze examples/analysis.cell --model FourParallel
+  cellc analyze examples/analysis.cell --model Solenoid18 --format text --pmf 0.5 --plot out/
+
+Conventions: controls are activations u in [0, 1] (a group's gain scales them); fully active
+is every control at 1; positions are displacements from the relaxed configuration, left end
+fixed. Tension = F_L, positive when the array pulls its ends together.
+JSON keys: stiffness, max_force, free_displacement, travel, required_actuator_force,
+required_actuator_displacement, mclu, critical_cell (1-based), critical_cell_loss (0..1),
+wfff [{k, broken_cells, max_force, loss, stiffness, sensitivity, exact}], sensitivity
+{control: gain}, end_sensitivity {zL, zR}, broadcast [{p, mean, variance, mean_normalized,
+variance_normalized}], recruitment [{level, group, tension, tension_normalized}] and, with
+--pmf P, pmf {p, points [{tension, probability}]}.";
+
+/// Exhaustive WFFF search while there are at most this many k-subsets of cells.
+const EXACT_LIMIT: usize = 5000;
+/// The most support points of an exact PMF.
+const PMF_LIMIT: usize = 200_000;
+
+fn fail(file: &Path, e: impl std::fmt::Display) -> Failure {
+    eprintln!("error: {}: {e}", file.display());
+    Failure::User
+}
+
+/// The layout the runtime needs: topology and, per control, the cells it drives.
+pub fn layout(a: &Array) -> Layout {
+    Layout {
+        masses: a.topology.masses,
+        left: a.topology.left.clone(),
+        right: a.topology.right.clone(),
+        control_cells: a
+            .controls
+            .iter()
+            .map(|c| {
+                let mut cells: Vec<usize> = c.targets.iter().map(|t| t.0).collect();
+                cells.dedup();
+                cells
+            })
+            .collect(),
+        cell_kind: a.cell_variant.clone(),
+    }
+}
+
+/// The array restricted to the cells and masses of `sub` (controls keep their order; a
+/// control whose cells are all gone drives nothing).
+pub fn sub_array(a: &Array, sub: &SubArray) -> Array {
+    let mut new_cell = vec![usize::MAX; a.topology.cells()];
+    for (i, &c) in sub.cells.iter().enumerate() {
+        new_cell[c] = i;
+    }
+    let mut b = a.clone();
+    b.topology = Topology {
+        masses: sub.layout.masses,
+        left: sub.layout.left.clone(),
+        right: sub.layout.right.clone(),
+    };
+    b.fingerprint = None;
+    b.cell_variant = sub.cells.iter().map(|&c| a.cell_variant[c]).collect();
+    b.mass = sub.masses.iter().map(|&m| a.mass[m]).collect();
+    for c in &mut b.controls {
+        c.targets = c
+            .targets
+            .iter()
+            .filter(|t| new_cell[t.0] != usize::MAX)
+            .map(|t| (new_cell[t.0], t.1))
+            .collect();
+    }
+    b
+}
+
+/// Stamp `replacement` in place of array `ai` of `work` (same name).
+fn stamp_as(work: &mut Model, ai: usize, replacement: Array) -> Result<StateSpace, String> {
+    let name = work.arrays[ai].name.clone();
+    work.arrays[ai] = replacement;
+    cellc::stamp::stamp(work, &name).map_err(|e| e.to_string())
+}
+
+/// Everything `analyze` prints, computed.
+pub struct Report {
+    pub props: Properties,
+    pub controls: Vec<String>,
+    pub raf_rad: (f64, f64),
+    pub identical_cells: bool,
+    pub robustness: analysis::Robustness,
+    pub broadcast: Vec<analysis::BroadcastRow>,
+    pub recruitment: Vec<analysis::RecruitmentStep>,
+}
+
+/// Analyse array `name` of `model`.
+pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
+    let Some(ai) = model.arrays.iter().position(|a| a.name == name) else {
+        if model.system(name).is_some() {
+            return Err(format!(
+                "`{name}` is a system; analyze takes a bare array (its two ends are the output)"
+            ));
+        }
+        let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+        return Err(format!(
+            "no array named `{name}`; the arrays are: {}",
+            if names.is_empty() {
+                "(none)".to_string()
+            } else {
+                names.join(", ")
+            }
+        ));
+    };
+    let a = &model.arrays[ai];
+    let lay = layout(a);
+    let ss = cellc::stamp::stamp(model, name).map_err(|e| e.to_string())?;
+    let err = |e: AnalysisError| e.to_string();
+    let ff = analysis::force_function(&ss, &lay).map_err(err)?;
+    let props = analysis::properties(&ff).map_err(err)?;
+    if props.max_force.abs() < 1e-300 {
+        return Err(format!(
+            "`{name}` has no maximum force (no control input moves the tension); nothing to normalise by"
+        ));
+    }
+    let mut gain = vec![0.0; a.topology.cells()];
+    for c in &a.controls {
+        for t in &c.targets {
+            gain[t.0] += c.gain;
+        }
+    }
+    // one lone cell (the first driven one) with its controls, for RAF / RAD
+    let first = gain.iter().position(|&g| g != 0.0).unwrap_or(0);
+    let identical_cells = a.cell_variant.iter().all(|&v| v == a.cell_variant[first])
+        && gain.iter().all(|&g| g == 0.0 || g == gain[first]);
+    let mut work = model.clone();
+    let lone = sub_array(
+        a,
+        &SubArray {
+            cells: vec![first],
+            masses: vec![0, a.topology.masses - 1],
+            layout: Layout {
+                masses: 2,
+                left: vec![0],
+                right: vec![1],
+                control_cells: vec![],
+                cell_kind: vec![],
+            },
+        },
+    );
+    let lone_ss = stamp_as(&mut work, ai, lone)?;
+    let lone_ff = analysis::ForceFunction::new(&lone_ss).map_err(err)?;
+    let lone_props = analysis::properties(&lone_ff).map_err(err)?;
+    let raf_rad = analysis::raf_rad(&props, &lone_props);
+    let robustness = analysis::robustness(&lay, props.max_force, 3, EXACT_LIMIT, |sub| {
+        stamp_as(&mut work, ai, sub_array(a, sub))
+    })
+    .map_err(err)?;
+    let base = 0.0; // the tension at relaxed length with every control off
+    Ok(Report {
+        broadcast: analysis::broadcast_rows(&props.sensitivity, base, props.max_force),
+        recruitment: analysis::recruitment(&props.sensitivity, base, props.max_force),
+        controls: a.controls.iter().map(|c| c.name.clone()).collect(),
+        props,
+        raf_rad,
+        identical_cells,
+        robustness,
+    })
+}
+
+pub fn run(args: AnalyzeArgs) -> Outcome {
+    if let Some(p) = args.pmf {
+        if !(0.0..=1.0).contains(&p) {
+            eprintln!("error: --pmf takes a probability in [0, 1], not {p}");
+            return Err(Failure::User);
+        }
+    }
+    let model = compile(&args.file)?;
+    let r = analyze_array(&model, &args.model).map_err(|e| fail(&args.file, e))?;
+    let pmf = match args.pmf {
+        Some(p) => Some((
+            p,
+            analysis::pmf(&r.props.sensitivity, 0.0, p, PMF_LIMIT)
+                .map_err(|e| fail(&args.file, e))?,
+        )),
+        None => None,
+    };
+    if let Some(dir) = &args.plot {
+        if let Err(e) = plots(dir, &args.model, &r) {
+            eprintln!("error: cannot draw into {}: {e}", dir.display());
+            return Err(Failure::User);
+        }
+    }
+    let mut out = std::io::stdout().lock();
+    match args.format {
+        FormatArg::Json => {
+            let _ = writeln!(out, "{}", to_json(&args.model, &r, pmf.as_ref()));
+        }
+        FormatArg::Text => {
+            let _ = write!(out, "{}", to_text(&args.model, &r, pmf.as_ref()));
+        }
+    }
+    Ok(())
+}
+
+fn named(names: &[String], values: &[f64]) -> Value {
+    let mut m = serde_json::Map::new();
+    for (n, v) in names.iter().zip(values) {
+        m.insert(n.clone(), json!(v));
+    }
+    Value::Object(m)
+}
+
+/// The JSON report (keys as issue 7 lists them, and a few more).
+pub fn to_json(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> Value {
+    let p = &r.props;
+    let rb = &r.robustness;
+    let mut v = json!({
+        "model": name,
+        "stiffness": p.stiffness,
+        "max_force": p.max_force,
+        "free_displacement": p.free_displacement,
+        "travel": p.travel,
+        "travel_normalized": p.travel / p.max_force,
+        "required_actuator_force": r.raf_rad.0,
+        "required_actuator_displacement": r.raf_rad.1,
+        "identical_cells": r.identical_cells,
+        "mclu": rb.mclu,
+        "critical_cell": rb.critical_cell + 1,
+        "critical_cell_loss": rb.critical_cell_loss,
+        "wfff": rb.wfff.iter().map(|w| json!({
+            "k": w.k,
+            "broken_cells": w.broken.iter().map(|c| c + 1).collect::<Vec<_>>(),
+            "max_force": w.max_force,
+            "loss": w.loss,
+            "stiffness": w.stiffness,
+            "sensitivity": named(&r.controls, &w.sensitivity),
+            "exact": w.exact,
+        })).collect::<Vec<_>>(),
+        "sensitivity": named(&r.controls, &p.sensitivity),
+        "end_sensitivity": {"zL": p.end_sensitivity[0], "zR": p.end_sensitivity[1]},
+        "broadcast": r.broadcast.iter().map(|b| json!({
+            "p": b.p,
+            "mean": b.mean,
+            "variance": b.variance,
+            "mean_normalized": b.mean_normalized,
+            "variance_normalized": b.variance_normalized,
+        })).collect::<Vec<_>>(),
+        "recruitment": r.recruitment.iter().map(|s| json!({
+            "level": s.level,
+            "group": if s.level == 0 { Value::Null } else { json!(r.controls[s.level - 1]) },
+            "tension": s.tension,
+            "tension_normalized": s.tension_normalized,
+        })).collect::<Vec<_>>(),
+    });
+    if let Some((prob, points)) = pmf {
+        v["pmf"] = json!({
+            "p": prob,
+            "points": points.iter().map(|(t, q)| json!({"tension": t, "probability": q})).collect::<Vec<_>>(),
+        });
+    }
+    v
+}
+
+fn to_text(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> String {
+    use std::fmt::Write as _;
+    let p = &r.props;
+    let rb = &r.robustness;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{name}: static analysis (tension = F_L, > 0 pulls the ends together)"
+    );
+    let _ = writeln!(s, "  stiffness            {:.6}", p.stiffness);
+    let _ = writeln!(s, "  max force            {:.6}", p.max_force);
+    let _ = writeln!(s, "  free displacement    {:.6}", p.free_displacement);
+    let _ = writeln!(
+        s,
+        "  travel               {:.6} (load max_force/2)",
+        p.travel
+    );
+    let _ = writeln!(
+        s,
+        "  RAF / RAD            {:.6} / {:.6}{}",
+        r.raf_rad.0,
+        r.raf_rad.1,
+        if r.identical_cells {
+            ""
+        } else {
+            " (cells not identical: from the first driven cell)"
+        }
+    );
+    let _ = writeln!(s, "  MCLU                 {}", rb.mclu);
+    let _ = writeln!(
+        s,
+        "  critical cell        {} (loses {:.1}% of max force)",
+        rb.critical_cell + 1,
+        100.0 * rb.critical_cell_loss
+    );
+    for w in &rb.wfff {
+        let cells: Vec<String> = w.broken.iter().map(|c| (c + 1).to_string()).collect();
+        let _ = writeln!(
+            s,
+            "  WFFF k={}             max force {:.6} (-{:.1}%), cells {}{}",
+            w.k,
+            w.max_force,
+            100.0 * w.loss,
+            cells.join(","),
+            if w.exact { "" } else { " (heuristic)" }
+        );
+    }
+    let _ = writeln!(s, "  sensitivity");
+    for (n, v) in r.controls.iter().zip(&p.sensitivity) {
+        let _ = writeln!(s, "    {n:<18} {v:.6}");
+    }
+    let _ = writeln!(
+        s,
+        "  broadcast   p     mean        variance    mean/max   var/max²"
+    );
+    for b in &r.broadcast {
+        let _ = writeln!(
+            s,
+            "            {:.1}  {:<11.6} {:<11.6} {:<10.6} {:.6}",
+            b.p, b.mean, b.variance, b.mean_normalized, b.variance_normalized
+        );
+    }
+    let _ = writeln!(s, "  recruitment level  group              tension");
+    for st in &r.recruitment {
+        let g = if st.level == 0 {
+            "-"
+        } else {
+            r.controls[st.level - 1].as_str()
+        };
+        let _ = writeln!(s, "              {:<6} {g:<18} {:.6}", st.level, st.tension);
+    }
+    if let Some((prob, points)) = pmf {
+        let _ = writeln!(s, "  pmf at p = {prob}: tension  probability");
+        for (t, q) in points {
+            let _ = writeln!(s, "    {t:<14.6} {q:.6e}");
+        }
+    }
+    s
+}
+
+/// variance.svg (normalised variance against p, like the thesis's Fig. 36), pmf.svg (the
+/// PMF strips of Fig. 34: for each p, the reachable normalised tensions shaded by their
+/// probability) and recruitment.svg (tension against command level).
+fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
+    use plotters::prelude::*;
+    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let sens = &r.props.sensitivity;
+    let maxf = r.props.max_force;
+
+    // variance
+    let path = dir.join("variance.svg");
+    let curve: Vec<(f64, f64)> = (0..=100)
+        .map(|i| {
+            let p = i as f64 / 100.0;
+            let (_, v) = analysis::stochastic::moments(sens, 0.0, p);
+            (p, v / (maxf * maxf))
+        })
+        .collect();
+    let top = curve.iter().fold(0.0f64, |m, c| m.max(c.1)).max(1e-12) * 1.1;
+    let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title}: broadcast variance"), ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, 0.0..top)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("input probability p")
+        .y_desc("variance / max_force²")
+        .draw()
+        .map_err(|x| e(&x))?;
+    let color = Palette99::pick(0).to_rgba();
+    chart
+        .draw_series(LineSeries::new(curve, color.stroke_width(2)))
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+
+    // pmf strips
+    let path = dir.join("pmf.svg");
+    let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{title}: tension PMF under broadcast"),
+            ("sans-serif", 22),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..1.0, -0.02..1.02)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("input probability p")
+        .y_desc("tension / max_force")
+        .draw()
+        .map_err(|x| e(&x))?;
+    for i in 1..20 {
+        let p = i as f64 / 20.0;
+        let Ok(points) = analysis::pmf(sens, 0.0, p, 5000) else {
+            continue;
+        };
+        let pmax = points.iter().fold(0.0f64, |m, q| m.max(q.1)).max(1e-300);
+        chart
+            .draw_series(points.iter().map(|&(t, q)| {
+                let shade = (q / pmax).clamp(0.0, 1.0);
+                Rectangle::new(
+                    [(p - 0.02, t / maxf - 0.004), (p + 0.02, t / maxf + 0.004)],
+                    BLUE.mix(0.08 + 0.92 * shade).filled(),
+                )
+            }))
+            .map_err(|x| e(&x))?;
+    }
+    root.present().map_err(|x| e(&x))?;
+
+    // recruitment staircase
+    let path = dir.join("recruitment.svg");
+    let levels = r.recruitment.len().saturating_sub(1).max(1) as f64;
+    let (lo, hi) = r.recruitment.iter().fold((0.0f64, 0.0f64), |(l, h), s| {
+        (l.min(s.tension), h.max(s.tension))
+    });
+    let pad = ((hi - lo) * 0.05).max(1e-12);
+    let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(format!("{title}: recruitment"), ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..levels + 0.5, (lo - pad)..(hi + pad))
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("command level (groups on)")
+        .y_desc("tension")
+        .draw()
+        .map_err(|x| e(&x))?;
+    let mut stairs = Vec::new();
+    for s in &r.recruitment {
+        let x = s.level as f64;
+        if let Some(&(_, y)) = stairs.last() {
+            stairs.push((x, y));
+        }
+        stairs.push((x, s.tension));
+    }
+    if let Some(&(x, y)) = stairs.last() {
+        stairs.push((x + 0.5, y));
+    }
+    chart
+        .draw_series(LineSeries::new(stairs, color.stroke_width(2)))
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}

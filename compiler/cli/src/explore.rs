@@ -1,0 +1,438 @@
+//! `cellc enumerate`, `cellc same`, `cellc mirror`: exploring topologies (issue 8).
+//!
+//! `enumerate` streams every layered fingerprint with N cells (thesis §2.4.3) to a buffered
+//! stdout, one per line, in the library's deterministic order; `--count` is combinatorial;
+//! `--unique` keeps each class's representative (a streaming filter, constant memory) and
+//! reports the class count on stderr; `--shard K/N` lists the K-th of N contiguous, balanced
+//! slices, reached by unranking, so a sweep splits over a job array. `same` compares two
+//! arrays up to renumbering and mirror image (thesis §2.5.1, §2.5.2.1) through their canonical
+//! forms; `mirror` prints the mirror image.
+
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use cellc::topology::canon::{self, Same};
+use cellc::topology::enumerate::{self, Enumerator, Shard};
+use cellc::topology::{Fingerprint, Topology};
+
+use crate::commands::{compile, Failure, Outcome};
+
+pub const ENUMERATE_HELP: &str = "Examples:
+  cellc enumerate 5                    # the 23 five-cell topologies, one fingerprint per line
+  cellc enumerate 14 --count           # 2681903, computed without listing
+  cellc enumerate 9 --unique           # one per class of identical topologies; count on stderr
+  cellc enumerate 14 --shard 3/8       # the third of eight contiguous slices of the list
+
+Each line is a fingerprint that `cellc topology` accepts. The order is fixed: cells leaving the
+left end ascending, then per layer the set partition (restricted-growth order), the cells sent
+and their split. Shards K/N (K = 1…N) are contiguous and balanced; shards 1/N…N/N in order
+concatenate to the whole list, each topology once. With --unique, stdout has the
+representatives only (also per shard: the union over all shards is one per class) and stderr
+a last line `C classes of identical topologies among the T fingerprints …`; with --unique
+--count, stdout has C alone (counted by listing, so it takes as long as the listing).";
+
+pub const SAME_HELP: &str = "Examples:
+  cellc same '[# | 3 | 1 ; 2 | 1 | #]' '[# | 1 | 3 ; 1 | 2 | #]'          # mirror
+  cellc same '[# | 1, 2 | 7 ; 2 | 2, 1 | #]' '[# | 1, 2 | 7 ; 2 | 1, 2 | #]' --explain
+  cellc same --from examples/tour.cell --array-a Explicit '[# | 3 | 1 ; 2 | 1 | #]'
+  cellc same --from-a a.cell --array-a X --from-b b.cell --array-b Y
+
+Prints `identical` (B is A with masses and cells renumbered, thesis §2.5.1), `mirror` (B is
+A turned end for end, renumbered, and not identical to A, §2.5.2.1) or `neither`. A side given
+by --array-a/--array-b is read from --from-a/--from-b, or from --from for both; the other
+sides are FINGERPRINT arguments, A first. --explain adds the renumbering from A to B
+(1-based, as masses and cells are numbered in .cell files and fingerprints).";
+
+pub const MIRROR_HELP: &str = "Examples:
+  cellc mirror '[# | 3 | 1 ; 2 | 1 | #]'                   # [# | 1 | 3 ; 1 | 2 | #]
+  cellc mirror --from examples/tour.cell --array Bridge
+
+The mirror image (thesis §2.5.2.1) turns the array end for end: G and H exchange roles and
+the mass order reverses, so the left end becomes the right end. Prints its fingerprint when
+layered (always, for a layered array), else its G and H and `connect` lines. It has the
+same static properties as the original but in general different end-force dynamics.";
+
+fn color() -> bool {
+    std::io::stderr().is_terminal()
+}
+
+/// N for `enumerate`: 1 to `MAX_N`.
+fn parse_cells(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of cells"))?;
+    if n == 0 {
+        return Err("N must be at least 1: an array has at least one cell".into());
+    }
+    if n > enumerate::MAX_N {
+        return Err(format!(
+            "N = {n} is too large: there are more than 2^128 topologies with {n} cells \
+             (at most {})",
+            enumerate::MAX_N
+        ));
+    }
+    Ok(n)
+}
+
+#[derive(clap::Args)]
+pub struct EnumerateArgs {
+    /// The number of cells N (1 to 50).
+    #[arg(value_name = "N", value_parser = parse_cells)]
+    pub cells: usize,
+    /// Print how many topologies there are instead of listing them (instant, combinatorial;
+    /// with --unique, the number of classes, counted by listing).
+    #[arg(long)]
+    pub count: bool,
+    /// Only one representative per class of identical topologies (the same array up to
+    /// renumbering masses and cells; a mirror image is a different array); the number of
+    /// classes goes to stderr.
+    #[arg(long)]
+    pub unique: bool,
+    /// Only the K-th of N contiguous, balanced parts of the list (K from 1 to N).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+}
+
+pub fn enumerate(args: EnumerateArgs) -> Outcome {
+    let n = args.cells;
+    let shard = args.shard.unwrap_or(Shard::ALL);
+    let total = enumerate::count(n);
+    let (start, end) = shard.range(total);
+    if args.count && !args.unique {
+        println!("{}", end - start);
+        return Ok(());
+    }
+    let mut e = Enumerator::range(n, start, end);
+    let mut out = BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let mut line = Vec::with_capacity(256);
+    let mut kept: u128 = 0;
+    while let Some(fp) = e.advance() {
+        if args.unique && canon::representative(&fp.to_topology()).as_ref() != Some(fp) {
+            continue;
+        }
+        kept += 1;
+        if args.count {
+            continue;
+        }
+        line.clear();
+        enumerate::write_text(fp, &mut line);
+        line.push(b'\n');
+        if let Err(err) = out.write_all(&line) {
+            return write_failed(err);
+        }
+    }
+    if let Err(err) = out.flush() {
+        return write_failed(err);
+    }
+    drop(out);
+    if args.count {
+        println!("{kept}");
+    } else if args.unique {
+        let part = if shard == Shard::ALL {
+            String::new()
+        } else {
+            format!(
+                " of shard {shard} (fingerprints {}–{} of {total})",
+                start + 1,
+                end
+            )
+        };
+        eprintln!(
+            "{kept} classes of identical topologies among the {} fingerprints{part} with {n} cell{}",
+            end - start,
+            if n == 1 { "" } else { "s" }
+        );
+    }
+    Ok(())
+}
+
+/// A closed pipe (`| head`) ends the listing quietly; other write errors are reported.
+fn write_failed(err: std::io::Error) -> Outcome {
+    if err.kind() == std::io::ErrorKind::BrokenPipe {
+        return Ok(());
+    }
+    eprintln!("error: cannot write the list: {err}");
+    Err(Failure::User)
+}
+
+#[derive(clap::Args)]
+pub struct SameArgs {
+    /// A and B as fingerprints, e.g. '[# | 3 | 1 ; 2 | 1 | #]' (the sides not given with
+    /// --array-a/--array-b, A first; quote them in the shell).
+    #[arg(value_name = "FINGERPRINT", num_args = 0..=2)]
+    pub fingerprints: Vec<String>,
+    /// The `.cell` file of both arrays named with --array-a and --array-b.
+    #[arg(long, value_name = "FILE")]
+    pub from: Option<PathBuf>,
+    /// The `.cell` file of A (instead of --from).
+    #[arg(long, value_name = "FILE", requires = "array_a")]
+    pub from_a: Option<PathBuf>,
+    /// The `.cell` file of B (instead of --from).
+    #[arg(long, value_name = "FILE", requires = "array_b")]
+    pub from_b: Option<PathBuf>,
+    /// Read A as this array of --from-a or --from.
+    #[arg(long, value_name = "NAME")]
+    pub array_a: Option<String>,
+    /// Read B as this array of --from-b or --from.
+    #[arg(long, value_name = "NAME")]
+    pub array_b: Option<String>,
+    /// Also print how masses and cells of A map to those of B.
+    #[arg(long)]
+    pub explain: bool,
+}
+
+/// A topology read from a fingerprint argument or from an array in a file.
+fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
+    let (sources, r) = cellc::fingerprint_str(&format!("<{what}>"), text);
+    r.map_err(|d| {
+        eprint!("{}", sources.render(&d, color()));
+        Failure::User
+    })
+}
+
+fn array_from(file: &Path, name: &str) -> Result<Topology, Failure> {
+    let model = compile(file)?;
+    let Some(a) = model.array(name) else {
+        let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+        eprintln!(
+            "error: {} has no array `{name}`; its arrays are: {}",
+            file.display(),
+            if names.is_empty() {
+                "(none)".to_string()
+            } else {
+                names.join(", ")
+            }
+        );
+        return Err(Failure::User);
+    };
+    Ok(a.topology.clone())
+}
+
+fn side(
+    what: &str,
+    array: Option<&str>,
+    file: Option<&Path>,
+    fingerprints: &mut std::vec::IntoIter<String>,
+) -> Result<Topology, Failure> {
+    let flag = what.to_lowercase();
+    match (array, file) {
+        (Some(name), Some(file)) => array_from(file, name),
+        (Some(_), None) => {
+            eprintln!(
+                "error: --array-{flag} needs the file it is in: add --from-{flag} FILE or --from FILE"
+            );
+            Err(Failure::User)
+        }
+        (None, _) => match fingerprints.next() {
+            Some(text) => Ok(fingerprint_arg(what, &text)?.to_topology()),
+            None => {
+                eprintln!(
+                    "error: {what} is missing: give it as a FINGERPRINT argument or with \
+                     --array-{flag} NAME (and --from FILE)"
+                );
+                Err(Failure::User)
+            }
+        },
+    }
+}
+
+pub fn same(args: SameArgs) -> Outcome {
+    let mut fps = args.fingerprints.into_iter();
+    let file_a = args.from_a.as_deref().or(args.from.as_deref());
+    let file_b = args.from_b.as_deref().or(args.from.as_deref());
+    if args.from.is_some() && args.array_a.is_none() && args.array_b.is_none() {
+        eprintln!("error: --from names the file; add --array-a NAME and/or --array-b NAME");
+        return Err(Failure::User);
+    }
+    let a = side("A", args.array_a.as_deref(), file_a, &mut fps)?;
+    let b = side("B", args.array_b.as_deref(), file_b, &mut fps)?;
+    if let Some(extra) = fps.next() {
+        eprintln!(
+            "error: too many fingerprints: `{extra}` is a third topology (A and B are already given)"
+        );
+        return Err(Failure::User);
+    }
+    let verdict = canon::same(&a, &b);
+    let mut out = std::io::stdout().lock();
+    let word = match verdict {
+        Same::Identical(_) => "identical",
+        Same::Mirror(_) => "mirror",
+        Same::Neither => "neither",
+    };
+    let _ = writeln!(out, "{word}");
+    if !args.explain {
+        return Ok(());
+    }
+    let list = |v: &[usize]| {
+        v.iter()
+            .enumerate()
+            .map(|(i, j)| format!("{}→{}", i + 1, j + 1))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    match &verdict {
+        Same::Identical(r) => {
+            let _ = writeln!(
+                out,
+                "B is A with its masses and cells renumbered (the ends stay the ends):"
+            );
+            let _ = writeln!(out, "  masses A→B: {}", list(&r.masses));
+            let _ = writeln!(out, "  cells  A→B: {}", list(&r.cells));
+            if canon::is_symmetric(&a) {
+                let _ = writeln!(
+                    out,
+                    "A is also its own mirror image (symmetric end for end)"
+                );
+            }
+        }
+        Same::Mirror(r) => {
+            let _ = writeln!(
+                out,
+                "B is A turned end for end (A's left end is B's right end), renumbered; \
+                 each cell's left and right masses swap:"
+            );
+            let _ = writeln!(out, "  masses A→B: {}", list(&r.masses));
+            let _ = writeln!(out, "  cells  A→B: {}", list(&r.cells));
+            let _ = writeln!(
+                out,
+                "Mirror images share static properties, not dynamics: they are not identical"
+            );
+        }
+        Same::Neither => {
+            if a.cells() != b.cells() {
+                let _ = writeln!(out, "A has {} cells, B has {}", a.cells(), b.cells());
+            } else if a.masses != b.masses {
+                let _ = writeln!(out, "A has {} masses, B has {}", a.masses, b.masses);
+            } else {
+                let _ = writeln!(
+                    out,
+                    "no renumbering of masses and cells turns A into B or into B's mirror image"
+                );
+                let _ = writeln!(
+                    out,
+                    "  canonical forms (masses: left>right per cell, 0-based):"
+                );
+                let _ = writeln!(out, "  A {}", canon::certificate(&a));
+                let _ = writeln!(out, "  B {}", canon::certificate(&b));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[derive(clap::Args)]
+pub struct MirrorArgs {
+    /// A fingerprint such as '[# | 3 | 1 ; 2 | 1 | #]' (quote it in the shell).
+    #[arg(required_unless_present = "from", conflicts_with = "from")]
+    pub fingerprint: Option<String>,
+    /// Read the array from this `.cell` file instead.
+    #[arg(long, value_name = "FILE", requires = "array")]
+    pub from: Option<PathBuf>,
+    /// The array to mirror (with --from).
+    #[arg(long, value_name = "NAME", requires = "from")]
+    pub array: Option<String>,
+}
+
+pub fn mirror(args: MirrorArgs) -> Outcome {
+    let t = match (&args.fingerprint, &args.from, &args.array) {
+        (Some(text), _, _) => fingerprint_arg("fingerprint", text)?.to_topology(),
+        (None, Some(file), Some(name)) => array_from(file, name)?,
+        _ => {
+            eprintln!("error: give a FINGERPRINT, or --from FILE --array NAME");
+            return Err(Failure::User);
+        }
+    };
+    let m = canon::mirror(&t);
+    let mut out = std::io::stdout().lock();
+    match Fingerprint::from_topology(&m) {
+        Some(l) => {
+            let _ = writeln!(out, "{}", tidy(&l.fingerprint));
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "not layered: the mirror image as G and H, and as `connect` lines"
+            );
+            let _ = writeln!(out, "masses: {}, cells: {}", m.masses, m.cells());
+            let _ = writeln!(out);
+            let _ = writeln!(
+                out,
+                "G ({}×{}): G[m][n] = 1 iff mass m is at the left of cell n",
+                m.masses,
+                m.cells()
+            );
+            for row in m.g() {
+                let _ = writeln!(out, "  {}", join(&row));
+            }
+            let _ = writeln!(out);
+            let _ = writeln!(
+                out,
+                "H ({}×{}): H[n][m] = 1 iff mass m is at the right of cell n",
+                m.cells(),
+                m.masses
+            );
+            for row in m.h() {
+                let _ = writeln!(out, "  {}", join(&row));
+            }
+            let _ = writeln!(out);
+            for n in 0..m.cells() {
+                let _ = writeln!(
+                    out,
+                    "connect {}: {} -> {};",
+                    n + 1,
+                    m.left[n] + 1,
+                    m.right[n] + 1
+                );
+            }
+        }
+    }
+    if canon::is_symmetric(&t) {
+        eprintln!("note: this array is its own mirror image (identical up to renumbering)");
+    }
+    Ok(())
+}
+
+/// The same array with each layer's masses ordered by their lowest incoming cell (the form
+/// `enumerate` lists), renumbering the cells that leave them to match.
+fn tidy(fp: &Fingerprint) -> Fingerprint {
+    let mut layers = fp.layers.clone();
+    for k in 1..layers.len() {
+        let lowest =
+            |m: &cellc::topology::FpMass| m.front.as_ref().and_then(|f| f.first().copied());
+        let mut order: Vec<usize> = (0..layers[k].len()).collect();
+        order.sort_by_key(|&i| lowest(&layers[k][i]));
+        let sends: Vec<usize> = layers[k].iter().map(|m| m.back.unwrap_or(0)).collect();
+        let mut first = vec![0; sends.len()];
+        for i in 1..sends.len() {
+            first[i] = first[i - 1] + sends[i - 1];
+        }
+        let mut moved = vec![0; sends.iter().sum()];
+        let mut at = 0;
+        for &i in &order {
+            for j in 0..sends[i] {
+                moved[first[i] + j] = at;
+                at += 1;
+            }
+        }
+        layers[k] = order.iter().map(|&i| layers[k][i].clone()).collect();
+        if let Some(next) = layers.get_mut(k + 1) {
+            for m in next.iter_mut() {
+                if let Some(f) = m.front.as_mut() {
+                    for b in f.iter_mut() {
+                        *b = moved[*b];
+                    }
+                    f.sort_unstable();
+                }
+            }
+        }
+    }
+    Fingerprint { layers }
+}
+
+fn join(row: &[u8]) -> String {
+    row.iter()
+        .map(|v| v.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
