@@ -444,3 +444,41 @@ fn group_named_input_compiles() {
 fn model_named_like_a_primitive_compiles() {
     edge_case("f64", "");
 }
+
+/// `cellarray!` in a crate that renames the runtime (`ca = { package = "cellarray" }`) and
+/// has no prelude: the macro names the runtime through `$crate`, so both hold; and its
+/// model steps like the runtime's.
+#[test]
+fn macro_works_with_a_renamed_runtime_and_no_prelude() {
+    let file = sup::root()
+        .join("examples/thesis6.cell")
+        .canonicalize()
+        .unwrap();
+    let main = format!(
+        "#![no_implicit_prelude]\nextern crate std;\n\n::ca::cellarray!(file = {:?}, model = \"Thesis6\");\n\n\
+         fn main() {{\n    let mut m = Thesis6::new();\n    for n in 1..7 {{\n        m.set_input(&::std::format!(\"theta[{{}}]\", n), 1.0);\n    }}\n\
+         \x20   for _ in 0..1000 {{\n        m.step_rk4(1e-4);\n    }}\n    ::std::println!(\"{{:.17e}} {{:.17e}}\", m.output(\"F_L\"), m.output_F_R());\n}}\n",
+        file.display().to_string()
+    );
+    let (ok, stdout, stderr) = cargo_run("codegen-rust-macro-renamed", &[], &main);
+    assert!(
+        ok,
+        "the crate with a renamed runtime does not build:\n{stderr}"
+    );
+    assert!(!stderr.contains("warning"), "warnings:\n{stderr}");
+    let got: Vec<f64> = stdout
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    // the same run with the runtime
+    let ss = sup::thesis6();
+    let mut u = vec![0.0; ss.inputs.len()];
+    for v in u.iter_mut().skip(4) {
+        *v = 1.0;
+    }
+    let want = sup::runtime_rk4(&ss, &u, 1e-4, 1000, 1000);
+    let last = want.y.last().unwrap();
+    for (g, w) in got.iter().zip(last) {
+        assert!((g - w).abs() <= 1e-12 * w.abs().max(1e-3), "{g} vs {w}");
+    }
+}
