@@ -190,19 +190,26 @@ fn main() {
             std::fs::write(&json, ss.to_json().to_string()).expect("write json");
             let script =
                 std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../benches/scipy_step.py");
+            // OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, set on some machines here for old OpenBLAS
+            // builds, slow a current numpy down: measure it without them
             let out = std::process::Command::new(py)
+                .env_remove("OPENBLAS_CORETYPE")
+                .env_remove("OPENBLAS_L2_SIZE")
                 .arg(script)
                 .arg(&json)
                 .output()
                 .expect("run python");
             let text = String::from_utf8_lossy(&out.stdout);
-            match text.trim().parse::<f64>() {
-                Ok(per_step) => println!(
-                    "SciPy solve_ivp RK45 step:          {:>10.2} µs   ratio scipy/sparse = {:.0}×",
-                    per_step * 1e6,
-                    per_step / sparse
-                ),
-                Err(_) => println!(
+            let nums: Vec<f64> = text
+                .split_whitespace()
+                .filter_map(|v| v.parse().ok())
+                .collect();
+            match nums.as_slice() {
+                [sp, de] => {
+                    println!("SciPy solve_ivp RK45 step, sparse A: {:>10.2} µs   ratio scipy/sparse = {:.0}×", sp * 1e6, sp / sparse);
+                    println!("SciPy solve_ivp RK45 step, dense A:  {:>10.2} µs   ratio scipy/sparse = {:.0}×", de * 1e6, de / sparse);
+                }
+                _ => println!(
                     "SciPy run failed: {}{}",
                     text,
                     String::from_utf8_lossy(&out.stderr)
