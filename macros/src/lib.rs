@@ -16,7 +16,15 @@ use syn::{Ident, LitStr, Token};
 /// first: `cellarray_impl!($crate; file = "…", model = "…")`.
 #[proc_macro]
 pub fn cellarray_impl(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
-    expand(input.into()).into()
+    let input: TokenStream = input.into();
+    // A bug in the compiler must not become a panic in the user's build.
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| expand(input))) {
+        Ok(ts) => ts.into(),
+        Err(_) => quote! {
+            ::core::compile_error!("cellarray!: internal error in the cellc compiler (a bug; please report it with the model)");
+        }
+        .into(),
+    }
 }
 
 enum Source {

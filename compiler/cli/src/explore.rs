@@ -92,6 +92,40 @@ pub struct EnumerateArgs {
     /// Only the K-th of N contiguous, balanced parts of the list (K from 1 to N).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
+    /// Analyse every topology (static properties, in parallel): one row per topology.
+    #[arg(long)]
+    pub analyze: bool,
+    /// With --analyze: the cell of every position, e.g. `Spring(k = 2)` (default: the
+    /// forced spring `Spring` of stiffness 1, as in the thesis's Fig. 33).
+    #[arg(
+        long,
+        value_name = "CELLREF",
+        default_value = "Spring",
+        requires = "analyze"
+    )]
+    pub cell: String,
+    /// With --analyze: a `.cell` file whose cell types --cell may name.
+    #[arg(long = "cells", value_name = "FILE", requires = "analyze")]
+    pub cells_file: Option<std::path::PathBuf>,
+    /// With --analyze: the value of every inner mass, kg.
+    #[arg(long, value_name = "M", default_value_t = 1.0, requires = "analyze")]
+    pub mass: f64,
+    /// With --analyze: keep rows where KEY OP VALUE holds (repeatable, all must hold), e.g.
+    /// `--where 'mclu>=2'`. Keys: stiffness, max_force, free_displacement, travel, mclu,
+    /// variance_normalized (at p = 0.5), masses, layers.
+    #[arg(long = "where", value_name = "COND", value_parser = crate::sweep::parse_cond, requires = "analyze")]
+    pub conds: Vec<crate::sweep::Cond>,
+    /// With --analyze: sort by a key (`-key` for descending).
+    #[arg(
+        long,
+        value_name = "KEY",
+        requires = "analyze",
+        allow_hyphen_values = true
+    )]
+    pub sort: Option<String>,
+    /// With --analyze: csv or json.
+    #[arg(long, value_enum, default_value = "csv", requires = "analyze")]
+    pub format: crate::sweep::SweepFormat,
 }
 
 pub fn enumerate(args: EnumerateArgs) -> Outcome {
@@ -102,6 +136,25 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
     if args.count && !args.unique {
         println!("{}", end - start);
         return Ok(());
+    }
+    if args.analyze {
+        if args.unique || args.count {
+            eprintln!("error: --analyze lists every topology of the shard; it does not combine with --unique or --count");
+            return Err(Failure::User);
+        }
+        return crate::sweep::run(
+            n,
+            start,
+            end,
+            crate::sweep::SweepArgs {
+                cell: args.cell,
+                cells_file: args.cells_file,
+                mass: args.mass,
+                conds: args.conds,
+                sort: args.sort,
+                format: args.format,
+            },
+        );
     }
     let mut e = Enumerator::range(n, start, end);
     let mut out = BufWriter::with_capacity(1 << 16, std::io::stdout().lock());

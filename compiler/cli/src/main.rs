@@ -9,6 +9,7 @@ mod commands;
 mod emit;
 mod explore;
 mod simulate;
+mod sweep;
 
 use std::process::ExitCode;
 
