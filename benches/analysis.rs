@@ -5,36 +5,21 @@
 //!
 //! `cargo bench -p cellarray --bench analysis`
 
+#[path = "common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
 use std::time::Instant;
 
 use cellarray::analysis::{self, Layout, SubArray};
 use cellarray::StateSpace;
 
-const CELL: &str = "cell DampedHill {
-    param kpe = 20.0; param kse = 386.52; param kae = 1000.0; param bde = 500.0;
-    input theta; state w = 0.0; let ext = xR - xL;
-    force = kpe*ext + kae*w + theta;
-    der(w) = kse/bde*ext - (kse + kae)/bde*w - theta/bde + (vR - vL);
-}
-";
-
 /// 100 layers of ten cells in parallel, one control per layer.
 fn model(n: usize) -> cellc::ir::Model {
-    let layers = n / 10;
-    let front = std::iter::once("#".to_string())
-        .chain((0..layers).map(|_| "3FF".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    let back = (0..layers)
-        .map(|_| "10".to_string())
-        .chain(std::iter::once("#".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    let groups: String = (0..layers)
+    let groups: String = (0..n / 10)
         .map(|l| format!("group g{l} = [{}..{}] gain 0.5;\n", 10 * l + 1, 10 * l + 10))
         .collect();
-    let src = format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}];\n{groups}}}\n");
+    let src = common::source(n, &groups);
     let c = cellc::compile_str("big.cell", &src);
     c.model.expect("compiles")
 }

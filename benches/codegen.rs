@@ -5,6 +5,9 @@
 //!
 //! `cargo bench -p cellarray --bench codegen`
 
+#[path = "common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -14,28 +17,8 @@ use cellarray::integrate::Rk4;
 use cellarray::{SparseModel, StateSpace};
 use cellc::codegen::{self, Options};
 
-const CELL: &str = "cell DampedHill {
-    param kpe = 20.0; param kse = 386.52; param kae = 1000.0; param bde = 500.0;
-    input theta; state w = 0.0; let ext = xR - xL;
-    force = kpe*ext + kae*w + theta;
-    der(w) = kse/bde*ext - (kse + kae)/bde*w - theta/bde + (vR - vL);
-}
-";
-
 fn stamped(n: usize) -> StateSpace {
-    let layers = n / 10;
-    let front = std::iter::once("#".to_string())
-        .chain((0..layers).map(|_| "3FF".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    let back = (0..layers)
-        .map(|_| "10".to_string())
-        .chain(std::iter::once("#".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    let src = format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}]; group all = [1..{n}]; }}\n");
-    let c = cellc::compile_str("big.cell", &src);
-    cellc::stamp::stamp(c.model.as_ref().expect("compiles"), "Big").expect("stamps")
+    common::stamped(n)
 }
 
 fn secs(f: impl FnOnce()) -> f64 {

@@ -6,6 +6,9 @@
 //! `cargo bench -p cellarray --bench rk4_step` (SciPy when CELLARRAY_PYTHON names a Python
 //! with numpy and scipy, as `./scripts/test` sets up in `.venv`).
 
+#[path = "common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -13,28 +16,8 @@ use cellarray::integrate::Rk4;
 use cellarray::{Model, SparseModel, StateSpace};
 use nalgebra::{DMatrix, DVector};
 
-const CELL: &str = "cell DampedHill {
-    param kpe = 20.0; param kse = 386.52; param kae = 1000.0; param bde = 500.0;
-    input theta; state w = 0.0; let ext = xR - xL;
-    force = kpe*ext + kae*w + theta;
-    der(w) = kse/bde*ext - (kse + kae)/bde*w - theta/bde + (vR - vL);
-}
-";
-
 fn stamped(n: usize) -> StateSpace {
-    let layers = n / 10;
-    let front = std::iter::once("#".to_string())
-        .chain((0..layers).map(|_| "3FF".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    let back = (0..layers)
-        .map(|_| "10".to_string())
-        .chain(std::iter::once("#".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    let src = format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}]; group all = [1..{n}]; }}\n");
-    let c = cellc::compile_str("big.cell", &src);
-    cellc::stamp::stamp(c.model.as_ref().expect("compiles"), "Big").expect("stamps")
+    common::stamped(n)
 }
 
 /// Median seconds per call of `f`, over `reps` batches of `inner` calls.

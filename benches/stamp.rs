@@ -4,30 +4,15 @@
 //!
 //! `cargo bench -p cellc --bench stamp`
 
+#[path = "common/mod.rs"]
+mod common;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::DMatrix;
 
-const CELL: &str = "cell DampedHill {
-    param kpe = 20.0; param kse = 386.52; param kae = 1000.0; param bde = 500.0;
-    input theta; state w = 0.0; let ext = xR - xL;
-    force = kpe*ext + kae*w + theta;
-    der(w) = kse/bde*ext - (kse + kae)/bde*w - theta/bde + (vR - vL);
-}
-";
-
-/// `n` cells as layers of ten in parallel, in series: `[# | 3FF | … ; 10 | 10 | … | #]`.
+/// `n` cells as layers of ten in parallel, in series, one group.
 pub fn model(n: usize) -> String {
-    let layers = n / 10;
-    let front = std::iter::once("#".to_string())
-        .chain((0..layers).map(|_| "3FF".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    let back = (0..layers)
-        .map(|_| "10".to_string())
-        .chain(std::iter::once("#".to_string()))
-        .collect::<Vec<_>>()
-        .join(" | ");
-    format!("{CELL}array Big {{ cell = DampedHill; mass = 0.01583; fingerprint = [{front} ; {back}]; group all = [1..{n}]; }}\n")
+    common::source(n, &format!("group all = [1..{n}];"))
 }
 
 fn compile_and_stamp(src: &str) -> usize {

@@ -63,15 +63,7 @@ impl Expr {
             Expr::If(op, parts) => {
                 let [a, b, t, e] = &**parts;
                 let (a, b) = (a.eval(var), b.eval(var));
-                let c = match op {
-                    CmpOp::Lt => a < b,
-                    CmpOp::Le => a <= b,
-                    CmpOp::Gt => a > b,
-                    CmpOp::Ge => a >= b,
-                    CmpOp::Eq => a == b,
-                    CmpOp::Ne => a != b,
-                };
-                if c {
+                if op.compare(a, b) {
                     t.eval(var)
                 } else {
                     e.eval(var)

@@ -187,6 +187,25 @@ fn check(file: PathBuf) -> Outcome {
     Ok(())
 }
 
+/// The topology of array `name` in `file`, or a message listing the file's arrays.
+pub fn array_topology(file: &std::path::Path, name: &str) -> Result<Topology, Failure> {
+    let model = compile(file)?;
+    let Some(a) = model.array(name) else {
+        let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+        eprintln!(
+            "error: {} has no array `{name}`; its arrays are: {}",
+            file.display(),
+            if names.is_empty() {
+                "(none)".to_string()
+            } else {
+                names.join(", ")
+            }
+        );
+        return Err(Failure::User);
+    };
+    Ok(a.topology.clone())
+}
+
 fn topology(
     fingerprint: Option<String>,
     from: Option<PathBuf>,
@@ -206,30 +225,13 @@ fn topology(
                 }
             }
             (None, Some(file), Some(name)) => {
-                let model = compile(&file)?;
-                let Some(a) = model.array(&name) else {
-                    let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
-                    eprintln!(
-                        "error: {} has no array `{name}`; its arrays are: {}",
-                        file.display(),
-                        if names.is_empty() {
-                            "(none)".to_string()
-                        } else {
-                            names.join(", ")
-                        }
-                    );
-                    return Err(Failure::User);
-                };
-                let layered = Fingerprint::from_topology(&a.topology);
+                let topology = array_topology(&file, &name)?;
+                let layered = Fingerprint::from_topology(&topology);
                 let renumbered = layered.as_ref().is_some_and(|l| {
                     l.cell_order.iter().enumerate().any(|(i, &c)| i != c)
                         || l.mass_order.iter().enumerate().any(|(i, &m)| i != m)
                 });
-                (
-                    a.topology.clone(),
-                    layered.map(|l| l.fingerprint),
-                    renumbered,
-                )
+                (topology, layered.map(|l| l.fingerprint), renumbered)
             }
             _ => {
                 eprintln!("error: give a FINGERPRINT, or --from FILE --array NAME");

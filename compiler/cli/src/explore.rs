@@ -15,7 +15,7 @@ use cellc::topology::canon::{self, Same};
 use cellc::topology::enumerate::{self, Enumerator, Shard};
 use cellc::topology::{Fingerprint, Topology};
 
-use crate::commands::{compile, Failure, Outcome};
+use crate::commands::{Failure, Outcome};
 
 pub const ENUMERATE_HELP: &str = "Examples:
   cellc enumerate 5                    # the 23 five-cell topologies, one fingerprint per line
@@ -245,21 +245,7 @@ fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
 }
 
 fn array_from(file: &Path, name: &str) -> Result<Topology, Failure> {
-    let model = compile(file)?;
-    let Some(a) = model.array(name) else {
-        let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
-        eprintln!(
-            "error: {} has no array `{name}`; its arrays are: {}",
-            file.display(),
-            if names.is_empty() {
-                "(none)".to_string()
-            } else {
-                names.join(", ")
-            }
-        );
-        return Err(Failure::User);
-    };
-    Ok(a.topology.clone())
+    crate::commands::array_topology(file, name)
 }
 
 fn side(

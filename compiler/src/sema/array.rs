@@ -120,26 +120,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             let mut ok = true;
             for (p, e) in &r.params {
                 let Some(pi) = ct.params.iter().position(|q| q.name == p.name) else {
-                    let mut d = Diagnostic::error(
-                        "E0205",
-                        format!("cell `{}` has no param `{}`", ct.name, p.name),
-                    )
-                    .at(p.span, "unknown param");
-                    d = match suggest(&p.name, ct.params.iter().map(|q| q.name.as_str())) {
-                        Some(s) => d.help(format!("did you mean `{s}`?")),
-                        None if ct.params.is_empty() => {
-                            d.note(format!("cell `{}` has no params", ct.name))
-                        }
-                        None => d.note(format!(
-                            "its params are {}",
-                            ct.params
-                                .iter()
-                                .map(|q| format!("`{}`", q.name))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )),
-                    };
-                    errs.push(d);
+                    errs.push(super::unknown_param(ct, p));
                     ok = false;
                     continue;
                 };

@@ -175,6 +175,27 @@ fn dependencies(item: &ast::Item) -> Vec<String> {
     }
 }
 
+/// E0205: a param setting names a param the cell does not have.
+pub(crate) fn unknown_param(ct: &ir::CellType, p: &ast::Ident) -> Diagnostic {
+    let d = Diagnostic::error(
+        "E0205",
+        format!("cell `{}` has no param `{}`", ct.name, p.name),
+    )
+    .at(p.span, "unknown param");
+    match suggest(&p.name, ct.params.iter().map(|q| q.name.as_str())) {
+        Some(s) => d.help(format!("did you mean `{s}`?")),
+        None if ct.params.is_empty() => d.note(format!("cell `{}` has no params", ct.name)),
+        None => d.note(format!(
+            "its params are {}",
+            ct.params
+                .iter()
+                .map(|q| format!("`{}`", q.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+    }
+}
+
 /// The closest candidate to `name` (edit distance ≤ 2, or ≤ a third of its length).
 pub(crate) fn suggest<'a>(
     name: &str,

@@ -132,25 +132,7 @@ pub(crate) fn check_system(
                         Ok(v) => ov.push((pi, v)),
                         Err(mut d) => errs.append(&mut d),
                     },
-                    None => errs.push(
-                        Diagnostic::error(
-                            "E0205",
-                            format!("cell `{}` has no param `{}`", ct.name, p.name),
-                        )
-                        .at(p.span, "unknown param")
-                        .note(if ct.params.is_empty() {
-                            format!("cell `{}` has no params", ct.name)
-                        } else {
-                            format!(
-                                "its params are {}",
-                                ct.params
-                                    .iter()
-                                    .map(|q| format!("`{}`", q.name))
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            )
-                        }),
-                    ),
+                    None => errs.push(super::unknown_param(ct, p)),
                 }
             }
             let params = ct.eval_params(&ov);
