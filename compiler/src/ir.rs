@@ -72,6 +72,31 @@ impl Expr {
         }
     }
 
+    /// The expression with every variable replaced by `f(var)`.
+    pub fn map_vars(&self, f: &dyn Fn(Var) -> Expr) -> Expr {
+        match self {
+            Expr::Const(c) => Expr::Const(*c),
+            Expr::Var(v) => f(*v),
+            Expr::Neg(e) => Expr::Neg(Box::new(e.map_vars(f))),
+            Expr::Bin(op, a, b) => Expr::Bin(*op, Box::new(a.map_vars(f)), Box::new(b.map_vars(f))),
+            Expr::Call(func, args) => Expr::Call(*func, args.iter().map(|a| a.map_vars(f)).collect()),
+            Expr::If(op, parts) => {
+                let [a, b, t, e] = &**parts;
+                Expr::If(
+                    *op,
+                    Box::new([a.map_vars(f), b.map_vars(f), t.map_vars(f), e.map_vars(f)]),
+                )
+            }
+        }
+    }
+
+    /// Whether the expression reads a variable for which `f` holds.
+    pub fn reads(&self, f: &dyn Fn(Var) -> bool) -> bool {
+        let mut any = false;
+        self.visit_vars(&mut |v| any |= f(v));
+        any
+    }
+
     /// Visit every variable the expression reads.
     pub fn visit_vars(&self, f: &mut dyn FnMut(Var)) {
         match self {
@@ -113,6 +138,9 @@ pub struct CellType {
     pub params: Vec<Named<Expr>>,
     pub inputs: Vec<Named<()>>,
     pub states: Vec<Named<Expr>>,
+    /// States marked `steady`: their initial values are guesses for the solve of
+    /// `der(state) = 0` at t = 0 (inputs 0, the other states at their initial values).
+    pub steady: Vec<usize>,
     pub lets: Vec<Named<Expr>>,
     pub forces: Forces,
     pub der: Vec<Expr>,
@@ -144,9 +172,17 @@ impl CellType {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellVariant {
     pub cell_type: usize,
+    /// Every param's value; for a param in `tunable`, its value at the defaults.
     pub params: Vec<f64>,
     pub init: Vec<f64>,
+    /// `(param index, expression)` of the params that depend on tunable params of the
+    /// enclosing array or system: `Var::Param(j)` in the expression is its tunable param j.
+    /// Sorted by param index; empty for a cell that is folded in completely.
+    pub tunable: Vec<(usize, Expr)>,
 }
+
+/// Tunable params of an array or a system: one model parameter each, `value` its default.
+pub type TunableParams = Vec<Named<f64>>;
 
 /// A control input of an array: drives input `input` of each target cell with `gain·u`.
 #[derive(Clone, Debug)]
@@ -172,6 +208,11 @@ pub struct Array {
     /// Value of each mass; `None` for the two ends (their motion is an input).
     pub mass: Vec<Option<f64>>,
     pub controls: Vec<Control>,
+    /// Tunable params (model parameters), in declaration order.
+    pub params: TunableParams,
+    /// Masses that depend on tunable params: `(mass index, expression)`; `mass` holds their
+    /// value at the defaults.
+    pub mass_tunable: Vec<(usize, Expr)>,
 }
 
 impl Array {
@@ -270,6 +311,10 @@ pub struct System {
     pub controls: Vec<String>,
     /// Names of the states, in order: free-node positions, velocities, element states.
     pub states: Vec<String>,
+    /// Tunable params (model parameters), in declaration order.
+    pub params: TunableParams,
+    /// Free nodes whose mass depends on tunable params: `(node index, expression)`.
+    pub mass_tunable: Vec<(usize, Expr)>,
 }
 
 impl System {

@@ -11,7 +11,7 @@ pub mod tape;
 
 pub use func::{powf, CmpOp, Func};
 pub use model::{
-    CellInfo, KernelInstance, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure, Target,
+    CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure, Target,
     VariantInfo,
 };
 pub use sparse::Sparse;

@@ -4,6 +4,10 @@
 //! The compiler produces a [`StateSpace`]; the runtime turns it into a fast, allocation-free
 //! model; [`StateSpace::derivatives`] and [`StateSpace::output`] are the plain reference
 //! evaluation that both are tested against.
+//!
+//! Tunable params ([`StateSpace::params`]) never enter A, B, C, D: a term whose coefficient
+//! depends on one is part of a kernel, which reads the param as [`Source::Param`], and the
+//! velocity row of a node whose mass depends on one is scaled by [`MassScales`].
 
 use crate::sparse::Sparse;
 use crate::tape::Tape;
@@ -16,6 +20,8 @@ pub enum Source {
     Inputs(Vec<(usize, f64)>),
     Zero,
     Time,
+    /// Tunable param i of the model ([`StateSpace::params`]).
+    Param(usize),
 }
 
 /// Where a kernel output goes, scaled.
@@ -33,6 +39,10 @@ pub struct KernelInstance {
     pub syms: Vec<Source>,
     /// For each tape output, where it is added and with what factor.
     pub targets: Vec<Vec<(Target, f64)>>,
+    /// The cell, for messages: "cell 3 (`Hill`)".
+    pub label: String,
+    /// The equation each tape output belongs to, for messages: "force_left", "der(w)".
+    pub equations: Vec<String>,
 }
 
 /// The nonlinear remainders of a model: one tape per distinct cell variant, used by cells.
@@ -45,6 +55,33 @@ pub struct Nonlinear {
 impl Nonlinear {
     pub fn is_empty(&self) -> bool {
         self.instances.is_empty()
+    }
+}
+
+/// Nodes whose mass depends on tunable params: `dX[rows[k]]` (a velocity) is stamped as
+/// the sum of the forces on the node, and multiplied by output k of `tape` — the inverse
+/// mass, computed from the params (symbol i of the tape is param i) — after everything else.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MassScales {
+    pub tape: Tape,
+    pub rows: Vec<usize>,
+}
+
+impl MassScales {
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    /// The inverse masses at `params` into `out` (one per row), using `work`
+    /// ([`Tape::slots`] long).
+    pub fn eval(&self, params: &[f64], work: &mut [f64], out: &mut [f64]) {
+        if self.rows.is_empty() {
+            return;
+        }
+        self.tape.eval(&|s| params[s as usize], work);
+        for (k, o) in out.iter_mut().enumerate().take(self.rows.len()) {
+            *o = work[self.tape.outputs[k]];
+        }
     }
 }
 
@@ -67,6 +104,11 @@ pub struct StateSpace {
     pub nonlinear: Nonlinear,
     /// The network the matrices came from, for generators that loop over identical cells.
     pub structure: Structure,
+    /// Tunable params, `(name, default)`, in model order: the model's own, then those of
+    /// the arrays it uses as elements (`element.param`).
+    pub params: Vec<(String, f64)>,
+    /// Velocity rows scaled by an inverse mass that depends on tunable params.
+    pub mass_scales: MassScales,
 }
 
 /// Where a value is read: a state, an input, or nothing (0).
@@ -193,8 +235,21 @@ impl StateSpace {
         deps
     }
 
+    /// The default value of every tunable param.
+    pub fn param_defaults(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.1).collect()
+    }
+
+    /// Whether the model is `dX = A X + B U`, `Y = C X + D U` exactly: no kernels and no
+    /// mass that depends on a tunable param.
+    pub fn is_linear(&self) -> bool {
+        self.nonlinear.is_empty() && self.mass_scales.is_empty()
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn eval_nonlinear(
         &self,
+        p: &[f64],
         t: f64,
         x: &[f64],
         u: &[f64],
@@ -212,6 +267,7 @@ impl StateSpace {
                 Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
                 Source::Zero => 0.0,
                 Source::Time => t,
+                Source::Param(i) => p[*i],
             };
             tape.eval(&sym, &mut work);
             for (k, targets) in inst.targets.iter().enumerate() {
@@ -227,21 +283,40 @@ impl StateSpace {
         }
     }
 
-    /// `dX/dt` at (t, x, u): the reference evaluation (interpreted kernels).
+    /// `dX/dt` at (t, x, u): the reference evaluation (interpreted kernels), params at
+    /// their defaults.
     pub fn derivatives(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
+        self.derivatives_with(&self.param_defaults(), t, x, u)
+    }
+
+    /// `dX/dt` at (t, x, u) with the tunable params `p`.
+    pub fn derivatives_with(&self, p: &[f64], t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
         let mut dx = vec![0.0; self.states.len()];
         self.a.mul_add(x, &mut dx);
         self.b.mul_add(u, &mut dx);
-        self.eval_nonlinear(t, x, u, Some(&mut dx), None);
+        self.eval_nonlinear(p, t, x, u, Some(&mut dx), None);
+        if !self.mass_scales.is_empty() {
+            let mut work = vec![0.0; self.mass_scales.tape.slots()];
+            let mut inv = vec![0.0; self.mass_scales.rows.len()];
+            self.mass_scales.eval(p, &mut work, &mut inv);
+            for (&r, m) in self.mass_scales.rows.iter().zip(&inv) {
+                dx[r] *= m;
+            }
+        }
         dx
     }
 
-    /// `Y` at (t, x, u).
+    /// `Y` at (t, x, u), params at their defaults.
     pub fn output(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
+        self.output_with(&self.param_defaults(), t, x, u)
+    }
+
+    /// `Y` at (t, x, u) with the tunable params `p`.
+    pub fn output_with(&self, p: &[f64], t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
         let mut y = vec![0.0; self.outputs.len()];
         self.c.mul_add(x, &mut y);
         self.d.mul_add(u, &mut y);
-        self.eval_nonlinear(t, x, u, None, Some(&mut y));
+        self.eval_nonlinear(p, t, x, u, None, Some(&mut y));
         y
     }
 
@@ -253,7 +328,7 @@ impl StateSpace {
                 "entries": s.entries.iter().map(|&(i, j, v)| serde_json::json!([i, j, v])).collect::<Vec<_>>(),
             })
         };
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "model": self.model,
             "states": self.states,
             "inputs": self.inputs,
@@ -262,6 +337,11 @@ impl StateSpace {
             "B": m(&self.b),
             "C": m(&self.c),
             "D": m(&self.d),
-        })
+        });
+        if !self.params.is_empty() {
+            // `[[name, default], …]`; left out for a model without tunable params
+            json["params"] = serde_json::json!(self.params);
+        }
+        json
     }
 }

@@ -1,8 +1,12 @@
 //! The numeric body of generated code, for C and Rust alike: the linear part as
 //! straight-line statements or as static CSR tables with a loop, and the nonlinear kernels
 //! as straight-line functions driven by static instance tables. The evaluation order
-//! matches the runtime's (`A x`, then `+ B u`, then the kernels) so results agree to
-//! rounding.
+//! matches the runtime's (`A x`, then `+ B u`, then the kernels, then the tunable masses'
+//! row scales) so results agree to rounding.
+//!
+//! A model with tunable params reads them from `p` (an argument of the derivative and
+//! output functions, which the C and Rust models keep in their instance): kernels read
+//! `p[i]` where the runtime reads `Source::Param(i)`.
 
 use cellarray_kernel::{Func, Op, Source, Sparse, StateSpace, Tape, Target};
 
@@ -245,6 +249,11 @@ fn call(lang: Lang, f: Func, a: &str, b: &str) -> String {
 
 /// One kernel as a straight-line function `(s: symbols) → o: outputs`.
 fn kernel_fn(lang: Lang, prefix: &str, k: usize, tape: &Tape) -> String {
+    named_tape_fn(lang, &format!("{prefix}kernel_{k}"), tape)
+}
+
+/// A tape as a straight-line function `name(s, o)`.
+fn named_tape_fn(lang: Lang, name: &str, tape: &Tape) -> String {
     let mut body = String::new();
     let decl = |i: usize, e: String| match lang {
         Lang::C => format!("    const double v{i} = {e};\n"),
@@ -293,15 +302,17 @@ fn kernel_fn(lang: Lang, prefix: &str, k: usize, tape: &Tape) -> String {
         body.push_str(&format!("    o[{j}] = v{slot};\n"));
     }
     match lang {
-        Lang::C => format!("static void {prefix}kernel_{k}(const double *s, double *o)\n{{\n    (void)s;\n{body}}}\n"),
-        Lang::Rust => format!("#[allow(clippy::all, unused_parens)]\nfn {prefix}kernel_{k}(s: &[f64], o: &mut [f64]) {{\n    let _ = s;\n{body}}}\n"),
+        Lang::C => format!("static void {name}(const double *s, double *o)\n{{\n    (void)s;\n{body}}}\n"),
+        Lang::Rust => format!("#[allow(clippy::all, unused_parens)]\nfn {name}(s: &[f64], o: &mut [f64]) {{\n    let _ = s;\n{body}}}\n"),
     }
 }
 
 /// Whether the per-variant loops can express the model: every cell input has at most one
 /// driving model input, and the structure is present.
 pub fn cells_supported(ss: &StateSpace) -> bool {
-    !ss.structure.cells.is_empty()
+    // tunable params are read by the kernels and the mass scales, which the loops lack
+    ss.params.is_empty()
+        && !ss.structure.cells.is_empty()
         && ss
             .structure
             .cells
@@ -654,9 +665,18 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
     let mut tables = t_a + &t_c + &t_d;
     let mut kernels = String::new();
     let nl = &ss.nonlinear;
-    let unused = match lang {
-        Lang::C => "    (void)t;\n    (void)x;\n    (void)u;\n",
-        Lang::Rust => "    let _ = (t, &x, &u);\n",
+    let has_p = !ss.params.is_empty();
+    let unused = match (lang, has_p) {
+        (Lang::C, false) => "    (void)t;\n    (void)x;\n    (void)u;\n",
+        (Lang::C, true) => "    (void)p;\n    (void)t;\n    (void)x;\n    (void)u;\n",
+        (Lang::Rust, false) => "    let _ = (t, &x, &u);\n",
+        (Lang::Rust, true) => "    let _ = (&p, t, &x, &u);\n",
+    };
+    // the kernels' extra argument and how they are called
+    let (p_param_c, p_param_rs, p_arg) = if has_p {
+        ("const double *p, ", "p: &[f64], ", "p, ")
+    } else {
+        ("", "", "")
     };
     // a model without states (or without outputs) writes nothing into dx (y)
     let (unused_d, unused_o) = match lang {
@@ -697,6 +717,10 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
                     Source::Time => {
                         sym_kind.push(3);
                         sym_idx.push(0);
+                    }
+                    Source::Param(i) => {
+                        sym_kind.push(4);
+                        sym_idx.push(*i);
                     }
                 }
             }
@@ -781,6 +805,14 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
                 tgt_scale.len(),
                 list(tgt_scale.iter().map(|v| num(*v)), 6),
             );
+        let (p_case_c, p_case_rs) = if has_p {
+            (
+                format!("\n            case 4: v = p[{p_up}SYM_IDX[j]]; break;"),
+                format!("\n                4 => p[{p_up}SYM_IDX[j]],"),
+            )
+        } else {
+            (String::new(), String::new())
+        };
         let dispatch_c: String = (0..nl.kernels.len())
             .map(|k| format!("        case {k}: {prefix}kernel_{k}(s, o); break;\n"))
             .collect();
@@ -792,7 +824,7 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
                 tables.push_str(&inst_tables);
                 kernels.push_str(&format!(
                     "/* Add the kernels' contributions: to dx (which = 0) or to y (which = 1). */
-static void {prefix}kernels(double t, const double *x, const double *u, double *out, int which)
+static void {prefix}kernels({p_param_c}double t, const double *x, const double *u, double *out, int which)
 {{
     double s[{max_syms}], o[{max_out}];
     int i, j, c, k, g;
@@ -804,7 +836,7 @@ static void {prefix}kernels(double t, const double *x, const double *u, double *
             case 1:
                 for (c = {p_up}COMBO_OFF[{p_up}SYM_IDX[j]]; c < {p_up}COMBO_OFF[{p_up}SYM_IDX[j] + 1]; c++) v += {p_up}COMBO_GAIN[c] * u[{p_up}COMBO_COL[c]];
                 break;
-            case 3: v = t; break;
+            case 3: v = t; break;{p_case_c}
             default: break;
             }}
             s[j - {p_up}SYM_OFF[i]] = v;
@@ -827,7 +859,7 @@ static void {prefix}kernels(double t, const double *x, const double *u, double *
                 kernels.push_str(&format!(
                     "/// Add the kernels' contributions: to dx (`which` = 0) or to y (`which` = 1).
 #[allow(clippy::all)]
-fn {prefix}kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {{
+fn {prefix}kernels({p_param_rs}t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {{
 {tables_rs}    let mut s = [0.0f64; {max_syms}];
     let mut o = [0.0f64; {max_out}];
     for i in 0..{ni} {{
@@ -841,7 +873,7 @@ fn {prefix}kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {{
                     }}
                     v
                 }}
-                3 => t,
+                3 => t,{p_case_rs}
                 _ => 0.0,
             }};
             s[j - {p_up}SYM_OFF[i]] = v;
@@ -862,21 +894,31 @@ fn {prefix}kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {{
                 ));
             }
         }
-        let (cd, co) = match lang {
-            Lang::C => (
-                format!("    {prefix}kernels(t, x, u, dx, 0);\n"),
-                format!("    {prefix}kernels(t, x, u, y, 1);\n"),
-            ),
-            Lang::Rust => (
-                format!("    {prefix}kernels(t, x, u, dx, 0);\n"),
-                format!("    {prefix}kernels(t, x, u, y, 1);\n"),
-            ),
-        };
+        let (cd, co) = (
+            format!("    {prefix}kernels({p_arg}t, x, u, dx, 0);\n"),
+            format!("    {prefix}kernels({p_arg}t, x, u, y, 1);\n"),
+        );
         if !use_cells {
             // the per-variant loops evaluate each cell's kernel in place
             deriv.push_str(&cd);
         }
         outs.push_str(&co);
+    }
+    let ms = &ss.mass_scales;
+    if !ms.is_empty() {
+        // velocity rows of nodes with a tunable mass: the forces times 1/mass(p)
+        kernels.push_str(&named_tape_fn(lang, &format!("{prefix}inv_mass"), &ms.tape));
+        let n = ms.rows.len();
+        let scales: String = ms
+            .rows
+            .iter()
+            .enumerate()
+            .map(|(k, r)| format!("    dx[{r}] *= im[{k}];\n"))
+            .collect();
+        deriv.push_str(&match lang {
+            Lang::C => format!("    {{\n        double im[{n}];\n        {prefix}inv_mass(p, im);\n    {}    }}\n", scales.replace("\n    dx", "\n        dx")),
+            Lang::Rust => format!("    let mut im = [0.0f64; {n}];\n    {prefix}inv_mass(p, &mut im);\n{scales}"),
+        });
     }
     Body {
         tables,

@@ -99,6 +99,16 @@ pub fn model_description(ss: &StateSpace, opts: &Options) -> String {
             "output",
         );
     }
+    // tunable params last, so that adding one moves no other value reference
+    for (k, (name, default)) in ss.params.iter().enumerate() {
+        var(
+            name,
+            2 * nx + nu + ny + k,
+            "causality=\"parameter\" variability=\"tunable\" initial=\"exact\"",
+            real(Some(*default), None),
+            "tunable param",
+        );
+    }
     // 1-based indices in ModelVariables: states, derivatives, inputs, outputs
     let state_index = |j: usize| j + 1;
     let input_index = |j: usize| 2 * nx + j + 1;
@@ -166,6 +176,7 @@ pub fn source(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
     let header = render(include_str!("../../../templates/c/model.h.hbs"), &d);
     let model = render(include_str!("../../../templates/c/model.c.hbs"), &d);
     let (nx, nu, ny) = (ss.states.len(), ss.inputs.len(), ss.outputs.len());
+    let np = ss.params.len();
     let glue = render(
         include_str!("../../../templates/fmu/fmi2.c.hbs"),
         &serde_json::json!({
@@ -179,7 +190,11 @@ pub fn source(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
             "d_last": 2 * nx as i64 - 1,
             "u_first": 2 * nx, "u_last": (2 * nx + nu) as i64 - 1,
             "y_first": 2 * nx + nu, "y_last": (2 * nx + nu + ny) as i64 - 1,
-            "vr_end": 2 * nx + nu + ny,
+            "vr_end": 2 * nx + nu + ny + np,
+            "np": np,
+            "p_first": 2 * nx + nu + ny,
+            "p_last": (2 * nx + nu + ny + np) as i64 - 1,
+            "p_arg": if np > 0 { "i->m.p, " } else { "" },
             "cs_step": super::body::num(opts.cs_step),
         }),
     );

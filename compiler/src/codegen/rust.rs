@@ -59,7 +59,7 @@ pub fn emit_with_runtime(
     let b = body(ss, Lang::Rust, strategy, &kprefix);
     let mut accessors = String::new();
     // typed accessors `set_<input>` must not collide with the fixed methods
-    let fixed = ["input", "rk4", "trapezoid"];
+    let fixed = ["input", "rk4", "trapezoid", "param"];
     let inputs: Vec<String> = mangle_all(&ss.inputs)
         .into_iter()
         .map(|m| {
@@ -76,10 +76,24 @@ pub fn emit_with_runtime(
             ss.inputs[i]
         ));
     }
+    let has_p = !ss.params.is_empty();
+    let p_self = if has_p { "&self.p, " } else { "" };
     for (i, m) in mangle_all(&ss.outputs).iter().enumerate() {
         accessors.push_str(&format!(
-            "\n    /// Output `{}` at the current time, state and inputs.\n    pub fn output_{m}(&mut self) -> f64 {{\n        Self::eval_outputs(self.t, &self.x, &self.u, &mut self.y);\n        self.y[{i}]\n    }}\n",
+            "\n    /// Output `{}` at the current time, state and inputs.\n    pub fn output_{m}(&mut self) -> f64 {{\n        Self::eval_outputs({p_self}self.t, &self.x, &self.u, &mut self.y);\n        self.y[{i}]\n    }}\n",
             ss.outputs[i]
+        ));
+    }
+    let param_names: Vec<String> = ss.params.iter().map(|p| p.0.clone()).collect();
+    for (i, m) in mangle_all(&param_names).iter().enumerate() {
+        let m = if fixed.contains(&m.as_str()) || inputs.contains(m) {
+            format!("{m}_")
+        } else {
+            m.clone()
+        };
+        accessors.push_str(&format!(
+            "\n    /// Set tunable param `{}`.\n    pub fn set_{m}(&mut self, value: f64) {{\n        self.p[{i}] = value;\n    }}\n",
+            param_names[i]
         ));
     }
     let pattern = ss.jacobian_pattern();
@@ -91,7 +105,12 @@ pub fn emit_with_runtime(
         "nx": ss.states.len(),
         "nu": ss.inputs.len(),
         "ny": ss.outputs.len(),
-        "linear": ss.nonlinear.is_empty(),
+        "linear": ss.is_linear(),
+        "np": ss.params.len(),
+        "param_names": names(&param_names),
+        "param_defaults": ss.params.iter().map(|p| num(p.1)).collect::<Vec<_>>().join(", "),
+        "p_decl": if has_p { "p: &[f64], " } else { "" },
+        "p_self": p_self,
         "state_names": names(&ss.states),
         "input_names": names(&ss.inputs),
         "output_names": names(&ss.outputs),

@@ -3,7 +3,8 @@
 
 use std::collections::HashMap;
 
-use super::{const_value, suggest};
+use super::params::{self, Scope, Setting, Value};
+use super::suggest;
 use crate::ast::{self, ArrayStmt, IndexItem};
 use crate::diagnostics::{Diagnostic, Span};
 use crate::ir::{self, CellVariant, Control};
@@ -20,12 +21,42 @@ const END_INPUTS: [&str; 4] = ["zL", "zR", "vL", "vR"];
 
 type Checked = (ir::Array, Vec<Diagnostic>);
 /// A cell's type, its param overrides and where they were set.
-type TypeSetting = (usize, Vec<(usize, f64)>, Span);
+type TypeSetting = (usize, Vec<Setting>, Span);
 
 pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Vec<Diagnostic>> {
     let mut errs: Vec<Diagnostic> = Vec::new();
     let mut warnings: Vec<Diagnostic> = Vec::new();
     let name = &a.name.name;
+
+    // ---- params
+    let decls: Vec<&ast::ModelParam> = a
+        .stmts
+        .iter()
+        .filter_map(|s| match s {
+            ArrayStmt::Param(p) => Some(p),
+            _ => None,
+        })
+        .collect();
+    let (scope, tunables) = Scope::declare(format!("array `{name}`"), &decls, &mut errs);
+    for p in &tunables {
+        let clash = END_INPUTS.contains(&p.name.as_str())
+            || ["F_L", "F_R"].contains(&p.name.as_str())
+            || a.stmts
+                .iter()
+                .any(|s| matches!(s, ArrayStmt::Group(g) if g.name.name == p.name))
+            || is_mass_state(&p.name);
+        if clash {
+            errs.push(
+                Diagnostic::error(
+                    "E0243",
+                    format!("tunable param `{}` has the name of a variable of array `{name}`", p.name),
+                )
+                .at(p.span, "also an input, output or state name")
+                .note("a tunable param is a variable of the compiled model (an FMU parameter): its name must differ from the inputs (`zL`, `zR`, `vL`, `vR`, groups), outputs (`F_L`, `F_R`) and states (`p2`, `v2`, …)")
+                .help("rename the param"),
+            );
+        }
+    }
 
     // ---- topology
     let mut fingerprint: Option<(&ast::FingerprintAst, Span)> = None;
@@ -100,7 +131,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
     let mut default_cell: Option<(&ast::CellRef, Span)> = None;
     let mut cell_of: Vec<Option<TypeSetting>> = vec![None; n_cells];
     let resolve_ref =
-        |r: &ast::CellRef, errs: &mut Vec<Diagnostic>| -> Option<(usize, Vec<(usize, f64)>)> {
+        |r: &ast::CellRef, errs: &mut Vec<Diagnostic>| -> Option<(usize, Vec<Setting>)> {
             let Some(ti) = cx.cells.iter().position(|c| c.name == r.cell.name) else {
                 if !cx.broken.contains(&r.cell.name) {
                     let mut d =
@@ -116,7 +147,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                 return None;
             };
             let ct = &cx.cells[ti];
-            let mut overrides: Vec<(usize, f64)> = Vec::new();
+            let mut overrides: Vec<Setting> = Vec::new();
             let mut ok = true;
             for (p, e) in &r.params {
                 let Some(pi) = ct.params.iter().position(|q| q.name == p.name) else {
@@ -139,12 +170,9 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                         continue;
                     }
                 }
-                match const_value(e, &format!("the value of `{}`", p.name)) {
-                    Ok(v) => overrides.push((pi, v)),
-                    Err(mut d) => {
-                        errs.append(&mut d);
-                        ok = false;
-                    }
+                match scope.value(e, &format!("the value of `{}`", p.name), true, errs) {
+                    Ok(v) => overrides.push((pi, v, p.span.to(e.span))),
+                    Err(()) => ok = false,
                 }
             }
             ok.then_some((ti, overrides))
@@ -210,9 +238,9 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
     }
 
     // ---- masses
-    let mut default_mass: Option<(f64, Span)> = None;
+    let mut default_mass: Option<(Value, Span)> = None;
     let mut default_mass_stmt: Option<Span> = None;
-    let mut mass: Vec<Option<(f64, Span)>> = vec![None; n_masses];
+    let mut mass: Vec<Option<(Value, Span)>> = vec![None; n_masses];
     for s in &a.stmts {
         match s {
             ArrayStmt::DefaultMass(e, span) => {
@@ -225,12 +253,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                         .at(*span, "second default")
                         .also(first, "first default"),
                     );
-                } else if let Some(v) = mass_value(e, &mut errs) {
+                } else if let Some(v) = mass_value(&scope, e, &mut errs) {
                     default_mass = Some((v, *span));
                 }
             }
             ArrayStmt::MassOverride(idx, e, span) => {
-                let v = mass_value(e, &mut errs);
+                let v = mass_value(&scope, e, &mut errs);
                 for m in expand(idx, mass_count, "mass", name, &mut errs) {
                     if m == 0 || m == n_masses - 1 {
                         warnings.push(
@@ -242,14 +270,14 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                             .note("the ends of a bare array move as its inputs prescribe; attach a load in a `system` to give an end a mass"),
                         );
                     }
-                    if let Some((_, first)) = mass[m] {
+                    if let Some((_, first)) = &mass[m] {
                         errs.push(
                             Diagnostic::error("E0214", format!("mass {} is given twice", m + 1))
                                 .at(*span, "second value")
-                                .also(first, "first value"),
+                                .also(*first, "first value"),
                         );
-                    } else if let Some(v) = v {
-                        mass[m] = Some((v, *span));
+                    } else if let Some(v) = &v {
+                        mass[m] = Some((v.clone(), *span));
                     }
                 }
             }
@@ -319,12 +347,9 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             continue;
         }
         let gain = match &g.gain {
-            Some(e) => match const_value(e, &format!("the gain of group `{gname}`")) {
-                Ok(v) => v,
-                Err(mut d) => {
-                    errs.append(&mut d);
-                    continue;
-                }
+            Some(e) => match scope.value(e, &format!("the gain of group `{gname}`"), false, &mut errs) {
+                Ok(v) => v.value,
+                Err(()) => continue,
             },
             None => 1.0,
         };
@@ -456,7 +481,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
 
     // ---- variants: identical cells share one
     let mut variants: Vec<CellVariant> = Vec::new();
-    let mut index: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
+    let mut index: HashMap<(usize, Vec<u64>, String), usize> = HashMap::new();
     let mut cell_variant = Vec::with_capacity(n_cells);
     for (n, setting) in cell_of.iter().enumerate() {
         let (ti, ov) = match setting {
@@ -468,8 +493,10 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             },
         };
         let ct = &cx.cells[ti];
-        let params = ct.eval_params(ov);
-        let key = (ti, params.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        let values: Vec<(usize, f64)> = ov.iter().map(|s| (s.0, s.1.value)).collect();
+        let params = ct.eval_params(&values);
+        let tunable_key = format!("{:?}", ov.iter().map(|s| (s.0, &s.1.tunable)).collect::<Vec<_>>());
+        let key = (ti, params.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), tunable_key);
         let v = match index.get(&key) {
             Some(&v) => v,
             None => {
@@ -491,35 +518,24 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                     );
                     return Err(errs);
                 }
-                let init = ct
-                    .states
-                    .iter()
-                    .map(|s| {
-                        s.value.eval(&|v| match v {
-                            ir::Var::Param(j) => params[j],
-                            _ => f64::NAN,
-                        })
-                    })
-                    .collect();
-                variants.push(CellVariant {
-                    cell_type: ti,
-                    params,
-                    init,
-                });
+                let Some(variant) = params::variant(ti, ct, ov, &mut errs) else {
+                    return Err(errs);
+                };
+                variants.push(variant);
                 index.insert(key, variants.len() - 1);
                 variants.len() - 1
             }
         };
         cell_variant.push(v);
     }
+    let value_of = |m: usize| mass[m].as_ref().map(|x| &x.0).or(default_mass.as_ref().map(|x| &x.0));
+    let inner = 1..n_masses.saturating_sub(1);
+    let mass_tunable = inner
+        .clone()
+        .filter_map(|m| value_of(m).and_then(|v| v.tunable.clone()).map(|e| (m, e)))
+        .collect();
     let mass = (0..n_masses)
-        .map(|m| {
-            if m == 0 || m == n_masses - 1 {
-                None
-            } else {
-                mass[m].map(|x| x.0).or(default_mass.map(|x| x.0))
-            }
-        })
+        .map(|m| if inner.contains(&m) { value_of(m).map(|v| v.value) } else { None })
         .collect();
     Ok((
         ir::Array {
@@ -531,15 +547,30 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             cell_variant,
             mass,
             controls,
+            params: tunables,
+            mass_tunable,
         },
         warnings,
     ))
 }
 
-pub(crate) fn mass_value(e: &ast::Expr, errs: &mut Vec<Diagnostic>) -> Option<f64> {
-    match const_value(e, "a mass") {
-        Ok(v) if v > 0.0 => Some(v),
-        Ok(v) => {
+/// Whether `name` is the name of an inner mass's position or velocity state (`p2`, `v10`).
+fn is_mass_state(name: &str) -> bool {
+    let mut c = name.chars();
+    matches!(c.next(), Some('p' | 'v'))
+        && c.clone().next().is_some()
+        && c.all(|d| d.is_ascii_digit())
+}
+
+/// A mass: positive (at the defaults of the tunable params it may use).
+pub(crate) fn mass_value(
+    scope: &Scope,
+    e: &ast::Expr,
+    errs: &mut Vec<Diagnostic>,
+) -> Option<Value> {
+    match scope.value(e, "a mass", true, errs) {
+        Ok(v) if v.value > 0.0 => Some(v),
+        Ok(Value { value: v, .. }) => {
             errs.push(
                 Diagnostic::error("E0216", format!("a mass must be positive, not {v}"))
                     .at(e.span, "not a positive mass")
@@ -547,10 +578,7 @@ pub(crate) fn mass_value(e: &ast::Expr, errs: &mut Vec<Diagnostic>) -> Option<f6
             );
             None
         }
-        Err(mut d) => {
-            errs.append(&mut d);
-            None
-        }
+        Err(()) => None,
     }
 }
 

@@ -189,10 +189,31 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
     let mut params: Vec<(&ast::Ident, &ast::Expr)> = Vec::new();
     let mut inputs: Vec<&ast::Ident> = Vec::new();
     let mut states: Vec<(&ast::Ident, Option<&ast::Expr>)> = Vec::new();
+    let mut steady: Vec<usize> = Vec::new();
     let mut lets: Vec<(&ast::Ident, &ast::Expr)> = Vec::new();
     for s in &c.stmts {
         match s {
-            CellStmt::Param { name, value, .. } => {
+            CellStmt::Param {
+                name,
+                value,
+                tunable,
+                ..
+            } => {
+                if let Some(t) = tunable {
+                    diags.push(
+                        Diagnostic::error(
+                            "E0242",
+                            format!("param `{}` of cell `{}` cannot be tunable", name.name, c.name.name),
+                        )
+                        .at(*t, "`tunable` in a cell")
+                        .note("a tunable param belongs to the array or system being compiled, so that every cell set from it shares one model parameter")
+                        .help(format!(
+                            "write `param {n} = …;` here, declare `tunable param {n} = …;` in the array or system, and set it: `cell = {c}({n} = {n});`",
+                            n = name.name,
+                            c = c.name.name
+                        )),
+                    );
+                }
                 if declare(name, Kind::Param, &mut diags).is_some() {
                     params.push((name, value));
                 }
@@ -204,8 +225,16 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
                     }
                 }
             }
-            CellStmt::State { name, init, .. } => {
+            CellStmt::State {
+                name,
+                init,
+                steady: s,
+                ..
+            } => {
                 if declare(name, Kind::State, &mut diags).is_some() {
+                    if *s {
+                        steady.push(states.len());
+                    }
                     states.push((name, init.as_ref()));
                 }
             }
@@ -470,6 +499,7 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
             })
             .collect(),
         states,
+        steady,
         lets,
         forces: forces.unwrap_or(Forces::Tension(Expr::Const(0.0))),
         der: der

@@ -9,6 +9,7 @@
 
 mod array;
 mod cell;
+mod params;
 mod system;
 
 use std::collections::{HashMap, HashSet};
@@ -227,33 +228,4 @@ fn edit_distance(a: &str, b: &str) -> usize {
         }
     }
     row[b.len()]
-}
-
-/// Evaluate a constant expression of an array (a mass, a gain, a param override): numbers,
-/// operators and functions only.
-pub(crate) fn const_value(e: &ast::Expr, what: &str) -> Result<f64, Vec<Diagnostic>> {
-    let mut diags = Vec::new();
-    let ir = cell::lower(
-        e,
-        &mut |name, span| {
-            Err(
-                Diagnostic::error("E0206", format!("{what} must be a constant"))
-                    .at(span, format!("`{name}` is not a number"))
-                    .help("write a number or an expression of numbers, e.g. `2.5e-3` or `1/3`"),
-            )
-        },
-        &mut diags,
-    );
-    if !diags.is_empty() {
-        return Err(diags);
-    }
-    let v = ir.eval(&|_| f64::NAN);
-    if !v.is_finite() {
-        return Err(vec![Diagnostic::error(
-            "E0118",
-            format!("{what} evaluates to {v}"),
-        )
-        .at(e.span, "not a finite number")]);
-    }
-    Ok(v)
 }

@@ -4,10 +4,11 @@
 use std::collections::HashMap;
 
 use super::array::mass_value;
-use super::{const_value, suggest};
+use super::params::Scope;
+use super::suggest;
 use crate::ast::{self, NodeKindAst, SystemStmt};
 use crate::diagnostics::{Diagnostic, Span};
-use crate::ir::{self, CellVariant, Element, ElementKind, End, Named, NodeKind, OutputKind};
+use crate::ir::{self, Element, ElementKind, End, Named, NodeKind, OutputKind};
 
 pub(crate) fn check_system(
     model: &ir::Model,
@@ -36,6 +37,16 @@ pub(crate) fn check_system(
         }
     };
 
+    let decls: Vec<&ast::ModelParam> = s
+        .stmts
+        .iter()
+        .filter_map(|st| match st {
+            SystemStmt::Param(p) => Some(p),
+            _ => None,
+        })
+        .collect();
+    let (scope, tunables) = Scope::declare(format!("system `{sname}`"), &decls, &mut errs);
+    let mut mass_tunable = Vec::new();
     let mut nodes: Vec<Named<NodeKind>> = Vec::new();
     for st in &s.stmts {
         let SystemStmt::Node {
@@ -59,7 +70,12 @@ pub(crate) fn check_system(
             Some(NodeKindAst::Fixed) => Some(NodeKind::Fixed),
             Some(NodeKindAst::Input) => Some(NodeKind::Input),
             Some(NodeKindAst::Port) => Some(NodeKind::Port),
-            Some(NodeKindAst::Mass(e)) => mass_value(e, &mut errs).map(NodeKind::Mass),
+            Some(NodeKindAst::Mass(e)) => mass_value(&scope, e, &mut errs).map(|v| {
+                if let Some(t) = v.tunable {
+                    mass_tunable.extend((0..ns.len()).map(|k| (nodes.len() + k, t.clone())));
+                }
+                NodeKind::Mass(v.value)
+            }),
         };
         for n in ns {
             if !dup(n, &mut errs) {
@@ -128,14 +144,17 @@ pub(crate) fn check_system(
             let mut ov = Vec::new();
             for (p, e) in &target.params {
                 match ct.params.iter().position(|q| q.name == p.name) {
-                    Some(pi) => match const_value(e, &format!("the value of `{}`", p.name)) {
-                        Ok(v) => ov.push((pi, v)),
-                        Err(mut d) => errs.append(&mut d),
-                    },
+                    Some(pi) => {
+                        let what = format!("the value of `{}`", p.name);
+                        if let Ok(v) = scope.value(e, &what, true, &mut errs) {
+                            ov.push((pi, v, p.span.to(e.span)));
+                        }
+                    }
                     None => errs.push(super::unknown_param(ct, p)),
                 }
             }
-            let params = ct.eval_params(&ov);
+            let values: Vec<(usize, f64)> = ov.iter().map(|s| (s.0, s.1.value)).collect();
+            let params = ct.eval_params(&values);
             if let Some((p, v)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite()) {
                 errs.push(
                     Diagnostic::error(
@@ -148,16 +167,7 @@ pub(crate) fn check_system(
                     .at(target.span, "with these settings"),
                 );
             }
-            let init = ct
-                .states
-                .iter()
-                .map(|st| {
-                    st.value.eval(&|v| match v {
-                        ir::Var::Param(j) => params.get(j).copied().unwrap_or(f64::NAN),
-                        _ => f64::NAN,
-                    })
-                })
-                .collect();
+            let variant = super::params::variant(ti, ct, &ov, &mut errs);
             controls.extend(
                 ct.inputs
                     .iter()
@@ -168,11 +178,7 @@ pub(crate) fn check_system(
                     .iter()
                     .map(|st| format!("{}.{}", name.name, st.name)),
             );
-            Some(ElementKind::Cell(CellVariant {
-                cell_type: ti,
-                params,
-                init,
-            }))
+            variant.map(ElementKind::Cell)
         } else if let Some(ai) = model.arrays.iter().position(|a| &a.name == tname) {
             if let Some((p, _)) = target.params.first() {
                 errs.push(
@@ -369,6 +375,8 @@ pub(crate) fn check_system(
         outputs,
         controls,
         states,
+        params: tunables,
+        mass_tunable,
     })
 }
 
@@ -412,6 +420,7 @@ pub(crate) fn macro_cell(
         name: name.name.clone(),
         span: name.span,
         params: vec![],
+        steady: vec![],
         inputs: s
             .controls
             .iter()

@@ -2,7 +2,9 @@
 //! and a nonlinear remainder (a kernel).
 //!
 //! Local symbols of a cell: 0 `xL`, 1 `xR`, 2 `vL`, 3 `vR`, 4 `t`, then its states, then its
-//! inputs. Equations: 0 `E_L`, 1 `E_R`, then `dw_q/dt` for each state.
+//! inputs, then the tunable params of the model it reads. Equations: 0 `E_L`, 1 `E_R`, then
+//! `dw_q/dt` for each state. A tunable param is a symbol like the others but not one the
+//! affine split takes coefficients on: a term it multiplies stays in the kernel.
 
 use std::collections::HashMap;
 
@@ -25,6 +27,9 @@ pub struct CellEquations {
     pub eqs: Vec<Affine>,
     /// The nonlinear remainders, when any: a tape and, per tape output, its equation.
     pub kernel: Option<(Tape, Vec<usize>)>,
+    /// The model params the cell reads: local symbol `input_sym(inputs) + k` is param
+    /// `params[k]`.
+    pub params: Vec<usize>,
 }
 
 impl CellEquations {
@@ -33,30 +38,61 @@ impl CellEquations {
     }
 }
 
-/// Fold a cell type's params into its equations and split them.
-pub fn cell_equations(pool: &mut Pool, ct: &CellType, params: &[f64]) -> CellEquations {
+/// Fold a cell type's params into its equations and split them. `tunable` lists the params
+/// that depend on the model's tunable params (expressions over them, see
+/// [`crate::ir::CellVariant::tunable`]); they stay symbolic.
+pub fn cell_equations(
+    pool: &mut Pool,
+    ct: &CellType,
+    params: &[f64],
+    tunable: &[(usize, Expr)],
+) -> CellEquations {
     let q = ct.states.len();
+    let first_param = FIRST_STATE + (q + ct.inputs.len()) as u32;
+    let mut used: Vec<usize> = Vec::new();
+    for (_, e) in tunable {
+        e.visit_vars(&mut |v| {
+            if let Var::Param(j) = v {
+                used.push(j);
+            }
+        });
+    }
+    used.sort_unstable();
+    used.dedup();
     let mut lets: HashMap<usize, Id> = HashMap::new();
+    // the tunable params first: `Param(i)` of the cell then reads them
+    let mut sym_params: HashMap<usize, Id> = HashMap::new();
+    for (i, e) in tunable {
+        let id = lower_model_expr(pool, e, &|j| {
+            first_param + used.binary_search(&j).expect("collected above") as u32
+        });
+        sym_params.insert(*i, id);
+    }
+    let cx = Cx {
+        ct,
+        params,
+        sym_params: &sym_params,
+    };
     let mut eqs_ids: Vec<Id> = Vec::with_capacity(2 + q);
     let (l, r) = match &ct.forces {
         Forces::Tension(t) => {
-            let t = lower(pool, ct, params, t, &mut lets);
+            let t = lower(pool, &cx, t, &mut lets);
             (t, pool.neg(t))
         }
         Forces::Ends { left, right } => (
-            lower(pool, ct, params, left, &mut lets),
-            lower(pool, ct, params, right, &mut lets),
+            lower(pool, &cx, left, &mut lets),
+            lower(pool, &cx, right, &mut lets),
         ),
     };
     eqs_ids.push(l);
     eqs_ids.push(r);
     for d in &ct.der {
-        let e = lower(pool, ct, params, d, &mut lets);
+        let e = lower(pool, &cx, d, &mut lets);
         eqs_ids.push(e);
     }
     let eqs: Vec<Affine> = eqs_ids
         .iter()
-        .map(|&e| pool.affine(e, &|s| s != T))
+        .map(|&e| pool.affine(e, &|s| s != T && s < first_param))
         .collect();
     let mut roots = Vec::new();
     let mut which = Vec::new();
@@ -72,28 +108,77 @@ pub fn cell_equations(pool: &mut Pool, ct: &CellType, params: &[f64]) -> CellEqu
         inputs: ct.inputs.len(),
         eqs,
         kernel,
+        params: used,
     }
 }
 
-fn lower(
-    pool: &mut Pool,
-    ct: &CellType,
-    params: &[f64],
-    e: &Expr,
-    lets: &mut HashMap<usize, Id>,
-) -> Id {
+struct Cx<'a> {
+    ct: &'a CellType,
+    params: &'a [f64],
+    sym_params: &'a HashMap<usize, Id>,
+}
+
+/// An expression over the model's params, param j as symbol j.
+pub(crate) fn model_expr(pool: &mut Pool, e: &Expr) -> Id {
+    lower_model_expr(pool, e, &|j| j as u32)
+}
+
+/// An expression over the model's params (`Var::Param(j)` → symbol `sym(j)`).
+fn lower_model_expr(pool: &mut Pool, e: &Expr, sym: &dyn Fn(usize) -> u32) -> Id {
+    let mut go = |x: &Expr| lower_model_expr(pool, x, sym);
+    match e {
+        Expr::Const(c) => pool.constant(*c),
+        Expr::Var(Var::Param(j)) => pool.sym(sym(*j)),
+        // sema gives model expressions no other variables
+        Expr::Var(_) => pool.constant(f64::NAN),
+        Expr::Neg(a) => {
+            let a = go(a);
+            pool.neg(a)
+        }
+        Expr::Bin(op, a, b) => {
+            let (a, b) = (go(a), go(b));
+            bin(pool, *op, a, b)
+        }
+        Expr::Call(f, args) => {
+            let ids: Vec<Id> = args.iter().map(go).collect();
+            pool.call(*f, &ids)
+        }
+        Expr::If(op, parts) => {
+            let [a, b, t, el] = &**parts;
+            let (a, b, t, el) = (go(a), go(b), go(t), go(el));
+            pool.if_(*op, a, b, t, el)
+        }
+    }
+}
+
+fn bin(pool: &mut Pool, op: crate::ast::BinOp, a: Id, b: Id) -> Id {
+    use crate::ast::BinOp::*;
+    match op {
+        Add => pool.add(a, b),
+        Sub => pool.sub(a, b),
+        Mul => pool.mul(a, b),
+        Div => pool.div(a, b),
+        Pow => pool.pow(a, b),
+    }
+}
+
+fn lower(pool: &mut Pool, cx: &Cx, e: &Expr, lets: &mut HashMap<usize, Id>) -> Id {
+    let ct = cx.ct;
     let q = ct.states.len() as u32;
     match e {
         Expr::Const(c) => pool.constant(*c),
         Expr::Var(v) => match v {
-            Var::Param(i) => pool.constant(params[*i]),
+            Var::Param(i) => match cx.sym_params.get(i) {
+                Some(&id) => id,
+                None => pool.constant(cx.params[*i]),
+            },
             Var::Input(i) => pool.sym(FIRST_STATE + q + *i as u32),
             Var::State(i) => pool.sym(FIRST_STATE + *i as u32),
             Var::Let(i) => {
                 if let Some(&id) = lets.get(i) {
                     return id;
                 }
-                let id = lower(pool, ct, params, &ct.lets[*i].value, lets);
+                let id = lower(pool, cx, &ct.lets[*i].value, lets);
                 lets.insert(*i, id);
                 id
             }
@@ -104,12 +189,12 @@ fn lower(
             Var::T => pool.sym(T),
         },
         Expr::Neg(a) => {
-            let a = lower(pool, ct, params, a, lets);
+            let a = lower(pool, cx, a, lets);
             pool.neg(a)
         }
         Expr::Bin(op, a, b) => {
-            let a = lower(pool, ct, params, a, lets);
-            let b = lower(pool, ct, params, b, lets);
+            let a = lower(pool, cx, a, lets);
+            let b = lower(pool, cx, b, lets);
             use crate::ast::BinOp::*;
             match op {
                 Add => pool.add(a, b),
@@ -122,16 +207,16 @@ fn lower(
         Expr::Call(f, args) => {
             let ids: Vec<Id> = args
                 .iter()
-                .map(|a| lower(pool, ct, params, a, lets))
+                .map(|a| lower(pool, cx, a, lets))
                 .collect();
             pool.call(*f, &ids)
         }
         Expr::If(op, parts) => {
             let [a, b, t, el] = &**parts;
-            let a = lower(pool, ct, params, a, lets);
-            let b = lower(pool, ct, params, b, lets);
-            let t = lower(pool, ct, params, t, lets);
-            let el = lower(pool, ct, params, el, lets);
+            let a = lower(pool, cx, a, lets);
+            let b = lower(pool, cx, b, lets);
+            let t = lower(pool, cx, t, lets);
+            let el = lower(pool, cx, el, lets);
             pool.if_(*op, a, b, t, el)
         }
     }

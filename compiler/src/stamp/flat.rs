@@ -6,10 +6,15 @@
 //! velocities, then each element's states in the element's own order. A macro-cell's states
 //! are its system's, so expanding it in place keeps every cell's state slots where the outer
 //! order put them.
+//!
+//! Tunable params: the model's own become its parameters 0, 1, …; an array used as an
+//! element of a system brings its tunable params along, named `element.param`. A macro-cell
+//! may stand for many cells, so the tunable params of its system are folded in at their
+//! defaults, like those of every model nested inside it.
 
 use std::ops::Range;
 
-use crate::ir::{CellVariant, ElementKind, End, Model, NodeKind, OutputKind};
+use crate::ir::{CellVariant, ElementKind, End, Expr, Model, NodeKind, OutputKind, Var};
 
 /// Where a node's position or velocity comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,6 +29,8 @@ pub(crate) struct FlatNode {
     pub v: Pos,
     /// Free nodes carry a mass; their `x`, `v` are states.
     pub mass: Option<f64>,
+    /// A mass that depends on tunable params: its expression over the model's params.
+    pub mass_tunable: Option<Expr>,
 }
 
 /// A cell with equations, placed between two nodes.
@@ -35,6 +42,9 @@ pub(crate) struct Prim<'m> {
     pub states: Vec<usize>,
     /// For each cell input: the model inputs that drive it, with gains.
     pub inputs: Vec<Vec<(usize, f64)>>,
+    /// The variant's params that depend on the model's tunable params (see
+    /// [`CellVariant::tunable`]), over the model's param indices.
+    pub tunable: Vec<(usize, Expr)>,
 }
 
 pub(crate) enum OutputRef {
@@ -55,15 +65,32 @@ pub(crate) struct Flat<'m> {
     pub outputs: Vec<OutputRef>,
     pub outputs_names: Vec<String>,
     pub x0: Vec<f64>,
+    /// States whose initial value is found by a steady-state solve (`state … steady`).
+    pub steady: Vec<usize>,
     /// The last `n_controls` inputs are control inputs.
     pub n_controls: usize,
+    /// The model's tunable params and their defaults.
+    pub params: Vec<(String, f64)>,
+}
+
+/// `e` with tunable param j of a nested model renamed to the model's param `off + j`.
+fn shift(e: &Expr, off: usize) -> Expr {
+    e.map_vars(&|v| match v {
+        Var::Param(j) => Expr::Var(Var::Param(off + j)),
+        other => Expr::Var(other),
+    })
 }
 
 type Drive = Vec<(usize, f64)>;
 
 impl<'m> Flat<'m> {
     fn node(&mut self, x: Pos, v: Pos, mass: Option<f64>) -> usize {
-        self.nodes.push(FlatNode { x, v, mass });
+        self.nodes.push(FlatNode {
+            x,
+            v,
+            mass,
+            mass_tunable: None,
+        });
         self.nodes.len() - 1
     }
 
@@ -75,6 +102,7 @@ impl<'m> Flat<'m> {
         right: usize,
         slots: &[usize],
         inputs: Vec<Drive>,
+        poff: Option<usize>,
     ) {
         let ct = &model.cells[variant.cell_type];
         match ct.system {
@@ -92,25 +120,37 @@ impl<'m> Flat<'m> {
                         }
                     })
                     .collect();
-                self.system(model, si, given, slots, &inputs);
+                self.system(model, si, given, slots, &inputs, None);
             }
             None => {
+                let steady = &model.cells[variant.cell_type].steady;
+                self.steady.extend(steady.iter().map(|&q| slots[q]));
                 for (q, &s) in slots.iter().enumerate() {
                     self.x0[s] = variant.init.get(q).copied().unwrap_or(0.0);
                 }
+                let tunable = match poff {
+                    Some(off) => variant
+                        .tunable
+                        .iter()
+                        .map(|(i, e)| (*i, shift(e, off)))
+                        .collect(),
+                    None => Vec::new(),
+                };
                 self.prims.push(Prim {
                     variant,
                     left,
                     right,
                     states: slots.to_vec(),
                     inputs,
+                    tunable,
                 });
             }
         }
     }
 
     /// Expand array `ai` between two existing nodes; `slots` are its states in its order,
-    /// `controls[k]` drives its control k.
+    /// `controls[k]` drives its control k; its tunable param j is the model's `poff + j`
+    /// (folded in when `poff` is `None`).
     fn array(
         &mut self,
         model: &'m Model,
@@ -119,6 +159,7 @@ impl<'m> Flat<'m> {
         right: usize,
         slots: &[usize],
         controls: &[Drive],
+        poff: Option<usize>,
     ) {
         let a = &model.arrays[ai];
         let m = a.topology.masses;
@@ -132,6 +173,14 @@ impl<'m> Flat<'m> {
                 Pos::State(slots[inner + k - 1]),
                 a.mass[k],
             );
+            if let Some(off) = poff {
+                let node = node_of[k];
+                self.nodes[node].mass_tunable = a
+                    .mass_tunable
+                    .iter()
+                    .find(|t| t.0 == k)
+                    .map(|t| shift(&t.1, off));
+            }
         }
         // state q of every cell that has one, q = 1, 2, …
         let nstates: Vec<usize> = a
@@ -163,13 +212,14 @@ impl<'m> Flat<'m> {
         for (n, d) in drives.into_iter().enumerate() {
             let variant = &a.variants[a.cell_variant[n]];
             let (l, r) = (node_of[a.topology.left[n]], node_of[a.topology.right[n]]);
-            self.cell(model, variant, l, r, &cell_slots[n], d);
+            self.cell(model, variant, l, r, &cell_slots[n], d, poff);
         }
     }
 
     /// Expand system `si`; `given[i]` is the node standing for its prescribed node i (free
     /// nodes are made here). Returns the global node of each system node and the primitive
-    /// range of each element.
+    /// range of each element. With `poff`, the system's tunable param j is the model's
+    /// `poff + j` and its array elements' tunable params are added to the model's.
     fn system(
         &mut self,
         model: &'m Model,
@@ -177,6 +227,7 @@ impl<'m> Flat<'m> {
         given: Vec<Option<usize>>,
         slots: &[usize],
         controls: &[Drive],
+        poff: Option<usize>,
     ) -> (Vec<usize>, Vec<Range<usize>>) {
         let sys = &model.systems[si];
         let nfree = sys
@@ -195,6 +246,13 @@ impl<'m> Flat<'m> {
                         Pos::State(slots[nfree + free]),
                         Some(m),
                     );
+                    if let Some(off) = poff {
+                        self.nodes[id].mass_tunable = sys
+                            .mass_tunable
+                            .iter()
+                            .find(|t| t.0 == i)
+                            .map(|t| shift(&t.1, off));
+                    }
                     free += 1;
                     id
                 }
@@ -213,7 +271,7 @@ impl<'m> Flat<'m> {
                     let ct = &model.cells[v.cell_type];
                     let (q, ni) = (ct.states.len(), ct.inputs.len());
                     let s = slots[offset..offset + q].to_vec();
-                    self.cell(model, v, l, r, &s, controls[ctrl..ctrl + ni].to_vec());
+                    self.cell(model, v, l, r, &s, controls[ctrl..ctrl + ni].to_vec(), poff);
                     offset += q;
                     ctrl += ni;
                 }
@@ -221,7 +279,16 @@ impl<'m> Flat<'m> {
                     let a = &model.arrays[*ai];
                     let (q, ni) = (a.state_count(&model.cells), a.controls.len());
                     let s = slots[offset..offset + q].to_vec();
-                    self.array(model, *ai, l, r, &s, &controls[ctrl..ctrl + ni]);
+                    let aoff = poff.map(|_| {
+                        let off = self.params.len();
+                        self.params.extend(
+                            a.params
+                                .iter()
+                                .map(|p| (format!("{}.{}", e.name, p.name), p.value)),
+                        );
+                        off
+                    });
+                    self.array(model, *ai, l, r, &s, &controls[ctrl..ctrl + ni], aoff);
                     offset += q;
                     ctrl += ni;
                 }
@@ -250,13 +317,15 @@ pub(crate) fn from_array(model: &Model, ai: usize) -> Flat<'_> {
         outputs: vec![],
         outputs_names: vec![],
         x0: vec![0.0; nx],
+        steady: Vec::new(),
         n_controls: a.controls.len(),
+        params: a.params.iter().map(|p| (p.name.clone(), p.value)).collect(),
     };
     let left = f.node(Pos::Input(0), Pos::Input(2), None);
     let right = f.node(Pos::Input(1), Pos::Input(3), None);
     let slots: Vec<usize> = (0..nx).collect();
     let controls: Vec<Drive> = (0..a.controls.len()).map(|k| vec![(4 + k, 1.0)]).collect();
-    f.array(model, ai, left, right, &slots, &controls);
+    f.array(model, ai, left, right, &slots, &controls, Some(0));
     let all = 0..f.prims.len();
     f.outputs = vec![
         OutputRef::Force {
@@ -298,7 +367,9 @@ pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
         outputs: vec![],
         outputs_names: vec![],
         x0: vec![0.0; nx],
+        steady: Vec::new(),
         n_controls: sys.controls.len(),
+        params: sys.params.iter().map(|p| (p.name.clone(), p.value)).collect(),
     };
     let mut given = vec![None; sys.nodes.len()];
     for (k, &i) in prescribed.iter().enumerate() {
@@ -308,7 +379,7 @@ pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
     let controls: Vec<Drive> = (0..sys.controls.len())
         .map(|k| vec![(2 * np + k, 1.0)])
         .collect();
-    let (nodes, ranges) = f.system(model, si, given, &slots, &controls);
+    let (nodes, ranges) = f.system(model, si, given, &slots, &controls, Some(0));
     for o in &sys.outputs {
         f.outputs.push(match o.value {
             OutputKind::NodeX(n) => OutputRef::X(nodes[n]),

@@ -8,12 +8,18 @@
 //! coefficients are scattered into triplets: Newton on every free node
 //! (`φ_m p̈_m = Σ E_R of cells ending at m + Σ E_L of cells starting at m`, eq 71), each
 //! cell state's own equation, and the outputs. Cost O(nnz); no dense intermediate.
+//!
+//! Tunable params stay symbols: a term whose coefficient depends on one goes to the cell's
+//! kernel, which reads the param ([`Source::Param`]); a node whose mass depends on one has
+//! its forces stamped unscaled and its velocity row scaled at run time ([`MassScales`]).
 
 mod equations;
 mod flat;
 
 use cellarray_kernel::{CellInfo, NodeInfo, Slot, Structure, VariantInfo};
-pub use cellarray_kernel::{KernelInstance, Nonlinear, Source, Sparse, StateSpace, Target};
+pub use cellarray_kernel::{
+    KernelInstance, MassScales, Nonlinear, Source, Sparse, StateSpace, Target,
+};
 pub use equations::{cell_equations, CellEquations};
 
 use std::collections::HashMap;
@@ -58,7 +64,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
     let nu = flat.inputs.len();
     let ny = flat.outputs.len();
     let mut pool = Pool::new();
-    let mut cache: HashMap<(usize, Vec<u64>), usize> = HashMap::new();
+    let mut cache: HashMap<(usize, Vec<u64>, String), usize> = HashMap::new();
     let mut eqs: Vec<CellEquations> = Vec::new();
     let mut kernel_of: Vec<Option<usize>> = Vec::new();
     let mut nonlinear = Nonlinear::default();
@@ -101,7 +107,10 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
             .map(|n| NodeInfo {
                 x: slot(n.x),
                 v: slot(n.v),
-                inv_mass: n.mass.map(|m| 1.0 / m),
+                // a tunable mass scales its row at run time (`mass_scales`)
+                inv_mass: n
+                    .mass
+                    .map(|m| if n.mass_tunable.is_some() { 1.0 } else { 1.0 / m }),
             })
             .collect(),
         ..Structure::default()
@@ -111,12 +120,13 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         let key = (
             v.cell_type,
             v.params.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            format!("{:?}", p.tunable),
         );
         let ei = match cache.get(&key) {
             Some(&e) => e,
             None => {
                 let ct = &model.cells[v.cell_type];
-                let e = cell_equations(&mut pool, ct, &v.params);
+                let e = cell_equations(&mut pool, ct, &v.params, &p.tunable);
                 for (k, af) in e.eqs.iter().enumerate() {
                     if let Some(bad) = af.coefs.iter().find(|c| !c.1.is_finite()) {
                         return Err(StampError(format!(
@@ -162,7 +172,8 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         let mut rows: Vec<Vec<(Target, f64)>> = vec![Vec::new(); e.eqs.len()];
         for (k, node_idx, node) in [(0usize, p.left, ln), (1usize, p.right, rn)] {
             if let (Some(m), Pos::State(vrow)) = (node.mass, node.v) {
-                rows[k].push((Target::Deriv(vrow), 1.0 / m));
+                let scale = if node.mass_tunable.is_some() { 1.0 } else { 1.0 / m };
+                rows[k].push((Target::Deriv(vrow), scale));
             }
             if let Some(outs) = force_outputs.get(&node_idx) {
                 for (o, range) in outs {
@@ -186,8 +197,13 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                 s if ((s - equations::FIRST_STATE) as usize) < e.states => {
                     Source::State(p.states[(s - equations::FIRST_STATE) as usize])
                 }
-                s => Source::Inputs(
-                    p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone(),
+                s if ((s - equations::FIRST_STATE) as usize) < e.states + e.inputs => {
+                    Source::Inputs(
+                        p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone(),
+                    )
+                }
+                s => Source::Param(
+                    e.params[(s - equations::FIRST_STATE) as usize - e.states - e.inputs],
                 ),
             }
         };
@@ -206,21 +222,47 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                                 mu.push((row, j, coef * g * scale));
                             }
                         }
-                        Source::Zero | Source::Time => {}
+                        // a tunable coefficient is never affine (see `cell_equations`)
+                        Source::Zero | Source::Time | Source::Param(_) => {}
                     }
                 }
             }
         }
         if let (Some(kernel), Some((_, which))) = (kernel_of[ei], &e.kernel) {
-            let nsyms = equations::FIRST_STATE as usize + e.states + e.inputs;
+            let nsyms = equations::FIRST_STATE as usize + e.states + e.inputs + e.params.len();
+            let ct = &model.cells[v.cell_type];
+            let states: Vec<&str> = p.states.iter().map(|&s| flat.states[s].as_str()).collect();
             nonlinear.instances.push(KernelInstance {
                 kernel,
                 syms: (0..nsyms as u32).map(source).collect(),
                 targets: which.iter().map(|&k| rows[k].clone()).collect(),
+                label: if states.is_empty() {
+                    format!("cell {} (`{}`)", pi + 1, ct.name)
+                } else {
+                    format!("cell {} (`{}`, states {})", pi + 1, ct.name, states.join(", "))
+                },
+                equations: which.iter().map(|&k| eq_name(ct, k)).collect(),
             });
         }
     }
-    Ok(StateSpace {
+    // inverse masses of the nodes whose mass is tunable, as a tape over the params
+    let mut mass_pool = Pool::new();
+    let mut roots = Vec::new();
+    let mut rows = Vec::new();
+    for n in &flat.nodes {
+        if let (Some(e), Pos::State(vrow)) = (&n.mass_tunable, n.v) {
+            let m = equations::model_expr(&mut mass_pool, e);
+            let one = mass_pool.constant(1.0);
+            roots.push(mass_pool.div(one, m));
+            rows.push(vrow);
+        }
+    }
+    let mass_scales = MassScales {
+        tape: mass_pool.tape(&roots),
+        rows,
+    };
+    let steady = flat.steady.clone();
+    let mut ss = StateSpace {
         model: name.to_string(),
         a: Sparse::from_triplets(nx, nx, a),
         b: Sparse::from_triplets(nx, nu, b),
@@ -233,7 +275,30 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         x0: flat.x0,
         nonlinear,
         structure,
-    })
+        params: flat.params,
+        mass_scales,
+    };
+    if let Err(e) = ss.solve_steady(&steady) {
+        let what = |s: usize| format!("`{}`", ss.states[s]);
+        return Err(StampError(match e {
+            cellarray_kernel::SteadyError::NotFinite { state } => format!(
+                "the steady initial value of {} cannot be found: the equations are not finite \
+                 near the guess; give a better initial value",
+                what(state)
+            ),
+            cellarray_kernel::SteadyError::Singular { state } => format!(
+                "the steady initial value of {} is not determined: its derivative does not \
+                 depend on it there; give another guess or drop `steady`",
+                what(state)
+            ),
+            cellarray_kernel::SteadyError::NoConvergence { state, residual } => format!(
+                "no steady initial value of {} found from the guess (der = {residual:e} after \
+                 100 Newton steps); give a better initial value",
+                what(state)
+            ),
+        }));
+    }
+    Ok(ss)
 }
 
 fn slot(p: Pos) -> Slot {

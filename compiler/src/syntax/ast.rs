@@ -62,8 +62,19 @@ pub enum NodeKindAst {
     Mass(Expr),
 }
 
+/// `[tunable] param NAME = VALUE;` in an array or a system: a named value that cell
+/// arguments and masses may use; a tunable one stays a parameter of the compiled model.
+#[derive(Clone, Debug)]
+pub struct ModelParam {
+    pub name: Ident,
+    pub value: Expr,
+    pub tunable: Option<Span>,
+    pub span: Span,
+}
+
 #[derive(Clone, Debug)]
 pub enum SystemStmt {
+    Param(ModelParam),
     Node {
         names: Vec<Ident>,
         kind: Option<NodeKindAst>,
@@ -104,6 +115,8 @@ pub enum CellStmt {
     Param {
         name: Ident,
         value: Expr,
+        /// `tunable param …`: the span of `tunable` (an error in a cell; see [`ModelParam`]).
+        tunable: Option<Span>,
         span: Span,
     },
     Input {
@@ -113,6 +126,8 @@ pub enum CellStmt {
     State {
         name: Ident,
         init: Option<Expr>,
+        /// `steady`: start where the state's derivative vanishes (`init` is the guess).
+        steady: bool,
         span: Span,
     },
     Let {
@@ -192,6 +207,7 @@ pub struct CellRef {
 
 #[derive(Clone, Debug)]
 pub enum ArrayStmt {
+    Param(ModelParam),
     DefaultCell(CellRef, Span),
     CellOverride(Vec<IndexItem>, CellRef, Span),
     DefaultMass(Expr, Span),

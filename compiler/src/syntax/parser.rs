@@ -226,6 +226,7 @@ fn rule_name(rule: &Rule) -> Option<&'static str> {
         | Rule::force_eq
         | Rule::force_kind
         | Rule::kw_param
+        | Rule::kw_tunable
         | Rule::kw_input
         | Rule::kw_state
         | Rule::kw_let
@@ -410,10 +411,18 @@ impl Builder {
         let mut it = p.into_inner();
         Ok(match rule {
             Rule::param_decl => {
-                it.next();
-                let name = self.ident(it.next().expect("name"));
-                let value = self.expr(it.next().expect("value"))?;
-                CellStmt::Param { name, value, span }
+                let ModelParam {
+                    name,
+                    value,
+                    tunable,
+                    span,
+                } = self.param_decl(span, it)?;
+                CellStmt::Param {
+                    name,
+                    value,
+                    tunable,
+                    span,
+                }
             }
             Rule::input_decl => {
                 it.next();
@@ -425,8 +434,21 @@ impl Builder {
             Rule::state_decl => {
                 it.next();
                 let name = self.ident(it.next().expect("name"));
-                let init = it.next().map(|e| self.expr(e)).transpose()?;
-                CellStmt::State { name, init, span }
+                let mut init = None;
+                let mut steady = false;
+                for p in it {
+                    if p.as_rule() == Rule::kw_steady {
+                        steady = true;
+                    } else {
+                        init = Some(self.expr(p)?);
+                    }
+                }
+                CellStmt::State {
+                    name,
+                    init,
+                    steady,
+                    span,
+                }
             }
             Rule::let_decl => {
                 it.next();
@@ -457,6 +479,29 @@ impl Builder {
                 }
             }
             r => unreachable!("cell stmt {r:?}"),
+        })
+    }
+
+    /// `[tunable] param NAME = VALUE;` from the parts of a `param_decl`.
+    fn param_decl(
+        &self,
+        span: Span,
+        mut it: pest::iterators::Pairs<Rule>,
+    ) -> PResult<ModelParam> {
+        let mut kw = it.next().expect("keyword");
+        let mut tunable = None;
+        if kw.as_rule() == Rule::kw_tunable {
+            tunable = Some(self.span(kw.as_span()));
+            kw = it.next().expect("param");
+        }
+        debug_assert_eq!(kw.as_rule(), Rule::kw_param);
+        let name = self.ident(it.next().expect("name"));
+        let value = self.expr(it.next().expect("value"))?;
+        Ok(ModelParam {
+            name,
+            value,
+            tunable,
+            span,
         })
     }
 
@@ -569,6 +614,10 @@ impl Builder {
             let sspan = self.span(s.as_span());
             let rule = s.as_rule();
             let mut parts = s.into_inner();
+            if rule == Rule::param_decl {
+                stmts.push(SystemStmt::Param(self.param_decl(sspan, parts)?));
+                continue;
+            }
             parts.next(); // keyword
             stmts.push(match rule {
                 Rule::node_decl => {
@@ -658,6 +707,9 @@ impl Builder {
         let span = self.span(p.as_span());
         let rule = p.as_rule();
         let mut it = p.into_inner();
+        if rule == Rule::param_decl {
+            return Ok(ArrayStmt::Param(self.param_decl(span, it)?));
+        }
         it.next(); // keyword
         Ok(match rule {
             Rule::default_cell => {
