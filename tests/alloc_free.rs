@@ -10,7 +10,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cellarray::integrate::{Dopri5, Rk4, Trapezoid, TrapezoidError};
+use cellarray::integrate::{Dopri5, NewtonTrapezoid, Rk4, Trapezoid, TrapezoidError};
 use cellarray::signal::{table, Signal};
 use cellarray::simulate::Drive;
 use cellarray::{Model, SparseModel, StateSpace};
@@ -170,9 +170,25 @@ fn measure(ss: &StateSpace, steps: usize, dt: f64) -> [Option<usize>; 4] {
             }))
         }
         Err(e) => {
+            // a nonlinear model: the Newton trapezoid, after one warm-up step (the first
+            // numeric factorisation sizes the LU's storage)
             assert!(!model.is_linear());
             assert_eq!(e, TrapezoidError::Nonlinear);
-            None
+            let mut newton = NewtonTrapezoid::new(&model).expect("Newton trapezoid");
+            model.initial_state(&mut x);
+            newton
+                .step(&mut model, &mut drive, 0.0, dt, &mut x)
+                .expect("Newton step");
+            let count = allocations(|| {
+                for k in 1..steps {
+                    newton
+                        .step(&mut model, &mut drive, k as f64 * dt, dt, &mut x)
+                        .expect("Newton step");
+                }
+            });
+            assert!(x.iter().all(|v| v.is_finite()), "Newton stayed finite");
+            assert!(newton.stats.jacobians >= steps, "a Jacobian each step");
+            Some(count)
         }
     };
     model.initial_state(&mut x);
@@ -217,7 +233,7 @@ fn stepping_allocates_nothing() {
     let names = [
         "derivatives/outputs",
         "Rk4::step",
-        "Trapezoid::step",
+        "Trapezoid::step (Newton when nonlinear)",
         "Dopri5::solve",
     ];
     let mut report = Vec::new();

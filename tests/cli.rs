@@ -439,3 +439,81 @@ fn simulate_reports_divergence_and_missing_outputs() {
         text(&o.stderr)
     );
 }
+
+#[test]
+fn linearize_a_linear_model_gives_its_matrices() {
+    let m = cellc(&["matrices", "examples/thesis6.cell", "--model", "Thesis6"]);
+    let l = cellc(&["linearize", "examples/thesis6.cell", "--model", "Thesis6"]);
+    assert_eq!(l.status.code(), Some(0), "{}", text(&l.stderr));
+    let m: serde_json::Value = serde_json::from_slice(&m.stdout).unwrap();
+    let l: serde_json::Value = serde_json::from_slice(&l.stdout).unwrap();
+    for key in ["states", "inputs", "outputs", "A", "B", "C", "D"] {
+        assert_eq!(m[key], l[key], "{key}");
+    }
+    assert_eq!(l["operating_point"]["t"], 0.0);
+    assert!(l["operating_point"]["dx"].as_array().unwrap().iter().all(|v| v == 0.0));
+}
+
+#[test]
+fn linearize_a_nonlinear_model_at_a_point() {
+    let dir = std::env::temp_dir().join(format!("cellc-lin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("nl.cell");
+    std::fs::write(
+        &f,
+        "cell Cubic { param k = 3.0; input u; state w = 0.0; force = k*(xR - xL)^3 + w; der(w) = -w^2 + u; }\n\
+         array One { cell = Cubic; mass = 2.0; fingerprint = [# | 1 ; 1 | #]; group g = [1]; }\n",
+    )
+    .unwrap();
+    let at = dir.join("at.json");
+    std::fs::write(&at, r#"{"x": {"w[1]": 0.5}, "u": {"zR": 0.2}}"#).unwrap();
+    let (fs, ats) = (f.to_str().unwrap(), at.to_str().unwrap());
+    let o = cellc(&["linearize", fs, "--model", "One", "--at", ats, "--input", "g=1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let states: Vec<String> = serde_json::from_value(j["states"].clone()).unwrap();
+    let inputs: Vec<String> = serde_json::from_value(j["inputs"].clone()).unwrap();
+    let w = states.iter().position(|s| s == "w[1]").unwrap();
+    let zr = inputs.iter().position(|s| s == "zR").unwrap();
+    let entry = |m: &str, i: usize, k: usize| {
+        j[m]["entries"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e[0] == i && e[1] == k)
+            .map_or(0.0, |e| e[2].as_f64().unwrap())
+    };
+    // d(der w)/dw = -2w = -1 at w = 0.5
+    assert!((entry("A", w, w) + 1.0).abs() < 1e-12);
+    // F_R = -(k (zR - 0)^3 + w)... the right end force's sensitivity to zR is 3k zR² = 0.36
+    let outputs: Vec<String> = serde_json::from_value(j["outputs"].clone()).unwrap();
+    let fr = outputs.iter().position(|s| s == "F_R").unwrap();
+    assert!((entry("D", fr, zr).abs() - 0.36).abs() < 1e-12, "{}", entry("D", fr, zr));
+    assert_eq!(j["operating_point"]["u"]["g"], 1.0);
+    // dx at the point: der w = -0.25 + 1
+    assert!((j["operating_point"]["dx"][w].as_f64().unwrap() - 0.75).abs() < 1e-12);
+
+    // bad operating points: exit 1 with a message naming the problem
+    std::fs::write(&at, r#"{"x": {"q": 1}}"#).unwrap();
+    let o = cellc(&["linearize", fs, "--model", "One", "--at", ats]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("no state `q`"), "{}", text(&o.stderr));
+    std::fs::write(&at, "{\"x\": \n {\"w[1]\": }}").unwrap();
+    let o = cellc(&["linearize", fs, "--model", "One", "--at", ats]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("at.json:2:"), "{}", text(&o.stderr));
+    let o = cellc(&["linearize", fs, "--model", "One", "--input", "nope=1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("no input `nope`"), "{}", text(&o.stderr));
+    // equations that cannot be evaluated at the point
+    std::fs::write(&at, r#"{"x": {"w[1]": -1}}"#).unwrap();
+    std::fs::write(
+        &f,
+        "cell Root { state w = 0.0; force = sqrt(w); der(w) = -w; }\n\
+         array One { cell = Root; mass = 2.0; fingerprint = [# | 1 ; 1 | #]; }\n",
+    )
+    .unwrap();
+    let o = cellc(&["linearize", fs, "--model", "One", "--at", ats]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).contains("cannot be evaluated"), "{}", text(&o.stderr));
+}

@@ -5,14 +5,18 @@
 //! and the nonlinear remainders as [`Tape`]s with per-cell bindings.
 
 pub mod func;
+pub mod linearize;
 pub mod model;
 pub mod sparse;
+pub mod steady;
 pub mod tape;
 
 pub use func::{powf, CmpOp, Func};
+pub use linearize::KernelJacobians;
 pub use model::{
     CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure, Target,
     VariantInfo,
 };
 pub use sparse::Sparse;
-pub use tape::{Op, Tape};
+pub use steady::SteadyError;
+pub use tape::{Op, Tape, TapeJacobian};

@@ -7,6 +7,7 @@
 //!   implicit trapezoidal rule for stiff linear models.
 //! - [`signal`]: input signals (step, ramp, pulse, sine, SMA sigmoid, CSV table, broadcast).
 //! - [`simulate`]: run a model over time with signals, recording samples.
+//! - [`mc`]: morphological computation MC_W, MC_A from trajectories (binning, kNN).
 //!
 //! The runtime knows nothing of the compiler; the model format comes from
 //! `cellarray-kernel`.
@@ -14,6 +15,7 @@
 pub mod analysis;
 pub mod csr;
 pub mod integrate;
+pub mod mc;
 pub mod model;
 pub mod signal;
 pub mod simulate;

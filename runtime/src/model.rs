@@ -17,6 +17,17 @@ pub trait Model {
     fn outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]);
     /// `(row, col)` of every entry of `∂f/∂x` that may be nonzero.
     fn jacobian_pattern(&self) -> Vec<(usize, usize)>;
+    /// `∂f/∂x` at `(t, x, u)`: one value per entry of [`Model::jacobian_pattern`], in its
+    /// order. Returns `false` when the model has no analytic Jacobian (callers then use
+    /// finite differences over the pattern); must not allocate.
+    fn jacobian(&mut self, _t: f64, _x: &[f64], _u: &[f64], _values: &mut [f64]) -> bool {
+        false
+    }
+    /// Which cell equation is not finite at `(t, x, u)` (a square root of a negative number,
+    /// a division by zero): `(cell, equation)`, for messages. Called only on the error path.
+    fn explain_non_finite(&mut self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<(String, String)> {
+        None
+    }
     /// For a linear model (`f = A x + B u`): A and B, for implicit integrators.
     fn linear_parts(&self) -> Option<(&crate::Csr, &crate::Csr)> {
         None

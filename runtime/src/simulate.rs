@@ -1,7 +1,9 @@
 //! Running a model over time: signals on its inputs, an integrator, samples every K steps,
 //! and a clear stop when the solution blows up.
 
-use crate::integrate::{Dopri5, Inputs, Rk4, Trapezoid, TrapezoidError};
+use crate::integrate::{
+    Dopri5, Inputs, NewtonError, NewtonTrapezoid, Rk4, Trapezoid, TrapezoidError,
+};
 use crate::signal::Signal;
 use crate::Model;
 
@@ -46,7 +48,16 @@ pub enum SimError {
         state: usize,
         value: f64,
     },
+    /// A cell equation could not be evaluated (a square root of a negative number, a
+    /// division by zero…) at time `t`.
+    Domain {
+        t: f64,
+        cell: String,
+        equation: String,
+    },
     Trapezoid(TrapezoidError),
+    /// The implicit step of a nonlinear model failed.
+    Newton(NewtonError),
 }
 
 /// What a run did.
@@ -56,6 +67,88 @@ pub struct RunStats {
     pub rejected: usize,
     pub samples: usize,
     pub t_end: f64,
+}
+
+/// Passes every call through to a model, and remembers the first evaluation whose state
+/// is finite (and not already blown up: every |x| < 1e100) but whose result is not, with
+/// the cell and equation to blame.
+struct Watch<'a> {
+    inner: &'a mut dyn Model,
+    found: Option<SimError>,
+}
+
+impl Watch<'_> {
+    fn check(&mut self, t: f64, x: &[f64], u: &[f64], result: &[f64]) {
+        let moderate = x.iter().all(|v| v.abs() < 1e100) && u.iter().all(|v| v.is_finite());
+        if self.found.is_none() && moderate && first_bad(result).is_some() {
+            if let Some((cell, equation)) = self.inner.explain_non_finite(t, x, u) {
+                self.found = Some(SimError::Domain { t, cell, equation });
+            }
+        }
+    }
+}
+
+impl Model for Watch<'_> {
+    fn n_states(&self) -> usize {
+        self.inner.n_states()
+    }
+    fn n_inputs(&self) -> usize {
+        self.inner.n_inputs()
+    }
+    fn n_outputs(&self) -> usize {
+        self.inner.n_outputs()
+    }
+    fn state_names(&self) -> Vec<String> {
+        self.inner.state_names()
+    }
+    fn input_names(&self) -> Vec<String> {
+        self.inner.input_names()
+    }
+    fn output_names(&self) -> Vec<String> {
+        self.inner.output_names()
+    }
+    fn initial_state(&self, x0: &mut [f64]) {
+        self.inner.initial_state(x0)
+    }
+    fn derivatives(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.inner.derivatives(t, x, u, dx);
+        self.check(t, x, u, dx);
+    }
+    fn outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        self.inner.outputs(t, x, u, y);
+        self.check(t, x, u, y);
+    }
+    fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
+        self.inner.jacobian_pattern()
+    }
+    fn jacobian(&mut self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) -> bool {
+        self.inner.jacobian(t, x, u, values)
+    }
+}
+
+/// After a run diverged: replay from the last finite state `(t, x)` over `h` in small RK4
+/// steps, watching for the first cell equation that is not finite. `None` when no equation
+/// is to blame (the solution itself grew without bound).
+fn blame(model: &mut dyn Model, drive: &mut Drive, t: f64, x: &[f64], h: f64) -> Option<SimError> {
+    let n = model.n_states();
+    let mut watch = Watch {
+        inner: model,
+        found: None,
+    };
+    let mut x = x.to_vec();
+    let mut u = vec![0.0; watch.n_inputs()];
+    let mut y = vec![0.0; watch.n_outputs()];
+    drive.eval(t, &mut u);
+    watch.outputs(t, &x, &u, &mut y);
+    let mut rk4 = Rk4::new(n, u.len());
+    let sub = 100;
+    for k in 0..sub {
+        if watch.found.is_some() || first_bad(&x).is_some() {
+            break;
+        }
+        rk4.step(&mut watch, drive, t + k as f64 * h / sub as f64, &mut x, h / sub as f64);
+    }
+    watch.found
 }
 
 fn first_bad(x: &[f64]) -> Option<(usize, f64)> {
@@ -92,28 +185,42 @@ pub fn simulate(
         Method::Rk4 { dt } | Method::Trapezoid { dt } => {
             let steps = ((t_end / dt) - 1e-9).ceil().max(1.0) as usize;
             let mut rk4 = Rk4::new(n, model.n_inputs());
-            let mut trap = match method {
-                Method::Trapezoid { .. } => {
-                    Some(Trapezoid::new(model, dt).map_err(SimError::Trapezoid)?)
-                }
-                _ => None,
+            let implicit = matches!(method, Method::Trapezoid { .. });
+            let mut trap = match implicit && model.linear_parts().is_some() {
+                true => Some(Trapezoid::new(model, dt).map_err(SimError::Trapezoid)?),
+                false => None,
+            };
+            let mut newton = match implicit && trap.is_none() {
+                true => Some(NewtonTrapezoid::new(model).map_err(SimError::Newton)?),
+                false => None,
             };
             emit(model, drive, 0.0, &x, &mut stats);
+            let mut x_prev = x.clone();
             for k in 0..steps {
+                x_prev.copy_from_slice(&x);
                 let t = k as f64 * dt;
                 let h = if k + 1 == steps { t_end - t } else { dt };
-                match &mut trap {
-                    Some(tr) if (h - dt).abs() <= 1e-12 * dt => tr.step(drive, t, &mut x),
-                    Some(_) => {
+                match (&mut trap, &mut newton) {
+                    (Some(tr), _) if (h - dt).abs() <= 1e-12 * dt => tr.step(drive, t, &mut x),
+                    (Some(_), _) => {
                         // a short last step: one trapezoid step of its own length
                         let mut last = Trapezoid::new(model, h).map_err(SimError::Trapezoid)?;
                         last.step(drive, t, &mut x);
                     }
-                    None => rk4.step(model, drive, t, &mut x, h),
+                    (None, Some(nt)) => {
+                        if let Err(e) = nt.step(model, drive, t, h, &mut x) {
+                            return Err(blame(model, drive, t, &x_prev, h)
+                                .unwrap_or(SimError::Newton(e)));
+                        }
+                    }
+                    (None, None) => rk4.step(model, drive, t, &mut x, h),
                 }
                 stats.steps += 1;
                 let t1 = t + h;
                 if let Some((state, value)) = first_bad(&x) {
+                    if let Some(e) = blame(model, drive, t, &x_prev, h) {
+                        return Err(e);
+                    }
                     return Err(SimError::Diverged {
                         t: t1,
                         state,
@@ -131,12 +238,15 @@ pub fn simulate(
             let mut d = Dopri5::new(n, model.n_inputs(), rtol, atol);
             let mut count = 0usize;
             let mut bad: Option<(f64, usize, f64)> = None;
+            let mut good = (0.0, x.clone());
             let mut on_out =
                 |model: &mut dyn Model, inputs: &mut dyn Inputs, t: f64, xs: &[f64]| -> bool {
                     if let Some((i, v)) = first_bad(xs) {
                         bad = Some((t, i, v));
                         return false;
                     }
+                    good.0 = t;
+                    good.1.copy_from_slice(xs);
                     if count.is_multiple_of(every) || t >= t_end {
                         inputs.eval(t, &mut u);
                         model.outputs(t, xs, &u, &mut y);
@@ -151,6 +261,10 @@ pub fn simulate(
             if let Some((t, state, value)) =
                 bad.or_else(|| first_bad(&x).map(|(i, v)| (reached, i, v)))
             {
+                let span = (t - good.0).max(f64::EPSILON);
+                if let Some(e) = blame(model, drive, good.0, &good.1, span) {
+                    return Err(e);
+                }
                 return Err(SimError::Diverged { t, state, value });
             }
             stats.steps = d.stats.accepted;

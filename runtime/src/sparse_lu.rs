@@ -51,3 +51,101 @@ impl SparseLu {
         lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.stack));
     }
 }
+
+/// A sparse LU whose sparsity pattern is fixed at construction and whose values change:
+/// the symbolic analysis (ordering, elimination structure) is done once, each
+/// [`PatternLu::factor`] is numeric only and allocates nothing after the first.
+pub struct PatternLu {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    values: Vec<f64>,
+    /// Index into `values` of each pattern entry, in the caller's order.
+    position: Vec<usize>,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    factor_stack: MemBuffer,
+    solve_stack: MemBuffer,
+}
+
+impl PatternLu {
+    /// The pattern `(row, col)` pairs, in the order values will be given; duplicates are
+    /// not allowed. `None` when the pattern cannot be analysed.
+    pub fn new(n: usize, pattern: &[(usize, usize)]) -> Option<PatternLu> {
+        let mut order: Vec<usize> = (0..pattern.len()).collect();
+        order.sort_unstable_by_key(|&k| (pattern[k].1, pattern[k].0));
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(pattern.len());
+        let mut position = vec![0usize; pattern.len()];
+        for (p, &k) in order.iter().enumerate() {
+            let (i, j) = pattern[k];
+            if i >= n || j >= n {
+                return None;
+            }
+            col_ptr[j + 1] += 1;
+            row_idx.push(i);
+            position[k] = p;
+        }
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let symbolic = {
+            let s =
+                faer::sparse::SymbolicSparseColMatRef::new_checked(n, n, &col_ptr, None, &row_idx);
+            factorize_symbolic_lu(s, Default::default()).ok()?
+        };
+        let factor_stack = MemBuffer::new(
+            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
+        );
+        let solve_stack = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+        Some(PatternLu {
+            n,
+            values: vec![0.0; row_idx.len()],
+            col_ptr,
+            row_idx,
+            position,
+            symbolic,
+            numeric: NumericLu::new(),
+            factor_stack,
+            solve_stack,
+        })
+    }
+
+    /// Factor the matrix with `values[k]` at `pattern[k]`; `false` when it is singular.
+    pub fn factor(&mut self, values: &[f64]) -> bool {
+        for (k, &v) in values.iter().enumerate() {
+            self.values[self.position[k]] = v;
+        }
+        let s = faer::sparse::SymbolicSparseColMatRef::new_checked(
+            self.n,
+            self.n,
+            &self.col_ptr,
+            None,
+            &self.row_idx,
+        );
+        let m = faer::sparse::SparseColMatRef::new(s, &self.values);
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                m,
+                Par::Seq,
+                MemStack::new(&mut self.factor_stack),
+                Default::default(),
+            )
+            .is_ok()
+    }
+
+    /// Overwrite `b` with the solution of `M x = b` for the last factored `M`.
+    pub fn solve(&mut self, b: &mut [f64]) {
+        let n = b.len();
+        let rhs = MatMut::from_column_major_slice_mut(b, n, 1);
+        // SAFETY: `numeric` is the output of `symbolic.factorize_numeric_lu` (see `factor`).
+        let lu = unsafe { LuRef::new_unchecked(&self.symbolic, &self.numeric) };
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            rhs,
+            Par::Seq,
+            MemStack::new(&mut self.solve_stack),
+        );
+    }
+}

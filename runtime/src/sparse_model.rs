@@ -1,6 +1,8 @@
 //! A [`Model`] built from a stamped [`StateSpace`]: CSR matrices and interpreted kernels.
 
-use cellarray_kernel::{KernelInstance, Source, StateSpace, Tape, Target};
+use cellarray_kernel::{
+    KernelInstance, MassScales, Source, StateSpace, Tape, TapeJacobian, Target,
+};
 
 use crate::{Csr, Model};
 
@@ -20,6 +22,62 @@ pub struct SparseModel {
     /// Work buffer for kernel evaluation, sized once.
     work: Vec<f64>,
     pattern: Vec<(usize, usize)>,
+    /// The analytic Jacobian: kernels' symbolic derivatives and where their values go.
+    jac: JacobianPlan,
+    /// Tunable params: names, current values (the kernels read them), the rows scaled by a
+    /// tunable inverse mass and those inverse masses, recomputed when a param is set.
+    params: Params,
+}
+
+/// How to assemble `∂f/∂x` in the order of the Jacobian pattern.
+#[derive(Clone, Debug, Default)]
+struct JacobianPlan {
+    /// Pattern index of each entry of A (in A's CSR order).
+    a_positions: Vec<usize>,
+    /// Symbolic Jacobian of each kernel.
+    tapes: Vec<TapeJacobian>,
+    /// Per instance: (jacobian tape output, pattern index, scale).
+    scatter: Vec<Vec<(usize, usize, f64)>>,
+    work: Vec<f64>,
+}
+
+impl JacobianPlan {
+    fn new(ss: &StateSpace, a: &Csr, pattern: &[(usize, usize)]) -> JacobianPlan {
+        let index = |r: usize, c: usize| {
+            pattern
+                .binary_search(&(r, c))
+                .expect("the Jacobian pattern covers A and every kernel read")
+        };
+        let a_positions = a.triplets().map(|(i, j, _)| index(i, j)).collect();
+        let tapes = ss.kernel_jacobians();
+        let scatter = ss
+            .nonlinear
+            .instances
+            .iter()
+            .map(|inst| {
+                let jac = &tapes[inst.kernel];
+                let mut plan = Vec::new();
+                for (e, &(k, s)) in jac.entries.iter().enumerate() {
+                    let Source::State(col) = inst.syms[s as usize] else {
+                        continue;
+                    };
+                    for &(target, scale) in &inst.targets[k] {
+                        if let Target::Deriv(r) = target {
+                            plan.push((e, index(r, col), scale));
+                        }
+                    }
+                }
+                plan
+            })
+            .collect();
+        let slots = tapes.iter().map(|t| t.tape.slots()).max().unwrap_or(0);
+        JacobianPlan {
+            a_positions,
+            tapes,
+            scatter,
+            work: vec![0.0; slots],
+        }
+    }
 }
 
 impl SparseModel {
@@ -32,8 +90,10 @@ impl SparseModel {
             .max()
             .unwrap_or(0);
         let pattern = ss.jacobian_pattern();
+        let a = Csr::from_sparse(&ss.a);
+        let jac = JacobianPlan::new(ss, &a, &pattern);
         SparseModel {
-            a: Csr::from_sparse(&ss.a),
+            a,
             b: Csr::from_sparse(&ss.b),
             c: Csr::from_sparse(&ss.c),
             d: Csr::from_sparse(&ss.d),
@@ -45,11 +105,13 @@ impl SparseModel {
             instances: ss.nonlinear.instances.clone(),
             work: vec![0.0; slots],
             pattern,
+            jac,
+            params: Params::new(ss),
         }
     }
 
     pub fn is_linear(&self) -> bool {
-        self.instances.is_empty()
+        self.instances.is_empty() && self.params.scales.is_empty()
     }
 
     fn kernels(
@@ -63,12 +125,8 @@ impl SparseModel {
         let (mut dx, mut y) = (dx, y);
         for inst in &self.instances {
             let tape = &self.kernels[inst.kernel];
-            let sym = |s: u32| match &inst.syms[s as usize] {
-                Source::State(j) => x[*j],
-                Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
-                Source::Zero => 0.0,
-                Source::Time => t,
-            };
+            let p = &self.params.values;
+            let sym = |s: u32| source_value(&inst.syms[s as usize], p, t, x, u);
             tape.eval(&sym, &mut self.work);
             for (k, targets) in inst.targets.iter().enumerate() {
                 let v = self.work[tape.outputs[k]];
@@ -112,6 +170,7 @@ impl Model for SparseModel {
         if !self.instances.is_empty() {
             self.kernels(t, x, u, Some(dx), None);
         }
+        self.params.scale_rows(dx);
     }
     fn outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
         self.c.mul(x, y);
@@ -123,7 +182,164 @@ impl Model for SparseModel {
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
         self.pattern.clone()
     }
+    fn explain_non_finite(&mut self, t: f64, x: &[f64], u: &[f64]) -> Option<(String, String)> {
+        let p = &self.params.values;
+        for inst in &self.instances {
+            let tape = &self.kernels[inst.kernel];
+            tape.eval(&|s| source_value(&inst.syms[s as usize], p, t, x, u), &mut self.work);
+            let bad = (0..tape.outputs.len()).find(|&k| !self.work[tape.outputs[k]].is_finite());
+            if let Some(k) = bad {
+                let eq = inst.equations.get(k).cloned().unwrap_or_default();
+                return Some((inst.label.clone(), eq));
+            }
+        }
+        None
+    }
+    fn jacobian(&mut self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) -> bool {
+        values.fill(0.0);
+        let plan = &mut self.jac;
+        for ((_, _, v), &p) in self.a.triplets().zip(&plan.a_positions) {
+            values[p] += v;
+        }
+        for (inst, scatter) in self.instances.iter().zip(&plan.scatter) {
+            let jac = &plan.tapes[inst.kernel];
+            let p = &self.params.values;
+            let sym = |s: u32| source_value(&inst.syms[s as usize], p, t, x, u);
+            jac.tape.eval(&sym, &mut plan.work);
+            for &(e, p, scale) in scatter {
+                values[p] += scale * plan.work[jac.tape.outputs[e]];
+            }
+        }
+        self.params.scale_jacobian(values);
+        true
+    }
     fn linear_parts(&self) -> Option<(&Csr, &Csr)> {
         self.is_linear().then_some((&self.a, &self.b))
+    }
+}
+
+// ---- tunable params
+
+/// A model's tunable params at run time.
+#[derive(Clone, Debug, Default)]
+struct Params {
+    names: Vec<String>,
+    values: Vec<f64>,
+    scales: MassScales,
+    /// `1/mass` of each row of `scales`, at `values`.
+    inv_mass: Vec<f64>,
+    work: Vec<f64>,
+    /// `(Jacobian pattern index, row of scales)` of every pattern entry in a scaled row.
+    jacobian_rows: Vec<(usize, usize)>,
+}
+
+impl Params {
+    fn new(ss: &StateSpace) -> Params {
+        let mut p = Params {
+            names: ss.params.iter().map(|p| p.0.clone()).collect(),
+            values: ss.param_defaults(),
+            scales: ss.mass_scales.clone(),
+            inv_mass: vec![0.0; ss.mass_scales.rows.len()],
+            work: vec![0.0; ss.mass_scales.tape.slots()],
+            jacobian_rows: ss
+                .jacobian_pattern()
+                .iter()
+                .enumerate()
+                .filter_map(|(i, (r, _))| {
+                    let k = ss.mass_scales.rows.iter().position(|x| x == r)?;
+                    Some((i, k))
+                })
+                .collect(),
+        };
+        p.update();
+        p
+    }
+
+    fn update(&mut self) {
+        self.scales
+            .eval(&self.values, &mut self.work, &mut self.inv_mass);
+    }
+
+    /// The Jacobian of [`Params::scale_rows`]`(f)` from that of `f` (pattern order).
+    fn scale_jacobian(&self, values: &mut [f64]) {
+        for &(i, k) in &self.jacobian_rows {
+            values[i] *= self.inv_mass[k];
+        }
+    }
+
+    /// The forces on a node with a tunable mass, times its inverse mass.
+    fn scale_rows(&self, dx: &mut [f64]) {
+        for (&r, &m) in self.scales.rows.iter().zip(&self.inv_mass) {
+            dx[r] *= m;
+        }
+    }
+}
+
+/// A param name the model does not have.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UnknownParam {
+    pub name: String,
+    /// The model's tunable params.
+    pub params: Vec<String>,
+}
+
+impl std::fmt::Display for UnknownParam {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.params.is_empty() {
+            write!(f, "no tunable param `{}`: the model has none", self.name)
+        } else {
+            write!(
+                f,
+                "no tunable param `{}`; the model's are {}",
+                self.name,
+                self.params.join(", ")
+            )
+        }
+    }
+}
+
+impl std::error::Error for UnknownParam {}
+
+impl SparseModel {
+    /// Names of the tunable params, in model order.
+    pub fn param_names(&self) -> &[String] {
+        &self.params.names
+    }
+
+    /// Current values of the tunable params (their defaults until set).
+    pub fn params(&self) -> &[f64] {
+        &self.params.values
+    }
+
+    /// Set tunable param `index`; takes effect from the next evaluation. Allocation-free.
+    /// Panics if `index` is out of range.
+    pub fn set_param_index(&mut self, index: usize, value: f64) {
+        self.params.values[index] = value;
+        self.params.update();
+    }
+
+    /// Set a tunable param by name.
+    pub fn set_param(&mut self, name: &str, value: f64) -> Result<(), UnknownParam> {
+        match self.params.names.iter().position(|n| n == name) {
+            Some(i) => {
+                self.set_param_index(i, value);
+                Ok(())
+            }
+            None => Err(UnknownParam {
+                name: name.to_string(),
+                params: self.params.names.clone(),
+            }),
+        }
+    }
+}
+
+/// The value of a kernel symbol read from `source`.
+fn source_value(source: &Source, p: &[f64], t: f64, x: &[f64], u: &[f64]) -> f64 {
+    match source {
+        Source::State(j) => x[*j],
+        Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
+        Source::Zero => 0.0,
+        Source::Time => t,
+        Source::Param(i) => p[*i],
     }
 }

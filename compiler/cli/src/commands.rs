@@ -27,7 +27,7 @@ pub struct Cli {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum Format {
+pub enum Format {
     Text,
     Json,
 }
@@ -94,9 +94,15 @@ enum Command {
     /// Print the mirror image of an array (turned end for end).
     #[command(after_help = crate::explore::MIRROR_HELP)]
     Mirror(crate::explore::MirrorArgs),
+    /// Linearise a model at an operating point: A, B, C, D as `cellc matrices` prints them.
+    #[command(after_help = crate::linearize::HELP)]
+    Linearize(crate::linearize::LinearizeArgs),
     /// Static, stochastic and robustness properties of an array (thesis ch. 5).
     #[command(after_help = crate::analyze::HELP)]
     Analyze(crate::analyze::AnalyzeArgs),
+    /// Morphological computation MC_W and MC_A of trajectories in CSV files.
+    #[command(after_help = crate::mc::HELP)]
+    Mc(crate::mc::McArgs),
 }
 
 pub fn run(cli: Cli) -> Outcome {
@@ -119,6 +125,8 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Same(args) => crate::explore::same(args),
         Command::Mirror(args) => crate::explore::mirror(args),
         Command::Analyze(args) => crate::analyze::run(args),
+        Command::Mc(args) => crate::mc::run(args),
+        Command::Linearize(args) => crate::linearize::run(args),
     }
 }
 
@@ -296,10 +304,16 @@ fn matrices(file: PathBuf, name: String, format: Format) -> Outcome {
             return Err(Failure::User);
         }
     };
+    print_state_space(&ss, ss.to_json(), format);
+    Ok(())
+}
+
+/// Print a state space as `cellc matrices` does: `json` as given, or the text form.
+pub fn print_state_space(ss: &cellc::stamp::StateSpace, json: serde_json::Value, format: Format) {
     let mut out = std::io::stdout().lock();
     match format {
         Format::Json => {
-            let _ = writeln!(out, "{}", ss.to_json());
+            let _ = writeln!(out, "{json}");
         }
         Format::Text => {
             let _ = writeln!(
@@ -332,7 +346,6 @@ fn matrices(file: PathBuf, name: String, format: Format) -> Outcome {
             }
         }
     }
-    Ok(())
 }
 
 /// Dense with row and column names when small, else one `row col value` line per entry.

@@ -8,6 +8,8 @@ mod analyze;
 mod commands;
 mod emit;
 mod explore;
+mod mc;
+mod linearize;
 mod simulate;
 mod sweep;
 

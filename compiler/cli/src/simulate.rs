@@ -57,6 +57,11 @@ pub struct SimulateArgs {
     /// Also write every state.
     #[arg(long)]
     pub states: bool,
+    /// Also write the control hierarchy (for `cellc mc`): every control input (group
+    /// command), every cell's input `cell_input[n]` (Σ gain·command), and `p[NAME]` for each
+    /// input driven by `broadcast`.
+    #[arg(long)]
+    pub controls: bool,
 }
 
 pub const HELP: &str = "Examples:
@@ -67,7 +72,7 @@ Signals: 2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v
          | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column])
          | broadcast(p, rate_hz, seed[, v])
 Inputs not named stay 0: the ends of a bare array are fixed (the isometric case) unless
-driven with --input zR=… (and vR=…). The CSV header is t,<outputs…>[,<states…>].";
+driven with --input zR=… (and vR=…). The CSV header is t,<outputs…>[,<states…>][,<controls…>,cell_input[n]…,p[NAME]…].";
 
 fn bad_signal(what: &str, text: &str, e: &cellarray::signal::SignalError) -> Failure {
     eprintln!("error: bad signal for {what}: {}", e.message);
@@ -172,6 +177,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
     }
 
     let mut rt = SparseModel::new(&ss);
+    let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
     let mut drive = Drive { signals };
     let out: Box<dyn Write> = match &args.out {
         Some(p) => match std::fs::File::create(p) {
@@ -189,6 +195,9 @@ pub fn run(args: SimulateArgs) -> Outcome {
     if args.states {
         header.extend(ss.states.iter().cloned());
     }
+    if let Some(l) = &levels {
+        header.extend(l.names());
+    }
     let _ = writeln!(out, "{}", header.join(","));
     let mut series: Vec<(f64, Vec<f64>)> = Vec::new();
     let want_plot = args.plot.is_some();
@@ -204,6 +213,9 @@ pub fn run(args: SimulateArgs) -> Outcome {
                 line.push(',');
                 line.push_str(&format!("{v}"));
             }
+        }
+        if let Some(l) = &levels {
+            l.append(t, &mut line);
         }
         if let Err(e) = writeln!(out, "{line}") {
             write_err.get_or_insert(e);
@@ -252,7 +264,19 @@ pub fn run(args: SimulateArgs) -> Outcome {
             eprintln!("  = help: try a smaller --dt, tighter --rtol, or the implicit --method trapezoid (stiff springs between light masses need it)");
             return Err(Failure::User);
         }
+        Err(SimError::Domain { t, cell, equation }) => {
+            eprintln!(
+                "error: at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
+                 square root or logarithm of a negative number, a division by zero, …)"
+            );
+            eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
+            return Err(Failure::User);
+        }
         Err(SimError::Trapezoid(e)) => {
+            eprintln!("error: {e}");
+            return Err(Failure::User);
+        }
+        Err(SimError::Newton(e)) => {
             eprintln!("error: {e}");
             return Err(Failure::User);
         }

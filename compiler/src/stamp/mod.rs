@@ -278,6 +278,14 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         params: flat.params,
         mass_scales,
     };
+    let zero_u = vec![0.0; ss.inputs.len()];
+    if let Some((cell, eq)) = ss.non_finite_equation(0.0, &ss.x0, &zero_u) {
+        return Err(StampError(format!(
+            "{cell}: equation `{eq}` cannot be evaluated at the initial state (inputs 0): \
+             a square root or logarithm of a negative number, a division by zero, …; \
+             guard it (e.g. `sqrt(max(x, 0))`) or change the initial values"
+        )));
+    }
     if let Err(e) = ss.solve_steady(&steady) {
         let what = |s: usize| format!("`{}`", ss.states[s]);
         return Err(StampError(match e {

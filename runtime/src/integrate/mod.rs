@@ -1,15 +1,18 @@
 //! Integrators: fixed-step RK4, adaptive Dormand–Prince 5(4) with dense output, and the
-//! implicit trapezoidal rule for stiff linear models. Each owns its buffers, sized at
+//! implicit trapezoidal rule for stiff models (one LU for linear ones, Newton for
+//! nonlinear ones). Each owns its buffers, sized at
 //! construction: a step allocates nothing.
 
 // Numerical kernels walk several arrays with one index: the index loop is the clear form.
 #![allow(clippy::needless_range_loop)]
 
 mod dopri5;
+mod newton;
 mod rk4;
 mod trapezoid;
 
 pub use dopri5::{Dopri5, Dopri5Stats, Sampler};
+pub use newton::{NewtonError, NewtonStats, NewtonTrapezoid};
 pub use rk4::Rk4;
 pub use trapezoid::{Trapezoid, TrapezoidError};
 
