@@ -33,6 +33,20 @@ const TOL: f64 = 1e-12;
 /// `k t y… x…` at step 0 and after every `every`-th step. The model lives on the heap so
 /// valgrind sees its allocation freed.
 fn driver(p: &str, u: &[f64], h: f64, steps: usize, every: usize) -> String {
+    driver_with(p, u, h, steps, every, "", "")
+}
+
+/// [`driver`] with `setup` statements after `init` and `p_arg` (`m->p, ` for a model with
+/// tunable params) before the arguments of `outputs`.
+fn driver_with(
+    p: &str,
+    u: &[f64],
+    h: f64,
+    steps: usize,
+    every: usize,
+    setup: &str,
+    p_arg: &str,
+) -> String {
     let u_list = if u.is_empty() {
         "0.0".to_string()
     } else {
@@ -59,10 +73,10 @@ int main(void)
     if (m == NULL) return 2;
     {p}_init(m);
     for (i = 0; i < {pu}_N_INPUTS; i++) m->u[i] = inputs[i];
-    for (k = 0; k <= {steps}; k++) {{
+{setup}    for (k = 0; k <= {steps}; k++) {{
         if (k > 0) {p}_step_rk4(m, {h});
         if (k % {every} != 0) continue;
-        {p}_outputs(m->t, m->x, m->u, y);
+        {p}_outputs({p_arg}m->t, m->x, m->u, y);
         printf("%ld %.17g", k, m->t);
         for (i = 0; i < {pu}_N_OUTPUTS; i++) printf(" %.17g", y[i]);
         for (i = 0; i < {pu}_N_STATES; i++) printf(" %.17g", m->x[i]);
@@ -394,4 +408,50 @@ fn model_without_states_compiles() {
 #[test]
 fn model_without_outputs_compiles() {
     compile_only("NoOutputs").unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// Generated C with tunable params: `set_param` by name and `m->p[i]` by index give the run
+/// of the model compiled with the values folded in, to 1e-12; an unknown name returns -1.
+#[test]
+fn tunable_params_equal_folding() {
+    let ss = sup::stamp_file(sup::TUNABLE, "Tuned");
+    let folded = sup::tunable_folded("Tuned", &sup::TUNED);
+    let u = sup::constant_inputs(&ss);
+    let (h, steps, every) = (1e-4, 2000, 50);
+    let want = sup::runtime_rk4(&folded, &u, h, steps, every);
+    let setup = format!(
+        "    if (tuned_set_param(m, \"k\", {}) != 0 || tuned_set_param(m, \"kk\", 1.0) != -1) return 3;\n    m->p[tuned_param_index(\"m\")] = {};\n",
+        sup::c_double(sup::TUNED[0].1),
+        sup::c_double(sup::TUNED[1].1)
+    );
+    for strategy in [Strategy::Inline, Strategy::Csr, Strategy::Cells] {
+        let dir = sup::scratch(&format!("codegen_c/tunable_{strategy:?}"));
+        let o = Options {
+            source: "tunable.cell".into(),
+            strategy: Some(strategy),
+            cs_step: 1e-4,
+        };
+        for (file, text) in codegen::c::emit(&ss, &o, strategy) {
+            std::fs::write(dir.join(file), text).unwrap();
+        }
+        let p = codegen::c::prefix(&ss);
+        assert_eq!(p, "tuned");
+        let d = driver_with(&p, &u, h, steps, every, &setup, "m->p, ");
+        std::fs::write(dir.join("driver.c"), d).unwrap();
+        for cc in compilers() {
+            let exe = build(cc, &dir, &p);
+            let got = sup::Traj::parse(&run(&exe), ss.outputs.len(), ss.states.len());
+            let diff = sup::compare(&want, &got, &ss, true);
+            eprintln!(
+                "Tuned ({strategy:?}, {cc}), params set: max relative difference from the folded model {:.3e} ({})",
+                diff.max_rel, diff.at
+            );
+            assert!(
+                diff.max_rel <= TOL,
+                "{strategy:?} {cc}: {:e} at {}",
+                diff.max_rel,
+                diff.at
+            );
+        }
+    }
 }

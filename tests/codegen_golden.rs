@@ -244,3 +244,21 @@ fn strategies_differ_where_they_should() {
         }
     }
 }
+
+/// Tunable params (tests/models/tunable.cell): params in the instance with setters, kernels
+/// that read them, the tunable mass's row scale, and tunable FMU parameters after the
+/// outputs.
+#[test]
+fn tunable_params() {
+    let ss = sup::stamp_file(sup::TUNABLE, "Tuned");
+    assert_eq!(
+        ss.params,
+        vec![("k".to_string(), 50.0), ("m".to_string(), 0.02)]
+    );
+    check(&ss, &opts("tunable.cell", None), "tuned");
+    let o = opts("tunable.cell", None);
+    let c = cellc::codegen::c::emit(&ss, &o, o.strategy_for(&ss));
+    assert!(c[1].1.contains("int tuned_set_param(tuned_model *m"));
+    let md = cellc::codegen::fmu::model_description(&ss, &o);
+    assert!(md.contains("name=\"k\" valueReference=\"23\""), "{md}");
+}

@@ -482,3 +482,107 @@ fn macro_works_with_a_renamed_runtime_and_no_prelude() {
         assert!((g - w).abs() <= 1e-12 * w.abs().max(1e-3), "{g} vs {w}");
     }
 }
+
+/// Tunable params in the runtime: setting them gives exactly the run of the model compiled
+/// with those values folded in (to rounding: the folded model has them in its matrices),
+/// and the run differs from the defaults' (so the setting is not lost).
+#[test]
+fn runtime_tunable_params_equal_folding() {
+    for model in ["Tuned", "TunedBench"] {
+        let ss = sup::stamp_file(sup::TUNABLE, model);
+        let values: Vec<(&str, f64)> = match model {
+            "Tuned" => sup::TUNED.to_vec(),
+            _ => vec![("kload", 45.0), ("act.k", 70.0), ("act.m", 0.025)],
+        };
+        let names: Vec<&str> = ss.params.iter().map(|p| p.0.as_str()).collect();
+        for (n, _) in &values {
+            assert!(names.contains(n), "{model}: no param {n} in {names:?}");
+        }
+        let u = sup::constant_inputs(&ss);
+        let got = sup::runtime_rk4_with(&ss, &values, &u, H, STEPS, EVERY);
+        let folded_values: Vec<(&str, f64)> = values
+            .iter()
+            .map(|(n, v)| (n.rsplit('.').next().unwrap(), *v))
+            .collect();
+        let folded = sup::tunable_folded(model, &folded_values);
+        let want = sup::runtime_rk4(&folded, &u, H, STEPS, EVERY);
+        assert_close(
+            &format!("{model} runtime set_param vs folded"),
+            &want,
+            &got,
+            &ss,
+        );
+        let defaults = sup::runtime_rk4(&ss, &u, H, STEPS, EVERY);
+        let d = sup::compare(&want, &defaults, &ss, true);
+        assert!(d.max_rel > 1e-3, "{model}: setting params changed nothing");
+    }
+    // an unknown name is an error that lists the params
+    let mut m = SparseModel::new(&sup::stamp_file(sup::TUNABLE, "Tuned"));
+    let e = m.set_param("kk", 1.0).unwrap_err();
+    assert!(e.to_string().contains("k, m"), "{e}");
+}
+
+/// Generated Rust with tunable params: `set_param` by name and the typed setters give the
+/// run of the model compiled with the values folded in, to 1e-12.
+#[test]
+fn generated_rust_tunable_params_equal_folding() {
+    let ss = sup::stamp_file(sup::TUNABLE, "Tuned");
+    let folded = sup::tunable_folded("Tuned", &sup::TUNED);
+    let u = sup::constant_inputs(&ss);
+    let want = sup::runtime_rk4(&folded, &u, H, STEPS, EVERY);
+    let mut modules = Vec::new();
+    for s in [Strategy::Inline, Strategy::Csr] {
+        let name = format!("tuned_{}", format!("{s:?}").to_lowercase());
+        modules.push((format!("{name}.rs"), module(&ss, "tunable.cell", Some(s))));
+    }
+    let mut main = String::new();
+    for (file, _) in &modules {
+        let m = file.trim_end_matches(".rs");
+        main.push_str(&format!(
+            r#"    {{
+        let mut m = {m}::Tuned::new();
+        m.u.copy_from_slice(&{u});
+        m.set_param("k", {k});
+        m.set_m({mass});
+        if m.param("k") != {k} || m.p[1] != {mass} || {m}::Tuned::PARAM_NAMES[0] != "k" {{
+            ::std::process::exit(5);
+        }}
+        let mut y = [0.0f64; {ny}];
+        for k in 0..=STEPS {{
+            if k > 0 {{
+                m.step_rk4(H);
+            }}
+            if k % EVERY == 0 {{
+                {m}::Tuned::eval_outputs(&m.p, m.t, &m.x, &m.u, &mut y);
+                print("{m}", k, m.t, &y, &m.x);
+            }}
+        }}
+    }}
+"#,
+            u = f64_array(&u),
+            k = sup::c_double(sup::TUNED[0].1),
+            mass = sup::c_double(sup::TUNED[1].1),
+            ny = ss.outputs.len(),
+        ));
+    }
+    let text = main_rs(
+        &modules
+            .iter()
+            .map(|(f, _)| f.trim_end_matches(".rs"))
+            .collect::<Vec<_>>(),
+        &[],
+        &main,
+    );
+    let (ok, stdout, stderr) = cargo_run("tunable", &modules, &text);
+    assert!(ok, "the tunable crate failed:\n{stderr}");
+    for (file, _) in &modules {
+        let tag = file.trim_end_matches(".rs");
+        let got = samples(&stdout, tag, &ss);
+        assert_close(
+            &format!("generated Rust {tag}, params set"),
+            &want,
+            &got,
+            &ss,
+        );
+    }
+}

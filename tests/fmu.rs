@@ -58,6 +58,10 @@ struct Fmu {
     name: &'static str,
     ss: StateSpace,
     strategy: Strategy,
+    /// Tunable params set through `start_values`, and the model compiled with them folded
+    /// in, which the FMU's runs must then match.
+    params: Vec<(&'static str, f64)>,
+    folded: Option<StateSpace>,
 }
 
 /// Rows of a CSV file with a header: `(names, rows)`.
@@ -165,16 +169,29 @@ fn fmus_validate_compile_and_match_the_runtime() {
             name: "thesis6",
             ss: sup::stamp_text("thesis6_group.cell", THESIS6_GROUP, "Thesis6"),
             strategy: Strategy::Inline,
+            params: vec![],
+            folded: None,
         },
         Fmu {
             name: "thesis6_cells",
             ss: sup::stamp_text("thesis6_group.cell", THESIS6_GROUP, "Thesis6"),
             strategy: Strategy::Cells,
+            params: vec![],
+            folded: None,
         },
         Fmu {
             name: "bench",
             ss: sup::bench(),
             strategy: Strategy::Csr,
+            params: vec![],
+            folded: None,
+        },
+        Fmu {
+            name: "tuned",
+            ss: sup::stamp_file(sup::TUNABLE, "Tuned"),
+            strategy: Strategy::Inline,
+            params: sup::TUNED.to_vec(),
+            folded: Some(sup::tunable_folded("Tuned", &sup::TUNED)),
         },
     ];
     let work = sup::scratch("fmu");
@@ -194,16 +211,28 @@ fn fmus_validate_compile_and_match_the_runtime() {
                 f.name
             );
         }
+        // tunable params are tunable FMU parameters after the outputs
+        for (k, (n, v)) in f.ss.params.iter().enumerate() {
+            let vr = 2 * f.ss.states.len() + f.ss.inputs.len() + f.ss.outputs.len() + k;
+            let want = format!(
+                "name=\"{n}\" valueReference=\"{vr}\" description=\"tunable param\" causality=\"parameter\" variability=\"tunable\" initial=\"exact\">\n      <Real start=\"{}\"/>",
+                codegen::body::num(*v)
+            );
+            assert!(md.contains(&want), "{}: no parameter {n}:\n{md}", f.name);
+        }
         let path = work.join(format!("{}.fmu", f.name));
         std::fs::write(&path, codegen::fmu::emit(&f.ss, &o, f.strategy)).unwrap();
         let u = sup::constant_inputs(&f.ss);
-        let start: serde_json::Map<String, serde_json::Value> =
+        let mut start: serde_json::Map<String, serde_json::Value> =
             f.ss.inputs
                 .iter()
                 .zip(&u)
                 .filter(|(_, v)| **v != 0.0)
                 .map(|(n, v)| (n.clone(), serde_json::json!(v)))
                 .collect();
+        for (n, v) in &f.params {
+            start.insert(n.to_string(), serde_json::json!(v));
+        }
         // the second instance: the controls reversed and halved, the ends at rest
         let first = f.ss.inputs.len() - f.ss.n_controls;
         let other: serde_json::Map<String, serde_json::Value> =
@@ -265,18 +294,20 @@ fn fmus_validate_compile_and_match_the_runtime() {
     let every = (CS_INTERVAL / CS_STEP).round() as usize;
     for f in &fmus {
         let u = sup::constant_inputs(&f.ss);
+        // with tunable params set, the FMU must run the model compiled with them folded in
+        let reference = f.folded.as_ref().unwrap_or(&f.ss);
         let cs = fmpy_traj(&work.join(format!("{}_cs.csv", f.name)), &f.ss);
         let me = fmpy_traj(&work.join(format!("{}_me.csv", f.name)), &f.ss);
         assert_eq!(cs.t.len(), (STOP / CS_INTERVAL).round() as usize + 1);
         let steps = (STOP / CS_STEP).round() as usize;
-        let rk4 = sup::runtime_rk4(&f.ss, &u, CS_STEP, steps, every);
+        let rk4 = sup::runtime_rk4(reference, &u, CS_STEP, steps, every);
         assert_close(
             &format!("{} CS vs runtime RK4 (h = {CS_STEP})", f.name),
             &at_times_of(&rk4, &cs, CS_INTERVAL),
             &cs,
             &f.ss,
         );
-        let sim = cellc_simulate(&f.ss, &u, Method::Rk4 { dt: CS_STEP }, every);
+        let sim = cellc_simulate(reference, &u, Method::Rk4 { dt: CS_STEP }, every);
         assert_close(
             &format!("{} CS vs cellc simulate --method rk4", f.name),
             &at_times_of(&sim, &cs, CS_INTERVAL),
@@ -284,7 +315,7 @@ fn fmus_validate_compile_and_match_the_runtime() {
             &f.ss,
         );
         let dopri = cellc_simulate(
-            &f.ss,
+            reference,
             &u,
             Method::Dopri5 {
                 rtol: 1e-11,

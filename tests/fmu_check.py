@@ -3,7 +3,7 @@
 
 Usage: fmu_check.py CONFIG.json
 
-CONFIG holds {"work": DIR, "fmus": [{"name", "fmu", "start_values": {input: value},
+CONFIG holds {"work": DIR, "fmus": [{"name", "fmu", "start_values": {input or tunable param: value},
 "other_inputs": {input: value}, "stop_time", "cs_interval", "me_interval", "variables"}]}.
 For each FMU:
 

@@ -246,7 +246,6 @@ impl StateSpace {
         self.nonlinear.is_empty() && self.mass_scales.is_empty()
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn eval_nonlinear(
         &self,
         p: &[f64],

@@ -306,3 +306,73 @@ array f64 {
 pub fn edge(model: &str) -> StateSpace {
     stamp_text("<edge>", EDGE, model)
 }
+
+/// The model with tunable params (tests/models/tunable.cell): `Tuned` (an array whose cell
+/// stiffness and inner masses are tunable) and `TunedBench` (it against a tunable load).
+pub const TUNABLE: &str = "tests/models/tunable.cell";
+
+/// Values the tunable-param tests set, away from the defaults.
+pub const TUNED: [(&str, f64); 2] = [("k", 70.0), ("m", 0.025)];
+
+/// `tunable.cell` with `tunable param NAME = …;` replaced by `param NAME = VALUE;`: the
+/// model compiled with those values folded in.
+pub fn tunable_folded(model: &str, values: &[(&str, f64)]) -> StateSpace {
+    let text = std::fs::read_to_string(root().join(TUNABLE)).unwrap();
+    let folded: String = text
+        .lines()
+        .map(|line| {
+            let hit = values.iter().find(|(n, _)| {
+                line.trim_start()
+                    .starts_with(&format!("tunable param {n} ="))
+            });
+            match hit {
+                Some((n, v)) => format!("    param {n} = {v:?};\n"),
+                None => format!("{line}\n"),
+            }
+        })
+        .collect();
+    assert_ne!(folded, text, "no tunable param replaced");
+    let ss = stamp_text("tunable-folded.cell", &folded, model);
+    assert!(
+        values
+            .iter()
+            .all(|(n, _)| ss.params.iter().all(|p| p.0 != *n)),
+        "folded params are no model params"
+    );
+    ss
+}
+
+/// [`runtime_rk4`] with tunable params set by name first.
+pub fn runtime_rk4_with(
+    ss: &StateSpace,
+    params: &[(&str, f64)],
+    u: &[f64],
+    h: f64,
+    steps: usize,
+    every: usize,
+) -> Traj {
+    let mut model = SparseModel::new(ss);
+    for (n, v) in params {
+        model.set_param(n, *v).unwrap();
+    }
+    let mut rk4 = Rk4::new(ss.states.len(), ss.inputs.len());
+    let mut x = vec![0.0; ss.states.len()];
+    model.initial_state(&mut x);
+    let mut inputs = |_t: f64, v: &mut [f64]| v.copy_from_slice(u);
+    let mut tr = Traj::default();
+    let mut t = 0.0;
+    for k in 0..=steps {
+        if k > 0 {
+            rk4.step(&mut model, &mut inputs, t, &mut x, h);
+            t += h;
+        }
+        if k % every == 0 {
+            let mut y = vec![0.0; ss.outputs.len()];
+            model.outputs(t, &x, u, &mut y);
+            tr.t.push(t);
+            tr.y.push(y);
+            tr.x.push(x.clone());
+        }
+    }
+    tr
+}

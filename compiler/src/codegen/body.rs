@@ -916,8 +916,13 @@ fn {prefix}kernels({p_param_rs}t: f64, x: &[f64], u: &[f64], out: &mut [f64], wh
             .map(|(k, r)| format!("    dx[{r}] *= im[{k}];\n"))
             .collect();
         deriv.push_str(&match lang {
-            Lang::C => format!("    {{\n        double im[{n}];\n        {prefix}inv_mass(p, im);\n    {}    }}\n", scales.replace("\n    dx", "\n        dx")),
-            Lang::Rust => format!("    let mut im = [0.0f64; {n}];\n    {prefix}inv_mass(p, &mut im);\n{scales}"),
+            Lang::C => format!(
+                "    {{\n        double im[{n}];\n        {prefix}inv_mass(p, im);\n    {}    }}\n",
+                scales.replace("\n    dx", "\n        dx")
+            ),
+            Lang::Rust => format!(
+                "    let mut im = [0.0f64; {n}];\n    {prefix}inv_mass(p, &mut im);\n{scales}"
+            ),
         });
     }
     Body {

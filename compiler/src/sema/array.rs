@@ -347,10 +347,12 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             continue;
         }
         let gain = match &g.gain {
-            Some(e) => match scope.value(e, &format!("the gain of group `{gname}`"), false, &mut errs) {
-                Ok(v) => v.value,
-                Err(()) => continue,
-            },
+            Some(e) => {
+                match scope.value(e, &format!("the gain of group `{gname}`"), false, &mut errs) {
+                    Ok(v) => v.value,
+                    Err(()) => continue,
+                }
+            }
             None => 1.0,
         };
         let mut targets = Vec::new();
@@ -495,8 +497,15 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         let ct = &cx.cells[ti];
         let values: Vec<(usize, f64)> = ov.iter().map(|s| (s.0, s.1.value)).collect();
         let params = ct.eval_params(&values);
-        let tunable_key = format!("{:?}", ov.iter().map(|s| (s.0, &s.1.tunable)).collect::<Vec<_>>());
-        let key = (ti, params.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), tunable_key);
+        let tunable_key = format!(
+            "{:?}",
+            ov.iter().map(|s| (s.0, &s.1.tunable)).collect::<Vec<_>>()
+        );
+        let key = (
+            ti,
+            params.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            tunable_key,
+        );
         let v = match index.get(&key) {
             Some(&v) => v,
             None => {
@@ -528,14 +537,25 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         };
         cell_variant.push(v);
     }
-    let value_of = |m: usize| mass[m].as_ref().map(|x| &x.0).or(default_mass.as_ref().map(|x| &x.0));
+    let value_of = |m: usize| {
+        mass[m]
+            .as_ref()
+            .map(|x| &x.0)
+            .or(default_mass.as_ref().map(|x| &x.0))
+    };
     let inner = 1..n_masses.saturating_sub(1);
     let mass_tunable = inner
         .clone()
         .filter_map(|m| value_of(m).and_then(|v| v.tunable.clone()).map(|e| (m, e)))
         .collect();
     let mass = (0..n_masses)
-        .map(|m| if inner.contains(&m) { value_of(m).map(|v| v.value) } else { None })
+        .map(|m| {
+            if inner.contains(&m) {
+                value_of(m).map(|v| v.value)
+            } else {
+                None
+            }
+        })
         .collect();
     Ok((
         ir::Array {

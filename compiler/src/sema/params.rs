@@ -59,7 +59,10 @@ impl Scope {
                 errs.push(
                     Diagnostic::error(
                         "E0240",
-                        format!("param `{}` is declared twice in {}", d.name.name, scope.owner),
+                        format!(
+                            "param `{}` is declared twice in {}",
+                            d.name.name, scope.owner
+                        ),
                     )
                     .at(d.name.span, "second declaration")
                     .also(*first, "first declared here"),

@@ -129,8 +129,10 @@ fn lower_model_expr(pool: &mut Pool, e: &Expr, sym: &dyn Fn(usize) -> u32) -> Id
     match e {
         Expr::Const(c) => pool.constant(*c),
         Expr::Var(Var::Param(j)) => pool.sym(sym(*j)),
-        // sema gives model expressions no other variables
+        // sema gives model expressions no other variables, and no delays
         Expr::Var(_) => pool.constant(f64::NAN),
+        #[allow(unreachable_patterns)]
+        _ => pool.constant(f64::NAN),
         Expr::Neg(a) => {
             let a = go(a);
             pool.neg(a)
@@ -205,10 +207,7 @@ fn lower(pool: &mut Pool, cx: &Cx, e: &Expr, lets: &mut HashMap<usize, Id>) -> I
             }
         }
         Expr::Call(f, args) => {
-            let ids: Vec<Id> = args
-                .iter()
-                .map(|a| lower(pool, cx, a, lets))
-                .collect();
+            let ids: Vec<Id> = args.iter().map(|a| lower(pool, cx, a, lets)).collect();
             pool.call(*f, &ids)
         }
         Expr::If(op, parts) => {

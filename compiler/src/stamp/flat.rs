@@ -94,6 +94,7 @@ impl<'m> Flat<'m> {
         self.nodes.len() - 1
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn cell(
         &mut self,
         model: &'m Model,
@@ -151,6 +152,7 @@ impl<'m> Flat<'m> {
     /// Expand array `ai` between two existing nodes; `slots` are its states in its order,
     /// `controls[k]` drives its control k; its tunable param j is the model's `poff + j`
     /// (folded in when `poff` is `None`).
+    #[allow(clippy::too_many_arguments)]
     fn array(
         &mut self,
         model: &'m Model,
@@ -369,7 +371,11 @@ pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
         x0: vec![0.0; nx],
         steady: Vec::new(),
         n_controls: sys.controls.len(),
-        params: sys.params.iter().map(|p| (p.name.clone(), p.value)).collect(),
+        params: sys
+            .params
+            .iter()
+            .map(|p| (p.name.clone(), p.value))
+            .collect(),
     };
     let mut given = vec![None; sys.nodes.len()];
     for (k, &i) in prescribed.iter().enumerate() {

@@ -108,9 +108,13 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                 x: slot(n.x),
                 v: slot(n.v),
                 // a tunable mass scales its row at run time (`mass_scales`)
-                inv_mass: n
-                    .mass
-                    .map(|m| if n.mass_tunable.is_some() { 1.0 } else { 1.0 / m }),
+                inv_mass: n.mass.map(|m| {
+                    if n.mass_tunable.is_some() {
+                        1.0
+                    } else {
+                        1.0 / m
+                    }
+                }),
             })
             .collect(),
         ..Structure::default()
@@ -172,7 +176,11 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         let mut rows: Vec<Vec<(Target, f64)>> = vec![Vec::new(); e.eqs.len()];
         for (k, node_idx, node) in [(0usize, p.left, ln), (1usize, p.right, rn)] {
             if let (Some(m), Pos::State(vrow)) = (node.mass, node.v) {
-                let scale = if node.mass_tunable.is_some() { 1.0 } else { 1.0 / m };
+                let scale = if node.mass_tunable.is_some() {
+                    1.0
+                } else {
+                    1.0 / m
+                };
                 rows[k].push((Target::Deriv(vrow), scale));
             }
             if let Some(outs) = force_outputs.get(&node_idx) {
@@ -239,7 +247,12 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                 label: if states.is_empty() {
                     format!("cell {} (`{}`)", pi + 1, ct.name)
                 } else {
-                    format!("cell {} (`{}`, states {})", pi + 1, ct.name, states.join(", "))
+                    format!(
+                        "cell {} (`{}`, states {})",
+                        pi + 1,
+                        ct.name,
+                        states.join(", ")
+                    )
                 },
                 equations: which.iter().map(|&k| eq_name(ct, k)).collect(),
             });

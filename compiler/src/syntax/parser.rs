@@ -483,11 +483,7 @@ impl Builder {
     }
 
     /// `[tunable] param NAME = VALUE;` from the parts of a `param_decl`.
-    fn param_decl(
-        &self,
-        span: Span,
-        mut it: pest::iterators::Pairs<Rule>,
-    ) -> PResult<ModelParam> {
+    fn param_decl(&self, span: Span, mut it: pest::iterators::Pairs<Rule>) -> PResult<ModelParam> {
         let mut kw = it.next().expect("keyword");
         let mut tunable = None;
         if kw.as_rule() == Rule::kw_tunable {
