@@ -57,7 +57,10 @@ fn main() {
     let s_big = mc::samples(&[run(big)], 1).expect("samples");
     let s_small = mc::samples(&[run(small)], 1).expect("samples");
 
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
     let (t1, r1) = time(3, || one.install(|| knn::mc(black_box(&s_big), k)));
     let (t2, r2) = time(3, || knn::mc(black_box(&s_big), k));
     let (ts, _) = time(3, || one.install(|| knn::mc(black_box(&s_small), k)));
@@ -69,10 +72,19 @@ fn main() {
     println!("kNN MC (k = {k}), 4-D joint space (W', W, A1, A2)");
     println!("| what | n | time | MC_W, MC_A (bits) |");
     println!("|---|---:|---:|---|");
-    println!("| KD-tree, 1 thread | {big} | {:.3} s | {:.4}, {:.4} |", t1, r1.0, r1.1);
-    println!("| KD-tree, 2 threads | {big} | {:.3} s | {:.4}, {:.4} |", t2, r2.0, r2.1);
+    println!(
+        "| KD-tree, 1 thread | {big} | {:.3} s | {:.4}, {:.4} |",
+        t1, r1.0, r1.1
+    );
+    println!(
+        "| KD-tree, 2 threads | {big} | {:.3} s | {:.4}, {:.4} |",
+        t2, r2.0, r2.1
+    );
     println!("| KD-tree, 1 thread | {small} | {:.4} s | |", ts);
-    println!("| brute force, 1 thread | {small} | {:.3} s | {:.4}, {:.4} |", tb, rb.0, rb.1);
+    println!(
+        "| brute force, 1 thread | {small} | {:.3} s | {:.4}, {:.4} |",
+        tb, rb.0, rb.1
+    );
     println!(
         "| brute force scaled by n² | {big} | {:.0} s | |",
         tb * scale

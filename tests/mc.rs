@@ -33,7 +33,12 @@ fn exact_cmi(c: &[Vec<Vec<f64>>]) -> f64 {
     let (nx, ny, nz) = (c.len(), c[0].len(), c[0][0].len());
     let total: f64 = c.iter().flatten().flatten().sum();
     let p = |x: usize, y: usize, z: usize| c[x][y][z] / total;
-    let pz = |z: usize| (0..nx).flat_map(|x| (0..ny).map(move |y| (x, y))).map(|(x, y)| p(x, y, z)).sum::<f64>();
+    let pz = |z: usize| {
+        (0..nx)
+            .flat_map(|x| (0..ny).map(move |y| (x, y)))
+            .map(|(x, y)| p(x, y, z))
+            .sum::<f64>()
+    };
     let pxz = |x: usize, z: usize| (0..ny).map(|y| p(x, y, z)).sum::<f64>();
     let pyz = |y: usize, z: usize| (0..nx).map(|x| p(x, y, z)).sum::<f64>();
     let mut i = 0.0;
@@ -109,24 +114,45 @@ fn binning_equals_exact_cmi_of_a_known_discrete_distribution() {
     assert_eq!(r.samples, count.iter().flatten().flatten().sum::<usize>());
     let occ = r.occupancy.unwrap();
     assert_eq!((occ.world, occ.action), (3, 2));
-    assert_eq!(occ.joint, count.iter().flatten().flatten().filter(|&&m| m > 0).count());
+    assert_eq!(
+        occ.joint,
+        count.iter().flatten().flatten().filter(|&&m| m > 0).count()
+    );
 }
 
 #[test]
 fn binning_closed_forms_xor_and_noisy_copy() {
     // W' = W xor A, W and A uniform bits: MC_W = MC_A = 1 bit.
     let xor: Vec<Vec<Vec<usize>>> = (0..2)
-        .map(|w| (0..2).map(|a| (0..2).map(|wn| usize::from(wn == w ^ a)).collect()).collect())
+        .map(|w| {
+            (0..2)
+                .map(|a| (0..2).map(|wn| usize::from(wn == w ^ a)).collect())
+                .collect()
+        })
         .collect();
-    let r = mc::estimate(&table_runs(&xor, &[0.0, 1.0], &[0.0, 1.0]), 1, Estimator::Binning { bins: 2 }).unwrap();
+    let r = mc::estimate(
+        &table_runs(&xor, &[0.0, 1.0], &[0.0, 1.0]),
+        1,
+        Estimator::Binning { bins: 2 },
+    )
+    .unwrap();
     close(r.mc_w_bits, 1.0, 1e-12);
     close(r.mc_a_bits, 1.0, 1e-12);
     close(r.mc_a_normalised, 0.0, 1e-12);
     // W' = W flipped with probability 1/4 whatever A: MC_W = 1 − h(1/4), MC_A = 0 (eq 3: 1).
     let copy: Vec<Vec<Vec<usize>>> = (0..2)
-        .map(|w| (0..2).map(|_| (0..2).map(|wn| if wn == w { 3 } else { 1 }).collect()).collect())
+        .map(|w| {
+            (0..2)
+                .map(|_| (0..2).map(|wn| if wn == w { 3 } else { 1 }).collect())
+                .collect()
+        })
         .collect();
-    let r = mc::estimate(&table_runs(&copy, &[0.0, 1.0], &[0.0, 1.0]), 1, Estimator::Binning { bins: 2 }).unwrap();
+    let r = mc::estimate(
+        &table_runs(&copy, &[0.0, 1.0], &[0.0, 1.0]),
+        1,
+        Estimator::Binning { bins: 2 },
+    )
+    .unwrap();
     let h = -(0.25f64 * 0.25f64.log2() + 0.75 * 0.75f64.log2());
     close(r.mc_w_bits, 1.0 - h, 1e-12);
     close(r.mc_a_bits, 0.0, 1e-12);
@@ -173,15 +199,26 @@ fn knn_converges_to_the_gaussian_closed_form_with_shrinking_bias() {
     let err = |n: usize, seeds: u64| -> f64 {
         let mut e = 0.0;
         for s in 0..seeds {
-            let r = mc::estimate(&[gaussian_run(n, 100 + s)], 1, Estimator::Knn { k: 4, bins: 8 }).unwrap();
+            let r = mc::estimate(
+                &[gaussian_run(n, 100 + s)],
+                1,
+                Estimator::Knn { k: 4, bins: 8 },
+            )
+            .unwrap();
             e += (r.mc_w_bits - tw).abs() + (r.mc_a_bits - ta).abs();
         }
         e / (2 * seeds) as f64
     };
     let small = err(500, 8);
     let large = err(20_000, 2);
-    assert!(large < small, "bias must shrink with samples: {small} at n=500, {large} at n=20000");
-    assert!(large < 0.03, "{large} bits from the closed form at n = 20000");
+    assert!(
+        large < small,
+        "bias must shrink with samples: {small} at n=500, {large} at n=20000"
+    );
+    assert!(
+        large < 0.03,
+        "{large} bits from the closed form at n = 20000"
+    );
 }
 
 #[test]
@@ -193,12 +230,16 @@ fn binning_converges_to_the_gaussian_closed_form() {
     let errs: Vec<(f64, f64)> = [12, 24, 48]
         .iter()
         .map(|&bins| {
-            let r = mc::estimate(std::slice::from_ref(&run), 1, Estimator::Binning { bins }).unwrap();
+            let r =
+                mc::estimate(std::slice::from_ref(&run), 1, Estimator::Binning { bins }).unwrap();
             (tw - r.mc_w_bits, ta - r.mc_a_bits)
         })
         .collect();
     for w in errs.windows(2) {
-        assert!(w[1].0.abs() < w[0].0.abs() && w[1].1.abs() < w[0].1.abs(), "{errs:?}");
+        assert!(
+            w[1].0.abs() < w[0].0.abs() && w[1].1.abs() < w[0].1.abs(),
+            "{errs:?}"
+        );
     }
     let (ew, ea) = errs[2];
     assert!(ew.abs() < 0.06 && ea.abs() < 0.06, "{errs:?}");
@@ -238,20 +279,32 @@ fn kd_tree_equals_brute_force() {
     }
     // the tree's neighbour distances and ball counts against a direct scan
     let mut rng = Rng(11);
-    let pts: Vec<f64> = (0..3000).map(|_| (rng.uniform() * 8.0).floor() / 4.0 + 0.01 * rng.normal()).collect();
+    let pts: Vec<f64> = (0..3000)
+        .map(|_| (rng.uniform() * 8.0).floor() / 4.0 + 0.01 * rng.normal())
+        .collect();
     let t = knn::KdTree::new(&pts, 3);
     let mut best = Vec::new();
     for i in (0..1000).step_by(37) {
         let q = &pts[3 * i..3 * i + 3];
         let mut d: Vec<f64> = pts
             .chunks(3)
-            .map(|p| p.iter().zip(q).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs())))
+            .map(|p| {
+                p.iter()
+                    .zip(q)
+                    .fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()))
+            })
             .collect();
         d.sort_by(f64::total_cmp);
         assert_eq!(t.mth_distance(q, 5, &mut best), d[4]);
         let r = d[40];
-        assert_eq!(t.count_within(q, r, true), d.iter().filter(|&&x| x < r).count());
-        assert_eq!(t.count_within(q, r, false), d.iter().filter(|&&x| x <= r).count());
+        assert_eq!(
+            t.count_within(q, r, true),
+            d.iter().filter(|&&x| x < r).count()
+        );
+        assert_eq!(
+            t.count_within(q, r, false),
+            d.iter().filter(|&&x| x <= r).count()
+        );
     }
 }
 
@@ -265,7 +318,10 @@ fn swapping_columns_changes_nothing() {
             action: vec![r.action[1].clone(), r.action[0].clone()],
         })
         .collect();
-    for est in [Estimator::Binning { bins: 5 }, Estimator::Knn { k: 4, bins: 5 }] {
+    for est in [
+        Estimator::Binning { bins: 5 },
+        Estimator::Knn { k: 4, bins: 5 },
+    ] {
         let a = mc::estimate(&runs, 3, est).unwrap();
         let b = mc::estimate(&swapped, 3, est).unwrap();
         close(a.mc_w_bits, b.mc_w_bits, 1e-12);
@@ -316,8 +372,14 @@ fn relabelling_bins_changes_nothing() {
         world: vec![w.iter().map(|&x| pw[x as usize]).collect()],
         action: vec![a.iter().map(|&x| pa[x as usize]).collect()],
     };
-    let plain = mc::estimate(&[run(&[0.0, 1.0, 2.0, 3.0], &[0.0, 1.0, 2.0])], 1, Estimator::Binning { bins: 12 }).unwrap();
-    let relabelled = mc::estimate(&[run(&perm_w, &perm_a)], 1, Estimator::Binning { bins: 12 }).unwrap();
+    let plain = mc::estimate(
+        &[run(&[0.0, 1.0, 2.0, 3.0], &[0.0, 1.0, 2.0])],
+        1,
+        Estimator::Binning { bins: 12 },
+    )
+    .unwrap();
+    let relabelled =
+        mc::estimate(&[run(&perm_w, &perm_a)], 1, Estimator::Binning { bins: 12 }).unwrap();
     close(plain.mc_w_bits, relabelled.mc_w_bits, 1e-12);
     close(plain.mc_a_bits, relabelled.mc_a_bits, 1e-12);
     // and on raw labels
@@ -326,7 +388,11 @@ fn relabelling_bins_changes_nothing() {
     let a0: Vec<u32> = a[..n].to_vec();
     let remap = |v: &[u32], p: &[u32]| -> Vec<u32> { v.iter().map(|&x| p[x as usize]).collect() };
     let x = binning::cmi(&wn, &w0, &a0);
-    let y = binning::cmi(&remap(&wn, &[7, 1, 9, 3]), &remap(&w0, &[7, 1, 9, 3]), &remap(&a0, &[4, 0, 8]));
+    let y = binning::cmi(
+        &remap(&wn, &[7, 1, 9, 3]),
+        &remap(&w0, &[7, 1, 9, 3]),
+        &remap(&a0, &[4, 0, 8]),
+    );
     close(x, y, 1e-12);
     close(x, plain.mc_w_bits, 1e-12);
 }
@@ -340,24 +406,47 @@ fn bad_input_is_an_error() {
     let knn = Estimator::Knn { k: 4, bins: 8 };
     assert_eq!(
         mc::estimate(std::slice::from_ref(&run), 1, knn),
-        Err(McError::TooFewSamples { samples: 2, need: 5 })
+        Err(McError::TooFewSamples {
+            samples: 2,
+            need: 5
+        })
     );
     assert!(matches!(
-        mc::estimate(std::slice::from_ref(&run), 3, Estimator::Binning { bins: 4 }),
+        mc::estimate(
+            std::slice::from_ref(&run),
+            3,
+            Estimator::Binning { bins: 4 }
+        ),
         Err(McError::TooFewSamples { samples: 0, .. })
     ));
-    assert!(matches!(mc::estimate(std::slice::from_ref(&run), 0, knn), Err(McError::BadParameter(_))));
-    assert!(matches!(mc::estimate(std::slice::from_ref(&run), 1, Estimator::Binning { bins: 1 }), Err(McError::BadParameter(_))));
+    assert!(matches!(
+        mc::estimate(std::slice::from_ref(&run), 0, knn),
+        Err(McError::BadParameter(_))
+    ));
+    assert!(matches!(
+        mc::estimate(
+            std::slice::from_ref(&run),
+            1,
+            Estimator::Binning { bins: 1 }
+        ),
+        Err(McError::BadParameter(_))
+    ));
     let ragged = Run {
         world: vec![vec![0.0, 1.0]],
         action: vec![vec![1.0]],
     };
-    assert_eq!(mc::estimate(&[ragged], 1, knn), Err(McError::Ragged { run: 0 }));
+    assert_eq!(
+        mc::estimate(&[ragged], 1, knn),
+        Err(McError::Ragged { run: 0 })
+    );
     let nan = Run {
         world: vec![vec![0.0, f64::NAN]],
         action: vec![vec![1.0, 2.0]],
     };
-    assert_eq!(mc::estimate(&[nan], 1, knn), Err(McError::NotFinite { run: 0, row: 1 }));
+    assert_eq!(
+        mc::estimate(&[nan], 1, knn),
+        Err(McError::NotFinite { run: 0, row: 1 })
+    );
     let none = Run {
         world: vec![],
         action: vec![vec![1.0]],

@@ -43,7 +43,10 @@ pub struct KdTree {
 impl KdTree {
     /// Build from `points` (row after row, `d` values each).
     pub fn new(points: &[f64], d: usize) -> KdTree {
-        assert!(d > 0 && points.len() % d == 0, "points must be n rows of d values");
+        assert!(
+            d > 0 && points.len() % d == 0,
+            "points must be n rows of d values"
+        );
         let n = points.len() / d;
         let mut idx: Vec<usize> = (0..n).collect();
         let mut t = KdTree {
@@ -91,9 +94,10 @@ impl KdTree {
         self.bbox.extend_from_slice(&lo);
         self.bbox.extend_from_slice(&hi);
         if idx.len() > LEAF {
-            let (dim, spread) = (0..d)
-                .map(|j| (j, hi[j] - lo[j]))
-                .fold((0, -1.0), |b, c| if c.1 > b.1 { c } else { b });
+            let (dim, spread) =
+                (0..d)
+                    .map(|j| (j, hi[j] - lo[j]))
+                    .fold((0, -1.0), |b, c| if c.1 > b.1 { c } else { b });
             if spread > 0.0 {
                 let mid = idx.len() / 2;
                 idx.select_nth_unstable_by(mid, |&a, &b| {
@@ -198,8 +202,7 @@ impl KdTree {
                 .filter(|&i| inside(dist(self.point(i), q)))
                 .count();
         }
-        self.count(node.left as usize, q, r, strict)
-            + self.count(node.right as usize, q, r, strict)
+        self.count(node.left as usize, q, r, strict) + self.count(node.right as usize, q, r, strict)
     }
 }
 

@@ -42,11 +42,19 @@ pub enum McError {
     NoWorld,
     NoAction,
     /// Columns of one run differ in length.
-    Ragged { run: usize },
+    Ragged {
+        run: usize,
+    },
     /// A value is NaN or infinite.
-    NotFinite { run: usize, row: usize },
+    NotFinite {
+        run: usize,
+        row: usize,
+    },
     /// Fewer samples than the estimator needs.
-    TooFewSamples { samples: usize, need: usize },
+    TooFewSamples {
+        samples: usize,
+        need: usize,
+    },
     BadParameter(String),
 }
 
@@ -147,12 +155,7 @@ pub fn samples(runs: &[Run], lag: usize) -> Result<Samples, McError> {
             )));
         }
         let rows = run.world[0].len();
-        if run
-            .world
-            .iter()
-            .chain(&run.action)
-            .any(|c| c.len() != rows)
-        {
+        if run.world.iter().chain(&run.action).any(|c| c.len() != rows) {
             return Err(McError::Ragged { run: r });
         }
         for c in run.world.iter().chain(&run.action) {
