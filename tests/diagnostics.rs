@@ -1666,3 +1666,126 @@ fn golden_files() {
         failures.join("\n\n")
     );
 }
+
+// ------------------------------------------------------------------------------------------
+// params of arrays and systems (tunable params)
+
+const STATEFUL: &str = "cell S { param k = 1.0; state w = k; force = k*(xR - xL); der(w) = -w; }";
+const DRIVEN: &str = "cell D { param k = 1.0; input u; force = k*(xR - xL) + u; }";
+
+#[test]
+fn e0240_param_declared_twice() {
+    let src = [
+        STATEFUL,
+        "array A {",
+        "    tunable param kt = 2.0;",
+        "    param kt = 3.0;",
+        "    cell = S;",
+        "    mass = 1.0;",
+        "    fingerprint = [# | 1 ; 1 | #];",
+        "}",
+    ]
+    .join("\n");
+    expect(
+        &src,
+        "E0240",
+        "`kt` is declared twice in array `A`",
+        "m.cell:4:11",
+    );
+}
+
+#[test]
+fn e0241_tunable_param_in_an_initial_value() {
+    let src = [
+        STATEFUL,
+        "array A {",
+        "    tunable param kt = 2.0;",
+        "    cell = S(k = 2*kt);",
+        "    mass = 1.0;",
+        "    fingerprint = [# | 1 ; 1 | #];",
+        "}",
+    ]
+    .join("\n");
+    expect(&src, "E0241", "initial value of state `w`", "m.cell:4:14");
+}
+
+#[test]
+fn e0241_tunable_param_as_a_gain_or_a_param_value() {
+    let src = [
+        DRIVEN,
+        "system Sys {",
+        "    tunable param g = 2.0;",
+        "    param h = 3*g;",
+        "    node a fixed;",
+        "    node b mass 1.0;",
+        "    element e = D(k = h) between a b;",
+        "}",
+        "array A {",
+        "    tunable param g = 2.0;",
+        "    cell = D(k = g);",
+        "    fingerprint = [# | 1 ; 1 | #];",
+        "    group one = [1] gain g;",
+        "}",
+    ]
+    .join("\n");
+    expect(&src, "E0241", "param `h` must be a constant", "m.cell:4:17");
+    expect(&src, "E0241", "the gain of group `one`", "m.cell:13:26");
+}
+
+#[test]
+fn e0242_tunable_in_a_cell() {
+    let src = "cell T { tunable param k = 1.0; force = k*(xR - xL); }";
+    expect(
+        src,
+        "E0242",
+        "param `k` of cell `T` cannot be tunable",
+        "m.cell:1:10",
+    );
+}
+
+#[test]
+fn e0243_tunable_param_named_like_an_input() {
+    let src = [
+        DRIVEN,
+        "array A {",
+        "    tunable param zL = 2.0;",
+        "    cell = D;",
+        "    fingerprint = [# | 1 ; 1 | #];",
+        "    group g = [1];",
+        "}",
+    ]
+    .join("\n");
+    expect(&src, "E0243", "tunable param `zL`", "m.cell:3:19");
+}
+
+#[test]
+fn e0206_unknown_name_suggests_a_param() {
+    let src = [
+        DRIVEN,
+        "array A {",
+        "    tunable param stiff = 2.0;",
+        "    cell = D(k = stif);",
+        "    fingerprint = [# | 1 ; 1 | #];",
+        "    group g = [1];",
+        "}",
+    ]
+    .join("\n");
+    let c = expect(
+        &src,
+        "E0206",
+        "the value of `k` must be a constant",
+        "m.cell:4:18",
+    );
+    assert!(
+        c.render(false).contains("did you mean the param `stiff`?"),
+        "{}",
+        c.render(false)
+    );
+}
+
+#[test]
+fn tunable_params_check_clean() {
+    let c = compile_str("tunable.cell", include_str!("models/tunable.cell"));
+    assert!(!c.has_errors(), "{}", c.render(false));
+    assert!(c.diagnostics.is_empty(), "{}", c.render(false));
+}
