@@ -175,12 +175,18 @@ fn newton_is_stable_where_rk4_blows_up() {
     }
     let dt = 1e-3;
     assert!(
-        matches!(end_state(&ss, Method::Rk4 { dt }, t_end), Err(SimError::Diverged { .. })),
+        matches!(
+            end_state(&ss, Method::Rk4 { dt }, t_end),
+            Err(SimError::Diverged { .. })
+        ),
         "RK4 at dt = {dt} diverges on this stiff array"
     );
     let x = end_state(&ss, Method::Trapezoid { dt }, t_end).unwrap();
     let err = max_rel_err(&x, &fine);
-    assert!(err < 0.1, "the trapezoid at dt = {dt} stays bounded and near: {err}");
+    assert!(
+        err < 0.1,
+        "the trapezoid at dt = {dt} stays bounded and near: {err}"
+    );
 }
 
 #[test]
@@ -355,4 +361,45 @@ array Two { cell = Plain; mass = 1.0; fingerprint = [# | 1 | 1 ; 1 | 1 | #]; cel
         "{}",
         e.0
     );
+}
+
+#[test]
+fn delay_reads_the_value_tau_seconds_ago() {
+    // w = sin t; der(z) = w(t − 0.25), with the initial history w(0) = 0, so
+    // z(t) = 1 − cos(t − 0.25) for t ≥ 0.25
+    let text = "
+cell D { state w = 0.0; state z = 0.0; force = xR - xL; der(w) = cos(t); der(z) = delay(w, 0.25); }
+array One { cell = D; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }
+";
+    let ss = stamp(text, "One");
+    assert_eq!(ss.delays, vec![0.25]);
+    let z = ss.states.iter().position(|s| s.starts_with('z')).unwrap();
+    let exact = 1.0 - (2.0f64 - 0.25).cos();
+    for (method, tol) in [
+        (Method::Rk4 { dt: 1e-3 }, 1e-6),
+        (Method::Trapezoid { dt: 1e-3 }, 1e-6),
+        (
+            Method::Dopri5 {
+                rtol: 1e-9,
+                atol: 1e-12,
+                dt_out: 0.01,
+            },
+            1e-5,
+        ),
+    ] {
+        let x = end_state(&ss, method, 2.0).unwrap();
+        assert!(
+            (x[z] - exact).abs() < tol,
+            "{method:?}: z(2) = {}, exact {exact}",
+            x[z]
+        );
+    }
+    // the delay time must be a positive constant
+    let c = cellc::compile_str("<test>", &text.replace("delay(w, 0.25)", "delay(w, z)"));
+    assert!(c.render(false).contains("E0119"), "{}", c.render(false));
+    let c = cellc::compile_str("<test>", &text.replace("delay(w, 0.25)", "delay(w, -1)"));
+    let e = cellc::stamp::stamp(&c.model.unwrap(), "One").unwrap_err();
+    assert!(e.0.contains("positive"), "{}", e.0);
+    // no code generation for delays yet: a clear refusal
+    assert!(cellc::codegen::unsupported(&ss).unwrap().contains("delay"));
 }

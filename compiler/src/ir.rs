@@ -36,6 +36,8 @@ pub enum Expr {
     Call(Func, Vec<Expr>),
     /// `if(a <op> b, then, else)`.
     If(CmpOp, Box<[Expr; 4]>),
+    /// `delay(value, tau)`: `value` as it was `tau` seconds ago (tau: a constant).
+    Delay(Box<[Expr; 2]>),
 }
 
 impl Expr {
@@ -60,6 +62,8 @@ impl Expr {
                 let b = args.get(1).map_or(f64::NAN, |e| e.eval(var));
                 f.apply(a, b)
             }
+            // without a history, a delayed value is the value (its steady state)
+            Expr::Delay(parts) => parts[0].eval(var),
             Expr::If(op, parts) => {
                 let [a, b, t, e] = &**parts;
                 let (a, b) = (a.eval(var), b.eval(var));
@@ -79,7 +83,12 @@ impl Expr {
             Expr::Var(v) => f(*v),
             Expr::Neg(e) => Expr::Neg(Box::new(e.map_vars(f))),
             Expr::Bin(op, a, b) => Expr::Bin(*op, Box::new(a.map_vars(f)), Box::new(b.map_vars(f))),
-            Expr::Call(func, args) => Expr::Call(*func, args.iter().map(|a| a.map_vars(f)).collect()),
+            Expr::Call(func, args) => {
+                Expr::Call(*func, args.iter().map(|a| a.map_vars(f)).collect())
+            }
+            Expr::Delay(parts) => {
+                Expr::Delay(Box::new([parts[0].map_vars(f), parts[1].map_vars(f)]))
+            }
             Expr::If(op, parts) => {
                 let [a, b, t, e] = &**parts;
                 Expr::If(
@@ -109,6 +118,7 @@ impl Expr {
             }
             Expr::Call(_, args) => args.iter().for_each(|a| a.visit_vars(f)),
             Expr::If(_, parts) => parts.iter().for_each(|a| a.visit_vars(f)),
+            Expr::Delay(parts) => parts.iter().for_each(|a| a.visit_vars(f)),
         }
     }
 }

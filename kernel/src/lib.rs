@@ -14,8 +14,8 @@ pub mod tape;
 pub use func::{powf, CmpOp, Func};
 pub use linearize::KernelJacobians;
 pub use model::{
-    CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure, Target,
-    VariantInfo,
+    CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure,
+    Target, VariantInfo,
 };
 pub use sparse::Sparse;
 pub use steady::SteadyError;

@@ -30,31 +30,53 @@ impl StateSpace {
     ) -> KernelJacobians {
         let mut out = KernelJacobians::default();
         let mut work = Vec::new();
+        let mut values = Vec::new();
+        let p = self.param_defaults();
+        let mut delayed = vec![0.0; self.delays.len()];
         for inst in &self.nonlinear.instances {
+            // delayed values at their steady state, as in the reference evaluation
+            self.eval_instance(inst, &p, t, x, u, &mut values, &mut delayed);
             let jac = &jacobians[inst.kernel];
             work.resize(jac.tape.slots(), 0.0);
-            let sym = |s: u32| match &inst.syms[s as usize] {
-                Source::State(j) => x[*j],
-                Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
-                Source::Zero => 0.0,
-                Source::Time => t,
-                Source::Param(i) => self.params[*i].1,
-            };
-            jac.tape.eval(&sym, &mut work);
+            jac.tape
+                .eval(&|s| inst.symbol(s, t, x, u, &p, &delayed), &mut work);
+            // ∂ output k / ∂ (state or input column): direct, and through a delay line
+            // (a delayed value at steady state moves with its input)
+            let mut partials: Vec<(usize, bool, usize, f64)> = Vec::new(); // (k, is_state, col, value)
+            let direct =
+                |k: usize, s: u32, v: f64, out: &mut Vec<(usize, bool, usize, f64)>| match &inst
+                    .syms[s as usize]
+                {
+                    Source::State(j) => out.push((k, true, *j, v)),
+                    Source::Inputs(cols) => {
+                        out.extend(cols.iter().map(|&(j, g)| (k, false, j, v * g)))
+                    }
+                    Source::Zero | Source::Time | Source::Param(_) | Source::Delay(_) => {}
+                };
             for (e, &(k, s)) in jac.entries.iter().enumerate() {
                 let v = work[jac.tape.outputs[e]];
-                for &(target, scale) in &inst.targets[k] {
-                    let (mx, mu, r) = match target {
-                        Target::Deriv(r) => (&mut out.a, &mut out.b, r),
-                        Target::Output(r) => (&mut out.c, &mut out.d, r),
-                    };
-                    match &inst.syms[s as usize] {
-                        Source::State(j) => mx.push((r, *j, scale * v)),
-                        Source::Inputs(cols) => {
-                            mu.extend(cols.iter().map(|&(j, g)| (r, j, scale * v * g)))
+                direct(k, s, v, &mut partials);
+                if let Source::Delay(l) = inst.syms[s as usize] {
+                    // the output feeding line l, and its derivatives
+                    let feeds =
+                        |k2: usize| inst.targets[k2].iter().any(|t| t.0 == Target::Delay(l));
+                    for (e2, &(k2, s2)) in jac.entries.iter().enumerate() {
+                        if feeds(k2) {
+                            direct(k, s2, v * work[jac.tape.outputs[e2]], &mut partials);
                         }
-                        Source::Zero | Source::Time | Source::Param(_) => {}
                     }
+                }
+            }
+            for (k, is_state, col, v) in partials {
+                for &(target, scale) in &inst.targets[k] {
+                    let (m, r) = match (target, is_state) {
+                        (Target::Deriv(r), true) => (&mut out.a, r),
+                        (Target::Deriv(r), false) => (&mut out.b, r),
+                        (Target::Output(r), true) => (&mut out.c, r),
+                        (Target::Output(r), false) => (&mut out.d, r),
+                        (Target::Delay(_), _) => continue,
+                    };
+                    m.push((r, col, scale * v));
                 }
             }
         }

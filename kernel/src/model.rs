@@ -22,6 +22,8 @@ pub enum Source {
     Time,
     /// Tunable param i of the model ([`StateSpace::params`]).
     Param(usize),
+    /// Delay line l ([`StateSpace::delays`]): its input as it was `tau` seconds ago.
+    Delay(usize),
 }
 
 /// Where a kernel output goes, scaled.
@@ -29,6 +31,8 @@ pub enum Source {
 pub enum Target {
     Deriv(usize),
     Output(usize),
+    /// The input of delay line l: recorded, read back `tau` later.
+    Delay(usize),
 }
 
 /// One use of a kernel by one primitive cell.
@@ -43,6 +47,26 @@ pub struct KernelInstance {
     pub label: String,
     /// The equation each tape output belongs to, for messages: "force_left", "der(w)".
     pub equations: Vec<String>,
+}
+
+impl KernelInstance {
+    /// The value of local symbol `s` at `(t, x, u)` with tunable params `p` and the current
+    /// values `delayed` of the delay lines.
+    pub fn symbol(&self, s: u32, t: f64, x: &[f64], u: &[f64], p: &[f64], delayed: &[f64]) -> f64 {
+        match &self.syms[s as usize] {
+            Source::State(j) => x[*j],
+            Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
+            Source::Zero => 0.0,
+            Source::Time => t,
+            Source::Param(i) => p[*i],
+            Source::Delay(l) => delayed[*l],
+        }
+    }
+
+    /// Whether the cell reads a delay line.
+    pub fn has_delays(&self) -> bool {
+        self.syms.iter().any(|s| matches!(s, Source::Delay(_)))
+    }
 }
 
 /// The nonlinear remainders of a model: one tape per distinct cell variant, used by cells.
@@ -109,6 +133,8 @@ pub struct StateSpace {
     pub params: Vec<(String, f64)>,
     /// Velocity rows scaled by an inverse mass that depends on tunable params.
     pub mass_scales: MassScales,
+    /// The delay time of each delay line (`delay(value, tau)` in a cell), seconds.
+    pub delays: Vec<f64>,
 }
 
 /// Where a value is read: a state, an input, or nothing (0).
@@ -258,17 +284,10 @@ impl StateSpace {
         let mut dx = dx;
         let mut y = y;
         let mut work = Vec::new();
+        let mut delayed = vec![0.0; self.delays.len()];
         for inst in &self.nonlinear.instances {
             let tape = &self.nonlinear.kernels[inst.kernel];
-            work.resize(tape.slots(), 0.0);
-            let sym = |s: u32| match &inst.syms[s as usize] {
-                Source::State(j) => x[*j],
-                Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
-                Source::Zero => 0.0,
-                Source::Time => t,
-                Source::Param(i) => p[*i],
-            };
-            tape.eval(&sym, &mut work);
+            self.eval_instance(inst, p, t, x, u, &mut work, &mut delayed);
             for (k, targets) in inst.targets.iter().enumerate() {
                 let v = work[tape.outputs[k]];
                 for &(target, scale) in targets {
@@ -276,6 +295,35 @@ impl StateSpace {
                         (Target::Deriv(r), Some(dx), _) => dx[r] += scale * v,
                         (Target::Output(r), _, Some(y)) => y[r] += scale * v,
                         _ => {}
+                    }
+                }
+            }
+        }
+    }
+
+    /// Evaluate one kernel instance into `work`. Without a history, a delayed value is
+    /// taken at its steady state (the delay line's input now): the tape runs once to find
+    /// the inputs of its delay lines (written to `delayed`), then again reading them.
+    #[allow(clippy::too_many_arguments)]
+    pub fn eval_instance(
+        &self,
+        inst: &KernelInstance,
+        p: &[f64],
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        work: &mut Vec<f64>,
+        delayed: &mut [f64],
+    ) {
+        let tape = &self.nonlinear.kernels[inst.kernel];
+        work.resize(tape.slots(), 0.0);
+        let passes = if inst.has_delays() { 2 } else { 1 };
+        for _ in 0..passes {
+            tape.eval(&|s| inst.symbol(s, t, x, u, p, delayed), work);
+            for (k, targets) in inst.targets.iter().enumerate() {
+                for &(target, _) in targets {
+                    if let Target::Delay(l) = target {
+                        delayed[l] = work[tape.outputs[k]];
                     }
                 }
             }

@@ -7,7 +7,7 @@
 //! other's derivatives (connected components of the Jacobian's pattern), each solved with a
 //! small dense LU, so a thousand independent cells cost a thousand tiny solves.
 
-use crate::model::{Source, StateSpace};
+use crate::model::StateSpace;
 
 /// Why a steady initial state could not be found.
 #[derive(Clone, Debug, PartialEq)]
@@ -57,9 +57,9 @@ impl StateSpace {
             }
         }
         let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-        for k in 0..unknowns.len() {
+        for (k, &s) in unknowns.iter().enumerate() {
             let r = find(&mut parent, k);
-            groups.entry(r).or_default().push(unknowns[k]);
+            groups.entry(r).or_default().push(s);
         }
         let groups: Vec<Vec<usize>> = groups.into_values().collect();
         let mut x = self.x0.clone();
@@ -213,17 +213,11 @@ impl StateSpace {
     /// `(cell, equation)`, e.g. a square root of a negative number at the initial state.
     pub fn non_finite_equation(&self, t: f64, x: &[f64], u: &[f64]) -> Option<(String, String)> {
         let mut work = Vec::new();
+        let p = self.param_defaults();
+        let mut delayed = vec![0.0; self.delays.len()];
         for inst in &self.nonlinear.instances {
             let tape = &self.nonlinear.kernels[inst.kernel];
-            work.resize(tape.slots(), 0.0);
-            let sym = |s: u32| match &inst.syms[s as usize] {
-                Source::State(j) => x[*j],
-                Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
-                Source::Zero => 0.0,
-                Source::Time => t,
-                Source::Param(i) => self.params[*i].1,
-            };
-            tape.eval(&sym, &mut work);
+            self.eval_instance(inst, &p, t, x, u, &mut work, &mut delayed);
             if let Some(k) = (0..tape.outputs.len()).find(|&k| !work[tape.outputs[k]].is_finite()) {
                 let eq = inst.equations.get(k).cloned().unwrap_or_default();
                 return Some((inst.label.clone(), eq));

@@ -280,6 +280,7 @@ mod tests {
     use super::*;
 
     /// Every operation kind, each output compared with central differences.
+    #[allow(clippy::needless_range_loop)]
     #[test]
     fn jacobian_matches_central_differences() {
         use Op::*;

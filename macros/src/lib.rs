@@ -168,6 +168,9 @@ fn expand(input: TokenStream) -> TokenStream {
         Ok(ss) => ss,
         Err(e) => return error(args.model.span(), &format!("cellarray!: {e}"), &model),
     };
+    if let Some(why) = cellc::codegen::unsupported(&ss) {
+        return error(args.model.span(), &format!("cellarray!: {why}"), &model);
+    }
     let strategy = match args.strategy.as_ref().map(LitStr::value).as_deref() {
         None | Some("auto") => None,
         Some("inline") => Some(cellc::codegen::Strategy::Inline),

@@ -14,6 +14,7 @@
 
 pub mod analysis;
 pub mod csr;
+pub mod delay;
 pub mod integrate;
 pub mod mc;
 pub mod model;

@@ -28,6 +28,15 @@ pub trait Model {
     fn explain_non_finite(&mut self, _t: f64, _x: &[f64], _u: &[f64]) -> Option<(String, String)> {
         None
     }
+    /// Called by the integrators at the start of every step with the state reached: a model
+    /// with delay lines records their inputs here (a time not after the last recorded one
+    /// is ignored). Must not allocate.
+    fn accept(&mut self, _t: f64, _x: &[f64], _u: &[f64]) {}
+    /// The shortest delay time of the model's delay lines, if it has any: adaptive
+    /// integrators keep their steps well below it so the history is fine enough.
+    fn min_delay(&self) -> Option<f64> {
+        None
+    }
     /// For a linear model (`f = A x + B u`): A and B, for implicit integrators.
     fn linear_parts(&self) -> Option<(&crate::Csr, &crate::Csr)> {
         None

@@ -124,6 +124,12 @@ impl Model for Watch<'_> {
     fn jacobian(&mut self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) -> bool {
         self.inner.jacobian(t, x, u, values)
     }
+    fn accept(&mut self, t: f64, x: &[f64], u: &[f64]) {
+        self.inner.accept(t, x, u)
+    }
+    fn min_delay(&self) -> Option<f64> {
+        self.inner.min_delay()
+    }
 }
 
 /// After a run diverged: replay from the last finite state `(t, x)` over `h` in small RK4
@@ -146,7 +152,13 @@ fn blame(model: &mut dyn Model, drive: &mut Drive, t: f64, x: &[f64], h: f64) ->
         if watch.found.is_some() || first_bad(&x).is_some() {
             break;
         }
-        rk4.step(&mut watch, drive, t + k as f64 * h / sub as f64, &mut x, h / sub as f64);
+        rk4.step(
+            &mut watch,
+            drive,
+            t + k as f64 * h / sub as f64,
+            &mut x,
+            h / sub as f64,
+        );
     }
     watch.found
 }
@@ -174,6 +186,8 @@ pub fn simulate(
     let mut u = vec![0.0; model.n_inputs()];
     let mut y = vec![0.0; model.n_outputs()];
     let mut stats = RunStats::default();
+    drive.eval(0.0, &mut u);
+    model.accept(0.0, &x, &u);
     let mut emit =
         |model: &mut dyn Model, drive: &mut Drive, t: f64, x: &[f64], stats: &mut RunStats| {
             drive.eval(t, &mut u);
@@ -209,8 +223,9 @@ pub fn simulate(
                     }
                     (None, Some(nt)) => {
                         if let Err(e) = nt.step(model, drive, t, h, &mut x) {
-                            return Err(blame(model, drive, t, &x_prev, h)
-                                .unwrap_or(SimError::Newton(e)));
+                            return Err(
+                                blame(model, drive, t, &x_prev, h).unwrap_or(SimError::Newton(e))
+                            );
                         }
                     }
                     (None, None) => rk4.step(model, drive, t, &mut x, h),
@@ -236,6 +251,10 @@ pub fn simulate(
         }
         Method::Dopri5 { rtol, atol, dt_out } => {
             let mut d = Dopri5::new(n, model.n_inputs(), rtol, atol);
+            if let Some(tau) = model.min_delay() {
+                // the delay history is interpolated linearly between steps
+                d.h_max = tau / 100.0;
+            }
             let mut count = 0usize;
             let mut bad: Option<(f64, usize, f64)> = None;
             let mut good = (0.0, x.clone());

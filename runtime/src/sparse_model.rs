@@ -27,6 +27,8 @@ pub struct SparseModel {
     /// Tunable params: names, current values (the kernels read them), the rows scaled by a
     /// tunable inverse mass and those inverse masses, recomputed when a param is set.
     params: Params,
+    /// The history of every `delay(…)` line.
+    delays: crate::delay::DelayLines,
 }
 
 /// How to assemble `∂f/∂x` in the order of the Jacobian pattern.
@@ -107,6 +109,7 @@ impl SparseModel {
             pattern,
             jac,
             params: Params::new(ss),
+            delays: crate::delay::DelayLines::new(&ss.delays),
         }
     }
 
@@ -123,10 +126,14 @@ impl SparseModel {
         y: Option<&mut [f64]>,
     ) {
         let (mut dx, mut y) = (dx, y);
+        if !self.delays.is_empty() {
+            self.delays.update(t);
+        }
         for inst in &self.instances {
             let tape = &self.kernels[inst.kernel];
             let p = &self.params.values;
-            let sym = |s: u32| source_value(&inst.syms[s as usize], p, t, x, u);
+            let dl = &self.delays.current;
+            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, t, x, u);
             tape.eval(&sym, &mut self.work);
             for (k, targets) in inst.targets.iter().enumerate() {
                 let v = self.work[tape.outputs[k]];
@@ -134,6 +141,7 @@ impl SparseModel {
                     match (target, &mut dx, &mut y) {
                         (Target::Deriv(r), Some(dx), _) => dx[r] += scale * v,
                         (Target::Output(r), _, Some(y)) => y[r] += scale * v,
+                        // delay inputs are recorded in `accept`
                         _ => {}
                     }
                 }
@@ -183,10 +191,15 @@ impl Model for SparseModel {
         self.pattern.clone()
     }
     fn explain_non_finite(&mut self, t: f64, x: &[f64], u: &[f64]) -> Option<(String, String)> {
+        self.delays.update(t);
         let p = &self.params.values;
+        let dl = &self.delays.current;
         for inst in &self.instances {
             let tape = &self.kernels[inst.kernel];
-            tape.eval(&|s| source_value(&inst.syms[s as usize], p, t, x, u), &mut self.work);
+            tape.eval(
+                &|s| source_value(&inst.syms[s as usize], p, dl, t, x, u),
+                &mut self.work,
+            );
             let bad = (0..tape.outputs.len()).find(|&k| !self.work[tape.outputs[k]].is_finite());
             if let Some(k) = bad {
                 let eq = inst.equations.get(k).cloned().unwrap_or_default();
@@ -195,8 +208,45 @@ impl Model for SparseModel {
         }
         None
     }
+    fn min_delay(&self) -> Option<f64> {
+        self.delays.tau.iter().copied().reduce(f64::min)
+    }
+    fn accept(&mut self, t: f64, x: &[f64], u: &[f64]) {
+        if self.delays.is_empty() {
+            return;
+        }
+        self.delays.update(t);
+        let p = &self.params.values;
+        for inst in &self.instances {
+            if !inst
+                .targets
+                .iter()
+                .flatten()
+                .any(|t| matches!(t.0, Target::Delay(_)))
+            {
+                continue;
+            }
+            let tape = &self.kernels[inst.kernel];
+            let dl = &self.delays.current;
+            tape.eval(
+                &|s| source_value(&inst.syms[s as usize], p, dl, t, x, u),
+                &mut self.work,
+            );
+            for (k, targets) in inst.targets.iter().enumerate() {
+                for &(target, _) in targets {
+                    if let Target::Delay(l) = target {
+                        let v = self.work[tape.outputs[k]];
+                        self.delays.record(l, t, v);
+                    }
+                }
+            }
+        }
+    }
     fn jacobian(&mut self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) -> bool {
         values.fill(0.0);
+        if !self.delays.is_empty() {
+            self.delays.update(t);
+        }
         let plan = &mut self.jac;
         for ((_, _, v), &p) in self.a.triplets().zip(&plan.a_positions) {
             values[p] += v;
@@ -204,7 +254,8 @@ impl Model for SparseModel {
         for (inst, scatter) in self.instances.iter().zip(&plan.scatter) {
             let jac = &plan.tapes[inst.kernel];
             let p = &self.params.values;
-            let sym = |s: u32| source_value(&inst.syms[s as usize], p, t, x, u);
+            let dl = &self.delays.current;
+            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, t, x, u);
             jac.tape.eval(&sym, &mut plan.work);
             for &(e, p, scale) in scatter {
                 values[p] += scale * plan.work[jac.tape.outputs[e]];
@@ -334,8 +385,9 @@ impl SparseModel {
 }
 
 /// The value of a kernel symbol read from `source`.
-fn source_value(source: &Source, p: &[f64], t: f64, x: &[f64], u: &[f64]) -> f64 {
+fn source_value(source: &Source, p: &[f64], delayed: &[f64], t: f64, x: &[f64], u: &[f64]) -> f64 {
     match source {
+        Source::Delay(l) => delayed[*l],
         Source::State(j) => x[*j],
         Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
         Source::Zero => 0.0,

@@ -722,6 +722,12 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
                         sym_kind.push(4);
                         sym_idx.push(*i);
                     }
+                    // models with delay lines are refused before code generation
+                    // (`codegen::unsupported`); read as zero if one slips through
+                    Source::Delay(_) => {
+                        sym_kind.push(2);
+                        sym_idx.push(0);
+                    }
                 }
             }
             sym_off.push(sym_kind.len());
@@ -730,6 +736,7 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
                     let (kind, row) = match t {
                         Target::Deriv(r) => (0, r),
                         Target::Output(r) => (1, r),
+                        Target::Delay(_) => continue,
                     };
                     tgt_kind.push(kind);
                     tgt_row.push(row);

@@ -68,13 +68,37 @@ pub(crate) fn lower(
                 ];
                 return Expr::If(*op, Box::new(parts));
             }
+            if f.name == "delay" {
+                if args.len() != 2 {
+                    diags.push(
+                        Diagnostic::error(
+                            "E0115",
+                            format!("`delay` takes 2 arguments, not {}", args.len()),
+                        )
+                        .at(e.span, "wrong number of arguments")
+                        .help("write `delay(value, tau)`: `value` as it was `tau` seconds ago"),
+                    );
+                    return Expr::Const(f64::NAN);
+                }
+                let value = lower(&args[0], resolve, diags);
+                let tau = lower(&args[1], resolve, diags);
+                if tau.reads(&|v| !matches!(v, Var::Param(_))) {
+                    diags.push(
+                        Diagnostic::error("E0119", "the delay time of `delay` must be a constant")
+                            .at(args[1].span, "changes during a simulation")
+                            .help("use numbers and params only, e.g. `delay(lCE, 0.01)`"),
+                    );
+                    return Expr::Const(f64::NAN);
+                }
+                return Expr::Delay(Box::new([value, tau]));
+            }
             let Some((func, arity)) = Func::lookup(&f.name) else {
                 let mut d = Diagnostic::error("E0114", format!("unknown function `{}`", f.name))
                     .at(f.span, "not a built-in function");
-                let names = Func::ALL.iter().map(|x| x.0).chain(["if"]);
+                let names = Func::ALL.iter().map(|x| x.0).chain(["if", "delay"]);
                 d = match suggest(&f.name, names) {
                     Some(s) => d.help(format!("did you mean `{s}`?")),
-                    None => d.note("functions: exp ln sqrt sin cos tan tanh abs min max if"),
+                    None => d.note("functions: exp ln sqrt sin cos tan tanh abs min max if delay"),
                 };
                 diags.push(d);
                 return Expr::Const(f64::NAN);

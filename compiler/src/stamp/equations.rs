@@ -30,6 +30,10 @@ pub struct CellEquations {
     /// The model params the cell reads: local symbol `input_sym(inputs) + k` is param
     /// `params[k]`.
     pub params: Vec<usize>,
+    /// The delay time of each `delay(…)` in the cell: local symbol
+    /// `input_sym(inputs) + params.len() + d` reads line d, and the kernel output whose
+    /// equation index is `2 + states + d` is its input.
+    pub delays: Vec<f64>,
 }
 
 impl CellEquations {
@@ -68,10 +72,13 @@ pub fn cell_equations(
         });
         sym_params.insert(*i, id);
     }
+    let delays = std::cell::RefCell::new(Vec::new());
     let cx = Cx {
         ct,
         params,
         sym_params: &sym_params,
+        first_delay: first_param + used.len() as u32,
+        delays: &delays,
     };
     let mut eqs_ids: Vec<Id> = Vec::with_capacity(2 + q);
     let (l, r) = match &ct.forces {
@@ -93,6 +100,7 @@ pub fn cell_equations(
     let eqs: Vec<Affine> = eqs_ids
         .iter()
         .map(|&e| pool.affine(e, &|s| s != T && s < first_param))
+        // (delay outputs, after the params, are never coefficients either)
         .collect();
     let mut roots = Vec::new();
     let mut which = Vec::new();
@@ -102,6 +110,11 @@ pub fn cell_equations(
             which.push(k);
         }
     }
+    let delays = delays.into_inner();
+    for (d, &(input, _)) in delays.iter().enumerate() {
+        roots.push(input);
+        which.push(2 + q + d);
+    }
     let kernel = (!roots.is_empty()).then(|| (pool.tape(&roots), which));
     CellEquations {
         states: q,
@@ -109,6 +122,7 @@ pub fn cell_equations(
         eqs,
         kernel,
         params: used,
+        delays: delays.iter().map(|d| d.1).collect(),
     }
 }
 
@@ -116,6 +130,10 @@ struct Cx<'a> {
     ct: &'a CellType,
     params: &'a [f64],
     sym_params: &'a HashMap<usize, Id>,
+    /// Local symbol of the first delay line's output.
+    first_delay: u32,
+    /// Each `delay(…)` met so far: its input and its delay time.
+    delays: &'a std::cell::RefCell<Vec<(Id, f64)>>,
 }
 
 /// An expression over the model's params, param j as symbol j.
@@ -129,10 +147,8 @@ fn lower_model_expr(pool: &mut Pool, e: &Expr, sym: &dyn Fn(usize) -> u32) -> Id
     match e {
         Expr::Const(c) => pool.constant(*c),
         Expr::Var(Var::Param(j)) => pool.sym(sym(*j)),
-        // sema gives model expressions no other variables, and no delays
+        // sema gives model expressions no other variables
         Expr::Var(_) => pool.constant(f64::NAN),
-        #[allow(unreachable_patterns)]
-        _ => pool.constant(f64::NAN),
         Expr::Neg(a) => {
             let a = go(a);
             pool.neg(a)
@@ -150,6 +166,8 @@ fn lower_model_expr(pool: &mut Pool, e: &Expr, sym: &dyn Fn(usize) -> u32) -> Id
             let (a, b, t, el) = (go(a), go(b), go(t), go(el));
             pool.if_(*op, a, b, t, el)
         }
+        // a constant delayed is the constant
+        Expr::Delay(parts) => go(&parts[0]),
     }
 }
 
@@ -217,6 +235,23 @@ fn lower(pool: &mut Pool, cx: &Cx, e: &Expr, lets: &mut HashMap<usize, Id>) -> I
             let t = lower(pool, cx, t, lets);
             let el = lower(pool, cx, el, lets);
             pool.if_(*op, a, b, t, el)
+        }
+        Expr::Delay(parts) => {
+            let input = lower(pool, cx, &parts[0], lets);
+            let tau = parts[1].eval(&|v| match v {
+                Var::Param(i) => cx.params[i],
+                _ => f64::NAN,
+            });
+            let mut delays = cx.delays.borrow_mut();
+            // the same delayed expression twice is one line
+            let d = match delays.iter().position(|&(i, t)| i == input && t == tau) {
+                Some(d) => d,
+                None => {
+                    delays.push((input, tau));
+                    delays.len() - 1
+                }
+            };
+            pool.sym(cx.first_delay + d as u32)
         }
     }
 }

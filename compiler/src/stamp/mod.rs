@@ -119,7 +119,9 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
             .collect(),
         ..Structure::default()
     };
+    let mut delays: Vec<f64> = Vec::new();
     for (pi, p) in flat.prims.iter().enumerate() {
+        let delay_base = delays.len();
         let v = &p.variant;
         let key = (
             v.cell_type,
@@ -210,8 +212,18 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                         p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone(),
                     )
                 }
-                s => Source::Param(
-                    e.params[(s - equations::FIRST_STATE) as usize - e.states - e.inputs],
+                s if ((s - equations::FIRST_STATE) as usize)
+                    < e.states + e.inputs + e.params.len() =>
+                {
+                    Source::Param(
+                        e.params[(s - equations::FIRST_STATE) as usize - e.states - e.inputs],
+                    )
+                }
+                s => Source::Delay(
+                    delay_base + (s - equations::FIRST_STATE) as usize
+                        - e.states
+                        - e.inputs
+                        - e.params.len(),
                 ),
             }
         };
@@ -222,6 +234,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                     let (mx, mu, row) = match target {
                         Target::Deriv(r) => (&mut a, &mut b, r),
                         Target::Output(r) => (&mut c, &mut d, r),
+                        Target::Delay(_) => continue,
                     };
                     match &src {
                         Source::State(j) => mx.push((row, *j, coef * scale)),
@@ -231,19 +244,31 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                             }
                         }
                         // a tunable coefficient is never affine (see `cell_equations`)
-                        Source::Zero | Source::Time | Source::Param(_) => {}
+                        Source::Zero | Source::Time | Source::Param(_) | Source::Delay(_) => {}
                     }
                 }
             }
         }
         if let (Some(kernel), Some((_, which))) = (kernel_of[ei], &e.kernel) {
-            let nsyms = equations::FIRST_STATE as usize + e.states + e.inputs + e.params.len();
+            let nsyms = equations::FIRST_STATE as usize
+                + e.states
+                + e.inputs
+                + e.params.len()
+                + e.delays.len();
+            // a delay line's input is a kernel output of its own (equation 2 + states + d)
+            let target_of = |k: usize| -> Vec<(Target, f64)> {
+                if k < rows.len() {
+                    rows[k].clone()
+                } else {
+                    vec![(Target::Delay(delay_base + k - rows.len()), 1.0)]
+                }
+            };
             let ct = &model.cells[v.cell_type];
             let states: Vec<&str> = p.states.iter().map(|&s| flat.states[s].as_str()).collect();
             nonlinear.instances.push(KernelInstance {
                 kernel,
                 syms: (0..nsyms as u32).map(source).collect(),
-                targets: which.iter().map(|&k| rows[k].clone()).collect(),
+                targets: which.iter().map(|&k| target_of(k)).collect(),
                 label: if states.is_empty() {
                     format!("cell {} (`{}`)", pi + 1, ct.name)
                 } else {
@@ -256,6 +281,17 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                 },
                 equations: which.iter().map(|&k| eq_name(ct, k)).collect(),
             });
+        }
+        for &tau in &e.delays {
+            if !(tau > 0.0 && tau.is_finite()) {
+                return Err(StampError(format!(
+                    "cell {} (`{}`): the delay time of `delay(…)` is {tau}; it must be a \
+                     positive number of seconds",
+                    pi + 1,
+                    model.cells[v.cell_type].name
+                )));
+            }
+            delays.push(tau);
         }
     }
     // inverse masses of the nodes whose mass is tunable, as a tape over the params
@@ -290,6 +326,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         structure,
         params: flat.params,
         mass_scales,
+        delays,
     };
     let zero_u = vec![0.0; ss.inputs.len()];
     if let Some((cell, eq)) = ss.non_finite_equation(0.0, &ss.x0, &zero_u) {
@@ -355,6 +392,7 @@ fn eq_name(ct: &crate::ir::CellType, k: usize) -> String {
     match k {
         0 => "force_left".into(),
         1 => "force_right".into(),
-        k => format!("der({})", ct.states[k - 2].name),
+        k if k - 2 < ct.states.len() => format!("der({})", ct.states[k - 2].name),
+        k => format!("delay #{}", k - 2 - ct.states.len() + 1),
     }
 }

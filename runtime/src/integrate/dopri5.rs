@@ -113,6 +113,8 @@ impl Dopri5 {
         let mut fac_old: f64 = 1e-4;
         let mut last_rejected = false;
         while t < t_end {
+            inputs.eval(t, &mut self.u);
+            model.accept(t, x, &self.u);
             let h_step = h.min(self.h_max).min(t_end - t);
             if h_step <= 16.0 * f64::EPSILON * t.abs().max(1.0) {
                 break;

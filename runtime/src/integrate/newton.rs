@@ -198,6 +198,7 @@ impl NewtonTrapezoid {
     ) -> Result<(), NewtonError> {
         inputs.eval(t, &mut self.u0);
         inputs.eval(t + h, &mut self.u1);
+        model.accept(t, x, &self.u0);
         model.derivatives(t, x, &self.u0, &mut self.f0);
         // Predictor: explicit Euler.
         for i in 0..self.n {
@@ -223,7 +224,11 @@ impl NewtonTrapezoid {
                 let scale = self.atol + self.rtol * self.x1[i].abs();
                 let e = self.g[i].abs() / scale;
                 // (`f64::max` would drop a NaN)
-                err = if e.is_nan() { f64::INFINITY } else { err.max(e) };
+                err = if e.is_nan() {
+                    f64::INFINITY
+                } else {
+                    err.max(e)
+                };
             }
             self.stats.iterations += 1;
             if !err.is_finite() {

@@ -36,6 +36,7 @@ impl Rk4 {
     ) {
         let n = x.len();
         inputs.eval(t, &mut self.u);
+        model.accept(t, x, &self.u);
         model.derivatives(t, x, &self.u, &mut self.k1);
         for i in 0..n {
             self.tmp[i] = x[i] + 0.5 * h * self.k1[i];
