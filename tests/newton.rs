@@ -403,3 +403,28 @@ array One { cell = D; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }
     // no code generation for delays yet: a clear refusal
     assert!(cellc::codegen::unsupported(&ss).unwrap().contains("delay"));
 }
+
+/// The Haeufle muscles' `state lCE = … steady`: from a guess 3 % below lCEopt, the solve
+/// lands on the authors' `fzero` initial CE length (tests/golden/haeufle/initial.csv).
+#[test]
+fn steady_initial_ce_length_matches_the_reference() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("examples/lib/haeufle2014.cell")).unwrap();
+    let table = std::fs::read_to_string(root.join("tests/golden/haeufle/initial.csv")).unwrap();
+    let mut checked = 0;
+    for line in table.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let (muscle, lce_opt, lce0): (&str, f64, f64) =
+            (f[0], f[2].parse().unwrap(), f[5].parse().unwrap());
+        // replace this muscle's guess (the reference value) by a rough one
+        let guess = format!("lCE_init = {}", 0.97 * lce_opt);
+        let text = text.replace(&format!("lCE_init = {}", f[5]), &guess);
+        assert!(text.contains(&guess), "{muscle}: guess not placed");
+        let ss = stamp(&text, &format!("{muscle}_isometric"));
+        let i = ss.states.iter().position(|s| s.starts_with("lCE")).unwrap();
+        let rel = (ss.x0[i] - lce0).abs() / lce0;
+        assert!(rel < 1e-12, "{muscle}: lCE(0) = {} vs reference {lce0} ({rel:e})", ss.x0[i]);
+        checked += 1;
+    }
+    assert_eq!(checked, 6);
+}
