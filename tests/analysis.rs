@@ -61,6 +61,20 @@ fn restamp(model: &cellc::ir::Model, name: &str, sub: &SubArray) -> Result<State
     cellc::stamp::stamp(&m, name).map_err(|e| e.to_string())
 }
 
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
+}
+
+macro_rules! assert_close {
+    ($a:expr, $b:expr) => {
+        assert_close!($a, $b, 1e-9)
+    };
+    ($a:expr, $b:expr, $tol:expr) => {{
+        let (a, b): (f64, f64) = ($a, $b);
+        assert!(close(a, b, $tol), "{} = {a}, expected {b}", stringify!($a));
+    }};
+}
+
 struct Analysed {
     model: cellc::ir::Model,
     name: String,
@@ -93,30 +107,37 @@ fn analyse_model(model: cellc::ir::Model, name: &str) -> Analysed {
 }
 
 impl Analysed {
+    /// Robustness by static solves of the surviving cells (what `cellc analyze` does),
+    /// checked against the reference: every variant re-stamped by the compiler and solved
+    /// from its matrices alone.
     fn robustness(&self) -> analysis::Robustness {
-        analysis::robustness(&self.layout, self.props.max_force, 3, 5000, |sub| {
-            restamp(&self.model, &self.name, sub)
+        // every cell flattens into the same number of primitive cells in these tests
+        let n = self.layout.cells();
+        let counts = vec![self.ss.structure.cells.len() / n; n];
+        let mut statics = analysis::StaticArray::new(&self.ss, &self.layout, &counts).unwrap();
+        let fast = analysis::robustness(&self.layout, self.props.max_force, 3, 5000, |sub| {
+            statics.sub_force_function(sub)
         })
-        .unwrap()
+        .unwrap();
+        let reference = analysis::robustness(&self.layout, self.props.max_force, 3, 5000, |sub| {
+            let ss = restamp(&self.model, &self.name, sub).map_err(AnalysisError::Rebuild)?;
+            ForceFunction::new(&ss)
+        })
+        .unwrap();
+        assert_eq!(fast.mclu, reference.mclu);
+        assert_eq!(fast.critical_cell, reference.critical_cell);
+        assert_close!(fast.critical_cell_loss, reference.critical_cell_loss);
+        for (a, b) in fast.wfff.iter().zip(&reference.wfff) {
+            assert_eq!(a.broken, b.broken);
+            assert_close!(a.max_force, b.max_force);
+            assert_close!(a.stiffness, b.stiffness);
+        }
+        fast
     }
     fn var_norm(&self, p: f64) -> f64 {
         let (_, v) = analysis::stochastic::moments(&self.props.sensitivity, 0.0, p);
         v / self.props.max_force.powi(2)
     }
-}
-
-fn close(a: f64, b: f64, tol: f64) -> bool {
-    (a - b).abs() <= tol * (1.0 + a.abs().max(b.abs()))
-}
-
-macro_rules! assert_close {
-    ($a:expr, $b:expr) => {
-        assert_close!($a, $b, 1e-9)
-    };
-    ($a:expr, $b:expr, $tol:expr) => {{
-        let (a, b): (f64, f64) = ($a, $b);
-        assert!(close(a, b, $tol), "{} = {a}, expected {b}", stringify!($a));
-    }};
 }
 
 /// `[# | mask | … ; c | c | … | #]` for `layers` series layers of `c` cells in parallel.
@@ -540,6 +561,197 @@ fn bad_arrays_give_clear_errors_not_nan() {
     let ss = cellc::stamp::stamp(&m, "Q").unwrap();
     let e = ForceFunction::new(&ss).unwrap_err();
     assert!(matches!(e, AnalysisError::Nonlinear { .. }), "{e:?}");
+    let lay = layout(m.array("Q").unwrap());
+    let e = analysis::force_function(&ss, &lay).unwrap_err();
+    assert_eq!(e, AnalysisError::Nonlinear { cells: 2 });
+    assert!(e.to_string().contains("nonlinear"), "{e}");
+    // a time-dependent cell is nonlinear too (its remainder reads t)
+    let m = compile(
+        "cell W { input theta; force = (xR - xL) + sin(t) + theta; }\narray R { cell = W; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
+    );
+    let ss = cellc::stamp::stamp(&m, "R").unwrap();
+    let e = analysis::force_function(&ss, &layout(m.array("R").unwrap())).unwrap_err();
+    assert_eq!(e, AnalysisError::Nonlinear { cells: 1 });
+    // a zero-stiffness cell inside a macro-cell: the singular state is named
+    let m = compile(
+        "cell Pure { input theta; force = theta; }\n\
+         system In { node left port; node right port; node j mass 1; \
+           element a = Pure between left j; element b = Pure between j right; }\n\
+         cell Stage = system In;\n\
+         array M { cell = Stage; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
+    );
+    let ss = cellc::stamp::stamp(&m, "M").unwrap();
+    let e = analysis::force_function(&ss, &layout(m.array("M").unwrap())).unwrap_err();
+    match &e {
+        AnalysisError::Singular { state: Some(s) } => assert!(s.contains('j'), "{s}"),
+        e => panic!("{e:?}"),
+    }
+    for e in [e, AnalysisError::FloatingMass { mass: 4 }] {
+        assert!(!e.to_string().contains("NaN"), "{e}");
+    }
+}
+
+/// The dense static gain `D − C A⁻¹ B` of the matrices (an independent reference for small
+/// models: Gaussian elimination with full pivoting on the dense A).
+fn dense_static_gain(ss: &StateSpace) -> [Vec<f64>; 2] {
+    let (nx, nu) = (ss.states.len(), ss.inputs.len());
+    let mut a = vec![vec![0.0; nx + nu]; nx];
+    for &(i, j, v) in &ss.a.entries {
+        a[i][j] += v;
+    }
+    for &(i, j, v) in &ss.b.entries {
+        a[i][nx + j] += v;
+    }
+    // reduce [A | B] to [I | A⁻¹B]
+    let mut perm: Vec<usize> = (0..nx).collect();
+    for k in 0..nx {
+        let (mut pi, mut pj, mut best) = (k, k, 0.0);
+        for i in k..nx {
+            for j in k..nx {
+                if a[i][perm[j]].abs() > best {
+                    (pi, pj, best) = (i, j, a[i][perm[j]].abs());
+                }
+            }
+        }
+        assert!(best > 0.0, "singular");
+        a.swap(k, pi);
+        perm.swap(k, pj);
+        let p = a[k][perm[k]];
+        let row = a[k].clone();
+        for i in 0..nx {
+            if i != k {
+                let f = a[i][perm[k]] / p;
+                for j in 0..nx + nu {
+                    a[i][j] -= f * row[j];
+                }
+            }
+        }
+    }
+    // row k now holds unknown perm[k] times a[k][perm[k]]
+    let mut ainvb = vec![vec![0.0; nu]; nx];
+    for k in 0..nx {
+        for j in 0..nu {
+            ainvb[perm[k]][j] = a[k][nx + j] / a[k][perm[k]];
+        }
+    }
+    let mut g = [vec![0.0; nu], vec![0.0; nu]];
+    for &(i, j, v) in &ss.d.entries {
+        g[i][j] += v;
+    }
+    for &(i, j, v) in &ss.c.entries {
+        for u in 0..nu {
+            g[i][u] -= v * ainvb[j][u];
+        }
+    }
+    g
+}
+
+#[test]
+fn the_static_solve_from_the_structure_matches_the_matrices_for_every_seven_cell_topology() {
+    // damped Hill cells (one internal state each) with per-cell parameters, a damper in
+    // some cells, and a gain: the structure path against the faer LU of the whole A and
+    // against a dense elimination
+    let cells = "cell H { param kpe = 20; param kse = 386.52; param kae = 1000; param bde = 500; \
+        input theta; state w = 0; let ext = xR - xL; force = kpe*ext + kae*w + theta; \
+        der(w) = kse/bde*ext - (kse + kae)/bde*w - theta/bde + (vR - vL); }\n";
+    let mut e = cellc::topology::enumerate::Enumerator::range(7, 0, u128::MAX);
+    let mut count = 0;
+    while let Some(fp) = e.advance() {
+        let n = fp.cells();
+        let src = format!(
+            "{cells}array T {{ cell = H; mass = 0.02; fingerprint = {fp}; cell 2 = H(kae = 700); \
+             cell {n} = H(kpe = 35, bde = 90); group a = [1..{}] gain 2.5; group b = [{}..{n}]; }}\n",
+            n / 2,
+            n / 2 + 1
+        );
+        let m = compile(&src);
+        let ss = cellc::stamp::stamp(&m, "T").unwrap();
+        let lay = layout(m.array("T").unwrap());
+        let fast = analysis::force_function(&ss, &lay).unwrap();
+        let reference = ForceFunction::new(&ss).unwrap();
+        let dense = dense_static_gain(&ss);
+        for j in [0, 1, 4, 5] {
+            assert_close!(fast.tension[j], reference.tension[j], 1e-9);
+            assert_close!(fast.right[j], reference.right[j], 1e-9);
+            assert_close!(fast.tension[j], dense[0][j], 1e-9);
+            assert_close!(fast.right[j], dense[1][j], 1e-9);
+        }
+        count += 1;
+    }
+    assert_eq!(count, 199); // DESIGN.md §2.3
+}
+
+/// A macro-cell: `nser` forced springs (k, force u) in series inside a frame of a series
+/// spring `ks` and a parallel spring `kp` (the PZT positioner's level 2).
+const STAGE: &str = "cell Fs { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n\
+    array Inner { cell = Fs(k = 6); mass = 0.01; fingerprint = [# | 1 | 1 ; 1 | 1 | #]; group all = [1..2]; }\n\
+    system Frame { node left port; node right port; node j mass 0.02; \
+      element arr = Inner between left j; element ks = Spring(k = 4) between j right; \
+      element kp = Spring(k = 1.5) between left right; }\n\
+    cell Stage = system Frame;\n";
+
+#[test]
+fn arrays_of_macro_cells_match_the_closed_form() {
+    // Inner: two k = 6 springs in series, each pulling with u: stiffness 3, force u.
+    // In the frame: Inner (3, force u) in series with ks = 4, in parallel with kp = 1.5:
+    // stage stiffness 3·4/7 + 1.5, isometric force u·4/7 (the series spring shares it).
+    let ks = 3.0 * 4.0 / 7.0 + 1.5;
+    let fs = 4.0 / 7.0;
+    // free displacement of one stage: fs / ks
+    for (layers, c) in [(1, 1), (1, 3), (3, 1), (2, 2), (3, 4)] {
+        let m = compile(&format!(
+            "{STAGE}array G {{ cell = Stage; mass = 0.05; {} group g = [1..{}] gain 2; }}\n",
+            grid(layers, c),
+            layers * c
+        ));
+        let x = analyse_model(m, "G");
+        let stiffness = c as f64 * ks / layers as f64;
+        let max_force = c as f64 * 2.0 * fs;
+        assert_close!(x.props.stiffness, stiffness);
+        assert_close!(x.props.max_force, max_force);
+        assert_close!(x.props.free_displacement, max_force / stiffness);
+        assert_close!(x.props.travel, max_force / stiffness / 2.0);
+        // the matrices' reference path agrees on every input
+        let reference = ForceFunction::new(&x.ss).unwrap();
+        for (a, b) in x.ff.tension.iter().zip(&reference.tension) {
+            assert_close!(*a, *b);
+        }
+        let r = x.robustness();
+        assert_eq!(r.mclu, c);
+        // one stage lost in a layer of c: force (c − 1)/c of a layer… the whole series
+        // chain keeps (c−1) stages' force only if layers = 1; otherwise the broken layer's
+        // softer stiffness redistributes. Closed form for a series of layers of stiffness
+        // K_l = c·ks (one layer (c−1)·ks) each generating c·fs (one (c−1)·fs), isometric:
+        // F = Σ_l (F_l/K_l) / Σ_l (1/K_l).
+        let (kl, fl) = (c as f64 * ks, c as f64 * 2.0 * fs);
+        let (kb, fb) = ((c - 1) as f64 * ks, (c - 1) as f64 * 2.0 * fs);
+        let left = if c == 1 {
+            0.0
+        } else {
+            let l = (layers - 1) as f64;
+            (l * fl / kl + fb / kb) / (l / kl + 1.0 / kb)
+        };
+        assert_close!(r.wfff[0].max_force, left);
+    }
+}
+
+#[test]
+fn constant_offsets_are_kept_exactly() {
+    // a spring with a built-in pretension f0: T = k (xR − xL) + u + f0
+    let cell = "cell Spring { param k = 2.0; param f0 = 0.25; input theta; force = k*(xR - xL) + theta + f0; }\n";
+    let x = analyse(cell, "P", &format!("{} group g = [1..6];", grid(2, 3)));
+    // two layers of three: stiffness 3k/2, tension at rest 3 f0, fully active 3 (1 + f0)
+    assert_close!(x.props.stiffness, 3.0 * 2.0 / 2.0);
+    assert_close!(x.props.offset, 0.75);
+    assert_close!(x.ff.offset[0], 0.75);
+    assert_close!(x.ff.offset[1], -0.75);
+    assert_close!(x.props.max_force, 3.0 * 1.25);
+    // fully active, free: each layer (stiffness 3k = 6) contracts by 3.75 / 6
+    assert_close!(x.props.free_displacement, 2.0 * 3.75 / 6.0);
+    // a cell without a control still shifts the static force
+    let rows = analysis::broadcast_rows(&x.props.sensitivity, x.props.offset, x.props.max_force);
+    assert_close!(rows[0].mean, 0.75);
+    assert_close!(rows[10].mean, x.props.max_force);
 }
 
 #[test]

@@ -180,9 +180,9 @@ fn bad_input_is_a_clear_error() {
     let f = f.to_str().unwrap();
     for (model, msg) in [
         ("P", "singular: state `p2`"),
-        ("Q", "nonlinear"),
-        ("S", "is a system"),
-        ("Nope", "no array named `Nope`"),
+        ("Q", "cell 1 of `Q` (`N`) is nonlinear"),
+        ("S", "`S` is a system without exactly two `port` nodes"),
+        ("Nope", "no array or two-port system named `Nope`"),
     ] {
         let o = cellc(&["analyze", f, "--model", model]);
         assert_eq!(o.status.code(), Some(1), "{model}");
@@ -201,4 +201,35 @@ fn bad_input_is_a_clear_error() {
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o.stderr).contains("--pmf"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn macro_cells_and_two_port_systems_match_the_closed_form() {
+    // examples/analysis_macro.cell: a stage of stiffness 3·4/7 + 1.5 and isometric force
+    // 4/7 per unit activation
+    let (ks, fs) = (3.0 * 4.0 / 7.0 + 1.5, 4.0 / 7.0);
+    let run = |model: &str| {
+        let o = cellc(&["analyze", "examples/analysis_macro.cell", "--model", model]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).expect("JSON")
+    };
+    // the system itself, its ports the ends, its control by its own name
+    let v = run("Frame");
+    close(num(&v["stiffness"]), ks);
+    close(num(&v["max_force"]), fs);
+    close(num(&v["free_displacement"]), fs / ks);
+    close(num(&v["sensitivity"]["arr.all"]), fs);
+    assert_eq!(v["mclu"], 1);
+    // six stages: two layers of three, gain 2
+    let v = run("StageGrid");
+    close(num(&v["stiffness"]), 3.0 * ks / 2.0);
+    close(num(&v["max_force"]), 3.0 * 2.0 * fs);
+    close(num(&v["travel"]), 3.0 * 2.0 * fs / (3.0 * ks / 2.0) / 2.0);
+    assert_eq!(v["mclu"], 3);
+    // one stage lost: a layer of two (stiffness 2ks, force 2·2fs) in series with one of three
+    let (k3, f3, k2, f2) = (3.0 * ks, 6.0 * fs, 2.0 * ks, 4.0 * fs);
+    let left = (f3 / k3 + f2 / k2) / (1.0 / k3 + 1.0 / k2);
+    close(num(&v["wfff"][0]["max_force"]), left);
+    close(num(&v["critical_cell_loss"]), 1.0 - left / (6.0 * fs));
+    assert_eq!(v["wfff"][0]["exact"], true);
 }

@@ -1,10 +1,12 @@
-//! `cellc analyze`: the static, stochastic and robustness properties of a bare array
-//! (thesis ch. 5, DESIGN.md §2.8) as JSON or text, and optionally SVG plots.
+//! `cellc analyze`: the static, stochastic and robustness properties of an array or a
+//! two-port system (thesis ch. 5, DESIGN.md §2.8) as JSON or text, and optionally SVG plots.
 //!
-//! The numbers come from `cellarray::analysis`; this layer compiles the model, hands the
-//! runtime the array's topology and control wiring, and re-stamps the modified arrays the
-//! runtime asks for (the array without its broken cells, one lone cell for RAF/RAD), since
-//! only the compiler can stamp.
+//! The numbers come from `cellarray::analysis`; this layer compiles the model (a two-port
+//! system becomes the one cell of an array, its ports the ends), hands the runtime the
+//! array's stamped structure, topology and control wiring, and stamps the one-cell arrays it
+//! needs (a lone cell for RAF/RAD, and each cell variant once, to learn how many primitive
+//! cells a macro-cell flattens into). Broken-cell variants are solved by the runtime from
+//! the structure, without re-stamping.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -27,7 +29,7 @@ pub enum FormatArg {
 pub struct AnalyzeArgs {
     /// The `.cell` file.
     pub file: PathBuf,
-    /// The array to analyse (a bare array of linear cells).
+    /// The array to analyse, or a system with two `port` nodes (its ends).
     #[arg(long)]
     pub model: String,
     #[arg(long, value_enum, default_value = "json")]
@@ -47,7 +49,8 @@ pub const HELP: &str = "Examples:
 Conventions: controls are activations u in [0, 1] (a group's gain scales them); fully active
 is every control at 1; positions are displacements from the relaxed configuration, left end
 fixed. Tension = F_L, positive when the array pulls its ends together.
-JSON keys: stiffness, max_force, free_displacement, travel, required_actuator_force,
+JSON keys: stiffness, max_force, free_displacement, travel, offset (tension at rest),
+required_actuator_force,
 required_actuator_displacement, mclu, critical_cell (1-based), critical_cell_loss (0..1),
 wfff [{k, broken_cells, max_force, loss, stiffness, sensitivity, exact}], sensitivity
 {control: gain}, end_sensitivity {zL, zR}, broadcast [{p, mean, variance, mean_normalized,
@@ -128,14 +131,79 @@ pub struct Report {
     pub recruitment: Vec<analysis::RecruitmentStep>,
 }
 
+/// The name of the one-cell array a two-port system is analysed as.
+const WRAP: &str = "AnalyzeTwoPort";
+
+/// The source that makes system `name` (two `port` nodes) the one cell of an array: the
+/// system's ports are the array's ends, its controls the array's.
+fn two_port_source(text: &str, name: &str) -> String {
+    format!(
+        "{text}\ncell {WRAP}Cell = system {name};\narray {WRAP} {{ cell = {WRAP}Cell; mass = 1; fingerprint = [# | 1 ; 1 | #]; }}\n"
+    )
+}
+
+/// What `analyze NAME` analyses: an array, or a two-port system as a one-cell array.
+fn resolve(file: &Path, model: Model, name: &str) -> Result<(Model, String), String> {
+    if model.arrays.iter().any(|a| a.name == name) {
+        return Ok((model, name.to_string()));
+    }
+    if let Some(sys) = model.system(name) {
+        if sys.ports().is_none() {
+            return Err(format!(
+                "`{name}` is a system without exactly two `port` nodes; analyze takes an array \
+                 or a two-port system (`node left port; node right port;`), whose ports are \
+                 its ends"
+            ));
+        }
+        let text = std::fs::read_to_string(file).map_err(|e| e.to_string())?;
+        let c = cellc::compile_str(&file.display().to_string(), &two_port_source(&text, name));
+        return match c.model {
+            Some(m) if !c.has_errors() => Ok((m, WRAP.to_string())),
+            _ => Err(format!(
+                "`{name}` cannot be used as a cell:\n{}",
+                c.render(false)
+            )),
+        };
+    }
+    let mut names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+    names.extend(
+        model
+            .systems
+            .iter()
+            .filter(|s| s.ports().is_some())
+            .map(|s| s.name.as_str()),
+    );
+    Err(format!(
+        "no array or two-port system named `{name}`; the models are: {}",
+        if names.is_empty() {
+            "(none)".to_string()
+        } else {
+            names.join(", ")
+        }
+    ))
+}
+
+/// Array `ai` with only cell `c`, between the two ends.
+fn lone_cell(a: &Array, c: usize) -> Array {
+    sub_array(
+        a,
+        &SubArray {
+            cells: vec![c],
+            masses: vec![0, a.topology.masses - 1],
+            layout: Layout {
+                masses: 2,
+                left: vec![0],
+                right: vec![1],
+                control_cells: vec![],
+                cell_kind: vec![],
+            },
+        },
+    )
+}
+
 /// Analyse array `name` of `model`.
 pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
     let Some(ai) = model.arrays.iter().position(|a| a.name == name) else {
-        if model.system(name).is_some() {
-            return Err(format!(
-                "`{name}` is a system; analyze takes a bare array (its two ends are the output)"
-            ));
-        }
         let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
         return Err(format!(
             "no array named `{name}`; the arrays are: {}",
@@ -148,9 +216,63 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
     };
     let a = &model.arrays[ai];
     let lay = layout(a);
-    let ss = cellc::stamp::stamp(model, name).map_err(|e| e.to_string())?;
     let err = |e: AnalysisError| e.to_string();
-    let ff = analysis::force_function(&ss, &lay).map_err(err)?;
+    analysis::graph::check(&lay).map_err(err)?;
+    let ss = cellc::stamp::stamp(model, name).map_err(|e| e.to_string())?;
+    // how many primitive cells each cell variant flattens into (a macro-cell: several)
+    let mut work = model.clone();
+    let mut prims_of_variant: Vec<Option<usize>> = vec![None; a.variants.len()];
+    for (c, &v) in a.cell_variant.iter().enumerate() {
+        if prims_of_variant[v].is_none() {
+            let one = stamp_as(&mut work, ai, lone_cell(a, c))?;
+            prims_of_variant[v] = Some(one.structure.cells.len());
+        }
+    }
+    let counts: Vec<usize> = a
+        .cell_variant
+        .iter()
+        .map(|&v| prims_of_variant[v].unwrap_or(1))
+        .collect();
+    let mut statics = analysis::StaticArray::new(&ss, &lay, &counts).map_err(err)?;
+    // nonlinear cells: name them (array numbering) and their types
+    let nonlinear: Vec<usize> = (0..a.topology.cells())
+        .filter(|&c| {
+            statics.cell_prims[c]
+                .clone()
+                .any(|p| statics.net.nonlinear[statics.net.prim_variant[p]])
+        })
+        .collect();
+    if let Some(&c) = nonlinear.first() {
+        let ct = &model.cells[a.variants[a.cell_variant[c]].cell_type];
+        let list: Vec<String> = nonlinear
+            .iter()
+            .take(8)
+            .map(|c| (c + 1).to_string())
+            .collect();
+        return Err(format!(
+            "cell{} {}{} of `{name}` (`{}`{}) {} nonlinear: {} equations are not affine in \
+             xL, xR, vL, vR, its states and inputs. Static analysis covers affine models \
+             (linear cells, constant offsets, macro-cells of them), whose static force \
+             function is exact; for a nonlinear array, simulate to steady state \
+             (`cellc simulate`) instead",
+            if nonlinear.len() == 1 { "" } else { "s" },
+            list.join(", "),
+            if nonlinear.len() > 8 { ", …" } else { "" },
+            ct.name,
+            if ct.system.is_some() {
+                ", a macro-cell containing a nonlinear cell"
+            } else {
+                ""
+            },
+            if nonlinear.len() == 1 { "is" } else { "are" },
+            if ct.system.is_some() {
+                "some of its cells'"
+            } else {
+                "its"
+            },
+        ));
+    }
+    let ff = statics.force_function().map_err(err)?;
     let props = analysis::properties(&ff).map_err(err)?;
     if props.max_force.abs() < 1e-300 {
         return Err(format!(
@@ -167,30 +289,22 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
     let first = gain.iter().position(|&g| g != 0.0).unwrap_or(0);
     let identical_cells = a.cell_variant.iter().all(|&v| v == a.cell_variant[first])
         && gain.iter().all(|&g| g == 0.0 || g == gain[first]);
-    let mut work = model.clone();
-    let lone = sub_array(
-        a,
-        &SubArray {
-            cells: vec![first],
-            masses: vec![0, a.topology.masses - 1],
-            layout: Layout {
-                masses: 2,
-                left: vec![0],
-                right: vec![1],
-                control_cells: vec![],
-                cell_kind: vec![],
-            },
-        },
-    );
-    let lone_ss = stamp_as(&mut work, ai, lone)?;
-    let lone_ff = analysis::ForceFunction::new(&lone_ss).map_err(err)?;
+    let lone_ss = stamp_as(&mut work, ai, lone_cell(a, first))?;
+    let lone_layout = Layout {
+        masses: 2,
+        left: vec![0],
+        right: vec![1],
+        control_cells: vec![],
+        cell_kind: vec![],
+    };
+    let lone_ff = analysis::force_function(&lone_ss, &lone_layout).map_err(err)?;
     let lone_props = analysis::properties(&lone_ff).map_err(err)?;
     let raf_rad = analysis::raf_rad(&props, &lone_props);
     let robustness = analysis::robustness(&lay, props.max_force, 3, EXACT_LIMIT, |sub| {
-        stamp_as(&mut work, ai, sub_array(a, sub))
+        statics.sub_force_function(sub)
     })
     .map_err(err)?;
-    let base = 0.0; // the tension at relaxed length with every control off
+    let base = props.offset; // the tension at relaxed length with every control off
     Ok(Report {
         broadcast: analysis::broadcast_rows(&props.sensitivity, base, props.max_force),
         recruitment: analysis::recruitment(&props.sensitivity, base, props.max_force),
@@ -210,11 +324,20 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
         }
     }
     let model = compile(&args.file)?;
-    let r = analyze_array(&model, &args.model).map_err(|e| fail(&args.file, e))?;
+    let (model, name) = resolve(&args.file, model, &args.model).map_err(|e| fail(&args.file, e))?;
+    let mut r = analyze_array(&model, &name).map_err(|e| fail(&args.file, e))?;
+    if name != args.model {
+        // a two-port system: its controls by its own names
+        if let Some(sys) = model.system(&args.model) {
+            if sys.controls.len() == r.controls.len() {
+                r.controls = sys.controls.clone();
+            }
+        }
+    }
     let pmf = match args.pmf {
         Some(p) => Some((
             p,
-            analysis::pmf(&r.props.sensitivity, 0.0, p, PMF_LIMIT)
+            analysis::pmf(&r.props.sensitivity, r.props.offset, p, PMF_LIMIT)
                 .map_err(|e| fail(&args.file, e))?,
         )),
         None => None,
@@ -256,6 +379,7 @@ pub fn to_json(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> 
         "free_displacement": p.free_displacement,
         "travel": p.travel,
         "travel_normalized": p.travel / p.max_force,
+        "offset": p.offset,
         "required_actuator_force": r.raf_rad.0,
         "required_actuator_displacement": r.raf_rad.1,
         "identical_cells": r.identical_cells,
@@ -439,7 +563,7 @@ fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
         .map_err(|x| e(&x))?;
     for i in 1..20 {
         let p = i as f64 / 20.0;
-        let Ok(points) = analysis::pmf(sens, 0.0, p, 5000) else {
+        let Ok(points) = analysis::pmf(sens, r.props.offset, p, 5000) else {
             continue;
         };
         let pmax = points.iter().fold(0.0f64, |m, q| m.max(q.1)).max(1e-300);

@@ -2,16 +2,19 @@
 //! parallel on all cores, filtered and sorted by property, as CSV or JSON.
 //!
 //! Each topology becomes an array of one cell type (default: a forced spring of stiffness 1,
-//! as in the thesis's Fig. 33) with one control per cell; it is stamped and analysed with
-//! `cellarray::analysis` (force function by sparse LU, MCLU by max-flow, broadcast
-//! variance). Work is split into chunks of the deterministic list; results come out in list
-//! order unless sorted.
+//! as in the thesis's Fig. 33; any affine cell or macro-cell with one input) with one
+//! control per cell. The cell is stamped once; each thread then builds every topology's
+//! static network from it and analyses it with one `cellarray::analysis::Sweep` workspace
+//! (force function by sparse LU, MCLU by max-flow, broadcast variance), allocating nothing
+//! per topology. Work is split into chunks of the deterministic list; results come out in
+//! list order unless sorted.
 
+use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
 
 use cellarray::analysis;
-use cellc::ir::{Control, Model};
+use cellc::ir::Model;
 use cellc::topology::enumerate::Enumerator;
 use cellc::topology::Fingerprint;
 use rayon::prelude::*;
@@ -130,47 +133,76 @@ fn template(args: &SweepArgs) -> Result<Model, String> {
     Ok(model)
 }
 
-/// Analyse one topology; `None` when it cannot be (e.g. a floating mass).
-fn analyse(model: &mut Model, fp: &Fingerprint, mass: f64, input: &str) -> Option<Vec<f64>> {
-    let topo = fp.to_topology();
-    let n = topo.cells();
-    let ai = model.arrays.iter().position(|a| a.name == TEMPLATE)?;
-    let a = &mut model.arrays[ai];
-    a.mass = (0..topo.masses)
-        .map(|m| {
-            if m == 0 || m + 1 == topo.masses {
-                None
-            } else {
-                Some(mass)
-            }
-        })
-        .collect();
-    a.topology = topo;
-    a.fingerprint = None;
-    a.cell_variant = vec![0; n];
-    a.controls = (0..n)
-        .map(|k| Control {
-            name: format!("{input}[{}]", k + 1),
-            span: a.span,
-            targets: vec![(k, 0)],
-            gain: 1.0,
-        })
-        .collect();
-    let lay = crate::analyze::layout(a);
-    let ss = cellc::stamp::stamp(model, TEMPLATE).ok()?;
-    let ff = analysis::force_function(&ss, &lay).ok()?;
-    let p = analysis::properties(&ff).ok()?;
-    let (_, var) = analysis::stochastic::moments(&p.sensitivity, 0.0, 0.5);
-    Some(vec![
-        p.stiffness,
-        p.max_force,
-        p.free_displacement,
-        p.travel,
-        analysis::mclu(&lay) as f64,
-        var / (p.max_force * p.max_force),
-        lay.masses as f64,
+/// The one-cell array of the sweep's cell, stamped, for [`analysis::Sweep`].
+fn cell_state_space(model: &Model) -> Result<cellarray::StateSpace, String> {
+    cellc::stamp::stamp(model, TEMPLATE).map_err(|e| e.to_string())
+}
+
+/// Analyse one topology with the thread's sweep workspace (allocates nothing); `None` when
+/// it cannot be analysed (e.g. zero stiffness).
+fn analyse(sweep: &mut analysis::Sweep, fp: &Fingerprint) -> Option<[f64; 8]> {
+    let layers = fp
+        .layers
+        .iter()
+        .map(|l| l.iter().map(|m| (m.front.as_deref(), m.back)));
+    let r = sweep.analyse_layers(layers).ok()?;
+    Some([
+        r.stiffness,
+        r.max_force,
+        r.free_displacement,
+        r.travel,
+        r.mclu as f64,
+        r.variance_normalized,
+        r.masses as f64,
         fp.layers.len() as f64 - 1.0,
     ])
+}
+
+/// Append `fp` as its `Display` writes it (`[# | 3 | 1 ; 2 | 1 | #]`), without the
+/// intermediate strings `Display` builds.
+fn write_fingerprint(out: &mut String, fp: &Fingerprint) {
+    out.push('[');
+    for front in [true, false] {
+        if !front {
+            out.push_str(" ; ");
+        }
+        for (k, layer) in fp.layers.iter().enumerate() {
+            if k > 0 {
+                out.push_str(" | ");
+            }
+            for (i, m) in layer.iter().enumerate() {
+                if i > 0 {
+                    out.push_str(", ");
+                }
+                match (front, m.front.as_deref(), m.back) {
+                    (true, Some(bits), _) => {
+                        let top = bits.iter().copied().max().unwrap_or(0) / 4;
+                        for d in (0..=top).rev() {
+                            let v = bits
+                                .iter()
+                                .filter(|&&b| b / 4 == d)
+                                .fold(0u32, |v, &b| v | 1 << (b % 4));
+                            out.push(char::from_digit(v, 16).unwrap_or('0').to_ascii_uppercase());
+                        }
+                    }
+                    (false, _, Some(n)) => {
+                        let _ = write!(out, "{n}");
+                    }
+                    _ => out.push('#'),
+                }
+            }
+        }
+    }
+    out.push(']');
+}
+
+/// What one chunk of the list gives: the formatted rows (when not sorting), the rows to
+/// sort, and how many topologies could not be analysed.
+#[derive(Default)]
+struct ChunkOut {
+    text: String,
+    rows: Vec<(String, [f64; 8])>,
+    failed: usize,
 }
 
 pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
@@ -178,10 +210,12 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         eprintln!("error: {e}");
         Failure::User
     })?;
-    let input = {
-        let a = base.array(TEMPLATE).expect("template array");
-        base.cells[a.variants[0].cell_type].inputs[0].name.clone()
-    };
+    let sweep = cell_state_space(&base)
+        .and_then(|ss| analysis::Sweep::new(&ss).map_err(|e| e.to_string()))
+        .map_err(|e| {
+            eprintln!("error: the cell for the sweep cannot be analysed: {e}");
+            Failure::User
+        })?;
     let sort_key = match &args.sort {
         Some(s) => {
             let (desc, key) = s
@@ -215,30 +249,40 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         .chain(COLUMNS.iter().copied())
         .collect::<Vec<_>>()
         .join(",");
-    let mut rows_all: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut rows_all: Vec<(String, [f64; 8])> = Vec::new();
     let mut first_json = true;
-    let emit =
-        |out: &mut dyn Write, fp: &str, row: &[f64], first: &mut bool| -> std::io::Result<()> {
-            match args.format {
-                SweepFormat::Csv => {
-                    write!(out, "\"{fp}\"")?;
-                    for v in row {
-                        write!(out, ",{v}")?;
-                    }
-                    writeln!(out)
-                }
-                SweepFormat::Json => {
-                    let mut obj = serde_json::Map::new();
-                    obj.insert("fingerprint".into(), fp.into());
-                    for (k, v) in COLUMNS.iter().zip(row) {
-                        obj.insert(k.to_string(), serde_json::json!(v));
-                    }
+    // one row: CSV as `"fp",v,…`; JSON as one object (the separators are added on output)
+    let format_row = |out: &mut String, fp: &str, row: &[f64]| match args.format {
+        SweepFormat::Csv => {
+            let _ = write!(out, "\"{fp}\"");
+            for v in row {
+                let _ = write!(out, ",{v}");
+            }
+            out.push('\n');
+        }
+        SweepFormat::Json => {
+            let mut obj = serde_json::Map::new();
+            obj.insert("fingerprint".into(), fp.into());
+            for (k, v) in COLUMNS.iter().zip(row) {
+                obj.insert(k.to_string(), serde_json::json!(v));
+            }
+            let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
+        }
+    };
+    // write formatted rows, adding the JSON separators
+    let emit = |out: &mut dyn Write, text: &str, first: &mut bool| -> std::io::Result<()> {
+        match args.format {
+            SweepFormat::Csv => out.write_all(text.as_bytes()),
+            SweepFormat::Json => {
+                for line in text.lines() {
                     let sep = if *first { "" } else { "," };
                     *first = false;
-                    writeln!(out, "{sep}{}", serde_json::Value::Object(obj))
+                    writeln!(out, "{sep}{line}")?;
                 }
+                Ok(())
             }
-        };
+        }
+    };
     let io = |r: std::io::Result<()>| -> Outcome {
         match r {
             Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Failure::User),
@@ -254,35 +298,40 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         SweepFormat::Json => io(writeln!(out, "["))?,
     }
     let mut failed = 0usize;
+    let sorting = sort_key.is_some();
     for batch in chunks.chunks(64) {
-        let results: Vec<Vec<(String, Option<Vec<f64>>)>> = batch
+        let results: Vec<ChunkOut> = batch
             .par_iter()
             .map_init(
-                || base.clone(),
-                |model, &(a, b)| {
+                || (sweep.clone(), String::new()),
+                |(sweep, fp_text), &(a, b)| {
                     let mut e = Enumerator::range(n, a, b);
-                    let mut v = Vec::with_capacity((b - a) as usize);
+                    let mut c = ChunkOut::default();
                     while let Some(fp) = e.advance() {
-                        let fp = fp.clone();
-                        let row = analyse(model, &fp, args.mass, &input);
-                        v.push((fp.to_string(), row));
+                        let Some(row) = analyse(sweep, fp) else {
+                            c.failed += 1;
+                            continue;
+                        };
+                        if !args.conds.iter().all(|k| k.holds(&row)) {
+                            continue;
+                        }
+                        fp_text.clear();
+                        write_fingerprint(fp_text, fp);
+                        if sorting {
+                            c.rows.push((fp_text.clone(), row));
+                        } else {
+                            format_row(&mut c.text, fp_text, &row);
+                        }
                     }
                     bar.inc(b as u64 - a as u64);
-                    v
+                    c
                 },
             )
             .collect();
-        for (fp, row) in results.into_iter().flatten() {
-            let Some(row) = row else {
-                failed += 1;
-                continue;
-            };
-            if !args.conds.iter().all(|c| c.holds(&row)) {
-                continue;
-            }
-            if sort_key.is_some() {
-                rows_all.push((fp, row));
-            } else if io(emit(&mut out, &fp, &row, &mut first_json)).is_err() {
+        for c in results {
+            failed += c.failed;
+            rows_all.extend(c.rows);
+            if io(emit(&mut out, &c.text, &mut first_json)).is_err() {
                 return Ok(());
             }
         }
@@ -299,8 +348,11 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
                 o
             }
         });
+        let mut text = String::new();
         for (fp, row) in &rows_all {
-            if io(emit(&mut out, fp, row, &mut first_json)).is_err() {
+            text.clear();
+            format_row(&mut text, fp, row);
+            if io(emit(&mut out, &text, &mut first_json)).is_err() {
                 return Ok(());
             }
         }
@@ -313,4 +365,34 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         eprintln!("note: {failed} topologies could not be analysed (and are left out)");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn write_fingerprint_matches_display() {
+        for n in 1..=7 {
+            let mut e = Enumerator::range(n, 0, u128::MAX);
+            let mut text = String::new();
+            let mut count = 0;
+            while let Some(fp) = e.advance() {
+                text.clear();
+                write_fingerprint(&mut text, fp);
+                assert_eq!(text, fp.to_string());
+                count += 1;
+            }
+            assert!(count > 0);
+        }
+        // masks wider than one hex digit, and several masses per layer
+        let fp = Fingerprint::from_rows(
+            &[vec!["#"], vec!["1", "E", "10"], vec!["1F"]],
+            &[vec!["5"], vec!["1", "3", "1"], vec!["#"]],
+        )
+        .expect("valid");
+        let mut text = String::new();
+        write_fingerprint(&mut text, &fp);
+        assert_eq!(text, fp.to_string());
+    }
 }

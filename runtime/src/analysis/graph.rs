@@ -2,97 +2,135 @@
 //! cell loss to uncontrollability (MCLU, by max-flow/min-cut with unit capacities) and the
 //! sub-array that is left when cells break (cells left dangling carry nothing and go too).
 
-use std::collections::VecDeque;
-
 use super::{AnalysisError, Layout};
 
 /// Ends connected, every mass joined (through cells, either way) to an end.
 pub fn check(layout: &Layout) -> Result<(), AnalysisError> {
-    let m = layout.masses;
-    if m < 2 {
-        return Err(AnalysisError::EndsNotConnected);
-    }
-    let adj = adjacency(layout, None);
-    let seen = |start: usize| {
-        let mut seen = vec![false; m];
-        let mut stack = vec![start];
-        seen[start] = true;
-        while let Some(a) = stack.pop() {
-            for &(b, _) in &adj[a] {
-                if !seen[b] {
-                    seen[b] = true;
-                    stack.push(b);
-                }
-            }
-        }
-        seen
-    };
-    let from_left = seen(0);
-    if !from_left[m - 1] {
-        return Err(AnalysisError::EndsNotConnected);
-    }
-    if let Some(mass) = (1..m - 1).find(|&k| !from_left[k]) {
-        return Err(AnalysisError::FloatingMass { mass });
-    }
-    Ok(())
-}
-
-/// Undirected adjacency: for each mass, (other mass, cell); `removed` cells left out.
-fn adjacency(layout: &Layout, removed: Option<&[bool]>) -> Vec<Vec<(usize, usize)>> {
-    let mut adj = vec![Vec::new(); layout.masses];
-    for n in 0..layout.cells() {
-        if removed.is_some_and(|r| r[n]) {
-            continue;
-        }
-        let (a, b) = (layout.left[n], layout.right[n]);
-        adj[a].push((b, n));
-        adj[b].push((a, n));
-    }
-    adj
+    GraphScratch::default().check(layout.masses, &layout.left, &layout.right)
 }
 
 /// MCLU: the fewest cells whose break leaves no chain of cells between the two ends — the
 /// edge connectivity of the ends, as the maximum flow with unit capacity per cell
 /// (Edmonds–Karp: one breadth-first augmenting path per unit, O(MCLU · cells)).
 pub fn mclu(layout: &Layout) -> usize {
-    let (s, t) = (0, layout.masses.saturating_sub(1));
-    if layout.masses < 2 {
-        return 0;
+    GraphScratch::default().mclu(layout.masses, &layout.left, &layout.right)
+}
+
+/// The buffers of [`check`] and [`mclu`], reused: once grown to the largest array, the
+/// searches allocate nothing.
+#[derive(Clone, Debug, Default)]
+pub struct GraphScratch {
+    /// Undirected adjacency in compressed rows: for each mass, (other mass, cell).
+    start: Vec<usize>,
+    adj: Vec<(usize, usize)>,
+    seen: Vec<bool>,
+    stack: Vec<usize>,
+    /// flow[n] ∈ {−1, 0, 1}: units through cell n from its left to its right mass.
+    flow: Vec<i8>,
+    prev: Vec<(usize, usize)>,
+    queue: Vec<usize>,
+}
+
+impl GraphScratch {
+    fn build(&mut self, masses: usize, left: &[usize], right: &[usize]) {
+        self.start.clear();
+        self.start.resize(masses + 1, 0);
+        for (&a, &b) in left.iter().zip(right) {
+            self.start[a + 1] += 1;
+            self.start[b + 1] += 1;
+        }
+        for k in 0..masses {
+            self.start[k + 1] += self.start[k];
+        }
+        self.adj.clear();
+        self.adj.resize(2 * left.len(), (0, 0));
+        // fill with `stack` as the cursor per mass
+        self.stack.clear();
+        self.stack.extend_from_slice(&self.start[..masses]);
+        for (n, (&a, &b)) in left.iter().zip(right).enumerate() {
+            self.adj[self.stack[a]] = (b, n);
+            self.stack[a] += 1;
+            self.adj[self.stack[b]] = (a, n);
+            self.stack[b] += 1;
+        }
     }
-    let adj = adjacency(layout, None);
-    // flow[n] ∈ {−1, 0, 1}: units through cell n from left to right mass
-    let mut flow = vec![0i8; layout.cells()];
-    let mut total = 0;
-    let mut prev: Vec<Option<(usize, usize)>> = vec![None; layout.masses];
-    let mut queue = VecDeque::new();
-    loop {
-        prev.iter_mut().for_each(|p| *p = None);
-        prev[s] = Some((s, usize::MAX));
-        queue.clear();
-        queue.push_back(s);
-        while let Some(a) = queue.pop_front() {
-            if a == t {
-                break;
-            }
-            for &(b, n) in &adj[a] {
-                // residual capacity from a to b through cell n
-                let dir: i8 = if layout.left[n] == a { 1 } else { -1 };
-                if prev[b].is_none() && flow[n] != dir {
-                    prev[b] = Some((a, n));
-                    queue.push_back(b);
+
+    /// See [`check`]; the array is given by its masses and each cell's left and right mass.
+    pub fn check(
+        &mut self,
+        masses: usize,
+        left: &[usize],
+        right: &[usize],
+    ) -> Result<(), AnalysisError> {
+        if masses < 2 || left.iter().chain(right).any(|&k| k >= masses) {
+            return Err(AnalysisError::EndsNotConnected);
+        }
+        self.build(masses, left, right);
+        self.seen.clear();
+        self.seen.resize(masses, false);
+        self.stack.clear();
+        self.stack.push(0);
+        self.seen[0] = true;
+        while let Some(a) = self.stack.pop() {
+            for &(b, _) in &self.adj[self.start[a]..self.start[a + 1]] {
+                if !self.seen[b] {
+                    self.seen[b] = true;
+                    self.stack.push(b);
                 }
             }
         }
-        if prev[t].is_none() {
-            return total;
+        if !self.seen[masses - 1] {
+            return Err(AnalysisError::EndsNotConnected);
         }
-        let mut b = t;
-        while b != s {
-            let (a, n) = prev[b].expect("on the path");
-            flow[n] += if layout.left[n] == a { 1 } else { -1 };
-            b = a;
+        if let Some(mass) = (1..masses - 1).find(|&k| !self.seen[k]) {
+            return Err(AnalysisError::FloatingMass { mass });
         }
-        total += 1;
+        Ok(())
+    }
+
+    /// See [`mclu`].
+    pub fn mclu(&mut self, masses: usize, left: &[usize], right: &[usize]) -> usize {
+        if masses < 2 {
+            return 0;
+        }
+        let (s, t) = (0, masses - 1);
+        self.build(masses, left, right);
+        self.flow.clear();
+        self.flow.resize(left.len(), 0);
+        let mut total = 0;
+        loop {
+            self.prev.clear();
+            self.prev.resize(masses, (usize::MAX, usize::MAX));
+            self.prev[s] = (s, usize::MAX);
+            self.queue.clear();
+            self.queue.push(s);
+            let mut head = 0;
+            while head < self.queue.len() {
+                let a = self.queue[head];
+                head += 1;
+                if a == t {
+                    break;
+                }
+                for &(b, n) in &self.adj[self.start[a]..self.start[a + 1]] {
+                    // residual capacity from a to b through cell n
+                    let dir: i8 = if left[n] == a { 1 } else { -1 };
+                    if self.prev[b].0 == usize::MAX && self.flow[n] != dir {
+                        self.prev[b] = (a, n);
+                        self.queue.push(b);
+                    }
+                }
+            }
+            if self.prev[t].0 == usize::MAX {
+                return total;
+            }
+            let mut b = t;
+            while b != s {
+                let (a, n) = self.prev[b];
+                self.flow[n] += if left[n] == a { 1 } else { -1 };
+                b = a;
+            }
+            total += 1;
+        }
     }
 }
 

@@ -19,17 +19,23 @@
 //!   (`zR < 0`).
 //!
 //! The static force function `Y = (−C A⁻¹ B + D) U` (thesis eq 185) is computed by one
-//! sparse LU of `Aᵀ` and two solves (one per output row), never a dense inverse
-//! ([`ForceFunction`]). Everything else follows from its two rows.
+//! sparse LU of the static problem and two transposed solves (one per output row), never a
+//! dense inverse ([`statics`], [`ForceFunction`]). Everything else follows from its two
+//! rows. The static problem is assembled from the stamped structure, so any affine model
+//! works — linear cells, constant offsets, macro-cells — and broken-cell variants are solved
+//! without re-stamping.
 
 pub mod graph;
+pub mod lu;
 pub mod robust;
 pub mod static_force;
+pub mod statics;
 pub mod stochastic;
 
 pub use graph::{mclu, prune, SubArray};
 pub use robust::{robustness, Robustness, Wfff};
 pub use static_force::ForceFunction;
+pub use statics::{layered_topology, Network, StaticArray, Sweep, SweepRow, Workspace};
 pub use stochastic::{broadcast_rows, pmf, recruitment, BroadcastRow, RecruitmentStep};
 
 use crate::StateSpace;
@@ -135,34 +141,58 @@ pub struct Properties {
     pub sensitivity: Vec<f64>,
     /// Static gain of the tension to `zL` and `zR`.
     pub end_sensitivity: [f64; 2],
+    /// The tension at relaxed length with every control off (`F_Z`; 0 for linear cells).
+    pub offset: f64,
 }
 
 /// Contraction (`−zR`, left end fixed) with every control at `u` and a constant load
 /// `load` pulling the right end outwards: from `F_R(zR, u) = −load`.
 pub fn contraction(ff: &ForceFunction, u: &[f64], load: f64) -> Result<f64, AnalysisError> {
-    let k = -ff.right[1];
-    if k.abs() <= 1e-300 || !k.is_finite() {
+    let active: f64 = ff.right_controls().iter().zip(u).map(|(g, u)| g * u).sum();
+    contraction_at(ff.right[1], ff.offset[1] + active, load)
+}
+
+/// `−zR` from `F_R = k_R zR + f = −load`.
+fn contraction_at(k_r: f64, f: f64, load: f64) -> Result<f64, AnalysisError> {
+    if k_r.abs() <= 1e-300 || !k_r.is_finite() {
         return Err(AnalysisError::ZeroStiffness);
     }
-    let active: f64 = ff.right_controls().iter().zip(u).map(|(g, u)| g * u).sum();
-    // F_R = right[1]·zR + active = −load
-    let zr = (-load - active) / ff.right[1];
-    Ok(-zr)
+    Ok((load + f) / k_r)
+}
+
+/// The four headline numbers, from the gains alone (allocates nothing).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Summary {
+    pub stiffness: f64,
+    pub max_force: f64,
+    pub free_displacement: f64,
+    pub travel: f64,
+}
+
+/// Stiffness, maximum force, free displacement and travel from the gains `tension`, `right`
+/// (over `zL zR vL vR` and the controls) and the offsets.
+pub fn summary(tension: &[f64], right: &[f64], offset: [f64; 2]) -> Result<Summary, AnalysisError> {
+    let max_force = offset[0] + tension[4..].iter().sum::<f64>();
+    let active = offset[1] + right[4..].iter().sum::<f64>();
+    Ok(Summary {
+        stiffness: tension[1],
+        max_force,
+        free_displacement: contraction_at(right[1], active, 0.0)?,
+        travel: contraction_at(right[1], active, max_force / 2.0)?,
+    })
 }
 
 /// Stiffness, maximum force, free displacement, travel and sensitivities.
 pub fn properties(ff: &ForceFunction) -> Result<Properties, AnalysisError> {
-    let ones = vec![1.0; ff.n_controls];
-    let max_force = ff.tension_controls().iter().sum();
-    let free_displacement = contraction(ff, &ones, 0.0)?;
-    let travel = contraction(ff, &ones, max_force / 2.0)?;
+    let s = summary(&ff.tension, &ff.right, ff.offset)?;
     Ok(Properties {
-        stiffness: ff.tension[1],
-        max_force,
-        free_displacement,
-        travel,
+        stiffness: s.stiffness,
+        max_force: s.max_force,
+        free_displacement: s.free_displacement,
+        travel: s.travel,
         sensitivity: ff.tension_controls().to_vec(),
         end_sensitivity: [ff.tension[0], ff.tension[1]],
+        offset: ff.offset[0],
     })
 }
 
@@ -178,9 +208,12 @@ pub fn raf_rad(array: &Properties, cell: &Properties) -> (f64, f64) {
     )
 }
 
-/// Check that `ss` is a bare linear array consistent with `layout`, and that `layout`'s
-/// ends are connected with no floating mass; then build its force function.
+/// Check that `layout`'s ends are connected with no floating mass and that `ss` is a bare
+/// array of affine cells; then build its force function (sparse, from the structure).
 pub fn force_function(ss: &StateSpace, layout: &Layout) -> Result<ForceFunction, AnalysisError> {
     graph::check(layout)?;
-    ForceFunction::new(ss)
+    let net = Network::from_state_space(ss)?;
+    let mut ws = Workspace::new();
+    ws.solve(&net, None)?;
+    Ok(ws.force_function(&ss.inputs, ss.n_controls))
 }

@@ -1,8 +1,10 @@
 //! Robustness: the critical cell and the worst failure force function (WFFF, thesis §5.1).
 //!
 //! A broken cell is removed, and with it every cell left dangling (see [`super::prune`]).
-//! The caller re-stamps what is left (`rebuild`), since only the compiler can; the force
-//! function of the rest gives the force that survives. For k breaks the WFFF is the force
+//! The caller gives the force function of what is left (`force_of`): by a static solve of
+//! the surviving cells ([`super::StaticArray::sub_force_function`], no re-stamping), or by
+//! re-stamping the rest with the compiler (the reference path of the tests). It gives the
+//! force that survives. For k breaks the WFFF is the force
 //! function after the k cells whose loss leaves the least maximum force: found exactly, by
 //! trying every k-subset, when there are at most `exact_limit` of them, otherwise greedily
 //! (the worst k−1 set plus the worst further cell), and then flagged as heuristic.
@@ -11,7 +13,6 @@ use std::collections::HashMap;
 
 use super::graph::{mclu, prune, SubArray};
 use super::{AnalysisError, ForceFunction, Layout};
-use crate::StateSpace;
 
 /// The force function after k breaks.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,10 +56,10 @@ pub fn robustness<F>(
     max_force: f64,
     k_max: usize,
     exact_limit: usize,
-    mut rebuild: F,
+    mut force_of: F,
 ) -> Result<Robustness, AnalysisError>
 where
-    F: FnMut(&SubArray) -> Result<StateSpace, String>,
+    F: FnMut(&SubArray) -> Result<ForceFunction, AnalysisError>,
 {
     let n = layout.cells();
     let cut = mclu(layout);
@@ -83,10 +84,9 @@ where
         if let Some(l) = cache.get(&sub.cells) {
             return Ok(l.clone());
         }
-        let ss = rebuild(&sub).map_err(AnalysisError::Rebuild)?;
-        let ff = ForceFunction::new(&ss)?;
+        let ff = force_of(&sub)?;
         let l = Left {
-            max_force: ff.tension_controls().iter().sum(),
+            max_force: ff.max_force(),
             stiffness: ff.tension[1],
             sensitivity: ff.tension_controls().to_vec(),
         };

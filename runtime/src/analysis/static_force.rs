@@ -1,5 +1,7 @@
 //! The static force function `Y = (−C A⁻¹ B + D) U` (thesis eqs 183–185) of a linear bare
-//! array, by sparse LU: `Aᵀ` is factored once and `Aᵀ λ_i = C_iᵀ` solved for each of the two
+//! array. [`ForceFunction::new`] is the reference path, from the stamped matrices alone
+//! (the analysis itself solves the smaller problem of [`super::statics`]; the tests check
+//! that the two agree): sparse LU (faer) — `Aᵀ` is factored once and `Aᵀ λ_i = C_iᵀ` solved for each of the two
 //! outputs, so that row i of the force function is `−λ_iᵀ B + D_i`. Cost: one sparse LU and
 //! two triangular solves, whatever the number of inputs; no dense inverse.
 
@@ -18,6 +20,8 @@ pub struct ForceFunction {
     pub tension: Vec<f64>,
     /// `∂F_R/∂U`.
     pub right: Vec<f64>,
+    /// `F_L`, `F_R` with every input at 0: the cells' constant offsets (0 for linear cells).
+    pub offset: [f64; 2],
 }
 
 impl ForceFunction {
@@ -103,6 +107,7 @@ impl ForceFunction {
             n_controls: ss.n_controls,
             tension,
             right,
+            offset: [0.0; 2],
         })
     }
 
@@ -116,9 +121,15 @@ impl ForceFunction {
         &self.right[4..]
     }
 
+    /// Isometric tension at relaxed length, every control at 1.
+    pub fn max_force(&self) -> f64 {
+        self.offset[0] + self.tension_controls().iter().sum::<f64>()
+    }
+
     /// Static tension at end displacements `zl`, `zr` with controls `u`.
     pub fn tension_at(&self, zl: f64, zr: f64, u: &[f64]) -> f64 {
-        self.tension[0] * zl
+        self.offset[0]
+            + self.tension[0] * zl
             + self.tension[1] * zr
             + self
                 .tension_controls()
