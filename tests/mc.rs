@@ -75,7 +75,9 @@ fn table_runs(count: &[Vec<Vec<usize>>], wv: &[f64], av: &[f64]) -> Vec<Run> {
 }
 
 /// `c[w'][w][a]` and `c[w'][a][w]` as f64 tables from `count[w][a][w']`.
-fn tables(count: &[Vec<Vec<usize>>]) -> (Vec<Vec<Vec<f64>>>, Vec<Vec<Vec<f64>>>) {
+type Table = Vec<Vec<Vec<f64>>>;
+
+fn tables(count: &[Vec<Vec<usize>>]) -> (Table, Table) {
     let (nw, na) = (count.len(), count[0].len());
     let mut mw = vec![vec![vec![0.0; na]; nw]; nw];
     let mut ma = vec![vec![vec![0.0; nw]; na]; nw];

@@ -55,8 +55,8 @@ pub struct McArgs {
 pub const HELP: &str = "Examples:
   cellc simulate examples/mc_load.cell --model Rod --t-end 20 --dt 1e-3 --every 10 \\
       --all-inputs 'broadcast(0.5, 20, 1)' --controls --out run.csv
-  cellc mc run.csv --world rod.x,rod.v --action 'cell_input[1],cell_input[2]' --lag 1
-  cellc mc run.csv --world rod.x,rod.v --action 'p[act.g1]' --method knn --k 4 --format json
+  cellc mc run.csv --world x,v --action act.g1,act.g2 --lag 3
+  cellc mc run*.csv --world x,v --action 'p[act.g1]' --method knn --k 4 --format json
 
 MC_W = I(W'; W | A) (eqs 4-5) and MC_A = I(W'; A | W) (eqs 1-2), in bits, with
 W' = W(t + lag rows); normalised: MC_W / log2|W| and MC_A = 1 - I(W'; A | W) / log2|W|
@@ -71,8 +71,7 @@ const STARVED: f64 = 5.0;
 pub fn run(args: McArgs) -> Outcome {
     let world: Vec<String> = args.world.iter().map(|s| s.trim().to_string()).collect();
     let action: Vec<String> = args.action.iter().map(|s| s.trim().to_string()).collect();
-    if let Some(c) = world.iter().chain(&action).find(|c| c.is_empty()) {
-        let _ = c;
+    if world.iter().chain(&action).any(|c| c.is_empty()) {
         eprintln!("error: an empty column name in --world or --action");
         return Err(Failure::User);
     }

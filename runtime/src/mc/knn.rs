@@ -44,7 +44,7 @@ impl KdTree {
     /// Build from `points` (row after row, `d` values each).
     pub fn new(points: &[f64], d: usize) -> KdTree {
         assert!(
-            d > 0 && points.len() % d == 0,
+            d > 0 && points.chunks_exact(d).remainder().is_empty(),
             "points must be n rows of d values"
         );
         let n = points.len() / d;
