@@ -28,11 +28,34 @@ impl Compilation {
     }
 }
 
-/// Compile model text; `name` is the file name shown in diagnostics.
+/// Compile model text; `name` is the file name shown in diagnostics. Its imports are
+/// resolved relative to the current directory.
 pub fn compile_str(name: &str, text: &str) -> Compilation {
+    compile_str_in(name, text, Path::new("."), None)
+}
+
+/// Compile model text whose imports are relative to `dir`; `path` is the file the text
+/// came from, if any (so that importing it again is a no-op).
+pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -> Compilation {
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
-    let (ast, mut diagnostics) = crate::syntax::parse_file(file, text);
+    let (mut ast, mut diagnostics) = crate::syntax::parse_file(file, text);
+    let mut seen: Vec<std::path::PathBuf> =
+        path.and_then(|p| p.canonicalize().ok()).into_iter().collect();
+    let imports = std::mem::take(&mut ast.imports);
+    let mut imported = Vec::new();
+    for (path, span) in imports {
+        import(
+            &dir.join(&path),
+            span,
+            &mut sources,
+            &mut seen,
+            &mut imported,
+            &mut diagnostics,
+        );
+    }
+    imported.append(&mut ast.items);
+    ast.items = imported;
     let prelude_file = sources.add("<prelude>", crate::sema::PRELUDE);
     let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
     let (model, mut more) = crate::sema::check(&ast, &prelude);
@@ -45,12 +68,69 @@ pub fn compile_str(name: &str, text: &str) -> Compilation {
     }
 }
 
+/// Read, parse and add the items of an imported file (and, first, of its own imports) to
+/// `items`. A file already read is skipped, so diamonds and cycles are harmless.
+fn import(
+    path: &Path,
+    from: crate::diagnostics::Span,
+    sources: &mut SourceMap,
+    seen: &mut Vec<std::path::PathBuf>,
+    items: &mut Vec<crate::syntax::ast::Item>,
+    diags: &mut Vec<Diagnostic>,
+) {
+    let shown = path.display().to_string();
+    let canonical = match path.canonicalize() {
+        Ok(c) => c,
+        Err(e) => {
+            diags.push(
+                Diagnostic::error("E0005", format!("cannot import {shown}: {e}"))
+                    .at(from, "imported here")
+                    .help("the path is relative to the importing file"),
+            );
+            return;
+        }
+    };
+    if seen.contains(&canonical) {
+        return;
+    }
+    seen.push(canonical);
+    let text = match std::fs::read(path).map(String::from_utf8) {
+        Ok(Ok(text)) => text,
+        Ok(Err(_)) => {
+            diags.push(
+                Diagnostic::error("E0005", format!("cannot import {shown}: not UTF-8 text"))
+                    .at(from, "imported here"),
+            );
+            return;
+        }
+        Err(e) => {
+            diags.push(
+                Diagnostic::error("E0005", format!("cannot import {shown}: {e}"))
+                    .at(from, "imported here"),
+            );
+            return;
+        }
+    };
+    let file = sources.add(shown, text.clone());
+    let (mut ast, mut more) = crate::syntax::parse_file(file, &text);
+    diags.append(&mut more);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    for (p, span) in std::mem::take(&mut ast.imports) {
+        import(&dir.join(&p), span, sources, seen, items, diags);
+    }
+    items.append(&mut ast.items);
+}
+
 /// Compile a model file from disk. A file that cannot be read is an error diagnostic.
+/// Its imports are relative to its directory.
 pub fn compile_file(path: &Path) -> Compilation {
     let shown = path.display().to_string();
     match std::fs::read(path) {
         Ok(bytes) => match String::from_utf8(bytes) {
-            Ok(text) => compile_str(&shown, &text),
+            Ok(text) => {
+                let dir = path.parent().unwrap_or(Path::new("."));
+                compile_str_in(&shown, &text, dir, Some(path))
+            }
             Err(e) => no_source(Diagnostic::error(
                 "E0003",
                 format!(

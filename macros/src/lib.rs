@@ -150,7 +150,13 @@ fn expand(input: TokenStream) -> TokenStream {
         }
         Source::Inline(lit) => ("<source>".to_string(), lit.value(), lit.span(), None),
     };
-    let c = cellc::compile_str(&name, &text);
+    let dir = match &tracked {
+        Some(p) => p.parent().map(std::path::Path::to_path_buf).unwrap_or_default(),
+        None => std::env::var_os("CARGO_MANIFEST_DIR")
+            .map(std::path::PathBuf::from)
+            .unwrap_or_default(),
+    };
+    let c = cellc::driver::compile_str_in(&name, &text, &dir, tracked.as_deref());
     if c.has_errors() || c.model.is_none() {
         let rendered = c.render(false);
         let n = c.errors().count();
@@ -209,11 +215,19 @@ fn expand(input: TokenStream) -> TokenStream {
         }
     };
     let body = substitute(tokens, &args.runtime);
-    let track = tracked.map(|p| {
-        let p = p.display().to_string();
-        quote! { const _: &[u8] = ::core::include_bytes!(#p); }
-    });
-    quote! { #body #track }
+    // rebuild when the model file or any file it imports changes
+    let imported = (1..c.sources.len())
+        .map(|f| std::path::PathBuf::from(c.sources.name(f)))
+        .filter(|p| p.is_absolute() && p.is_file());
+    let track: Vec<proc_macro2::TokenStream> = tracked
+        .into_iter()
+        .chain(imported)
+        .map(|p| {
+            let p = p.display().to_string();
+            quote! { const _: &[u8] = ::core::include_bytes!(#p); }
+        })
+        .collect();
+    quote! { #body #(#track)* }
 }
 
 /// The reason without the OS error number, so messages read the same everywhere.

@@ -14,6 +14,8 @@ pub struct Ident {
 #[derive(Clone, Debug, Default)]
 pub struct File {
     pub items: Vec<Item>,
+    /// `import "path";`: each path as written (without quotes) and the span of the string.
+    pub imports: Vec<(String, Span)>,
 }
 
 #[derive(Clone, Debug)]

@@ -24,15 +24,12 @@ pub fn parse_file(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
     match CellParser::parse(Rule::file, text) {
         Ok(mut pairs) => {
             let top = pairs.next().expect("file rule");
-            let mut items = Vec::new();
+            let mut file = File::default();
             let mut diags = Vec::new();
             for p in top.into_inner().filter(|p| p.as_rule() != Rule::EOI) {
-                match b.item(p) {
-                    Ok(item) => items.push(item),
-                    Err(d) => diags.push(d),
-                }
+                b.top(p, &mut file, &mut diags);
             }
-            (File { items }, diags)
+            (file, diags)
         }
         Err(_) => parse_items_separately(file, text),
     }
@@ -112,7 +109,7 @@ fn check_limits(file: FileId, text: &str) -> Option<Diagnostic> {
 }
 
 fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
-    let mut items = Vec::new();
+    let mut parsed = File::default();
     let mut diags = Vec::new();
     for (lo, hi) in split_items(text) {
         let chunk = &text[lo..hi];
@@ -123,10 +120,7 @@ fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
                     if p.as_rule() == Rule::EOI {
                         continue;
                     }
-                    match b.item(p) {
-                        Ok(item) => items.push(item),
-                        Err(d) => diags.push(d),
-                    }
+                    b.top(p, &mut parsed, &mut diags);
                 }
             }
             Err(e) => diags.push(syntax_error(file, lo, e, chunk)),
@@ -138,7 +132,7 @@ fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
             diags.push(syntax_error(file, 0, e, text));
         }
     }
-    (File { items }, diags)
+    (parsed, diags)
 }
 
 /// Byte ranges of the top-level items: each ends where brace depth returns to zero.
@@ -372,6 +366,21 @@ impl Builder {
         match p.as_str().parse::<u64>() {
             Ok(value) if value <= u32::MAX as u64 => Ok(Int { value, span }),
             _ => Err(Diagnostic::error("E0002", "number too large").at(span, "this does not fit")),
+        }
+    }
+
+    /// One top-level item: an import is recorded, anything else built.
+    fn top(&self, p: Pair<Rule>, file: &mut File, diags: &mut Vec<Diagnostic>) {
+        if p.as_rule() == Rule::import_decl {
+            let s = p.into_inner().nth(1).expect("string");
+            let text = s.as_str();
+            file.imports
+                .push((text[1..text.len() - 1].to_string(), self.span(s.as_span())));
+            return;
+        }
+        match self.item(p) {
+            Ok(item) => file.items.push(item),
+            Err(d) => diags.push(d),
         }
     }
 
