@@ -428,3 +428,57 @@ fn steady_initial_ce_length_matches_the_reference() {
     }
     assert_eq!(checked, 6);
 }
+
+/// Issue 9, model 5: the equilibrium-point controller with a 10 ms spinal reflex on an
+/// antagonistic MTU pair shaking a hand that holds the vibrating rod
+/// (examples/reflex_rod.cell). During the CPG the rod rings at its resonance; after 4 s
+/// it decays by its own damping: the envelope falls by exp(−d/(2m)) per second.
+#[test]
+fn reflex_controller_excites_the_rod_which_then_rings_down_by_itself() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/reflex_rod.cell");
+    let c = cellc::compile_file(&path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let ss = cellc::stamp::stamp(&c.model.unwrap(), "ReflexRod").unwrap();
+    assert_eq!(ss.delays, vec![0.01, 0.01], "one reflex delay line per muscle");
+    let rod = ss.outputs.iter().position(|o| o == "x_rod").unwrap();
+    let mut model = SparseModel::new(&ss);
+    let signals = ss
+        .inputs
+        .iter()
+        .map(|_| Some(Signal::parse("const(0.1)").unwrap()))
+        .collect();
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    simulate(
+        &mut model,
+        &mut Drive { signals },
+        Method::Dopri5 {
+            rtol: 1e-8,
+            atol: 1e-12,
+            dt_out: 1e-3,
+        },
+        7.0,
+        1,
+        &mut |t, _, y| samples.push((t, y[rod])),
+        &mut |_| {},
+    )
+    .unwrap();
+    let amp = |t0: f64, t1: f64| {
+        let v: Vec<f64> = samples
+            .iter()
+            .filter(|s| s.0 >= t0 && s.0 < t1)
+            .map(|s| s.1)
+            .collect();
+        let (lo, hi) = v.iter().fold((f64::MAX, f64::MIN), |m, &x| (m.0.min(x), m.1.max(x)));
+        (hi - lo) / 2.0
+    };
+    let driven = amp(3.0, 4.0);
+    println!("rod amplitude: driven {driven:.4e}, after 1 s {:.4e}, 2 s {:.4e}", amp(5.0, 6.0), amp(6.0, 7.0));
+    assert!(driven > 0.01, "the CPG excites the rod: {driven}");
+    // free decay: rod on a nearly still hand, envelope ratio per second exp(-d / 2m)
+    let expected = (-0.405f64 / (2.0 * 0.3)).exp();
+    let ratio = amp(6.0, 7.0) / amp(5.0, 6.0);
+    assert!(
+        (ratio / expected - 1.0).abs() < 0.05,
+        "decay per second {ratio}, the rod's own {expected}"
+    );
+}

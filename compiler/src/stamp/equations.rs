@@ -110,7 +110,16 @@ pub fn cell_equations(
             which.push(k);
         }
     }
-    let delays = delays.into_inner();
+    let first_delay = cx.first_delay;
+    drop(cx);
+    let mut delays = delays.into_inner();
+    // delays that folded away (e.g. `0*delay(x, tau)` with a zero gain param) need no line
+    let read = roots
+        .iter()
+        .any(|&r| pool.symbols(r).iter().any(|&s| s >= first_delay));
+    if !read {
+        delays.clear();
+    }
     for (d, &(input, _)) in delays.iter().enumerate() {
         roots.push(input);
         which.push(2 + q + d);
