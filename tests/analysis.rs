@@ -606,10 +606,10 @@ fn dense_static_gain(ss: &StateSpace) -> [Vec<f64>; 2] {
     let mut perm: Vec<usize> = (0..nx).collect();
     for k in 0..nx {
         let (mut pi, mut pj, mut best) = (k, k, 0.0);
-        for i in k..nx {
-            for j in k..nx {
-                if a[i][perm[j]].abs() > best {
-                    (pi, pj, best) = (i, j, a[i][perm[j]].abs());
+        for (i, row) in a.iter().enumerate().skip(k) {
+            for (j, &c) in perm.iter().enumerate().skip(k) {
+                if row[c].abs() > best {
+                    (pi, pj, best) = (i, j, row[c].abs());
                 }
             }
         }
@@ -618,11 +618,11 @@ fn dense_static_gain(ss: &StateSpace) -> [Vec<f64>; 2] {
         perm.swap(k, pj);
         let p = a[k][perm[k]];
         let row = a[k].clone();
-        for i in 0..nx {
+        for (i, ai) in a.iter_mut().enumerate() {
             if i != k {
-                let f = a[i][perm[k]] / p;
-                for j in 0..nx + nu {
-                    a[i][j] -= f * row[j];
+                let f = ai[perm[k]] / p;
+                for (x, r) in ai.iter_mut().zip(&row) {
+                    *x -= f * r;
                 }
             }
         }

@@ -219,7 +219,7 @@ impl Lu {
                     self.ux.push(self.x[i]);
                 }
             }
-            if ipiv == NONE || !(a > SINGULAR * scale) || !a.is_finite() {
+            if ipiv == NONE || a.is_nan() || a <= SINGULAR * scale || !a.is_finite() {
                 return Err(k);
             }
             if self.pinv[k] == NONE && self.x[k].abs() >= a * DIAGONAL_TOLERANCE {
@@ -301,8 +301,8 @@ impl Lu {
         let n = self.n;
         self.tmp.clear();
         self.tmp.resize(n, 0.0);
-        for i in 0..n {
-            self.tmp[self.pinv[i]] = b[i];
+        for (i, &bi) in b.iter().enumerate() {
+            self.tmp[self.pinv[i]] = bi;
         }
         for k in 0..n {
             let xk = self.tmp[k];
@@ -342,8 +342,8 @@ impl Lu {
         }
         self.tmp.clear();
         self.tmp.extend_from_slice(b);
-        for i in 0..n {
-            b[i] = self.tmp[self.pinv[i]];
+        for (i, bi) in b.iter_mut().enumerate() {
+            *bi = self.tmp[self.pinv[i]];
         }
     }
 }
