@@ -107,7 +107,7 @@ array One { cell = Stage; mass = 0.05; fingerprint = [# | 1 ; 1 | #]; }";
 
 #[test]
 fn the_sweep_path_allocates_nothing_per_topology() {
-    // every topology of 1…9 cells (3,662), then all 8,467 of 10
+    // every topology of 1…9 cells (3,239), then all 8,467 of 10
     let mut small: Vec<Fingerprint> = (1..=9).flat_map(fingerprints).collect();
     let ten = fingerprints(10);
     assert_eq!(ten.len(), 8467);
