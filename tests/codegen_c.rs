@@ -117,7 +117,15 @@ fn write_sources(
         std::fs::write(dir.join(file), text).unwrap();
     }
     let p = codegen::c::prefix(&c.ss);
-    std::fs::write(dir.join("driver.c"), driver(&p, u, c.h, steps, every)).unwrap();
+    let text = if c.ss.delays.is_empty() {
+        driver(&p, u, c.h, steps, every)
+    } else {
+        // a model with delay lines reads their values from m->p: set them for the time
+        // of the outputs first (a comma expression in the argument)
+        let p_arg = format!("({p}_delay_update(m, m->t), m->p), ");
+        driver_with(&p, u, c.h, steps, every, "", &p_arg)
+    };
+    std::fs::write(dir.join("driver.c"), text).unwrap();
     p
 }
 
@@ -215,6 +223,44 @@ fn big1000() -> Case {
         steps: 500,
         every: 50,
     }
+}
+
+/// The Haeufle muscle (MEF, isometric array), activated (u = 0.8) with the right end held
+/// 0.2 mm out: 0.3 s of RK4 at 1e-4 covers the force rise, the SEE kink and the PEE
+/// switch-off.
+fn haeufle_mef() -> Case {
+    Case {
+        name: "haeufle_mef",
+        ss: sup::haeufle_mef(),
+        h: 1e-4,
+        steps: 3000,
+        every: 10,
+    }
+}
+
+/// The reflex-controlled antagonistic muscle pair on the vibrating rod
+/// (examples/reflex_rod.cell): two delay lines (δ = 10 ms) and a CPG; 0.3 s of RK4 at 1e-4
+/// reads each delay line about 30 steps back.
+fn reflex_rod() -> Case {
+    let ss = sup::stamp_file("examples/reflex_rod.cell", "ReflexRod");
+    assert_eq!(ss.delays.len(), 2);
+    Case {
+        name: "reflex_rod",
+        ss,
+        h: 1e-4,
+        steps: 3000,
+        every: 10,
+    }
+}
+
+#[test]
+fn delays_inline() {
+    check(reflex_rod(), Strategy::Inline);
+}
+
+#[test]
+fn delays_csr() {
+    check(reflex_rod(), Strategy::Csr);
 }
 
 /// Generate, compile with every compiler, run, compare with the runtime.
@@ -454,4 +500,19 @@ fn tunable_params_equal_folding() {
             );
         }
     }
+}
+
+#[test]
+fn haeufle_muscle_inline() {
+    check(haeufle_mef(), Strategy::Inline);
+}
+
+#[test]
+fn haeufle_muscle_csr() {
+    check(haeufle_mef(), Strategy::Csr);
+}
+
+#[test]
+fn haeufle_muscle_cells() {
+    check(haeufle_mef(), Strategy::Cells);
 }

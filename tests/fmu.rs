@@ -186,6 +186,15 @@ fn fmus_validate_compile_and_match_the_runtime() {
             params: vec![],
             folded: None,
         },
+        // delay lines (the reflex-controlled muscle pair): histories recorded at
+        // fmi2ExitInitializationMode and every fmi2CompletedIntegratorStep (ME) or RK4 step (CS)
+        Fmu {
+            name: "reflex_rod",
+            ss: sup::stamp_file("examples/reflex_rod.cell", "ReflexRod"),
+            strategy: Strategy::Inline,
+            params: vec![],
+            folded: None,
+        },
         Fmu {
             name: "tuned",
             ss: sup::stamp_file(sup::TUNABLE, "Tuned"),
@@ -314,22 +323,36 @@ fn fmus_validate_compile_and_match_the_runtime() {
             &cs,
             &f.ss,
         );
-        let dopri = cellc_simulate(
-            reference,
-            &u,
-            Method::Dopri5 {
-                rtol: 1e-11,
-                atol: 1e-14,
-                dt_out: ME_INTERVAL,
-            },
-            1,
-        );
-        assert_close(
-            &format!("{} ME (CVode 1e-12) vs runtime dopri5", f.name),
-            &at_times_of(&dopri, &me, ME_INTERVAL),
-            &me,
-            &f.ss,
-        );
+        if f.ss.delays.is_empty() {
+            let dopri = cellc_simulate(
+                reference,
+                &u,
+                Method::Dopri5 {
+                    rtol: 1e-11,
+                    atol: 1e-14,
+                    dt_out: ME_INTERVAL,
+                },
+                1,
+            );
+            assert_close(
+                &format!("{} ME (CVode 1e-12) vs runtime dopri5", f.name),
+                &at_times_of(&dopri, &me, ME_INTERVAL),
+                &me,
+                &f.ss,
+            );
+        } else {
+            // with delay lines the reference needs a history finer than dopri5's steps
+            // (tau/100): RK4 at a tenth of the CS step, a history every 1e-5 s
+            let h = CS_STEP / 10.0;
+            let every = (ME_INTERVAL / h).round() as usize;
+            let fine = sup::runtime_rk4(reference, &u, h, (STOP / h).round() as usize, every);
+            assert_close(
+                &format!("{} ME (CVode 1e-12) vs runtime RK4 (h = {h})", f.name),
+                &at_times_of(&fine, &me, ME_INTERVAL),
+                &me,
+                &f.ss,
+            );
+        }
     }
 }
 

@@ -400,8 +400,6 @@ array One { cell = D; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }
     let c = cellc::compile_str("<test>", &text.replace("delay(w, 0.25)", "delay(w, -1)"));
     let e = cellc::stamp::stamp(&c.model.unwrap(), "One").unwrap_err();
     assert!(e.0.contains("positive"), "{}", e.0);
-    // no code generation for delays yet: a clear refusal
-    assert!(cellc::codegen::unsupported(&ss).unwrap().contains("delay"));
 }
 
 /// The Haeufle muscles' `state lCE = … steady`: from a guess 3 % below lCEopt, the solve
@@ -423,7 +421,11 @@ fn steady_initial_ce_length_matches_the_reference() {
         let ss = stamp(&text, &format!("{muscle}_isometric"));
         let i = ss.states.iter().position(|s| s.starts_with("lCE")).unwrap();
         let rel = (ss.x0[i] - lce0).abs() / lce0;
-        assert!(rel < 1e-12, "{muscle}: lCE(0) = {} vs reference {lce0} ({rel:e})", ss.x0[i]);
+        assert!(
+            rel < 1e-12,
+            "{muscle}: lCE(0) = {} vs reference {lce0} ({rel:e})",
+            ss.x0[i]
+        );
         checked += 1;
     }
     assert_eq!(checked, 6);
@@ -439,7 +441,11 @@ fn reflex_controller_excites_the_rod_which_then_rings_down_by_itself() {
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
     let ss = cellc::stamp::stamp(&c.model.unwrap(), "ReflexRod").unwrap();
-    assert_eq!(ss.delays, vec![0.01, 0.01], "one reflex delay line per muscle");
+    assert_eq!(
+        ss.delays,
+        vec![0.01, 0.01],
+        "one reflex delay line per muscle"
+    );
     let rod = ss.outputs.iter().position(|o| o == "x_rod").unwrap();
     let mut model = SparseModel::new(&ss);
     let signals = ss
@@ -468,11 +474,17 @@ fn reflex_controller_excites_the_rod_which_then_rings_down_by_itself() {
             .filter(|s| s.0 >= t0 && s.0 < t1)
             .map(|s| s.1)
             .collect();
-        let (lo, hi) = v.iter().fold((f64::MAX, f64::MIN), |m, &x| (m.0.min(x), m.1.max(x)));
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::MAX, f64::MIN), |m, &x| (m.0.min(x), m.1.max(x)));
         (hi - lo) / 2.0
     };
     let driven = amp(3.0, 4.0);
-    println!("rod amplitude: driven {driven:.4e}, after 1 s {:.4e}, 2 s {:.4e}", amp(5.0, 6.0), amp(6.0, 7.0));
+    println!(
+        "rod amplitude: driven {driven:.4e}, after 1 s {:.4e}, 2 s {:.4e}",
+        amp(5.0, 6.0),
+        amp(6.0, 7.0)
+    );
     assert!(driven > 0.01, "the CPG excites the rod: {driven}");
     // free decay: rod on a nearly still hand, envelope ratio per second exp(-d / 2m)
     let expected = (-0.405f64 / (2.0 * 0.3)).exp();

@@ -151,7 +151,10 @@ fn expand(input: TokenStream) -> TokenStream {
         Source::Inline(lit) => ("<source>".to_string(), lit.value(), lit.span(), None),
     };
     let dir = match &tracked {
-        Some(p) => p.parent().map(std::path::Path::to_path_buf).unwrap_or_default(),
+        Some(p) => p
+            .parent()
+            .map(std::path::Path::to_path_buf)
+            .unwrap_or_default(),
         None => std::env::var_os("CARGO_MANIFEST_DIR")
             .map(std::path::PathBuf::from)
             .unwrap_or_default(),
@@ -174,9 +177,6 @@ fn expand(input: TokenStream) -> TokenStream {
         Ok(ss) => ss,
         Err(e) => return error(args.model.span(), &format!("cellarray!: {e}"), &model),
     };
-    if let Some(why) = cellc::codegen::unsupported(&ss) {
-        return error(args.model.span(), &format!("cellarray!: {why}"), &model);
-    }
     let strategy = match args.strategy.as_ref().map(LitStr::value).as_deref() {
         None | Some("auto") => None,
         Some("inline") => Some(cellc::codegen::Strategy::Inline),

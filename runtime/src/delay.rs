@@ -1,5 +1,7 @@
 //! Delay lines for `delay(value, tau)`: a fixed-capacity history of each line's input,
-//! recorded at step boundaries and read back `tau` later by linear interpolation.
+//! recorded at step boundaries and read back `tau` later by cubic Lagrange interpolation
+//! through the two samples either side (fewer at the ends of the history), so a history
+//! as coarse as an importer's communication steps still reads smooth signals accurately.
 //! Before the first record, and before `t0 + tau`, a line reads its first recorded value
 //! (the initial history is the initial value); after the last record it holds the last.
 //! Nothing is allocated after construction.
@@ -92,7 +94,21 @@ impl DelayLines {
                 hi = mid;
             }
         }
-        let ((ta, va), (tb, vb)) = (self.at(l, lo), self.at(l, hi));
-        va + (vb - va) * (at - ta) / (tb - ta)
+        // Lagrange through samples lo-1 ..= hi+1 (clipped to the history)
+        let first = lo.saturating_sub(1);
+        let last = (hi + 1).min(n - 1);
+        let mut value = 0.0;
+        for i in first..=last {
+            let (ti, vi) = self.at(l, i);
+            let mut w = 1.0;
+            for j in first..=last {
+                if j != i {
+                    let tj = self.at(l, j).0;
+                    w *= (at - tj) / (ti - tj);
+                }
+            }
+            value += w * vi;
+        }
+        value
     }
 }

@@ -47,6 +47,7 @@ macro_rules! cellarray {
 #[doc(hidden)]
 pub mod __private {
     pub use crate::csr::Csr;
+    pub use crate::delay::DelayLines;
     pub use crate::integrate::{Inputs, Trapezoid};
     pub use crate::model::Model;
     pub use cellarray_macros::cellarray_impl;

@@ -376,3 +376,10 @@ pub fn runtime_rk4_with(
     }
     tr
 }
+
+/// The Haeufle 2014 muscle-tendon unit (examples/lib/haeufle2014.cell), the monoarticular
+/// elbow flexor in its isometric array: one nonlinear cell (branches, non-integer powers,
+/// square roots) between the two ends.
+pub fn haeufle_mef() -> StateSpace {
+    stamp_file("examples/lib/haeufle2014.cell", "MEF_isometric")
+}

@@ -90,10 +90,6 @@ pub fn run(args: EmitArgs) -> Outcome {
         },
         cs_step: args.cs_step,
     };
-    if let Some(why) = codegen::unsupported(&ss) {
-        eprintln!("error: {why}");
-        return Err(Failure::User);
-    }
     let strategy = opts.strategy_for(&ss);
     match args.target {
         TargetArg::Rust => write(

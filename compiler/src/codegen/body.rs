@@ -91,6 +91,12 @@ pub struct Body {
 }
 
 fn static_array(lang: Lang, name: &str, ty_c: &str, ty_rs: &str, n: usize, body: &str) -> String {
+    // an empty table holds one placeholder, which must have the table's type
+    let body = if body == "0" && ty_rs == "f64" {
+        "0.0"
+    } else {
+        body
+    };
     match lang {
         Lang::C => format!(
             "static const {ty_c} {name}[{}] = {{\n    {body}\n}};\n",
@@ -310,8 +316,10 @@ fn named_tape_fn(lang: Lang, name: &str, tape: &Tape) -> String {
 /// Whether the per-variant loops can express the model: every cell input has at most one
 /// driving model input, and the structure is present.
 pub fn cells_supported(ss: &StateSpace) -> bool {
-    // tunable params are read by the kernels and the mass scales, which the loops lack
+    // tunable params and delay lines are read by the kernels and the mass scales, which the
+    // loops lack
     ss.params.is_empty()
+        && ss.delays.is_empty()
         && !ss.structure.cells.is_empty()
         && ss
             .structure
@@ -665,7 +673,9 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
     let mut tables = t_a + &t_c + &t_d;
     let mut kernels = String::new();
     let nl = &ss.nonlinear;
-    let has_p = !ss.params.is_empty();
+    // delay lines' current values travel after the tunable params, in `p[np + l]`
+    let np = ss.params.len();
+    let has_p = np + ss.delays.len() > 0;
     let unused = match (lang, has_p) {
         (Lang::C, false) => "    (void)t;\n    (void)x;\n    (void)u;\n",
         (Lang::C, true) => "    (void)p;\n    (void)t;\n    (void)x;\n    (void)u;\n",
@@ -722,11 +732,9 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
                         sym_kind.push(4);
                         sym_idx.push(*i);
                     }
-                    // models with delay lines are refused before code generation
-                    // (`codegen::unsupported`); read as zero if one slips through
-                    Source::Delay(_) => {
-                        sym_kind.push(2);
-                        sym_idx.push(0);
+                    Source::Delay(l) => {
+                        sym_kind.push(4);
+                        sym_idx.push(np + *l);
                     }
                 }
             }
@@ -736,7 +744,7 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
                     let (kind, row) = match t {
                         Target::Deriv(r) => (0, r),
                         Target::Output(r) => (1, r),
-                        Target::Delay(_) => continue,
+                        Target::Delay(l) => (2, l),
                     };
                     tgt_kind.push(kind);
                     tgt_row.push(row);
@@ -830,7 +838,8 @@ pub fn body(ss: &StateSpace, lang: Lang, strategy: Strategy, prefix: &str) -> Bo
             Lang::C => {
                 tables.push_str(&inst_tables);
                 kernels.push_str(&format!(
-                    "/* Add the kernels' contributions: to dx (which = 0) or to y (which = 1). */
+                    "/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+   delay lines' inputs (which = 2). */
 static void {prefix}kernels({p_param_c}double t, const double *x, const double *u, double *out, int which)
 {{
     double s[{max_syms}], o[{max_out}];
@@ -864,7 +873,8 @@ static void {prefix}kernels({p_param_c}double t, const double *x, const double *
             Lang::Rust => {
                 let tables_rs: String = inst_tables.lines().map(|l| format!("    {l}\n")).collect();
                 kernels.push_str(&format!(
-                    "/// Add the kernels' contributions: to dx (`which` = 0) or to y (`which` = 1).
+                    "/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// delay lines' inputs (`which` = 2).
 #[allow(clippy::all)]
 fn {prefix}kernels({p_param_rs}t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {{
 {tables_rs}    let mut s = [0.0f64; {max_syms}];

@@ -48,16 +48,3 @@ pub(crate) fn render(template: &str, data: &serde_json::Value) -> String {
     hb.render_template(template, data)
         .expect("built-in templates render")
 }
-
-/// Why a stamped model cannot be generated as code yet, if it cannot.
-pub fn unsupported(ss: &StateSpace) -> Option<String> {
-    (!ss.delays.is_empty()).then(|| {
-        format!(
-            "model `{}` uses `delay(…)` ({} delay line{}); code generation does not support \
-             delays yet — simulate it with `cellc simulate`",
-            ss.model,
-            ss.delays.len(),
-            if ss.delays.len() == 1 { "" } else { "s" }
-        )
-    })
-}

@@ -76,11 +76,18 @@ pub fn emit_with_runtime(
             ss.inputs[i]
         ));
     }
-    let has_p = !ss.params.is_empty();
+    let (np, nd) = (ss.params.len(), ss.delays.len());
+    let has_p = np + nd > 0;
     let p_self = if has_p { "&self.p, " } else { "" };
+    // a model with delay lines sets their current values into `p[np..]` before it evaluates
+    let sync = if nd > 0 {
+        "Self::sync_delays(&mut self.delays, &mut self.p, self.t);\n        "
+    } else {
+        ""
+    };
     for (i, m) in mangle_all(&ss.outputs).iter().enumerate() {
         accessors.push_str(&format!(
-            "\n    /// Output `{}` at the current time, state and inputs.\n    pub fn output_{m}(&mut self) -> f64 {{\n        Self::eval_outputs({p_self}self.t, &self.x, &self.u, &mut self.y);\n        self.y[{i}]\n    }}\n",
+            "\n    /// Output `{}` at the current time, state and inputs.\n    pub fn output_{m}(&mut self) -> f64 {{\n        {sync}Self::eval_outputs({p_self}self.t, &self.x, &self.u, &mut self.y);\n        self.y[{i}]\n    }}\n",
             ss.outputs[i]
         ));
     }
@@ -107,6 +114,10 @@ pub fn emit_with_runtime(
         "ny": ss.outputs.len(),
         "linear": ss.is_linear(),
         "np": ss.params.len(),
+        "nd": nd,
+        "npd": np + nd,
+        "tau": ss.delays.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", "),
+        "kprefix": kprefix,
         "param_names": names(&param_names),
         "param_defaults": ss.params.iter().map(|p| num(p.1)).collect::<Vec<_>>().join(", "),
         "p_decl": if has_p { "p: &[f64], " } else { "" },

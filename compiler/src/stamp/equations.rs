@@ -110,8 +110,7 @@ pub fn cell_equations(
             which.push(k);
         }
     }
-    let first_delay = cx.first_delay;
-    drop(cx);
+    let first_delay = first_param + used.len() as u32;
     let mut delays = delays.into_inner();
     // delays that folded away (e.g. `0*delay(x, tau)` with a zero gain param) need no line
     let read = roots
