@@ -451,7 +451,11 @@ fn linearize_a_linear_model_gives_its_matrices() {
         assert_eq!(m[key], l[key], "{key}");
     }
     assert_eq!(l["operating_point"]["t"], 0.0);
-    assert!(l["operating_point"]["dx"].as_array().unwrap().iter().all(|v| v == 0.0));
+    assert!(l["operating_point"]["dx"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|v| v == 0.0));
 }
 
 #[test]
@@ -468,7 +472,16 @@ fn linearize_a_nonlinear_model_at_a_point() {
     let at = dir.join("at.json");
     std::fs::write(&at, r#"{"x": {"w[1]": 0.5}, "u": {"zR": 0.2}}"#).unwrap();
     let (fs, ats) = (f.to_str().unwrap(), at.to_str().unwrap());
-    let o = cellc(&["linearize", fs, "--model", "One", "--at", ats, "--input", "g=1"]);
+    let o = cellc(&[
+        "linearize",
+        fs,
+        "--model",
+        "One",
+        "--at",
+        ats,
+        "--input",
+        "g=1",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let states: Vec<String> = serde_json::from_value(j["states"].clone()).unwrap();
@@ -488,7 +501,11 @@ fn linearize_a_nonlinear_model_at_a_point() {
     // F_R = -(k (zR - 0)^3 + w)... the right end force's sensitivity to zR is 3k zR² = 0.36
     let outputs: Vec<String> = serde_json::from_value(j["outputs"].clone()).unwrap();
     let fr = outputs.iter().position(|s| s == "F_R").unwrap();
-    assert!((entry("D", fr, zr).abs() - 0.36).abs() < 1e-12, "{}", entry("D", fr, zr));
+    assert!(
+        (entry("D", fr, zr).abs() - 0.36).abs() < 1e-12,
+        "{}",
+        entry("D", fr, zr)
+    );
     assert_eq!(j["operating_point"]["u"]["g"], 1.0);
     // dx at the point: der w = -0.25 + 1
     assert!((j["operating_point"]["dx"][w].as_f64().unwrap() - 0.75).abs() < 1e-12);
@@ -497,14 +514,26 @@ fn linearize_a_nonlinear_model_at_a_point() {
     std::fs::write(&at, r#"{"x": {"q": 1}}"#).unwrap();
     let o = cellc(&["linearize", fs, "--model", "One", "--at", ats]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("no state `q`"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("no state `q`"),
+        "{}",
+        text(&o.stderr)
+    );
     std::fs::write(&at, "{\"x\": \n {\"w[1]\": }}").unwrap();
     let o = cellc(&["linearize", fs, "--model", "One", "--at", ats]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("at.json:2:"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("at.json:2:"),
+        "{}",
+        text(&o.stderr)
+    );
     let o = cellc(&["linearize", fs, "--model", "One", "--input", "nope=1"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("no input `nope`"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("no input `nope`"),
+        "{}",
+        text(&o.stderr)
+    );
     // equations that cannot be evaluated at the point
     std::fs::write(&at, r#"{"x": {"w[1]": -1}}"#).unwrap();
     std::fs::write(
@@ -515,5 +544,9 @@ fn linearize_a_nonlinear_model_at_a_point() {
     .unwrap();
     let o = cellc(&["linearize", fs, "--model", "One", "--at", ats]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(text(&o.stderr).contains("cannot be evaluated"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("cannot be evaluated"),
+        "{}",
+        text(&o.stderr)
+    );
 }

@@ -58,5 +58,8 @@ fn import_problems_are_located() {
     // the syntax error: in the imported file
     assert!(text.contains("broken.cell:1:"), "{text}");
     // the duplicate: both files named
-    assert!(text.contains("dup.cell") && text.contains("main.cell:4:"), "{text}");
+    assert!(
+        text.contains("dup.cell") && text.contains("main.cell:4:"),
+        "{text}"
+    );
 }

@@ -40,8 +40,10 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let (mut ast, mut diagnostics) = crate::syntax::parse_file(file, text);
-    let mut seen: Vec<std::path::PathBuf> =
-        path.and_then(|p| p.canonicalize().ok()).into_iter().collect();
+    let mut seen: Vec<std::path::PathBuf> = path
+        .and_then(|p| p.canonicalize().ok())
+        .into_iter()
+        .collect();
     let imports = std::mem::take(&mut ast.imports);
     let mut imported = Vec::new();
     for (path, span) in imports {

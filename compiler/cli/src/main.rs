@@ -8,8 +8,8 @@ mod analyze;
 mod commands;
 mod emit;
 mod explore;
-mod mc;
 mod linearize;
+mod mc;
 mod simulate;
 mod sweep;
 
