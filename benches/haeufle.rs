@@ -62,9 +62,8 @@ fn run_ok(cmd: &mut Command) -> String {
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
-/// The generated Rust currently declares an empty CSR value table as `[0]`, an integer
-/// literal that does not compile as `[f64; 1]` (compiler/src/codegen/body.rs `list()`);
-/// make it `[0.0]` (the table is never read).
+/// Empty CSR value tables as `[0.0]`: the generator before commit 0b8a60a wrote `[0]`, which
+/// does not compile as `[f64; 1]`; a no-op on current output (the table is never read).
 fn fix_empty_tables(rust: &str) -> String {
     let mut out = String::with_capacity(rust.len());
     let mut prev_opens_f64 = false;

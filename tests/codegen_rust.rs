@@ -613,14 +613,9 @@ fn haeufle_muscle_matches_the_runtime() {
     haeufle_check("codegen-rust-haeufle", &[Strategy::Inline]);
 }
 
-/// The same in the CSR and per-cell-variant strategies. Ignored: some of the model's CSR
-/// tables are empty (C and D have no entries), and the generated Rust declares such an
-/// empty table as `static …_VAL: [f64; 1] = [0];` (an integer literal: E0308), from
-/// `list()` in compiler/src/codegen/body.rs returning "0" for an empty list. With `0.0`
-/// there (checked by patching the generated text) both strategies equal the runtime
-/// exactly.
+/// The same in the CSR and per-cell-variant strategies (the model's C and D tables are
+/// empty: their placeholder must be a float in Rust).
 #[test]
-#[ignore = "generated Rust: empty CSR value tables are `[0]`, not `[0.0]` (codegen/body.rs list())"]
 fn haeufle_muscle_csr_and_cells_match_the_runtime() {
     haeufle_check(
         "codegen-rust-haeufle-tables",
