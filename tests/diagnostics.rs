@@ -626,6 +626,22 @@ fn e0117_comparison_as_a_plain_argument() {
 }
 
 #[test]
+fn e0119_delay_time_not_constant() {
+    expect_only(
+        &cell(&["state w = 0;", "force = xR;", "der(w) = delay(w, xR);"]),
+        "E0119",
+        "the delay time of `delay` must be a constant",
+        "m.cell:4:19",
+    );
+    expect_only(
+        &cell(&["force = delay(xR);"]),
+        "E0115",
+        "`delay` takes 2 arguments, not 1",
+        "m.cell:2:9",
+    );
+}
+
+#[test]
 fn e0118_param_not_finite() {
     expect_only(
         &cell(&["param k = 1;", "param a = 1/0;", "force = a*k;"]),
