@@ -280,6 +280,26 @@ fn linearization_equals_central_differences() {
             );
         }
     }
+    // a model with tunable masses (their rows are scaled by 1/mass(params))
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let tuned = stamp(
+        &std::fs::read_to_string(root.join("tests/models/tunable.cell")).unwrap(),
+        "Tuned",
+    );
+    assert!(!tuned.mass_scales.is_empty());
+    let xt: Vec<f64> = (0..tuned.states.len()).map(|i| 1e-3 * (i as f64).sin()).collect();
+    let ut = vec![0.3; tuned.inputs.len()];
+    let lt = tuned.linearize(0.0, &xt, &ut);
+    for j in 0..xt.len() {
+        let h = 1e-7;
+        let (mut xp, mut xm) = (xt.clone(), xt.clone());
+        xp[j] += h;
+        xm[j] -= h;
+        let (dp, dm) = (tuned.derivatives(0.0, &xp, &ut), tuned.derivatives(0.0, &xm, &ut));
+        for i in 0..xt.len() {
+            close((dp[i] - dm[i]) / (2.0 * h), lt.a.get(i, j), &format!("tuned A[{i},{j}]"));
+        }
+    }
     // at the relaxed state a linear model linearises to itself
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/thesis6.cell");
     let c = cellc::compile_file(&path);

@@ -99,18 +99,36 @@ impl StateSpace {
         u: &[f64],
     ) -> StateSpace {
         let k = self.kernel_jacobian_at(jacobians, t, x, u);
-        let merge = |m: &Sparse, extra: Vec<(usize, usize, f64)>| {
+        // rows of nodes with a tunable mass are the forces times 1/mass(params), which does
+        // not depend on the state: their derivatives scale the same way
+        let mut scale = vec![1.0; self.states.len()];
+        if !self.mass_scales.is_empty() {
+            let ms = &self.mass_scales;
+            let mut work = vec![0.0; ms.tape.slots()];
+            let mut inv = vec![0.0; ms.rows.len()];
+            ms.eval(&self.param_defaults(), &mut work, &mut inv);
+            for (&r, &s) in ms.rows.iter().zip(&inv) {
+                scale[r] = s;
+            }
+        }
+        let merge = |m: &Sparse, extra: Vec<(usize, usize, f64)>, rows_scaled: bool| {
             let mut all = m.entries.clone();
             all.extend(extra);
+            if rows_scaled {
+                for e in &mut all {
+                    e.2 *= scale[e.0];
+                }
+            }
             Sparse::from_triplets(m.rows, m.cols, all)
         };
         StateSpace {
-            a: merge(&self.a, k.a),
-            b: merge(&self.b, k.b),
-            c: merge(&self.c, k.c),
-            d: merge(&self.d, k.d),
+            a: merge(&self.a, k.a, true),
+            b: merge(&self.b, k.b, true),
+            c: merge(&self.c, k.c, false),
+            d: merge(&self.d, k.d, false),
             x0: x.to_vec(),
             nonlinear: Default::default(),
+            mass_scales: Default::default(),
             ..self.clone()
         }
     }
