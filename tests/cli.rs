@@ -550,3 +550,93 @@ fn linearize_a_nonlinear_model_at_a_point() {
         text(&o.stderr)
     );
 }
+
+#[test]
+fn simulate_param_sets_a_tunable_param_like_folding_it_in() {
+    let dir = std::env::temp_dir().join(format!("cellc-param-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root().join("tests/models/tunable.cell")).unwrap();
+    let folded = dir.join("folded.cell");
+    std::fs::write(
+        &folded,
+        text.replace("tunable param k = 50.0;", "param k = 70.0;"),
+    )
+    .unwrap();
+    let args = [
+        "--t-end",
+        "0.05",
+        "--dt",
+        "1e-4",
+        "--all-inputs",
+        "1",
+        "--states",
+    ];
+    let mut a = vec![
+        "simulate",
+        "tests/models/tunable.cell",
+        "--model",
+        "Tuned",
+        "--param",
+        "k=70",
+    ];
+    a.extend(args);
+    let tuned = cellc(&a);
+    assert_eq!(tuned.status.code(), Some(0), "{}", text(&tuned.stderr));
+    let mut b = vec!["simulate", folded.to_str().unwrap(), "--model", "Tuned"];
+    b.extend(args);
+    let reference = cellc(&b);
+    assert_eq!(
+        reference.status.code(),
+        Some(0),
+        "{}",
+        text(&reference.stderr)
+    );
+    let rows = |o: &Output| -> Vec<Vec<f64>> {
+        text(&o.stdout)
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (x, y) = (rows(&tuned), rows(&reference));
+    assert_eq!(x.len(), y.len());
+    let worst = x
+        .iter()
+        .flatten()
+        .zip(y.iter().flatten())
+        .map(|(a, b)| (a - b).abs() / b.abs().max(1e-6))
+        .fold(0.0f64, f64::max);
+    assert!(worst < 1e-12, "--param k=70 vs k folded at 70: {worst:e}");
+    // the default run differs: the flag did something
+    let mut c = vec!["simulate", "tests/models/tunable.cell", "--model", "Tuned"];
+    c.extend(args);
+    assert_ne!(rows(&cellc(&c)), x);
+    // unknown or malformed: exit 1 with the model's params named
+    let o = cellc(&[
+        "simulate",
+        "tests/models/tunable.cell",
+        "--model",
+        "Tuned",
+        "--t-end",
+        "1",
+        "--param",
+        "q=1",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        text(&o.stderr).contains("the model's are k, m"),
+        "{}",
+        text(&o.stderr)
+    );
+    let o = cellc(&[
+        "simulate",
+        "tests/models/tunable.cell",
+        "--model",
+        "Tuned",
+        "--t-end",
+        "1",
+        "--param",
+        "k=x",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+}

@@ -62,11 +62,15 @@ pub struct SimulateArgs {
     /// input driven by `broadcast`.
     #[arg(long)]
     pub controls: bool,
+    /// Set a tunable param for this run: NAME=VALUE (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
 }
 
 pub const HELP: &str = "Examples:
   cellc simulate examples/thesis6.cell --model Thesis6 --t-end 5 --dt 1e-3 --all-inputs 'step(0.5, 1)' --out f.csv --plot f.svg
   cellc simulate examples/loads.cell --model Bench --t-end 2 --input 'act.all=sine(0.5, 2, 0)'
+  cellc simulate tests/models/tunable.cell --model Tuned --t-end 1 --dt 1e-4 --param k=70
 
 Signals: 2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v[, delay])
          | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column])
@@ -177,6 +181,26 @@ pub fn run(args: SimulateArgs) -> Outcome {
     }
 
     let mut rt = SparseModel::new(&ss);
+    for spec in &args.params {
+        let Some((name, value)) = spec.split_once('=') else {
+            eprintln!("error: --param `{spec}`: expected NAME=VALUE");
+            return Err(Failure::User);
+        };
+        let value: f64 = match value.trim().parse() {
+            Ok(v) if f64::is_finite(v) => v,
+            _ => {
+                eprintln!(
+                    "error: --param `{spec}`: `{}` is not a finite number",
+                    value.trim()
+                );
+                return Err(Failure::User);
+            }
+        };
+        if let Err(e) = rt.set_param(name.trim(), value) {
+            eprintln!("error: --param `{spec}`: {e}");
+            return Err(Failure::User);
+        }
+    }
     let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
     let mut drive = Drive { signals };
     let out: Box<dyn Write> = match &args.out {
