@@ -555,11 +555,11 @@ fn linearize_a_nonlinear_model_at_a_point() {
 fn simulate_param_sets_a_tunable_param_like_folding_it_in() {
     let dir = std::env::temp_dir().join(format!("cellc-param-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(root().join("tests/models/tunable.cell")).unwrap();
+    let source = std::fs::read_to_string(root().join("tests/models/tunable.cell")).unwrap();
     let folded = dir.join("folded.cell");
     std::fs::write(
         &folded,
-        text.replace("tunable param k = 50.0;", "param k = 70.0;"),
+        source.replace("tunable param k = 50.0;", "param k = 70.0;"),
     )
     .unwrap();
     let args = [
