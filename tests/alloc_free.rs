@@ -1,6 +1,7 @@
 //! After construction the runtime allocates nothing: RK4 and trapezoid steps, dopri5 runs,
 //! and `SparseModel::derivatives`/`outputs` on a linear 1,000-cell array and on an array of
-//! nonlinear cells, driven by every kind of signal.
+//! nonlinear cells and on the reflex-controlled muscle pair (kernels and delay lines), driven
+//! by every kind of signal.
 //!
 //! A counting global allocator counts the allocations made on the measuring thread while
 //! it measures (other threads, e.g. the test harness's, are not counted). One test function
@@ -237,7 +238,20 @@ fn stepping_allocates_nothing() {
         "Dopri5::solve",
     ];
     let mut report = Vec::new();
-    for (what, ss, steps) in [("1000-cell linear", &big, 50), ("nonlinear", &nl, 500)] {
+    // the reflex-controlled muscle pair: kernels and two delay lines (histories fill up)
+    let reflex = {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/reflex_rod.cell");
+        let c = cellc::compile_file(&path);
+        assert!(!c.has_errors(), "{}", c.render(false));
+        cellc::stamp::stamp(&c.model.unwrap(), "ReflexRod").unwrap()
+    };
+    assert_eq!(reflex.delays.len(), 2);
+    for (what, ss, steps) in [
+        ("1000-cell linear", &big, 50),
+        ("nonlinear", &nl, 500),
+        ("delays", &reflex, 500),
+    ] {
         let counts = measure(ss, steps, 1e-5);
         for (name, count) in names.iter().zip(counts) {
             if let Some(c) = count {
