@@ -640,3 +640,28 @@ fn simulate_param_sets_a_tunable_param_like_folding_it_in() {
     ]);
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn dopri5_that_cannot_pass_a_discontinuity_is_an_error_not_a_short_run() {
+    // the pulse ends at t = 30 s; rtol 1e-11 with atol 1e-16 cannot be met across it
+    let o = cellc(&[
+        "simulate",
+        "examples/sma_dynamic.cell",
+        "--model",
+        "SmaDynamic",
+        "--t-end",
+        "40",
+        "--method",
+        "dopri5",
+        "--rtol",
+        "1e-11",
+        "--atol",
+        "1e-16",
+        "--dt",
+        "1",
+        "--input",
+        "a=pulse(100, 30, 1)",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
+    assert!(text(&o.stderr).contains("dopri5 stopped at t = 3.0"), "{}", text(&o.stderr));
+}

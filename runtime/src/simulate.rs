@@ -56,6 +56,9 @@ pub enum SimError {
         equation: String,
     },
     Trapezoid(TrapezoidError),
+    /// dopri5's step size fell to rounding level at time `t` (a discontinuity against a
+    /// tolerance the arithmetic cannot meet): the run stopped before `t_end`.
+    StepTooSmall { t: f64 },
     /// The implicit step of a nonlinear model failed.
     Newton(NewtonError),
 }
@@ -289,6 +292,9 @@ pub fn simulate(
             stats.steps = d.stats.accepted;
             stats.rejected = d.stats.rejected;
             stats.t_end = reached;
+            if reached < t_end - 1e-9 * t_end.abs().max(1.0) {
+                return Err(SimError::StepTooSmall { t: reached });
+            }
         }
     }
     Ok(stats)

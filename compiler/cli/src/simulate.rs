@@ -296,6 +296,14 @@ pub fn run(args: SimulateArgs) -> Outcome {
             eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
             return Err(Failure::User);
         }
+        Err(SimError::StepTooSmall { t }) => {
+            eprintln!(
+                "error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level (a \
+                 discontinuity in an input or equation against tolerances too tight for it)"
+            );
+            eprintln!("  = help: loosen --atol/--rtol, or use a fixed step (--dt with --method rk4 or trapezoid)");
+            return Err(Failure::User);
+        }
         Err(SimError::Trapezoid(e)) => {
             eprintln!("error: {e}");
             return Err(Failure::User);
