@@ -16,6 +16,10 @@
 //! `CELLARRAY_PYTHON`. Without it the test is skipped with a notice, except under CI (`CI`
 //! set), where it fails.
 
+#[path = "support/csv.rs"]
+mod csv_support;
+use csv_support::read_csv;
+
 mod codegen_support;
 
 use std::path::Path;
@@ -62,28 +66,6 @@ struct Fmu {
     /// in, which the FMU's runs must then match.
     params: Vec<(&'static str, f64)>,
     folded: Option<StateSpace>,
-}
-
-/// Rows of a CSV file with a header: `(names, rows)`.
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .expect("a header")
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or_else(|_| panic!("bad number {v:?}")))
-                .collect()
-        })
-        .collect();
-    (header, rows)
 }
 
 /// An fmpy result as a trajectory (outputs, then states, in the model's order).

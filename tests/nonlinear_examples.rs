@@ -13,7 +13,11 @@
 //! The SciPy check needs `CELLARRAY_PYTHON` (a Python with numpy and scipy); without it that
 //! one test is skipped with a notice, except under CI (`CI` set), where it fails.
 
-use std::path::{Path, PathBuf};
+#[path = "support/csv.rs"]
+mod csv_support;
+use csv_support::read_csv;
+
+use std::path::PathBuf;
 use std::process::Command;
 
 use cellarray::analysis::ForceFunction;
@@ -113,31 +117,6 @@ fn at(s: &Samples, t: f64) -> &(f64, Vec<f64>, Vec<f64>) {
     s.iter()
         .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
         .unwrap()
-}
-
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .expect("a header")
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            l.split(',')
-                .map(|v| {
-                    v.trim()
-                        .parse::<f64>()
-                        .unwrap_or_else(|_| panic!("bad {v:?}"))
-                })
-                .collect()
-        })
-        .collect();
-    (header, rows)
 }
 
 // ---------------------------------------------------------------- 1. stiffening array

@@ -6,7 +6,11 @@
 //! The Python interpreter (with numpy and scipy) comes from `CELLARRAY_PYTHON`. Without it
 //! the test is skipped with a notice, except under CI (`CI` set), where it fails.
 
-use std::path::{Path, PathBuf};
+#[path = "support/csv.rs"]
+mod csv_support;
+use csv_support::read_csv;
+
+use std::path::PathBuf;
 use std::process::Command;
 
 use cellarray::signal::Signal;
@@ -40,32 +44,6 @@ fn dense(s: &cellc::stamp::Sparse) -> DMatrix<f64> {
         m[(i, j)] = v;
     }
     m
-}
-
-/// Rows `t, y…` of a CSV file with a header.
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
-    let mut lines = text.lines();
-    let header = lines
-        .next()
-        .expect("a header")
-        .split(',')
-        .map(str::to_string)
-        .collect();
-    let rows = lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            l.split(',')
-                .map(|v| {
-                    v.trim()
-                        .parse::<f64>()
-                        .unwrap_or_else(|_| panic!("bad number {v:?}"))
-                })
-                .collect()
-        })
-        .collect();
-    (header, rows)
 }
 
 #[test]
