@@ -663,5 +663,9 @@ fn dopri5_that_cannot_pass_a_discontinuity_is_an_error_not_a_short_run() {
         "a=pulse(100, 30, 1)",
     ]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains("dopri5 stopped at t = 3.0"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("dopri5 stopped at t = 3.0"),
+        "{}",
+        text(&o.stderr)
+    );
 }

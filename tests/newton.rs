@@ -287,7 +287,9 @@ fn linearization_equals_central_differences() {
         "Tuned",
     );
     assert!(!tuned.mass_scales.is_empty());
-    let xt: Vec<f64> = (0..tuned.states.len()).map(|i| 1e-3 * (i as f64).sin()).collect();
+    let xt: Vec<f64> = (0..tuned.states.len())
+        .map(|i| 1e-3 * (i as f64).sin())
+        .collect();
     let ut = vec![0.3; tuned.inputs.len()];
     let lt = tuned.linearize(0.0, &xt, &ut);
     for j in 0..xt.len() {
@@ -295,9 +297,16 @@ fn linearization_equals_central_differences() {
         let (mut xp, mut xm) = (xt.clone(), xt.clone());
         xp[j] += h;
         xm[j] -= h;
-        let (dp, dm) = (tuned.derivatives(0.0, &xp, &ut), tuned.derivatives(0.0, &xm, &ut));
+        let (dp, dm) = (
+            tuned.derivatives(0.0, &xp, &ut),
+            tuned.derivatives(0.0, &xm, &ut),
+        );
         for i in 0..xt.len() {
-            close((dp[i] - dm[i]) / (2.0 * h), lt.a.get(i, j), &format!("tuned A[{i},{j}]"));
+            close(
+                (dp[i] - dm[i]) / (2.0 * h),
+                lt.a.get(i, j),
+                &format!("tuned A[{i},{j}]"),
+            );
         }
     }
     // at the relaxed state a linear model linearises to itself

@@ -58,7 +58,9 @@ pub enum SimError {
     Trapezoid(TrapezoidError),
     /// dopri5's step size fell to rounding level at time `t` (a discontinuity against a
     /// tolerance the arithmetic cannot meet): the run stopped before `t_end`.
-    StepTooSmall { t: f64 },
+    StepTooSmall {
+        t: f64,
+    },
     /// The implicit step of a nonlinear model failed.
     Newton(NewtonError),
 }
