@@ -141,6 +141,13 @@ fn nonlinear_bridge_of_the_tour() {
 }
 
 #[test]
+fn delay_lines() {
+    let ss = sup::stamp_file("tests/models/delay.cell", "Delayed");
+    assert_eq!(ss.delays, vec![0.02, 0.05]);
+    check(&ss, &opts("delay.cell", None), "delayed");
+}
+
+#[test]
 fn system_with_outputs() {
     let ss = sup::bench();
     assert_eq!(ss.outputs, ["force", "x"]);

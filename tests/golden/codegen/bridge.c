@@ -65,7 +65,8 @@ static void bridge_kernel_0(const double *s, double *o)
     o[0] = v13;
     o[1] = v14;
 }
-/* Add the kernels' contributions: to dx (which = 0) or to y (which = 1). */
+/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+   delay lines' inputs (which = 2). */
 static void bridge_kernels(double t, const double *x, const double *u, double *out, int which)
 {
     double s[6], o[2];

@@ -94,7 +94,8 @@ static void soft6_kernel_0(const double *s, double *o)
     o[1] = v33;
     o[2] = v34;
 }
-/* Add the kernels' contributions: to dx (which = 0) or to y (which = 1). */
+/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+   delay lines' inputs (which = 2). */
 static void soft6_kernels(double t, const double *x, const double *u, double *out, int which)
 {
     double s[7], o[3];

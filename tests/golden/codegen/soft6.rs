@@ -257,7 +257,8 @@ fn __soft6_kernel_0(s: &[f64], o: &mut [f64]) {
     o[1] = v33;
     o[2] = v34;
 }
-/// Add the kernels' contributions: to dx (`which` = 0) or to y (`which` = 1).
+/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// delay lines' inputs (`which` = 2).
 #[allow(clippy::all)]
 fn __soft6_kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
     static __SOFT6_INST_KERNEL: [usize; 6] = [

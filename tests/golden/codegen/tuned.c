@@ -84,7 +84,8 @@ static void tuned_kernel_1(const double *s, double *o)
     o[0] = v6;
     o[1] = v7;
 }
-/* Add the kernels' contributions: to dx (which = 0) or to y (which = 1). */
+/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+   delay lines' inputs (which = 2). */
 static void tuned_kernels(const double *p, double t, const double *x, const double *u, double *out, int which)
 {
     double s[8], o[3];

@@ -17,7 +17,7 @@ typedef struct {
     double t;
     double x[8];
     double u[5];
-    /* Tunable params, in the order of tuned_param_names; tuned_init sets the defaults. */
+    /* Tunable params, in the order of tuned_param_names (tuned_init sets the defaults). */
     double p[2];
     double k1[8], k2[8], k3[8], k4[8], tmp[8];
 } tuned_model;

@@ -15,7 +15,7 @@ pub struct Tuned {
     pub x: ::std::vec::Vec<f64>,
     /// Inputs, in the order of [`Tuned::INPUT_NAMES`]; held over a step.
     pub u: ::std::vec::Vec<f64>,
-    /// Tunable params, in the order of [`Tuned::PARAM_NAMES`]; `new` sets the defaults.
+    /// Tunable params, in the order of [`Tuned::PARAM_NAMES`] (`new` sets the defaults).
     pub p: ::std::vec::Vec<f64>,
     y: ::std::vec::Vec<f64>,
     k: [::std::vec::Vec<f64>; 5],
@@ -279,7 +279,8 @@ fn __tuned_kernel_1(s: &[f64], o: &mut [f64]) {
     o[0] = v6;
     o[1] = v7;
 }
-/// Add the kernels' contributions: to dx (`which` = 0) or to y (`which` = 1).
+/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// delay lines' inputs (`which` = 2).
 #[allow(clippy::all)]
 fn __tuned_kernels(p: &[f64], t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
     static __TUNED_INST_KERNEL: [usize; 5] = [
