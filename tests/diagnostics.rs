@@ -642,6 +642,31 @@ fn e0119_delay_time_not_constant() {
 }
 
 #[test]
+fn e0225_delay_time_not_positive_where_the_cell_is_set() {
+    let src =
+        "cell R { param tau = 0.01; state w = 0; force = xR - xL; der(w) = -delay(w, tau); }\n\
+               array A { cell = R(tau = 0); mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n";
+    expect_only(
+        src,
+        "E0225",
+        "a delay time of cell 1 (`R`) is 0",
+        "m.cell:2:11",
+    );
+}
+
+#[test]
+fn e0226_equation_not_finite_at_the_initial_state() {
+    let src = "cell R { param w0 = 1; state w = w0; force = ln(w) + xR - xL; der(w) = -w; }\n\
+               system S { node a fixed; node b mass 1; element r = R(w0 = 0) between a b; }\n";
+    expect_only(
+        src,
+        "E0226",
+        "equation `force` of element `r` (`R`) is -inf at its initial state",
+        "m.cell:2:53",
+    );
+}
+
+#[test]
 fn e0118_param_not_finite() {
     expect_only(
         &cell(&["param k = 1;", "param a = 1/0;", "force = a*k;"]),

@@ -382,13 +382,12 @@ array Two { cell = Plain; mass = 1.0; fingerprint = [# | 1 | 1 ; 1 | 1 | #]; cel
             other => panic!("{method:?}: expected a domain error, got {other:?}"),
         }
     }
-    // not evaluable at the initial state: an error when stamping
+    // not evaluable at the initial state: a located error when checking (E0226)
     let c = cellc::compile_str("<test>", &text.replace("state w = 1.0", "state w = -1.0"));
-    let e = cellc::stamp::stamp(&c.model.unwrap(), "Two").unwrap_err();
+    let r = c.render(false);
     assert!(
-        e.0.contains("cell 2 (`Root`") && e.0.contains("initial state"),
-        "{}",
-        e.0
+        c.has_errors() && r.contains("E0226") && r.contains("cell 2 (`Root`)"),
+        "{r}"
     );
 }
 
@@ -427,8 +426,7 @@ array One { cell = D; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }
     let c = cellc::compile_str("<test>", &text.replace("delay(w, 0.25)", "delay(w, z)"));
     assert!(c.render(false).contains("E0119"), "{}", c.render(false));
     let c = cellc::compile_str("<test>", &text.replace("delay(w, 0.25)", "delay(w, -1)"));
-    let e = cellc::stamp::stamp(&c.model.unwrap(), "One").unwrap_err();
-    assert!(e.0.contains("positive"), "{}", e.0);
+    assert!(c.render(false).contains("E0225"), "{}", c.render(false));
 }
 
 /// The Haeufle muscles' `state lCE = … steady`: from a guess 3 % below lCEopt, the solve

@@ -530,6 +530,15 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                 let Some(variant) = params::variant(ti, ct, ov, &mut errs) else {
                     return Err(errs);
                 };
+                let at = cell_of[n]
+                    .as_ref()
+                    .or(default.as_ref())
+                    .map_or(a.name.span, |c| c.2);
+                let rest = super::rest::check(ct, &variant, at, &format!("cell {}", n + 1));
+                if !rest.is_empty() {
+                    errs.extend(rest);
+                    return Err(errs);
+                }
                 variants.push(variant);
                 index.insert(key, variants.len() - 1);
                 variants.len() - 1

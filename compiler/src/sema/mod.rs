@@ -10,6 +10,7 @@
 mod array;
 mod cell;
 mod params;
+mod rest;
 mod system;
 
 use std::collections::{HashMap, HashSet};

@@ -168,6 +168,10 @@ pub(crate) fn check_system(
                 );
             }
             let variant = super::params::variant(ti, ct, &ov, &mut errs);
+            if let Some(v) = &variant {
+                let what = format!("element `{}`", name.name);
+                errs.extend(super::rest::check(ct, v, target.span, &what));
+            }
             controls.extend(
                 ct.inputs
                     .iter()
