@@ -201,7 +201,7 @@ fn e0001_typo_in_first_keyword() {
     expect_only(
         "cel C { force = 0; }",
         "E0001",
-        "`cell`, `array` or `system`",
+        "expected `import`, `cell`, `array` or `system`",
         "m.cell:1:1",
     );
 }

@@ -193,9 +193,11 @@ fn rule_name(rule: &Rule) -> Option<&'static str> {
         | Rule::cell_alias
         | Rule::array_def
         | Rule::system_def
+        | Rule::import_decl
+        | Rule::kw_import
         | Rule::kw_cell
         | Rule::kw_array
-        | Rule::kw_system => "`cell`, `array` or `system`",
+        | Rule::kw_system => "`import`, `cell`, `array` or `system`",
         Rule::system_stmt
         | Rule::node_decl
         | Rule::element_decl
@@ -276,7 +278,7 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
             }
         }
     }
-    const TOP: &str = "`cell`, `array` or `system`";
+    const TOP: &str = "`import`, `cell`, `array` or `system`";
     if expected.len() > 1 && expected.contains(&TOP) {
         // inside an item, the top-level keywords are not what is missing
         expected.retain(|w| *w != TOP);
