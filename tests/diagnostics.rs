@@ -655,6 +655,18 @@ fn e0225_delay_time_not_positive_where_the_cell_is_set() {
 }
 
 #[test]
+fn e0241_delay_time_from_a_tunable_param() {
+    let src = "cell R { param tau = 0.01; state w = 0; force = xR - xL; der(w) = -delay(w, tau); }\n\
+               array A { tunable param d = 0.02; cell = R(tau = d); mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n";
+    expect_only(
+        src,
+        "E0241",
+        "the delay time of a `delay` in cell 1 (`R`) must be a constant",
+        "m.cell:2:35",
+    );
+}
+
+#[test]
 fn e0226_equation_not_finite_at_the_initial_state() {
     let src = "cell R { param w0 = 1; state w = w0; force = ln(w) + xR - xL; der(w) = -w; }\n\
                system S { node a fixed; node b mass 1; element r = R(w0 = 0) between a b; }\n";
