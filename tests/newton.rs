@@ -458,66 +458,100 @@ fn steady_initial_ce_length_matches_the_reference() {
     assert_eq!(checked, 6);
 }
 
-/// Issue 9, model 5: the equilibrium-point controller with a 10 ms spinal reflex on an
-/// antagonistic MTU pair shaking a hand that holds the vibrating rod
-/// (examples/reflex_rod.cell). During the CPG the rod rings at its resonance; after 4 s
-/// it decays by its own damping: the envelope falls by exp(−d/(2m)) per second.
-#[test]
-fn reflex_controller_excites_the_rod_which_then_rings_down_by_itself() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/reflex_rod.cell");
-    let c = cellc::compile_file(&path);
+/// Run a system of examples/reflex_rod.cell (with `edit` applied to its text) for `t_end`
+/// with both commands at 0.1; samples `(t, x_hand, x_rod)`.
+fn reflex_run(model: &str, edit: &dyn Fn(&str) -> String, t_end: f64) -> Vec<(f64, f64, f64)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let text = edit(&std::fs::read_to_string(dir.join("reflex_rod.cell")).unwrap());
+    let c = cellc::driver::compile_str_in("reflex_rod.cell", &text, &dir, None);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(&c.model.unwrap(), "ReflexRod").unwrap();
+    let ss = cellc::stamp::stamp(&c.model.unwrap(), model).unwrap();
     assert_eq!(
         ss.delays,
         vec![0.01, 0.01],
         "one reflex delay line per muscle"
     );
-    let rod = ss.outputs.iter().position(|o| o == "x_rod").unwrap();
-    let mut model = SparseModel::new(&ss);
+    let (hand, rod) = (
+        ss.outputs.iter().position(|o| o == "x_hand").unwrap(),
+        ss.outputs.iter().position(|o| o == "x_rod").unwrap(),
+    );
+    let mut m = SparseModel::new(&ss);
     let signals = ss
         .inputs
         .iter()
         .map(|_| Some(Signal::parse("const(0.1)").unwrap()))
         .collect();
-    let mut samples: Vec<(f64, f64)> = Vec::new();
+    let mut samples = Vec::new();
     simulate(
-        &mut model,
+        &mut m,
         &mut Drive { signals },
         Method::Dopri5 {
             rtol: 1e-8,
             atol: 1e-12,
             dt_out: 1e-3,
         },
-        7.0,
+        t_end,
         1,
-        &mut |t, _, y| samples.push((t, y[rod])),
+        &mut |t, _, y| samples.push((t, y[hand], y[rod])),
         &mut |_| {},
     )
     .unwrap();
-    let amp = |t0: f64, t1: f64| {
-        let v: Vec<f64> = samples
-            .iter()
-            .filter(|s| s.0 >= t0 && s.0 < t1)
-            .map(|s| s.1)
-            .collect();
-        let (lo, hi) = v
-            .iter()
-            .fold((f64::MAX, f64::MIN), |m, &x| (m.0.min(x), m.1.max(x)));
-        (hi - lo) / 2.0
-    };
-    let driven = amp(3.0, 4.0);
-    println!(
-        "rod amplitude: driven {driven:.4e}, after 1 s {:.4e}, 2 s {:.4e}",
-        amp(5.0, 6.0),
-        amp(6.0, 7.0)
-    );
+    samples
+}
+
+/// Half the peak-to-peak and the mean of column `c` (1 hand, 2 rod) over `[t0, t1)`.
+fn swing(s: &[(f64, f64, f64)], c: usize, t0: f64, t1: f64) -> (f64, f64) {
+    let v: Vec<f64> = s
+        .iter()
+        .filter(|x| x.0 >= t0 && x.0 < t1)
+        .map(|x| if c == 1 { x.1 } else { x.2 })
+        .collect();
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::MAX, f64::MIN), |m, &x| (m.0.min(x), m.1.max(x)));
+    ((hi - lo) / 2.0, v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// The hand's rest position of the pair with u_open = 0.1 (system `Rest`, run to steady
+/// state: README, "Muscles and the reflex controller").
+const X_REST: f64 = 1.1302825618050528e-3;
+
+/// Issue 9, model 5: the equilibrium-point controller with a 10 ms spinal reflex on an
+/// antagonistic MTU pair shaking a hand that holds the vibrating rod
+/// (examples/reflex_rod.cell). During the CPG the rod rings at its resonance; after 4 s the
+/// hand returns to its rest posture and the rod decays by its own damping: the envelope
+/// falls by exp(−d/(2m)) per second.
+#[test]
+fn reflex_controller_excites_the_rod_which_then_rings_down_by_itself() {
+    let s = reflex_run("ReflexRod", &|t| t.to_string(), 7.0);
+    let driven = swing(&s, 2, 3.0, 4.0).0;
+    let (after1, after2) = (swing(&s, 2, 5.0, 6.0).0, swing(&s, 2, 6.0, 7.0).0);
+    println!("rod amplitude: driven {driven:.4e}, after 1 s {after1:.4e}, 2 s {after2:.4e}");
     assert!(driven > 0.01, "the CPG excites the rod: {driven}");
-    // free decay: rod on a nearly still hand, envelope ratio per second exp(-d / 2m)
     let expected = (-0.405f64 / (2.0 * 0.3)).exp();
-    let ratio = amp(6.0, 7.0) / amp(5.0, 6.0);
+    let ratio = after2 / after1;
     assert!(
         (ratio / expected - 1.0).abs() < 0.05,
         "decay per second {ratio}, the rod's own {expected}"
+    );
+    // the reflex holds the posture: the hand is back at rest, nearly still
+    let (hand_swing, hand_mean) = swing(&s, 1, 6.0, 7.0);
+    assert!(hand_swing < 1e-4, "hand swing {hand_swing}");
+    assert!(
+        (hand_mean - X_REST).abs() < 1e-5,
+        "hand at {hand_mean}, rest {X_REST}"
+    );
+}
+
+/// Eq 12 as printed (kp > 0 on λ − lCE) is a positive feedback: the stretched muscle is
+/// stimulated less, and the rest posture is unstable — the hand leaves it by centimetres.
+/// This is why the example passes kp = −0.39 (a stretch reflex).
+#[test]
+fn eq_12_with_a_positive_gain_cannot_hold_the_rest_posture() {
+    let s = reflex_run("ReflexRod", &|t| t.replace("kp = -0.39", "kp = 0.39"), 7.0);
+    let (_, hand_mean) = swing(&s, 1, 6.0, 7.0);
+    assert!(
+        (hand_mean - X_REST).abs() > 0.01,
+        "with the printed sign the hand should drift: {hand_mean}"
     );
 }
