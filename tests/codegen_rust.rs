@@ -30,6 +30,8 @@ const H: f64 = 1e-4;
 const STEPS: usize = 3000;
 const EVERY: usize = 10;
 const TOL: f64 = 1e-12;
+/// Generated and runtime Newton trapezoid steps agree to the iteration's tolerance.
+const NEWTON_TOL: f64 = 1e-10;
 
 /// Write `text` to `path` unless it already holds exactly that (keeps cargo incremental).
 fn put(path: &Path, text: &str) {
@@ -292,7 +294,7 @@ fn variant(ss: &StateSpace, stem: &str, source: &str, strategy: Strategy) -> (St
         path: format!("{m}::{}", codegen::rust::type_name(ss)),
         ny: ss.outputs.len(),
         u: sup::constant_inputs(ss),
-        trapezoid: ss.nonlinear.is_empty(),
+        trapezoid: true,
     };
     (m, module(ss, source, Some(strategy)), run)
 }
@@ -327,12 +329,25 @@ fn check(crate_name: &str, variants: &[(&StateSpace, String, String, Run)], extr
         assert_close(&tag, &rk4, &samples(&stdout, &tag, ss), ss);
         if run.trapezoid {
             let tag = format!("{}-trapezoid", run.tag);
-            assert_close(
-                &tag,
-                &sup::runtime_trapezoid(ss, &run.u, H, STEPS, EVERY),
-                &samples(&stdout, &tag, ss),
-                ss,
-            );
+            let want = sup::runtime_trapezoid(ss, &run.u, H, STEPS, EVERY);
+            let got = samples(&stdout, &tag, ss);
+            if ss.nonlinear.is_empty() {
+                assert_close(&tag, &want, &got, ss);
+            } else {
+                // Newton on both sides, to its tolerance (rtol 1e-10): the generated model's
+                // Jacobian is by differences, the runtime's symbolic, so iterates differ
+                let d = sup::compare(&want, &got, ss, true);
+                eprintln!(
+                    "{tag} (Newton): max relative difference {:.3e} ({})",
+                    d.max_rel, d.at
+                );
+                assert!(
+                    d.max_rel <= NEWTON_TOL,
+                    "{tag}: {:e} at {}",
+                    d.max_rel,
+                    d.at
+                );
+            }
         }
     }
     stdout

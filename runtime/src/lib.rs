@@ -48,7 +48,7 @@ macro_rules! cellarray {
 pub mod __private {
     pub use crate::csr::Csr;
     pub use crate::delay::DelayLines;
-    pub use crate::integrate::{Inputs, Trapezoid};
+    pub use crate::integrate::{Inputs, NewtonTrapezoid, Trapezoid};
     pub use crate::model::Model;
     pub use cellarray_macros::cellarray_impl;
 }

@@ -162,6 +162,9 @@ pub fn runtime_rk4(ss: &StateSpace, u: &[f64], h: f64, steps: usize, every: usiz
 /// The runtime's trapezoidal rule (`integrate::Trapezoid`) likewise.
 pub fn runtime_trapezoid(ss: &StateSpace, u: &[f64], h: f64, steps: usize, every: usize) -> Traj {
     let mut model = SparseModel::new(ss);
+    if !model.is_linear() {
+        return runtime_newton(ss, u, h, steps, every);
+    }
     let mut tz = Trapezoid::new(&model, h).expect("a linear model");
     let mut x = vec![0.0; ss.states.len()];
     model.initial_state(&mut x);
@@ -171,6 +174,33 @@ pub fn runtime_trapezoid(ss: &StateSpace, u: &[f64], h: f64, steps: usize, every
     for k in 0..=steps {
         if k > 0 {
             tz.step(&mut inputs, t, &mut x);
+            t += h;
+        }
+        if k % every == 0 {
+            let mut y = vec![0.0; ss.outputs.len()];
+            model.outputs(t, &x, u, &mut y);
+            tr.t.push(t);
+            tr.y.push(y);
+            tr.x.push(x.clone());
+        }
+    }
+    tr
+}
+
+/// The runtime's Newton trapezoid (symbolic Jacobian) on a nonlinear model, sampled like
+/// [`runtime_trapezoid`].
+pub fn runtime_newton(ss: &StateSpace, u: &[f64], h: f64, steps: usize, every: usize) -> Traj {
+    let mut model = SparseModel::new(ss);
+    let mut nt = cellarray::integrate::NewtonTrapezoid::new(&model).expect("a Jacobian pattern");
+    let mut x = vec![0.0; ss.states.len()];
+    model.initial_state(&mut x);
+    let mut inputs = |_t: f64, v: &mut [f64]| v.copy_from_slice(u);
+    let mut tr = Traj::default();
+    let mut t = 0.0;
+    for k in 0..=steps {
+        if k > 0 {
+            nt.step(&mut model, &mut inputs, t, h, &mut x)
+                .expect("Newton converges");
             t += h;
         }
         if k % every == 0 {

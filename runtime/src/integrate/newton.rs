@@ -2,8 +2,8 @@
 //! `G(x₊) = x₊ − x − h/2·(f(t, x, u) + f(t + h, x₊, u₊)) = 0` by Newton's method, with
 //! `∂G/∂x₊ = I − h/2·∂f/∂x` factored by a sparse LU whose symbolic analysis is done once.
 //!
-//! The Jacobian is the model's own (symbolic, for the sparse model) or, failing that, finite
-//! differences over its sparsity pattern with columns grouped so that no two in a group
+//! The Jacobian is the model's own (symbolic, for the sparse model) or, failing that or where
+//! it is not finite, finite differences over its sparsity pattern with columns grouped so that no two in a group
 //! share a row. It is refreshed at the start of each step and whenever the iteration
 //! converges slowly (a simplified Newton in between). Nothing is allocated per step.
 
@@ -150,7 +150,9 @@ impl NewtonTrapezoid {
         if self.analytic != Some(false) {
             let ok = model.jacobian(t, &self.x1, &self.u1, &mut self.jac);
             self.analytic = Some(ok);
-            if ok {
+            // a symbolic derivative can be unbounded where the function is not (the
+            // derivative of sqrt(|x|)^3 at 0): use differences for that evaluation
+            if ok && self.jac.iter().all(|v| v.is_finite()) {
                 return;
             }
         }
@@ -179,6 +181,10 @@ impl NewtonTrapezoid {
         }
         for (&p, &j) in entries.iter().zip(&self.jac) {
             self.m[p] -= 0.5 * h * j;
+        }
+        // (a Jacobian that is not finite: the equations cannot be evaluated here)
+        if !self.m.iter().all(|v| v.is_finite()) {
+            return Err(NewtonError::Singular { t });
         }
         if self.lu.factor(&self.m) {
             Ok(())

@@ -22,6 +22,7 @@ pub struct Delayed {
     din: ::std::vec::Vec<f64>,
     y: ::std::vec::Vec<f64>,
     k: [::std::vec::Vec<f64>; 5],
+    newton: ::core::option::Option<::cellarray::__private::NewtonTrapezoid>,
 }
 
 #[allow(clippy::all, unused_parens, non_snake_case, dead_code)]
@@ -47,6 +48,7 @@ impl Delayed {
             din: ::std::vec![0.0; 2],
             y: ::std::vec![0.0; 2],
             k: [::std::vec![0.0; 4], ::std::vec![0.0; 4], ::std::vec![0.0; 4], ::std::vec![0.0; 4], ::std::vec![0.0; 4]],
+            newton: ::core::option::Option::None,
         }
     }
 
@@ -180,6 +182,29 @@ impl Delayed {
         Self::eval_derivatives(&self.p, t + h, tmp, &self.u, k4);
         for i in 0..4 {
             self.x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        self.t = t + h;
+    }
+    /// One implicit trapezoidal step of length `h`, inputs held over the step: Newton's
+    /// method (`cellarray`'s `NewtonTrapezoid`, its LU's symbolic analysis done on the first
+    /// step, the Jacobian by finite differences over the model's sparsity pattern). Panics
+    /// when the iteration does not converge (try a smaller `h`).
+    pub fn step_trapezoid(&mut self, h: f64) {
+        let mut newton = match self.newton.take() {
+            ::core::option::Option::Some(n) => n,
+            ::core::option::Option::None => ::cellarray::__private::NewtonTrapezoid::new(&*self)
+                .unwrap_or_else(|e| ::core::panic!("Delayed: {}", e)),
+        };
+        let (t, mut x, u) = (self.t, ::core::mem::take(&mut self.x), ::core::mem::take(&mut self.u));
+        let result = {
+            let mut hold = |_t: f64, v: &mut [f64]| v.copy_from_slice(&u);
+            newton.step(self, &mut hold, t, h, &mut x)
+        };
+        self.x = x;
+        self.u = u;
+        self.newton = ::core::option::Option::Some(newton);
+        if let ::core::result::Result::Err(e) = result {
+            ::core::panic!("Delayed: {}", e);
         }
         self.t = t + h;
     }

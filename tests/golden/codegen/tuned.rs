@@ -19,6 +19,7 @@ pub struct Tuned {
     pub p: ::std::vec::Vec<f64>,
     y: ::std::vec::Vec<f64>,
     k: [::std::vec::Vec<f64>; 5],
+    newton: ::core::option::Option<::cellarray::__private::NewtonTrapezoid>,
 }
 
 #[allow(clippy::all, unused_parens, non_snake_case, dead_code)]
@@ -44,6 +45,7 @@ impl Tuned {
             p: Self::P0.to_vec(),
             y: ::std::vec![0.0; 2],
             k: [::std::vec![0.0; 8], ::std::vec![0.0; 8], ::std::vec![0.0; 8], ::std::vec![0.0; 8], ::std::vec![0.0; 8]],
+            newton: ::core::option::Option::None,
         }
     }
 
@@ -192,6 +194,29 @@ impl Tuned {
         Self::eval_derivatives(&self.p, t + h, tmp, &self.u, k4);
         for i in 0..8 {
             self.x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        self.t = t + h;
+    }
+    /// One implicit trapezoidal step of length `h`, inputs held over the step: Newton's
+    /// method (`cellarray`'s `NewtonTrapezoid`, its LU's symbolic analysis done on the first
+    /// step, the Jacobian by finite differences over the model's sparsity pattern). Panics
+    /// when the iteration does not converge (try a smaller `h`).
+    pub fn step_trapezoid(&mut self, h: f64) {
+        let mut newton = match self.newton.take() {
+            ::core::option::Option::Some(n) => n,
+            ::core::option::Option::None => ::cellarray::__private::NewtonTrapezoid::new(&*self)
+                .unwrap_or_else(|e| ::core::panic!("Tuned: {}", e)),
+        };
+        let (t, mut x, u) = (self.t, ::core::mem::take(&mut self.x), ::core::mem::take(&mut self.u));
+        let result = {
+            let mut hold = |_t: f64, v: &mut [f64]| v.copy_from_slice(&u);
+            newton.step(self, &mut hold, t, h, &mut x)
+        };
+        self.x = x;
+        self.u = u;
+        self.newton = ::core::option::Option::Some(newton);
+        if let ::core::result::Result::Err(e) = result {
+            ::core::panic!("Tuned: {}", e);
         }
         self.t = t + h;
     }
