@@ -353,7 +353,16 @@ array Two { cell = Relax; mass = 1.0; fingerprint = [# | 3 ; 2 | #]; cell 2 = Re
     let bad = text.replace("der(w) = a - w^3 - z", "der(w) = a - z");
     let c = cellc::compile_str("<test>", &bad);
     let e = cellc::stamp::stamp(&c.model.unwrap(), "One").unwrap_err();
-    assert!(e.0.contains("steady initial value of `w"), "{}", e.0);
+    assert!(
+        e.message.contains("steady initial value of `w"),
+        "{}",
+        e.message
+    );
+    // located at the state's declaration (E0227), in the file that declares it
+    let d = e.diagnostic.expect("a located diagnostic");
+    assert_eq!(d.code, "E0227");
+    let at = c.sources.location(d.primary_span().unwrap());
+    assert_eq!(at, "<test>:5:11", "{}", c.sources.render(&[d], false));
 }
 
 #[test]
@@ -554,4 +563,49 @@ fn eq_12_with_a_positive_gain_cannot_hold_the_rest_posture() {
         (hand_mean - X_REST).abs() > 0.01,
         "with the printed sign the hand should drift: {hand_mean}"
     );
+}
+
+/// `I − h/2·J` exactly singular (a growing state with rate 2/h): faer's sparse LU panics on
+/// the exactly zero pivot (faer-rs #232); both implicit paths must report it as an error.
+#[test]
+fn an_exactly_singular_implicit_matrix_is_an_error_not_a_panic() {
+    for (name, rate) in [
+        ("linear", "2.0*w"),
+        ("nonlinear", "if(w > 1e9, w*w, 2.0*w)"),
+    ] {
+        let text = format!(
+            "cell Grow {{ state w = 1.0; force = xR - xL + w; der(w) = {rate}; }}
+             array A {{ cell = Grow; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }}"
+        );
+        let ss = stamp(&text, "A");
+        assert_eq!(ss.nonlinear.kernels.is_empty(), name == "linear", "{name}");
+        let mut model = SparseModel::new(&ss);
+        let mut d = Drive {
+            signals: vec![None; ss.inputs.len()],
+        };
+        let r = simulate(
+            &mut model,
+            &mut d,
+            Method::Trapezoid { dt: 1.0 },
+            3.0,
+            1,
+            &mut |_, _, _| {},
+            &mut |_| {},
+        );
+        match (name, r) {
+            ("linear", Err(SimError::Trapezoid(_))) | ("nonlinear", Err(SimError::Newton(_))) => {}
+            (_, other) => panic!("{name}: expected a singular-matrix error, got {other:?}"),
+        }
+        // a step that keeps the matrix regular runs
+        let r = simulate(
+            &mut model,
+            &mut d,
+            Method::Trapezoid { dt: 0.5 },
+            1.0,
+            1,
+            &mut |_, _, _| {},
+            &mut |_| {},
+        );
+        assert!(r.is_ok(), "{name}: {r:?}");
+    }
 }

@@ -1,10 +1,41 @@
 //! Sparse LU (faer) of a square matrix, factored once and then solved in place with a
 //! preallocated workspace, so that each solve allocates nothing.
+//!
+//! faer's simplicial numeric LU panics when a pivot column is exactly zero (an exactly
+//! singular matrix; faer-rs issue #232) instead of returning an error. Every numeric
+//! factorisation here runs under [`guarded`], which turns that panic into "singular" and
+//! keeps it off stderr, so a singular `I − h/2·J` is an error the caller reports.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par};
+use std::cell::Cell;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Once;
+
+thread_local! {
+    static GUARDED: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Run a numeric factorisation, mapping a panic inside it to `None`. The process's panic
+/// hook is wrapped once so that a panic raised while guarded prints nothing; every other
+/// panic goes to the hook that was installed before.
+fn guarded<R>(f: impl FnOnce() -> R) -> Option<R> {
+    static QUIET_HOOK: Once = Once::new();
+    QUIET_HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !GUARDED.with(Cell::get) {
+                previous(info)
+            }
+        }));
+    });
+    GUARDED.with(|g| g.set(true));
+    let result = catch_unwind(AssertUnwindSafe(f));
+    GUARDED.with(|g| g.set(false));
+    result.ok()
+}
 
 pub struct SparseLu {
     symbolic: SymbolicLu<usize>,
@@ -13,7 +44,8 @@ pub struct SparseLu {
 }
 
 impl SparseLu {
-    /// Factor the n×n matrix given by triplets (duplicates summed); `None` when singular.
+    /// Factor the n×n matrix given by triplets (duplicates summed); `None` when singular
+    /// (structurally, or with an exactly zero pivot).
     pub fn new(n: usize, entries: Vec<(usize, usize, f64)>) -> Option<SparseLu> {
         let t: Vec<Triplet<usize, usize, f64>> = entries
             .into_iter()
@@ -25,15 +57,16 @@ impl SparseLu {
         let mut buf = MemBuffer::new(
             symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
         );
-        symbolic
-            .factorize_numeric_lu(
+        guarded(|| {
+            symbolic.factorize_numeric_lu(
                 &mut numeric,
                 m.as_ref(),
                 Par::Seq,
                 MemStack::new(&mut buf),
                 Default::default(),
             )
-            .ok()?;
+        })?
+        .ok()?;
         let stack = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         Some(SparseLu {
             symbolic,
@@ -111,7 +144,9 @@ impl PatternLu {
         })
     }
 
-    /// Factor the matrix with `values[k]` at `pattern[k]`; `false` when it is singular.
+    /// Factor the matrix with `values[k]` at `pattern[k]`; `false` when it is singular
+    /// (structurally, or with an exactly zero pivot). After `false`, do not [`solve`](Self::solve)
+    /// before the next successful `factor`.
     pub fn factor(&mut self, values: &[f64]) -> bool {
         for (k, &v) in values.iter().enumerate() {
             self.values[self.position[k]] = v;
@@ -124,15 +159,18 @@ impl PatternLu {
             &self.row_idx,
         );
         let m = faer::sparse::SparseColMatRef::new(s, &self.values);
-        self.symbolic
-            .factorize_numeric_lu(
-                &mut self.numeric,
+        let (symbolic, numeric, stack) =
+            (&self.symbolic, &mut self.numeric, &mut self.factor_stack);
+        matches!(
+            guarded(|| symbolic.factorize_numeric_lu(
+                numeric,
                 m,
                 Par::Seq,
-                MemStack::new(&mut self.factor_stack),
+                MemStack::new(stack),
                 Default::default(),
-            )
-            .is_ok()
+            )),
+            Some(Ok(_))
+        )
     }
 
     /// Overwrite `b` with the solution of `M x = b` for the last factored `M`.
