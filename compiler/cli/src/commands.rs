@@ -134,8 +134,19 @@ fn color() -> bool {
     std::io::stderr().is_terminal()
 }
 
+/// A model that compiled, with the sources its diagnostics point into.
+pub struct Compiled {
+    pub model: cellc::ir::Model,
+    pub sources: cellc::diagnostics::SourceMap,
+}
+
 /// Compile a file, print its diagnostics, and give back the model when it has no errors.
 pub fn compile(file: &std::path::Path) -> Result<cellc::ir::Model, Failure> {
+    compile_keep(file).map(|c| c.model)
+}
+
+/// [`compile`], keeping the sources for located errors of later stages ([`stamp`]).
+pub fn compile_keep(file: &std::path::Path) -> Result<Compiled, Failure> {
     let c = cellc::compile_file(file);
     if !c.diagnostics.is_empty() {
         eprint!("{}", c.render(color()));
@@ -149,11 +160,50 @@ pub fn compile(file: &std::path::Path) -> Result<cellc::ir::Model, Failure> {
         );
         return Err(Failure::User);
     }
-    c.model.ok_or(Failure::User)
+    match c.model {
+        Some(model) => Ok(Compiled {
+            model,
+            sources: c.sources,
+        }),
+        None => Err(Failure::User),
+    }
+}
+
+/// Stamp model `name` of `c` (compiled from `file`), printing why it cannot be: a located
+/// diagnostic where the cause is one place in the source, else `file: message`.
+pub fn stamp(
+    file: &std::path::Path,
+    c: &Compiled,
+    name: &str,
+) -> Result<cellc::stamp::StateSpace, Failure> {
+    cellc::stamp::stamp(&c.model, name).map_err(|e| {
+        match &e.diagnostic {
+            Some(d) => {
+                eprint!("{}", c.sources.render(std::slice::from_ref(d), color()));
+                eprintln!("error: {} has 1 error (in model `{name}`)", file.display());
+            }
+            None => eprintln!("error: {}: {e}", file.display()),
+        }
+        Failure::User
+    })
 }
 
 fn check(file: PathBuf) -> Outcome {
-    let model = compile(&file)?;
+    let c = compile_keep(&file)?;
+    // what only stamping finds (a `steady` state without a solution, …) is an error too
+    let names = c.model.arrays.iter().map(|a| &a.name);
+    let names: Vec<String> = names
+        .chain(c.model.systems.iter().map(|s| &s.name))
+        .cloned()
+        .collect();
+    let failed = names
+        .iter()
+        .filter(|name| stamp(&file, &c, name).is_err())
+        .count();
+    if failed > 0 {
+        return Err(Failure::User);
+    }
+    let model = c.model;
     let mut out = std::io::stdout().lock();
     for a in &model.arrays {
         let ctrl = a.controls.len();
@@ -296,14 +346,8 @@ fn topology(
 }
 
 fn matrices(file: PathBuf, name: String, format: Format) -> Outcome {
-    let model = compile(&file)?;
-    let ss = match cellc::stamp::stamp(&model, &name) {
-        Ok(ss) => ss,
-        Err(e) => {
-            eprintln!("error: {}: {e}", file.display());
-            return Err(Failure::User);
-        }
-    };
+    let c = compile_keep(&file)?;
+    let ss = stamp(&file, &c, &name)?;
     print_state_space(&ss, ss.to_json(), format);
     Ok(())
 }

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use cellc::codegen::{self, Options, Strategy};
 
-use crate::commands::{compile, Failure, Outcome};
+use crate::commands::{compile_keep, stamp, Failure, Outcome};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum TargetArg {
@@ -72,11 +72,8 @@ pub fn run(args: EmitArgs) -> Outcome {
         );
         return Err(Failure::User);
     }
-    let model = compile(&args.file)?;
-    let ss = cellc::stamp::stamp(&model, &args.model).map_err(|e| {
-        eprintln!("error: {}: {e}", args.file.display());
-        Failure::User
-    })?;
+    let compiled = compile_keep(&args.file)?;
+    let ss = stamp(&args.file, &compiled, &args.model)?;
     let opts = Options {
         source: args.file.file_name().map_or_else(
             || args.file.display().to_string(),

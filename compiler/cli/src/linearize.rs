@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::commands::{compile, print_state_space, Failure, Format, Outcome};
+use crate::commands::{compile_keep, print_state_space, stamp, Failure, Format, Outcome};
 
 pub const HELP: &str = "Examples:
   cellc linearize examples/tour.cell --model Bridge
@@ -147,9 +147,8 @@ fn read_point(
 }
 
 pub fn run(args: LinearizeArgs) -> Outcome {
-    let model = compile(&args.file)?;
-    let ss = cellc::stamp::stamp(&model, &args.model)
-        .map_err(|e| user(format!("{}: {e}", args.file.display())))?;
+    let compiled = compile_keep(&args.file)?;
+    let ss = stamp(&args.file, &compiled, &args.model)?;
     let mut t = 0.0;
     let mut x = ss.x0.clone();
     let mut u = vec![0.0; ss.inputs.len()];

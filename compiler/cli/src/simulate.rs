@@ -8,7 +8,7 @@ use cellarray::signal::{Signal, FORMS};
 use cellarray::simulate::{simulate, Drive, Method, SimError};
 use cellarray::{Model, SparseModel};
 
-use crate::commands::{compile, Failure, Outcome};
+use crate::commands::{compile_keep, stamp, Failure, Outcome};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum MethodArg {
@@ -133,11 +133,8 @@ pub fn run(args: SimulateArgs) -> Outcome {
             }
         }
     };
-    let model = compile(&args.file)?;
-    let ss = cellc::stamp::stamp(&model, &args.model).map_err(|e| {
-        eprintln!("error: {}: {e}", args.file.display());
-        Failure::User
-    })?;
+    let compiled = compile_keep(&args.file)?;
+    let ss = stamp(&args.file, &compiled, &args.model)?;
     let mut signals: Vec<Option<Signal>> = vec![None; ss.inputs.len()];
     let first_control = ss.inputs.len() - ss.n_controls;
     if let Some(text) = &args.all_inputs {

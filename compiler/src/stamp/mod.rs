@@ -24,17 +24,31 @@ pub use equations::{cell_equations, CellEquations};
 
 use std::collections::HashMap;
 
+use crate::diagnostics::{Diagnostic, Span};
 use crate::ir::Model;
 use crate::symbolic::Pool;
 use flat::{Flat, OutputRef, Pos};
 
-/// Why a model could not be stamped.
+/// Why a model could not be stamped: a message and, where the cause is one place in the
+/// source (a `steady` state that cannot be solved), a located diagnostic.
 #[derive(Clone, Debug, PartialEq)]
-pub struct StampError(pub String);
+pub struct StampError {
+    pub message: String,
+    pub diagnostic: Option<Diagnostic>,
+}
+
+impl StampError {
+    fn new(message: String) -> StampError {
+        StampError {
+            message,
+            diagnostic: None,
+        }
+    }
+}
 
 impl std::fmt::Display for StampError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
+        f.write_str(&self.message)
     }
 }
 
@@ -47,7 +61,7 @@ pub fn stamp(model: &Model, name: &str) -> Result<StateSpace, StampError> {
     } else {
         let mut names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
         names.extend(model.systems.iter().map(|s| s.name.as_str()));
-        return Err(StampError(format!(
+        return Err(StampError::new(format!(
             "no array or system named `{name}`; the models are: {}",
             if names.is_empty() {
                 "(none)".to_string()
@@ -119,6 +133,16 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
             .collect(),
         ..Structure::default()
     };
+    // where each state of a primitive cell is declared, for located stamping errors
+    let mut state_decl: Vec<Option<Span>> = vec![None; nx];
+    for p in &flat.prims {
+        let ct = &model.cells[p.variant.cell_type];
+        for (q, &s) in p.states.iter().enumerate() {
+            if let (Some(slot), Some(decl)) = (state_decl.get_mut(s), ct.states.get(q)) {
+                *slot = Some(decl.span);
+            }
+        }
+    }
     let mut delays: Vec<f64> = Vec::new();
     for (pi, p) in flat.prims.iter().enumerate() {
         let delay_base = delays.len();
@@ -135,7 +159,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                 let e = cell_equations(&mut pool, ct, &v.params, &p.tunable);
                 for (k, af) in e.eqs.iter().enumerate() {
                     if let Some(bad) = af.coefs.iter().find(|c| !c.1.is_finite()) {
-                        return Err(StampError(format!(
+                        return Err(StampError::new(format!(
                             "cell `{}`: a coefficient of {} in {} is {} (a division by zero in its params?)",
                             ct.name,
                             sym_name(ct, bad.0),
@@ -284,7 +308,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         }
         for &tau in &e.delays {
             if !(tau > 0.0 && tau.is_finite()) {
-                return Err(StampError(format!(
+                return Err(StampError::new(format!(
                     "cell {} (`{}`): the delay time of `delay(…)` is {tau}; it must be a \
                      positive number of seconds",
                     pi + 1,
@@ -330,7 +354,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
     };
     let zero_u = vec![0.0; ss.inputs.len()];
     if let Some((cell, eq)) = ss.non_finite_equation(0.0, &ss.x0, &zero_u) {
-        return Err(StampError(format!(
+        return Err(StampError::new(format!(
             "{cell}: equation `{eq}` cannot be evaluated at the initial state (inputs 0): \
              a square root or logarithm of a negative number, a division by zero, …; \
              guard it (e.g. `sqrt(max(x, 0))`) or change the initial values"
@@ -338,23 +362,50 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
     }
     if let Err(e) = ss.solve_steady(&steady) {
         let what = |s: usize| format!("`{}`", ss.states[s]);
-        return Err(StampError(match e {
-            cellarray_kernel::SteadyError::NotFinite { state } => format!(
-                "the steady initial value of {} cannot be found: the equations are not finite \
-                 near the guess; give a better initial value",
-                what(state)
+        let (state, problem, help) = match e {
+            cellarray_kernel::SteadyError::NotFinite { state } => (
+                state,
+                format!(
+                    "the steady initial value of {} cannot be found: the equations are not \
+                     finite near the guess",
+                    what(state)
+                ),
+                "give a better initial value",
             ),
-            cellarray_kernel::SteadyError::Singular { state } => format!(
-                "the steady initial value of {} is not determined: its derivative does not \
-                 depend on it there; give another guess or drop `steady`",
-                what(state)
+            cellarray_kernel::SteadyError::Singular { state } => (
+                state,
+                format!(
+                    "the steady initial value of {} is not determined: its derivative does not \
+                     depend on it there",
+                    what(state)
+                ),
+                "give another guess or drop `steady`",
             ),
-            cellarray_kernel::SteadyError::NoConvergence { state, residual } => format!(
-                "no steady initial value of {} found from the guess (der = {residual:e} after \
-                 100 Newton steps); give a better initial value",
-                what(state)
+            cellarray_kernel::SteadyError::NoConvergence { state, residual } => (
+                state,
+                format!(
+                    "no steady initial value of {} found from the guess (der = {residual:e} \
+                     after 100 Newton steps)",
+                    what(state)
+                ),
+                "give a better initial value",
             ),
-        }));
+        };
+        let diagnostic = state_decl.get(state).copied().flatten().map(|span| {
+            Diagnostic::error("E0227", problem.clone())
+                .at(span, "declared `steady` here")
+                .note(
+                    "solved for der = 0 at t = 0, with inputs 0 and the other states at their \
+                     initial values",
+                )
+                .help(format!(
+                    "{help} (the value in the declaration is the guess)"
+                ))
+        });
+        return Err(StampError {
+            message: format!("{problem}; {help}"),
+            diagnostic,
+        });
     }
     Ok(ss)
 }
