@@ -18,10 +18,10 @@ thread_local! {
     static GUARDED: Cell<bool> = const { Cell::new(false) };
 }
 
-/// Run a numeric factorisation, mapping a panic inside it to `None`. The process's panic
-/// hook is wrapped once so that a panic raised while guarded prints nothing; every other
-/// panic goes to the hook that was installed before.
-fn guarded<R>(f: impl FnOnce() -> R) -> Option<R> {
+/// Wrap the process's panic hook, once, so that a panic raised inside [`guarded`] prints
+/// nothing; every other panic goes to the hook that was installed before. Called by the
+/// constructors, so that the one allocation it makes is not inside a step.
+fn install_quiet_hook() {
     static QUIET_HOOK: Once = Once::new();
     QUIET_HOOK.call_once(|| {
         let previous = std::panic::take_hook();
@@ -31,6 +31,11 @@ fn guarded<R>(f: impl FnOnce() -> R) -> Option<R> {
             }
         }));
     });
+}
+
+/// Run a numeric factorisation, mapping a panic inside it to `None`.
+fn guarded<R>(f: impl FnOnce() -> R) -> Option<R> {
+    install_quiet_hook();
     GUARDED.with(|g| g.set(true));
     let result = catch_unwind(AssertUnwindSafe(f));
     GUARDED.with(|g| g.set(false));
@@ -105,6 +110,7 @@ impl PatternLu {
     /// The pattern `(row, col)` pairs, in the order values will be given; duplicates are
     /// not allowed. `None` when the pattern cannot be analysed.
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Option<PatternLu> {
+        install_quiet_hook();
         let mut order: Vec<usize> = (0..pattern.len()).collect();
         order.sort_unstable_by_key(|&k| (pattern[k].1, pattern[k].0));
         let mut col_ptr = vec![0usize; n + 1];
