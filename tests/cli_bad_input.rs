@@ -89,3 +89,34 @@ fn a_steady_state_without_a_solution_is_located_at_its_declaration() {
         }
     }
 }
+
+#[test]
+fn a_param_that_makes_a_tunable_mass_non_positive_is_refused() {
+    let sim = |params: &[&str]| {
+        let mut a = vec![
+            "simulate",
+            "tests/models/tunable.cell",
+            "--model",
+            "Tuned",
+            "--t-end",
+            "0.01",
+            "--dt",
+            "1e-3",
+        ];
+        for p in params {
+            a.extend(["--param", p]);
+        }
+        a.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    // m = 0 used to diverge with a hint about the step, m = -1 to run with a negative mass
+    for (p, kg) in [("m=0", "0 kg"), ("m=-1", "-1 kg")] {
+        let a = sim(&[p]);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let err = fails(&a, &[p, "`v2`", kg, "a mass must be positive"]);
+        assert!(!err.contains("diverged"), "{err}");
+    }
+    let a = sim(&["m=0.5"]);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let o = cellc(&a);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}

@@ -198,6 +198,23 @@ pub fn run(args: SimulateArgs) -> Outcome {
             return Err(Failure::User);
         }
     }
+    // a tunable mass must stay positive (a constant one is checked when compiled, E0216)
+    if !args.params.is_empty() && !ss.mass_scales.is_empty() {
+        let ms = &ss.mass_scales;
+        let mut work = vec![0.0; ms.tape.slots()];
+        let mut inv = vec![0.0; ms.rows.len()];
+        ms.eval(rt.params(), &mut work, &mut inv);
+        if let Some(k) = inv.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            eprintln!(
+                "error: --param {}: the mass of the node whose velocity is `{}` would be {} kg; \
+                 a mass must be positive",
+                args.params.join(" --param "),
+                ss.states[ms.rows[k]],
+                1.0 / inv[k]
+            );
+            return Err(Failure::User);
+        }
+    }
     let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
     let mut drive = Drive { signals };
     let out: Box<dyn Write> = match &args.out {
