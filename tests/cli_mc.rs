@@ -296,3 +296,38 @@ fn simulate_writes_every_control_level() {
         rows.len()
     );
 }
+
+/// Column names that are ambiguous (twice in the header, or given twice) and a range that
+/// overflows (every value used to fall into one bin: MC 0 without a word) are errors.
+#[test]
+fn ambiguous_columns_and_overflowing_ranges_are_errors() {
+    let d = scratch("ambiguous");
+    let mut dup = String::from("w,a,w\n");
+    let mut big = String::from("w,a\n");
+    for t in 0..40 {
+        dup.push_str(&format!("{},{},{t}\n", t % 3, t % 2));
+        let w = if t % 2 == 0 { -1.7e308 } else { 1.7e308 };
+        big.push_str(&format!("{w:e},{}\n", t % 3));
+    }
+    let dup = write(&d, "dup.csv", &dup);
+    let big = write(&d, "big.csv", &big);
+    fails(
+        &[&dup, "--world", "w", "--action", "a"],
+        &["dup.csv", "2 columns named `w`", "columns 1 and 3"],
+    );
+    let ok = write(&d, "ok.csv", &xor_csv(40));
+    fails(
+        &[&ok, "--world", "w,w", "--action", "a"],
+        &["column `w` is given twice in --world"],
+    );
+    fails(
+        &[&ok, "--world", "w", "--action", "a,noise,a"],
+        &["column `a` is given twice in --action"],
+    );
+    for method in ["binning", "knn"] {
+        fails(
+            &[&big, "--world", "w", "--action", "a", "--method", method],
+            &["column `w`", "beyond a 64-bit float", "rescale"],
+        );
+    }
+}

@@ -75,6 +75,16 @@ pub fn run(args: McArgs) -> Outcome {
         eprintln!("error: an empty column name in --world or --action");
         return Err(Failure::User);
     }
+    for (flag, cols) in [("--world", &world), ("--action", &action)] {
+        if let Some(c) = cols
+            .iter()
+            .enumerate()
+            .find_map(|(i, c)| cols[..i].contains(c).then_some(c))
+        {
+            eprintln!("error: column `{c}` is given twice in {flag}");
+            return Err(Failure::User);
+        }
+    }
     if let Some(c) = world.iter().find(|c| action.contains(c)) {
         eprintln!("error: column `{c}` is in both --world and --action");
         return Err(Failure::User);
@@ -97,6 +107,26 @@ pub fn run(args: McArgs) -> Outcome {
         let r = read(f, &world, &action)?;
         rows += r.world[0].len();
         runs.push(r);
+    }
+    // the estimators work with differences of values: a column whose range overflows
+    // would put every value into one bin (or at an infinite distance)
+    let columns = world.iter().enumerate().map(|(i, n)| (n, true, i));
+    for (name, is_world, i) in columns.chain(action.iter().enumerate().map(|(i, n)| (n, false, i)))
+    {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for r in &runs {
+            let col = if is_world { &r.world[i] } else { &r.action[i] };
+            for &v in col {
+                (lo, hi) = (lo.min(v), hi.max(v));
+            }
+        }
+        if lo.is_finite() && !(hi - lo).is_finite() {
+            eprintln!(
+                "error: column `{name}` spans {lo:e} to {hi:e}, a range beyond a 64-bit float; \
+                 rescale it"
+            );
+            return Err(Failure::User);
+        }
     }
     let est = match args.method {
         McMethod::Binning => Estimator::Binning { bins: args.bins },
@@ -235,13 +265,27 @@ fn read(path: &Path, world: &[String], action: &[String]) -> Result<Run, Failure
         return Err(Failure::User);
     }
     let find = |name: &String| -> Result<usize, Failure> {
-        header.iter().position(|h| h == name).ok_or_else(|| {
-            eprintln!(
-                "error: {shown} has no column `{name}`; its columns are: {}",
-                header.join(", ")
-            );
-            Failure::User
-        })
+        let at: Vec<usize> = (0..header.len()).filter(|&i| header[i] == *name).collect();
+        match at[..] {
+            [i] => Ok(i),
+            [] => {
+                eprintln!(
+                    "error: {shown} has no column `{name}`; its columns are: {}",
+                    header.join(", ")
+                );
+                Err(Failure::User)
+            }
+            [i, j, ..] => {
+                eprintln!(
+                    "error: {shown} has {} columns named `{name}` (columns {} and {}); rename \
+                     them so that each name says which one is meant",
+                    at.len(),
+                    i + 1,
+                    j + 1
+                );
+                Err(Failure::User)
+            }
+        }
     };
     let wi: Vec<usize> = world.iter().map(find).collect::<Result<_, _>>()?;
     let ai: Vec<usize> = action.iter().map(find).collect::<Result<_, _>>()?;
