@@ -120,3 +120,60 @@ fn a_param_that_makes_a_tunable_mass_non_positive_is_refused() {
     let o = cellc(&a);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
 }
+
+#[test]
+fn linearize_rejects_a_bad_operating_point_naming_where_it_came_from() {
+    let d = scratch("linearize");
+    let model = "examples/stiffening.cell";
+    let lin = |extra: &[&str], needles: &[&str]| {
+        let mut a = vec!["linearize", model, "--model", "Stiffening4"];
+        a.extend(extra);
+        fails(&a, needles)
+    };
+    // a non-finite input value is the argument's fault, not the model's
+    for v in ["nan", "inf", "-inf"] {
+        let spec = format!("all={v}");
+        let err = lin(&["--input", &spec], &[&spec, "is not a finite number"]);
+        assert!(!err.contains("cannot be evaluated"), "{err}");
+    }
+    lin(
+        &["--input", "foo=1"],
+        &["--input `foo=1`", "no input `foo`", "zL"],
+    );
+    // unknown names in the point file name the file
+    let names = write(&d, "names.json", r#"{"x": {"nope": 1}}"#);
+    lin(
+        &["--at", &names],
+        &["names.json", "no state `nope`", "a[1]"],
+    );
+    let inputs = write(&d, "inputs.json", r#"{"u": {"nope": 1}}"#);
+    lin(&["--at", &inputs], &["inputs.json", "no input `nope`"]);
+    for (name, body, needle) in [
+        ("bad.json", "{bad", "not valid JSON"),
+        ("short.json", "[1, 2]", "needs all 14 states, found 2"),
+        (
+            "string.json",
+            r#"{"x": {"a[1]": "a"}}"#,
+            "expected a number",
+        ),
+        ("nan.json", r#"{"x": {"a[1]": NaN}}"#, "not valid JSON"),
+        ("null.json", "null", "expected an object"),
+        ("t.json", r#"{"t": "zero"}"#, "t: expected a number"),
+        ("empty.json", "", "not valid JSON"),
+    ] {
+        let f = write(&d, name, body);
+        lin(&["--at", &f], &[name, needle]);
+    }
+    lin(&["--at", "no/such.json"], &["cannot read no/such.json"]);
+    // a model without states: the message says so instead of an empty list
+    let f = write(
+        &d,
+        "nostate.cell",
+        "cell S { force = xR - xL; }\narray One { cell = S; fingerprint = [# | 1 ; 1 | #]; }\n",
+    );
+    let at = write(&d, "x.json", r#"{"w": 1}"#);
+    fails(
+        &["linearize", &f, "--model", "One", "--at", &at],
+        &["x.json", "the model has no states, so it has no state `w`"],
+    );
+}

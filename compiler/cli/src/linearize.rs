@@ -43,21 +43,25 @@ fn user(msg: String) -> Failure {
     Failure::User
 }
 
-/// Assign `value` to the entry called `name` of `names`.
+/// Assign `value` to the entry called `name` of `names`; `at` says where the name came from.
 fn set_named(
     names: &[String],
     values: &mut [f64],
     name: &str,
     value: f64,
     what: &str,
+    at: &str,
 ) -> Result<(), Failure> {
     match names.iter().position(|n| n == name) {
         Some(i) => {
             values[i] = value;
             Ok(())
         }
+        None if names.is_empty() => Err(user(format!(
+            "{at}: the model has no {what}s, so it has no {what} `{name}`"
+        ))),
         None => Err(user(format!(
-            "the model has no {what} `{name}`; its {what}s are: {}",
+            "{at}: the model has no {what} `{name}`; its {what}s are: {}",
             names.join(", ")
         ))),
     }
@@ -95,6 +99,7 @@ fn read_point(
                 name,
                 number(v, &format!("{p}: x.{name}"))?,
                 "state",
+                &p.to_string(),
             )?;
         }
         Ok::<(), Failure>(())
@@ -120,7 +125,7 @@ fn read_point(
                     ("u", serde_json::Value::Object(o)) => {
                         for (name, v) in o {
                             let val = number(v, &format!("{p}: u.{name}"))?;
-                            set_named(&ss.inputs, u, name, val, "input")?;
+                            set_named(&ss.inputs, u, name, val, "input", &p.to_string())?;
                         }
                     }
                     ("x" | "u", _) => {
@@ -159,13 +164,23 @@ pub fn run(args: LinearizeArgs) -> Outcome {
         let (name, value) = spec
             .split_once('=')
             .ok_or_else(|| user(format!("--input `{spec}`: expected NAME=VALUE")))?;
-        let value: f64 = value.trim().parse().map_err(|_| {
-            user(format!(
-                "--input `{spec}`: `{}` is not a number",
-                value.trim()
-            ))
-        })?;
-        set_named(&ss.inputs, &mut u, name.trim(), value, "input")?;
+        let value: f64 = match value.trim().parse() {
+            Ok(v) if f64::is_finite(v) => v,
+            _ => {
+                return Err(user(format!(
+                    "--input `{spec}`: `{}` is not a finite number",
+                    value.trim()
+                )))
+            }
+        };
+        set_named(
+            &ss.inputs,
+            &mut u,
+            name.trim(),
+            value,
+            "input",
+            &format!("--input `{spec}`"),
+        )?;
     }
     let dx = ss.derivatives(t, &x, &u);
     let y = ss.output(t, &x, &u);
@@ -181,7 +196,7 @@ pub fn run(args: LinearizeArgs) -> Outcome {
     if let Some(name) = bad(&dx, &ss.states).or_else(|| bad(&y, &ss.outputs)) {
         return Err(user(format!(
             "the model's equations cannot be evaluated at this operating point: `{name}` is not \
-             finite (a square root of a negative number, a division by zero, …)"
+             finite (a square root of a negative number, a division by zero, an overflow, …)"
         )));
     }
     if bad_entry {
