@@ -3,63 +3,18 @@
 //! nonlinear cells and on the reflex-controlled muscle pair (kernels and delay lines), driven
 //! by every kind of signal.
 //!
-//! A counting global allocator counts the allocations made on the measuring thread while
-//! it measures (other threads, e.g. the test harness's, are not counted). One test function
-//! measures everything, so nothing else runs on its thread meanwhile.
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+//! A counting global allocator (tests/support/counting_alloc.rs) counts the allocations made
+//! on the measuring thread while it measures. One test function measures everything, so
+//! nothing else runs on its thread meanwhile.
 
 use cellarray::integrate::{Dopri5, NewtonTrapezoid, Rk4, Trapezoid, TrapezoidError};
 use cellarray::signal::{table, Signal};
 use cellarray::simulate::Drive;
 use cellarray::{Model, SparseModel, StateSpace};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static MEASURING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    // `try_with`: the thread-local may be gone while a thread shuts down
-    if MEASURING.try_with(Cell::get).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        System.alloc(layout)
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        System.alloc_zeroed(layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        System.realloc(ptr, layout, new_size)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// The number of allocations `f` makes on this thread.
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    MEASURING.with(|m| m.set(true));
-    f();
-    MEASURING.with(|m| m.set(false));
-    ALLOCATIONS.load(Ordering::Relaxed) - before
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations;
 
 fn stamp(text: &str, name: &str) -> StateSpace {
     let c = cellc::compile_str("<test>", text);
@@ -222,6 +177,7 @@ fn measure(ss: &StateSpace, steps: usize, dt: f64) -> [Option<usize>; 4] {
 
 #[test]
 fn stepping_allocates_nothing() {
+    counting_alloc::assert_counting();
     let big = stamp(&big_linear(), "Big");
     assert_eq!(big.states.len(), 2 * 99 + 1000);
     assert!(big.nonlinear.is_empty());

@@ -5,61 +5,17 @@
 //! warm-up pass no topology allocates. Checked for a forced spring, a damped Hill cell (an
 //! internal state per cell) and a macro-cell (internal nodes and several primitive cells).
 //!
-//! A counting global allocator counts the allocations made on the measuring thread while
-//! it measures (other threads, e.g. the test harness's, are not counted). One test function
-//! measures everything, so nothing else runs on its thread meanwhile.
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+//! A counting global allocator (tests/support/counting_alloc.rs) counts the allocations made
+//! on the measuring thread while it measures. One test function measures everything, so
+//! nothing else runs on its thread meanwhile.
 
 use cellarray::analysis::{Sweep, SweepRow};
 use cellc::topology::enumerate::Enumerator;
 use cellc::topology::Fingerprint;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static MEASURING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    if MEASURING.try_with(Cell::get).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        System.alloc(layout)
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        System.alloc_zeroed(layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        System.realloc(ptr, layout, new_size)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// The number of allocations `f` makes on this thread.
-fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    MEASURING.with(|m| m.set(true));
-    f();
-    MEASURING.with(|m| m.set(false));
-    ALLOCATIONS.load(Ordering::Relaxed) - before
-}
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+use counting_alloc::allocations;
 
 fn fingerprints(n: usize) -> Vec<Fingerprint> {
     let mut e = Enumerator::range(n, 0, u128::MAX);
@@ -107,6 +63,7 @@ array One { cell = Stage; mass = 0.05; fingerprint = [# | 1 ; 1 | #]; }";
 
 #[test]
 fn the_sweep_path_allocates_nothing_per_topology() {
+    counting_alloc::assert_counting();
     // every topology of 1…9 cells (3,239), then all 8,467 of 10
     let mut small: Vec<Fingerprint> = (1..=9).flat_map(fingerprints).collect();
     let ten = fingerprints(10);
