@@ -177,3 +177,58 @@ fn linearize_rejects_a_bad_operating_point_naming_where_it_came_from() {
         &["x.json", "the model has no states, so it has no state `w`"],
     );
 }
+
+/// A cell with one delay line of time `tau`.
+fn delay_model(tau: &str) -> String {
+    format!(
+        "cell R {{\n    input u;\n    state w = 0.0;\n    force = 50*(xR - xL) + w;\n    \
+         der(w) = -10*w + u - 100*delay(xR - xL, {tau});\n}}\n\
+         array D {{ cell = R; mass = 0.01; fingerprint = [# | 1 | 1 ; 1 | 1 | #]; group all = [1, 2]; }}\n"
+    )
+}
+
+#[test]
+fn dopri5_refuses_a_delay_too_short_for_the_run() {
+    let d = scratch("delay");
+    let tiny = write(&d, "tiny.cell", &delay_model("1e-300"));
+    // it stalled at t = 0 with a hint about tolerances and discontinuities
+    let err = fails(
+        &[
+            "simulate", &tiny, "--model", "D", "--t-end", "0.01", "--method", "dopri5",
+        ],
+        &["shortest delay time is 1e-300 s", "--method rk4"],
+    );
+    assert!(!err.contains("rounding level"), "{err}");
+    // a fixed step runs it
+    let o = cellc(&[
+        "simulate", &tiny, "--model", "D", "--t-end", "0.01", "--dt", "1e-3",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    // delays that fit in the run, or are longer than it, are fine
+    for tau in ["0.02", "1e9"] {
+        let f = write(&d, "ok.cell", &delay_model(tau));
+        let o = cellc(&[
+            "simulate",
+            &f,
+            "--model",
+            "D",
+            "--t-end",
+            "0.1",
+            "--method",
+            "dopri5",
+            "--all-inputs",
+            "step(0.01, 1)",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{tau}: {}", text(&o.stderr));
+    }
+    // non-positive or non-constant delay times are located compile errors
+    for (tau, code) in [
+        ("0", "E0225"),
+        ("-1", "E0225"),
+        ("w", "E0119"),
+        ("t", "E0119"),
+    ] {
+        let f = write(&d, "bad.cell", &delay_model(tau));
+        fails(&["check", &f], &[code, "bad.cell:"]);
+    }
+}

@@ -10,6 +10,9 @@ use cellarray::{Model, SparseModel};
 
 use crate::commands::{compile_keep, stamp, Failure, Outcome};
 
+/// The most dopri5 steps a delay's step limit may force on a run before it is refused.
+const MAX_DELAY_STEPS: f64 = 1e9;
+
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum MethodArg {
     Rk4,
@@ -135,6 +138,21 @@ pub fn run(args: SimulateArgs) -> Outcome {
     };
     let compiled = compile_keep(&args.file)?;
     let ss = stamp(&args.file, &compiled, &args.model)?;
+    // dopri5 keeps its steps below a hundredth of the shortest delay: a delay far shorter
+    // than the run would take forever (or stall at rounding level), not an answer
+    if let (Method::Dopri5 { .. }, Some(tau)) = (method, ss.delays.iter().copied().reduce(f64::min))
+    {
+        let steps = args.t_end / (tau / 100.0);
+        if steps > MAX_DELAY_STEPS || steps.is_nan() {
+            eprintln!(
+                "error: the shortest delay time is {tau:e} s, and dopri5 keeps its steps below \
+                 a hundredth of it: {steps:.1e} steps to --t-end {}",
+                args.t_end
+            );
+            eprintln!("  = help: use a fixed step (--method rk4 --dt …), or a longer delay time");
+            return Err(Failure::User);
+        }
+    }
     let mut signals: Vec<Option<Signal>> = vec![None; ss.inputs.len()];
     let first_control = ss.inputs.len() - ss.n_controls;
     if let Some(text) = &args.all_inputs {
