@@ -63,3 +63,36 @@ fn import_problems_are_located() {
         "{text}"
     );
 }
+
+/// A broken item is reported once, where it is: the items that use it (in the importing
+/// file, or later in the same file) do not add "unknown cell type" or a system's
+/// unattached nodes on top.
+#[test]
+fn a_broken_imported_item_is_reported_once_in_its_file() {
+    let d = dir("cascade");
+    std::fs::write(
+        d.join("lib/syntax.cell"),
+        "cell Q { force = xR - xL }\ncell Big { param k = 1e999; force = k*(xR - xL); }\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("main.cell"),
+        "import \"lib/syntax.cell\";\n\
+         array A { cell = Q; fingerprint = [# | 1 ; 1 | #]; }\n\
+         array B { cell = Big; fingerprint = [# | 1 ; 1 | #]; }\n\
+         system S { node a fixed; node b mass 1; element e = Q between a b; }\n\
+         cell Local { force = (xR - xL) +; }\n\
+         array C { cell = Local; fingerprint = [# | 1 ; 1 | #]; }\n",
+    )
+    .unwrap();
+    let c = cellc::compile_file(&d.join("main.cell"));
+    let text = c.render(false);
+    let mut codes: Vec<&str> = c.errors().map(|e| e.code).collect();
+    codes.sort_unstable();
+    // the missing `;`, the local syntax error, the number too large: nothing else
+    assert_eq!(codes, ["E0001", "E0001", "E0002"], "{text}");
+    assert!(text.contains("syntax.cell:1:26"), "{text}");
+    assert!(text.contains("syntax.cell:2:22"), "{text}");
+    assert!(text.contains("main.cell:5:"), "{text}");
+    assert!(!text.contains("E0204") && !text.contains("E0233"), "{text}");
+}

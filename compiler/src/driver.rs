@@ -53,6 +53,7 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
             &mut sources,
             &mut seen,
             &mut imported,
+            &mut ast.broken,
             &mut diagnostics,
         );
     }
@@ -78,6 +79,7 @@ fn import(
     sources: &mut SourceMap,
     seen: &mut Vec<std::path::PathBuf>,
     items: &mut Vec<crate::syntax::ast::Item>,
+    broken: &mut Vec<String>,
     diags: &mut Vec<Diagnostic>,
 ) {
     let shown = path.display().to_string();
@@ -118,9 +120,10 @@ fn import(
     diags.append(&mut more);
     let dir = path.parent().unwrap_or(Path::new("."));
     for (p, span) in std::mem::take(&mut ast.imports) {
-        import(&dir.join(&p), span, sources, seen, items, diags);
+        import(&dir.join(&p), span, sources, seen, items, broken, diags);
     }
     items.append(&mut ast.items);
+    broken.append(&mut ast.broken);
 }
 
 /// Compile a model file from disk. A file that cannot be read is an error diagnostic.

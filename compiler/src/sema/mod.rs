@@ -62,7 +62,8 @@ pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Model, Vec<Diagnosti
         .collect();
 
     let mut model = ir::Model::default();
-    let mut broken: Vec<String> = Vec::new();
+    // items that did not parse were reported by the parser
+    let mut broken: Vec<String> = file.broken.clone();
     let mut done: HashSet<*const ast::Item> = HashSet::new();
     for &item in &items {
         if let ast::Item::Cell(c) = item {

@@ -109,6 +109,7 @@ pub(crate) fn check_system(
     let mut elements: Vec<Element> = Vec::new();
     let mut controls: Vec<String> = Vec::new();
     let mut element_states: Vec<String> = Vec::new();
+    let mut uses_broken = false;
     for st in &s.stmts {
         let SystemStmt::Element {
             name,
@@ -207,7 +208,10 @@ pub(crate) fn check_system(
             );
             Some(ElementKind::Array(ai))
         } else {
-            if !broken.contains(tname) {
+            if broken.contains(tname) {
+                // already reported: the checks of the whole network would only cascade
+                uses_broken = true;
+            } else {
                 let mut d = Diagnostic::error("E0204", format!("unknown cell or array `{tname}`"))
                     .at(target.cell.span, "no cell or array of this name");
                 let cands = model
@@ -235,6 +239,9 @@ pub(crate) fn check_system(
                 right: r,
             });
         }
+    }
+    if uses_broken {
+        return Err(errs);
     }
 
     // every node is used; every free node is held by something prescribed

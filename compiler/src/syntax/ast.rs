@@ -16,6 +16,9 @@ pub struct File {
     pub items: Vec<Item>,
     /// `import "path";`: each path as written (without quotes) and the span of the string.
     pub imports: Vec<(String, Span)>,
+    /// Names of items that did not parse (already reported): uses of them are not
+    /// reported again as unknown names.
+    pub broken: Vec<String>,
 }
 
 #[derive(Clone, Debug)]

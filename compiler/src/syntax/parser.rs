@@ -123,7 +123,10 @@ fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
                     b.top(p, &mut parsed, &mut diags);
                 }
             }
-            Err(e) => diags.push(syntax_error(file, lo, e, chunk)),
+            Err(e) => {
+                diags.push(syntax_error(file, lo, e, chunk));
+                parsed.broken.extend(item_name(chunk));
+            }
         }
     }
     if diags.is_empty() {
@@ -133,6 +136,33 @@ fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
         }
     }
     (parsed, diags)
+}
+
+/// The name of the item a chunk that did not parse defines (`cell NAME …`, `array NAME …`,
+/// `system NAME …`), if it starts like one.
+fn item_name(chunk: &str) -> Option<String> {
+    let mut rest = chunk;
+    loop {
+        rest = rest.trim_start();
+        if let Some(r) = rest.strip_prefix("//") {
+            rest = r.split_once('\n').map_or("", |(_, r)| r);
+        } else if let Some(r) = rest.strip_prefix("/*") {
+            rest = r.split_once("*/").map_or("", |(_, r)| r);
+        } else {
+            break;
+        }
+    }
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let kw = ident(rest);
+    if !matches!(kw.as_str(), "cell" | "array" | "system") {
+        return None;
+    }
+    let name = ident(rest[kw.len()..].trim_start());
+    (!name.is_empty()).then_some(name)
 }
 
 /// Byte ranges of the top-level items: each ends where brace depth returns to zero.
@@ -380,9 +410,18 @@ impl Builder {
                 .push((text[1..text.len() - 1].to_string(), self.span(s.as_span())));
             return;
         }
+        // every item's second token is its name
+        let name = p
+            .clone()
+            .into_inner()
+            .nth(1)
+            .map(|n| n.as_str().to_string());
         match self.item(p) {
             Ok(item) => file.items.push(item),
-            Err(d) => diags.push(d),
+            Err(d) => {
+                diags.push(d);
+                file.broken.extend(name);
+            }
         }
     }
 
