@@ -232,3 +232,40 @@ fn dopri5_refuses_a_delay_too_short_for_the_run() {
         fails(&["check", &f], &[code, "bad.cell:"]);
     }
 }
+
+/// `linearize` of a delay of a delay: at steady state (no history) it is the value now, the
+/// same as one delay of the summed time; it used to drop the term (and dx) entirely.
+#[test]
+fn linearize_sees_through_a_delay_of_a_delay_and_warns_about_delays() {
+    let d = scratch("nested");
+    let run = |tau: &str| {
+        let f = write(&d, "m.cell", &delay_model(tau));
+        let at = write(&d, "at.json", r#"{"p2": 0.01}"#);
+        let o = cellc(&["linearize", &f, "--model", "D", "--at", &at]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        assert!(
+            text(&o.stderr).contains("warning: D has") && text(&o.stderr).contains("steady state"),
+            "{}",
+            text(&o.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+        (v["A"].clone(), v["operating_point"]["dx"].clone())
+    };
+    let one = run("0.03");
+    let nested = {
+        let f = write(
+            &d,
+            "n.cell",
+            &delay_model("0.01")
+                .replace("delay(xR - xL, 0.01)", "delay(delay(xR - xL, 0.01), 0.02)"),
+        );
+        let at = write(&d, "at.json", r#"{"p2": 0.01}"#);
+        let o = cellc(&["linearize", &f, "--model", "D", "--at", &at]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+        (v["A"].clone(), v["operating_point"]["dx"].clone())
+    };
+    assert_eq!(one, nested);
+    // der(w[1]) = -100·(xR - xL) at steady state, xR = p2 = 0.01
+    assert_eq!(nested.1[2], serde_json::json!(-1.0), "{:?}", nested.1);
+}

@@ -53,16 +53,26 @@ impl StateSpace {
                     }
                     Source::Zero | Source::Time | Source::Param(_) | Source::Delay(_) => {}
                 };
+            // symbol s of output k with partial v: direct, or through the output feeding
+            // delay line l and its own symbols (a delay of a delay: again, at most once per
+            // line of the instance)
+            let lines = inst
+                .syms
+                .iter()
+                .filter(|s| matches!(s, Source::Delay(_)))
+                .count();
+            let mut stack: Vec<(usize, u32, f64, usize)> = Vec::new();
             for (e, &(k, s)) in jac.entries.iter().enumerate() {
-                let v = work[jac.tape.outputs[e]];
-                direct(k, s, v, &mut partials);
-                if let Source::Delay(l) = inst.syms[s as usize] {
-                    // the output feeding line l, and its derivatives
-                    let feeds =
-                        |k2: usize| inst.targets[k2].iter().any(|t| t.0 == Target::Delay(l));
-                    for (e2, &(k2, s2)) in jac.entries.iter().enumerate() {
-                        if feeds(k2) {
-                            direct(k, s2, v * work[jac.tape.outputs[e2]], &mut partials);
+                stack.push((k, s, work[jac.tape.outputs[e]], 0));
+                while let Some((k, s, v, depth)) = stack.pop() {
+                    direct(k, s, v, &mut partials);
+                    if let (Source::Delay(l), true) = (&inst.syms[s as usize], depth < lines) {
+                        let feeds =
+                            |k2: usize| inst.targets[k2].iter().any(|t| t.0 == Target::Delay(*l));
+                        for (e2, &(k2, s2)) in jac.entries.iter().enumerate() {
+                            if feeds(k2) {
+                                stack.push((k, s2, v * work[jac.tape.outputs[e2]], depth + 1));
+                            }
                         }
                     }
                 }

@@ -303,7 +303,8 @@ impl StateSpace {
 
     /// Evaluate one kernel instance into `work`. Without a history, a delayed value is
     /// taken at its steady state (the delay line's input now): the tape runs once to find
-    /// the inputs of its delay lines (written to `delayed`), then again reading them.
+    /// the inputs of its delay lines (written to `delayed`), then again reading them, once
+    /// more for each level of delays of delays.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_instance(
         &self,
@@ -317,7 +318,12 @@ impl StateSpace {
     ) {
         let tape = &self.nonlinear.kernels[inst.kernel];
         work.resize(tape.slots(), 0.0);
-        let passes = if inst.has_delays() { 2 } else { 1 };
+        // a delay of a delay needs one more pass per level: at most one per line it reads
+        let passes = 1 + inst
+            .syms
+            .iter()
+            .filter(|s| matches!(s, Source::Delay(_)))
+            .count();
         for _ in 0..passes {
             tape.eval(&|s| inst.symbol(s, t, x, u, p, delayed), work);
             for (k, targets) in inst.targets.iter().enumerate() {

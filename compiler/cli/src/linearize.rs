@@ -182,6 +182,16 @@ pub fn run(args: LinearizeArgs) -> Outcome {
             &format!("--input `{spec}`"),
         )?;
     }
+    if !ss.delays.is_empty() {
+        let n = ss.delays.len();
+        eprintln!(
+            "warning: {} has {n} delay line{} (`delay(…)`); the linearisation takes each delayed \
+             value at its steady state (its input now, as if tau = 0): the delays' lag is not in \
+             A, B, C, D",
+            ss.model,
+            if n == 1 { "" } else { "s" }
+        );
+    }
     let dx = ss.derivatives(t, &x, &u);
     let y = ss.output(t, &x, &u);
     let lin = ss.linearize(t, &x, &u);
