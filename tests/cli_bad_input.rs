@@ -269,3 +269,100 @@ fn linearize_sees_through_a_delay_of_a_delay_and_warns_about_delays() {
     // der(w[1]) = -100·(xR - xL) at steady state, xR = p2 = 0.01
     assert_eq!(nested.1[2], serde_json::json!(-1.0), "{:?}", nested.1);
 }
+
+/// dopri5 that cannot go on says why: a solution growing without bound (`w' = w²` blows up
+/// at t = 1) is told apart from a step input against tolerances too tight for it.
+#[test]
+fn a_dopri5_stall_says_whether_the_solution_blows_up() {
+    let dir = scratch("stall");
+    let blow = write(
+        &dir,
+        "blow.cell",
+        "cell Grow { state w = 1.0; force = xR - xL + w; der(w) = w*w; }
+         array A { cell = Grow; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }",
+    );
+    let err = fails(
+        &[
+            "simulate", &blow, "--model", "A", "--t-end", "2", "--method", "dopri5",
+        ],
+        &["dopri5 stopped at t = 1.0", "`w[1]`", "grows without bound"],
+    );
+    assert!(!err.contains("discontinuity"), "{err}");
+    let err = fails(
+        &[
+            "simulate",
+            "examples/thesis6.cell",
+            "--model",
+            "Thesis6",
+            "--t-end",
+            "2",
+            "--method",
+            "dopri5",
+            "--rtol",
+            "1e-14",
+            "--atol",
+            "1e-20",
+            "--all-inputs",
+            "step(1, 1)",
+        ],
+        &[
+            "dopri5 stopped at t = 1.0",
+            "discontinuity",
+            "loosen --atol/--rtol",
+        ],
+    );
+    assert!(!err.contains("without bound"), "{err}");
+}
+
+/// Arguments that cannot mean what they say: tolerances for a fixed-step method, a run of
+/// more steps than any machine takes, a tunable param given twice.
+#[test]
+fn simulate_refuses_contradictory_or_endless_runs() {
+    let m = ["examples/thesis6.cell", "--model", "Thesis6"];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> {
+        let mut v = vec!["simulate"];
+        v.extend_from_slice(&m);
+        v.extend_from_slice(extra);
+        v
+    };
+    fails(
+        &with(&[
+            "--t-end", "1", "--dt", "0.1", "--rtol", "1e-8", "--method", "rk4",
+        ]),
+        &["--method rk4 takes a fixed step and would ignore them"],
+    );
+    fails(
+        &with(&["--t-end", "1e300", "--dt", "1e-3"]),
+        &["1.0e303 steps: this run would not end"],
+    );
+    fails(
+        &with(&["--t-end", "1", "--dt", "1e-300", "--method", "dopri5"]),
+        &["output interval", "would not end"],
+    );
+    // --dt with tolerances and no --method: dopri5, --dt the output interval
+    let o = cellc(&with(&["--t-end", "1", "--dt", "0.25", "--rtol", "1e-8"]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(
+        text(&o.stdout).lines().count(),
+        1 + 5,
+        "{}",
+        text(&o.stdout)
+    );
+    fails(
+        &[
+            "simulate",
+            "tests/models/tunable.cell",
+            "--model",
+            "Tuned",
+            "--t-end",
+            "0.01",
+            "--dt",
+            "1e-3",
+            "--param",
+            "k=1",
+            "--param",
+            "k=2",
+        ],
+        &["`k` is set twice"],
+    );
+}

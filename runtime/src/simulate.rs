@@ -57,9 +57,14 @@ pub enum SimError {
     },
     Trapezoid(TrapezoidError),
     /// dopri5's step size fell to rounding level at time `t` (a discontinuity against a
-    /// tolerance the arithmetic cannot meet): the run stopped before `t_end`.
+    /// tolerance the arithmetic cannot meet, or a solution that grows without bound): the
+    /// run stopped before `t_end`. `state` is the largest state there, `value` its value
+    /// and `rate` its derivative: `|value / rate|` far below `t` means a blow-up.
     StepTooSmall {
         t: f64,
+        state: usize,
+        value: f64,
+        rate: f64,
     },
     /// The implicit step of a nonlinear model failed.
     Newton(NewtonError),
@@ -295,7 +300,21 @@ pub fn simulate(
             stats.rejected = d.stats.rejected;
             stats.t_end = reached;
             if reached < t_end - 1e-9 * t_end.abs().max(1.0) {
-                return Err(SimError::StepTooSmall { t: reached });
+                let (state, value) = x
+                    .iter()
+                    .copied()
+                    .enumerate()
+                    .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                    .unwrap_or((0, 0.0));
+                let mut dx = vec![0.0; n];
+                drive.eval(reached, &mut u);
+                model.derivatives(reached, &x, &u, &mut dx);
+                return Err(SimError::StepTooSmall {
+                    t: reached,
+                    state,
+                    value,
+                    rate: dx.get(state).copied().unwrap_or(0.0),
+                });
             }
         }
     }

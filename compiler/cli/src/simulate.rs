@@ -11,6 +11,8 @@ use cellarray::{Model, SparseModel};
 use crate::commands::{compile_keep, stamp, Failure, Outcome};
 
 /// The most dopri5 steps a delay's step limit may force on a run before it is refused.
+/// More fixed steps (or dopri5 output samples) than any run could take.
+const MAX_STEPS: f64 = 1e11;
 const MAX_DELAY_STEPS: f64 = 1e9;
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
@@ -33,13 +35,14 @@ pub struct SimulateArgs {
     /// Step (rk4, trapezoid) or output interval (dopri5), s.
     #[arg(long)]
     pub dt: Option<f64>,
-    /// Relative tolerance (dopri5).
-    #[arg(long, default_value_t = 1e-6)]
-    pub rtol: f64,
-    /// Absolute tolerance (dopri5).
-    #[arg(long, default_value_t = 1e-9)]
-    pub atol: f64,
-    /// Integrator; default rk4 with --dt, else dopri5.
+    /// Relative tolerance (dopri5) [default: 1e-6].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (dopri5) [default: 1e-9].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Integrator; default rk4 with --dt alone, else dopri5 (where --dt is the output
+    /// interval).
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// Drive one input: NAME=SIGNAL (repeatable).
@@ -100,12 +103,26 @@ pub fn run(args: SimulateArgs) -> Outcome {
             return Err(Failure::User);
         }
     }
-    let method = args.method.unwrap_or(if args.dt.is_some() {
+    let tolerances = args.rtol.is_some() || args.atol.is_some();
+    let method = args.method.unwrap_or(if args.dt.is_some() && !tolerances {
         MethodArg::Rk4
     } else {
         MethodArg::Dopri5
     });
     let method = match method {
+        MethodArg::Rk4 | MethodArg::Trapezoid if tolerances => {
+            eprintln!(
+                "error: --rtol and --atol set dopri5's tolerances; --method {} takes a fixed \
+                 step and would ignore them",
+                if method == MethodArg::Rk4 {
+                    "rk4"
+                } else {
+                    "trapezoid"
+                }
+            );
+            eprintln!("  = help: drop --rtol/--atol, or use --method dopri5 (--dt is then the output interval)");
+            return Err(Failure::User);
+        }
         MethodArg::Rk4 | MethodArg::Trapezoid => {
             let Some(dt) = args.dt else {
                 eprintln!(
@@ -118,6 +135,18 @@ pub fn run(args: SimulateArgs) -> Outcome {
                 );
                 return Err(Failure::User);
             };
+            let steps = args.t_end / dt;
+            if steps > MAX_STEPS {
+                eprintln!(
+                    "error: --t-end {:e} with --dt {dt:e} is {steps:.1e} steps: this run would not end",
+                    args.t_end
+                );
+                eprintln!(
+                    "  = help: at most {MAX_STEPS:.0e} steps; raise --dt or shorten --t-end (a \
+                     stiff model runs with a large step under --method trapezoid)"
+                );
+                return Err(Failure::User);
+            }
             if method == MethodArg::Rk4 {
                 Method::Rk4 { dt }
             } else {
@@ -125,13 +154,23 @@ pub fn run(args: SimulateArgs) -> Outcome {
             }
         }
         MethodArg::Dopri5 => {
-            if !(args.rtol > 0.0 && args.atol > 0.0) {
+            let (rtol, atol) = (args.rtol.unwrap_or(1e-6), args.atol.unwrap_or(1e-9));
+            if !(rtol > 0.0 && atol > 0.0 && rtol.is_finite() && atol.is_finite()) {
                 eprintln!("error: --rtol and --atol must be positive");
                 return Err(Failure::User);
             }
+            if let Some(dt) = args.dt.filter(|dt| args.t_end / dt > MAX_STEPS) {
+                eprintln!(
+                    "error: --dt {dt:e} is dopri5's output interval: {:.1e} samples to --t-end {:e} \
+                     would not end",
+                    args.t_end / dt,
+                    args.t_end
+                );
+                return Err(Failure::User);
+            }
             Method::Dopri5 {
-                rtol: args.rtol,
-                atol: args.atol,
+                rtol,
+                atol,
                 dt_out: args.dt.unwrap_or(args.t_end / 1000.0),
             }
         }
@@ -196,11 +235,20 @@ pub fn run(args: SimulateArgs) -> Outcome {
     }
 
     let mut rt = SparseModel::new(&ss);
+    let mut seen: Vec<&str> = Vec::new();
     for spec in &args.params {
         let Some((name, value)) = spec.split_once('=') else {
             eprintln!("error: --param `{spec}`: expected NAME=VALUE");
             return Err(Failure::User);
         };
+        if seen.contains(&name.trim()) {
+            eprintln!(
+                "error: --param `{spec}`: `{}` is set twice; give each param once",
+                name.trim()
+            );
+            return Err(Failure::User);
+        }
+        seen.push(name.trim());
         let value: f64 = match value.trim().parse() {
             Ok(v) if f64::is_finite(v) => v,
             _ => {
@@ -328,12 +376,29 @@ pub fn run(args: SimulateArgs) -> Outcome {
             eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
             return Err(Failure::User);
         }
-        Err(SimError::StepTooSmall { t }) => {
-            eprintln!(
-                "error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level (a \
-                 discontinuity in an input or equation against tolerances too tight for it)"
-            );
-            eprintln!("  = help: loosen --atol/--rtol, or use a fixed step (--dt with --method rk4 or trapezoid)");
+        Err(SimError::StepTooSmall {
+            t,
+            state,
+            value,
+            rate,
+        }) => {
+            eprintln!("error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level");
+            let names = rt.state_names();
+            let name = names.get(state).map_or("?", |s| s.as_str());
+            // growing on a time scale far below the rounding of t: a blow-up
+            if rate != 0.0 && (value / rate).abs() < 1e-9 * t.abs().max(1.0) {
+                eprintln!(
+                    "  = note: state `{name}` is {value:e} and grows at {rate:e} per second: the \
+                     solution grows without bound (a blow-up in finite time)"
+                );
+                eprintln!("  = help: check the signs of the model's equations and its params");
+            } else {
+                eprintln!(
+                    "  = note: the states stay bounded, so most likely a discontinuity in an \
+                     input or equation against tolerances too tight for it"
+                );
+                eprintln!("  = help: loosen --atol/--rtol, or use a fixed step (--dt with --method rk4 or trapezoid)");
+            }
             return Err(Failure::User);
         }
         Err(SimError::Trapezoid(e)) => {
