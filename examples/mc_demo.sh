@@ -4,7 +4,7 @@
 # (examples/mc_load.cell), each with both groups broadcast at one probability p; then MC_W
 # and MC_A with the action taken at three levels: the six cell inputs, the two group
 # commands, and the broadcast probability p. World W = (rod position, rod velocity),
-# W' = W 10 ms later (LAG=3: 30 ms).
+# W' = W LAG samples (10 ms each) later (default LAG=3: 30 ms, as in the README).
 #
 #   examples/mc_demo.sh [OUT_DIR]        (needs `cargo build --release`)
 set -euo pipefail
@@ -12,7 +12,7 @@ cd "$(dirname "$0")/.."
 CELLC=${CELLC:-target/release/cellc}
 OUT=${1:-target/mc_demo}
 T_END=${T_END:-40}
-LAG=${LAG:-1}
+LAG=${LAG:-3}
 mkdir -p "$OUT"
 runs=()
 for p in 0.1 0.3 0.5 0.7 0.9; do
