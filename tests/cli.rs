@@ -1,23 +1,10 @@
 //! End-to-end tests of the `cellc` binary: exit codes, stdout, and diagnostics on stderr.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cellc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cellc"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run cellc")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use std::process::Output;
+#[path = "support/cellc_cli.rs"]
+mod cellc_cli;
+use cellc_cli::{cellc, root, text};
 
 #[test]
 fn check_summarises_the_thesis_example() {

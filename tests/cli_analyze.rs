@@ -1,24 +1,9 @@
 //! End-to-end tests of `cellc analyze`: the JSON keys and values for the thesis's arrays,
 //! the text form, `--pmf`, `--plot`, and bad input.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cellc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cellc"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run cellc")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+#[path = "support/cellc_cli.rs"]
+mod cellc_cli;
+use cellc_cli::{cellc, text};
 
 fn json(model: &str, extra: &[&str]) -> serde_json::Value {
     let mut args = vec![

@@ -2,37 +2,14 @@
 //! `simulate --param`, `state … steady`, `delay`): each is exit 1 with a clear message that
 //! names the place, never a panic, a silent wrong answer or a misleading hint.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cellc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cellc"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run cellc")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use std::path::PathBuf;
+#[path = "support/cellc_cli.rs"]
+mod cellc_cli;
+use cellc_cli::{cellc, text, write};
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cellc_bad_{name}_{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch dir");
-    d
-}
-
-fn write(dir: &Path, name: &str, body: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, body).expect("write");
-    p.display().to_string()
+    cellc_cli::scratch("bad", name)
 }
 
 /// Exit 1, no internal error, and every needle in stderr.

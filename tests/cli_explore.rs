@@ -3,24 +3,10 @@
 //! agree, comparisons name identical, mirror and unrelated arrays, and bad arguments exit 1
 //! with a clear message.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cellc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cellc"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run cellc")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
+use std::process::Command;
+#[path = "support/cellc_cli.rs"]
+mod cellc_cli;
+use cellc_cli::{cellc, text};
 
 /// Runs and expects exit 0; gives stdout.
 fn ok(args: &[&str]) -> String {

@@ -1,20 +1,10 @@
 //! `cellc enumerate N --analyze`: every topology's static properties, filtered and sorted,
 //! checked against closed forms and against `cellc analyze` on the same array.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn cellc(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cellc"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run cellc")
-}
+use std::process::Output;
+#[path = "support/cellc_cli.rs"]
+mod cellc_cli;
+use cellc_cli::cellc;
 
 fn rows(o: &Output) -> Vec<(String, Vec<f64>)> {
     assert_eq!(
