@@ -175,7 +175,17 @@ fn expand(input: TokenStream) -> TokenStream {
     let m = c.model.as_ref().expect("checked");
     let ss = match cellc::stamp::stamp(m, &model) {
         Ok(ss) => ss,
-        Err(e) => return error(args.model.span(), &format!("cellarray!: {e}"), &model),
+        Err(e) => {
+            let message = match &e.diagnostic {
+                // one place in the source caused it: show that place
+                Some(d) => format!(
+                    "cellarray!: model `{model}` cannot be stamped:\n\n{}",
+                    c.sources.render(std::slice::from_ref(d), false)
+                ),
+                None => format!("cellarray!: {e}"),
+            };
+            return error(args.model.span(), &message, &model);
+        }
     };
     let strategy = match args.strategy.as_ref().map(LitStr::value).as_deref() {
         None | Some("auto") => None,
