@@ -50,6 +50,7 @@ fn a_steady_state_without_a_solution_is_located_at_its_declaration() {
             ],
             vec!["linearize", &f, "--model", "D"],
             vec!["matrices", &f, "--model", "D"],
+            vec!["analyze", &f, "--model", "D"],
         ] {
             fails(
                 &cmd,

@@ -17,7 +17,7 @@ use cellc::ir::{Array, Model};
 use cellc::topology::Topology;
 use serde_json::{json, Value};
 
-use crate::commands::{compile, Failure, Outcome};
+use crate::commands::{compile_keep, stamp, Failure, Outcome};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum FormatArg {
@@ -323,7 +323,13 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
             return Err(Failure::User);
         }
     }
-    let model = compile(&args.file)?;
+    let compiled = compile_keep(&args.file)?;
+    // a model that cannot be stamped is reported where its cause is (E0227 …), as every
+    // other command does
+    if compiled.model.array(&args.model).is_some() || compiled.model.system(&args.model).is_some() {
+        stamp(&args.file, &compiled, &args.model)?;
+    }
+    let model = compiled.model;
     let (model, name) = resolve(&args.file, model, &args.model).map_err(|e| fail(&args.file, e))?;
     let mut r = analyze_array(&model, &name).map_err(|e| fail(&args.file, e))?;
     if name != args.model {
