@@ -655,6 +655,13 @@ fn e0225_delay_time_not_positive_where_the_cell_is_set() {
 }
 
 #[test]
+fn e0225_delay_time_written_as_a_number_is_located_at_the_delay() {
+    let src = "cell R { state w = 0; force = xR - xL; der(w) = -delay(w, -0.5); }\n\
+               array A { cell = R; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n";
+    expect_only(src, "E0225", "a delay time of -0.5 s", "m.cell:1:59");
+}
+
+#[test]
 fn e0241_delay_time_from_a_tunable_param() {
     let src = "cell R { param tau = 0.01; state w = 0; force = xR - xL; der(w) = -delay(w, tau); }\n\
                array A { tunable param d = 0.02; cell = R(tau = d); mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n";

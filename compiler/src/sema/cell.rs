@@ -90,6 +90,19 @@ pub(crate) fn lower(
                     );
                     return Expr::Const(f64::NAN);
                 }
+                // a delay time written as a number is checked here, at the `delay`; one set
+                // through params is checked where the params get their values (E0225 too)
+                if !tau.reads(&|_| true) {
+                    let t = tau.eval(&|_| f64::NAN);
+                    if !(t > 0.0 && t.is_finite()) {
+                        diags.push(
+                            Diagnostic::error("E0225", format!("a delay time of {t} s"))
+                                .at(args[1].span, "not a positive time")
+                                .help("`delay(value, tau)` needs a positive delay time in seconds"),
+                        );
+                        return Expr::Const(f64::NAN);
+                    }
+                }
                 return Expr::Delay(Box::new([value, tau]));
             }
             let Some((func, arity)) = Func::lookup(&f.name) else {
