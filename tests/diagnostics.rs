@@ -146,7 +146,7 @@ fn e0001_missing_semicolon() {
         "m.cell:3:1",
     );
     assert!(
-        c.diagnostics[0].message.contains("found `d`"),
+        c.diagnostics[0].message.contains("found `der`"),
         "{}",
         summary(&c)
     );
@@ -184,6 +184,18 @@ fn e0001_unclosed_cell_at_end_of_file() {
         "m.cell:2:1",
     );
     rendered_has(&c, "a `}` is missing");
+}
+
+#[test]
+fn e0001_import_inside_an_item_names_the_word_and_says_where_imports_go() {
+    let c = expect_only(
+        "cell A { import \"lib.cell\"; force = 0; }",
+        "E0001",
+        "found `import`",
+        "m.cell:1:10",
+    );
+    rendered_has(&c, "^^^^^^");
+    rendered_has(&c, "goes at the top level of a file");
 }
 
 #[test]

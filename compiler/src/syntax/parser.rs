@@ -320,19 +320,20 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
             expected.retain(|w| *w == keep || !w.starts_with("end of input"));
         }
     }
-    let found = text[lo.min(text.len())..]
-        .chars()
-        .next()
-        .map(|c| format!("`{}`", c.escape_default()))
-        .unwrap_or_else(|| "end of file".to_string());
-    let hi = if hi == lo {
-        lo + text[lo.min(text.len())..]
-            .chars()
-            .next()
-            .map_or(0, |c| c.len_utf8())
-    } else {
-        hi
+    // what stands there: a whole word or number, else one character
+    let rest = &text[lo.min(text.len())..];
+    let word = |c: char| c.is_alphanumeric() || c == '_';
+    let len = match rest.chars().next() {
+        Some(c) if word(c) => rest.find(|c: char| !word(c)).unwrap_or(rest.len()),
+        Some(c) => c.len_utf8(),
+        None => 0,
     };
+    let found = match rest.chars().next() {
+        Some(c) if word(c) => format!("`{}`", &rest[..len]),
+        Some(c) => format!("`{}`", c.escape_default()),
+        None => "end of file".to_string(),
+    };
+    let hi = if hi == lo { lo + len } else { hi };
     let span = Span::new(file, base + lo, base + hi);
     let wanted = match expected.len() {
         0 => "something else".to_string(),
@@ -357,6 +358,9 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
         && expected.iter().any(|w| w.starts_with("an operator"))
     {
         d = d.help("is a `;` missing here?");
+    }
+    if found == "`import`" && !expected.iter().any(|w| w.contains("`import`")) {
+        d = d.help("`import \"file.cell\";` goes at the top level of a file, outside any item");
     }
     if found == "end of file" && text.matches('{').count() > text.matches('}').count() {
         d = d.help("a `}` is missing");
