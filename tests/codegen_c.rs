@@ -6,7 +6,9 @@
 //! -Werror` (and clang with the same flags when it exists); run; every sample must equal
 //! the runtime's (`SparseModel` + `integrate::Rk4`, same inputs and step) to 1e-12 relative
 //! (to max(|value|, the variable's largest |value| over the run)). One model also runs
-//! under valgrind (when installed) with `--error-exitcode=1 --leak-check=full`.
+//! under valgrind (when installed) with `--error-exitcode=1 --leak-check=full`, and the
+//! linear, nonlinear and delayed models built with gcc's AddressSanitizer and
+//! UndefinedBehaviorSanitizer (leak checks on), which need no extra tool.
 //!
 //! Measured figures are printed (`cargo test -- --nocapture` shows them).
 
@@ -408,6 +410,79 @@ fn valgrind_csr() {
 #[test]
 fn valgrind_cells() {
     valgrind(Strategy::Cells);
+}
+
+/// The driver built with AddressSanitizer and UndefinedBehaviorSanitizer (leaks included):
+/// no report, and still the runtime's numbers. Runs wherever gcc's sanitizer runtimes
+/// link, so memory errors are caught on machines without valgrind too; the delayed model
+/// exercises the delay lines' ring buffers.
+fn sanitized(strategy: Strategy, c: Case) {
+    let u = sup::constant_inputs(&c.ss);
+    let dir = sup::scratch(&format!("codegen_c/asan_{strategy:?}"));
+    let p = write_sources(&dir, &c, strategy, &u, c.steps, c.every);
+    let exe = dir.join("driver-asan");
+    let out = Command::new("gcc")
+        .args(FLAGS)
+        .args([
+            "-g",
+            "-fsanitize=address,undefined",
+            "-fno-sanitize-recover=all",
+            "-fno-omit-frame-pointer",
+        ])
+        .arg("-o")
+        .arg(&exe)
+        .arg(dir.join("driver.c"))
+        .arg(dir.join(format!("{p}.c")))
+        .arg("-lm")
+        .output()
+        .expect("gcc is needed for the generated-C tests");
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        // only a missing sanitizer runtime may skip; any other failure is a failure
+        assert!(
+            err.contains("asan") || err.contains("ubsan"),
+            "gcc -fsanitize failed:\n{err}"
+        );
+        eprintln!("notice: gcc's sanitizer runtimes are not installed; skipped:\n{err}");
+        return;
+    }
+    let run = Command::new(&exe)
+        .env("ASAN_OPTIONS", "detect_leaks=1:halt_on_error=1")
+        .env("UBSAN_OPTIONS", "print_stacktrace=1:halt_on_error=1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        run.status.success() && stderr.trim().is_empty(),
+        "the sanitizers report errors on the generated C ({strategy:?}):\n{stderr}"
+    );
+    let want = sup::runtime_rk4(&c.ss, &u, c.h, c.steps, c.every);
+    let got = sup::Traj::parse(
+        &String::from_utf8_lossy(&run.stdout),
+        c.ss.outputs.len(),
+        c.ss.states.len(),
+    );
+    let d = sup::compare(&want, &got, &c.ss, true);
+    eprintln!(
+        "asan+ubsan ({strategy:?}): clean; max relative difference {:.3e}",
+        d.max_rel
+    );
+    assert!(d.max_rel <= TOL, "{}: {}", d.max_rel, d.at);
+}
+
+#[test]
+fn sanitizers_find_nothing() {
+    for strategy in [Strategy::Inline, Strategy::Csr, Strategy::Cells] {
+        let c = Case {
+            steps: 200,
+            every: 20,
+            ..soft6()
+        };
+        sanitized(strategy, c);
+    }
+    // nonlinear kernels with their instance tables, and delay lines
+    sanitized(Strategy::Cells, haeufle_mef());
+    sanitized(Strategy::Inline, reflex_rod());
 }
 
 /// Emit an edge-case model (no states, no outputs) in every strategy and compile it with
