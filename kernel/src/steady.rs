@@ -14,8 +14,13 @@ use crate::model::StateSpace;
 pub enum SteadyError {
     /// The derivatives are not finite at the starting guess or along the way.
     NotFinite { state: usize },
-    /// The Jacobian block of these unknowns is singular.
-    Singular { state: usize },
+    /// The Jacobian block of these unknowns is singular where Newton stood: `value` is the
+    /// state there and `residual` its derivative (not zero: no root was reached).
+    Singular {
+        state: usize,
+        value: f64,
+        residual: f64,
+    },
     /// No convergence within the iteration limit; the largest residual is at `state`.
     NoConvergence { state: usize, residual: f64 },
 }
@@ -118,7 +123,12 @@ fn newton(
             }
             let mut delta: Vec<f64> = group.iter().map(|&s| -dx[s]).collect();
             if let Err(a) = solve_dense(&mut m, &mut delta, k) {
-                return Err(SteadyError::Singular { state: group[a] });
+                let state = group[a];
+                return Err(SteadyError::Singular {
+                    state,
+                    value: x[state],
+                    residual: dx[state],
+                });
             }
             let start = group.iter().map(|&s| x[s]).collect();
             steps.push((g, start, delta, 1.0));

@@ -372,11 +372,16 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                 ),
                 "give a better initial value",
             ),
-            cellarray_kernel::SteadyError::Singular { state } => (
+            cellarray_kernel::SteadyError::Singular {
+                state,
+                value,
+                residual,
+            } => (
                 state,
                 format!(
-                    "the steady initial value of {} is not determined: its derivative does not \
-                     depend on it there",
+                    "the steady initial value of {} is not determined: at {} = {value:e} its \
+                     derivative is {residual:e} and does not depend on it (there may be no root)",
+                    what(state),
                     what(state)
                 ),
                 "give another guess or drop `steady`",
