@@ -290,6 +290,37 @@ fn a_dopri5_stall_says_whether_the_solution_blows_up() {
         ],
     );
     assert!(!err.contains("without bound"), "{err}");
+    // a blow-up beside a larger, bounded state; a state chattering about a switch at 0
+    for (name, body, blows_up) in [
+        (
+            "beside",
+            "state a = 1e15; state w = 1; force = xR - xL + w; der(a) = 0; der(w) = w*w;",
+            true,
+        ),
+        (
+            "chatter",
+            "state w = 1; force = xR - xL; der(w) = if(w > 0, -1, 1);",
+            false,
+        ),
+    ] {
+        let f = write(
+            &dir,
+            &format!("{name}.cell"),
+            &format!(
+                "cell G {{ {body} }}\narray A {{ cell = G; mass = 1; fingerprint = [# | 1 ; 1 | #]; }}"
+            ),
+        );
+        let args = [
+            "simulate", &f, "--model", "A", "--t-end", "2", "--rtol", "1e-10", "--atol", "1e-20",
+        ];
+        let err = fails(&args, &["dopri5 stopped at t = 1.0"]);
+        assert_eq!(
+            err.contains("`w[1]`") && err.contains("grows without bound"),
+            blows_up,
+            "{name}: {err}"
+        );
+        assert_eq!(err.contains("discontinuity"), !blows_up, "{name}: {err}");
+    }
 }
 
 /// Arguments that cannot mean what they say: tolerances for a fixed-step method, a run of

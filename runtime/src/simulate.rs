@@ -58,16 +58,30 @@ pub enum SimError {
     Trapezoid(TrapezoidError),
     /// dopri5's step size fell to rounding level at time `t` (a discontinuity against a
     /// tolerance the arithmetic cannot meet, or a solution that grows without bound): the
-    /// run stopped before `t_end`. `state` is the largest state there, `value` its value
-    /// and `rate` its derivative: `|value / rate|` far below `t` means a blow-up.
+    /// run stopped before `t_end`. `blow_up` is the state growing fastest away from zero
+    /// there, `(state, value, rate)`, when one grows on a time scale `value / rate` far
+    /// below `t` (a blow-up in finite time); `None` when every state stays tame.
     StepTooSmall {
         t: f64,
-        state: usize,
-        value: f64,
-        rate: f64,
+        blow_up: Option<(usize, f64, f64)>,
     },
     /// The implicit step of a nonlinear model failed.
     Newton(NewtonError),
+}
+
+/// The state growing away from zero fastest at `t`, as `(state, value, rate)`, if it has
+/// grown a millionfold beyond its start (and beyond 1) and its time scale `value / rate`
+/// is far below the rounding of `t`: a blow-up in finite time. A state near a switching
+/// point (a discontinuity) is small, or moves towards zero, and is not taken for one.
+fn blow_up(t: f64, x0: &[f64], x: &[f64], dx: &[f64]) -> Option<(usize, f64, f64)> {
+    let horizon = 1e-9 * t.abs().max(1.0);
+    let grown = |i: usize, v: f64| v.abs() > 1e6 * x0[i].abs().max(1.0);
+    x.iter()
+        .zip(dx)
+        .enumerate()
+        .filter(|(i, (v, r))| **v * **r > 0.0 && (**v / **r).abs() < horizon && grown(*i, **v))
+        .min_by(|a, b| (a.1 .0 / a.1 .1).abs().total_cmp(&(b.1 .0 / b.1 .1).abs()))
+        .map(|(i, (v, r))| (i, *v, *r))
 }
 
 /// What a run did.
@@ -260,6 +274,7 @@ pub fn simulate(
             stats.t_end = t_end;
         }
         Method::Dopri5 { rtol, atol, dt_out } => {
+            let x_start = x.clone();
             let mut d = Dopri5::new(n, model.n_inputs(), rtol, atol);
             if let Some(tau) = model.min_delay() {
                 // the delay history is interpolated linearly between steps
@@ -300,20 +315,12 @@ pub fn simulate(
             stats.rejected = d.stats.rejected;
             stats.t_end = reached;
             if reached < t_end - 1e-9 * t_end.abs().max(1.0) {
-                let (state, value) = x
-                    .iter()
-                    .copied()
-                    .enumerate()
-                    .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-                    .unwrap_or((0, 0.0));
                 let mut dx = vec![0.0; n];
                 drive.eval(reached, &mut u);
                 model.derivatives(reached, &x, &u, &mut dx);
                 return Err(SimError::StepTooSmall {
                     t: reached,
-                    state,
-                    value,
-                    rate: dx.get(state).copied().unwrap_or(0.0),
+                    blow_up: blow_up(reached, &x_start, &x, &dx),
                 });
             }
         }

@@ -10,9 +10,9 @@ use cellarray::{Model, SparseModel};
 
 use crate::commands::{compile_keep, stamp, Failure, Outcome};
 
-/// The most dopri5 steps a delay's step limit may force on a run before it is refused.
 /// More fixed steps (or dopri5 output samples) than any run could take.
 const MAX_STEPS: f64 = 1e11;
+/// The most dopri5 steps a delay's step limit may force on a run before it is refused.
 const MAX_DELAY_STEPS: f64 = 1e9;
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
@@ -365,7 +365,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
                 "error: the simulation diverged at t = {t:.6e} s: state `{}` became {value}",
                 rt.state_names()[state]
             );
-            eprintln!("  = help: try a smaller --dt, tighter --rtol, or the implicit --method trapezoid (stiff springs between light masses need it)");
+            eprintln!("  = help: try a smaller --dt (or tighter --rtol with dopri5), or the implicit --method trapezoid (stiff springs between light masses need it)");
             return Err(Failure::User);
         }
         Err(SimError::Domain { t, cell, equation }) => {
@@ -376,28 +376,25 @@ pub fn run(args: SimulateArgs) -> Outcome {
             eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
             return Err(Failure::User);
         }
-        Err(SimError::StepTooSmall {
-            t,
-            state,
-            value,
-            rate,
-        }) => {
+        Err(SimError::StepTooSmall { t, blow_up }) => {
             eprintln!("error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level");
-            let names = rt.state_names();
-            let name = names.get(state).map_or("?", |s| s.as_str());
-            // growing on a time scale far below the rounding of t: a blow-up
-            if rate != 0.0 && (value / rate).abs() < 1e-9 * t.abs().max(1.0) {
-                eprintln!(
-                    "  = note: state `{name}` is {value:e} and grows at {rate:e} per second: the \
-                     solution grows without bound (a blow-up in finite time)"
-                );
-                eprintln!("  = help: check the signs of the model's equations and its params");
-            } else {
-                eprintln!(
-                    "  = note: the states stay bounded, so most likely a discontinuity in an \
-                     input or equation against tolerances too tight for it"
-                );
-                eprintln!("  = help: loosen --atol/--rtol, or use a fixed step (--dt with --method rk4 or trapezoid)");
+            match blow_up {
+                Some((state, value, rate)) => {
+                    let names = rt.state_names();
+                    let name = names.get(state).map_or("?", |s| s.as_str());
+                    eprintln!(
+                        "  = note: state `{name}` is {value:e} and grows at {rate:e} per second: \
+                         the solution grows without bound (a blow-up in finite time)"
+                    );
+                    eprintln!("  = help: check the signs of the model's equations and its params");
+                }
+                None => {
+                    eprintln!(
+                        "  = note: every state stays tame, so most likely a discontinuity \
+                         in an input or equation against tolerances too tight for it"
+                    );
+                    eprintln!("  = help: loosen --atol/--rtol, or use a fixed step (--dt with --method rk4 or trapezoid)");
+                }
             }
             return Err(Failure::User);
         }
