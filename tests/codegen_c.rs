@@ -418,9 +418,9 @@ fn valgrind_cells() {
 /// exercises the delay lines' ring buffers.
 fn sanitized(strategy: Strategy, c: Case) {
     let u = sup::constant_inputs(&c.ss);
-    let dir = sup::scratch(&format!("codegen_c/asan_{strategy:?}"));
+    let dir = sup::scratch(&format!("codegen_c/sanitized_{strategy:?}"));
     let p = write_sources(&dir, &c, strategy, &u, c.steps, c.every);
-    let exe = dir.join("driver-asan");
+    let exe = dir.join("driver-sanitized");
     let out = Command::new("gcc")
         .args(FLAGS)
         .args([
@@ -438,11 +438,14 @@ fn sanitized(strategy: Strategy, c: Case) {
         .expect("gcc is needed for the generated-C tests");
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        // only a missing sanitizer runtime may skip; any other failure is a failure
-        assert!(
-            err.contains("asan") || err.contains("ubsan"),
-            "gcc -fsanitize failed:\n{err}"
-        );
+        // only a missing sanitizer runtime may skip (valgrind, where installed, still runs);
+        // any other failure fails
+        let missing = ["-lasan", "-lubsan", "libasan", "libubsan"]
+            .iter()
+            .any(|lib| {
+                err.contains(&format!("cannot find {lib}")) || err.contains(&format!("{lib}.so"))
+            });
+        assert!(missing, "gcc -fsanitize failed:\n{err}");
         eprintln!("notice: gcc's sanitizer runtimes are not installed; skipped:\n{err}");
         return;
     }
