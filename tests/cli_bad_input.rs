@@ -68,6 +68,29 @@ fn a_steady_state_without_a_solution_is_located_at_its_declaration() {
     }
 }
 
+/// Two coupled steady states (`der(a) = b`, `der(b) = 1`): the error names `b`, whose
+/// equation cannot be met, not `a`, whose derivative is already zero.
+#[test]
+fn a_singular_coupled_steady_group_names_the_unsatisfied_state() {
+    let d = scratch("steady2");
+    let f = write(
+        &d,
+        "coupled.cell",
+        "cell S {\n    state a = 1 steady;\n    state b = 0 steady;\n    force = xR - xL;\n    der(a) = b;\n    der(b) = 1 + 0*a*b;\n}\n\
+         array A { cell = S; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
+    );
+    let err = fails(
+        &["check", &f],
+        &[
+            "error[E0227]",
+            "`b[1]` is not determined",
+            "derivative is 1e0",
+            "coupled.cell:3:11",
+        ],
+    );
+    assert!(!err.contains("`a[1]`"), "{err}");
+}
+
 #[test]
 fn a_param_that_makes_a_tunable_mass_non_positive_is_refused() {
     let sim = |params: &[&str]| {

@@ -14,8 +14,9 @@ use crate::model::StateSpace;
 pub enum SteadyError {
     /// The derivatives are not finite at the starting guess or along the way.
     NotFinite { state: usize },
-    /// The Jacobian block of these unknowns is singular where Newton stood: `value` is the
-    /// state there and `residual` its derivative (not zero: no root was reached).
+    /// The Jacobian block of a group of coupled unknowns is singular where Newton stood:
+    /// `state` is the group's state with the largest derivative, `value` its value there
+    /// and `residual` that derivative (not zero: no root was reached).
     Singular {
         state: usize,
         value: f64,
@@ -123,7 +124,13 @@ fn newton(
             }
             let mut delta: Vec<f64> = group.iter().map(|&s| -dx[s]).collect();
             if let Err(a) = solve_dense(&mut m, &mut delta, k) {
-                let state = group[a];
+                // name the unsatisfied equation: the group's largest derivative (for one
+                // state, the state itself; `a`, the failing pivot, may already be at rest)
+                let state = group
+                    .iter()
+                    .copied()
+                    .max_by(|&p, &q| dx[p].abs().total_cmp(&dx[q].abs()))
+                    .unwrap_or(group[a]);
                 return Err(SteadyError::Singular {
                     state,
                     value: x[state],

@@ -380,7 +380,8 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
                 state,
                 format!(
                     "the steady initial value of {} is not determined: at {} = {value:e} its \
-                     derivative is {residual:e} and does not depend on it (there may be no root)",
+                     derivative is {residual:e}, and the steady states' Jacobian is singular \
+                     there (there may be no root)",
                     what(state),
                     what(state)
                 ),
