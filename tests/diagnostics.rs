@@ -199,6 +199,17 @@ fn e0001_import_inside_an_item_names_the_word_and_says_where_imports_go() {
 }
 
 #[test]
+fn e0001_names_a_whole_number_found() {
+    let c = expect_only(
+        "cell A { force = xR - xL 2.5e-3; }",
+        "E0001",
+        "found `2.5e-3`",
+        "m.cell:1:26",
+    );
+    rendered_has(&c, "^^^^^^");
+}
+
+#[test]
 fn e0001_stray_text_between_items() {
     expect_only(
         "cell A { force = 0; }\nx\ncell B { force = 0; }",

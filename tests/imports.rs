@@ -96,3 +96,19 @@ fn a_broken_imported_item_is_reported_once_in_its_file() {
     assert!(text.contains("main.cell:5:"), "{text}");
     assert!(!text.contains("E0204") && !text.contains("E0233"), "{text}");
 }
+
+/// A broken item after a brace-less one (`cell X = system S;` shares its chunk): the broken
+/// item's users still add nothing.
+#[test]
+fn a_broken_item_after_a_cell_alias_is_reported_once() {
+    let src = "system Sys { node a fixed; node b mass 1; element s = Spring(k = 1) between a b; }\n\
+               cell S1 { force = xR - xL; }\n\
+               cell X = system Sys;\n\
+               array A { cell = S1 fingerprint = [# | 1 ; 1 | #]; }\n\
+               system U { node a fixed; node b mass 1; element e = A between a b; }\n";
+    let c = cellc::compile_str("m.cell", src);
+    let text = c.render(false);
+    let codes: Vec<&str> = c.errors().map(|e| e.code).collect();
+    assert_eq!(codes, ["E0001"], "{text}");
+    assert!(text.contains("m.cell:4:"), "{text}");
+}

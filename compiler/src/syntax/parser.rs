@@ -125,7 +125,7 @@ fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
             }
             Err(e) => {
                 diags.push(syntax_error(file, lo, e, chunk));
-                parsed.broken.extend(item_name(chunk));
+                parsed.broken.extend(item_names(chunk));
             }
         }
     }
@@ -138,31 +138,60 @@ fn parse_items_separately(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
     (parsed, diags)
 }
 
-/// The name of the item a chunk that did not parse defines (`cell NAME …`, `array NAME …`,
-/// `system NAME …`), if it starts like one.
-fn item_name(chunk: &str) -> Option<String> {
+/// The names of the items a chunk that did not parse defines (`cell NAME …`, `array NAME …`,
+/// `system NAME …` at the top level of the chunk): a chunk may hold brace-less items such
+/// as `cell X = system S;` before the braced item that ends it.
+fn item_names(chunk: &str) -> Vec<String> {
+    let mut names = Vec::new();
+    let mut depth = 0usize;
+    // an item starts at the chunk's start or after a top-level `;` or `}`
+    let mut at_start = true;
     let mut rest = chunk;
-    loop {
-        rest = rest.trim_start();
+    let ident_len = |s: &str| {
+        s.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(s.len())
+    };
+    while let Some(c) = rest.chars().next() {
         if let Some(r) = rest.strip_prefix("//") {
             rest = r.split_once('\n').map_or("", |(_, r)| r);
-        } else if let Some(r) = rest.strip_prefix("/*") {
-            rest = r.split_once("*/").map_or("", |(_, r)| r);
-        } else {
-            break;
+            continue;
         }
+        if let Some(r) = rest.strip_prefix("/*") {
+            rest = r.split_once("*/").map_or("", |(_, r)| r);
+            continue;
+        }
+        if c == '"' {
+            rest = rest[1..].split_once('"').map_or("", |(_, r)| r);
+            at_start = false;
+            continue;
+        }
+        if c.is_ascii_alphanumeric() || c == '_' {
+            let n = ident_len(rest);
+            let word = &rest[..n];
+            rest = &rest[n..];
+            if depth == 0 && at_start && matches!(word, "cell" | "array" | "system") {
+                let after = rest.trim_start();
+                let m = ident_len(after);
+                if m > 0 {
+                    names.push(after[..m].to_string());
+                }
+            }
+            at_start = false;
+            continue;
+        }
+        match c {
+            '{' => depth += 1,
+            '}' => {
+                depth = depth.saturating_sub(1);
+                at_start = depth == 0;
+            }
+            ';' if depth == 0 => at_start = true,
+            _ if c.is_whitespace() => {}
+            _ => at_start = false,
+        }
+        rest = &rest[c.len_utf8()..];
     }
-    let ident = |s: &str| -> String {
-        s.chars()
-            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
-            .collect()
-    };
-    let kw = ident(rest);
-    if !matches!(kw.as_str(), "cell" | "array" | "system") {
-        return None;
-    }
-    let name = ident(rest[kw.len()..].trim_start());
-    (!name.is_empty()).then_some(name)
+    names
 }
 
 /// Byte ranges of the top-level items: each ends where brace depth returns to zero.
@@ -323,13 +352,27 @@ fn syntax_error(file: FileId, base: usize, e: pest::error::Error<Rule>, text: &s
     // what stands there: a whole word or number, else one character
     let rest = &text[lo.min(text.len())..];
     let word = |c: char| c.is_alphanumeric() || c == '_';
+    let number_len = || {
+        // digits, `.`, and an exponent with its sign: `2.5e-3`
+        let b = rest.as_bytes();
+        let mut n = 0;
+        while n < b.len()
+            && (b[n].is_ascii_alphanumeric()
+                || b[n] == b'.'
+                || ((b[n] == b'+' || b[n] == b'-') && n > 0 && matches!(b[n - 1], b'e' | b'E')))
+        {
+            n += 1;
+        }
+        n
+    };
     let len = match rest.chars().next() {
+        Some(c) if c.is_ascii_digit() => number_len(),
         Some(c) if word(c) => rest.find(|c: char| !word(c)).unwrap_or(rest.len()),
         Some(c) => c.len_utf8(),
         None => 0,
     };
     let found = match rest.chars().next() {
-        Some(c) if word(c) => format!("`{}`", &rest[..len]),
+        Some(c) if word(c) => format!("`{}`", &rest[..len]), // a word or a number
         Some(c) => format!("`{}`", c.escape_default()),
         None => "end of file".to_string(),
     };
