@@ -101,7 +101,8 @@ fn a_broken_imported_item_is_reported_once_in_its_file() {
 /// item's users still add nothing.
 #[test]
 fn a_broken_item_after_a_cell_alias_is_reported_once() {
-    let src = "system Sys { node a fixed; node b mass 1; element s = Spring(k = 1) between a b; }\n\
+    let src =
+        "system Sys { node a fixed; node b mass 1; element s = Spring(k = 1) between a b; }\n\
                cell S1 { force = xR - xL; }\n\
                cell X = system Sys;\n\
                array A { cell = S1 fingerprint = [# | 1 ; 1 | #]; }\n\
