@@ -89,6 +89,16 @@ fn a_singular_coupled_steady_group_names_the_unsatisfied_state() {
         ],
     );
     assert!(!err.contains("`a[1]`"), "{err}");
+    // one cause in a cell type used by two arrays: reported once by `check`
+    let f = write(
+        &d,
+        "twice.cell",
+        "cell Never { state w = 1.0 steady; force = xR - xL + w; der(w) = w*w + 1; }\n\
+         array D { cell = Never; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n\
+         array E { cell = Never; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
+    );
+    let err = fails(&["check", &f], &["has 2 models that cannot be stamped"]);
+    assert_eq!(err.matches("error[E0227]").count(), 1, "{err}");
 }
 
 #[test]

@@ -196,11 +196,29 @@ fn check(file: PathBuf) -> Outcome {
         .chain(c.model.systems.iter().map(|s| &s.name))
         .cloned()
         .collect();
-    let failed = names
-        .iter()
-        .filter(|name| stamp(&file, &c, name).is_err())
-        .count();
+    // one cause shared by several models (a cell type used by each) is reported once
+    let mut seen: Vec<cellc::diagnostics::Diagnostic> = Vec::new();
+    let mut failed = 0;
+    for name in &names {
+        let Err(e) = cellc::stamp::stamp(&c.model, name) else {
+            continue;
+        };
+        failed += 1;
+        match e.diagnostic {
+            Some(d) if seen.contains(&d) => {}
+            Some(d) => {
+                eprint!("{}", c.sources.render(std::slice::from_ref(&d), color()));
+                seen.push(d);
+            }
+            None => eprintln!("error: {}: model `{name}`: {e}", file.display()),
+        }
+    }
     if failed > 0 {
+        eprintln!(
+            "error: {} has {failed} model{} that cannot be stamped",
+            file.display(),
+            if failed == 1 { "" } else { "s" }
+        );
         return Err(Failure::User);
     }
     let model = c.model;
