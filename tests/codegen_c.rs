@@ -15,7 +15,7 @@
 mod codegen_support;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 
 use cellc::codegen::{self, Options, Strategy};
 use cellc::stamp::StateSpace;
@@ -382,16 +382,26 @@ fn valgrind(strategy: Strategy) {
         .arg(&exe)
         .output()
         .unwrap();
+    clean_and_equal("valgrind", strategy, &c, &u, &out);
+}
+
+/// A run under a checking tool (`tool`): exit 0, nothing on stderr, and the runtime's
+/// numbers to [`TOL`].
+fn clean_and_equal(tool: &str, strategy: Strategy, c: &Case, u: &[f64], out: &Output) {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success() && stderr.trim().is_empty(),
-        "valgrind reports errors on the generated C ({strategy:?}):\n{stderr}"
+        "{tool} reports errors on the generated C ({strategy:?}):\n{stderr}"
     );
-    let want = sup::runtime_rk4(&c.ss, &u, c.h, c.steps, c.every);
-    let got = sup::Traj::parse(&String::from_utf8_lossy(&out.stdout), 2, 12);
+    let want = sup::runtime_rk4(&c.ss, u, c.h, c.steps, c.every);
+    let got = sup::Traj::parse(
+        &String::from_utf8_lossy(&out.stdout),
+        c.ss.outputs.len(),
+        c.ss.states.len(),
+    );
     let d = sup::compare(&want, &got, &c.ss, true);
     eprintln!(
-        "valgrind ({strategy:?}): no errors, no leaks; max relative difference {:.3e}",
+        "{tool} ({strategy:?}): clean; max relative difference {:.3e}",
         d.max_rel
     );
     assert!(d.max_rel <= TOL, "{}: {}", d.max_rel, d.at);
@@ -454,23 +464,7 @@ fn sanitized(strategy: Strategy, c: Case) {
         .env("UBSAN_OPTIONS", "print_stacktrace=1:halt_on_error=1")
         .output()
         .unwrap();
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert!(
-        run.status.success() && stderr.trim().is_empty(),
-        "the sanitizers report errors on the generated C ({strategy:?}):\n{stderr}"
-    );
-    let want = sup::runtime_rk4(&c.ss, &u, c.h, c.steps, c.every);
-    let got = sup::Traj::parse(
-        &String::from_utf8_lossy(&run.stdout),
-        c.ss.outputs.len(),
-        c.ss.states.len(),
-    );
-    let d = sup::compare(&want, &got, &c.ss, true);
-    eprintln!(
-        "asan+ubsan ({strategy:?}): clean; max relative difference {:.3e}",
-        d.max_rel
-    );
-    assert!(d.max_rel <= TOL, "{}: {}", d.max_rel, d.at);
+    clean_and_equal("asan+ubsan", strategy, &c, &u, &run);
 }
 
 #[test]
