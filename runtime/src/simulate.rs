@@ -277,7 +277,7 @@ pub fn simulate(
             let x_start = x.clone();
             let mut d = Dopri5::new(n, model.n_inputs(), rtol, atol);
             if let Some(tau) = model.min_delay() {
-                // the delay history is interpolated linearly between steps
+                // the delay history is interpolated (cubic) between accepted steps: keep them short
                 d.h_max = tau / 100.0;
             }
             let mut count = 0usize;

@@ -177,15 +177,20 @@ pub fn stamp(
     name: &str,
 ) -> Result<cellc::stamp::StateSpace, Failure> {
     cellc::stamp::stamp(&c.model, name).map_err(|e| {
-        match &e.diagnostic {
-            Some(d) => {
-                eprint!("{}", c.sources.render(std::slice::from_ref(d), color()));
-                eprintln!("error: {} has 1 error (in model `{name}`)", file.display());
-            }
-            None => eprintln!("error: {}: {e}", file.display()),
+        print_stamp_error(file, c, &e);
+        if e.diagnostic.is_some() {
+            eprintln!("error: {} has 1 error (in model `{name}`)", file.display());
         }
         Failure::User
     })
+}
+
+/// A stamping error: its located diagnostic rendered, else `file: message`.
+fn print_stamp_error(file: &std::path::Path, c: &Compiled, e: &cellc::stamp::StampError) {
+    match &e.diagnostic {
+        Some(d) => eprint!("{}", c.sources.render(std::slice::from_ref(d), color())),
+        None => eprintln!("error: {}: {e}", file.display()),
+    }
 }
 
 fn check(file: PathBuf) -> Outcome {
@@ -204,14 +209,12 @@ fn check(file: PathBuf) -> Outcome {
             continue;
         };
         failed += 1;
-        match e.diagnostic {
-            Some(d) if seen.contains(&d) => {}
-            Some(d) => {
-                eprint!("{}", c.sources.render(std::slice::from_ref(&d), color()));
-                seen.push(d);
-            }
+        match &e.diagnostic {
+            Some(d) if seen.contains(d) => continue,
+            Some(_) => print_stamp_error(&file, &c, &e),
             None => eprintln!("error: {}: model `{name}`: {e}", file.display()),
         }
+        seen.extend(e.diagnostic);
     }
     if failed > 0 {
         eprintln!(

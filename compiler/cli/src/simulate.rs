@@ -22,6 +22,16 @@ pub enum MethodArg {
     Trapezoid,
 }
 
+impl MethodArg {
+    fn name(self) -> &'static str {
+        match self {
+            MethodArg::Rk4 => "rk4",
+            MethodArg::Dopri5 => "dopri5",
+            MethodArg::Trapezoid => "trapezoid",
+        }
+    }
+}
+
 #[derive(clap::Args)]
 pub struct SimulateArgs {
     /// The `.cell` file.
@@ -114,25 +124,14 @@ pub fn run(args: SimulateArgs) -> Outcome {
             eprintln!(
                 "error: --rtol and --atol set dopri5's tolerances; --method {} takes a fixed \
                  step and would ignore them",
-                if method == MethodArg::Rk4 {
-                    "rk4"
-                } else {
-                    "trapezoid"
-                }
+                method.name()
             );
             eprintln!("  = help: drop --rtol/--atol, or use --method dopri5 (--dt is then the output interval)");
             return Err(Failure::User);
         }
         MethodArg::Rk4 | MethodArg::Trapezoid => {
             let Some(dt) = args.dt else {
-                eprintln!(
-                    "error: --method {} needs a step: add --dt",
-                    if method == MethodArg::Rk4 {
-                        "rk4"
-                    } else {
-                        "trapezoid"
-                    }
-                );
+                eprintln!("error: --method {} needs a step: add --dt", method.name());
                 return Err(Failure::User);
             };
             let steps = args.t_end / dt;

@@ -27,22 +27,7 @@ pub struct ForceFunction {
 impl ForceFunction {
     /// Build from a stamped bare array (see the module docs of [`super`]).
     pub fn new(ss: &StateSpace) -> Result<ForceFunction, AnalysisError> {
-        if ss.outputs.len() != 2 || ss.outputs[0] != "F_L" || ss.outputs[1] != "F_R" {
-            return Err(AnalysisError::NotAnArray(format!(
-                "its outputs are `{}`, not `F_L F_R`",
-                ss.outputs.join(" ")
-            )));
-        }
-        let heads = ["zL", "zR", "vL", "vR"];
-        if ss.inputs.len() < 4
-            || ss.inputs.iter().zip(heads).any(|(a, b)| a != b)
-            || ss.inputs.len() - 4 != ss.n_controls
-        {
-            return Err(AnalysisError::NotAnArray(format!(
-                "its inputs are `{}`, not `zL zR vL vR` and the controls",
-                ss.inputs.join(" ")
-            )));
-        }
+        super::statics::check_bare_array(ss)?;
         if !ss.nonlinear.is_empty() {
             return Err(AnalysisError::Nonlinear {
                 cells: ss.nonlinear.instances.len(),

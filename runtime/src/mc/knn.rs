@@ -268,6 +268,20 @@ impl Spaces {
             da: s.action.len(),
         }
     }
+
+    /// The joint spaces the estimate counts in, in [`combine`]'s order: (W', W, A),
+    /// (W', A), (W, A), (A), (W', W), (W).
+    fn subspaces(&self) -> [Vec<&Vec<f64>>; 6] {
+        [
+            self.pick(true, true, true),
+            self.pick(true, false, true),
+            self.pick(false, true, true),
+            self.pick(false, false, true),
+            self.pick(true, true, false),
+            self.pick(false, true, false),
+        ]
+    }
+
     fn pick(&self, next: bool, world: bool, action: bool) -> Vec<&Vec<f64>> {
         let (dw, da) = (self.dw, self.da);
         let mut v = Vec::new();
@@ -302,14 +316,7 @@ fn combine(counts: impl Iterator<Item = Counts>, n: usize) -> (f64, f64) {
 pub fn mc(s: &Samples, k: usize) -> (f64, f64) {
     let n = s.len();
     let sp = Spaces::new(s);
-    let sub = [
-        sp.pick(true, true, true),
-        sp.pick(true, false, true),
-        sp.pick(false, true, true),
-        sp.pick(false, false, true),
-        sp.pick(true, true, false),
-        sp.pick(false, true, false),
-    ];
+    let sub = sp.subspaces();
     let pts: Vec<(usize, Vec<f64>)> = sub.iter().map(|c| (c.len(), rows(c, n))).collect();
     let trees: Vec<KdTree> = pts.par_iter().map(|(d, p)| KdTree::new(p, *d)).collect();
     let counts: Vec<Counts> = (0..n)
@@ -339,14 +346,7 @@ pub fn mc(s: &Samples, k: usize) -> (f64, f64) {
 pub fn mc_brute(s: &Samples, k: usize) -> (f64, f64) {
     let n = s.len();
     let sp = Spaces::new(s);
-    let sub = [
-        sp.pick(true, true, true),
-        sp.pick(true, false, true),
-        sp.pick(false, true, true),
-        sp.pick(false, false, true),
-        sp.pick(true, true, false),
-        sp.pick(false, true, false),
-    ];
+    let sub = sp.subspaces();
     let d = |t: usize, i: usize, j: usize| -> f64 {
         sub[t]
             .iter()
