@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Morphological computation across the control hierarchy (issue 10; README section
+# Morphological computation across the control hierarchy (README section
 # "Morphological computation"). Five runs of the 6-cell array driving the vibrating rod
 # (examples/mc_load.cell), each with both groups broadcast at one probability p; then MC_W
 # and MC_A with the action taken at three levels: the six cell inputs, the two group
