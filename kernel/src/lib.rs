@@ -10,6 +10,7 @@ pub mod model;
 pub mod sparse;
 pub mod steady;
 pub mod tape;
+pub mod union_find;
 
 pub use func::{powf, CmpOp, Func};
 pub use linearize::KernelJacobians;
@@ -20,3 +21,4 @@ pub use model::{
 pub use sparse::Sparse;
 pub use steady::SteadyError;
 pub use tape::{Op, Tape, TapeJacobian};
+pub use union_find::UnionFind;

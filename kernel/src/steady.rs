@@ -8,6 +8,7 @@
 //! small dense LU, so a thousand independent cells cost a thousand tiny solves.
 
 use crate::model::StateSpace;
+use crate::union_find::UnionFind;
 
 /// Why a steady initial state could not be found.
 #[derive(Clone, Debug, PartialEq)]
@@ -41,31 +42,16 @@ impl StateSpace {
         }
         // groups: connected components of the pattern restricted to the unknowns
         let lin = self.linearize(0.0, &self.x0, &u);
-        let mut parent: Vec<usize> = (0..unknowns.len()).collect();
-        fn find(p: &mut [usize], i: usize) -> usize {
-            let mut r = i;
-            while p[r] != r {
-                r = p[r];
-            }
-            let mut i = i;
-            while p[i] != r {
-                let next = p[i];
-                p[i] = r;
-                i = next;
-            }
-            r
-        }
+        let mut sets = UnionFind::new(unknowns.len());
         for &(i, j, _) in &lin.a.entries {
             let (a, b) = (is_unknown[i], is_unknown[j]);
             if a != usize::MAX && b != usize::MAX {
-                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-                parent[ra] = rb;
+                sets.union(a, b);
             }
         }
         let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
         for (k, &s) in unknowns.iter().enumerate() {
-            let r = find(&mut parent, k);
-            groups.entry(r).or_default().push(s);
+            groups.entry(sets.find(k)).or_default().push(s);
         }
         let groups: Vec<Vec<usize>> = groups.into_values().collect();
         let mut x = self.x0.clone();

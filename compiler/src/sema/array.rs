@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use super::params::{self, Scope, Setting, Value};
 use super::suggest;
 use crate::ast::{self, ArrayStmt, IndexItem};
-use crate::diagnostics::{Diagnostic, Span};
+use crate::diagnostics::{agree, plural, Diagnostic, Span};
 use crate::ir::{self, CellVariant, Control};
 use crate::topology::{Fingerprint, Topology, TopologyError};
 
@@ -229,7 +229,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                     "cell{} {} of array `{name}` ha{} no cell type",
                     plural(missing.len()),
                     list(&missing),
-                    if missing.len() == 1 { "s" } else { "ve" }
+                    agree(missing.len(), "s", "ve")
                 ),
             )
             .at(a.name.span, "no default `cell = …;` in this array")
@@ -293,9 +293,9 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                 "E0217",
                 format!(
                     "mass{} {} of array `{name}` ha{} no value",
-                    if inner_missing.len() == 1 { "" } else { "es" },
+                    agree(inner_missing.len(), "", "es"),
                     list(&inner_missing),
-                    if inner_missing.len() == 1 { "s" } else { "ve" }
+                    agree(inner_missing.len(), "s", "ve")
                 ),
             )
             .at(a.name.span, "no default `mass = …;` in this array")
@@ -464,8 +464,8 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                         "cell{} {} of array `{name}` {} in no group: {} input stays 0",
                         plural(idle.len()),
                         list(&idle),
-                        if idle.len() == 1 { "is" } else { "are" },
-                        if idle.len() == 1 { "its" } else { "their" }
+                        agree(idle.len(), "is", "are"),
+                        agree(idle.len(), "its", "their")
                     ),
                 )
                 .at(a.name.span, "some cell inputs are not driven")
@@ -534,9 +534,10 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
                     .as_ref()
                     .or(default.as_ref())
                     .map_or(a.name.span, |c| c.2);
-                let rest = super::rest::check(ct, &variant, at, &format!("cell {}", n + 1));
-                if !rest.is_empty() {
-                    errs.extend(rest);
+                let start_errs =
+                    super::can_start::check(ct, &variant, at, &format!("cell {}", n + 1));
+                if !start_errs.is_empty() {
+                    errs.extend(start_errs);
                     return Err(errs);
                 }
                 variants.push(variant);
@@ -771,7 +772,7 @@ fn topology_from_connects(
                     plural(unconnected.len()),
                     list(&unconnected),
                     a.name.name,
-                    if unconnected.len() == 1 { "s" } else { "ve" }
+                    agree(unconnected.len(), "s", "ve")
                 ),
             )
             .at(
@@ -823,14 +824,6 @@ fn topology_from_connects(
         Ok(t)
     } else {
         Err(errs)
-    }
-}
-
-pub(crate) fn plural(n: usize) -> &'static str {
-    if n == 1 {
-        ""
-    } else {
-        "s"
     }
 }
 

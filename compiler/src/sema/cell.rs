@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use super::{suggest, RESERVED};
 use crate::ast::{self, CellStmt, ExprKind, ForceKind};
-use crate::diagnostics::{Diagnostic, Span};
+use crate::diagnostics::{plural, Diagnostic, Span};
 use crate::ir::{self, Expr, Forces, Func, Named, Var};
 
 /// Lower an AST expression, resolving names with `resolve`. Errors are pushed to `diags`; the
@@ -123,7 +123,7 @@ pub(crate) fn lower(
                         format!(
                             "`{}` takes {arity} argument{}, not {}",
                             f.name,
-                            if arity == 1 { "" } else { "s" },
+                            plural(arity),
                             args.len()
                         ),
                     )

@@ -8,9 +8,9 @@
 //! prelude and give way to user definitions of the same name.
 
 mod array;
+mod can_start;
 mod cell;
 mod params;
-mod rest;
 mod system;
 
 use std::collections::{HashMap, HashSet};

@@ -1,13 +1,14 @@
 //! Checking a `system` (nodes, elements, outputs; thesis ch. 4) and a macro-cell
 //! (`cell Stage = system Inner;`, thesis §4.4), which turns a two-port system into a cell type.
 
+use cellarray_kernel::UnionFind;
 use std::collections::HashMap;
 
 use super::array::mass_value;
 use super::params::Scope;
 use super::suggest;
 use crate::ast::{self, NodeKindAst, SystemStmt};
-use crate::diagnostics::{Diagnostic, Span};
+use crate::diagnostics::{agree, plural, Diagnostic, Span};
 use crate::ir::{self, Element, ElementKind, End, Named, NodeKind, OutputKind};
 
 pub(crate) fn check_system(
@@ -60,7 +61,7 @@ pub(crate) fn check_system(
         let k = match kind {
             None => {
                 errs.push(
-                    Diagnostic::error("E0230", format!("node{} {} of system `{sname}` ha{} no kind", if ns.len() == 1 { "" } else { "s" }, ns.iter().map(|n| format!("`{}`", n.name)).collect::<Vec<_>>().join(", "), if ns.len() == 1 { "s" } else { "ve" }))
+                    Diagnostic::error("E0230", format!("node{} {} of system `{sname}` ha{} no kind", plural(ns.len()), ns.iter().map(|n| format!("`{}`", n.name)).collect::<Vec<_>>().join(", "), agree(ns.len(), "s", "ve")))
                         .at(*span, "a free node without a mass")
                         .help("write `fixed`, `input`, `port` or `mass <kg>` before the `;`")
                         .note("massless junctions are future work: give a free node a small positive mass"),
@@ -171,7 +172,7 @@ pub(crate) fn check_system(
             let variant = super::params::variant(ti, ct, &ov, &mut errs);
             if let Some(v) = &variant {
                 let what = format!("element `{}`", name.name);
-                errs.extend(super::rest::check(ct, v, target.span, &what));
+                errs.extend(super::can_start::check(ct, v, target.span, &what));
             }
             controls.extend(
                 ct.inputs
@@ -246,19 +247,11 @@ pub(crate) fn check_system(
 
     // every node is used; every free node is held by something prescribed
     let mut used = vec![false; nodes.len()];
-    let mut parent: Vec<usize> = (0..nodes.len()).collect();
-    fn root(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            p[i] = p[p[i]];
-            i = p[i];
-        }
-        i
-    }
+    let mut sets = UnionFind::new(nodes.len());
     for e in &elements {
         used[e.left] = true;
         used[e.right] = true;
-        let (a, b) = (root(&mut parent, e.left), root(&mut parent, e.right));
-        parent[a] = b;
+        sets.union(e.left, e.right);
     }
     if errs.is_empty() {
         for (i, n) in nodes.iter().enumerate() {
@@ -276,21 +269,21 @@ pub(crate) fn check_system(
         let mut held = vec![false; nodes.len()];
         for (i, n) in nodes.iter().enumerate() {
             if !matches!(n.value, NodeKind::Mass(_)) {
-                let r = root(&mut parent, i);
+                let r = sets.find(i);
                 held[r] = true;
             }
         }
         let mut reported = vec![false; nodes.len()];
         for (i, n) in nodes.iter().enumerate() {
-            let r = root(&mut parent, i);
+            let r = sets.find(i);
             if used[i] && !held[r] && !reported[r] {
                 reported[r] = true;
                 let group: Vec<String> = (0..nodes.len())
-                    .filter(|&j| root(&mut parent, j) == r)
+                    .filter(|&j| sets.find(j) == r)
                     .map(|j| format!("`{}`", nodes[j].name))
                     .collect();
                 errs.push(
-                    Diagnostic::error("E0234", format!("nothing holds node{} {} of system `{sname}`", if group.len() == 1 { "" } else { "s" }, group.join(", ")))
+                    Diagnostic::error("E0234", format!("nothing holds node{} {} of system `{sname}`", plural(group.len()), group.join(", ")))
                         .at(n.span, "free, and connected to no fixed, input or port node")
                         .help("attach an element (a spring, say) to a `fixed` node; a floating body has no static equilibrium"),
                 );
@@ -416,7 +409,7 @@ pub(crate) fn macro_cell(
         .filter(|n| n.value == NodeKind::Port)
         .collect();
     if ports.len() != 2 {
-        return Err(vec![Diagnostic::error("E0238", format!("system `{}` has {} port node{}; a macro-cell needs exactly two", s.name, ports.len(), if ports.len() == 1 { "" } else { "s" }))
+        return Err(vec![Diagnostic::error("E0238", format!("system `{}` has {} port node{}; a macro-cell needs exactly two", s.name, ports.len(), plural(ports.len())))
             .at(system.span, "used as a cell here")
             .also(s.span, "defined here")
             .help("declare its two ends as `node left port; node right port;` (the first port is the cell's left end)")]);

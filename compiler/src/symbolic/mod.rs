@@ -45,10 +45,12 @@ pub enum Node {
     If(CmpOp, [Id; 4]),
 }
 
-fn f(bits: u64) -> f64 {
+/// A constant as stored in a [`Node`]: its bits, with one zero (see [`to_key`]).
+fn from_key(bits: u64) -> f64 {
     f64::from_bits(bits)
 }
-fn b(v: f64) -> u64 {
+/// The bits a constant is stored (and hashed) as in a [`Node`].
+fn to_key(v: f64) -> u64 {
     // one zero, so that 0.0 and -0.0 hash alike
     if v == 0.0 {
         0
@@ -99,14 +101,14 @@ impl Pool {
     }
 
     pub fn constant(&mut self, v: f64) -> Id {
-        self.intern(Node::Const(b(v)))
+        self.intern(Node::Const(to_key(v)))
     }
     pub fn sym(&mut self, s: u32) -> Id {
         self.intern(Node::Sym(s))
     }
     pub fn as_const(&self, id: Id) -> Option<f64> {
         match self.node(id) {
-            Node::Const(c) => Some(f(*c)),
+            Node::Const(c) => Some(from_key(*c)),
             _ => None,
         }
     }
@@ -114,10 +116,10 @@ impl Pool {
     /// `(constant, terms)` view of any expression.
     fn sum_view(&self, id: Id) -> (f64, Vec<(Id, f64)>) {
         match self.node(id) {
-            Node::Const(c) => (f(*c), vec![]),
+            Node::Const(c) => (from_key(*c), vec![]),
             Node::Sum { constant, terms } => (
-                f(*constant),
-                terms.iter().map(|&(t, k)| (t, f(k))).collect(),
+                from_key(*constant),
+                terms.iter().map(|&(t, k)| (t, from_key(k))).collect(),
             ),
             _ => (0.0, vec![(id, 1.0)]),
         }
@@ -137,8 +139,8 @@ impl Pool {
             (_, []) => self.constant(constant),
             (true, [(t, k)]) if *k == 1.0 => *t,
             _ => self.intern(Node::Sum {
-                constant: b(constant),
-                terms: merged.into_iter().map(|(t, k)| (t, b(k))).collect(),
+                constant: to_key(constant),
+                terms: merged.into_iter().map(|(t, k)| (t, to_key(k))).collect(),
             }),
         }
     }
@@ -171,13 +173,13 @@ impl Pool {
     /// `(coefficient, factors)` view: `3·x²·y` → `(3, [(x, 2), (y, 1)])`.
     fn product_view(&self, id: Id) -> (f64, Vec<(Id, f64)>) {
         match self.node(id) {
-            Node::Const(c) => (f(*c), vec![]),
-            Node::Sum { constant, terms } if f(*constant) == 0.0 && terms.len() == 1 => {
+            Node::Const(c) => (from_key(*c), vec![]),
+            Node::Sum { constant, terms } if from_key(*constant) == 0.0 && terms.len() == 1 => {
                 let (t, k) = terms[0];
                 let (k2, fs) = self.product_view(t);
-                (f(k) * k2, fs)
+                (from_key(k) * k2, fs)
             }
-            Node::Product(fs) => (1.0, fs.iter().map(|&(t, e)| (t, f(e))).collect()),
+            Node::Product(fs) => (1.0, fs.iter().map(|&(t, e)| (t, from_key(e))).collect()),
             _ => (1.0, vec![(id, 1.0)]),
         }
     }
@@ -196,7 +198,7 @@ impl Pool {
             [] => return self.constant(k),
             [(t, e)] if *e == 1.0 => *t,
             _ => self.intern(Node::Product(
-                merged.into_iter().map(|(t, e)| (t, b(e))).collect(),
+                merged.into_iter().map(|(t, e)| (t, to_key(e))).collect(),
             )),
         };
         self.scale(core, k)
@@ -338,7 +340,7 @@ impl Pool {
                 let mut acc = zero;
                 for &(t, k) in terms.iter() {
                     let dt = self.diff_memo(t, s, memo);
-                    let dt = self.scale(dt, f(k));
+                    let dt = self.scale(dt, from_key(k));
                     acc = self.add(acc, dt);
                 }
                 acc
@@ -347,7 +349,7 @@ impl Pool {
                 // Σᵢ eᵢ fᵢ^(eᵢ-1) f'ᵢ Π_{j≠i} fⱼ^eⱼ
                 let mut acc = zero;
                 for i in 0..fs.len() {
-                    let (fi, ei) = (fs[i].0, f(fs[i].1));
+                    let (fi, ei) = (fs[i].0, from_key(fs[i].1));
                     let dfi = self.diff_memo(fi, s, memo);
                     if self.as_const(dfi) == Some(0.0) {
                         continue;
@@ -356,7 +358,7 @@ impl Pool {
                         .iter()
                         .enumerate()
                         .filter(|(j, _)| *j != i)
-                        .map(|(_, &(t, ee))| (t, f(ee)))
+                        .map(|(_, &(t, ee))| (t, from_key(ee)))
                         .collect();
                     others.push((fi, ei - 1.0));
                     let rest = self.make_product(ei, others);
@@ -504,14 +506,16 @@ impl Pool {
 
     fn eval_node(&self, n: &Node, vals: &[f64], syms: &dyn Fn(u32) -> f64) -> f64 {
         match n {
-            Node::Const(c) => f(*c),
+            Node::Const(c) => from_key(*c),
             Node::Sym(s) => syms(*s),
-            Node::Sum { constant, terms } => terms
-                .iter()
-                .fold(f(*constant), |acc, &(t, k)| acc + f(k) * vals[t.index()]),
+            Node::Sum { constant, terms } => {
+                terms.iter().fold(from_key(*constant), |acc, &(t, k)| {
+                    acc + from_key(k) * vals[t.index()]
+                })
+            }
             Node::Product(fs) => fs
                 .iter()
-                .fold(1.0, |acc, &(t, e)| acc * powf(vals[t.index()], f(e))),
+                .fold(1.0, |acc, &(t, e)| acc * powf(vals[t.index()], from_key(e))),
             Node::Pow(x, y) => vals[x.index()].powf(vals[y.index()]),
             Node::Call(func, args) => {
                 let a = vals[args[0].index()];
@@ -531,12 +535,12 @@ impl Pool {
     /// A readable rendering (for diagnostics and `--format text`).
     pub fn display(&self, e: Id, names: &dyn Fn(u32) -> String) -> String {
         match self.node(e) {
-            Node::Const(c) => fmt_num(f(*c)),
+            Node::Const(c) => fmt_num(from_key(*c)),
             Node::Sym(s) => names(*s),
             Node::Sum { constant, terms } => {
                 let mut s = String::new();
                 for (i, &(t, k)) in terms.iter().enumerate() {
-                    let k = f(k);
+                    let k = from_key(k);
                     let body = self.display_factor(t, names);
                     let (sign, mag) = if k < 0.0 { ("-", -k) } else { ("+", k) };
                     if i == 0 {
@@ -552,7 +556,7 @@ impl Pool {
                         s.push_str(&format!("{}*{}", fmt_num(mag), body));
                     }
                 }
-                let c = f(*constant);
+                let c = from_key(*constant);
                 if c != 0.0 {
                     s.push_str(&format!(
                         " {} {}",
@@ -566,10 +570,10 @@ impl Pool {
                 .iter()
                 .map(|&(t, e)| {
                     let base = self.display_factor(t, names);
-                    if f(e) == 1.0 {
+                    if from_key(e) == 1.0 {
                         base
                     } else {
-                        format!("{}^{}", base, fmt_num(f(e)))
+                        format!("{}^{}", base, fmt_num(from_key(e)))
                     }
                 })
                 .collect::<Vec<_>>()
@@ -602,7 +606,7 @@ impl Pool {
         let s = self.display(e, names);
         match self.node(e) {
             Node::Sum { .. } | Node::Product(_) => format!("({s})"),
-            Node::Const(c) if f(*c) < 0.0 => format!("({s})"),
+            Node::Const(c) if from_key(*c) < 0.0 => format!("({s})"),
             _ => s,
         }
     }

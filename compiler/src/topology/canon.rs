@@ -28,6 +28,8 @@ use std::cmp::Ordering;
 use std::collections::VecDeque;
 use std::fmt;
 
+use cellarray_kernel::UnionFind;
+
 use super::{Fingerprint, FpMass, Topology};
 
 /// The canonical form of an array up to renumbering: its mass count and its cells as
@@ -605,19 +607,19 @@ impl<'g> Search<'g> {
         candidates.sort_unstable();
         // orbits of the automorphisms found so far that fix this node's path pointwise,
         // built only once a second candidate is due (descents never get that far)
-        let mut orbit: Vec<u32> = Vec::new();
+        let mut orbit = UnionFind::default();
         let mut autos_seen = 0;
         let mut explored: Vec<u32> = Vec::new();
         for &v in &candidates {
             if !explored.is_empty() && orbit.is_empty() {
-                orbit = (0..self.g.m as u32).collect();
+                orbit = UnionFind::new(self.g.m);
             }
             while !explored.is_empty() && autos_seen < self.autos.len() {
                 let a = &self.autos[autos_seen];
                 autos_seen += 1;
                 if path.iter().all(|&u| a[u as usize] == u) {
                     for (x, &y) in a.iter().enumerate() {
-                        union(&mut orbit, x as u32, y);
+                        orbit.union(x, y as usize);
                     }
                 }
             }
@@ -625,8 +627,8 @@ impl<'g> Search<'g> {
                 if explored.iter().any(|&u| self.twins(u, v)) {
                     continue;
                 }
-                let rv = find(&mut orbit, v);
-                if explored.iter().any(|&u| find(&mut orbit, u) == rv) {
+                let rv = orbit.find(v as usize);
+                if explored.iter().any(|&u| orbit.find(u as usize) == rv) {
                     continue;
                 }
             }
@@ -709,23 +711,6 @@ impl<'g> Search<'g> {
 
 fn common_prefix(a: &[u32], b: &[u32]) -> usize {
     a.iter().zip(b).take_while(|(x, y)| x == y).count()
-}
-
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let up = parent[parent[x as usize] as usize];
-        parent[x as usize] = up;
-        x = up;
-    }
-    x
-}
-
-fn union(parent: &mut [u32], a: u32, b: u32) {
-    let (ra, rb) = (find(parent, a), find(parent, b));
-    if ra != rb {
-        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-        parent[hi as usize] = lo;
-    }
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@
 use std::fmt;
 
 use super::Topology;
-use crate::diagnostics::Diagnostic;
+use crate::diagnostics::{agree, plural, Diagnostic};
 use crate::syntax::ast::FingerprintAst;
 
 /// The most cells a fingerprint may describe.
@@ -167,14 +167,10 @@ impl Fingerprint {
                             "layer {} lists {} mass{} in the front row but {} in the back row",
                             k + 1,
                             f.len(),
-                            if f.len() == 1 { "" } else { "es" },
+                            agree(f.len(), "", "es"),
                             b.len()
                         ),
-                        format!(
-                            "{} entr{} here",
-                            b.len(),
-                            if b.len() == 1 { "y" } else { "ies" }
-                        ),
+                        format!("{} entr{} here", b.len(), agree(b.len(), "y", "ies")),
                     )
                     .help("each mass of a layer has one front entry and one back entry"),
                 );
@@ -346,7 +342,7 @@ impl Fingerprint {
                                     k + 1,
                                     b + 1,
                                     plural(n_prev),
-                                    if n_prev == 1 { "s" } else { "" },
+                                    agree(n_prev, "s", ""),
                                 ),
                                 format!("bit {b} names a cell that does not exist"),
                             )
@@ -388,12 +384,12 @@ impl Fingerprint {
                         format!(
                             "cell{} {list} leaving layer {k} (from mass{} {}) reach{} no mass of layer {}",
                             plural(missing.len()),
-                            if prev.len() == 1 { "" } else { "es" },
+                            agree(prev.len(), "", "es"),
                             (prev_first_mass + 1..=prev_first_mass + prev.len())
                                 .map(|m| m.to_string())
                                 .collect::<Vec<_>>()
                                 .join(", "),
-                            if missing.len() == 1 { "es" } else { "" },
+                            agree(missing.len(), "es", ""),
                             k + 1
                         ),
                         "not every cell is covered",
@@ -571,14 +567,6 @@ impl Fingerprint {
             cell_order,
             mass_order,
         })
-    }
-}
-
-fn plural(n: usize) -> &'static str {
-    if n == 1 {
-        ""
-    } else {
-        "s"
     }
 }
 

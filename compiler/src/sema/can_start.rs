@@ -24,12 +24,14 @@ fn delays<'e>(e: &'e Expr, out: &mut Vec<&'e Expr>) {
 }
 
 /// Value of `e` for cell type `ct` with `params` at the initial state `init`.
-fn at_rest(ct: &CellType, params: &[f64], init: &[f64], e: &Expr, depth: usize) -> f64 {
+fn initial_value(ct: &CellType, params: &[f64], init: &[f64], e: &Expr, depth: usize) -> f64 {
     e.eval(&|v| match v {
         Var::Param(i) => params.get(i).copied().unwrap_or(f64::NAN),
         Var::State(q) => init.get(q).copied().unwrap_or(0.0),
         // lets are acyclic (checked); the depth guard only bounds a bug's recursion
-        Var::Let(i) if depth < 10_000 => at_rest(ct, params, init, &ct.lets[i].value, depth + 1),
+        Var::Let(i) if depth < 10_000 => {
+            initial_value(ct, params, init, &ct.lets[i].value, depth + 1)
+        }
         Var::Let(_) => f64::NAN,
         Var::Input(_) | Var::XL | Var::XR | Var::VL | Var::VR | Var::T => 0.0,
     })
@@ -78,7 +80,7 @@ pub(crate) fn check(ct: &CellType, v: &CellVariant, at: Span, what: &str) -> Vec
             );
             return errs;
         }
-        let t = at_rest(ct, &v.params, &v.init, tau, 0);
+        let t = initial_value(ct, &v.params, &v.init, tau, 0);
         if !(t > 0.0 && t.is_finite()) {
             errs.push(
                 Diagnostic::error(
@@ -93,7 +95,7 @@ pub(crate) fn check(ct: &CellType, v: &CellVariant, at: Span, what: &str) -> Vec
         }
     }
     for (name, e) in &eqs {
-        let value = at_rest(ct, &v.params, &v.init, e, 0);
+        let value = initial_value(ct, &v.params, &v.init, e, 0);
         if !value.is_finite() {
             errs.push(
                 Diagnostic::error(
