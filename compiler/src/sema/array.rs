@@ -24,552 +24,39 @@ type Checked = (ir::Array, Vec<Diagnostic>);
 type TypeSetting = (usize, Vec<Setting>, Span);
 
 pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Vec<Diagnostic>> {
-    let mut errs: Vec<Diagnostic> = Vec::new();
-    let mut warnings: Vec<Diagnostic> = Vec::new();
-    let name = &a.name.name;
-
-    // ---- params
-    let decls: Vec<&ast::ModelParam> = a
-        .stmts
-        .iter()
-        .filter_map(|s| match s {
-            ArrayStmt::Param(p) => Some(p),
-            _ => None,
-        })
-        .collect();
-    let (scope, tunables) = Scope::declare(format!("array `{name}`"), &decls, &mut errs);
-    for p in &tunables {
-        let clash = END_INPUTS.contains(&p.name.as_str())
-            || ["F_L", "F_R"].contains(&p.name.as_str())
-            || a.stmts
-                .iter()
-                .any(|s| matches!(s, ArrayStmt::Group(g) if g.name.name == p.name))
-            || is_mass_state(&p.name);
-        if clash {
-            errs.push(
-                Diagnostic::error(
-                    "E0243",
-                    format!("tunable param `{}` has the name of a variable of array `{name}`", p.name),
-                )
-                .at(p.span, "also an input, output or state name")
-                .note("a tunable param is a variable of the compiled model (an FMU parameter): its name must differ from the inputs (`zL`, `zR`, `vL`, `vR`, groups), outputs (`F_L`, `F_R`) and states (`p2`, `v2`, …)")
-                .help("rename the param"),
-            );
-        }
-    }
-
-    // ---- topology
-    let mut fingerprint: Option<(&ast::FingerprintAst, Span)> = None;
-    let mut connects: Vec<(&ast::Int, &ast::Int, &ast::Int, Span)> = Vec::new();
-    for s in &a.stmts {
-        match s {
-            ArrayStmt::Fingerprint(f, span) => {
-                if let Some((_, first)) = fingerprint {
-                    errs.push(
-                        Diagnostic::error("E0203", format!("array `{name}` has two fingerprints"))
-                            .at(*span, "second fingerprint")
-                            .also(first, "first fingerprint"),
-                    );
-                } else {
-                    fingerprint = Some((f, *span));
-                }
-            }
-            ArrayStmt::Connect {
-                cell,
-                from,
-                to,
-                span,
-            } => connects.push((cell, from, to, *span)),
-            _ => {}
-        }
-    }
-    let topo: Option<(Topology, Option<Fingerprint>)> = match (fingerprint, connects.is_empty()) {
-        (None, true) => {
-            errs.push(
-                Diagnostic::error("E0201", format!("array `{name}` has no topology"))
-                    .at(a.name.span, "neither a fingerprint nor `connect` lines")
-                    .help(
-                        "add `fingerprint = [# | 1 ; 1 | #];` or lines like `connect 1: 1 -> 2;`",
-                    ),
-            );
-            None
-        }
-        (Some((_, span)), false) => {
-            errs.push(
-                Diagnostic::error("E0202", format!("array `{name}` has both a fingerprint and `connect` lines"))
-                    .at(span, "fingerprint")
-                    .also(connects[0].3, "connect")
-                    .help("describe the topology one way: a fingerprint for layered arrays, `connect` for any"),
-            );
-            None
-        }
-        (Some((f, _)), true) => match Fingerprint::from_ast(f) {
-            Ok(fp) => Some((fp.to_topology(), Some(fp))),
-            Err(mut d) => {
-                errs.append(&mut d);
-                None
-            }
-        },
-        (None, false) => match topology_from_connects(a, &connects) {
-            Ok(t) => {
-                let fp = Fingerprint::from_topology(&t).map(|l| l.fingerprint);
-                Some((t, fp))
-            }
-            Err(mut d) => {
-                errs.append(&mut d);
-                None
-            }
-        },
+    let mut ck = Checker {
+        cx,
+        a,
+        name: &a.name.name,
+        errs: Vec::new(),
+        warnings: Vec::new(),
     };
+    let (scope, tunables) = ck.params();
+    let topo = ck.topology();
     // Without a topology the other statements are still checked, but not their numbers.
     let counts = topo.as_ref().map(|(t, _)| (t.cells(), t.masses));
-    let (n_cells, n_masses) = counts.unwrap_or((0, 0));
-    let cell_count = counts.map(|c| c.0);
-    let mass_count = counts.map(|c| c.1);
-
-    // ---- cell types per cell
-    let mut default_cell: Option<(&ast::CellRef, Span)> = None;
-    let mut cell_of: Vec<Option<TypeSetting>> = vec![None; n_cells];
-    let resolve_ref =
-        |r: &ast::CellRef, errs: &mut Vec<Diagnostic>| -> Option<(usize, Vec<Setting>)> {
-            let Some(ti) = cx.cells.iter().position(|c| c.name == r.cell.name) else {
-                if !cx.broken.contains(&r.cell.name) {
-                    let mut d =
-                        Diagnostic::error("E0204", format!("unknown cell type `{}`", r.cell.name))
-                            .at(r.cell.span, "no cell of this name");
-                    let names = cx.cells.iter().map(|c| c.name.as_str());
-                    d = match suggest(&r.cell.name, names) {
-                        Some(s) => d.help(format!("did you mean `{s}`?")),
-                        None => d.help(format!("define it with `cell {} {{ … }}`", r.cell.name)),
-                    };
-                    errs.push(d);
-                }
-                return None;
-            };
-            let ct = &cx.cells[ti];
-            let mut overrides: Vec<Setting> = Vec::new();
-            let mut ok = true;
-            for (p, e) in &r.params {
-                let Some(pi) = ct.params.iter().position(|q| q.name == p.name) else {
-                    errs.push(super::unknown_param(ct, p));
-                    ok = false;
-                    continue;
-                };
-                if let Some(first) = r
-                    .params
-                    .iter()
-                    .find(|(q, _)| q.name == p.name && q.span != p.span)
-                {
-                    if first.0.span.lo < p.span.lo {
-                        errs.push(
-                            Diagnostic::error("E0102", format!("param `{}` is set twice", p.name))
-                                .at(p.span, "second setting")
-                                .also(first.0.span, "first setting"),
-                        );
-                        ok = false;
-                        continue;
-                    }
-                }
-                match scope.value(e, &format!("the value of `{}`", p.name), true, errs) {
-                    Ok(v) => overrides.push((pi, v, p.span.to(e.span))),
-                    Err(()) => ok = false,
-                }
-            }
-            ok.then_some((ti, overrides))
-        };
-    let mut any_cell_error = false;
-    for s in &a.stmts {
-        match s {
-            ArrayStmt::DefaultCell(r, span) => {
-                if let Some((_, first)) = default_cell {
-                    errs.push(
-                        Diagnostic::error(
-                            "E0214",
-                            format!("array `{name}` sets its default cell twice"),
-                        )
-                        .at(*span, "second default")
-                        .also(first, "first default"),
-                    );
-                } else {
-                    default_cell = Some((r, *span));
-                }
-            }
-            ArrayStmt::CellOverride(idx, r, span) => {
-                let resolved = resolve_ref(r, &mut errs);
-                any_cell_error |= resolved.is_none();
-                for n in expand(idx, cell_count, "cell", name, &mut errs) {
-                    if let Some((_, _, first)) = &cell_of[n] {
-                        errs.push(
-                            Diagnostic::error(
-                                "E0214",
-                                format!("cell {} is given a type twice", n + 1),
-                            )
-                            .at(*span, "second setting")
-                            .also(*first, "first setting"),
-                        );
-                    } else if let Some((ti, ov)) = &resolved {
-                        cell_of[n] = Some((*ti, ov.clone(), *span));
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    let default = default_cell.and_then(|(r, span)| {
-        let res = resolve_ref(r, &mut errs);
-        any_cell_error |= res.is_none();
-        res.map(|(t, o)| (t, o, span))
-    });
-    let missing: Vec<usize> = (0..n_cells).filter(|&n| cell_of[n].is_none()).collect();
-    if !missing.is_empty() && default.is_none() && !any_cell_error {
-        errs.push(
-            Diagnostic::error(
-                "E0215",
-                format!(
-                    "cell{} {} of array `{name}` ha{} no cell type",
-                    plural(missing.len()),
-                    list(&missing),
-                    agree(missing.len(), "s", "ve")
-                ),
-            )
-            .at(a.name.span, "no default `cell = …;` in this array")
-            .help("add a default like `cell = DampedHill;`, or set each cell with `cell N = …;`"),
-        );
-    }
-
-    // ---- masses
-    let mut default_mass: Option<(Value, Span)> = None;
-    let mut default_mass_stmt: Option<Span> = None;
-    let mut mass: Vec<Option<(Value, Span)>> = vec![None; n_masses];
-    for s in &a.stmts {
-        match s {
-            ArrayStmt::DefaultMass(e, span) => {
-                if let Some(first) = default_mass_stmt.replace(*span) {
-                    errs.push(
-                        Diagnostic::error(
-                            "E0214",
-                            format!("array `{name}` sets its default mass twice"),
-                        )
-                        .at(*span, "second default")
-                        .also(first, "first default"),
-                    );
-                } else if let Some(v) = mass_value(&scope, e, &mut errs) {
-                    default_mass = Some((v, *span));
-                }
-            }
-            ArrayStmt::MassOverride(idx, e, span) => {
-                let v = mass_value(&scope, e, &mut errs);
-                for m in expand(idx, mass_count, "mass", name, &mut errs) {
-                    if m == 0 || m == n_masses - 1 {
-                        warnings.push(
-                            Diagnostic::warning(
-                                "W0201",
-                                format!("mass {} is the {} end of array `{name}`: its value has no effect", m + 1, if m == 0 { "left" } else { "right" }),
-                            )
-                            .at(*span, "sets an end mass")
-                            .note("the ends of a bare array move as its inputs prescribe; attach a load in a `system` to give an end a mass"),
-                        );
-                    }
-                    if let Some((_, first)) = &mass[m] {
-                        errs.push(
-                            Diagnostic::error("E0214", format!("mass {} is given twice", m + 1))
-                                .at(*span, "second value")
-                                .also(*first, "first value"),
-                        );
-                    } else if let Some(v) = &v {
-                        mass[m] = Some((v.clone(), *span));
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    let inner_missing: Vec<usize> = (1..n_masses.saturating_sub(1))
-        .filter(|&m| mass[m].is_none())
-        .collect();
-    if !inner_missing.is_empty() && default_mass_stmt.is_none() {
-        errs.push(
-            Diagnostic::error(
-                "E0217",
-                format!(
-                    "mass{} {} of array `{name}` ha{} no value",
-                    agree(inner_missing.len(), "", "es"),
-                    list(&inner_missing),
-                    agree(inner_missing.len(), "s", "ve")
-                ),
-            )
-            .at(a.name.span, "no default `mass = …;` in this array")
-            .help("add a default like `mass = 0.01;` (kg), or set each with `mass N = …;`"),
-        );
-    }
-
-    // ---- groups
-    let types: Vec<Option<usize>> = (0..n_cells)
-        .map(|n| {
-            cell_of[n]
-                .as_ref()
-                .map(|c| c.0)
-                .or(default.as_ref().map(|d| d.0))
-        })
-        .collect();
-    let mut controls: Vec<Control> = Vec::new();
-    let mut driven: HashMap<(usize, usize), (String, Span)> = HashMap::new();
-    let mut group_names: HashMap<&str, Span> = HashMap::new();
-    let mut any_group = false;
-    for s in &a.stmts {
-        let ArrayStmt::Group(g) = s else { continue };
-        any_group = true;
-        let gname = g.name.name.as_str();
-        if END_INPUTS.contains(&gname) {
-            errs.push(
-                Diagnostic::error("E0101", format!("`{gname}` is a reserved name"))
-                    .at(g.name.span, "names an end input of the array")
-                    .note("`zL`, `zR`, `vL`, `vR` are the end positions and velocities")
-                    .help("choose another group name"),
-            );
-            continue;
-        }
-        if let Some(first) = group_names.get(gname) {
-            errs.push(
-                Diagnostic::error("E0218", format!("group `{gname}` is defined twice"))
-                    .at(g.name.span, "second group of this name")
-                    .also(*first, "first defined here"),
-            );
-            continue;
-        }
-        group_names.insert(gname, g.name.span);
-        if g.members.is_empty() {
-            errs.push(
-                Diagnostic::error("E0223", format!("group `{gname}` drives no cells"))
-                    .at(g.members_span, "empty list")
-                    .help("list cell numbers, e.g. `[1, 2]` or `[3..6]`"),
-            );
-            continue;
-        }
-        let gain = match &g.gain {
-            Some(e) => {
-                match scope.value(e, &format!("the gain of group `{gname}`"), false, &mut errs) {
-                    Ok(v) => v.value,
-                    Err(()) => continue,
-                }
-            }
-            None => 1.0,
-        };
-        let mut targets = Vec::new();
-        let mut seen_here: HashMap<usize, ()> = HashMap::new();
-        let mut said_which = false;
-        for n in expand(&g.members, cell_count, "cell", name, &mut errs) {
-            if seen_here.insert(n, ()).is_some() {
-                errs.push(
-                    Diagnostic::error(
-                        "E0219",
-                        format!("group `{gname}` lists cell {} twice", n + 1),
-                    )
-                    .at(g.members_span, format!("cell {} appears twice", n + 1)),
-                );
-                continue;
-            }
-            let Some(ti) = types[n] else { continue };
-            let ct = &cx.cells[ti];
-            let input = match (&g.drives, ct.inputs.len()) {
-                (_, 0) => {
-                    errs.push(
-                        Diagnostic::error(
-                            "E0220",
-                            format!("group `{gname}` drives cell {}, which has no input", n + 1),
-                        )
-                        .at(g.members_span, format!("cell {} is a `{}`", n + 1, ct.name))
-                        .also(ct.span, format!("`{}` declares no `input`", ct.name))
-                        .help("remove the cell from the group, or give its cell type an `input`"),
-                    );
-                    continue;
-                }
-                (Some(d), _) => match ct.inputs.iter().position(|i| i.name == d.name) {
-                    Some(i) => i,
-                    None => {
-                        errs.push(
-                            Diagnostic::error(
-                                "E0221",
-                                format!("cell {} (`{}`) has no input `{}`", n + 1, ct.name, d.name),
-                            )
-                            .at(d.span, "no such input")
-                            .note(format!(
-                                "its inputs are {}",
-                                ct.inputs
-                                    .iter()
-                                    .map(|i| format!("`{}`", i.name))
-                                    .collect::<Vec<_>>()
-                                    .join(", ")
-                            )),
-                        );
-                        continue;
-                    }
-                },
-                (None, 1) => 0,
-                (None, _) if said_which => continue,
-                (None, _) => {
-                    said_which = true;
-                    errs.push(
-                        Diagnostic::error("E0222", format!("cell {} (`{}`) has several inputs: group `{gname}` must say which it drives", n + 1, ct.name))
-                            .at(g.span, "no `drives`")
-                            .help(format!("add `drives {}` (or another input) before the `;`", ct.inputs[0].name)),
-                    );
-                    continue;
-                }
-            };
-            if let Some((other, first)) = driven.get(&(n, input)) {
-                errs.push(
-                    Diagnostic::error("E0219", format!("input `{}` of cell {} is driven by two groups: `{other}` and `{gname}`", ct.inputs[input].name, n + 1))
-                        .at(g.members_span, format!("cell {} again", n + 1))
-                        .also(*first, format!("already in group `{other}`"))
-                        .help("each cell input has one control; remove the cell from one group"),
-                );
-                continue;
-            }
-            driven.insert((n, input), (gname.to_string(), g.members_span));
-            targets.push((n, input));
-        }
-        controls.push(Control {
-            name: gname.to_string(),
-            span: g.name.span,
-            targets,
-            gain,
-        });
-    }
-    if !any_group {
-        for (n, ty) in types.iter().enumerate() {
-            let Some(ti) = *ty else { continue };
-            for (i, inp) in cx.cells[ti].inputs.iter().enumerate() {
-                controls.push(Control {
-                    name: format!("{}[{}]", inp.name, n + 1),
-                    span: a.name.span,
-                    targets: vec![(n, i)],
-                    gain: 1.0,
-                });
-            }
-        }
-    } else if errs.is_empty() {
-        let idle: Vec<usize> = (0..n_cells)
-            .filter(|&n| {
-                types[n].is_some_and(|ti| {
-                    (0..cx.cells[ti].inputs.len()).any(|i| !driven.contains_key(&(n, i)))
-                })
-            })
-            .collect();
-        if !idle.is_empty() {
-            warnings.push(
-                Diagnostic::warning(
-                    "W0202",
-                    format!(
-                        "cell{} {} of array `{name}` {} in no group: {} input stays 0",
-                        plural(idle.len()),
-                        list(&idle),
-                        agree(idle.len(), "is", "are"),
-                        agree(idle.len(), "its", "their")
-                    ),
-                )
-                .at(a.name.span, "some cell inputs are not driven")
-                .help("add the cells to a group if they should be controlled"),
-            );
-        }
-    }
+    let sizes = Sizes {
+        cells: counts.map_or(0, |c| c.0),
+        masses: counts.map_or(0, |c| c.1),
+        known: counts.is_some(),
+    };
+    let cells = ck.cell_types(&scope, sizes);
+    let masses = ck.masses(&scope, sizes);
+    let controls = ck.groups(&scope, &cells, sizes);
 
     let Some((topology, fp)) = topo else {
-        return Err(errs);
+        return Err(ck.errs);
     };
-    if !errs.is_empty() {
-        return Err(errs);
+    if !ck.errs.is_empty() {
+        return Err(ck.errs);
     }
-
-    // ---- variants: identical cells share one
-    let mut variants: Vec<CellVariant> = Vec::new();
-    let mut index: HashMap<(usize, Vec<u64>, String), usize> = HashMap::new();
-    let mut cell_variant = Vec::with_capacity(n_cells);
-    for (n, setting) in cell_of.iter().enumerate() {
-        let (ti, ov) = match setting {
-            Some((t, o, _)) => (*t, o.as_slice()),
-            None => match &default {
-                Some(d) => (d.0, d.1.as_slice()),
-                // The cell's type failed its own checks; those errors are reported there.
-                None => return Err(errs),
-            },
-        };
-        let ct = &cx.cells[ti];
-        let values: Vec<(usize, f64)> = ov.iter().map(|s| (s.0, s.1.value)).collect();
-        let params = ct.eval_params(&values);
-        let tunable_key = format!(
-            "{:?}",
-            ov.iter().map(|s| (s.0, &s.1.tunable)).collect::<Vec<_>>()
-        );
-        let key = (
-            ti,
-            params.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-            tunable_key,
-        );
-        let v = match index.get(&key) {
-            Some(&v) => v,
-            None => {
-                if let Some((p, val)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite())
-                {
-                    errs.push(
-                        Diagnostic::error(
-                            "E0118",
-                            format!("param `{}` of cell {} evaluates to {val}", p.name, n + 1),
-                        )
-                        .at(
-                            cell_of[n]
-                                .as_ref()
-                                .or(default.as_ref())
-                                .map_or(a.name.span, |c| c.2),
-                            "with these settings",
-                        )
-                        .also(p.span, "defined here"),
-                    );
-                    return Err(errs);
-                }
-                let Some(variant) = params::variant(ti, ct, ov, &mut errs) else {
-                    return Err(errs);
-                };
-                let at = cell_of[n]
-                    .as_ref()
-                    .or(default.as_ref())
-                    .map_or(a.name.span, |c| c.2);
-                let start_errs =
-                    super::can_start::check(ct, &variant, at, &format!("cell {}", n + 1));
-                if !start_errs.is_empty() {
-                    errs.extend(start_errs);
-                    return Err(errs);
-                }
-                variants.push(variant);
-                index.insert(key, variants.len() - 1);
-                variants.len() - 1
-            }
-        };
-        cell_variant.push(v);
-    }
-    let value_of = |m: usize| {
-        mass[m]
-            .as_ref()
-            .map(|x| &x.0)
-            .or(default_mass.as_ref().map(|x| &x.0))
+    let Some((variants, cell_variant)) = ck.variants(&cells) else {
+        return Err(ck.errs);
     };
-    let inner = 1..n_masses.saturating_sub(1);
-    let mass_tunable = inner
-        .clone()
-        .filter_map(|m| value_of(m).and_then(|v| v.tunable.clone()).map(|e| (m, e)))
-        .collect();
-    let mass = (0..n_masses)
-        .map(|m| {
-            if inner.contains(&m) {
-                value_of(m).map(|v| v.value)
-            } else {
-                None
-            }
-        })
-        .collect();
+    let (mass, mass_tunable) = masses.values(sizes.masses);
     Ok((
         ir::Array {
-            name: name.clone(),
+            name: ck.name.clone(),
             span: a.name.span,
             topology,
             fingerprint: fp,
@@ -580,9 +67,671 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             params: tunables,
             mass_tunable,
         },
-        warnings,
+        ck.warnings,
     ))
 }
+
+/// How many cells and masses the array has (both 0 when its topology is broken, and then
+/// `known` is false: cell and mass numbers are not checked).
+#[derive(Clone, Copy)]
+struct Sizes {
+    cells: usize,
+    masses: usize,
+    known: bool,
+}
+
+impl Sizes {
+    fn cell_count(self) -> Option<usize> {
+        self.known.then_some(self.cells)
+    }
+    fn mass_count(self) -> Option<usize> {
+        self.known.then_some(self.masses)
+    }
+}
+
+/// The cell type of every cell: set one by one (`cell N = …;`) or by the default.
+struct CellTypes {
+    cell_of: Vec<Option<TypeSetting>>,
+    default: Option<TypeSetting>,
+}
+
+impl CellTypes {
+    /// The setting that gives cell `n` its type.
+    fn of(&self, n: usize) -> Option<&TypeSetting> {
+        self.cell_of[n].as_ref().or(self.default.as_ref())
+    }
+}
+
+/// The mass values: set one by one (`mass N = …;`) or by the default.
+struct Masses {
+    default: Option<(Value, Span)>,
+    mass: Vec<Option<(Value, Span)>>,
+}
+
+impl Masses {
+    /// Each mass's value (`None` at the two ends) and the tunable ones' expressions.
+    fn values(&self, n_masses: usize) -> (Vec<Option<f64>>, Vec<(usize, ir::Expr)>) {
+        let value_of = |m: usize| {
+            self.mass[m]
+                .as_ref()
+                .map(|x| &x.0)
+                .or(self.default.as_ref().map(|x| &x.0))
+        };
+        let inner = 1..n_masses.saturating_sub(1);
+        let mass_tunable = inner
+            .clone()
+            .filter_map(|m| value_of(m).and_then(|v| v.tunable.clone()).map(|e| (m, e)))
+            .collect();
+        let mass = (0..n_masses)
+            .map(|m| {
+                if inner.contains(&m) {
+                    value_of(m).map(|v| v.value)
+                } else {
+                    None
+                }
+            })
+            .collect();
+        (mass, mass_tunable)
+    }
+}
+
+/// The checks of one array, one method per part, collecting errors and warnings in order.
+struct Checker<'a> {
+    cx: &'a Context<'a>,
+    a: &'a ast::ArrayDef,
+    name: &'a String,
+    errs: Vec<Diagnostic>,
+    warnings: Vec<Diagnostic>,
+}
+
+impl<'a> Checker<'a> {
+    /// The array's params; a tunable one may not take the name of a model variable.
+    fn params(&mut self) -> (Scope, ir::TunableParams) {
+        let (a, name) = (self.a, self.name);
+        let decls: Vec<&ast::ModelParam> = a
+            .stmts
+            .iter()
+            .filter_map(|s| match s {
+                ArrayStmt::Param(p) => Some(p),
+                _ => None,
+            })
+            .collect();
+        let (scope, tunables) = Scope::declare(format!("array `{name}`"), &decls, &mut self.errs);
+        for p in &tunables {
+            let clash = END_INPUTS.contains(&p.name.as_str())
+                || ["F_L", "F_R"].contains(&p.name.as_str())
+                || a.stmts
+                    .iter()
+                    .any(|s| matches!(s, ArrayStmt::Group(g) if g.name.name == p.name))
+                || is_mass_state(&p.name);
+            if clash {
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0243",
+                        format!("tunable param `{}` has the name of a variable of array `{name}`", p.name),
+                    )
+                    .at(p.span, "also an input, output or state name")
+                    .note("a tunable param is a variable of the compiled model (an FMU parameter): its name must differ from the inputs (`zL`, `zR`, `vL`, `vR`, groups), outputs (`F_L`, `F_R`) and states (`p2`, `v2`, …)")
+                    .help("rename the param"),
+                );
+            }
+        }
+        (scope, tunables)
+    }
+
+    /// The topology, from the fingerprint or the `connect` lines (exactly one of the two),
+    /// and the fingerprint (given, or found for the `connect`s if they are layered).
+    fn topology(&mut self) -> Option<(Topology, Option<Fingerprint>)> {
+        let (a, name) = (self.a, self.name);
+        let errs = &mut self.errs;
+        let mut fingerprint: Option<(&ast::FingerprintAst, Span)> = None;
+        let mut connects: Vec<(&ast::Int, &ast::Int, &ast::Int, Span)> = Vec::new();
+        for s in &a.stmts {
+            match s {
+                ArrayStmt::Fingerprint(f, span) => {
+                    if let Some((_, first)) = fingerprint {
+                        errs.push(
+                            Diagnostic::error(
+                                "E0203",
+                                format!("array `{name}` has two fingerprints"),
+                            )
+                            .at(*span, "second fingerprint")
+                            .also(first, "first fingerprint"),
+                        );
+                    } else {
+                        fingerprint = Some((f, *span));
+                    }
+                }
+                ArrayStmt::Connect {
+                    cell,
+                    from,
+                    to,
+                    span,
+                } => connects.push((cell, from, to, *span)),
+                _ => {}
+            }
+        }
+        match (fingerprint, connects.is_empty()) {
+            (None, true) => {
+                errs.push(
+                    Diagnostic::error("E0201", format!("array `{name}` has no topology"))
+                        .at(a.name.span, "neither a fingerprint nor `connect` lines")
+                        .help(
+                            "add `fingerprint = [# | 1 ; 1 | #];` or lines like `connect 1: 1 -> 2;`",
+                        ),
+                );
+                None
+            }
+            (Some((_, span)), false) => {
+                errs.push(
+                    Diagnostic::error("E0202", format!("array `{name}` has both a fingerprint and `connect` lines"))
+                        .at(span, "fingerprint")
+                        .also(connects[0].3, "connect")
+                        .help("describe the topology one way: a fingerprint for layered arrays, `connect` for any"),
+                );
+                None
+            }
+            (Some((f, _)), true) => match Fingerprint::from_ast(f) {
+                Ok(fp) => Some((fp.to_topology(), Some(fp))),
+                Err(mut d) => {
+                    errs.append(&mut d);
+                    None
+                }
+            },
+            (None, false) => match topology_from_connects(a, &connects) {
+                Ok(t) => {
+                    let fp = Fingerprint::from_topology(&t).map(|l| l.fingerprint);
+                    Some((t, fp))
+                }
+                Err(mut d) => {
+                    errs.append(&mut d);
+                    None
+                }
+            },
+        }
+    }
+
+    /// A cell reference `Type(p = v, …)`: the type's index and the param overrides, or
+    /// `None` (reported) when the type is unknown or a setting is wrong.
+    fn resolve_ref(&mut self, scope: &Scope, r: &ast::CellRef) -> Option<(usize, Vec<Setting>)> {
+        let (cx, errs) = (self.cx, &mut self.errs);
+        let Some(ti) = cx.cells.iter().position(|c| c.name == r.cell.name) else {
+            if !cx.broken.contains(&r.cell.name) {
+                let mut d =
+                    Diagnostic::error("E0204", format!("unknown cell type `{}`", r.cell.name))
+                        .at(r.cell.span, "no cell of this name");
+                let names = cx.cells.iter().map(|c| c.name.as_str());
+                d = match suggest(&r.cell.name, names) {
+                    Some(s) => d.help(format!("did you mean `{s}`?")),
+                    None => d.help(format!("define it with `cell {} {{ … }}`", r.cell.name)),
+                };
+                errs.push(d);
+            }
+            return None;
+        };
+        let ct = &cx.cells[ti];
+        let mut overrides: Vec<Setting> = Vec::new();
+        let mut ok = true;
+        for (p, e) in &r.params {
+            let Some(pi) = ct.params.iter().position(|q| q.name == p.name) else {
+                errs.push(super::unknown_param(ct, p));
+                ok = false;
+                continue;
+            };
+            if let Some(first) = r
+                .params
+                .iter()
+                .find(|(q, _)| q.name == p.name && q.span != p.span)
+            {
+                if first.0.span.lo < p.span.lo {
+                    errs.push(
+                        Diagnostic::error("E0102", format!("param `{}` is set twice", p.name))
+                            .at(p.span, "second setting")
+                            .also(first.0.span, "first setting"),
+                    );
+                    ok = false;
+                    continue;
+                }
+            }
+            match scope.value(e, &format!("the value of `{}`", p.name), true, errs) {
+                Ok(v) => overrides.push((pi, v, p.span.to(e.span))),
+                Err(()) => ok = false,
+            }
+        }
+        ok.then_some((ti, overrides))
+    }
+
+    /// The cell type of every cell, from `cell N = …;` and the default `cell = …;`.
+    fn cell_types(&mut self, scope: &Scope, sizes: Sizes) -> CellTypes {
+        let (a, name) = (self.a, self.name);
+        let mut default_cell: Option<(&ast::CellRef, Span)> = None;
+        let mut cell_of: Vec<Option<TypeSetting>> = vec![None; sizes.cells];
+        let mut any_cell_error = false;
+        for s in &a.stmts {
+            match s {
+                ArrayStmt::DefaultCell(r, span) => {
+                    if let Some((_, first)) = default_cell {
+                        self.errs.push(
+                            Diagnostic::error(
+                                "E0214",
+                                format!("array `{name}` sets its default cell twice"),
+                            )
+                            .at(*span, "second default")
+                            .also(first, "first default"),
+                        );
+                    } else {
+                        default_cell = Some((r, *span));
+                    }
+                }
+                ArrayStmt::CellOverride(idx, r, span) => {
+                    let resolved = self.resolve_ref(scope, r);
+                    any_cell_error |= resolved.is_none();
+                    for n in expand(idx, sizes.cell_count(), "cell", name, &mut self.errs) {
+                        if let Some((_, _, first)) = &cell_of[n] {
+                            self.errs.push(
+                                Diagnostic::error(
+                                    "E0214",
+                                    format!("cell {} is given a type twice", n + 1),
+                                )
+                                .at(*span, "second setting")
+                                .also(*first, "first setting"),
+                            );
+                        } else if let Some((ti, ov)) = &resolved {
+                            cell_of[n] = Some((*ti, ov.clone(), *span));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        let default = default_cell.and_then(|(r, span)| {
+            let res = self.resolve_ref(scope, r);
+            any_cell_error |= res.is_none();
+            res.map(|(t, o)| (t, o, span))
+        });
+        let missing: Vec<usize> = (0..sizes.cells).filter(|&n| cell_of[n].is_none()).collect();
+        if !missing.is_empty() && default.is_none() && !any_cell_error {
+            self.errs.push(
+                Diagnostic::error(
+                    "E0215",
+                    format!(
+                        "cell{} {} of array `{name}` ha{} no cell type",
+                        plural(missing.len()),
+                        list(&missing),
+                        agree(missing.len(), "s", "ve")
+                    ),
+                )
+                .at(a.name.span, "no default `cell = …;` in this array")
+                .help(
+                    "add a default like `cell = DampedHill;`, or set each cell with `cell N = …;`",
+                ),
+            );
+        }
+        CellTypes { cell_of, default }
+    }
+
+    /// The mass values, from `mass N = …;` and the default `mass = …;`.
+    fn masses(&mut self, scope: &Scope, sizes: Sizes) -> Masses {
+        let (a, name, n_masses) = (self.a, self.name, sizes.masses);
+        let errs = &mut self.errs;
+        let mut default_mass: Option<(Value, Span)> = None;
+        let mut default_mass_stmt: Option<Span> = None;
+        let mut mass: Vec<Option<(Value, Span)>> = vec![None; n_masses];
+        for s in &a.stmts {
+            match s {
+                ArrayStmt::DefaultMass(e, span) => {
+                    if let Some(first) = default_mass_stmt.replace(*span) {
+                        errs.push(
+                            Diagnostic::error(
+                                "E0214",
+                                format!("array `{name}` sets its default mass twice"),
+                            )
+                            .at(*span, "second default")
+                            .also(first, "first default"),
+                        );
+                    } else if let Some(v) = mass_value(scope, e, errs) {
+                        default_mass = Some((v, *span));
+                    }
+                }
+                ArrayStmt::MassOverride(idx, e, span) => {
+                    let v = mass_value(scope, e, errs);
+                    for m in expand(idx, sizes.mass_count(), "mass", name, errs) {
+                        if m == 0 || m == n_masses - 1 {
+                            self.warnings.push(
+                                Diagnostic::warning(
+                                    "W0201",
+                                    format!("mass {} is the {} end of array `{name}`: its value has no effect", m + 1, if m == 0 { "left" } else { "right" }),
+                                )
+                                .at(*span, "sets an end mass")
+                                .note("the ends of a bare array move as its inputs prescribe; attach a load in a `system` to give an end a mass"),
+                            );
+                        }
+                        if let Some((_, first)) = &mass[m] {
+                            errs.push(
+                                Diagnostic::error(
+                                    "E0214",
+                                    format!("mass {} is given twice", m + 1),
+                                )
+                                .at(*span, "second value")
+                                .also(*first, "first value"),
+                            );
+                        } else if let Some(v) = &v {
+                            mass[m] = Some((v.clone(), *span));
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        let inner_missing: Vec<usize> = (1..n_masses.saturating_sub(1))
+            .filter(|&m| mass[m].is_none())
+            .collect();
+        if !inner_missing.is_empty() && default_mass_stmt.is_none() {
+            errs.push(
+                Diagnostic::error(
+                    "E0217",
+                    format!(
+                        "mass{} {} of array `{name}` ha{} no value",
+                        agree(inner_missing.len(), "", "es"),
+                        list(&inner_missing),
+                        agree(inner_missing.len(), "s", "ve")
+                    ),
+                )
+                .at(a.name.span, "no default `mass = …;` in this array")
+                .help("add a default like `mass = 0.01;` (kg), or set each with `mass N = …;`"),
+            );
+        }
+        Masses {
+            default: default_mass,
+            mass,
+        }
+    }
+
+    /// The control inputs: one per `group`, or, in an array without groups, one per input
+    /// of every cell.
+    fn groups(&mut self, scope: &Scope, cells: &CellTypes, sizes: Sizes) -> Vec<Control> {
+        let types: Vec<Option<usize>> =
+            (0..sizes.cells).map(|n| cells.of(n).map(|c| c.0)).collect();
+        let mut controls: Vec<Control> = Vec::new();
+        let mut driven: Driven = HashMap::new();
+        let mut group_names: HashMap<&str, Span> = HashMap::new();
+        let mut any_group = false;
+        for s in &self.a.stmts {
+            let ArrayStmt::Group(g) = s else { continue };
+            any_group = true;
+            if let Some(c) = self.group(scope, g, &types, sizes, &mut group_names, &mut driven) {
+                controls.push(c);
+            }
+        }
+        if !any_group {
+            for (n, ty) in types.iter().enumerate() {
+                let Some(ti) = *ty else { continue };
+                for (i, inp) in self.cx.cells[ti].inputs.iter().enumerate() {
+                    controls.push(Control {
+                        name: format!("{}[{}]", inp.name, n + 1),
+                        span: self.a.name.span,
+                        targets: vec![(n, i)],
+                        gain: 1.0,
+                    });
+                }
+            }
+        } else if self.errs.is_empty() {
+            self.warn_idle(&types, &driven);
+        }
+        controls
+    }
+
+    /// One `group`: its name, gain and the cell inputs it drives.
+    fn group(
+        &mut self,
+        scope: &Scope,
+        g: &'a ast::GroupDef,
+        types: &[Option<usize>],
+        sizes: Sizes,
+        group_names: &mut HashMap<&'a str, Span>,
+        driven: &mut Driven,
+    ) -> Option<Control> {
+        let gname = g.name.name.as_str();
+        if END_INPUTS.contains(&gname) {
+            self.errs.push(
+                Diagnostic::error("E0101", format!("`{gname}` is a reserved name"))
+                    .at(g.name.span, "names an end input of the array")
+                    .note("`zL`, `zR`, `vL`, `vR` are the end positions and velocities")
+                    .help("choose another group name"),
+            );
+            return None;
+        }
+        if let Some(first) = group_names.get(gname) {
+            self.errs.push(
+                Diagnostic::error("E0218", format!("group `{gname}` is defined twice"))
+                    .at(g.name.span, "second group of this name")
+                    .also(*first, "first defined here"),
+            );
+            return None;
+        }
+        group_names.insert(gname, g.name.span);
+        if g.members.is_empty() {
+            self.errs.push(
+                Diagnostic::error("E0223", format!("group `{gname}` drives no cells"))
+                    .at(g.members_span, "empty list")
+                    .help("list cell numbers, e.g. `[1, 2]` or `[3..6]`"),
+            );
+            return None;
+        }
+        let gain = match &g.gain {
+            Some(e) => {
+                scope
+                    .value(
+                        e,
+                        &format!("the gain of group `{gname}`"),
+                        false,
+                        &mut self.errs,
+                    )
+                    .ok()?
+                    .value
+            }
+            None => 1.0,
+        };
+        let mut targets = Vec::new();
+        let mut seen_here: HashMap<usize, ()> = HashMap::new();
+        let mut said_which = false;
+        for n in expand(
+            &g.members,
+            sizes.cell_count(),
+            "cell",
+            self.name,
+            &mut self.errs,
+        ) {
+            if seen_here.insert(n, ()).is_some() {
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0219",
+                        format!("group `{gname}` lists cell {} twice", n + 1),
+                    )
+                    .at(g.members_span, format!("cell {} appears twice", n + 1)),
+                );
+                continue;
+            }
+            let Some(ti) = types[n] else { continue };
+            let ct = &self.cx.cells[ti];
+            let Some(input) = self.driven_input(g, n, ct, &mut said_which) else {
+                continue;
+            };
+            if let Some((other, first)) = driven.get(&(n, input)) {
+                self.errs.push(
+                    Diagnostic::error("E0219", format!("input `{}` of cell {} is driven by two groups: `{other}` and `{gname}`", ct.inputs[input].name, n + 1))
+                        .at(g.members_span, format!("cell {} again", n + 1))
+                        .also(*first, format!("already in group `{other}`"))
+                        .help("each cell input has one control; remove the cell from one group"),
+                );
+                continue;
+            }
+            driven.insert((n, input), (gname.to_string(), g.members_span));
+            targets.push((n, input));
+        }
+        Some(Control {
+            name: gname.to_string(),
+            span: g.name.span,
+            targets,
+            gain,
+        })
+    }
+
+    /// Which input of cell `n` (of type `ct`) group `g` drives: the one its `drives` names,
+    /// or the cell's only one. `said_which` keeps "must say which" to once per group.
+    fn driven_input(
+        &mut self,
+        g: &ast::GroupDef,
+        n: usize,
+        ct: &ir::CellType,
+        said_which: &mut bool,
+    ) -> Option<usize> {
+        let gname = g.name.name.as_str();
+        match (&g.drives, ct.inputs.len()) {
+            (_, 0) => {
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0220",
+                        format!("group `{gname}` drives cell {}, which has no input", n + 1),
+                    )
+                    .at(g.members_span, format!("cell {} is a `{}`", n + 1, ct.name))
+                    .also(ct.span, format!("`{}` declares no `input`", ct.name))
+                    .help("remove the cell from the group, or give its cell type an `input`"),
+                );
+                None
+            }
+            (Some(d), _) => match ct.inputs.iter().position(|i| i.name == d.name) {
+                Some(i) => Some(i),
+                None => {
+                    self.errs.push(
+                        Diagnostic::error(
+                            "E0221",
+                            format!("cell {} (`{}`) has no input `{}`", n + 1, ct.name, d.name),
+                        )
+                        .at(d.span, "no such input")
+                        .note(format!(
+                            "its inputs are {}",
+                            ct.inputs
+                                .iter()
+                                .map(|i| format!("`{}`", i.name))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        )),
+                    );
+                    None
+                }
+            },
+            (None, 1) => Some(0),
+            (None, _) if *said_which => None,
+            (None, _) => {
+                *said_which = true;
+                self.errs.push(
+                    Diagnostic::error("E0222", format!("cell {} (`{}`) has several inputs: group `{gname}` must say which it drives", n + 1, ct.name))
+                        .at(g.span, "no `drives`")
+                        .help(format!("add `drives {}` (or another input) before the `;`", ct.inputs[0].name)),
+                );
+                None
+            }
+        }
+    }
+
+    /// W0202: cells with an input that no group drives.
+    fn warn_idle(&mut self, types: &[Option<usize>], driven: &Driven) {
+        let name = self.name;
+        let idle: Vec<usize> = (0..types.len())
+            .filter(|&n| {
+                types[n].is_some_and(|ti| {
+                    (0..self.cx.cells[ti].inputs.len()).any(|i| !driven.contains_key(&(n, i)))
+                })
+            })
+            .collect();
+        if !idle.is_empty() {
+            self.warnings.push(
+                Diagnostic::warning(
+                    "W0202",
+                    format!(
+                        "cell{} {} of array `{name}` {} in no group: {} input stays 0",
+                        plural(idle.len()),
+                        list(&idle),
+                        agree(idle.len(), "is", "are"),
+                        agree(idle.len(), "its", "their")
+                    ),
+                )
+                .at(self.a.name.span, "some cell inputs are not driven")
+                .help("add the cells to a group if they should be controlled"),
+            );
+        }
+    }
+
+    /// The cell variants (identical cells share one) and each cell's variant; `None` once an
+    /// error is reported.
+    fn variants(&mut self, cells: &CellTypes) -> Option<(Vec<CellVariant>, Vec<usize>)> {
+        let mut variants: Vec<CellVariant> = Vec::new();
+        let mut index: HashMap<(usize, Vec<u64>, String), usize> = HashMap::new();
+        let mut cell_variant = Vec::with_capacity(cells.cell_of.len());
+        for n in 0..cells.cell_of.len() {
+            // `None`: the cell's type failed its own checks; those errors are reported there.
+            let (ti, ov, at) = cells.of(n).map(|(t, o, at)| (*t, o.as_slice(), *at))?;
+            let ct = &self.cx.cells[ti];
+            let values: Vec<(usize, f64)> = ov.iter().map(|s| (s.0, s.1.value)).collect();
+            let params = ct.eval_params(&values);
+            let tunable_key = format!(
+                "{:?}",
+                ov.iter().map(|s| (s.0, &s.1.tunable)).collect::<Vec<_>>()
+            );
+            let key = (
+                ti,
+                params.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                tunable_key,
+            );
+            let v = match index.get(&key) {
+                Some(&v) => v,
+                None => {
+                    let variant = self.variant(n, ti, ov, &params, at)?;
+                    variants.push(variant);
+                    index.insert(key, variants.len() - 1);
+                    variants.len() - 1
+                }
+            };
+            cell_variant.push(v);
+        }
+        Some((variants, cell_variant))
+    }
+
+    /// A new variant, for cell `n` of type `ti` with overrides `ov` set at `at`: its params
+    /// are finite and it can start.
+    fn variant(
+        &mut self,
+        n: usize,
+        ti: usize,
+        ov: &[Setting],
+        params: &[f64],
+        at: Span,
+    ) -> Option<CellVariant> {
+        let ct = &self.cx.cells[ti];
+        if let Some((p, val)) = ct.params.iter().zip(params).find(|(_, v)| !v.is_finite()) {
+            self.errs.push(
+                Diagnostic::error(
+                    "E0118",
+                    format!("param `{}` of cell {} evaluates to {val}", p.name, n + 1),
+                )
+                .at(at, "with these settings")
+                .also(p.span, "defined here"),
+            );
+            return None;
+        }
+        let variant = params::variant(ti, ct, ov, &mut self.errs)?;
+        let start_errs = super::can_start::check(ct, &variant, at, &format!("cell {}", n + 1));
+        if !start_errs.is_empty() {
+            self.errs.extend(start_errs);
+            return None;
+        }
+        Some(variant)
+    }
+}
+
+/// Which group drives each (cell, input), and where.
+type Driven = HashMap<(usize, usize), (String, Span)>;
 
 /// Whether `name` is the name of an inner mass's position or velocity state (`p2`, `v10`).
 fn is_mass_state(name: &str) -> bool {

@@ -178,356 +178,48 @@ fn kind_word(k: Kind) -> &'static str {
 }
 
 pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnostic>> {
-    let mut diags = Vec::new();
-    let mut names: HashMap<String, Decl> = HashMap::new();
-    let mut counts = [0usize; 4];
-    let mut declare = |id: &ast::Ident, kind: Kind, diags: &mut Vec<Diagnostic>| -> Option<usize> {
-        if RESERVED.contains(&id.name.as_str()) {
-            diags.push(
-                Diagnostic::error("E0101", format!("`{}` is a reserved name", id.name))
-                    .at(id.span, format!("cannot declare a {} named `{}`", kind_word(kind), id.name))
-                    .note("`xL`, `xR`, `vL`, `vR` are the cell's end positions and velocities and `t` is time")
-                    .help("choose another name"),
-            );
-            return None;
-        }
-        if let Some(first) = names.get(id.name.as_str()) {
-            diags.push(
-                Diagnostic::error(
-                    "E0102",
-                    format!("`{}` is declared twice in cell `{}`", id.name, c.name.name),
-                )
-                .at(id.span, format!("second declaration of `{}`", id.name))
-                .also(
-                    first.span,
-                    format!(
-                        "first declared here as {}",
-                        with_article(kind_word(first.kind))
-                    ),
-                ),
-            );
-            return None;
-        }
-        let slot = &mut counts[kind as usize];
-        let index = *slot;
-        *slot += 1;
-        names.insert(
-            id.name.clone(),
-            Decl {
-                kind,
-                index,
-                span: id.span,
-            },
-        );
-        Some(index)
+    let mut ck = Checker {
+        c,
+        names: HashMap::new(),
+        counts: [0; 4],
+        diags: Vec::new(),
     };
-
     // Pass 1: declarations.
-    let mut params: Vec<(&ast::Ident, &ast::Expr)> = Vec::new();
-    let mut inputs: Vec<&ast::Ident> = Vec::new();
-    let mut states: Vec<(&ast::Ident, Option<&ast::Expr>)> = Vec::new();
-    let mut steady: Vec<usize> = Vec::new();
-    let mut lets: Vec<(&ast::Ident, &ast::Expr)> = Vec::new();
-    for s in &c.stmts {
-        match s {
-            CellStmt::Param {
-                name,
-                value,
-                tunable,
-                ..
-            } => {
-                if let Some(t) = tunable {
-                    diags.push(
-                        Diagnostic::error(
-                            "E0242",
-                            format!("param `{}` of cell `{}` cannot be tunable", name.name, c.name.name),
-                        )
-                        .at(*t, "`tunable` in a cell")
-                        .note("a tunable param belongs to the array or system being compiled, so that every cell set from it shares one model parameter")
-                        .help(format!(
-                            "write `param {n} = …;` here, declare `tunable param {n} = …;` in the array or system, and set it: `cell = {c}({n} = {n});`",
-                            n = name.name,
-                            c = c.name.name
-                        )),
-                    );
-                }
-                if declare(name, Kind::Param, &mut diags).is_some() {
-                    params.push((name, value));
-                }
-            }
-            CellStmt::Input { names: ns, .. } => {
-                for n in ns {
-                    if declare(n, Kind::Input, &mut diags).is_some() {
-                        inputs.push(n);
-                    }
-                }
-            }
-            CellStmt::State {
-                name,
-                init,
-                steady: s,
-                ..
-            } => {
-                if declare(name, Kind::State, &mut diags).is_some() {
-                    if *s {
-                        steady.push(states.len());
-                    }
-                    states.push((name, init.as_ref()));
-                }
-            }
-            CellStmt::Let { name, value, .. } => {
-                if declare(name, Kind::Let, &mut diags).is_some() {
-                    lets.push((name, value));
-                }
-            }
-            _ => {}
-        }
-    }
-
+    let decls = ck.declarations();
     // Pass 2: expressions.
-    let cell_name = &c.name.name;
-    let lower_in = |e: &ast::Expr, ctx: Ctx, owner: &str, diags: &mut Vec<Diagnostic>| -> Expr {
-        let mut resolve = |name: &str, span: Span| -> Result<Var, Diagnostic> {
-            match name {
-                "xL" | "xR" | "vL" | "vR" | "t" => {
-                    if matches!(ctx, Ctx::Param(_) | Ctx::StateInit) {
-                        return Err(not_constant(owner, ctx, name, span));
-                    }
-                    return Ok(match name {
-                        "xL" => Var::XL,
-                        "xR" => Var::XR,
-                        "vL" => Var::VL,
-                        "vR" => Var::VR,
-                        _ => Var::T,
-                    });
-                }
-                _ => {}
-            }
-            let Some(d) = names.get(name).copied() else {
-                let mut err = Diagnostic::error(
-                    "E0106",
-                    format!("unknown name `{name}` in cell `{cell_name}`"),
-                )
-                .at(span, "not declared in this cell");
-                let cands = names.keys().map(String::as_str).chain(RESERVED);
-                err = match suggest(name, cands) {
-                    Some(s) => err.help(format!("did you mean `{s}`?")),
-                    None => err.help(format!("declare it, e.g. `param {name} = 1.0;`")),
-                };
-                return Err(err);
-            };
-            match (ctx, d.kind) {
-                (Ctx::Param(i), Kind::Param) if d.index == i => Err(Diagnostic::error(
-                    "E0104",
-                    format!("param `{owner}` depends on itself"),
-                )
-                .at(span, format!("`{name}` used in its own definition"))
-                .help("a param is a constant: give it a value that does not refer to itself")),
-                (Ctx::Param(i), Kind::Param) if d.index > i => Err(Diagnostic::error(
-                    "E0103",
-                    format!("param `{owner}` uses `{name}`, which is defined after it"),
-                )
-                .at(span, "used before its definition")
-                .also(d.span, format!("`{name}` is defined here"))
-                .help(format!("move `param {name}` above `param {owner}`"))),
-                (Ctx::Param(_) | Ctx::StateInit, Kind::Param) => Ok(Var::Param(d.index)),
-                (Ctx::Param(_) | Ctx::StateInit, _) => Err(not_constant(owner, ctx, name, span)),
-                (Ctx::Let(i), Kind::Let) if d.index == i => Err(Diagnostic::error(
-                    "E0104",
-                    format!("`let {owner}` depends on itself"),
-                )
-                .at(span, format!("`{name}` used in its own definition"))),
-                (Ctx::Let(i), Kind::Let) if d.index > i => Err(Diagnostic::error(
-                    "E0103",
-                    format!("`let {owner}` uses `{name}`, which is defined after it"),
-                )
-                .at(span, "used before its definition")
-                .also(d.span, format!("`{name}` is defined here"))
-                .help(format!("move `let {name}` above `let {owner}`"))),
-                (_, k) => Ok(match k {
-                    Kind::Param => Var::Param(d.index),
-                    Kind::Input => Var::Input(d.index),
-                    Kind::State => Var::State(d.index),
-                    Kind::Let => Var::Let(d.index),
-                }),
-            }
-        };
-        lower(e, &mut resolve, diags)
-    };
-
-    let params: Vec<Named<Expr>> = params
+    let params: Vec<Named<Expr>> = decls
+        .params
         .iter()
         .enumerate()
-        .map(|(i, (n, e))| Named {
-            name: n.name.clone(),
-            span: n.span,
-            value: lower_in(e, Ctx::Param(i), &n.name, &mut diags),
-        })
+        .map(|(i, (n, e))| ck.named(n, e, Ctx::Param(i)))
         .collect();
-    let states: Vec<Named<Expr>> = states
+    let states: Vec<Named<Expr>> = decls
+        .states
         .iter()
-        .map(|(n, e)| Named {
-            name: n.name.clone(),
-            span: n.span,
-            value: e.map_or(Expr::Const(0.0), |e| {
-                lower_in(e, Ctx::StateInit, &n.name, &mut diags)
-            }),
+        .map(|(n, e)| match e {
+            Some(e) => ck.named(n, e, Ctx::StateInit),
+            None => Named {
+                name: n.name.clone(),
+                span: n.span,
+                value: Expr::Const(0.0),
+            },
         })
         .collect();
-    let lets: Vec<Named<Expr>> = lets
+    let lets: Vec<Named<Expr>> = decls
+        .lets
         .iter()
         .enumerate()
-        .map(|(i, (n, e))| Named {
-            name: n.name.clone(),
-            span: n.span,
-            value: lower_in(e, Ctx::Let(i), &n.name, &mut diags),
-        })
+        .map(|(i, (n, e))| ck.named(n, e, Ctx::Let(i)))
         .collect();
-
-    let mut der: Vec<Option<(Expr, Span)>> = vec![None; states.len()];
-    let mut forces: [Option<(Expr, Span)>; 3] = [None, None, None];
-    for s in &c.stmts {
-        match s {
-            CellStmt::Der { state, value, span } => {
-                let e = lower_in(value, Ctx::Equation, "der", &mut diags);
-                match names.get(state.name.as_str()) {
-                    Some(d) if d.kind == Kind::State => {
-                        if let Some((_, first)) = &der[d.index] {
-                            diags.push(
-                                Diagnostic::error(
-                                    "E0109",
-                                    format!("`der({})` is given twice", state.name),
-                                )
-                                .at(*span, "second equation")
-                                .also(*first, "first equation"),
-                            );
-                        } else {
-                            der[d.index] = Some((e, *span));
-                        }
-                    }
-                    Some(d) => diags.push(
-                        Diagnostic::error(
-                            "E0108",
-                            format!("`der({})`: `{}` is not a state", state.name, state.name),
-                        )
-                        .at(
-                            state.span,
-                            format!("`{}` is a {}", state.name, kind_word(d.kind)),
-                        )
-                        .also(d.span, "declared here")
-                        .help("only states have derivatives; declare it with `state …;`"),
-                    ),
-                    None if RESERVED.contains(&state.name.as_str()) => diags.push(
-                        Diagnostic::error(
-                            "E0108",
-                            format!("`der({})`: `{}` is not a state", state.name, state.name),
-                        )
-                        .at(state.span, "a reserved name, not a state")
-                        .note("the motion of a cell's ends is set by the array, not by the cell"),
-                    ),
-                    None => {
-                        let mut d = Diagnostic::error(
-                            "E0107",
-                            format!("`der({})` of an unknown state", state.name),
-                        )
-                        .at(state.span, "no state of this name");
-                        let st = states.iter().map(|s| s.name.as_str());
-                        d = match suggest(&state.name, st) {
-                            Some(s) => d.help(format!("did you mean `{s}`?")),
-                            None => {
-                                d.help(format!("declare it with `state {} = 0.0;`", state.name))
-                            }
-                        };
-                        diags.push(d);
-                    }
-                }
-            }
-            CellStmt::Force {
-                kind,
-                kind_span,
-                value,
-                span,
-            } => {
-                let e = lower_in(value, Ctx::Equation, "force", &mut diags);
-                let slot = &mut forces[*kind as usize];
-                if let Some((_, first)) = slot {
-                    diags.push(
-                        Diagnostic::error(
-                            "E0109",
-                            format!("`{}` is given twice", force_word(*kind)),
-                        )
-                        .at(*kind_span, "second equation")
-                        .also(*first, "first equation"),
-                    );
-                } else {
-                    *slot = Some((e, *span));
-                }
-            }
-            _ => {}
-        }
-    }
-    for (q, st) in states.iter().enumerate() {
-        if der[q].is_none() {
-            diags.push(
-                Diagnostic::error(
-                    "E0110",
-                    format!("state `{}` has no `der` equation", st.name),
-                )
-                .at(st.span, "declared here")
-                .help(format!("add `der({}) = …;` to cell `{cell_name}`", st.name)),
-            );
-        }
-    }
-    let [tension, left, right] = forces;
-    let forces = match (tension, left, right) {
-        (Some((t, _)), None, None) => Some(Forces::Tension(t)),
-        (None, Some((l, _)), Some((r, _))) => Some(Forces::Ends { left: l, right: r }),
-        (None, None, None) => {
-            diags.push(
-                Diagnostic::error("E0111", format!("cell `{cell_name}` gives no force"))
-                    .at(c.name.span, "no `force` equation in this cell")
-                    .help("add `force = …;` (a tension: E_L = force, E_R = -force) or both `force_left = …;` and `force_right = …;`"),
-            );
-            None
-        }
-        (Some((_, t)), l, r) => {
-            let other = l.or(r).map(|x| x.1).unwrap_or(c.name.span);
-            diags.push(
-                Diagnostic::error(
-                    "E0112",
-                    format!("cell `{cell_name}` mixes `force` with `force_left`/`force_right`"),
-                )
-                .at(other, "end force here")
-                .also(t, "tension here")
-                .help("give either `force` (a tension) or both end forces, not both kinds"),
-            );
-            None
-        }
-        (None, l, r) => {
-            let (have, missing, span) = match (l, r) {
-                (Some((_, s)), None) => ("force_left", "force_right", s),
-                (None, Some((_, s))) => ("force_right", "force_left", s),
-                _ => unreachable!("both or neither handled above"),
-            };
-            diags.push(
-                Diagnostic::error(
-                    "E0113",
-                    format!("cell `{cell_name}` gives `{have}` but no `{missing}`"),
-                )
-                .at(span, format!("`{have}` here"))
-                .help(format!(
-                    "add `{missing} = …;`, or write a tension as `force = …;`"
-                )),
-            );
-            None
-        }
-    };
+    let (der, forces) = ck.equations(&states);
+    let forces = ck.forces(forces);
 
     let ct = ir::CellType {
-        name: cell_name.clone(),
+        name: c.name.name.clone(),
         span: c.name.span,
         params,
-        inputs: inputs
+        inputs: decls
+            .inputs
             .iter()
             .map(|n| Named {
                 name: n.name.clone(),
@@ -536,7 +228,7 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
             })
             .collect(),
         states,
-        steady,
+        steady: decls.steady,
         lets,
         forces: forces.unwrap_or(Forces::Tension(Expr::Const(0.0))),
         der: der
@@ -545,6 +237,7 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
             .collect(),
         system: None,
     };
+    let mut diags = ck.diags;
     if diags.is_empty() {
         // Default param values must be finite numbers.
         let vals = ct.eval_params(&[]);
@@ -562,6 +255,397 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
         Ok(ct)
     } else {
         Err(diags)
+    }
+}
+
+/// What a cell declares, in order (only the declarations that were accepted).
+struct Declared<'a> {
+    params: Vec<(&'a ast::Ident, &'a ast::Expr)>,
+    inputs: Vec<&'a ast::Ident>,
+    states: Vec<(&'a ast::Ident, Option<&'a ast::Expr>)>,
+    /// The `steady` states, by index.
+    steady: Vec<usize>,
+    lets: Vec<(&'a ast::Ident, &'a ast::Expr)>,
+}
+
+/// An equation and where it is given.
+type Equation = (Expr, Span);
+
+/// The checks of one cell, one method per part, collecting diagnostics in order.
+struct Checker<'a> {
+    c: &'a ast::CellDef,
+    names: HashMap<String, Decl>,
+    /// How many of each [`Kind`] are declared so far.
+    counts: [usize; 4],
+    diags: Vec<Diagnostic>,
+}
+
+impl<'a> Checker<'a> {
+    /// Declare `id` as a `kind`; its index among that kind, or `None` (reported) for a
+    /// reserved or repeated name.
+    fn declare(&mut self, id: &ast::Ident, kind: Kind) -> Option<usize> {
+        if RESERVED.contains(&id.name.as_str()) {
+            self.diags.push(
+                Diagnostic::error("E0101", format!("`{}` is a reserved name", id.name))
+                    .at(id.span, format!("cannot declare a {} named `{}`", kind_word(kind), id.name))
+                    .note("`xL`, `xR`, `vL`, `vR` are the cell's end positions and velocities and `t` is time")
+                    .help("choose another name"),
+            );
+            return None;
+        }
+        if let Some(first) = self.names.get(id.name.as_str()) {
+            self.diags.push(
+                Diagnostic::error(
+                    "E0102",
+                    format!(
+                        "`{}` is declared twice in cell `{}`",
+                        id.name, self.c.name.name
+                    ),
+                )
+                .at(id.span, format!("second declaration of `{}`", id.name))
+                .also(
+                    first.span,
+                    format!(
+                        "first declared here as {}",
+                        with_article(kind_word(first.kind))
+                    ),
+                ),
+            );
+            return None;
+        }
+        let slot = &mut self.counts[kind as usize];
+        let index = *slot;
+        *slot += 1;
+        self.names.insert(
+            id.name.clone(),
+            Decl {
+                kind,
+                index,
+                span: id.span,
+            },
+        );
+        Some(index)
+    }
+
+    /// Pass 1: every `param`, `input`, `state` and `let`.
+    fn declarations(&mut self) -> Declared<'a> {
+        let c = self.c;
+        let mut d = Declared {
+            params: Vec::new(),
+            inputs: Vec::new(),
+            states: Vec::new(),
+            steady: Vec::new(),
+            lets: Vec::new(),
+        };
+        for s in &c.stmts {
+            match s {
+                CellStmt::Param {
+                    name,
+                    value,
+                    tunable,
+                    ..
+                } => {
+                    if let Some(t) = tunable {
+                        self.diags.push(
+                            Diagnostic::error(
+                                "E0242",
+                                format!("param `{}` of cell `{}` cannot be tunable", name.name, c.name.name),
+                            )
+                            .at(*t, "`tunable` in a cell")
+                            .note("a tunable param belongs to the array or system being compiled, so that every cell set from it shares one model parameter")
+                            .help(format!(
+                                "write `param {n} = …;` here, declare `tunable param {n} = …;` in the array or system, and set it: `cell = {c}({n} = {n});`",
+                                n = name.name,
+                                c = c.name.name
+                            )),
+                        );
+                    }
+                    if self.declare(name, Kind::Param).is_some() {
+                        d.params.push((name, value));
+                    }
+                }
+                CellStmt::Input { names: ns, .. } => {
+                    for n in ns {
+                        if self.declare(n, Kind::Input).is_some() {
+                            d.inputs.push(n);
+                        }
+                    }
+                }
+                CellStmt::State {
+                    name,
+                    init,
+                    steady: s,
+                    ..
+                } => {
+                    if self.declare(name, Kind::State).is_some() {
+                        if *s {
+                            d.steady.push(d.states.len());
+                        }
+                        d.states.push((name, init.as_ref()));
+                    }
+                }
+                CellStmt::Let { name, value, .. } => {
+                    if self.declare(name, Kind::Let).is_some() {
+                        d.lets.push((name, value));
+                    }
+                }
+                _ => {}
+            }
+        }
+        d
+    }
+
+    /// Lower `e`, which stands at `ctx` in the definition of `owner`.
+    fn lower_in(&mut self, e: &ast::Expr, ctx: Ctx, owner: &str) -> Expr {
+        let (names, cell_name) = (&self.names, &self.c.name.name);
+        let mut resolve =
+            |name: &str, span: Span| resolve(names, cell_name, ctx, owner, name, span);
+        lower(e, &mut resolve, &mut self.diags)
+    }
+
+    /// The declaration `n = e`, lowered.
+    fn named(&mut self, n: &ast::Ident, e: &ast::Expr, ctx: Ctx) -> Named<Expr> {
+        Named {
+            name: n.name.clone(),
+            span: n.span,
+            value: self.lower_in(e, ctx, &n.name),
+        }
+    }
+
+    /// The `der(…)` equation of each state and the three force slots (tension, left,
+    /// right), each given at most once; E0110 for a state without `der`.
+    #[allow(clippy::type_complexity)]
+    fn equations(
+        &mut self,
+        states: &[Named<Expr>],
+    ) -> (Vec<Option<Equation>>, [Option<Equation>; 3]) {
+        let mut der: Vec<Option<Equation>> = vec![None; states.len()];
+        let mut forces: [Option<Equation>; 3] = [None, None, None];
+        for s in &self.c.stmts {
+            match s {
+                CellStmt::Der { state, value, span } => {
+                    let e = self.lower_in(value, Ctx::Equation, "der");
+                    self.der(state, (e, *span), &mut der, states);
+                }
+                CellStmt::Force {
+                    kind,
+                    kind_span,
+                    value,
+                    span,
+                } => {
+                    let e = self.lower_in(value, Ctx::Equation, "force");
+                    let slot = &mut forces[*kind as usize];
+                    if let Some((_, first)) = slot {
+                        self.diags.push(
+                            Diagnostic::error(
+                                "E0109",
+                                format!("`{}` is given twice", force_word(*kind)),
+                            )
+                            .at(*kind_span, "second equation")
+                            .also(*first, "first equation"),
+                        );
+                    } else {
+                        *slot = Some((e, *span));
+                    }
+                }
+                _ => {}
+            }
+        }
+        for (q, st) in states.iter().enumerate() {
+            if der[q].is_none() {
+                self.diags.push(
+                    Diagnostic::error(
+                        "E0110",
+                        format!("state `{}` has no `der` equation", st.name),
+                    )
+                    .at(st.span, "declared here")
+                    .help(format!(
+                        "add `der({}) = …;` to cell `{}`",
+                        st.name, self.c.name.name
+                    )),
+                );
+            }
+        }
+        (der, forces)
+    }
+
+    /// One `der(state) = …`: recorded in `der` if `state` names a state not given yet.
+    fn der(
+        &mut self,
+        state: &ast::Ident,
+        eq: Equation,
+        der: &mut [Option<Equation>],
+        states: &[Named<Expr>],
+    ) {
+        let span = eq.1;
+        match self.names.get(state.name.as_str()) {
+            Some(d) if d.kind == Kind::State => {
+                if let Some((_, first)) = &der[d.index] {
+                    self.diags.push(
+                        Diagnostic::error("E0109", format!("`der({})` is given twice", state.name))
+                            .at(span, "second equation")
+                            .also(*first, "first equation"),
+                    );
+                } else {
+                    der[d.index] = Some(eq);
+                }
+            }
+            Some(d) => self.diags.push(
+                Diagnostic::error(
+                    "E0108",
+                    format!("`der({})`: `{}` is not a state", state.name, state.name),
+                )
+                .at(
+                    state.span,
+                    format!("`{}` is a {}", state.name, kind_word(d.kind)),
+                )
+                .also(d.span, "declared here")
+                .help("only states have derivatives; declare it with `state …;`"),
+            ),
+            None if RESERVED.contains(&state.name.as_str()) => self.diags.push(
+                Diagnostic::error(
+                    "E0108",
+                    format!("`der({})`: `{}` is not a state", state.name, state.name),
+                )
+                .at(state.span, "a reserved name, not a state")
+                .note("the motion of a cell's ends is set by the array, not by the cell"),
+            ),
+            None => {
+                let mut d = Diagnostic::error(
+                    "E0107",
+                    format!("`der({})` of an unknown state", state.name),
+                )
+                .at(state.span, "no state of this name");
+                let st = states.iter().map(|s| s.name.as_str());
+                d = match suggest(&state.name, st) {
+                    Some(s) => d.help(format!("did you mean `{s}`?")),
+                    None => d.help(format!("declare it with `state {} = 0.0;`", state.name)),
+                };
+                self.diags.push(d);
+            }
+        }
+    }
+
+    /// The cell's forces: a tension alone, or both end forces.
+    fn forces(&mut self, forces: [Option<Equation>; 3]) -> Option<Forces> {
+        let (c, cell_name) = (self.c, &self.c.name.name);
+        let [tension, left, right] = forces;
+        match (tension, left, right) {
+            (Some((t, _)), None, None) => Some(Forces::Tension(t)),
+            (None, Some((l, _)), Some((r, _))) => Some(Forces::Ends { left: l, right: r }),
+            (None, None, None) => {
+                self.diags.push(
+                    Diagnostic::error("E0111", format!("cell `{cell_name}` gives no force"))
+                        .at(c.name.span, "no `force` equation in this cell")
+                        .help("add `force = …;` (a tension: E_L = force, E_R = -force) or both `force_left = …;` and `force_right = …;`"),
+                );
+                None
+            }
+            (Some((_, t)), l, r) => {
+                let other = l.or(r).map(|x| x.1).unwrap_or(c.name.span);
+                self.diags.push(
+                    Diagnostic::error(
+                        "E0112",
+                        format!("cell `{cell_name}` mixes `force` with `force_left`/`force_right`"),
+                    )
+                    .at(other, "end force here")
+                    .also(t, "tension here")
+                    .help("give either `force` (a tension) or both end forces, not both kinds"),
+                );
+                None
+            }
+            (None, l, r) => {
+                let (have, missing, span) = match (l, r) {
+                    (Some((_, s)), None) => ("force_left", "force_right", s),
+                    (None, Some((_, s))) => ("force_right", "force_left", s),
+                    _ => unreachable!("both or neither handled above"),
+                };
+                self.diags.push(
+                    Diagnostic::error(
+                        "E0113",
+                        format!("cell `{cell_name}` gives `{have}` but no `{missing}`"),
+                    )
+                    .at(span, format!("`{have}` here"))
+                    .help(format!(
+                        "add `{missing} = …;`, or write a tension as `force = …;`"
+                    )),
+                );
+                None
+            }
+        }
+    }
+}
+
+/// The variable `name` (at `span`) stands for, read at `ctx` in the definition of `owner` in
+/// cell `cell_name`: the end variables and time only in equations and lets, params only
+/// earlier params, lets only earlier lets.
+fn resolve(
+    names: &HashMap<String, Decl>,
+    cell_name: &str,
+    ctx: Ctx,
+    owner: &str,
+    name: &str,
+    span: Span,
+) -> Result<Var, Diagnostic> {
+    if let "xL" | "xR" | "vL" | "vR" | "t" = name {
+        if matches!(ctx, Ctx::Param(_) | Ctx::StateInit) {
+            return Err(not_constant(owner, ctx, name, span));
+        }
+        return Ok(match name {
+            "xL" => Var::XL,
+            "xR" => Var::XR,
+            "vL" => Var::VL,
+            "vR" => Var::VR,
+            _ => Var::T,
+        });
+    }
+    let Some(d) = names.get(name).copied() else {
+        let mut err = Diagnostic::error(
+            "E0106",
+            format!("unknown name `{name}` in cell `{cell_name}`"),
+        )
+        .at(span, "not declared in this cell");
+        let cands = names.keys().map(String::as_str).chain(RESERVED);
+        err = match suggest(name, cands) {
+            Some(s) => err.help(format!("did you mean `{s}`?")),
+            None => err.help(format!("declare it, e.g. `param {name} = 1.0;`")),
+        };
+        return Err(err);
+    };
+    match (ctx, d.kind) {
+        (Ctx::Param(i), Kind::Param) if d.index == i => Err(Diagnostic::error(
+            "E0104",
+            format!("param `{owner}` depends on itself"),
+        )
+        .at(span, format!("`{name}` used in its own definition"))
+        .help("a param is a constant: give it a value that does not refer to itself")),
+        (Ctx::Param(i), Kind::Param) if d.index > i => Err(Diagnostic::error(
+            "E0103",
+            format!("param `{owner}` uses `{name}`, which is defined after it"),
+        )
+        .at(span, "used before its definition")
+        .also(d.span, format!("`{name}` is defined here"))
+        .help(format!("move `param {name}` above `param {owner}`"))),
+        (Ctx::Param(_) | Ctx::StateInit, Kind::Param) => Ok(Var::Param(d.index)),
+        (Ctx::Param(_) | Ctx::StateInit, _) => Err(not_constant(owner, ctx, name, span)),
+        (Ctx::Let(i), Kind::Let) if d.index == i => Err(Diagnostic::error(
+            "E0104",
+            format!("`let {owner}` depends on itself"),
+        )
+        .at(span, format!("`{name}` used in its own definition"))),
+        (Ctx::Let(i), Kind::Let) if d.index > i => Err(Diagnostic::error(
+            "E0103",
+            format!("`let {owner}` uses `{name}`, which is defined after it"),
+        )
+        .at(span, "used before its definition")
+        .also(d.span, format!("`{name}` is defined here"))
+        .help(format!("move `let {name}` above `let {owner}`"))),
+        (_, k) => Ok(match k {
+            Kind::Param => Var::Param(d.index),
+            Kind::Input => Var::Input(d.index),
+            Kind::State => Var::State(d.index),
+            Kind::Let => Var::Let(d.index),
+        }),
     }
 }
 

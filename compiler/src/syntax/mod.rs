@@ -1,6 +1,15 @@
 //! Syntax: the `.cell` grammar (`grammar/cell.pest`), its AST, and the parser between them.
+//!
+//! [`parser`] holds the entry points; `lower` turns pest's tree into the AST, `errors`
+//! words syntax errors, `recover` parses a broken file item by item, and `limits` and
+//! the item cutter read the text through the one scanner, `scan`.
 
 pub mod ast;
+mod errors;
+mod limits;
+mod lower;
 pub mod parser;
+mod recover;
+mod scan;
 
 pub use parser::{parse_file, parse_fingerprint};
