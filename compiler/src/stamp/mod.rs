@@ -27,7 +27,7 @@ use std::collections::HashMap;
 use crate::diagnostics::{Diagnostic, Span};
 use crate::ir::Model;
 use crate::symbolic::Pool;
-use flat::{Flat, OutputRef, Pos};
+use flat::{Flat, FlatNode, OutputRef, Pos, Prim};
 
 /// Why a model could not be stamped: a message and, where the cause is one place in the
 /// source (a `steady` state that cannot be solved), a located diagnostic.
@@ -74,273 +74,40 @@ pub fn stamp(model: &Model, name: &str) -> Result<StateSpace, StampError> {
 }
 
 fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, StampError> {
-    let nx = flat.states.len();
-    let nu = flat.inputs.len();
-    let ny = flat.outputs.len();
-    let mut pool = Pool::new();
-    let mut cache: HashMap<(usize, Vec<u64>, String), usize> = HashMap::new();
-    let mut eqs: Vec<CellEquations> = Vec::new();
-    let mut kernel_of: Vec<Option<usize>> = Vec::new();
-    let mut nonlinear = Nonlinear::default();
-    let (mut a, mut b, mut c, mut d) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-
-    // positions integrate velocities
-    for n in &flat.nodes {
-        if let (Pos::State(x), Pos::State(v), Some(_)) = (n.x, n.v, n.mass) {
-            a.push((x, v, 1.0));
-        }
-    }
-    // outputs that read a node's motion directly
-    for (o, out) in flat.outputs.iter().enumerate() {
-        let pos = match out {
-            OutputRef::X(n) => flat.nodes[*n].x,
-            OutputRef::V(n) => flat.nodes[*n].v,
-            OutputRef::Force { .. } => continue,
-        };
-        match pos {
-            Pos::State(j) => c.push((o, j, 1.0)),
-            Pos::Input(j) => d.push((o, j, 1.0)),
-            Pos::Zero => {}
-        }
-    }
-    // end-force outputs by node
-    let mut force_outputs: HashMap<usize, Vec<(usize, std::ops::Range<usize>)>> = HashMap::new();
-    for (o, out) in flat.outputs.iter().enumerate() {
-        if let OutputRef::Force { node, prims } = out {
-            force_outputs
-                .entry(*node)
-                .or_default()
-                .push((o, prims.clone()));
-        }
-    }
-
-    let mut structure = Structure {
-        nodes: flat
-            .nodes
-            .iter()
-            .map(|n| NodeInfo {
-                x: slot(n.x),
-                v: slot(n.v),
-                // a tunable mass scales its row at run time (`mass_scales`)
-                inv_mass: n.mass.map(|m| {
-                    if n.mass_tunable.is_some() {
-                        1.0
-                    } else {
-                        1.0 / m
-                    }
-                }),
-            })
-            .collect(),
-        ..Structure::default()
+    let (nx, nu, ny) = (flat.states.len(), flat.inputs.len(), flat.outputs.len());
+    let mut st = Stamper {
+        model,
+        flat: &flat,
+        pool: Pool::new(),
+        cache: HashMap::new(),
+        eqs: Vec::new(),
+        kernel_of: Vec::new(),
+        nonlinear: Nonlinear::default(),
+        t: Triplets::default(),
+        structure: structure(&flat),
+        force_outputs: force_outputs(&flat),
+        delays: Vec::new(),
     };
-    // where each state of a primitive cell is declared, for located stamping errors
-    let mut state_decl: Vec<Option<Span>> = vec![None; nx];
-    for p in &flat.prims {
-        let ct = &model.cells[p.variant.cell_type];
-        for (q, &s) in p.states.iter().enumerate() {
-            if let (Some(slot), Some(decl)) = (state_decl.get_mut(s), ct.states.get(q)) {
-                *slot = Some(decl.span);
-            }
-        }
-    }
-    let mut delays: Vec<f64> = Vec::new();
+    st.node_motion();
     for (pi, p) in flat.prims.iter().enumerate() {
-        let delay_base = delays.len();
-        let v = &p.variant;
-        let key = (
-            v.cell_type,
-            v.params.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-            format!("{:?}", p.tunable),
-        );
-        let ei = match cache.get(&key) {
-            Some(&e) => e,
-            None => {
-                let ct = &model.cells[v.cell_type];
-                let e = cell_equations(&mut pool, ct, &v.params, &p.tunable);
-                for (k, af) in e.eqs.iter().enumerate() {
-                    if let Some(bad) = af.coefs.iter().find(|c| !c.1.is_finite()) {
-                        return Err(StampError::new(format!(
-                            "cell `{}`: a coefficient of {} in {} is {} (a division by zero in its params?)",
-                            ct.name,
-                            sym_name(ct, bad.0),
-                            eq_name(ct, k),
-                            bad.1
-                        )));
-                    }
-                }
-                let kidx = e.kernel.as_ref().map(|(tape, _)| {
-                    nonlinear.kernels.push(tape.clone());
-                    nonlinear.kernels.len() - 1
-                });
-                kernel_of.push(kidx);
-                structure.variants.push(VariantInfo {
-                    states: e.states,
-                    inputs: e.inputs,
-                    eqs: e.eqs.iter().map(|a| a.coefs.clone()).collect(),
-                    kernel: kidx.map(|k| {
-                        (
-                            k,
-                            e.kernel.as_ref().map(|x| x.1.clone()).unwrap_or_default(),
-                        )
-                    }),
-                });
-                eqs.push(e);
-                cache.insert(key, eqs.len() - 1);
-                eqs.len() - 1
-            }
-        };
-        let e = &eqs[ei];
-        structure.cells.push(CellInfo {
-            variant: ei,
-            left: p.left,
-            right: p.right,
-            states: p.states.clone(),
-            inputs: p.inputs.clone(),
-        });
-        let (ln, rn) = (&flat.nodes[p.left], &flat.nodes[p.right]);
-        // rows each equation feeds: (target, scale)
-        let mut rows: Vec<Vec<(Target, f64)>> = vec![Vec::new(); e.eqs.len()];
-        for (k, node_idx, node) in [(0usize, p.left, ln), (1usize, p.right, rn)] {
-            if let (Some(m), Pos::State(vrow)) = (node.mass, node.v) {
-                let scale = if node.mass_tunable.is_some() {
-                    1.0
-                } else {
-                    1.0 / m
-                };
-                rows[k].push((Target::Deriv(vrow), scale));
-            }
-            if let Some(outs) = force_outputs.get(&node_idx) {
-                for (o, range) in outs {
-                    if range.contains(&pi) {
-                        rows[k].push((Target::Output(*o), 1.0));
-                    }
-                }
-            }
-        }
-        for q in 0..e.states {
-            rows[2 + q].push((Target::Deriv(p.states[q]), 1.0));
-        }
-        // the source of each local symbol
-        let source = |s: u32| -> Source {
-            match s {
-                equations::XL => pos_source(ln.x),
-                equations::XR => pos_source(rn.x),
-                equations::VL => pos_source(ln.v),
-                equations::VR => pos_source(rn.v),
-                equations::T => Source::Time,
-                s if ((s - equations::FIRST_STATE) as usize) < e.states => {
-                    Source::State(p.states[(s - equations::FIRST_STATE) as usize])
-                }
-                s if ((s - equations::FIRST_STATE) as usize) < e.states + e.inputs => {
-                    Source::Inputs(
-                        p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone(),
-                    )
-                }
-                s if ((s - equations::FIRST_STATE) as usize)
-                    < e.states + e.inputs + e.params.len() =>
-                {
-                    Source::Param(
-                        e.params[(s - equations::FIRST_STATE) as usize - e.states - e.inputs],
-                    )
-                }
-                s => Source::Delay(
-                    delay_base + (s - equations::FIRST_STATE) as usize
-                        - e.states
-                        - e.inputs
-                        - e.params.len(),
-                ),
-            }
-        };
-        for (k, af) in e.eqs.iter().enumerate() {
-            for &(s, coef) in &af.coefs {
-                let src = source(s);
-                for &(target, scale) in &rows[k] {
-                    let (mx, mu, row) = match target {
-                        Target::Deriv(r) => (&mut a, &mut b, r),
-                        Target::Output(r) => (&mut c, &mut d, r),
-                        Target::Delay(_) => continue,
-                    };
-                    match &src {
-                        Source::State(j) => mx.push((row, *j, coef * scale)),
-                        Source::Inputs(cols) => {
-                            for &(j, g) in cols {
-                                mu.push((row, j, coef * g * scale));
-                            }
-                        }
-                        // a tunable coefficient is never affine (see `cell_equations`)
-                        Source::Zero | Source::Time | Source::Param(_) | Source::Delay(_) => {}
-                    }
-                }
-            }
-        }
-        if let (Some(kernel), Some((_, which))) = (kernel_of[ei], &e.kernel) {
-            let nsyms = equations::FIRST_STATE as usize
-                + e.states
-                + e.inputs
-                + e.params.len()
-                + e.delays.len();
-            // a delay line's input is a kernel output of its own (equation 2 + states + d)
-            let target_of = |k: usize| -> Vec<(Target, f64)> {
-                if k < rows.len() {
-                    rows[k].clone()
-                } else {
-                    vec![(Target::Delay(delay_base + k - rows.len()), 1.0)]
-                }
-            };
-            let ct = &model.cells[v.cell_type];
-            let states: Vec<&str> = p.states.iter().map(|&s| flat.states[s].as_str()).collect();
-            nonlinear.instances.push(KernelInstance {
-                kernel,
-                syms: (0..nsyms as u32).map(source).collect(),
-                targets: which.iter().map(|&k| target_of(k)).collect(),
-                label: if states.is_empty() {
-                    format!("cell {} (`{}`)", pi + 1, ct.name)
-                } else {
-                    format!(
-                        "cell {} (`{}`, states {})",
-                        pi + 1,
-                        ct.name,
-                        states.join(", ")
-                    )
-                },
-                equations: which.iter().map(|&k| eq_name(ct, k)).collect(),
-            });
-        }
-        for &tau in &e.delays {
-            if !(tau > 0.0 && tau.is_finite()) {
-                return Err(StampError::new(format!(
-                    "cell {} (`{}`): the delay time of `delay(…)` is {tau}; it must be a \
-                     positive number of seconds",
-                    pi + 1,
-                    model.cells[v.cell_type].name
-                )));
-            }
-            delays.push(tau);
-        }
+        st.prim(pi, p)?;
     }
-    // inverse masses of the nodes whose mass is tunable, as a tape over the params
-    let mut mass_pool = Pool::new();
-    let mut roots = Vec::new();
-    let mut rows = Vec::new();
-    for n in &flat.nodes {
-        if let (Some(e), Pos::State(vrow)) = (&n.mass_tunable, n.v) {
-            let m = equations::model_expr(&mut mass_pool, e);
-            let one = mass_pool.constant(1.0);
-            roots.push(mass_pool.div(one, m));
-            rows.push(vrow);
-        }
-    }
-    let mass_scales = MassScales {
-        tape: mass_pool.tape(&roots),
-        rows,
-    };
+    let Stamper {
+        t,
+        nonlinear,
+        structure,
+        delays,
+        ..
+    } = st;
+    let state_decl = state_decls(model, &flat);
+    let mass_scales = mass_scales(&flat);
     let steady = flat.steady.clone();
     let mut ss = StateSpace {
         model: name.to_string(),
-        a: Sparse::from_triplets(nx, nx, a),
-        b: Sparse::from_triplets(nx, nu, b),
-        c: Sparse::from_triplets(ny, nx, c),
-        d: Sparse::from_triplets(ny, nu, d),
+        a: Sparse::from_triplets(nx, nx, t.a),
+        b: Sparse::from_triplets(nx, nu, t.b),
+        c: Sparse::from_triplets(ny, nx, t.c),
+        d: Sparse::from_triplets(ny, nu, t.d),
         states: flat.states,
         inputs: flat.inputs,
         outputs: flat.outputs_names,
@@ -361,59 +128,422 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
         )));
     }
     if let Err(e) = ss.solve_steady(&steady) {
-        let what = |s: usize| format!("`{}`", ss.states[s]);
-        let (state, problem, help) = match e {
-            cellarray_kernel::SteadyError::NotFinite { state } => (
-                state,
-                format!(
-                    "the steady initial value of {} cannot be found: the equations are not \
-                     finite near the guess",
-                    what(state)
-                ),
-                "give a better initial value",
-            ),
-            cellarray_kernel::SteadyError::Singular {
-                state,
-                value,
-                residual,
-            } => (
-                state,
-                format!(
-                    "the steady initial value of {} is not determined: at {} = {value:e} its \
-                     derivative is {residual:e}, and the steady states' Jacobian is singular \
-                     there (there may be no root)",
-                    what(state),
-                    what(state)
-                ),
-                "give another guess or drop `steady`",
-            ),
-            cellarray_kernel::SteadyError::NoConvergence { state, residual } => (
-                state,
-                format!(
-                    "no steady initial value of {} found from the guess (der = {residual:e} \
-                     after 100 Newton steps)",
-                    what(state)
-                ),
-                "give a better initial value",
-            ),
-        };
-        let diagnostic = state_decl.get(state).copied().flatten().map(|span| {
-            Diagnostic::error("E0227", problem.clone())
-                .at(span, "declared `steady` here")
-                .note(
-                    "solved for der = 0 at t = 0, with inputs 0 and the other states at their \
-                     initial values",
-                )
-                .help(format!(
-                    "{help} (the value in the declaration is the guess)"
-                ))
-        });
-        return Err(StampError {
-            message: format!("{problem}; {help}"),
-            diagnostic,
-        });
+        return Err(steady_error(e, &ss.states, &state_decl));
     }
     Ok(ss)
+}
+
+/// The triplets of A, B, C and D: `(row, column, value)`.
+#[derive(Default)]
+struct Triplets {
+    a: Vec<(usize, usize, f64)>,
+    b: Vec<(usize, usize, f64)>,
+    c: Vec<(usize, usize, f64)>,
+    d: Vec<(usize, usize, f64)>,
+}
+
+/// The end-force outputs of each node: (output, the primitive cells it sums).
+type ForceOutputs = HashMap<usize, Vec<(usize, std::ops::Range<usize>)>>;
+
+/// The state of one stamping: what the cells stamped so far have produced.
+struct Stamper<'m, 'f> {
+    model: &'m Model,
+    flat: &'f Flat<'m>,
+    pool: Pool,
+    /// The equations of each (cell type, param values, tunables) seen, by index in `eqs`.
+    cache: HashMap<(usize, Vec<u64>, String), usize>,
+    eqs: Vec<CellEquations>,
+    /// The kernel of each entry of `eqs`, if it has one.
+    kernel_of: Vec<Option<usize>>,
+    nonlinear: Nonlinear,
+    t: Triplets,
+    structure: Structure,
+    force_outputs: ForceOutputs,
+    delays: Vec<f64>,
+}
+
+impl Stamper<'_, '_> {
+    /// Positions integrate velocities; outputs that read a node's motion read it directly.
+    fn node_motion(&mut self) {
+        let flat = self.flat;
+        for n in &flat.nodes {
+            if let (Pos::State(x), Pos::State(v), Some(_)) = (n.x, n.v, n.mass) {
+                self.t.a.push((x, v, 1.0));
+            }
+        }
+        for (o, out) in flat.outputs.iter().enumerate() {
+            let pos = match out {
+                OutputRef::X(n) => flat.nodes[*n].x,
+                OutputRef::V(n) => flat.nodes[*n].v,
+                OutputRef::Force { .. } => continue,
+            };
+            match pos {
+                Pos::State(j) => self.t.c.push((o, j, 1.0)),
+                Pos::Input(j) => self.t.d.push((o, j, 1.0)),
+                Pos::Zero => {}
+            }
+        }
+    }
+
+    /// The index in `eqs` of the equations of primitive cell `p`, derived once per variant.
+    fn equations_of(&mut self, p: &Prim) -> Result<usize, StampError> {
+        let v = &p.variant;
+        let key = (
+            v.cell_type,
+            v.params.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            format!("{:?}", p.tunable),
+        );
+        if let Some(&e) = self.cache.get(&key) {
+            return Ok(e);
+        }
+        let ct = &self.model.cells[v.cell_type];
+        let e = cell_equations(&mut self.pool, ct, &v.params, &p.tunable);
+        for (k, af) in e.eqs.iter().enumerate() {
+            if let Some(bad) = af.coefs.iter().find(|c| !c.1.is_finite()) {
+                return Err(StampError::new(format!(
+                    "cell `{}`: a coefficient of {} in {} is {} (a division by zero in its params?)",
+                    ct.name,
+                    sym_name(ct, bad.0),
+                    eq_name(ct, k),
+                    bad.1
+                )));
+            }
+        }
+        let kidx = e.kernel.as_ref().map(|(tape, _)| {
+            self.nonlinear.kernels.push(tape.clone());
+            self.nonlinear.kernels.len() - 1
+        });
+        self.kernel_of.push(kidx);
+        self.structure.variants.push(VariantInfo {
+            states: e.states,
+            inputs: e.inputs,
+            eqs: e.eqs.iter().map(|a| a.coefs.clone()).collect(),
+            kernel: kidx.map(|k| {
+                (
+                    k,
+                    e.kernel.as_ref().map(|x| x.1.clone()).unwrap_or_default(),
+                )
+            }),
+        });
+        self.eqs.push(e);
+        self.cache.insert(key, self.eqs.len() - 1);
+        Ok(self.eqs.len() - 1)
+    }
+
+    /// Stamp primitive cell `pi`: its affine part into the triplets, its nonlinear part as a
+    /// kernel instance, its delay lines.
+    fn prim(&mut self, pi: usize, p: &Prim) -> Result<(), StampError> {
+        let delay_base = self.delays.len();
+        let ei = self.equations_of(p)?;
+        let e = &self.eqs[ei];
+        self.structure.cells.push(CellInfo {
+            variant: ei,
+            left: p.left,
+            right: p.right,
+            states: p.states.clone(),
+            inputs: p.inputs.clone(),
+        });
+        let rows = rows(self.flat, &self.force_outputs, pi, p, e);
+        let sources = Sources {
+            left: &self.flat.nodes[p.left],
+            right: &self.flat.nodes[p.right],
+            p,
+            e,
+            delay_base,
+        };
+        self.t.scatter(e, &rows, &sources);
+        if let (Some(kernel), Some((_, which))) = (self.kernel_of[ei], &e.kernel) {
+            let instance =
+                kernel_instance(self.model, self.flat, pi, p, kernel, which, &rows, &sources);
+            self.nonlinear.instances.push(instance);
+        }
+        for &tau in &e.delays {
+            if !(tau > 0.0 && tau.is_finite()) {
+                return Err(StampError::new(format!(
+                    "cell {} (`{}`): the delay time of `delay(…)` is {tau}; it must be a \
+                     positive number of seconds",
+                    pi + 1,
+                    self.model.cells[p.variant.cell_type].name
+                )));
+            }
+            self.delays.push(tau);
+        }
+        Ok(())
+    }
+}
+
+impl Triplets {
+    /// The affine coefficients of `e`, each into every row its equation feeds.
+    fn scatter(&mut self, e: &CellEquations, rows: &[Vec<(Target, f64)>], sources: &Sources) {
+        for (k, af) in e.eqs.iter().enumerate() {
+            for &(s, coef) in &af.coefs {
+                let src = sources.of(s);
+                for &(target, scale) in &rows[k] {
+                    let (mx, mu, row) = match target {
+                        Target::Deriv(r) => (&mut self.a, &mut self.b, r),
+                        Target::Output(r) => (&mut self.c, &mut self.d, r),
+                        Target::Delay(_) => continue,
+                    };
+                    match &src {
+                        Source::State(j) => mx.push((row, *j, coef * scale)),
+                        Source::Inputs(cols) => {
+                            for &(j, g) in cols {
+                                mu.push((row, j, coef * g * scale));
+                            }
+                        }
+                        // a tunable coefficient is never affine (see `cell_equations`)
+                        Source::Zero | Source::Time | Source::Param(_) | Source::Delay(_) => {}
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The rows each equation of primitive cell `pi` feeds, as (target, scale): the end forces
+/// the velocity rows of the two end nodes (and the end-force outputs that sum this cell),
+/// each state equation its own derivative.
+fn rows(
+    flat: &Flat,
+    force_outputs: &ForceOutputs,
+    pi: usize,
+    p: &Prim,
+    e: &CellEquations,
+) -> Vec<Vec<(Target, f64)>> {
+    let mut rows: Vec<Vec<(Target, f64)>> = vec![Vec::new(); e.eqs.len()];
+    for (k, node_idx) in [(0usize, p.left), (1usize, p.right)] {
+        let node = &flat.nodes[node_idx];
+        if let (Some(m), Pos::State(vrow)) = (node.mass, node.v) {
+            let scale = if node.mass_tunable.is_some() {
+                1.0
+            } else {
+                1.0 / m
+            };
+            rows[k].push((Target::Deriv(vrow), scale));
+        }
+        if let Some(outs) = force_outputs.get(&node_idx) {
+            for (o, range) in outs {
+                if range.contains(&pi) {
+                    rows[k].push((Target::Output(*o), 1.0));
+                }
+            }
+        }
+    }
+    for q in 0..e.states {
+        rows[2 + q].push((Target::Deriv(p.states[q]), 1.0));
+    }
+    rows
+}
+
+/// Where each local symbol of one primitive cell comes from in the model.
+struct Sources<'a> {
+    left: &'a FlatNode,
+    right: &'a FlatNode,
+    p: &'a Prim<'a>,
+    e: &'a CellEquations,
+    /// Index of the cell's first delay line among the model's.
+    delay_base: usize,
+}
+
+impl Sources<'_> {
+    fn of(&self, s: u32) -> Source {
+        let (e, p) = (self.e, self.p);
+        match s {
+            equations::XL => pos_source(self.left.x),
+            equations::XR => pos_source(self.right.x),
+            equations::VL => pos_source(self.left.v),
+            equations::VR => pos_source(self.right.v),
+            equations::T => Source::Time,
+            s if ((s - equations::FIRST_STATE) as usize) < e.states => {
+                Source::State(p.states[(s - equations::FIRST_STATE) as usize])
+            }
+            s if ((s - equations::FIRST_STATE) as usize) < e.states + e.inputs => {
+                Source::Inputs(p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone())
+            }
+            s if ((s - equations::FIRST_STATE) as usize) < e.states + e.inputs + e.params.len() => {
+                Source::Param(e.params[(s - equations::FIRST_STATE) as usize - e.states - e.inputs])
+            }
+            s => Source::Delay(
+                self.delay_base + (s - equations::FIRST_STATE) as usize
+                    - e.states
+                    - e.inputs
+                    - e.params.len(),
+            ),
+        }
+    }
+}
+
+/// The kernel instance of primitive cell `pi`: the sources of its symbols and the targets of
+/// the kernel outputs `which`.
+#[allow(clippy::too_many_arguments)]
+fn kernel_instance(
+    model: &Model,
+    flat: &Flat,
+    pi: usize,
+    p: &Prim,
+    kernel: usize,
+    which: &[usize],
+    rows: &[Vec<(Target, f64)>],
+    sources: &Sources,
+) -> KernelInstance {
+    let e = sources.e;
+    let nsyms =
+        equations::FIRST_STATE as usize + e.states + e.inputs + e.params.len() + e.delays.len();
+    // a delay line's input is a kernel output of its own (equation 2 + states + d)
+    let target_of = |k: usize| -> Vec<(Target, f64)> {
+        if k < rows.len() {
+            rows[k].clone()
+        } else {
+            vec![(Target::Delay(sources.delay_base + k - rows.len()), 1.0)]
+        }
+    };
+    let ct = &model.cells[p.variant.cell_type];
+    let states: Vec<&str> = p.states.iter().map(|&s| flat.states[s].as_str()).collect();
+    KernelInstance {
+        kernel,
+        syms: (0..nsyms as u32).map(|s| sources.of(s)).collect(),
+        targets: which.iter().map(|&k| target_of(k)).collect(),
+        label: if states.is_empty() {
+            format!("cell {} (`{}`)", pi + 1, ct.name)
+        } else {
+            format!(
+                "cell {} (`{}`, states {})",
+                pi + 1,
+                ct.name,
+                states.join(", ")
+            )
+        },
+        equations: which.iter().map(|&k| eq_name(ct, k)).collect(),
+    }
+}
+
+/// The end-force outputs, by node.
+fn force_outputs(flat: &Flat) -> ForceOutputs {
+    let mut force_outputs: ForceOutputs = HashMap::new();
+    for (o, out) in flat.outputs.iter().enumerate() {
+        if let OutputRef::Force { node, prims } = out {
+            force_outputs
+                .entry(*node)
+                .or_default()
+                .push((o, prims.clone()));
+        }
+    }
+    force_outputs
+}
+
+/// The structure of the model before any cell is stamped: its nodes.
+fn structure(flat: &Flat) -> Structure {
+    Structure {
+        nodes: flat
+            .nodes
+            .iter()
+            .map(|n| NodeInfo {
+                x: slot(n.x),
+                v: slot(n.v),
+                // a tunable mass scales its row at run time (`mass_scales`)
+                inv_mass: n.mass.map(|m| {
+                    if n.mass_tunable.is_some() {
+                        1.0
+                    } else {
+                        1.0 / m
+                    }
+                }),
+            })
+            .collect(),
+        ..Structure::default()
+    }
+}
+
+/// Where each state of a primitive cell is declared, for located stamping errors.
+fn state_decls(model: &Model, flat: &Flat) -> Vec<Option<Span>> {
+    let mut state_decl: Vec<Option<Span>> = vec![None; flat.states.len()];
+    for p in &flat.prims {
+        let ct = &model.cells[p.variant.cell_type];
+        for (q, &s) in p.states.iter().enumerate() {
+            if let (Some(slot), Some(decl)) = (state_decl.get_mut(s), ct.states.get(q)) {
+                *slot = Some(decl.span);
+            }
+        }
+    }
+    state_decl
+}
+
+/// Inverse masses of the nodes whose mass is tunable, as a tape over the params.
+fn mass_scales(flat: &Flat) -> MassScales {
+    let mut mass_pool = Pool::new();
+    let mut roots = Vec::new();
+    let mut rows = Vec::new();
+    for n in &flat.nodes {
+        if let (Some(e), Pos::State(vrow)) = (&n.mass_tunable, n.v) {
+            let m = equations::model_expr(&mut mass_pool, e);
+            let one = mass_pool.constant(1.0);
+            roots.push(mass_pool.div(one, m));
+            rows.push(vrow);
+        }
+    }
+    MassScales {
+        tape: mass_pool.tape(&roots),
+        rows,
+    }
+}
+
+/// A steady state that could not be solved, located at its declaration.
+fn steady_error(
+    e: cellarray_kernel::SteadyError,
+    states: &[String],
+    state_decl: &[Option<Span>],
+) -> StampError {
+    let what = |s: usize| format!("`{}`", states[s]);
+    let (state, problem, help) = match e {
+        cellarray_kernel::SteadyError::NotFinite { state } => (
+            state,
+            format!(
+                "the steady initial value of {} cannot be found: the equations are not \
+                 finite near the guess",
+                what(state)
+            ),
+            "give a better initial value",
+        ),
+        cellarray_kernel::SteadyError::Singular {
+            state,
+            value,
+            residual,
+        } => (
+            state,
+            format!(
+                "the steady initial value of {} is not determined: at {} = {value:e} its \
+                 derivative is {residual:e}, and the steady states' Jacobian is singular \
+                 there (there may be no root)",
+                what(state),
+                what(state)
+            ),
+            "give another guess or drop `steady`",
+        ),
+        cellarray_kernel::SteadyError::NoConvergence { state, residual } => (
+            state,
+            format!(
+                "no steady initial value of {} found from the guess (der = {residual:e} \
+                 after 100 Newton steps)",
+                what(state)
+            ),
+            "give a better initial value",
+        ),
+    };
+    let diagnostic = state_decl.get(state).copied().flatten().map(|span| {
+        Diagnostic::error("E0227", problem.clone())
+            .at(span, "declared `steady` here")
+            .note(
+                "solved for der = 0 at t = 0, with inputs 0 and the other states at their \
+                 initial values",
+            )
+            .help(format!(
+                "{help} (the value in the declaration is the guess)"
+            ))
+    });
+    StampError {
+        message: format!("{problem}; {help}"),
+        diagnostic,
+    }
 }
 
 fn slot(p: Pos) -> Slot {

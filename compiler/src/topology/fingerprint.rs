@@ -142,172 +142,10 @@ impl Fingerprint {
         let mut layers: Vec<Vec<FpMass>> = Vec::with_capacity(nl);
         let mut ok = true;
         for k in 0..nl {
-            let (f, b) = (&front[k], &back[k]);
-            if f.is_empty() || b.is_empty() {
-                for (row, r) in [(Row::Front, f), (Row::Back, b)] {
-                    if r.is_empty() {
-                        errs.push(
-                            err(
-                                Layer(row, k),
-                                format!("layer {} is empty", k + 1),
-                                "empty layer",
-                            )
-                            .help("every layer lists at least one mass; remove the extra `|`"),
-                        );
-                    }
-                }
-                ok = false;
-                continue;
+            match layer(k, nl, &front[k], &back[k], &mut errs) {
+                Some(masses) => layers.push(masses),
+                None => ok = false,
             }
-            if f.len() != b.len() {
-                errs.push(
-                    err(
-                        Layer(Row::Back, k),
-                        format!(
-                            "layer {} lists {} mass{} in the front row but {} in the back row",
-                            k + 1,
-                            f.len(),
-                            agree(f.len(), "", "es"),
-                            b.len()
-                        ),
-                        format!("{} entr{} here", b.len(), agree(b.len(), "y", "ies")),
-                    )
-                    .help("each mass of a layer has one front entry and one back entry"),
-                );
-                ok = false;
-                continue;
-            }
-            let mut masses = Vec::with_capacity(f.len());
-            for (i, (&fe, &be)) in f.iter().zip(b.iter()).enumerate() {
-                let front = if fe == "#" {
-                    if k != 0 {
-                        errs.push(
-                            err(
-                                Entry(Row::Front, k, i),
-                                format!("`#` in the front row of layer {}", k + 1),
-                                "`#` marks the left end",
-                            )
-                            .help("`#` belongs only in the first layer of the front row; write a hex mask of the previous layer's cells"),
-                        );
-                        ok = false;
-                    }
-                    None
-                } else {
-                    match parse_mask(fe) {
-                        Some(bits) if k == 0 => {
-                            let _ = bits;
-                            errs.push(
-                                err(
-                                    Entry(Row::Front, k, i),
-                                    "the first layer is the left end and has no incoming cells"
-                                        .into(),
-                                    "expected `#`",
-                                )
-                                .help("write `#` here"),
-                            );
-                            ok = false;
-                            None
-                        }
-                        Some(bits) if bits.is_empty() => {
-                            errs.push(
-                                err(
-                                    Entry(Row::Front, k, i),
-                                    format!("mask `{fe}` in layer {} selects no cells", k + 1),
-                                    "empty mask",
-                                )
-                                .help("every mass takes at least one cell of the previous layer"),
-                            );
-                            ok = false;
-                            None
-                        }
-                        Some(bits) => Some(bits),
-                        None => {
-                            errs.push(err(
-                                Entry(Row::Front, k, i),
-                                format!("`{fe}` is not a hex mask"),
-                                "expected hex digits",
-                            ));
-                            ok = false;
-                            None
-                        }
-                    }
-                };
-                let back = if be == "#" {
-                    if k != nl - 1 {
-                        errs.push(
-                            err(
-                                Entry(Row::Back, k, i),
-                                format!("`#` in the back row of layer {}", k + 1),
-                                "`#` marks the right end",
-                            )
-                            .help("`#` belongs only in the last layer of the back row; write how many cells leave this mass"),
-                        );
-                        ok = false;
-                    }
-                    None
-                } else if k == nl - 1 {
-                    errs.push(
-                        err(
-                            Entry(Row::Back, k, i),
-                            "the last layer is the right end and sends no cells onward".into(),
-                            "expected `#`",
-                        )
-                        .help("write `#` here, or add a layer that takes these cells"),
-                    );
-                    ok = false;
-                    None
-                } else {
-                    match be.parse::<usize>() {
-                        Ok(0) => {
-                            errs.push(
-                                err(
-                                    Entry(Row::Back, k, i),
-                                    format!("a mass of layer {} sends no cells to the right", k + 1),
-                                    "count 0",
-                                )
-                                .help("such a mass would be a dead end; every inner mass sends at least one cell"),
-                            );
-                            ok = false;
-                            None
-                        }
-                        Ok(n) if n <= 1 << 24 => Some(n),
-                        _ => {
-                            errs.push(
-                                err(
-                                    Entry(Row::Back, k, i),
-                                    format!("`{be}` is not a cell count"),
-                                    "expected a decimal count",
-                                )
-                                .help("the back row gives, per mass, how many cells leave it, in decimal"),
-                            );
-                            ok = false;
-                            None
-                        }
-                    }
-                };
-                masses.push(FpMass { front, back });
-            }
-            if (k == 0 || k == nl - 1) && masses.len() != 1 {
-                let (row, what) = if k == 0 {
-                    (Row::Front, "left")
-                } else {
-                    (Row::Back, "right")
-                };
-                errs.push(
-                    err(
-                        Layer(row, k),
-                        format!(
-                            "layer {} is the {what} end and holds exactly one mass, not {}",
-                            k + 1,
-                            masses.len()
-                        ),
-                        "one mass expected",
-                    )
-                    .help("an array has one left end and one right end"),
-                );
-                ok = false;
-            }
-            layers.push(masses);
         }
         if !ok {
             return Err(errs);
@@ -321,88 +159,7 @@ impl Fingerprint {
             ));
             return Err(errs);
         }
-        // Coverage: each cell leaving layer k-1 is taken by exactly one mass of layer k.
-        let mut first_cell = 0usize;
-        let mut first_mass = 0usize;
-        for k in 1..nl {
-            let prev = &layers[k - 1];
-            let n_prev: usize = prev.iter().map(|m| m.back.unwrap_or(0)).sum();
-            let prev_first_mass = first_mass;
-            first_mass += prev.len();
-            let mut owner: Vec<Option<usize>> = vec![None; n_prev];
-            for (i, m) in layers[k].iter().enumerate() {
-                for &b in m.front.as_deref().unwrap_or(&[]) {
-                    let mass_no = first_mass + i + 1;
-                    if b >= n_prev {
-                        errs.push(
-                            err(
-                                Entry(Row::Front, k, i),
-                                format!(
-                                    "mass {mass_no} (layer {}) takes cell {} of the previous layer, but only {n_prev} cell{} leave{} layer {k}",
-                                    k + 1,
-                                    b + 1,
-                                    plural(n_prev),
-                                    agree(n_prev, "s", ""),
-                                ),
-                                format!("bit {b} names a cell that does not exist"),
-                            )
-                            .help(format!("masks of layer {} use bits 0..{}", k + 1, n_prev.saturating_sub(1))),
-                        );
-                    } else if let Some(o) = owner[b] {
-                        errs.push(
-                            err(
-                                Entry(Row::Front, k, i),
-                                format!(
-                                    "cell {} (cell {} of layer {k}) is taken twice: by mass {} and mass {mass_no}",
-                                    first_cell + b + 1,
-                                    b + 1,
-                                    first_mass + o + 1,
-                                ),
-                                "second claim",
-                            )
-                            .help("each cell ends at exactly one mass: clear this bit in one of the masks"),
-                        );
-                    } else {
-                        owner[b] = Some(i);
-                    }
-                }
-            }
-            let missing: Vec<usize> = (0..n_prev).filter(|&b| owner[b].is_none()).collect();
-            if !missing.is_empty() {
-                let mut list = missing
-                    .iter()
-                    .take(8)
-                    .map(|b| (first_cell + b + 1).to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ");
-                if missing.len() > 8 {
-                    list.push_str(&format!(", … ({} in all)", missing.len()));
-                }
-                errs.push(
-                    err(
-                        Layer(Row::Front, k),
-                        format!(
-                            "cell{} {list} leaving layer {k} (from mass{} {}) reach{} no mass of layer {}",
-                            plural(missing.len()),
-                            agree(prev.len(), "", "es"),
-                            (prev_first_mass + 1..=prev_first_mass + prev.len())
-                                .map(|m| m.to_string())
-                                .collect::<Vec<_>>()
-                                .join(", "),
-                            agree(missing.len(), "es", ""),
-                            k + 1
-                        ),
-                        "not every cell is covered",
-                    )
-                    .help(format!(
-                        "the masks of layer {} together must cover all {n_prev} cells of layer {k} (all bits 0..{})",
-                        k + 1,
-                        n_prev.saturating_sub(1)
-                    )),
-                );
-            }
-            first_cell += n_prev;
-        }
+        coverage(&layers, &mut errs);
         if errs.is_empty() {
             Ok(Fingerprint { layers })
         } else {
@@ -568,6 +325,322 @@ impl Fingerprint {
             mass_order,
         })
     }
+}
+
+/// Layer `k` of `nl` from its front entries `f` and back entries `b`; `None` once an error
+/// is pushed (every entry is still checked).
+fn layer(
+    k: usize,
+    nl: usize,
+    f: &[&str],
+    b: &[&str],
+    errs: &mut Vec<FpError>,
+) -> Option<Vec<FpMass>> {
+    use FpEntryRef::*;
+    if f.is_empty() || b.is_empty() {
+        for (row, r) in [(Row::Front, f), (Row::Back, b)] {
+            if r.is_empty() {
+                errs.push(
+                    err(
+                        Layer(row, k),
+                        format!("layer {} is empty", k + 1),
+                        "empty layer",
+                    )
+                    .help("every layer lists at least one mass; remove the extra `|`"),
+                );
+            }
+        }
+        return None;
+    }
+    if f.len() != b.len() {
+        errs.push(
+            err(
+                Layer(Row::Back, k),
+                format!(
+                    "layer {} lists {} mass{} in the front row but {} in the back row",
+                    k + 1,
+                    f.len(),
+                    agree(f.len(), "", "es"),
+                    b.len()
+                ),
+                format!("{} entr{} here", b.len(), agree(b.len(), "y", "ies")),
+            )
+            .help("each mass of a layer has one front entry and one back entry"),
+        );
+        return None;
+    }
+    let mut ok = true;
+    let mut masses = Vec::with_capacity(f.len());
+    for (i, (&fe, &be)) in f.iter().zip(b.iter()).enumerate() {
+        let front = front_entry(k, i, fe, errs).unwrap_or_else(|()| {
+            ok = false;
+            None
+        });
+        let back = back_entry(k, nl, i, be, errs).unwrap_or_else(|()| {
+            ok = false;
+            None
+        });
+        masses.push(FpMass { front, back });
+    }
+    if (k == 0 || k == nl - 1) && masses.len() != 1 {
+        let (row, what) = if k == 0 {
+            (Row::Front, "left")
+        } else {
+            (Row::Back, "right")
+        };
+        errs.push(
+            err(
+                Layer(row, k),
+                format!(
+                    "layer {} is the {what} end and holds exactly one mass, not {}",
+                    k + 1,
+                    masses.len()
+                ),
+                "one mass expected",
+            )
+            .help("an array has one left end and one right end"),
+        );
+        ok = false;
+    }
+    ok.then_some(masses)
+}
+
+/// Front entry `i` of layer `k`: `#` (the left end, only in layer 0) or the hex mask of the
+/// cells of the previous layer it takes. `Err` once an error is pushed.
+fn front_entry(
+    k: usize,
+    i: usize,
+    fe: &str,
+    errs: &mut Vec<FpError>,
+) -> Result<Option<Vec<usize>>, ()> {
+    let at = FpEntryRef::Entry(Row::Front, k, i);
+    if fe == "#" {
+        if k != 0 {
+            errs.push(
+                err(
+                    at,
+                    format!("`#` in the front row of layer {}", k + 1),
+                    "`#` marks the left end",
+                )
+                .help("`#` belongs only in the first layer of the front row; write a hex mask of the previous layer's cells"),
+            );
+            return Err(());
+        }
+        return Ok(None);
+    }
+    match parse_mask(fe) {
+        Some(_) if k == 0 => {
+            errs.push(
+                err(
+                    at,
+                    "the first layer is the left end and has no incoming cells".into(),
+                    "expected `#`",
+                )
+                .help("write `#` here"),
+            );
+            Err(())
+        }
+        Some(bits) if bits.is_empty() => {
+            errs.push(
+                err(
+                    at,
+                    format!("mask `{fe}` in layer {} selects no cells", k + 1),
+                    "empty mask",
+                )
+                .help("every mass takes at least one cell of the previous layer"),
+            );
+            Err(())
+        }
+        Some(bits) => Ok(Some(bits)),
+        None => {
+            errs.push(err(
+                at,
+                format!("`{fe}` is not a hex mask"),
+                "expected hex digits",
+            ));
+            Err(())
+        }
+    }
+}
+
+/// Back entry `i` of layer `k` of `nl`: `#` (the right end, only in the last layer) or how
+/// many cells leave the mass. `Err` once an error is pushed.
+fn back_entry(
+    k: usize,
+    nl: usize,
+    i: usize,
+    be: &str,
+    errs: &mut Vec<FpError>,
+) -> Result<Option<usize>, ()> {
+    let at = FpEntryRef::Entry(Row::Back, k, i);
+    if be == "#" {
+        if k != nl - 1 {
+            errs.push(
+                err(
+                    at,
+                    format!("`#` in the back row of layer {}", k + 1),
+                    "`#` marks the right end",
+                )
+                .help("`#` belongs only in the last layer of the back row; write how many cells leave this mass"),
+            );
+            return Err(());
+        }
+        return Ok(None);
+    }
+    if k == nl - 1 {
+        errs.push(
+            err(
+                at,
+                "the last layer is the right end and sends no cells onward".into(),
+                "expected `#`",
+            )
+            .help("write `#` here, or add a layer that takes these cells"),
+        );
+        return Err(());
+    }
+    match be.parse::<usize>() {
+        Ok(0) => {
+            errs.push(
+                err(
+                    at,
+                    format!("a mass of layer {} sends no cells to the right", k + 1),
+                    "count 0",
+                )
+                .help("such a mass would be a dead end; every inner mass sends at least one cell"),
+            );
+            Err(())
+        }
+        Ok(n) if n <= 1 << 24 => Ok(Some(n)),
+        _ => {
+            errs.push(
+                err(
+                    at,
+                    format!("`{be}` is not a cell count"),
+                    "expected a decimal count",
+                )
+                .help("the back row gives, per mass, how many cells leave it, in decimal"),
+            );
+            Err(())
+        }
+    }
+}
+
+/// Coverage: each cell leaving layer k-1 is taken by exactly one mass of layer k.
+fn coverage(layers: &[Vec<FpMass>], errs: &mut Vec<FpError>) {
+    let mut first_cell = 0usize;
+    let mut first_mass = 0usize;
+    for k in 1..layers.len() {
+        let prev = &layers[k - 1];
+        let n_prev: usize = prev.iter().map(|m| m.back.unwrap_or(0)).sum();
+        let prev_first_mass = first_mass;
+        first_mass += prev.len();
+        let owner = claims(k, &layers[k], n_prev, first_cell, first_mass, errs);
+        let missing: Vec<usize> = (0..n_prev).filter(|&b| owner[b].is_none()).collect();
+        if !missing.is_empty() {
+            errs.push(uncovered(
+                k,
+                &missing,
+                prev.len(),
+                n_prev,
+                first_cell,
+                prev_first_mass,
+            ));
+        }
+        first_cell += n_prev;
+    }
+}
+
+/// Which mass of layer `k` takes each of the `n_prev` cells leaving layer k-1 (numbered from
+/// `first_cell`; the layer's masses from `first_mass`): a bit out of range, or a cell
+/// taken twice, is an error.
+fn claims(
+    k: usize,
+    layer: &[FpMass],
+    n_prev: usize,
+    first_cell: usize,
+    first_mass: usize,
+    errs: &mut Vec<FpError>,
+) -> Vec<Option<usize>> {
+    let mut owner: Vec<Option<usize>> = vec![None; n_prev];
+    for (i, m) in layer.iter().enumerate() {
+        for &b in m.front.as_deref().unwrap_or(&[]) {
+            let mass_no = first_mass + i + 1;
+            if b >= n_prev {
+                errs.push(
+                    err(
+                        FpEntryRef::Entry(Row::Front, k, i),
+                        format!(
+                            "mass {mass_no} (layer {}) takes cell {} of the previous layer, but only {n_prev} cell{} leave{} layer {k}",
+                            k + 1,
+                            b + 1,
+                            plural(n_prev),
+                            agree(n_prev, "s", ""),
+                        ),
+                        format!("bit {b} names a cell that does not exist"),
+                    )
+                    .help(format!("masks of layer {} use bits 0..{}", k + 1, n_prev.saturating_sub(1))),
+                );
+            } else if let Some(o) = owner[b] {
+                errs.push(
+                    err(
+                        FpEntryRef::Entry(Row::Front, k, i),
+                        format!(
+                            "cell {} (cell {} of layer {k}) is taken twice: by mass {} and mass {mass_no}",
+                            first_cell + b + 1,
+                            b + 1,
+                            first_mass + o + 1,
+                        ),
+                        "second claim",
+                    )
+                    .help("each cell ends at exactly one mass: clear this bit in one of the masks"),
+                );
+            } else {
+                owner[b] = Some(i);
+            }
+        }
+    }
+    owner
+}
+
+/// The error for the cells leaving layer k-1 (`n_prev` of them, from its `n_masses` masses
+/// numbered from `prev_first_mass`) that no mass of layer `k` takes.
+fn uncovered(
+    k: usize,
+    missing: &[usize],
+    n_masses: usize,
+    n_prev: usize,
+    first_cell: usize,
+    prev_first_mass: usize,
+) -> FpError {
+    let mut list = missing
+        .iter()
+        .take(8)
+        .map(|b| (first_cell + b + 1).to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    if missing.len() > 8 {
+        list.push_str(&format!(", … ({} in all)", missing.len()));
+    }
+    err(
+        FpEntryRef::Layer(Row::Front, k),
+        format!(
+            "cell{} {list} leaving layer {k} (from mass{} {}) reach{} no mass of layer {}",
+            plural(missing.len()),
+            agree(n_masses, "", "es"),
+            (prev_first_mass + 1..=prev_first_mass + n_masses)
+                .map(|m| m.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            agree(missing.len(), "es", ""),
+            k + 1
+        ),
+        "not every cell is covered",
+    )
+    .help(format!(
+        "the masks of layer {} together must cover all {n_prev} cells of layer {k} (all bits 0..{})",
+        k + 1,
+        n_prev.saturating_sub(1)
+    ))
 }
 
 impl fmt::Display for Fingerprint {
