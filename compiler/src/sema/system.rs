@@ -16,13 +16,78 @@ pub(crate) fn check_system(
     broken: &[String],
     s: &ast::SystemDef,
 ) -> Result<ir::System, Vec<Diagnostic>> {
-    let mut errs = Vec::new();
-    let sname = &s.name.name;
-    // names of nodes and elements share one namespace (outputs say `name.field`)
-    let mut names: HashMap<String, Span> = HashMap::new();
-    let mut dup = |id: &ast::Ident, errs: &mut Vec<Diagnostic>| -> bool {
-        if let Some(first) = names.get(id.name.as_str()) {
-            errs.push(
+    let mut ck = Checker {
+        model,
+        broken,
+        s,
+        sname: &s.name.name,
+        names: HashMap::new(),
+        errs: Vec::new(),
+    };
+    let decls: Vec<&ast::ModelParam> = s
+        .stmts
+        .iter()
+        .filter_map(|st| match st {
+            SystemStmt::Param(p) => Some(p),
+            _ => None,
+        })
+        .collect();
+    let (scope, tunables) = Scope::declare(format!("system `{}`", ck.sname), &decls, &mut ck.errs);
+    let (nodes, mass_tunable) = ck.nodes(&scope);
+    let Some(elements) = ck.elements(&scope, &nodes) else {
+        return Err(ck.errs);
+    };
+    ck.network(&nodes, &elements.elements);
+    let outputs = ck.outputs(&nodes, &elements.elements);
+    if !ck.errs.is_empty() {
+        return Err(ck.errs);
+    }
+    let free: Vec<&Named<NodeKind>> = nodes
+        .iter()
+        .filter(|n| matches!(n.value, NodeKind::Mass(_)))
+        .collect();
+    let mut states: Vec<String> = free.iter().map(|n| format!("{}.x", n.name)).collect();
+    states.extend(free.iter().map(|n| format!("{}.v", n.name)));
+    states.extend(elements.states);
+    Ok(ir::System {
+        name: ck.sname.clone(),
+        span: s.name.span,
+        nodes,
+        elements: elements.elements,
+        outputs,
+        controls: elements.controls,
+        states,
+        params: tunables,
+        mass_tunable,
+    })
+}
+
+/// The elements of a system with the names of the controls and states they bring.
+#[derive(Default)]
+struct Elements {
+    elements: Vec<Element>,
+    controls: Vec<String>,
+    states: Vec<String>,
+}
+
+/// The checks of one system, one method per part, collecting errors in order.
+struct Checker<'a> {
+    model: &'a ir::Model,
+    /// Cells and arrays that exist but failed their own checks.
+    broken: &'a [String],
+    s: &'a ast::SystemDef,
+    sname: &'a String,
+    /// Names of nodes and elements: they share one namespace (outputs say `name.field`).
+    names: HashMap<String, Span>,
+    errs: Vec<Diagnostic>,
+}
+
+impl Checker<'_> {
+    /// Whether `id` is declared a second time (reported); else it is declared now.
+    fn dup(&mut self, id: &ast::Ident) -> bool {
+        let sname = self.sname;
+        if let Some(first) = self.names.get(id.name.as_str()) {
+            self.errs.push(
                 Diagnostic::error(
                     "E0102",
                     format!("`{}` is declared twice in system `{sname}`", id.name),
@@ -33,230 +98,261 @@ pub(crate) fn check_system(
             );
             true
         } else {
-            names.insert(id.name.clone(), id.span);
+            self.names.insert(id.name.clone(), id.span);
             false
         }
-    };
+    }
 
-    let decls: Vec<&ast::ModelParam> = s
-        .stmts
-        .iter()
-        .filter_map(|st| match st {
-            SystemStmt::Param(p) => Some(p),
-            _ => None,
-        })
-        .collect();
-    let (scope, tunables) = Scope::declare(format!("system `{sname}`"), &decls, &mut errs);
-    let mut mass_tunable = Vec::new();
-    let mut nodes: Vec<Named<NodeKind>> = Vec::new();
-    for st in &s.stmts {
-        let SystemStmt::Node {
-            names: ns,
-            kind,
-            span,
-        } = st
-        else {
-            continue;
-        };
-        let k = match kind {
-            None => {
-                errs.push(
-                    Diagnostic::error("E0230", format!("node{} {} of system `{sname}` ha{} no kind", plural(ns.len()), ns.iter().map(|n| format!("`{}`", n.name)).collect::<Vec<_>>().join(", "), agree(ns.len(), "s", "ve")))
-                        .at(*span, "a free node without a mass")
-                        .help("write `fixed`, `input`, `port` or `mass <kg>` before the `;`")
-                        .note("massless junctions are future work: give a free node a small positive mass"),
-                );
-                None
-            }
-            Some(NodeKindAst::Fixed) => Some(NodeKind::Fixed),
-            Some(NodeKindAst::Input) => Some(NodeKind::Input),
-            Some(NodeKindAst::Port) => Some(NodeKind::Port),
-            Some(NodeKindAst::Mass(e)) => mass_value(&scope, e, &mut errs).map(|v| {
-                if let Some(t) = v.tunable {
-                    mass_tunable.extend((0..ns.len()).map(|k| (nodes.len() + k, t.clone())));
+    /// The nodes and their kinds, and the nodes whose mass is tunable.
+    fn nodes(&mut self, scope: &Scope) -> (Vec<Named<NodeKind>>, Vec<(usize, ir::Expr)>) {
+        let sname = self.sname;
+        let mut mass_tunable = Vec::new();
+        let mut nodes: Vec<Named<NodeKind>> = Vec::new();
+        for st in &self.s.stmts {
+            let SystemStmt::Node {
+                names: ns,
+                kind,
+                span,
+            } = st
+            else {
+                continue;
+            };
+            let k = match kind {
+                None => {
+                    self.errs.push(
+                        Diagnostic::error("E0230", format!("node{} {} of system `{sname}` ha{} no kind", plural(ns.len()), ns.iter().map(|n| format!("`{}`", n.name)).collect::<Vec<_>>().join(", "), agree(ns.len(), "s", "ve")))
+                            .at(*span, "a free node without a mass")
+                            .help("write `fixed`, `input`, `port` or `mass <kg>` before the `;`")
+                            .note("massless junctions are future work: give a free node a small positive mass"),
+                    );
+                    None
                 }
-                NodeKind::Mass(v.value)
-            }),
+                Some(NodeKindAst::Fixed) => Some(NodeKind::Fixed),
+                Some(NodeKindAst::Input) => Some(NodeKind::Input),
+                Some(NodeKindAst::Port) => Some(NodeKind::Port),
+                Some(NodeKindAst::Mass(e)) => mass_value(scope, e, &mut self.errs).map(|v| {
+                    if let Some(t) = v.tunable {
+                        mass_tunable.extend((0..ns.len()).map(|k| (nodes.len() + k, t.clone())));
+                    }
+                    NodeKind::Mass(v.value)
+                }),
+            };
+            for n in ns {
+                if !self.dup(n) {
+                    nodes.push(Named {
+                        name: n.name.clone(),
+                        span: n.span,
+                        value: k.unwrap_or(NodeKind::Fixed),
+                    });
+                }
+            }
+        }
+        (nodes, mass_tunable)
+    }
+
+    /// The index of node `id`, or `None` (reported).
+    fn node_index(&mut self, nodes: &[Named<NodeKind>], id: &ast::Ident) -> Option<usize> {
+        if let Some(i) = nodes.iter().position(|n| n.name == id.name) {
+            return Some(i);
+        }
+        let mut d = Diagnostic::error(
+            "E0231",
+            format!("unknown node `{}` in system `{}`", id.name, self.sname),
+        )
+        .at(id.span, "no node of this name");
+        d = match suggest(&id.name, nodes.iter().map(|n| n.name.as_str())) {
+            Some(x) => d.help(format!("did you mean `{x}`?")),
+            None => d.help(format!("declare it, e.g. `node {} mass 0.1;`", id.name)),
         };
-        for n in ns {
-            if !dup(n, &mut errs) {
-                nodes.push(Named {
-                    name: n.name.clone(),
-                    span: n.span,
-                    value: k.unwrap_or(NodeKind::Fixed),
+        self.errs.push(d);
+        None
+    }
+
+    /// Every `element`; `None` when one uses a broken cell or array (already reported: the
+    /// checks of the whole network would only cascade).
+    fn elements(&mut self, scope: &Scope, nodes: &[Named<NodeKind>]) -> Option<Elements> {
+        let mut out = Elements::default();
+        let mut uses_broken = false;
+        for st in &self.s.stmts {
+            let SystemStmt::Element {
+                name,
+                target,
+                left,
+                right,
+                span,
+            } = st
+            else {
+                continue;
+            };
+            let duplicate = self.dup(name);
+            let l = self.node_index(nodes, left);
+            let r = self.node_index(nodes, right);
+            if let (Some(a), Some(b)) = (l, r) {
+                if a == b {
+                    self.errs.push(
+                        Diagnostic::error(
+                            "E0232",
+                            format!(
+                                "element `{}` joins node `{}` to itself",
+                                name.name, left.name
+                            ),
+                        )
+                        .at(right.span, "same node at both ends")
+                        .help("an element sits between two different nodes"),
+                    );
+                }
+            }
+            let tname = &target.cell.name;
+            let kind = if let Some(ti) = self.model.cells.iter().position(|c| &c.name == tname) {
+                self.cell_element(scope, name, target, ti, &mut out)
+            } else if let Some(ai) = self.model.arrays.iter().position(|a| &a.name == tname) {
+                self.array_element(name, target, ai, &mut out)
+            } else {
+                if self.broken.contains(tname) {
+                    uses_broken = true;
+                } else {
+                    self.unknown_target(target);
+                }
+                None
+            };
+            if let (Some(kind), Some(l), Some(r), false) = (kind, l, r, duplicate) {
+                out.elements.push(Element {
+                    name: name.name.clone(),
+                    span: *span,
+                    kind,
+                    left: l,
+                    right: r,
                 });
             }
         }
+        (!uses_broken).then_some(out)
     }
-    let node_index = |id: &ast::Ident, errs: &mut Vec<Diagnostic>| -> Option<usize> {
-        match nodes.iter().position(|n| n.name == id.name) {
-            Some(i) => Some(i),
-            None => {
-                let mut d = Diagnostic::error(
-                    "E0231",
-                    format!("unknown node `{}` in system `{sname}`", id.name),
-                )
-                .at(id.span, "no node of this name");
-                d = match suggest(&id.name, nodes.iter().map(|n| n.name.as_str())) {
-                    Some(x) => d.help(format!("did you mean `{x}`?")),
-                    None => d.help(format!("declare it, e.g. `node {} mass 0.1;`", id.name)),
-                };
-                errs.push(d);
-                None
-            }
-        }
-    };
 
-    let mut elements: Vec<Element> = Vec::new();
-    let mut controls: Vec<String> = Vec::new();
-    let mut element_states: Vec<String> = Vec::new();
-    let mut uses_broken = false;
-    for st in &s.stmts {
-        let SystemStmt::Element {
-            name,
-            target,
-            left,
-            right,
-            span,
-        } = st
-        else {
-            continue;
-        };
-        let duplicate = dup(name, &mut errs);
-        let l = node_index(left, &mut errs);
-        let r = node_index(right, &mut errs);
-        if let (Some(a), Some(b)) = (l, r) {
-            if a == b {
-                errs.push(
-                    Diagnostic::error(
-                        "E0232",
-                        format!(
-                            "element `{}` joins node `{}` to itself",
-                            name.name, left.name
-                        ),
-                    )
-                    .at(right.span, "same node at both ends")
-                    .help("an element sits between two different nodes"),
-                );
-            }
-        }
-        let tname = &target.cell.name;
-        let kind = if let Some(ti) = model.cells.iter().position(|c| &c.name == tname) {
-            let ct = &model.cells[ti];
-            let mut ov = Vec::new();
-            for (p, e) in &target.params {
-                match ct.params.iter().position(|q| q.name == p.name) {
-                    Some(pi) => {
-                        let what = format!("the value of `{}`", p.name);
-                        if let Ok(v) = scope.value(e, &what, true, &mut errs) {
-                            ov.push((pi, v, p.span.to(e.span)));
-                        }
+    /// An element of cell type `ti` with the param settings of `target`.
+    fn cell_element(
+        &mut self,
+        scope: &Scope,
+        name: &ast::Ident,
+        target: &ast::CellRef,
+        ti: usize,
+        out: &mut Elements,
+    ) -> Option<ElementKind> {
+        let errs = &mut self.errs;
+        let ct = &self.model.cells[ti];
+        let mut ov = Vec::new();
+        for (p, e) in &target.params {
+            match ct.params.iter().position(|q| q.name == p.name) {
+                Some(pi) => {
+                    let what = format!("the value of `{}`", p.name);
+                    if let Ok(v) = scope.value(e, &what, true, errs) {
+                        ov.push((pi, v, p.span.to(e.span)));
                     }
-                    None => errs.push(super::unknown_param(ct, p)),
                 }
+                None => errs.push(super::unknown_param(ct, p)),
             }
-            let values: Vec<(usize, f64)> = ov.iter().map(|s| (s.0, s.1.value)).collect();
-            let params = ct.eval_params(&values);
-            if let Some((p, v)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite()) {
-                errs.push(
-                    Diagnostic::error(
-                        "E0118",
-                        format!(
-                            "param `{}` of element `{}` evaluates to {v}",
-                            p.name, name.name
-                        ),
-                    )
-                    .at(target.span, "with these settings"),
-                );
-            }
-            let variant = super::params::variant(ti, ct, &ov, &mut errs);
-            if let Some(v) = &variant {
-                let what = format!("element `{}`", name.name);
-                errs.extend(super::can_start::check(ct, v, target.span, &what));
-            }
-            controls.extend(
-                ct.inputs
-                    .iter()
-                    .map(|i| format!("{}.{}", name.name, i.name)),
-            );
-            element_states.extend(
-                ct.states
-                    .iter()
-                    .map(|st| format!("{}.{}", name.name, st.name)),
-            );
-            variant.map(ElementKind::Cell)
-        } else if let Some(ai) = model.arrays.iter().position(|a| &a.name == tname) {
-            if let Some((p, _)) = target.params.first() {
-                errs.push(
-                    Diagnostic::error(
-                        "E0235",
-                        format!("`{tname}` is an array: it has no params to set"),
-                    )
-                    .at(p.span, "not a cell param")
-                    .help("set cell params inside the array, e.g. `cell = DampedHill(kse = 400);`"),
-                );
-            }
-            let a = &model.arrays[ai];
-            controls.extend(
-                a.controls
-                    .iter()
-                    .map(|c| format!("{}.{}", name.name, c.name)),
-            );
-            element_states.extend(
-                a.state_names(&model.cells)
-                    .into_iter()
-                    .map(|n| format!("{}.{n}", name.name)),
-            );
-            Some(ElementKind::Array(ai))
-        } else {
-            if broken.contains(tname) {
-                // already reported: the checks of the whole network would only cascade
-                uses_broken = true;
-            } else {
-                let mut d = Diagnostic::error("E0204", format!("unknown cell or array `{tname}`"))
-                    .at(target.cell.span, "no cell or array of this name");
-                let cands = model
-                    .cells
-                    .iter()
-                    .map(|c| c.name.as_str())
-                    .chain(model.arrays.iter().map(|a| a.name.as_str()));
-                d = match suggest(tname, cands) {
-                    Some(x) => d.help(format!("did you mean `{x}`?")),
-                    None if model.systems.iter().any(|s| &s.name == tname) => {
-                        d.help(format!("`{tname}` is a system: make it a cell with `cell {tname}Cell = system {tname};`"))
-                    }
-                    None => d.help("elements are cells, macro-cells, arrays or the built-in `Spring(k = …)` and `Damper(b = …)`"),
-                };
-                errs.push(d);
-            }
-            None
-        };
-        if let (Some(kind), Some(l), Some(r), false) = (kind, l, r, duplicate) {
-            elements.push(Element {
-                name: name.name.clone(),
-                span: *span,
-                kind,
-                left: l,
-                right: r,
-            });
         }
-    }
-    if uses_broken {
-        return Err(errs);
+        let values: Vec<(usize, f64)> = ov.iter().map(|s| (s.0, s.1.value)).collect();
+        let params = ct.eval_params(&values);
+        if let Some((p, v)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite()) {
+            errs.push(
+                Diagnostic::error(
+                    "E0118",
+                    format!(
+                        "param `{}` of element `{}` evaluates to {v}",
+                        p.name, name.name
+                    ),
+                )
+                .at(target.span, "with these settings"),
+            );
+        }
+        let variant = super::params::variant(ti, ct, &ov, errs);
+        if let Some(v) = &variant {
+            let what = format!("element `{}`", name.name);
+            errs.extend(super::can_start::check(ct, v, target.span, &what));
+        }
+        out.controls.extend(
+            ct.inputs
+                .iter()
+                .map(|i| format!("{}.{}", name.name, i.name)),
+        );
+        out.states.extend(
+            ct.states
+                .iter()
+                .map(|st| format!("{}.{}", name.name, st.name)),
+        );
+        variant.map(ElementKind::Cell)
     }
 
-    // every node is used; every free node is held by something prescribed
-    let mut used = vec![false; nodes.len()];
-    let mut sets = UnionFind::new(nodes.len());
-    for e in &elements {
-        used[e.left] = true;
-        used[e.right] = true;
-        sets.union(e.left, e.right);
+    /// An element that is array `ai` (which takes no param settings).
+    fn array_element(
+        &mut self,
+        name: &ast::Ident,
+        target: &ast::CellRef,
+        ai: usize,
+        out: &mut Elements,
+    ) -> Option<ElementKind> {
+        let (model, tname) = (self.model, &target.cell.name);
+        if let Some((p, _)) = target.params.first() {
+            self.errs.push(
+                Diagnostic::error(
+                    "E0235",
+                    format!("`{tname}` is an array: it has no params to set"),
+                )
+                .at(p.span, "not a cell param")
+                .help("set cell params inside the array, e.g. `cell = DampedHill(kse = 400);`"),
+            );
+        }
+        let a = &model.arrays[ai];
+        out.controls.extend(
+            a.controls
+                .iter()
+                .map(|c| format!("{}.{}", name.name, c.name)),
+        );
+        out.states.extend(
+            a.state_names(&model.cells)
+                .into_iter()
+                .map(|n| format!("{}.{n}", name.name)),
+        );
+        Some(ElementKind::Array(ai))
     }
-    if errs.is_empty() {
+
+    /// E0204: an element of a type that is neither a cell nor an array.
+    fn unknown_target(&mut self, target: &ast::CellRef) {
+        let (model, tname) = (self.model, &target.cell.name);
+        let mut d = Diagnostic::error("E0204", format!("unknown cell or array `{tname}`"))
+            .at(target.cell.span, "no cell or array of this name");
+        let cands = model
+            .cells
+            .iter()
+            .map(|c| c.name.as_str())
+            .chain(model.arrays.iter().map(|a| a.name.as_str()));
+        d = match suggest(tname, cands) {
+            Some(x) => d.help(format!("did you mean `{x}`?")),
+            None if model.systems.iter().any(|s| &s.name == tname) => {
+                d.help(format!("`{tname}` is a system: make it a cell with `cell {tname}Cell = system {tname};`"))
+            }
+            None => d.help("elements are cells, macro-cells, arrays or the built-in `Spring(k = …)` and `Damper(b = …)`"),
+        };
+        self.errs.push(d);
+    }
+
+    /// Every node is used; every free node is held by something prescribed (checked only
+    /// when nothing else is wrong).
+    fn network(&mut self, nodes: &[Named<NodeKind>], elements: &[Element]) {
+        let sname = self.sname;
+        let mut used = vec![false; nodes.len()];
+        let mut sets = UnionFind::new(nodes.len());
+        for e in elements {
+            used[e.left] = true;
+            used[e.right] = true;
+            sets.union(e.left, e.right);
+        }
+        if !self.errs.is_empty() {
+            return;
+        }
         for (i, n) in nodes.iter().enumerate() {
             if !used[i] {
-                errs.push(
+                self.errs.push(
                     Diagnostic::error(
                         "E0233",
                         format!("node `{}` of system `{sname}` has no element", n.name),
@@ -282,7 +378,7 @@ pub(crate) fn check_system(
                     .filter(|&j| sets.find(j) == r)
                     .map(|j| format!("`{}`", nodes[j].name))
                     .collect();
-                errs.push(
+                self.errs.push(
                     Diagnostic::error("E0234", format!("nothing holds node{} {} of system `{sname}`", plural(group.len()), group.join(", ")))
                         .at(n.span, "free, and connected to no fixed, input or port node")
                         .help("attach an element (a spring, say) to a `fixed` node; a floating body has no static equilibrium"),
@@ -291,31 +387,56 @@ pub(crate) fn check_system(
         }
     }
 
-    let mut outputs: Vec<Named<OutputKind>> = Vec::new();
-    let mut out_names: HashMap<&str, Span> = HashMap::new();
-    for st in &s.stmts {
-        let SystemStmt::Output {
-            name, of, field, ..
-        } = st
-        else {
-            continue;
-        };
-        if let Some(first) = out_names.get(name.name.as_str()) {
-            errs.push(
-                Diagnostic::error("E0102", format!("output `{}` is declared twice", name.name))
-                    .at(name.span, "second output of this name")
-                    .also(*first, "first declared here"),
-            );
-            continue;
+    /// Every `output NAME = node.field` or `element.field`.
+    fn outputs(
+        &mut self,
+        nodes: &[Named<NodeKind>],
+        elements: &[Element],
+    ) -> Vec<Named<OutputKind>> {
+        let mut outputs: Vec<Named<OutputKind>> = Vec::new();
+        let mut out_names: HashMap<&str, Span> = HashMap::new();
+        for st in &self.s.stmts {
+            let SystemStmt::Output {
+                name, of, field, ..
+            } = st
+            else {
+                continue;
+            };
+            if let Some(first) = out_names.get(name.name.as_str()) {
+                self.errs.push(
+                    Diagnostic::error("E0102", format!("output `{}` is declared twice", name.name))
+                        .at(name.span, "second output of this name")
+                        .also(*first, "first declared here"),
+                );
+                continue;
+            }
+            out_names.insert(&name.name, name.span);
+            if let Some(k) = self.output_kind(nodes, elements, of, field) {
+                outputs.push(Named {
+                    name: name.name.clone(),
+                    span: name.span,
+                    value: k,
+                });
+            }
         }
-        out_names.insert(&name.name, name.span);
-        let kind = if let Some(ni) = nodes.iter().position(|n| n.name == of.name) {
+        outputs
+    }
+
+    /// What `of.field` reads, or `None` (reported).
+    fn output_kind(
+        &mut self,
+        nodes: &[Named<NodeKind>],
+        elements: &[Element],
+        of: &ast::Ident,
+        field: &ast::Ident,
+    ) -> Option<OutputKind> {
+        if let Some(ni) = nodes.iter().position(|n| n.name == of.name) {
             match field.name.as_str() {
                 "x" => Some(OutputKind::NodeX(ni)),
                 "v" => Some(OutputKind::NodeV(ni)),
                 "force" => Some(OutputKind::NodeForce(ni)),
                 _ => {
-                    errs.push(
+                    self.errs.push(
                         Diagnostic::error("E0236", format!("a node has no `{}`", field.name))
                             .at(field.span, "unknown node field")
                             .help(format!(
@@ -331,7 +452,7 @@ pub(crate) fn check_system(
                 "force" | "force_left" => Some(OutputKind::Force(ei, End::Left)),
                 "force_right" => Some(OutputKind::Force(ei, End::Right)),
                 _ => {
-                    errs.push(
+                    self.errs.push(
                         Diagnostic::error("E0236", format!("an element has no `{}`", field.name))
                             .at(field.span, "unknown element field")
                             .help(format!("use `{0}.force_left`, `{0}.force_right` or `{0}.force` (= force_left, the tension)", of.name)),
@@ -340,48 +461,23 @@ pub(crate) fn check_system(
                 }
             }
         } else {
-            if !names.contains_key(of.name.as_str()) {
+            if !self.names.contains_key(of.name.as_str()) {
                 let mut d = Diagnostic::error(
                     "E0231",
-                    format!("unknown node or element `{}` in system `{sname}`", of.name),
+                    format!(
+                        "unknown node or element `{}` in system `{}`",
+                        of.name, self.sname
+                    ),
                 )
                 .at(of.span, "not declared in this system");
-                if let Some(x) = suggest(&of.name, names.keys().map(String::as_str)) {
+                if let Some(x) = suggest(&of.name, self.names.keys().map(String::as_str)) {
                     d = d.help(format!("did you mean `{x}`?"));
                 }
-                errs.push(d);
+                self.errs.push(d);
             }
             None
-        };
-        if let Some(k) = kind {
-            outputs.push(Named {
-                name: name.name.clone(),
-                span: name.span,
-                value: k,
-            });
         }
     }
-    if !errs.is_empty() {
-        return Err(errs);
-    }
-    let free: Vec<&Named<NodeKind>> = nodes
-        .iter()
-        .filter(|n| matches!(n.value, NodeKind::Mass(_)))
-        .collect();
-    let mut states: Vec<String> = free.iter().map(|n| format!("{}.x", n.name)).collect();
-    states.extend(free.iter().map(|n| format!("{}.v", n.name)));
-    states.extend(element_states);
-    Ok(ir::System {
-        name: sname.clone(),
-        span: s.name.span,
-        nodes,
-        elements,
-        outputs,
-        controls,
-        states,
-        params: tunables,
-        mass_tunable,
-    })
 }
 
 /// `cell Stage = system Inner;`: a cell type standing for a system with two ports.
