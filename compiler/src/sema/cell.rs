@@ -414,7 +414,6 @@ impl<'a> Checker<'a> {
 
     /// The `der(…)` equation of each state and the three force slots (tension, left,
     /// right), each given at most once; E0110 for a state without `der`.
-    #[allow(clippy::type_complexity)]
     fn equations(
         &mut self,
         states: &[Named<Expr>],

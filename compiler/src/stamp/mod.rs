@@ -254,7 +254,7 @@ impl Stamper<'_, '_> {
         self.t.scatter(e, &rows, &sources);
         if let (Some(kernel), Some((_, which))) = (self.kernel_of[ei], &e.kernel) {
             let instance =
-                kernel_instance(self.model, self.flat, pi, p, kernel, which, &rows, &sources);
+                kernel_instance(self.model, self.flat, pi, kernel, which, &rows, &sources);
             self.nonlinear.instances.push(instance);
         }
         for &tau in &e.delays {
@@ -375,18 +375,16 @@ impl Sources<'_> {
 
 /// The kernel instance of primitive cell `pi`: the sources of its symbols and the targets of
 /// the kernel outputs `which`.
-#[allow(clippy::too_many_arguments)]
 fn kernel_instance(
     model: &Model,
     flat: &Flat,
     pi: usize,
-    p: &Prim,
     kernel: usize,
     which: &[usize],
     rows: &[Vec<(Target, f64)>],
     sources: &Sources,
 ) -> KernelInstance {
-    let e = sources.e;
+    let (e, p) = (sources.e, sources.p);
     let nsyms =
         equations::FIRST_STATE as usize + e.states + e.inputs + e.params.len() + e.delays.len();
     // a delay line's input is a kernel output of its own (equation 2 + states + d)
