@@ -532,6 +532,25 @@ impl<'a> Checker<'a> {
             }
             None => 1.0,
         };
+        let targets = self.group_targets(g, types, sizes, driven);
+        Some(Control {
+            name: gname.to_string(),
+            span: g.name.span,
+            targets,
+            gain,
+        })
+    }
+
+    /// The (cell, input) pairs group `g` drives: each listed cell once, each input driven
+    /// by one group only.
+    fn group_targets(
+        &mut self,
+        g: &ast::GroupDef,
+        types: &[Option<usize>],
+        sizes: Sizes,
+        driven: &mut Driven,
+    ) -> Vec<(usize, usize)> {
+        let gname = g.name.name.as_str();
         let mut targets = Vec::new();
         let mut seen_here: HashMap<usize, ()> = HashMap::new();
         let mut said_which = false;
@@ -569,12 +588,7 @@ impl<'a> Checker<'a> {
             driven.insert((n, input), (gname.to_string(), g.members_span));
             targets.push((n, input));
         }
-        Some(Control {
-            name: gname.to_string(),
-            span: g.name.span,
-            targets,
-            gain,
-        })
+        targets
     }
 
     /// Which input of cell `n` (of type `ct`) group `g` drives: the one its `drives` names,

@@ -85,21 +85,38 @@ pub(super) fn syntax_error(
     e: pest::error::Error<Rule>,
     text: &str,
 ) -> Diagnostic {
-    use pest::error::{ErrorVariant, InputLocation};
+    use pest::error::InputLocation;
     let (lo, hi) = match e.location {
         InputLocation::Pos(p) => (p, p),
         InputLocation::Span((a, b)) => (a, b),
     };
-    let mut expected: Vec<&str> = Vec::new();
-    let mut push = |s: &'static str| {
-        if !expected.contains(&s) {
-            expected.push(s);
+    let expected = expected(&e.variant);
+    let (found, len) = found(&text[lo.min(text.len())..]);
+    let hi = if hi == lo { lo + len } else { hi };
+    let span = Span::new(file, base + lo, base + hi);
+    let wanted = match expected.len() {
+        0 => "something else".to_string(),
+        1 => expected[0].to_string(),
+        _ => {
+            let (last, rest) = expected.split_last().expect("nonempty");
+            format!("{} or {}", rest.join(", "), last)
         }
     };
-    if let ErrorVariant::ParsingError { positives, .. } = &e.variant {
-        for r in positives {
-            if let Some(n) = rule_name(r) {
-                push(n);
+    let d = Diagnostic::error(
+        "E0001",
+        format!("syntax error: expected {wanted}, found {found}"),
+    )
+    .at(span, format!("expected {wanted}"));
+    hints(d, &expected, &found, text, lo)
+}
+
+/// What the parser expected, in the grammar's words, each once.
+fn expected(variant: &pest::error::ErrorVariant<Rule>) -> Vec<&'static str> {
+    let mut expected: Vec<&'static str> = Vec::new();
+    if let pest::error::ErrorVariant::ParsingError { positives, .. } = variant {
+        for n in positives.iter().filter_map(rule_name) {
+            if !expected.contains(&n) {
+                expected.push(n);
             }
         }
     }
@@ -115,8 +132,12 @@ pub(super) fn syntax_error(
             expected.retain(|w| *w == keep || !w.starts_with("end of input"));
         }
     }
-    // what stands there: a whole word or number, else one character
-    let rest = &text[lo.min(text.len())..];
+    expected
+}
+
+/// What stands at the start of `rest`, as the message names it (a whole word or number,
+/// else one character, or the end of file), and its length in bytes.
+fn found(rest: &str) -> (String, usize) {
     let word = |c: char| c.is_alphanumeric() || c == '_';
     let number_len = || {
         // digits, `.`, and an exponent with its sign: `2.5e-3`
@@ -142,23 +163,14 @@ pub(super) fn syntax_error(
         Some(c) => format!("`{}`", c.escape_default()),
         None => "end of file".to_string(),
     };
-    let hi = if hi == lo { lo + len } else { hi };
-    let span = Span::new(file, base + lo, base + hi);
-    let wanted = match expected.len() {
-        0 => "something else".to_string(),
-        1 => expected[0].to_string(),
-        _ => {
-            let (last, rest) = expected.split_last().expect("nonempty");
-            format!("{} or {}", rest.join(", "), last)
-        }
-    };
-    let mut d = Diagnostic::error(
-        "E0001",
-        format!("syntax error: expected {wanted}, found {found}"),
-    )
-    .at(span, format!("expected {wanted}"));
+    (found, len)
+}
+
+/// The help for the usual slips: a comparison outside `if`, a missing `;`, an `import`
+/// inside an item, a missing `}`.
+fn hints(mut d: Diagnostic, expected: &[&str], found: &str, text: &str, lo: usize) -> Diagnostic {
     let before = text[..lo.min(text.len())].trim_end();
-    if ["`<`", "`>`", "`=`", "`!`"].contains(&found.as_str())
+    if ["`<`", "`>`", "`=`", "`!`"].contains(&found)
         && expected.iter().any(|w| w.starts_with("an operator"))
     {
         d = d.help("comparisons are only allowed as the condition of `if(a < b, value_if_true, value_if_false)`");
