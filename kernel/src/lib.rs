@@ -2,13 +2,15 @@
 //! (`cellarray`), so that neither depends on the other.
 //!
 //! [`StateSpace`] is a stamped model: names, sparse A/B/C/D ([`Sparse`]), the initial state
-//! and the nonlinear remainders as [`Tape`]s with per-cell bindings.
+//! and the nonlinear remainders as [`Tape`]s with per-cell bindings; [`symbols`] numbers a
+//! cell's local symbols.
 
 pub mod func;
 pub mod linearize;
 pub mod model;
 pub mod sparse;
 pub mod steady;
+pub mod symbols;
 pub mod tape;
 
 pub use func::{powf, CmpOp, Func};
@@ -19,4 +21,5 @@ pub use model::{
 };
 pub use sparse::Sparse;
 pub use steady::SteadyError;
+pub use symbols::{Local, LocalSymbols};
 pub use tape::{Op, Tape, TapeJacobian};

@@ -154,8 +154,8 @@ pub struct NodeInfo {
     pub inv_mass: Option<f64>,
 }
 
-/// One distinct cell variant: its affine equations over local symbols (0 `xL`, 1 `xR`,
-/// 2 `vL`, 3 `vR`, 4 `t`, then its states, then its inputs) — equation 0 is `E_L`, 1 `E_R`,
+/// One distinct cell variant: its affine equations over local symbols (numbered as in
+/// [`crate::symbols`]: the ends, time, its states, its inputs) — equation 0 is `E_L`, 1 `E_R`,
 /// then `dw_q/dt` — and its nonlinear kernel (index into [`Nonlinear::kernels`], and the
 /// equation each kernel output adds to).
 #[derive(Clone, Debug, PartialEq)]
@@ -164,6 +164,19 @@ pub struct VariantInfo {
     pub inputs: usize,
     pub eqs: Vec<Vec<(u32, f64)>>,
     pub kernel: Option<(usize, Vec<usize>)>,
+}
+
+impl VariantInfo {
+    /// Its local symbols up to its inputs (the structure does not count the tunable params
+    /// and delay lines a kernel may read after them).
+    pub fn symbols(&self) -> crate::LocalSymbols {
+        crate::LocalSymbols {
+            states: self.states,
+            inputs: self.inputs,
+            params: 0,
+            delays: 0,
+        }
+    }
 }
 
 /// One primitive cell of the flattened network.
@@ -264,6 +277,23 @@ impl StateSpace {
     /// The default value of every tunable param.
     pub fn param_defaults(&self) -> Vec<f64> {
         self.params.iter().map(|p| p.1).collect()
+    }
+
+    /// Whether evaluating the model reads more than `(t, x, u)`: tunable params or the
+    /// values of delay lines. Generated code passes both in one vector `p`: the params,
+    /// then the delay lines (line l at [`StateSpace::delay_index`]).
+    pub fn has_params_or_delays(&self) -> bool {
+        !self.params.is_empty() || !self.delays.is_empty()
+    }
+
+    /// The length of that vector `p`: the tunable params and the delay lines.
+    pub fn n_params_and_delays(&self) -> usize {
+        self.params.len() + self.delays.len()
+    }
+
+    /// Where the current value of delay line `l` sits in that vector `p`.
+    pub fn delay_index(&self, l: usize) -> usize {
+        self.params.len() + l
     }
 
     /// Whether the model is `dX = A X + B U`, `Y = C X + D U` exactly: no kernels and no

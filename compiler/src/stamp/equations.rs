@@ -1,22 +1,19 @@
 //! One cell variant's equations in symbolic form, split into constant coefficients (stamped)
 //! and a nonlinear remainder (a kernel).
 //!
-//! Local symbols of a cell: 0 `xL`, 1 `xR`, 2 `vL`, 3 `vR`, 4 `t`, then its states, then its
-//! inputs, then the tunable params of the model it reads. Equations: 0 `E_L`, 1 `E_R`, then
-//! `dw_q/dt` for each state. A tunable param is a symbol like the others but not one the
+//! Local symbols of a cell are numbered as in [`cellarray_kernel::symbols`]: the ends, `t`,
+//! its states, its inputs, then the tunable params of the model it reads, then its delay
+//! lines. Equations: 0 `E_L`, 1 `E_R`, then `dw_q/dt` for each state. A tunable param is a symbol like the others but not one the
 //! affine split takes coefficients on: a term it multiplies stays in the kernel.
 
 use std::collections::HashMap;
 
+use cellarray_kernel::{Local, LocalSymbols};
+
 use crate::ir::{CellType, Expr, Forces, Var};
 use crate::symbolic::{Affine, Id, Pool, Tape};
 
-pub const XL: u32 = 0;
-pub const XR: u32 = 1;
-pub const VL: u32 = 2;
-pub const VR: u32 = 3;
-pub const T: u32 = 4;
-pub const FIRST_STATE: u32 = 5;
+pub use cellarray_kernel::symbols::{FIRST_STATE, T, VL, VR, XL, XR};
 
 /// The stamped form of one cell variant.
 #[derive(Clone, Debug)]
@@ -38,7 +35,17 @@ pub struct CellEquations {
 
 impl CellEquations {
     pub fn input_sym(&self, i: usize) -> u32 {
-        FIRST_STATE + (self.states + i) as u32
+        self.symbols().id(Local::Input(i))
+    }
+
+    /// Its local symbols, counted.
+    pub fn symbols(&self) -> LocalSymbols {
+        LocalSymbols {
+            states: self.states,
+            inputs: self.inputs,
+            params: self.params.len(),
+            delays: self.delays.len(),
+        }
     }
 }
 

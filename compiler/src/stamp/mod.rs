@@ -16,7 +16,7 @@
 mod equations;
 mod flat;
 
-use cellarray_kernel::{CellInfo, NodeInfo, Slot, Structure, VariantInfo};
+use cellarray_kernel::{CellInfo, Local, LocalSymbols, NodeInfo, Slot, Structure, VariantInfo};
 pub use cellarray_kernel::{
     KernelInstance, MassScales, Nonlinear, Source, Sparse, StateSpace, Target,
 };
@@ -221,34 +221,18 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
             rows[2 + q].push((Target::Deriv(p.states[q]), 1.0));
         }
         // the source of each local symbol
+        let syms = e.symbols();
         let source = |s: u32| -> Source {
-            match s {
-                equations::XL => pos_source(ln.x),
-                equations::XR => pos_source(rn.x),
-                equations::VL => pos_source(ln.v),
-                equations::VR => pos_source(rn.v),
-                equations::T => Source::Time,
-                s if ((s - equations::FIRST_STATE) as usize) < e.states => {
-                    Source::State(p.states[(s - equations::FIRST_STATE) as usize])
-                }
-                s if ((s - equations::FIRST_STATE) as usize) < e.states + e.inputs => {
-                    Source::Inputs(
-                        p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone(),
-                    )
-                }
-                s if ((s - equations::FIRST_STATE) as usize)
-                    < e.states + e.inputs + e.params.len() =>
-                {
-                    Source::Param(
-                        e.params[(s - equations::FIRST_STATE) as usize - e.states - e.inputs],
-                    )
-                }
-                s => Source::Delay(
-                    delay_base + (s - equations::FIRST_STATE) as usize
-                        - e.states
-                        - e.inputs
-                        - e.params.len(),
-                ),
+            match syms.local(s) {
+                Local::XL => pos_source(ln.x),
+                Local::XR => pos_source(rn.x),
+                Local::VL => pos_source(ln.v),
+                Local::VR => pos_source(rn.v),
+                Local::T => Source::Time,
+                Local::State(q) => Source::State(p.states[q]),
+                Local::Input(i) => Source::Inputs(p.inputs[i].clone()),
+                Local::Param(k) => Source::Param(e.params[k]),
+                Local::Delay(d) => Source::Delay(delay_base + d),
             }
         };
         for (k, af) in e.eqs.iter().enumerate() {
@@ -274,11 +258,7 @@ fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, Stamp
             }
         }
         if let (Some(kernel), Some((_, which))) = (kernel_of[ei], &e.kernel) {
-            let nsyms = equations::FIRST_STATE as usize
-                + e.states
-                + e.inputs
-                + e.params.len()
-                + e.delays.len();
+            let nsyms = syms.len();
             // a delay line's input is a kernel output of its own (equation 2 + states + d)
             let target_of = |k: usize| -> Vec<(Target, f64)> {
                 if k < rows.len() {
@@ -433,15 +413,22 @@ fn pos_source(p: Pos) -> Source {
 }
 
 fn sym_name(ct: &crate::ir::CellType, s: u32) -> String {
-    let q = ct.states.len() as u32;
-    match s {
-        0 => "xL".into(),
-        1 => "xR".into(),
-        2 => "vL".into(),
-        3 => "vR".into(),
-        4 => "t".into(),
-        s if s - 5 < q => ct.states[(s - 5) as usize].name.clone(),
-        s => ct.inputs[(s - 5 - q) as usize].name.clone(),
+    let syms = LocalSymbols {
+        states: ct.states.len(),
+        inputs: ct.inputs.len(),
+        ..LocalSymbols::default()
+    };
+    match syms.local(s) {
+        Local::XL => "xL".into(),
+        Local::XR => "xR".into(),
+        Local::VL => "vL".into(),
+        Local::VR => "vR".into(),
+        Local::T => "t".into(),
+        Local::State(q) => ct.states[q].name.clone(),
+        Local::Input(i) => ct.inputs[i].name.clone(),
+        Local::Param(_) | Local::Delay(_) => {
+            unreachable!("tunable and delayed values are never affine")
+        }
     }
 }
 

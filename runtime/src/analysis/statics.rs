@@ -23,21 +23,13 @@
 
 use std::ops::Range;
 
-use cellarray_kernel::{Slot, StateSpace, VariantInfo};
+use cellarray_kernel::{Local, Slot, StateSpace, VariantInfo};
 
 use super::graph::GraphScratch;
 use super::lu::Lu;
 use super::{AnalysisError, ForceFunction, Layout, SubArray};
 
 const NONE: usize = usize::MAX;
-
-/// Local symbols of a cell (see the compiler's `stamp::equations`).
-const XL: u32 = 0;
-const XR: u32 = 1;
-const VL: u32 = 2;
-const VR: u32 = 3;
-const T: u32 = 4;
-const FIRST_STATE: u32 = 5;
 
 /// A network in flat arrays: nodes, primitive cells, and what drives their inputs.
 #[derive(Clone, Debug, Default)]
@@ -351,19 +343,16 @@ impl Workspace {
                     Src::Nothing => {}
                 };
                 for &(s, coef) in eq {
-                    match s {
-                        XL => add(node_x(ln), coef, &mut self.lu),
-                        XR => add(node_x(rn), coef, &mut self.lu),
-                        VL => add(node_v(ln), coef, &mut self.lu),
-                        VR => add(node_v(rn), coef, &mut self.lu),
-                        T => {}
-                        s if ((s - FIRST_STATE) as usize) < var.states => add(
-                            Src::Unknown(col + (s - FIRST_STATE) as usize),
-                            coef,
-                            &mut self.lu,
-                        ),
-                        s => {
-                            let i = (s - FIRST_STATE) as usize - var.states;
+                    match var.symbols().local(s) {
+                        Local::XL => add(node_x(ln), coef, &mut self.lu),
+                        Local::XR => add(node_x(rn), coef, &mut self.lu),
+                        Local::VL => add(node_v(ln), coef, &mut self.lu),
+                        Local::VR => add(node_v(rn), coef, &mut self.lu),
+                        Local::T => {}
+                        Local::State(q) => add(Src::Unknown(col + q), coef, &mut self.lu),
+                        // the affine equations read no tunable param and no delay line
+                        Local::Param(_) | Local::Delay(_) => {}
+                        Local::Input(i) => {
                             for &(ci, u, g) in drives {
                                 if ci == i {
                                     add(Src::Input(u), coef * g, &mut self.lu);
