@@ -1,9 +1,13 @@
-//! The C99 target: a header and a source, re-entrant, no globals, no allocation.
+//! The C99 target: a header and a source, re-entrant, no globals, no allocation. Its
+//! writer spells the planned [`Body`] in C (tables at file scope, `static` functions); the
+//! FMU target reuses it.
 
-use cellarray_kernel::StateSpace;
+use cellarray_kernel::{Func, Op, StateSpace, Tape};
 
-use super::body::{body, num, Lang, Strategy};
+use super::body::{Body, CellLoops, CellStmt, Form, Linear, MatVec, Strategy, Table, Values};
+use super::body::{Vector, Which};
 use super::names::{mangle, string_literal};
+use super::text::{self, list, num};
 use super::{render, Options};
 
 /// The C-file prefix of a model: its mangled name in lower case (`thesis6`).
@@ -29,7 +33,7 @@ pub fn data(
     header: Option<&str>,
 ) -> serde_json::Value {
     let p = prefix(ss);
-    let b = body(ss, Lang::C, strategy, &format!("{p}_"));
+    let b = Writer::new(&format!("{p}_")).body(&Body::plan(ss, strategy));
     serde_json::json!({
         "model": ss.model,
         "version": env!("CARGO_PKG_VERSION"),
@@ -49,17 +53,18 @@ pub fn data(
         "output_names": names(&ss.outputs),
         "np": ss.params.len(),
         "nd": ss.delays.len(),
-        "npd": ss.params.len() + ss.delays.len(),
+        "npd": ss.n_params_and_delays(),
         "tau": ss.delays.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", "),
         "param_names": names(&ss.params.iter().map(|p| p.0.clone()).collect::<Vec<_>>()),
         "param_defaults": ss.params.iter().map(|p| num(p.1)).collect::<Vec<_>>().join(", "),
-        "p_decl": if ss.params.len() + ss.delays.len() == 0 { "" } else { "const double *p, " },
-        "p_arg": if ss.params.len() + ss.delays.len() == 0 { "" } else { "m->p, " },
+        "p_decl": if ss.has_params_or_delays() { "const double *p, " } else { "" },
+        "p_arg": if ss.has_params_or_delays() { "m->p, " } else { "" },
         "x0": if ss.x0.is_empty() { "0.0".to_string() } else { ss.x0.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ") },
         "tables": b.tables,
         "kernels": b.kernels,
         "derivatives": b.derivatives.trim_end(),
         "outputs": b.outputs.trim_end(),
+        "which_delay": Which::Delay.code(),
     })
 }
 
@@ -78,4 +83,240 @@ pub fn emit(ss: &StateSpace, opts: &Options, strategy: Strategy) -> Vec<(String,
             render(include_str!("../../../templates/c/model.c.hbs"), &d),
         ),
     ]
+}
+
+/// The C text of a planned body.
+pub(crate) struct Text {
+    /// File-scope tables.
+    pub tables: String,
+    /// The kernel functions, the dispatcher and the inverse masses.
+    pub kernels: String,
+    pub derivatives: String,
+    pub outputs: String,
+}
+
+/// Writes a [`Body`] in C; `prefix` namespaces file-scope names (`thesis6_`, tables
+/// `THESIS6_…`).
+struct Writer {
+    prefix: String,
+    upper: String,
+}
+
+const IND: &str = "    ";
+
+impl Writer {
+    fn new(prefix: &str) -> Writer {
+        Writer {
+            prefix: prefix.to_string(),
+            upper: prefix.to_uppercase(),
+        }
+    }
+
+    fn body(&self, b: &Body) -> Text {
+        let mut tables = String::new();
+        let mut deriv = match &b.derivative {
+            Linear::Matrices(ms) => ms
+                .iter()
+                .map(|m| {
+                    tables.push_str(&self.tables(m.tables()));
+                    self.matvec(m)
+                })
+                .collect(),
+            Linear::Cells(loops) => {
+                let (t, code) = self.cell_loops(loops);
+                tables.push_str(&t);
+                code
+            }
+        };
+        let mut outs: String = b
+            .outputs
+            .iter()
+            .map(|m| {
+                tables.push_str(&self.tables(m.tables()));
+                self.matvec(m)
+            })
+            .collect();
+        let mut kernels = String::new();
+        if let Some(d) = &b.dispatch {
+            for (k, tape) in b.kernels.iter().enumerate() {
+                kernels.push_str(&self.tape_fn(&format!("{}kernel_{k}", self.prefix), tape));
+            }
+            tables.push_str(&self.tables(&d.tables));
+            let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, "");
+            kernels.push_str(&render(
+                include_str!("../../../templates/c/kernels.c.hbs"),
+                &data,
+            ));
+            if b.derivative_dispatches() {
+                let call = text::dispatch_call(&self.prefix, b.reads_p, Vector::Dx, Which::Deriv);
+                deriv.push_str(&call);
+            }
+            outs.push_str(&text::dispatch_call(
+                &self.prefix,
+                b.reads_p,
+                Vector::Y,
+                Which::Output,
+            ));
+        }
+        if let Some((tape, rows)) = b.mass_scales {
+            // velocity rows of nodes with a tunable mass: the forces times 1/mass(p)
+            kernels.push_str(&self.tape_fn(&format!("{}inv_mass", self.prefix), tape));
+            deriv.push_str(&format!(
+                "    {{\n        double im[{}];\n        {}inv_mass(p, im);\n",
+                rows.len(),
+                self.prefix
+            ));
+            for (k, r) in rows.iter().enumerate() {
+                deriv.push_str(&format!("        dx[{r}] *= im[{k}];\n"));
+            }
+            deriv.push_str("    }\n");
+        }
+        let unused = if b.reads_p {
+            "    (void)p;\n    (void)t;\n    (void)x;\n    (void)u;\n"
+        } else {
+            "    (void)t;\n    (void)x;\n    (void)u;\n"
+        };
+        Text {
+            tables,
+            kernels,
+            // a model without states (or without outputs) writes nothing into dx (y)
+            derivatives: format!("{unused}    (void)dx;\n{deriv}"),
+            outputs: format!("{unused}    (void)y;\n{outs}"),
+        }
+    }
+
+    fn tables(&self, tables: &[Table]) -> String {
+        tables.iter().map(|t| self.table(t)).collect()
+    }
+
+    fn table(&self, t: &Table) -> String {
+        let name = format!("{}{}", self.upper, t.name);
+        let (ty, n, body) = match &t.values {
+            Values::Index(v) => ("int", v.len(), list(v, 16)),
+            Values::Kind(v) => ("unsigned char", v.len(), list(v, 24)),
+            // an empty table holds one placeholder, which must have the table's type
+            Values::Real(v) if v.is_empty() => ("double", 0, "0.0".to_string()),
+            Values::Real(v) => ("double", v.len(), list(v.iter().map(|x| num(*x)), 6)),
+            Values::Rows(rows) => {
+                let k = rows.first().map_or(1, |r| r.len()).max(1);
+                let body = rows
+                    .iter()
+                    .map(|r| format!("{{ {} }}", list(r, 64)))
+                    .collect::<Vec<_>>()
+                    .join(",\n    ");
+                return format!(
+                    "static const int {name}[{}][{k}] = {{\n    {body}\n}};\n",
+                    rows.len().max(1)
+                );
+            }
+        };
+        format!(
+            "static const {ty} {name}[{}] = {{\n    {body}\n}};\n",
+            n.max(1)
+        )
+    }
+
+    /// `out = M v` (`+=` when adding) as statements.
+    fn matvec(&self, m: &MatVec) -> String {
+        let (v, out) = (m.v.name(), m.out.name());
+        match &m.form {
+            Form::Inline(rows) => text::inline_rows(rows, v, out, m.add),
+            Form::Csr(_) => {
+                let p = format!("{}{}", self.upper, m.name);
+                let op = if m.add { "+=" } else { "=" };
+                format!(
+                    "{IND}{{\n{IND}    int i, k;\n{IND}    for (i = 0; i < {rows}; i++) {{\n{IND}        double s = 0.0;\n{IND}        for (k = {p}_PTR[i]; k < {p}_PTR[i + 1]; k++) s += {p}_VAL[k] * {v}[{p}_IDX[k]];\n{IND}        {out}[i] {op} s;\n{IND}    }}\n{IND}}}\n",
+                    rows = m.rows
+                )
+            }
+        }
+    }
+
+    /// The per-variant loops: `(file-scope tables, statements)`.
+    fn cell_loops(&self, loops: &CellLoops) -> (String, String) {
+        let up = &self.upper;
+        let mut tables = String::new();
+        let mut code = String::new();
+        if let Some(free) = &loops.free {
+            tables.push_str(&self.table(free));
+            let n = loops.free_nodes;
+            code.push_str(&format!("{IND}{{\n{IND}    int k;\n{IND}    for (k = 0; k < {n}; k++) {{\n{IND}        dx[{up}FREE[k][0]] = x[{up}FREE[k][1]];\n{IND}        dx[{up}FREE[k][1]] = 0.0;\n{IND}    }}\n{IND}}}\n"));
+        }
+        for g in &loops.groups {
+            tables.push_str(&self.tables(&g.tables));
+            let ind = "            ";
+            let mut body = String::new();
+            for s in &g.body {
+                body.push_str(&match s {
+                    CellStmt::Sym { sym, value } => format!(
+                        "{ind}const double s{sym} = {};\n",
+                        text::cell_value(value, up)
+                    ),
+                    CellStmt::Eq { eq, terms, .. } => {
+                        format!("{ind}double e{eq} = {};\n", text::affine(terms))
+                    }
+                    CellStmt::Kernel {
+                        kernel,
+                        nsyms,
+                        nout,
+                    } => {
+                        let syms: Vec<String> = (0..*nsyms).map(|k| format!("s{k}")).collect();
+                        format!(
+                            "{ind}const double sv[{nsyms}] = {{ {} }};\n{ind}double o[{nout}];\n{ind}{}kernel_{kernel}(sv, o);\n",
+                            syms.join(", "),
+                            self.prefix
+                        )
+                    }
+                    s => text::cell_stmt(s, up, ind).expect("not a declaration"),
+                });
+            }
+            code.push_str(&format!(
+                "{IND}{{\n{IND}    int c;\n{IND}    for (c = 0; c < {n}; c++) {{\n{IND}        const int *r = {up}{idx}[c];\n{body}{IND}    }}\n{IND}}}\n",
+                n = g.cells,
+                idx = g.idx_table()
+            ));
+        }
+        (tables, code)
+    }
+
+    /// A tape as a straight-line function `name(s, o)`.
+    fn tape_fn(&self, name: &str, tape: &Tape) -> String {
+        let mut body = String::new();
+        for (i, op) in tape.ops.iter().enumerate() {
+            body.push_str(&format!("    const double v{i} = {};\n", expr(op)));
+        }
+        for (j, &slot) in tape.outputs.iter().enumerate() {
+            body.push_str(&format!("    o[{j}] = v{slot};\n"));
+        }
+        format!("static void {name}(const double *s, double *o)\n{{\n    (void)s;\n{body}}}\n")
+    }
+}
+
+/// One tape operation as a C expression over the slots `v<i>` and the symbols `s[i]`.
+fn expr(op: &Op) -> String {
+    match op {
+        Op::Const(c) => num(*c),
+        Op::Sym(s) => format!("s[{s}]"),
+        Op::Sum(c, terms) => text::sum(*c, terms),
+        Op::Product(fs) => text::product(fs, |v, e| {
+            text::simple_power(v, e).unwrap_or_else(|| format!("pow({v}, {})", num(e)))
+        }),
+        Op::Pow(a, b) => format!("pow(v{a}, v{b})"),
+        Op::Call(f, a, b) => {
+            let (a, b) = (format!("v{a}"), text::second_arg(*b));
+            match f {
+                Func::Exp => format!("exp({a})"),
+                Func::Ln => format!("log({a})"),
+                Func::Sqrt => format!("sqrt({a})"),
+                Func::Sin => format!("sin({a})"),
+                Func::Cos => format!("cos({a})"),
+                Func::Tan => format!("tan({a})"),
+                Func::Tanh => format!("tanh({a})"),
+                Func::Abs => format!("fabs({a})"),
+                Func::Min => format!("fmin({a}, {b})"),
+                Func::Max => format!("fmax({a}, {b})"),
+            }
+        }
+        Op::If(op, [a, b, t, e]) => format!("(v{a} {} v{b}) ? v{t} : v{e}", op.text()),
+    }
 }

@@ -8,6 +8,7 @@ pub mod c;
 pub mod fmu;
 pub mod names;
 pub mod rust;
+mod text;
 
 pub use body::Strategy;
 

@@ -1,10 +1,14 @@
 //! The Rust target: one self-contained module that needs only the `cellarray` runtime and
-//! implements its `Model` trait. The `cellarray!` macro emits exactly this text.
+//! implements its `Model` trait. The `cellarray!` macro emits exactly this text. Its writer
+//! spells the planned [`Body`] in Rust (tables as `static`s inside the functions that read
+//! them).
 
-use cellarray_kernel::StateSpace;
+use cellarray_kernel::{Func, Op, StateSpace, Tape};
 
-use super::body::{body, num, Lang, Strategy};
+use super::body::{Body, CellLoops, CellStmt, Form, Linear, MatVec, Strategy, Table, Values};
+use super::body::{Vector, Which};
 use super::names::{mangle, mangle_all, string_literal};
+use super::text::{self, indent_lines, list, num};
 use super::{render, Options};
 
 /// The Rust type name of a model: its mangled name.
@@ -56,7 +60,7 @@ pub fn emit_with_runtime(
 ) -> String {
     let ty = type_name(ss);
     let kprefix = format!("__{}_", ty.to_lowercase());
-    let b = body(ss, Lang::Rust, strategy, &kprefix);
+    let b = Writer::new(&kprefix).body(&Body::plan(ss, strategy));
     let mut accessors = String::new();
     // typed accessors `set_<input>` must not collide with the fixed methods
     let fixed = ["input", "rk4", "trapezoid", "param"];
@@ -76,8 +80,8 @@ pub fn emit_with_runtime(
             ss.inputs[i]
         ));
     }
-    let (np, nd) = (ss.params.len(), ss.delays.len());
-    let has_p = np + nd > 0;
+    let nd = ss.delays.len();
+    let has_p = ss.has_params_or_delays();
     let p_self = if has_p { "&self.p, " } else { "" };
     // a model with delay lines sets their current values into `p[np..]` before it evaluates
     let sync = if nd > 0 {
@@ -115,7 +119,7 @@ pub fn emit_with_runtime(
         "linear": ss.is_linear(),
         "np": ss.params.len(),
         "nd": nd,
-        "npd": np + nd,
+        "npd": ss.n_params_and_delays(),
         "tau": ss.delays.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", "),
         "kprefix": kprefix,
         "param_names": names(&param_names),
@@ -136,11 +140,235 @@ pub fn emit_with_runtime(
         "outputs": indent(&b.outputs, "    "),
         "accessors": accessors,
         "kernels": b.kernels,
+        "which_delay": Which::Delay.code(),
     });
     let text = render(include_str!("../../../templates/rust/model.rs.hbs"), &data);
     if runtime == "::cellarray" {
         text
     } else {
         text.replace("::cellarray::", &format!("{runtime}::"))
+    }
+}
+
+/// The Rust text of a planned body.
+struct Text {
+    /// The kernel functions, the dispatcher and the inverse masses.
+    kernels: String,
+    derivatives: String,
+    outputs: String,
+}
+
+/// Writes a [`Body`] in Rust; `prefix` namespaces the module-level functions
+/// (`__thesis6_`, tables `__THESIS6_…`).
+struct Writer {
+    prefix: String,
+    upper: String,
+}
+
+const IND: &str = "    ";
+
+impl Writer {
+    fn new(prefix: &str) -> Writer {
+        Writer {
+            prefix: prefix.to_string(),
+            upper: prefix.to_uppercase(),
+        }
+    }
+
+    fn body(&self, b: &Body) -> Text {
+        let mut deriv = match &b.derivative {
+            Linear::Matrices(ms) => ms.iter().map(|m| self.matvec(m)).collect(),
+            Linear::Cells(loops) => self.cell_loops(loops),
+        };
+        let mut outs: String = b.outputs.iter().map(|m| self.matvec(m)).collect();
+        let mut kernels = String::new();
+        if let Some(d) = &b.dispatch {
+            for (k, tape) in b.kernels.iter().enumerate() {
+                kernels.push_str(&self.tape_fn(&format!("{}kernel_{k}", self.prefix), tape));
+            }
+            let tables = indent_lines(&self.tables(&d.tables), IND);
+            let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, &tables);
+            kernels.push_str(&render(
+                include_str!("../../../templates/rust/kernels.rs.hbs"),
+                &data,
+            ));
+            if b.derivative_dispatches() {
+                let call = text::dispatch_call(&self.prefix, b.reads_p, Vector::Dx, Which::Deriv);
+                deriv.push_str(&call);
+            }
+            outs.push_str(&text::dispatch_call(
+                &self.prefix,
+                b.reads_p,
+                Vector::Y,
+                Which::Output,
+            ));
+        }
+        if let Some((tape, rows)) = b.mass_scales {
+            // velocity rows of nodes with a tunable mass: the forces times 1/mass(p)
+            kernels.push_str(&self.tape_fn(&format!("{}inv_mass", self.prefix), tape));
+            deriv.push_str(&format!(
+                "    let mut im = [0.0f64; {}];\n    {}inv_mass(p, &mut im);\n",
+                rows.len(),
+                self.prefix
+            ));
+            for (k, r) in rows.iter().enumerate() {
+                deriv.push_str(&format!("    dx[{r}] *= im[{k}];\n"));
+            }
+        }
+        let unused = if b.reads_p {
+            "    let _ = (&p, t, &x, &u);\n"
+        } else {
+            "    let _ = (t, &x, &u);\n"
+        };
+        Text {
+            kernels,
+            // a model without states (or without outputs) writes nothing into dx (y)
+            derivatives: format!("{unused}    let _ = &dx;\n{deriv}"),
+            outputs: format!("{unused}    let _ = &y;\n{outs}"),
+        }
+    }
+
+    fn tables(&self, tables: &[Table]) -> String {
+        tables.iter().map(|t| self.table(t)).collect()
+    }
+
+    fn table(&self, t: &Table) -> String {
+        let name = format!("{}{}", self.upper, t.name);
+        let (ty, n, body) = match &t.values {
+            Values::Index(v) => ("usize", v.len(), list(v, 16)),
+            Values::Kind(v) => ("u8", v.len(), list(v, 24)),
+            // an empty table holds one placeholder, which must have the table's type
+            Values::Real(v) if v.is_empty() => ("f64", 0, "0.0".to_string()),
+            Values::Real(v) => ("f64", v.len(), list(v.iter().map(|x| num(*x)), 6)),
+            Values::Rows(rows) => {
+                let k = rows.first().map_or(1, |r| r.len()).max(1);
+                let body = rows
+                    .iter()
+                    .map(|r| format!("[{}]", list(r, 64)))
+                    .collect::<Vec<_>>()
+                    .join(",\n    ");
+                return format!(
+                    "static {name}: [[usize; {k}]; {}] = [\n    {body}\n];\n",
+                    rows.len()
+                );
+            }
+        };
+        format!("static {name}: [{ty}; {}] = [\n    {body}\n];\n", n.max(1))
+    }
+
+    /// `out = M v` (`+=` when adding) as statements, a CSR loop after its tables.
+    fn matvec(&self, m: &MatVec) -> String {
+        let (v, out) = (m.v.name(), m.out.name());
+        match &m.form {
+            Form::Inline(rows) => text::inline_rows(rows, v, out, m.add),
+            Form::Csr(tables) => {
+                let p = format!("{}{}", self.upper, m.name);
+                let op = if m.add { "+=" } else { "=" };
+                format!(
+                    "{tables}{IND}for i in 0..{rows} {{\n{IND}    let mut s = 0.0;\n{IND}    for k in {p}_PTR[i]..{p}_PTR[i + 1] {{\n{IND}        s += {p}_VAL[k] * {v}[{p}_IDX[k]];\n{IND}    }}\n{IND}    {out}[i] {op} s;\n{IND}}}\n",
+                    rows = m.rows,
+                    tables = indent_lines(&self.tables(tables), IND)
+                )
+            }
+        }
+    }
+
+    /// The per-variant loops, each after its tables.
+    fn cell_loops(&self, loops: &CellLoops) -> String {
+        let up = &self.upper;
+        let mut code = String::new();
+        if let Some(free) = &loops.free {
+            code.push_str(&indent_lines(&self.table(free), IND));
+            code.push_str(&format!("{IND}for r in {up}FREE.iter() {{\n{IND}    dx[r[0]] = x[r[1]];\n{IND}    dx[r[1]] = 0.0;\n{IND}}}\n"));
+        }
+        for g in &loops.groups {
+            let ind = "        ";
+            let mut body = String::new();
+            for s in &g.body {
+                body.push_str(&match s {
+                    CellStmt::Sym { sym, value } => format!(
+                        "{ind}let s{sym}: f64 = {};\n",
+                        text::cell_value(value, up)
+                    ),
+                    CellStmt::Eq {
+                        eq,
+                        terms,
+                        accumulates,
+                    } => {
+                        let m = if *accumulates { "mut " } else { "" };
+                        format!("{ind}let {m}e{eq}: f64 = {};\n", text::affine(terms))
+                    }
+                    CellStmt::Kernel {
+                        kernel,
+                        nsyms,
+                        nout,
+                    } => {
+                        let syms: Vec<String> = (0..*nsyms).map(|k| format!("s{k}")).collect();
+                        format!(
+                            "{ind}let sv: [f64; {nsyms}] = [{}];\n{ind}let mut o = [0.0f64; {nout}];\n{ind}{}kernel_{kernel}(&sv, &mut o);\n",
+                            syms.join(", "),
+                            self.prefix
+                        )
+                    }
+                    s => text::cell_stmt(s, up, ind).expect("not a declaration"),
+                });
+            }
+            code.push_str(&indent_lines(&self.tables(&g.tables), IND));
+            code.push_str(&format!(
+                "{IND}for c in 0..{n} {{\n{IND}    let r = &{up}{idx}[c];\n{body}{IND}}}\n",
+                n = g.cells,
+                idx = g.idx_table()
+            ));
+        }
+        code
+    }
+
+    /// A tape as a straight-line function `name(s, o)`.
+    fn tape_fn(&self, name: &str, tape: &Tape) -> String {
+        let mut body = String::new();
+        for (i, op) in tape.ops.iter().enumerate() {
+            body.push_str(&format!("    let v{i}: f64 = {};\n", expr(op)));
+        }
+        for (j, &slot) in tape.outputs.iter().enumerate() {
+            body.push_str(&format!("    o[{j}] = v{slot};\n"));
+        }
+        format!("#[allow(clippy::all, unused_parens)]\nfn {name}(s: &[f64], o: &mut [f64]) {{\n    let _ = s;\n{body}}}\n")
+    }
+}
+
+/// One tape operation as a Rust expression over the slots `v<i>` and the symbols `s[i]`.
+fn expr(op: &Op) -> String {
+    match op {
+        Op::Const(c) => num(*c),
+        Op::Sym(s) => format!("s[{s}]"),
+        Op::Sum(c, terms) => text::sum(*c, terms),
+        Op::Product(fs) => text::product(fs, |v, e| {
+            text::simple_power(v, e).unwrap_or_else(|| {
+                if e.fract() == 0.0 && e.abs() <= 16.0 {
+                    format!("{v}.powi({})", e as i32)
+                } else {
+                    format!("{v}.powf({})", num(e))
+                }
+            })
+        }),
+        Op::Pow(a, b) => format!("v{a}.powf(v{b})"),
+        Op::Call(f, a, b) => {
+            let (a, b) = (format!("v{a}"), text::second_arg(*b));
+            match f {
+                Func::Exp => format!("{a}.exp()"),
+                Func::Ln => format!("{a}.ln()"),
+                Func::Sqrt => format!("{a}.sqrt()"),
+                Func::Sin => format!("{a}.sin()"),
+                Func::Cos => format!("{a}.cos()"),
+                Func::Tan => format!("{a}.tan()"),
+                Func::Tanh => format!("{a}.tanh()"),
+                Func::Abs => format!("{a}.abs()"),
+                Func::Min => format!("{a}.min({b})"),
+                Func::Max => format!("{a}.max({b})"),
+            }
+        }
+        Op::If(op, [a, b, t, e]) => {
+            format!("if v{a} {} v{b} {{ v{t} }} else {{ v{e} }}", op.text())
+        }
     }
 }
