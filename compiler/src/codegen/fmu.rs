@@ -194,7 +194,7 @@ pub fn source(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
             "np": np,
             "p_first": 2 * nx + nu + ny,
             "p_last": (2 * nx + nu + ny + np) as i64 - 1,
-            "p_arg": if np + ss.delays.len() > 0 { "i->m.p, " } else { "" },
+            "p_arg": if ss.has_params_or_delays() { "i->m.p, " } else { "" },
             "nd": ss.delays.len(),
             "cs_step": super::body::num(opts.cs_step),
         }),
