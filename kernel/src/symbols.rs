@@ -12,6 +12,8 @@ pub const VR: u32 = 3;
 pub const T: u32 = 4;
 /// The first of the cell's states: the ends and time come before it.
 pub const FIRST_STATE: u32 = 5;
+/// The names of the symbols before [`FIRST_STATE`], as a cell's equations write them.
+pub const FIXED_NAMES: [&str; FIRST_STATE as usize] = ["xL", "xR", "vL", "vR", "t"];
 
 /// A local symbol by what it stands for; the index counts within its kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

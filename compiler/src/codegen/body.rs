@@ -373,10 +373,9 @@ pub enum CellStmt {
 /// inputs alike.
 #[derive(Clone, Debug)]
 pub struct Group {
-    /// Names its tables (`G3_`).
-    pub index: usize,
     pub cells: usize,
-    /// `G<index>_IDX` (the packed rows `r`), then the per-cell factors the body names.
+    /// `G<i>_IDX` (the packed rows `r`; `i` counts the groups, skipped ones too), then the
+    /// per-cell factors the body names.
     pub tables: Vec<Table>,
     pub body: Vec<CellStmt>,
 }
@@ -702,7 +701,6 @@ fn group(ss: &StateSpace, gi: usize, sig: &Signature, cells: &[usize]) -> Option
     let mut tables = vec![Table::new(format!("{g}IDX"), Values::Rows(rows))];
     tables.extend(float_tables);
     Some(Group {
-        index: gi,
         cells: cells.len(),
         tables,
         body,

@@ -419,11 +419,9 @@ fn sym_name(ct: &crate::ir::CellType, s: u32) -> String {
         ..LocalSymbols::default()
     };
     match syms.local(s) {
-        Local::XL => "xL".into(),
-        Local::XR => "xR".into(),
-        Local::VL => "vL".into(),
-        Local::VR => "vR".into(),
-        Local::T => "t".into(),
+        Local::XL | Local::XR | Local::VL | Local::VR | Local::T => {
+            cellarray_kernel::symbols::FIXED_NAMES[s as usize].into()
+        }
         Local::State(q) => ct.states[q].name.clone(),
         Local::Input(i) => ct.inputs[i].name.clone(),
         Local::Param(_) | Local::Delay(_) => {
