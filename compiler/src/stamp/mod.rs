@@ -16,7 +16,7 @@
 mod equations;
 mod flat;
 
-use cellarray_kernel::{CellInfo, NodeInfo, Slot, Structure, VariantInfo};
+use cellarray_kernel::{CellInfo, Local, LocalSymbols, NodeInfo, Slot, Structure, VariantInfo};
 pub use cellarray_kernel::{
     KernelInstance, MassScales, Nonlinear, Source, Sparse, StateSpace, Target,
 };
@@ -348,27 +348,16 @@ struct Sources<'a> {
 impl Sources<'_> {
     fn of(&self, s: u32) -> Source {
         let (e, p) = (self.e, self.p);
-        match s {
-            equations::XL => pos_source(self.left.x),
-            equations::XR => pos_source(self.right.x),
-            equations::VL => pos_source(self.left.v),
-            equations::VR => pos_source(self.right.v),
-            equations::T => Source::Time,
-            s if ((s - equations::FIRST_STATE) as usize) < e.states => {
-                Source::State(p.states[(s - equations::FIRST_STATE) as usize])
-            }
-            s if ((s - equations::FIRST_STATE) as usize) < e.states + e.inputs => {
-                Source::Inputs(p.inputs[(s - equations::FIRST_STATE) as usize - e.states].clone())
-            }
-            s if ((s - equations::FIRST_STATE) as usize) < e.states + e.inputs + e.params.len() => {
-                Source::Param(e.params[(s - equations::FIRST_STATE) as usize - e.states - e.inputs])
-            }
-            s => Source::Delay(
-                self.delay_base + (s - equations::FIRST_STATE) as usize
-                    - e.states
-                    - e.inputs
-                    - e.params.len(),
-            ),
+        match e.symbols().local(s) {
+            Local::XL => pos_source(self.left.x),
+            Local::XR => pos_source(self.right.x),
+            Local::VL => pos_source(self.left.v),
+            Local::VR => pos_source(self.right.v),
+            Local::T => Source::Time,
+            Local::State(q) => Source::State(p.states[q]),
+            Local::Input(i) => Source::Inputs(p.inputs[i].clone()),
+            Local::Param(k) => Source::Param(e.params[k]),
+            Local::Delay(d) => Source::Delay(self.delay_base + d),
         }
     }
 }
@@ -385,8 +374,7 @@ fn kernel_instance(
     sources: &Sources,
 ) -> KernelInstance {
     let (e, p) = (sources.e, sources.p);
-    let nsyms =
-        equations::FIRST_STATE as usize + e.states + e.inputs + e.params.len() + e.delays.len();
+    let nsyms = e.symbols().len();
     // a delay line's input is a kernel output of its own (equation 2 + states + d)
     let target_of = |k: usize| -> Vec<(Target, f64)> {
         if k < rows.len() {
@@ -561,15 +549,20 @@ fn pos_source(p: Pos) -> Source {
 }
 
 fn sym_name(ct: &crate::ir::CellType, s: u32) -> String {
-    let q = ct.states.len() as u32;
-    match s {
-        0 => "xL".into(),
-        1 => "xR".into(),
-        2 => "vL".into(),
-        3 => "vR".into(),
-        4 => "t".into(),
-        s if s - 5 < q => ct.states[(s - 5) as usize].name.clone(),
-        s => ct.inputs[(s - 5 - q) as usize].name.clone(),
+    let syms = LocalSymbols {
+        states: ct.states.len(),
+        inputs: ct.inputs.len(),
+        ..LocalSymbols::default()
+    };
+    match syms.local(s) {
+        Local::XL | Local::XR | Local::VL | Local::VR | Local::T => {
+            cellarray_kernel::symbols::FIXED_NAMES[s as usize].into()
+        }
+        Local::State(q) => ct.states[q].name.clone(),
+        Local::Input(i) => ct.inputs[i].name.clone(),
+        Local::Param(_) | Local::Delay(_) => {
+            unreachable!("tunable and delayed values are never affine")
+        }
     }
 }
 
