@@ -17,13 +17,7 @@ use cellc::ir::{Array, Model};
 use cellc::topology::Topology;
 use serde_json::{json, Value};
 
-use crate::commands::{compile_keep, stamp, Failure, Outcome};
-
-#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
-pub enum FormatArg {
-    Json,
-    Text,
-}
+use crate::common::{compile_with_sources, stamp, Failure, Format, Outcome};
 
 #[derive(clap::Args)]
 pub struct AnalyzeArgs {
@@ -33,7 +27,7 @@ pub struct AnalyzeArgs {
     #[arg(long)]
     pub model: String,
     #[arg(long, value_enum, default_value = "json")]
-    pub format: FormatArg,
+    pub format: Format,
     /// Also give the exact probability mass function of the tension at this probability.
     #[arg(long, value_name = "P")]
     pub pmf: Option<f64>,
@@ -323,7 +317,7 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
             return Err(Failure::User);
         }
     }
-    let compiled = compile_keep(&args.file)?;
+    let compiled = compile_with_sources(&args.file)?;
     // a model that cannot be stamped is reported where its cause is (E0227 …), as every
     // other command does
     if compiled.model.array(&args.model).is_some() || compiled.model.system(&args.model).is_some() {
@@ -356,10 +350,10 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
     }
     let mut out = std::io::stdout().lock();
     match args.format {
-        FormatArg::Json => {
+        Format::Json => {
             let _ = writeln!(out, "{}", to_json(&args.model, &r, pmf.as_ref()));
         }
-        FormatArg::Text => {
+        Format::Text => {
             let _ = write!(out, "{}", to_text(&args.model, &r, pmf.as_ref()));
         }
     }

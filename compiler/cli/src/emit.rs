@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use cellc::codegen::{self, Options, Strategy};
 
-use crate::commands::{compile_keep, stamp, Failure, Outcome};
+use crate::common::{compile_with_sources as compile_keep, stamp, Failure, Outcome};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum TargetArg {

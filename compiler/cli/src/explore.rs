@@ -8,14 +8,14 @@
 //! arrays up to renumbering and mirror image (thesis §2.5.1, §2.5.2.1) through their canonical
 //! forms; `mirror` prints the mirror image.
 
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use cellc::topology::canon::{self, Same};
 use cellc::topology::enumerate::{self, Enumerator, Shard};
 use cellc::topology::{Fingerprint, Topology};
 
-use crate::commands::{Failure, Outcome};
+use crate::common::{color, Failure, Outcome};
 
 pub const ENUMERATE_HELP: &str = "Examples:
   cellc enumerate 5                    # the 23 five-cell topologies, one fingerprint per line
@@ -51,10 +51,6 @@ The mirror image (thesis §2.5.2.1) turns the array end for end: G and H exchang
 the mass order reverses, so the left end becomes the right end. Prints its fingerprint when
 layered (always, for a layered array), else its G and H and `connect` lines. It has the
 same static properties as the original but in general different end-force dynamics.";
-
-fn color() -> bool {
-    std::io::stderr().is_terminal()
-}
 
 /// N for `enumerate`: 1 to `MAX_N`.
 fn parse_cells(s: &str) -> Result<usize, String> {
@@ -245,7 +241,7 @@ fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
 }
 
 fn array_from(file: &Path, name: &str) -> Result<Topology, Failure> {
-    crate::commands::array_topology(file, name)
+    crate::common::array_topology(file, name)
 }
 
 fn side(

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::commands::{compile_keep, print_state_space, stamp, Failure, Format, Outcome};
+use crate::common::{compile_with_sources, print_state_space, stamp, Failure, Format, Outcome};
 
 pub const HELP: &str = "Examples:
   cellc linearize examples/tour.cell --model Bridge
@@ -152,7 +152,7 @@ fn read_point(
 }
 
 pub fn run(args: LinearizeArgs) -> Outcome {
-    let compiled = compile_keep(&args.file)?;
+    let compiled = compile_with_sources(&args.file)?;
     let ss = stamp(&args.file, &compiled, &args.model)?;
     let mut t = 0.0;
     let mut x = ss.x0.clone();

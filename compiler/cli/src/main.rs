@@ -5,13 +5,17 @@
 //! arguments), 2 internal error (a bug: a panic is caught and reported as one).
 
 mod analyze;
-mod commands;
+mod check;
+mod cli;
+mod common;
 mod emit;
 mod explore;
 mod linearize;
+mod matrices;
 mod mc;
 mod simulate;
 mod sweep;
+mod topology;
 
 use std::process::ExitCode;
 
@@ -22,7 +26,7 @@ fn main() -> ExitCode {
         eprintln!("internal error: {info}");
         eprintln!("this is a bug in cellc; please report it with the input that caused it");
     }));
-    let cli = match commands::Cli::try_parse() {
+    let cli = match cli::Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 1 } else { 0 };
@@ -30,9 +34,9 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    match std::panic::catch_unwind(move || commands::run(cli)) {
+    match std::panic::catch_unwind(move || cli::run(cli)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
-        Ok(Err(commands::Failure::User)) => ExitCode::from(1),
+        Ok(Err(common::Failure::User)) => ExitCode::from(1),
         Err(_) => ExitCode::from(2),
     }
 }

@@ -8,18 +8,12 @@ use std::path::{Path, PathBuf};
 
 use cellarray::mc::{self, Estimator, McError, McReport, Run};
 
-use crate::commands::{Failure, Outcome};
+use crate::common::{Failure, Format, Outcome};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum McMethod {
     Binning,
     Knn,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
-pub enum McFormat {
-    Text,
-    Json,
 }
 
 #[derive(clap::Args)]
@@ -49,7 +43,7 @@ pub struct McArgs {
     #[arg(long, default_value_t = 4)]
     pub k: usize,
     #[arg(long, value_enum, default_value = "text")]
-    pub format: McFormat,
+    pub format: Format,
 }
 
 pub const HELP: &str = "Examples:
@@ -160,10 +154,10 @@ pub fn run(args: McArgs) -> Outcome {
     };
     let mut out = std::io::stdout().lock();
     match args.format {
-        McFormat::Json => {
+        Format::Json => {
             let _ = writeln!(out, "{}", json(&args, &world, &action, &report));
         }
-        McFormat::Text => text(&mut out, &args, &world, &action, &report),
+        Format::Text => text(&mut out, &args, &world, &action, &report),
     }
     Ok(())
 }

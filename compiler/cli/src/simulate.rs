@@ -8,7 +8,7 @@ use cellarray::signal::{Signal, FORMS};
 use cellarray::simulate::{simulate, Drive, Method, SimError};
 use cellarray::{Model, SparseModel};
 
-use crate::commands::{compile_keep, stamp, Failure, Outcome};
+use crate::common::{compile_with_sources, stamp, Failure, Outcome};
 
 /// More fixed steps (or dopri5 output samples) than any run could take.
 const MAX_STEPS: f64 = 1e11;
@@ -174,7 +174,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
             }
         }
     };
-    let compiled = compile_keep(&args.file)?;
+    let compiled = compile_with_sources(&args.file)?;
     let ss = stamp(&args.file, &compiled, &args.model)?;
     // dopri5 keeps its steps below a hundredth of the shortest delay: a delay far shorter
     // than the run would take forever (or stall at rounding level), not an answer

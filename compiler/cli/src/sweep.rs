@@ -19,7 +19,7 @@ use cellc::topology::enumerate::Enumerator;
 use cellc::topology::Fingerprint;
 use rayon::prelude::*;
 
-use crate::commands::{Failure, Outcome};
+use crate::common::{Failure, Outcome};
 
 /// The name of the array each topology is written into.
 const TEMPLATE: &str = "SweepTopology";

@@ -1,0 +1,91 @@
+//! `cellc check`: compile a file, stamp every model in it, and summarise each array and
+//! system on one line.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use crate::common::{compile_with_sources, print_stamp_error, Failure, Outcome};
+
+pub const HELP: &str = "Example:\n  cellc check examples/thesis6.cell\n\n\
+                        Prints one line per array (cells, masses, control inputs, states) and exits 0,\n\
+                        or prints every diagnostic on stderr and exits 1.";
+
+#[derive(clap::Args)]
+pub struct CheckArgs {
+    /// The `.cell` file.
+    pub file: PathBuf,
+}
+
+pub fn run(args: CheckArgs) -> Outcome {
+    let file = args.file;
+    let c = compile_with_sources(&file)?;
+    // what only stamping finds (a `steady` state without a solution, …) is an error too
+    let names = c.model.arrays.iter().map(|a| &a.name);
+    let names: Vec<String> = names
+        .chain(c.model.systems.iter().map(|s| &s.name))
+        .cloned()
+        .collect();
+    // one cause shared by several models (a cell type used by each) is reported once
+    let mut seen: Vec<cellc::diagnostics::Diagnostic> = Vec::new();
+    let mut failed = 0;
+    for name in &names {
+        let Err(e) = cellc::stamp::stamp(&c.model, name) else {
+            continue;
+        };
+        failed += 1;
+        match &e.diagnostic {
+            Some(d) if seen.contains(d) => continue,
+            Some(_) => print_stamp_error(&file, &c, &e),
+            None => eprintln!("error: {}: model `{name}`: {e}", file.display()),
+        }
+        seen.extend(e.diagnostic);
+    }
+    if failed > 0 {
+        eprintln!(
+            "error: {} has {failed} model{} that cannot be stamped",
+            file.display(),
+            if failed == 1 { "" } else { "s" }
+        );
+        return Err(Failure::User);
+    }
+    let model = c.model;
+    let mut out = std::io::stdout().lock();
+    for a in &model.arrays {
+        let ctrl = a.controls.len();
+        let _ = writeln!(
+            out,
+            "{}: {} cells, {} masses, {} control input{}, {} states",
+            a.name,
+            a.topology.cells(),
+            a.topology.masses,
+            ctrl,
+            if ctrl == 1 { "" } else { "s" },
+            a.state_count(&model.cells)
+        );
+    }
+    for s in &model.systems {
+        let _ = writeln!(
+            out,
+            "{}: system, {} nodes, {} element{}, {} states, {} control input{}, {} output{}",
+            s.name,
+            s.nodes.len(),
+            s.elements.len(),
+            if s.elements.len() == 1 { "" } else { "s" },
+            s.states.len(),
+            s.controls.len(),
+            if s.controls.len() == 1 { "" } else { "s" },
+            s.outputs.len(),
+            if s.outputs.len() == 1 { "" } else { "s" }
+        );
+    }
+    if model.arrays.is_empty() && model.systems.is_empty() {
+        let _ = writeln!(
+            out,
+            "{}: {} cell type{}, no arrays",
+            file.display(),
+            model.cells.len(),
+            if model.cells.len() == 1 { "" } else { "s" }
+        );
+    }
+    Ok(())
+}

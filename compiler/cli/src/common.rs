@@ -1,0 +1,181 @@
+//! What the subcommands share: the failure type, the one output format, compiling a file
+//! with its sources kept, stamping with located errors, and printing a state space.
+
+use std::io::{IsTerminal, Write};
+use std::path::Path;
+
+use cellc::topology::Topology;
+
+/// A user error whose message has already been printed.
+pub enum Failure {
+    User,
+}
+
+pub type Outcome = Result<(), Failure>;
+
+/// How a subcommand prints its result (`--format`).
+#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
+pub enum Format {
+    Text,
+    Json,
+}
+
+/// Whether diagnostics on stderr are coloured.
+pub fn color() -> bool {
+    std::io::stderr().is_terminal()
+}
+
+/// A model that compiled, with the sources its diagnostics point into.
+pub struct Compiled {
+    pub model: cellc::ir::Model,
+    pub sources: cellc::diagnostics::SourceMap,
+}
+
+/// Compile a file, print its diagnostics, and give back the model when it has no errors.
+pub fn compile(file: &Path) -> Result<cellc::ir::Model, Failure> {
+    compile_with_sources(file).map(|c| c.model)
+}
+
+/// [`compile`], keeping the sources for located errors of later stages ([`stamp`]).
+pub fn compile_with_sources(file: &Path) -> Result<Compiled, Failure> {
+    let c = cellc::compile_file(file);
+    if !c.diagnostics.is_empty() {
+        eprint!("{}", c.render(color()));
+    }
+    if c.has_errors() {
+        let n = c.errors().count();
+        eprintln!(
+            "error: {} has {n} error{}",
+            file.display(),
+            if n == 1 { "" } else { "s" }
+        );
+        return Err(Failure::User);
+    }
+    match c.model {
+        Some(model) => Ok(Compiled {
+            model,
+            sources: c.sources,
+        }),
+        None => Err(Failure::User),
+    }
+}
+
+/// Stamp model `name` of `c` (compiled from `file`), printing why it cannot be: a located
+/// diagnostic where the cause is one place in the source, else `file: message`.
+pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::StateSpace, Failure> {
+    cellc::stamp::stamp(&c.model, name).map_err(|e| {
+        print_stamp_error(file, c, &e);
+        if e.diagnostic.is_some() {
+            eprintln!("error: {} has 1 error (in model `{name}`)", file.display());
+        }
+        Failure::User
+    })
+}
+
+/// A stamping error: its located diagnostic rendered, else `file: message`.
+pub fn print_stamp_error(file: &Path, c: &Compiled, e: &cellc::stamp::StampError) {
+    match &e.diagnostic {
+        Some(d) => eprint!("{}", c.sources.render(std::slice::from_ref(d), color())),
+        None => eprintln!("error: {}: {e}", file.display()),
+    }
+}
+
+/// The topology of array `name` in `file`, or a message listing the file's arrays.
+pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
+    let model = compile(file)?;
+    let Some(a) = model.array(name) else {
+        let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
+        eprintln!(
+            "error: {} has no array `{name}`; its arrays are: {}",
+            file.display(),
+            if names.is_empty() {
+                "(none)".to_string()
+            } else {
+                names.join(", ")
+            }
+        );
+        return Err(Failure::User);
+    };
+    Ok(a.topology.clone())
+}
+
+/// Print a state space as `cellc matrices` does: `json` as given, or the text form.
+pub fn print_state_space(ss: &cellc::stamp::StateSpace, json: serde_json::Value, format: Format) {
+    let mut out = std::io::stdout().lock();
+    match format {
+        Format::Json => {
+            let _ = writeln!(out, "{json}");
+        }
+        Format::Text => {
+            let _ = writeln!(
+                out,
+                "{}: {} states, {} inputs, {} outputs{}",
+                ss.model,
+                ss.states.len(),
+                ss.inputs.len(),
+                ss.outputs.len(),
+                if ss.nonlinear.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        " ({} cells with nonlinear remainders, not shown)",
+                        ss.nonlinear.instances.len()
+                    )
+                }
+            );
+            let _ = writeln!(out, "states:  {}", ss.states.join(" "));
+            let _ = writeln!(out, "inputs:  {}", ss.inputs.join(" "));
+            let _ = writeln!(out, "outputs: {}", ss.outputs.join(" "));
+            for (label, m, rows, cols) in [
+                ("A", &ss.a, &ss.states, &ss.states),
+                ("B", &ss.b, &ss.states, &ss.inputs),
+                ("C", &ss.c, &ss.outputs, &ss.states),
+                ("D", &ss.d, &ss.outputs, &ss.inputs),
+            ] {
+                let _ = writeln!(out);
+                print_sparse(&mut out, label, m, rows, cols);
+            }
+        }
+    }
+}
+
+/// Dense with row and column names when small, else one `row col value` line per entry.
+fn print_sparse(
+    out: &mut impl Write,
+    label: &str,
+    m: &cellc::stamp::Sparse,
+    rows: &[String],
+    cols: &[String],
+) {
+    let _ = writeln!(
+        out,
+        "{label} ({}×{}, {} nonzeros):",
+        m.rows,
+        m.cols,
+        m.nnz()
+    );
+    if m.rows <= 30 && m.cols <= 30 {
+        let w = 10;
+        let rw = rows.iter().map(|r| r.len()).max().unwrap_or(1).max(1);
+        let _ = write!(out, "  {:rw$}", "");
+        for c in cols {
+            let _ = write!(out, " {c:>w$}");
+        }
+        let _ = writeln!(out);
+        for (i, row) in m.to_dense().iter().enumerate() {
+            let _ = write!(out, "  {:rw$}", rows[i]);
+            for v in row {
+                if *v == 0.0 {
+                    let _ = write!(out, " {:>w$}", "·");
+                } else {
+                    let _ = write!(out, " {:>w$}", format!("{v:.4e}"));
+                }
+            }
+            let _ = writeln!(out);
+        }
+    } else {
+        for &(i, j, v) in &m.entries {
+            let _ = writeln!(out, "  {} {} {v:e}", rows[i], cols[j]);
+        }
+    }
+}
