@@ -4,6 +4,7 @@
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::PathBuf;
 
+use cellarray::integrate::{NewtonError, TrapezoidError};
 use cellarray::signal::{Signal, FORMS};
 use cellarray::simulate::{simulate, Drive, Method, SimError};
 use cellarray::{Model, SparseModel};
@@ -103,6 +104,70 @@ fn bad_signal(what: &str, text: &str, e: &cellarray::signal::SignalError) -> Fai
 }
 
 pub fn run(args: SimulateArgs) -> Outcome {
+    let method = method(&args)?;
+    let compiled = compile_with_sources(&args.file)?;
+    let ss = stamp(&args.file, &compiled, &args.model)?;
+    check_delays(method, &ss, args.t_end)?;
+    let signals = signals(&args, &ss)?;
+    if args.plot.is_some() && ss.outputs.is_empty() {
+        eprintln!(
+            "error: {} has no outputs to plot; declare some with `output … = …;`",
+            ss.model
+        );
+        return Err(Failure::User);
+    }
+    let mut rt = runtime_model(&args, &ss)?;
+    let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
+    let mut drive = Drive { signals };
+    let mut out = open_csv(&args)?;
+    let _ = writeln!(out, "{}", header(&args, &ss, levels.as_ref()).join(","));
+    let mut series: Vec<(f64, Vec<f64>)> = Vec::new();
+    let want_plot = args.plot.is_some();
+    let mut write_err = None;
+    let mut on_sample = |t: f64, x: &[f64], y: &[f64]| {
+        let line = csv_line(t, y, args.states.then_some(x), levels.as_ref());
+        if let Err(e) = writeln!(out, "{line}") {
+            write_err.get_or_insert(e);
+        }
+        if want_plot {
+            series.push((t, y.to_vec()));
+        }
+    };
+    let bar = progress_bar();
+    let t_end = args.t_end;
+    let result = simulate(
+        &mut rt,
+        &mut drive,
+        method,
+        t_end,
+        args.every,
+        &mut on_sample,
+        &mut |t| {
+            bar.set_position((t / t_end * 1000.0) as u64);
+        },
+    );
+    bar.finish_and_clear();
+    let _ = out.flush();
+    if let Some(e) = write_err {
+        eprintln!("error: writing the CSV failed: {e}");
+        return Err(Failure::User);
+    }
+    if let Err(e) = result {
+        report(&e, &rt);
+        return Err(Failure::User);
+    }
+    if let Some(p) = &args.plot {
+        if let Err(e) = plot(p, &ss.model, &ss.outputs, &series) {
+            eprintln!("error: cannot draw {}: {e}", p.display());
+            return Err(Failure::User);
+        }
+    }
+    Ok(())
+}
+
+/// The integrator the arguments ask for, with its step or tolerances, after checking
+/// `--t-end`, `--dt`, `--rtol` and `--atol`.
+fn method(args: &SimulateArgs) -> Result<Method, Failure> {
     if !(args.t_end > 0.0 && args.t_end.is_finite()) {
         eprintln!("error: --t-end must be a positive time, not {}", args.t_end);
         return Err(Failure::User);
@@ -119,7 +184,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
     } else {
         MethodArg::Dopri5
     });
-    let method = match method {
+    match method {
         MethodArg::Rk4 | MethodArg::Trapezoid if tolerances => {
             eprintln!(
                 "error: --rtol and --atol set dopri5's tolerances; --method {} takes a fixed \
@@ -127,7 +192,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
                 method.name()
             );
             eprintln!("  = help: drop --rtol/--atol, or use --method dopri5 (--dt is then the output interval)");
-            return Err(Failure::User);
+            Err(Failure::User)
         }
         MethodArg::Rk4 | MethodArg::Trapezoid => {
             let Some(dt) = args.dt else {
@@ -147,9 +212,9 @@ pub fn run(args: SimulateArgs) -> Outcome {
                 return Err(Failure::User);
             }
             if method == MethodArg::Rk4 {
-                Method::Rk4 { dt }
+                Ok(Method::Rk4 { dt })
             } else {
-                Method::Trapezoid { dt }
+                Ok(Method::Trapezoid { dt })
             }
         }
         MethodArg::Dopri5 => {
@@ -167,30 +232,39 @@ pub fn run(args: SimulateArgs) -> Outcome {
                 );
                 return Err(Failure::User);
             }
-            Method::Dopri5 {
+            Ok(Method::Dopri5 {
                 rtol,
                 atol,
                 dt_out: args.dt.unwrap_or(args.t_end / 1000.0),
-            }
+            })
         }
-    };
-    let compiled = compile_with_sources(&args.file)?;
-    let ss = stamp(&args.file, &compiled, &args.model)?;
-    // dopri5 keeps its steps below a hundredth of the shortest delay: a delay far shorter
-    // than the run would take forever (or stall at rounding level), not an answer
+    }
+}
+
+/// Refuse a dopri5 run whose shortest delay would make it take too many steps: dopri5 keeps
+/// its steps below a hundredth of the shortest delay, so a delay far shorter than the run
+/// would take forever (or stall at rounding level), not give an answer.
+fn check_delays(method: Method, ss: &cellarray::StateSpace, t_end: f64) -> Outcome {
     if let (Method::Dopri5 { .. }, Some(tau)) = (method, ss.delays.iter().copied().reduce(f64::min))
     {
-        let steps = args.t_end / (tau / 100.0);
+        let steps = t_end / (tau / 100.0);
         if steps > MAX_DELAY_STEPS || steps.is_nan() {
             eprintln!(
                 "error: the shortest delay time is {tau:e} s, and dopri5 keeps its steps below \
-                 a hundredth of it: {steps:.1e} steps to --t-end {}",
-                args.t_end
+                 a hundredth of it: {steps:.1e} steps to --t-end {t_end}"
             );
             eprintln!("  = help: use a fixed step (--method rk4 --dt …), or a longer delay time");
             return Err(Failure::User);
         }
     }
+    Ok(())
+}
+
+/// The signal of each input (`None`: it stays 0) from `--all-inputs` and `--input`.
+fn signals(
+    args: &SimulateArgs,
+    ss: &cellarray::StateSpace,
+) -> Result<Vec<Option<Signal>>, Failure> {
     let mut signals: Vec<Option<Signal>> = vec![None; ss.inputs.len()];
     let first_control = ss.inputs.len() - ss.n_controls;
     if let Some(text) = &args.all_inputs {
@@ -225,15 +299,13 @@ pub fn run(args: SimulateArgs) -> Outcome {
             Signal::parse(text).map_err(|e| bad_signal(&format!("input `{name}`"), text, &e))?;
         signals[k] = Some(s.with_stream(k as u64));
     }
-    if args.plot.is_some() && ss.outputs.is_empty() {
-        eprintln!(
-            "error: {} has no outputs to plot; declare some with `output … = …;`",
-            ss.model
-        );
-        return Err(Failure::User);
-    }
+    Ok(signals)
+}
 
-    let mut rt = SparseModel::new(&ss);
+/// The runtime model of `ss` with the `--param` values set (every tunable mass still
+/// positive).
+fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<SparseModel, Failure> {
+    let mut rt = SparseModel::new(ss);
     let mut seen: Vec<&str> = Vec::new();
     for spec in &args.params {
         let Some((name, value)) = spec.split_once('=') else {
@@ -280,8 +352,11 @@ pub fn run(args: SimulateArgs) -> Outcome {
             return Err(Failure::User);
         }
     }
-    let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
-    let mut drive = Drive { signals };
+    Ok(rt)
+}
+
+/// Where the CSV goes: `--out`, else stdout.
+fn open_csv(args: &SimulateArgs) -> Result<BufWriter<Box<dyn Write>>, Failure> {
     let out: Box<dyn Write> = match &args.out {
         Some(p) => match std::fs::File::create(p) {
             Ok(f) => Box::new(f),
@@ -292,42 +367,46 @@ pub fn run(args: SimulateArgs) -> Outcome {
         },
         None => Box::new(std::io::stdout().lock()),
     };
-    let mut out = BufWriter::new(out);
+    Ok(BufWriter::new(out))
+}
+
+/// The CSV's column names: `t`, the outputs, then (as asked) the states and the controls.
+fn header(
+    args: &SimulateArgs,
+    ss: &cellarray::StateSpace,
+    levels: Option<&crate::mc::Levels>,
+) -> Vec<String> {
     let mut header = vec!["t".to_string()];
     header.extend(ss.outputs.iter().cloned());
     if args.states {
         header.extend(ss.states.iter().cloned());
     }
-    if let Some(l) = &levels {
+    if let Some(l) = levels {
         header.extend(l.names());
     }
-    let _ = writeln!(out, "{}", header.join(","));
-    let mut series: Vec<(f64, Vec<f64>)> = Vec::new();
-    let want_plot = args.plot.is_some();
-    let mut write_err = None;
-    let mut on_sample = |t: f64, x: &[f64], y: &[f64]| {
-        let mut line = format!("{t}");
-        for v in y {
-            line.push(',');
-            line.push_str(&format!("{v}"));
-        }
-        if args.states {
-            for v in x {
-                line.push(',');
-                line.push_str(&format!("{v}"));
-            }
-        }
-        if let Some(l) = &levels {
-            l.append(t, &mut line);
-        }
-        if let Err(e) = writeln!(out, "{line}") {
-            write_err.get_or_insert(e);
-        }
-        if want_plot {
-            series.push((t, y.to_vec()));
-        }
-    };
-    let bar = if std::io::stderr().is_terminal() {
+    header
+}
+
+/// One CSV line: `t`, the outputs `y`, then the states `x` and the controls when given.
+fn csv_line(t: f64, y: &[f64], x: Option<&[f64]>, levels: Option<&crate::mc::Levels>) -> String {
+    let mut line = format!("{t}");
+    for v in y {
+        line.push(',');
+        line.push_str(&format!("{v}"));
+    }
+    for v in x.unwrap_or_default() {
+        line.push(',');
+        line.push_str(&format!("{v}"));
+    }
+    if let Some(l) = levels {
+        l.append(t, &mut line);
+    }
+    line
+}
+
+/// A progress bar on a terminal's stderr, else a hidden one.
+fn progress_bar() -> indicatif::ProgressBar {
+    if std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(1000);
         b.set_style(
             indicatif::ProgressStyle::with_template(
@@ -338,49 +417,32 @@ pub fn run(args: SimulateArgs) -> Outcome {
         b
     } else {
         indicatif::ProgressBar::hidden()
-    };
-    let t_end = args.t_end;
-    let result = simulate(
-        &mut rt,
-        &mut drive,
-        method,
-        t_end,
-        args.every,
-        &mut on_sample,
-        &mut |t| {
-            bar.set_position((t / t_end * 1000.0) as u64);
-        },
-    );
-    bar.finish_and_clear();
-    let _ = out.flush();
-    if let Some(e) = write_err {
-        eprintln!("error: writing the CSV failed: {e}");
-        return Err(Failure::User);
     }
-    match result {
-        Ok(_) => {}
-        Err(SimError::Diverged { t, state, value }) => {
+}
+
+/// Why the run failed, with a hint in terms of this command's flags.
+fn report(e: &SimError, rt: &SparseModel) {
+    match e {
+        SimError::Diverged { t, state, value } => {
             eprintln!(
                 "error: the simulation diverged at t = {t:.6e} s: state `{}` became {value}",
-                rt.state_names()[state]
+                rt.state_names()[*state]
             );
             eprintln!("  = help: try a smaller --dt (or tighter --rtol with dopri5), or the implicit --method trapezoid (stiff springs between light masses need it)");
-            return Err(Failure::User);
         }
-        Err(SimError::Domain { t, cell, equation }) => {
+        SimError::Domain { t, cell, equation } => {
             eprintln!(
                 "error: at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
                  square root or logarithm of a negative number, a division by zero, …)"
             );
             eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
-            return Err(Failure::User);
         }
-        Err(SimError::StepTooSmall { t, blow_up }) => {
+        SimError::StepTooSmall { t, blow_up } => {
             eprintln!("error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level");
             match blow_up {
                 Some((state, value, rate)) => {
                     let names = rt.state_names();
-                    let name = names.get(state).map_or("?", |s| s.as_str());
+                    let name = names.get(*state).map_or("?", |s| s.as_str());
                     eprintln!(
                         "  = note: state `{name}` is {value:e} and grows at {rate:e} per second: \
                          the solution grows without bound (a blow-up in finite time)"
@@ -395,24 +457,22 @@ pub fn run(args: SimulateArgs) -> Outcome {
                     eprintln!("  = help: loosen --atol/--rtol, or use a fixed step (--dt with --method rk4 or trapezoid)");
                 }
             }
-            return Err(Failure::User);
         }
-        Err(SimError::Trapezoid(e)) => {
-            eprintln!("error: {e}");
-            return Err(Failure::User);
+        SimError::Trapezoid(e) => {
+            let hint = match e {
+                TrapezoidError::Nonlinear => "use --method rk4 or dopri5",
+                TrapezoidError::Singular => "change --dt",
+            };
+            eprintln!("error: {e}; {hint}");
         }
-        Err(SimError::Newton(e)) => {
-            eprintln!("error: {e}");
-            return Err(Failure::User);
-        }
+        SimError::Newton(e) => match e {
+            NewtonError::Pattern => eprintln!("error: {e}"),
+            NewtonError::Singular { .. } => eprintln!("error: {e}; change --dt"),
+            NewtonError::NoConvergence { .. } => {
+                eprintln!("error: {e}; try a smaller --dt, or --method dopri5")
+            }
+        },
     }
-    if let Some(p) = &args.plot {
-        if let Err(e) = plot(p, &ss.model, &ss.outputs, &series) {
-            eprintln!("error: cannot draw {}: {e}", p.display());
-            return Err(Failure::User);
-        }
-    }
-    Ok(())
 }
 
 /// Outputs against time, one line each, as an SVG.

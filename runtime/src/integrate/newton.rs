@@ -11,7 +11,8 @@ use super::Inputs;
 use crate::sparse_lu::PatternLu;
 use crate::Model;
 
-/// Why a Newton trapezoid step failed.
+/// Why a Newton trapezoid step failed. The message states the fact only; a front end adds
+/// its own advice (a smaller step, another method) in its own terms.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NewtonError {
     /// The Jacobian's pattern could not be analysed.
@@ -26,14 +27,13 @@ impl std::fmt::Display for NewtonError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             NewtonError::Pattern => f.write_str("the Jacobian's sparsity pattern is invalid"),
-            NewtonError::Singular { t } => write!(
-                f,
-                "I - h/2·∂f/∂x is singular in the step at t = {t}; change --dt"
-            ),
+            NewtonError::Singular { t } => {
+                write!(f, "I - h/2·∂f/∂x is singular in the step at t = {t}")
+            }
             NewtonError::NoConvergence { t, iterations } => write!(
                 f,
                 "Newton's method did not converge in {iterations} iterations in the step at \
-                 t = {t}; try a smaller --dt, or --method dopri5"
+                 t = {t}"
             ),
         }
     }

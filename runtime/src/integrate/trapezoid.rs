@@ -4,10 +4,11 @@
 use super::Inputs;
 use crate::{Csr, Model};
 
-/// Why the trapezoidal rule cannot run.
+/// Why the trapezoidal rule cannot run. The message states the fact only; a front end adds
+/// its own advice (another step, another method) in its own terms.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TrapezoidError {
-    /// The model has nonlinear kernels (Newton iterations arrive with nonlinear support).
+    /// The model has nonlinear kernels (those run under [`super::NewtonTrapezoid`]).
     Nonlinear,
     /// `I − h/2·A` is singular for this step.
     Singular,
@@ -16,12 +17,10 @@ pub enum TrapezoidError {
 impl std::fmt::Display for TrapezoidError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            TrapezoidError::Nonlinear => f.write_str(
-                "the trapezoidal method needs a linear model here; use --method rk4 or dopri5",
-            ),
-            TrapezoidError::Singular => {
-                f.write_str("I - h/2·A is singular for this step; change --dt")
+            TrapezoidError::Nonlinear => {
+                f.write_str("the trapezoidal method needs a linear model here")
             }
+            TrapezoidError::Singular => f.write_str("I - h/2·A is singular for this step"),
         }
     }
 }
