@@ -5,6 +5,7 @@
 //! and the nonlinear remainders as [`Tape`]s with per-cell bindings.
 
 pub mod func;
+pub mod layout;
 pub mod linearize;
 pub mod model;
 pub mod sparse;
@@ -12,6 +13,7 @@ pub mod steady;
 pub mod tape;
 
 pub use func::{powf, CmpOp, Func};
+pub use layout::{Layout, SubArray};
 pub use linearize::KernelJacobians;
 pub use model::{
     CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure,

@@ -2,7 +2,7 @@
 //! cell loss to uncontrollability (MCLU, by max-flow/min-cut with unit capacities) and the
 //! sub-array that is left when cells break (cells left dangling carry nothing and go too).
 
-use super::{AnalysisError, Layout};
+use super::{AnalysisError, Layout, SubArray};
 
 /// Ends connected, every mass joined (through cells, either way) to an end.
 pub fn check(layout: &Layout) -> Result<(), AnalysisError> {
@@ -132,19 +132,6 @@ impl GraphScratch {
             total += 1;
         }
     }
-}
-
-/// What is left of an array when some cells break.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SubArray {
-    /// Original index of each kept cell, in order.
-    pub cells: Vec<usize>,
-    /// Original index of each kept mass, in the new order: the left end first, the right
-    /// end last.
-    pub masses: Vec<usize>,
-    /// The kept cells and masses renumbered; `control_cells` lists new cell indices (a
-    /// control whose cells all broke keeps an empty list, so control indices are unchanged).
-    pub layout: Layout,
 }
 
 /// Break the cells marked in `broken`; then drop every cell that no longer lies on a

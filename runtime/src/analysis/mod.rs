@@ -32,36 +32,14 @@ pub mod static_force;
 pub mod statics;
 pub mod stochastic;
 
-pub use graph::{mclu, prune, SubArray};
+pub use cellarray_kernel::layout::{Layout, SubArray};
+pub use graph::{mclu, prune};
 pub use robust::{robustness, Robustness, Wfff};
 pub use static_force::ForceFunction;
 pub use statics::{layered_topology, Network, StaticArray, Sweep, SweepRow, Workspace};
 pub use stochastic::{broadcast_rows, pmf, recruitment, BroadcastRow, RecruitmentStep};
 
 use crate::StateSpace;
-
-/// An array's connection graph and control wiring, 0-based.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Layout {
-    /// Number of masses; mass 0 is the left end, mass `masses − 1` the right end.
-    pub masses: usize,
-    /// Left mass of each cell.
-    pub left: Vec<usize>,
-    /// Right mass of each cell.
-    pub right: Vec<usize>,
-    /// For each control input (in input order): the cells it drives.
-    pub control_cells: Vec<Vec<usize>>,
-    /// Optional: a kind per cell (e.g. the compiler's cell variant), empty if unknown. Two
-    /// cells of one kind between the same masses with the same controls are interchangeable,
-    /// so a break search tries only one of them.
-    pub cell_kind: Vec<usize>,
-}
-
-impl Layout {
-    pub fn cells(&self) -> usize {
-        self.left.len()
-    }
-}
 
 /// Why an array cannot be analysed. Mass and cell numbers in messages are 1-based, as in
 /// the `.cell` language.

@@ -11,7 +11,8 @@
 
 use std::collections::HashMap;
 
-use super::graph::{mclu, prune, SubArray};
+use super::graph::{mclu, prune};
+use super::SubArray;
 use super::{AnalysisError, ForceFunction, Layout};
 
 /// The force function after k breaks.
