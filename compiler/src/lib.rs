@@ -16,5 +16,6 @@ pub mod symbolic;
 pub mod syntax;
 pub use syntax::ast;
 pub mod topology;
+pub mod transform;
 
 pub use driver::{compile_file, compile_str, fingerprint_str, Compilation};
