@@ -1,20 +1,20 @@
 //! `cellc analyze`: the static, stochastic and robustness properties of an array or a
-//! two-port system (thesis ch. 5, DESIGN.md §2.8) as JSON or text, and optionally SVG plots.
+//! two-port system (thesis ch. 5) as JSON or text, and optionally SVG plots.
 //!
-//! The numbers come from `cellarray::analysis`; this layer compiles the model (a two-port
-//! system becomes the one cell of an array, its ports the ends), hands the runtime the
-//! array's stamped structure, topology and control wiring, and stamps the one-cell arrays it
-//! needs (a lone cell for RAF/RAD, and each cell variant once, to learn how many primitive
-//! cells a macro-cell flattens into). Broken-cell variants are solved by the runtime from
-//! the structure, without re-stamping.
+//! The numbers come from `cellarray::analysis`, the arrays it needs from
+//! `cellc::transform` (a two-port system as the one cell of an array, its ports the ends; a
+//! lone cell for RAF/RAD and, once per cell variant, to learn how many primitive cells a
+//! macro-cell flattens into). This layer is the join of the two: it stamps those arrays
+//! and hands the runtime the stamped structure, topology and control wiring. Broken-cell
+//! variants are solved by the runtime from the structure, without re-stamping.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use cellarray::analysis::{self, AnalysisError, Layout, Properties, SubArray};
+use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;
 use cellc::ir::{Array, Model};
-use cellc::topology::Topology;
+use cellc::transform::{self, TwoPortError};
 use serde_json::{json, Value};
 
 use crate::common::{compile_with_sources, stamp, Failure, Format, Outcome};
@@ -61,52 +61,6 @@ fn fail(file: &Path, e: impl std::fmt::Display) -> Failure {
     Failure::User
 }
 
-/// The layout the runtime needs: topology and, per control, the cells it drives.
-pub fn layout(a: &Array) -> Layout {
-    Layout {
-        masses: a.topology.masses,
-        left: a.topology.left.clone(),
-        right: a.topology.right.clone(),
-        control_cells: a
-            .controls
-            .iter()
-            .map(|c| {
-                let mut cells: Vec<usize> = c.targets.iter().map(|t| t.0).collect();
-                cells.dedup();
-                cells
-            })
-            .collect(),
-        cell_kind: a.cell_variant.clone(),
-    }
-}
-
-/// The array restricted to the cells and masses of `sub` (controls keep their order; a
-/// control whose cells are all gone drives nothing).
-pub fn sub_array(a: &Array, sub: &SubArray) -> Array {
-    let mut new_cell = vec![usize::MAX; a.topology.cells()];
-    for (i, &c) in sub.cells.iter().enumerate() {
-        new_cell[c] = i;
-    }
-    let mut b = a.clone();
-    b.topology = Topology {
-        masses: sub.layout.masses,
-        left: sub.layout.left.clone(),
-        right: sub.layout.right.clone(),
-    };
-    b.fingerprint = None;
-    b.cell_variant = sub.cells.iter().map(|&c| a.cell_variant[c]).collect();
-    b.mass = sub.masses.iter().map(|&m| a.mass[m]).collect();
-    for c in &mut b.controls {
-        c.targets = c
-            .targets
-            .iter()
-            .filter(|t| new_cell[t.0] != usize::MAX)
-            .map(|t| (new_cell[t.0], t.1))
-            .collect();
-    }
-    b
-}
-
 /// Stamp `replacement` in place of array `ai` of `work` (same name).
 fn stamp_as(work: &mut Model, ai: usize, replacement: Array) -> Result<StateSpace, String> {
     let name = work.arrays[ai].name.clone();
@@ -128,34 +82,22 @@ pub struct Report {
 /// The name of the one-cell array a two-port system is analysed as.
 const WRAP: &str = "AnalyzeTwoPort";
 
-/// The source that makes system `name` (two `port` nodes) the one cell of an array: the
-/// system's ports are the array's ends, its controls the array's.
-fn two_port_source(text: &str, name: &str) -> String {
-    format!(
-        "{text}\ncell {WRAP}Cell = system {name};\narray {WRAP} {{ cell = {WRAP}Cell; mass = 1; fingerprint = [# | 1 ; 1 | #]; }}\n"
-    )
-}
-
 /// What `analyze NAME` analyses: an array, or a two-port system as a one-cell array.
-fn resolve(file: &Path, model: Model, name: &str) -> Result<(Model, String), String> {
+fn resolve(model: Model, name: &str) -> Result<(Model, String), String> {
     if model.arrays.iter().any(|a| a.name == name) {
         return Ok((model, name.to_string()));
     }
-    if let Some(sys) = model.system(name) {
-        if sys.ports().is_none() {
-            return Err(format!(
+    if model.system(name).is_some() {
+        return match transform::two_port_array(&model, name, WRAP) {
+            Ok(m) => Ok((m, WRAP.to_string())),
+            Err(TwoPortError::InputNode) => Err(format!(
+                "`{name}` cannot be used as a cell: it has an `input` node; a macro-cell's only \
+                 prescribed nodes are its two ports"
+            )),
+            Err(_) => Err(format!(
                 "`{name}` is a system without exactly two `port` nodes; analyze takes an array \
                  or a two-port system (`node left port; node right port;`), whose ports are \
                  its ends"
-            ));
-        }
-        let text = std::fs::read_to_string(file).map_err(|e| e.to_string())?;
-        let c = cellc::compile_str(&file.display().to_string(), &two_port_source(&text, name));
-        return match c.model {
-            Some(m) if !c.has_errors() => Ok((m, WRAP.to_string())),
-            _ => Err(format!(
-                "`{name}` cannot be used as a cell:\n{}",
-                c.render(false)
             )),
         };
     }
@@ -177,24 +119,6 @@ fn resolve(file: &Path, model: Model, name: &str) -> Result<(Model, String), Str
     ))
 }
 
-/// Array `ai` with only cell `c`, between the two ends.
-fn lone_cell(a: &Array, c: usize) -> Array {
-    sub_array(
-        a,
-        &SubArray {
-            cells: vec![c],
-            masses: vec![0, a.topology.masses - 1],
-            layout: Layout {
-                masses: 2,
-                left: vec![0],
-                right: vec![1],
-                control_cells: vec![],
-                cell_kind: vec![],
-            },
-        },
-    )
-}
-
 /// Analyse array `name` of `model`.
 pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
     let Some(ai) = model.arrays.iter().position(|a| a.name == name) else {
@@ -209,7 +133,7 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
         ));
     };
     let a = &model.arrays[ai];
-    let lay = layout(a);
+    let lay = transform::layout(a);
     let err = |e: AnalysisError| e.to_string();
     analysis::graph::check(&lay).map_err(err)?;
     let ss = cellc::stamp::stamp(model, name).map_err(|e| e.to_string())?;
@@ -218,7 +142,7 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
     let mut prims_of_variant: Vec<Option<usize>> = vec![None; a.variants.len()];
     for (c, &v) in a.cell_variant.iter().enumerate() {
         if prims_of_variant[v].is_none() {
-            let one = stamp_as(&mut work, ai, lone_cell(a, c))?;
+            let one = stamp_as(&mut work, ai, transform::lone_cell(a, c))?;
             prims_of_variant[v] = Some(one.structure.cells.len());
         }
     }
@@ -273,25 +197,13 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
             "`{name}` has no maximum force (no control input moves the tension); nothing to normalise by"
         ));
     }
-    let mut gain = vec![0.0; a.topology.cells()];
-    for c in &a.controls {
-        for t in &c.targets {
-            gain[t.0] += c.gain;
-        }
-    }
+    let gain = transform::cell_gains(a);
     // one lone cell (the first driven one) with its controls, for RAF / RAD
     let first = gain.iter().position(|&g| g != 0.0).unwrap_or(0);
     let identical_cells = a.cell_variant.iter().all(|&v| v == a.cell_variant[first])
         && gain.iter().all(|&g| g == 0.0 || g == gain[first]);
-    let lone_ss = stamp_as(&mut work, ai, lone_cell(a, first))?;
-    let lone_layout = Layout {
-        masses: 2,
-        left: vec![0],
-        right: vec![1],
-        control_cells: vec![],
-        cell_kind: vec![],
-    };
-    let lone_ff = analysis::force_function(&lone_ss, &lone_layout).map_err(err)?;
+    let lone_ss = stamp_as(&mut work, ai, transform::lone_cell(a, first))?;
+    let lone_ff = analysis::force_function(&lone_ss, &Layout::lone_cell()).map_err(err)?;
     let lone_props = analysis::properties(&lone_ff).map_err(err)?;
     let raf_rad = analysis::raf_rad(&props, &lone_props);
     let robustness = analysis::robustness(&lay, props.max_force, 3, EXACT_LIMIT, |sub| {
@@ -324,7 +236,7 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
         stamp(&args.file, &compiled, &args.model)?;
     }
     let model = compiled.model;
-    let (model, name) = resolve(&args.file, model, &args.model).map_err(|e| fail(&args.file, e))?;
+    let (model, name) = resolve(model, &args.model).map_err(|e| fail(&args.file, e))?;
     let mut r = analyze_array(&model, &name).map_err(|e| fail(&args.file, e))?;
     if name != args.model {
         // a two-port system: its controls by its own names
@@ -368,7 +280,7 @@ fn named(names: &[String], values: &[f64]) -> Value {
     Value::Object(m)
 }
 
-/// The JSON report (keys as issue 7 lists them, and a few more).
+/// The JSON report (the keys `HELP` lists, and a few more).
 pub fn to_json(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> Value {
     let p = &r.props;
     let rb = &r.robustness;

@@ -1,4 +1,4 @@
-//! `cellc enumerate`, `cellc same`, `cellc mirror`: exploring topologies (issue 8).
+//! `cellc enumerate`, `cellc same`, `cellc mirror`: exploring topologies.
 //!
 //! `enumerate` streams every layered fingerprint with N cells (thesis §2.4.3) to a buffered
 //! stdout, one per line, in the library's deterministic order; `--count` is combinatorial;

@@ -1,4 +1,4 @@
-//! `cellc mc`: morphological computation MC_W and MC_A (issue 10) of trajectories in CSV
+//! `cellc mc`: morphological computation MC_W and MC_A of trajectories in CSV
 //! files — ours from `cellc simulate`, or measured data — with the estimators of
 //! `cellarray::mc`. Owns the CSV reading (columns by name, errors with line numbers) and
 //! the text and JSON reports.
