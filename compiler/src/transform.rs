@@ -1,7 +1,8 @@
 //! IR → IR transforms for the static analysis: the [`Layout`] the runtime's analysis reads
 //! from an array, the array left when cells break ([`sub_array`]), one cell on its own
-//! ([`lone_cell`]), a cell variant as a one-cell array ([`one_cell_array`]) and a two-port
-//! system as the one cell of an array ([`two_port_array`]).
+//! ([`lone_cell`]), a cell type with params set ([`cell_variant`]) as a one-cell array
+//! ([`one_cell_array`]) and a two-port system as the one cell of an array
+//! ([`two_port_array`]).
 //!
 //! Each builds the checked model directly (what sema would give for the same declaration),
 //! so nothing is written out as `.cell` text and compiled again.
@@ -118,6 +119,110 @@ pub fn one_cell_array(model: &Model, name: &str, span: Span, variant: CellVarian
         params: vec![],
         mass_tunable: vec![],
     }
+}
+
+/// Why a cell type with params set has no variant.
+#[derive(Clone, Debug, PartialEq)]
+pub enum VariantError {
+    /// No cell type of this name; the model's cell types are listed.
+    UnknownCell { cell: String, known: Vec<String> },
+    /// The cell type has no param of this name; its params are listed.
+    UnknownParam {
+        cell: String,
+        param: String,
+        known: Vec<String>,
+    },
+    /// A param is set twice.
+    Twice { param: String },
+    /// A param evaluates to a value that is not a finite number.
+    NotFinite { param: String, value: f64 },
+}
+
+impl std::fmt::Display for VariantError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let list = |names: &[String]| {
+            if names.is_empty() {
+                "(none)".to_string()
+            } else {
+                names
+                    .iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        };
+        match self {
+            VariantError::UnknownCell { cell, known } => write!(
+                f,
+                "unknown cell type `{cell}`; the cell types are {}",
+                list(known)
+            ),
+            VariantError::UnknownParam { cell, param, known } => write!(
+                f,
+                "cell `{cell}` has no param `{param}`; its params are {}",
+                list(known)
+            ),
+            VariantError::Twice { param } => write!(f, "param `{param}` is set twice"),
+            VariantError::NotFinite { param, value } => {
+                write!(f, "param `{param}` evaluates to {value}")
+            }
+        }
+    }
+}
+
+/// The variant of cell type `cell` with params `settings` (by name) and the others at their
+/// defaults: its params evaluated in order, its initial state from them.
+pub fn cell_variant(
+    model: &Model,
+    cell: &str,
+    settings: &[(String, f64)],
+) -> Result<CellVariant, VariantError> {
+    let Some(ti) = model.cells.iter().position(|c| c.name == cell) else {
+        return Err(VariantError::UnknownCell {
+            cell: cell.to_string(),
+            known: model.cells.iter().map(|c| c.name.clone()).collect(),
+        });
+    };
+    let ct = &model.cells[ti];
+    let mut overrides = Vec::new();
+    for (k, (name, value)) in settings.iter().enumerate() {
+        let Some(pi) = ct.params.iter().position(|p| &p.name == name) else {
+            return Err(VariantError::UnknownParam {
+                cell: cell.to_string(),
+                param: name.clone(),
+                known: ct.params.iter().map(|p| p.name.clone()).collect(),
+            });
+        };
+        if settings[..k].iter().any(|(n, _)| n == name) {
+            return Err(VariantError::Twice {
+                param: name.clone(),
+            });
+        }
+        overrides.push((pi, *value));
+    }
+    let params = ct.eval_params(&overrides);
+    if let Some((p, &value)) = ct.params.iter().zip(&params).find(|(_, v)| !v.is_finite()) {
+        return Err(VariantError::NotFinite {
+            param: p.name.clone(),
+            value,
+        });
+    }
+    let init = ct
+        .states
+        .iter()
+        .map(|st| {
+            st.value.eval(&|v| match v {
+                crate::ir::Var::Param(j) => params.get(j).copied().unwrap_or(f64::NAN),
+                _ => f64::NAN,
+            })
+        })
+        .collect();
+    Ok(CellVariant {
+        cell_type: ti,
+        params,
+        init,
+        tunable: vec![],
+    })
 }
 
 /// Why a system cannot be the one cell of an array.
@@ -285,6 +390,29 @@ cell PairCell = system Pair;
         let ai = m2.arrays.iter().position(|a| a.name == "Same").unwrap();
         m2.arrays[ai] = built;
         same_state_space(&m, "Same", &m2, "Same");
+    }
+
+    #[test]
+    fn cell_variant_is_the_variant_sema_gives() {
+        let m = model(SRC);
+        let a = m.array("A").unwrap();
+        let set = cell_variant(&m, "Spring2", &[("k".into(), 4.0)]).unwrap();
+        assert_eq!(set, a.variants[a.cell_variant[2]]);
+        let default = cell_variant(&m, "Spring2", &[]).unwrap();
+        assert_eq!(default, a.variants[a.cell_variant[0]]);
+        assert!(matches!(
+            cell_variant(&m, "Nope", &[]),
+            Err(VariantError::UnknownCell { .. })
+        ));
+        let e = cell_variant(&m, "Spring2", &[("q".into(), 1.0)]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "cell `Spring2` has no param `q`; its params are `k`"
+        );
+        let e = cell_variant(&m, "Spring2", &[("k".into(), 1.0), ("k".into(), 2.0)]);
+        assert_eq!(e.unwrap_err(), VariantError::Twice { param: "k".into() });
+        let e = cell_variant(&m, "Spring2", &[("k".into(), f64::INFINITY)]);
+        assert!(matches!(e, Err(VariantError::NotFinite { .. })));
     }
 
     #[test]

@@ -14,9 +14,11 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use cellarray::analysis;
+use cellc::diagnostics::Span;
 use cellc::ir::Model;
 use cellc::topology::enumerate::Enumerator;
 use cellc::topology::Fingerprint;
+use cellc::transform;
 use rayon::prelude::*;
 
 use crate::common::{Failure, Outcome};
@@ -100,29 +102,80 @@ pub struct SweepArgs {
     pub format: SweepFormat,
 }
 
-/// The template model: the cell types, and an array `T` whose topology each job replaces.
-fn template(args: &SweepArgs) -> Result<Model, String> {
-    let cells =
-        match &args.cells_file {
-            Some(p) => std::fs::read_to_string(p)
-                .map_err(|e| format!("cannot read {}: {e}", p.display()))?,
-            None => "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n"
-                .to_string(),
+/// The cell types of the sweep without `--cells`: the forced spring of the thesis's Fig. 33.
+const DEFAULT_CELLS: &str =
+    "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n";
+
+/// `--cell`: `Name` or `Name(p = v, …)` with numbers `v`, as a cell type name and the params
+/// it sets.
+fn parse_cell_ref(text: &str) -> Result<(String, Vec<(String, f64)>), String> {
+    let (name, args) = match text.split_once('(') {
+        Some((name, rest)) => match rest.trim_end().strip_suffix(')') {
+            Some(args) => (name.trim(), Some(args)),
+            None => return Err("expected `)` at the end".to_string()),
+        },
+        None => (text.trim(), None),
+    };
+    let ident = |s: &str| {
+        s.chars()
+            .next()
+            .is_some_and(|c| c.is_alphabetic() || c == '_')
+            && s.chars().all(|c| c.is_alphanumeric() || c == '_')
+    };
+    if !ident(name) {
+        return Err(format!(
+            "`{name}` is not a cell type name; write e.g. `Spring` or `Spring(k = 2)`"
+        ));
+    }
+    let mut settings = Vec::new();
+    for part in args.iter().flat_map(|a| a.split(',')) {
+        if part.trim().is_empty() && args.is_some_and(|a| a.trim().is_empty()) {
+            continue;
+        }
+        let Some((p, v)) = part.split_once('=') else {
+            return Err(format!("`{}`: expected PARAM = VALUE", part.trim()));
         };
-    let src = format!(
-        "{cells}\narray {TEMPLATE} {{ cell = {}; mass = {}; fingerprint = [# | 1 ; 1 | #]; }}\n",
-        args.cell, args.mass
-    );
-    let c = cellc::compile_str("<enumerate --analyze>", &src);
+        let (p, v) = (p.trim(), v.trim());
+        if !ident(p) {
+            return Err(format!("`{p}` is not a param name"));
+        }
+        match v.parse::<f64>() {
+            Ok(x) if x.is_finite() => settings.push((p.to_string(), x)),
+            _ => return Err(format!("the value of `{p}`, `{v}`, is not a number")),
+        }
+    }
+    Ok((name.to_string(), settings))
+}
+
+/// The template model: the cell types, and the one-cell array `SweepTopology` of the sweep's
+/// cell (built in the IR by `cellc::transform`).
+fn template(args: &SweepArgs) -> Result<Model, String> {
+    let c = match &args.cells_file {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+            cellc::compile_str(&p.display().to_string(), &text)
+        }
+        None => cellc::compile_str("<enumerate --analyze>", DEFAULT_CELLS),
+    };
     if c.has_errors() {
         return Err(format!(
             "the cell for the sweep does not compile:\n{}",
             c.render(false)
         ));
     }
-    let model = c.model.expect("no errors");
-    let a = model.array(TEMPLATE).expect("template array");
-    let ct = &model.cells[a.variants[0].cell_type];
+    let mut model = c.model.expect("no errors");
+    if !(args.mass > 0.0 && args.mass.is_finite()) {
+        return Err(format!(
+            "--mass must be a positive mass (kg), not {}",
+            args.mass
+        ));
+    }
+    let (cell, settings) =
+        parse_cell_ref(&args.cell).map_err(|e| format!("--cell `{}`: {e}", args.cell))?;
+    let variant = transform::cell_variant(&model, &cell, &settings)
+        .map_err(|e| format!("--cell `{}`: {e}", args.cell))?;
+    let ct = &model.cells[variant.cell_type];
     if ct.inputs.len() != 1 {
         return Err(format!(
             "the cell `{}` must have exactly one input for the sweep (it has {})",
@@ -130,6 +183,8 @@ fn template(args: &SweepArgs) -> Result<Model, String> {
             ct.inputs.len()
         ));
     }
+    let array = transform::one_cell_array(&model, TEMPLATE, Span::default(), variant);
+    model.arrays.push(array);
     Ok(model)
 }
 
@@ -370,6 +425,23 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn cell_refs() {
+        let p = |s: &str| parse_cell_ref(s);
+        assert_eq!(p("Spring"), Ok(("Spring".into(), vec![])));
+        assert_eq!(p(" Spring() "), Ok(("Spring".into(), vec![])));
+        assert_eq!(
+            p("Hill(k = 2.5, b=-1e-3)"),
+            Ok(("Hill".into(), vec![("k".into(), 2.5), ("b".into(), -1e-3)]))
+        );
+        assert!(p("Spring(k = 2").is_err());
+        assert!(p("Spring(k)").is_err());
+        assert!(p("Spring(k = x)").is_err());
+        assert!(p("Spring(k = inf)").is_err());
+        assert!(p("2Spring").is_err());
+        assert!(p("Spring; array X {}").is_err());
+    }
 
     #[test]
     fn write_fingerprint_matches_display() {
