@@ -6,6 +6,7 @@
 //! cell's local symbols.
 
 pub mod func;
+pub mod layout;
 pub mod linearize;
 pub mod model;
 pub mod sparse;
@@ -15,6 +16,7 @@ pub mod tape;
 pub mod union_find;
 
 pub use func::{powf, CmpOp, Func};
+pub use layout::{Layout, SubArray};
 pub use linearize::KernelJacobians;
 pub use model::{
     CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure,
