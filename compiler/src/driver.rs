@@ -1,10 +1,16 @@
 //! Entry points shared by the CLI and the proc macro: read a file or a string, parse, check,
-//! and hand back the model with every diagnostic and the sources to render them.
+//! and hand back the model with every diagnostic and the sources to render them; and
+//! [`emit`], the one pipeline behind `cellc emit` and `cellarray!` (compile → stamp →
+//! generate), whose failures are rendered by [`Compilation::render_error`].
 
 use std::path::Path;
 
+use cellarray_kernel::StateSpace;
+
+use crate::codegen::{self, Options};
 use crate::diagnostics::{Diagnostic, SourceMap};
 use crate::ir::Model;
+use crate::stamp::StampError;
 use crate::topology::Fingerprint;
 
 /// The result of compiling one model file.
@@ -25,6 +31,149 @@ impl Compilation {
     /// All diagnostics rendered as a terminal shows them.
     pub fn render(&self, color: bool) -> String {
         self.sources.render(&self.diagnostics, color)
+    }
+
+    /// What a failure of [`emit`] shows besides its one-line summary: for errors in the
+    /// source, every diagnostic (warnings too); for a stamping error with one place in the
+    /// source, its diagnostic. `None` for a stamping error with no such place: its
+    /// message (`Display`) says it all.
+    pub fn render_error(&self, e: &EmitError, color: bool) -> Option<String> {
+        match e {
+            EmitError::Source { .. } => Some(self.render(color)),
+            EmitError::Stamp(e) => e
+                .diagnostic
+                .as_ref()
+                .map(|d| self.sources.render(std::slice::from_ref(d), color)),
+        }
+    }
+}
+
+/// Where the text of a model comes from.
+#[derive(Clone, Copy, Debug)]
+pub enum Input<'a> {
+    /// A file, read here; its imports are relative to its directory.
+    File(&'a Path),
+    /// Text already read: `name` is shown in diagnostics, imports are relative to `dir`,
+    /// `path` is the file the text came from, if any (see [`compile_str_in`]).
+    Text {
+        name: &'a str,
+        text: &'a str,
+        dir: &'a Path,
+        path: Option<&'a Path>,
+    },
+}
+
+/// Which code generator writes the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target<'a> {
+    /// One Rust module naming the runtime by `runtime` (`::cellarray` for a file; the macro
+    /// passes a placeholder that it replaces with `$crate`).
+    Rust { runtime: &'a str },
+    /// A C99 header and source.
+    C,
+    /// An FMI 2.0 source FMU, zipped.
+    #[cfg(feature = "fmu")]
+    Fmu,
+}
+
+/// Generated code, by target.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Generated {
+    Rust(String),
+    /// `(file name, text)` of the header and the source.
+    C(Vec<(String, String)>),
+    /// The `.fmu` archive.
+    #[cfg(feature = "fmu")]
+    Fmu(Vec<u8>),
+}
+
+/// A model written out: the stamped model and its code.
+#[derive(Clone, Debug)]
+pub struct Emitted {
+    pub state_space: StateSpace,
+    pub generated: Generated,
+}
+
+/// Why [`emit`] wrote nothing. [`Compilation::render_error`] renders the located part;
+/// each front end words the summary line.
+#[derive(Clone, Debug)]
+pub enum EmitError {
+    /// The source has `count` errors.
+    Source { count: usize },
+    /// The model cannot be stamped.
+    Stamp(StampError),
+}
+
+/// Compile, stamp model `model` and write it with `target`'s generator: what `cellc emit`
+/// and `cellarray!` both run. The compilation comes back either way, for its diagnostics
+/// (warnings too) and the sources they point into.
+pub fn emit(
+    input: Input<'_>,
+    model: &str,
+    target: Target<'_>,
+    opts: &Options,
+) -> (Compilation, Result<Emitted, EmitError>) {
+    let c = match input {
+        Input::File(path) => compile_file(path),
+        Input::Text {
+            name,
+            text,
+            dir,
+            path,
+        } => compile_str_in(name, text, dir, path),
+    };
+    let result = match &c.model {
+        Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
+            .map_err(EmitError::Stamp)
+            .map(|ss| Emitted {
+                generated: generate(&ss, target, opts),
+                state_space: ss,
+            }),
+        _ => Err(EmitError::Source {
+            count: c.errors().count(),
+        }),
+    };
+    (c, result)
+}
+
+/// Run `target`'s generator on a stamped model.
+pub fn generate(ss: &StateSpace, target: Target<'_>, opts: &Options) -> Generated {
+    let strategy = opts.strategy_for(ss);
+    match target {
+        Target::Rust { runtime } => Generated::Rust(codegen::rust::emit_with_runtime(
+            ss, opts, strategy, runtime,
+        )),
+        Target::C => Generated::C(codegen::c::emit(ss, opts, strategy)),
+        #[cfg(feature = "fmu")]
+        Target::Fmu => Generated::Fmu(codegen::fmu::emit(ss, opts, strategy)),
+    }
+}
+
+/// What `target` generates for a model named `name` with no states, inputs, outputs or
+/// params: the API every model has, from the same generator. The macro puts it next to a
+/// compile error, so that the user's code still type-checks while the error is shown.
+pub fn placeholder(name: &str, target: Target<'_>, opts: &Options) -> Generated {
+    generate(&empty_model(name), target, opts)
+}
+
+/// A stamped model of this name with nothing in it.
+fn empty_model(name: &str) -> StateSpace {
+    StateSpace {
+        model: name.to_string(),
+        states: Vec::new(),
+        inputs: Vec::new(),
+        outputs: Vec::new(),
+        n_controls: 0,
+        a: Default::default(),
+        b: Default::default(),
+        c: Default::default(),
+        d: Default::default(),
+        x0: Vec::new(),
+        nonlinear: Default::default(),
+        structure: Default::default(),
+        params: Vec::new(),
+        mass_scales: Default::default(),
+        delays: Vec::new(),
     }
 }
 

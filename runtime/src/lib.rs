@@ -11,17 +11,48 @@
 //!
 //! The runtime knows nothing of the compiler; the model format comes from
 //! `cellarray-kernel`.
+//!
+//! # Features
+//!
+//! All are on by default. A crate that only embeds models takes
+//! `cellarray = { version = "…", default-features = false, features = ["macros"] }`: the
+//! macro, [`Model`], [`SparseModel`], [`Csr`], the delay lines, RK4 and Dormand–Prince, the
+//! signals — without faer or rayon in its build (the macro's compiler runs at build time
+//! only and leaves out its FMU writer and zip).
+//!
+//! - `macros`: the [`cellarray!`] macro (`cellarray-macros`, and through it the `cellc`
+//!   compiler as a build-time dependency).
+//! - `implicit`: the implicit trapezoidal rule for linear models and its Newton form for
+//!   nonlinear ones ([`integrate::Trapezoid`], [`integrate::NewtonTrapezoid`]),
+//!   [`simulate`] (whose methods include the trapezoidal rule), and the sparse LU they
+//!   factor with ([`sparse_lu`], faer).
+//! - `analysis`: [`analysis`], static, stochastic and robustness analysis of bare arrays
+//!   (its own LU; no dependencies).
+//! - `mc`: [`mc`], morphological computation (rayon).
+//!
+//! Generated code compiles with or without `implicit`: a generated model always has
+//! `step_trapezoid`, and without the feature the types it names are stand-ins whose
+//! constructors fail, so that calling `step_trapezoid` panics with a message naming the
+//! feature (`RK4` and everything else work as usual). The generated text is the same
+//! either way, so `cellc emit --target rust` output does not depend on how the runtime is
+//! built.
 
+#[cfg(feature = "analysis")]
 pub mod analysis;
 pub mod csr;
 pub mod delay;
 pub mod integrate;
+#[cfg(feature = "mc")]
 pub mod mc;
 pub mod model;
 pub mod signal;
+#[cfg(feature = "implicit")]
 pub mod simulate;
+#[cfg(feature = "implicit")]
 pub mod sparse_lu;
 pub mod sparse_model;
+#[cfg(not(feature = "implicit"))]
+mod without_implicit;
 
 pub use cellarray_kernel::StateSpace;
 pub use csr::Csr;
@@ -35,6 +66,7 @@ pub use sparse_model::SparseModel;
 /// `cellc emit --target rust`: a struct named after the model with `new`, `set_input`,
 /// typed `set_<input>`, `output`, `output_<name>`, `step_rk4`, `step_trapezoid` (linear
 /// models) and the [`Model`] trait. Model errors are compile errors that point at the model.
+#[cfg(feature = "macros")]
 #[macro_export]
 macro_rules! cellarray {
     ($($args:tt)*) => {
@@ -48,7 +80,12 @@ macro_rules! cellarray {
 pub mod __private {
     pub use crate::csr::Csr;
     pub use crate::delay::DelayLines;
-    pub use crate::integrate::{Inputs, NewtonTrapezoid, Trapezoid};
+    pub use crate::integrate::Inputs;
+    #[cfg(feature = "implicit")]
+    pub use crate::integrate::{NewtonTrapezoid, Trapezoid};
     pub use crate::model::Model;
+    #[cfg(not(feature = "implicit"))]
+    pub use crate::without_implicit::{NewtonTrapezoid, Trapezoid};
+    #[cfg(feature = "macros")]
     pub use cellarray_macros::cellarray_impl;
 }
