@@ -10,6 +10,8 @@
 
 #[path = "common/mod.rs"]
 mod common;
+#[path = "../tests/support/force_reference.rs"]
+mod force_reference;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -120,7 +122,7 @@ fn main() {
         black_box(analysis::force_function(black_box(&ss), &lay).unwrap());
     });
     let ff_old = time(21, || {
-        black_box(analysis::ForceFunction::new(black_box(&ss)).unwrap());
+        black_box(force_reference::force_function(black_box(&ss)).unwrap());
     });
     println!(
         "force function: structure + own sparse LU {:.3} ms; baseline (faer LU of the whole Aᵀ) {:.3} ms",
@@ -146,11 +148,11 @@ fn main() {
     let orig = m.arrays[0].clone();
     let mut last_old = None;
     let old = time(3, || {
-        let ff = analysis::ForceFunction::new(&ss).unwrap();
+        let ff = force_reference::force_function(&ss).unwrap();
         let p = core(&ff);
         let r = analysis::robustness(&lay, p.max_force, 3, 5000, |sub| {
             let ss = restamp(&mut work, &orig, sub).map_err(analysis::AnalysisError::Rebuild)?;
-            analysis::ForceFunction::new(&ss)
+            force_reference::force_function(&ss)
         })
         .unwrap();
         last_old = Some(r);

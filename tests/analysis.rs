@@ -2,6 +2,9 @@
 //! forms, the thesis's qualitative results (ch. 5, Fig. 33–36), Monte Carlo with the
 //! runtime's broadcast signal, the steady state of a simulation, and the example models.
 
+#[path = "support/force_reference.rs"]
+mod force_reference;
+
 use cellarray::analysis::{self, AnalysisError, ForceFunction, Layout, Properties, SubArray};
 use cellarray::integrate::{Inputs, Trapezoid};
 use cellarray::signal::Signal;
@@ -121,7 +124,7 @@ impl Analysed {
         .unwrap();
         let reference = analysis::robustness(&self.layout, self.props.max_force, 3, 5000, |sub| {
             let ss = restamp(&self.model, &self.name, sub).map_err(AnalysisError::Rebuild)?;
-            ForceFunction::new(&ss)
+            force_reference::force_function(&ss)
         })
         .unwrap();
         assert_eq!(fast.mclu, reference.mclu);
@@ -559,7 +562,7 @@ fn bad_arrays_give_clear_errors_not_nan() {
         "cell N { input theta; force = (xR - xL) + (xR - xL)^3 + theta; }\narray Q { cell = N; mass = 1; fingerprint = [# | 1 | 1 ; 1 | 1 | #]; }\n",
     );
     let ss = cellc::stamp::stamp(&m, "Q").unwrap();
-    let e = ForceFunction::new(&ss).unwrap_err();
+    let e = force_reference::force_function(&ss).unwrap_err();
     assert!(matches!(e, AnalysisError::Nonlinear { .. }), "{e:?}");
     let lay = layout(m.array("Q").unwrap());
     let e = analysis::force_function(&ss, &lay).unwrap_err();
@@ -668,7 +671,7 @@ fn the_static_solve_from_the_structure_matches_the_matrices_for_every_seven_cell
         let ss = cellc::stamp::stamp(&m, "T").unwrap();
         let lay = layout(m.array("T").unwrap());
         let fast = analysis::force_function(&ss, &lay).unwrap();
-        let reference = ForceFunction::new(&ss).unwrap();
+        let reference = force_reference::force_function(&ss).unwrap();
         let dense = dense_static_gain(&ss);
         for j in [0, 1, 4, 5] {
             assert_close!(fast.tension[j], reference.tension[j], 1e-9);
@@ -712,7 +715,7 @@ fn arrays_of_macro_cells_match_the_closed_form() {
         assert_close!(x.props.free_displacement, max_force / stiffness);
         assert_close!(x.props.travel, max_force / stiffness / 2.0);
         // the matrices' reference path agrees on every input
-        let reference = ForceFunction::new(&x.ss).unwrap();
+        let reference = force_reference::force_function(&x.ss).unwrap();
         for (a, b) in x.ff.tension.iter().zip(&reference.tension) {
             assert_close!(*a, *b);
         }

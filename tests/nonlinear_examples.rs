@@ -15,12 +15,13 @@
 
 #[path = "support/csv.rs"]
 mod csv_support;
+#[path = "support/force_reference.rs"]
+mod force_reference;
 use csv_support::read_csv;
 
 use std::path::PathBuf;
 use std::process::Command;
 
-use cellarray::analysis::ForceFunction;
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
@@ -303,7 +304,7 @@ fn sma_shaping_other_topologies_follow_their_static_force() {
         ("SmaSeries", &[1, 1, 1, 1][..]),
     ] {
         let ss = stamp("examples/sma_shaping.cell", model);
-        let ff = ForceFunction::new(&ss).unwrap();
+        let ff = force_reference::force_function(&ss).unwrap();
         for k in 1..=4 {
             let (plateau, after) = sma_plateau(&ss, k);
             let hand = layered_tension(layers, k);
@@ -336,7 +337,7 @@ fn sma_shaping_other_topologies_follow_their_static_force() {
 #[test]
 fn sma_dynamic_plateaus_equal_the_static_force_and_decay_after_off() {
     let ss = stamp("examples/sma_dynamic.cell", "SmaDynamic");
-    let ff = ForceFunction::new(&ss).unwrap();
+    let ff = force_reference::force_function(&ss).unwrap();
     let full = ff.tension_at(0.0, 0.0, &[1.0, 1.0]);
     // hand formula: at rest (der(w) = 0) a cell is a spring k_c = kpe + kae·kse/(kse + kae)
     // with a free force f_c = θ·kse/(kse + kae); layers of n_l cells in series with the ends

@@ -1,12 +1,18 @@
 //! `cellarray-macros`: the `cellarray!` proc macro, a thin shell over the `cellc` library.
 //!
 //! `cellarray!(file = "models/bench.cell", model = "Bench")` or
-//! `cellarray!(source = r#"…"#, model = "Thesis6")` compiles the model with the same entry
-//! points as `cellc emit --target rust` and expands to that module's items. It never
+//! `cellarray!(source = r#"…"#, model = "Thesis6")` runs the pipeline of
+//! `cellc emit --target rust` (`cellc::driver::emit`) and expands to that module's items.
+//! This crate only parses its arguments and turns the result into tokens. It never
 //! panics: a model error becomes `compile_error!` with the model's `file:line:col`, the
-//! source line and a caret, next to a placeholder struct so that the user's code does not
-//! drown in follow-on errors. Use it through the runtime: `cellarray::cellarray!`.
+//! source line and a caret, next to the code the generator writes for an empty model of
+//! the requested name, so that the user's code does not drown in follow-on errors. Use it
+//! through the runtime: `cellarray::cellarray!`.
 
+use std::path::Path;
+
+use cellc::codegen::{self, Options};
+use cellc::driver::{self, EmitError, Input, Target};
 use proc_macro2::{Span, TokenStream, TokenTree};
 use quote::quote;
 use syn::parse::{Parse, ParseStream};
@@ -96,33 +102,32 @@ impl Parse for Args {
     }
 }
 
-/// A struct of the model's name with the common API, so uses of it type-check while the
-/// real error is shown.
-fn placeholder(name: &str) -> TokenStream {
-    let Ok(ident) = syn::parse_str::<Ident>(name) else {
-        return TokenStream::new();
+/// `compile_error!(message)` at `span`, next to the placeholder of `model`: the code the
+/// generator writes for an empty model of that name, so that uses of the model type-check
+/// (with the same API as a real one) while the real error is shown.
+fn error(span: Span, message: &str, model: &str, runtime: &TokenStream) -> TokenStream {
+    let placeholder = match rust(&driver::placeholder(model, RUST, &Options::default())) {
+        Ok(tokens) => substitute(tokens, runtime),
+        Err(_) => TokenStream::new(),
     };
-    quote! {
-        #[allow(dead_code, unused_variables)]
-        pub struct #ident { pub t: f64, pub x: ::std::vec::Vec<f64>, pub u: ::std::vec::Vec<f64> }
-        #[allow(dead_code, unused_variables)]
-        impl #ident {
-            pub fn new() -> #ident { ::core::unimplemented!() }
-            pub fn set_input(&mut self, name: &str, value: f64) {}
-            pub fn output(&mut self, name: &str) -> f64 { 0.0 }
-            pub fn step_rk4(&mut self, h: f64) {}
-            pub fn step_trapezoid(&mut self, h: f64) {}
-        }
+    quote::quote_spanned! {span=>
+        ::core::compile_error!(#message);
+        #placeholder
     }
 }
 
-fn error(span: Span, message: &str, model: &str) -> TokenStream {
-    let ph = placeholder(model);
-    quote::quote_spanned! {span=>
-        ::core::compile_error!(#message);
-        #ph
+/// The generator's output for [`RUST`] as tokens.
+fn rust(generated: &driver::Generated) -> Result<TokenStream, proc_macro2::LexError> {
+    match generated {
+        driver::Generated::Rust(code) => code.parse(),
+        _ => unreachable!("the Rust target writes Rust"),
     }
 }
+
+/// The Rust target, naming the runtime by a placeholder that [`substitute`] replaces.
+const RUST: Target<'static> = Target::Rust {
+    runtime: "__cellarray_rt",
+};
 
 fn expand(input: TokenStream) -> TokenStream {
     let args: Args = match syn::parse2(input) {
@@ -130,20 +135,25 @@ fn expand(input: TokenStream) -> TokenStream {
         Err(e) => return e.to_compile_error(),
     };
     let model = args.model.value();
+    let fail = |span: Span, message: &str| error(span, message, &model, &args.runtime);
+    // an unknown strategy is reported once the model is known to be good
+    let strategy = args
+        .strategy
+        .as_ref()
+        .map(|lit| (lit.span(), codegen::parse_strategy(&lit.value())));
+    let base = std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_default();
     let (name, text, span, tracked) = match &args.source {
         Source::File(lit) => {
             let rel = lit.value();
-            let base = std::env::var_os("CARGO_MANIFEST_DIR")
-                .map(std::path::PathBuf::from)
-                .unwrap_or_default();
             let path = base.join(&rel);
             match std::fs::read_to_string(&path) {
-                Ok(t) => (rel.clone(), t, lit.span(), Some(path)),
+                Ok(t) => (rel, t, lit.span(), Some(path)),
                 Err(e) => {
-                    return error(
+                    return fail(
                         lit.span(),
                         &format!("cellarray!: cannot read `{rel}`: {} (paths are relative to the crate's Cargo.toml, CARGO_MANIFEST_DIR)", io_reason(&e)),
-                        &model,
                     )
                 }
             }
@@ -151,85 +161,62 @@ fn expand(input: TokenStream) -> TokenStream {
         Source::Inline(lit) => ("<source>".to_string(), lit.value(), lit.span(), None),
     };
     let dir = match &tracked {
-        Some(p) => p
-            .parent()
-            .map(std::path::Path::to_path_buf)
-            .unwrap_or_default(),
-        None => std::env::var_os("CARGO_MANIFEST_DIR")
-            .map(std::path::PathBuf::from)
-            .unwrap_or_default(),
+        Some(p) => p.parent().map(Path::to_path_buf).unwrap_or_default(),
+        None => base,
     };
-    let c = cellc::driver::compile_str_in(&name, &text, &dir, tracked.as_deref());
-    if c.has_errors() || c.model.is_none() {
-        let rendered = c.render(false);
-        let n = c.errors().count();
-        return error(
-            span,
-            &format!(
-                "cellarray!: the model has {n} error{}:\n\n{rendered}",
-                if n == 1 { "" } else { "s" }
-            ),
-            &model,
-        );
-    }
-    let m = c.model.as_ref().expect("checked");
-    let ss = match cellc::stamp::stamp(m, &model) {
-        Ok(ss) => ss,
-        Err(e) => {
-            let message = match &e.diagnostic {
-                // one place in the source caused it: show that place
-                Some(d) => format!(
-                    "cellarray!: model `{model}` cannot be stamped:\n\n{}",
-                    c.sources.render(std::slice::from_ref(d), false)
-                ),
-                None => format!("cellarray!: {e}"),
-            };
-            return error(args.model.span(), &message, &model);
-        }
-    };
-    let strategy = match args.strategy.as_ref().map(LitStr::value).as_deref() {
-        None | Some("auto") => None,
-        Some("inline") => Some(cellc::codegen::Strategy::Inline),
-        Some("csr") => Some(cellc::codegen::Strategy::Csr),
-        Some("cells") => Some(cellc::codegen::Strategy::Cells),
-        Some(other) => {
-            let s = args.strategy.as_ref().expect("present").span();
-            return error(
-                s,
-                &format!(
-                    "cellarray!: unknown strategy `{other}`; use \"auto\", \"inline\", \"csr\" or \"cells\""
-                ),
-                &model,
-            );
-        }
-    };
-    let opts = cellc::codegen::Options {
+    let opts = Options {
         source: name.clone(),
-        strategy,
+        strategy: strategy
+            .as_ref()
+            .and_then(|(_, s)| s.clone().ok().flatten()),
         ..Default::default()
     };
-    let code = cellc::codegen::rust::emit_with_runtime(
-        &ss,
-        &opts,
-        opts.strategy_for(&ss),
-        "__cellarray_rt",
-    );
-    let tokens: TokenStream = match code.parse() {
-        Ok(t) => t,
+    let input = Input::Text {
+        name: &name,
+        text: &text,
+        dir: &dir,
+        path: tracked.as_deref(),
+    };
+    let (c, result) = driver::emit(input, &model, RUST, &opts);
+    let emitted = match result {
+        Ok(emitted) => emitted,
         Err(e) => {
-            return error(
+            let shown = c.render_error(&e, false);
+            let message = match (&e, shown) {
+                (EmitError::Source { count }, Some(shown)) => format!(
+                    "cellarray!: the model has {count} error{}:\n\n{shown}",
+                    if *count == 1 { "" } else { "s" }
+                ),
+                (EmitError::Stamp(_), Some(shown)) => {
+                    format!("cellarray!: model `{model}` cannot be stamped:\n\n{shown}")
+                }
+                (EmitError::Stamp(e), None) => format!("cellarray!: {e}"),
+                (EmitError::Source { .. }, None) => unreachable!("source errors are shown"),
+            };
+            let span = match e {
+                EmitError::Source { .. } => span,
+                EmitError::Stamp(_) => args.model.span(),
+            };
+            return fail(span, &message);
+        }
+    };
+    if let Some((span, Err(e))) = strategy {
+        return fail(span, &format!("cellarray!: {e}"));
+    }
+    let body = match rust(&emitted.generated) {
+        Ok(tokens) => substitute(tokens, &args.runtime),
+        Err(e) => {
+            return fail(
                 span,
                 &format!("cellarray!: internal error, generated code does not parse: {e}"),
-                &model,
             )
         }
     };
-    let body = substitute(tokens, &args.runtime);
     // rebuild when the model file or any file it imports changes
     let imported = (1..c.sources.len())
         .map(|f| std::path::PathBuf::from(c.sources.name(f)))
         .filter(|p| p.is_absolute() && p.is_file());
-    let track: Vec<proc_macro2::TokenStream> = tracked
+    let track: Vec<TokenStream> = tracked
         .into_iter()
         .chain(imported)
         .map(|p| {

@@ -130,7 +130,7 @@ pub fn run(cli: Cli) -> Outcome {
     }
 }
 
-fn color() -> bool {
+pub fn color() -> bool {
     std::io::stderr().is_terminal()
 }
 

@@ -2,23 +2,16 @@
 
 use std::path::{Path, PathBuf};
 
-use cellc::codegen::{self, Options, Strategy};
+use cellc::codegen::{self, Options};
+use cellc::driver::{self, EmitError, Generated, Input, Target};
 
-use crate::commands::{compile_keep, stamp, Failure, Outcome};
+use crate::commands::{color, Failure, Outcome};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum TargetArg {
     Rust,
     C,
     Fmu,
-}
-
-#[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
-pub enum StrategyArg {
-    Auto,
-    Inline,
-    Csr,
-    Cells,
 }
 
 #[derive(clap::Args)]
@@ -35,8 +28,9 @@ pub struct EmitArgs {
     pub out: PathBuf,
     /// Straight-line statements (`inline`), static CSR tables and loops (`csr`), or one loop
     /// per cell variant over index tables (`cells`); `auto` chooses by size.
-    #[arg(long, value_enum, default_value = "auto")]
-    pub strategy: StrategyArg,
+    #[arg(long, default_value = "auto",
+          value_parser = clap::builder::PossibleValuesParser::new(codegen::STRATEGY_NAMES))]
+    pub strategy: String,
     /// The FMU's internal RK4 step for co-simulation, s.
     #[arg(long, default_value_t = 1e-4)]
     pub cs_step: f64,
@@ -72,38 +66,70 @@ pub fn run(args: EmitArgs) -> Outcome {
         );
         return Err(Failure::User);
     }
-    let compiled = compile_keep(&args.file)?;
-    let ss = stamp(&args.file, &compiled, &args.model)?;
     let opts = Options {
         source: args.file.file_name().map_or_else(
             || args.file.display().to_string(),
             |n| n.to_string_lossy().into_owned(),
         ),
-        strategy: match args.strategy {
-            StrategyArg::Auto => None,
-            StrategyArg::Inline => Some(Strategy::Inline),
-            StrategyArg::Csr => Some(Strategy::Csr),
-            StrategyArg::Cells => Some(Strategy::Cells),
-        },
+        strategy: codegen::parse_strategy(&args.strategy).expect("clap checks the name"),
         cs_step: args.cs_step,
     };
-    let strategy = opts.strategy_for(&ss);
-    match args.target {
-        TargetArg::Rust => write(
-            &args.out,
-            codegen::rust::emit(&ss, &opts, strategy).as_bytes(),
-        ),
-        TargetArg::C => {
+    let target = match args.target {
+        TargetArg::Rust => Target::Rust {
+            runtime: "::cellarray",
+        },
+        TargetArg::C => Target::C,
+        TargetArg::Fmu => Target::Fmu,
+    };
+    let (c, result) = driver::emit(Input::File(&args.file), &args.model, target, &opts);
+    let file = args.file.display();
+    let emitted = match result {
+        Ok(emitted) => {
+            if !c.diagnostics.is_empty() {
+                eprint!("{}", c.render(color()));
+            }
+            emitted
+        }
+        Err(e) => {
+            let shown = c.render_error(&e, color());
+            match &e {
+                EmitError::Source { count } => {
+                    eprint!("{}", shown.unwrap_or_default());
+                    eprintln!(
+                        "error: {file} has {count} error{}",
+                        if *count == 1 { "" } else { "s" }
+                    );
+                }
+                EmitError::Stamp(stamp_error) => {
+                    if !c.diagnostics.is_empty() {
+                        eprint!("{}", c.render(color()));
+                    }
+                    match shown {
+                        Some(shown) => {
+                            eprint!("{shown}");
+                            eprintln!("error: {file} has 1 error (in model `{}`)", args.model);
+                        }
+                        None => eprintln!("error: {file}: {stamp_error}"),
+                    }
+                }
+            }
+            return Err(Failure::User);
+        }
+    };
+    let ss = &emitted.state_space;
+    match emitted.generated {
+        Generated::Rust(text) => write(&args.out, text.as_bytes()),
+        Generated::C(files) => {
             if args.out.is_file() {
                 eprintln!("error: --out {} is a file; the C target writes a header and a source into a directory", args.out.display());
                 return Err(Failure::User);
             }
-            for (name, text) in codegen::c::emit(&ss, &opts, strategy) {
+            for (name, text) in files {
                 write(&args.out.join(name), text.as_bytes())?;
             }
             Ok(())
         }
-        TargetArg::Fmu => {
+        Generated::Fmu(bytes) => {
             if ss.inputs.is_empty() || ss.outputs.is_empty() {
                 eprintln!(
                     "note: {} has {} inputs and {} outputs; the FMU will expose only its states{}",
@@ -117,7 +143,6 @@ pub fn run(args: EmitArgs) -> Outcome {
                     }
                 );
             }
-            let bytes = codegen::fmu::emit(&ss, &opts, strategy);
             write(&args.out, &bytes)
         }
     }
