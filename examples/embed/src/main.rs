@@ -1,4 +1,4 @@
-//! Embeds the thesis's 6-cell array (linear) and a one-cell array with a cubic spring
+//! Embeds the thesis's 6-cell array (linear) and an array of cubic springs
 //! (nonlinear) through `cellarray!`, with the runtime built without its default features,
 //! and runs RK4 steps. Without the `implicit` feature a model's `step_trapezoid` is still
 //! there and panics with a message naming the feature.
@@ -8,7 +8,7 @@ cellarray::cellarray!(file = "../thesis6.cell", model = "Thesis6");
 cellarray::cellarray!(
     source = r#"
 cell Cubic { param k = 1.0; param b = 0.5; input theta; force = k*(xR - xL) + (xR - xL)^3 + b*(vR - vL) + theta; }
-array Stiff { cell = Cubic; mass = 1; fingerprint = [# | 1 ; 1 | #]; }
+array Stiff { cell = Cubic; mass = 1; fingerprint = [# | 1 | 1 ; 1 | 1 | #]; }
 "#,
     model = "Stiff"
 );
@@ -32,11 +32,11 @@ fn main() {
     for _ in 0..1_000 {
         s.step_rk4(1e-3);
     }
+    let force = s.output("F_L");
     println!(
-        "Stiff at t = {:.1} s: {} states, F_L = {:.6} N",
+        "Stiff at t = {:.1} s: {} states, F_L = {force:.6} N",
         s.t,
-        s.n_states(),
-        s.output("F_L")
+        s.n_states()
     );
 
     // the implicit step needs the runtime's `implicit` feature
