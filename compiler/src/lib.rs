@@ -4,7 +4,11 @@
 //! (name resolution and checks) → [`ir`] (cell types as equations, arrays as topologies)
 //! with [`topology`] holding incidence matrices and fingerprints. Problems at any stage are
 //! [`diagnostics::Diagnostic`]s, rendered in one place. The CLI and the proc macro call the
-//! same entry points in [`driver`].
+//! same entry points in [`driver`]; `cellc emit` and `cellarray!` run the same pipeline,
+//! [`driver::emit`].
+//!
+//! Feature `fmu` (on by default): the FMI 2.0 source FMU writer ([`codegen::fmu`]) and the
+//! zip it needs. The `cellarray!` macro builds this crate without it.
 
 pub mod codegen;
 pub mod diagnostics;
