@@ -4,8 +4,7 @@
 //!
 //! `cargo bench -p cellc --bench stamp`
 
-#[path = "common/mod.rs"]
-mod common;
+use testkit::bench_model as common;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::DMatrix;

@@ -1,5 +1,5 @@
 //! The generated C against the runtime. For the thesis's 6-cell array (linear), a nonlinear
-//! 6-cell array (tests/models/codegen_nonlinear.cell) and a 1,000-cell array (100 layers of
+//! 6-cell array (compiler/tests/models/codegen_nonlinear.cell) and a 1,000-cell array (100 layers of
 //! ten parallel damped Hill cells, not inline by itself), in every strategy (inline, CSR,
 //! per-cell-variant loops): write the header and source and a small driver that runs
 //! `<p>_step_rk4` with constant inputs and prints every output and state with `%.17g`; compile with `gcc -std=c99 -O2 -Wall -Wextra -Wpedantic

@@ -1,7 +1,8 @@
 //! Golden tests of the code generators: for small models the generated Rust module, C
 //! header and source, and FMU `modelDescription.xml` equal the files checked in under
-//! `tests/golden/codegen/`. A plain run fails on any difference and shows it;
-//! `UPDATE_GOLDEN=1 cargo test -p cellc --test codegen_golden` rewrites them.
+//! `compiler/tests/golden/codegen/` (compared by `testkit::golden`: a plain run fails on any
+//! difference and shows it; `UPDATE_GOLDEN=1 cargo test -p cellc --test codegen_golden`
+//! rewrites them).
 //!
 //! Also: the output is deterministic (compiling, stamping and emitting again, in the same
 //! process with fresh hash seeds, gives the same bytes, the zipped FMU included), and the
@@ -10,59 +11,14 @@
 mod codegen_support;
 
 use std::io::Read;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use cellc::codegen::{self, Options, Strategy};
 use cellc::stamp::StateSpace;
 use codegen_support as sup;
 
 fn dir() -> PathBuf {
-    sup::root().join("tests/golden/codegen")
-}
-
-/// The first differing line of two texts, with context from both.
-fn diff(want: &str, got: &str) -> String {
-    let (w, g): (Vec<&str>, Vec<&str>) = (want.lines().collect(), got.lines().collect());
-    let first = (0..w.len().max(g.len()))
-        .find(|&i| w.get(i) != g.get(i))
-        .unwrap_or(0);
-    let lo = first.saturating_sub(3);
-    let mut s = format!(
-        "first difference at line {} (checked in: {} lines, generated: {} lines)\n",
-        first + 1,
-        w.len(),
-        g.len()
-    );
-    for (i, l) in w.iter().enumerate().take(first + 6).skip(lo) {
-        s.push_str(&format!("- {:5} {l}\n", i + 1));
-    }
-    for (i, l) in g.iter().enumerate().take(first + 6).skip(lo) {
-        s.push_str(&format!("+ {:5} {l}\n", i + 1));
-    }
-    s
-}
-
-/// Compare `text` with the golden file `name`; `UPDATE_GOLDEN=1` rewrites it. Returns a
-/// description of the difference, if any.
-fn golden(name: &str, text: &str) -> Option<String> {
-    let path = dir().join(name);
-    if std::env::var_os("UPDATE_GOLDEN").is_some() {
-        std::fs::create_dir_all(dir()).unwrap();
-        std::fs::write(&path, text).unwrap();
-        return None;
-    }
-    match std::fs::read_to_string(&path) {
-        Ok(want) if want == text => None,
-        Ok(want) => Some(format!(
-            "{} differs from the generated text; run with UPDATE_GOLDEN=1 to accept:\n{}",
-            path.display(),
-            diff(&want, text)
-        )),
-        Err(e) => Some(format!(
-            "cannot read {} ({e}); run with UPDATE_GOLDEN=1 to create it",
-            path.display()
-        )),
-    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/codegen")
 }
 
 fn opts(source: &str, strategy: Option<Strategy>) -> Options {
@@ -92,9 +48,9 @@ fn texts(ss: &StateSpace, o: &Options, stem: &str) -> Vec<(String, String)> {
 fn check(ss: &StateSpace, o: &Options, stem: &str) {
     let problems: Vec<String> = texts(ss, o, stem)
         .iter()
-        .filter_map(|(name, text)| golden(name, text))
+        .filter_map(|(name, text)| testkit::golden::check(&dir().join(name), text).err())
         .collect();
-    assert!(problems.is_empty(), "{}", problems.join("\n"));
+    testkit::golden::assert_all(&problems);
 }
 
 #[test]
@@ -142,7 +98,7 @@ fn nonlinear_bridge_of_the_tour() {
 
 #[test]
 fn delay_lines() {
-    let ss = sup::stamp_file("tests/models/delay.cell", "Delayed");
+    let ss = sup::stamp_file("compiler/tests/models/delay.cell", "Delayed");
     assert_eq!(ss.delays, vec![0.02, 0.05]);
     check(&ss, &opts("delay.cell", None), "delayed");
 }
@@ -188,7 +144,7 @@ fn output_is_deterministic() {
                 assert!(
                     a == b,
                     "{name} ({strategy:?}) differs between two emits:\n{}",
-                    diff(&String::from_utf8_lossy(a), &String::from_utf8_lossy(b))
+                    testkit::golden::diff(&String::from_utf8_lossy(a), &String::from_utf8_lossy(b))
                 );
             }
         }
@@ -252,7 +208,7 @@ fn strategies_differ_where_they_should() {
     }
 }
 
-/// Tunable params (tests/models/tunable.cell): params in the instance with setters, kernels
+/// Tunable params (examples/tunable.cell): params in the instance with setters, kernels
 /// that read them, the tunable mass's row scale, and tunable FMU parameters after the
 /// outputs.
 #[test]

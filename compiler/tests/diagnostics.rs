@@ -6,7 +6,7 @@
 //! layer is at fault) and `file:line:col` of the primary label. Sources are built from lists of
 //! lines so that line and column numbers can be read off the test.
 //!
-//! `golden_files` compiles every `tests/diagnostics/*.cell` and compares the rendered output
+//! `golden_files` compiles every `compiler/tests/diagnostics/*.cell` and compares the rendered output
 //! with the `.stderr` next to it; `UPDATE_GOLDEN=1 cargo test -p cellc --test diagnostics`
 //! rewrites them.
 //!
@@ -1574,7 +1574,7 @@ fn valid_model_has_no_diagnostics() {
 
 #[test]
 fn the_tour_example_compiles() {
-    let c = compile_str("examples/tour.cell", include_str!("../examples/tour.cell"));
+    let c = compile_str("examples/tour.cell", include_str!("../../examples/tour.cell"));
     assert!(c.diagnostics.is_empty(), "{}", c.render(false));
     assert!(c.model.is_some());
 }
@@ -1644,67 +1644,15 @@ fn huge_mass_number_in_connect_is_an_error() {
 }
 
 // ------------------------------------------------------------------------------------------
-// golden files: tests/diagnostics/*.cell → *.stderr
+// golden files: compiler/tests/diagnostics/*.cell → *.stderr (testkit::golden)
 
 fn tests_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests")
-}
-
-/// A line diff (longest common subsequence) of the changed lines with 2 lines of context:
-/// `-` expected, `+` actual.
-fn diff(expected: &str, actual: &str) -> String {
-    let a: Vec<&str> = expected.lines().collect();
-    let b: Vec<&str> = actual.lines().collect();
-    let mut lcs = vec![vec![0usize; b.len() + 1]; a.len() + 1];
-    for i in (0..a.len()).rev() {
-        for j in (0..b.len()).rev() {
-            lcs[i][j] = if a[i] == b[j] {
-                lcs[i + 1][j + 1] + 1
-            } else {
-                lcs[i + 1][j].max(lcs[i][j + 1])
-            };
-        }
-    }
-    let (mut i, mut j) = (0, 0);
-    let mut lines: Vec<(char, &str)> = Vec::new();
-    while i < a.len() || j < b.len() {
-        if i < a.len() && j < b.len() && a[i] == b[j] {
-            lines.push((' ', a[i]));
-            i += 1;
-            j += 1;
-        } else if j < b.len() && (i == a.len() || lcs[i][j + 1] >= lcs[i + 1][j]) {
-            lines.push(('+', b[j]));
-            j += 1;
-        } else {
-            lines.push(('-', a[i]));
-            i += 1;
-        }
-    }
-    let near_change = |k: usize| {
-        let lo = k.saturating_sub(2);
-        let hi = (k + 2).min(lines.len() - 1);
-        (lo..=hi).any(|m| lines[m].0 != ' ')
-    };
-    let mut out = String::new();
-    let mut skipped = false;
-    for (k, (tag, line)) in lines.iter().enumerate() {
-        if near_change(k) {
-            if skipped {
-                out += "  …\n";
-                skipped = false;
-            }
-            out += &format!("{tag} {line}\n");
-        } else {
-            skipped = true;
-        }
-    }
-    out
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests")
 }
 
 #[test]
 fn golden_files() {
     let dir = tests_dir().join("diagnostics");
-    let update = std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.expect("directory entry").path())
@@ -1723,31 +1671,11 @@ fn golden_files() {
         let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{name}: {e}"));
         let rendered = compile_str(&name, &text).render(false);
         assert!(!rendered.is_empty(), "{name} should show some diagnostics");
-        let golden = path.with_extension("stderr");
-        if update {
-            std::fs::write(&golden, &rendered)
-                .unwrap_or_else(|e| panic!("{}: {e}", golden.display()));
-            continue;
-        }
-        match std::fs::read_to_string(&golden) {
-            Ok(expected) => {
-                let expected = expected.replace("\r\n", "\n");
-                if expected != rendered {
-                    failures.push(format!(
-                        "{name}: output differs from {} (- expected, + actual):\n{}",
-                        golden.display(),
-                        diff(&expected, &rendered)
-                    ));
-                }
-            }
-            Err(e) => failures.push(format!("{name}: cannot read {}: {e}", golden.display())),
+        if let Err(e) = testkit::golden::check(&path.with_extension("stderr"), &rendered) {
+            failures.push(format!("{name}: {e}"));
         }
     }
-    assert!(
-        failures.is_empty(),
-        "{}\n\nIf the new output is right, run `UPDATE_GOLDEN=1 cargo test -p cellc --test diagnostics` and review the .stderr files.",
-        failures.join("\n\n")
-    );
+    testkit::golden::assert_all(&failures);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -1868,7 +1796,7 @@ fn e0206_unknown_name_suggests_a_param() {
 
 #[test]
 fn tunable_params_check_clean() {
-    let c = compile_str("tunable.cell", include_str!("models/tunable.cell"));
+    let c = compile_str("tunable.cell", include_str!("../../examples/tunable.cell"));
     assert!(!c.has_errors(), "{}", c.render(false));
     assert!(c.diagnostics.is_empty(), "{}", c.render(false));
 }

@@ -6,7 +6,7 @@
 //!   listing 11…14 is `#[ignore]`d (seconds in release: `cargo test --release -p cellc --test
 //!   enumerate -- --ignored`).
 //! - Every listed fingerprint is valid, distinct, and the list equals the independent
-//!   generator of `tests/common` for N ≤ 7 (same order, too); shards partition the list.
+//!   generator of `compiler/tests/common` for N ≤ 7 (same order, too); shards partition the list.
 //! - The certificate is invariant under random mass and cell renumberings (proptest, layered
 //!   and `connect` topologies) and separates exactly what a brute-force isomorphism over all
 //!   permutations of the inner masses separates (every pair for N ≤ 6, random multigraphs).

@@ -1,4 +1,4 @@
-//! FMI 2.0 source FMUs checked with fmpy (tests/fmu_check.py): the thesis's 6-cell array
+//! FMI 2.0 source FMUs checked with fmpy (compiler/tests/fmu_check.py): the thesis's 6-cell array
 //! with one control group (`all`; inline and per-cell-variant strategies) and the loads
 //! bench (examples/loads.cell `Bench`, CSR strategy) are emitted, validated (`validate_fmu` reports nothing), compiled (what
 //! `fmpy compile` does, warnings as errors) and simulated with a constant control input set
@@ -16,9 +16,7 @@
 //! `CELLARRAY_PYTHON`. Without it the test is skipped with a notice, except under CI (`CI`
 //! set), where it fails.
 
-#[path = "support/csv.rs"]
-mod csv_support;
-use csv_support::read_csv;
+use testkit::csv::read_csv;
 
 mod codegen_support;
 
@@ -265,7 +263,7 @@ fn fmus_validate_compile_and_match_the_runtime() {
     .unwrap();
     let t0 = std::time::Instant::now();
     let out = Command::new(&python)
-        .arg(sup::root().join("tests/fmu_check.py"))
+        .arg(sup::root().join("compiler/tests/fmu_check.py"))
         .arg(&config)
         .env("PATH", path)
         .output()
@@ -274,7 +272,7 @@ fn fmus_validate_compile_and_match_the_runtime() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         out.status.success(),
-        "tests/fmu_check.py failed ({}):\n{stderr}\n{stdout}",
+        "compiler/tests/fmu_check.py failed ({}):\n{stderr}\n{stdout}",
         out.status
     );
     for line in stdout.lines().filter(|l| l.contains("two interleaved")) {

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""FMU checks with fmpy for tests/fmu.rs.
+"""FMU checks with fmpy for compiler/tests/fmu.rs.
 
 Usage: fmu_check.py CONFIG.json
 

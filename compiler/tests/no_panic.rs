@@ -4,8 +4,8 @@
 use proptest::prelude::*;
 
 const SEEDS: [&str; 3] = [
-    include_str!("../examples/thesis6.cell"),
-    include_str!("../examples/tour.cell"),
+    include_str!("../../examples/thesis6.cell"),
+    include_str!("../../examples/tour.cell"),
     include_str!("models/language.cell"),
 ];
 

@@ -30,21 +30,13 @@ fn idx(names: &[String], n: &str) -> usize {
         .unwrap_or_else(|| panic!("no {n} in {names:?}"))
 }
 
-/// Compare with a golden JSON file; `UPDATE_GOLDEN=1` rewrites it.
+/// Compare with a golden JSON file in `compiler/tests/golden/` (`testkit::golden`).
 fn golden(name: &str, ss: &StateSpace) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../tests/golden")
+        .join("tests/golden")
         .join(name);
     let text = serde_json::to_string_pretty(&ss.to_json()).unwrap() + "\n";
-    if std::env::var_os("UPDATE_GOLDEN").is_some() {
-        std::fs::write(&path, &text).unwrap();
-    }
-    let want = std::fs::read_to_string(&path).unwrap_or_default();
-    assert!(
-        want == text,
-        "{} differs from the stamped model; run with UPDATE_GOLDEN=1 to accept:\n{text}",
-        path.display()
-    );
+    testkit::golden::assert(&path, &text);
 }
 
 #[test]

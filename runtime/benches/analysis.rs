@@ -8,8 +8,7 @@
 //!
 //! `cargo bench -p cellarray --bench analysis`
 
-#[path = "common/mod.rs"]
-mod common;
+use testkit::bench_model as common;
 
 use std::hint::black_box;
 use std::time::Instant;

@@ -5,8 +5,7 @@
 //!
 //! `cargo bench -p cellarray --bench codegen`
 
-#[path = "common/mod.rs"]
-mod common;
+use testkit::bench_model as common;
 
 use std::hint::black_box;
 use std::path::{Path, PathBuf};

@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::time::Instant;
 
-cellarray::cellarray!(file = "../benches/models/big1000.cell", model = "Big");
+cellarray::cellarray!(file = "benches/models/big1000.cell", model = "Big");
 
 const N: usize = 1000; // cells
 const LAYERS: usize = N / 10; // masses: LAYERS + 1
@@ -151,7 +151,7 @@ fn main() {
             format!("[package]\nname = \"m{n}\"\nversion = \"0.1.0\"\nedition = \"2021\"\n[dependencies]\ncellarray = {{ path = {:?} }}\n[workspace]\n", root.join("runtime")),
         )
         .unwrap();
-        let model = root.join(format!("benches/models/big{n}.cell"));
+        let model = root.join(format!("runtime/benches/models/big{n}.cell"));
         let with = format!("cellarray::cellarray!(file = {:?}, model = \"Big\");\nfn main() {{ let mut m = Big::new(); m.step_rk4(1e-5); println!(\"{{}}\", m.x[0]); }}\n", model.display().to_string());
         let without = "fn main() { println!(\"{}\", 0.0); }\n".to_string();
         let build = |src: &str| {

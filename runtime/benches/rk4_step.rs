@@ -6,8 +6,7 @@
 //! `cargo bench -p cellarray --bench rk4_step` (SciPy when CELLARRAY_PYTHON names a Python
 //! with numpy and scipy, as `./scripts/test` sets up in `.venv`).
 
-#[path = "common/mod.rs"]
-mod common;
+use testkit::bench_model as common;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -172,7 +171,7 @@ fn main() {
             let json = dir.join("big.json");
             std::fs::write(&json, ss.to_json().to_string()).expect("write json");
             let script =
-                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../benches/scipy_step.py");
+                std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/scipy_step.py");
             // OPENBLAS_CORETYPE / OPENBLAS_L2_SIZE, set on some machines here for old OpenBLAS
             // builds, slow a current numpy down: measure it without them
             let out = std::process::Command::new(py)

@@ -3,7 +3,7 @@
 //! nonlinear cells and on the reflex-controlled muscle pair (kernels and delay lines), driven
 //! by every kind of signal.
 //!
-//! A counting global allocator (tests/support/counting_alloc.rs) counts the allocations made
+//! A counting global allocator (testkit/src/alloc.rs) counts the allocations made
 //! on the measuring thread while it measures. One test function measures everything, so
 //! nothing else runs on its thread meanwhile.
 
@@ -12,8 +12,9 @@ use cellarray::signal::{table, Signal};
 use cellarray::simulate::Drive;
 use cellarray::{Model, SparseModel, StateSpace};
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
+#[global_allocator]
+static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
+use testkit::alloc as counting_alloc;
 use counting_alloc::allocations;
 
 fn stamp(text: &str, name: &str) -> StateSpace {

@@ -3,7 +3,7 @@
 //!
 //! - For each of the six Arm26 muscles, the isometric step (u = 1 from t = 0, both ends
 //!   fixed) run with the runtime's dopri5 (rtol 1e-12, atol 1e-14, samples every 1 ms)
-//!   matches the reference trajectory of tests/golden/haeufle/<MUSCLE>.csv (GNU Octave, the
+//!   matches the reference trajectory of runtime/tests/golden/haeufle/<MUSCLE>.csv (GNU Octave, the
 //!   authors' unmodified `mtc_model_matlab`, RK4 at h = 1.25e-5; see its README.md) in
 //!   F_MTU, lCE and gamma to 1e-6 pointwise relative, and in dlCE to 1e-6 of max|dlCE|.
 //! - The eccentric run MEF_sine.csv (l_MTU = 0.274 + 0.01 sin(4πt), the right end driven
@@ -205,7 +205,7 @@ fn isometric_step_matches_the_authors_code() {
         let mut signals = vec![None; ss.inputs.len()];
         signals[control(&ss)] = Some(Signal::Step { t0: 0.0, v: 1.0 });
         let r = run(&ss, signals);
-        let reference = Csv::read(&format!("tests/golden/haeufle/{muscle}.csv"));
+        let reference = Csv::read(&format!("runtime/tests/golden/haeufle/{muscle}.csv"));
         let figs = compare(&format!("{muscle} isometric"), &ss, &r, &reference);
         for (w, f) in worst_all.iter_mut().zip(figs) {
             *w = w.max(f);
@@ -233,7 +233,7 @@ fn eccentric_sine_run_matches_the_authors_code() {
         offset: 0.0,
     });
     let r = run(&ss, signals);
-    let reference = Csv::read("tests/golden/haeufle/MEF_sine.csv");
+    let reference = Csv::read("runtime/tests/golden/haeufle/MEF_sine.csv");
     let eccentric = reference.col("dlCE").iter().filter(|v| **v > 0.0).count();
     assert!(
         eccentric > 400,

@@ -283,7 +283,7 @@ fn linearization_equals_central_differences() {
     // a model with tunable masses (their rows are scaled by 1/mass(params))
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let tuned = stamp(
-        &std::fs::read_to_string(root.join("tests/models/tunable.cell")).unwrap(),
+        &std::fs::read_to_string(root.join("examples/tunable.cell")).unwrap(),
         "Tuned",
     );
     assert!(!tuned.mass_scales.is_empty());
@@ -439,12 +439,12 @@ array One { cell = D; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }
 }
 
 /// The Haeufle muscles' `state lCE = … steady`: from a guess 3 % below lCEopt, the solve
-/// lands on the authors' `fzero` initial CE length (tests/golden/haeufle/initial.csv).
+/// lands on the authors' `fzero` initial CE length (runtime/tests/golden/haeufle/initial.csv).
 #[test]
 fn steady_initial_ce_length_matches_the_reference() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let text = std::fs::read_to_string(root.join("examples/lib/haeufle2014.cell")).unwrap();
-    let table = std::fs::read_to_string(root.join("tests/golden/haeufle/initial.csv")).unwrap();
+    let table = std::fs::read_to_string(root.join("runtime/tests/golden/haeufle/initial.csv")).unwrap();
     let mut checked = 0;
     for line in table.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();

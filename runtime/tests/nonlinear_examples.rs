@@ -2,7 +2,7 @@
 //! sma_dynamic.cell), each checked against something independent of the compiler:
 //!
 //! 1. the §5.4.2 strain-stiffening array against a right-hand side written by hand in
-//!    tests/nonlinear_check.py and integrated by SciPy (DOP853, rtol 1e-12) — states agree
+//!    runtime/tests/nonlinear_check.py and integrated by SciPy (DOP853, rtol 1e-12) — states agree
 //!    to 1e-7 relative; plus its rest force against the closed form of the cell's balance;
 //! 2. SMA input shaping: plateau forces with 1..4 cells on are k·0.41 N in parallel and
 //!    follow the hand formula of layers in series (and `cellarray::analysis`) otherwise;
@@ -13,9 +13,7 @@
 //! The SciPy check needs `CELLARRAY_PYTHON` (a Python with numpy and scipy); without it that
 //! one test is skipped with a notice, except under CI (`CI` set), where it fails.
 
-#[path = "support/csv.rs"]
-mod csv_support;
-use csv_support::read_csv;
+use testkit::csv::read_csv;
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -138,7 +136,7 @@ fn stiffening_array_agrees_with_an_independent_scipy_rhs() {
     let dir = std::env::temp_dir().join(format!("cellarray-nonlinear-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out_path = dir.join("stiffening.csv");
-    let script = root().join("tests/nonlinear_check.py");
+    let script = root().join("runtime/tests/nonlinear_check.py");
     let out = Command::new(&python)
         .arg(&script)
         .args([SMA_F, SMA_ON, SMA_OFF, STIFF_T_END].map(|v| v.to_string()))

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Cross-check for tests/scipy_check.rs: integrate a stamped linear model with SciPy.
+"""Cross-check for runtime/tests/scipy_check.rs: integrate a stamped linear model with SciPy.
 
     scipy_check.py MODEL.json T_END OUT.csv
 

@@ -1,14 +1,12 @@
 //! A cross-check against SciPy: the thesis's 6-cell array under a step on every control
 //! input, integrated by `scipy.integrate.solve_ivp(method="RK45", rtol=1e-10, atol=1e-12)`
-//! (tests/scipy_check.py) and by the runtime's dopri5 at the same tolerances; the outputs
+//! (runtime/tests/scipy_check.py) and by the runtime's dopri5 at the same tolerances; the outputs
 //! must agree to 1e-7 relative.
 //!
 //! The Python interpreter (with numpy and scipy) comes from `CELLARRAY_PYTHON`. Without it
 //! the test is skipped with a notice, except under CI (`CI` set), where it fails.
 
-#[path = "support/csv.rs"]
-mod csv_support;
-use csv_support::read_csv;
+use testkit::csv::read_csv;
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -68,7 +66,7 @@ fn thesis6_step_agrees_with_scipy_rk45() {
     let model_path = dir.join("thesis6.json");
     std::fs::write(&model_path, serde_json::to_string_pretty(&json).unwrap()).unwrap();
     let out_path = dir.join("scipy.csv");
-    let script = root.join("tests/scipy_check.py");
+    let script = root.join("runtime/tests/scipy_check.py");
     let out = Command::new(&python)
         .arg(&script)
         .arg(&model_path)

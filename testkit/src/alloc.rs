@@ -1,14 +1,16 @@
 //! A counting global allocator for the allocation-free tests: it counts the allocations
 //! made on the measuring thread while [`allocations`] measures (other threads, e.g. the
-//! test harness's, are not counted). A test file includes it with
-//! `#[path = "support/counting_alloc.rs"] mod counting_alloc;`, which installs it as that
-//! test binary's global allocator.
+//! test harness's, are not counted). A test file installs it as that test binary's global
+//! allocator with
+//! `#[global_allocator] static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;`
+//! (only then does [`allocations`] count anything; [`assert_counting`] checks).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
+/// The counting allocator: [`System`]'s, counting while [`allocations`] measures.
+pub struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
@@ -40,9 +42,6 @@ unsafe impl GlobalAlloc for Counting {
         System.dealloc(ptr, layout)
     }
 }
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 /// The number of allocations `f` makes on this thread.
 pub fn allocations(f: impl FnOnce()) -> usize {

@@ -5,7 +5,7 @@
 //! warm-up pass no topology allocates. Checked for a forced spring, a damped Hill cell (an
 //! internal state per cell) and a macro-cell (internal nodes and several primitive cells).
 //!
-//! A counting global allocator (tests/support/counting_alloc.rs) counts the allocations made
+//! A counting global allocator (testkit/src/alloc.rs) counts the allocations made
 //! on the measuring thread while it measures. One test function measures everything, so
 //! nothing else runs on its thread meanwhile.
 
@@ -13,8 +13,9 @@ use cellarray::analysis::{Sweep, SweepRow};
 use cellc::topology::enumerate::Enumerator;
 use cellc::topology::Fingerprint;
 
-#[path = "support/counting_alloc.rs"]
-mod counting_alloc;
+#[global_allocator]
+static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
+use testkit::alloc as counting_alloc;
 use counting_alloc::allocations;
 
 fn fingerprints(n: usize) -> Vec<Fingerprint> {

@@ -542,7 +542,7 @@ fn linearize_a_nonlinear_model_at_a_point() {
 fn simulate_param_sets_a_tunable_param_like_folding_it_in() {
     let dir = std::env::temp_dir().join(format!("cellc-param-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let source = std::fs::read_to_string(root().join("tests/models/tunable.cell")).unwrap();
+    let source = std::fs::read_to_string(root().join("examples/tunable.cell")).unwrap();
     let folded = dir.join("folded.cell");
     std::fs::write(
         &folded,
@@ -560,7 +560,7 @@ fn simulate_param_sets_a_tunable_param_like_folding_it_in() {
     ];
     let mut a = vec![
         "simulate",
-        "tests/models/tunable.cell",
+        "examples/tunable.cell",
         "--model",
         "Tuned",
         "--param",
@@ -595,13 +595,13 @@ fn simulate_param_sets_a_tunable_param_like_folding_it_in() {
         .fold(0.0f64, f64::max);
     assert!(worst < 1e-12, "--param k=70 vs k folded at 70: {worst:e}");
     // the default run differs: the flag did something
-    let mut c = vec!["simulate", "tests/models/tunable.cell", "--model", "Tuned"];
+    let mut c = vec!["simulate", "examples/tunable.cell", "--model", "Tuned"];
     c.extend(args);
     assert_ne!(rows(&cellc(&c)), x);
     // unknown or malformed: exit 1 with the model's params named
     let o = cellc(&[
         "simulate",
-        "tests/models/tunable.cell",
+        "examples/tunable.cell",
         "--model",
         "Tuned",
         "--t-end",
@@ -617,7 +617,7 @@ fn simulate_param_sets_a_tunable_param_like_folding_it_in() {
     );
     let o = cellc(&[
         "simulate",
-        "tests/models/tunable.cell",
+        "examples/tunable.cell",
         "--model",
         "Tuned",
         "--t-end",

@@ -106,7 +106,7 @@ fn a_param_that_makes_a_tunable_mass_non_positive_is_refused() {
     let sim = |params: &[&str]| {
         let mut a = vec![
             "simulate",
-            "tests/models/tunable.cell",
+            "examples/tunable.cell",
             "--model",
             "Tuned",
             "--t-end",
@@ -393,7 +393,7 @@ fn simulate_refuses_contradictory_or_endless_runs() {
     fails(
         &[
             "simulate",
-            "tests/models/tunable.cell",
+            "examples/tunable.cell",
             "--model",
             "Tuned",
             "--t-end",

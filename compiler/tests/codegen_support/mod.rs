@@ -37,9 +37,9 @@ pub fn thesis6() -> StateSpace {
     stamp_file("examples/thesis6.cell", "Thesis6")
 }
 
-/// The nonlinear 6-cell array of tests/models/codegen_nonlinear.cell.
+/// The nonlinear 6-cell array of compiler/tests/models/codegen_nonlinear.cell.
 pub fn soft6() -> StateSpace {
-    stamp_file("tests/models/codegen_nonlinear.cell", "Soft6")
+    stamp_file("compiler/tests/models/codegen_nonlinear.cell", "Soft6")
 }
 
 /// examples/loads.cell `Bench`: the array against a spring and a damper, with outputs.
@@ -337,9 +337,9 @@ pub fn edge(model: &str) -> StateSpace {
     stamp_text("<edge>", EDGE, model)
 }
 
-/// The model with tunable params (tests/models/tunable.cell): `Tuned` (an array whose cell
+/// The model with tunable params (examples/tunable.cell): `Tuned` (an array whose cell
 /// stiffness and inner masses are tunable) and `TunedBench` (it against a tunable load).
-pub const TUNABLE: &str = "tests/models/tunable.cell";
+pub const TUNABLE: &str = "examples/tunable.cell";
 
 /// Values the tunable-param tests set, away from the defaults.
 pub const TUNED: [(&str, f64); 2] = [("k", 70.0), ("m", 0.025)];

@@ -1,0 +1,14 @@
+//! Helpers shared by the tests and benchmarks of several workspace crates; a dev-dependency
+//! only, never published. A helper that one crate's tests use stays in that crate's `tests/`
+//! folder instead.
+//!
+//! - [`golden`]: the one golden-file harness (compare, show a diff, `UPDATE_GOLDEN=1`
+//!   rewrites).
+//! - [`csv`]: reading the CSV files that `cellc simulate`, SciPy scripts and fmpy write.
+//! - [`alloc`]: a counting global allocator for the allocation-free tests.
+//! - [`bench_model`]: the N-cell array the benchmarks share.
+
+pub mod alloc;
+pub mod bench_model;
+pub mod csv;
+pub mod golden;
