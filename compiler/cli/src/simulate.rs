@@ -86,7 +86,7 @@ pub struct SimulateArgs {
 pub const HELP: &str = "Examples:
   cellc simulate examples/thesis6.cell --model Thesis6 --t-end 5 --dt 1e-3 --all-inputs 'step(0.5, 1)' --out f.csv --plot f.svg
   cellc simulate examples/loads.cell --model Bench --t-end 2 --input 'act.all=sine(0.5, 2, 0)'
-  cellc simulate tests/models/tunable.cell --model Tuned --t-end 1 --dt 1e-4 --param k=70
+  cellc simulate examples/tunable.cell --model Tuned --t-end 1 --dt 1e-4 --param k=70
 
 Signals: 2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v[, delay])
          | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column])
