@@ -6,9 +6,9 @@
 //! layer is at fault) and `file:line:col` of the primary label. Sources are built from lists of
 //! lines so that line and column numbers can be read off the test.
 //!
-//! `golden_files` compiles every `compiler/tests/diagnostics/*.cell` and compares the rendered output
-//! with the `.stderr` next to it; `UPDATE_GOLDEN=1 cargo test -p cellc --test diagnostics`
-//! rewrites them.
+//! `golden_files` compiles every `compiler/tests/diagnostics/*.cell` and compares the rendered
+//! output with the `.stderr` next to it (`testkit::golden`); `UPDATE_GOLDEN=1 cargo test -p cellc
+//! --test diagnostics` rewrites them.
 //!
 //! Tests marked `#[ignore = "bug: …"]` state the correct behaviour of a known compiler bug.
 
@@ -1574,7 +1574,10 @@ fn valid_model_has_no_diagnostics() {
 
 #[test]
 fn the_tour_example_compiles() {
-    let c = compile_str("examples/tour.cell", include_str!("../../examples/tour.cell"));
+    let c = compile_str(
+        "examples/tour.cell",
+        include_str!("../../examples/tour.cell"),
+    );
     assert!(c.diagnostics.is_empty(), "{}", c.render(false));
     assert!(c.model.is_some());
 }

@@ -1,6 +1,6 @@
 //! Topology round trips: fingerprint → G/H → fingerprint over every layered topology of up to
-//! 7 cells (generated independently of the library in `compiler/tests/common`, by the rule of DESIGN.md
-//! §2.3, which also reproduces the thesis's counts), random larger ones, and random
+//! 7 cells (generated independently of the library in `compiler/tests/common`, by the rule of
+//! DESIGN.md §2.3, which also reproduces the thesis's counts), random larger ones, and random
 //! renumberings.
 
 mod common;

@@ -14,8 +14,8 @@ use cellarray::{Model, SparseModel, StateSpace};
 
 #[global_allocator]
 static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
-use testkit::alloc as counting_alloc;
 use counting_alloc::allocations;
+use testkit::alloc as counting_alloc;
 
 fn stamp(text: &str, name: &str) -> StateSpace {
     let c = cellc::compile_str("<test>", text);

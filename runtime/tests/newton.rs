@@ -444,7 +444,8 @@ array One { cell = D; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }
 fn steady_initial_ce_length_matches_the_reference() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let text = std::fs::read_to_string(root.join("examples/lib/haeufle2014.cell")).unwrap();
-    let table = std::fs::read_to_string(root.join("runtime/tests/golden/haeufle/initial.csv")).unwrap();
+    let table =
+        std::fs::read_to_string(root.join("runtime/tests/golden/haeufle/initial.csv")).unwrap();
     let mut checked = 0;
     for line in table.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();

@@ -15,8 +15,8 @@ use cellc::topology::Fingerprint;
 
 #[global_allocator]
 static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
-use testkit::alloc as counting_alloc;
 use counting_alloc::allocations;
+use testkit::alloc as counting_alloc;
 
 fn fingerprints(n: usize) -> Vec<Fingerprint> {
     let mut e = Enumerator::range(n, 0, u128::MAX);
