@@ -1,4 +1,4 @@
-//! Topology enumeration (issue 8): listing every layered fingerprint with N cells (walking
+//! Topology enumeration: listing every layered fingerprint with N cells (walking
 //! the list, and walking it while writing each fingerprint's text form, as
 //! `cellc enumerate N` does), the combinatorial count, and one representative per class of
 //! identical topologies (`--unique`: a canonical form per fingerprint). The thesis needed

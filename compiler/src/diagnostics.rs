@@ -55,20 +55,8 @@ pub struct Diagnostic {
     pub notes: Vec<String>,
 }
 
-/// `"s"` unless `n` is 1: the ending of a counted noun in a message ("1 cell", "2 cells").
-pub fn plural(n: usize) -> &'static str {
-    agree(n, "", "s")
-}
-
-/// `one` if `n` is 1, else `many`: any word part that agrees with a count ("has"/"have",
-/// "y"/"ies", "is"/"are").
-pub fn agree(n: usize, one: &'static str, many: &'static str) -> &'static str {
-    if n == 1 {
-        one
-    } else {
-        many
-    }
-}
+/// Counted words for messages ("1 cell", "2 cells"), shared with the runtime and the CLI.
+pub use cellarray_kernel::{agree, plural};
 
 impl Diagnostic {
     pub fn error(code: &'static str, message: impl Into<String>) -> Diagnostic {

@@ -9,7 +9,7 @@
 //!
 //! The crate depends on the runtime under another name (`ca = { package = "cellarray" }`)
 //! and its root is `#![no_implicit_prelude]` with `extern crate ca as cellarray;`: the
-//! generated code names everything by absolute path and needs no prelude (issue 6).
+//! generated code names everything by absolute path and needs no prelude.
 //!
 //! Edge cases (a model without states, without outputs, a group named `input`, a model
 //! named `f64`) each build in a crate of their own; those that fail are ignored as bugs.

@@ -1,8 +1,8 @@
-//! Topology exploration (issue 8): the enumerator of every layered fingerprint with N cells
+//! Topology exploration: the enumerator of every layered fingerprint with N cells
 //! (`cellc::topology::enumerate`), the canonical form, identity and mirror images
 //! (`cellc::topology::canon`).
 //!
-//! - Counts: 2…10 by listing, 2…14 by the combinatorial `count` (DESIGN.md §2.3's table);
+//! - Counts: 2…10 by listing, 2…14 by the combinatorial `count` (the table of docs/method.md §5);
 //!   listing 11…14 is `#[ignore]`d (seconds in release: `cargo test --release -p cellc --test
 //!   enumerate -- --ignored`).
 //! - Every listed fingerprint is valid, distinct, and the list equals the independent
@@ -22,7 +22,7 @@ use cellc::topology::enumerate::{self, Enumerator, Shard};
 use cellc::topology::{Fingerprint, Topology};
 use proptest::prelude::*;
 
-/// DESIGN.md §2.3: N = 2 … 14.
+/// Thesis §2.4.3 for 2–10, docs/method.md §5 for all: N = 2 … 14.
 const COUNTS: [u128; 13] = [
     2, 4, 9, 23, 65, 199, 653, 2283, 8467, 33180, 136879, 592423, 2681903,
 ];

@@ -1,7 +1,7 @@
 //! Stamping from first principles: for every layered topology of 1–7 cells, hundreds of random
 //! `connect` topologies that are not layered, and nonlinear and offset cells, the state space
 //! that `cellc::stamp::stamp` builds is compared with one assembled here, independently, from
-//! Newton's law on each inner mass and each cell's own equations (DESIGN.md §2.4–2.5).
+//! Newton's law on each inner mass and each cell's own equations (thesis eqs 17–19, 71; docs/method.md §8.2).
 //!
 //! The reference reads only the IR's equations (`ir::Expr::eval`, `CellType::eval_params`);
 //! the topology, masses, param settings and controls come from this file's own record of the

@@ -1,6 +1,6 @@
 //! Topology round trips: fingerprint → G/H → fingerprint over every layered topology of up to
 //! 7 cells (generated independently of the library in `compiler/tests/common`, by the rule of
-//! DESIGN.md §2.3, which also reproduces the thesis's counts), random larger ones, and random
+//! thesis §2.4.3 (docs/method.md §5), which also reproduces the thesis's counts), random larger ones, and random
 //! renumberings.
 
 mod common;
@@ -162,7 +162,7 @@ proptest! {
 
 #[test]
 fn non_layered_arrays_are_not_fingerprinted() {
-    // The Explicit array: cell 3 skips mass 2.
+    // The README tour's `Explicit` array: cell 3 skips mass 2.
     let t = Topology {
         masses: 3,
         left: vec![0, 1, 0],

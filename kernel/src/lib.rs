@@ -14,6 +14,7 @@ pub mod steady;
 pub mod symbols;
 pub mod tape;
 pub mod union_find;
+pub mod words;
 
 pub use func::{powf, CmpOp, Func};
 pub use layout::{Layout, SubArray};
@@ -27,3 +28,4 @@ pub use steady::SteadyError;
 pub use symbols::{Local, LocalSymbols};
 pub use tape::{Op, Tape, TapeJacobian};
 pub use union_find::UnionFind;
+pub use words::{agree, plural};

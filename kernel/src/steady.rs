@@ -182,6 +182,11 @@ fn newton(
 
 /// Solve `m · x = b` (k×k, row-major) in place by LU with partial pivoting; `Err(column)`
 /// when singular.
+///
+/// Dense and written here because the groups are tiny (a cell's own states, a few
+/// unknowns) and the kernel is the leaf crate every other one builds on: it cannot reach
+/// the runtime's sparse LUs, and a dependency on faer for a handful of 2×2 solves would be
+/// a bad trade.
 fn solve_dense(m: &mut [f64], b: &mut [f64], k: usize) -> Result<(), usize> {
     for c in 0..k {
         let p = (c..k)

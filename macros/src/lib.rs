@@ -9,6 +9,7 @@
 //! the requested name, so that the user's code does not drown in follow-on errors. Use it
 //! through the runtime: `cellarray::cellarray!`.
 
+use cellc::diagnostics::plural;
 use std::path::Path;
 
 use cellc::codegen::{self, Options};
@@ -185,7 +186,7 @@ fn expand(input: TokenStream) -> TokenStream {
             let message = match (&e, shown) {
                 (EmitError::Source { count }, Some(shown)) => format!(
                     "cellarray!: the model has {count} error{}:\n\n{shown}",
-                    if *count == 1 { "" } else { "s" }
+                    plural(*count)
                 ),
                 (EmitError::Stamp(_), Some(shown)) => {
                     format!("cellarray!: model `{model}` cannot be stamped:\n\n{shown}")

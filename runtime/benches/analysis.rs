@@ -1,4 +1,4 @@
-//! Time of the static analysis (issue 7) of a 1,000-cell array: the force function (static
+//! Time of the static analysis of a 1,000-cell array: the force function (static
 //! problem from the stamped structure, own sparse LU), the properties, the broadcast table,
 //! the exact PMF at p = 0.5 and the MCLU, and the whole analysis with the WFFF for
 //! k = 1…3 by static solves of the surviving cells; each against a baseline measured in the
@@ -15,7 +15,7 @@ mod force_reference;
 use std::hint::black_box;
 use std::time::Instant;
 
-use cellarray::analysis::{self, Layout, SubArray};
+use cellarray::analysis::{self, SubArray};
 use cellarray::StateSpace;
 
 /// 100 layers of ten cells in parallel, one control per layer.
@@ -26,20 +26,6 @@ fn model(n: usize) -> cellc::ir::Model {
     let src = common::source(n, &groups);
     let c = cellc::compile_str("big.cell", &src);
     c.model.expect("compiles")
-}
-
-fn layout(a: &cellc::ir::Array) -> Layout {
-    Layout {
-        masses: a.topology.masses,
-        left: a.topology.left.clone(),
-        right: a.topology.right.clone(),
-        control_cells: a
-            .controls
-            .iter()
-            .map(|c| c.targets.iter().map(|t| t.0).collect())
-            .collect(),
-        cell_kind: a.cell_variant.clone(),
-    }
 }
 
 fn restamp(
@@ -93,7 +79,7 @@ fn main() {
     let n = 1000;
     let m = model(n);
     let ss = cellc::stamp::stamp(&m, "Big").expect("stamps");
-    let lay = layout(&m.arrays[0]);
+    let lay = cellc::transform::layout(&m.arrays[0]);
     println!(
         "{n} cells: {} states, {} nonzeros in A, {} controls",
         ss.states.len(),
@@ -213,9 +199,9 @@ fn main() {
             let m = cellc::compile_str("t.cell", &src).model.expect("compiles");
             let a = m.array("T").unwrap();
             let ss = cellc::stamp::stamp(&m, "T").unwrap();
-            let ff = analysis::force_function(&ss, &layout(a)).unwrap();
+            let ff = analysis::force_function(&ss, &cellc::transform::layout(a)).unwrap();
             black_box(analysis::properties(&ff).unwrap());
-            black_box(analysis::mclu(&layout(a)));
+            black_box(analysis::mclu(&cellc::transform::layout(a)));
         }
     }) / fps.len() as f64;
     println!(

@@ -1,4 +1,4 @@
-//! Time of kNN morphological computation (issue 10): MC_W and MC_A of 10^5 samples in a
+//! Time of kNN morphological computation: MC_W and MC_A of 10^5 samples in a
 //! 4-dimensional joint space (W', W, A with a 1-D world and a 2-D action), KD-tree search on
 //! 1 and 2 threads. Baselines measured in the same run: brute-force neighbour search
 //! (O(n²)) at n = 5,000, with the tree at the same n, scaled to 10^5 by n²; and binning at

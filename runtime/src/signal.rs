@@ -15,6 +15,7 @@
 //!
 //! Evaluating a signal never allocates.
 
+use cellarray_kernel::plural;
 use std::f64::consts::PI;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -230,7 +231,7 @@ impl Signal {
                             format!("{lo} to {hi} arguments")
                         },
                         args.len(),
-                        if args.len() == 1 { "" } else { "s" }
+                        plural(args.len())
                     ),
                     lead,
                 ))

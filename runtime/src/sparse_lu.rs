@@ -2,9 +2,15 @@
 //! preallocated workspace, so that each solve allocates nothing.
 //!
 //! faer's simplicial numeric LU panics when a pivot column is exactly zero (an exactly
-//! singular matrix; faer-rs issue #232) instead of returning an error. Every numeric
+//! singular matrix; https://github.com/sarah-quinones/faer-rs/issues/232) instead of returning an error. Every numeric
 //! factorisation here runs under [`guarded`], which turns that panic into "singular" and
 //! keeps it off stderr, so a singular `I − h/2·J` is an error the caller reports.
+//!
+//! This is one of three LU solvers, each for a reason: this one (faer's supernodal/simplicial
+//! LU with a symbolic analysis reused across steps) serves the implicit integrators, whose
+//! matrices are large and general; [`crate::analysis`] has its own allocation-free LU for
+//! the static solves (see its `lu` module); and the kernel's steady-state solve uses a
+//! small dense LU per coupled group, because the kernel is a leaf crate without faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};

@@ -1,4 +1,4 @@
-//! Static, stochastic and robustness analysis (issue 7, DESIGN.md §2.8) against closed
+//! Static, stochastic and robustness analysis (thesis ch. 5; docs/method.md §9–10) against closed
 //! forms, the thesis's qualitative results (ch. 5, Fig. 33–36), Monte Carlo with the
 //! runtime's broadcast signal, the steady state of a simulation, and the example models.
 
@@ -19,20 +19,6 @@ fn compile(text: &str) -> cellc::ir::Model {
     let c = cellc::compile_str("<test>", text);
     assert!(!c.has_errors(), "{}", c.render(false));
     c.model.unwrap()
-}
-
-fn layout(a: &cellc::ir::Array) -> Layout {
-    Layout {
-        masses: a.topology.masses,
-        left: a.topology.left.clone(),
-        right: a.topology.right.clone(),
-        control_cells: a
-            .controls
-            .iter()
-            .map(|c| c.targets.iter().map(|t| t.0).collect())
-            .collect(),
-        cell_kind: a.cell_variant.clone(),
-    }
 }
 
 /// Re-stamp the array without the cells `sub` dropped (what `cellc analyze` does).
@@ -96,7 +82,7 @@ fn analyse(cell: &str, name: &str, body: &str) -> Analysed {
 
 fn analyse_model(model: cellc::ir::Model, name: &str) -> Analysed {
     let ss = cellc::stamp::stamp(&model, name).unwrap();
-    let layout = layout(model.array(name).unwrap());
+    let layout = cellc::transform::layout(model.array(name).unwrap());
     let ff = analysis::force_function(&ss, &layout).unwrap();
     let props = analysis::properties(&ff).unwrap();
     Analysed {
@@ -554,7 +540,8 @@ fn bad_arrays_give_clear_errors_not_nan() {
         "cell Pure { input theta; force = theta; }\narray P { cell = Pure; mass = 1; fingerprint = [# | 1 | 1 ; 1 | 1 | #]; }\n",
     );
     let ss = cellc::stamp::stamp(&m, "P").unwrap();
-    let e = analysis::force_function(&ss, &layout(m.array("P").unwrap())).unwrap_err();
+    let e = analysis::force_function(&ss, &cellc::transform::layout(m.array("P").unwrap()))
+        .unwrap_err();
     assert!(matches!(e, AnalysisError::Singular { .. }), "{e:?}");
     assert!(e.to_string().contains("singular"), "{e}");
     // nonlinear cells
@@ -564,7 +551,7 @@ fn bad_arrays_give_clear_errors_not_nan() {
     let ss = cellc::stamp::stamp(&m, "Q").unwrap();
     let e = force_reference::force_function(&ss).unwrap_err();
     assert!(matches!(e, AnalysisError::Nonlinear { .. }), "{e:?}");
-    let lay = layout(m.array("Q").unwrap());
+    let lay = cellc::transform::layout(m.array("Q").unwrap());
     let e = analysis::force_function(&ss, &lay).unwrap_err();
     assert_eq!(e, AnalysisError::Nonlinear { cells: 2 });
     assert!(e.to_string().contains("nonlinear"), "{e}");
@@ -573,7 +560,8 @@ fn bad_arrays_give_clear_errors_not_nan() {
         "cell W { input theta; force = (xR - xL) + sin(t) + theta; }\narray R { cell = W; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
     );
     let ss = cellc::stamp::stamp(&m, "R").unwrap();
-    let e = analysis::force_function(&ss, &layout(m.array("R").unwrap())).unwrap_err();
+    let e = analysis::force_function(&ss, &cellc::transform::layout(m.array("R").unwrap()))
+        .unwrap_err();
     assert_eq!(e, AnalysisError::Nonlinear { cells: 1 });
     // a zero-stiffness cell inside a macro-cell: the singular state is named
     let m = compile(
@@ -584,7 +572,8 @@ fn bad_arrays_give_clear_errors_not_nan() {
          array M { cell = Stage; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
     );
     let ss = cellc::stamp::stamp(&m, "M").unwrap();
-    let e = analysis::force_function(&ss, &layout(m.array("M").unwrap())).unwrap_err();
+    let e = analysis::force_function(&ss, &cellc::transform::layout(m.array("M").unwrap()))
+        .unwrap_err();
     match &e {
         AnalysisError::Singular { state: Some(s) } => assert!(s.contains('j'), "{s}"),
         e => panic!("{e:?}"),
@@ -669,7 +658,7 @@ fn the_static_solve_from_the_structure_matches_the_matrices_for_every_seven_cell
         );
         let m = compile(&src);
         let ss = cellc::stamp::stamp(&m, "T").unwrap();
-        let lay = layout(m.array("T").unwrap());
+        let lay = cellc::transform::layout(m.array("T").unwrap());
         let fast = analysis::force_function(&ss, &lay).unwrap();
         let reference = force_reference::force_function(&ss).unwrap();
         let dense = dense_static_gain(&ss);
@@ -681,7 +670,7 @@ fn the_static_solve_from_the_structure_matches_the_matrices_for_every_seven_cell
         }
         count += 1;
     }
-    assert_eq!(count, 199); // DESIGN.md §2.3
+    assert_eq!(count, 199); // docs/method.md §5 (thesis §2.4.3)
 }
 
 /// A macro-cell: `nser` forced springs (k, force u) in series inside a frame of a series

@@ -1,5 +1,5 @@
 //! The Haeufle et al. 2014 muscle-tendon unit (examples/lib/haeufle2014.cell) against the
-//! authors' reference code and against the checks of `spec/muscle.md`.
+//! authors' reference code and against the defining checks of docs/method.md §7.4.
 //!
 //! - For each of the six Arm26 muscles, the isometric step (u = 1 from t = 0, both ends
 //!   fixed) run with the runtime's dopri5 (rtol 1e-12, atol 1e-14, samples every 1 ms)
@@ -8,7 +8,7 @@
 //!   F_MTU, lCE and gamma to 1e-6 pointwise relative, and in dlCE to 1e-6 of max|dlCE|.
 //! - The eccentric run MEF_sine.csv (l_MTU = 0.274 + 0.01 sin(4πt), the right end driven
 //!   by `zR`/`vR` sine signals) likewise.
-//! - The checks of `spec/muscle.md`, each at a state chosen to isolate it, through the
+//! - The defining checks (docs/method.md §7.4), each at a state chosen to isolate it, through the
 //!   stamped model's reference evaluation (`StateSpace::derivatives` / `output`):
 //!   der(lCE) is the cell's solved CE velocity, `F_L` is F_MTU = F_SEE + F_SDE.
 //!
@@ -245,7 +245,7 @@ fn eccentric_sine_run_matches_the_authors_code() {
 }
 
 // ---------------------------------------------------------------------------------------
-// The checks of spec/muscle.md at chosen states. The test's own formulas (from the spec,
+// The checks of docs/method.md §7.4 at chosen states. The test's own formulas (the supplement's,
 // Table 5 parameters) give what a state must produce; the cell gives the solved velocity
 // (der(lCE)) and F_MTU (F_L).
 

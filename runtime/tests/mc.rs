@@ -1,4 +1,4 @@
-//! Proofs for the morphological-computation estimators (`cellarray::mc`, issue 10):
+//! Proofs for the morphological-computation estimators (`cellarray::mc`):
 //! binning equals the exact conditional mutual information of known discrete joint
 //! distributions; binning and kNN converge to the Gaussian closed form, the kNN bias
 //! shrinking with the sample count; the KD-tree search equals brute force; relabelling bins,

@@ -526,7 +526,7 @@ fn swing(s: &[(f64, f64, f64)], c: usize, t0: f64, t1: f64) -> (f64, f64) {
 /// state: README, "Muscles and the reflex controller").
 const X_REST: f64 = 1.1302825618050528e-3;
 
-/// Issue 9, model 5: the equilibrium-point controller with a 10 ms spinal reflex on an
+/// The equilibrium-point controller (the supplement's eq 12) with a 10 ms spinal reflex on an
 /// antagonistic MTU pair shaking a hand that holds the vibrating rod
 /// (examples/reflex_rod.cell). During the CPG the rod rings at its resonance; after 4 s the
 /// hand returns to its rest posture and the rod decays by its own damping: the envelope

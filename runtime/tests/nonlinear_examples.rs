@@ -1,4 +1,4 @@
-//! The nonlinear and SMA examples of issue 9 (examples/stiffening.cell, sma_shaping.cell,
+//! The nonlinear and SMA examples of thesis §5.4.2 and §6.2 (examples/stiffening.cell, sma_shaping.cell,
 //! sma_dynamic.cell), each checked against something independent of the compiler:
 //!
 //! 1. the §5.4.2 strain-stiffening array against a right-hand side written by hand in

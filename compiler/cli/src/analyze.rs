@@ -8,6 +8,7 @@
 //! and hands the runtime the stamped structure, topology and control wiring. Broken-cell
 //! variants are solved by the runtime from the structure, without re-stamping.
 
+use cellc::diagnostics::{agree, plural};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -173,7 +174,7 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
              (linear cells, constant offsets, macro-cells of them), whose static force \
              function is exact; for a nonlinear array, simulate to steady state \
              (`cellc simulate`) instead",
-            if nonlinear.len() == 1 { "" } else { "s" },
+            plural(nonlinear.len()),
             list.join(", "),
             if nonlinear.len() > 8 { ", …" } else { "" },
             ct.name,
@@ -182,7 +183,7 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
             } else {
                 ""
             },
-            if nonlinear.len() == 1 { "is" } else { "are" },
+            agree(nonlinear.len(), "is", "are"),
             if ct.system.is_some() {
                 "some of its cells'"
             } else {

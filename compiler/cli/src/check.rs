@@ -1,6 +1,7 @@
 //! `cellc check`: compile a file, stamp every model in it, and summarise each array and
 //! system on one line.
 
+use cellc::diagnostics::plural;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -44,7 +45,7 @@ pub fn run(args: CheckArgs) -> Outcome {
         eprintln!(
             "error: {} has {failed} model{} that cannot be stamped",
             file.display(),
-            if failed == 1 { "" } else { "s" }
+            plural(failed)
         );
         return Err(Failure::User);
     }
@@ -59,7 +60,7 @@ pub fn run(args: CheckArgs) -> Outcome {
             a.topology.cells(),
             a.topology.masses,
             ctrl,
-            if ctrl == 1 { "" } else { "s" },
+            plural(ctrl),
             a.state_count(&model.cells)
         );
     }
@@ -70,12 +71,12 @@ pub fn run(args: CheckArgs) -> Outcome {
             s.name,
             s.nodes.len(),
             s.elements.len(),
-            if s.elements.len() == 1 { "" } else { "s" },
+            plural(s.elements.len()),
             s.states.len(),
             s.controls.len(),
-            if s.controls.len() == 1 { "" } else { "s" },
+            plural(s.controls.len()),
             s.outputs.len(),
-            if s.outputs.len() == 1 { "" } else { "s" }
+            plural(s.outputs.len())
         );
     }
     if model.arrays.is_empty() && model.systems.is_empty() {
@@ -84,7 +85,7 @@ pub fn run(args: CheckArgs) -> Outcome {
             "{}: {} cell type{}, no arrays",
             file.display(),
             model.cells.len(),
-            if model.cells.len() == 1 { "" } else { "s" }
+            plural(model.cells.len())
         );
     }
     Ok(())

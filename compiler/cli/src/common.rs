@@ -1,6 +1,7 @@
 //! What the subcommands share: the failure type, the one output format, compiling a file
 //! with its sources kept, stamping with located errors, and printing a state space.
 
+use cellc::diagnostics::plural;
 use std::io::{IsTerminal, Write};
 use std::path::Path;
 
@@ -44,11 +45,7 @@ pub fn compile_with_sources(file: &Path) -> Result<Compiled, Failure> {
     }
     if c.has_errors() {
         let n = c.errors().count();
-        eprintln!(
-            "error: {} has {n} error{}",
-            file.display(),
-            if n == 1 { "" } else { "s" }
-        );
+        eprintln!("error: {} has {n} error{}", file.display(), plural(n));
         return Err(Failure::User);
     }
     match c.model {

@@ -1,5 +1,6 @@
 //! `cellc emit`: write a model as Rust, C, or an FMI 2.0 source FMU.
 
+use cellc::diagnostics::plural;
 use std::path::{Path, PathBuf};
 
 use cellc::codegen::{self, Options};
@@ -95,10 +96,7 @@ pub fn run(args: EmitArgs) -> Outcome {
             match &e {
                 EmitError::Source { count } => {
                     eprint!("{}", shown.unwrap_or_default());
-                    eprintln!(
-                        "error: {file} has {count} error{}",
-                        if *count == 1 { "" } else { "s" }
-                    );
+                    eprintln!("error: {file} has {count} error{}", plural(*count));
                 }
                 EmitError::Stamp(stamp_error) => {
                     if !c.diagnostics.is_empty() {

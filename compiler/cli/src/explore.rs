@@ -8,6 +8,7 @@
 //! arrays up to renumbering and mirror image (thesis §2.5.1, §2.5.2.1) through their canonical
 //! forms; `mirror` prints the mirror image.
 
+use cellc::diagnostics::plural;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
@@ -190,7 +191,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         eprintln!(
             "{kept} classes of identical topologies among the {} fingerprints{part} with {n} cell{}",
             end - start,
-            if n == 1 { "" } else { "s" }
+            plural(n)
         );
     }
     Ok(())

@@ -1,6 +1,7 @@
 //! `cellc linearize`: the A/B/C/D of a model's linearisation at an operating point (the
 //! initial state, or one read from JSON), from the kernels' symbolic Jacobians.
 
+use cellc::diagnostics::plural;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -189,7 +190,7 @@ pub fn run(args: LinearizeArgs) -> Outcome {
              value at its steady state (its input now, as if tau = 0): the delays' lag is not in \
              A, B, C, D",
             ss.model,
-            if n == 1 { "" } else { "s" }
+            plural(n)
         );
     }
     let dx = ss.derivatives(t, &x, &u);

@@ -3,6 +3,7 @@
 //! `cellarray::mc`. Owns the CSV reading (columns by name, errors with line numbers) and
 //! the text and JSON reports.
 
+use cellc::diagnostics::plural;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -134,11 +135,11 @@ pub fn run(args: McArgs) -> Outcome {
         Err(McError::TooFewSamples { samples, need }) => {
             eprintln!(
                 "error: too few rows: {rows} data row{} in {} file{} leave{} {samples} sample{} at --lag {}; {} needs at least {need}",
-                if rows == 1 { "" } else { "s" },
+                plural(rows),
                 args.data.len(),
-                if args.data.len() == 1 { "" } else { "s" },
+                plural(args.data.len()),
                 if rows == 1 && args.data.len() == 1 { "s" } else { "" },
-                if samples == 1 { "" } else { "s" },
+                plural(samples),
                 args.lag,
                 match args.method {
                     McMethod::Binning => "binning".to_string(),
@@ -199,9 +200,9 @@ fn text(out: &mut impl Write, args: &McArgs, world: &[String], action: &[String]
         out,
         "{} samples from {files} file{} (lag {} row{}), {method}",
         r.samples,
-        if files == 1 { "" } else { "s" },
+        plural(files),
         args.lag,
-        if args.lag == 1 { "" } else { "s" }
+        plural(args.lag)
     );
     let _ = writeln!(
         out,
@@ -321,7 +322,7 @@ fn describe(e: &csv::Error) -> String {
             Some(l),
         ) => format!(
             "line {l}: {len} field{}, but the header has {expected_len}",
-            if *len == 1 { "" } else { "s" }
+            plural(usize::try_from(*len).unwrap_or(usize::MAX))
         ),
         (csv::ErrorKind::Utf8 { err, .. }, Some(l)) => format!("line {l}: not UTF-8 ({err})"),
         (_, Some(l)) => format!("line {l}: {e}"),

@@ -29,7 +29,7 @@ fn close(a: f64, b: f64) {
 }
 
 #[test]
-fn json_has_every_key_of_issue_7() {
+fn json_has_every_documented_key() {
     let v = json("TwoPairs", &["--pmf", "0.5"]);
     for key in [
         "stiffness",

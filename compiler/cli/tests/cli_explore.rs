@@ -1,4 +1,4 @@
-//! End-to-end tests of `cellc enumerate`, `cellc same` and `cellc mirror` (issue 8): the
+//! End-to-end tests of `cellc enumerate`, `cellc same` and `cellc mirror`: the
 //! listing streams fingerprints that `cellc topology` reads back, counts, classes and shards
 //! agree, comparisons name identical, mirror and unrelated arrays, and bad arguments exit 1
 //! with a clear message.

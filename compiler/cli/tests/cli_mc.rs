@@ -1,4 +1,4 @@
-//! End-to-end tests of `cellc mc` (issue 10) and of `cellc simulate --controls`: the JSON
+//! End-to-end tests of `cellc mc` and of `cellc simulate --controls`: the JSON
 //! keys and values against exact discrete answers, the text form, pooled files, and bad
 //! input (unknown column, malformed CSV with its line number, too few rows) as exit 1 with a
 //! clear message, never a panic.

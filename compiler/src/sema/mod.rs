@@ -19,8 +19,9 @@ use crate::ast;
 use crate::diagnostics::{Diagnostic, Span};
 use crate::ir;
 
-/// Reserved names inside a cell.
-pub const RESERVED: [&str; 5] = ["xL", "xR", "vL", "vR", "t"];
+/// Reserved names inside a cell: its fixed local symbols (the ends' positions and
+/// velocities, and time).
+pub const RESERVED: [&str; 5] = cellarray_kernel::symbols::FIXED_NAMES;
 
 /// The built-in cells, available in every file unless it defines the same names.
 pub const PRELUDE: &str = "\

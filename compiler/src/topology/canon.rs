@@ -1,4 +1,4 @@
-//! Identity and mirror images of arrays (thesis §2.5.1, §2.5.2.1; DESIGN.md §2.3).
+//! Identity and mirror images of arrays (thesis §2.5.1, §2.5.2.1; docs/method.md §6).
 //!
 //! Two arrays are *identical* when one becomes the other by renumbering its inner masses
 //! (rows of G and columns of H) and its cells (columns of G and rows of H); the two ends stay

@@ -1,4 +1,4 @@
-//! Every layered fingerprint with N cells (thesis §2.4.3, DESIGN.md §2.3), streamed.
+//! Every layered fingerprint with N cells (thesis §2.4.3; docs/method.md §5), streamed.
 //!
 //! The rule, layer by layer: the left end sends `b ≥ 1` cells; each following layer splits the
 //! previous layer's cells into a set partition (blocks ordered by their lowest cell, one block
@@ -587,7 +587,7 @@ pub fn for_each(n: usize, mut visit: impl FnMut(&Fingerprint)) {
     }
 }
 
-/// Append the text form of `fp` (exactly its `Display`, DESIGN.md §2.2) to `out`, without
+/// Append the text form of `fp` (exactly its `Display`, docs/method.md §4) to `out`, without
 /// intermediate strings: the fast path for listing millions of fingerprints.
 pub fn write_text(fp: &Fingerprint, out: &mut Vec<u8>) {
     fn mask(bits: &[usize], out: &mut Vec<u8>) {

@@ -1,4 +1,4 @@
-//! Fingerprints (thesis §2.4, DESIGN.md §2.2): the compact text form of layered arrays.
+//! Fingerprints (thesis §2.4; docs/method.md §4): the compact text form of layered arrays.
 //!
 //! `[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]`: per layer (split by `|`) and per mass of the layer
 //! (split by `,`), the front row gives a hex mask over the previous layer's cells (bit 0 = its

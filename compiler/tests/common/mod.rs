@@ -1,5 +1,5 @@
 //! Shared helpers of the integration tests: an enumerator of every layered fingerprint,
-//! written independently of the library by the rule of DESIGN.md §2.3 (which reproduces the
+//! written independently of the library by the rule of thesis §2.4.3 (docs/method.md §5) (which reproduces the
 //! thesis's counts).
 
 use cellc::topology::{Fingerprint, FpMass};

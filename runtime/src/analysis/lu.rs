@@ -10,6 +10,12 @@
 //! The matrix is given as triplets (duplicates summed). `clear`, `push`, `factor` and the
 //! solves reuse their buffers: once a matrix of a given size and fill has been factored,
 //! factoring and solving another no larger allocates nothing.
+//!
+//! Why not the faer LU of [`crate::sparse_lu`]: the analysis refactors a new matrix for
+//! every topology of an enumeration and every broken-cell variant, and needs that to
+//! allocate nothing and to keep the diagonal pivots of the natural order (faer's LU
+//! allocates per factorisation and picks its own order); and the `analysis` feature must
+//! not pull faer into a build that only analyses.
 
 /// Marks "no pivot yet" in `pinv`.
 const NONE: usize = usize::MAX;

@@ -1,4 +1,4 @@
-//! Static, stochastic and robustness analysis of a bare array (thesis ch. 5, DESIGN.md §2.8).
+//! Static, stochastic and robustness analysis of a bare array (thesis ch. 5; docs/method.md §9–10).
 //!
 //! Input: the stamped [`StateSpace`] of a bare array (inputs `zL zR vL vR` then the control
 //! inputs, outputs `F_L F_R`) and its [`Layout`]: which masses each cell joins and which
@@ -25,6 +25,7 @@
 //! works — linear cells, constant offsets, macro-cells — and broken-cell variants are solved
 //! without re-stamping.
 
+use cellarray_kernel::agree;
 pub mod graph;
 pub mod lu;
 pub mod robust;
@@ -71,7 +72,7 @@ impl std::fmt::Display for AnalysisError {
             AnalysisError::Nonlinear { cells } => write!(
                 f,
                 "{cells} cell{} nonlinear remainders; static analysis needs a linear model",
-                if *cells == 1 { " has" } else { "s have" }
+                agree(*cells, " has", "s have")
             ),
             AnalysisError::EndsNotConnected => {
                 write!(f, "the two ends are not connected: no chain of cells joins mass 1 to the last mass")
@@ -174,7 +175,7 @@ pub fn properties(ff: &ForceFunction) -> Result<Properties, AnalysisError> {
     })
 }
 
-/// Required actuator force and displacement (DESIGN.md §2.8): with the array's output
+/// Required actuator force and displacement (docs/method.md §9.3): with the array's output
 /// normalised so that its maximum force is 1, the force one cell must produce alone
 /// (`cell.max_force / array.max_force`) and the free displacement of one such cell alone
 /// (`cell.free_displacement / array.max_force`). `cell` is the analysis of a one-cell array

@@ -1,4 +1,4 @@
-//! Probabilistic broadcast and deterministic recruitment (thesis §5.2.1, DESIGN.md §2.8).
+//! Probabilistic broadcast and deterministic recruitment (thesis §5.2.1; docs/method.md §10).
 //!
 //! Under broadcast each control input v is independently on (`u_v = 1`) with probability p,
 //! so the tension is `F = F_Z + Σ_v s_v B_v` with `B_v ~ Bernoulli(p)` and `s_v` its static

@@ -1,4 +1,4 @@
-//! The binning estimator (second seed, eq 7): uniform bins per column, dense labels for
+//! The binning estimator (the Haeufle et al. supplement, eq 7): uniform bins per column, dense labels for
 //! joint states, plug-in entropies `H = −Σ c_i/N log2 c_i/N`, and the conditional mutual
 //! information `I(X; Y | Z) = H(X,Z) + H(Y,Z) − H(X,Y,Z) − H(Z)`.
 

@@ -1,5 +1,5 @@
 //! Morphological computation: how much of a behaviour the body computes rather than the
-//! controller (Ghazi-Zahedi et al., second seed, eqs 1–7).
+//! controller (Ghazi-Zahedi et al., as in the Haeufle et al. supplement, eqs 1–7).
 //!
 //! From time series of a world state W (one or more columns) and an action A (one or more
 //! columns), with the next world state W' = W(t + lag):
@@ -14,6 +14,7 @@
 //! max-norm, neighbours from a KD-tree). Data may come as several runs; pairs (W, W') are
 //! formed inside each run only.
 
+use cellarray_kernel::plural;
 pub mod binning;
 pub mod knn;
 
@@ -70,7 +71,7 @@ impl fmt::Display for McError {
             McError::TooFewSamples { samples, need } => write!(
                 f,
                 "{samples} sample{} (rows minus lag, over all runs); the estimate needs at least {need}",
-                if *samples == 1 { "" } else { "s" }
+                plural(*samples)
             ),
             McError::BadParameter(s) => f.write_str(s),
         }
