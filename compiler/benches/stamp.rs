@@ -16,7 +16,7 @@ pub fn model(n: usize) -> String {
 
 fn compile_and_stamp(src: &str) -> usize {
     let c = cellc::compile_str("big.cell", src);
-    let m = c.model.expect("model compiles");
+    let m = c.module.expect("model compiles");
     let s = cellc::stamp::stamp(&m, "Big").expect("stamps");
     s.a.nnz() + s.b.nnz()
 }

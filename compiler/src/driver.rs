@@ -1,5 +1,5 @@
 //! Entry points shared by the CLI and the proc macro: read a file or a string, parse, check,
-//! and hand back the model with every diagnostic and the sources to render them; and
+//! and hand back the checked module with every diagnostic and the sources to render them; and
 //! [`emit`], the one pipeline behind `cellc emit` and `cellarray!` (compile → stamp →
 //! generate), whose failures are rendered by [`Compilation::render_error`].
 
@@ -9,15 +9,15 @@ use cellarray_kernel::StateSpace;
 
 use crate::codegen::{self, Options};
 use crate::diagnostics::{Diagnostic, SourceMap};
-use crate::ir::Model;
+use crate::ir::Module;
 use crate::stamp::StampError;
 use crate::topology::Fingerprint;
 
 /// The result of compiling one model file.
 pub struct Compilation {
     pub sources: SourceMap,
-    /// The checked model, when there were no errors (warnings allowed).
-    pub model: Option<Model>,
+    /// The checked module, when there were no errors (warnings allowed).
+    pub module: Option<Module>,
     pub diagnostics: Vec<Diagnostic>,
 }
 
@@ -123,7 +123,7 @@ pub fn emit(
         } => compile_str_in(name, text, dir, path),
     };
     let result =
-        match &c.model {
+        match &c.module {
             Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
                 .map_err(EmitError::Stamp)
                 .map(|ss| Emitted {
@@ -211,12 +211,12 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     ast.items = imported;
     let prelude_file = sources.add("<prelude>", crate::sema::PRELUDE);
     let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
-    let (model, mut more) = crate::sema::check(&ast, &prelude);
+    let (module, mut more) = crate::sema::check(&ast, &prelude);
     diagnostics.append(&mut more);
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Compilation {
         sources,
-        model: ok.then_some(model),
+        module: ok.then_some(module),
         diagnostics,
     }
 }
@@ -304,7 +304,7 @@ pub fn compile_file(path: &Path) -> Compilation {
 fn no_source(d: Diagnostic) -> Compilation {
     Compilation {
         sources: SourceMap::new(),
-        model: None,
+        module: None,
         diagnostics: vec![d],
     }
 }

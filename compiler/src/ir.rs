@@ -1,4 +1,4 @@
-//! The intermediate representation: a checked model, names resolved, constants evaluated.
+//! The intermediate representation: a checked [`Module`], names resolved, constants evaluated.
 //!
 //! A [`CellType`] is a cell's equations over typed variable references ([`Var`]); an
 //! [`Array`] is a [`Topology`] with, per cell, a [`CellVariant`] (type + evaluated params,
@@ -279,7 +279,7 @@ pub enum NodeKind {
 pub enum ElementKind {
     /// A cell (possibly a macro-cell) with evaluated params.
     Cell(CellVariant),
-    /// A whole array (index into `Model::arrays`).
+    /// A whole array (index into `Module::arrays`).
     Array(usize),
 }
 
@@ -340,15 +340,18 @@ impl System {
     }
 }
 
-/// A checked file: cell types, arrays and systems, each in dependency order.
+/// A checked file (with its imports and the prelude): cell types, arrays and systems, each in
+/// dependency order. Named `Module` so as not to be confused with the runtime's `Model` trait
+/// (one simulatable model) or with the model a user names (`--model NAME`: one array or
+/// system of a module).
 #[derive(Clone, Debug, Default)]
-pub struct Model {
+pub struct Module {
     pub cells: Vec<CellType>,
     pub arrays: Vec<Array>,
     pub systems: Vec<System>,
 }
 
-impl Model {
+impl Module {
     pub fn array(&self, name: &str) -> Option<&Array> {
         self.arrays.iter().find(|a| a.name == name)
     }

@@ -10,7 +10,7 @@
 use cellarray_kernel::layout::{Layout, SubArray};
 
 use crate::diagnostics::Span;
-use crate::ir::{Array, CellType, CellVariant, Control, Forces, Model, Named, NodeKind};
+use crate::ir::{Array, CellType, CellVariant, Control, Forces, Module, Named, NodeKind};
 use crate::ir::{Expr, System};
 use crate::topology::{Fingerprint, Topology};
 
@@ -93,7 +93,7 @@ fn one_cell_fingerprint() -> Fingerprint {
 /// The array `name` of one cell of `variant` (a variant of `model.cells[variant.cell_type]`)
 /// between the two ends, as `array name { cell = …; fingerprint = [# | 1 ; 1 | #]; }`
 /// declares it: without groups, so one control per input of the cell, named `input[1]`.
-pub fn one_cell_array(model: &Model, name: &str, span: Span, variant: CellVariant) -> Array {
+pub fn one_cell_array(model: &Module, name: &str, span: Span, variant: CellVariant) -> Array {
     let ct = &model.cells[variant.cell_type];
     let controls = ct
         .inputs
@@ -173,7 +173,7 @@ impl std::fmt::Display for VariantError {
 /// The variant of cell type `cell` with params `settings` (by name) and the others at their
 /// defaults: its params evaluated in order, its initial state from them.
 pub fn cell_variant(
-    model: &Model,
+    model: &Module,
     cell: &str,
     settings: &[(String, f64)],
 ) -> Result<CellVariant, VariantError> {
@@ -269,7 +269,7 @@ fn macro_cell(s: &System, si: usize, name: &str) -> CellType {
 /// `model` with system `system` (two `port` nodes, its ends) as the one cell of a new array
 /// `name`: a macro-cell type `{name}Cell` of the system, and the array of one such cell
 /// whose controls are the system's.
-pub fn two_port_array(model: &Model, system: &str, name: &str) -> Result<Model, TwoPortError> {
+pub fn two_port_array(model: &Module, system: &str, name: &str) -> Result<Module, TwoPortError> {
     let si = model
         .systems
         .iter()
@@ -299,10 +299,10 @@ pub fn two_port_array(model: &Model, system: &str, name: &str) -> Result<Model, 
 mod tests {
     use super::*;
 
-    fn model(src: &str) -> Model {
+    fn model(src: &str) -> Module {
         let c = crate::compile_str("t.cell", src);
         assert!(!c.has_errors(), "{}", c.render(false));
-        c.model.expect("a model")
+        c.module.expect("a model")
     }
 
     const SRC: &str = "
@@ -357,7 +357,7 @@ cell PairCell = system Pair;
     }
 
     /// Stamped the same as written: names, matrices, structure.
-    fn same_state_space(m1: &Model, n1: &str, m2: &Model, n2: &str) {
+    fn same_state_space(m1: &Module, n1: &str, m2: &Module, n2: &str) {
         let a = crate::stamp::stamp(m1, n1).expect("stamps");
         let b = crate::stamp::stamp(m2, n2).expect("stamps");
         assert_eq!(a.states, b.states);

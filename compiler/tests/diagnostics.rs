@@ -75,7 +75,7 @@ fn expect(src: &str, code: &str, msg_part: &str, loc: &str) -> Compilation {
     if d.severity != severity {
         fail(&c, src, format!("{code} should be a {severity:?}"));
     }
-    if severity == Severity::Error && c.model.is_some() {
+    if severity == Severity::Error && c.module.is_some() {
         fail(
             &c,
             src,
@@ -1479,8 +1479,8 @@ fn w0201_left_end_mass() {
         "mass 1 is the left end of array `A`: its value has no effect",
         "m.cell:7:1",
     );
-    assert!(c.model.is_some(), "a warning does not stop the model");
-    assert_eq!(c.model.unwrap().arrays[0].mass, [None, Some(1.0), None]);
+    assert!(c.module.is_some(), "a warning does not stop the model");
+    assert_eq!(c.module.unwrap().arrays[0].mass, [None, Some(1.0), None]);
 }
 
 #[test]
@@ -1491,7 +1491,7 @@ fn w0201_right_end_mass() {
         "mass 3 is the right end of array `A`: its value has no effect",
         "m.cell:7:1",
     );
-    assert_eq!(c.model.unwrap().arrays[0].mass, [None, Some(2.0), None]);
+    assert_eq!(c.module.unwrap().arrays[0].mass, [None, Some(2.0), None]);
 }
 
 #[test]
@@ -1502,7 +1502,7 @@ fn w0202_cells_in_no_group() {
         "cell 3 of array `A` is in no group: its input stays 0",
         "m.cell:4:7",
     );
-    assert!(c.model.is_some());
+    assert!(c.module.is_some());
     expect_only(
         &array(&[BASE, FP3, "group g = [2];"]),
         "W0202",
@@ -1530,7 +1530,7 @@ fn e0003_unreadable_file() {
     assert!(c.diagnostics[0]
         .message
         .contains("cannot read /nonexistent/dir/m.cell"));
-    assert!(c.model.is_none());
+    assert!(c.module.is_none());
     assert!(
         c.render(false).contains("error[E0003]"),
         "{}",
@@ -1546,7 +1546,7 @@ fn all_errors_of_a_file_are_reported() {
     expect(src, "E0106", "unknown name `kk` in cell `A`", "m.cell:1:33");
     expect(src, "E0111", "cell `B` gives no force", "m.cell:2:6");
     expect(src, "E0201", "array `X` has no topology", "m.cell:3:7");
-    assert!(c.model.is_none());
+    assert!(c.module.is_none());
 }
 
 #[test]
@@ -1563,7 +1563,7 @@ fn valid_model_has_no_diagnostics() {
     );
     assert!(c.diagnostics.is_empty(), "{}", summary(&c));
     assert!(!c.has_errors());
-    let m = c.model.expect("a model");
+    let m = c.module.expect("a model");
     assert!(m.cell("Spring").is_some() && m.cell("Rod").is_some() && m.cell("Two").is_some());
     let a = m.array("A").expect("array A");
     assert_eq!(a.topology.cells(), 3);
@@ -1579,14 +1579,14 @@ fn the_tour_example_compiles() {
         include_str!("../../examples/tour.cell"),
     );
     assert!(c.diagnostics.is_empty(), "{}", c.render(false));
-    assert!(c.model.is_some());
+    assert!(c.module.is_some());
 }
 
 #[test]
 fn the_language_example_compiles() {
     let c = compile_str("language.cell", include_str!("models/language.cell"));
     assert!(c.diagnostics.is_empty(), "{}", c.render(false));
-    let m = c.model.expect("a model");
+    let m = c.module.expect("a model");
     assert!(m.cell("DampedHill").is_some() && m.cell("Spring").is_some());
 
     let t = m.array("Thesis6").expect("Thesis6");

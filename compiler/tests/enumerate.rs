@@ -470,7 +470,7 @@ cell DampedHill {
 ";
 
 /// Dense A, B, C, D of an array of the file.
-fn dense(model: &cellc::ir::Model, name: &str) -> [nalgebra::DMatrix<f64>; 4] {
+fn dense(model: &cellc::ir::Module, name: &str) -> [nalgebra::DMatrix<f64>; 4] {
     let ss = cellc::stamp::stamp(model, name).unwrap();
     assert_eq!(ss.inputs, ["zL", "zR", "vL", "vR", "all"]);
     assert_eq!(ss.outputs, ["F_L", "F_R"]);
@@ -496,7 +496,7 @@ fn a_mirror_has_the_same_static_force_but_different_dynamics() {
     );
     let c = cellc::compile_str("mirror.cell", &src);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let model = c.model.unwrap();
+    let model = c.module.unwrap();
     let [aa, ab, ac, ad] = dense(&model, "A");
     let [ma, mb, mc, md] = dense(&model, "M");
     let static_gain = |a: &nalgebra::DMatrix<f64>, b, c: &nalgebra::DMatrix<f64>, d| {

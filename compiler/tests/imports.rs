@@ -30,7 +30,7 @@ fn imported_cells_are_usable_and_paths_are_relative_to_the_importer() {
     .unwrap();
     let c = cellc::compile_file(&d.join("main.cell"));
     assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(&c.model.unwrap(), "A").unwrap();
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "A").unwrap();
     // two springs in series with one mass between them
     assert_eq!(ss.states.len(), 2);
     let v = ss.states.iter().position(|s| s.starts_with('v')).unwrap();

@@ -62,7 +62,7 @@ fn assert_sane(name: &str, text: &str) {
         }
     }
     // A model and errors never come together; rendering never fails.
-    assert_eq!(c.model.is_some(), !c.has_errors());
+    assert_eq!(c.module.is_some(), !c.has_errors());
     let _ = c.render(false);
 }
 

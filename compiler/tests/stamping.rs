@@ -22,7 +22,7 @@ fn thesis6() -> StateSpace {
     );
     let c = cellc::compile_str("thesis6.cell", &src);
     assert!(!c.has_errors(), "{}", c.render(false));
-    stamp(c.model.as_ref().unwrap(), "Thesis6").unwrap()
+    stamp(c.module.as_ref().unwrap(), "Thesis6").unwrap()
 }
 
 fn dense(m: &cellc::stamp::Sparse) -> Vec<Vec<f64>> {
@@ -123,7 +123,7 @@ fn spellings_of_one_linear_cell_stamp_the_same() {
         let src = format!("cell C {{ param k = 3.5; input u; force = {force}; }}\narray A {{ cell = C; mass = 2; fingerprint = [# | 3 | 1 ; 2 | 1 | #]; }}");
         let c = cellc::compile_str("c.cell", &src);
         assert!(!c.has_errors(), "{}", c.render(false));
-        stamp(c.model.as_ref().unwrap(), "A").unwrap()
+        stamp(c.module.as_ref().unwrap(), "A").unwrap()
     };
     let base = arr("k*(xR - xL) + u");
     for f in [

@@ -11,7 +11,7 @@
 
 mod common;
 
-use cellc::ir::{CellType, Expr, Forces, Model, Var};
+use cellc::ir::{CellType, Expr, Forces, Module, Var};
 use cellc::stamp::{stamp, StateSpace};
 use cellc::topology::Fingerprint;
 
@@ -228,7 +228,7 @@ fn fingerprint_topology(fp: &Fingerprint) -> (usize, Vec<usize>, Vec<usize>) {
 /// Random cells (types from `pool`, random param subsets), masses and groups for a topology.
 fn dress(
     rng: &mut Rng,
-    model: &Model,
+    model: &Module,
     pool: &[&'static str],
     name: String,
     shape: Shape,
@@ -291,7 +291,7 @@ fn random_gain(rng: &mut Rng) -> Option<f64> {
 
 /// Groups over the one-input cells (no `drives`) and, for `Two` cells, groups that say which
 /// input they drive; `None` about a third of the time (then every cell input is a control).
-fn random_groups(rng: &mut Rng, model: &Model, spec: &Spec) -> Option<Vec<Group>> {
+fn random_groups(rng: &mut Rng, model: &Module, spec: &Spec) -> Option<Vec<Group>> {
     if rng.chance(0.35) {
         return None;
     }
@@ -426,7 +426,7 @@ fn eval(ct: &CellType, env: &Env, e: &Expr) -> f64 {
 }
 
 impl<'m> Reference<'m> {
-    fn new(model: &'m Model, spec: &Spec) -> Reference<'m> {
+    fn new(model: &'m Module, spec: &Spec) -> Reference<'m> {
         let n = spec.cells.len();
         let m = spec.masses;
         let types: Vec<&CellType> = (0..n)
@@ -639,18 +639,18 @@ fn assert_vector(ctx: &str, what: &str, got: &[f64], want: &[f64]) {
     assert_matrix(ctx, what, &[got.to_vec()], &[want.to_vec()]);
 }
 
-fn compile(specs: &[Spec]) -> Model {
+fn compile(specs: &[Spec]) -> Module {
     let mut src = CELLS.to_string();
     for s in specs {
         src += &s.text();
     }
     let c = cellc::compile_str("principles.cell", &src);
     assert!(!c.has_errors(), "{}\n{src}", c.render(false));
-    c.model.expect("a model")
+    c.module.expect("a model")
 }
 
 /// Stamp `spec` and check its names, topology, x0 and (for affine cells) A, B, C, D.
-fn check_spec<'m>(model: &'m Model, spec: &Spec, affine: bool) -> (Reference<'m>, StateSpace) {
+fn check_spec<'m>(model: &'m Module, spec: &Spec, affine: bool) -> (Reference<'m>, StateSpace) {
     let ctx = format!("{}\n{}", spec.name, spec.text());
     let array = model.array(&spec.name).expect("the array");
     assert_eq!(array.topology.masses, spec.masses, "{ctx}");
@@ -690,7 +690,7 @@ fn check_points(rng: &mut Rng, spec: &Spec, r: &Reference, s: &StateSpace, point
 }
 
 /// The model that only supplies the cell types' IR to `dress`.
-fn cell_types() -> Model {
+fn cell_types() -> Module {
     compile(&[])
 }
 
@@ -795,7 +795,7 @@ fn random_connect_topologies_that_are_not_layered() {
 /// first two cells are forced to `first` types.
 fn mixed_specs(
     rng: &mut Rng,
-    types: &Model,
+    types: &Module,
     pool: &[&'static str],
     first: [&'static str; 2],
 ) -> Vec<Spec> {

@@ -5,14 +5,14 @@
 use cellc::stamp::{stamp, StateSpace};
 use nalgebra::DMatrix;
 
-fn model(path: &str) -> cellc::ir::Model {
+fn model(path: &str) -> cellc::ir::Module {
     let c = cellc::compile_file(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("..")
             .join(path),
     );
     assert!(!c.has_errors(), "{}", c.render(false));
-    c.model.unwrap()
+    c.module.unwrap()
 }
 
 fn dense(s: &cellc::stamp::Sparse) -> DMatrix<f64> {
@@ -156,7 +156,7 @@ fn hierarchy_is_exact() {
     let h = stamp(&m, "Positioner").unwrap();
     let c = cellc::compile_str("flat.cell", &flat_positioner());
     assert!(!c.has_errors(), "{}", c.render(false));
-    let f = stamp(c.model.as_ref().unwrap(), "Flat").unwrap();
+    let f = stamp(c.module.as_ref().unwrap(), "Flat").unwrap();
     assert_eq!(h.states.len(), f.states.len());
     assert_eq!(h.states.len(), 40);
     // The same matrix up to a renumbering of states: map every flat state to its name in

@@ -19,13 +19,13 @@ use cellarray::analysis::{self, Layout, SubArray};
 use cellarray::StateSpace;
 
 /// 100 layers of ten cells in parallel, one control per layer.
-fn model(n: usize) -> cellc::ir::Model {
+fn model(n: usize) -> cellc::ir::Module {
     let groups: String = (0..n / 10)
         .map(|l| format!("group g{l} = [{}..{}] gain 0.5;\n", 10 * l + 1, 10 * l + 10))
         .collect();
     let src = common::source(n, &groups);
     let c = cellc::compile_str("big.cell", &src);
-    c.model.expect("compiles")
+    c.module.expect("compiles")
 }
 
 fn layout(a: &cellc::ir::Array) -> Layout {
@@ -43,7 +43,7 @@ fn layout(a: &cellc::ir::Array) -> Layout {
 }
 
 fn restamp(
-    work: &mut cellc::ir::Model,
+    work: &mut cellc::ir::Module,
     orig: &cellc::ir::Array,
     sub: &SubArray,
 ) -> Result<StateSpace, String> {
@@ -176,7 +176,7 @@ fn main() {
         "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n\
          array One { cell = Spring; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
     );
-    let cell_model = cell.model.expect("compiles");
+    let cell_model = cell.module.expect("compiles");
     let cell_ss = cellc::stamp::stamp(&cell_model, "One").unwrap();
     let mut sweep = analysis::Sweep::new(&cell_ss).unwrap();
     let fps: Vec<cellc::topology::Fingerprint> = {
@@ -201,7 +201,7 @@ fn main() {
         "t.cell",
         "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n",
     )
-    .model
+    .module
     .expect("compiles");
     let per_old = time(3, || {
         for fp in &fps {
@@ -210,7 +210,7 @@ fn main() {
                  array T {{ cell = Spring; mass = 1; fingerprint = {fp}; }}\n"
             );
             black_box(&template);
-            let m = cellc::compile_str("t.cell", &src).model.expect("compiles");
+            let m = cellc::compile_str("t.cell", &src).module.expect("compiles");
             let a = m.array("T").unwrap();
             let ss = cellc::stamp::stamp(&m, "T").unwrap();
             let ff = analysis::force_function(&ss, &layout(a)).unwrap();

@@ -45,7 +45,7 @@ fn stamped() -> StateSpace {
     );
     let c = cellc::compile_str("haeufle1000.cell", &text);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(c.model.as_ref().unwrap(), "Haeufle1000").expect("stamps");
+    let ss = cellc::stamp::stamp(c.module.as_ref().unwrap(), "Haeufle1000").expect("stamps");
     assert_eq!(ss.states.len(), 2 * 9 + 2 * 1000);
     ss
 }

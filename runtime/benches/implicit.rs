@@ -35,7 +35,7 @@ fn stiff_array(mass: f64, bp: f64) -> StateSpace {
     assert_ne!(light, text);
     let c = cellc::compile_str("stiffening-light.cell", &light);
     assert!(!c.has_errors(), "{}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), "Stiffening4").unwrap()
+    cellc::stamp::stamp(&c.module.unwrap(), "Stiffening4").unwrap()
 }
 
 fn drive(ss: &StateSpace) -> Drive {

@@ -20,7 +20,7 @@ use testkit::alloc as counting_alloc;
 fn stamp(text: &str, name: &str) -> StateSpace {
     let c = cellc::compile_str("<test>", text);
     assert!(!c.has_errors(), "{}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), name).unwrap()
+    cellc::stamp::stamp(&c.module.unwrap(), name).unwrap()
 }
 
 /// 100 layers of ten parallel damped Hill cells in series: 1,000 cells, 99 inner masses.
@@ -201,7 +201,7 @@ fn stepping_allocates_nothing() {
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/reflex_rod.cell");
         let c = cellc::compile_file(&path);
         assert!(!c.has_errors(), "{}", c.render(false));
-        cellc::stamp::stamp(&c.model.unwrap(), "ReflexRod").unwrap()
+        cellc::stamp::stamp(&c.module.unwrap(), "ReflexRod").unwrap()
     };
     assert_eq!(reflex.delays.len(), 2);
     for (what, ss, steps) in [

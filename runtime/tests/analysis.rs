@@ -15,10 +15,10 @@ const SPRING: &str = "cell Spring { param k = 1.0; input theta; force = k*(xR - 
 /// The same cell with a damper, so that simulations settle (static gains are the spring's).
 const DAMPED: &str = "cell Spring { param k = 1.0; param b = 0.5; input theta; force = k*(xR - xL) + b*(vR - vL) + theta; }\n";
 
-fn compile(text: &str) -> cellc::ir::Model {
+fn compile(text: &str) -> cellc::ir::Module {
     let c = cellc::compile_str("<test>", text);
     assert!(!c.has_errors(), "{}", c.render(false));
-    c.model.unwrap()
+    c.module.unwrap()
 }
 
 fn layout(a: &cellc::ir::Array) -> Layout {
@@ -36,7 +36,7 @@ fn layout(a: &cellc::ir::Array) -> Layout {
 }
 
 /// Re-stamp the array without the cells `sub` dropped (what `cellc analyze` does).
-fn restamp(model: &cellc::ir::Model, name: &str, sub: &SubArray) -> Result<StateSpace, String> {
+fn restamp(model: &cellc::ir::Module, name: &str, sub: &SubArray) -> Result<StateSpace, String> {
     let mut m = model.clone();
     let ai = m.arrays.iter().position(|a| a.name == name).unwrap();
     let a = m.arrays[ai].clone();
@@ -79,7 +79,7 @@ macro_rules! assert_close {
 }
 
 struct Analysed {
-    model: cellc::ir::Model,
+    model: cellc::ir::Module,
     name: String,
     ss: StateSpace,
     layout: Layout,
@@ -94,7 +94,7 @@ fn analyse(cell: &str, name: &str, body: &str) -> Analysed {
     analyse_model(model, name)
 }
 
-fn analyse_model(model: cellc::ir::Model, name: &str) -> Analysed {
+fn analyse_model(model: cellc::ir::Module, name: &str) -> Analysed {
     let ss = cellc::stamp::stamp(&model, name).unwrap();
     let layout = layout(model.array(name).unwrap());
     let ff = analysis::force_function(&ss, &layout).unwrap();
@@ -221,7 +221,7 @@ fn fig33() -> Vec<(&'static str, Analysed)> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/analysis.cell");
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let model = c.model.unwrap();
+    let model = c.module.unwrap();
     [
         "FourParallel",
         "FourSeries",
@@ -762,7 +762,7 @@ fn example_models_solenoid_and_recruitment() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/analysis.cell");
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let model = c.model.unwrap();
+    let model = c.module.unwrap();
     // 18 solenoids: two layers of nine 438.7 N/m cells with 11.1 N each
     let s = analyse_model(model.clone(), "Solenoid18");
     assert_close!(s.props.max_force, 9.0 * 11.1);

@@ -32,7 +32,7 @@ fn stamp(muscle: &str) -> StateSpace {
     let path = root().join("examples/lib/haeufle2014.cell");
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), &format!("{muscle}_isometric"))
+    cellc::stamp::stamp(&c.module.unwrap(), &format!("{muscle}_isometric"))
         .unwrap_or_else(|e| panic!("{muscle}: {e}"))
 }
 

@@ -17,7 +17,7 @@ fn stamp(rel: &str, model: &str) -> cellarray::StateSpace {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), model).unwrap()
+    cellc::stamp::stamp(&c.module.unwrap(), model).unwrap()
 }
 
 /// The largest relative difference between the macro model and the runtime over `steps`.

@@ -10,7 +10,7 @@ use cellarray::{Model, SparseModel, StateSpace};
 fn stamp(text: &str, model: &str) -> StateSpace {
     let c = cellc::compile_str("<test>", text);
     assert!(!c.has_errors(), "{}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), model).unwrap()
+    cellc::stamp::stamp(&c.module.unwrap(), model).unwrap()
 }
 
 /// Strain-stiffening cells with a soft internal element, light masses: stiff and nonlinear.
@@ -194,7 +194,7 @@ fn newton_on_a_linear_model_equals_the_linear_trapezoid() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/thesis6.cell");
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(&c.model.unwrap(), "Thesis6").unwrap();
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "Thesis6").unwrap();
     let mut model = SparseModel::new(&ss);
     let dt = 1e-4;
     let mut lin = cellarray::integrate::Trapezoid::new(&model, dt).unwrap();
@@ -312,7 +312,7 @@ fn linearization_equals_central_differences() {
     // at the relaxed state a linear model linearises to itself
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/thesis6.cell");
     let c = cellc::compile_file(&path);
-    let t6 = cellc::stamp::stamp(&c.model.unwrap(), "Thesis6").unwrap();
+    let t6 = cellc::stamp::stamp(&c.module.unwrap(), "Thesis6").unwrap();
     let l6 = t6.linearize(0.0, &t6.x0, &vec![0.0; t6.inputs.len()]);
     assert_eq!(l6.a, t6.a);
     assert_eq!(l6.d, t6.d);
@@ -352,7 +352,7 @@ array Two { cell = Relax; mass = 1.0; fingerprint = [# | 3 ; 2 | #]; cell 2 = Re
     // a derivative that does not depend on the state: a clear error, not a guess
     let bad = text.replace("der(w) = a - w^3 - z", "der(w) = a - z");
     let c = cellc::compile_str("<test>", &bad);
-    let e = cellc::stamp::stamp(&c.model.unwrap(), "One").unwrap_err();
+    let e = cellc::stamp::stamp(&c.module.unwrap(), "One").unwrap_err();
     assert!(
         e.message.contains("steady initial value of `w"),
         "{}",
@@ -475,7 +475,7 @@ fn reflex_run(model: &str, edit: &dyn Fn(&str) -> String, t_end: f64) -> Vec<(f6
     let text = edit(&std::fs::read_to_string(dir.join("reflex_rod.cell")).unwrap());
     let c = cellc::driver::compile_str_in("reflex_rod.cell", &text, &dir, None);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(&c.model.unwrap(), model).unwrap();
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), model).unwrap();
     assert_eq!(
         ss.delays,
         vec![0.01, 0.01],

@@ -31,7 +31,7 @@ fn root() -> PathBuf {
 fn stamp(file: &str, model: &str) -> StateSpace {
     let c = cellc::compile_file(&root().join(file));
     assert!(!c.has_errors(), "{}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), model).unwrap()
+    cellc::stamp::stamp(&c.module.unwrap(), model).unwrap()
 }
 
 fn python() -> Option<String> {

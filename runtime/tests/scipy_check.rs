@@ -50,7 +50,7 @@ fn thesis6_step_agrees_with_scipy_rk45() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let c = cellc::compile_file(&root.join("examples/thesis6.cell"));
     assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(&c.model.unwrap(), "Thesis6").unwrap();
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "Thesis6").unwrap();
     let first = ss.inputs.len() - ss.n_controls;
     let u: Vec<f64> = (0..ss.inputs.len())
         .map(|k| if k >= first { 1.0 } else { 0.0 })

@@ -10,17 +10,17 @@ use cellarray::simulate::{simulate, Drive, Method, RunStats, SimError};
 use cellarray::{SparseModel, StateSpace};
 use nalgebra::{DMatrix, DVector};
 
-fn compile(text: &str) -> cellc::ir::Model {
+fn compile(text: &str) -> cellc::ir::Module {
     let c = cellc::compile_str("<test>", text);
     assert!(!c.has_errors(), "{}", c.render(false));
-    c.model.unwrap()
+    c.module.unwrap()
 }
 
 fn thesis6() -> StateSpace {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/thesis6.cell");
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), "Thesis6").unwrap()
+    cellc::stamp::stamp(&c.module.unwrap(), "Thesis6").unwrap()
 }
 
 fn idx(names: &[String], n: &str) -> usize {

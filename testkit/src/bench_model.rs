@@ -36,5 +36,5 @@ pub fn source(n: usize, groups: &str) -> String {
 /// Array `Big` of `n` cells with one group driving all of them, stamped.
 pub fn stamped(n: usize) -> cellc::stamp::StateSpace {
     let c = cellc::compile_str("big.cell", &source(n, &format!("group all = [1..{n}];")));
-    cellc::stamp::stamp(c.model.as_ref().expect("compiles"), "Big").expect("stamps")
+    cellc::stamp::stamp(c.module.as_ref().expect("compiles"), "Big").expect("stamps")
 }

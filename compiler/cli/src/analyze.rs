@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;
-use cellc::ir::{Array, Model};
+use cellc::ir::{Array, Module};
 use cellc::transform::{self, TwoPortError};
 use serde_json::{json, Value};
 
@@ -62,7 +62,7 @@ fn fail(file: &Path, e: impl std::fmt::Display) -> Failure {
 }
 
 /// Stamp `replacement` in place of array `ai` of `work` (same name).
-fn stamp_as(work: &mut Model, ai: usize, replacement: Array) -> Result<StateSpace, String> {
+fn stamp_as(work: &mut Module, ai: usize, replacement: Array) -> Result<StateSpace, String> {
     let name = work.arrays[ai].name.clone();
     work.arrays[ai] = replacement;
     cellc::stamp::stamp(work, &name).map_err(|e| e.to_string())
@@ -83,7 +83,7 @@ pub struct Report {
 const WRAP: &str = "AnalyzeTwoPort";
 
 /// What `analyze NAME` analyses: an array, or a two-port system as a one-cell array.
-fn resolve(model: Model, name: &str) -> Result<(Model, String), String> {
+fn resolve(model: Module, name: &str) -> Result<(Module, String), String> {
     if model.arrays.iter().any(|a| a.name == name) {
         return Ok((model, name.to_string()));
     }
@@ -120,7 +120,7 @@ fn resolve(model: Model, name: &str) -> Result<(Model, String), String> {
 }
 
 /// Analyse array `name` of `model`.
-pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
+pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
     let Some(ai) = model.arrays.iter().position(|a| a.name == name) else {
         let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
         return Err(format!(
@@ -232,10 +232,11 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
     let compiled = compile_with_sources(&args.file)?;
     // a model that cannot be stamped is reported where its cause is (E0227 …), as every
     // other command does
-    if compiled.model.array(&args.model).is_some() || compiled.model.system(&args.model).is_some() {
+    if compiled.module.array(&args.model).is_some() || compiled.module.system(&args.model).is_some()
+    {
         stamp(&args.file, &compiled, &args.model)?;
     }
-    let model = compiled.model;
+    let model = compiled.module;
     let (model, name) = resolve(model, &args.model).map_err(|e| fail(&args.file, e))?;
     let mut r = analyze_array(&model, &name).map_err(|e| fail(&args.file, e))?;
     if name != args.model {

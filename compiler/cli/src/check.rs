@@ -20,16 +20,16 @@ pub fn run(args: CheckArgs) -> Outcome {
     let file = args.file;
     let c = compile_with_sources(&file)?;
     // what only stamping finds (a `steady` state without a solution, …) is an error too
-    let names = c.model.arrays.iter().map(|a| &a.name);
+    let names = c.module.arrays.iter().map(|a| &a.name);
     let names: Vec<String> = names
-        .chain(c.model.systems.iter().map(|s| &s.name))
+        .chain(c.module.systems.iter().map(|s| &s.name))
         .cloned()
         .collect();
     // one cause shared by several models (a cell type used by each) is reported once
     let mut seen: Vec<cellc::diagnostics::Diagnostic> = Vec::new();
     let mut failed = 0;
     for name in &names {
-        let Err(e) = cellc::stamp::stamp(&c.model, name) else {
+        let Err(e) = cellc::stamp::stamp(&c.module, name) else {
             continue;
         };
         failed += 1;
@@ -48,7 +48,7 @@ pub fn run(args: CheckArgs) -> Outcome {
         );
         return Err(Failure::User);
     }
-    let model = c.model;
+    let model = c.module;
     let mut out = std::io::stdout().lock();
     for a in &model.arrays {
         let ctrl = a.controls.len();

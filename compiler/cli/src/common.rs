@@ -27,13 +27,13 @@ pub fn color() -> bool {
 
 /// A model that compiled, with the sources its diagnostics point into.
 pub struct Compiled {
-    pub model: cellc::ir::Model,
+    pub module: cellc::ir::Module,
     pub sources: cellc::diagnostics::SourceMap,
 }
 
 /// Compile a file, print its diagnostics, and give back the model when it has no errors.
-pub fn compile(file: &Path) -> Result<cellc::ir::Model, Failure> {
-    compile_with_sources(file).map(|c| c.model)
+pub fn compile(file: &Path) -> Result<cellc::ir::Module, Failure> {
+    compile_with_sources(file).map(|c| c.module)
 }
 
 /// [`compile`], keeping the sources for located errors of later stages ([`stamp`]).
@@ -51,9 +51,9 @@ pub fn compile_with_sources(file: &Path) -> Result<Compiled, Failure> {
         );
         return Err(Failure::User);
     }
-    match c.model {
-        Some(model) => Ok(Compiled {
-            model,
+    match c.module {
+        Some(module) => Ok(Compiled {
+            module,
             sources: c.sources,
         }),
         None => Err(Failure::User),
@@ -63,7 +63,7 @@ pub fn compile_with_sources(file: &Path) -> Result<Compiled, Failure> {
 /// Stamp model `name` of `c` (compiled from `file`), printing why it cannot be: a located
 /// diagnostic where the cause is one place in the source, else `file: message`.
 pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::StateSpace, Failure> {
-    cellc::stamp::stamp(&c.model, name).map_err(|e| {
+    cellc::stamp::stamp(&c.module, name).map_err(|e| {
         print_stamp_error(file, c, &e);
         if e.diagnostic.is_some() {
             eprintln!("error: {} has 1 error (in model `{name}`)", file.display());

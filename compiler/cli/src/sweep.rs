@@ -15,7 +15,7 @@ use std::path::PathBuf;
 
 use cellarray::analysis;
 use cellc::diagnostics::Span;
-use cellc::ir::Model;
+use cellc::ir::Module;
 use cellc::topology::enumerate::Enumerator;
 use cellc::topology::Fingerprint;
 use cellc::transform;
@@ -149,7 +149,7 @@ fn parse_cell_ref(text: &str) -> Result<(String, Vec<(String, f64)>), String> {
 
 /// The template model: the cell types, and the one-cell array `SweepTopology` of the sweep's
 /// cell (built in the IR by `cellc::transform`).
-fn template(args: &SweepArgs) -> Result<Model, String> {
+fn template(args: &SweepArgs) -> Result<Module, String> {
     let c = match &args.cells_file {
         Some(p) => {
             let text = std::fs::read_to_string(p)
@@ -164,7 +164,7 @@ fn template(args: &SweepArgs) -> Result<Model, String> {
             c.render(false)
         ));
     }
-    let mut model = c.model.expect("no errors");
+    let mut model = c.module.expect("no errors");
     if !(args.mass > 0.0 && args.mass.is_finite()) {
         return Err(format!(
             "--mass must be a positive mass (kg), not {}",
@@ -189,7 +189,7 @@ fn template(args: &SweepArgs) -> Result<Model, String> {
 }
 
 /// The one-cell array of the sweep's cell, stamped, for [`analysis::Sweep`].
-fn cell_state_space(model: &Model) -> Result<cellarray::StateSpace, String> {
+fn cell_state_space(model: &Module) -> Result<cellarray::StateSpace, String> {
     cellc::stamp::stamp(model, TEMPLATE).map_err(|e| e.to_string())
 }
 

@@ -41,7 +41,7 @@ fn analyse(sweep: &mut Sweep, fp: &Fingerprint) -> SweepRow {
 fn sweep(source: &str) -> Sweep {
     let c = cellc::compile_str("<test>", source);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let m = c.model.unwrap();
+    let m = c.module.unwrap();
     let ss = cellc::stamp::stamp(&m, "One").unwrap();
     Sweep::new(&ss).unwrap()
 }

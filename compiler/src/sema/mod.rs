@@ -1,4 +1,4 @@
-//! Semantic analysis: name resolution and every model check, AST → [`ir::Model`].
+//! Semantic analysis: name resolution and every model check, AST → [`ir::Module`].
 //!
 //! [`check`] reports all problems of a file at once. Equation cells are checked first; then
 //! arrays, systems and macro-cells in dependency order (an array needs its cell types, a
@@ -31,7 +31,7 @@ cell Damper { param b = 1.0; force = b*(vR - vL); }
 
 /// Check a parsed file against the prelude. Returns the model of everything that checked,
 /// and all diagnostics.
-pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Model, Vec<Diagnostic>) {
+pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let mut seen: HashMap<&str, Span> = HashMap::new();
     for item in &file.items {
@@ -61,7 +61,7 @@ pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Model, Vec<Diagnosti
         )
         .collect();
 
-    let mut model = ir::Model::default();
+    let mut model = ir::Module::default();
     // items that did not parse were reported by the parser
     let mut broken: Vec<String> = file.broken.clone();
     let mut done: HashSet<*const ast::Item> = HashSet::new();

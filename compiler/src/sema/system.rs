@@ -12,7 +12,7 @@ use crate::diagnostics::{agree, plural, Diagnostic, Span};
 use crate::ir::{self, Element, ElementKind, End, Named, NodeKind, OutputKind};
 
 pub(crate) fn check_system(
-    model: &ir::Model,
+    model: &ir::Module,
     broken: &[String],
     s: &ast::SystemDef,
 ) -> Result<ir::System, Vec<Diagnostic>> {
@@ -72,7 +72,7 @@ struct Elements {
 
 /// The checks of one system, one method per part, collecting errors in order.
 struct Checker<'a> {
-    model: &'a ir::Model,
+    model: &'a ir::Module,
     /// Cells and arrays that exist but failed their own checks.
     broken: &'a [String],
     s: &'a ast::SystemDef,
@@ -482,7 +482,7 @@ impl Checker<'_> {
 
 /// `cell Stage = system Inner;`: a cell type standing for a system with two ports.
 pub(crate) fn macro_cell(
-    model: &ir::Model,
+    model: &ir::Module,
     broken: &[String],
     name: &ast::Ident,
     system: &ast::Ident,

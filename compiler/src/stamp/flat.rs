@@ -14,7 +14,7 @@
 
 use std::ops::Range;
 
-use crate::ir::{CellVariant, ElementKind, End, Expr, Model, NodeKind, OutputKind, Var};
+use crate::ir::{CellVariant, ElementKind, End, Expr, Module, NodeKind, OutputKind, Var};
 
 /// Where a node's position or velocity comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,7 +97,7 @@ impl<'m> Flat<'m> {
     #[allow(clippy::too_many_arguments)]
     fn cell(
         &mut self,
-        model: &'m Model,
+        model: &'m Module,
         variant: &'m CellVariant,
         left: usize,
         right: usize,
@@ -155,7 +155,7 @@ impl<'m> Flat<'m> {
     #[allow(clippy::too_many_arguments)]
     fn array(
         &mut self,
-        model: &'m Model,
+        model: &'m Module,
         ai: usize,
         left: usize,
         right: usize,
@@ -224,7 +224,7 @@ impl<'m> Flat<'m> {
     /// `poff + j` and its array elements' tunable params are added to the model's.
     fn system(
         &mut self,
-        model: &'m Model,
+        model: &'m Module,
         si: usize,
         given: Vec<Option<usize>>,
         slots: &[usize],
@@ -302,7 +302,7 @@ impl<'m> Flat<'m> {
 }
 
 /// A bare array: its end positions and velocities are inputs (thesis eq 23).
-pub(crate) fn from_array(model: &Model, ai: usize) -> Flat<'_> {
+pub(crate) fn from_array(model: &Module, ai: usize) -> Flat<'_> {
     let a = &model.arrays[ai];
     let states = a.state_names(&model.cells);
     let nx = states.len();
@@ -344,7 +344,7 @@ pub(crate) fn from_array(model: &Model, ai: usize) -> Flat<'_> {
 }
 
 /// A system: prescribed nodes (`input`, `port`) give position and velocity inputs.
-pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
+pub(crate) fn from_system(model: &Module, si: usize) -> Flat<'_> {
     let sys = &model.systems[si];
     let nx = sys.states.len();
     let prescribed: Vec<usize> = (0..sys.nodes.len())

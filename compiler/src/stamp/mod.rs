@@ -25,7 +25,7 @@ pub use equations::{cell_equations, CellEquations};
 use std::collections::HashMap;
 
 use crate::diagnostics::{Diagnostic, Span};
-use crate::ir::Model;
+use crate::ir::Module;
 use crate::symbolic::Pool;
 use flat::{Flat, FlatNode, OutputRef, Pos, Prim};
 
@@ -53,7 +53,7 @@ impl std::fmt::Display for StampError {
 }
 
 /// Stamp the array or system called `name`.
-pub fn stamp(model: &Model, name: &str) -> Result<StateSpace, StampError> {
+pub fn stamp(model: &Module, name: &str) -> Result<StateSpace, StampError> {
     let flat = if let Some(ai) = model.arrays.iter().position(|a| a.name == name) {
         flat::from_array(model, ai)
     } else if let Some(si) = model.systems.iter().position(|s| s.name == name) {
@@ -73,7 +73,7 @@ pub fn stamp(model: &Model, name: &str) -> Result<StateSpace, StampError> {
     stamp_flat(model, name, flat)
 }
 
-fn stamp_flat(model: &Model, name: &str, flat: Flat) -> Result<StateSpace, StampError> {
+fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, StampError> {
     let (nx, nu, ny) = (flat.states.len(), flat.inputs.len(), flat.outputs.len());
     let mut st = Stamper {
         model,
@@ -147,7 +147,7 @@ type ForceOutputs = HashMap<usize, Vec<(usize, std::ops::Range<usize>)>>;
 
 /// The state of one stamping: what the cells stamped so far have produced.
 struct Stamper<'m, 'f> {
-    model: &'m Model,
+    model: &'m Module,
     flat: &'f Flat<'m>,
     pool: Pool,
     /// The equations of each (cell type, param values, tunables) seen, by index in `eqs`.
@@ -365,7 +365,7 @@ impl Sources<'_> {
 /// The kernel instance of primitive cell `pi`: the sources of its symbols and the targets of
 /// the kernel outputs `which`.
 fn kernel_instance(
-    model: &Model,
+    model: &Module,
     flat: &Flat,
     pi: usize,
     kernel: usize,
@@ -441,7 +441,7 @@ fn structure(flat: &Flat) -> Structure {
 }
 
 /// Where each state of a primitive cell is declared, for located stamping errors.
-fn state_decls(model: &Model, flat: &Flat) -> Vec<Option<Span>> {
+fn state_decls(model: &Module, flat: &Flat) -> Vec<Option<Span>> {
     let mut state_decl: Vec<Option<Span>> = vec![None; flat.states.len()];
     for p in &flat.prims {
         let ct = &model.cells[p.variant.cell_type];

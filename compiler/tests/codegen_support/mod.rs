@@ -22,14 +22,14 @@ pub fn root() -> PathBuf {
 pub fn stamp_file(rel: &str, model: &str) -> StateSpace {
     let c = cellc::compile_file(&root().join(rel));
     assert!(!c.has_errors(), "{rel}: {}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), model).unwrap_or_else(|e| panic!("{rel}: {e}"))
+    cellc::stamp::stamp(&c.module.unwrap(), model).unwrap_or_else(|e| panic!("{rel}: {e}"))
 }
 
 /// Compile `.cell` text and stamp `model`.
 pub fn stamp_text(name: &str, text: &str, model: &str) -> StateSpace {
     let c = cellc::compile_str(name, text);
     assert!(!c.has_errors(), "{name}: {}", c.render(false));
-    cellc::stamp::stamp(&c.model.unwrap(), model).unwrap_or_else(|e| panic!("{name}: {e}"))
+    cellc::stamp::stamp(&c.module.unwrap(), model).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// The thesis's 6-cell array (examples/thesis6.cell): linear, one input per cell.
