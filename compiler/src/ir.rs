@@ -10,6 +10,55 @@ use crate::diagnostics::Span;
 use crate::topology::{Fingerprint, Topology};
 pub use cellarray_kernel::Func;
 
+/// A typed index into one of a [`Module`]'s (or an [`Array`]'s) lists, so that a reference to
+/// a cell type cannot be read as one to an array or a variant. `slice[id]` works on the list
+/// the id points into; `.index()` gives the plain position where one is needed (a name, a
+/// diagnostic).
+macro_rules! id {
+    ($(#[$doc:meta])* $name:ident => $item:ty) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub struct $name(pub usize);
+
+        impl $name {
+            pub fn index(self) -> usize {
+                self.0
+            }
+        }
+
+        impl std::ops::Index<$name> for Vec<$item> {
+            type Output = $item;
+            fn index(&self, id: $name) -> &$item {
+                &self[id.0]
+            }
+        }
+
+        impl std::ops::IndexMut<$name> for Vec<$item> {
+            fn index_mut(&mut self, id: $name) -> &mut $item {
+                &mut self[id.0]
+            }
+        }
+
+        impl std::ops::Index<$name> for [$item] {
+            type Output = $item;
+            fn index(&self, id: $name) -> &$item {
+                &self[id.0]
+            }
+        }
+
+        impl std::ops::IndexMut<$name> for [$item] {
+            fn index_mut(&mut self, id: $name) -> &mut $item {
+                &mut self[id.0]
+            }
+        }
+    };
+}
+
+id!(
+    /// A cell type: an index into [`Module::cells`].
+    CellTypeId => CellType
+);
+
 /// A variable a cell equation may read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Var {
@@ -181,7 +230,7 @@ impl CellType {
 /// One concrete cell: a type with its evaluated params and initial state values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellVariant {
-    pub cell_type: usize,
+    pub cell_type: CellTypeId,
     /// Every param's value; for a param in `tunable`, its value at the defaults.
     pub params: Vec<f64>,
     pub init: Vec<f64>,

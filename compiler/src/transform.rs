@@ -11,7 +11,7 @@ use cellarray_kernel::layout::{Layout, SubArray};
 
 use crate::diagnostics::Span;
 use crate::ir::{Array, CellType, CellVariant, Control, Forces, Module, Named, NodeKind};
-use crate::ir::{Expr, System};
+use crate::ir::{CellTypeId, Expr, System};
 use crate::topology::{Fingerprint, Topology};
 
 /// The layout the runtime's analysis needs: topology and, per control, the cells it drives.
@@ -218,7 +218,7 @@ pub fn cell_variant(
         })
         .collect();
     Ok(CellVariant {
-        cell_type: ti,
+        cell_type: CellTypeId(ti),
         params,
         init,
         tunable: vec![],
@@ -285,7 +285,7 @@ pub fn two_port_array(model: &Module, system: &str, name: &str) -> Result<Module
     let mut m = model.clone();
     m.cells.push(macro_cell(s, si, &format!("{name}Cell")));
     let variant = CellVariant {
-        cell_type: m.cells.len() - 1,
+        cell_type: CellTypeId(m.cells.len() - 1),
         params: vec![],
         init: vec![0.0; s.states.len()],
         tunable: vec![],

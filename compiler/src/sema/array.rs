@@ -734,7 +734,7 @@ impl<'a> Checker<'a> {
             );
             return None;
         }
-        let variant = params::variant(ti, ct, ov, &mut self.errs)?;
+        let variant = params::variant(ir::CellTypeId(ti), ct, ov, &mut self.errs)?;
         let start_errs = super::can_start::check(ct, &variant, at, &format!("cell {}", n + 1));
         if !start_errs.is_empty() {
             self.errs.extend(start_errs);

@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use super::{cell, suggest};
 use crate::ast;
 use crate::diagnostics::{Diagnostic, Span};
-use crate::ir::{self, CellType, CellVariant, Expr, Named, Var};
+use crate::ir::{self, CellType, CellTypeId, CellVariant, Expr, Named, Var};
 
 /// One declared model param.
 #[derive(Clone, Debug)]
@@ -171,7 +171,7 @@ pub(crate) type Setting = (usize, Value, Span);
 /// that depend on tunable params kept as expressions, initial values (which must not
 /// depend on a tunable param: E0241).
 pub(crate) fn variant(
-    ti: usize,
+    ti: CellTypeId,
     ct: &CellType,
     settings: &[Setting],
     errs: &mut Vec<Diagnostic>,

@@ -265,7 +265,7 @@ impl Checker<'_> {
                 .at(target.span, "with these settings"),
             );
         }
-        let variant = super::params::variant(ti, ct, &ov, errs);
+        let variant = super::params::variant(ir::CellTypeId(ti), ct, &ov, errs);
         if let Some(v) = &variant {
             let what = format!("element `{}`", name.name);
             errs.extend(super::can_start::check(ct, v, target.span, &what));

@@ -25,7 +25,7 @@ pub use equations::{cell_equations, CellEquations};
 use std::collections::HashMap;
 
 use crate::diagnostics::{Diagnostic, Span};
-use crate::ir::Module;
+use crate::ir::{CellTypeId, Module};
 use crate::symbolic::Pool;
 use flat::{Flat, FlatNode, OutputRef, Pos, Prim};
 
@@ -151,7 +151,7 @@ struct Stamper<'m, 'f> {
     flat: &'f Flat<'m>,
     pool: Pool,
     /// The equations of each (cell type, param values, tunables) seen, by index in `eqs`.
-    cache: HashMap<(usize, Vec<u64>, String), usize>,
+    cache: HashMap<(CellTypeId, Vec<u64>, String), usize>,
     eqs: Vec<CellEquations>,
     /// The kernel of each entry of `eqs`, if it has one.
     kernel_of: Vec<Option<usize>>,
