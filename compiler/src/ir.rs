@@ -248,9 +248,17 @@ pub type TunableParams = Vec<Named<f64>>;
 pub struct Control {
     pub name: String,
     pub span: Span,
-    /// (cell, input index within the cell's type)
-    pub targets: Vec<(usize, usize)>,
+    pub targets: Vec<ControlTarget>,
     pub gain: f64,
+}
+
+/// One cell input a control drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ControlTarget {
+    /// The cell's position in the array (0-based).
+    pub cell: usize,
+    /// The input's index within the cell's type.
+    pub input: usize,
 }
 
 /// A checked array.

@@ -11,7 +11,7 @@ use cellarray_kernel::layout::{Layout, SubArray};
 
 use crate::diagnostics::Span;
 use crate::ir::{Array, CellType, CellVariant, Control, Forces, Module, Named, NodeKind};
-use crate::ir::{CellTypeId, Expr, System};
+use crate::ir::{CellTypeId, ControlTarget, Expr, System};
 use crate::topology::{Fingerprint, Topology};
 
 /// The layout the runtime's analysis needs: topology and, per control, the cells it drives.
@@ -24,7 +24,7 @@ pub fn layout(a: &Array) -> Layout {
             .controls
             .iter()
             .map(|c| {
-                let mut cells: Vec<usize> = c.targets.iter().map(|t| t.0).collect();
+                let mut cells: Vec<usize> = c.targets.iter().map(|t| t.cell).collect();
                 cells.dedup();
                 cells
             })
@@ -53,8 +53,11 @@ pub fn sub_array(a: &Array, sub: &SubArray) -> Array {
         c.targets = c
             .targets
             .iter()
-            .filter(|t| new_cell[t.0] != usize::MAX)
-            .map(|t| (new_cell[t.0], t.1))
+            .filter(|t| new_cell[t.cell] != usize::MAX)
+            .map(|t| ControlTarget {
+                cell: new_cell[t.cell],
+                ..*t
+            })
             .collect();
     }
     b
@@ -78,7 +81,7 @@ pub fn cell_gains(a: &Array) -> Vec<f64> {
     let mut gain = vec![0.0; a.topology.cells()];
     for c in &a.controls {
         for t in &c.targets {
-            gain[t.0] += c.gain;
+            gain[t.cell] += c.gain;
         }
     }
     gain
@@ -102,7 +105,7 @@ pub fn one_cell_array(model: &Module, name: &str, span: Span, variant: CellVaria
         .map(|(i, inp)| Control {
             name: format!("{}[1]", inp.name),
             span,
-            targets: vec![(0, i)],
+            targets: vec![ControlTarget { cell: 0, input: i }],
             gain: 1.0,
         })
         .collect();
@@ -352,7 +355,10 @@ cell PairCell = system Pair;
         assert!(b.fingerprint.is_none());
         assert_eq!(b.controls.len(), 2, "controls keep their order");
         assert!(b.controls[0].targets.is_empty());
-        assert_eq!(b.controls[1].targets, vec![(0, 0)]);
+        assert_eq!(
+            b.controls[1].targets,
+            vec![ControlTarget { cell: 0, input: 0 }]
+        );
         assert_eq!(b.controls[1].gain, 2.0);
     }
 

@@ -1594,8 +1594,15 @@ fn the_language_example_compiles() {
     assert_eq!(t.topology.masses, 5);
     let names: Vec<&str> = t.controls.iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names, ["g1", "g2"]);
-    assert_eq!(t.controls[0].targets, [(0, 0), (1, 0)]);
-    assert_eq!(t.controls[1].targets, [(2, 0), (3, 0), (4, 0), (5, 0)]);
+    let targets = |k: usize| -> Vec<(usize, usize)> {
+        t.controls[k]
+            .targets
+            .iter()
+            .map(|t| (t.cell, t.input))
+            .collect()
+    };
+    assert_eq!(targets(0), [(0, 0), (1, 0)]);
+    assert_eq!(targets(1), [(2, 0), (3, 0), (4, 0), (5, 0)]);
     assert_eq!(t.state_count(&m.cells), 12);
     assert!(t.fingerprint.is_some());
     assert_eq!(

@@ -29,7 +29,7 @@ fn layout(a: &cellc::ir::Array) -> Layout {
         control_cells: a
             .controls
             .iter()
-            .map(|c| c.targets.iter().map(|t| t.0).collect())
+            .map(|c| c.targets.iter().map(|t| t.cell).collect())
             .collect(),
         cell_kind: a.cell_variant.clone(),
     }
@@ -57,8 +57,11 @@ fn restamp(model: &cellc::ir::Module, name: &str, sub: &SubArray) -> Result<Stat
         c.targets = c
             .targets
             .iter()
-            .filter(|t| new_cell[t.0] != usize::MAX)
-            .map(|t| (new_cell[t.0], t.1))
+            .filter(|t| new_cell[t.cell] != usize::MAX)
+            .map(|t| cellc::ir::ControlTarget {
+                cell: new_cell[t.cell],
+                ..*t
+            })
             .collect();
     }
     cellc::stamp::stamp(&m, name).map_err(|e| e.to_string())

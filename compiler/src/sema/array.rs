@@ -7,7 +7,7 @@ use super::params::{self, Scope, Setting, Value};
 use super::suggest;
 use crate::ast::{self, ArrayStmt, IndexItem};
 use crate::diagnostics::{agree, plural, Diagnostic, Span};
-use crate::ir::{self, CellVariant, Control};
+use crate::ir::{self, CellVariant, Control, ControlTarget};
 use crate::topology::{Fingerprint, Topology, TopologyError};
 
 pub(crate) struct Context<'a> {
@@ -470,7 +470,7 @@ impl<'a> Checker<'a> {
                     controls.push(Control {
                         name: format!("{}[{}]", inp.name, n + 1),
                         span: self.a.name.span,
-                        targets: vec![(n, i)],
+                        targets: vec![ControlTarget { cell: n, input: i }],
                         gain: 1.0,
                     });
                 }
@@ -549,7 +549,7 @@ impl<'a> Checker<'a> {
         types: &[Option<usize>],
         sizes: Sizes,
         driven: &mut Driven,
-    ) -> Vec<(usize, usize)> {
+    ) -> Vec<ControlTarget> {
         let gname = g.name.name.as_str();
         let mut targets = Vec::new();
         let mut seen_here: HashMap<usize, ()> = HashMap::new();
@@ -586,7 +586,7 @@ impl<'a> Checker<'a> {
                 continue;
             }
             driven.insert((n, input), (gname.to_string(), g.members_span));
-            targets.push((n, input));
+            targets.push(ControlTarget { cell: n, input });
         }
         targets
     }

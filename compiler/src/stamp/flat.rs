@@ -207,8 +207,9 @@ impl<'m> Flat<'m> {
             .map(|&v| vec![Vec::new(); model.cells[a.variants[v].cell_type].inputs.len()])
             .collect();
         for (k, ctrl) in a.controls.iter().enumerate() {
-            for &(n, i) in &ctrl.targets {
-                drives[n][i].extend(controls[k].iter().map(|&(col, g)| (col, g * ctrl.gain)));
+            for t in &ctrl.targets {
+                drives[t.cell][t.input]
+                    .extend(controls[k].iter().map(|&(col, g)| (col, g * ctrl.gain)));
             }
         }
         for (n, d) in drives.into_iter().enumerate() {
