@@ -58,6 +58,14 @@ id!(
     /// A cell type: an index into [`Module::cells`].
     CellTypeId => CellType
 );
+id!(
+    /// An array: an index into [`Module::arrays`].
+    ArrayId => Array
+);
+id!(
+    /// A system: an index into [`Module::systems`].
+    SystemId => System
+);
 
 /// A variable a cell equation may read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -206,7 +214,7 @@ pub struct CellType {
     /// For a macro-cell (`cell Stage = system Inner;`): the system it stands for. Its
     /// `inputs` and `states` are then the system's controls and states; `forces` and `der`
     /// are unused.
-    pub system: Option<usize>,
+    pub system: Option<SystemId>,
 }
 
 impl CellType {
@@ -336,8 +344,8 @@ pub enum NodeKind {
 pub enum ElementKind {
     /// A cell (possibly a macro-cell) with evaluated params.
     Cell(CellVariant),
-    /// A whole array (index into `Module::arrays`).
-    Array(usize),
+    /// A whole array.
+    Array(ArrayId),
 }
 
 #[derive(Clone, Debug)]
@@ -417,5 +425,16 @@ impl Module {
     }
     pub fn system(&self, name: &str) -> Option<&System> {
         self.systems.iter().find(|s| s.name == name)
+    }
+    /// The id of the array called `name`.
+    pub fn array_id(&self, name: &str) -> Option<ArrayId> {
+        self.arrays.iter().position(|a| a.name == name).map(ArrayId)
+    }
+    /// The id of the system called `name`.
+    pub fn system_id(&self, name: &str) -> Option<SystemId> {
+        self.systems
+            .iter()
+            .position(|s| s.name == name)
+            .map(SystemId)
     }
 }

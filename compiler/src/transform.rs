@@ -11,7 +11,7 @@ use cellarray_kernel::layout::{Layout, SubArray};
 
 use crate::diagnostics::Span;
 use crate::ir::{Array, CellType, CellVariant, Control, Forces, Module, Named, NodeKind};
-use crate::ir::{CellTypeId, ControlTarget, Expr, System};
+use crate::ir::{CellTypeId, ControlTarget, Expr, System, SystemId};
 use crate::topology::{Fingerprint, Topology};
 
 /// The layout the runtime's analysis needs: topology and, per control, the cells it drives.
@@ -241,7 +241,7 @@ pub enum TwoPortError {
 
 /// The macro-cell type `name` standing for system `si` (`cell name = system S;`): its inputs
 /// are the system's controls, its states the system's states.
-fn macro_cell(s: &System, si: usize, name: &str) -> CellType {
+fn macro_cell(s: &System, si: SystemId, name: &str) -> CellType {
     let named = |n: &String| Named {
         name: n.clone(),
         span: s.span,
@@ -273,11 +273,7 @@ fn macro_cell(s: &System, si: usize, name: &str) -> CellType {
 /// `name`: a macro-cell type `{name}Cell` of the system, and the array of one such cell
 /// whose controls are the system's.
 pub fn two_port_array(model: &Module, system: &str, name: &str) -> Result<Module, TwoPortError> {
-    let si = model
-        .systems
-        .iter()
-        .position(|s| s.name == system)
-        .ok_or(TwoPortError::Unknown)?;
+    let si = model.system_id(system).ok_or(TwoPortError::Unknown)?;
     let s = &model.systems[si];
     if s.ports().is_none() {
         return Err(TwoPortError::Ports);

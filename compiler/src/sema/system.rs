@@ -205,7 +205,7 @@ impl Checker<'_> {
             let tname = &target.cell.name;
             let kind = if let Some(ti) = self.model.cells.iter().position(|c| &c.name == tname) {
                 self.cell_element(scope, name, target, ti, &mut out)
-            } else if let Some(ai) = self.model.arrays.iter().position(|a| &a.name == tname) {
+            } else if let Some(ai) = self.model.array_id(tname) {
                 self.array_element(name, target, ai, &mut out)
             } else {
                 if self.broken.contains(tname) {
@@ -288,7 +288,7 @@ impl Checker<'_> {
         &mut self,
         name: &ast::Ident,
         target: &ast::CellRef,
-        ai: usize,
+        ai: ir::ArrayId,
         out: &mut Elements,
     ) -> Option<ElementKind> {
         let (model, tname) = (self.model, &target.cell.name);
@@ -487,7 +487,7 @@ pub(crate) fn macro_cell(
     name: &ast::Ident,
     system: &ast::Ident,
 ) -> Result<ir::CellType, Vec<Diagnostic>> {
-    let Some(si) = model.systems.iter().position(|s| s.name == system.name) else {
+    let Some(si) = model.system_id(&system.name) else {
         if broken.contains(&system.name) {
             return Err(vec![]);
         }

@@ -14,7 +14,9 @@
 
 use std::ops::Range;
 
-use crate::ir::{CellVariant, ElementKind, End, Expr, Module, NodeKind, OutputKind, Var};
+use crate::ir::{
+    ArrayId, CellVariant, ElementKind, End, Expr, Module, NodeKind, OutputKind, SystemId, Var,
+};
 
 /// Where a node's position or velocity comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -156,7 +158,7 @@ impl<'m> Flat<'m> {
     fn array(
         &mut self,
         model: &'m Module,
-        ai: usize,
+        ai: ArrayId,
         left: usize,
         right: usize,
         slots: &[usize],
@@ -226,7 +228,7 @@ impl<'m> Flat<'m> {
     fn system(
         &mut self,
         model: &'m Module,
-        si: usize,
+        si: SystemId,
         given: Vec<Option<usize>>,
         slots: &[usize],
         controls: &[Drive],
@@ -303,7 +305,7 @@ impl<'m> Flat<'m> {
 }
 
 /// A bare array: its end positions and velocities are inputs (thesis eq 23).
-pub(crate) fn from_array(model: &Module, ai: usize) -> Flat<'_> {
+pub(crate) fn from_array(model: &Module, ai: ArrayId) -> Flat<'_> {
     let a = &model.arrays[ai];
     let states = a.state_names(&model.cells);
     let nx = states.len();
@@ -345,7 +347,7 @@ pub(crate) fn from_array(model: &Module, ai: usize) -> Flat<'_> {
 }
 
 /// A system: prescribed nodes (`input`, `port`) give position and velocity inputs.
-pub(crate) fn from_system(model: &Module, si: usize) -> Flat<'_> {
+pub(crate) fn from_system(model: &Module, si: SystemId) -> Flat<'_> {
     let sys = &model.systems[si];
     let nx = sys.states.len();
     let prescribed: Vec<usize> = (0..sys.nodes.len())

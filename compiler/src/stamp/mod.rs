@@ -54,9 +54,9 @@ impl std::fmt::Display for StampError {
 
 /// Stamp the array or system called `name`.
 pub fn stamp(model: &Module, name: &str) -> Result<StateSpace, StampError> {
-    let flat = if let Some(ai) = model.arrays.iter().position(|a| a.name == name) {
+    let flat = if let Some(ai) = model.array_id(name) {
         flat::from_array(model, ai)
-    } else if let Some(si) = model.systems.iter().position(|s| s.name == name) {
+    } else if let Some(si) = model.system_id(name) {
         flat::from_system(model, si)
     } else {
         let mut names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
