@@ -59,6 +59,10 @@ id!(
     CellTypeId => CellType
 );
 id!(
+    /// A cell variant of an array: an index into [`Array::variants`].
+    VariantId => CellVariant
+);
+id!(
     /// An array: an index into [`Module::arrays`].
     ArrayId => Array
 );
@@ -279,7 +283,7 @@ pub struct Array {
     pub fingerprint: Option<Fingerprint>,
     pub variants: Vec<CellVariant>,
     /// Variant of each cell.
-    pub cell_variant: Vec<usize>,
+    pub cell_variant: Vec<VariantId>,
     /// Value of each mass; `None` for the two ends (their motion is an input).
     pub mass: Vec<Option<f64>>,
     pub controls: Vec<Control>,
@@ -291,6 +295,11 @@ pub struct Array {
 }
 
 impl Array {
+    /// The variant of cell `n` (its position in the array).
+    pub fn variant_of(&self, n: usize) -> &CellVariant {
+        &self.variants[self.cell_variant[n]]
+    }
+
     /// Number of internal states of the bare array: positions and velocities of the inner
     /// masses, then every cell's own states.
     pub fn state_count(&self, cells: &[CellType]) -> usize {

@@ -11,7 +11,7 @@ use cellarray_kernel::layout::{Layout, SubArray};
 
 use crate::diagnostics::Span;
 use crate::ir::{Array, CellType, CellVariant, Control, Forces, Module, Named, NodeKind};
-use crate::ir::{CellTypeId, ControlTarget, Expr, System, SystemId};
+use crate::ir::{CellTypeId, ControlTarget, Expr, System, SystemId, VariantId};
 use crate::topology::{Fingerprint, Topology};
 
 /// The layout the runtime's analysis needs: topology and, per control, the cells it drives.
@@ -29,7 +29,7 @@ pub fn layout(a: &Array) -> Layout {
                 cells
             })
             .collect(),
-        cell_kind: a.cell_variant.clone(),
+        cell_kind: a.cell_variant.iter().map(|v| v.index()).collect(),
     }
 }
 
@@ -116,7 +116,7 @@ pub fn one_cell_array(model: &Module, name: &str, span: Span, variant: CellVaria
         topology: fp.to_topology(),
         fingerprint: Some(fp),
         variants: vec![variant],
-        cell_variant: vec![0],
+        cell_variant: vec![VariantId(0)],
         mass: vec![None, None],
         controls,
         params: vec![],
@@ -331,7 +331,10 @@ cell PairCell = system Pair;
         assert_eq!(l.left, a.topology.left);
         assert_eq!(l.right, a.topology.right);
         assert_eq!(l.control_cells, vec![vec![0, 1], vec![2, 3]]);
-        assert_eq!(l.cell_kind, a.cell_variant);
+        assert_eq!(
+            l.cell_kind,
+            a.cell_variant.iter().map(|v| v.index()).collect::<Vec<_>>()
+        );
         assert_eq!(cell_gains(a), vec![1.0, 1.0, 2.0, 2.0]);
     }
 
@@ -399,9 +402,9 @@ cell PairCell = system Pair;
         let m = model(SRC);
         let a = m.array("A").unwrap();
         let set = cell_variant(&m, "Spring2", &[("k".into(), 4.0)]).unwrap();
-        assert_eq!(set, a.variants[a.cell_variant[2]]);
+        assert_eq!(&set, a.variant_of(2));
         let default = cell_variant(&m, "Spring2", &[]).unwrap();
-        assert_eq!(default, a.variants[a.cell_variant[0]]);
+        assert_eq!(&default, a.variant_of(0));
         assert!(matches!(
             cell_variant(&m, "Nope", &[]),
             Err(VariantError::UnknownCell { .. })

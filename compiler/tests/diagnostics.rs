@@ -1609,7 +1609,7 @@ fn the_language_example_compiles() {
         t.fingerprint.as_ref().unwrap().to_string(),
         "[# | 3 | 1 | 3 | 1 ; 2 | 1 | 2 | 1 | #]"
     );
-    let kse = |cell: usize| t.variants[t.cell_variant[cell]].params[1];
+    let kse = |cell: usize| t.variant_of(cell).params[1];
     assert_eq!(kse(2), 400.0, "cell 3 overrides kse");
     assert_eq!(kse(0), 386.52, "cell 1 keeps the default kse");
     assert_eq!(kse(5), 386.52);

@@ -38,7 +38,7 @@ fn layout(a: &cellc::ir::Array) -> Layout {
             .iter()
             .map(|c| c.targets.iter().map(|t| t.cell).collect())
             .collect(),
-        cell_kind: a.cell_variant.clone(),
+        cell_kind: a.cell_variant.iter().map(|v| v.index()).collect(),
     }
 }
 

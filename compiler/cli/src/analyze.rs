@@ -141,15 +141,15 @@ pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
     let mut work = model.clone();
     let mut prims_of_variant: Vec<Option<usize>> = vec![None; a.variants.len()];
     for (c, &v) in a.cell_variant.iter().enumerate() {
-        if prims_of_variant[v].is_none() {
+        if prims_of_variant[v.index()].is_none() {
             let one = stamp_as(&mut work, ai, transform::lone_cell(a, c))?;
-            prims_of_variant[v] = Some(one.structure.cells.len());
+            prims_of_variant[v.index()] = Some(one.structure.cells.len());
         }
     }
     let counts: Vec<usize> = a
         .cell_variant
         .iter()
-        .map(|&v| prims_of_variant[v].unwrap_or(1))
+        .map(|&v| prims_of_variant[v.index()].unwrap_or(1))
         .collect();
     let mut statics = analysis::StaticArray::new(&ss, &lay, &counts).map_err(err)?;
     // nonlinear cells: name them (array numbering) and their types
@@ -161,7 +161,7 @@ pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
         })
         .collect();
     if let Some(&c) = nonlinear.first() {
-        let ct = &model.cells[a.variants[a.cell_variant[c]].cell_type];
+        let ct = &model.cells[a.variant_of(c).cell_type];
         let list: Vec<String> = nonlinear
             .iter()
             .take(8)

@@ -679,9 +679,9 @@ impl<'a> Checker<'a> {
 
     /// The cell variants (identical cells share one) and each cell's variant; `None` once an
     /// error is reported.
-    fn variants(&mut self, cells: &CellTypes) -> Option<(Vec<CellVariant>, Vec<usize>)> {
+    fn variants(&mut self, cells: &CellTypes) -> Option<(Vec<CellVariant>, Vec<ir::VariantId>)> {
         let mut variants: Vec<CellVariant> = Vec::new();
-        let mut index: HashMap<(usize, Vec<u64>, String), usize> = HashMap::new();
+        let mut index: HashMap<(usize, Vec<u64>, String), ir::VariantId> = HashMap::new();
         let mut cell_variant = Vec::with_capacity(cells.cell_of.len());
         for n in 0..cells.cell_of.len() {
             // `None`: the cell's type failed its own checks; those errors are reported there.
@@ -702,9 +702,10 @@ impl<'a> Checker<'a> {
                 Some(&v) => v,
                 None => {
                     let variant = self.variant(n, ti, ov, &params, at)?;
+                    let v = ir::VariantId(variants.len());
                     variants.push(variant);
-                    index.insert(key, variants.len() - 1);
-                    variants.len() - 1
+                    index.insert(key, v);
+                    v
                 }
             };
             cell_variant.push(v);

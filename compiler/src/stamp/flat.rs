@@ -215,7 +215,7 @@ impl<'m> Flat<'m> {
             }
         }
         for (n, d) in drives.into_iter().enumerate() {
-            let variant = &a.variants[a.cell_variant[n]];
+            let variant = a.variant_of(n);
             let (l, r) = (node_of[a.topology.left[n]], node_of[a.topology.right[n]]);
             self.cell(model, variant, l, r, &cell_slots[n], d, poff);
         }
