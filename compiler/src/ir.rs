@@ -63,6 +63,14 @@ id!(
     VariantId => CellVariant
 );
 id!(
+    /// A node of a system: an index into [`System::nodes`].
+    NodeId => Named<NodeKind>
+);
+id!(
+    /// An element of a system: an index into [`System::elements`].
+    ElementId => Element
+);
+id!(
     /// An array: an index into [`Module::arrays`].
     ArrayId => Array
 );
@@ -362,8 +370,8 @@ pub struct Element {
     pub name: String,
     pub span: Span,
     pub kind: ElementKind,
-    pub left: usize,
-    pub right: usize,
+    pub left: NodeId,
+    pub right: NodeId,
 }
 
 /// Which end force of an element an output reads.
@@ -375,12 +383,12 @@ pub enum End {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OutputKind {
-    NodeX(usize),
-    NodeV(usize),
+    NodeX(NodeId),
+    NodeV(NodeId),
     /// The force an element exerts on its left or right node.
-    Force(usize, End),
+    Force(ElementId, End),
     /// The force all elements exert on a node (for a fixed node: its reaction).
-    NodeForce(usize),
+    NodeForce(NodeId),
 }
 
 /// A checked system: a network of nodes and elements (thesis ch. 4).
@@ -403,8 +411,9 @@ pub struct System {
 
 impl System {
     /// The two port nodes (left end, right end), when the system is a macro-cell.
-    pub fn ports(&self) -> Option<(usize, usize)> {
-        let p: Vec<usize> = (0..self.nodes.len())
+    pub fn ports(&self) -> Option<(NodeId, NodeId)> {
+        let p: Vec<NodeId> = (0..self.nodes.len())
+            .map(NodeId)
             .filter(|&i| self.nodes[i].value == NodeKind::Port)
             .collect();
         match p.as_slice() {

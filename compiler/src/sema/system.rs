@@ -151,9 +151,9 @@ impl Checker<'_> {
     }
 
     /// The index of node `id`, or `None` (reported).
-    fn node_index(&mut self, nodes: &[Named<NodeKind>], id: &ast::Ident) -> Option<usize> {
+    fn node_index(&mut self, nodes: &[Named<NodeKind>], id: &ast::Ident) -> Option<ir::NodeId> {
         if let Some(i) = nodes.iter().position(|n| n.name == id.name) {
-            return Some(i);
+            return Some(ir::NodeId(i));
         }
         let mut d = Diagnostic::error(
             "E0231",
@@ -343,9 +343,9 @@ impl Checker<'_> {
         let mut used = vec![false; nodes.len()];
         let mut sets = UnionFind::new(nodes.len());
         for e in elements {
-            used[e.left] = true;
-            used[e.right] = true;
-            sets.union(e.left, e.right);
+            used[e.left.index()] = true;
+            used[e.right.index()] = true;
+            sets.union(e.left.index(), e.right.index());
         }
         if !self.errs.is_empty() {
             return;
@@ -430,7 +430,7 @@ impl Checker<'_> {
         of: &ast::Ident,
         field: &ast::Ident,
     ) -> Option<OutputKind> {
-        if let Some(ni) = nodes.iter().position(|n| n.name == of.name) {
+        if let Some(ni) = nodes.iter().position(|n| n.name == of.name).map(ir::NodeId) {
             match field.name.as_str() {
                 "x" => Some(OutputKind::NodeX(ni)),
                 "v" => Some(OutputKind::NodeV(ni)),
@@ -447,7 +447,11 @@ impl Checker<'_> {
                     None
                 }
             }
-        } else if let Some(ei) = elements.iter().position(|e| e.name == of.name) {
+        } else if let Some(ei) = elements
+            .iter()
+            .position(|e| e.name == of.name)
+            .map(ir::ElementId)
+        {
             match field.name.as_str() {
                 "force" | "force_left" => Some(OutputKind::Force(ei, End::Left)),
                 "force_right" => Some(OutputKind::Force(ei, End::Right)),

@@ -15,7 +15,8 @@
 use std::ops::Range;
 
 use crate::ir::{
-    ArrayId, CellVariant, ElementKind, End, Expr, Module, NodeKind, OutputKind, SystemId, Var,
+    ArrayId, CellVariant, ElementKind, End, Expr, Module, NodeId, NodeKind, OutputKind, SystemId,
+    Var,
 };
 
 /// Where a node's position or velocity comes from.
@@ -114,9 +115,9 @@ impl<'m> Flat<'m> {
                 let (lp, rp) = sys.ports().expect("macro-cells have two ports (checked)");
                 let given = (0..sys.nodes.len())
                     .map(|i| {
-                        if i == lp {
+                        if NodeId(i) == lp {
                             Some(left)
-                        } else if i == rp {
+                        } else if NodeId(i) == rp {
                             Some(right)
                         } else {
                             None
@@ -270,7 +271,7 @@ impl<'m> Flat<'m> {
         let mut ranges = Vec::with_capacity(sys.elements.len());
         for e in &sys.elements {
             let start = self.prims.len();
-            let (l, r) = (nodes[e.left], nodes[e.right]);
+            let (l, r) = (nodes[e.left.index()], nodes[e.right.index()]);
             match &e.kind {
                 ElementKind::Cell(v) => {
                     let ct = &model.cells[v.cell_type];
@@ -391,18 +392,18 @@ pub(crate) fn from_system(model: &Module, si: SystemId) -> Flat<'_> {
     let (nodes, ranges) = f.system(model, si, given, &slots, &controls, Some(0));
     for o in &sys.outputs {
         f.outputs.push(match o.value {
-            OutputKind::NodeX(n) => OutputRef::X(nodes[n]),
-            OutputKind::NodeV(n) => OutputRef::V(nodes[n]),
+            OutputKind::NodeX(n) => OutputRef::X(nodes[n.index()]),
+            OutputKind::NodeV(n) => OutputRef::V(nodes[n.index()]),
             OutputKind::Force(e, end) => {
                 let el = &sys.elements[e];
-                let node = nodes[if end == End::Left { el.left } else { el.right }];
+                let node = nodes[if end == End::Left { el.left } else { el.right }.index()];
                 OutputRef::Force {
                     node,
-                    prims: ranges[e].clone(),
+                    prims: ranges[e.index()].clone(),
                 }
             }
             OutputKind::NodeForce(n) => OutputRef::Force {
-                node: nodes[n],
+                node: nodes[n.index()],
                 prims: 0..f.prims.len(),
             },
         });
