@@ -1,4 +1,4 @@
-//! The intermediate representation: a checked model, names resolved, constants evaluated.
+//! The intermediate representation: a checked [`Module`], names resolved, constants evaluated.
 //!
 //! A [`CellType`] is a cell's equations over typed variable references ([`Var`]); an
 //! [`Array`] is a [`Topology`] with, per cell, a [`CellVariant`] (type + evaluated params,
@@ -9,6 +9,75 @@ use crate::ast::{BinOp, CmpOp};
 use crate::diagnostics::Span;
 use crate::topology::{Fingerprint, Topology};
 pub use cellarray_kernel::Func;
+
+/// A typed index into one of a [`Module`]'s (or an [`Array`]'s) lists, so that a reference to
+/// a cell type cannot be read as one to an array or a variant. `slice[id]` works on the list
+/// the id points into; `.index()` gives the plain position where one is needed (a name, a
+/// diagnostic).
+macro_rules! id {
+    ($(#[$doc:meta])* $name:ident => $item:ty) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub struct $name(pub usize);
+
+        impl $name {
+            pub fn index(self) -> usize {
+                self.0
+            }
+        }
+
+        impl std::ops::Index<$name> for Vec<$item> {
+            type Output = $item;
+            fn index(&self, id: $name) -> &$item {
+                &self[id.0]
+            }
+        }
+
+        impl std::ops::IndexMut<$name> for Vec<$item> {
+            fn index_mut(&mut self, id: $name) -> &mut $item {
+                &mut self[id.0]
+            }
+        }
+
+        impl std::ops::Index<$name> for [$item] {
+            type Output = $item;
+            fn index(&self, id: $name) -> &$item {
+                &self[id.0]
+            }
+        }
+
+        impl std::ops::IndexMut<$name> for [$item] {
+            fn index_mut(&mut self, id: $name) -> &mut $item {
+                &mut self[id.0]
+            }
+        }
+    };
+}
+
+id!(
+    /// A cell type: an index into [`Module::cells`].
+    CellTypeId => CellType
+);
+id!(
+    /// A cell variant of an array: an index into [`Array::variants`].
+    VariantId => CellVariant
+);
+id!(
+    /// A node of a system: an index into [`System::nodes`].
+    NodeId => Named<NodeKind>
+);
+id!(
+    /// An element of a system: an index into [`System::elements`].
+    ElementId => Element
+);
+id!(
+    /// An array: an index into [`Module::arrays`].
+    ArrayId => Array
+);
+id!(
+    /// A system: an index into [`Module::systems`].
+    SystemId => System
+);
 
 /// A variable a cell equation may read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -157,7 +226,7 @@ pub struct CellType {
     /// For a macro-cell (`cell Stage = system Inner;`): the system it stands for. Its
     /// `inputs` and `states` are then the system's controls and states; `forces` and `der`
     /// are unused.
-    pub system: Option<usize>,
+    pub system: Option<SystemId>,
 }
 
 impl CellType {
@@ -181,7 +250,7 @@ impl CellType {
 /// One concrete cell: a type with its evaluated params and initial state values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellVariant {
-    pub cell_type: usize,
+    pub cell_type: CellTypeId,
     /// Every param's value; for a param in `tunable`, its value at the defaults.
     pub params: Vec<f64>,
     pub init: Vec<f64>,
@@ -199,9 +268,17 @@ pub type TunableParams = Vec<Named<f64>>;
 pub struct Control {
     pub name: String,
     pub span: Span,
-    /// (cell, input index within the cell's type)
-    pub targets: Vec<(usize, usize)>,
+    pub targets: Vec<ControlTarget>,
     pub gain: f64,
+}
+
+/// One cell input a control drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ControlTarget {
+    /// The cell's position in the array (0-based).
+    pub cell: usize,
+    /// The input's index within the cell's type.
+    pub input: usize,
 }
 
 /// A checked array.
@@ -214,7 +291,7 @@ pub struct Array {
     pub fingerprint: Option<Fingerprint>,
     pub variants: Vec<CellVariant>,
     /// Variant of each cell.
-    pub cell_variant: Vec<usize>,
+    pub cell_variant: Vec<VariantId>,
     /// Value of each mass; `None` for the two ends (their motion is an input).
     pub mass: Vec<Option<f64>>,
     pub controls: Vec<Control>,
@@ -226,6 +303,11 @@ pub struct Array {
 }
 
 impl Array {
+    /// The variant of cell `n` (its position in the array).
+    pub fn variant_of(&self, n: usize) -> &CellVariant {
+        &self.variants[self.cell_variant[n]]
+    }
+
     /// Number of internal states of the bare array: positions and velocities of the inner
     /// masses, then every cell's own states.
     pub fn state_count(&self, cells: &[CellType]) -> usize {
@@ -279,8 +361,8 @@ pub enum NodeKind {
 pub enum ElementKind {
     /// A cell (possibly a macro-cell) with evaluated params.
     Cell(CellVariant),
-    /// A whole array (index into `Model::arrays`).
-    Array(usize),
+    /// A whole array.
+    Array(ArrayId),
 }
 
 #[derive(Clone, Debug)]
@@ -288,8 +370,8 @@ pub struct Element {
     pub name: String,
     pub span: Span,
     pub kind: ElementKind,
-    pub left: usize,
-    pub right: usize,
+    pub left: NodeId,
+    pub right: NodeId,
 }
 
 /// Which end force of an element an output reads.
@@ -301,12 +383,12 @@ pub enum End {
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OutputKind {
-    NodeX(usize),
-    NodeV(usize),
+    NodeX(NodeId),
+    NodeV(NodeId),
     /// The force an element exerts on its left or right node.
-    Force(usize, End),
+    Force(ElementId, End),
     /// The force all elements exert on a node (for a fixed node: its reaction).
-    NodeForce(usize),
+    NodeForce(NodeId),
 }
 
 /// A checked system: a network of nodes and elements (thesis ch. 4).
@@ -329,8 +411,9 @@ pub struct System {
 
 impl System {
     /// The two port nodes (left end, right end), when the system is a macro-cell.
-    pub fn ports(&self) -> Option<(usize, usize)> {
-        let p: Vec<usize> = (0..self.nodes.len())
+    pub fn ports(&self) -> Option<(NodeId, NodeId)> {
+        let p: Vec<NodeId> = (0..self.nodes.len())
+            .map(NodeId)
             .filter(|&i| self.nodes[i].value == NodeKind::Port)
             .collect();
         match p.as_slice() {
@@ -340,15 +423,18 @@ impl System {
     }
 }
 
-/// A checked file: cell types, arrays and systems, each in dependency order.
+/// A checked file (with its imports and the prelude): cell types, arrays and systems, each in
+/// dependency order. Named `Module` so as not to be confused with the runtime's `Model` trait
+/// (one simulatable model) or with the model a user names (`--model NAME`: one array or
+/// system of a module).
 #[derive(Clone, Debug, Default)]
-pub struct Model {
+pub struct Module {
     pub cells: Vec<CellType>,
     pub arrays: Vec<Array>,
     pub systems: Vec<System>,
 }
 
-impl Model {
+impl Module {
     pub fn array(&self, name: &str) -> Option<&Array> {
         self.arrays.iter().find(|a| a.name == name)
     }
@@ -357,5 +443,16 @@ impl Model {
     }
     pub fn system(&self, name: &str) -> Option<&System> {
         self.systems.iter().find(|s| s.name == name)
+    }
+    /// The id of the array called `name`.
+    pub fn array_id(&self, name: &str) -> Option<ArrayId> {
+        self.arrays.iter().position(|a| a.name == name).map(ArrayId)
+    }
+    /// The id of the system called `name`.
+    pub fn system_id(&self, name: &str) -> Option<SystemId> {
+        self.systems
+            .iter()
+            .position(|s| s.name == name)
+            .map(SystemId)
     }
 }

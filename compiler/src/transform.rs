@@ -10,8 +10,8 @@
 use cellarray_kernel::layout::{Layout, SubArray};
 
 use crate::diagnostics::Span;
-use crate::ir::{Array, CellType, CellVariant, Control, Forces, Model, Named, NodeKind};
-use crate::ir::{Expr, System};
+use crate::ir::{Array, CellType, CellVariant, Control, Forces, Module, Named, NodeKind};
+use crate::ir::{CellTypeId, ControlTarget, Expr, System, SystemId, VariantId};
 use crate::topology::{Fingerprint, Topology};
 
 /// The layout the runtime's analysis needs: topology and, per control, the cells it drives.
@@ -24,12 +24,12 @@ pub fn layout(a: &Array) -> Layout {
             .controls
             .iter()
             .map(|c| {
-                let mut cells: Vec<usize> = c.targets.iter().map(|t| t.0).collect();
+                let mut cells: Vec<usize> = c.targets.iter().map(|t| t.cell).collect();
                 cells.dedup();
                 cells
             })
             .collect(),
-        cell_kind: a.cell_variant.clone(),
+        cell_kind: a.cell_variant.iter().map(|v| v.index()).collect(),
     }
 }
 
@@ -53,8 +53,11 @@ pub fn sub_array(a: &Array, sub: &SubArray) -> Array {
         c.targets = c
             .targets
             .iter()
-            .filter(|t| new_cell[t.0] != usize::MAX)
-            .map(|t| (new_cell[t.0], t.1))
+            .filter(|t| new_cell[t.cell] != usize::MAX)
+            .map(|t| ControlTarget {
+                cell: new_cell[t.cell],
+                ..*t
+            })
             .collect();
     }
     b
@@ -78,7 +81,7 @@ pub fn cell_gains(a: &Array) -> Vec<f64> {
     let mut gain = vec![0.0; a.topology.cells()];
     for c in &a.controls {
         for t in &c.targets {
-            gain[t.0] += c.gain;
+            gain[t.cell] += c.gain;
         }
     }
     gain
@@ -93,7 +96,7 @@ fn one_cell_fingerprint() -> Fingerprint {
 /// The array `name` of one cell of `variant` (a variant of `model.cells[variant.cell_type]`)
 /// between the two ends, as `array name { cell = …; fingerprint = [# | 1 ; 1 | #]; }`
 /// declares it: without groups, so one control per input of the cell, named `input[1]`.
-pub fn one_cell_array(model: &Model, name: &str, span: Span, variant: CellVariant) -> Array {
+pub fn one_cell_array(model: &Module, name: &str, span: Span, variant: CellVariant) -> Array {
     let ct = &model.cells[variant.cell_type];
     let controls = ct
         .inputs
@@ -102,7 +105,7 @@ pub fn one_cell_array(model: &Model, name: &str, span: Span, variant: CellVarian
         .map(|(i, inp)| Control {
             name: format!("{}[1]", inp.name),
             span,
-            targets: vec![(0, i)],
+            targets: vec![ControlTarget { cell: 0, input: i }],
             gain: 1.0,
         })
         .collect();
@@ -113,7 +116,7 @@ pub fn one_cell_array(model: &Model, name: &str, span: Span, variant: CellVarian
         topology: fp.to_topology(),
         fingerprint: Some(fp),
         variants: vec![variant],
-        cell_variant: vec![0],
+        cell_variant: vec![VariantId(0)],
         mass: vec![None, None],
         controls,
         params: vec![],
@@ -173,7 +176,7 @@ impl std::fmt::Display for VariantError {
 /// The variant of cell type `cell` with params `settings` (by name) and the others at their
 /// defaults: its params evaluated in order, its initial state from them.
 pub fn cell_variant(
-    model: &Model,
+    model: &Module,
     cell: &str,
     settings: &[(String, f64)],
 ) -> Result<CellVariant, VariantError> {
@@ -218,7 +221,7 @@ pub fn cell_variant(
         })
         .collect();
     Ok(CellVariant {
-        cell_type: ti,
+        cell_type: CellTypeId(ti),
         params,
         init,
         tunable: vec![],
@@ -238,7 +241,7 @@ pub enum TwoPortError {
 
 /// The macro-cell type `name` standing for system `si` (`cell name = system S;`): its inputs
 /// are the system's controls, its states the system's states.
-fn macro_cell(s: &System, si: usize, name: &str) -> CellType {
+fn macro_cell(s: &System, si: SystemId, name: &str) -> CellType {
     let named = |n: &String| Named {
         name: n.clone(),
         span: s.span,
@@ -269,12 +272,8 @@ fn macro_cell(s: &System, si: usize, name: &str) -> CellType {
 /// `model` with system `system` (two `port` nodes, its ends) as the one cell of a new array
 /// `name`: a macro-cell type `{name}Cell` of the system, and the array of one such cell
 /// whose controls are the system's.
-pub fn two_port_array(model: &Model, system: &str, name: &str) -> Result<Model, TwoPortError> {
-    let si = model
-        .systems
-        .iter()
-        .position(|s| s.name == system)
-        .ok_or(TwoPortError::Unknown)?;
+pub fn two_port_array(model: &Module, system: &str, name: &str) -> Result<Module, TwoPortError> {
+    let si = model.system_id(system).ok_or(TwoPortError::Unknown)?;
     let s = &model.systems[si];
     if s.ports().is_none() {
         return Err(TwoPortError::Ports);
@@ -285,7 +284,7 @@ pub fn two_port_array(model: &Model, system: &str, name: &str) -> Result<Model, 
     let mut m = model.clone();
     m.cells.push(macro_cell(s, si, &format!("{name}Cell")));
     let variant = CellVariant {
-        cell_type: m.cells.len() - 1,
+        cell_type: CellTypeId(m.cells.len() - 1),
         params: vec![],
         init: vec![0.0; s.states.len()],
         tunable: vec![],
@@ -299,10 +298,10 @@ pub fn two_port_array(model: &Model, system: &str, name: &str) -> Result<Model, 
 mod tests {
     use super::*;
 
-    fn model(src: &str) -> Model {
+    fn model(src: &str) -> Module {
         let c = crate::compile_str("t.cell", src);
         assert!(!c.has_errors(), "{}", c.render(false));
-        c.model.expect("a model")
+        c.module.expect("a model")
     }
 
     const SRC: &str = "
@@ -332,7 +331,10 @@ cell PairCell = system Pair;
         assert_eq!(l.left, a.topology.left);
         assert_eq!(l.right, a.topology.right);
         assert_eq!(l.control_cells, vec![vec![0, 1], vec![2, 3]]);
-        assert_eq!(l.cell_kind, a.cell_variant);
+        assert_eq!(
+            l.cell_kind,
+            a.cell_variant.iter().map(|v| v.index()).collect::<Vec<_>>()
+        );
         assert_eq!(cell_gains(a), vec![1.0, 1.0, 2.0, 2.0]);
     }
 
@@ -352,12 +354,15 @@ cell PairCell = system Pair;
         assert!(b.fingerprint.is_none());
         assert_eq!(b.controls.len(), 2, "controls keep their order");
         assert!(b.controls[0].targets.is_empty());
-        assert_eq!(b.controls[1].targets, vec![(0, 0)]);
+        assert_eq!(
+            b.controls[1].targets,
+            vec![ControlTarget { cell: 0, input: 0 }]
+        );
         assert_eq!(b.controls[1].gain, 2.0);
     }
 
     /// Stamped the same as written: names, matrices, structure.
-    fn same_state_space(m1: &Model, n1: &str, m2: &Model, n2: &str) {
+    fn same_state_space(m1: &Module, n1: &str, m2: &Module, n2: &str) {
         let a = crate::stamp::stamp(m1, n1).expect("stamps");
         let b = crate::stamp::stamp(m2, n2).expect("stamps");
         assert_eq!(a.states, b.states);
@@ -397,9 +402,9 @@ cell PairCell = system Pair;
         let m = model(SRC);
         let a = m.array("A").unwrap();
         let set = cell_variant(&m, "Spring2", &[("k".into(), 4.0)]).unwrap();
-        assert_eq!(set, a.variants[a.cell_variant[2]]);
+        assert_eq!(&set, a.variant_of(2));
         let default = cell_variant(&m, "Spring2", &[]).unwrap();
-        assert_eq!(default, a.variants[a.cell_variant[0]]);
+        assert_eq!(&default, a.variant_of(0));
         assert!(matches!(
             cell_variant(&m, "Nope", &[]),
             Err(VariantError::UnknownCell { .. })

@@ -19,17 +19,17 @@ use cellarray::analysis::{self, SubArray};
 use cellarray::StateSpace;
 
 /// 100 layers of ten cells in parallel, one control per layer.
-fn model(n: usize) -> cellc::ir::Model {
+fn model(n: usize) -> cellc::ir::Module {
     let groups: String = (0..n / 10)
         .map(|l| format!("group g{l} = [{}..{}] gain 0.5;\n", 10 * l + 1, 10 * l + 10))
         .collect();
     let src = common::source(n, &groups);
     let c = cellc::compile_str("big.cell", &src);
-    c.model.expect("compiles")
+    c.module.expect("compiles")
 }
 
 fn restamp(
-    work: &mut cellc::ir::Model,
+    work: &mut cellc::ir::Module,
     orig: &cellc::ir::Array,
     sub: &SubArray,
 ) -> Result<StateSpace, String> {
@@ -50,8 +50,11 @@ fn restamp(
         c.targets = o
             .targets
             .iter()
-            .filter(|t| new_cell[t.0] != usize::MAX)
-            .map(|t| (new_cell[t.0], t.1))
+            .filter(|t| new_cell[t.cell] != usize::MAX)
+            .map(|t| cellc::ir::ControlTarget {
+                cell: new_cell[t.cell],
+                ..*t
+            })
             .collect();
     }
     cellc::stamp::stamp(work, "Big").map_err(|e| e.to_string())
@@ -162,7 +165,7 @@ fn main() {
         "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n\
          array One { cell = Spring; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n",
     );
-    let cell_model = cell.model.expect("compiles");
+    let cell_model = cell.module.expect("compiles");
     let cell_ss = cellc::stamp::stamp(&cell_model, "One").unwrap();
     let mut sweep = analysis::Sweep::new(&cell_ss).unwrap();
     let fps: Vec<cellc::topology::Fingerprint> = {
@@ -187,7 +190,7 @@ fn main() {
         "t.cell",
         "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n",
     )
-    .model
+    .module
     .expect("compiles");
     let per_old = time(3, || {
         for fp in &fps {
@@ -196,7 +199,7 @@ fn main() {
                  array T {{ cell = Spring; mass = 1; fingerprint = {fp}; }}\n"
             );
             black_box(&template);
-            let m = cellc::compile_str("t.cell", &src).model.expect("compiles");
+            let m = cellc::compile_str("t.cell", &src).module.expect("compiles");
             let a = m.array("T").unwrap();
             let ss = cellc::stamp::stamp(&m, "T").unwrap();
             let ff = analysis::force_function(&ss, &cellc::transform::layout(a)).unwrap();

@@ -15,14 +15,14 @@ const SPRING: &str = "cell Spring { param k = 1.0; input theta; force = k*(xR - 
 /// The same cell with a damper, so that simulations settle (static gains are the spring's).
 const DAMPED: &str = "cell Spring { param k = 1.0; param b = 0.5; input theta; force = k*(xR - xL) + b*(vR - vL) + theta; }\n";
 
-fn compile(text: &str) -> cellc::ir::Model {
+fn compile(text: &str) -> cellc::ir::Module {
     let c = cellc::compile_str("<test>", text);
     assert!(!c.has_errors(), "{}", c.render(false));
-    c.model.unwrap()
+    c.module.unwrap()
 }
 
 /// Re-stamp the array without the cells `sub` dropped (what `cellc analyze` does).
-fn restamp(model: &cellc::ir::Model, name: &str, sub: &SubArray) -> Result<StateSpace, String> {
+fn restamp(model: &cellc::ir::Module, name: &str, sub: &SubArray) -> Result<StateSpace, String> {
     let mut m = model.clone();
     let ai = m.arrays.iter().position(|a| a.name == name).unwrap();
     let a = m.arrays[ai].clone();
@@ -43,8 +43,11 @@ fn restamp(model: &cellc::ir::Model, name: &str, sub: &SubArray) -> Result<State
         c.targets = c
             .targets
             .iter()
-            .filter(|t| new_cell[t.0] != usize::MAX)
-            .map(|t| (new_cell[t.0], t.1))
+            .filter(|t| new_cell[t.cell] != usize::MAX)
+            .map(|t| cellc::ir::ControlTarget {
+                cell: new_cell[t.cell],
+                ..*t
+            })
             .collect();
     }
     cellc::stamp::stamp(&m, name).map_err(|e| e.to_string())
@@ -65,7 +68,7 @@ macro_rules! assert_close {
 }
 
 struct Analysed {
-    model: cellc::ir::Model,
+    model: cellc::ir::Module,
     name: String,
     ss: StateSpace,
     layout: Layout,
@@ -80,7 +83,7 @@ fn analyse(cell: &str, name: &str, body: &str) -> Analysed {
     analyse_model(model, name)
 }
 
-fn analyse_model(model: cellc::ir::Model, name: &str) -> Analysed {
+fn analyse_model(model: cellc::ir::Module, name: &str) -> Analysed {
     let ss = cellc::stamp::stamp(&model, name).unwrap();
     let layout = cellc::transform::layout(model.array(name).unwrap());
     let ff = analysis::force_function(&ss, &layout).unwrap();
@@ -207,7 +210,7 @@ fn fig33() -> Vec<(&'static str, Analysed)> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/analysis.cell");
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let model = c.model.unwrap();
+    let model = c.module.unwrap();
     [
         "FourParallel",
         "FourSeries",
@@ -751,7 +754,7 @@ fn example_models_solenoid_and_recruitment() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/analysis.cell");
     let c = cellc::compile_file(&path);
     assert!(!c.has_errors(), "{}", c.render(false));
-    let model = c.model.unwrap();
+    let model = c.module.unwrap();
     // 18 solenoids: two layers of nine 438.7 N/m cells with 11.1 N each
     let s = analyse_model(model.clone(), "Solenoid18");
     assert_close!(s.props.max_force, 9.0 * 11.1);

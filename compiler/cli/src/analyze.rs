@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;
-use cellc::ir::{Array, Model};
+use cellc::ir::{Array, Module};
 use cellc::transform::{self, TwoPortError};
 use serde_json::{json, Value};
 
@@ -63,7 +63,7 @@ fn fail(file: &Path, e: impl std::fmt::Display) -> Failure {
 }
 
 /// Stamp `replacement` in place of array `ai` of `work` (same name).
-fn stamp_as(work: &mut Model, ai: usize, replacement: Array) -> Result<StateSpace, String> {
+fn stamp_as(work: &mut Module, ai: usize, replacement: Array) -> Result<StateSpace, String> {
     let name = work.arrays[ai].name.clone();
     work.arrays[ai] = replacement;
     cellc::stamp::stamp(work, &name).map_err(|e| e.to_string())
@@ -84,7 +84,7 @@ pub struct Report {
 const WRAP: &str = "AnalyzeTwoPort";
 
 /// What `analyze NAME` analyses: an array, or a two-port system as a one-cell array.
-fn resolve(model: Model, name: &str) -> Result<(Model, String), String> {
+fn resolve(model: Module, name: &str) -> Result<(Module, String), String> {
     if model.arrays.iter().any(|a| a.name == name) {
         return Ok((model, name.to_string()));
     }
@@ -121,7 +121,7 @@ fn resolve(model: Model, name: &str) -> Result<(Model, String), String> {
 }
 
 /// Analyse array `name` of `model`.
-pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
+pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
     let Some(ai) = model.arrays.iter().position(|a| a.name == name) else {
         let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
         return Err(format!(
@@ -142,15 +142,15 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
     let mut work = model.clone();
     let mut prims_of_variant: Vec<Option<usize>> = vec![None; a.variants.len()];
     for (c, &v) in a.cell_variant.iter().enumerate() {
-        if prims_of_variant[v].is_none() {
+        if prims_of_variant[v.index()].is_none() {
             let one = stamp_as(&mut work, ai, transform::lone_cell(a, c))?;
-            prims_of_variant[v] = Some(one.structure.cells.len());
+            prims_of_variant[v.index()] = Some(one.structure.cells.len());
         }
     }
     let counts: Vec<usize> = a
         .cell_variant
         .iter()
-        .map(|&v| prims_of_variant[v].unwrap_or(1))
+        .map(|&v| prims_of_variant[v.index()].unwrap_or(1))
         .collect();
     let mut statics = analysis::StaticArray::new(&ss, &lay, &counts).map_err(err)?;
     // nonlinear cells: name them (array numbering) and their types
@@ -162,7 +162,7 @@ pub fn analyze_array(model: &Model, name: &str) -> Result<Report, String> {
         })
         .collect();
     if let Some(&c) = nonlinear.first() {
-        let ct = &model.cells[a.variants[a.cell_variant[c]].cell_type];
+        let ct = &model.cells[a.variant_of(c).cell_type];
         let list: Vec<String> = nonlinear
             .iter()
             .take(8)
@@ -233,10 +233,11 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
     let compiled = compile_with_sources(&args.file)?;
     // a model that cannot be stamped is reported where its cause is (E0227 …), as every
     // other command does
-    if compiled.model.array(&args.model).is_some() || compiled.model.system(&args.model).is_some() {
+    if compiled.module.array(&args.model).is_some() || compiled.module.system(&args.model).is_some()
+    {
         stamp(&args.file, &compiled, &args.model)?;
     }
-    let model = compiled.model;
+    let model = compiled.module;
     let (model, name) = resolve(model, &args.model).map_err(|e| fail(&args.file, e))?;
     let mut r = analyze_array(&model, &name).map_err(|e| fail(&args.file, e))?;
     if name != args.model {

@@ -7,7 +7,7 @@ use super::params::{self, Scope, Setting, Value};
 use super::suggest;
 use crate::ast::{self, ArrayStmt, IndexItem};
 use crate::diagnostics::{agree, plural, Diagnostic, Span};
-use crate::ir::{self, CellVariant, Control};
+use crate::ir::{self, CellVariant, Control, ControlTarget};
 use crate::topology::{Fingerprint, Topology, TopologyError};
 
 pub(crate) struct Context<'a> {
@@ -470,7 +470,7 @@ impl<'a> Checker<'a> {
                     controls.push(Control {
                         name: format!("{}[{}]", inp.name, n + 1),
                         span: self.a.name.span,
-                        targets: vec![(n, i)],
+                        targets: vec![ControlTarget { cell: n, input: i }],
                         gain: 1.0,
                     });
                 }
@@ -549,7 +549,7 @@ impl<'a> Checker<'a> {
         types: &[Option<usize>],
         sizes: Sizes,
         driven: &mut Driven,
-    ) -> Vec<(usize, usize)> {
+    ) -> Vec<ControlTarget> {
         let gname = g.name.name.as_str();
         let mut targets = Vec::new();
         let mut seen_here: HashMap<usize, ()> = HashMap::new();
@@ -586,7 +586,7 @@ impl<'a> Checker<'a> {
                 continue;
             }
             driven.insert((n, input), (gname.to_string(), g.members_span));
-            targets.push((n, input));
+            targets.push(ControlTarget { cell: n, input });
         }
         targets
     }
@@ -679,9 +679,9 @@ impl<'a> Checker<'a> {
 
     /// The cell variants (identical cells share one) and each cell's variant; `None` once an
     /// error is reported.
-    fn variants(&mut self, cells: &CellTypes) -> Option<(Vec<CellVariant>, Vec<usize>)> {
+    fn variants(&mut self, cells: &CellTypes) -> Option<(Vec<CellVariant>, Vec<ir::VariantId>)> {
         let mut variants: Vec<CellVariant> = Vec::new();
-        let mut index: HashMap<(usize, Vec<u64>, String), usize> = HashMap::new();
+        let mut index: HashMap<(usize, Vec<u64>, String), ir::VariantId> = HashMap::new();
         let mut cell_variant = Vec::with_capacity(cells.cell_of.len());
         for n in 0..cells.cell_of.len() {
             // `None`: the cell's type failed its own checks; those errors are reported there.
@@ -702,9 +702,10 @@ impl<'a> Checker<'a> {
                 Some(&v) => v,
                 None => {
                     let variant = self.variant(n, ti, ov, &params, at)?;
+                    let v = ir::VariantId(variants.len());
                     variants.push(variant);
-                    index.insert(key, variants.len() - 1);
-                    variants.len() - 1
+                    index.insert(key, v);
+                    v
                 }
             };
             cell_variant.push(v);
@@ -734,7 +735,7 @@ impl<'a> Checker<'a> {
             );
             return None;
         }
-        let variant = params::variant(ti, ct, ov, &mut self.errs)?;
+        let variant = params::variant(ir::CellTypeId(ti), ct, ov, &mut self.errs)?;
         let start_errs = super::can_start::check(ct, &variant, at, &format!("cell {}", n + 1));
         if !start_errs.is_empty() {
             self.errs.extend(start_errs);

@@ -12,7 +12,7 @@ use crate::diagnostics::{agree, plural, Diagnostic, Span};
 use crate::ir::{self, Element, ElementKind, End, Named, NodeKind, OutputKind};
 
 pub(crate) fn check_system(
-    model: &ir::Model,
+    model: &ir::Module,
     broken: &[String],
     s: &ast::SystemDef,
 ) -> Result<ir::System, Vec<Diagnostic>> {
@@ -72,7 +72,7 @@ struct Elements {
 
 /// The checks of one system, one method per part, collecting errors in order.
 struct Checker<'a> {
-    model: &'a ir::Model,
+    model: &'a ir::Module,
     /// Cells and arrays that exist but failed their own checks.
     broken: &'a [String],
     s: &'a ast::SystemDef,
@@ -151,9 +151,9 @@ impl Checker<'_> {
     }
 
     /// The index of node `id`, or `None` (reported).
-    fn node_index(&mut self, nodes: &[Named<NodeKind>], id: &ast::Ident) -> Option<usize> {
+    fn node_index(&mut self, nodes: &[Named<NodeKind>], id: &ast::Ident) -> Option<ir::NodeId> {
         if let Some(i) = nodes.iter().position(|n| n.name == id.name) {
-            return Some(i);
+            return Some(ir::NodeId(i));
         }
         let mut d = Diagnostic::error(
             "E0231",
@@ -205,7 +205,7 @@ impl Checker<'_> {
             let tname = &target.cell.name;
             let kind = if let Some(ti) = self.model.cells.iter().position(|c| &c.name == tname) {
                 self.cell_element(scope, name, target, ti, &mut out)
-            } else if let Some(ai) = self.model.arrays.iter().position(|a| &a.name == tname) {
+            } else if let Some(ai) = self.model.array_id(tname) {
                 self.array_element(name, target, ai, &mut out)
             } else {
                 if self.broken.contains(tname) {
@@ -265,7 +265,7 @@ impl Checker<'_> {
                 .at(target.span, "with these settings"),
             );
         }
-        let variant = super::params::variant(ti, ct, &ov, errs);
+        let variant = super::params::variant(ir::CellTypeId(ti), ct, &ov, errs);
         if let Some(v) = &variant {
             let what = format!("element `{}`", name.name);
             errs.extend(super::can_start::check(ct, v, target.span, &what));
@@ -288,7 +288,7 @@ impl Checker<'_> {
         &mut self,
         name: &ast::Ident,
         target: &ast::CellRef,
-        ai: usize,
+        ai: ir::ArrayId,
         out: &mut Elements,
     ) -> Option<ElementKind> {
         let (model, tname) = (self.model, &target.cell.name);
@@ -343,9 +343,9 @@ impl Checker<'_> {
         let mut used = vec![false; nodes.len()];
         let mut sets = UnionFind::new(nodes.len());
         for e in elements {
-            used[e.left] = true;
-            used[e.right] = true;
-            sets.union(e.left, e.right);
+            used[e.left.index()] = true;
+            used[e.right.index()] = true;
+            sets.union(e.left.index(), e.right.index());
         }
         if !self.errs.is_empty() {
             return;
@@ -430,7 +430,7 @@ impl Checker<'_> {
         of: &ast::Ident,
         field: &ast::Ident,
     ) -> Option<OutputKind> {
-        if let Some(ni) = nodes.iter().position(|n| n.name == of.name) {
+        if let Some(ni) = nodes.iter().position(|n| n.name == of.name).map(ir::NodeId) {
             match field.name.as_str() {
                 "x" => Some(OutputKind::NodeX(ni)),
                 "v" => Some(OutputKind::NodeV(ni)),
@@ -447,7 +447,11 @@ impl Checker<'_> {
                     None
                 }
             }
-        } else if let Some(ei) = elements.iter().position(|e| e.name == of.name) {
+        } else if let Some(ei) = elements
+            .iter()
+            .position(|e| e.name == of.name)
+            .map(ir::ElementId)
+        {
             match field.name.as_str() {
                 "force" | "force_left" => Some(OutputKind::Force(ei, End::Left)),
                 "force_right" => Some(OutputKind::Force(ei, End::Right)),
@@ -482,12 +486,12 @@ impl Checker<'_> {
 
 /// `cell Stage = system Inner;`: a cell type standing for a system with two ports.
 pub(crate) fn macro_cell(
-    model: &ir::Model,
+    model: &ir::Module,
     broken: &[String],
     name: &ast::Ident,
     system: &ast::Ident,
 ) -> Result<ir::CellType, Vec<Diagnostic>> {
-    let Some(si) = model.systems.iter().position(|s| s.name == system.name) else {
+    let Some(si) = model.system_id(&system.name) else {
         if broken.contains(&system.name) {
             return Err(vec![]);
         }

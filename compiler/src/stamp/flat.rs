@@ -14,7 +14,10 @@
 
 use std::ops::Range;
 
-use crate::ir::{CellVariant, ElementKind, End, Expr, Model, NodeKind, OutputKind, Var};
+use crate::ir::{
+    ArrayId, CellVariant, ElementKind, End, Expr, Module, NodeId, NodeKind, OutputKind, SystemId,
+    Var,
+};
 
 /// Where a node's position or velocity comes from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,7 +100,7 @@ impl<'m> Flat<'m> {
     #[allow(clippy::too_many_arguments)]
     fn cell(
         &mut self,
-        model: &'m Model,
+        model: &'m Module,
         variant: &'m CellVariant,
         left: usize,
         right: usize,
@@ -112,9 +115,9 @@ impl<'m> Flat<'m> {
                 let (lp, rp) = sys.ports().expect("macro-cells have two ports (checked)");
                 let given = (0..sys.nodes.len())
                     .map(|i| {
-                        if i == lp {
+                        if NodeId(i) == lp {
                             Some(left)
-                        } else if i == rp {
+                        } else if NodeId(i) == rp {
                             Some(right)
                         } else {
                             None
@@ -155,8 +158,8 @@ impl<'m> Flat<'m> {
     #[allow(clippy::too_many_arguments)]
     fn array(
         &mut self,
-        model: &'m Model,
-        ai: usize,
+        model: &'m Module,
+        ai: ArrayId,
         left: usize,
         right: usize,
         slots: &[usize],
@@ -207,12 +210,13 @@ impl<'m> Flat<'m> {
             .map(|&v| vec![Vec::new(); model.cells[a.variants[v].cell_type].inputs.len()])
             .collect();
         for (k, ctrl) in a.controls.iter().enumerate() {
-            for &(n, i) in &ctrl.targets {
-                drives[n][i].extend(controls[k].iter().map(|&(col, g)| (col, g * ctrl.gain)));
+            for t in &ctrl.targets {
+                drives[t.cell][t.input]
+                    .extend(controls[k].iter().map(|&(col, g)| (col, g * ctrl.gain)));
             }
         }
         for (n, d) in drives.into_iter().enumerate() {
-            let variant = &a.variants[a.cell_variant[n]];
+            let variant = a.variant_of(n);
             let (l, r) = (node_of[a.topology.left[n]], node_of[a.topology.right[n]]);
             self.cell(model, variant, l, r, &cell_slots[n], d, poff);
         }
@@ -224,8 +228,8 @@ impl<'m> Flat<'m> {
     /// `poff + j` and its array elements' tunable params are added to the model's.
     fn system(
         &mut self,
-        model: &'m Model,
-        si: usize,
+        model: &'m Module,
+        si: SystemId,
         given: Vec<Option<usize>>,
         slots: &[usize],
         controls: &[Drive],
@@ -267,7 +271,7 @@ impl<'m> Flat<'m> {
         let mut ranges = Vec::with_capacity(sys.elements.len());
         for e in &sys.elements {
             let start = self.prims.len();
-            let (l, r) = (nodes[e.left], nodes[e.right]);
+            let (l, r) = (nodes[e.left.index()], nodes[e.right.index()]);
             match &e.kind {
                 ElementKind::Cell(v) => {
                     let ct = &model.cells[v.cell_type];
@@ -302,7 +306,7 @@ impl<'m> Flat<'m> {
 }
 
 /// A bare array: its end positions and velocities are inputs (thesis eq 23).
-pub(crate) fn from_array(model: &Model, ai: usize) -> Flat<'_> {
+pub(crate) fn from_array(model: &Module, ai: ArrayId) -> Flat<'_> {
     let a = &model.arrays[ai];
     let states = a.state_names(&model.cells);
     let nx = states.len();
@@ -344,7 +348,7 @@ pub(crate) fn from_array(model: &Model, ai: usize) -> Flat<'_> {
 }
 
 /// A system: prescribed nodes (`input`, `port`) give position and velocity inputs.
-pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
+pub(crate) fn from_system(model: &Module, si: SystemId) -> Flat<'_> {
     let sys = &model.systems[si];
     let nx = sys.states.len();
     let prescribed: Vec<usize> = (0..sys.nodes.len())
@@ -388,18 +392,18 @@ pub(crate) fn from_system(model: &Model, si: usize) -> Flat<'_> {
     let (nodes, ranges) = f.system(model, si, given, &slots, &controls, Some(0));
     for o in &sys.outputs {
         f.outputs.push(match o.value {
-            OutputKind::NodeX(n) => OutputRef::X(nodes[n]),
-            OutputKind::NodeV(n) => OutputRef::V(nodes[n]),
+            OutputKind::NodeX(n) => OutputRef::X(nodes[n.index()]),
+            OutputKind::NodeV(n) => OutputRef::V(nodes[n.index()]),
             OutputKind::Force(e, end) => {
                 let el = &sys.elements[e];
-                let node = nodes[if end == End::Left { el.left } else { el.right }];
+                let node = nodes[if end == End::Left { el.left } else { el.right }.index()];
                 OutputRef::Force {
                     node,
-                    prims: ranges[e].clone(),
+                    prims: ranges[e.index()].clone(),
                 }
             }
             OutputKind::NodeForce(n) => OutputRef::Force {
-                node: nodes[n],
+                node: nodes[n.index()],
                 prims: 0..f.prims.len(),
             },
         });
