@@ -1,21 +1,14 @@
 //! `cellc analyze`: the static, stochastic and robustness properties of an array or a
 //! two-port system (thesis ch. 5) as JSON or text, and optionally SVG plots.
 //!
-//! The numbers come from `cellarray::analysis`, the arrays it needs from
-//! `cellc::transform` (a two-port system as the one cell of an array, its ports the ends; a
-//! lone cell for RAF/RAD and, once per cell variant, to learn how many primitive cells a
-//! macro-cell flattens into). This layer is the join of the two: it stamps those arrays
-//! and hands the runtime the stamped structure, topology and control wiring. Broken-cell
-//! variants are solved by the runtime from the structure, without re-stamping.
+//! The analysis itself is `cellarray_studio` (the join of compiler and runtime); this module
+//! parses the arguments and writes the report.
 
-use cellc::diagnostics::{agree, plural};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use cellarray::analysis::{self, AnalysisError, Layout, Properties};
-use cellarray::StateSpace;
-use cellc::ir::{Array, Module};
-use cellc::transform::{self, TwoPortError};
+use cellarray::analysis;
+use cellarray_studio::{analyze_array, resolve, Report};
 use serde_json::{json, Value};
 
 use crate::common::{compile_with_sources, stamp, Failure, Format, Outcome};
@@ -52,175 +45,12 @@ wfff [{k, broken_cells, max_force, loss, stiffness, sensitivity, exact}], sensit
 variance_normalized}], recruitment [{level, group, tension, tension_normalized}] and, with
 --pmf P, pmf {p, points [{tension, probability}]}.";
 
-/// Exhaustive WFFF search while there are at most this many k-subsets of cells.
-const EXACT_LIMIT: usize = 5000;
 /// The most support points of an exact PMF.
 const PMF_LIMIT: usize = 200_000;
 
 fn fail(file: &Path, e: impl std::fmt::Display) -> Failure {
     eprintln!("error: {}: {e}", file.display());
     Failure::User
-}
-
-/// Stamp `replacement` in place of array `ai` of `work` (same name).
-fn stamp_as(work: &mut Module, ai: usize, replacement: Array) -> Result<StateSpace, String> {
-    let name = work.arrays[ai].name.clone();
-    work.arrays[ai] = replacement;
-    cellc::stamp::stamp(work, &name).map_err(|e| e.to_string())
-}
-
-/// Everything `analyze` prints, computed.
-pub struct Report {
-    pub props: Properties,
-    pub controls: Vec<String>,
-    pub raf_rad: (f64, f64),
-    pub identical_cells: bool,
-    pub robustness: analysis::Robustness,
-    pub broadcast: Vec<analysis::BroadcastRow>,
-    pub recruitment: Vec<analysis::RecruitmentStep>,
-}
-
-/// The name of the one-cell array a two-port system is analysed as.
-const WRAP: &str = "AnalyzeTwoPort";
-
-/// What `analyze NAME` analyses: an array, or a two-port system as a one-cell array.
-fn resolve(model: Module, name: &str) -> Result<(Module, String), String> {
-    if model.arrays.iter().any(|a| a.name == name) {
-        return Ok((model, name.to_string()));
-    }
-    if model.system(name).is_some() {
-        return match transform::two_port_array(&model, name, WRAP) {
-            Ok(m) => Ok((m, WRAP.to_string())),
-            Err(TwoPortError::InputNode) => Err(format!(
-                "`{name}` cannot be used as a cell: it has an `input` node; a macro-cell's only \
-                 prescribed nodes are its two ports"
-            )),
-            Err(_) => Err(format!(
-                "`{name}` is a system without exactly two `port` nodes; analyze takes an array \
-                 or a two-port system (`node left port; node right port;`), whose ports are \
-                 its ends"
-            )),
-        };
-    }
-    let mut names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
-    names.extend(
-        model
-            .systems
-            .iter()
-            .filter(|s| s.ports().is_some())
-            .map(|s| s.name.as_str()),
-    );
-    Err(format!(
-        "no array or two-port system named `{name}`; the models are: {}",
-        if names.is_empty() {
-            "(none)".to_string()
-        } else {
-            names.join(", ")
-        }
-    ))
-}
-
-/// Analyse array `name` of `model`.
-pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
-    let Some(ai) = model.arrays.iter().position(|a| a.name == name) else {
-        let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
-        return Err(format!(
-            "no array named `{name}`; the arrays are: {}",
-            if names.is_empty() {
-                "(none)".to_string()
-            } else {
-                names.join(", ")
-            }
-        ));
-    };
-    let a = &model.arrays[ai];
-    let lay = transform::layout(a);
-    let err = |e: AnalysisError| e.to_string();
-    analysis::graph::check(&lay).map_err(err)?;
-    let ss = cellc::stamp::stamp(model, name).map_err(|e| e.to_string())?;
-    // how many primitive cells each cell variant flattens into (a macro-cell: several)
-    let mut work = model.clone();
-    let mut prims_of_variant: Vec<Option<usize>> = vec![None; a.variants.len()];
-    for (c, &v) in a.cell_variant.iter().enumerate() {
-        if prims_of_variant[v.index()].is_none() {
-            let one = stamp_as(&mut work, ai, transform::lone_cell(a, c))?;
-            prims_of_variant[v.index()] = Some(one.structure.cells.len());
-        }
-    }
-    let counts: Vec<usize> = a
-        .cell_variant
-        .iter()
-        .map(|&v| prims_of_variant[v.index()].unwrap_or(1))
-        .collect();
-    let mut statics = analysis::StaticArray::new(&ss, &lay, &counts).map_err(err)?;
-    // nonlinear cells: name them (array numbering) and their types
-    let nonlinear: Vec<usize> = (0..a.topology.cells())
-        .filter(|&c| {
-            statics.cell_prims[c]
-                .clone()
-                .any(|p| statics.net.nonlinear[statics.net.prim_variant[p]])
-        })
-        .collect();
-    if let Some(&c) = nonlinear.first() {
-        let ct = &model.cells[a.variant_of(c).cell_type];
-        let list: Vec<String> = nonlinear
-            .iter()
-            .take(8)
-            .map(|c| (c + 1).to_string())
-            .collect();
-        return Err(format!(
-            "cell{} {}{} of `{name}` (`{}`{}) {} nonlinear: {} equations are not affine in \
-             xL, xR, vL, vR, its states and inputs. Static analysis covers affine models \
-             (linear cells, constant offsets, macro-cells of them), whose static force \
-             function is exact; for a nonlinear array, simulate to steady state \
-             (`cellc simulate`) instead",
-            plural(nonlinear.len()),
-            list.join(", "),
-            if nonlinear.len() > 8 { ", …" } else { "" },
-            ct.name,
-            if ct.system.is_some() {
-                ", a macro-cell containing a nonlinear cell"
-            } else {
-                ""
-            },
-            agree(nonlinear.len(), "is", "are"),
-            if ct.system.is_some() {
-                "some of its cells'"
-            } else {
-                "its"
-            },
-        ));
-    }
-    let ff = statics.force_function().map_err(err)?;
-    let props = analysis::properties(&ff).map_err(err)?;
-    if props.max_force.abs() < 1e-300 {
-        return Err(format!(
-            "`{name}` has no maximum force (no control input moves the tension); nothing to normalise by"
-        ));
-    }
-    let gain = transform::cell_gains(a);
-    // one lone cell (the first driven one) with its controls, for RAF / RAD
-    let first = gain.iter().position(|&g| g != 0.0).unwrap_or(0);
-    let identical_cells = a.cell_variant.iter().all(|&v| v == a.cell_variant[first])
-        && gain.iter().all(|&g| g == 0.0 || g == gain[first]);
-    let lone_ss = stamp_as(&mut work, ai, transform::lone_cell(a, first))?;
-    let lone_ff = analysis::force_function(&lone_ss, &Layout::lone_cell()).map_err(err)?;
-    let lone_props = analysis::properties(&lone_ff).map_err(err)?;
-    let raf_rad = analysis::raf_rad(&props, &lone_props);
-    let robustness = analysis::robustness(&lay, props.max_force, 3, EXACT_LIMIT, |sub| {
-        statics.sub_force_function(sub)
-    })
-    .map_err(err)?;
-    let base = props.offset; // the tension at relaxed length with every control off
-    Ok(Report {
-        broadcast: analysis::broadcast_rows(&props.sensitivity, base, props.max_force),
-        recruitment: analysis::recruitment(&props.sensitivity, base, props.max_force),
-        controls: a.controls.iter().map(|c| c.name.clone()).collect(),
-        props,
-        raf_rad,
-        identical_cells,
-        robustness,
-    })
 }
 
 pub fn run(args: AnalyzeArgs) -> Outcome {
