@@ -106,45 +106,35 @@ pub struct SweepArgs {
 const DEFAULT_CELLS: &str =
     "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n";
 
-/// `--cell`: `Name` or `Name(p = v, …)` with numbers `v`, as a cell type name and the params
-/// it sets.
+/// `--cell`: `Name` or `Name(p = v, …)` as after `cell =` in an array, each `v` a constant
+/// expression: the cell type name and the params it sets. An error is the located
+/// diagnostic, rendered against the argument's text.
 fn parse_cell_ref(text: &str) -> Result<(String, Vec<(String, f64)>), String> {
-    let (name, args) = match text.split_once('(') {
-        Some((name, rest)) => match rest.trim_end().strip_suffix(')') {
-            Some(args) => (name.trim(), Some(args)),
-            None => return Err("expected `)` at the end".to_string()),
-        },
-        None => (text.trim(), None),
-    };
-    let ident = |s: &str| {
-        s.chars()
-            .next()
-            .is_some_and(|c| c.is_alphabetic() || c == '_')
-            && s.chars().all(|c| c.is_alphanumeric() || c == '_')
-    };
-    if !ident(name) {
-        return Err(format!(
-            "`{name}` is not a cell type name; write e.g. `Spring` or `Spring(k = 2)`"
-        ));
-    }
+    let mut sources = cellc::diagnostics::SourceMap::new();
+    let file = sources.add("--cell", text);
+    let rendered = |d: Vec<cellc::diagnostics::Diagnostic>| sources.render(&d, false);
+    let r = cellc::syntax::parse_cell_ref(file, text).map_err(|d| rendered(vec![d]))?;
     let mut settings = Vec::new();
-    for part in args.iter().flat_map(|a| a.split(',')) {
-        if part.trim().is_empty() && args.is_some_and(|a| a.trim().is_empty()) {
-            continue;
-        }
-        let Some((p, v)) = part.split_once('=') else {
-            return Err(format!("`{}`: expected PARAM = VALUE", part.trim()));
-        };
-        let (p, v) = (p.trim(), v.trim());
-        if !ident(p) {
-            return Err(format!("`{p}` is not a param name"));
-        }
-        match v.parse::<f64>() {
-            Ok(x) if x.is_finite() => settings.push((p.to_string(), x)),
-            _ => return Err(format!("the value of `{p}`, `{v}`, is not a number")),
+    let mut errs = Vec::new();
+    for (p, e) in &r.params {
+        match cellc::sema::constant(e, &format!("the value of `{}`", p.name)) {
+            Ok(v) if v.is_finite() => settings.push((p.name.clone(), v)),
+            Ok(v) => {
+                errs.push(
+                    cellc::diagnostics::Diagnostic::error(
+                        "E0118",
+                        format!("param `{}` evaluates to {v}", p.name),
+                    )
+                    .at(e.span, "not a finite number"),
+                );
+            }
+            Err(mut d) => errs.append(&mut d),
         }
     }
-    Ok((name.to_string(), settings))
+    if !errs.is_empty() {
+        return Err(rendered(errs));
+    }
+    Ok((r.cell.name.clone(), settings))
 }
 
 /// The template model: the cell types, and the one-cell array `SweepTopology` of the sweep's
@@ -171,8 +161,8 @@ fn template(args: &SweepArgs) -> Result<Module, String> {
             args.mass
         ));
     }
-    let (cell, settings) =
-        parse_cell_ref(&args.cell).map_err(|e| format!("--cell `{}`: {e}", args.cell))?;
+    let (cell, settings) = parse_cell_ref(&args.cell)
+        .map_err(|e| format!("--cell `{}` is not a cell reference:\n\n{e}", args.cell))?;
     let variant = transform::cell_variant(&model, &cell, &settings)
         .map_err(|e| format!("--cell `{}`: {e}", args.cell))?;
     let ct = &model.cells[variant.cell_type];
@@ -435,6 +425,12 @@ mod tests {
             p("Hill(k = 2.5, b=-1e-3)"),
             Ok(("Hill".into(), vec![("k".into(), 2.5), ("b".into(), -1e-3)]))
         );
+        assert_eq!(
+            p("Spring(k = 2*3 - 1)"),
+            Ok(("Spring".into(), vec![("k".into(), 5.0)]))
+        );
+        let e = p("Spring(k = x)").unwrap_err();
+        assert!(e.contains("E0206") && e.contains("--cell:1:12"), "{e}");
         assert!(p("Spring(k = 2").is_err());
         assert!(p("Spring(k)").is_err());
         assert!(p("Spring(k = x)").is_err());

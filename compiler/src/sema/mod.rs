@@ -232,3 +232,14 @@ fn edit_distance(a: &str, b: &str) -> usize {
     }
     row[b.len()]
 }
+
+/// The value of a constant expression given on its own (a cell param set on the command
+/// line): numbers, operators and functions, no names. `what` names it in the diagnostics
+/// (E0206 for a name, as for any value that must be a constant).
+pub fn constant(e: &ast::Expr, what: &str) -> Result<f64, Vec<Diagnostic>> {
+    let mut errs = Vec::new();
+    match params::Scope::default().value(e, what, false, &mut errs) {
+        Ok(v) if errs.is_empty() => Ok(v.value),
+        _ => Err(errs),
+    }
+}

@@ -383,7 +383,7 @@ impl Builder {
             .collect()
     }
 
-    fn cell_ref(&self, p: Pair<Rule>) -> PResult<CellRef> {
+    pub(super) fn cell_ref(&self, p: Pair<Rule>) -> PResult<CellRef> {
         let span = self.span(p.as_span());
         let mut it = p.into_inner();
         let cell = self.ident(it.next().expect("cell"));

@@ -12,4 +12,4 @@ pub mod parser;
 mod recover;
 mod scan;
 
-pub use parser::{parse_file, parse_fingerprint};
+pub use parser::{parse_cell_ref, parse_file, parse_fingerprint};

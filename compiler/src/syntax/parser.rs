@@ -42,6 +42,22 @@ pub fn parse_file(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {
     }
 }
 
+/// Parse a cell reference given on its own (e.g. on the command line): `Spring` or
+/// `Spring(k = 2*3)`, as after `cell =` in an array.
+pub fn parse_cell_ref(file: FileId, text: &str) -> Result<CellRef, Diagnostic> {
+    if let Some(d) = check_limits(file, text) {
+        return Err(d);
+    }
+    let b = Builder::new(file, 0);
+    match CellParser::parse(Rule::cell_ref_input, text) {
+        Ok(mut pairs) => {
+            let top = pairs.next().expect("cell_ref_input rule");
+            b.cell_ref(top.into_inner().next().expect("cell_ref"))
+        }
+        Err(e) => Err(syntax_error(file, 0, e, text)),
+    }
+}
+
 /// Parse a fingerprint given on its own (e.g. on the command line).
 pub fn parse_fingerprint(file: FileId, text: &str) -> Result<FingerprintAst, Diagnostic> {
     if let Some(d) = check_limits(file, text) {
