@@ -139,6 +139,8 @@ pub enum VariantError {
     Twice { param: String },
     /// A param evaluates to a value that is not a finite number.
     NotFinite { param: String, value: f64 },
+    /// The variant cannot start (an equation is not finite at rest): sema's message.
+    CannotStart { message: String },
 }
 
 impl std::fmt::Display for VariantError {
@@ -169,6 +171,7 @@ impl std::fmt::Display for VariantError {
             VariantError::NotFinite { param, value } => {
                 write!(f, "param `{param}` evaluates to {value}")
             }
+            VariantError::CannotStart { message } => f.write_str(message),
         }
     }
 }
@@ -220,12 +223,20 @@ pub fn cell_variant(
             })
         })
         .collect();
-    Ok(CellVariant {
+    let variant = CellVariant {
         cell_type: CellTypeId(ti),
         params,
         init,
         tunable: vec![],
-    })
+    };
+    // the check sema runs on every variant of an array: its equations are finite at rest
+    let start = crate::sema::can_start::check(ct, &variant, ct.span, &format!("cell `{cell}`"));
+    if let Some(d) = start.first() {
+        return Err(VariantError::CannotStart {
+            message: d.message.clone(),
+        });
+    }
+    Ok(variant)
 }
 
 /// Why a system cannot be the one cell of an array.
@@ -418,6 +429,12 @@ cell PairCell = system Pair;
         assert_eq!(e.unwrap_err(), VariantError::Twice { param: "k".into() });
         let e = cell_variant(&m, "Spring2", &[("k".into(), f64::INFINITY)]);
         assert!(matches!(e, Err(VariantError::NotFinite { .. })));
+        // a variant whose equations are not finite at rest is refused, as sema refuses it
+        // in an array
+        let m = model("cell Inv { param k = 1.0; input theta; force = (xR - xL) + theta + 1/k; }");
+        assert!(cell_variant(&m, "Inv", &[]).is_ok());
+        let e = cell_variant(&m, "Inv", &[("k".into(), 0.0)]);
+        assert!(matches!(e, Err(VariantError::CannotStart { .. })), "{e:?}");
     }
 
     #[test]

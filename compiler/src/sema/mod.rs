@@ -8,7 +8,7 @@
 //! prelude and give way to user definitions of the same name.
 
 mod array;
-mod can_start;
+pub(crate) mod can_start;
 mod cell;
 mod params;
 mod system;
