@@ -117,17 +117,9 @@ fn parse_cell_ref(text: &str) -> Result<(String, Vec<(String, f64)>), String> {
     let mut settings = Vec::new();
     let mut errs = Vec::new();
     for (p, e) in &r.params {
+        // a value that is not finite is an error of `constant` already (E0118)
         match cellc::sema::constant(e, &format!("the value of `{}`", p.name)) {
-            Ok(v) if v.is_finite() => settings.push((p.name.clone(), v)),
-            Ok(v) => {
-                errs.push(
-                    cellc::diagnostics::Diagnostic::error(
-                        "E0118",
-                        format!("param `{}` evaluates to {v}", p.name),
-                    )
-                    .at(e.span, "not a finite number"),
-                );
-            }
+            Ok(v) => settings.push((p.name.clone(), v)),
             Err(mut d) => errs.append(&mut d),
         }
     }
