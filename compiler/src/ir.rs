@@ -93,6 +93,8 @@ pub enum Var {
     VR,
     /// `t`: time.
     T,
+    /// A value of a system's mechanism (only in [`Mechanism`] expressions).
+    Mech(MVar),
 }
 
 /// An expression tree over [`Var`]s.
@@ -355,6 +357,17 @@ pub enum NodeKind {
     Port,
     /// A free node with this mass.
     Mass(f64),
+    /// Generalized coordinate `c` of the system's [`Mechanism`]: its position and velocity
+    /// are states, and the forces of the elements on it are generalized forces (the
+    /// mechanism's mass-matrix solve gives its acceleration).
+    Coord(usize),
+    /// The moving end of the elements placed along path `path` of the [`Mechanism`]
+    /// (`element … along PATH`): position `l(q) − reference`, velocity `dl/dt`. Never a
+    /// state; the force on it enters the coordinates as `Q_j = F ∂l/∂q_j`.
+    Path {
+        path: usize,
+        reference: f64,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -389,6 +402,126 @@ pub enum OutputKind {
     Force(ElementId, End),
     /// The force all elements exert on a node (for a fixed node: its reaction).
     NodeForce(NodeId),
+    /// An expression of the mechanism's geometry (`output hand_x = x(hand);`).
+    Mech(usize),
+    /// The generalized force of an element on a coordinate (`moment(element, coord)`): the
+    /// joint moment (N m) or force of that element.
+    Moment(ElementId, usize),
+}
+
+/// A generalized coordinate: its initial value and rate, and optional limits (a range that
+/// `check` and the trim tool enforce and a run reports when crossed).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coord {
+    pub init: f64,
+    pub rate: f64,
+    pub limits: Option<(f64, f64)>,
+}
+
+/// A point `(x, z)` of the plane (x forward, z up).
+pub type Vec2 = [f64; 2];
+
+/// How a link moves relative to its parent.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Joint {
+    /// Turns by coordinate `coord` (radians, positive counter-clockwise seen with x to the
+    /// right and z up) about the parent's point `at` (in the parent's frame).
+    Revolute { coord: usize, at: Vec2 },
+    /// Slides by coordinate `coord` (metres) along `axis` (a unit vector; in the world frame
+    /// when `world`, else in the parent's frame) from the parent's point `at`. With a world
+    /// axis the link does not turn; otherwise it turns with its parent.
+    Prismatic {
+        coord: usize,
+        at: Vec2,
+        axis: Vec2,
+        world: bool,
+    },
+}
+
+/// A rigid body of a planar serial linkage. Its frame: origin at its joint; at rest
+/// (all coordinates 0) its axes are the world's (x forward, z up) and the link hangs along
+/// −z: its far end is at `(0, −length)`, its centre of mass at `(0, −com)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    /// The link it is jointed to; `None`: the ground (the world frame).
+    pub parent: Option<usize>,
+    pub joint: Joint,
+    pub length: f64,
+    pub com: f64,
+    pub mass: f64,
+    /// Moment of inertia about the centre of mass, kg m².
+    pub inertia: f64,
+    /// Factor on the system's gravity for this body (0: its weight is carried, as by a rail).
+    pub gravity: f64,
+}
+
+/// A point fixed in a link's frame (`link: None`: in the world frame).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    pub link: Option<usize>,
+    pub at: Vec2,
+}
+
+/// One point of a path; a via point with `wraps: Some(l)` is conditional: it is used only
+/// while the straight line from the last used point to the path's end would pass between
+/// it and the joint of link `l` (the two on opposite sides of that line).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathPoint {
+    pub point: usize,
+    pub wraps: Option<usize>,
+}
+
+/// A polyline through points (first: origin, last: insertion); its length is a function of
+/// the coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Path {
+    pub points: Vec<PathPoint>,
+}
+
+/// A value the mechanism's expressions (energies, outputs) may read, besides params.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MVar {
+    /// Coordinate c.
+    Coord(usize),
+    /// Its rate.
+    Rate(usize),
+    /// World x, z of a point, and their rates.
+    PointX(usize),
+    PointZ(usize),
+    PointVX(usize),
+    PointVZ(usize),
+    /// Length of a path, and its rate.
+    Length(usize),
+    LengthRate(usize),
+    /// Moment arm of path p about coordinate c: `−∂l_p/∂q_c`.
+    MomentArm(usize, usize),
+}
+
+/// An expression of the mechanism: params folded, [`MVar`]s as `Var::Mech`.
+pub type MExpr = Expr;
+
+/// The mechanism of a system: generalized coordinates and the inertia and potential that
+/// give Lagrange's equations `M(q) q̈ = Q − c(q, q̇) − ∂V/∂q`, from a planar serial linkage
+/// (links, gravity) and/or energies written as expressions.
+#[derive(Clone, Debug, Default)]
+pub struct Mechanism {
+    pub coords: Vec<Named<Coord>>,
+    /// Gravity, m/s², along −z.
+    pub gravity: f64,
+    pub links: Vec<Named<Link>>,
+    pub points: Vec<Named<Point>>,
+    pub paths: Vec<Named<Path>>,
+    /// `kinetic = …;`: added to the links' kinetic energy; must be a quadratic form in the
+    /// rates. Reads [`MVar`]s and nothing else.
+    pub kinetic: Option<Named<MExpr>>,
+    /// `potential = …;`: added to the links' potential energy; reads coordinates and points.
+    pub potential: Option<Named<MExpr>>,
+}
+
+impl Mechanism {
+    pub fn is_empty(&self) -> bool {
+        self.coords.is_empty()
+    }
 }
 
 /// A checked system: a network of nodes and elements (thesis ch. 4).
@@ -407,6 +540,10 @@ pub struct System {
     pub params: TunableParams,
     /// Free nodes whose mass depends on tunable params: `(node index, expression)`.
     pub mass_tunable: Vec<(usize, Expr)>,
+    /// Its generalized coordinates, linkage, points and paths (empty for a 1-D network).
+    pub mechanism: Mechanism,
+    /// The expressions of [`OutputKind::Mech`] outputs.
+    pub mech_outputs: Vec<MExpr>,
 }
 
 impl System {

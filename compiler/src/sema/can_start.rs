@@ -34,6 +34,8 @@ fn initial_value(ct: &CellType, params: &[f64], init: &[f64], e: &Expr, depth: u
         }
         Var::Let(_) => f64::NAN,
         Var::Input(_) | Var::XL | Var::XR | Var::VL | Var::VR | Var::T => 0.0,
+        // cells never read the mechanism
+        Var::Mech(_) => f64::NAN,
     })
 }
 

@@ -59,6 +59,8 @@ pub(crate) fn check_system(
         states,
         params: tunables,
         mass_tunable,
+        mechanism: ir::Mechanism::default(),
+        mech_outputs: Vec::new(),
     })
 }
 

@@ -222,6 +222,8 @@ fn lower(pool: &mut Pool, cx: &Cx, e: &Expr, lets: &mut HashMap<usize, Id>) -> I
             Var::VL => pool.sym(VL),
             Var::VR => pool.sym(VR),
             Var::T => pool.sym(T),
+            // cells never read the mechanism (sema)
+            Var::Mech(_) => pool.constant(f64::NAN),
         },
         Expr::Neg(a) => {
             let a = lower(pool, cx, a, lets);

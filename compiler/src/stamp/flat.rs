@@ -58,6 +58,15 @@ pub(crate) enum OutputRef {
         node: usize,
         prims: Range<usize>,
     },
+    /// Expression `k` of the system's mechanism outputs.
+    Mech(usize),
+    /// The generalized force on coordinate `coord` of the primitives in `prims` through
+    /// their (right-end) node `node`.
+    Moment {
+        node: usize,
+        prims: Range<usize>,
+        coord: usize,
+    },
 }
 
 pub(crate) struct Flat<'m> {
@@ -406,6 +415,15 @@ pub(crate) fn from_system(model: &Module, si: SystemId) -> Flat<'_> {
                 node: nodes[n.index()],
                 prims: 0..f.prims.len(),
             },
+            OutputKind::Mech(k) => OutputRef::Mech(k),
+            OutputKind::Moment(e, coord) => {
+                let el = &sys.elements[e];
+                OutputRef::Moment {
+                    node: nodes[el.right.index()],
+                    prims: ranges[e.index()].clone(),
+                    coord,
+                }
+            }
         });
         f.outputs_names.push(o.name.clone());
     }

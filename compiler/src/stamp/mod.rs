@@ -175,7 +175,7 @@ impl Stamper<'_, '_> {
             let pos = match out {
                 OutputRef::X(n) => flat.nodes[*n].x,
                 OutputRef::V(n) => flat.nodes[*n].v,
-                OutputRef::Force { .. } => continue,
+                OutputRef::Force { .. } | OutputRef::Mech(_) | OutputRef::Moment { .. } => continue,
             };
             match pos {
                 Pos::State(j) => self.t.c.push((o, j, 1.0)),
