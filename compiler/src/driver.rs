@@ -122,18 +122,30 @@ pub fn emit(
             path,
         } => compile_str_in(name, text, dir, path),
     };
-    let result =
-        match &c.module {
-            Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
-                .map_err(EmitError::Stamp)
-                .map(|ss| Emitted {
-                    generated: generate(&ss, target, opts),
-                    state_space: ss,
-                }),
-            _ => Err(EmitError::Source {
-                count: c.errors().count(),
+    let result = match &c.module {
+        Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
+            .map_err(EmitError::Stamp)
+            .and_then(|ss| {
+                if ss.mechanism.is_empty() {
+                    Ok(ss)
+                } else {
+                    Err(EmitError::Stamp(crate::stamp::StampError {
+                        message: format!(
+                            "`{model}` has generalized coordinates: code generation for \
+                                 mechanisms is not available in this build"
+                        ),
+                        diagnostic: None,
+                    }))
+                }
+            })
+            .map(|ss| Emitted {
+                generated: generate(&ss, target, opts),
+                state_space: ss,
             }),
-        };
+        _ => Err(EmitError::Source {
+            count: c.errors().count(),
+        }),
+    };
     (c, result)
 }
 
@@ -175,6 +187,7 @@ fn empty_model(name: &str) -> StateSpace {
         params: Vec::new(),
         mass_scales: Default::default(),
         delays: Vec::new(),
+        mechanism: Default::default(),
     }
 }
 

@@ -421,6 +421,7 @@ fn eval(ct: &CellType, env: &Env, e: &Expr) -> f64 {
         Var::State(q) => env.w[q],
         Var::Input(i) => env.input[i],
         Var::Param(p) => env.params[p],
+        Var::Mech(_) => f64::NAN,
         Var::Let(l) => eval(ct, env, &ct.lets[l].value),
     })
 }

@@ -8,6 +8,7 @@
 pub mod func;
 pub mod layout;
 pub mod linearize;
+pub mod mechanism;
 pub mod model;
 pub mod sparse;
 pub mod steady;
@@ -19,6 +20,7 @@ pub mod words;
 pub use func::{powf, CmpOp, Func};
 pub use layout::{Layout, SubArray};
 pub use linearize::KernelJacobians;
+pub use mechanism::{MechLayout, Mechanism, NotPositiveDefinite};
 pub use model::{
     CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure,
     Target, VariantInfo,

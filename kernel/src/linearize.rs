@@ -33,13 +33,20 @@ impl StateSpace {
         let mut values = Vec::new();
         let p = self.param_defaults();
         let mut delayed = vec![0.0; self.delays.len()];
+        // (kinematic nodes are read as values here: their own derivatives are not included)
+        let mut mwork = vec![0.0; self.mechanism.work_len().0];
+        if !self.mechanism.is_empty() {
+            self.mechanism.eval(x, &p, &mut mwork);
+        }
         for inst in &self.nonlinear.instances {
             // delayed values at their steady state, as in the reference evaluation
-            self.eval_instance(inst, &p, t, x, u, &mut values, &mut delayed);
+            self.eval_instance(inst, &p, t, x, u, &mwork, &mut values, &mut delayed);
             let jac = &jacobians[inst.kernel];
             work.resize(jac.tape.slots(), 0.0);
-            jac.tape
-                .eval(&|s| inst.symbol(s, t, x, u, &p, &delayed), &mut work);
+            jac.tape.eval(
+                &|s| inst.symbol(s, t, x, u, &p, &delayed, &|i| self.mechanism.aux(&mwork, i)),
+                &mut work,
+            );
             // ∂ output k / ∂ (state or input column): direct, and through a delay line
             // (a delayed value at steady state moves with its input)
             let mut partials: Vec<(usize, bool, usize, f64)> = Vec::new(); // (k, is_state, col, value)
@@ -51,7 +58,12 @@ impl StateSpace {
                     Source::Inputs(cols) => {
                         out.extend(cols.iter().map(|&(j, g)| (k, false, j, v * g)))
                     }
-                    Source::Zero | Source::Time | Source::Param(_) | Source::Delay(_) => {}
+                    // (a model with a mechanism is linearised by differences)
+                    Source::Zero
+                    | Source::Time
+                    | Source::Param(_)
+                    | Source::Delay(_)
+                    | Source::Aux(_) => {}
                 };
             // symbol s of output k with partial v: direct, or through the output feeding
             // delay line l and its own symbols (a delay of a delay: again, at most once per
@@ -84,7 +96,7 @@ impl StateSpace {
                         (Target::Deriv(r), false) => (&mut out.b, r),
                         (Target::Output(r), true) => (&mut out.c, r),
                         (Target::Output(r), false) => (&mut out.d, r),
-                        (Target::Delay(_), _) => continue,
+                        (Target::Delay(_), _) | (Target::Aux(_), _) => continue,
                     };
                     m.push((r, col, scale * v));
                 }
@@ -108,6 +120,9 @@ impl StateSpace {
         x: &[f64],
         u: &[f64],
     ) -> StateSpace {
+        if !self.mechanism.is_empty() {
+            return self.linearize_by_differences(t, x, u);
+        }
         let k = self.kernel_jacobian_at(jacobians, t, x, u);
         // rows of nodes with a tunable mass are the forces times 1/mass(params), which does
         // not depend on the state: their derivatives scale the same way
@@ -139,6 +154,61 @@ impl StateSpace {
             x0: x.to_vec(),
             nonlinear: Default::default(),
             mass_scales: Default::default(),
+            ..self.clone()
+        }
+    }
+
+    /// [`StateSpace::linearize`] by central differences of the reference evaluation: for a
+    /// model with a mechanism, whose accelerations come from a dense solve. Steps
+    /// `1e-6·max(1, |value|)`; the result is dense in the columns that matter.
+    fn linearize_by_differences(&self, t: f64, x: &[f64], u: &[f64]) -> StateSpace {
+        let (nx, nu, ny) = (self.states.len(), self.inputs.len(), self.outputs.len());
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        let mut c = Vec::new();
+        let mut d = Vec::new();
+        let column = |x: &[f64], u: &[f64]| (self.derivatives(t, x, u), self.output(t, x, u));
+        for j in 0..nx + nu {
+            let (mut xp, mut up) = (x.to_vec(), u.to_vec());
+            let (mut xm, mut um) = (x.to_vec(), u.to_vec());
+            let v = if j < nx { x[j] } else { u[j - nx] };
+            let h = 1e-6 * v.abs().max(1.0);
+            if j < nx {
+                xp[j] += h;
+                xm[j] -= h;
+            } else {
+                up[j - nx] += h;
+                um[j - nx] -= h;
+            }
+            let (fp, gp) = column(&xp, &up);
+            let (fm, gm) = column(&xm, &um);
+            let (mf, mg, col) = if j < nx {
+                (&mut a, &mut c, j)
+            } else {
+                (&mut b, &mut d, j - nx)
+            };
+            for i in 0..nx {
+                let v = (fp[i] - fm[i]) / (2.0 * h);
+                if v != 0.0 {
+                    mf.push((i, col, v));
+                }
+            }
+            for i in 0..ny {
+                let v = (gp[i] - gm[i]) / (2.0 * h);
+                if v != 0.0 {
+                    mg.push((i, col, v));
+                }
+            }
+        }
+        StateSpace {
+            a: Sparse::from_triplets(nx, nx, a),
+            b: Sparse::from_triplets(nx, nu, b),
+            c: Sparse::from_triplets(ny, nx, c),
+            d: Sparse::from_triplets(ny, nu, d),
+            x0: x.to_vec(),
+            nonlinear: Default::default(),
+            mass_scales: Default::default(),
+            mechanism: Default::default(),
             ..self.clone()
         }
     }

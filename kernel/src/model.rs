@@ -9,6 +9,7 @@
 //! depends on one is part of a kernel, which reads the param as [`Source::Param`], and the
 //! velocity row of a node whose mass depends on one is scaled by [`MassScales`].
 
+use crate::mechanism::Mechanism;
 use crate::sparse::Sparse;
 use crate::tape::Tape;
 
@@ -24,6 +25,9 @@ pub enum Source {
     Param(usize),
     /// Delay line l ([`StateSpace::delays`]): its input as it was `tau` seconds ago.
     Delay(usize),
+    /// Value i of the mechanism's kinematic nodes ([`crate::Mechanism`]): for i < n_aux
+    /// the position of node i, else the velocity of node i − n_aux.
+    Aux(usize),
 }
 
 /// Where a kernel output goes, scaled.
@@ -33,6 +37,8 @@ pub enum Target {
     Output(usize),
     /// The input of delay line l: recorded, read back `tau` later.
     Delay(usize),
+    /// The force on kinematic node k of the mechanism ([`crate::Mechanism`]).
+    Aux(usize),
 }
 
 /// One use of a kernel by one primitive cell.
@@ -52,8 +58,19 @@ pub struct KernelInstance {
 impl KernelInstance {
     /// The value of local symbol `s` at `(t, x, u)` with tunable params `p` and the current
     /// values `delayed` of the delay lines.
-    pub fn symbol(&self, s: u32, t: f64, x: &[f64], u: &[f64], p: &[f64], delayed: &[f64]) -> f64 {
+    #[allow(clippy::too_many_arguments)]
+    pub fn symbol(
+        &self,
+        s: u32,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        p: &[f64],
+        delayed: &[f64],
+        aux: &dyn Fn(usize) -> f64,
+    ) -> f64 {
         match &self.syms[s as usize] {
+            Source::Aux(i) => aux(*i),
             Source::State(j) => x[*j],
             Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),
             Source::Zero => 0.0,
@@ -135,6 +152,8 @@ pub struct StateSpace {
     pub mass_scales: MassScales,
     /// The delay time of each delay line (`delay(value, tau)` in a cell), seconds.
     pub delays: Vec<f64>,
+    /// Generalized coordinates and the mass-matrix solve (empty for a 1-D network).
+    pub mechanism: Mechanism,
 }
 
 /// Where a value is read: a state, an input, or nothing (0).
@@ -204,8 +223,14 @@ impl StateSpace {
     /// states each kernel reads, for each derivative it feeds. Sorted, no duplicates.
     pub fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
         let mut pattern: Vec<(usize, usize)> = self.a.entries.iter().map(|e| (e.0, e.1)).collect();
+        let mech = &self.mechanism;
+        // every coordinate's position and rate, which the kinematic nodes depend on
+        let coord_states: Vec<usize> = mech.coords.iter().flat_map(|&(q, v)| [q, v]).collect();
+        let coord_rows: Vec<usize> = mech.coords.iter().map(|c| c.1).collect();
+        // what the generalized forces read: the solve mixes them into every acceleration
+        let mut mixed: Vec<usize> = coord_states.clone();
         for inst in &self.nonlinear.instances {
-            let reads: Vec<usize> = inst
+            let mut reads: Vec<usize> = inst
                 .syms
                 .iter()
                 .filter_map(|s| {
@@ -216,12 +241,36 @@ impl StateSpace {
                     }
                 })
                 .collect();
+            if inst.syms.iter().any(|s| matches!(s, Source::Aux(_))) {
+                reads.extend(&coord_states);
+            }
             for targets in &inst.targets {
                 for (t, _) in targets {
-                    if let Target::Deriv(r) = t {
-                        pattern.extend(reads.iter().map(|&j| (*r, j)));
+                    match t {
+                        Target::Deriv(r) => {
+                            pattern.extend(reads.iter().map(|&j| (*r, j)));
+                            if coord_rows.contains(r) {
+                                mixed.extend(&reads);
+                            }
+                        }
+                        Target::Aux(_) => mixed.extend(&reads),
+                        _ => {}
                     }
                 }
+            }
+        }
+        if !mech.is_empty() {
+            mixed.extend(
+                self.a
+                    .entries
+                    .iter()
+                    .filter(|e| coord_rows.contains(&e.0))
+                    .map(|e| e.1),
+            );
+            mixed.sort_unstable();
+            mixed.dedup();
+            for &r in &coord_rows {
+                pattern.extend(mixed.iter().map(|&j| (r, j)));
             }
         }
         pattern.sort_unstable();
@@ -238,6 +287,14 @@ impl StateSpace {
             (&self.a, &self.b)
         };
         let mut deps: Vec<(Vec<usize>, Vec<usize>)> = vec![(Vec::new(), Vec::new()); mx.rows];
+        if !self.mechanism.is_empty() {
+            // the mass-matrix solve couples through the kinematic nodes: say everything
+            let all = (
+                (0..self.states.len()).collect::<Vec<_>>(),
+                (0..self.inputs.len()).collect::<Vec<_>>(),
+            );
+            return vec![all; mx.rows];
+        }
         for &(i, j, _) in &mx.entries {
             deps[i].0.push(j);
         }
@@ -302,6 +359,8 @@ impl StateSpace {
         self.nonlinear.is_empty() && self.mass_scales.is_empty()
     }
 
+    /// Add the kernels' contributions to `dx` and `y`. Returns the mechanism's evaluated
+    /// tape and the forces on its kinematic nodes (empty without a mechanism).
     fn eval_nonlinear(
         &self,
         p: &[f64],
@@ -310,25 +369,33 @@ impl StateSpace {
         u: &[f64],
         dx: Option<&mut [f64]>,
         y: Option<&mut [f64]>,
-    ) {
+    ) -> (Vec<f64>, Vec<f64>) {
         let mut dx = dx;
         let mut y = y;
         let mut work = Vec::new();
         let mut delayed = vec![0.0; self.delays.len()];
+        let mech = &self.mechanism;
+        let mut mwork = vec![0.0; mech.work_len().0];
+        let mut force = vec![0.0; mech.n_aux];
+        if !mech.is_empty() {
+            mech.eval(x, p, &mut mwork);
+        }
         for inst in &self.nonlinear.instances {
             let tape = &self.nonlinear.kernels[inst.kernel];
-            self.eval_instance(inst, p, t, x, u, &mut work, &mut delayed);
+            self.eval_instance(inst, p, t, x, u, &mwork, &mut work, &mut delayed);
             for (k, targets) in inst.targets.iter().enumerate() {
                 let v = work[tape.outputs[k]];
                 for &(target, scale) in targets {
                     match (target, &mut dx, &mut y) {
                         (Target::Deriv(r), Some(dx), _) => dx[r] += scale * v,
                         (Target::Output(r), _, Some(y)) => y[r] += scale * v,
+                        (Target::Aux(n), _, _) => force[n] += scale * v,
                         _ => {}
                     }
                 }
             }
         }
+        (mwork, force)
     }
 
     /// Evaluate one kernel instance into `work`. Without a history, a delayed value is
@@ -343,10 +410,12 @@ impl StateSpace {
         t: f64,
         x: &[f64],
         u: &[f64],
+        mwork: &[f64],
         work: &mut Vec<f64>,
         delayed: &mut [f64],
     ) {
         let tape = &self.nonlinear.kernels[inst.kernel];
+        let aux = |i: usize| self.mechanism.aux(mwork, i);
         work.resize(tape.slots(), 0.0);
         // a delay of a delay needs one more pass per level: at most one per line it reads
         let passes = 1 + inst
@@ -355,7 +424,7 @@ impl StateSpace {
             .filter(|s| matches!(s, Source::Delay(_)))
             .count();
         for _ in 0..passes {
-            tape.eval(&|s| inst.symbol(s, t, x, u, p, delayed), work);
+            tape.eval(&|s| inst.symbol(s, t, x, u, p, delayed, &aux), work);
             for (k, targets) in inst.targets.iter().enumerate() {
                 for &(target, _) in targets {
                     if let Target::Delay(l) = target {
@@ -373,11 +442,35 @@ impl StateSpace {
     }
 
     /// `dX/dt` at (t, x, u) with the tunable params `p`.
+    /// A mass matrix that is not positive definite gives NaN accelerations
+    /// ([`StateSpace::try_derivatives_with`] says which coordinate).
     pub fn derivatives_with(&self, p: &[f64], t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
+        match self.try_derivatives_with(p, t, x, u) {
+            Ok(dx) => dx,
+            Err(_) => {
+                let mut dx = vec![0.0; self.states.len()];
+                self.a.mul_add(x, &mut dx);
+                for &(_, v) in &self.mechanism.coords {
+                    dx[v] = f64::NAN;
+                }
+                dx
+            }
+        }
+    }
+
+    /// `dX/dt` with the tunable params `p`, or the coordinate whose pivot of the mass
+    /// matrix failed.
+    pub fn try_derivatives_with(
+        &self,
+        p: &[f64],
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+    ) -> Result<Vec<f64>, crate::NotPositiveDefinite> {
         let mut dx = vec![0.0; self.states.len()];
         self.a.mul_add(x, &mut dx);
         self.b.mul_add(u, &mut dx);
-        self.eval_nonlinear(p, t, x, u, Some(&mut dx), None);
+        let (mwork, force) = self.eval_nonlinear(p, t, x, u, Some(&mut dx), None);
         if !self.mass_scales.is_empty() {
             let mut work = vec![0.0; self.mass_scales.tape.slots()];
             let mut inv = vec![0.0; self.mass_scales.rows.len()];
@@ -386,7 +479,11 @@ impl StateSpace {
                 dx[r] *= m;
             }
         }
-        dx
+        if !self.mechanism.is_empty() {
+            let mut chol = vec![0.0; self.mechanism.work_len().1];
+            self.mechanism.finish(&mwork, &force, &mut dx, &mut chol)?;
+        }
+        Ok(dx)
     }
 
     /// `Y` at (t, x, u), params at their defaults.
@@ -399,7 +496,10 @@ impl StateSpace {
         let mut y = vec![0.0; self.outputs.len()];
         self.c.mul_add(x, &mut y);
         self.d.mul_add(u, &mut y);
-        self.eval_nonlinear(p, t, x, u, None, Some(&mut y));
+        let (mwork, force) = self.eval_nonlinear(p, t, x, u, None, Some(&mut y));
+        if !self.mechanism.is_empty() {
+            self.mechanism.add_outputs(&mwork, &force, &mut y);
+        }
         y
     }
 

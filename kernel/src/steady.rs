@@ -223,9 +223,13 @@ impl StateSpace {
         let mut work = Vec::new();
         let p = self.param_defaults();
         let mut delayed = vec![0.0; self.delays.len()];
+        let mut mwork = vec![0.0; self.mechanism.work_len().0];
+        if !self.mechanism.is_empty() {
+            self.mechanism.eval(x, &p, &mut mwork);
+        }
         for inst in &self.nonlinear.instances {
             let tape = &self.nonlinear.kernels[inst.kernel];
-            self.eval_instance(inst, &p, t, x, u, &mut work, &mut delayed);
+            self.eval_instance(inst, &p, t, x, u, &mwork, &mut work, &mut delayed);
             if let Some(k) = (0..tape.outputs.len()).find(|&k| !work[tape.outputs[k]].is_finite()) {
                 let eq = inst.equations.get(k).cloned().unwrap_or_default();
                 return Some((inst.label.clone(), eq));

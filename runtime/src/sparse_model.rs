@@ -1,7 +1,7 @@
 //! A [`Model`] built from a stamped [`StateSpace`]: CSR matrices and interpreted kernels.
 
 use cellarray_kernel::{
-    KernelInstance, MassScales, Source, StateSpace, Tape, TapeJacobian, Target,
+    KernelInstance, MassScales, Mechanism, Source, StateSpace, Tape, TapeJacobian, Target,
 };
 
 use crate::{Csr, Model};
@@ -29,6 +29,42 @@ pub struct SparseModel {
     params: Params,
     /// The history of every `delay(…)` line.
     delays: crate::delay::DelayLines,
+    /// Generalized coordinates and their mass-matrix solve, with its buffers.
+    mech: Mech,
+}
+
+/// A model's mechanism at run time: the tape's values at the last evaluation, the forces
+/// on the kinematic nodes, the Cholesky scratch.
+#[derive(Clone, Debug, Default)]
+struct Mech {
+    m: Mechanism,
+    work: Vec<f64>,
+    force: Vec<f64>,
+    chol: Vec<f64>,
+}
+
+impl Mech {
+    fn new(m: &Mechanism) -> Mech {
+        let (w, c) = m.work_len();
+        Mech {
+            m: m.clone(),
+            work: vec![0.0; w],
+            force: vec![0.0; m.n_aux],
+            chol: vec![0.0; c],
+        }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.m.is_empty()
+    }
+
+    /// Evaluate the geometry at `x` and clear the forces.
+    fn start(&mut self, x: &[f64], p: &[f64]) {
+        if !self.m.is_empty() {
+            self.m.eval(x, p, &mut self.work);
+            self.force.fill(0.0);
+        }
+    }
 }
 
 /// How to assemble `∂f/∂x` in the order of the Jacobian pattern.
@@ -110,11 +146,17 @@ impl SparseModel {
             jac,
             params: Params::new(ss),
             delays: crate::delay::DelayLines::new(&ss.delays),
+            mech: Mech::new(&ss.mechanism),
         }
     }
 
     pub fn is_linear(&self) -> bool {
-        self.instances.is_empty() && self.params.scales.is_empty()
+        self.instances.is_empty() && self.params.scales.is_empty() && self.mech.is_empty()
+    }
+
+    /// The model's mechanism (empty for a 1-D network): its coordinates, joint limits, …
+    pub fn mechanism(&self) -> &Mechanism {
+        &self.mech.m
     }
 
     fn kernels(
@@ -129,11 +171,13 @@ impl SparseModel {
         if !self.delays.is_empty() {
             self.delays.update(t);
         }
+        let mech = &mut self.mech;
         for inst in &self.instances {
             let tape = &self.kernels[inst.kernel];
             let p = &self.params.values;
             let dl = &self.delays.current;
-            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, t, x, u);
+            let aux = &mech.work;
+            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, &mech.m, aux, t, x, u);
             tape.eval(&sym, &mut self.work);
             for (k, targets) in inst.targets.iter().enumerate() {
                 let v = self.work[tape.outputs[k]];
@@ -141,6 +185,7 @@ impl SparseModel {
                     match (target, &mut dx, &mut y) {
                         (Target::Deriv(r), Some(dx), _) => dx[r] += scale * v,
                         (Target::Output(r), _, Some(y)) => y[r] += scale * v,
+                        (Target::Aux(n), _, _) => mech.force[n] += scale * v,
                         // delay inputs are recorded in `accept`
                         _ => {}
                     }
@@ -173,18 +218,30 @@ impl Model for SparseModel {
         x0.copy_from_slice(&self.x0);
     }
     fn derivatives(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.mech.start(x, &self.params.values);
         self.a.mul(x, dx);
         self.b.mul_add(u, dx);
         if !self.instances.is_empty() {
             self.kernels(t, x, u, Some(dx), None);
         }
         self.params.scale_rows(dx);
+        if !self.mech.is_empty() {
+            let m = &mut self.mech;
+            // a failed pivot leaves NaN accelerations, which `explain_non_finite` explains
+            let _ = m.m.finish(&m.work, &m.force, dx, &mut m.chol);
+        }
     }
     fn outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        self.mech.start(x, &self.params.values);
         self.c.mul(x, y);
         self.d.mul_add(u, y);
         if !self.instances.is_empty() {
             self.kernels(t, x, u, None, Some(y));
+        }
+        if !self.mech.is_empty() {
+            self.mech
+                .m
+                .add_outputs(&self.mech.work, &self.mech.force, y);
         }
     }
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
@@ -192,12 +249,14 @@ impl Model for SparseModel {
     }
     fn explain_non_finite(&mut self, t: f64, x: &[f64], u: &[f64]) -> Option<(String, String)> {
         self.delays.update(t);
+        self.mech.start(x, &self.params.values);
         let p = &self.params.values;
         let dl = &self.delays.current;
+        let mech = &self.mech;
         for inst in &self.instances {
             let tape = &self.kernels[inst.kernel];
             tape.eval(
-                &|s| source_value(&inst.syms[s as usize], p, dl, t, x, u),
+                &|s| source_value(&inst.syms[s as usize], p, dl, &mech.m, &mech.work, t, x, u),
                 &mut self.work,
             );
             let bad = (0..tape.outputs.len()).find(|&k| !self.work[tape.outputs[k]].is_finite());
@@ -206,7 +265,43 @@ impl Model for SparseModel {
                 return Some((inst.label.clone(), eq));
             }
         }
-        None
+        if self.mech.is_empty() {
+            return None;
+        }
+        let mut dx = vec![0.0; self.states.len()];
+        self.derivatives(t, x, u, &mut dx);
+        let m = &mut self.mech;
+        let posture =
+            m.m.names
+                .iter()
+                .zip(&m.m.coords)
+                .map(|(n, &(q, _))| format!("{n} = {}", x[q]))
+                .collect::<Vec<_>>()
+                .join(", ");
+        let lay = m.m.layout();
+        if let Some(k) = (0..lay.outputs).find(|&k| !m.m.value(&m.work, k).is_finite()) {
+            let what = if k < lay.mass {
+                "a path length or its derivative"
+            } else if k < lay.bias {
+                "the mass matrix"
+            } else {
+                "the Coriolis and gravity terms"
+            };
+            return Some((
+                "the mechanism".into(),
+                format!("{what} (not finite at {posture})"),
+            ));
+        }
+        match m.m.finish(&m.work, &m.force, &mut dx, &mut m.chol) {
+            Err(e) => Some((
+                "the mechanism".into(),
+                format!(
+                    "the mass matrix (not positive definite at {posture}: pivot {:e} of `{}`)",
+                    e.pivot, m.m.names[e.coordinate]
+                ),
+            )),
+            Ok(()) => None,
+        }
     }
     fn min_delay(&self) -> Option<f64> {
         self.delays.tau.iter().copied().reduce(f64::min)
@@ -216,6 +311,7 @@ impl Model for SparseModel {
             return;
         }
         self.delays.update(t);
+        self.mech.start(x, &self.params.values);
         let p = &self.params.values;
         for inst in &self.instances {
             if !inst
@@ -228,8 +324,9 @@ impl Model for SparseModel {
             }
             let tape = &self.kernels[inst.kernel];
             let dl = &self.delays.current;
+            let mech = &self.mech;
             tape.eval(
-                &|s| source_value(&inst.syms[s as usize], p, dl, t, x, u),
+                &|s| source_value(&inst.syms[s as usize], p, dl, &mech.m, &mech.work, t, x, u),
                 &mut self.work,
             );
             for (k, targets) in inst.targets.iter().enumerate() {
@@ -243,6 +340,10 @@ impl Model for SparseModel {
         }
     }
     fn jacobian(&mut self, t: f64, x: &[f64], u: &[f64], values: &mut [f64]) -> bool {
+        // a mechanism's accelerations come from a dense solve: differences over the pattern
+        if !self.mech.is_empty() {
+            return false;
+        }
         values.fill(0.0);
         if !self.delays.is_empty() {
             self.delays.update(t);
@@ -255,7 +356,8 @@ impl Model for SparseModel {
             let jac = &plan.tapes[inst.kernel];
             let p = &self.params.values;
             let dl = &self.delays.current;
-            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, t, x, u);
+            let m = &self.mech;
+            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, &m.m, &m.work, t, x, u);
             jac.tape.eval(&sym, &mut plan.work);
             for &(e, p, scale) in scatter {
                 values[p] += scale * plan.work[jac.tape.outputs[e]];
@@ -384,9 +486,21 @@ impl SparseModel {
     }
 }
 
-/// The value of a kernel symbol read from `source`.
-fn source_value(source: &Source, p: &[f64], delayed: &[f64], t: f64, x: &[f64], u: &[f64]) -> f64 {
+/// The value of a kernel symbol read from `source`; a kinematic node's value comes from the
+/// mechanism's evaluated tape `aux`.
+#[allow(clippy::too_many_arguments)]
+fn source_value(
+    source: &Source,
+    p: &[f64],
+    delayed: &[f64],
+    mech: &Mechanism,
+    aux: &[f64],
+    t: f64,
+    x: &[f64],
+    u: &[f64],
+) -> f64 {
     match source {
+        Source::Aux(i) => mech.aux(aux, *i),
         Source::Delay(l) => delayed[*l],
         Source::State(j) => x[*j],
         Source::Inputs(cols) => cols.iter().map(|&(j, g)| g * u[j]).sum(),

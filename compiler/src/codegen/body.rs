@@ -271,6 +271,8 @@ impl Dispatch {
                     Source::Time => (SymKind::Time, 0),
                     Source::Param(i) => (SymKind::P, *i),
                     Source::Delay(l) => (SymKind::P, ss.delay_index(*l)),
+                    // the driver refuses models with a mechanism until the writers read it
+                    Source::Aux(_) => (SymKind::Zero, 0),
                 };
                 sym_kind.push(kind.code());
                 sym_idx.push(idx);
@@ -282,6 +284,7 @@ impl Dispatch {
                         Target::Deriv(r) => (Which::Deriv, r),
                         Target::Output(r) => (Which::Output, r),
                         Target::Delay(l) => (Which::Delay, l),
+                        Target::Aux(_) => continue,
                     };
                     tgt_kind.push(kind.code());
                     tgt_row.push(row);

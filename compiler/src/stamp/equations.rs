@@ -51,12 +51,15 @@ impl CellEquations {
 
 /// Fold a cell type's params into its equations and split them. `tunable` lists the params
 /// that depend on the model's tunable params (expressions over them, see
-/// [`crate::ir::CellVariant::tunable`]); they stay symbolic.
+/// [`crate::ir::CellVariant::tunable`]); they stay symbolic. A `kinematic` cell (one on a
+/// mechanism's kinematic node, whose position is not a state) has no affine part: all of
+/// every equation is kernel.
 pub fn cell_equations(
     pool: &mut Pool,
     ct: &CellType,
     params: &[f64],
     tunable: &[(usize, Expr)],
+    kinematic: bool,
 ) -> CellEquations {
     let q = ct.states.len();
     let first_param = FIRST_STATE + (q + ct.inputs.len()) as u32;
@@ -106,7 +109,7 @@ pub fn cell_equations(
     }
     let eqs: Vec<Affine> = eqs_ids
         .iter()
-        .map(|&e| pool.affine(e, &|s| s != T && s < first_param))
+        .map(|&e| pool.affine(e, &|s| !kinematic && s != T && s < first_param))
         // (delay outputs, after the params, are never coefficients either)
         .collect();
     let mut roots = Vec::new();

@@ -25,6 +25,8 @@ pub(crate) enum Pos {
     State(usize),
     Input(usize),
     Zero,
+    /// Kinematic node k of the mechanism (its position or velocity, by context).
+    Aux(usize),
 }
 
 pub(crate) struct FlatNode {
@@ -34,6 +36,19 @@ pub(crate) struct FlatNode {
     pub mass: Option<f64>,
     /// A mass that depends on tunable params: its expression over the model's params.
     pub mass_tunable: Option<Expr>,
+    /// The generalized coordinate this node is (its `x`, `v` are states; the forces on it
+    /// are generalized forces).
+    pub coord: Option<usize>,
+}
+
+impl FlatNode {
+    /// The index of the kinematic node this is, if it is one.
+    pub fn aux(&self) -> Option<usize> {
+        match self.x {
+            Pos::Aux(k) => Some(k),
+            _ => None,
+        }
+    }
 }
 
 /// A cell with equations, placed between two nodes.
@@ -83,6 +98,16 @@ pub(crate) struct Flat<'m> {
     pub n_controls: usize,
     /// The model's tunable params and their defaults.
     pub params: Vec<(String, f64)>,
+    /// The mechanism of the (top-level) system, if it has one.
+    pub mechanism: Option<&'m crate::ir::Mechanism>,
+    /// Position and velocity state of each coordinate.
+    pub coords: Vec<(usize, usize)>,
+    /// Each kinematic node: the path it moves along and the reference length.
+    pub aux: Vec<(usize, f64)>,
+    /// The element on each kinematic node.
+    pub aux_elements: Vec<String>,
+    /// The expression of each `OutputRef::Mech`.
+    pub mech_outputs: Vec<&'m Expr>,
 }
 
 /// `e` with tunable param j of a nested model renamed to the model's param `off + j`.
@@ -102,8 +127,18 @@ impl<'m> Flat<'m> {
             v,
             mass,
             mass_tunable: None,
+            coord: None,
         });
         self.nodes.len() - 1
+    }
+
+    /// A fresh kinematic node along `path` (one per element, so that each element's force
+    /// on it is its own).
+    fn aux_node(&mut self, path: usize, reference: f64, element: &str) -> usize {
+        let k = self.aux.len();
+        self.aux.push((path, reference));
+        self.aux_elements.push(element.to_string());
+        self.node(Pos::Aux(k), Pos::Aux(k), None)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -243,12 +278,12 @@ impl<'m> Flat<'m> {
         slots: &[usize],
         controls: &[Drive],
         poff: Option<usize>,
-    ) -> (Vec<usize>, Vec<Range<usize>>) {
+    ) -> (Vec<usize>, Vec<Range<usize>>, Vec<usize>) {
         let sys = &model.systems[si];
         let nfree = sys
             .nodes
             .iter()
-            .filter(|n| matches!(n.value, NodeKind::Mass(_)))
+            .filter(|n| matches!(n.value, NodeKind::Mass(_) | NodeKind::Coord(_)))
             .count();
         let mut free = 0;
         let mut nodes = Vec::with_capacity(sys.nodes.len());
@@ -271,6 +306,22 @@ impl<'m> Flat<'m> {
                     free += 1;
                     id
                 }
+                (None, NodeKind::Coord(c)) => {
+                    let (xs, vs) = (slots[free], slots[nfree + free]);
+                    let id = self.node(Pos::State(xs), Pos::State(vs), None);
+                    self.nodes[id].coord = Some(c);
+                    if let Some(coord) = sys.mechanism.coords.get(c) {
+                        self.x0[xs] = coord.value.init;
+                        self.x0[vs] = coord.value.rate;
+                    }
+                    if self.coords.len() <= c {
+                        self.coords.resize(c + 1, (0, 0));
+                    }
+                    self.coords[c] = (xs, vs);
+                    free += 1;
+                    id
+                }
+                // each element along a path gets its own node (below)
                 (None, _) => self.node(Pos::Zero, Pos::Zero, None),
             };
             nodes.push(g);
@@ -278,9 +329,17 @@ impl<'m> Flat<'m> {
         let mut offset = 2 * nfree;
         let mut ctrl = 0;
         let mut ranges = Vec::with_capacity(sys.elements.len());
+        let mut rights = Vec::with_capacity(sys.elements.len());
         for e in &sys.elements {
             let start = self.prims.len();
-            let (l, r) = (nodes[e.left.index()], nodes[e.right.index()]);
+            let mut end = |n: NodeId| match sys.nodes[n.index()].value {
+                NodeKind::Path { path, reference } if given[n.index()].is_none() => {
+                    self.aux_node(path, reference, &e.name)
+                }
+                _ => nodes[n.index()],
+            };
+            let (l, r) = (end(e.left), end(e.right));
+            rights.push(r);
             match &e.kind {
                 ElementKind::Cell(v) => {
                     let ct = &model.cells[v.cell_type];
@@ -310,7 +369,7 @@ impl<'m> Flat<'m> {
             }
             ranges.push(start..self.prims.len());
         }
-        (nodes, ranges)
+        (nodes, ranges, rights)
     }
 }
 
@@ -335,6 +394,11 @@ pub(crate) fn from_array(model: &Module, ai: ArrayId) -> Flat<'_> {
         steady: Vec::new(),
         n_controls: a.controls.len(),
         params: a.params.iter().map(|p| (p.name.clone(), p.value)).collect(),
+        mechanism: None,
+        coords: Vec::new(),
+        aux: Vec::new(),
+        aux_elements: Vec::new(),
+        mech_outputs: Vec::new(),
     };
     let left = f.node(Pos::Input(0), Pos::Input(2), None);
     let right = f.node(Pos::Input(1), Pos::Input(3), None);
@@ -389,6 +453,11 @@ pub(crate) fn from_system(model: &Module, si: SystemId) -> Flat<'_> {
             .iter()
             .map(|p| (p.name.clone(), p.value))
             .collect(),
+        mechanism: (!sys.mechanism.is_empty()).then_some(&sys.mechanism),
+        coords: Vec::new(),
+        aux: Vec::new(),
+        aux_elements: Vec::new(),
+        mech_outputs: Vec::new(),
     };
     let mut given = vec![None; sys.nodes.len()];
     for (k, &i) in prescribed.iter().enumerate() {
@@ -398,7 +467,7 @@ pub(crate) fn from_system(model: &Module, si: SystemId) -> Flat<'_> {
     let controls: Vec<Drive> = (0..sys.controls.len())
         .map(|k| vec![(2 * np + k, 1.0)])
         .collect();
-    let (nodes, ranges) = f.system(model, si, given, &slots, &controls, Some(0));
+    let (nodes, ranges, rights) = f.system(model, si, given, &slots, &controls, Some(0));
     for o in &sys.outputs {
         f.outputs.push(match o.value {
             OutputKind::NodeX(n) => OutputRef::X(nodes[n.index()]),
@@ -415,15 +484,15 @@ pub(crate) fn from_system(model: &Module, si: SystemId) -> Flat<'_> {
                 node: nodes[n.index()],
                 prims: 0..f.prims.len(),
             },
-            OutputKind::Mech(k) => OutputRef::Mech(k),
-            OutputKind::Moment(e, coord) => {
-                let el = &sys.elements[e];
-                OutputRef::Moment {
-                    node: nodes[el.right.index()],
-                    prims: ranges[e.index()].clone(),
-                    coord,
-                }
+            OutputKind::Mech(k) => {
+                f.mech_outputs.push(&sys.mech_outputs[k]);
+                OutputRef::Mech(f.mech_outputs.len() - 1)
             }
+            OutputKind::Moment(e, coord) => OutputRef::Moment {
+                node: rights[e.index()],
+                prims: ranges[e.index()].clone(),
+                coord,
+            },
         });
         f.outputs_names.push(o.name.clone());
     }

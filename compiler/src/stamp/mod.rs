@@ -15,6 +15,7 @@
 
 mod equations;
 mod flat;
+mod mechanics;
 
 use cellarray_kernel::{CellInfo, Local, LocalSymbols, NodeInfo, Slot, Structure, VariantInfo};
 pub use cellarray_kernel::{
@@ -101,6 +102,10 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
     } = st;
     let state_decl = state_decls(model, &flat);
     let mass_scales = mass_scales(&flat);
+    let mechanism = match flat.mechanism {
+        Some(mech) => mechanics::build(mech, &flat)?,
+        None => Default::default(),
+    };
     let steady = flat.steady.clone();
     let mut ss = StateSpace {
         model: name.to_string(),
@@ -118,6 +123,7 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
         params: flat.params,
         mass_scales,
         delays,
+        mechanism,
     };
     let zero_u = vec![0.0; ss.inputs.len()];
     if let Some((cell, eq)) = ss.non_finite_equation(0.0, &ss.x0, &zero_u) {
@@ -167,7 +173,9 @@ impl Stamper<'_, '_> {
     fn node_motion(&mut self) {
         let flat = self.flat;
         for n in &flat.nodes {
-            if let (Pos::State(x), Pos::State(v), Some(_)) = (n.x, n.v, n.mass) {
+            if let (Pos::State(x), Pos::State(v), true) =
+                (n.x, n.v, n.mass.is_some() || n.coord.is_some())
+            {
                 self.t.a.push((x, v, 1.0));
             }
         }
@@ -180,7 +188,8 @@ impl Stamper<'_, '_> {
             match pos {
                 Pos::State(j) => self.t.c.push((o, j, 1.0)),
                 Pos::Input(j) => self.t.d.push((o, j, 1.0)),
-                Pos::Zero => {}
+                // kinematic nodes have no outputs of their own (sema)
+                Pos::Zero | Pos::Aux(_) => {}
             }
         }
     }
@@ -188,16 +197,19 @@ impl Stamper<'_, '_> {
     /// The index in `eqs` of the equations of primitive cell `p`, derived once per variant.
     fn equations_of(&mut self, p: &Prim) -> Result<usize, StampError> {
         let v = &p.variant;
+        // a cell on a kinematic node reads and drives it through its kernel only
+        let kinematic =
+            self.flat.nodes[p.left].aux().is_some() || self.flat.nodes[p.right].aux().is_some();
         let key = (
             v.cell_type,
             v.params.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-            format!("{:?}", p.tunable),
+            format!("{:?}{kinematic}", p.tunable),
         );
         if let Some(&e) = self.cache.get(&key) {
             return Ok(e);
         }
         let ct = &self.model.cells[v.cell_type];
-        let e = cell_equations(&mut self.pool, ct, &v.params, &p.tunable);
+        let e = cell_equations(&mut self.pool, ct, &v.params, &p.tunable, kinematic);
         for (k, af) in e.eqs.iter().enumerate() {
             if let Some(bad) = af.coefs.iter().find(|c| !c.1.is_finite()) {
                 return Err(StampError::new(format!(
@@ -250,6 +262,7 @@ impl Stamper<'_, '_> {
             p,
             e,
             delay_base,
+            n_aux: self.flat.aux.len(),
         };
         self.t.scatter(e, &rows, &sources);
         if let (Some(kernel), Some((_, which))) = (self.kernel_of[ei], &e.kernel) {
@@ -282,7 +295,8 @@ impl Triplets {
                     let (mx, mu, row) = match target {
                         Target::Deriv(r) => (&mut self.a, &mut self.b, r),
                         Target::Output(r) => (&mut self.c, &mut self.d, r),
-                        Target::Delay(_) => continue,
+                        // (a cell on a kinematic node has no affine part)
+                        Target::Delay(_) | Target::Aux(_) => continue,
                     };
                     match &src {
                         Source::State(j) => mx.push((row, *j, coef * scale)),
@@ -292,7 +306,11 @@ impl Triplets {
                             }
                         }
                         // a tunable coefficient is never affine (see `cell_equations`)
-                        Source::Zero | Source::Time | Source::Param(_) | Source::Delay(_) => {}
+                        Source::Zero
+                        | Source::Time
+                        | Source::Param(_)
+                        | Source::Delay(_)
+                        | Source::Aux(_) => {}
                     }
                 }
             }
@@ -321,6 +339,13 @@ fn rows(
             };
             rows[k].push((Target::Deriv(vrow), scale));
         }
+        // a generalized force: the mechanism's solve turns the row into an acceleration
+        if let (Some(_), Pos::State(vrow)) = (node.coord, node.v) {
+            rows[k].push((Target::Deriv(vrow), 1.0));
+        }
+        if let Some(a) = node.aux() {
+            rows[k].push((Target::Aux(a), 1.0));
+        }
         if let Some(outs) = force_outputs.get(&node_idx) {
             for (o, range) in outs {
                 if range.contains(&pi) {
@@ -343,16 +368,18 @@ struct Sources<'a> {
     e: &'a CellEquations,
     /// Index of the cell's first delay line among the model's.
     delay_base: usize,
+    /// Number of kinematic nodes (their velocities follow their positions in `Source::Aux`).
+    n_aux: usize,
 }
 
 impl Sources<'_> {
     fn of(&self, s: u32) -> Source {
         let (e, p) = (self.e, self.p);
         match e.symbols().local(s) {
-            Local::XL => pos_source(self.left.x),
-            Local::XR => pos_source(self.right.x),
-            Local::VL => pos_source(self.left.v),
-            Local::VR => pos_source(self.right.v),
+            Local::XL => pos_source(self.left.x, 0),
+            Local::XR => pos_source(self.right.x, 0),
+            Local::VL => pos_source(self.left.v, self.n_aux),
+            Local::VR => pos_source(self.right.v, self.n_aux),
             Local::T => Source::Time,
             Local::State(q) => Source::State(p.states[q]),
             Local::Input(i) => Source::Inputs(p.inputs[i].clone()),
@@ -407,11 +434,21 @@ fn kernel_instance(
 fn force_outputs(flat: &Flat) -> ForceOutputs {
     let mut force_outputs: ForceOutputs = HashMap::new();
     for (o, out) in flat.outputs.iter().enumerate() {
-        if let OutputRef::Force { node, prims } = out {
-            force_outputs
-                .entry(*node)
-                .or_default()
-                .push((o, prims.clone()));
+        match out {
+            OutputRef::Force { node, prims } => {
+                force_outputs
+                    .entry(*node)
+                    .or_default()
+                    .push((o, prims.clone()));
+            }
+            // on a coordinate, an element's moment is its force on it
+            OutputRef::Moment { node, prims, coord } if flat.nodes[*node].coord == Some(*coord) => {
+                force_outputs
+                    .entry(*node)
+                    .or_default()
+                    .push((o, prims.clone()));
+            }
+            _ => {}
         }
     }
     force_outputs
@@ -536,15 +573,19 @@ fn slot(p: Pos) -> Slot {
     match p {
         Pos::State(j) => Slot::X(j),
         Pos::Input(j) => Slot::U(j),
-        Pos::Zero => Slot::Zero,
+        // (the per-variant loops that read the structure do not take mechanisms)
+        Pos::Zero | Pos::Aux(_) => Slot::Zero,
     }
 }
 
-fn pos_source(p: Pos) -> Source {
+/// The source of a node's position or velocity; a kinematic node's velocity is `Aux`
+/// value `offset + k`.
+fn pos_source(p: Pos, offset: usize) -> Source {
     match p {
         Pos::State(j) => Source::State(j),
         Pos::Input(j) => Source::Inputs(vec![(j, 1.0)]),
         Pos::Zero => Source::Zero,
+        Pos::Aux(k) => Source::Aux(offset + k),
     }
 }
 
