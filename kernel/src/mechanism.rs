@@ -32,9 +32,8 @@ pub struct Mechanism {
     pub tape: Tape,
     /// Number of kinematic nodes.
     pub n_aux: usize,
-    /// For each kinematic node: the element placed on it and the path it moves along, for
-    /// messages and tables (`flexor`, `mef`).
-    pub aux_names: Vec<(String, String)>,
+    /// What each kinematic node is, for messages and tables.
+    pub aux_info: Vec<AuxInfo>,
     /// `(kinematic node, coordinate)` of each Jacobian output `∂x_node/∂q_coordinate`.
     pub jac: Vec<(usize, usize)>,
     /// Model output row of each geometric output of the tape.
@@ -44,6 +43,15 @@ pub struct Mechanism {
     pub moments: Vec<(usize, usize)>,
     /// Joint limits: `(coordinate, low, high)`.
     pub limits: Vec<(usize, f64, f64)>,
+}
+
+/// A kinematic node: the element placed on it, the path it moves along, and the reference
+/// length subtracted from the path's length (`x = l − reference`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AuxInfo {
+    pub element: String,
+    pub path: String,
+    pub reference: f64,
 }
 
 /// Where each group of the tape's outputs starts.
@@ -179,6 +187,25 @@ impl Mechanism {
             }
         }
         m
+    }
+
+    /// For each kinematic node at an evaluated `work`: its path's length and the moment arm
+    /// `−∂l/∂q_c` about every coordinate (zero where the path does not depend on it).
+    pub fn lengths_and_arms(&self, work: &[f64]) -> Vec<(f64, Vec<f64>)> {
+        let lay = self.layout();
+        let mut out: Vec<(f64, Vec<f64>)> = (0..self.n_aux)
+            .map(|k| {
+                let reference = self.aux_info.get(k).map_or(0.0, |a| a.reference);
+                (
+                    self.value(work, lay.aux_x + k) + reference,
+                    vec![0.0; self.n()],
+                )
+            })
+            .collect();
+        for (e, &(k, c)) in self.jac.iter().enumerate() {
+            out[k].1[c] = -self.value(work, lay.jac + e);
+        }
+        out
     }
 
     /// The first joint limit `x` is outside: `(coordinate, value, low, high)`.

@@ -1,7 +1,7 @@
 //! `cellarray-studio`: studies of a model that need both the compiler and the runtime, as
 //! a library the `cellc` CLI (and any other front end) calls: the static, stochastic and
 //! robustness analysis of an array or a two-port system (thesis ch. 5; docs/method.md
-//! §9–10).
+//! §9–10), and the moment arms of a mechanism over a posture range ([`moment_arms`]).
 //!
 //! The numbers come from `cellarray::analysis`, the arrays it needs from
 //! `cellc::transform` (a two-port system as the one cell of an array, its ports the ends; a
@@ -9,6 +9,8 @@
 //! macro-cell flattens into). This crate is the join of the two: it stamps those arrays and
 //! hands the runtime the stamped structure, topology and control wiring. Broken-cell
 //! variants are solved by the runtime from the structure, without re-stamping.
+
+pub mod moment_arms;
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;

@@ -53,6 +53,9 @@ enum Command {
     /// Morphological computation MC_W and MC_A of trajectories in CSV files.
     #[command(after_help = crate::mc::HELP)]
     Mc(crate::mc::McArgs),
+    /// Path lengths and moment arms of a mechanism over a range of one coordinate.
+    #[command(after_help = crate::moment_arms::HELP)]
+    MomentArms(crate::moment_arms::MomentArmsArgs),
 }
 
 pub fn run(cli: Cli) -> Outcome {
@@ -68,5 +71,6 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Analyze(args) => crate::analyze::run(args),
         Command::Mc(args) => crate::mc::run(args),
         Command::Linearize(args) => crate::linearize::run(args),
+        Command::MomentArms(args) => crate::moment_arms::run(args),
     }
 }

@@ -124,7 +124,16 @@ pub fn run(args: SimulateArgs) -> Outcome {
     let mut series: Vec<(f64, Vec<f64>)> = Vec::new();
     let want_plot = args.plot.is_some();
     let mut write_err = None;
+    // joint limits, checked at every sample: the first crossing of each coordinate
+    let mech = rt.mechanism().clone();
+    let mut crossed: Vec<Option<(f64, f64)>> = vec![None; mech.n()];
     let mut on_sample = |t: f64, x: &[f64], y: &[f64]| {
+        for &(c, lo, hi) in &mech.limits {
+            let q = x[mech.coords[c].0];
+            if crossed[c].is_none() && (q < lo || q > hi) {
+                crossed[c] = Some((t, q));
+            }
+        }
         let line = csv_line(t, y, args.states.then_some(x), levels.as_ref());
         if let Err(e) = writeln!(out, "{line}") {
             write_err.get_or_insert(e);
@@ -148,6 +157,15 @@ pub fn run(args: SimulateArgs) -> Outcome {
     );
     bar.finish_and_clear();
     let _ = out.flush();
+    for &(c, lo, hi) in &mech.limits {
+        if let Some((t, q)) = crossed[c] {
+            eprintln!(
+                "warning: coordinate `{}` left its limits [{lo}, {hi}] at t = {t} ({} = {q}; \
+                 checked at the output samples)",
+                mech.names[c], mech.names[c]
+            );
+        }
+    }
     if let Some(e) = write_err {
         eprintln!("error: writing the CSV failed: {e}");
         return Err(Failure::User);
@@ -157,7 +175,9 @@ pub fn run(args: SimulateArgs) -> Outcome {
         return Err(Failure::User);
     }
     if let Some(p) = &args.plot {
-        if let Err(e) = plot(p, &ss.model, &ss.outputs, &series) {
+        if let Err(e) =
+            crate::common::line_plot(p, &ss.model, ("t (s)", "output"), &ss.outputs, &series)
+        {
             eprintln!("error: cannot draw {}: {e}", p.display());
             return Err(Failure::User);
         }
@@ -473,65 +493,4 @@ fn report(e: &SimError, rt: &SparseModel) {
             }
         },
     }
-}
-
-/// Outputs against time, one line each, as an SVG.
-fn plot(
-    path: &std::path::Path,
-    title: &str,
-    names: &[String],
-    series: &[(f64, Vec<f64>)],
-) -> Result<(), String> {
-    use plotters::prelude::*;
-    let (t0, t1) = (
-        series.first().map_or(0.0, |s| s.0),
-        series.last().map_or(1.0, |s| s.0),
-    );
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for (_, y) in series {
-        for &v in y {
-            lo = lo.min(v);
-            hi = hi.max(v);
-        }
-    }
-    if !lo.is_finite() || !hi.is_finite() {
-        (lo, hi) = (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-12);
-    let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(t0..t1.max(t0 + 1e-12), (lo - pad)..(hi + pad))
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("t (s)")
-        .y_desc("output")
-        .draw()
-        .map_err(|e| e.to_string())?;
-    for (k, name) in names.iter().enumerate() {
-        let color = Palette99::pick(k).to_rgba();
-        chart
-            .draw_series(LineSeries::new(
-                series.iter().map(|(t, y)| (*t, y[k])),
-                color.stroke_width(2),
-            ))
-            .map_err(|e| e.to_string())?
-            .label(name.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())?;
-    Ok(())
 }

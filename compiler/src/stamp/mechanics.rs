@@ -85,11 +85,15 @@ pub(super) fn build(mech: &ir::Mechanism, flat: &Flat) -> Result<Mechanism, Stam
         names: mech.coords.iter().map(|c| c.name.clone()).collect(),
         tape: g.pool.tape(&roots),
         n_aux: flat.aux.len(),
-        aux_names: flat
+        aux_info: flat
             .aux
             .iter()
             .zip(&flat.aux_elements)
-            .map(|(&(p, _), e)| (e.clone(), mech.paths[p].name.clone()))
+            .map(|(&(p, reference), e)| cellarray_kernel::AuxInfo {
+                element: e.clone(),
+                path: mech.paths[p].name.clone(),
+                reference,
+            })
             .collect(),
         jac,
         outputs,

@@ -1,0 +1,158 @@
+//! `cellc moment-arms`: path lengths and moment arms of a mechanism's elements over a range
+//! of one coordinate, the others held — as CSV, and as an SVG plot of the moment arms.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::common::{compile_with_sources, line_plot, stamp, Failure, Outcome};
+
+pub const HELP: &str = "Examples:
+  cellc moment-arms examples/arm26.cell --model Arm26 --coord phi --range 0:150:1 --degrees \\
+      --at psi=57 --plot docs/arm26_elbow_arms.svg
+  cellc moment-arms examples/arm26.cell --model Arm26 --coord psi --range -30:150:1 --degrees \\
+      --at phi=70 --csv shoulder.csv
+
+A moment arm is r = -dl/dq of the element's path length l: positive when the element's tension
+drives the coordinate positive. With --degrees, --range and --at are in degrees (for angle
+coordinates) and the CSV's first column too; lengths and moment arms are in metres (the plot
+shows centimetres). Without --csv the table goes to standard output.";
+
+#[derive(Args)]
+pub struct MomentArmsArgs {
+    /// The `.cell` file.
+    pub file: PathBuf,
+    /// The system with the mechanism.
+    #[arg(long)]
+    pub model: String,
+    /// The coordinate to sweep.
+    #[arg(long)]
+    pub coord: String,
+    /// The sweep: LOW:HIGH:STEP.
+    #[arg(long, value_name = "LOW:HIGH:STEP")]
+    pub range: String,
+    /// Hold another coordinate: NAME=VALUE (repeatable; the others keep their initial value).
+    #[arg(long = "at", value_name = "NAME=VALUE")]
+    pub at: Vec<String>,
+    /// Angles in degrees (--range, --at and the first CSV column).
+    #[arg(long)]
+    pub degrees: bool,
+    /// Write the table here instead of standard output.
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Plot the moment arms about the swept coordinate (elements whose arm is not zero).
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+fn user(msg: String) -> Failure {
+    eprintln!("error: {msg}");
+    Failure::User
+}
+
+fn number(s: &str, what: &str) -> Result<f64, Failure> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(user(format!("{what}: `{s}` is not a finite number"))),
+    }
+}
+
+/// The values of LOW:HIGH:STEP (HIGH included when the steps reach it).
+fn range(s: &str) -> Result<Vec<f64>, Failure> {
+    let parts: Vec<&str> = s.split(':').collect();
+    let [lo, hi, step] = parts[..] else {
+        return Err(user(format!(
+            "--range `{s}`: expected LOW:HIGH:STEP, e.g. 0:150:1"
+        )));
+    };
+    let (lo, hi, step) = (
+        number(lo, "--range")?,
+        number(hi, "--range")?,
+        number(step, "--range")?,
+    );
+    if step <= 0.0 || hi < lo {
+        return Err(user(format!(
+            "--range `{s}`: needs LOW <= HIGH and a positive STEP"
+        )));
+    }
+    let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
+    if n > 1_000_000 {
+        return Err(user(format!(
+            "--range `{s}` has {n} points; at most 1,000,000 (take a larger STEP)"
+        )));
+    }
+    Ok((0..n).map(|k| lo + k as f64 * step).collect())
+}
+
+pub fn run(args: MomentArmsArgs) -> Outcome {
+    let scale = if args.degrees {
+        std::f64::consts::PI / 180.0
+    } else {
+        1.0
+    };
+    let values: Vec<f64> = range(&args.range)?.iter().map(|v| v * scale).collect();
+    let mut at = Vec::new();
+    for a in &args.at {
+        let Some((name, v)) = a.split_once('=') else {
+            return Err(user(format!("--at `{a}`: expected NAME=VALUE")));
+        };
+        if at.iter().any(|(n, _): &(String, f64)| n == name.trim()) {
+            return Err(user(format!("--at `{}` is given twice", name.trim())));
+        }
+        at.push((name.trim().to_string(), number(v, "--at")? * scale));
+    }
+    let c = compile_with_sources(&args.file)?;
+    let ss = stamp(&args.file, &c, &args.model)?;
+    let table =
+        cellarray_studio::moment_arms::moment_arms(&ss, &args.coord, &values, &at).map_err(user)?;
+    let csv = table.csv(1.0 / scale);
+    match &args.csv {
+        Some(p) => std::fs::write(p, &csv)
+            .map_err(|e| user(format!("cannot write {}: {e}", p.display())))?,
+        None => print!("{csv}"),
+    }
+    if let Some(p) = &args.plot {
+        let c = table
+            .coords
+            .iter()
+            .position(|n| *n == args.coord)
+            .unwrap_or(0);
+        // the elements that have a moment arm about this coordinate somewhere in the range
+        let keep: Vec<usize> = (0..table.elements.len())
+            .filter(|&e| table.rows.iter().any(|(_, per)| per[e].1[c] != 0.0))
+            .collect();
+        let names: Vec<String> = keep.iter().map(|&e| table.elements[e].0.clone()).collect();
+        let series: Vec<(f64, Vec<f64>)> = table
+            .rows
+            .iter()
+            .map(|(q, per)| {
+                (
+                    q / scale,
+                    keep.iter().map(|&e| 100.0 * per[e].1[c]).collect(),
+                )
+            })
+            .collect();
+        let unit = if args.degrees { "°" } else { "" };
+        let title = format!("{}: moment arms about {}", ss.model, args.coord);
+        line_plot(
+            p,
+            &title,
+            (
+                &format!(
+                    "{}{}",
+                    args.coord,
+                    if unit.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({unit})")
+                    }
+                ),
+                "moment arm (cm)",
+            ),
+            &names,
+            &series,
+        )
+        .map_err(|e| user(format!("cannot write {}: {e}", p.display())))?;
+    }
+    Ok(())
+}

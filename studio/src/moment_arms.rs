@@ -1,0 +1,107 @@
+//! Path lengths and moment arms of a mechanism over a posture range: one coordinate swept,
+//! the others held, every rate zero — the table behind `cellc moment-arms`.
+//!
+//! A moment arm is `r = −∂l/∂q` (positive: the element's tension drives the coordinate
+//! positive), taken from the stamped mechanism's own Jacobian of each element's path, so the
+//! table shows exactly what the simulation uses.
+
+use cellarray::StateSpace;
+
+/// The sweep: one row per value of the coordinate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MomentArms {
+    /// The swept coordinate.
+    pub coord: String,
+    /// Per element placed along a path: its name and its path's.
+    pub elements: Vec<(String, String)>,
+    /// The coordinates' names (the moment arms are about each).
+    pub coords: Vec<String>,
+    /// `(value of the coordinate, per element (length, moment arm about each coordinate))`.
+    pub rows: Vec<(f64, Vec<(f64, Vec<f64>)>)>,
+}
+
+impl MomentArms {
+    /// CSV: the coordinate, then per element `<element>.length` and `<element>.arm_<coord>`.
+    pub fn csv(&self, scale_coord: f64) -> String {
+        let mut head = vec![self.coord.clone()];
+        for (e, _) in &self.elements {
+            head.push(format!("{e}.length"));
+            head.extend(self.coords.iter().map(|c| format!("{e}.arm_{c}")));
+        }
+        let mut out = head.join(",") + "\n";
+        for (q, per) in &self.rows {
+            let mut cells = vec![format!("{}", q * scale_coord)];
+            for (l, arms) in per {
+                cells.push(format!("{l}"));
+                cells.extend(arms.iter().map(|a| format!("{a}")));
+            }
+            out.push_str(&cells.join(","));
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// Sweep coordinate `coord` of `ss` over `values`; `at` sets other coordinates (by name),
+/// the rest keep their initial values.
+pub fn moment_arms(
+    ss: &StateSpace,
+    coord: &str,
+    values: &[f64],
+    at: &[(String, f64)],
+) -> Result<MomentArms, String> {
+    let m = &ss.mechanism;
+    if m.is_empty() {
+        return Err(format!(
+            "`{}` has no generalized coordinates (no `coord` in the system)",
+            ss.model
+        ));
+    }
+    let index = |name: &str| {
+        m.names.iter().position(|n| n == name).ok_or_else(|| {
+            format!(
+                "`{}` has no coordinate `{name}`; its coordinates are: {}",
+                ss.model,
+                m.names.join(", ")
+            )
+        })
+    };
+    let c = index(coord)?;
+    if m.n_aux == 0 {
+        return Err(format!(
+            "`{}` has no element placed along a path: there are no moment arms to show",
+            ss.model
+        ));
+    }
+    let mut x = ss.x0.clone();
+    for &(_, v) in &m.coords {
+        x[v] = 0.0;
+    }
+    for (name, value) in at {
+        let k = index(name)?;
+        if k == c {
+            return Err(format!(
+                "`{name}` is the swept coordinate; it cannot also be held"
+            ));
+        }
+        x[m.coords[k].0] = *value;
+    }
+    let mut work = vec![0.0; m.work_len().0];
+    let p = ss.param_defaults();
+    let mut rows = Vec::with_capacity(values.len());
+    for &q in values {
+        x[m.coords[c].0] = q;
+        m.eval(&x, &p, &mut work);
+        rows.push((q, m.lengths_and_arms(&work)));
+    }
+    Ok(MomentArms {
+        coord: coord.to_string(),
+        elements: m
+            .aux_info
+            .iter()
+            .map(|a| (a.element.clone(), a.path.clone()))
+            .collect(),
+        coords: m.names.clone(),
+        rows,
+    })
+}
