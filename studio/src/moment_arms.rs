@@ -7,6 +7,9 @@
 
 use cellarray::StateSpace;
 
+/// One element's path length and its moment arm about every coordinate.
+pub type LengthAndArms = (f64, Vec<f64>);
+
 /// The sweep: one row per value of the coordinate.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MomentArms {
@@ -17,7 +20,7 @@ pub struct MomentArms {
     /// The coordinates' names (the moment arms are about each).
     pub coords: Vec<String>,
     /// `(value of the coordinate, per element (length, moment arm about each coordinate))`.
-    pub rows: Vec<(f64, Vec<(f64, Vec<f64>)>)>,
+    pub rows: Vec<(f64, Vec<LengthAndArms>)>,
 }
 
 impl MomentArms {
