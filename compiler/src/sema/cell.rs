@@ -9,17 +9,38 @@ use crate::ast::{self, CellStmt, ExprKind, ForceKind};
 use crate::diagnostics::{plural, Diagnostic, Span};
 use crate::ir::{self, Expr, Forces, Func, Named, Var};
 
+/// What the names of an expression stand for where it is written.
+pub(crate) trait Names {
+    /// The value a name stands for (a variable, or a constant such as a folded param).
+    fn name(&mut self, name: &str, span: Span) -> Result<Expr, Diagnostic>;
+    /// A call the context gives a meaning of its own (the mechanism's `x(P)`, `length(p)`…),
+    /// or `None` for the built-in functions.
+    fn call(
+        &mut self,
+        _f: &ast::Ident,
+        _args: &[ast::Expr],
+        _span: Span,
+    ) -> Option<Result<Expr, Diagnostic>> {
+        None
+    }
+}
+
+impl<F: FnMut(&str, Span) -> Result<Expr, Diagnostic>> Names for F {
+    fn name(&mut self, name: &str, span: Span) -> Result<Expr, Diagnostic> {
+        self(name, span)
+    }
+}
+
+/// `pi`, the one built-in constant (a declaration of that name shadows it).
+pub(crate) const PI_NAME: &str = "pi";
+
 /// Lower an AST expression, resolving names with `resolve`. Errors are pushed to `diags`; the
 /// returned tree then has `NaN` in place of the broken parts.
-pub(crate) fn lower(
-    e: &ast::Expr,
-    resolve: &mut dyn FnMut(&str, Span) -> Result<Var, Diagnostic>,
-    diags: &mut Vec<Diagnostic>,
-) -> Expr {
+pub(crate) fn lower(e: &ast::Expr, resolve: &mut dyn Names, diags: &mut Vec<Diagnostic>) -> Expr {
     match &e.kind {
         ExprKind::Num(v) => Expr::Const(*v),
-        ExprKind::Var(name) => match resolve(name, e.span) {
-            Ok(v) => Expr::Var(v),
+        ExprKind::Var(name) => match resolve.name(name, e.span) {
+            Ok(v) => v,
             Err(d) => {
                 diags.push(d);
                 Expr::Const(f64::NAN)
@@ -40,6 +61,12 @@ pub(crate) fn lower(
             Expr::Const(f64::NAN)
         }
         ExprKind::Call(f, args) => {
+            if let Some(r) = resolve.call(f, args, e.span) {
+                return r.unwrap_or_else(|d| {
+                    diags.push(d);
+                    Expr::Const(f64::NAN)
+                });
+            }
             if f.name == "if" {
                 if args.len() != 3 {
                     diags.push(
@@ -398,8 +425,12 @@ impl<'a> Checker<'a> {
     /// Lower `e`, which stands at `ctx` in the definition of `owner`.
     fn lower_in(&mut self, e: &ast::Expr, ctx: Ctx, owner: &str) -> Expr {
         let (names, cell_name) = (&self.names, &self.c.name.name);
-        let mut resolve =
-            |name: &str, span: Span| resolve(names, cell_name, ctx, owner, name, span);
+        let mut resolve = |name: &str, span: Span| {
+            if name == PI_NAME && !names.contains_key(name) {
+                return Ok(Expr::Const(std::f64::consts::PI));
+            }
+            resolve(names, cell_name, ctx, owner, name, span).map(Expr::Var)
+        };
         lower(e, &mut resolve, &mut self.diags)
     }
 

@@ -4,13 +4,15 @@
 //! arrays, systems and macro-cells in dependency order (an array needs its cell types, a
 //! system its elements, a macro-cell its system), whatever their order in the file; a
 //! dependency cycle is an error. An item with errors is remembered as broken so that items
-//! using it do not report follow-on errors. Built-in cells (`Spring`, `Damper`) come from a
-//! prelude and give way to user definitions of the same name.
+//! using it do not report follow-on errors. Built-in cells (`Spring`, `Damper`, `Torque`)
+//! come from a prelude and give way to user definitions of the same name. Named cell types
+//! (`cell MEF = Haeufle2014(Fmax = 1420);`, `preset`) are checked once their base is.
 
 mod array;
 pub(crate) mod can_start;
 mod cell;
 mod params;
+mod preset;
 mod system;
 
 use std::collections::{HashMap, HashSet};
@@ -25,9 +27,11 @@ pub const RESERVED: [&str; 5] = cellarray_kernel::symbols::FIXED_NAMES;
 
 /// The built-in cells, available in every file unless it defines the same names.
 pub const PRELUDE: &str = "\
-// Built-in elements (the prelude): a linear spring and a linear damper.
+// Built-in elements (the prelude): a linear spring, a linear damper, and a torque (or, on a
+// prismatic joint, a force) set by an input, placed `along` a coordinate.
 cell Spring { param k = 1.0; force = k*(xR - xL); }
 cell Damper { param b = 1.0; force = b*(vR - vL); }
+cell Torque { input tau; force_left = -tau; force_right = tau; }
 ";
 
 /// Check a parsed file against the prelude. Returns the model of everything that checked,
@@ -119,6 +123,12 @@ pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnost
                         Vec::new()
                     })
                 }
+                ast::Item::CellPreset { name, base, .. } => {
+                    preset::preset(&model, &broken, name, base).map(|ct| {
+                        model.cells.push(ct);
+                        Vec::new()
+                    })
+                }
                 ast::Item::Cell(_) => unreachable!("cells are checked first"),
             };
             match result {
@@ -176,6 +186,7 @@ fn dependencies(item: &ast::Item) -> Vec<String> {
             })
             .collect(),
         ast::Item::CellAlias { system, .. } => vec![system.name.clone()],
+        ast::Item::CellPreset { base, .. } => vec![base.cell.name.clone()],
     }
 }
 

@@ -107,30 +107,13 @@ impl Scope {
         let mut diags = Vec::new();
         let ir = cell::lower(
             e,
-            &mut |name, span| match self.entries.iter().rposition(|p| p.name == name) {
+            &mut |name: &str, span: Span| match self.entries.iter().rposition(|p| p.name == name) {
                 Some(i) if self.entries[i].tunable.is_some() && !allow_tunable => {
-                    let p = &self.entries[i];
-                    Err(Diagnostic::error("E0241", format!("{what} must be a constant"))
-                        .at(span, format!("`{name}` is a tunable param"))
-                        .also(p.span, "declared tunable here")
-                        .help("a tunable param may set cell params and masses; use a number or a plain `param` here"))
+                    Err(self.not_tunable(i, what, span))
                 }
-                Some(i) => Ok(Var::Param(i)),
-                None => {
-                    let d = Diagnostic::error("E0206", format!("{what} must be a constant"))
-                        .at(span, format!("`{name}` is not a number"));
-                    let names = self.entries.iter().map(|p| p.name.as_str());
-                    Err(match suggest(name, names) {
-                        Some(s) => d.help(format!("did you mean the param `{s}`?")),
-                        None if self.entries.is_empty() => d.help(
-                            "write a number or an expression of numbers, e.g. `2.5e-3` or `1/3`",
-                        ),
-                        None => d.help(format!(
-                            "write a number, an expression of numbers or of the params of {}, or declare `param {name} = …;` there",
-                            self.owner
-                        )),
-                    })
-                }
+                Some(i) => Ok(Expr::Var(Var::Param(i))),
+                None if name == cell::PI_NAME => Ok(Expr::Const(std::f64::consts::PI)),
+                None => Err(self.unknown(name, span, what)),
             },
             &mut diags,
         );
@@ -145,7 +128,8 @@ impl Scope {
         if !value.is_finite() {
             errs.push(
                 Diagnostic::error("E0118", format!("{what} evaluates to {value}"))
-                    .at(e.span, "not a finite number"),
+                    .at(e.span, "not a finite number")
+                    .help("check for a division by zero or a function outside its domain"),
             );
             return Err(());
         }
@@ -161,6 +145,54 @@ impl Scope {
                 })
             });
         Ok(Value { value, tunable })
+    }
+}
+
+impl Scope {
+    /// A plain param (or `pi`) read by an expression that is not a constant (an energy, an
+    /// output of the mechanism): its value; a tunable one is an error (E0241: these
+    /// expressions are folded when the model is compiled); `None` for a name that is not a
+    /// param.
+    pub(crate) fn folded(&self, name: &str, span: Span, what: &str) -> Option<Result<Expr, Diagnostic>> {
+        match self.entries.iter().rposition(|p| p.name == name) {
+            Some(i) if self.entries[i].tunable.is_some() => {
+                Some(Err(self.not_tunable(i, what, span)))
+            }
+            Some(i) => Some(Ok(Expr::Const(self.entries[i].value))),
+            None if name == cell::PI_NAME => Some(Ok(Expr::Const(std::f64::consts::PI))),
+            None => None,
+        }
+    }
+
+    /// The names of the params, for suggestions.
+    pub(crate) fn names(&self) -> impl Iterator<Item = &str> {
+        self.entries.iter().map(|p| p.name.as_str())
+    }
+
+    /// E0241: tunable param `i` read where `what` must be a constant.
+    fn not_tunable(&self, i: usize, what: &str, span: Span) -> Diagnostic {
+        let p = &self.entries[i];
+        Diagnostic::error("E0241", format!("{what} must be a constant"))
+            .at(span, format!("`{}` is a tunable param: not tunable here", p.name))
+            .also(p.span, "declared tunable here")
+            .help("a tunable param may set cell params and masses; use a number or a plain `param` here")
+    }
+
+    /// E0206: `name` is not a param of this scope.
+    fn unknown(&self, name: &str, span: Span, what: &str) -> Diagnostic {
+        let d = Diagnostic::error("E0206", format!("{what} must be a constant"))
+            .at(span, format!("`{name}` is not a number"));
+        let names = self.entries.iter().map(|p| p.name.as_str());
+        match suggest(name, names) {
+            Some(s) => d.help(format!("did you mean the param `{s}`?")),
+            None if self.entries.is_empty() => {
+                d.help("write a number or an expression of numbers, e.g. `2.5e-3` or `1/3`")
+            }
+            None => d.help(format!(
+                "write a number, an expression of numbers or of the params of {}, or declare `param {name} = …;` there",
+                self.owner
+            )),
+        }
     }
 }
 

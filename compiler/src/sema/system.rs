@@ -1,5 +1,8 @@
-//! Checking a `system` (nodes, elements, outputs; thesis ch. 4) and a macro-cell
-//! (`cell Stage = system Inner;`, thesis §4.4), which turns a two-port system into a cell type.
+//! Checking a `system` (nodes, elements, outputs; thesis ch. 4; its mechanism in
+//! `mechanism`) and a macro-cell (`cell Stage = system Inner;`, thesis §4.4), which turns a
+//! two-port system into a cell type.
+
+mod mechanism;
 
 use cellarray_kernel::UnionFind;
 use std::collections::HashMap;
@@ -7,9 +10,13 @@ use std::collections::HashMap;
 use super::array::mass_value;
 use super::params::Scope;
 use super::suggest;
-use crate::ast::{self, NodeKindAst, SystemStmt};
+use crate::ast::{self, NodeKindAst, OutputValue, Placement, SystemStmt};
 use crate::diagnostics::{agree, plural, Diagnostic, Span};
 use crate::ir::{self, Element, ElementKind, End, Named, NodeKind, OutputKind};
+
+/// The world in a system with a mechanism: the parent of a first link, the frame of a fixed
+/// point, and the hidden node the elements placed `along` something pull against.
+const GROUND: &str = "ground";
 
 pub(crate) fn check_system(
     model: &ir::Module,
@@ -22,6 +29,10 @@ pub(crate) fn check_system(
         s,
         sname: &s.name.name,
         names: HashMap::new(),
+        kinds: HashMap::new(),
+        has_mechanism: s.stmts.iter().any(mechanism::is_mechanism),
+        placed_along: Vec::new(),
+        parts: mechanism::Parts::default(),
         errs: Vec::new(),
     };
     let decls: Vec<&ast::ModelParam> = s
@@ -33,21 +44,35 @@ pub(crate) fn check_system(
         })
         .collect();
     let (scope, tunables) = Scope::declare(format!("system `{}`", ck.sname), &decls, &mut ck.errs);
-    let (nodes, mass_tunable) = ck.nodes(&scope);
-    let Some(elements) = ck.elements(&scope, &nodes) else {
+    let (mut nodes, mass_tunable, coords) = ck.nodes(&scope);
+    let mut mech = ck.mechanism(&scope, coords);
+    let declared = nodes.len();
+    let Some(elements) = ck.elements(&scope, &mut nodes, &mech) else {
         return Err(ck.errs);
     };
+    ck.energies(&scope, &mut mech);
     ck.network(&nodes, &elements.elements);
-    let outputs = ck.outputs(&nodes, &elements.elements);
+    let (outputs, mech_outputs) = ck.outputs(&scope, &nodes[..declared], &elements.elements);
+    ck.touched(&mech, &nodes, &elements.elements);
     if !ck.errs.is_empty() {
         return Err(ck.errs);
     }
-    let free: Vec<&Named<NodeKind>> = nodes
+    // positions of the free nodes and coordinates in node order, then their velocities
+    let moving: Vec<&Named<NodeKind>> = nodes
         .iter()
-        .filter(|n| matches!(n.value, NodeKind::Mass(_)))
+        .filter(|n| matches!(n.value, NodeKind::Mass(_) | NodeKind::Coord(_)))
         .collect();
-    let mut states: Vec<String> = free.iter().map(|n| format!("{}.x", n.name)).collect();
-    states.extend(free.iter().map(|n| format!("{}.v", n.name)));
+    let mut states: Vec<String> = moving
+        .iter()
+        .map(|n| match n.value {
+            NodeKind::Coord(_) => n.name.clone(),
+            _ => format!("{}.x", n.name),
+        })
+        .collect();
+    states.extend(moving.iter().map(|n| match n.value {
+        NodeKind::Coord(_) => format!("{}.rate", n.name),
+        _ => format!("{}.v", n.name),
+    }));
     states.extend(elements.states);
     Ok(ir::System {
         name: ck.sname.clone(),
@@ -59,8 +84,8 @@ pub(crate) fn check_system(
         states,
         params: tunables,
         mass_tunable,
-        mechanism: ir::Mechanism::default(),
-        mech_outputs: Vec::new(),
+        mechanism: std::mem::take(&mut mech.ir),
+        mech_outputs,
     })
 }
 
@@ -79,15 +104,68 @@ struct Checker<'a> {
     broken: &'a [String],
     s: &'a ast::SystemDef,
     sname: &'a String,
-    /// Names of nodes and elements: they share one namespace (outputs say `name.field`).
+    /// Names of nodes, elements, coordinates, links, points and paths: they share one
+    /// namespace (outputs say `name.field`).
     names: HashMap<String, Span>,
+    /// What each name declares.
+    kinds: HashMap<String, What>,
+    /// Whether the system has mechanism statements (then `ground` is the world).
+    has_mechanism: bool,
+    /// The elements placed `along` a coordinate or a path.
+    placed_along: Vec<String>,
+    /// The links, points and paths whose names were accepted, in statement order.
+    parts: mechanism::Parts<'a>,
     errs: Vec<Diagnostic>,
 }
 
-impl Checker<'_> {
-    /// Whether `id` is declared a second time (reported); else it is declared now.
+/// What a name of a system declares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum What {
+    Node,
+    Element,
+    Coord(usize),
+    Link(usize),
+    Point(usize),
+    Path(usize),
+}
+
+impl What {
+    fn word(self) -> &'static str {
+        match self {
+            What::Node => "node",
+            What::Element => "element",
+            What::Coord(_) => "coordinate",
+            What::Link(_) => "link",
+            What::Point(_) => "point",
+            What::Path(_) => "path",
+        }
+    }
+}
+
+impl<'a> Checker<'a> {
+    /// Whether `id` is declared a second time or takes a reserved name (reported); else it
+    /// is declared now, as a `what`.
+    fn declare(&mut self, id: &ast::Ident, what: What) -> bool {
+        if self.dup(id) {
+            return true;
+        }
+        self.kinds.insert(id.name.clone(), what);
+        false
+    }
+
+    /// Whether `id` is declared a second time or takes a reserved name (reported); else it
+    /// is declared now.
     fn dup(&mut self, id: &ast::Ident) -> bool {
         let sname = self.sname;
+        if self.has_mechanism && id.name == GROUND {
+            self.errs.push(
+                Diagnostic::error("E0101", format!("`{GROUND}` is a reserved name"))
+                    .at(id.span, "cannot be declared")
+                    .note(format!("in a system with a mechanism, `{GROUND}` is the world: links and points are `on {GROUND}`, and elements placed `along` something pull against it"))
+                    .help("choose another name"),
+            );
+            return true;
+        }
         if let Some(first) = self.names.get(id.name.as_str()) {
             self.errs.push(
                 Diagnostic::error(
@@ -96,7 +174,7 @@ impl Checker<'_> {
                 )
                 .at(id.span, "second declaration")
                 .also(*first, "first declared here")
-                .help("nodes and elements of a system share one namespace"),
+                .help("nodes, elements, coordinates, links, points and paths of a system share one namespace"),
             );
             true
         } else {
@@ -105,12 +183,36 @@ impl Checker<'_> {
         }
     }
 
-    /// The nodes and their kinds, and the nodes whose mass is tunable.
-    fn nodes(&mut self, scope: &Scope) -> (Vec<Named<NodeKind>>, Vec<(usize, ir::Expr)>) {
+    /// The nodes and their kinds (a coordinate is a node too, in statement order), the
+    /// nodes whose mass is tunable, and the coordinates.
+    fn nodes(
+        &mut self,
+        scope: &Scope,
+    ) -> (
+        Vec<Named<NodeKind>>,
+        Vec<(usize, ir::Expr)>,
+        Vec<Named<ir::Coord>>,
+    ) {
         let sname = self.sname;
         let mut mass_tunable = Vec::new();
         let mut nodes: Vec<Named<NodeKind>> = Vec::new();
-        for st in &self.s.stmts {
+        let mut coords: Vec<Named<ir::Coord>> = Vec::new();
+        let stmts = &self.s.stmts;
+        for st in stmts {
+            if self.declare_part(st) {
+                continue;
+            }
+            if let SystemStmt::Coord { .. } = st {
+                if let Some(c) = self.coord(scope, st, coords.len()) {
+                    nodes.push(Named {
+                        name: c.name.clone(),
+                        span: c.span,
+                        value: NodeKind::Coord(coords.len()),
+                    });
+                    coords.push(c);
+                }
+                continue;
+            }
             let SystemStmt::Node {
                 names: ns,
                 kind,
@@ -140,7 +242,7 @@ impl Checker<'_> {
                 }),
             };
             for n in ns {
-                if !self.dup(n) {
+                if !self.declare(n, What::Node) {
                     nodes.push(Named {
                         name: n.name.clone(),
                         span: n.span,
@@ -149,13 +251,36 @@ impl Checker<'_> {
                 }
             }
         }
-        (nodes, mass_tunable)
+        (nodes, mass_tunable, coords)
     }
 
     /// The index of node `id`, or `None` (reported).
     fn node_index(&mut self, nodes: &[Named<NodeKind>], id: &ast::Ident) -> Option<ir::NodeId> {
-        if let Some(i) = nodes.iter().position(|n| n.name == id.name) {
-            return Some(ir::NodeId(i));
+        match self.kinds.get(id.name.as_str()) {
+            Some(What::Node) => {
+                if let Some(i) = nodes.iter().position(|n| n.name == id.name) {
+                    return Some(ir::NodeId(i));
+                }
+            }
+            Some(&w) => {
+                let help = match w {
+                    What::Coord(_) => format!("place an element on a coordinate with `element … along {}`", id.name),
+                    What::Path(_) => format!("place an element on a path with `element … along {} [ref LENGTH]`", id.name),
+                    _ => "`between` takes two nodes".to_string(),
+                };
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0251",
+                        format!("`{}` is a {}, not a node", id.name, w.word()),
+                    )
+                    .at(id.span, "not a node")
+                    .help(help),
+                );
+                return None;
+            }
+            // a node whose declaration was refused (reported there)
+            None if self.names.contains_key(id.name.as_str()) => return None,
+            None => {}
         }
         let mut d = Diagnostic::error(
             "E0231",
@@ -171,39 +296,57 @@ impl Checker<'_> {
     }
 
     /// Every `element`; `None` when one uses a broken cell or array (already reported: the
-    /// checks of the whole network would only cascade).
-    fn elements(&mut self, scope: &Scope, nodes: &[Named<NodeKind>]) -> Option<Elements> {
+    /// checks of the whole network would only cascade). An element placed `along` a
+    /// coordinate or a path sits between a hidden `ground` node and the coordinate's node or
+    /// a hidden node of the path (one per path and reference length), appended to `nodes`
+    /// in that order (the ground first, then the paths' nodes in order of first use).
+    fn elements(
+        &mut self,
+        scope: &Scope,
+        nodes: &mut Vec<Named<NodeKind>>,
+        mech: &mechanism::Mech,
+    ) -> Option<Elements> {
         let mut out = Elements::default();
         let mut uses_broken = false;
         for st in &self.s.stmts {
             let SystemStmt::Element {
                 name,
                 target,
-                left,
-                right,
+                place,
                 span,
             } = st
             else {
                 continue;
             };
-            let duplicate = self.dup(name);
-            let l = self.node_index(nodes, left);
-            let r = self.node_index(nodes, right);
-            if let (Some(a), Some(b)) = (l, r) {
-                if a == b {
-                    self.errs.push(
-                        Diagnostic::error(
-                            "E0232",
-                            format!(
-                                "element `{}` joins node `{}` to itself",
-                                name.name, left.name
-                            ),
-                        )
-                        .at(right.span, "same node at both ends")
-                        .help("an element sits between two different nodes"),
-                    );
+            let duplicate = self.declare(name, What::Element);
+            let (l, r) = match place {
+                Placement::Between(left, right) => {
+                    let l = self.node_index(nodes, left);
+                    let r = self.node_index(nodes, right);
+                    if let (Some(a), Some(b)) = (l, r) {
+                        if a == b {
+                            self.errs.push(
+                                Diagnostic::error(
+                                    "E0232",
+                                    format!(
+                                        "element `{}` joins node `{}` to itself",
+                                        name.name, left.name
+                                    ),
+                                )
+                                .at(right.span, "same node at both ends")
+                                .help("an element sits between two different nodes"),
+                            );
+                        }
+                    }
+                    (l, r)
                 }
-            }
+                Placement::Along { of, reference } => {
+                    // the hidden ground comes before the hidden nodes of the paths
+                    let l = self.ground_node(nodes);
+                    let r = self.along(scope, nodes, mech, name, of, reference.as_ref());
+                    (Some(l), r)
+                }
+            };
             let tname = &target.cell.name;
             let kind = if let Some(ti) = self.model.cells.iter().position(|c| &c.name == tname) {
                 self.cell_element(scope, name, target, ti, &mut out)
@@ -353,7 +496,8 @@ impl Checker<'_> {
             return;
         }
         for (i, n) in nodes.iter().enumerate() {
-            if !used[i] {
+            // a coordinate needs no element (a joint or an energy may move it: `touched`)
+            if !used[i] && !matches!(n.value, NodeKind::Coord(_)) {
                 self.errs.push(
                     Diagnostic::error(
                         "E0233",
@@ -389,19 +533,20 @@ impl Checker<'_> {
         }
     }
 
-    /// Every `output NAME = node.field` or `element.field`.
+    /// Every `output NAME = node.field`, `element.field` or expression of the mechanism;
+    /// `nodes` are the declared ones (not the hidden nodes of `along`). Also returns the
+    /// expressions of the [`OutputKind::Mech`] outputs.
     fn outputs(
         &mut self,
+        scope: &Scope,
         nodes: &[Named<NodeKind>],
         elements: &[Element],
-    ) -> Vec<Named<OutputKind>> {
+    ) -> (Vec<Named<OutputKind>>, Vec<ir::MExpr>) {
         let mut outputs: Vec<Named<OutputKind>> = Vec::new();
+        let mut exprs = Vec::new();
         let mut out_names: HashMap<&str, Span> = HashMap::new();
         for st in &self.s.stmts {
-            let SystemStmt::Output {
-                name, of, field, ..
-            } = st
-            else {
+            let SystemStmt::Output { name, value, .. } = st else {
                 continue;
             };
             if let Some(first) = out_names.get(name.name.as_str()) {
@@ -413,7 +558,13 @@ impl Checker<'_> {
                 continue;
             }
             out_names.insert(&name.name, name.span);
-            if let Some(k) = self.output_kind(nodes, elements, of, field) {
+            let kind = match value {
+                OutputValue::Field { of, field } => self.output_kind(nodes, elements, of, field),
+                OutputValue::Expr(e) => {
+                    self.output_expr(scope, elements, &name.name, e, &mut exprs)
+                }
+            };
+            if let Some(k) = kind {
                 outputs.push(Named {
                     name: name.name.clone(),
                     span: name.span,
@@ -421,7 +572,7 @@ impl Checker<'_> {
                 });
             }
         }
-        outputs
+        (outputs, exprs)
     }
 
     /// What `of.field` reads, or `None` (reported).
@@ -433,6 +584,20 @@ impl Checker<'_> {
         field: &ast::Ident,
     ) -> Option<OutputKind> {
         if let Some(ni) = nodes.iter().position(|n| n.name == of.name).map(ir::NodeId) {
+            if let NodeKind::Coord(_) = nodes[ni.index()].value {
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0236",
+                        format!("a coordinate has no `{}`", field.name),
+                    )
+                    .at(of.span, "a coordinate")
+                    .help(format!(
+                        "write the coordinate itself, `output {0} = {0};`, or its rate, `rate({0})`",
+                        of.name
+                    )),
+                );
+                return None;
+            }
             match field.name.as_str() {
                 "x" => Some(OutputKind::NodeX(ni)),
                 "v" => Some(OutputKind::NodeV(ni)),
@@ -467,7 +632,16 @@ impl Checker<'_> {
                 }
             }
         } else {
-            if !self.names.contains_key(of.name.as_str()) {
+            if let Some(w) = self.kinds.get(of.name.as_str()) {
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0251",
+                        format!("`{}` is a {}: it has no fields", of.name, w.word()),
+                    )
+                    .at(of.span, "not a node or an element")
+                    .help("outputs of the mechanism are expressions: `x(P)`, `z(P)`, `vx(P)`, `vz(P)` of a point, `length(PATH)`, `arm(PATH, COORD)`, a coordinate or `rate(COORD)`"),
+                );
+            } else if !self.names.contains_key(of.name.as_str()) {
                 let mut d = Diagnostic::error(
                     "E0231",
                     format!(
@@ -505,6 +679,13 @@ pub(crate) fn macro_cell(
         return Err(vec![d]);
     };
     let s = &model.systems[si];
+    if let Some(at) = mechanism::first_part(&s.mechanism) {
+        return Err(vec![Diagnostic::error("E0261", format!("system `{}` has a mechanism: it cannot be a macro-cell", s.name))
+            .at(system.span, "used as a cell here")
+            .also(at, "part of its mechanism")
+            .note("macro-cells are 1-D: their states and forces act between two ports; coordinates, links, points, paths and energies in a macro-cell are not supported")
+            .help(format!("simulate `{}` as a model of its own, or move the 1-D part that is the cell into a system without a mechanism", s.name))]);
+    }
     let ports: Vec<&Named<NodeKind>> = s
         .nodes
         .iter()

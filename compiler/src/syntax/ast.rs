@@ -32,6 +32,13 @@ pub enum Item {
         system: Ident,
         span: Span,
     },
+    /// `cell MEF = Haeufle2014(Fmax = 1420);`: a new cell type, a copy of `base` with these
+    /// params' defaults replaced.
+    CellPreset {
+        name: Ident,
+        base: CellRef,
+        span: Span,
+    },
 }
 
 impl Item {
@@ -40,12 +47,12 @@ impl Item {
             Item::Cell(c) => &c.name,
             Item::Array(a) => &a.name,
             Item::System(s) => &s.name,
-            Item::CellAlias { name, .. } => name,
+            Item::CellAlias { name, .. } | Item::CellPreset { name, .. } => name,
         }
     }
     pub fn kind(&self) -> &'static str {
         match self {
-            Item::Cell(_) | Item::CellAlias { .. } => "cell",
+            Item::Cell(_) | Item::CellAlias { .. } | Item::CellPreset { .. } => "cell",
             Item::Array(_) => "array",
             Item::System(_) => "system",
         }
@@ -88,16 +95,96 @@ pub enum SystemStmt {
     Element {
         name: Ident,
         target: CellRef,
-        left: Ident,
-        right: Ident,
+        place: Placement,
         span: Span,
     },
     Output {
         name: Ident,
-        of: Ident,
-        field: Ident,
+        value: OutputValue,
         span: Span,
     },
+    /// `coord NAME = INIT [rate RATE] [limits [LO, HI]];`: a generalized coordinate.
+    Coord {
+        name: Ident,
+        init: Expr,
+        rate: Option<Expr>,
+        limits: Option<(Expr, Expr, Span)>,
+        span: Span,
+    },
+    Link(LinkDef),
+    /// `point NAME on LINK at (X, Z);` (`on ground`: in the world frame).
+    Point {
+        name: Ident,
+        link: Ident,
+        at: Vec2Ast,
+        span: Span,
+    },
+    /// `path NAME = P1, P2 wraps LINK, …, PN;`
+    Path {
+        name: Ident,
+        points: Vec<(Ident, Option<Ident>)>,
+        span: Span,
+    },
+    /// `gravity = …;`, `kinetic = …;`, `potential = …;`
+    Setting {
+        kind: MechSetting,
+        kw: Span,
+        value: Expr,
+        span: Span,
+    },
+}
+
+/// Where an element sits: between two nodes, or along a coordinate or a path.
+#[derive(Clone, Debug)]
+pub enum Placement {
+    Between(Ident, Ident),
+    /// `along NAME [ref EXPR]`
+    Along { of: Ident, reference: Option<Expr> },
+}
+
+/// What an output reads: a field of a node or an element (`tip.x`), or an expression of
+/// the mechanism (`x(hand)`, `moment(flexor, phi)`).
+#[derive(Clone, Debug)]
+pub enum OutputValue {
+    Field { of: Ident, field: Ident },
+    Expr(Expr),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MechSetting {
+    Gravity,
+    Kinetic,
+    Potential,
+}
+
+/// `(X, Z)`: a point or a direction of the plane.
+#[derive(Clone, Debug)]
+pub struct Vec2Ast {
+    pub x: Expr,
+    pub z: Expr,
+    pub span: Span,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JointKind {
+    Revolute,
+    Prismatic,
+}
+
+/// `link NAME revolute|prismatic COORD [on PARENT] [at (X, Z)] [axis [world] (AX, AZ)]
+/// { PROP = VALUE; … }`
+#[derive(Clone, Debug)]
+pub struct LinkDef {
+    pub name: Ident,
+    pub joint: JointKind,
+    pub joint_span: Span,
+    pub coord: Ident,
+    pub parent: Option<Ident>,
+    pub at: Option<Vec2Ast>,
+    /// The axis of a prismatic joint, and whether it is in the world frame.
+    pub axis: Option<(Vec2Ast, bool)>,
+    pub props: Vec<(Ident, Expr)>,
+    pub span: Span,
 }
 
 #[derive(Clone, Debug)]

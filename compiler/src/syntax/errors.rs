@@ -11,6 +11,7 @@ fn rule_name(rule: &Rule) -> Option<&'static str> {
         | Rule::item
         | Rule::cell_def
         | Rule::cell_alias
+        | Rule::cell_preset
         | Rule::array_def
         | Rule::system_def
         | Rule::import_decl
@@ -25,8 +26,40 @@ fn rule_name(rule: &Rule) -> Option<&'static str> {
         | Rule::kw_node
         | Rule::kw_element
         | Rule::kw_output => "a system statement (`node`, `element`, `output`)",
+        Rule::coord_decl
+        | Rule::link_decl
+        | Rule::point_decl
+        | Rule::path_decl
+        | Rule::mech_setting
+        | Rule::kw_coord
+        | Rule::kw_link
+        | Rule::kw_point
+        | Rule::kw_path
+        | Rule::kw_gravity
+        | Rule::kw_kinetic
+        | Rule::kw_potential => {
+            "a mechanism statement (`coord`, `link`, `point`, `path`, `gravity`, `kinetic`, `potential`)"
+        }
         Rule::node_kind | Rule::kw_fixed | Rule::kw_port => "`fixed`, `input`, `port` or `mass …`",
-        Rule::kw_between => "`between`",
+        Rule::between | Rule::along | Rule::kw_between | Rule::kw_along => {
+            "`between NODE NODE` or `along COORDINATE|PATH`"
+        }
+        Rule::kw_ref => "`ref`",
+        Rule::field_ref => "`node.field`, `element.field` or an expression",
+        Rule::coord_rate | Rule::coord_limits | Rule::kw_rate | Rule::kw_limits => {
+            "`rate …` or `limits [lo, hi]`"
+        }
+        Rule::joint_kind | Rule::kw_revolute | Rule::kw_prismatic => "`revolute` or `prismatic`",
+        Rule::link_on
+        | Rule::link_at
+        | Rule::link_axis
+        | Rule::kw_on
+        | Rule::kw_at
+        | Rule::kw_axis => "`on LINK`, `at (x, z)` or `axis (x, z)`",
+        Rule::kw_world => "`world`",
+        Rule::link_prop => "a link property (`length`, `com`, `mass`, `inertia`, `gravity`)",
+        Rule::vec2 => "a pair `(x, z)`",
+        Rule::path_point | Rule::kw_wraps => "a point (optionally `POINT wraps LINK`)",
         Rule::ident => "a name",
         Rule::number => "a number",
         Rule::integer => "an integer",

@@ -87,6 +87,14 @@ impl Builder {
                 let system = self.ident(it.next().expect("system"));
                 Ok(Item::CellAlias { name, system, span })
             }
+            Rule::cell_preset => {
+                let span = self.span(p.as_span());
+                let mut it = p.into_inner();
+                it.next();
+                let name = self.ident(it.next().expect("name"));
+                let base = self.cell_ref(it.next().expect("base"))?;
+                Ok(Item::CellPreset { name, base, span })
+            }
             r => unreachable!("item {r:?}"),
         }
     }
@@ -312,7 +320,8 @@ impl Builder {
                 stmts.push(SystemStmt::Param(self.param_decl(sspan, parts)?));
                 continue;
             }
-            parts.next(); // keyword
+            let kw = parts.next().expect("keyword");
+            let (kw_span, kw_rule) = (self.span(kw.as_span()), kw.as_rule());
             stmts.push(match rule {
                 Rule::node_decl => {
                     let mut names = Vec::new();
@@ -341,31 +350,179 @@ impl Builder {
                 Rule::element_decl => {
                     let name = self.ident(parts.next().expect("element name"));
                     let target = self.cell_ref(parts.next().expect("element type"))?;
-                    parts.next(); // between
-                    let left = self.ident(parts.next().expect("left node"));
-                    let right = self.ident(parts.next().expect("right node"));
+                    let p = parts.next().expect("placement");
+                    let is_between = p.as_rule() == Rule::between;
+                    let mut q = p.into_inner();
+                    q.next(); // between | along
+                    let first = self.ident(q.next().expect("node"));
+                    let place = if is_between {
+                        Placement::Between(first, self.ident(q.next().expect("right node")))
+                    } else {
+                        q.next(); // ref
+                        let reference = q.next().map(|e| self.expr(e)).transpose()?;
+                        Placement::Along {
+                            of: first,
+                            reference,
+                        }
+                    };
                     SystemStmt::Element {
                         name,
                         target,
-                        left,
-                        right,
+                        place,
                         span: sspan,
                     }
                 }
-                _ => {
+                Rule::output_decl => {
                     let name = self.ident(parts.next().expect("output name"));
-                    let of = self.ident(parts.next().expect("node or element"));
-                    let field = self.ident(parts.next().expect("field"));
+                    let v = parts.next().expect("output value");
+                    let value = if v.as_rule() == Rule::field_ref {
+                        let mut f = v.into_inner();
+                        let of = self.ident(f.next().expect("node or element"));
+                        let field = self.ident(f.next().expect("field"));
+                        OutputValue::Field { of, field }
+                    } else {
+                        OutputValue::Expr(self.expr(v)?)
+                    };
                     SystemStmt::Output {
                         name,
-                        of,
-                        field,
+                        value,
                         span: sspan,
                     }
                 }
+                Rule::coord_decl => {
+                    let name = self.ident(parts.next().expect("coordinate name"));
+                    let init = self.expr(parts.next().expect("initial value"))?;
+                    let (mut rate, mut limits) = (None, None);
+                    for o in parts {
+                        let ospan = self.span(o.as_span());
+                        let is_rate = o.as_rule() == Rule::coord_rate;
+                        let mut q = o.into_inner();
+                        q.next(); // keyword
+                        let a = self.expr(q.next().expect("value"))?;
+                        if is_rate {
+                            rate = Some(a);
+                        } else {
+                            let b = self.expr(q.next().expect("upper limit"))?;
+                            limits = Some((a, b, ospan));
+                        }
+                    }
+                    SystemStmt::Coord {
+                        name,
+                        init,
+                        rate,
+                        limits,
+                        span: sspan,
+                    }
+                }
+                Rule::link_decl => SystemStmt::Link(self.link(sspan, parts)?),
+                Rule::point_decl => {
+                    let name = self.ident(parts.next().expect("point name"));
+                    parts.next(); // on
+                    let link = self.ident(parts.next().expect("link"));
+                    parts.next(); // at
+                    let at = self.vec2(parts.next().expect("position"))?;
+                    SystemStmt::Point {
+                        name,
+                        link,
+                        at,
+                        span: sspan,
+                    }
+                }
+                Rule::path_decl => {
+                    let name = self.ident(parts.next().expect("path name"));
+                    let points = parts
+                        .map(|pp| {
+                            let mut q = pp.into_inner();
+                            let point = self.ident(q.next().expect("point"));
+                            q.next(); // wraps
+                            (point, q.next().map(|l| self.ident(l)))
+                        })
+                        .collect();
+                    SystemStmt::Path {
+                        name,
+                        points,
+                        span: sspan,
+                    }
+                }
+                Rule::mech_setting => {
+                    let kind = match kw_rule {
+                        Rule::kw_gravity => MechSetting::Gravity,
+                        Rule::kw_kinetic => MechSetting::Kinetic,
+                        _ => MechSetting::Potential,
+                    };
+                    SystemStmt::Setting {
+                        kind,
+                        kw: kw_span,
+                        value: self.expr(parts.next().expect("value"))?,
+                        span: sspan,
+                    }
+                }
+                r => unreachable!("system stmt {r:?}"),
             });
         }
         Ok(SystemDef { name, stmts, span })
+    }
+
+    /// `(X, Z)`.
+    fn vec2(&self, p: Pair<Rule>) -> PResult<Vec2Ast> {
+        let span = self.span(p.as_span());
+        let mut it = p.into_inner();
+        let x = self.expr(it.next().expect("x"))?;
+        let z = self.expr(it.next().expect("z"))?;
+        Ok(Vec2Ast { x, z, span })
+    }
+
+    /// A `link` from the parts after its keyword.
+    fn link(&self, span: Span, mut it: pest::iterators::Pairs<Rule>) -> PResult<LinkDef> {
+        let name = self.ident(it.next().expect("link name"));
+        let j = it.next().expect("joint kind");
+        let joint_span = self.span(j.as_span());
+        let joint = if j.as_str().starts_with("revolute") {
+            JointKind::Revolute
+        } else {
+            JointKind::Prismatic
+        };
+        let coord = self.ident(it.next().expect("coordinate"));
+        let mut l = LinkDef {
+            name,
+            joint,
+            joint_span,
+            coord,
+            parent: None,
+            at: None,
+            axis: None,
+            props: Vec::new(),
+            span,
+        };
+        for o in it {
+            let rule = o.as_rule();
+            let mut q = o.into_inner();
+            match rule {
+                Rule::link_on => {
+                    q.next();
+                    l.parent = Some(self.ident(q.next().expect("parent")));
+                }
+                Rule::link_at => {
+                    q.next();
+                    l.at = Some(self.vec2(q.next().expect("position"))?);
+                }
+                Rule::link_axis => {
+                    q.next();
+                    let mut v = q.next().expect("axis");
+                    let world = v.as_rule() == Rule::kw_world;
+                    if world {
+                        v = q.next().expect("axis");
+                    }
+                    l.axis = Some((self.vec2(v)?, world));
+                }
+                Rule::link_prop => {
+                    let n = self.ident(q.next().expect("property"));
+                    l.props.push((n, self.expr(q.next().expect("value"))?));
+                }
+                r => unreachable!("link part {r:?}"),
+            }
+        }
+        Ok(l)
     }
 
     fn index_list(&self, p: Pair<Rule>) -> PResult<Vec<IndexItem>> {
