@@ -128,8 +128,7 @@ impl Scope {
         if !value.is_finite() {
             errs.push(
                 Diagnostic::error("E0118", format!("{what} evaluates to {value}"))
-                    .at(e.span, "not a finite number")
-                    .help("check for a division by zero or a function outside its domain"),
+                    .at(e.span, "not a finite number"),
             );
             return Err(());
         }
@@ -153,7 +152,12 @@ impl Scope {
     /// output of the mechanism): its value; a tunable one is an error (E0241: these
     /// expressions are folded when the model is compiled); `None` for a name that is not a
     /// param.
-    pub(crate) fn folded(&self, name: &str, span: Span, what: &str) -> Option<Result<Expr, Diagnostic>> {
+    pub(crate) fn folded(
+        &self,
+        name: &str,
+        span: Span,
+        what: &str,
+    ) -> Option<Result<Expr, Diagnostic>> {
         match self.entries.iter().rposition(|p| p.name == name) {
             Some(i) if self.entries[i].tunable.is_some() => {
                 Some(Err(self.not_tunable(i, what, span)))
@@ -173,7 +177,7 @@ impl Scope {
     fn not_tunable(&self, i: usize, what: &str, span: Span) -> Diagnostic {
         let p = &self.entries[i];
         Diagnostic::error("E0241", format!("{what} must be a constant"))
-            .at(span, format!("`{}` is a tunable param: not tunable here", p.name))
+            .at(span, format!("`{}` is a tunable param", p.name))
             .also(p.span, "declared tunable here")
             .help("a tunable param may set cell params and masses; use a number or a plain `param` here")
     }

@@ -74,7 +74,10 @@ pub(crate) fn preset(
             errs.push(
                 Diagnostic::error(
                     "E0118",
-                    format!("param `{}` of cell `{}` evaluates to {v}", p.name, name.name),
+                    format!(
+                        "param `{}` of cell `{}` evaluates to {v}",
+                        p.name, name.name
+                    ),
                 )
                 .at(base.span, "with these settings"),
             );

@@ -264,8 +264,14 @@ impl<'a> Checker<'a> {
             }
             Some(&w) => {
                 let help = match w {
-                    What::Coord(_) => format!("place an element on a coordinate with `element … along {}`", id.name),
-                    What::Path(_) => format!("place an element on a path with `element … along {} [ref LENGTH]`", id.name),
+                    What::Coord(_) => format!(
+                        "place an element on a coordinate with `element … along {}`",
+                        id.name
+                    ),
+                    What::Path(_) => format!(
+                        "place an element on a path with `element … along {} [ref LENGTH]`",
+                        id.name
+                    ),
                     _ => "`between` takes two nodes".to_string(),
                 };
                 self.errs.push(

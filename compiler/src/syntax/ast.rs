@@ -139,7 +139,10 @@ pub enum SystemStmt {
 pub enum Placement {
     Between(Ident, Ident),
     /// `along NAME [ref EXPR]`
-    Along { of: Ident, reference: Option<Expr> },
+    Along {
+        of: Ident,
+        reference: Option<Expr>,
+    },
 }
 
 /// What an output reads: a field of a node or an element (`tip.x`), or an expression of

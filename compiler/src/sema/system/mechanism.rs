@@ -81,9 +81,12 @@ fn find(
         Some(&w) => match want.pick(w) {
             Some(i) => Ok(i),
             None => Err(Some(
-                Diagnostic::error("E0251", format!("`{id}` is a {}, not a {want_word}", w.word()))
-                    .at(span, format!("a {want_word} is needed here"))
-                    .help(want.help()),
+                Diagnostic::error(
+                    "E0251",
+                    format!("`{id}` is a {}, not a {want_word}", w.word()),
+                )
+                .at(span, format!("a {want_word} is needed here"))
+                .help(want.help()),
             )),
         },
         None if names.contains_key(id) => Err(None),
@@ -142,10 +145,14 @@ impl Want {
     fn help(self) -> &'static str {
         match self {
             Want::Coord => "declare a coordinate with `coord NAME = INITIAL;`",
-            Want::Link => "links are declared with `link NAME revolute COORD { … }`; the world is `ground`",
+            Want::Link => {
+                "links are declared with `link NAME revolute COORD { … }`; the world is `ground`"
+            }
             Want::Point => "points are declared with `point NAME on LINK at (X, Z);`",
             Want::Path => "paths are declared with `path NAME = P1, P2, …;`",
-            Want::Along => "an element is placed `along` a coordinate or a path, or `between` two nodes",
+            Want::Along => {
+                "an element is placed `along` a coordinate or a path, or `between` two nodes"
+            }
         }
     }
     fn declare(self, id: &str) -> String {
@@ -189,7 +196,14 @@ impl<'a> Checker<'a> {
 
     /// Look `id` up as a `want`; errors are reported.
     fn find(&mut self, id: &ast::Ident, want: Want) -> Option<usize> {
-        match find(&self.kinds, &self.names, self.sname, &id.name, id.span, want) {
+        match find(
+            &self.kinds,
+            &self.names,
+            self.sname,
+            &id.name,
+            id.span,
+            want,
+        ) {
             Ok(i) => Some(i),
             Err(d) => {
                 self.errs.extend(d);
@@ -243,7 +257,11 @@ impl<'a> Checker<'a> {
             return None;
         }
         let n = &name.name;
-        let init_v = self.constant(scope, init, &format!("the initial value of coordinate `{n}`"));
+        let init_v = self.constant(
+            scope,
+            init,
+            &format!("the initial value of coordinate `{n}`"),
+        );
         let rate_v = rate.as_ref().map_or(0.0, |r| {
             self.constant(scope, r, &format!("the initial rate of coordinate `{n}`"))
         });
@@ -263,7 +281,9 @@ impl<'a> Checker<'a> {
                 self.errs.push(
                     Diagnostic::error(
                         "E0259",
-                        format!("coordinate `{n}` starts at {init_v}, outside its limits [{a}, {b}]"),
+                        format!(
+                            "coordinate `{n}` starts at {init_v}, outside its limits [{a}, {b}]"
+                        ),
                     )
                     .at(init.span, "initial value outside the limits")
                     .also(*span, "limits")
@@ -369,11 +389,9 @@ impl<'a> Checker<'a> {
             let mut seen: [Option<Span>; 5] = [None; 5];
             for (p, e) in &l.props {
                 let Some(i) = PROPS.iter().position(|(k, _)| *k == p.name) else {
-                    let mut d = Diagnostic::error(
-                        "E0258",
-                        format!("a link has no property `{}`", p.name),
-                    )
-                    .at(p.span, "unknown property");
+                    let mut d =
+                        Diagnostic::error("E0258", format!("a link has no property `{}`", p.name))
+                            .at(p.span, "unknown property");
                     d = match suggest(&p.name, PROPS.iter().map(|(k, _)| *k)) {
                         Some(x) => d.help(format!("did you mean `{x}`?")),
                         None => d.note("a link's properties are `length`, `com` (the distance of its centre of mass from the joint), `mass`, `inertia` (about the centre of mass) and `gravity` (a factor on the system's gravity)"),
@@ -398,10 +416,9 @@ impl<'a> Checker<'a> {
                 vals[i] = v;
             }
             let [length, com, mass, inertia, gravity] = vals;
-            let at = l
-                .at
-                .as_ref()
-                .map(|v| self.vec2(scope, v, &format!("the joint of link `{n}`")));
+            let at =
+                l.at.as_ref()
+                    .map(|v| self.vec2(scope, v, &format!("the joint of link `{n}`")));
             explicit_at.push(at.is_some());
             let at = at.unwrap_or([0.0, 0.0]);
             let joint = match (l.joint, &l.axis) {
@@ -531,9 +548,14 @@ impl<'a> Checker<'a> {
                     for &k in &chain {
                         reported[k] = true;
                     }
-                    let names: Vec<String> =
-                        chain.iter().map(|&k| format!("`{}`", links[k].name)).collect();
-                    let span = defs[start].parent.as_ref().map_or(defs[start].span, |p| p.span);
+                    let names: Vec<String> = chain
+                        .iter()
+                        .map(|&k| format!("`{}`", links[k].name))
+                        .collect();
+                    let span = defs[start]
+                        .parent
+                        .as_ref()
+                        .map_or(defs[start].span, |p| p.span);
                     self.errs.push(
                         Diagnostic::error(
                             "E0253",
@@ -555,7 +577,12 @@ impl<'a> Checker<'a> {
     }
 
     /// `path NAME = P1, P2 wraps L, …;`
-    fn path(&mut self, name: &ast::Ident, pts: &[(ast::Ident, Option<ast::Ident>)], span: Span) -> ir::Path {
+    fn path(
+        &mut self,
+        name: &ast::Ident,
+        pts: &[(ast::Ident, Option<ast::Ident>)],
+        span: Span,
+    ) -> ir::Path {
         let mut points = Vec::new();
         for (p, wraps) in pts {
             let point = self.find(p, Want::Point).unwrap_or(0);
@@ -564,7 +591,9 @@ impl<'a> Checker<'a> {
                     self.errs.push(
                         Diagnostic::error("E0251", format!("`{GROUND}` has no joint to wrap"))
                             .at(w.span, "the world")
-                            .help("a conditional via point wraps the joint of a link: name the link"),
+                            .help(
+                                "a conditional via point wraps the joint of a link: name the link",
+                            ),
                     );
                     return None;
                 }
@@ -577,7 +606,10 @@ impl<'a> Checker<'a> {
             self.errs.push(
                 Diagnostic::error(
                     "E0255",
-                    format!("path `{n}` has {} point; a path needs at least two", pts.len()),
+                    format!(
+                        "path `{n}` has {} point; a path needs at least two",
+                        pts.len()
+                    ),
                 )
                 .at(span, "one point")
                 .help("give its origin and insertion, e.g. `path NAME = origin, insertion;`"),
@@ -593,7 +625,10 @@ impl<'a> Checker<'a> {
                             format!("the {end} point of path `{n}` cannot be conditional"),
                         )
                         .at(p.span.to(w.span), "the path's end is always used")
-                        .help(format!("remove `wraps {}`: only via points between the ends may wrap a joint", w.name)),
+                        .help(format!(
+                            "remove `wraps {}`: only via points between the ends may wrap a joint",
+                            w.name
+                        )),
                     );
                 }
             }
@@ -667,9 +702,15 @@ impl<'a> Checker<'a> {
     ) -> Option<ir::NodeId> {
         if self.kinds.get(of.name.as_str()) == Some(&What::Node) {
             self.errs.push(
-                Diagnostic::error("E0251", format!("`{}` is a node, not a coordinate or path", of.name))
-                    .at(of.span, "a node")
-                    .help(format!("place an element on nodes with `between {} OTHER`", of.name)),
+                Diagnostic::error(
+                    "E0251",
+                    format!("`{}` is a node, not a coordinate or path", of.name),
+                )
+                .at(of.span, "a node")
+                .help(format!(
+                    "place an element on nodes with `between {} OTHER`",
+                    of.name
+                )),
             );
             return None;
         }
@@ -758,9 +799,12 @@ impl<'a> Checker<'a> {
     ) -> Option<OutputKind> {
         let [el, coord] = args else {
             self.errs.push(
-                Diagnostic::error("E0115", format!("`moment` takes 2 arguments, not {}", args.len()))
-                    .at(span, "wrong number of arguments")
-                    .help("write `moment(ELEMENT, COORDINATE)`"),
+                Diagnostic::error(
+                    "E0115",
+                    format!("`moment` takes 2 arguments, not {}", args.len()),
+                )
+                .at(span, "wrong number of arguments")
+                .help("write `moment(ELEMENT, COORDINATE)`"),
             );
             return None;
         };
@@ -789,7 +833,10 @@ impl<'a> Checker<'a> {
             None => {
                 let mut d = Diagnostic::error(
                     "E0250",
-                    format!("unknown element `{}` in system `{}`", el_name.name, self.sname),
+                    format!(
+                        "unknown element `{}` in system `{}`",
+                        el_name.name, self.sname
+                    ),
                 )
                 .at(el_name.span, "no element of this name");
                 d = match suggest(&el_name.name, elements.iter().map(|x| x.name.as_str())) {
@@ -824,13 +871,16 @@ impl<'a> Checker<'a> {
         }
         for (c, coord) in m.ir.coords.iter().enumerate() {
             let joint = m.ir.links.iter().any(|l| match l.value.joint {
-                ir::Joint::Revolute { coord, .. } | ir::Joint::Prismatic { coord, .. } => coord == c,
+                ir::Joint::Revolute { coord, .. } | ir::Joint::Prismatic { coord, .. } => {
+                    coord == c
+                }
             });
             let element = elements
                 .iter()
                 .any(|e| nodes[e.right.index()].value == NodeKind::Coord(c));
             let energy = m.ir.kinetic.iter().chain(&m.ir.potential).any(|e| {
-                e.value.reads(&|v| matches!(v, Var::Mech(MVar::Coord(k) | MVar::Rate(k)) if k == c))
+                e.value
+                    .reads(&|v| matches!(v, Var::Mech(MVar::Coord(k) | MVar::Rate(k)) if k == c))
             });
             if !(joint || element || energy) {
                 self.errs.push(
@@ -967,7 +1017,11 @@ impl Names for MechNames<'_> {
             };
             return Some(Err(Diagnostic::error(
                 "E0115",
-                format!("`{fname}` takes {arity} argument{}, not {}", if arity == 1 { "" } else { "s" }, args.len()),
+                format!(
+                    "`{fname}` takes {arity} argument{}, not {}",
+                    if arity == 1 { "" } else { "s" },
+                    args.len()
+                ),
             )
             .at(span, "wrong number of arguments")
             .help(format!("write {usage}"))));
