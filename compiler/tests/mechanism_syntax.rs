@@ -975,3 +975,30 @@ fn output_expressions_lower_operators_as_cells_do() {
     assert_eq!(*op, CmpOp::Lt);
     assert!(matches!(&parts[2], Expr::Bin(BinOp::Pow, _, _)));
 }
+
+/// The README's tour of mechanisms compiles (with the muscle library and the named type it
+/// uses), and its named cell type line too.
+#[test]
+fn the_readme_mechanism_example_checks() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../README.md"))
+            .unwrap();
+    let block = |after: &str| {
+        let at = readme
+            .find(after)
+            .unwrap_or_else(|| panic!("no {after:?} in README"));
+        let rest = &readme[at..];
+        let start = rest.find("```\n").unwrap() + 4;
+        let len = rest[start..].find("```").unwrap();
+        rest[start..start + len].to_string()
+    };
+    let preset = block("A **named cell type**");
+    let system = block("### Mechanisms");
+    let m = ok(&format!(
+        "import \"lib/haeufle2014.cell\";\n{preset}\n{system}"
+    ));
+    let s = m.system("ArmMechanics").unwrap();
+    assert_eq!(s.mechanism.links.len(), 3);
+    assert_eq!(s.mechanism.paths[0].value.points[1].wraps, Some(1));
+    assert!(m.cell("MEF").is_some());
+}

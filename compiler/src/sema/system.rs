@@ -89,6 +89,14 @@ pub(crate) fn check_system(
     })
 }
 
+/// The nodes of a system, the nodes whose mass is tunable (`(node index, expression)`), and
+/// the coordinates.
+type Nodes = (
+    Vec<Named<NodeKind>>,
+    Vec<(usize, ir::Expr)>,
+    Vec<Named<ir::Coord>>,
+);
+
 /// The elements of a system with the names of the controls and states they bring.
 #[derive(Default)]
 struct Elements {
@@ -185,14 +193,7 @@ impl<'a> Checker<'a> {
 
     /// The nodes and their kinds (a coordinate is a node too, in statement order), the
     /// nodes whose mass is tunable, and the coordinates.
-    fn nodes(
-        &mut self,
-        scope: &Scope,
-    ) -> (
-        Vec<Named<NodeKind>>,
-        Vec<(usize, ir::Expr)>,
-        Vec<Named<ir::Coord>>,
-    ) {
+    fn nodes(&mut self, scope: &Scope) -> Nodes {
         let sname = self.sname;
         let mut mass_tunable = Vec::new();
         let mut nodes: Vec<Named<NodeKind>> = Vec::new();

@@ -39,8 +39,7 @@ pub(super) fn is_mechanism(st: &SystemStmt) -> bool {
         | SystemStmt::Path { .. }
         | SystemStmt::Setting { .. } => true,
         SystemStmt::Element { place, .. } => matches!(place, ast::Placement::Along { .. }),
-        SystemStmt::Output { value, .. } => matches!(value, ast::OutputValue::Expr(_)),
-        SystemStmt::Param(_) | SystemStmt::Node { .. } => false,
+        SystemStmt::Param(_) | SystemStmt::Node { .. } | SystemStmt::Output { .. } => false,
     }
 }
 
@@ -75,20 +74,18 @@ fn find(
     id: &str,
     span: Span,
     want: Want,
-) -> Result<usize, Option<Diagnostic>> {
+) -> Result<What, Option<Diagnostic>> {
     let want_word = want.word();
     match kinds.get(id) {
-        Some(&w) => match want.pick(w) {
-            Some(i) => Ok(i),
-            None => Err(Some(
-                Diagnostic::error(
-                    "E0251",
-                    format!("`{id}` is a {}, not a {want_word}", w.word()),
-                )
-                .at(span, format!("a {want_word} is needed here"))
-                .help(want.help()),
-            )),
-        },
+        Some(&w) if want.accepts(w) => Ok(w),
+        Some(&w) => Err(Some(
+            Diagnostic::error(
+                "E0251",
+                format!("`{id}` is a {}, not a {want_word}", w.word()),
+            )
+            .at(span, format!("a {want_word} is needed here"))
+            .help(want.help()),
+        )),
         None if names.contains_key(id) => Err(None),
         None => {
             let mut d = Diagnostic::error(
@@ -98,7 +95,7 @@ fn find(
             .at(span, format!("no {want_word} of this name"));
             let cands = kinds
                 .iter()
-                .filter(|(_, &w)| want.pick(w).is_some())
+                .filter(|(_, &w)| want.accepts(w))
                 .map(|(n, _)| n.as_str());
             d = match suggest(id, cands) {
                 Some(x) => d.help(format!("did you mean `{x}`?")),
@@ -130,17 +127,15 @@ impl Want {
             Want::Along => "coordinate or path",
         }
     }
-    /// The index of `w` if it is this kind (for `Along`: coordinates as is, paths offset
-    /// by `usize::MAX / 2`).
-    fn pick(self, w: What) -> Option<usize> {
-        match (self, w) {
-            (Want::Coord | Want::Along, What::Coord(i))
-            | (Want::Link, What::Link(i))
-            | (Want::Point, What::Point(i))
-            | (Want::Path, What::Path(i)) => Some(i),
-            (Want::Along, What::Path(i)) => Some(PATH_OFFSET + i),
-            _ => None,
-        }
+    /// Whether `w` is this kind of name.
+    fn accepts(self, w: What) -> bool {
+        matches!(
+            (self, w),
+            (Want::Coord | Want::Along, What::Coord(_))
+                | (Want::Link, What::Link(_))
+                | (Want::Point, What::Point(_))
+                | (Want::Path | Want::Along, What::Path(_))
+        )
     }
     fn help(self) -> &'static str {
         match self {
@@ -166,8 +161,14 @@ impl Want {
     }
 }
 
-/// Paths in a [`Want::Along`] lookup come after this offset.
-const PATH_OFFSET: usize = usize::MAX / 2;
+/// The index of a coordinate, link, point or path among its kind.
+fn index(w: What) -> usize {
+    match w {
+        What::Coord(i) | What::Link(i) | What::Point(i) | What::Path(i) => i,
+        // never asked of these (`Want::accepts` lets none of them through)
+        What::Node | What::Element => 0,
+    }
+}
 
 impl<'a> Checker<'a> {
     /// Declare the name of a link, a point or a path (in statement order, with the nodes);
@@ -196,6 +197,11 @@ impl<'a> Checker<'a> {
 
     /// Look `id` up as a `want`; errors are reported.
     fn find(&mut self, id: &ast::Ident, want: Want) -> Option<usize> {
+        self.find_what(id, want).map(index)
+    }
+
+    /// Look `id` up as a `want`, and say what it is; errors are reported.
+    fn find_what(&mut self, id: &ast::Ident, want: Want) -> Option<What> {
         match find(
             &self.kinds,
             &self.names,
@@ -714,9 +720,9 @@ impl<'a> Checker<'a> {
             );
             return None;
         }
-        let i = self.find(of, Want::Along)?;
+        let found = self.find_what(of, Want::Along)?;
         self.placed_along.push(name.name.clone());
-        if i < PATH_OFFSET {
+        if let What::Coord(i) = found {
             if let Some(r) = reference {
                 self.errs.push(
                     Diagnostic::error(
@@ -732,7 +738,7 @@ impl<'a> Checker<'a> {
                 .position(|n| n.value == NodeKind::Coord(i))
                 .map(ir::NodeId);
         }
-        let path = i - PATH_OFFSET;
+        let path = index(found);
         let reference = reference.map_or(0.0, |r| {
             self.constant(
                 scope,
@@ -930,6 +936,10 @@ struct MechNames<'a> {
 
 impl MechNames<'_> {
     fn find(&self, id: &ast::Ident, want: Want) -> Result<usize, Diagnostic> {
+        self.find_what(id, want).map(index)
+    }
+
+    fn find_what(&self, id: &ast::Ident, want: Want) -> Result<What, Diagnostic> {
         find(self.kinds, self.names, self.sname, &id.name, id.span, want).map_err(|d| {
             // a refused declaration was reported; this value is NaN and the system fails
             d.unwrap_or_else(|| {
@@ -1048,14 +1058,10 @@ impl Names for MechNames<'_> {
                 "vx" => MVar::PointVX(self.find(&a, Want::Point)?),
                 "vz" => MVar::PointVZ(self.find(&a, Want::Point)?),
                 "length" => MVar::Length(self.find(&a, Want::Path)?),
-                "rate" => {
-                    let i = self.find(&a, Want::Along)?;
-                    if i < PATH_OFFSET {
-                        MVar::Rate(i)
-                    } else {
-                        MVar::LengthRate(i - PATH_OFFSET)
-                    }
-                }
+                "rate" => match self.find_what(&a, Want::Along)? {
+                    What::Coord(c) => MVar::Rate(c),
+                    w => MVar::LengthRate(index(w)),
+                },
                 _ => {
                     let p = self.find(&a, Want::Path)?;
                     let c = name_arg(&args[1], f, "a coordinate")?;
