@@ -1002,3 +1002,81 @@ fn the_readme_mechanism_example_checks() {
     assert_eq!(s.mechanism.paths[0].value.points[1].wraps, Some(1));
     assert!(m.cell("MEF").is_some());
 }
+
+// ------------------------------------------------------------------------------------------
+// no panic on broken mechanisms
+
+const SEED: &str = "cell Hill { param k = 1; param c = 2*k; input u; force = c*(xR - xL) + u; }
+cell MEF = Hill(k = 2);
+system Arm {
+    param L = 0.3;
+    gravity = 9.81;
+    coord psi = 0.5 limits [-1, 2];
+    coord phi = 0.2 rate 0.1;
+    coord s = 0;
+    node base fixed; node tip mass 0.1;
+    link upper revolute psi { length = L; com = 0.1; mass = 2; inertia = 0.02; }
+    link fore revolute phi on upper at (0, -L) { length = 0.25; mass = 1; }
+    link rod prismatic s on fore axis world (1, 0) { mass = 0.3; gravity = 0; }
+    point hand on fore at (0, -0.25);
+    point o on ground at (0.1, 0);
+    point v on upper at (0.02, -0.2);
+    path p = o, v wraps upper, hand;
+    element m = MEF along p ref 0.2;
+    element t = Torque along psi;
+    element k = Spring between tip base;
+    kinetic = 0.5*rate(s)^2;
+    potential = z(hand);
+    output a = arm(p, phi);
+    output f = moment(m, phi);
+    output x = x(hand) + length(p) + rate(p);
+    output y = tip.x;
+}
+";
+
+const MECH_TOKENS: [&str; 22] = [
+    ";", "{", "}", "(", ")", "[", "]", ",", "=", "0", "-1", "ground", "wraps", "along", "on", "at",
+    "axis", "world", "coord", "link", "rate(", "moment(",
+];
+
+fn assert_sane(text: &str) {
+    let c = compile(text);
+    for d in &c.diagnostics {
+        for l in &d.labels {
+            assert!(l.span.lo <= l.span.hi && l.span.hi <= text.len(), "{d:?}");
+        }
+    }
+    assert_eq!(c.module.is_some(), !c.has_errors());
+    let _ = c.render(false);
+}
+
+#[test]
+fn the_seed_checks() {
+    let m = ok(SEED);
+    assert_eq!(m.system("Arm").unwrap().mechanism.links.len(), 3);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 1500, failure_persistence: None, ..Default::default() })]
+
+    #[test]
+    fn mutated_mechanisms_never_panic(edits in proptest::collection::vec((0usize..2000, 0usize..60, 0usize..3), 1..6)) {
+        let mut s = SEED.to_string();
+        for (p, n, kind) in edits {
+            let at = p % (s.len() + 1);
+            match kind {
+                0 => {
+                    let b = (at + n % 30).min(s.len());
+                    s.replace_range(at..b, "");
+                }
+                1 => s.insert_str(at, MECH_TOKENS[n % MECH_TOKENS.len()]),
+                _ => {
+                    let b = (at + n).min(s.len());
+                    let piece = s[at..b].to_string();
+                    s.insert_str(b, &piece);
+                }
+            }
+        }
+        assert_sane(&s);
+    }
+}
