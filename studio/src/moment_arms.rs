@@ -24,19 +24,21 @@ pub struct MomentArms {
 }
 
 impl MomentArms {
-    /// CSV: the coordinate, then per element `<element>.length` and `<element>.arm_<coord>`.
-    pub fn csv(&self, scale_coord: f64) -> String {
+    /// CSV: the coordinate (as `shown`, one per row: the values the user asked for, in
+    /// their unit), then per element `<element>.length` and `<element>.arm_<coord>`.
+    pub fn csv(&self, shown: &[f64]) -> String {
         let mut head = vec![self.coord.clone()];
         for (e, _) in &self.elements {
             head.push(format!("{e}.length"));
             head.extend(self.coords.iter().map(|c| format!("{e}.arm_{c}")));
         }
         let mut out = head.join(",") + "\n";
-        for (q, per) in &self.rows {
-            let mut cells = vec![format!("{}", q * scale_coord)];
+        for ((_, per), q) in self.rows.iter().zip(shown) {
+            let mut cells = vec![format!("{q}")];
             for (l, arms) in per {
                 cells.push(format!("{l}"));
-                cells.extend(arms.iter().map(|a| format!("{a}")));
+                // (+ 0.0: a zero arm prints as 0, not -0)
+                cells.extend(arms.iter().map(|a| format!("{}", a + 0.0)));
             }
             out.push_str(&cells.join(","));
             out.push('\n');

@@ -29,10 +29,10 @@ pub struct MomentArmsArgs {
     #[arg(long)]
     pub coord: String,
     /// The sweep: LOW:HIGH:STEP.
-    #[arg(long, value_name = "LOW:HIGH:STEP")]
+    #[arg(long, value_name = "LOW:HIGH:STEP", allow_hyphen_values = true)]
     pub range: String,
     /// Hold another coordinate: NAME=VALUE (repeatable; the others keep their initial value).
-    #[arg(long = "at", value_name = "NAME=VALUE")]
+    #[arg(long = "at", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub at: Vec<String>,
     /// Angles in degrees (--range, --at and the first CSV column).
     #[arg(long)]
@@ -90,7 +90,8 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
     } else {
         1.0
     };
-    let values: Vec<f64> = range(&args.range)?.iter().map(|v| v * scale).collect();
+    let shown = range(&args.range)?;
+    let values: Vec<f64> = shown.iter().map(|v| v * scale).collect();
     let mut at = Vec::new();
     for a in &args.at {
         let Some((name, v)) = a.split_once('=') else {
@@ -105,7 +106,7 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
     let ss = stamp(&args.file, &c, &args.model)?;
     let table =
         cellarray_studio::moment_arms::moment_arms(&ss, &args.coord, &values, &at).map_err(user)?;
-    let csv = table.csv(1.0 / scale);
+    let csv = table.csv(&shown);
     match &args.csv {
         Some(p) => std::fs::write(p, &csv)
             .map_err(|e| user(format!("cannot write {}: {e}", p.display())))?,
