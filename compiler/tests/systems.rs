@@ -274,3 +274,36 @@ fn ill_posed_systems_are_rejected_with_located_errors() {
         "{e}"
     );
 }
+
+/// `cell D = C(…) input p;`: the param becomes an input the equations read; a param other
+/// params are computed from cannot.
+#[test]
+fn a_preset_turns_a_param_into_an_input() {
+    let src =
+        "cell C { param k = 2; param lam = 0.5; param twice = 2*k; force = k*(xR - xL) + lam; }
+cell D = C(k = 3) input lam;
+array A { cell = D; connect 1: 1 -> 2; group g = [1] drives lam; }";
+    let c = cellc::compile_str("preset.cell", src);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let m = c.module.unwrap();
+    let d = m.cell("D").unwrap();
+    assert_eq!(
+        d.inputs.iter().map(|i| i.name.as_str()).collect::<Vec<_>>(),
+        ["lam"]
+    );
+    let ss = cellc::stamp::stamp(&m, "A").unwrap();
+    // inputs zL, zR, vL, vR, g: F_L = 3 (zR − zL) + g
+    let y = ss.output(0.0, &[], &[0.0, 0.1, 0.0, 0.0, 7.0]);
+    assert!((y[0] - (0.3 + 7.0)).abs() < 1e-12, "{y:?}");
+    for (bad, says) in [
+        ("cell E = C input nope;", "has no param `nope`"),
+        ("cell E = C input k;", "`twice` is computed from it"),
+    ] {
+        let c = cellc::compile_str("bad.cell", &format!("{src}\n{bad}"));
+        let text = c.render(false);
+        assert!(
+            c.has_errors() && text.contains(says) && text.contains("E0246"),
+            "{text}"
+        );
+    }
+}

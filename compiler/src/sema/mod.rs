@@ -123,12 +123,12 @@ pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnost
                         Vec::new()
                     })
                 }
-                ast::Item::CellPreset { name, base, .. } => {
-                    preset::preset(&model, &broken, name, base).map(|ct| {
-                        model.cells.push(ct);
-                        Vec::new()
-                    })
-                }
+                ast::Item::CellPreset {
+                    name, base, inputs, ..
+                } => preset::preset(&model, &broken, name, base, inputs).map(|ct| {
+                    model.cells.push(ct);
+                    Vec::new()
+                }),
                 ast::Item::Cell(_) => unreachable!("cells are checked first"),
             };
             match result {

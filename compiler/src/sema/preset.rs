@@ -1,6 +1,10 @@
 //! Named, parameterised cell types (`cell MEF = Haeufle2014(Fmax = 1420);`): a new cell type
 //! that is a copy of its base with the given params' defaults replaced. The params computed
 //! from those (`param l_MTU0 = lCEopt + l_SEE0;`) keep their expressions, so they follow.
+//! `… input lambda;` turns params of the base into inputs of the new type (appended to its
+//! inputs): its equations read the input where they read the param — for a value the
+//! base's author made constant that a model needs to drive, like the muscle's desired
+//! length λ of the equilibrium-point controller.
 
 use super::params::Scope;
 use super::{suggest, unknown_param};
@@ -14,6 +18,7 @@ pub(crate) fn preset(
     broken: &[String],
     name: &ast::Ident,
     base: &ast::CellRef,
+    inputs: &[ast::Ident],
 ) -> Result<ir::CellType, Vec<Diagnostic>> {
     let bname = &base.cell.name;
     let Some(ct) = model.cell(bname) else {
@@ -68,6 +73,9 @@ pub(crate) fn preset(
             };
         }
     }
+    for id in inputs {
+        as_input(&mut new, id, &mut errs);
+    }
     if errs.is_empty() {
         let vals = new.eval_params(&[]);
         if let Some((p, v)) = new.params.iter().zip(&vals).find(|(_, v)| !v.is_finite()) {
@@ -88,4 +96,73 @@ pub(crate) fn preset(
     } else {
         Err(errs)
     }
+}
+
+/// Turn param `id` of `ct` into a new input: every equation that reads the param reads the
+/// input. A param other params, initial values or delay times are computed from must stay
+/// constant.
+fn as_input(ct: &mut ir::CellType, id: &ast::Ident, errs: &mut Vec<Diagnostic>) {
+    use crate::ir::Var;
+    let Some(i) = ct.params.iter().position(|q| q.name == id.name) else {
+        let mut d = Diagnostic::error(
+            "E0246",
+            format!(
+                "cell `{}` has no param `{}` to make an input",
+                ct.name, id.name
+            ),
+        )
+        .at(id.span, "not a param of the base");
+        if let Some(x) = suggest(&id.name, ct.params.iter().map(|p| p.name.as_str())) {
+            d = d.help(format!("did you mean `{x}`?"));
+        }
+        errs.push(d);
+        return;
+    };
+    if ct.inputs.iter().any(|n| n.name == id.name) {
+        errs.push(
+            Diagnostic::error("E0246", format!("`{}` is already an input", id.name))
+                .at(id.span, "named twice"),
+        );
+        return;
+    }
+    let reads = |e: &Expr| e.reads(&|v| v == Var::Param(i));
+    let constant_use = ct
+        .params
+        .iter()
+        .map(|p| (p.name.as_str(), &p.value))
+        .chain(ct.states.iter().map(|s| (s.name.as_str(), &s.value)))
+        .find(|(_, e)| reads(e));
+    if let Some((what, _)) = constant_use {
+        errs.push(
+            Diagnostic::error(
+                "E0246",
+                format!(
+                    "param `{}` of `{}` cannot become an input: `{what}` is computed from it                      when the model is built",
+                    id.name, ct.name
+                ),
+            )
+            .at(id.span, "needed as a constant")
+            .help("only a param that the equations alone read can be driven as an input"),
+        );
+        return;
+    }
+    let k = ct.inputs.len();
+    ct.inputs.push(Named {
+        name: id.name.clone(),
+        span: id.span,
+        value: (),
+    });
+    let swap =
+        |e: &Expr| e.map_vars(&|v| Expr::Var(if v == Var::Param(i) { Var::Input(k) } else { v }));
+    for l in &mut ct.lets {
+        l.value = swap(&l.value);
+    }
+    ct.der = ct.der.iter().map(swap).collect();
+    ct.forces = match &ct.forces {
+        ir::Forces::Tension(t) => ir::Forces::Tension(swap(t)),
+        ir::Forces::Ends { left, right } => ir::Forces::Ends {
+            left: swap(left),
+            right: swap(right),
+        },
+    };
 }

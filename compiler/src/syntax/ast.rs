@@ -33,10 +33,11 @@ pub enum Item {
         span: Span,
     },
     /// `cell MEF = Haeufle2014(Fmax = 1420);`: a new cell type, a copy of `base` with these
-    /// params' defaults replaced.
+    /// params' defaults replaced; `… input lambda;` turns params of the base into inputs.
     CellPreset {
         name: Ident,
         base: CellRef,
+        inputs: Vec<Ident>,
         span: Span,
     },
 }

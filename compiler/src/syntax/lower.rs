@@ -93,7 +93,16 @@ impl Builder {
                 it.next();
                 let name = self.ident(it.next().expect("name"));
                 let base = self.cell_ref(it.next().expect("base"))?;
-                Ok(Item::CellPreset { name, base, span })
+                let inputs = it
+                    .filter(|q| q.as_rule() == Rule::ident)
+                    .map(|q| self.ident(q))
+                    .collect();
+                Ok(Item::CellPreset {
+                    name,
+                    base,
+                    inputs,
+                    span,
+                })
             }
             r => unreachable!("item {r:?}"),
         }
