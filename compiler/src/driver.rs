@@ -125,19 +125,6 @@ pub fn emit(
     let result = match &c.module {
         Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
             .map_err(EmitError::Stamp)
-            .and_then(|ss| {
-                if ss.mechanism.is_empty() {
-                    Ok(ss)
-                } else {
-                    Err(EmitError::Stamp(crate::stamp::StampError {
-                        message: format!(
-                            "`{model}` has generalized coordinates: code generation for \
-                                 mechanisms is not available in this build"
-                        ),
-                        diagnostic: None,
-                    }))
-                }
-            })
             .map(|ss| Emitted {
                 generated: generate(&ss, target, opts),
                 state_space: ss,

@@ -353,10 +353,10 @@ impl StateSpace {
         self.params.len() + l
     }
 
-    /// Whether the model is `dX = A X + B U`, `Y = C X + D U` exactly: no kernels and no
-    /// mass that depends on a tunable param.
+    /// Whether the model is `dX = A X + B U`, `Y = C X + D U` exactly: no kernels, no
+    /// mass that depends on a tunable param and no mechanism.
     pub fn is_linear(&self) -> bool {
-        self.nonlinear.is_empty() && self.mass_scales.is_empty()
+        self.nonlinear.is_empty() && self.mass_scales.is_empty() && self.mechanism.is_empty()
     }
 
     /// Add the kernels' contributions to `dx` and `y`. Returns the mechanism's evaluated
@@ -442,20 +442,10 @@ impl StateSpace {
     }
 
     /// `dX/dt` at (t, x, u) with the tunable params `p`.
-    /// A mass matrix that is not positive definite gives NaN accelerations
-    /// ([`StateSpace::try_derivatives_with`] says which coordinate).
+    /// A mass matrix that is not positive definite gives NaN accelerations, the other rows
+    /// as always ([`StateSpace::try_derivatives_with`] says which coordinate).
     pub fn derivatives_with(&self, p: &[f64], t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
-        match self.try_derivatives_with(p, t, x, u) {
-            Ok(dx) => dx,
-            Err(_) => {
-                let mut dx = vec![0.0; self.states.len()];
-                self.a.mul_add(x, &mut dx);
-                for &(_, v) in &self.mechanism.coords {
-                    dx[v] = f64::NAN;
-                }
-                dx
-            }
-        }
+        self.eval_derivatives(p, t, x, u).0
     }
 
     /// `dX/dt` with the tunable params `p`, or the coordinate whose pivot of the mass
@@ -467,6 +457,18 @@ impl StateSpace {
         x: &[f64],
         u: &[f64],
     ) -> Result<Vec<f64>, crate::NotPositiveDefinite> {
+        let (dx, solved) = self.eval_derivatives(p, t, x, u);
+        solved.map(|()| dx)
+    }
+
+    /// `dX/dt` (NaN accelerations where the solve failed) and whether the solve succeeded.
+    fn eval_derivatives(
+        &self,
+        p: &[f64],
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+    ) -> (Vec<f64>, Result<(), crate::NotPositiveDefinite>) {
         let mut dx = vec![0.0; self.states.len()];
         self.a.mul_add(x, &mut dx);
         self.b.mul_add(u, &mut dx);
@@ -479,11 +481,12 @@ impl StateSpace {
                 dx[r] *= m;
             }
         }
+        let mut solved = Ok(());
         if !self.mechanism.is_empty() {
             let mut chol = vec![0.0; self.mechanism.work_len().1];
-            self.mechanism.finish(&mwork, &force, &mut dx, &mut chol)?;
+            solved = self.mechanism.finish(&mwork, &force, &mut dx, &mut chol);
         }
-        Ok(dx)
+        (dx, solved)
     }
 
     /// `Y` at (t, x, u), params at their defaults.

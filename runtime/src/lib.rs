@@ -84,6 +84,7 @@ pub mod __private {
     #[cfg(feature = "implicit")]
     pub use crate::integrate::{NewtonTrapezoid, Trapezoid};
     pub use crate::model::Model;
+    pub use cellarray_kernel::mechanism::cholesky_solve;
     #[cfg(not(feature = "implicit"))]
     pub use crate::without_implicit::{NewtonTrapezoid, Trapezoid};
     #[cfg(feature = "macros")]

@@ -1,7 +1,8 @@
 //! After construction the runtime allocates nothing: RK4 and trapezoid steps, dopri5 runs,
 //! and `SparseModel::derivatives`/`outputs` on a linear 1,000-cell array and on an array of
-//! nonlinear cells and on the reflex-controlled muscle pair (kernels and delay lines), driven
-//! by every kind of signal.
+//! nonlinear cells, on the reflex-controlled muscle pair (kernels and delay lines) and on a
+//! two-link arm with elements along a muscle path (a mechanism: its tape, the forces on its
+//! kinematic nodes, the Cholesky solve), driven by every kind of signal.
 //!
 //! A counting global allocator (testkit/src/alloc.rs) counts the allocations made
 //! on the measuring thread while it measures. One test function measures everything, so
@@ -204,10 +205,13 @@ fn stepping_allocates_nothing() {
         cellc::stamp::stamp(&c.module.unwrap(), "ReflexRod").unwrap()
     };
     assert_eq!(reflex.delays.len(), 2);
+    let arm = testkit::arm::arm();
+    assert!(!arm.mechanism.is_empty());
     for (what, ss, steps) in [
         ("1000-cell linear", &big, 50),
         ("nonlinear", &nl, 500),
         ("delays", &reflex, 500),
+        ("mechanism", &arm, 500),
     ] {
         let counts = measure(ss, steps, 1e-5);
         for (name, count) in names.iter().zip(counts) {

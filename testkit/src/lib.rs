@@ -7,8 +7,11 @@
 //! - [`csv`]: reading the CSV files that `cellc simulate`, SciPy scripts and fmpy write.
 //! - [`alloc`]: a counting global allocator for the allocation-free tests.
 //! - [`bench_model`]: the N-cell array the benchmarks share.
+//! - [`arm`]: a two-link arm with elements along a path and on its coordinates (a
+//!   mechanism built as IR), for the code generators' and the runtime's tests.
 
 pub mod alloc;
+pub mod arm;
 pub mod bench_model;
 pub mod csv;
 pub mod golden;

@@ -12,8 +12,17 @@
 //! derivative and output functions, which the C and Rust models keep in their instance):
 //! kernels read `p[i]` where the runtime reads `Source::Param(i)`, and `p[np + l]` where it
 //! reads `Source::Delay(l)`.
+//!
+//! A model with a mechanism evaluates its tape first into a local array `mv` (the values of
+//! [`cellarray_kernel::MechLayout`] order: the kinematic nodes' positions and velocities,
+//! which kernels read where the runtime reads `Source::Aux(i)`, the Jacobian, the mass
+//! matrix, the bias, the geometric outputs); kernels add the forces on the kinematic nodes
+//! to a local array `fa`; after the mass scales the finish scatters them into the
+//! coordinates' velocity rows, adds the bias and solves `M q̈ = Q + h` by Cholesky in the
+//! arithmetic order of `cellarray_kernel::mechanism::cholesky_solve` (NaN rows on a failed
+//! pivot). Outputs add the geometric outputs and the moments.
 
-use cellarray_kernel::{Local, Slot, Source, Sparse, StateSpace, Tape, Target};
+use cellarray_kernel::{Local, Mechanism, Slot, Source, Sparse, StateSpace, Tape, Target};
 
 pub use super::text::num;
 
@@ -48,8 +57,9 @@ impl Strategy {
 /// driving model input, and the structure is present.
 pub fn cells_supported(ss: &StateSpace) -> bool {
     // tunable params and delay lines are read by the kernels and the mass scales, which the
-    // loops lack
+    // loops lack; so are the mechanism's kinematic nodes
     !ss.has_params_or_delays()
+        && ss.mechanism.is_empty()
         && !ss.structure.cells.is_empty()
         && ss
             .structure
@@ -194,6 +204,8 @@ pub enum SymKind {
     Time,
     /// `p[SYM_IDX]`: a tunable param or a delay line's value.
     P,
+    /// `mv[SYM_IDX]`: a kinematic node's position or velocity, from the mechanism's tape.
+    Aux,
 }
 
 impl SymKind {
@@ -205,6 +217,7 @@ impl SymKind {
             SymKind::Zero => 2,
             SymKind::Time => 3,
             SymKind::P => 4,
+            SymKind::Aux => 5,
         }
     }
 }
@@ -217,6 +230,9 @@ pub enum Which {
     Output,
     /// The delay lines' inputs.
     Delay,
+    /// The forces on the mechanism's kinematic nodes (`fa`): added whatever the call's
+    /// `which` is (never passed as `which`).
+    Aux,
 }
 
 impl Which {
@@ -226,6 +242,7 @@ impl Which {
             Which::Deriv => 0,
             Which::Output => 1,
             Which::Delay => 2,
+            Which::Aux => 3,
         }
     }
 }
@@ -271,8 +288,7 @@ impl Dispatch {
                     Source::Time => (SymKind::Time, 0),
                     Source::Param(i) => (SymKind::P, *i),
                     Source::Delay(l) => (SymKind::P, ss.delay_index(*l)),
-                    // the driver refuses models with a mechanism until the writers read it
-                    Source::Aux(_) => (SymKind::Zero, 0),
+                    Source::Aux(i) => (SymKind::Aux, *i),
                 };
                 sym_kind.push(kind.code());
                 sym_idx.push(idx);
@@ -284,7 +300,7 @@ impl Dispatch {
                         Target::Deriv(r) => (Which::Deriv, r),
                         Target::Output(r) => (Which::Output, r),
                         Target::Delay(l) => (Which::Delay, l),
-                        Target::Aux(_) => continue,
+                        Target::Aux(k) => (Which::Aux, k),
                     };
                     tgt_kind.push(kind.code());
                     tgt_row.push(row);
@@ -408,6 +424,72 @@ pub enum Linear {
     Cells(CellLoops),
 }
 
+/// The mechanism's part of the body: its tape into `mv`, the forces `fa`, the finish and
+/// the outputs it adds (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct MechPlan<'a> {
+    /// Over the states (symbol j < `nx`: `x[j]`) and the tunable params (`p[j − nx]`).
+    pub tape: &'a Tape,
+    pub nx: usize,
+    /// Length of `mv` (the tape's outputs) and of `fa` (the kinematic nodes; at least 1).
+    pub values: usize,
+    pub forces: usize,
+    /// `(velocity row, kinematic node, mv index)`: `dx[row] += fa[node] · mv[index]`, in
+    /// the runtime's order.
+    pub scatter: Vec<(usize, usize, usize)>,
+    /// The velocity row of each coordinate (the unknowns of the solve, in order).
+    pub rows: Vec<usize>,
+    /// Where the mass matrix's lower triangle (row by row) and the bias start in `mv`.
+    pub mass: usize,
+    pub bias: usize,
+    /// `(output row, mv index)`: `y[row] += mv[index]`.
+    pub outputs: Vec<(usize, usize)>,
+    /// `(output row, kinematic node, mv index)`: `y[row] += fa[node] · mv[index]`.
+    pub moments: Vec<(usize, usize, usize)>,
+}
+
+impl<'a> MechPlan<'a> {
+    fn new(m: &'a Mechanism, nx: usize) -> MechPlan<'a> {
+        let lay = m.layout();
+        MechPlan {
+            tape: &m.tape,
+            nx,
+            values: m.tape.outputs.len(),
+            forces: m.n_aux.max(1),
+            scatter: m
+                .jac
+                .iter()
+                .enumerate()
+                .map(|(e, &(k, c))| (m.coords[c].1, k, lay.jac + e))
+                .collect(),
+            rows: m.coords.iter().map(|c| c.1).collect(),
+            mass: lay.mass,
+            bias: lay.bias,
+            outputs: m
+                .outputs
+                .iter()
+                .enumerate()
+                .map(|(k, &row)| (row, lay.outputs + k))
+                .collect(),
+            moments: m
+                .moments
+                .iter()
+                .map(|&(row, e)| (row, m.jac[e].0, lay.jac + e))
+                .collect(),
+        }
+    }
+
+    /// Number of coordinates.
+    pub fn n(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Length of the mass matrix's lower triangle.
+    pub fn n_lower(&self) -> usize {
+        self.n() * (self.n() + 1) / 2
+    }
+}
+
 /// The whole numeric body.
 #[derive(Clone, Debug)]
 pub struct Body<'a> {
@@ -423,6 +505,8 @@ pub struct Body<'a> {
     pub mass_scales: Option<(&'a Tape, &'a [usize])>,
     /// The functions take `p` (tunable params, then the delay lines' values).
     pub reads_p: bool,
+    /// Present when the model has generalized coordinates.
+    pub mechanism: Option<MechPlan<'a>>,
 }
 
 impl<'a> Body<'a> {
@@ -454,6 +538,8 @@ impl<'a> Body<'a> {
             dispatch: (!nl.is_empty()).then(|| Dispatch::new(ss)),
             mass_scales: (!ms.is_empty()).then_some((&ms.tape, &ms.rows[..])),
             reads_p: ss.has_params_or_delays(),
+            mechanism: (!ss.mechanism.is_empty())
+                .then(|| MechPlan::new(&ss.mechanism, ss.states.len())),
         }
     }
 

@@ -5,7 +5,7 @@
 use cellarray_kernel::{Func, Op, StateSpace, Tape};
 
 use super::body::{Body, CellLoops, CellStmt, Form, Linear, MatVec, Strategy, Table, Values};
-use super::body::{Vector, Which};
+use super::body::{MechPlan, Vector, Which};
 use super::names::{mangle, string_literal};
 use super::text::{self, list, num};
 use super::{render, Options};
@@ -33,7 +33,21 @@ pub fn data(
     header: Option<&str>,
 ) -> serde_json::Value {
     let p = prefix(ss);
-    let b = Writer::new(&format!("{p}_")).body(&Body::plan(ss, strategy));
+    let plan = Body::plan(ss, strategy);
+    let b = Writer::new(&format!("{p}_")).body(&plan);
+    // the delay lines' inputs may read the kinematic nodes: evaluate the mechanism first
+    let (delay_mech, mech_args) = match &plan.mechanism {
+        Some(m) => (
+            format!(
+                "\n    double mv[{}];\n    double fa[{}] = {{ 0.0 }};\n    {p}_mechanism({}m->x, mv);",
+                m.values,
+                m.forces,
+                if ss.has_params_or_delays() { "m->p, " } else { "" }
+            ),
+            "mv, fa, ",
+        ),
+        None => (String::new(), ""),
+    };
     serde_json::json!({
         "model": ss.model,
         "version": env!("CARGO_PKG_VERSION"),
@@ -65,6 +79,8 @@ pub fn data(
         "derivatives": b.derivatives.trim_end(),
         "outputs": b.outputs.trim_end(),
         "which_delay": Which::Delay.code(),
+        "delay_mech": delay_mech,
+        "mech_args": mech_args,
     })
 }
 
@@ -142,18 +158,22 @@ impl Writer {
                 kernels.push_str(&self.tape_fn(&format!("{}kernel_{k}", self.prefix), tape));
             }
             tables.push_str(&self.tables(&d.tables));
-            let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, "");
+            let mech = b.mechanism.is_some();
+            let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, "");
             kernels.push_str(&render(
                 include_str!("../../../templates/c/kernels.c.hbs"),
                 &data,
             ));
+            let args = if mech { "mv, fa, " } else { "" };
             if b.derivative_dispatches() {
-                let call = text::dispatch_call(&self.prefix, b.reads_p, Vector::Dx, Which::Deriv);
+                let call =
+                    text::dispatch_call(&self.prefix, b.reads_p, args, Vector::Dx, Which::Deriv);
                 deriv.push_str(&call);
             }
             outs.push_str(&text::dispatch_call(
                 &self.prefix,
                 b.reads_p,
+                args,
                 Vector::Y,
                 Which::Output,
             ));
@@ -170,6 +190,22 @@ impl Writer {
                 deriv.push_str(&format!("        dx[{r}] *= im[{k}];\n"));
             }
             deriv.push_str("    }\n");
+        }
+        if let Some(m) = &b.mechanism {
+            kernels.push_str(&self.mechanism_fns(m, b.reads_p));
+            // the tape at x first (kinematic nodes for the kernels), the finish last
+            let p = if b.reads_p { "p, " } else { "" };
+            let start = format!(
+                "    double mv[{}];\n    double fa[{}] = {{ 0.0 }};\n    {}mechanism({p}x, mv);\n",
+                m.values, m.forces, self.prefix
+            );
+            deriv = format!("{start}{deriv}    {}mech_finish(mv, fa, dx);\n", self.prefix);
+            let out_start = if b.dispatch.is_some() || !m.moments.is_empty() {
+                start
+            } else {
+                format!("    double mv[{}];\n    {}mechanism({p}x, mv);\n", m.values, self.prefix)
+            };
+            outs = format!("{out_start}{outs}{}", text::mech_outputs(m, IND));
         }
         let unused = if b.reads_p {
             "    (void)p;\n    (void)t;\n    (void)x;\n    (void)u;\n"
@@ -281,18 +317,101 @@ impl Writer {
 
     /// A tape as a straight-line function `name(s, o)`.
     fn tape_fn(&self, name: &str, tape: &Tape) -> String {
-        let mut body = String::new();
-        for (i, op) in tape.ops.iter().enumerate() {
-            body.push_str(&format!("    const double v{i} = {};\n", expr(op)));
-        }
-        for (j, &slot) in tape.outputs.iter().enumerate() {
-            body.push_str(&format!("    o[{j}] = v{slot};\n"));
-        }
+        let body = tape_body(tape, &|s| format!("s[{s}]"));
         format!("static void {name}(const double *s, double *o)\n{{\n    (void)s;\n{body}}}\n")
+    }
+
+    /// The mechanism's functions: its tape `<p>_mechanism(p, x, mv)`, the Cholesky solve
+    /// `<p>_cholesky(l, b)` (1 when the factorisation succeeded) and the finish
+    /// `<p>_mech_finish(mv, fa, dx)`.
+    fn mechanism_fns(&self, m: &MechPlan, reads_p: bool) -> String {
+        let pre = &self.prefix;
+        let nx = m.nx;
+        let body = tape_body(m.tape, &|s| text::mech_sym(s, nx));
+        let (p_decl, p_void) = if reads_p {
+            ("const double *p, ", "    (void)p;\n")
+        } else {
+            ("", "")
+        };
+        let mut f = format!(
+            "/* The mechanism at x: kinematic nodes, Jacobian, mass matrix, bias, geometric outputs. */\nstatic void {pre}mechanism({p_decl}const double *x, double *o)\n{{\n{p_void}    (void)x;\n{body}}}\n"
+        );
+        let n = m.n();
+        // the arithmetic of cellarray_kernel::mechanism::cholesky_solve, operation by operation
+        f.push_str(&format!(
+            r#"/* Solve L L^T y = b in place (l: the lower triangle of M, row by row, overwritten by the
+   factor; b becomes y). 0 when a pivot is not positive and finite (M not positive definite). */
+static int {pre}cholesky(double *l, double *b)
+{{
+    int i, j, k;
+    for (j = 0; j < {n}; j++) {{
+        const int jj = j * (j + 1) / 2;
+        double d = l[jj + j];
+        for (k = 0; k < j; k++) d -= l[jj + k] * l[jj + k];
+        if (!(isfinite(d) && d > 1e-12 * fabs(l[jj + j]))) return 0;
+        d = sqrt(d);
+        l[jj + j] = d;
+        for (i = j + 1; i < {n}; i++) {{
+            const int ii = i * (i + 1) / 2;
+            double s = l[ii + j];
+            for (k = 0; k < j; k++) s -= l[ii + k] * l[jj + k];
+            l[ii + j] = s / d;
+        }}
+    }}
+    for (i = 0; i < {n}; i++) {{
+        const int ii = i * (i + 1) / 2;
+        double s = b[i];
+        for (k = 0; k < i; k++) s -= l[ii + k] * b[k];
+        b[i] = s / l[ii + i];
+    }}
+    for (i = {n} - 1; i >= 0; i--) {{
+        double s = b[i];
+        for (k = i + 1; k < {n}; k++) s -= l[k * (k + 1) / 2 + i] * b[k];
+        b[i] = s / l[i * (i + 1) / 2 + i];
+    }}
+    return 1;
+}}
+"#
+        ));
+        let mut solve = text::mech_scatter(m, IND);
+        for (i, r) in m.rows.iter().enumerate() {
+            solve.push_str(&format!("{IND}b[{i}] = dx[{r}] + mv[{}];\n", m.bias + i));
+        }
+        solve.push_str(&format!(
+            "{IND}for (k = 0; k < {nl}; k++) l[k] = mv[{mass} + k];\n{IND}ok = {pre}cholesky(l, b);\n",
+            nl = m.n_lower(),
+            mass = m.mass
+        ));
+        for (i, r) in m.rows.iter().enumerate() {
+            solve.push_str(&format!("{IND}dx[{r}] = ok ? b[{i}] : NAN;\n"));
+        }
+        f.push_str(&format!(
+            "/* The coordinates' velocity rows of dx (the generalized forces applied directly) become\n   accelerations: the kinematic nodes' forces through the Jacobian, the bias, M^-1. A mass\n   matrix that is not positive definite leaves NaN. */\nstatic void {pre}mech_finish(const double *mv, const double *fa, double *dx)\n{{\n{IND}double l[{nl}], b[{n}];\n{IND}int k, ok;\n{solve}}}\n",
+            nl = m.n_lower(),
+        ));
+        f
     }
 }
 
-/// One tape operation as a C expression over the slots `v<i>` and the symbols `s[i]`.
+/// The statements of a straight-line tape function: one `const double v<i>` per operation
+/// (symbols spelled by `sym`), then the outputs `o[j]`.
+fn tape_body(tape: &Tape, sym: &dyn Fn(u32) -> String) -> String {
+    let mut body = String::new();
+    for (i, op) in tape.ops.iter().enumerate() {
+        let e = match op {
+            Op::Sym(s) => sym(*s),
+            op => expr(op),
+        };
+        body.push_str(&format!("    const double v{i} = {e};\n"));
+    }
+    for (j, &slot) in tape.outputs.iter().enumerate() {
+        body.push_str(&format!("    o[{j}] = v{slot};\n"));
+    }
+    body
+}
+
+/// One tape operation as a C expression over the slots `v<i>` and the symbols `s[i]`
+/// (a symbol of the mechanism's tape is spelled by [`tape_body`]).
 fn expr(op: &Op) -> String {
     match op {
         Op::Const(c) => num(*c),

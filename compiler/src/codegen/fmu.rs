@@ -13,12 +13,16 @@ use super::{c, render, Options};
 
 /// A deterministic GUID: a 128-bit FNV-1a hash of the model's stamped form.
 fn guid(ss: &StateSpace, opts: &Options) -> String {
-    let text = format!(
+    let mut text = format!(
         "{}|{}|{}",
         ss.to_json(),
         opts.cs_step,
         env!("CARGO_PKG_VERSION")
     );
+    if !ss.mechanism.is_empty() {
+        // the matrices do not show the mechanism's equations
+        text.push_str(&format!("|{:?}", ss.mechanism));
+    }
     let mut h: u128 = 0x6c62272e07bb014262b821756295c58d;
     for b in text.bytes() {
         h ^= b as u128;

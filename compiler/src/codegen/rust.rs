@@ -6,7 +6,7 @@
 use cellarray_kernel::{Func, Op, StateSpace, Tape};
 
 use super::body::{Body, CellLoops, CellStmt, Form, Linear, MatVec, Strategy, Table, Values};
-use super::body::{Vector, Which};
+use super::body::{MechPlan, Vector, Which};
 use super::names::{mangle, mangle_all, string_literal};
 use super::text::{self, indent_lines, list, num};
 use super::{render, Options};
@@ -60,7 +60,19 @@ pub fn emit_with_runtime(
 ) -> String {
     let ty = type_name(ss);
     let kprefix = format!("__{}_", ty.to_lowercase());
-    let b = Writer::new(&kprefix).body(&Body::plan(ss, strategy));
+    let plan = Body::plan(ss, strategy);
+    let b = Writer::new(&kprefix).body(&plan);
+    // the delay lines' inputs may read the kinematic nodes: evaluate the mechanism first
+    let (delay_mech, mech_args) = match &plan.mechanism {
+        Some(m) => (
+            format!(
+                "let mut mv = [0.0f64; {}];\n        let mut fa = [0.0f64; {}];\n        {kprefix}mechanism(&self.p, x, &mut mv);\n        ",
+                m.values, m.forces
+            ),
+            "&mv, &mut fa, ",
+        ),
+        None => (String::new(), ""),
+    };
     let mut accessors = String::new();
     // typed accessors `set_<input>` must not collide with the fixed methods
     let fixed = ["input", "rk4", "trapezoid", "param"];
@@ -117,6 +129,8 @@ pub fn emit_with_runtime(
         "nu": ss.inputs.len(),
         "ny": ss.outputs.len(),
         "linear": ss.is_linear(),
+        "delay_mech": delay_mech,
+        "mech_args": mech_args,
         "np": ss.params.len(),
         "nd": nd,
         "npd": ss.n_params_and_delays(),
@@ -187,18 +201,23 @@ impl Writer {
                 kernels.push_str(&self.tape_fn(&format!("{}kernel_{k}", self.prefix), tape));
             }
             let tables = indent_lines(&self.tables(&d.tables), IND);
-            let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, &tables);
+            let mech = b.mechanism.is_some();
+            let data =
+                text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, &tables);
             kernels.push_str(&render(
                 include_str!("../../../templates/rust/kernels.rs.hbs"),
                 &data,
             ));
+            let args = if mech { "&mv, &mut fa, " } else { "" };
             if b.derivative_dispatches() {
-                let call = text::dispatch_call(&self.prefix, b.reads_p, Vector::Dx, Which::Deriv);
+                let call =
+                    text::dispatch_call(&self.prefix, b.reads_p, args, Vector::Dx, Which::Deriv);
                 deriv.push_str(&call);
             }
             outs.push_str(&text::dispatch_call(
                 &self.prefix,
                 b.reads_p,
+                args,
                 Vector::Y,
                 Which::Output,
             ));
@@ -214,6 +233,25 @@ impl Writer {
             for (k, r) in rows.iter().enumerate() {
                 deriv.push_str(&format!("    dx[{r}] *= im[{k}];\n"));
             }
+        }
+        if let Some(m) = &b.mechanism {
+            kernels.push_str(&self.mechanism_fns(m, b.reads_p));
+            // the tape at x first (kinematic nodes for the kernels), the finish last
+            let p = if b.reads_p { "p, " } else { "" };
+            let mv = format!(
+                "    let mut mv = [0.0f64; {}];\n    {}mechanism({p}x, &mut mv);\n",
+                m.values, self.prefix
+            );
+            // the kernels add to the forces; without kernels they stay 0
+            let fa_mut = if b.dispatch.is_some() { "mut " } else { "" };
+            let fa = format!("    let {fa_mut}fa = [0.0f64; {}];\n", m.forces);
+            deriv = format!("{mv}{fa}{deriv}    {}mech_finish(&mv, &fa, dx);\n", self.prefix);
+            let fa = if b.dispatch.is_some() || !m.moments.is_empty() {
+                fa
+            } else {
+                String::new()
+            };
+            outs = format!("{mv}{fa}{outs}{}", text::mech_outputs(m, IND));
         }
         let unused = if b.reads_p {
             "    let _ = (&p, t, &x, &u);\n"
@@ -325,15 +363,63 @@ impl Writer {
 
     /// A tape as a straight-line function `name(s, o)`.
     fn tape_fn(&self, name: &str, tape: &Tape) -> String {
-        let mut body = String::new();
-        for (i, op) in tape.ops.iter().enumerate() {
-            body.push_str(&format!("    let v{i}: f64 = {};\n", expr(op)));
-        }
-        for (j, &slot) in tape.outputs.iter().enumerate() {
-            body.push_str(&format!("    o[{j}] = v{slot};\n"));
-        }
+        let body = tape_body(tape, &|s| format!("s[{s}]"));
         format!("#[allow(clippy::all, unused_parens)]\nfn {name}(s: &[f64], o: &mut [f64]) {{\n    let _ = s;\n{body}}}\n")
     }
+
+    /// The mechanism's functions: its tape `<prefix>mechanism(p, x, mv)` and the finish
+    /// `<prefix>mech_finish(mv, fa, dx)`, which solves with the runtime's
+    /// `cholesky_solve` (the kernel's, as the runtime runs it).
+    fn mechanism_fns(&self, m: &MechPlan, reads_p: bool) -> String {
+        let pre = &self.prefix;
+        let nx = m.nx;
+        let body = tape_body(m.tape, &|s| text::mech_sym(s, nx));
+        let (p_decl, p_unused) = if reads_p {
+            ("p: &[f64], ", "    let _ = p;\n")
+        } else {
+            ("", "")
+        };
+        let mut f = format!(
+            "/// The mechanism at `x`: kinematic nodes, Jacobian, mass matrix, bias, geometric outputs.\n#[allow(clippy::all, unused_parens)]\nfn {pre}mechanism({p_decl}x: &[f64], o: &mut [f64]) {{\n{p_unused}    let _ = x;\n{body}}}\n"
+        );
+        let (n, nl) = (m.n(), m.n_lower());
+        let mut solve = text::mech_scatter(m, IND);
+        solve.push_str(&format!("{IND}let mut b = [0.0f64; {n}];\n"));
+        for (i, r) in m.rows.iter().enumerate() {
+            solve.push_str(&format!("{IND}b[{i}] = dx[{r}] + mv[{}];\n", m.bias + i));
+        }
+        solve.push_str(&format!(
+            "{IND}let mut l = [0.0f64; {nl}];\n{IND}l.copy_from_slice(&mv[{mass}..{end}]);\n{IND}let ok = ::cellarray::__private::cholesky_solve({n}, &mut l, &mut b).is_ok();\n",
+            mass = m.mass,
+            end = m.mass + nl
+        ));
+        for (i, r) in m.rows.iter().enumerate() {
+            solve.push_str(&format!(
+                "{IND}dx[{r}] = if ok {{ b[{i}] }} else {{ f64::NAN }};\n"
+            ));
+        }
+        f.push_str(&format!(
+            "/// The coordinates' velocity rows of `dx` (the generalized forces applied directly)\n/// become accelerations: the kinematic nodes' forces through the Jacobian, the bias, `M⁻¹`.\n/// A mass matrix that is not positive definite leaves NaN.\n#[allow(clippy::all)]\nfn {pre}mech_finish(mv: &[f64], fa: &[f64], dx: &mut [f64]) {{\n{solve}}}\n"
+        ));
+        f
+    }
+}
+
+/// The statements of a straight-line tape function: one `let v<i>: f64` per operation
+/// (symbols spelled by `sym`), then the outputs `o[j]`.
+fn tape_body(tape: &Tape, sym: &dyn Fn(u32) -> String) -> String {
+    let mut body = String::new();
+    for (i, op) in tape.ops.iter().enumerate() {
+        let e = match op {
+            Op::Sym(s) => sym(*s),
+            op => expr(op),
+        };
+        body.push_str(&format!("    let v{i}: f64 = {e};\n"));
+    }
+    for (j, &slot) in tape.outputs.iter().enumerate() {
+        body.push_str(&format!("    o[{j}] = v{slot};\n"));
+    }
+    body
 }
 
 /// One tape operation as a Rust expression over the slots `v<i>` and the symbols `s[i]`.

@@ -2,7 +2,7 @@
 //! the arithmetic and indexing both languages write alike (`a * x[r[0]] + …`), so that each
 //! writer holds only what differs.
 
-use super::body::{CellStmt, CellValue, Coef, Dispatch, SymKind, Vector, Which};
+use super::body::{CellStmt, CellValue, Coef, Dispatch, MechPlan, SymKind, Vector, Which};
 
 /// An exactly round-tripping float literal valid in C and Rust.
 pub fn num(v: f64) -> String {
@@ -152,11 +152,12 @@ pub fn cell_stmt(s: &CellStmt, upper: &str, ind: &str) -> Option<String> {
     })
 }
 
-/// The call of the kernel dispatcher that adds to `out`.
-pub fn dispatch_call(prefix: &str, reads_p: bool, out: Vector, which: Which) -> String {
+/// The call of the kernel dispatcher that adds to `out`; `mech` is the language's spelling
+/// of the mechanism's arguments (`mv, fa, `), empty without one.
+pub fn dispatch_call(prefix: &str, reads_p: bool, mech: &str, out: Vector, which: Which) -> String {
     let p = if reads_p { "p, " } else { "" };
     format!(
-        "    {prefix}kernels({p}t, x, u, {}, {});\n",
+        "    {prefix}kernels({p}t, x, u, {mech}{}, {});\n",
         out.name(),
         which.code()
     )
@@ -168,12 +169,16 @@ pub fn dispatch_data(
     prefix: &str,
     upper: &str,
     reads_p: bool,
+    mech: bool,
     tables: &str,
 ) -> serde_json::Value {
     serde_json::json!({
         "prefix": prefix,
         "P": upper,
         "reads_p": reads_p,
+        "mech": mech,
+        "aux": SymKind::Aux.code(),
+        "aux_target": Which::Aux.code(),
         "tables": tables,
         "instances": d.instances,
         "max_syms": d.max_syms,
@@ -187,4 +192,37 @@ pub fn dispatch_data(
         "output": Which::Output.code(),
         "delay": Which::Delay.code(),
     })
+}
+
+/// The reads of a mechanism tape's symbols: state j as `x[j]`, param i (symbol nx + i) as
+/// `p[i]`.
+pub fn mech_sym(s: u32, nx: usize) -> String {
+    let s = s as usize;
+    if s < nx {
+        format!("x[{s}]")
+    } else {
+        format!("p[{}]", s - nx)
+    }
+}
+
+/// The generalized forces of the kinematic nodes' forces, `dx[row] += fa[node] * mv[e];`,
+/// in the runtime's order.
+pub fn mech_scatter(m: &MechPlan, ind: &str) -> String {
+    m.scatter
+        .iter()
+        .map(|&(row, node, e)| format!("{ind}dx[{row}] += fa[{node}] * mv[{e}];\n"))
+        .collect()
+}
+
+/// The outputs a mechanism adds after the kernels': geometric outputs, then moments.
+pub fn mech_outputs(m: &MechPlan, ind: &str) -> String {
+    let mut s: String = m
+        .outputs
+        .iter()
+        .map(|&(row, k)| format!("{ind}y[{row}] += mv[{k}];\n"))
+        .collect();
+    for &(row, node, e) in &m.moments {
+        s.push_str(&format!("{ind}y[{row}] += fa[{node}] * mv[{e}];\n"));
+    }
+    s
 }
