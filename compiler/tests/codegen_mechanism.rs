@@ -193,26 +193,23 @@ fn assert_run(what: &str, want: &sup::Traj, got: &sup::Traj, ss: &StateSpace) ->
 
 // ---- C
 
-/// A driver printing `eval k dx… y…` at `states`, then `rk4 k t y… x…` of an RK4 run.
-fn c_driver(p: &str, states: &[[f64; 5]], steps: usize) -> String {
+/// A driver printing `eval k dx… y…` at `states`, then `rk4 k t y… x…` of an RK4 run;
+/// `p_arg` is the outputs' first argument of a model with delay lines (then `states` is
+/// empty).
+fn c_driver(p: &str, states: &[[f64; 5]], steps: usize, p_arg: &str) -> String {
     let pu = p.to_uppercase();
     let rows: Vec<String> = states.iter().map(|x| format!("{{ {} }}", c_list(x))).collect();
-    format!(
-        r#"/* Test driver of the generated {p}.c: evaluations at given states, then RK4. */
-#include <stdio.h>
-#include <stdlib.h>
-#include "{p}.h"
-
-static const double states[{ns}][{pu}_N_STATES] = {{ {rows} }};
-static const double inputs[{pu}_N_INPUTS] = {{ {u} }};
-
-int main(void)
-{{
-    {p}_model *m = ({p}_model *)malloc(sizeof *m);
-    double dx[{pu}_N_STATES], y[{pu}_N_OUTPUTS];
-    int i, k;
-    if (m == NULL) return 2;
-    for (k = 0; k < {ns}; k++) {{
+    let (table, evals) = if states.is_empty() {
+        (String::new(), String::new())
+    } else {
+        (
+            format!(
+                "static const double states[{ns}][{pu}_N_STATES] = {{ {rows} }};\n",
+                ns = states.len(),
+                rows = rows.join(", ")
+            ),
+            format!(
+                r#"    for (k = 0; k < {ns}; k++) {{
         {p}_derivatives({t}, states[k], inputs, dx);
         {p}_outputs({t}, states[k], inputs, y);
         printf("eval %d", k);
@@ -220,12 +217,33 @@ int main(void)
         for (i = 0; i < {pu}_N_OUTPUTS; i++) printf(" %.17g", y[i]);
         printf("\n");
     }}
-    {p}_init(m);
+"#,
+                ns = states.len(),
+                t = sup::c_double(T_EVAL),
+            ),
+        )
+    };
+    format!(
+        r#"/* Test driver of the generated {p}.c: evaluations at given states, then RK4. */
+#include <stdio.h>
+#include <stdlib.h>
+#include "{p}.h"
+
+{table}static const double inputs[{pu}_N_INPUTS] = {{ {u} }};
+
+int main(void)
+{{
+    {p}_model *m = ({p}_model *)malloc(sizeof *m);
+    double dx[{pu}_N_STATES], y[{pu}_N_OUTPUTS];
+    int i, k;
+    if (m == NULL) return 2;
+    (void)dx;
+{evals}    {p}_init(m);
     for (i = 0; i < {pu}_N_INPUTS; i++) m->u[i] = inputs[i];
     for (k = 0; k <= {steps}; k++) {{
         if (k > 0) {p}_step_rk4(m, {h});
         if (k % {every} != 0) continue;
-        {p}_outputs(m->t, m->x, m->u, y);
+        {p}_outputs({p_arg}m->t, m->x, m->u, y);
         printf("rk4 %d %.17g", k, m->t);
         for (i = 0; i < {pu}_N_OUTPUTS; i++) printf(" %.17g", y[i]);
         for (i = 0; i < {pu}_N_STATES; i++) printf(" %.17g", m->x[i]);
@@ -235,10 +253,7 @@ int main(void)
     return 0;
 }}
 "#,
-        ns = states.len(),
-        rows = rows.join(", "),
         u = c_list(&U),
-        t = sup::c_double(T_EVAL),
         h = sup::c_double(H),
         every = EVERY,
     )
@@ -251,7 +266,12 @@ fn run_c(name: &str, ss: &StateSpace, strategy: Strategy, states: &[[f64; 5]]) -
         std::fs::write(dir.join(file), text).unwrap();
     }
     let p = codegen::c::prefix(ss);
-    std::fs::write(dir.join("driver.c"), c_driver(&p, states, STEPS)).unwrap();
+    let p_arg = if ss.delays.is_empty() {
+        String::new()
+    } else {
+        format!("({p}_delay_update(m, m->t), m->p), ")
+    };
+    std::fs::write(dir.join("driver.c"), c_driver(&p, states, STEPS, &p_arg)).unwrap();
     let exe = dir.join("driver");
     let out = Command::new("gcc")
         .args(FLAGS)
@@ -301,6 +321,18 @@ fn generated_c_evaluates_and_steps_like_the_runtime() {
         let got = traj(&tagged(&out, "rk4"), &ss);
         assert_run(&format!("C {strategy:?} RK4"), &rk4, &got, &ss);
     }
+}
+
+/// The tendon's state reads its stretch along the path 10 ms ago: the delay lines' inputs
+/// read the kinematic nodes, so recording them evaluates the mechanism.
+#[test]
+fn generated_c_with_a_delay_line_along_a_path() {
+    let m = testkit::arm::module_with(0.4, 1.2, [0.5, -0.8], 1.65, "ReflexTendon");
+    let ss = cellc::stamp::stamp(&m, "Arm").unwrap_or_else(|e| panic!("stamps: {e}"));
+    assert_eq!(ss.delays, [0.01]);
+    let rk4 = sup::runtime_rk4(&ss, &U, H, STEPS, EVERY);
+    let out = run_c("reflex", &ss, Strategy::Inline, &[]);
+    assert_run("C with a delay line, RK4", &rk4, &traj(&tagged(&out, "rk4"), &ss), &ss);
 }
 
 /// Where the evaluations of the indefinite arm are: `(state, the reference's derivatives)`.

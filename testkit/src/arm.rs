@@ -3,9 +3,9 @@
 //! (shoulder `psi`, elbow `phi`) with one path from the ground over a conditional via point
 //! on the upper arm to the forearm; along the path a linear spring (the prelude's `Spring`)
 //! and a nonlinear `Tendon` cell with a state and a control input; a damper on each
-//! coordinate. Outputs: the coordinate `phi`, the path's length, its moment arm about
-//! `phi`, a point's x, the tendon's force and the moments of the spring, the tendon and
-//! the elbow damper.
+//! coordinate. Outputs: the coordinate `phi` (as `elbow_angle`: an FMU's variable names
+//! must not repeat a state's), the path's length, its moment arm about `phi`, a point's x,
+//! the tendon's force and the moments of the spring, the tendon and the elbow damper.
 
 use cellc::diagnostics::Span;
 use cellc::ir::{
@@ -25,6 +25,17 @@ cell Tendon {
     let stretch = xR - xL;
     force = k*stretch + c*(vR - vL)*(1 + w^2) + fmax*a*w;
     der(w) = 20*(a - w) + 0.5*tanh(vR - vL);
+}
+cell ReflexTendon {
+    param k = 400.0;
+    param c = 3.0;
+    param fmax = 30.0;
+    param kp = 2.0;
+    input a;
+    state w = 0.1;
+    let stretch = xR - xL;
+    force = k*stretch + c*(vR - vL) + fmax*a*w;
+    der(w) = 20*(a + kp*(delay(stretch, 0.01) - 0.1) - w);
 }
 ";
 
@@ -51,6 +62,12 @@ fn link(parent: Option<usize>, coord: usize, at: [f64; 2], l: f64, d: f64, m: f6
 /// The arm's module, starting at `(psi, phi)` with `rates`; `fore_mass` is the forearm's
 /// mass (0 gives a mass matrix that is not positive definite).
 pub fn module(psi: f64, phi: f64, rates: [f64; 2], fore_mass: f64) -> Module {
+    module_with(psi, phi, rates, fore_mass, "Tendon")
+}
+
+/// [`module`] with the tendon of cell type `tendon` (`Tendon`, or `ReflexTendon`, whose
+/// state reads its stretch 10 ms ago through a delay line).
+pub fn module_with(psi: f64, phi: f64, rates: [f64; 2], fore_mass: f64, tendon: &str) -> Module {
     let c = cellc::compile_str("<arm cells>", CELLS);
     assert!(!c.has_errors(), "{}", c.render(false));
     let mut m = c.module.expect("the cells compile");
@@ -82,7 +99,7 @@ pub fn module(psi: f64, phi: f64, rates: [f64; 2], fore_mass: f64) -> Module {
     };
     let elements = vec![
         element("spring", cell("Spring", &[(0, 200.0)]), 0, 3),
-        element("tendon", cell("Tendon", &[]), 0, 4),
+        element("tendon", cell(tendon, &[]), 0, 4),
         element("elbow", cell("Damper", &[(0, 0.05)]), 0, 2),
         element("shoulder", cell("Damper", &[(0, 0.08)]), 0, 1),
     ];
@@ -168,7 +185,7 @@ pub fn module(psi: f64, phi: f64, rates: [f64; 2], fore_mass: f64) -> Module {
         ],
         elements,
         outputs: vec![
-            named("phi", OutputKind::NodeX(NodeId(2))),
+            named("elbow_angle", OutputKind::NodeX(NodeId(2))),
             named("len", OutputKind::Mech(0)),
             named("arm", OutputKind::Mech(1)),
             named("ix", OutputKind::Mech(2)),
