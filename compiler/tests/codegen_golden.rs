@@ -110,6 +110,16 @@ fn system_with_outputs() {
     check(&ss, &opts("loads.cell", None), "bench");
 }
 
+/// A mechanism (`testkit::arm`: a two-link arm, elements along a path and on the
+/// coordinates): the mechanism's function, the dispatcher's kinematic-node reads and forces,
+/// the finish and the outputs it adds.
+#[test]
+fn mechanism_arm() {
+    let ss = testkit::arm::arm();
+    assert!(!ss.mechanism.is_empty());
+    check(&ss, &opts("arm.cell", None), "arm");
+}
+
 /// Compile, stamp and emit every target; `(name, bytes)`.
 fn everything(strategy: Option<Strategy>) -> Vec<(String, Vec<u8>)> {
     let mut out = Vec::new();
@@ -118,6 +128,7 @@ fn everything(strategy: Option<Strategy>) -> Vec<(String, Vec<u8>)> {
         ("soft6", sup::soft6()),
         ("bench", sup::bench()),
         ("bridge", sup::bridge()),
+        ("arm", testkit::arm::arm()),
     ] {
         let o = opts("x.cell", strategy);
         for (name, text) in texts(&ss, &o, stem) {

@@ -191,6 +191,24 @@ fn assert_run(what: &str, want: &sup::Traj, got: &sup::Traj, ss: &StateSpace) ->
     (worst, d.max_rel)
 }
 
+/// The per-variant loops do not read kinematic nodes: `cells` falls back to CSR, and
+/// `auto` chooses as it does for any model of this size.
+#[test]
+fn cells_strategy_is_csr_for_a_mechanism() {
+    let ss = arm();
+    assert!(!codegen::body::cells_supported(&ss));
+    assert_eq!(Strategy::auto(&ss), Strategy::Inline);
+    let o = opts(Strategy::Cells);
+    assert_eq!(
+        codegen::c::emit(&ss, &o, Strategy::Cells),
+        codegen::c::emit(&ss, &o, Strategy::Csr)
+    );
+    assert_eq!(
+        codegen::rust::emit(&ss, &o, Strategy::Cells),
+        codegen::rust::emit(&ss, &o, Strategy::Csr)
+    );
+}
+
 // ---- C
 
 /// A driver printing `eval k dx… y…` at `states`, then `rk4 k t y… x…` of an RK4 run;
@@ -692,6 +710,33 @@ fn fmu_validates_evaluates_and_simulates() {
             String::from_utf8_lossy(&out.stdout)
         );
     };
+    // the FMU's one source is strict C99 too (with fmpy's FMI 2.0 headers)
+    let headers = Command::new(&python)
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))",
+        ])
+        .output()
+        .unwrap();
+    let include = String::from_utf8(headers.stdout).unwrap().trim().to_string();
+    let src = work.join("arm_fmu.c");
+    std::fs::write(&src, codegen::fmu::source(&ss, &opts(strategy), strategy)).unwrap();
+    let cc = Command::new("gcc")
+        .args(FLAGS)
+        .arg("-I")
+        .arg(&include)
+        .arg("-c")
+        .arg(&src)
+        .arg("-o")
+        .arg(work.join("arm_fmu.o"))
+        .output()
+        .unwrap();
+    assert!(
+        cc.status.success() && cc.stderr.is_empty(),
+        "the FMU source with gcc {}:\n{}",
+        FLAGS.join(" "),
+        String::from_utf8_lossy(&cc.stderr)
+    );
     // validate, compile, simulate ME and CS, two instances
     py("compiler/tests/fmu_check.py", &config);
     // derivatives and outputs at given states (Model Exchange)
