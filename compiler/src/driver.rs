@@ -122,17 +122,18 @@ pub fn emit(
             path,
         } => compile_str_in(name, text, dir, path),
     };
-    let result = match &c.module {
-        Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
-            .map_err(EmitError::Stamp)
-            .map(|ss| Emitted {
-                generated: generate(&ss, target, opts),
-                state_space: ss,
+    let result =
+        match &c.module {
+            Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
+                .map_err(EmitError::Stamp)
+                .map(|ss| Emitted {
+                    generated: generate(&ss, target, opts),
+                    state_space: ss,
+                }),
+            _ => Err(EmitError::Source {
+                count: c.errors().count(),
             }),
-        _ => Err(EmitError::Source {
-            count: c.errors().count(),
-        }),
-    };
+        };
     (c, result)
 }
 

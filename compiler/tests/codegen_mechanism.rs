@@ -130,7 +130,10 @@ fn tagged(stdout: &str, tag: &str) -> Vec<Vec<f64>> {
         .map(|l| {
             l.split_whitespace()
                 .skip(1)
-                .map(|s| s.parse::<f64>().unwrap_or_else(|_| panic!("bad number {s:?}")))
+                .map(|s| {
+                    s.parse::<f64>()
+                        .unwrap_or_else(|_| panic!("bad number {s:?}"))
+                })
                 .collect()
         })
         .collect()
@@ -181,7 +184,12 @@ fn assert_run(what: &str, want: &sup::Traj, got: &sup::Traj, ss: &StateSpace) ->
         }
     }
     let d = sup::compare(want, got, ss, false);
-    assert!(d.max_rel <= RUN_TOL, "{what}: outputs {:e} at {}", d.max_rel, d.at);
+    assert!(
+        d.max_rel <= RUN_TOL,
+        "{what}: outputs {:e} at {}",
+        d.max_rel,
+        d.at
+    );
     eprintln!(
         "{what}: {} samples, states within {worst:.2e} of the largest state, outputs {:.2e} ({})",
         got.t.len(),
@@ -216,7 +224,10 @@ fn cells_strategy_is_csr_for_a_mechanism() {
 /// empty).
 fn c_driver(p: &str, states: &[[f64; 5]], steps: usize, p_arg: &str) -> String {
     let pu = p.to_uppercase();
-    let rows: Vec<String> = states.iter().map(|x| format!("{{ {} }}", c_list(x))).collect();
+    let rows: Vec<String> = states
+        .iter()
+        .map(|x| format!("{{ {} }}", c_list(x)))
+        .collect();
     let (table, evals) = if states.is_empty() {
         (String::new(), String::new())
     } else {
@@ -350,7 +361,12 @@ fn generated_c_with_a_delay_line_along_a_path() {
     assert_eq!(ss.delays, [0.01]);
     let rk4 = sup::runtime_rk4(&ss, &U, H, STEPS, EVERY);
     let out = run_c("reflex", &ss, Strategy::Inline, &[]);
-    assert_run("C with a delay line, RK4", &rk4, &traj(&tagged(&out, "rk4"), &ss), &ss);
+    assert_run(
+        "C with a delay line, RK4",
+        &rk4,
+        &traj(&tagged(&out, "rk4"), &ss),
+        &ss,
+    );
 }
 
 /// Where the evaluations of the indefinite arm are: `(state, the reference's derivatives)`.
@@ -389,7 +405,11 @@ fn generated_c_gives_nan_where_the_mass_matrix_fails() {
     let got = traj(&tagged(&out, "rk4"), &ss);
     let at = first_nan(&rk4).expect("the reference run reaches the indefinite region");
     assert!(at > 1, "the run starts where M is positive definite");
-    assert_eq!(first_nan(&got), Some(at), "C turns NaN where the runtime does");
+    assert_eq!(
+        first_nan(&got),
+        Some(at),
+        "C turns NaN where the runtime does"
+    );
     eprintln!(
         "indefinite arm: C and the runtime turn NaN at t = {} (sample {at})",
         rk4.t[at]
@@ -585,7 +605,11 @@ fn generated_rust_evaluates_and_steps_like_the_runtime_without_allocating() {
         let rk4 = sup::runtime_rk4(model, &U, H, STEPS, EVERY);
         let run = traj(&tagged(&stdout, &format!("{stem}-rk4")), model);
         if stem == "indefinite" {
-            assert_eq!(first_nan(&run), first_nan(&rk4), "Rust turns NaN where the runtime does");
+            assert_eq!(
+                first_nan(&run),
+                first_nan(&rk4),
+                "Rust turns NaN where the runtime does"
+            );
             assert!(first_nan(&run).is_some());
         } else {
             assert_run(&format!("Rust {stem} RK4"), &rk4, &run, model);
@@ -718,7 +742,10 @@ fn fmu_validates_evaluates_and_simulates() {
         ])
         .output()
         .unwrap();
-    let include = String::from_utf8(headers.stdout).unwrap().trim().to_string();
+    let include = String::from_utf8(headers.stdout)
+        .unwrap()
+        .trim()
+        .to_string();
     let src = work.join("arm_fmu.c");
     std::fs::write(&src, codegen::fmu::source(&ss, &opts(strategy), strategy)).unwrap();
     let cc = Command::new("gcc")

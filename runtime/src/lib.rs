@@ -84,9 +84,9 @@ pub mod __private {
     #[cfg(feature = "implicit")]
     pub use crate::integrate::{NewtonTrapezoid, Trapezoid};
     pub use crate::model::Model;
-    pub use cellarray_kernel::mechanism::cholesky_solve;
     #[cfg(not(feature = "implicit"))]
     pub use crate::without_implicit::{NewtonTrapezoid, Trapezoid};
+    pub use cellarray_kernel::mechanism::cholesky_solve;
     #[cfg(feature = "macros")]
     pub use cellarray_macros::cellarray_impl;
 }

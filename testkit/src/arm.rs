@@ -78,10 +78,12 @@ pub fn module_with(psi: f64, phi: f64, rates: [f64; 2], fore_mass: f64, tendon: 
         let init = ct
             .states
             .iter()
-            .map(|s| s.value.eval(&|v| match v {
-                Var::Param(j) => params[j],
-                _ => f64::NAN,
-            }))
+            .map(|s| {
+                s.value.eval(&|v| match v {
+                    Var::Param(j) => params[j],
+                    _ => f64::NAN,
+                })
+            })
             .collect();
         ElementKind::Cell(CellVariant {
             cell_type: cellc::ir::CellTypeId(id),

@@ -199,11 +199,17 @@ impl Writer {
                 "    double mv[{}];\n    double fa[{}] = {{ 0.0 }};\n    {}mechanism({p}x, mv);\n",
                 m.values, m.forces, self.prefix
             );
-            deriv = format!("{start}{deriv}    {}mech_finish(mv, fa, dx);\n", self.prefix);
+            deriv = format!(
+                "{start}{deriv}    {}mech_finish(mv, fa, dx);\n",
+                self.prefix
+            );
             let out_start = if b.dispatch.is_some() || !m.moments.is_empty() {
                 start
             } else {
-                format!("    double mv[{}];\n    {}mechanism({p}x, mv);\n", m.values, self.prefix)
+                format!(
+                    "    double mv[{}];\n    {}mechanism({p}x, mv);\n",
+                    m.values, self.prefix
+                )
             };
             outs = format!("{out_start}{outs}{}", text::mech_outputs(m, IND));
         }

@@ -202,8 +202,7 @@ impl Writer {
             }
             let tables = indent_lines(&self.tables(&d.tables), IND);
             let mech = b.mechanism.is_some();
-            let data =
-                text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, &tables);
+            let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, &tables);
             kernels.push_str(&render(
                 include_str!("../../../templates/rust/kernels.rs.hbs"),
                 &data,
@@ -245,7 +244,10 @@ impl Writer {
             // the kernels add to the forces; without kernels they stay 0
             let fa_mut = if b.dispatch.is_some() { "mut " } else { "" };
             let fa = format!("    let {fa_mut}fa = [0.0f64; {}];\n", m.forces);
-            deriv = format!("{mv}{fa}{deriv}    {}mech_finish(&mv, &fa, dx);\n", self.prefix);
+            deriv = format!(
+                "{mv}{fa}{deriv}    {}mech_finish(&mv, &fa, dx);\n",
+                self.prefix
+            );
             let fa = if b.dispatch.is_some() || !m.moments.is_empty() {
                 fa
             } else {
