@@ -86,6 +86,7 @@ pub mod __private {
     pub use crate::model::Model;
     #[cfg(not(feature = "implicit"))]
     pub use crate::without_implicit::{NewtonTrapezoid, Trapezoid};
+    pub use cellarray_kernel::mechanism::cholesky_solve;
     #[cfg(feature = "macros")]
     pub use cellarray_macros::cellarray_impl;
 }
