@@ -222,7 +222,7 @@ fn cells_strategy_is_csr_for_a_mechanism() {
 /// A driver printing `eval k dx… y…` at `states`, then `rk4 k t y… x…` of an RK4 run;
 /// `p_arg` is the outputs' first argument of a model with delay lines (then `states` is
 /// empty).
-fn c_driver(p: &str, states: &[[f64; 5]], steps: usize, p_arg: &str) -> String {
+fn c_driver(p: &str, states: &[[f64; 5]], u: &[f64], steps: usize, p_arg: &str) -> String {
     let pu = p.to_uppercase();
     let rows: Vec<String> = states
         .iter()
@@ -282,7 +282,7 @@ int main(void)
     return 0;
 }}
 "#,
-        u = c_list(&U),
+        u = c_list(u),
         h = sup::c_double(H),
         every = EVERY,
     )
@@ -290,6 +290,17 @@ int main(void)
 
 /// Generate, compile and run the C of `ss` with the driver; its stdout.
 fn run_c(name: &str, ss: &StateSpace, strategy: Strategy, states: &[[f64; 5]]) -> String {
+    run_c_with(name, ss, strategy, states, &U)
+}
+
+/// [`run_c`] with the inputs `u`.
+fn run_c_with(
+    name: &str,
+    ss: &StateSpace,
+    strategy: Strategy,
+    states: &[[f64; 5]],
+    u: &[f64],
+) -> String {
     let dir = sup::scratch(&format!("codegen_mechanism/{name}_{strategy:?}"));
     for (file, text) in codegen::c::emit(ss, &opts(strategy), strategy) {
         std::fs::write(dir.join(file), text).unwrap();
@@ -300,7 +311,7 @@ fn run_c(name: &str, ss: &StateSpace, strategy: Strategy, states: &[[f64; 5]]) -
     } else {
         format!("({p}_delay_update(m, m->t), m->p), ")
     };
-    std::fs::write(dir.join("driver.c"), c_driver(&p, states, STEPS, &p_arg)).unwrap();
+    std::fs::write(dir.join("driver.c"), c_driver(&p, states, u, STEPS, &p_arg)).unwrap();
     let exe = dir.join("driver");
     let out = Command::new("gcc")
         .args(FLAGS)
@@ -367,6 +378,31 @@ fn generated_c_with_a_delay_line_along_a_path() {
         &traj(&tagged(&out, "rk4"), &ss),
         &ss,
     );
+}
+
+/// The arm of `examples/arm26.cell` with its six Haeufle muscles (delay lines, tunable
+/// params, twelve inputs): the generated C's RK4 run equals the runtime's.
+#[test]
+fn generated_c_steps_the_arm_with_muscles_like_the_runtime() {
+    let c = cellc::compile_file(&sup::root().join("examples/arm26.cell"));
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "Arm26").unwrap();
+    let u: Vec<f64> = ss
+        .inputs
+        .iter()
+        .map(|n| if n.ends_with(".u") { 0.3 } else { 0.0 })
+        .collect();
+    let rk4 = sup::runtime_rk4(&ss, &u, H, STEPS, EVERY);
+    for strategy in [Strategy::Inline, Strategy::Csr] {
+        let out = run_c_with("arm26", &ss, strategy, &[], &u);
+        let (dx, dy) = assert_run(
+            &format!("Arm26 C {strategy:?} RK4"),
+            &rk4,
+            &traj(&tagged(&out, "rk4"), &ss),
+            &ss,
+        );
+        eprintln!("Arm26 C {strategy:?}: states within {dx:.2e}, outputs within {dy:.2e}");
+    }
 }
 
 /// Where the evaluations of the indefinite arm are: `(state, the reference's derivatives)`.
@@ -647,11 +683,11 @@ fn fmpy_traj(path: &Path, ss: &StateSpace) -> sup::Traj {
 
 /// The runtime's dopri5 (rtol 1e-11, atol 1e-14) with the inputs held, sampled every
 /// `interval`.
-fn runtime_dopri5(ss: &StateSpace, stop: f64, interval: f64) -> sup::Traj {
+fn runtime_dopri5(ss: &StateSpace, u: &[f64], stop: f64, interval: f64) -> sup::Traj {
     use cellarray::simulate::{simulate, Drive, Method};
     let mut tr = sup::Traj::default();
     let mut drive = Drive {
-        signals: U
+        signals: u
             .iter()
             .map(|v| Some(cellarray::signal::Signal::Const(*v)))
             .collect(),
@@ -679,24 +715,44 @@ fn runtime_dopri5(ss: &StateSpace, stop: f64, interval: f64) -> sup::Traj {
 
 #[test]
 fn fmu_validates_evaluates_and_simulates() {
+    check_fmu("arm", &arm(), &U, &STATES);
+}
+
+/// The arm of `examples/arm26.cell` with its six Haeufle muscles as an FMU: Co-Simulation
+/// steps like the runtime's RK4, Model Exchange follows dopri5.
+#[test]
+fn fmu_of_the_arm_with_muscles_simulates_like_the_runtime() {
+    let c = cellc::compile_file(&sup::root().join("examples/arm26.cell"));
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "Arm26").unwrap();
+    let u: Vec<f64> = ss
+        .inputs
+        .iter()
+        .map(|n| if n.ends_with(".u") { 0.3 } else { 0.0 })
+        .collect();
+    check_fmu("arm26", &ss, &u, &[]);
+}
+
+/// Validate, compile and simulate the FMU of `ss` (inputs `u`) with fmpy; evaluate it at
+/// `states` (when given) against the reference.
+fn check_fmu(name: &str, ss: &StateSpace, u: &[f64], states: &[[f64; 5]]) {
     let Some(python) = sup::python("the mechanism FMU check") else {
         return;
     };
-    let ss = arm();
-    let work = sup::scratch("codegen_mechanism/fmu");
+    let work = sup::scratch(&format!("codegen_mechanism/fmu_{name}"));
     let strategy = Strategy::Inline;
-    let path = work.join("arm.fmu");
-    std::fs::write(&path, codegen::fmu::emit(&ss, &opts(strategy), strategy)).unwrap();
+    let path = work.join(format!("{name}.fmu"));
+    std::fs::write(&path, codegen::fmu::emit(ss, &opts(strategy), strategy)).unwrap();
     let (stop, cs_interval, me_interval) = (0.5, 1e-2, 1e-2);
     let start: serde_json::Map<String, serde_json::Value> = ss
         .inputs
         .iter()
-        .zip(U)
+        .zip(u)
         .map(|(n, v)| (n.clone(), serde_json::json!(v)))
         .collect();
     let variables: Vec<&String> = ss.outputs.iter().chain(&ss.states).collect();
     let spec = serde_json::json!({
-        "name": "arm",
+        "name": name,
         "fmu": path,
         "start_values": start,
         "other_inputs": ss.inputs.iter().map(|n| (n.clone(), serde_json::json!(0.2))).collect::<serde_json::Map<_, _>>(),
@@ -746,8 +802,8 @@ fn fmu_validates_evaluates_and_simulates() {
         .unwrap()
         .trim()
         .to_string();
-    let src = work.join("arm_fmu.c");
-    std::fs::write(&src, codegen::fmu::source(&ss, &opts(strategy), strategy)).unwrap();
+    let src = work.join(format!("{name}_fmu.c"));
+    std::fs::write(&src, codegen::fmu::source(ss, &opts(strategy), strategy)).unwrap();
     let cc = Command::new("gcc")
         .args(FLAGS)
         .arg("-I")
@@ -755,7 +811,7 @@ fn fmu_validates_evaluates_and_simulates() {
         .arg("-c")
         .arg(&src)
         .arg("-o")
-        .arg(work.join("arm_fmu.o"))
+        .arg(work.join(format!("{name}_fmu.o")))
         .output()
         .unwrap();
     assert!(
@@ -767,39 +823,42 @@ fn fmu_validates_evaluates_and_simulates() {
     // validate, compile, simulate ME and CS, two instances
     py("compiler/tests/fmu_check.py", &config);
     // derivatives and outputs at given states (Model Exchange)
-    let eval = work.join("eval.json");
-    let out = work.join("eval_out.json");
-    std::fs::write(
-        &eval,
-        serde_json::to_string(&serde_json::json!({
-            "unzipdir": work.join("arm_unzipped"),
-            "inputs": start,
-            "outputs": ss.outputs,
-            "t": T_EVAL,
-            "states": STATES,
-            "out": out,
-        }))
-        .unwrap(),
-    )
-    .unwrap();
-    py("compiler/tests/fmu_eval.py", &eval);
-    let got: Vec<Vec<f64>> = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    let want = reference_evals(&ss, &STATES);
-    let mut worst: f64 = 0.0;
-    for (k, (w, g)) in want.iter().zip(&got).enumerate() {
-        worst = worst.max(assert_values(&format!("FMU at state {k}"), w, g, EVAL_TOL));
+    if !states.is_empty() {
+        let eval = work.join("eval.json");
+        let out = work.join("eval_out.json");
+        std::fs::write(
+            &eval,
+            serde_json::to_string(&serde_json::json!({
+                "unzipdir": work.join(format!("{name}_unzipped")),
+                "inputs": start,
+                "outputs": ss.outputs,
+                "t": T_EVAL,
+                "states": states,
+                "out": out,
+            }))
+            .unwrap(),
+        )
+        .unwrap();
+        py("compiler/tests/fmu_eval.py", &eval);
+        let got: Vec<Vec<f64>> =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        let want = reference_evals(ss, states);
+        let mut worst: f64 = 0.0;
+        for (k, (w, g)) in want.iter().zip(&got).enumerate() {
+            worst = worst.max(assert_values(&format!("FMU at state {k}"), w, g, EVAL_TOL));
+        }
+        eprintln!("FMU (ME): derivatives and outputs within {worst:.2e} of the reference");
     }
-    eprintln!("FMU (ME): derivatives and outputs within {worst:.2e} of the reference");
     // Co-Simulation: the FMU's RK4 at cs_step against the runtime's
-    let cs = fmpy_traj(&work.join("arm_cs.csv"), &ss);
+    let cs = fmpy_traj(&work.join(format!("{name}_cs.csv")), ss);
     let every = (cs_interval / 1e-4_f64).round() as usize;
     let steps = (stop / 1e-4_f64).round() as usize;
-    let rk4 = sup::runtime_rk4(&ss, &U, 1e-4, steps, every);
-    assert_run("FMU CS vs runtime RK4", &rk4, &cs, &ss);
+    let rk4 = sup::runtime_rk4(ss, u, 1e-4, steps, every);
+    assert_run("FMU CS vs runtime RK4", &rk4, &cs, ss);
     // Model Exchange: CVode at 1e-12 against the runtime's dopri5
-    let me = fmpy_traj(&work.join("arm_me.csv"), &ss);
-    let dopri = runtime_dopri5(&ss, stop, me_interval);
-    let d = sup::compare(&dopri, &me, &ss, true);
+    let me = fmpy_traj(&work.join(format!("{name}_me.csv")), ss);
+    let dopri = runtime_dopri5(ss, u, stop, me_interval);
+    let d = sup::compare(&dopri, &me, ss, true);
     eprintln!("FMU ME vs runtime dopri5: {:.2e} ({})", d.max_rel, d.at);
     assert!(d.max_rel <= 1e-6, "FMU ME: {:e} at {}", d.max_rel, d.at);
 }

@@ -286,11 +286,11 @@ fn the_arm_checks_into_the_ir_it_is_written_as() {
     assert_eq!(
         s.states,
         [
-            "psi",
-            "phi",
+            "psi.q",
+            "phi.q",
             "tip.x",
-            "s",
-            "q2",
+            "s.q",
+            "q2.q",
             "psi.rate",
             "phi.rate",
             "tip.v",

@@ -143,8 +143,9 @@ fn rust_main(ty: &str, u: &[f64]) -> String {
 
 /// `(accuracy, wall_s)` of OpenSim's arm26, if it can run here.
 fn opensim() -> Result<Vec<(String, f64)>, String> {
-    let model = std::env::var("CELLARRAY_OPENSIM_ARM26")
-        .map_err(|_| "CELLARRAY_OPENSIM_ARM26 is not set (the path of OpenSim's arm26.osim)".to_string())?;
+    let model = std::env::var("CELLARRAY_OPENSIM_ARM26").map_err(|_| {
+        "CELLARRAY_OPENSIM_ARM26 is not set (the path of OpenSim's arm26.osim)".to_string()
+    })?;
     let python = root().join("target/bench-venv/bin/python");
     if !python.exists() {
         return Err(format!(
@@ -163,7 +164,10 @@ fn opensim() -> Result<Vec<(String, f64)>, String> {
     let mut rows = Vec::new();
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         let v: serde_json::Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
-        rows.push((v["accuracy"].to_string(), v["wall_s"].as_f64().unwrap_or(f64::NAN)));
+        rows.push((
+            v["accuracy"].to_string(),
+            v["wall_s"].as_f64().unwrap_or(f64::NAN),
+        ));
     }
     Ok(rows)
 }
@@ -189,10 +193,19 @@ fn main() {
     }
     std::fs::write(cdir.join("driver.c"), c_driver(&p, &u)).unwrap();
     run_ok(Command::new("gcc").current_dir(&cdir).args([
-        "-std=c99", "-O2", "-o", "driver", "driver.c", &format!("{p}.c"), "-lm",
+        "-std=c99",
+        "-O2",
+        "-o",
+        "driver",
+        "driver.c",
+        &format!("{p}.c"),
+        "-lm",
     ]));
     let c_out = run_ok(&mut Command::new(cdir.join("driver")));
-    let c: Vec<f64> = c_out.split_whitespace().map(|v| v.parse().unwrap()).collect();
+    let c: Vec<f64> = c_out
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
     // generated Rust
     let rdir = work.join("rust");
     std::fs::create_dir_all(rdir.join("src")).unwrap();
@@ -202,8 +215,16 @@ fn main() {
         format!("[package]\nname = \"arm26bench\"\nversion = \"0.1.0\"\nedition = \"2021\"\n[dependencies]\ncellarray = {{ path = {runtime_path:?} }}\n[profile.release]\ndebug = 0\n[workspace]\n"),
     )
     .unwrap();
-    std::fs::write(rdir.join("src/arm.rs"), codegen::rust::emit(&ss, &opts, strategy)).unwrap();
-    std::fs::write(rdir.join("src/main.rs"), rust_main(&codegen::rust::type_name(&ss), &u)).unwrap();
+    std::fs::write(
+        rdir.join("src/arm.rs"),
+        codegen::rust::emit(&ss, &opts, strategy),
+    )
+    .unwrap();
+    std::fs::write(
+        rdir.join("src/main.rs"),
+        rust_main(&codegen::rust::type_name(&ss), &u),
+    )
+    .unwrap();
     let target = work.join("rust-target");
     run_ok(
         Command::new(env!("CARGO"))
@@ -212,13 +233,21 @@ fn main() {
             .args(["build", "--release", "--quiet"]),
     );
     let r_out = run_ok(&mut Command::new(target.join("release/arm26bench")));
-    let r: Vec<f64> = r_out.split_whitespace().map(|v| v.parse().unwrap()).collect();
+    let r: Vec<f64> = r_out
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
     let rt = |t: f64| T_END / t;
     println!("Arm26, 10 s simulated, muscles at u = {U}; best of {ROUNDS}; real-time factor = 10 s / wall time");
     println!("| what | wall time | real-time factor | vs runtime RK4 |");
     println!("|---|---:|---:|---:|");
     let row = |what: &str, t: f64| {
-        println!("| {what} | {:.3} s | {:.0}× | {:.2} |", t, rt(t), t / rk4_rt);
+        println!(
+            "| {what} | {:.3} s | {:.0}× | {:.2} |",
+            t,
+            rt(t),
+            t / rk4_rt
+        );
     };
     row("runtime, RK4 1 ms", rk4_rt);
     row("runtime, dopri5 rtol 1e-6", dp_rt);
@@ -230,7 +259,10 @@ fn main() {
     match opensim() {
         Ok(rows) => {
             for (acc, t) in rows {
-                row(&format!("OpenSim arm26 (Thelen muscles), accuracy {acc}"), t);
+                row(
+                    &format!("OpenSim arm26 (Thelen muscles), accuracy {acc}"),
+                    t,
+                );
             }
         }
         Err(why) => println!("OpenSim: skipped: {why}"),

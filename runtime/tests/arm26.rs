@@ -127,7 +127,7 @@ fn energy(psi: f64, phi: f64, dpsi: f64, dphi: f64) -> (f64, f64) {
 #[test]
 fn the_double_pendulum_conserves_energy() {
     let ss = stamp("ArmMechanics");
-    let (q1, q2) = (state(&ss, "psi"), state(&ss, "phi"));
+    let (q1, q2) = (state(&ss, "psi.q"), state(&ss, "phi.q"));
     let (r1, r2) = (state(&ss, "psi.rate"), state(&ss, "phi.rate"));
     let mut d = drive(&ss, &[]);
     let samples = run(&ss, &mut d, 10.0, 0.01, 1e-12);
@@ -181,7 +181,7 @@ static ALLOC: testkit::alloc::Counting = testkit::alloc::Counting;
 fn joint_angles_match_a_sympy_derivation() {
     let Some(python) = python() else { return };
     let ss = stamp("ArmMechanics");
-    let (q1, q2) = (state(&ss, "psi"), state(&ss, "phi"));
+    let (q1, q2) = (state(&ss, "psi.q"), state(&ss, "phi.q"));
     // torques: shoulder 2 sin(3 t) N m, elbow -1 N m
     let mut d = drive(
         &ss,
@@ -273,7 +273,7 @@ fn muscle_paths_match_an_independent_numpy_geometry() {
     let u = vec![0.0; m.n_inputs()];
     let mut y = vec![0.0; m.n_outputs()];
     let out_index = |name: &str| ss.outputs.iter().position(|o| o == name);
-    let (q1, q2) = (state(&ss, "psi"), state(&ss, "phi"));
+    let (q1, q2) = (state(&ss, "psi.q"), state(&ss, "phi.q"));
     let (mut rows, mut worst) = (0, 0.0f64);
     for line in lines {
         let f: Vec<&str> = line.split(',').collect();

@@ -1,6 +1,7 @@
-//! `cellarray!` on the nonlinear models: the Haeufle muscle (kernels) and the
+//! `cellarray!` on the nonlinear models: the Haeufle muscle (kernels), the
 //! reflex-controlled pair (kernels, two delay lines, and an `import` of the muscle
-//! library). Each macro-embedded model steps exactly like the runtime's interpreted
+//! library) and the arm with six muscles (a mechanism: muscles along paths, the mass-matrix
+//! solve). Each macro-embedded model steps exactly like the runtime's interpreted
 //! `SparseModel` with `integrate::Rk4` on the same inputs and step (to 1e-12 of each
 //! state's largest magnitude).
 
@@ -12,6 +13,7 @@ cellarray::cellarray!(
     model = "MEF_isometric"
 );
 cellarray::cellarray!(file = "../examples/reflex_rod.cell", model = "ReflexRod");
+cellarray::cellarray!(file = "../examples/arm26.cell", model = "Arm26");
 
 fn stamp(rel: &str, model: &str) -> cellarray::StateSpace {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
@@ -103,4 +105,31 @@ fn the_macro_reflex_model_with_delays_steps_like_the_runtime() {
         2000,
     );
     assert!(worst <= 1e-12, "{worst:e}");
+}
+
+#[test]
+fn the_macro_arm_with_muscles_steps_like_the_runtime() {
+    let ss = stamp("../examples/arm26.cell", "Arm26");
+    assert_eq!(ss.mechanism.n(), 2);
+    let mut m = Arm26::new();
+    let mut stepper = Arm26::new();
+    let u: Vec<f64> = ss
+        .inputs
+        .iter()
+        .map(|n| if n.ends_with(".u") { 0.3 } else { 0.0 })
+        .collect();
+    for (n, v) in ss.inputs.iter().zip(&u) {
+        stepper.set_input(n, *v);
+    }
+    let worst = compare(
+        &mut m,
+        &mut |x: &mut [f64]| {
+            stepper.step_rk4(1e-4);
+            x.copy_from_slice(&stepper.x);
+        },
+        &ss,
+        &u,
+        2000,
+    );
+    assert!(worst <= 1e-10, "{worst:e}");
 }

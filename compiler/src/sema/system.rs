@@ -58,6 +58,7 @@ pub(crate) fn check_system(
         return Err(ck.errs);
     }
     // positions of the free nodes and coordinates in node order, then their velocities
+    // (a coordinate's are `q.q` and `q.rate`: never the name of an output, which has no dot)
     let moving: Vec<&Named<NodeKind>> = nodes
         .iter()
         .filter(|n| matches!(n.value, NodeKind::Mass(_) | NodeKind::Coord(_)))
@@ -65,7 +66,7 @@ pub(crate) fn check_system(
     let mut states: Vec<String> = moving
         .iter()
         .map(|n| match n.value {
-            NodeKind::Coord(_) => n.name.clone(),
+            NodeKind::Coord(_) => format!("{}.q", n.name),
             _ => format!("{}.x", n.name),
         })
         .collect();
