@@ -1080,3 +1080,112 @@ proptest::proptest! {
         assert_sane(&s);
     }
 }
+
+// ------------------------------------------------------------------------------------------
+// through the stamping: the text's arm moves as the textbook double pendulum
+
+/// `M q̈ + c + G = Q` of a double pendulum of rigid bodies (ψ from hanging down, φ
+/// relative), solved for q̈; `q` the generalized forces of the elements.
+fn double_pendulum(x: [f64; 4], q: [f64; 2]) -> [f64; 2] {
+    let (l1, d1, m1, i1, d2, m2, i2, g) = (0.335, 0.146, 2.10, 0.024, 0.179, 1.65, 0.025, 9.80665);
+    let [psi, phi, dpsi, dphi] = x;
+    let m11 = i1 + m1 * d1 * d1 + i2 + m2 * (l1 * l1 + d2 * d2 + 2.0 * l1 * d2 * phi.cos());
+    let m12 = i2 + m2 * (d2 * d2 + l1 * d2 * phi.cos());
+    let m22 = i2 + m2 * d2 * d2;
+    let h = m2 * l1 * d2 * phi.sin();
+    let c1 = -h * (2.0 * dpsi * dphi + dphi * dphi);
+    let c2 = h * dpsi * dpsi;
+    let g1 = m1 * g * d1 * psi.sin() + m2 * g * (l1 * psi.sin() + d2 * (psi + phi).sin());
+    let g2 = m2 * g * d2 * (psi + phi).sin();
+    let (r1, r2) = (q[0] - c1 - g1, q[1] - c2 - g2);
+    let det = m11 * m22 - m12 * m12;
+    [(m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det]
+}
+
+#[test]
+fn the_arm_written_as_text_stamps_into_the_double_pendulum() {
+    let k = 3.0;
+    for &(x, tau) in &[
+        ([1.3334, 1.0664, 0.0, 0.0], 0.0),
+        ([0.3, 2.1, 1.7, -2.4], 1.5),
+        ([-0.8, 0.2, -3.0, 5.0], -4.0),
+    ] {
+        let src = format!(
+            "system Arm {{
+                gravity = 9.80665;
+                coord psi = {} rate {};
+                coord phi = {} rate {};
+                link upper revolute psi {{ length = 0.335; com = 0.146; mass = 2.10; inertia = 0.024; }}
+                link fore revolute phi on upper {{ length = 0.263; com = 0.179; mass = 1.65; inertia = 0.025; }}
+                element motor = Torque along psi;
+                element spring = Spring(k = {k}) along phi;
+                output psi = psi;
+            }}",
+            x[0], x[2], x[1], x[3]
+        );
+        let m = ok(&src);
+        let ss = cellc::stamp::stamp(&m, "Arm").expect("stamps");
+        assert_eq!(ss.states, ["psi", "phi", "psi.rate", "phi.rate"]);
+        assert_eq!(ss.x0, x.to_vec());
+        let dx = ss.derivatives(0.0, &ss.x0, &[tau]);
+        // the torque drives ψ; the spring along φ pulls it back: Q = (τ, −k φ)
+        let want = double_pendulum(x, [tau, -k * x[1]]);
+        assert!(
+            (dx[0] - x[2]).abs() < 1e-14 && (dx[1] - x[3]).abs() < 1e-14,
+            "{dx:?}"
+        );
+        for c in 0..2 {
+            assert!(
+                (dx[2 + c] - want[c]).abs() < 1e-11 * want[c].abs().max(1.0),
+                "q̈{c} = {} want {} at {x:?}",
+                dx[2 + c],
+                want[c]
+            );
+        }
+        assert_eq!(ss.output(0.0, &ss.x0, &[tau])[0], x[0]);
+    }
+}
+
+/// A pendulum with a spring along a path from a fixed point to its bob, and a second bob
+/// written as energy terms of a point: q̈ by hand, with the path's length and its derivative
+/// written out (l = |p − o|, p = (sin q, −cos q)).
+#[test]
+fn a_path_element_and_energy_terms_stamp_as_written() {
+    let (k, r, mk, g) = (40.0, 0.5, 0.7, 9.81);
+    let (m, d, i) = (2.0, 0.8, 0.1);
+    for q in [0.3_f64, -1.1, 2.0] {
+        let src = format!(
+            "system P {{
+                gravity = {g};
+                coord q = {q};
+                link bob revolute q {{ length = 1; com = {d}; mass = {m}; inertia = {i}; }}
+                point p on bob at (0, -1);
+                point o on ground at (1, 0);
+                path c = o, p;
+                element s = Spring(k = {k}) along c ref {r};
+                kinetic = 0.5*{mk}*(vx(p)^2 + vz(p)^2);
+                potential = {mk}*{g}*z(p);
+                output l = length(c);
+                output a = arm(c, q);
+                output mom = moment(s, q);
+            }}"
+        );
+        let model = ok(&src);
+        let ss = cellc::stamp::stamp(&model, "P").expect("stamps");
+        let (px, pz) = (q.sin(), -q.cos());
+        let l = ((px - 1.0).powi(2) + pz * pz).sqrt();
+        let dl = ((px - 1.0) * q.cos() + pz * q.sin()) / l;
+        let moment = -k * (l - r) * dl;
+        let qdd = (moment - m * g * d * q.sin() - mk * g * q.sin()) / (m * d * d + i + mk);
+        let dx = ss.derivatives(0.0, &ss.x0, &[]);
+        assert!(
+            (dx[1] - qdd).abs() < 1e-11 * qdd.abs().max(1.0),
+            "q̈ = {} want {qdd}",
+            dx[1]
+        );
+        let y = ss.output(0.0, &ss.x0, &[]);
+        assert!((y[0] - l).abs() < 1e-12, "{y:?}");
+        assert!((y[1] + dl).abs() < 1e-12, "{y:?}");
+        assert!((y[2] - moment).abs() < 1e-10, "{y:?} vs {moment}");
+    }
+}
