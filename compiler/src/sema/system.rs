@@ -148,6 +148,14 @@ impl What {
             What::Path(_) => "path",
         }
     }
+
+    /// The word with its article: "a node", "an element".
+    fn a(self) -> String {
+        match self {
+            What::Element => "an element".to_string(),
+            w => format!("a {}", w.word()),
+        }
+    }
 }
 
 impl<'a> Checker<'a> {
@@ -276,12 +284,9 @@ impl<'a> Checker<'a> {
                     _ => "`between` takes two nodes".to_string(),
                 };
                 self.errs.push(
-                    Diagnostic::error(
-                        "E0251",
-                        format!("`{}` is a {}, not a node", id.name, w.word()),
-                    )
-                    .at(id.span, "not a node")
-                    .help(help),
+                    Diagnostic::error("E0251", format!("`{}` is {}, not a node", id.name, w.a()))
+                        .at(id.span, "not a node")
+                        .help(help),
                 );
                 return None;
             }
@@ -643,7 +648,7 @@ impl<'a> Checker<'a> {
                 self.errs.push(
                     Diagnostic::error(
                         "E0251",
-                        format!("`{}` is a {}: it has no fields", of.name, w.word()),
+                        format!("`{}` is {}: it has no fields", of.name, w.a()),
                     )
                     .at(of.span, "not a node or an element")
                     .help("outputs of the mechanism are expressions: `x(P)`, `z(P)`, `vx(P)`, `vz(P)` of a point, `length(PATH)`, `arm(PATH, COORD)`, a coordinate or `rate(COORD)`"),

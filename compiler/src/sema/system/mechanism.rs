@@ -79,12 +79,9 @@ fn find(
     match kinds.get(id) {
         Some(&w) if want.accepts(w) => Ok(w),
         Some(&w) => Err(Some(
-            Diagnostic::error(
-                "E0251",
-                format!("`{id}` is a {}, not a {want_word}", w.word()),
-            )
-            .at(span, format!("a {want_word} is needed here"))
-            .help(want.help()),
+            Diagnostic::error("E0251", format!("`{id}` is {}, not a {want_word}", w.a()))
+                .at(span, format!("a {want_word} is needed here"))
+                .help(want.help()),
         )),
         None if names.contains_key(id) => Err(None),
         None => {
@@ -283,7 +280,7 @@ impl<'a> Checker<'a> {
                     .at(*span, "lower limit above the upper one")
                     .help(format!("write `limits [{b}, {a}]`")),
                 );
-            } else if !(a..=b).contains(&init_v) && init_v.is_finite() {
+            } else if !(a..=b).contains(&init_v) && [a, b, init_v].iter().all(|v| v.is_finite()) {
                 self.errs.push(
                     Diagnostic::error(
                         "E0259",
@@ -829,7 +826,7 @@ impl<'a> Checker<'a> {
             Some(What::Element) => elements.iter().position(|x| x.name == el_name.name),
             Some(w) => {
                 self.errs.push(
-                    Diagnostic::error("E0251", format!("`{}` is a {}, not an element", el_name.name, w.word()))
+                    Diagnostic::error("E0251", format!("`{}` is {}, not an element", el_name.name, w.a()))
                         .at(el_name.span, "an element is needed here")
                         .help("`moment(ELEMENT, COORDINATE)` is the generalized force of an element placed `along` a path or a coordinate"),
                 );
