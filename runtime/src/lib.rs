@@ -59,6 +59,10 @@ pub use csr::Csr;
 pub use model::Model;
 pub use sparse_model::SparseModel;
 
+/// What [`Model::explain_non_finite`] names as the culprit when a model's mechanism (its mass
+/// matrix or its geometry), not a cell equation, cannot be evaluated.
+pub const MECHANISM: &str = "the mechanism";
+
 /// Embed a `.cell` model at compile time:
 /// `cellarray::cellarray!(file = "models/bench.cell", model = "Bench");` (the path relative
 /// to the crate's `Cargo.toml`) or `cellarray::cellarray!(source = r#"…"#, model = "Thesis6");`,

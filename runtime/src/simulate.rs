@@ -315,6 +315,12 @@ pub fn simulate(
             stats.rejected = d.stats.rejected;
             stats.t_end = reached;
             if reached < t_end - 1e-9 * t_end.abs().max(1.0) {
+                // an equation that stops being finite just ahead (a mass matrix that stops
+                // being positive definite) stalls the step rather than giving NaN states
+                let probe = 1e-6 * reached.abs().max(1e-3);
+                if let Some(e) = blame(model, drive, reached, &x, probe) {
+                    return Err(e);
+                }
                 let mut dx = vec![0.0; n];
                 drive.eval(reached, &mut u);
                 model.derivatives(reached, &x, &u, &mut dx);

@@ -288,13 +288,13 @@ impl Model for SparseModel {
                 "the Coriolis and gravity terms"
             };
             return Some((
-                "the mechanism".into(),
+                crate::MECHANISM.into(),
                 format!("{what} (not finite at {posture})"),
             ));
         }
         match m.m.finish(&m.work, &m.force, &mut dx, &mut m.chol) {
             Err(e) => Some((
-                "the mechanism".into(),
+                crate::MECHANISM.into(),
                 format!(
                     "the mass matrix (not positive definite at {posture}: pivot {:e} of `{}`)",
                     e.pivot, m.m.names[e.coordinate]

@@ -450,6 +450,14 @@ fn report(e: &SimError, rt: &SparseModel) {
             );
             eprintln!("  = help: try a smaller --dt (or tighter --rtol with dopri5), or the implicit --method trapezoid (stiff springs between light masses need it)");
         }
+        SimError::Domain { t, cell, equation } if cell == cellarray::MECHANISM => {
+            eprintln!("error: at t = {t:.6e} s, the mechanism cannot be evaluated: {equation}");
+            eprintln!(
+                "  = help: a mass matrix stops being positive definite where the inertia is \
+                 wrong (a `kinetic` term that can turn negative, a body without mass); a path \
+                 whose points meet has no direction"
+            );
+        }
         SimError::Domain { t, cell, equation } => {
             eprintln!(
                 "error: at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
