@@ -1,5 +1,7 @@
 //! Forward simulation of `examples/arm26.cell`'s `Arm26` (two segments, six Haeufle muscles,
-//! muscles active: every stimulation 0.2, λ 0, reflex off) over 10 s of simulated time: wall
+//! muscles active: every stimulation 0.2, λ 0, reflex off) over 10 s of simulated time. The
+//! reflex's delay line (10 ms) is part of the model even with kp = 0 (kp is tunable), so the
+//! adaptive dopri5 keeps its steps below τ/100 = 0.1 ms, as for any delayed model. Wall
 //! time and real-time factor of the runtime (RK4 at 1 ms, dopri5 at rtol 1e-6), generated C
 //! and generated Rust (RK4 at 1 ms, and the runtime's dopri5 driving the generated Rust
 //! model), best of 5 rounds each. In the same run, when `CELLARRAY_OPENSIM_ARM26` names
@@ -17,6 +19,7 @@ use std::time::Instant;
 use cellarray::integrate::Rk4;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{Model, SparseModel, StateSpace};
+
 use cellc::codegen::{self, Options};
 
 const T_END: f64 = 10.0;
@@ -80,10 +83,13 @@ fn rk4_runtime(ss: &StateSpace) -> (f64, f64) {
     (t, black_box(x[0]))
 }
 
-fn dopri5_runtime(model: &mut dyn Model, ss: &StateSpace) -> (f64, f64) {
+/// The runtime's dopri5 on a fresh `SparseModel` each round (a model keeps its delay lines'
+/// history).
+fn dopri5_runtime(ss: &StateSpace) -> (f64, f64) {
     let u0 = stimulation(ss);
     let mut last = 0.0;
     let t = best(|| {
+        let model = &mut SparseModel::new(ss);
         let mut drive = Drive {
             signals: u0
                 .iter()
@@ -178,7 +184,7 @@ fn main() {
     std::fs::create_dir_all(&work).expect("work dir");
     let u = stimulation(&ss);
     let (rk4_rt, x_rt) = rk4_runtime(&ss);
-    let (dp_rt, _) = dopri5_runtime(&mut SparseModel::new(&ss), &ss);
+    let (dp_rt, _) = dopri5_runtime(&ss);
     let opts = Options {
         source: "arm26.cell".into(),
         ..Options::default()
