@@ -79,6 +79,37 @@ pub struct Layered {
     pub mass_order: Vec<usize>,
 }
 
+/// The most errors one fingerprint reports: each error shows the fingerprint's line, so a
+/// long line with an error per entry would make the report grow with the square of the text.
+pub const MAX_ERRORS: usize = 16;
+
+/// Keep the first [`MAX_ERRORS`] errors; the last one kept says how many were left out.
+fn cap(mut errs: Vec<FpError>) -> Vec<FpError> {
+    if errs.len() > MAX_ERRORS {
+        let left_out = errs.len() - MAX_ERRORS;
+        errs.truncate(MAX_ERRORS);
+        let last = &mut errs[MAX_ERRORS - 1];
+        let more = format!(
+            "{left_out} more error{} in this fingerprint {} not shown; fix these first",
+            plural(left_out),
+            agree(left_out, "is", "are")
+        );
+        last.help = Some(match last.help.take() {
+            Some(h) => format!("{h}\n{more}"),
+            None => more,
+        });
+    }
+    errs
+}
+
+/// Hex digits of a mask without its `&` and leading zeros: its width.
+fn mask_width(s: &str) -> usize {
+    s.strip_prefix('&')
+        .unwrap_or(s)
+        .trim_start_matches('0')
+        .len()
+}
+
 /// Set bits of a hex mask, least significant digit last (bit 0 = previous layer's first cell).
 fn parse_mask(s: &str) -> Option<Vec<usize>> {
     let digits = s.strip_prefix('&').unwrap_or(s);
@@ -141,14 +172,22 @@ impl Fingerprint {
         }
         let mut layers: Vec<Vec<FpMass>> = Vec::with_capacity(nl);
         let mut ok = true;
+        // cells leaving the previous layer, when it was valid: bounds the width of a mask
+        let mut prev_cells: Option<usize> = None;
         for k in 0..nl {
-            match layer(k, nl, &front[k], &back[k], &mut errs) {
-                Some(masses) => layers.push(masses),
-                None => ok = false,
+            match layer(k, nl, &front[k], &back[k], prev_cells, &mut errs) {
+                Some(masses) => {
+                    prev_cells = Some(masses.iter().filter_map(|m| m.back).sum());
+                    layers.push(masses);
+                }
+                None => {
+                    ok = false;
+                    prev_cells = None;
+                }
             }
         }
         if !ok {
-            return Err(errs);
+            return Err(cap(errs));
         }
         let total: usize = layers.iter().flatten().filter_map(|m| m.back).sum();
         if total > MAX_CELLS {
@@ -163,7 +202,7 @@ impl Fingerprint {
         if errs.is_empty() {
             Ok(Fingerprint { layers })
         } else {
-            Err(errs)
+            Err(cap(errs))
         }
     }
 
@@ -257,8 +296,10 @@ impl Fingerprint {
             return None;
         }
         let mut out: Vec<Vec<usize>> = vec![Vec::new(); m];
+        let mut incoming: Vec<Vec<usize>> = vec![Vec::new(); m];
         for n in 0..t.cells() {
             out[t.left[n]].push(n);
+            incoming[t.right[n]].push(n);
         }
         let mut layer = vec![usize::MAX; m];
         layer[0] = 0;
@@ -297,10 +338,7 @@ impl Fingerprint {
             let mut row = Vec::with_capacity(masses.len());
             for &k in masses {
                 let front = (l > 0).then(|| {
-                    let mut bits: Vec<usize> = (0..t.cells())
-                        .filter(|&n| t.right[n] == k)
-                        .map(|n| pos[n])
-                        .collect();
+                    let mut bits: Vec<usize> = incoming[k].iter().map(|&n| pos[n]).collect();
                     bits.sort_unstable();
                     bits
                 });
@@ -327,13 +365,15 @@ impl Fingerprint {
     }
 }
 
-/// Layer `k` of `nl` from its front entries `f` and back entries `b`; `None` once an error
-/// is pushed (every entry is still checked).
+/// Layer `k` of `nl` from its front entries `f` and back entries `b` (`prev_cells` cells leave
+/// the previous layer, when that layer is valid); `None` once an error is pushed (every entry
+/// is still checked).
 fn layer(
     k: usize,
     nl: usize,
     f: &[&str],
     b: &[&str],
+    prev_cells: Option<usize>,
     errs: &mut Vec<FpError>,
 ) -> Option<Vec<FpMass>> {
     use FpEntryRef::*;
@@ -372,7 +412,7 @@ fn layer(
     let mut ok = true;
     let mut masses = Vec::with_capacity(f.len());
     for (i, (&fe, &be)) in f.iter().zip(b.iter()).enumerate() {
-        let front = front_entry(k, i, fe, errs).unwrap_or_else(|()| {
+        let front = front_entry(k, i, fe, prev_cells, errs).unwrap_or_else(|()| {
             ok = false;
             None
         });
@@ -406,11 +446,13 @@ fn layer(
 }
 
 /// Front entry `i` of layer `k`: `#` (the left end, only in layer 0) or the hex mask of the
-/// cells of the previous layer it takes. `Err` once an error is pushed.
+/// cells of the previous layer it takes (`prev_cells` of them, when known: a mask with more
+/// digits than they need is refused before it is decoded). `Err` once an error is pushed.
 fn front_entry(
     k: usize,
     i: usize,
     fe: &str,
+    prev_cells: Option<usize>,
     errs: &mut Vec<FpError>,
 ) -> Result<Option<Vec<usize>>, ()> {
     let at = FpEntryRef::Entry(Row::Front, k, i);
@@ -427,6 +469,35 @@ fn front_entry(
             return Err(());
         }
         return Ok(None);
+    }
+    if let Some(n_prev) = prev_cells.filter(|_| k > 0) {
+        let (width, most) = (mask_width(fe), n_prev.div_ceil(4));
+        if width > most
+            && fe
+                .strip_prefix('&')
+                .unwrap_or(fe)
+                .chars()
+                .all(|c| c.is_ascii_hexdigit())
+        {
+            errs.push(
+                err(
+                    at,
+                    format!(
+                        "mask of layer {} is {width} hex digits wide, but only {n_prev} cell{} leave{} layer {k}",
+                        k + 1,
+                        plural(n_prev),
+                        agree(n_prev, "s", ""),
+                    ),
+                    "mask wider than the previous layer",
+                )
+                .help(format!(
+                    "a mask has one bit per cell of the previous layer: at most {most} hex digit{} here (bits 0..{})",
+                    plural(most),
+                    n_prev.saturating_sub(1)
+                )),
+            );
+            return Err(());
+        }
     }
     match parse_mask(fe) {
         Some(_) if k == 0 => {
@@ -563,9 +634,14 @@ fn claims(
 ) -> Vec<Option<usize>> {
     let mut owner: Vec<Option<usize>> = vec![None; n_prev];
     for (i, m) in layer.iter().enumerate() {
+        // one error per mass and kind (its first faulty bit), however many bits are faulty
+        let (mut out_of_range, mut taken_twice) = (false, false);
         for &b in m.front.as_deref().unwrap_or(&[]) {
             let mass_no = first_mass + i + 1;
             if b >= n_prev {
+                if std::mem::replace(&mut out_of_range, true) {
+                    continue;
+                }
                 errs.push(
                     err(
                         FpEntryRef::Entry(Row::Front, k, i),
@@ -581,6 +657,9 @@ fn claims(
                     .help(format!("masks of layer {} use bits 0..{}", k + 1, n_prev.saturating_sub(1))),
                 );
             } else if let Some(o) = owner[b] {
+                if std::mem::replace(&mut taken_twice, true) {
+                    continue;
+                }
                 errs.push(
                     err(
                         FpEntryRef::Entry(Row::Front, k, i),
