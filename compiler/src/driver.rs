@@ -248,12 +248,19 @@ fn import(
         return;
     }
     seen.push(canonical);
-    let text = match std::fs::read(path).map(String::from_utf8) {
+    let text = match read_source(path).map(String::from_utf8) {
         Ok(Ok(text)) => text,
-        Ok(Err(_)) => {
+        Ok(Err(e)) => {
+            let (lossy, d) = not_utf8(&shown, e);
+            let file = sources.add(shown.clone(), lossy);
             diags.push(
-                Diagnostic::error("E0005", format!("cannot import {shown}: not UTF-8 text"))
-                    .at(from, "imported here"),
+                Diagnostic::error("E0005", format!("cannot import {shown}: {}", d.0))
+                    .at(from, "imported here")
+                    .also(
+                        crate::diagnostics::Span::new(file, d.1, d.1 + 1),
+                        "not UTF-8",
+                    )
+                    .help("save the file as UTF-8 text"),
             );
             return;
         }
@@ -280,25 +287,87 @@ fn import(
 /// Its imports are relative to its directory.
 pub fn compile_file(path: &Path) -> Compilation {
     let shown = path.display().to_string();
-    match std::fs::read(path) {
+    match read_source(path) {
         Ok(bytes) => match String::from_utf8(bytes) {
             Ok(text) => {
                 let dir = path.parent().unwrap_or(Path::new("."));
                 compile_str_in(&shown, &text, dir, Some(path))
             }
-            Err(e) => no_source(Diagnostic::error(
-                "E0003",
-                format!(
-                    "{shown}: not UTF-8 text (invalid byte at offset {})",
-                    e.utf8_error().valid_up_to()
-                ),
-            )),
+            Err(e) => {
+                let (lossy, (message, at)) = not_utf8(&shown, e);
+                let mut sources = SourceMap::new();
+                let file = sources.add(shown.clone(), lossy);
+                Compilation {
+                    sources,
+                    module: None,
+                    diagnostics: vec![Diagnostic::error("E0003", message)
+                        .at(crate::diagnostics::Span::new(file, at, at + 1), "not UTF-8")
+                        .help("save the file as UTF-8 text")],
+                }
+            }
         },
-        Err(e) => no_source(
-            Diagnostic::error("E0003", format!("cannot read {shown}: {e}"))
-                .help("check the path; it is relative to the current directory"),
-        ),
+        Err(e) => {
+            let d = Diagnostic::error("E0003", format!("cannot read {shown}: {e}"));
+            no_source(match e.kind() {
+                std::io::ErrorKind::InvalidInput | std::io::ErrorKind::InvalidData => {
+                    d.help("give a model file (`.cell` text)")
+                }
+                _ => d.help("check the path; it is relative to the current directory"),
+            })
+        }
     }
+}
+
+/// The most bytes a model file may have (16 MiB): a longer file is refused, not read on.
+pub const MAX_MODEL_BYTES: u64 = 16 << 20;
+
+/// The bytes of a model file: regular files, pipes and a terminal are read (up to
+/// [`MAX_MODEL_BYTES`]); a directory or a device such as `/dev/zero` is refused before it
+/// is read.
+fn read_source(path: &Path) -> std::io::Result<Vec<u8>> {
+    use std::io::{Error, ErrorKind, IsTerminal, Read};
+    let file = std::fs::File::open(path)?;
+    let kind = file.metadata()?.file_type();
+    if kind.is_dir() {
+        return Err(Error::new(ErrorKind::InvalidInput, "it is a directory"));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_block_device() || (kind.is_char_device() && !file.is_terminal()) {
+            return Err(Error::new(
+                ErrorKind::InvalidInput,
+                "it is a device, not a file (pipes and standard input are read)",
+            ));
+        }
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_MODEL_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_MODEL_BYTES {
+        return Err(Error::new(
+            ErrorKind::InvalidData,
+            format!(
+                "it is longer than {} MiB, the most a model file may have",
+                MAX_MODEL_BYTES >> 20
+            ),
+        ));
+    }
+    Ok(bytes)
+}
+
+/// The text of a file that is not UTF-8 (invalid bytes replaced) and the error message with
+/// the byte offset of the first invalid byte, which the replacement keeps in place.
+fn not_utf8(shown: &str, e: std::string::FromUtf8Error) -> (String, (String, usize)) {
+    let at = e.utf8_error().valid_up_to();
+    let bytes = e.into_bytes();
+    let before = String::from_utf8_lossy(&bytes[..at]);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    let message = format!(
+        "{shown}:{line}:{col}: not UTF-8 text (byte 0x{:02X} at line {line}, column {col})",
+        bytes[at]
+    );
+    (String::from_utf8_lossy(&bytes).into_owned(), (message, at))
 }
 
 fn no_source(d: Diagnostic) -> Compilation {

@@ -229,6 +229,17 @@ pub struct CellType {
     /// `inputs` and `states` are then the system's controls and states; `forces` and `der`
     /// are unused.
     pub system: Option<SystemId>,
+    /// Where the equations are written, for errors found after sema (stamping).
+    pub eq_spans: EquationSpans,
+}
+
+/// Where a cell type's equations are written: the force equations in the order of
+/// [`Forces`] (`force`, or `force_left` then `force_right`) and each state's `der`. Empty
+/// for a cell type no source text wrote (a macro-cell, a transform's cell).
+#[derive(Clone, Debug, Default)]
+pub struct EquationSpans {
+    pub forces: Vec<Span>,
+    pub der: Vec<Span>,
 }
 
 impl CellType {

@@ -277,6 +277,7 @@ fn macro_cell(s: &System, si: SystemId, name: &str) -> CellType {
         forces: Forces::Tension(Expr::Const(0.0)),
         der: vec![],
         system: Some(si),
+        eq_spans: Default::default(),
     }
 }
 

@@ -212,6 +212,13 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
         .map(|(i, (n, e))| ck.named(n, e, Ctx::Let(i)))
         .collect();
     let (der, forces) = ck.equations(&states);
+    let eq_spans = ir::EquationSpans {
+        forces: forces.iter().flatten().map(|e| e.1).collect(),
+        der: der
+            .iter()
+            .map(|d| d.as_ref().map_or(c.name.span, |e| e.1))
+            .collect(),
+    };
     let forces = ck.forces(forces);
 
     let ct = ir::CellType {
@@ -236,6 +243,7 @@ pub(crate) fn check_cell(c: &ast::CellDef) -> Result<ir::CellType, Vec<Diagnosti
             .map(|d| d.map_or(Expr::Const(0.0), |x| x.0))
             .collect(),
         system: None,
+        eq_spans,
     };
     let mut diags = ck.diags;
     if diags.is_empty() {

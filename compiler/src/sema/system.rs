@@ -549,5 +549,6 @@ pub(crate) fn macro_cell(
         forces: ir::Forces::Tension(ir::Expr::Const(0.0)),
         der: vec![],
         system: Some(si),
+        eq_spans: Default::default(),
     })
 }

@@ -121,11 +121,29 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
     };
     let zero_u = vec![0.0; ss.inputs.len()];
     if let Some((cell, eq)) = ss.non_finite_equation(0.0, &ss.x0, &zero_u) {
-        return Err(StampError::new(format!(
+        let message = format!(
             "{cell}: equation `{eq}` cannot be evaluated at the initial state (inputs 0): \
              a square root or logarithm of a negative number, a division by zero, …; \
              guard it (e.g. `sqrt(max(x, 0))`) or change the initial values"
-        )));
+        );
+        let prim = instance_prim(&ss, &flat.prims, &cell);
+        let diagnostic = prim.map(|p| {
+            let ct = &model.cells[p.variant.cell_type];
+            equation_error(
+                "E0244",
+                format!("{cell}: equation `{eq}` cannot be evaluated at the initial state"),
+                ct,
+                &eq,
+                &p.variant.params,
+                "not a finite number at the initial state",
+            )
+            .note("evaluated at t = 0 with inputs 0 and every state at its initial value")
+            .help("guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`) or change the initial values or params")
+        });
+        return Err(StampError {
+            message,
+            diagnostic,
+        });
     }
     if let Err(e) = ss.solve_steady(&steady) {
         return Err(steady_error(e, &ss.states, &state_decl));
@@ -200,13 +218,27 @@ impl Stamper<'_, '_> {
         let e = cell_equations(&mut self.pool, ct, &v.params, &p.tunable);
         for (k, af) in e.eqs.iter().enumerate() {
             if let Some(bad) = af.coefs.iter().find(|c| !c.1.is_finite()) {
-                return Err(StampError::new(format!(
-                    "cell `{}`: a coefficient of {} in {} is {} (a division by zero in its params?)",
-                    ct.name,
-                    sym_name(ct, bad.0),
-                    eq_name(ct, k),
-                    bad.1
-                )));
+                let (sym, eq) = (sym_name(ct, bad.0), eq_name(ct, k));
+                let message = format!(
+                    "cell `{}`: a coefficient of {sym} in {eq} is {} (a division by zero in its params?)",
+                    ct.name, bad.1
+                );
+                let diagnostic = equation_error(
+                    "E0245",
+                    format!(
+                        "cell `{}`: the coefficient of `{sym}` in `{eq}` is {}",
+                        ct.name, bad.1
+                    ),
+                    ct,
+                    &eq,
+                    &v.params,
+                    format!("the factor of `{sym}` here is {}", bad.1),
+                )
+                .help("a param makes the factor overflow (a division by zero or by a tiny number, a huge product): change its value");
+                return Err(StampError {
+                    message,
+                    diagnostic: Some(diagnostic),
+                });
             }
         }
         let kidx = e.kernel.as_ref().map(|(tape, _)| {
@@ -259,12 +291,20 @@ impl Stamper<'_, '_> {
         }
         for &tau in &e.delays {
             if !(tau > 0.0 && tau.is_finite()) {
-                return Err(StampError::new(format!(
+                let ct = &self.model.cells[p.variant.cell_type];
+                let message = format!(
                     "cell {} (`{}`): the delay time of `delay(…)` is {tau}; it must be a \
                      positive number of seconds",
                     pi + 1,
-                    self.model.cells[p.variant.cell_type].name
-                )));
+                    ct.name
+                );
+                let diagnostic = Diagnostic::error("E0225", message.clone())
+                    .at(ct.span, "cell type defined here")
+                    .help("`delay(value, tau)` needs a positive delay time in seconds");
+                return Err(StampError {
+                    message,
+                    diagnostic: Some(diagnostic),
+                });
             }
             self.delays.push(tau);
         }
@@ -564,6 +604,110 @@ fn sym_name(ct: &crate::ir::CellType, s: u32) -> String {
             unreachable!("tunable and delayed values are never affine")
         }
     }
+}
+
+/// The primitive cell whose kernel instance is labelled `label` (a message's "cell 3 (…)").
+fn instance_prim<'f, 'm>(
+    ss: &StateSpace,
+    prims: &'f [Prim<'m>],
+    label: &str,
+) -> Option<&'f Prim<'m>> {
+    let inst = ss.nonlinear.instances.iter().find(|i| i.label == label)?;
+    let variant = ss
+        .structure
+        .variants
+        .iter()
+        .position(|v| v.kernel.as_ref().map(|k| k.0) == Some(inst.kernel))?;
+    let pi = ss
+        .structure
+        .cells
+        .iter()
+        .position(|c| c.variant == variant)?;
+    prims.get(pi)
+}
+
+/// The equation of `ct` that `eq_name` names ("force_left", "der(w)"), with its span; a
+/// tension stands for both end forces. `None` for a delay line's input or an unknown name.
+fn equation<'c>(ct: &'c crate::ir::CellType, eq: &str) -> Option<(&'c crate::ir::Expr, Span)> {
+    use crate::ir::Forces;
+    let spans = &ct.eq_spans;
+    let e = match (&ct.forces, eq) {
+        (Forces::Tension(f), "force_left" | "force_right") => (f, spans.forces.first()),
+        (Forces::Ends { left, .. }, "force_left") => (left, spans.forces.first()),
+        (Forces::Ends { right, .. }, "force_right") => (right, spans.forces.get(1)),
+        _ => {
+            let name = eq.strip_prefix("der(")?.strip_suffix(')')?;
+            let q = ct.states.iter().position(|s| s.name == name)?;
+            (ct.der.get(q)?, spans.der.get(q))
+        }
+    };
+    Some((e.0, e.1.copied().unwrap_or(ct.span)))
+}
+
+/// The params an expression of `ct` reads, directly or through its lets, in order.
+fn params_read(ct: &crate::ir::CellType, e: &crate::ir::Expr) -> Vec<usize> {
+    use crate::ir::Var;
+    let (mut params, mut lets_seen) = (Vec::new(), vec![false; ct.lets.len()]);
+    let mut todo = vec![e];
+    while let Some(e) = todo.pop() {
+        e.visit_vars(&mut |v| match v {
+            Var::Param(i) if !params.contains(&i) => params.push(i),
+            Var::Let(i) if i < lets_seen.len() && !lets_seen[i] => {
+                lets_seen[i] = true;
+                todo.push(&ct.lets[i].value);
+            }
+            _ => {}
+        });
+    }
+    params.sort_unstable();
+    params
+}
+
+/// A located error for equation `eq` of `ct` (its params `values` as this cell has them):
+/// at the equation, with the params it reads that are zero, subnormal or huge (the likely
+/// cause of a non-finite value) labelled at their declarations, or else a note of the
+/// params it reads and their values.
+fn equation_error(
+    code: &'static str,
+    message: String,
+    ct: &crate::ir::CellType,
+    eq: &str,
+    values: &[f64],
+    label: impl Into<String>,
+) -> Diagnostic {
+    let Some((e, span)) = equation(ct, eq) else {
+        return Diagnostic::error(code, message).at(ct.span, "in this cell type");
+    };
+    let mut d = Diagnostic::error(code, message).at(span, label);
+    let read = params_read(ct, e);
+    let value = |i: usize| values.get(i).copied().unwrap_or(f64::NAN);
+    let extreme = |v: f64| !v.is_normal() || v.abs() > 1e100;
+    let mut suspects = 0;
+    for &i in read.iter().filter(|&&i| extreme(value(i))) {
+        if let Some(p) = ct.params.get(i) {
+            d = d.also(
+                p.span,
+                format!("param `{}` is {:e} in this cell", p.name, value(i)),
+            );
+            suspects += 1;
+        }
+    }
+    if suspects == 0 && !read.is_empty() {
+        let list: Vec<String> = read
+            .iter()
+            .take(8)
+            .filter_map(|&i| {
+                ct.params
+                    .get(i)
+                    .map(|p| format!("{} = {:e}", p.name, value(i)))
+            })
+            .collect();
+        d = d.note(format!(
+            "the params it reads, as this cell has them: {}",
+            list.join(", ")
+        ));
+    }
+    d
 }
 
 fn eq_name(ct: &crate::ir::CellType, k: usize) -> String {

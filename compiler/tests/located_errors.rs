@@ -1,0 +1,123 @@
+//! Errors found only when a model is stamped point at the equation (and at the param that
+//! made it fail), and a file that is not UTF-8 text, or not a file at all, is refused with
+//! the place of its first bad byte or the reason.
+
+use std::path::PathBuf;
+
+fn temp(name: &str, bytes: &[u8]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("cellc-located-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+/// The rendered stamping error of model `model` of `src` (its code first).
+fn stamp_error(src: &str, model: &str) -> (String, String) {
+    let c = cellc::compile_str("m.cell", src);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let module = c.module.as_ref().unwrap();
+    let e = cellc::stamp::stamp(module, model).expect_err("stamping must fail");
+    let d = e
+        .diagnostic
+        .unwrap_or_else(|| panic!("not located: {}", e.message));
+    (d.code.to_string(), c.sources.render(&[d], false))
+}
+
+#[test]
+fn an_infinite_coefficient_points_at_the_equation_and_the_param() {
+    let src = "cell RC {\n    param b = 4.9e-324;\n    state c = 0.0;\n    force = c;\n    \
+               der(c) = (vR - c)/b;\n}\n\
+               array A { cell = RC; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }\n";
+    let (code, text) = stamp_error(src, "A");
+    assert_eq!(code, "E0245", "{text}");
+    assert!(text.contains("m.cell:5:5"), "at the der equation:\n{text}");
+    assert!(
+        text.contains("the coefficient of `vR` in `der(c)` is inf"),
+        "{text}"
+    );
+    assert!(text.contains("param `b` is 5e-324 in this cell"), "{text}");
+}
+
+#[test]
+fn the_reflex_example_with_a_tiny_fmax_points_into_the_muscle_cell() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let text = std::fs::read_to_string(root.join("reflex_rod.cell"))
+        .unwrap()
+        .replace("Fmax = 1420,", "Fmax = 1e-320,");
+    let c = cellc::driver::compile_str_in("reflex.cell", &text, &root, None);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let module = c.module.as_ref().unwrap();
+    let e = cellc::stamp::stamp(module, "ReflexRod").expect_err("not finite");
+    let d = e
+        .diagnostic
+        .unwrap_or_else(|| panic!("not located: {}", e.message));
+    assert_eq!(d.code, "E0244");
+    let text = c.sources.render(&[d], false);
+    assert!(text.contains("haeufle2014.cell:"), "{text}");
+    assert!(
+        text.contains("force = F_MTU;"),
+        "shows the equation:\n{text}"
+    );
+    assert!(
+        text.contains("param `Fmax` is 1e-320 in this cell"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_non_utf8_byte_is_given_as_line_and_column() {
+    let p = temp("bad.cell", b"cell A {\n  param k = 1; // caf\xe9\n}\n");
+    let c = cellc::compile_file(&p);
+    let text = c.render(false);
+    assert!(c.has_errors());
+    assert!(
+        text.contains("not UTF-8 text (byte 0xE9 at line 2, column 22)"),
+        "{text}"
+    );
+    assert!(text.contains("bad.cell:2:22"), "{text}");
+    assert!(!text.contains("offset"), "{text}");
+}
+
+#[test]
+fn a_non_utf8_import_is_located_in_the_imported_file() {
+    temp("lib.cell", b"// \xff\n");
+    let p = temp("main.cell", b"import \"lib.cell\";\n");
+    let c = cellc::compile_file(&p);
+    let text = c.render(false);
+    assert!(text.contains("E0005"), "{text}");
+    assert!(text.contains("lib.cell:1:4"), "{text}");
+}
+
+#[test]
+fn devices_and_directories_are_refused_at_once() {
+    let dir = std::env::temp_dir();
+    let c = cellc::compile_file(&dir);
+    assert!(
+        c.render(false).contains("it is a directory"),
+        "{}",
+        c.render(false)
+    );
+    #[cfg(unix)]
+    {
+        // a guard against reading for ever: the answer must come quickly
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(cellc::compile_file(std::path::Path::new("/dev/zero")).render(false));
+        });
+        let text = rx
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .expect("reading /dev/zero hung");
+        assert!(text.contains("it is a device"), "{text}");
+    }
+}
+
+#[test]
+fn a_file_over_the_limit_is_refused_naming_the_limit() {
+    let big = vec![b' '; cellc::driver::MAX_MODEL_BYTES as usize + 10];
+    let p = temp("big.cell", &big);
+    let c = cellc::compile_file(&p);
+    let text = c.render(false);
+    assert!(text.contains("longer than 16 MiB"), "{text}");
+    let _ = std::fs::remove_file(p);
+}
