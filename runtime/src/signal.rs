@@ -344,7 +344,7 @@ impl Signal {
                 } else {
                     1
                 };
-                let text = std::fs::read_to_string(path)
+                let text = read_data(std::path::Path::new(path))
                     .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
                 table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))?
             }
@@ -369,19 +369,106 @@ fn finite(v: f64, at: usize) -> Result<f64, SignalError> {
     }
 }
 
-/// A table signal from CSV text: column 0 is time, `column` (1-based among the values) the value.
+/// The most bytes a data file (a `table` signal, `cellc mc` trajectories) may have: 256 MiB.
+pub const MAX_DATA_BYTES: u64 = 256 << 20;
+
+/// A data file opened for reading: regular files, pipes and a terminal; a directory or a
+/// device such as `/dev/zero` is refused before anything is read, and reading past
+/// [`MAX_DATA_BYTES`] is an error that names the limit (not a silent truncation).
+pub fn open_data(path: &std::path::Path) -> std::io::Result<impl std::io::Read> {
+    use std::io::{Error, ErrorKind, IsTerminal};
+    let file = std::fs::File::open(path)?;
+    let kind = file.metadata()?.file_type();
+    if kind.is_dir() {
+        return Err(Error::new(ErrorKind::InvalidInput, "it is a directory"));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_block_device() || (kind.is_char_device() && !file.is_terminal()) {
+            return Err(Error::new(
+                ErrorKind::InvalidInput,
+                "it is a device, not a file (pipes and standard input are read)",
+            ));
+        }
+    }
+    Ok(Limited {
+        inner: file,
+        left: MAX_DATA_BYTES,
+    })
+}
+
+/// A reader that fails once more than its limit has been read.
+struct Limited<R> {
+    inner: R,
+    left: u64,
+}
+
+impl<R: std::io::Read> std::io::Read for Limited<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        if n as u64 > self.left {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "it is longer than {} MiB, the most a data file may have",
+                    MAX_DATA_BYTES >> 20
+                ),
+            ));
+        }
+        self.left -= n as u64;
+        Ok(n)
+    }
+}
+
+/// The text of a data file (see [`open_data`]).
+pub fn read_data(path: &std::path::Path) -> std::io::Result<String> {
+    let mut text = String::new();
+    std::io::Read::read_to_string(&mut open_data(path)?, &mut text)?;
+    Ok(text)
+}
+
+/// A table signal from CSV text: column 0 is time, `column` (1-based among the values) the
+/// value. The rules of `cellc mc`'s data: every row has as many fields as the first line
+/// (the header, or the first row), and the values read are finite numbers.
 pub fn table(text: &str, column: usize) -> Result<Signal, String> {
     let (mut t, mut v) = (Vec::new(), Vec::new());
+    let mut width: Option<usize> = None;
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        match width {
+            None => width = Some(cells.len()),
+            Some(w) if w != cells.len() => {
+                return Err(format!(
+                    "line {}: {} field{}, but the first line has {w}",
+                    n + 1,
+                    cells.len(),
+                    plural(cells.len())
+                ))
+            }
+            Some(_) => {}
+        }
         let parsed: Option<(f64, f64)> = cells
             .first()
             .and_then(|a| a.parse().ok())
             .zip(cells.get(column).and_then(|b| b.parse().ok()));
+        if let Some((a, b)) = parsed {
+            if !(a.is_finite() && b.is_finite()) {
+                return Err(format!(
+                    "line {}: `{}` is not a finite number",
+                    n + 1,
+                    if a.is_finite() {
+                        cells[column]
+                    } else {
+                        cells[0]
+                    }
+                ));
+            }
+        }
         match parsed {
             Some((a, b)) => {
                 if let Some(&last) = t.last() {

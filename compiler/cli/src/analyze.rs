@@ -60,6 +60,9 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
             return Err(Failure::User);
         }
     }
+    if let Some(dir) = &args.plot {
+        crate::output::ensure_dir(dir, "--plot")?;
+    }
     let compiled = compile_with_sources(&args.file)?;
     // a model that cannot be stamped is reported where its cause is (E0227 …), as every
     // other command does
@@ -249,13 +252,13 @@ fn to_text(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> Stri
 /// probability) and recruitment.svg (tension against command level).
 fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
     use plotters::prelude::*;
-    std::fs::create_dir_all(dir).map_err(|e| e.to_string())?;
+    // the folder is made (one level at most) by the caller
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let sens = &r.props.sensitivity;
     let maxf = r.props.max_force;
 
     // variance
-    let path = dir.join("variance.svg");
+    let path = crate::output::partial_path(&dir.join("variance.svg"));
     let curve: Vec<(f64, f64)> = (0..=100)
         .map(|i| {
             let p = i as f64 / 100.0;
@@ -284,9 +287,11 @@ fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
         .draw_series(LineSeries::new(curve, color.stroke_width(2)))
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))?;
+    drop(root);
+    std::fs::rename(&path, dir.join("variance.svg")).map_err(|x| e(&x))?;
 
     // pmf strips
-    let path = dir.join("pmf.svg");
+    let path = crate::output::partial_path(&dir.join("pmf.svg"));
     let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut chart = ChartBuilder::on(&root)
@@ -322,9 +327,11 @@ fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
             .map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))?;
+    drop(root);
+    std::fs::rename(&path, dir.join("pmf.svg")).map_err(|x| e(&x))?;
 
     // recruitment staircase
-    let path = dir.join("recruitment.svg");
+    let path = crate::output::partial_path(&dir.join("recruitment.svg"));
     let levels = r.recruitment.len().saturating_sub(1).max(1) as f64;
     let (lo, hi) = r.recruitment.iter().fold((0.0f64, 0.0f64), |(l, h), s| {
         (l.min(s.tension), h.max(s.tension))
@@ -360,5 +367,7 @@ fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
         .draw_series(LineSeries::new(stairs, color.stroke_width(2)))
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))?;
+    drop(root);
+    std::fs::rename(&path, dir.join("recruitment.svg")).map_err(|x| e(&x))?;
     Ok(())
 }

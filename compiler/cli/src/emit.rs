@@ -47,16 +47,7 @@ The FMU is an FMI 2.0 source FMU for Model Exchange and Co-Simulation (compile i
 `fmpy compile`); its variables keep the model's names.";
 
 fn write(path: &Path, bytes: &[u8]) -> Outcome {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!("error: cannot create {}: {e}", dir.display());
-            return Err(Failure::User);
-        }
-    }
-    std::fs::write(path, bytes).map_err(|e| {
-        eprintln!("error: cannot write {}: {e}", path.display());
-        Failure::User
-    })
+    crate::output::write_whole(path, bytes, "--out")
 }
 
 pub fn run(args: EmitArgs) -> Outcome {
@@ -122,6 +113,7 @@ pub fn run(args: EmitArgs) -> Outcome {
                 eprintln!("error: --out {} is a file; the C target writes a header and a source into a directory", args.out.display());
                 return Err(Failure::User);
             }
+            crate::output::ensure_dir(&args.out, "--out")?;
             for (name, text) in files {
                 write(&args.out.join(name), text.as_bytes())?;
             }

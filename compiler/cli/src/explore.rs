@@ -123,6 +123,75 @@ pub struct EnumerateArgs {
     /// With --analyze: csv or json.
     #[arg(long, value_enum, default_value = "csv", requires = "analyze")]
     pub format: crate::sweep::SweepFormat,
+    /// Run even when the estimate (from the count) is longer than ten minutes.
+    #[arg(long)]
+    pub allow_long: bool,
+}
+
+/// Runs estimated longer than this (seconds) need `--allow-long`.
+const LONG_RUN: f64 = 600.0;
+
+/// What one fingerprint costs (seconds, release build, one core; measured in
+/// BENCHMARKS.md): listing, `--unique` (a canonical form each), `--analyze` (on two cores).
+const PER_LISTED: f64 = 3e-7;
+const PER_UNIQUE: f64 = 3e-6;
+const PER_ANALYZED: f64 = 2e-5;
+
+/// A duration for a message: seconds, minutes, hours, days or years.
+fn human(secs: f64) -> String {
+    let (v, unit) = match secs {
+        s if s < 120.0 => (s, "s"),
+        s if s < 7_200.0 => (s / 60.0, "min"),
+        s if s < 172_800.0 => (s / 3_600.0, "h"),
+        s if s < 3.2e7 * 2.0 => (s / 86_400.0, "days"),
+        s => (s / 3.156e7, "years"),
+    };
+    if v >= 1e4 {
+        format!("{v:.1e} {unit}")
+    } else {
+        format!("{v:.0} {unit}")
+    }
+}
+
+/// Refuse a listing estimated to take longer than [`LONG_RUN`] unless `--allow-long`.
+fn check_long(args: &EnumerateArgs, items: u128) -> Outcome {
+    let (per, what) = if args.analyze {
+        (PER_ANALYZED, "analyse")
+    } else if args.unique {
+        (PER_UNIQUE, "check for identical topologies")
+    } else {
+        (PER_LISTED, "list")
+    };
+    let secs = items as f64 * per;
+    if secs <= LONG_RUN || args.allow_long {
+        return Ok(());
+    }
+    eprintln!(
+        "error: this would {what} {items} fingerprints with {} cells: about {} at {:.1} µs each on a fast machine",
+        args.cells,
+        human(secs),
+        per * 1e6
+    );
+    eprintln!(
+        "  = help: add --allow-long to run it anyway, take a part with --shard K/N, or use --count alone (the number of topologies, computed without listing)"
+    );
+    Err(Failure::User)
+}
+
+/// A progress bar over `total` fingerprints on a terminal's stderr, else a hidden one.
+fn progress(total: u128) -> indicatif::ProgressBar {
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new(u64::try_from(total).unwrap_or(u64::MAX));
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{spinner} {pos}/{len} fingerprints [{bar:40}] {percent}% ({elapsed} / ~{duration})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    }
 }
 
 pub fn enumerate(args: EnumerateArgs) -> Outcome {
@@ -134,6 +203,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         println!("{}", end - start);
         return Ok(());
     }
+    check_long(&args, end - start)?;
     if args.analyze {
         if args.unique || args.count {
             eprintln!("error: --analyze lists every topology of the shard; it does not combine with --unique or --count");
@@ -157,7 +227,12 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
     let mut out = BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
     let mut line = Vec::with_capacity(256);
     let mut kept: u128 = 0;
+    let (bar, mut seen) = (progress(end - start), 0u64);
     while let Some(fp) = e.advance() {
+        seen += 1;
+        if seen % 4096 == 0 {
+            bar.set_position(seen);
+        }
         if args.unique && canon::representative(&fp.to_topology()).as_ref() != Some(fp) {
             continue;
         }
@@ -172,6 +247,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
             return write_failed(err);
         }
     }
+    bar.finish_and_clear();
     if let Err(err) = out.flush() {
         return write_failed(err);
     }

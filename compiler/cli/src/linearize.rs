@@ -161,10 +161,18 @@ pub fn run(args: LinearizeArgs) -> Outcome {
     if let Some(at) = &args.at {
         read_point(at, &ss, &mut t, &mut x, &mut u)?;
     }
+    let mut seen: Vec<&str> = Vec::new();
     for spec in &args.inputs {
         let (name, value) = spec
             .split_once('=')
             .ok_or_else(|| user(format!("--input `{spec}`: expected NAME=VALUE")))?;
+        if seen.contains(&name.trim()) {
+            return Err(user(format!(
+                "--input `{spec}`: `{}` is set twice; give each input once",
+                name.trim()
+            )));
+        }
+        seen.push(name.trim());
         let value: f64 = match value.trim().parse() {
             Ok(v) if f64::is_finite(v) => v,
             _ => {

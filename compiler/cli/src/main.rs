@@ -13,6 +13,7 @@ mod explore;
 mod linearize;
 mod matrices;
 mod mc;
+mod output;
 mod simulate;
 mod sweep;
 mod topology;

@@ -240,7 +240,7 @@ fn text(out: &mut impl Write, args: &McArgs, world: &[String], action: &[String]
 /// The named columns of one CSV file, or a printed error naming the file, line and column.
 fn read(path: &Path, world: &[String], action: &[String]) -> Result<Run, Failure> {
     let shown = path.display();
-    let file = std::fs::File::open(path).map_err(|e| {
+    let file = cellarray::signal::open_data(path).map_err(|e| {
         eprintln!("error: cannot read {shown}: {e}");
         Failure::User
     })?;

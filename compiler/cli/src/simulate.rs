@@ -119,6 +119,10 @@ pub fn run(args: SimulateArgs) -> Outcome {
     let mut rt = runtime_model(&args, &ss)?;
     let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
     let mut drive = Drive { signals };
+    // the plot's folder is checked before the run, not after it
+    if let Some(p) = &args.plot {
+        crate::output::ensure_parent(p, "--plot")?;
+    }
     let mut out = open_csv(&args)?;
     let _ = writeln!(out, "{}", header(&args, &ss, levels.as_ref()).join(","));
     let mut series: Vec<(f64, Vec<f64>)> = Vec::new();
@@ -150,24 +154,66 @@ pub fn run(args: SimulateArgs) -> Outcome {
     let _ = out.flush();
     if let Some(e) = write_err {
         eprintln!("error: writing the CSV failed: {e}");
+        out.abandon();
         return Err(Failure::User);
     }
     if let Err(e) = result {
         report(&e, &rt);
+        out.abandon();
         return Err(Failure::User);
     }
+    out.commit()?;
     if let Some(p) = &args.plot {
-        if let Err(e) = plot(p, &ss.model, &ss.outputs, &series) {
-            eprintln!("error: cannot draw {}: {e}", p.display());
-            return Err(Failure::User);
-        }
+        crate::output::draw_whole(p, "--plot", |at| plot(at, &ss.model, &ss.outputs, &series))?;
     }
     Ok(())
+}
+
+/// Where the CSV goes: stdout, or a file written whole (see [`crate::output`]).
+enum Csv<'a> {
+    Stdout(BufWriter<std::io::StdoutLock<'a>>),
+    File(crate::output::Staged),
+}
+
+impl Csv<'_> {
+    fn commit(self) -> Outcome {
+        match self {
+            Csv::Stdout(mut w) => w.flush().map_err(|e| {
+                eprintln!("error: writing the CSV failed: {e}");
+                Failure::User
+            }),
+            Csv::File(f) => f.commit(),
+        }
+    }
+    fn abandon(self) {
+        if let Csv::File(f) = self {
+            f.abandon();
+        }
+    }
+}
+
+impl Write for Csv<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self {
+            Csv::Stdout(w) => w.write(buf),
+            Csv::File(f) => f.write(buf),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Csv::Stdout(w) => w.flush(),
+            Csv::File(f) => f.flush(),
+        }
+    }
 }
 
 /// The integrator the arguments ask for, with its step or tolerances, after checking
 /// `--t-end`, `--dt`, `--rtol` and `--atol`.
 fn method(args: &SimulateArgs) -> Result<Method, Failure> {
+    if args.every == 0 {
+        eprintln!("error: --every 0 keeps no step; give a whole number ≥ 1 (1 keeps every step)");
+        return Err(Failure::User);
+    }
     if !(args.t_end > 0.0 && args.t_end.is_finite()) {
         eprintln!("error: --t-end must be a positive time, not {}", args.t_end);
         return Err(Failure::User);
@@ -279,6 +325,7 @@ fn signals(
             *slot = Some(s.clone().with_stream(k as u64));
         }
     }
+    let mut seen: Vec<&str> = Vec::new();
     for spec in &args.inputs {
         let Some((name, text)) = spec.split_once('=') else {
             eprintln!(
@@ -287,6 +334,11 @@ fn signals(
             return Err(Failure::User);
         };
         let name = name.trim();
+        if seen.contains(&name) {
+            eprintln!("error: --input `{spec}`: `{name}` is driven twice; give each input once");
+            return Err(Failure::User);
+        }
+        seen.push(name);
         let Some(k) = ss.inputs.iter().position(|i| i == name) else {
             eprintln!(
                 "error: {} has no input `{name}`; its inputs are: {}",
@@ -356,18 +408,11 @@ fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<Spar
 }
 
 /// Where the CSV goes: `--out`, else stdout.
-fn open_csv(args: &SimulateArgs) -> Result<BufWriter<Box<dyn Write>>, Failure> {
-    let out: Box<dyn Write> = match &args.out {
-        Some(p) => match std::fs::File::create(p) {
-            Ok(f) => Box::new(f),
-            Err(e) => {
-                eprintln!("error: cannot write {}: {e}", p.display());
-                return Err(Failure::User);
-            }
-        },
-        None => Box::new(std::io::stdout().lock()),
-    };
-    Ok(BufWriter::new(out))
+fn open_csv(args: &SimulateArgs) -> Result<Csv<'static>, Failure> {
+    Ok(match &args.out {
+        Some(p) => Csv::File(crate::output::Staged::create(p, "--out")?),
+        None => Csv::Stdout(BufWriter::new(std::io::stdout().lock())),
+    })
 }
 
 /// The CSV's column names: `t`, the outputs, then (as asked) the states and the controls.

@@ -1,0 +1,251 @@
+//! The edges an outside test found in the CLI: devices and directories as input, caps on
+//! what is read, flags given twice or out of range, the same rules for `table()` data as
+//! for `cellc mc`, output folders created one level deep at most, runs that would not end
+//! refused up front, and failed runs that leave neither a truncated file under the name
+//! asked for nor a destroyed old one. Each is exit 1 with a message that says what to do.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::Duration;
+#[path = "support/cellc_cli.rs"]
+mod cellc_cli;
+use cellc_cli::{cellc, root, text, write};
+
+fn scratch(name: &str) -> PathBuf {
+    cellc_cli::scratch("hard", name)
+}
+
+/// `cellc args` with a hang guard (killed after `secs`: a guard, not a timing assertion).
+fn guarded(args: &[&str], secs: u64) -> std::process::Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cellc"))
+        .args(args)
+        .current_dir(root())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run cellc");
+    let start = std::time::Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if start.elapsed() > Duration::from_secs(secs) {
+            let _ = child.kill();
+            panic!("cellc {args:?} still running after {secs} s: hung");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn fails(args: &[&str], needles: &[&str]) -> String {
+    let o = guarded(args, 120);
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{args:?}: stderr: {err}");
+    assert!(!err.contains("internal error"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "`{n}` not in: {err}");
+    }
+    err
+}
+
+const SIM: [&str; 8] = [
+    "simulate",
+    "examples/thesis6.cell",
+    "--model",
+    "Thesis6",
+    "--t-end",
+    "0.01",
+    "--dt",
+    "1e-3",
+];
+
+fn sim(extra: &[&str]) -> Vec<String> {
+    SIM.iter().chain(extra).map(|s| s.to_string()).collect()
+}
+
+fn refs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+#[cfg(unix)]
+#[test]
+fn devices_and_directories_are_refused_pipes_still_read() {
+    fails(&["check", "/dev/zero"], &["/dev/zero", "it is a device"]);
+    fails(&["check", "examples"], &["it is a directory"]);
+    let a = sim(&["--all-inputs", "table(/dev/zero)"]);
+    fails(&refs(&a), &["cannot read `/dev/zero`", "it is a device"]);
+    fails(
+        &["mc", "/dev/zero", "--world", "a", "--action", "b"],
+        &["it is a device"],
+    );
+    // standard input through a pipe is still read
+    let model = std::fs::read(root().join("examples/thesis6.cell")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cellc"))
+        .args(["check", "/dev/stdin"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::io::Write::write_all(&mut child.stdin.take().unwrap(), &model).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success());
+    assert!(
+        text(&o.stdout).contains("Thesis6: 6 cells"),
+        "{}",
+        text(&o.stdout)
+    );
+}
+
+#[test]
+fn every_zero_is_refused() {
+    fails(&refs(&sim(&["--every", "0"])), &["--every 0 keeps no step"]);
+}
+
+#[test]
+fn an_input_given_twice_is_an_error_like_a_param_given_twice() {
+    let a = sim(&["--input", "zR=1", "--input", "zR=2"]);
+    fails(&refs(&a), &["`zR` is driven twice"]);
+    let a = [
+        "linearize",
+        "examples/thesis6.cell",
+        "--model",
+        "Thesis6",
+        "--input",
+        "zR=1",
+        "--input",
+        "zR=2",
+    ];
+    fails(&a, &["`zR` is set twice"]);
+}
+
+#[test]
+fn table_data_follows_the_rules_of_mc() {
+    let d = scratch("table");
+    for (name, body, needle) in [
+        (
+            "ragged.csv",
+            "t,u\n0,1\n1,2,3\n",
+            "line 3: 3 fields, but the first line has 2",
+        ),
+        (
+            "nan.csv",
+            "t,u\n0,1\n1,NaN\n",
+            "line 3: `NaN` is not a finite number",
+        ),
+        (
+            "inf.csv",
+            "t,u\n0,1\ninf,2\n",
+            "line 3: `inf` is not a finite number",
+        ),
+    ] {
+        let f = write(&d, name, body);
+        let a = sim(&["--all-inputs", &format!("table({f})")]);
+        fails(&refs(&a), &[needle]);
+        // mc refuses the same files
+        fails(&["mc", &f, "--world", "t", "--action", "u"], &[name]);
+    }
+}
+
+#[test]
+fn output_folders_are_created_one_level_deep_and_said() {
+    let d = scratch("folders");
+    let deep = d.join("a/b/out.csv").display().to_string();
+    fails(
+        &refs(&sim(&["--out", &deep])),
+        &["only the last folder of a path is created"],
+    );
+    assert!(!d.join("a").exists(), "no folder made");
+    let one = d.join("a/out.csv").display().to_string();
+    let o = cellc(&refs(&sim(&["--out", &one])));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("note: created folder"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(d.join("a/out.csv").is_file());
+    let deep = d.join("x/y/gen.rs").display().to_string();
+    fails(
+        &[
+            "emit",
+            "examples/thesis6.cell",
+            "--model",
+            "Thesis6",
+            "--target",
+            "rust",
+            "--out",
+            &deep,
+        ],
+        &["only the last folder"],
+    );
+    let deep = d.join("p/q").display().to_string();
+    fails(
+        &[
+            "analyze",
+            "examples/thesis6.cell",
+            "--model",
+            "Thesis6",
+            "--plot",
+            &deep,
+        ],
+        &["only the last folder"],
+    );
+}
+
+#[test]
+fn a_listing_that_cannot_finish_says_so_up_front() {
+    let err = fails(
+        &["enumerate", "40", "--unique", "--count"],
+        &["--allow-long", "years"],
+    );
+    assert!(err.contains("fingerprints with 40 cells"), "{err}");
+    fails(&["enumerate", "24"], &["--allow-long", "--shard"]);
+    // the count alone is instant and stays allowed
+    let o = cellc(&["enumerate", "40", "--count"]);
+    assert!(o.status.success());
+}
+
+#[test]
+fn a_failed_run_keeps_the_old_file_and_the_partial_results_apart() {
+    let d = scratch("partial");
+    let out = d.join("run.csv");
+    std::fs::write(&out, "the old results\n").unwrap();
+    let shown = out.display().to_string();
+    // rk4 with a step far too large diverges part way
+    let a = [
+        "simulate",
+        "examples/thesis6.cell",
+        "--model",
+        "Thesis6",
+        "--t-end",
+        "100",
+        "--dt",
+        "0.5",
+        "--all-inputs",
+        "step(0, 1)",
+        "--out",
+        &shown,
+    ];
+    let err = fails(
+        &a,
+        &[
+            "diverged",
+            "the partial results are in",
+            "run.csv.partial",
+            "is unchanged",
+        ],
+    );
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        "the old results\n",
+        "{err}"
+    );
+    let partial = std::fs::read_to_string(d.join("run.csv.partial")).unwrap();
+    assert!(partial.starts_with("t,F_L,F_R\n0,"), "{partial}");
+    // a run that succeeds replaces the file whole
+    let a = sim(&["--out", &shown]);
+    let o = cellc(&refs(&a));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let new = std::fs::read_to_string(&out).unwrap();
+    assert!(new.starts_with("t,F_L,F_R\n"), "{new}");
+}
