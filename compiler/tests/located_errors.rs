@@ -52,7 +52,9 @@ fn the_reflex_example_with_a_tiny_fmax_points_into_the_muscle_cell() {
     let d = e
         .diagnostic
         .unwrap_or_else(|| panic!("not located: {}", e.message));
-    assert_eq!(d.code, "E0244");
+    // the tiny Fmax makes a folded constant NaN (E0245); were the constants finite, the
+    // equation's value at the initial state would be checked (E0244): both are located
+    assert_eq!(d.code, "E0245");
     let text = c.sources.render(&[d], false);
     assert!(text.contains("haeufle2014.cell:"), "{text}");
     assert!(
@@ -120,4 +122,39 @@ fn a_file_over_the_limit_is_refused_naming_the_limit() {
     let text = c.render(false);
     assert!(text.contains("longer than 16 MiB"), "{text}");
     let _ = std::fs::remove_file(p);
+}
+
+// Found by the fuzzer (`fuzz/`): a division by a zero param inside `min(…)` folds to a NaN
+// constant in the nonlinear part, finite at the initial state through the other branch;
+// the generated C then held `NaN + inf * v5`, which gcc rejects.
+#[test]
+fn a_non_finite_constant_in_the_nonlinear_part_points_at_its_equation() {
+    let src = "cell C0 {\n    param p2 = 0;\n    state w0 = 1;\n    force = xR - xL;\n    \
+               der(w0) = min(1, xR*13.694/(p2)) - w0;\n}\n\
+               array A { cell = C0; mass = 0.8; fingerprint = [# | 1 ; 1 | #]; }\n";
+    let (code, text) = stamp_error(src, "A");
+    assert_eq!(code, "E0245", "{text}");
+    assert!(text.contains("m.cell:5:5"), "at der(w0):\n{text}");
+    assert!(
+        text.contains("is NaN once its params are folded in"),
+        "{text}"
+    );
+    assert!(text.contains("param `p2` is 0 in this cell"), "{text}");
+}
+
+// Found by the fuzzer: two springs of k = 1e308 on one node give finite coefficients whose
+// sum in A is -inf.
+#[test]
+fn coefficients_that_overflow_when_added_point_at_a_cell_on_the_node() {
+    let src = "cell Spring { param k = 1e308; input theta; force = k*(xR - xL) + theta; }\n\
+               array E { cell = Spring; mass = 1.0; connect 1: 1 -> 2; connect 2: 2 -> 3; \
+               connect 3: 1 -> 3; }\n";
+    let (code, text) = stamp_error(src, "E");
+    assert_eq!(code, "E0245", "{text}");
+    assert!(text.contains("entry (2, 1) of A is -inf"), "{text}");
+    assert!(
+        text.contains("m.cell:1:45"),
+        "at the force equation:\n{text}"
+    );
+    assert!(text.contains("param `k` is 1e308"), "{text}");
 }

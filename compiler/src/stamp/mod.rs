@@ -119,6 +119,9 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
         mass_scales,
         delays,
     };
+    if let Some(e) = overflowed_sum(&ss, &flat.nodes, &flat.prims, model) {
+        return Err(e);
+    }
     let zero_u = vec![0.0; ss.inputs.len()];
     if let Some((cell, eq)) = ss.non_finite_equation(0.0, &ss.x0, &zero_u) {
         let message = format!(
@@ -240,6 +243,36 @@ impl Stamper<'_, '_> {
                     diagnostic: Some(diagnostic),
                 });
             }
+        }
+        // a constant of the nonlinear part that is not finite (a param folded into `1/p`,
+        // `exp(p)`, … in a branch not taken at the initial state) has no value in any target
+        let bad_const = e.kernel.as_ref().and_then(|(tape, which)| {
+            let (c, k) = non_finite_constant(tape)?;
+            Some((
+                c,
+                which
+                    .get(k)
+                    .map_or_else(|| "force_left".into(), |&q| eq_name(ct, q)),
+            ))
+        });
+        if let Some((c, eq)) = bad_const {
+            let message = format!(
+                "cell `{}`: a constant in its equations is {c} once its params are folded in",
+                ct.name
+            );
+            let diagnostic = equation_error(
+                "E0245",
+                message.clone(),
+                ct,
+                &eq,
+                &v.params,
+                format!("a term here is {c} (from its params)"),
+            )
+            .help("a param makes a term overflow or leave its domain (a division by a tiny number, `ln` of 0, `exp` of a huge value): change its value");
+            return Err(StampError {
+                message,
+                diagnostic: Some(diagnostic),
+            });
         }
         let kidx = e.kernel.as_ref().map(|(tape, _)| {
             self.nonlinear.kernels.push(tape.clone());
@@ -606,6 +639,56 @@ fn sym_name(ct: &crate::ir::CellType, s: u32) -> String {
     }
 }
 
+/// An entry of A, B, C or D that is not finite although each coefficient is (their sum
+/// overflows: several cells of huge stiffness on one node), located at a cell that feeds
+/// its row.
+fn overflowed_sum(
+    ss: &StateSpace,
+    nodes: &[FlatNode],
+    prims: &[Prim],
+    model: &Module,
+) -> Option<StampError> {
+    let mats = [
+        ("A", &ss.a, true),
+        ("B", &ss.b, true),
+        ("C", &ss.c, false),
+        ("D", &ss.d, false),
+    ];
+    let (m, (r, c, v), state_row) = mats.iter().find_map(|(m, mat, state_row)| {
+        mat.entries
+            .iter()
+            .find(|e| !e.2.is_finite())
+            .map(|&e| (*m, e, *state_row))
+    })?;
+    let feeds = |p: &&Prim| {
+        state_row
+            && (p.states.contains(&r)
+                || [p.left, p.right]
+                    .iter()
+                    .any(|&n| matches!(nodes[n].v, Pos::State(j) if j == r)))
+    };
+    let prim = prims.iter().find(feeds).or(prims.first());
+    let message = format!(
+        "model `{}`: entry ({}, {}) of {m} is {v}: the coefficients added there overflow",
+        ss.model,
+        r + 1,
+        c + 1
+    );
+    let diagnostic = prim.map(|p| {
+        let ct = &model.cells[p.variant.cell_type];
+        let eq = match ct.states.iter().zip(&p.states).find(|(_, &j)| state_row && j == r) {
+            Some((s, _)) => format!("der({})", s.name),
+            None => "force_left".to_string(),
+        };
+        equation_error("E0245", message.clone(), ct, &eq, &p.variant.params, "one of the terms added there")
+            .help("the cells on one node together give a coefficient beyond the largest number (about 1.8e308): use smaller params or rescale the units")
+    });
+    Some(StampError {
+        message,
+        diagnostic,
+    })
+}
+
 /// The primitive cell whose kernel instance is labelled `label` (a message's "cell 3 (…)").
 fn instance_prim<'f, 'm>(
     ss: &StateSpace,
@@ -663,6 +746,15 @@ fn params_read(ct: &crate::ir::CellType, e: &crate::ir::Expr) -> Vec<usize> {
     params
 }
 
+/// A param value for a message: `0`, or in exponent form (`1e-320`, `4.406874e-317`).
+fn short(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// A located error for equation `eq` of `ct` (its params `values` as this cell has them):
 /// at the equation, with the params it reads that are zero, subnormal or huge (the likely
 /// cause of a non-finite value) labelled at their declarations, or else a note of the
@@ -687,7 +779,7 @@ fn equation_error(
         if let Some(p) = ct.params.get(i) {
             d = d.also(
                 p.span,
-                format!("param `{}` is {:e} in this cell", p.name, value(i)),
+                format!("param `{}` is {} in this cell", p.name, short(value(i))),
             );
             suspects += 1;
         }
@@ -699,7 +791,7 @@ fn equation_error(
             .filter_map(|&i| {
                 ct.params
                     .get(i)
-                    .map(|p| format!("{} = {:e}", p.name, value(i)))
+                    .map(|p| format!("{} = {}", p.name, short(value(i))))
             })
             .collect();
         d = d.note(format!(
@@ -708,6 +800,39 @@ fn equation_error(
         ));
     }
     d
+}
+
+/// A constant of `tape` that is not finite, and the first output that depends on it.
+fn non_finite_constant(tape: &cellarray_kernel::Tape) -> Option<(f64, usize)> {
+    use cellarray_kernel::Op;
+    let bad = |c: &f64| (!c.is_finite()).then_some(*c);
+    let mut tainted: Vec<Option<f64>> = Vec::with_capacity(tape.ops.len());
+    for op in &tape.ops {
+        let from = |slots: &[usize]| {
+            slots
+                .iter()
+                .find_map(|&i| tainted.get(i).copied().flatten())
+        };
+        let t = match op {
+            Op::Const(c) => bad(c),
+            Op::Sym(_) => None,
+            Op::Sum(c, terms) => bad(c)
+                .or_else(|| terms.iter().find_map(|t| bad(&t.1)))
+                .or_else(|| from(&terms.iter().map(|t| t.0).collect::<Vec<_>>())),
+            Op::Product(factors) => factors
+                .iter()
+                .find_map(|t| bad(&t.1))
+                .or_else(|| from(&factors.iter().map(|t| t.0).collect::<Vec<_>>())),
+            Op::Pow(a, b) => from(&[*a, *b]),
+            Op::Call(_, a, b) => from(&[*a, *b]),
+            Op::If(_, parts) => from(parts),
+        };
+        tainted.push(t);
+    }
+    tape.outputs
+        .iter()
+        .enumerate()
+        .find_map(|(k, &o)| tainted.get(o).copied().flatten().map(|c| (c, k)))
 }
 
 fn eq_name(ct: &crate::ir::CellType, k: usize) -> String {

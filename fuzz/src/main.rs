@@ -1,0 +1,41 @@
+//! `cellarray-fuzz [ITERATIONS] [SEED]`: a long fuzzing campaign (see the library's docs).
+//! Findings are written to `target/fuzz-findings/` (one file each) and the exit code is 1
+//! when there are any. Progress goes to stderr every 1,000 inputs.
+
+use std::path::PathBuf;
+
+fn main() -> std::process::ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let iterations = args.first().and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    let seed = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let cfg = cellarray_fuzz::Config {
+        seed,
+        iterations,
+        compile_c: 40,
+        compile_rust: 10,
+        work: root.join("target/fuzz-work"),
+        root: root.clone(),
+        progress: Some(Box::new(|i| {
+            if i % 1000 == 0 {
+                eprintln!("{i} inputs");
+            }
+        })),
+    };
+    let r = cellarray_fuzz::campaign(cfg);
+    println!(
+        "{} inputs: {} compiled, {} models stamped and simulated; emitted C compiled: {}, emitted Rust checked: {}; {} finding(s)",
+        r.inputs, r.compiled, r.stamped, r.c_compiled, r.rust_checked, r.findings.len()
+    );
+    let dir = root.join("target/fuzz-findings");
+    let _ = std::fs::create_dir_all(&dir);
+    for (k, f) in r.findings.iter().enumerate() {
+        println!("finding {k}: {}", f.what);
+        let _ = std::fs::write(dir.join(format!("finding-{seed}-{k}.cell")), &f.input);
+    }
+    if r.findings.is_empty() {
+        std::process::ExitCode::SUCCESS
+    } else {
+        std::process::ExitCode::from(1)
+    }
+}
