@@ -98,8 +98,10 @@ pub fn run(args: McArgs) -> Outcome {
     }
     let mut runs = Vec::new();
     let mut rows = 0;
+    let bar = spinner();
     for f in &args.data {
-        let r = read(f, &world, &action)?;
+        bar.set_message(format!("reading {}", f.display()));
+        let r = read(f, &world, &action).inspect_err(|_| bar.finish_and_clear())?;
         rows += r.world[0].len();
         runs.push(r);
     }
@@ -130,7 +132,10 @@ pub fn run(args: McArgs) -> Outcome {
             bins: args.bins,
         },
     };
-    let report = match mc::estimate(&runs, args.lag, est) {
+    bar.set_message(format!("estimating MC from {rows} rows"));
+    let estimate = mc::estimate(&runs, args.lag, est);
+    bar.finish_and_clear();
+    let report = match estimate {
         Ok(r) => r,
         Err(McError::TooFewSamples { samples, need }) => {
             eprintln!(
@@ -234,6 +239,18 @@ fn text(out: &mut impl Write, args: &McArgs, world: &[String], action: &[String]
                 "warning: fewer than {STARVED} samples per occupied joint cell: the estimate is starved (biased upwards); use fewer --bins or more data"
             );
         }
+    }
+}
+
+/// A spinner with a message on a terminal's stderr (reading and estimating large data takes
+/// a while), else a hidden one.
+fn spinner() -> indicatif::ProgressBar {
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new_spinner();
+        b.enable_steady_tick(std::time::Duration::from_millis(120));
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
     }
 }
 
