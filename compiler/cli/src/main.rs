@@ -14,6 +14,7 @@ mod linearize;
 mod matrices;
 mod mc;
 mod moment_arms;
+mod output;
 mod simulate;
 mod sweep;
 mod topology;
