@@ -265,3 +265,49 @@ fn a_link_without_inertia_is_a_located_error() {
     let d = e.diagnostic.expect("located");
     assert_eq!(d.code, "E0402");
 }
+
+/// A prismatic joint: a mass on a rail along the world's x (its weight carried: gravity 0)
+/// on a spring oscillates as `s̈ = −k/m s`; on a vertical rail with gravity it also falls at
+/// g; on a rail fixed in a turning link it feels the centrifugal term `s ψ̇²`.
+#[test]
+fn prismatic_joints_follow_newton() {
+    let k = 300.523;
+    let m = 0.3;
+    let g = 9.80665;
+    let eval = |src: &str| {
+        let c = cellc::compile_str("rail.cell", src);
+        assert!(!c.has_errors(), "{}", c.render(false));
+        let ss = cellc::stamp::stamp(&c.module.unwrap(), "Rail").unwrap_or_else(|e| panic!("{e}"));
+        (
+            ss.derivatives(0.0, &ss.x0, &vec![0.0; ss.inputs.len()]),
+            ss.states.clone(),
+        )
+    };
+    let (dx, states) = eval(&format!(
+        "system Rail {{ gravity = {g}; coord s = 0.1;
+            link rod prismatic s axis world (1, 0) {{ mass = {m}; gravity = 0; }}
+            element spring = Spring(k = {k}) along s; }}"
+    ));
+    assert_eq!(states, ["s.q", "s.rate"]);
+    assert!((dx[1] + k / m * 0.1).abs() < 1e-12, "{dx:?}");
+    let (dx, _) = eval(&format!(
+        "system Rail {{ gravity = {g}; coord s = 0.1;
+            link rod prismatic s axis world (0, 1) {{ mass = {m}; }}
+            element spring = Spring(k = {k}) along s; }}"
+    ));
+    assert!((dx[1] - (-k / m * 0.1 - g)).abs() < 1e-12, "{dx:?}");
+    // a bead on a rod turning in the plane (no gravity): r̈ = r ψ̇² for the bead, whose
+    // rail turns with the rod (axis in the rod's frame)
+    let (w, r) = (2.0, 0.3);
+    let (dx, states) = eval(&format!(
+        "system Rail {{ coord psi = 0 rate {w}; coord s = {r};
+            link rod revolute psi {{ inertia = 1; }}
+            link bead prismatic s on rod at (0, 0) axis (0, -1) {{ mass = {m}; }} }}"
+    ));
+    let sdd = dx[states.iter().position(|n| n == "s.rate").unwrap()];
+    assert!(
+        (sdd - r * w * w).abs() < 1e-12,
+        "s̈ = {sdd}, want {}",
+        r * w * w
+    );
+}

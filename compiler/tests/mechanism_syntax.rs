@@ -346,7 +346,7 @@ fn a_mechanism_alone_needs_no_nodes_or_elements() {
         output q = q;
     }");
     let s = m.system("Pendulum").unwrap();
-    assert_eq!(s.states, ["q", "q.rate"]);
+    assert_eq!(s.states, ["q.q", "q.rate"]);
     let nodes: Vec<NodeKind> = s.nodes.iter().map(|n| n.value).collect();
     assert_eq!(nodes, [NodeKind::Coord(0)]);
     assert!(s.elements.is_empty());
@@ -1125,7 +1125,7 @@ fn the_arm_written_as_text_stamps_into_the_double_pendulum() {
         );
         let m = ok(&src);
         let ss = cellc::stamp::stamp(&m, "Arm").expect("stamps");
-        assert_eq!(ss.states, ["psi", "phi", "psi.rate", "phi.rate"]);
+        assert_eq!(ss.states, ["psi.q", "phi.q", "psi.rate", "phi.rate"]);
         assert_eq!(ss.x0, x.to_vec());
         let dx = ss.derivatives(0.0, &ss.x0, &[tau]);
         // the torque drives ψ; the spring along φ pulls it back: Q = (τ, −k φ)

@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Arm"
-  guid="{901ab005-161f-43f4-5329-e1e8510433b9}"
+  guid="{0c555414-dca5-4568-5946-17ca68397e10}"
   description="Cellular actuator array model Arm (dX = A X + B U + f, Y = C X + D U + g)"
   generationTool="cellc 0.1.0"
   variableNamingConvention="flat"
