@@ -9,6 +9,14 @@
 //! macro-cell flattens into). This crate is the join of the two: it stamps those arrays and
 //! hands the runtime the stamped structure, topology and control wiring. Broken-cell
 //! variants are solved by the runtime from the structure, without re-stamping.
+//!
+//! Beside the analysis: [`draw`] (SVG drawings of arrays, systems, fingerprints),
+//! [`design`] (plots of a topology sweep's design space) and [`report`] (one self-contained
+//! HTML page for a model).
+
+pub mod design;
+pub mod draw;
+pub mod report;
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;

@@ -50,6 +50,15 @@ enum Command {
     /// Static, stochastic and robustness properties of an array (thesis ch. 5).
     #[command(after_help = crate::analyze::HELP)]
     Analyze(crate::analyze::AnalyzeArgs),
+    /// Draw an array, a system, a fingerprint or a sheet of topologies (SVG).
+    #[command(after_help = crate::draw::HELP)]
+    Draw(crate::draw::DrawArgs),
+    /// Plot a design space written by `enumerate --analyze` (SVG).
+    #[command(after_help = crate::plot_design::HELP)]
+    PlotDesign(crate::plot_design::PlotDesignArgs),
+    /// One self-contained HTML report of a model: drawing, matrices, properties, a step response.
+    #[command(after_help = crate::report::HELP)]
+    Report(crate::report::ReportArgs),
     /// Morphological computation MC_W and MC_A of trajectories in CSV files.
     #[command(after_help = crate::mc::HELP)]
     Mc(crate::mc::McArgs),
@@ -68,5 +77,8 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Analyze(args) => crate::analyze::run(args),
         Command::Mc(args) => crate::mc::run(args),
         Command::Linearize(args) => crate::linearize::run(args),
+        Command::Draw(args) => crate::draw::run(args),
+        Command::PlotDesign(args) => crate::plot_design::run(args),
+        Command::Report(args) => crate::report::run(args),
     }
 }

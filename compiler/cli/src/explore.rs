@@ -123,6 +123,10 @@ pub struct EnumerateArgs {
     /// With --analyze: csv or json.
     #[arg(long, value_enum, default_value = "csv", requires = "analyze")]
     pub format: crate::sweep::SweepFormat,
+    /// With --analyze: plot the design space of every analysed topology into DIR
+    /// (force_travel.svg, stiffness_travel.svg; the rows --where keeps highlighted).
+    #[arg(long, value_name = "DIR", requires = "analyze")]
+    pub plot: Option<PathBuf>,
 }
 
 pub fn enumerate(args: EnumerateArgs) -> Outcome {
@@ -150,6 +154,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
                 conds: args.conds,
                 sort: args.sort,
                 format: args.format,
+                plot: args.plot,
             },
         );
     }

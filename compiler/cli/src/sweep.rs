@@ -81,7 +81,19 @@ pub fn parse_cond(s: &str) -> Result<Cond, String> {
 
 impl Cond {
     fn holds(&self, row: &[f64]) -> bool {
-        let v = row[self.key];
+        self.test(row[self.key])
+    }
+
+    /// Whether the condition holds for a row of a CSV with this header (false when the
+    /// column is missing).
+    pub fn holds_named(&self, header: &[String], values: &[f64]) -> bool {
+        header
+            .iter()
+            .position(|h| h == COLUMNS[self.key])
+            .is_some_and(|k| self.test(values[k]))
+    }
+
+    fn test(&self, v: f64) -> bool {
         match self.op.as_str() {
             "<" => v < self.value,
             "<=" => v <= self.value,
@@ -100,6 +112,8 @@ pub struct SweepArgs {
     pub conds: Vec<Cond>,
     pub sort: Option<String>,
     pub format: SweepFormat,
+    /// Plot the design space of every analysed topology into this directory.
+    pub plot: Option<PathBuf>,
 }
 
 /// The cell types of the sweep without `--cells`: the forced spring of the thesis's Fig. 33.
@@ -240,6 +254,8 @@ struct ChunkOut {
     text: String,
     rows: Vec<(String, [f64; 8])>,
     failed: usize,
+    /// With --plot: every analysed topology, kept or not.
+    points: Vec<cellarray_studio::design::DesignPoint>,
 }
 
 pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
@@ -336,6 +352,10 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
     }
     let mut failed = 0usize;
     let sorting = sort_key.is_some();
+    let plotting = args.plot.is_some();
+    let fig33 = cellarray_studio::design::Fig33::new();
+    let fig33_cells = fig33.has_cells(n);
+    let mut points = Vec::new();
     for batch in chunks.chunks(64) {
         let results: Vec<ChunkOut> = batch
             .par_iter()
@@ -349,7 +369,18 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
                             c.failed += 1;
                             continue;
                         };
-                        if !args.conds.iter().all(|k| k.holds(&row)) {
+                        let kept = args.conds.iter().all(|k| k.holds(&row));
+                        if plotting {
+                            c.points.push(cellarray_studio::design::DesignPoint {
+                                stiffness: row[0],
+                                max_force: row[1],
+                                travel: row[3],
+                                mclu: row[4] as u32,
+                                kept,
+                                fig33: if fig33_cells { fig33.which(fp) } else { None },
+                            });
+                        }
+                        if !kept {
                             continue;
                         }
                         fp_text.clear();
@@ -365,8 +396,9 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
                 },
             )
             .collect();
-        for c in results {
+        for mut c in results {
             failed += c.failed;
+            points.append(&mut c.points);
             rows_all.extend(c.rows);
             if io(emit(&mut out, &c.text, &mut first_json)).is_err() {
                 return Ok(());
@@ -400,6 +432,24 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
     io(out.flush().map_err(std::io::Error::other))?;
     if failed > 0 {
         eprintln!("note: {failed} topologies could not be analysed (and are left out)");
+    }
+    if let Some(dir) = &args.plot {
+        let design = cellarray_studio::design::Design {
+            points,
+            filtered: !args.conds.is_empty(),
+        };
+        let title = format!("{n}-cell topologies");
+        match cellarray_studio::design::plot(&design, &title, dir) {
+            Ok(paths) => {
+                for p in paths {
+                    eprintln!("wrote {}", p.display());
+                }
+            }
+            Err(e) => {
+                eprintln!("error: cannot plot into {}: {e}", dir.display());
+                return Err(Failure::User);
+            }
+        }
     }
     Ok(())
 }

@@ -1,0 +1,195 @@
+//! `cellc draw`: an SVG drawing of an array or system of a file, of a fingerprint, or a
+//! sheet of many fingerprints (every topology of N cells, or a list). The drawing is
+//! `cellarray_studio::draw`; this module parses the arguments and writes the file.
+
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+
+use cellarray_studio::draw::{self, Picture, SystemOptions};
+use cellc::topology::canon;
+use cellc::topology::enumerate::{self, Enumerator};
+use cellc::topology::Fingerprint;
+
+use crate::common::{color, compile, Failure, Outcome};
+
+/// The most drawings on one sheet.
+const SHEET_LIMIT: usize = 1000;
+
+#[derive(clap::Args)]
+pub struct DrawArgs {
+    /// The `.cell` file (with --model).
+    #[arg(value_name = "FILE")]
+    pub file: Option<PathBuf>,
+    /// The array or system of FILE to draw.
+    #[arg(long, requires = "file")]
+    pub model: Option<String>,
+    /// A fingerprint to draw instead of a model, e.g. '[# | 3 | 1 ; 2 | 1 | #]'.
+    #[arg(long, value_name = "FINGERPRINT", conflicts_with_all = ["file", "enumerate", "list"])]
+    pub fingerprint: Option<String>,
+    /// A sheet of every layered topology with N cells.
+    #[arg(long, value_name = "N", conflicts_with_all = ["file", "list"])]
+    pub enumerate: Option<usize>,
+    /// With --enumerate: one representative per class of identical topologies.
+    #[arg(long, requires = "enumerate")]
+    pub unique: bool,
+    /// A sheet of the fingerprints in this file, one per line (`-` for stdin), e.g. the
+    /// output of `cellc enumerate`.
+    #[arg(long, value_name = "FILE", conflicts_with = "file")]
+    pub list: Option<PathBuf>,
+    /// In a system, draw this array element open, with its cells (repeatable; `all`).
+    #[arg(long, value_name = "ELEMENT")]
+    pub open: Vec<String>,
+    /// The SVG file to write.
+    #[arg(long, value_name = "FILE.svg")]
+    pub out: PathBuf,
+}
+
+pub const HELP: &str = "Examples:
+  cellc draw examples/thesis6.cell --model Thesis6 --out thesis6.svg
+  cellc draw examples/loads.cell --model Bench --open act --out bench.svg
+  cellc draw --fingerprint '[# | 3 | 1 ; 2 | 1 | #]' --out fp.svg
+  cellc draw --enumerate 5 --out five.svg              # every 5-cell topology (23)
+  cellc draw --enumerate 6 --unique --out six.svg      # one per class of identical ones
+  cellc enumerate 7 --unique | cellc draw --list - --out seven.svg
+
+An array: masses numbered (the ends as walls, the prescribed zL and zR), cells as boxes with
+their numbers, groups coloured with their gains in a legend, cell types told apart by their
+outline, the fingerprint as caption; laid out left to right by layer with as few crossing
+wires as any order of the masses within their layers allows (exact for small layers). A
+system: nodes (fixed, prescribed, port, mass) and elements; arrays closed unless --open,
+macro-cells nested. Above 400 cells an array is drawn as a summary (layers as blocks with
+their counts). The output is deterministic.";
+
+fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
+    let (sources, r) = cellc::fingerprint_str(what, text);
+    r.map_err(|d| {
+        eprint!("{}", sources.render(&d, color()));
+        Failure::User
+    })
+}
+
+fn write(out: &Path, pic: &Picture) -> Outcome {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Err(e) = std::fs::create_dir_all(dir) {
+            eprintln!("error: cannot create {}: {e}", dir.display());
+            return Err(Failure::User);
+        }
+    }
+    std::fs::write(out, pic.to_svg()).map_err(|e| {
+        eprintln!("error: cannot write {}: {e}", out.display());
+        Failure::User
+    })
+}
+
+fn too_many(what: &str, k: usize) -> Failure {
+    eprintln!(
+        "error: {what} has {k} topologies, more than the {SHEET_LIMIT} one sheet draws; use \
+         --unique, fewer cells, or a shorter --list (e.g. `cellc enumerate N --shard 1/10`)"
+    );
+    Failure::User
+}
+
+pub fn run(args: DrawArgs) -> Outcome {
+    let pic = if let Some(text) = &args.fingerprint {
+        draw::draw_fingerprint(&fingerprint_arg("--fingerprint", text)?)
+    } else if let Some(n) = args.enumerate {
+        if n == 0 || n > enumerate::MAX_N {
+            eprintln!(
+                "error: --enumerate takes a number of cells from 1 to {}",
+                enumerate::MAX_N
+            );
+            return Err(Failure::User);
+        }
+        let total = enumerate::count(n);
+        if !args.unique && total > SHEET_LIMIT as u128 {
+            return Err(too_many(
+                &format!("{n} cells"),
+                total.min(usize::MAX as u128) as usize,
+            ));
+        }
+        let mut e = Enumerator::range(n, 0, total);
+        let mut fps = Vec::new();
+        while let Some(fp) = e.advance() {
+            if args.unique && canon::representative(&fp.to_topology()).as_ref() != Some(fp) {
+                continue;
+            }
+            fps.push(fp.clone());
+            if fps.len() > SHEET_LIMIT {
+                return Err(too_many(&format!("{n} cells (unique)"), fps.len()));
+            }
+        }
+        let title = format!(
+            "{} {}topologies with {n} cell{}",
+            fps.len(),
+            if args.unique { "unique " } else { "" },
+            if n == 1 { "" } else { "s" }
+        );
+        draw::draw_sheet(&title, &fps)
+    } else if let Some(list) = &args.list {
+        let text = if list.as_os_str() == "-" {
+            let mut s = String::new();
+            for line in std::io::stdin().lock().lines() {
+                match line {
+                    Ok(l) => {
+                        s.push_str(&l);
+                        s.push('\n');
+                    }
+                    Err(e) => {
+                        eprintln!("error: cannot read stdin: {e}");
+                        return Err(Failure::User);
+                    }
+                }
+            }
+            s
+        } else {
+            std::fs::read_to_string(list).map_err(|e| {
+                eprintln!("error: cannot read {}: {e}", list.display());
+                Failure::User
+            })?
+        };
+        let mut fps = Vec::new();
+        for (i, line) in text.lines().enumerate() {
+            let line = line.trim().trim_matches('"');
+            if line.is_empty() || line == "fingerprint" || line.starts_with("fingerprint,") {
+                continue;
+            }
+            // a CSV row of `enumerate --analyze`: the fingerprint is its first field
+            let fp_text = line.split("\",").next().unwrap_or(line).trim_matches('"');
+            fps.push(fingerprint_arg(
+                &format!("{}:{}", list.display(), i + 1),
+                fp_text,
+            )?);
+            if fps.len() > SHEET_LIMIT {
+                return Err(too_many(&list.display().to_string(), fps.len()));
+            }
+        }
+        if fps.is_empty() {
+            eprintln!("error: {} has no fingerprints", list.display());
+            return Err(Failure::User);
+        }
+        draw::draw_sheet(
+            &format!("{} topologies from {}", fps.len(), list.display()),
+            &fps,
+        )
+    } else {
+        let (Some(file), Some(model)) = (&args.file, &args.model) else {
+            eprintln!(
+                "error: draw needs FILE --model NAME, --fingerprint FP, --enumerate N or --list FILE"
+            );
+            return Err(Failure::User);
+        };
+        let module = compile(file)?;
+        let opts = SystemOptions {
+            open: args.open.clone(),
+        };
+        if module.array(model).is_some() && !args.open.is_empty() {
+            eprintln!("error: --open names elements of a system; `{model}` is an array");
+            return Err(Failure::User);
+        }
+        draw::draw_model(&module, model, &opts).map_err(|e| {
+            eprintln!("error: {}: {e}", file.display());
+            Failure::User
+        })?
+    };
+    write(&args.out, &pic)
+}

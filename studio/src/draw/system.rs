@@ -1,0 +1,343 @@
+//! A system drawn: its nodes (fixed, prescribed, ports, masses) and its elements between
+//! them, arrays as closed boxes or opened to show their cells, macro-cells with the system
+//! they stand for nested inside, and the outputs listed below.
+//!
+//! Extension point: a system with a mechanism (generalized coordinates, links, paths) is
+//! drawn as its 1-D network with a note; [`draw_mechanism`] is where the linkage at a
+//! posture will be drawn once the multi-DOF stages read the mechanism.
+
+use std::fmt::Write as _;
+
+use cellc::ir::{ElementKind, Module, NodeKind, System};
+
+use super::layout::{Graph, Layout};
+use super::{draw_array, esc, geometry, n, points, Picture, Sizes};
+
+/// How deep macro-cells are drawn nested (below that, as closed boxes).
+const NEST_DEPTH: usize = 3;
+/// The scale of a nested drawing.
+const NEST_SCALE: f64 = 0.6;
+
+/// Which array elements to draw open, showing their cells.
+#[derive(Clone, Debug, Default)]
+pub struct SystemOptions {
+    /// Element names to open; `all` opens every array element.
+    pub open: Vec<String>,
+}
+
+impl SystemOptions {
+    fn opens(&self, element: &str) -> bool {
+        self.open.iter().any(|o| o == element || o == "all")
+    }
+}
+
+/// The linkage of a system with a mechanism, at a posture: not drawn yet (the multi-DOF
+/// language is still being written); a drawing goes here and is placed beside the network.
+pub fn draw_mechanism(_module: &Module, _sys: &System) -> Option<Picture> {
+    None
+}
+
+/// System `name` of `module`.
+pub fn draw_system(module: &Module, name: &str, opts: &SystemOptions) -> Result<Picture, String> {
+    let Some(sys) = module.system(name) else {
+        return Err(format!("no system named `{name}`"));
+    };
+    for o in &opts.open {
+        if o != "all"
+            && !sys
+                .elements
+                .iter()
+                .any(|e| &e.name == o && matches!(e.kind, ElementKind::Array(_)))
+        {
+            let arrays: Vec<&str> = sys
+                .elements
+                .iter()
+                .filter(|e| matches!(e.kind, ElementKind::Array(_)))
+                .map(|e| e.name.as_str())
+                .collect();
+            return Err(format!(
+                "--open `{o}`: system `{name}` has no array element of that name; its array \
+                 elements are: {}",
+                if arrays.is_empty() {
+                    "(none)".to_string()
+                } else {
+                    arrays.join(", ")
+                }
+            ));
+        }
+    }
+    Ok(system_picture(module, sys, opts, 0))
+}
+
+fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: usize) -> Picture {
+    let nodes = sys.nodes.len();
+    // orient every element from the node nearer a held node (fixed, input, port) to the
+    // farther, ties by node number: the network is undirected
+    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nodes];
+    for e in &sys.elements {
+        adj[e.left.index()].push(e.right.index());
+        adj[e.right.index()].push(e.left.index());
+    }
+    let mut dist = vec![usize::MAX; nodes];
+    let mut queue = std::collections::VecDeque::new();
+    let held = |k: &NodeKind| matches!(k, NodeKind::Fixed | NodeKind::Input | NodeKind::Port);
+    let roots: Vec<usize> = match (0..nodes).find(|&v| held(&sys.nodes[v].value)) {
+        Some(r) => vec![r],
+        None => (0..nodes.min(1)).collect(),
+    };
+    for r in roots {
+        dist[r] = 0;
+        queue.push_back(r);
+    }
+    loop {
+        while let Some(v) = queue.pop_front() {
+            for &w in &adj[v] {
+                if dist[w] == usize::MAX {
+                    dist[w] = dist[v] + 1;
+                    queue.push_back(w);
+                }
+            }
+        }
+        match dist.iter().position(|&d| d == usize::MAX) {
+            Some(v) => {
+                dist[v] = 0;
+                queue.push_back(v);
+            }
+            None => break,
+        }
+    }
+    let key = |v: usize| (dist[v], v);
+    let edges: Vec<(usize, usize)> = sys
+        .elements
+        .iter()
+        .map(|e| {
+            let (a, b) = (e.left.index(), e.right.index());
+            if key(a) <= key(b) {
+                (a, b)
+            } else {
+                (b, a)
+            }
+        })
+        .collect();
+    let lay = Layout::new(&Graph {
+        nodes,
+        edges,
+        last: None,
+    });
+    // element boxes: closed, open (an array's drawing) or nested (a macro-cell's system)
+    let inner: Vec<Option<Picture>> = sys
+        .elements
+        .iter()
+        .map(|e| match &e.kind {
+            ElementKind::Array(id) if opts.opens(&e.name) => {
+                Some(draw_array(module, &module.arrays[*id]))
+            }
+            ElementKind::Cell(v) => match module.cells[v.cell_type].system {
+                Some(sid) if depth < NEST_DEPTH => Some(system_picture(
+                    module,
+                    &module.systems[sid],
+                    &SystemOptions::default(),
+                    depth + 1,
+                )),
+                _ => None,
+            },
+            _ => None,
+        })
+        .collect();
+    let labels: Vec<(String, String)> = sys
+        .elements
+        .iter()
+        .map(|e| {
+            let kind = match &e.kind {
+                ElementKind::Array(id) => {
+                    let a = &module.arrays[*id];
+                    format!("array {} ({} cells)", a.name, a.topology.cells())
+                }
+                ElementKind::Cell(v) => {
+                    let ct = &module.cells[v.cell_type];
+                    if ct.system.is_some() {
+                        format!("macro-cell {}", ct.name)
+                    } else {
+                        format!("cell {}", ct.name)
+                    }
+                }
+            };
+            (e.name.clone(), kind)
+        })
+        .collect();
+    let boxes: Vec<(f64, f64)> = labels
+        .iter()
+        .zip(&inner)
+        .map(|((a, b), pic)| {
+            let tw = 16.0 + 6.6 * a.len().max(b.len()) as f64;
+            match pic {
+                Some(p) => (
+                    tw.max(p.width * NEST_SCALE + 12.0),
+                    p.height * NEST_SCALE + 40.0,
+                ),
+                None => (tw, 36.0),
+            }
+        })
+        .collect();
+    let sz = Sizes {
+        node_h: vec![30.0; nodes],
+        node_r: vec![14.0; nodes],
+        boxes,
+        wall: vec![false; nodes],
+    };
+    let head = 44.0;
+    let geo = geometry(&lay, &sz, 40.0, head);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "<text x=\"10\" y=\"18\" font-size=\"15\" font-weight=\"bold\">system {}</text>\n\
+         <text x=\"10\" y=\"34\" class=\"caption\">{} node{}, {} element{}, {} state{}</text>",
+        esc(&sys.name),
+        nodes,
+        if nodes == 1 { "" } else { "s" },
+        sys.elements.len(),
+        if sys.elements.len() == 1 { "" } else { "s" },
+        sys.states.len(),
+        if sys.states.len() == 1 { "" } else { "s" },
+    );
+    for (e, pts) in geo.path.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "<polyline class=\"wire\" data-element=\"{}\" points=\"{}\" fill=\"none\" stroke=\"#555\" stroke-width=\"1.4\"/>",
+            esc(&sys.elements[e].name),
+            points(pts)
+        );
+    }
+    for (v, node) in sys.nodes.iter().enumerate() {
+        let (x, y) = geo.node[v];
+        let (shape, label) = match node.value {
+            NodeKind::Fixed => (
+                format!(
+                    "<circle cx=\"{x}\" cy=\"{y}\" r=\"7\" fill=\"#333\"/>\
+                     <line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#333\" stroke-width=\"2\"/>\
+                     <path d=\"M{} {} l-5 6 M{} {} l-5 6 M{} {} l-5 6\" stroke=\"#333\"/>",
+                    n(x - 10.0),
+                    n(y + 9.0),
+                    n(x + 10.0),
+                    n(y + 9.0),
+                    n(x - 5.0),
+                    n(y + 9.0),
+                    n(x + 1.0),
+                    n(y + 9.0),
+                    n(x + 7.0),
+                    n(y + 9.0),
+                    x = n(x),
+                    y = n(y)
+                ),
+                "fixed".to_string(),
+            ),
+            NodeKind::Input => (
+                format!(
+                    "<circle cx=\"{x}\" cy=\"{y}\" r=\"9\" fill=\"white\" stroke=\"#a33\" stroke-width=\"2\"/>\
+                     <path d=\"M{} {} l10 0 l-4 -3 m4 3 l-4 3\" stroke=\"#a33\" fill=\"none\"/>",
+                    n(x - 5.0),
+                    n(y),
+                    x = n(x),
+                    y = n(y)
+                ),
+                "prescribed x, v".to_string(),
+            ),
+            NodeKind::Port => (
+                format!(
+                    "<rect x=\"{}\" y=\"{}\" width=\"16\" height=\"16\" fill=\"white\" stroke=\"#236\" stroke-width=\"2\"/>",
+                    n(x - 8.0),
+                    n(y - 8.0)
+                ),
+                "port".to_string(),
+            ),
+            NodeKind::Mass(m) => (
+                format!(
+                    "<circle cx=\"{}\" cy=\"{}\" r=\"11\" fill=\"white\" stroke=\"#222\" stroke-width=\"1.5\"/>",
+                    n(x),
+                    n(y)
+                ),
+                format!("{m} kg"),
+            ),
+            NodeKind::Coord(_) => (
+                format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#ffd\" stroke=\"#222\"/>", n(x), n(y)),
+                "coordinate".to_string(),
+            ),
+            NodeKind::Path { .. } => (
+                format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#dff\" stroke=\"#222\"/>", n(x), n(y)),
+                "path end".to_string(),
+            ),
+        };
+        let _ = writeln!(
+            s,
+            "<g class=\"node\" data-node=\"{}\">{shape}<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>\
+             <text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"10\" fill=\"#555\">{}</text></g>",
+            esc(&node.name),
+            n(x),
+            n(y - 16.0),
+            esc(&node.name),
+            n(x),
+            n(y + 28.0),
+            esc(&label)
+        );
+    }
+    for (e, ((name, kind), pic)) in labels.iter().zip(&inner).enumerate() {
+        let (cx, cy) = geo.center[e];
+        let (w, h) = sz.boxes[e];
+        let (x0, y0) = (cx - w / 2.0, cy - h / 2.0);
+        let fill = match &sys.elements[e].kind {
+            ElementKind::Array(_) => "#e8eef7",
+            ElementKind::Cell(v) if module.cells[v.cell_type].system.is_some() => "#f4efe4",
+            _ => "#ffffff",
+        };
+        let _ = writeln!(
+            s,
+            "<g class=\"element\" data-element=\"{}\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" rx=\"4\" fill=\"{fill}\" stroke=\"#222\"/>\
+             <text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-weight=\"bold\">{}</text>\
+             <text x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"10\">{}</text>",
+            esc(name),
+            n(x0),
+            n(y0),
+            n(w),
+            n(h),
+            n(cx),
+            n(y0 + 14.0),
+            esc(name),
+            n(cx),
+            n(y0 + 27.0),
+            esc(kind)
+        );
+        if let Some(p) = pic {
+            s.push_str(&p.placed(cx - p.width * NEST_SCALE / 2.0, y0 + 34.0, NEST_SCALE));
+        }
+        let _ = writeln!(s, "</g>");
+    }
+    let mut y = geo.top + geo.height + 44.0;
+    if !sys.outputs.is_empty() {
+        let names: Vec<&str> = sys.outputs.iter().map(|o| o.name.as_str()).collect();
+        let _ = writeln!(
+            s,
+            "<text x=\"10\" y=\"{}\" class=\"outputs\">outputs: {}</text>",
+            n(y),
+            esc(&names.join(", "))
+        );
+        y += 18.0;
+    }
+    if !sys.mechanism.is_empty() {
+        let note = match draw_mechanism(module, sys) {
+            Some(_) => "linkage drawn separately",
+            None => "this system has a mechanism (coordinates, links, paths); its linkage is not drawn yet, only the network",
+        };
+        let _ = writeln!(
+            s,
+            "<text x=\"10\" y=\"{}\" class=\"note\" fill=\"#a00\">{}</text>",
+            n(y),
+            note
+        );
+        y += 18.0;
+    }
+    Picture {
+        width: geo.width.max(260.0),
+        height: y,
+        body: s,
+    }
+}
