@@ -83,8 +83,8 @@ fn write(out: &Path, pic: &Picture) -> Outcome {
 
 fn too_many(what: &str, k: usize) -> Failure {
     eprintln!(
-        "error: {what} has {k} topologies, more than the {SHEET_LIMIT} one sheet draws; use \
-         --unique, fewer cells, or a shorter --list (e.g. `cellc enumerate N --shard 1/10`)"
+        "error: there are {k} topologies {what}, more than the {SHEET_LIMIT} one sheet draws; \
+         use --unique, fewer cells, or a shorter --list (e.g. `cellc enumerate N --shard 1/10`)"
     );
     Failure::User
 }
@@ -103,7 +103,7 @@ pub fn run(args: DrawArgs) -> Outcome {
         let total = enumerate::count(n);
         if !args.unique && total > SHEET_LIMIT as u128 {
             return Err(too_many(
-                &format!("{n} cells"),
+                &format!("with {n} cells"),
                 total.min(usize::MAX as u128) as usize,
             ));
         }
@@ -115,7 +115,10 @@ pub fn run(args: DrawArgs) -> Outcome {
             }
             fps.push(fp.clone());
             if fps.len() > SHEET_LIMIT {
-                return Err(too_many(&format!("{n} cells (unique)"), fps.len()));
+                return Err(too_many(
+                    &format!("with {n} cells, one per class (at least)"),
+                    fps.len(),
+                ));
             }
         }
         let title = format!(
@@ -160,7 +163,10 @@ pub fn run(args: DrawArgs) -> Outcome {
                 fp_text,
             )?);
             if fps.len() > SHEET_LIMIT {
-                return Err(too_many(&list.display().to_string(), fps.len()));
+                return Err(too_many(
+                    &format!("in {} (at least)", list.display()),
+                    fps.len(),
+                ));
             }
         }
         if fps.is_empty() {
