@@ -142,12 +142,15 @@ pub fn pareto(points: &[DesignPoint]) -> Vec<usize> {
     front
 }
 
+/// Whether a CSV row (the header, the row's values) is highlighted.
+pub type Keep<'a> = &'a dyn Fn(&[String], &[f64]) -> bool;
+
 /// Read a design CSV (`enumerate --analyze` output). `keep` gets the header and a row's
 /// values (NaN where a value is not a number) and tells whether the row is highlighted.
 pub fn read_csv(
     reader: impl std::io::Read,
     source: &str,
-    keep: Option<&dyn Fn(&[String], &[f64]) -> bool>,
+    keep: Option<Keep<'_>>,
 ) -> Result<Design, String> {
     let mut r = csv::ReaderBuilder::new()
         .has_headers(true)

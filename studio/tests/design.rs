@@ -14,7 +14,7 @@ fn point(i: usize) -> DesignPoint {
         travel: 0.1 + 10.0 * b * (1.0 - a),
         stiffness: 0.1 + a * a * 5.0,
         mclu: 1 + (i % 5) as u32,
-        kept: i % 3 == 0,
+        kept: i.is_multiple_of(3),
         fig33: None,
     }
 }

@@ -55,8 +55,10 @@ fn orient(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
 
 /// Proper crossings between segments of different wires (touching at a shared end is not
 /// a crossing).
-fn geometric_crossings(ws: &[Vec<(f64, f64)>]) -> usize {
-    let segs: Vec<(usize, (f64, f64), (f64, f64))> = ws
+type Pt = (f64, f64);
+
+fn geometric_crossings(ws: &[Vec<Pt>]) -> usize {
+    let segs: Vec<(usize, Pt, Pt)> = ws
         .iter()
         .enumerate()
         .flat_map(|(k, w)| w.windows(2).map(move |s| (k, s[0], s[1])))
@@ -100,8 +102,8 @@ fn brute_force_minimum(f: &Fingerprint) -> usize {
     let mut m = 0;
     for (k, l) in f.layers.iter().enumerate() {
         layers.push((m..m + l.len()).collect());
-        for v in m..m + l.len() {
-            layer_of[v] = k;
+        for slot in layer_of.iter_mut().skip(m).take(l.len()) {
+            *slot = k;
         }
         m += l.len();
     }

@@ -40,7 +40,7 @@ pub fn run(args: PlotDesignArgs) -> Outcome {
     let source = args.csv.display().to_string();
     let conds = args.conds.clone();
     let keep = move |h: &[String], v: &[f64]| conds.iter().all(|c| c.holds_named(h, v));
-    let keep_ref: Option<&dyn Fn(&[String], &[f64]) -> bool> = if args.conds.is_empty() {
+    let keep_ref: Option<design::Keep<'_>> = if args.conds.is_empty() {
         None
     } else {
         Some(&keep)

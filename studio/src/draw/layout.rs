@@ -84,8 +84,8 @@ impl Layout {
         for (e, &(a, b)) in oriented.iter().enumerate() {
             let (la, lb) = (layer[a], layer[b]);
             span.push((la, lb));
-            for l in la + 1..lb {
-                order[l].push(Item::Dummy(e));
+            for layer in order.iter_mut().take(lb).skip(la + 1) {
+                layer.push(Item::Dummy(e));
             }
         }
         let mut lay = Layout {

@@ -200,6 +200,7 @@ pub(crate) fn geometry(lay: &Layout, sz: &Sizes, margin: f64, top: f64) -> Geome
         .collect();
     let mut path = Vec::with_capacity(edges);
     let mut center = Vec::with_capacity(edges);
+    #[allow(clippy::needless_range_loop)] // e indexes the layout's edges and the slots
     for e in 0..edges {
         let (la, lb) = lay.span[e];
         let at = |l: usize| -> Item {
@@ -213,6 +214,7 @@ pub(crate) fn geometry(lay: &Layout, sz: &Sizes, margin: f64, top: f64) -> Geome
                 .unwrap_or(Item::Dummy(e))
         };
         let mut pts = Vec::new();
+        #[allow(clippy::needless_range_loop)] // l is a layer number, not only an index
         for l in la..=lb {
             let it = at(l);
             let mut p = item_pos.get(&it).copied().unwrap_or((layer_x[l], top));
