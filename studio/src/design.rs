@@ -107,8 +107,11 @@ impl Fig33 {
 }
 
 /// Indices of the points on the Pareto front of (max force, travel), both maximised: no
-/// other point is at least as good in both and better in one. Sorted by travel.
+/// other point is at least as good in both and better in one. Values within a relative
+/// 1e-9 of each other count as equal (sweeps compute the same travel with rounding noise).
+/// Sorted by travel.
 pub fn pareto(points: &[DesignPoint]) -> Vec<usize> {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300);
     let mut idx: Vec<usize> = (0..points.len())
         .filter(|&i| points[i].max_force.is_finite() && points[i].travel.is_finite())
         .collect();
@@ -122,16 +125,36 @@ pub fn pareto(points: &[DesignPoint]) -> Vec<usize> {
     let mut front: Vec<usize> = Vec::new();
     let mut best = f64::NEG_INFINITY;
     let mut last: Option<(f64, f64)> = None;
-    for i in idx {
-        let p = &points[i];
-        if p.travel > best {
-            best = p.travel;
-            front.push(i);
-            last = Some((p.max_force, p.travel));
-        } else if last == Some((p.max_force, p.travel)) {
-            // the same values as a front point: not dominated either
-            front.push(i);
+    let mut k = 0;
+    while k < idx.len() {
+        // a run of (nearly) equal max forces: only its largest travel can be on the front
+        let f = points[idx[k]].max_force;
+        let mut end = k;
+        while end < idx.len() && close(points[idx[end]].max_force, f) {
+            end += 1;
         }
+        let run = &idx[k..end];
+        let top = run
+            .iter()
+            .map(|&i| points[i].travel)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if best == f64::NEG_INFINITY || (top > best && !close(top, best)) {
+            best = top;
+            last = Some((f, top));
+            front.extend(
+                run.iter()
+                    .copied()
+                    .filter(|&i| close(points[i].travel, top)),
+            );
+        } else if let Some((lf, lt)) = last {
+            // the same values as a front point: not dominated either
+            front.extend(
+                run.iter()
+                    .copied()
+                    .filter(|&i| close(points[i].max_force, lf) && close(points[i].travel, lt)),
+            );
+        }
+        k = end;
     }
     front.sort_by(|&a, &b| {
         points[a]
@@ -433,6 +456,9 @@ fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, String> {
         }
         if density {
             for m in 1..=max_mclu.min(8) {
+                if !d.points.iter().any(|p| p.kept && p.mclu == m) {
+                    continue;
+                }
                 let c = mclu_color(m);
                 chart
                     .draw_series(std::iter::once(Circle::new((x0, y0), 0, c.filled())))
@@ -445,11 +471,20 @@ fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, String> {
         }
         if let Axes::ForceTravel = axes {
             let front = pareto(&d.points);
-            let pts: Vec<(f64, f64)> = front.iter().map(|&i| xy(&d.points[i], axes)).collect();
+            let mut pts: Vec<(f64, f64)> = front.iter().map(|&i| xy(&d.points[i], axes)).collect();
+            // topologies with the same values are one mark
+            pts.dedup_by(|a, b| {
+                (a.0 - b.0).abs() <= 1e-9 * a.0.abs().max(1e-300)
+                    && (a.1 - b.1).abs() <= 1e-9 * a.1.abs().max(1e-300)
+            });
             chart
                 .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(1)))
                 .map_err(|x| e(&x))?
-                .label(format!("Pareto front ({} topologies)", front.len()))
+                .label(format!(
+                    "Pareto front ({} topologies, {} distinct)",
+                    front.len(),
+                    pts.len()
+                ))
                 .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
             chart
                 .draw_series(

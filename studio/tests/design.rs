@@ -26,6 +26,7 @@ fn all_fourteen_cell_topologies_plot_in_a_few_megabytes() {
         filtered: true,
     };
     let svg = design::force_travel_svg(&d, "14 cells").unwrap();
+    eprintln!("2,681,903 points: an SVG of {} bytes", svg.len());
     assert!(svg.len() < 4_000_000, "{} bytes", svg.len());
     assert!(svg.contains("binned"));
     // one mark per bin at most, not one per point
@@ -54,7 +55,7 @@ fn a_small_run_marks_the_front_the_kept_points_and_fig33() {
     assert_eq!(design::pareto(&d.points), vec![0, 3, 1]);
     let svg = design::force_travel_svg(&d, "4 cells").unwrap();
     for s in [
-        "Pareto front (3 topologies)",
+        "Pareto front (3 topologies, 3 distinct)",
         "Fig. 33 A",
         "Fig. 33 D",
         "not kept by --where",
