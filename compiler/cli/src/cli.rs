@@ -62,6 +62,9 @@ enum Command {
     /// Morphological computation MC_W and MC_A of trajectories in CSV files.
     #[command(after_help = crate::mc::HELP)]
     Mc(crate::mc::McArgs),
+    /// Path lengths and moment arms of a mechanism over a range of one coordinate.
+    #[command(after_help = crate::moment_arms::HELP)]
+    MomentArms(crate::moment_arms::MomentArmsArgs),
 }
 
 pub fn run(cli: Cli) -> Outcome {
@@ -77,6 +80,7 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Analyze(args) => crate::analyze::run(args),
         Command::Mc(args) => crate::mc::run(args),
         Command::Linearize(args) => crate::linearize::run(args),
+        Command::MomentArms(args) => crate::moment_arms::run(args),
         Command::Draw(args) => crate::draw::run(args),
         Command::PlotDesign(args) => crate::plot_design::run(args),
         Command::Report(args) => crate::report::run(args),

@@ -14,6 +14,7 @@ mod explore;
 mod linearize;
 mod matrices;
 mod mc;
+mod moment_arms;
 mod plot_design;
 mod report;
 mod simulate;
