@@ -37,6 +37,15 @@ pub fn draw_mechanism(_module: &Module, _sys: &System) -> Option<Picture> {
     None
 }
 
+/// A name cut to 16 characters (a path end's generated name can be long).
+fn short(name: &str) -> String {
+    if name.chars().count() <= 16 {
+        name.to_string()
+    } else {
+        format!("{}…", name.chars().take(15).collect::<String>())
+    }
+}
+
 /// System `name` of `module`.
 pub fn draw_system(module: &Module, name: &str, opts: &SystemOptions) -> Result<Picture, String> {
     let Some(sys) = module.system(name) else {
@@ -180,7 +189,8 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
         })
         .collect();
     let sz = Sizes {
-        node_h: vec![30.0; nodes],
+        // room for the name above and the kind below
+        node_h: vec![46.0; nodes],
         node_r: vec![14.0; nodes],
         boxes,
         wall: vec![false; nodes],
@@ -274,7 +284,7 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             esc(&node.name),
             n(x),
             n(y - 16.0),
-            esc(&node.name),
+            esc(&short(&node.name)),
             n(x),
             n(y + 28.0),
             esc(&label)
@@ -312,8 +322,10 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
         let _ = writeln!(s, "</g>");
     }
     let mut y = geo.top + geo.height + 44.0;
+    let mut text_w: f64 = 0.0;
     if !sys.outputs.is_empty() {
         let names: Vec<&str> = sys.outputs.iter().map(|o| o.name.as_str()).collect();
+        text_w = text_w.max(10.0 + 6.6 * (9 + names.join(", ").chars().count()) as f64);
         let _ = writeln!(
             s,
             "<text x=\"10\" y=\"{}\" class=\"outputs\">outputs: {}</text>",
@@ -327,6 +339,7 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             Some(_) => "linkage drawn separately",
             None => "this system has a mechanism (coordinates, links, paths); its linkage is not drawn yet, only the network",
         };
+        text_w = text_w.max(10.0 + 6.6 * note.len() as f64);
         let _ = writeln!(
             s,
             "<text x=\"10\" y=\"{}\" class=\"note\" fill=\"#a00\">{}</text>",
@@ -336,7 +349,7 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
         y += 18.0;
     }
     Picture {
-        width: geo.width.max(260.0),
+        width: geo.width.max(260.0).max(text_w),
         height: y,
         body: s,
     }
