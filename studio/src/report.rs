@@ -197,6 +197,14 @@ fn prop(s: &mut String, label: &str, key: &str, v: f64) {
     );
 }
 
+/// One number as a table cell, keyed by its path in `cellc analyze --format json`.
+fn cell(key: &str, v: f64) -> String {
+    format!(
+        "<td class=\"num\" data-key=\"{key}\" data-value=\"{v}\">{}</td>",
+        six(v)
+    )
+}
+
 /// An integer property row.
 fn prop_int(s: &mut String, label: &str, key: &str, v: usize) {
     let _ = writeln!(
@@ -367,6 +375,47 @@ fn properties(s: &mut String, r: &crate::Report, file: &str, model: &str) -> Res
         "critical_cell_loss",
         rb.critical_cell_loss,
     );
+    s.push_str("</table>\n");
+    // robustness: the worst forces with k cells broken
+    if !rb.wfff.is_empty() {
+        s.push_str(
+            "<h3>Worst first failures</h3>\n<table><tr><th>cells broken</th><th>which</th>\
+             <th>max force</th><th>loss</th><th>stiffness</th></tr>\n",
+        );
+        for (i, w) in rb.wfff.iter().enumerate() {
+            let cells: Vec<String> = w.broken.iter().map(|c| (c + 1).to_string()).collect();
+            let _ = writeln!(
+                s,
+                "<tr><td>{}</td><td>{}{}</td>{}{}{}</tr>",
+                w.k,
+                cells.join(", "),
+                if w.exact { "" } else { " (heuristic)" },
+                cell(&format!("wfff.{i}.max_force"), w.max_force),
+                cell(&format!("wfff.{i}.loss"), w.loss),
+                cell(&format!("wfff.{i}.stiffness"), w.stiffness),
+            );
+        }
+        s.push_str("</table>\n");
+    }
+    // stochastic: every control on with probability p
+    s.push_str(
+        "<h3>Broadcast control</h3>\n<table><tr><th>p</th><th>mean tension</th><th>variance</th>\
+         <th>mean / max force</th><th>variance / max force²</th></tr>\n",
+    );
+    for (i, b) in r.broadcast.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "<tr><td>{}</td>{}{}{}{}</tr>",
+            b.p,
+            cell(&format!("broadcast.{i}.mean"), b.mean),
+            cell(&format!("broadcast.{i}.variance"), b.variance),
+            cell(&format!("broadcast.{i}.mean_normalized"), b.mean_normalized),
+            cell(
+                &format!("broadcast.{i}.variance_normalized"),
+                b.variance_normalized
+            ),
+        );
+    }
     s.push_str("</table>\n");
     s.push_str(&cmd(&format!(
         "cellc analyze {file} --model {model} --format json"

@@ -147,7 +147,15 @@ fn check_model(bin: &Path, dir: &Path, file: &str, model: &str) {
     let nums = numbers(&dom);
     let mut compared = 0;
     for (key, value, shown) in &nums {
-        let Some(j) = json.get(key).and_then(|v| v.as_f64()) else {
+        // `wfff.0.max_force`: a path into the JSON, array elements by index
+        let mut at = Some(&json);
+        for part in key.split('.') {
+            at = at.and_then(|v| match part.parse::<usize>() {
+                Ok(i) => v.get(i),
+                Err(_) => v.get(part),
+            });
+        }
+        let Some(j) = at.and_then(|v| v.as_f64()) else {
             continue;
         };
         // equal but for serde_json's float parsing (not exactly round-trip without its
@@ -166,7 +174,10 @@ fn check_model(bin: &Path, dir: &Path, file: &str, model: &str) {
         );
         compared += 1;
     }
-    assert_eq!(compared, 10, "{model}: {nums:?}");
+    // the ten properties, every worst-first-failure row (3 numbers) and broadcast row (4)
+    let rows = json["wfff"].as_array().unwrap().len() * 3
+        + json["broadcast"].as_array().unwrap().len() * 4;
+    assert_eq!(compared, 10 + rows, "{model}: {nums:?}");
     // the state-space sizes against cellc matrices
     let o = cellc(&["matrices", file, "--model", model, "--format", "json"]);
     let m: serde_json::Value = serde_json::from_str(&text(&o.stdout)).unwrap();
