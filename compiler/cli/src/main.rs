@@ -15,6 +15,7 @@ mod linearize;
 mod matrices;
 mod mc;
 mod moment_arms;
+mod output;
 mod plot_design;
 mod report;
 mod simulate;

@@ -108,8 +108,7 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
         cellarray_studio::moment_arms::moment_arms(&ss, &args.coord, &values, &at).map_err(user)?;
     let csv = table.csv(&shown);
     match &args.csv {
-        Some(p) => std::fs::write(p, &csv)
-            .map_err(|e| user(format!("cannot write {}: {e}", p.display())))?,
+        Some(p) => crate::output::write_whole(p, csv.as_bytes(), "--csv")?,
         None => print!("{csv}"),
     }
     if let Some(p) = &args.plot {
@@ -126,34 +125,23 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
         let series: Vec<(f64, Vec<f64>)> = table
             .rows
             .iter()
-            .map(|(q, per)| {
-                (
-                    q / scale,
-                    keep.iter().map(|&e| 100.0 * per[e].1[c]).collect(),
-                )
-            })
+            .zip(&shown)
+            .map(|((_, per), q)| (*q, keep.iter().map(|&e| 100.0 * per[e].1[c]).collect()))
             .collect();
         let unit = if args.degrees { "°" } else { "" };
         let title = format!("{}: moment arms about {}", ss.model, args.coord);
-        line_plot(
-            p,
-            &title,
-            (
-                &format!(
-                    "{}{}",
-                    args.coord,
-                    if unit.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" ({unit})")
-                    }
-                ),
-                "moment arm (cm)",
-            ),
-            &names,
-            &series,
-        )
-        .map_err(|e| user(format!("cannot write {}: {e}", p.display())))?;
+        let x_desc = format!(
+            "{}{}",
+            args.coord,
+            if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" ({unit})")
+            }
+        );
+        crate::output::draw_whole(p, "--plot", |at| {
+            line_plot(at, &title, (&x_desc, "moment arm (cm)"), &names, &series)
+        })?;
     }
     Ok(())
 }

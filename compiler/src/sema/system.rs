@@ -58,6 +58,7 @@ pub(crate) fn check_system(
         return Err(ck.errs);
     }
     // positions of the free nodes and coordinates in node order, then their velocities
+    // (a coordinate's are `q.q` and `q.rate`: never the name of an output, which has no dot)
     let moving: Vec<&Named<NodeKind>> = nodes
         .iter()
         .filter(|n| matches!(n.value, NodeKind::Mass(_) | NodeKind::Coord(_)))
@@ -65,7 +66,7 @@ pub(crate) fn check_system(
     let mut states: Vec<String> = moving
         .iter()
         .map(|n| match n.value {
-            NodeKind::Coord(_) => n.name.clone(),
+            NodeKind::Coord(_) => format!("{}.q", n.name),
             _ => format!("{}.x", n.name),
         })
         .collect();
@@ -146,6 +147,14 @@ impl What {
             What::Link(_) => "link",
             What::Point(_) => "point",
             What::Path(_) => "path",
+        }
+    }
+
+    /// The word with its article: "a node", "an element".
+    fn a(self) -> String {
+        match self {
+            What::Element => "an element".to_string(),
+            w => format!("a {}", w.word()),
         }
     }
 }
@@ -276,12 +285,9 @@ impl<'a> Checker<'a> {
                     _ => "`between` takes two nodes".to_string(),
                 };
                 self.errs.push(
-                    Diagnostic::error(
-                        "E0251",
-                        format!("`{}` is a {}, not a node", id.name, w.word()),
-                    )
-                    .at(id.span, "not a node")
-                    .help(help),
+                    Diagnostic::error("E0251", format!("`{}` is {}, not a node", id.name, w.a()))
+                        .at(id.span, "not a node")
+                        .help(help),
                 );
                 return None;
             }
@@ -643,7 +649,7 @@ impl<'a> Checker<'a> {
                 self.errs.push(
                     Diagnostic::error(
                         "E0251",
-                        format!("`{}` is a {}: it has no fields", of.name, w.word()),
+                        format!("`{}` is {}: it has no fields", of.name, w.a()),
                     )
                     .at(of.span, "not a node or an element")
                     .help("outputs of the mechanism are expressions: `x(P)`, `z(P)`, `vx(P)`, `vz(P)` of a point, `length(PATH)`, `arm(PATH, COORD)`, a coordinate or `rate(COORD)`"),
@@ -737,5 +743,6 @@ pub(crate) fn macro_cell(
         forces: ir::Forces::Tension(ir::Expr::Const(0.0)),
         der: vec![],
         system: Some(si),
+        eq_spans: Default::default(),
     })
 }
