@@ -158,3 +158,14 @@ fn coefficients_that_overflow_when_added_point_at_a_cell_on_the_node() {
     );
     assert!(text.contains("param `k` is 1e308"), "{text}");
 }
+
+#[test]
+fn e0226_also_points_at_the_equation() {
+    let src = "cell R {\n    param k = -1;\n    force = sqrt(k) + xR - xL;\n}\n\
+               array A { cell = R; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n";
+    let c = cellc::compile_str("m.cell", src);
+    let text = c.render(false);
+    assert!(text.contains("E0226"), "{text}");
+    assert!(text.contains("force = sqrt(k) + xR - xL;"), "{text}");
+    assert!(text.contains("this equation"), "{text}");
+}

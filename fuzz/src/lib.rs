@@ -26,7 +26,7 @@ impl Rng {
     pub fn new(seed: u64) -> Rng {
         Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
     }
-    pub fn next(&mut self) -> u64 {
+    pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -35,10 +35,10 @@ impl Rng {
     }
     /// Uniform in `0..n` (`n` > 0).
     pub fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        (self.next_u64() % n.max(1) as u64) as usize
     }
     pub fn chance(&mut self, percent: u64) -> bool {
-        self.next() % 100 < percent
+        self.next_u64() % 100 < percent
     }
     pub fn pick<'a, T>(&mut self, xs: &'a [T]) -> &'a T {
         &xs[self.below(xs.len())]
@@ -501,14 +501,16 @@ pub struct Report {
     pub findings: Vec<Finding>,
 }
 
+/// One model of the compile sample: its text, the emitted Rust, the emitted C files.
+type Sample = (String, String, Vec<(String, String)>);
+
 /// Run a campaign: alternately mutate a seed and generate from the grammar.
 pub fn campaign(mut cfg: Config) -> Report {
     let seeds = seeds(&cfg.root);
     let dir = cfg.root.join("examples");
     let mut rng = Rng::new(cfg.seed);
     let mut report = Report::default();
-    // (model text, emitted Rust, emitted C files)
-    let mut sample: Vec<(String, String, Vec<(String, String)>)> = Vec::new();
+    let mut sample: Vec<Sample> = Vec::new();
     // panics are findings: keep their messages off stderr
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));

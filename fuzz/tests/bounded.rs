@@ -27,7 +27,11 @@ fn a_bounded_campaign_finds_nothing() {
     for f in &r.findings {
         eprintln!("finding: {}\n--- input ---\n{}\n---", f.what, f.input);
     }
-    assert!(r.findings.is_empty(), "{} finding(s), see above", r.findings.len());
+    assert!(
+        r.findings.is_empty(),
+        "{} finding(s), see above",
+        r.findings.len()
+    );
     // the run reached every stage (not a run of inputs that all fail to parse)
     assert!(r.compiled >= 60, "{r:?}");
     assert!(r.stamped >= 60, "{r:?}");
@@ -39,9 +43,14 @@ fn a_bounded_campaign_finds_nothing() {
 fn the_generator_is_deterministic_and_mutations_change_the_text() {
     let mut a = cellarray_fuzz::Rng::new(5);
     let mut b = cellarray_fuzz::Rng::new(5);
-    assert_eq!(cellarray_fuzz::generate(&mut a), cellarray_fuzz::generate(&mut b));
+    assert_eq!(
+        cellarray_fuzz::generate(&mut a),
+        cellarray_fuzz::generate(&mut b)
+    );
     let seed = "cell S { param k = 1; force = k*(xR - xL); }\n";
-    let changed = (0..20).filter(|_| cellarray_fuzz::mutate(&mut a, seed) != seed).count();
+    let changed = (0..20)
+        .filter(|_| cellarray_fuzz::mutate(&mut a, seed) != seed)
+        .count();
     assert!(changed >= 15, "{changed} of 20 mutations changed the text");
 }
 

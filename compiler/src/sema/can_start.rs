@@ -96,7 +96,10 @@ pub(crate) fn check(ct: &CellType, v: &CellVariant, at: Span, what: &str) -> Vec
             return errs;
         }
     }
-    for (name, e) in &eqs {
+    // where each equation is written: the force equation(s), then each `der`
+    let spans = ct.eq_spans.forces.iter().chain(&ct.eq_spans.der);
+    let spans: Vec<Span> = spans.copied().collect();
+    for (k, (name, e)) in eqs.iter().enumerate() {
         let value = initial_value(ct, &v.params, &v.init, e, 0);
         if !value.is_finite() {
             errs.push(
@@ -108,7 +111,7 @@ pub(crate) fn check(ct: &CellType, v: &CellVariant, at: Span, what: &str) -> Vec
                     ),
                 )
                 .at(at, "with these settings")
-                .also(ct.span, "cell type defined here")
+                .also(spans.get(k).copied().unwrap_or(ct.span), "this equation")
                 .note("evaluated with the ends at rest, inputs 0, t = 0 and the states' initial values")
                 .help("guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`) or change the initial values"),
             );
