@@ -154,6 +154,36 @@ impl SparseModel {
         self.instances.is_empty() && self.params.scales.is_empty() && self.mech.is_empty()
     }
 
+    /// [`Model::derivatives`] of a model with a mechanism: its tape first (the kernels read
+    /// the kinematic nodes), the mass-matrix solve last.
+    #[inline(never)]
+    fn mechanism_derivatives(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.mech.start(x, &self.params.values);
+        self.a.mul(x, dx);
+        self.b.mul_add(u, dx);
+        if !self.instances.is_empty() {
+            self.kernels(t, x, u, Some(dx), None);
+        }
+        self.params.scale_rows(dx);
+        let m = &mut self.mech;
+        // a failed pivot leaves NaN accelerations, which `explain_non_finite` explains
+        let _ = m.m.finish(&m.work, &m.force, dx, &mut m.chol);
+    }
+
+    /// [`Model::outputs`] of a model with a mechanism.
+    #[inline(never)]
+    fn mechanism_outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
+        self.mech.start(x, &self.params.values);
+        self.c.mul(x, y);
+        self.d.mul_add(u, y);
+        if !self.instances.is_empty() {
+            self.kernels(t, x, u, None, Some(y));
+        }
+        self.mech
+            .m
+            .add_outputs(&self.mech.work, &self.mech.force, y);
+    }
+
     /// The model's mechanism (empty for a 1-D network): its coordinates, joint limits, …
     pub fn mechanism(&self) -> &Mechanism {
         &self.mech.m
@@ -218,30 +248,25 @@ impl Model for SparseModel {
         x0.copy_from_slice(&self.x0);
     }
     fn derivatives(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        self.mech.start(x, &self.params.values);
+        // a 1-D network keeps the plain path; a mechanism has its own (below)
+        if !self.mech.is_empty() {
+            return self.mechanism_derivatives(t, x, u, dx);
+        }
         self.a.mul(x, dx);
         self.b.mul_add(u, dx);
         if !self.instances.is_empty() {
             self.kernels(t, x, u, Some(dx), None);
         }
         self.params.scale_rows(dx);
-        if !self.mech.is_empty() {
-            let m = &mut self.mech;
-            // a failed pivot leaves NaN accelerations, which `explain_non_finite` explains
-            let _ = m.m.finish(&m.work, &m.force, dx, &mut m.chol);
-        }
     }
     fn outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
-        self.mech.start(x, &self.params.values);
+        if !self.mech.is_empty() {
+            return self.mechanism_outputs(t, x, u, y);
+        }
         self.c.mul(x, y);
         self.d.mul_add(u, y);
         if !self.instances.is_empty() {
             self.kernels(t, x, u, None, Some(y));
-        }
-        if !self.mech.is_empty() {
-            self.mech
-                .m
-                .add_outputs(&self.mech.work, &self.mech.force, y);
         }
     }
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
