@@ -15,19 +15,28 @@ For each FMU:
    DIR/<name>_me.csv and DIR/<name>_cs.csv (header `time,<variables>`);
 4. two instances of the one FMU in this process (`fmpy.fmi2.FMU2Slave`), with different
    inputs (`start_values` and `other_inputs`), stepped interleaved, must each give exactly
-   what a single instance gives alone.
+   what a single instance gives alone;
+5. impossible calls are refused with fmi2Error and a message through the instance's logger,
+   and leave the instance usable: `fmi2DoStep` with a step of NaN, +inf or 1e308, from a NaN
+   point or from a point before the current time; `fmi2SetupExperiment` and `fmi2SetTime`
+   with a NaN time; `fmi2SetContinuousStates` with a NaN or infinite state.
 
 Prints one summary line per FMU; exits non-zero with a message on any failure.
 """
 
+import ctypes
 import json
+import math
 import os
 import sys
 
 import numpy as np
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.build import build_platform_binary
-from fmpy.fmi2 import FMU2Slave
+from fmpy import fmi2
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.logging import addLoggerProxy
 from fmpy.util import create_zip_archive
 from fmpy.validation import validate_fmu
 
@@ -112,6 +121,115 @@ def instances(unzipdir, md, inputs_list, names, steps, dt, interleaved):
     return [np.array(o) for o in out]
 
 
+def refused(name, unzipdir, md, what, slave, setup, call, expect):
+    """A fresh instance (CS if slave, else ME), `setup(instance)`, then `call(instance)`
+    must raise fmi2Error with a logged error message containing `expect`; the instance must
+    still take a valid call afterwards (a unit step in CS, a derivative evaluation in ME)."""
+    log = []
+
+    def logger(env, instance, status, category, message):
+        log.append((status, message.decode("utf-8", "replace")))
+
+    callbacks = fmi2.fmi2CallbackFunctions()
+    callbacks.logger = fmi2.fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+    callbacks.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+    addLoggerProxy(ctypes.byref(callbacks))
+    kind = FMU2Slave if slave else FMU2Model
+    ident = (md.coSimulation if slave else md.modelExchange).modelIdentifier
+    f = kind(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=ident, instanceName="refusals")
+    f.instantiate(callbacks=callbacks)
+    try:
+        setup(f)
+        try:
+            call(f)
+        except FMICallException as e:
+            if e.status != fmi2.fmi2Error:
+                fail(f"{name}: {what} returned status {e.status}, not fmi2Error")
+        else:
+            fail(f"{name}: {what} was accepted (fmi2OK); it must return fmi2Error")
+        errors = [m for s, m in log if s == fmi2.fmi2Error]
+        if not any(expect in m for m in errors):
+            fail(f"{name}: {what}: no logged error containing {expect!r}; the log: {log}")
+        # still usable
+        if slave:
+            if setup is no_setup:
+                f.setupExperiment(startTime=0.0)
+                f.enterInitializationMode()
+                f.exitInitializationMode()
+                f.t_now = 0.0
+            f.doStep(currentCommunicationPoint=f.t_now, communicationStepSize=1e-3)
+        else:
+            nx = len(md.derivatives)
+            f.getDerivatives((fmi2.fmi2Real * max(nx, 1))(), nx)
+    finally:
+        f.freeInstance()
+
+
+def no_setup(f):
+    pass
+
+
+def refusals(name, unzipdir, md):
+    nx = len(md.derivatives)
+
+    def cs_running(t0):
+        def setup(f):
+            f.setupExperiment(startTime=t0)
+            f.enterInitializationMode()
+            f.exitInitializationMode()
+            f.t_now = t0
+        return setup
+
+    def me_running(f):
+        f.setupExperiment(startTime=0.0)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        f.enterContinuousTimeMode()
+
+    def stepped(f):
+        cs_running(0.0)(f)
+        f.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+        f.t_now = 0.01
+
+    cases = [
+        ("fmi2DoStep(0, NaN)", True, cs_running(0.0),
+         lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=math.nan),
+         "positive and finite"),
+        ("fmi2DoStep(0, +inf)", True, cs_running(0.0),
+         lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=math.inf),
+         "positive and finite"),
+        ("fmi2DoStep(0, 1e308)", True, cs_running(0.0),
+         lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e308),
+         "sub-steps"),
+        ("fmi2DoStep(NaN, 1e-3)", True, cs_running(0.0),
+         lambda f: f.doStep(currentCommunicationPoint=math.nan, communicationStepSize=1e-3),
+         "must be finite"),
+        ("fmi2DoStep back to 0 after a step to 0.01", True, stepped,
+         lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3),
+         "goes back"),
+        ("fmi2DoStep from 0 with start time 1", True, cs_running(1.0),
+         lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3),
+         "goes back"),
+        ("fmi2SetupExperiment(NaN)", True, no_setup,
+         lambda f: f.setupExperiment(startTime=math.nan),
+         "start time must be finite"),
+        ("fmi2SetTime(NaN)", False, me_running, lambda f: f.setTime(math.nan),
+         "time must be finite"),
+    ]
+    for bad in (math.nan, math.inf, -math.inf) if nx > 0 else ():
+        x = [0.0] * nx
+        x[nx - 1] = bad
+        cases.append((
+            f"fmi2SetContinuousStates with a state {bad}", False, me_running,
+            lambda f, x=x: f.setContinuousStates((fmi2.fmi2Real * nx)(*x), nx),
+            "NaN or infinite",
+        ))
+    for what, slave, setup, call, expect in cases:
+        refused(name, unzipdir, md, what, slave, setup, call, expect)
+    return len(cases)
+
+
 def check(spec, work):
     name = spec["name"]
     validate(spec["fmu"])
@@ -157,9 +275,11 @@ def check(spec, work):
             fail(f"{name}: instance {k} run next to another differs from its run alone by {worst:e}")
     if np.array_equal(alone[0], alone[1]):
         fail(f"{name}: the two input sets give the same run; the interference check is vacuous")
+    n_refused = refusals(name, unzipdir, md)
     print(
         f"{name}: validate_fmu clean; compiled; ME {len(me)} and CS {len(cs)} samples; "
-        f"two interleaved instances each equal their single runs over {steps} steps"
+        f"two interleaved instances each equal their single runs over {steps} steps; "
+        f"{n_refused} impossible calls refused"
     )
 
 
