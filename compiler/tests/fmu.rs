@@ -10,7 +10,10 @@
 //! - Model Exchange (fmpy's CVode, relative tolerance 1e-12) against the runtime's dopri5
 //!   (rtol 1e-11, atol 1e-14): 1e-6 relative;
 //! - two instances of one FMU in one process, with different inputs and stepped
-//!   interleaved, each equal their single-instance runs exactly (checked in Python).
+//!   interleaved, each equal their single-instance runs exactly (checked in Python);
+//! - impossible calls (a NaN, infinite or 1e308 step, a NaN or backward communication point,
+//!   a NaN start time or `fmi2SetTime`, NaN or infinite states) return fmi2Error with a
+//!   message through the logger and leave the instance usable (checked in Python).
 //!
 //! The Python interpreter (with fmpy, and cmake in the same venv) comes from
 //! `CELLARRAY_PYTHON`. Without it the test is skipped with a notice, except under CI (`CI`
