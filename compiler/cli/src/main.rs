@@ -27,6 +27,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    output::report_interrupts();
     std::panic::set_hook(Box::new(|info| {
         eprintln!("internal error: {info}");
         eprintln!("this is a bug in cellc; please report it with the input that caused it");

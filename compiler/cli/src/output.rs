@@ -60,6 +60,38 @@ pub fn ensure_parent(path: &Path, what: &str) -> Result<(), Failure> {
     }
 }
 
+/// The files being written now, `(partial, final)`: what an interrupt reports.
+static ACTIVE: std::sync::Mutex<Vec<(PathBuf, PathBuf)>> = std::sync::Mutex::new(Vec::new());
+
+/// On Ctrl-C (SIGINT): say where the partial results of every file being written are and
+/// that the files asked for are unchanged, then exit with 130.
+pub fn report_interrupts() {
+    let _ = ctrlc::set_handler(|| {
+        let active = ACTIVE.lock().map(|a| a.clone()).unwrap_or_default();
+        for (partial, path) in active {
+            let kept = if path.exists() {
+                format!("; {} is unchanged", path.display())
+            } else {
+                String::new()
+            };
+            eprintln!(
+                "note: interrupted: the partial results are in {}{kept}",
+                partial.display()
+            );
+        }
+        std::process::exit(130);
+    });
+}
+
+fn track(partial: &Path, path: &Path, on: bool) {
+    if let Ok(mut a) = ACTIVE.lock() {
+        a.retain(|(p, _)| p != partial);
+        if on {
+            a.push((partial.to_path_buf(), path.to_path_buf()));
+        }
+    }
+}
+
 /// A file being written under its `.partial` name.
 pub struct Staged {
     path: PathBuf,
@@ -77,11 +109,14 @@ impl Staged {
         ensure_parent(path, what)?;
         let partial = partial_path(path);
         match File::create(&partial) {
-            Ok(f) => Ok(Staged {
-                path: path.to_path_buf(),
-                partial,
-                file: BufWriter::new(f),
-            }),
+            Ok(f) => {
+                track(&partial, path, true);
+                Ok(Staged {
+                    path: path.to_path_buf(),
+                    partial,
+                    file: BufWriter::new(f),
+                })
+            }
             Err(e) => {
                 eprintln!("error: cannot write {}: {e}", partial.display());
                 Err(Failure::User)
@@ -91,6 +126,7 @@ impl Staged {
 
     /// The file is complete: give it its name.
     pub fn commit(mut self) -> Result<(), Failure> {
+        track(&self.partial, &self.path, false);
         if let Err(e) = self.file.flush() {
             eprintln!("error: cannot write {}: {e}", self.partial.display());
             self.abandon();
@@ -108,6 +144,7 @@ impl Staged {
 
     /// The run failed: keep what was written under the `.partial` name and say where.
     pub fn abandon(mut self) {
+        track(&self.partial, &self.path, false);
         let _ = self.file.flush();
         let kept = if self.path.exists() {
             format!("; {} is unchanged", self.path.display())

@@ -249,3 +249,64 @@ fn a_failed_run_keeps_the_old_file_and_the_partial_results_apart() {
     let new = std::fs::read_to_string(&out).unwrap();
     assert!(new.starts_with("t,F_L,F_R\n"), "{new}");
 }
+
+/// Ctrl-C in the middle of a run: the file asked for keeps its old contents, the partial
+/// results stay under the `.partial` name, and the run says where (exit 130).
+#[test]
+fn an_interrupted_run_says_where_its_partial_results_are() {
+    let dir = std::env::temp_dir().join(format!("cellc_interrupt_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("run.csv");
+    std::fs::write(&out, "old\n").unwrap();
+    let partial = dir.join("run.csv.partial");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cellc"))
+        .args([
+            "simulate",
+            "examples/arm26.cell",
+            "--model",
+            "Arm26",
+            "--t-end",
+            "1000",
+        ])
+        .args([
+            "--method",
+            "rk4",
+            "--dt",
+            "1e-4",
+            "--all-inputs",
+            "const(0.2)",
+            "--out",
+        ])
+        .arg(&out)
+        .current_dir(root())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run cellc");
+    // wait (generously) until the run is writing, then interrupt it
+    let mut waited = Duration::ZERO;
+    while !partial.exists() && waited < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(50));
+        waited += Duration::from_millis(50);
+    }
+    assert!(partial.exists(), "the run never started writing");
+    std::thread::sleep(Duration::from_millis(300));
+    let killed = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let done = child.wait_with_output().unwrap();
+    let err = text(&done.stderr);
+    assert_eq!(done.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains(&format!(
+            "interrupted: the partial results are in {}; {} is unchanged",
+            partial.display(),
+            out.display()
+        )),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "old\n");
+    let _ = std::fs::remove_dir_all(&dir);
+}
