@@ -260,7 +260,7 @@ fn an_interrupted_run_says_where_its_partial_results_are() {
     let out = dir.join("run.csv");
     std::fs::write(&out, "old\n").unwrap();
     let partial = dir.join("run.csv.partial");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cellc"))
+    let child = Command::new(env!("CARGO_BIN_EXE_cellc"))
         .args([
             "simulate",
             "examples/arm26.cell",
