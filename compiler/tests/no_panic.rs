@@ -51,14 +51,16 @@ fn assert_sane(name: &str, text: &str) {
     let c = cellc::compile_str(name, text);
     for d in &c.diagnostics {
         for l in &d.labels {
+            // a label may point into another file (the prelude's `Spring`, an import)
+            let file = c.sources.text(l.span.file);
             assert!(
-                l.span.lo <= l.span.hi && l.span.hi <= text.len(),
+                l.span.lo <= l.span.hi && l.span.hi <= file.len(),
                 "span {:?} out of range ({} bytes) in {:?}",
                 l.span,
-                text.len(),
+                file.len(),
                 d
             );
-            assert!(text.is_char_boundary(l.span.lo) && text.is_char_boundary(l.span.hi));
+            assert!(file.is_char_boundary(l.span.lo) && file.is_char_boundary(l.span.hi));
         }
     }
     // A model and errors never come together; rendering never fails.
@@ -176,4 +178,16 @@ fn seeds_compile() {
         let c = cellc::compile_str("seed.cell", s);
         assert!(!c.has_errors(), "{}", c.render(false));
     }
+}
+
+/// A mutation that renames the tour's `Spring` (`Spéring`) leaves `Spring(…)` uses pointing
+/// at the prelude's cell: its labels are spans of the prelude, not of the mutated text.
+#[test]
+fn labels_in_other_files_are_checked_against_those_files() {
+    let edits = vec![
+        Edit::Duplicate(5755862286673406872, 11317241503244081469),
+        Edit::Delete(7857888135823341671, 8733144203455799108),
+        Edit::Insert(11635807118249875219, 13425459798187622926),
+    ];
+    assert_sane("mutated.cell", &apply(SEEDS[1], &edits));
 }
