@@ -208,6 +208,16 @@ impl Mechanism {
         out
     }
 
+    /// The posture at state `x`, for messages: `psi = 1.2, phi = 0.5`.
+    pub fn posture(&self, x: &[f64]) -> String {
+        self.names
+            .iter()
+            .zip(&self.coords)
+            .map(|(n, &(q, _))| format!("{n} = {}", x[q]))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// The first joint limit `x` is outside: `(coordinate, value, low, high)`.
     pub fn limit_crossed(&self, x: &[f64]) -> Option<(usize, f64, f64, f64)> {
         self.limits.iter().find_map(|&(c, lo, hi)| {

@@ -296,13 +296,7 @@ impl Model for SparseModel {
         let mut dx = vec![0.0; self.states.len()];
         self.derivatives(t, x, u, &mut dx);
         let m = &mut self.mech;
-        let posture =
-            m.m.names
-                .iter()
-                .zip(&m.m.coords)
-                .map(|(n, &(q, _))| format!("{n} = {}", x[q]))
-                .collect::<Vec<_>>()
-                .join(", ");
+        let posture = m.m.posture(x);
         let lay = m.m.layout();
         if let Some(k) = (0..lay.outputs).find(|&k| !m.m.value(&m.work, k).is_finite()) {
             let what = if k < lay.mass {

@@ -108,7 +108,7 @@ pub(super) fn build(mech: &ir::Mechanism, flat: &Flat) -> Result<Mechanism, Stam
 fn check_initial(mech: &ir::Mechanism, m: &Mechanism, x0: &[f64]) -> Result<(), StampError> {
     let mut work = vec![0.0; m.work_len().0];
     m.eval(x0, &[], &mut work);
-    let posture = posture(m, x0);
+    let posture = m.posture(x0);
     let lay = m.layout();
     if let Some(k) = (0..lay.outputs).find(|&k| !m.value(&work, k).is_finite()) {
         let what = if k < lay.jac {
@@ -159,16 +159,6 @@ fn check_initial(mech: &ir::Mechanism, m: &Mechanism, x0: &[f64]) -> Result<(), 
         ));
     }
     Ok(())
-}
-
-/// `psi = 1.2, phi = 0.5` at the state `x`.
-pub(crate) fn posture(m: &Mechanism, x: &[f64]) -> String {
-    m.names
-        .iter()
-        .zip(&m.coords)
-        .map(|(n, &(q, _))| format!("{n} = {}", x[q]))
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 fn located(
@@ -239,11 +229,7 @@ impl Geometry {
             .iter()
             .map(|p| g.point(p.value.link, p.value.at))
             .collect();
-        g.lengths = mech
-            .paths
-            .iter()
-            .map(|p| g.path_length(mech, &p.value))
-            .collect();
+        g.lengths = mech.paths.iter().map(|p| g.path_length(&p.value)).collect();
         g
     }
 
@@ -374,7 +360,7 @@ impl Geometry {
         self.pool.sub(l, r)
     }
 
-    fn path_length(&mut self, mech: &ir::Mechanism, path: &ir::Path) -> Id {
+    fn path_length(&mut self, path: &ir::Path) -> Id {
         let pts: Vec<([Id; 2], Option<[Id; 2]>)> = path
             .points
             .iter()
@@ -383,7 +369,6 @@ impl Geometry {
                 (self.points[pp.point], joint)
             })
             .collect();
-        let _ = mech;
         match pts.split_first() {
             Some((first, rest)) if !rest.is_empty() => self.rest_length(first.0, rest),
             _ => self.pool.constant(0.0),
