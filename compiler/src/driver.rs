@@ -175,6 +175,7 @@ fn empty_model(name: &str) -> StateSpace {
         params: Vec::new(),
         mass_scales: Default::default(),
         delays: Vec::new(),
+        delay_times: Default::default(),
         mechanism: Default::default(),
     }
 }

@@ -22,4 +22,4 @@ pub use syntax::ast;
 pub mod topology;
 pub mod transform;
 
-pub use driver::{compile_file, compile_str, fingerprint_str, Compilation};
+pub use driver::{compile_file, compile_str, compile_str_in, fingerprint_str, Compilation};

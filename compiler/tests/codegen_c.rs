@@ -588,3 +588,45 @@ fn haeufle_muscle_csr() {
 fn haeufle_muscle_cells() {
     check(haeufle_mef(), Strategy::Cells);
 }
+
+/// A delay time set from a tunable param (compiler/tests/models/delay.cell,
+/// `DelayedTunable`): setting `d` in generated C gives the runtime's run with `d` set, to
+/// 1e-12, for every strategy; and that run is not the default's (the setting reaches the line).
+#[test]
+fn tunable_delay_time_equals_the_runtime() {
+    let ss = sup::stamp_file("compiler/tests/models/delay.cell", "DelayedTunable");
+    let u = sup::constant_inputs(&ss);
+    let (h, steps, every) = (1e-4, 2000, 50);
+    let want = sup::runtime_rk4_with(&ss, &[("d", 0.035)], &u, h, steps, every);
+    let defaults = sup::runtime_rk4(&ss, &u, h, steps, every);
+    assert!(
+        sup::compare(&want, &defaults, &ss, true).max_rel > 1e-3,
+        "setting the delay time changed nothing"
+    );
+    let p = codegen::c::prefix(&ss);
+    let setup = format!("    if ({p}_set_param(m, \"d\", 0.035) != 0) return 3;\n");
+    for strategy in [Strategy::Inline, Strategy::Csr, Strategy::Cells] {
+        let dir = sup::scratch(&format!("codegen_c/tunable_delay_{strategy:?}"));
+        let o = Options {
+            source: "delay.cell".into(),
+            strategy: Some(strategy),
+            cs_step: 1e-4,
+        };
+        for (file, text) in codegen::c::emit(&ss, &o, strategy) {
+            std::fs::write(dir.join(file), text).unwrap();
+        }
+        let d = driver_with(&p, &u, h, steps, every, &setup, "m->p, ");
+        std::fs::write(dir.join("driver.c"), d).unwrap();
+        for cc in compilers() {
+            let exe = build(cc, &dir, &p);
+            let got = sup::Traj::parse(&run(&exe), ss.outputs.len(), ss.states.len());
+            let diff = sup::compare(&want, &got, &ss, true);
+            assert!(
+                diff.max_rel <= TOL,
+                "{strategy:?} {cc}: {:e} at {}",
+                diff.max_rel,
+                diff.at
+            );
+        }
+    }
+}

@@ -104,6 +104,18 @@ fn delay_lines() {
 }
 
 #[test]
+fn delay_line_with_a_tunable_time() {
+    let ss = sup::stamp_file("compiler/tests/models/delay.cell", "DelayedTunable");
+    assert_eq!(ss.delays, vec![0.02, 0.05]);
+    assert_eq!(
+        ss.delay_times.rows,
+        vec![0],
+        "line 0 follows `d`, line 1 is constant"
+    );
+    check(&ss, &opts("delay.cell", None), "delayed_tunable");
+}
+
+#[test]
 fn system_with_outputs() {
     let ss = sup::bench();
     assert_eq!(ss.outputs, ["force", "x"]);

@@ -537,6 +537,65 @@ fn runtime_tunable_params_equal_folding() {
     assert!(e.to_string().contains("k, m"), "{e}");
 }
 
+/// A delay time set from a tunable param (compiler/tests/models/delay.cell,
+/// `DelayedTunable`): in the runtime, setting `d` gives exactly the run of the model compiled
+/// with `param d = 0.035;`, and not the default's run.
+#[test]
+fn runtime_tunable_delay_time_equals_folding() {
+    let path = "compiler/tests/models/delay.cell";
+    let ss = sup::stamp_file(path, "DelayedTunable");
+    let text = std::fs::read_to_string(sup::root().join(path)).unwrap();
+    let folded_text = text.replace("tunable param d = 0.02;", "param d = 0.035;");
+    assert_ne!(folded_text, text);
+    let folded = sup::stamp_text("delay-folded.cell", &folded_text, "DelayedTunable");
+    assert_eq!(folded.delays, vec![0.035, 0.05]);
+    assert!(folded.delay_times.is_empty());
+    let u = sup::constant_inputs(&ss);
+    let got = sup::runtime_rk4_with(&ss, &[("d", 0.035)], &u, H, STEPS, EVERY);
+    let want = sup::runtime_rk4(&folded, &u, H, STEPS, EVERY);
+    assert_eq!(got.x, want.x, "the runs differ");
+    let defaults = sup::runtime_rk4(&ss, &u, H, STEPS, EVERY);
+    assert!(sup::compare(&want, &defaults, &ss, true).max_rel > 1e-3);
+}
+
+/// Generated Rust with a delay time set from a tunable param equals the runtime's run with
+/// it set, to 1e-12.
+#[test]
+fn generated_rust_tunable_delay_time_equals_the_runtime() {
+    let ss = sup::stamp_file("compiler/tests/models/delay.cell", "DelayedTunable");
+    let ty = codegen::rust::type_name(&ss);
+    let u = sup::constant_inputs(&ss);
+    let text = module(&ss, "delay.cell", Some(Strategy::Inline));
+    let extra = format!(
+        "    let mut m = delayed::{ty}::new();\n    m.u.copy_from_slice(&{u});\n    m.set_param(\"d\", 0.035);\n    \
+         let mut y = [0.0f64; {ny}];\n    for k in 0..=STEPS {{\n        if k > 0 {{\n            \
+         m.step_rk4(H);\n        }}\n        if k % EVERY == 0 {{\n            \
+         let (t, x, uu) = (m.t, ::std::clone::Clone::clone(&m.x), ::std::clone::Clone::clone(&m.u));\n            \
+         ::cellarray::__private::Model::outputs(&mut m, t, &x, &uu, &mut y);\n            \
+         print(\"delayed\", k, m.t, &y, &m.x);\n        }}\n    }}\n",
+        u = f64_array(&u),
+        ny = ss.outputs.len(),
+    );
+    let main = main_rs(&["delayed"], &[], &extra);
+    let (ok, stdout, stderr) = cargo_run(
+        "codegen-rust-tunable-delay",
+        &[("delayed.rs".to_string(), text)],
+        &main,
+    );
+    assert!(ok, "the crate with the generated module failed:\n{stderr}");
+    assert!(
+        !stderr.contains("src/delayed.rs"),
+        "warnings in the module:\n{stderr}"
+    );
+    let want = sup::runtime_rk4_with(&ss, &[("d", 0.035)], &u, H, STEPS, EVERY);
+    assert_close(
+        "tunable delay",
+        &want,
+        &samples(&stdout, "delayed", &ss),
+        &ss,
+    );
+}
+
 /// Generated Rust with tunable params: `set_param` by name and the typed setters give the
 /// run of the model compiled with the values folded in, to 1e-12.
 #[test]

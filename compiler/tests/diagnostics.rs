@@ -685,14 +685,14 @@ fn e0225_delay_time_written_as_a_number_is_located_at_the_delay() {
 }
 
 #[test]
-fn e0241_delay_time_from_a_tunable_param() {
+fn e0225_delay_time_from_a_tunable_param_not_positive_at_its_default() {
     let src = "cell R { param tau = 0.01; state w = 0; force = xR - xL; der(w) = -delay(w, tau); }\n\
-               array A { tunable param d = 0.02; cell = R(tau = d); mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n";
+               array A { tunable param d = -0.02; cell = R(tau = d); mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n";
     expect_only(
         src,
-        "E0241",
-        "the delay time of a `delay` in cell 1 (`R`) must be a constant",
-        "m.cell:2:35",
+        "E0225",
+        "a delay time of cell 1 (`R`) is -0.02",
+        "m.cell:2:36",
     );
 }
 

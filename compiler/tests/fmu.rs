@@ -144,6 +144,7 @@ fn assert_close(what: &str, want: &sup::Traj, got: &sup::Traj, ss: &StateSpace) 
 
 #[test]
 fn fmus_validate_compile_and_match_the_runtime() {
+    const DELAY_CELL: &str = "compiler/tests/models/delay.cell";
     let Some(python) = sup::python("the FMU check") else {
         return;
     };
@@ -184,6 +185,20 @@ fn fmus_validate_compile_and_match_the_runtime() {
             strategy: Strategy::Inline,
             params: sup::TUNED.to_vec(),
             folded: Some(sup::tunable_folded("Tuned", &sup::TUNED)),
+        },
+        // a delay time that is a tunable FMU parameter
+        Fmu {
+            name: "delayed_tunable",
+            ss: sup::stamp_file(DELAY_CELL, "DelayedTunable"),
+            strategy: Strategy::Inline,
+            params: vec![("d", 0.035)],
+            folded: Some(sup::stamp_text(
+                "delay-folded.cell",
+                &std::fs::read_to_string(sup::root().join(DELAY_CELL))
+                    .unwrap()
+                    .replace("tunable param d = 0.02;", "param d = 0.035;"),
+                "DelayedTunable",
+            )),
         },
     ];
     let work = sup::scratch("fmu");

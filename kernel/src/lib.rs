@@ -22,7 +22,7 @@ pub use layout::{Layout, SubArray};
 pub use linearize::KernelJacobians;
 pub use mechanism::{AuxInfo, MechLayout, Mechanism, NotPositiveDefinite};
 pub use model::{
-    CellInfo, KernelInstance, MassScales, NodeInfo, Nonlinear, Slot, Source, StateSpace, Structure,
+    CellInfo, KernelInstance, NodeInfo, Nonlinear, ParamTape, Slot, Source, StateSpace, Structure,
     Target, VariantInfo,
 };
 pub use sparse::Sparse;

@@ -7,7 +7,8 @@
 //!
 //! Tunable params ([`StateSpace::params`]) never enter A, B, C, D: a term whose coefficient
 //! depends on one is part of a kernel, which reads the param as [`Source::Param`], and the
-//! velocity row of a node whose mass depends on one is scaled by [`MassScales`].
+//! velocity row of a node whose mass depends on one is scaled by an inverse mass computed
+//! from the params ([`ParamTape`]); a delay line's time may depend on them the same way.
 
 use crate::mechanism::Mechanism;
 use crate::sparse::Sparse;
@@ -99,22 +100,22 @@ impl Nonlinear {
     }
 }
 
-/// Nodes whose mass depends on tunable params: `dX[rows[k]]` (a velocity) is stamped as
-/// the sum of the forces on the node, and multiplied by output k of `tape` — the inverse
-/// mass, computed from the params (symbol i of the tape is param i) — after everything else.
+/// Values computed from the tunable params by one tape (symbol i of the tape is param i):
+/// output k belongs to `rows[k]`. Used for the inverse masses of nodes whose mass depends
+/// on tunable params ([`StateSpace::mass_scales`]) and for delay times that do
+/// ([`StateSpace::delay_times`]).
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct MassScales {
+pub struct ParamTape {
     pub tape: Tape,
     pub rows: Vec<usize>,
 }
 
-impl MassScales {
+impl ParamTape {
     pub fn is_empty(&self) -> bool {
         self.rows.is_empty()
     }
 
-    /// The inverse masses at `params` into `out` (one per row), using `work`
-    /// ([`Tape::slots`] long).
+    /// The values at `params` into `out` (one per row), using `work` ([`Tape::slots`] long).
     pub fn eval(&self, params: &[f64], work: &mut [f64], out: &mut [f64]) {
         if self.rows.is_empty() {
             return;
@@ -122,6 +123,17 @@ impl MassScales {
         self.tape.eval(&|s| params[s as usize], work);
         for (k, o) in out.iter_mut().enumerate().take(self.rows.len()) {
             *o = work[self.tape.outputs[k]];
+        }
+    }
+
+    /// The values at `params` into `out[rows[k]]`, using `work` ([`Tape::slots`] long).
+    pub fn scatter(&self, params: &[f64], work: &mut [f64], out: &mut [f64]) {
+        if self.rows.is_empty() {
+            return;
+        }
+        self.tape.eval(&|s| params[s as usize], work);
+        for (k, &r) in self.rows.iter().enumerate() {
+            out[r] = work[self.tape.outputs[k]];
         }
     }
 }
@@ -148,10 +160,16 @@ pub struct StateSpace {
     /// Tunable params, `(name, default)`, in model order: the model's own, then those of
     /// the arrays it uses as elements (`element.param`).
     pub params: Vec<(String, f64)>,
-    /// Velocity rows scaled by an inverse mass that depends on tunable params.
-    pub mass_scales: MassScales,
-    /// The delay time of each delay line (`delay(value, tau)` in a cell), seconds.
+    /// Velocity rows scaled by an inverse mass that depends on tunable params: `dX[rows[k]]`
+    /// (a velocity) is stamped as the sum of the forces on the node and multiplied by output
+    /// k, the inverse mass, after everything else.
+    pub mass_scales: ParamTape,
+    /// The delay time of each delay line (`delay(value, tau)` in a cell), seconds, at the
+    /// params' defaults.
     pub delays: Vec<f64>,
+    /// The delay lines whose time depends on tunable params: line `rows[k]`'s time is
+    /// output k ([`StateSpace::delay_times_at`]).
+    pub delay_times: ParamTape,
     /// Generalized coordinates and the mass-matrix solve (empty for a 1-D network).
     pub mechanism: Mechanism,
 }
@@ -346,6 +364,13 @@ impl StateSpace {
     /// The length of that vector `p`: the tunable params and the delay lines.
     pub fn n_params_and_delays(&self) -> usize {
         self.params.len() + self.delays.len()
+    }
+
+    /// Every delay line's time at `params` into `tau` (one per line), using `work`
+    /// ([`Tape::slots`] of [`StateSpace::delay_times`] long). Allocation-free.
+    pub fn delay_times_at(&self, params: &[f64], work: &mut [f64], tau: &mut [f64]) {
+        tau.copy_from_slice(&self.delays);
+        self.delay_times.scatter(params, work, tau);
     }
 
     /// Where the current value of delay line `l` sits in that vector `p`.

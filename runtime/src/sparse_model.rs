@@ -1,7 +1,7 @@
 //! A [`Model`] built from a stamped [`StateSpace`]: CSR matrices and interpreted kernels.
 
 use cellarray_kernel::{
-    KernelInstance, MassScales, Mechanism, Source, StateSpace, Tape, TapeJacobian, Target,
+    KernelInstance, Mechanism, ParamTape, Source, StateSpace, Tape, TapeJacobian, Target,
 };
 
 use crate::{Csr, Model};
@@ -397,10 +397,14 @@ impl Model for SparseModel {
 struct Params {
     names: Vec<String>,
     values: Vec<f64>,
-    scales: MassScales,
+    scales: ParamTape,
     /// `1/mass` of each row of `scales`, at `values`.
     inv_mass: Vec<f64>,
     work: Vec<f64>,
+    /// The delay lines' times at the defaults, and those that depend on the params.
+    delay_defaults: Vec<f64>,
+    delay_times: ParamTape,
+    delay_work: Vec<f64>,
     /// `(Jacobian pattern index, row of scales)` of every pattern entry in a scaled row.
     jacobian_rows: Vec<(usize, usize)>,
 }
@@ -413,6 +417,9 @@ impl Params {
             scales: ss.mass_scales.clone(),
             inv_mass: vec![0.0; ss.mass_scales.rows.len()],
             work: vec![0.0; ss.mass_scales.tape.slots()],
+            delay_defaults: ss.delays.clone(),
+            delay_times: ss.delay_times.clone(),
+            delay_work: vec![0.0; ss.delay_times.tape.slots()],
             jacobian_rows: ss
                 .jacobian_pattern()
                 .iter()
@@ -430,6 +437,13 @@ impl Params {
     fn update(&mut self) {
         self.scales
             .eval(&self.values, &mut self.work, &mut self.inv_mass);
+    }
+
+    /// Every delay line's time at the current values into `tau`.
+    fn delay_times(&mut self, tau: &mut [f64]) {
+        tau.copy_from_slice(&self.delay_defaults);
+        self.delay_times
+            .scatter(&self.values, &mut self.delay_work, tau);
     }
 
     /// The Jacobian of [`Params::scale_rows`]`(f)` from that of `f` (pattern order).
@@ -488,6 +502,12 @@ impl SparseModel {
     pub fn set_param_index(&mut self, index: usize, value: f64) {
         self.params.values[index] = value;
         self.params.update();
+        self.params.delay_times(&mut self.delays.tau);
+    }
+
+    /// The current time of each delay line, s (it may depend on the tunable params).
+    pub fn delay_times(&self) -> &[f64] {
+        &self.delays.tau
     }
 
     /// Set a tunable param by name.

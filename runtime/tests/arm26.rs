@@ -299,3 +299,59 @@ fn muscle_paths_match_an_independent_numpy_geometry() {
         "lengths and moment arms differ by up to {worst:e} m"
     );
 }
+
+/// The reflex delay is a tunable param of Arm26: all six muscles' delay lines follow `delta`,
+/// and a run with `delta` (and `kp`) set equals, sample for sample, the run of the model with
+/// `param delta = 0.02;` written in (RK4, the reflex on and unsaturated, two muscles stimulated); the setting is not
+/// lost (a different delay gives a different run).
+#[test]
+fn the_reflex_delay_is_a_tunable_param() {
+    let ss = stamp("Arm26");
+    let delta = ss
+        .params
+        .iter()
+        .position(|p| p.0 == "delta")
+        .expect("a param delta");
+    assert_eq!(ss.params[delta].1, 0.01);
+    assert_eq!(ss.delay_times.rows.len(), ss.delays.len());
+    assert_eq!(ss.delays.len(), 6);
+    let text = std::fs::read_to_string(root().join("examples/arm26.cell")).unwrap();
+    let folded_text = text.replace("tunable param delta = 0.01;", "param delta = 0.02;");
+    assert_ne!(folded_text, text);
+    let c = cellc::compile_str_in(
+        "arm26-folded.cell",
+        &folded_text,
+        &root().join("examples"),
+        None,
+    );
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let folded = cellc::stamp::stamp(&c.module.unwrap(), "Arm26").unwrap();
+    assert_eq!(folded.delays, vec![0.02; 6]);
+    let on = [
+        ("MEF.u", Signal::Const(0.3)),
+        ("BEFSA.u", Signal::Const(0.2)),
+    ];
+    let rk4 = |ss: &StateSpace, params: &[(&str, f64)]| {
+        let mut model = SparseModel::new(ss);
+        for (n, v) in params {
+            model.set_param(n, *v).unwrap();
+        }
+        let mut out = Vec::new();
+        simulate(
+            &mut model,
+            &mut drive(ss, &on),
+            Method::Rk4 { dt: 1e-4 },
+            0.15,
+            50,
+            &mut |_, x, _| out.push(x.to_vec()),
+            &mut |_| {},
+        )
+        .unwrap_or_else(|e| panic!("{e:?}"));
+        out
+    };
+    let got = rk4(&ss, &[("kp", 0.5), ("delta", 0.02)]);
+    let want = rk4(&folded, &[("kp", 0.5)]);
+    assert_eq!(got, want);
+    let other = rk4(&ss, &[("kp", 0.5)]);
+    assert_ne!(other, want, "delta changed nothing");
+}

@@ -107,7 +107,6 @@ pub fn run(args: SimulateArgs) -> Outcome {
     let method = method(&args)?;
     let compiled = compile_with_sources(&args.file)?;
     let ss = stamp(&args.file, &compiled, &args.model)?;
-    check_delays(method, &ss, args.t_end)?;
     let signals = signals(&args, &ss)?;
     if args.plot.is_some() && ss.outputs.is_empty() {
         eprintln!(
@@ -117,6 +116,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
         return Err(Failure::User);
     }
     let mut rt = runtime_model(&args, &ss)?;
+    check_delays(method, rt.delay_times(), args.t_end)?;
     let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
     let mut drive = Drive { signals };
     // the plot's folder is checked before the run, not after it
@@ -310,9 +310,8 @@ fn method(args: &SimulateArgs) -> Result<Method, Failure> {
 /// Refuse a dopri5 run whose shortest delay would make it take too many steps: dopri5 keeps
 /// its steps below a hundredth of the shortest delay, so a delay far shorter than the run
 /// would take forever (or stall at rounding level), not give an answer.
-fn check_delays(method: Method, ss: &cellarray::StateSpace, t_end: f64) -> Outcome {
-    if let (Method::Dopri5 { .. }, Some(tau)) = (method, ss.delays.iter().copied().reduce(f64::min))
-    {
+fn check_delays(method: Method, taus: &[f64], t_end: f64) -> Outcome {
+    if let (Method::Dopri5 { .. }, Some(tau)) = (method, taus.iter().copied().reduce(f64::min)) {
         let steps = t_end / (tau / 100.0);
         if steps > MAX_DELAY_STEPS || steps.is_nan() {
             eprintln!(
@@ -423,6 +422,19 @@ fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<Spar
             );
             return Err(Failure::User);
         }
+    }
+    // so must a delay time set from one (a constant one is checked when compiled, E0225)
+    if let Some(&l) = ss.delay_times.rows.iter().find(|&&l| {
+        let tau = rt.delay_times()[l];
+        !(tau.is_finite() && tau > 0.0)
+    }) {
+        eprintln!(
+            "error: --param {}: a delay line's time would be {} s; a delay time must be a \
+             positive number of seconds",
+            args.params.join(" --param "),
+            rt.delay_times()[l]
+        );
+        return Err(Failure::User);
     }
     Ok(rt)
 }

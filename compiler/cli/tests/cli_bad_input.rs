@@ -133,6 +133,37 @@ fn a_param_that_makes_a_tunable_mass_non_positive_is_refused() {
 }
 
 #[test]
+fn a_param_that_makes_a_tunable_delay_time_non_positive_is_refused() {
+    let sim = |p: &str| {
+        [
+            "simulate",
+            "compiler/tests/models/delay.cell",
+            "--model",
+            "DelayedTunable",
+            "--t-end",
+            "0.01",
+            "--dt",
+            "1e-3",
+            "--param",
+            p,
+        ]
+        .map(String::from)
+    };
+    for (p, s) in [("d=0", "be 0 s"), ("d=-0.01", "be -0.01 s")] {
+        let a = sim(p);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        fails(
+            &a,
+            &[p, s, "a delay time must be a positive number of seconds"],
+        );
+    }
+    let a = sim("d=0.03");
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    let o = cellc(&a);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+}
+
+#[test]
 fn linearize_rejects_a_bad_operating_point_naming_where_it_came_from() {
     let d = scratch("linearize");
     let model = "examples/stiffening.cell";

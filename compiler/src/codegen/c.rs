@@ -81,6 +81,7 @@ pub fn data(
         "which_delay": Which::Delay.code(),
         "delay_mech": delay_mech,
         "mech_args": mech_args,
+        "delay_times": Writer::new(&format!("{p}_")).delay_times(ss),
     })
 }
 
@@ -319,6 +320,31 @@ impl Writer {
             ));
         }
         (tables, code)
+    }
+
+    /// `<p>delay_times(p, tau)`: every delay line's time at the params `p` (the constants,
+    /// then the lines whose time is computed from tunable params).
+    fn delay_times(&self, ss: &StateSpace) -> String {
+        let pre = &self.prefix;
+        let dt = &ss.delay_times;
+        let mut f = String::new();
+        let mut body = String::new();
+        if !dt.is_empty() {
+            f.push_str(&self.tape_fn(&format!("{pre}delay_tape"), &dt.tape));
+            body.push_str(&format!(
+                "    {{\n        double o[{}];\n        {pre}delay_tape(p, o);\n",
+                dt.rows.len()
+            ));
+            for (k, l) in dt.rows.iter().enumerate() {
+                body.push_str(&format!("        tau[{l}] = o[{k}];\n"));
+            }
+            body.push_str("    }\n");
+        }
+        f.push_str(&format!(
+            "/* The time of each delay line at the params p, s. */\nstatic void {pre}delay_times(const double *p, double *tau)\n{{\n    int l;\n    (void)p;\n    for (l = 0; l < {}N_DELAYS; l++) tau[l] = {pre}tau[l];\n{body}}}\n",
+            self.upper
+        ));
+        f
     }
 
     /// A tape as a straight-line function `name(s, o)`.

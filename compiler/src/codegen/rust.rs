@@ -155,6 +155,7 @@ pub fn emit_with_runtime(
         "accessors": accessors,
         "kernels": b.kernels,
         "which_delay": Which::Delay.code(),
+        "delay_times": delay_times(ss),
     });
     let text = render(include_str!("../../../templates/rust/model.rs.hbs"), &data);
     if runtime == "::cellarray" {
@@ -409,6 +410,31 @@ impl Writer {
 
 /// The statements of a straight-line tape function: one `let v<i>: f64` per operation
 /// (symbols spelled by `sym`), then the outputs `o[j]`.
+/// The body of `fn delay_times(p, tau)` (an associated function): every delay line's time
+/// at the params `p`, the constants and then the lines computed from tunable params (with
+/// the tape as the associated `fn delay_tape`, after it).
+fn delay_times(ss: &StateSpace) -> String {
+    let dt = &ss.delay_times;
+    let mut body = String::from("        tau.copy_from_slice(&Self::TAU);\n");
+    if dt.is_empty() {
+        body.push_str("        let _ = p;\n    }\n");
+        return body;
+    }
+    body.push_str(&format!(
+        "        let mut o = [0.0f64; {}];\n        Self::delay_tape(p, &mut o);\n",
+        dt.rows.len()
+    ));
+    for (k, l) in dt.rows.iter().enumerate() {
+        body.push_str(&format!("        tau[{l}] = o[{k}];\n"));
+    }
+    let tape = tape_body(&dt.tape, &|s| format!("s[{s}]"));
+    body.push_str(&format!(
+        "    }}\n\n    #[allow(clippy::all, unused_parens)]\n    fn delay_tape(s: &[f64], o: &mut [f64]) {{\n{}    }}\n",
+        indent(&tape, "    ")
+    ));
+    body
+}
+
 fn tape_body(tape: &Tape, sym: &dyn Fn(u32) -> String) -> String {
     let mut body = String::new();
     for (i, op) in tape.ops.iter().enumerate() {

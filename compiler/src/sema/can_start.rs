@@ -64,24 +64,7 @@ pub(crate) fn check(ct: &CellType, v: &CellVariant, at: Span, what: &str) -> Vec
         delays(&l.value, &mut taus);
     }
     for tau in taus {
-        // a delay line's length is fixed when the model is stamped
-        let tunable =
-            tau.reads(&|var| matches!(var, Var::Param(i) if v.tunable.iter().any(|t| t.0 == i)));
-        if tunable {
-            errs.push(
-                Diagnostic::error(
-                    "E0241",
-                    format!(
-                        "the delay time of a `delay` in {what} (`{}`) must be a constant",
-                        ct.name
-                    ),
-                )
-                .at(at, "set from a tunable param here")
-                .also(ct.span, "cell type defined here")
-                .help("a tunable param may set cell params and masses, but not a delay time"),
-            );
-            return errs;
-        }
+        // a delay time may be set from a tunable param: checked here at its default
         let t = initial_value(ct, &v.params, &v.init, tau, 0);
         if !(t > 0.0 && t.is_finite()) {
             errs.push(

@@ -27,10 +27,13 @@ pub struct CellEquations {
     /// The model params the cell reads: local symbol `input_sym(inputs) + k` is param
     /// `params[k]`.
     pub params: Vec<usize>,
-    /// The delay time of each `delay(…)` in the cell: local symbol
-    /// `input_sym(inputs) + params.len() + d` reads line d, and the kernel output whose
-    /// equation index is `2 + states + d` is its input.
+    /// The delay time of each `delay(…)` in the cell (at the params' defaults): local
+    /// symbol `input_sym(inputs) + params.len() + d` reads line d, and the kernel output
+    /// whose equation index is `2 + states + d` is its input.
     pub delays: Vec<f64>,
+    /// Per delay line, its time as an expression over the model's tunable params when it
+    /// depends on them (`Var::Param(j)` is tunable param j).
+    pub delay_tunable: Vec<Option<Expr>>,
 }
 
 impl CellEquations {
@@ -86,6 +89,7 @@ pub fn cell_equations(
     let cx = Cx {
         ct,
         params,
+        tunable,
         sym_params: &sym_params,
         first_delay: first_param + used.len() as u32,
         delays: &delays,
@@ -129,8 +133,8 @@ pub fn cell_equations(
     if !read {
         delays.clear();
     }
-    for (d, &(input, _)) in delays.iter().enumerate() {
-        roots.push(input);
+    for (d, line) in delays.iter().enumerate() {
+        roots.push(line.input);
         which.push(2 + q + d);
     }
     let kernel = (!roots.is_empty()).then(|| (pool.tape(&roots), which));
@@ -140,18 +144,33 @@ pub fn cell_equations(
         eqs,
         kernel,
         params: used,
-        delays: delays.iter().map(|d| d.1).collect(),
+        delays: delays.iter().map(|d| d.tau).collect(),
+        delay_tunable: delays.into_iter().map(|d| d.tunable).collect(),
     }
+}
+
+/// One `delay(value, tau)` of a cell, as lowered.
+struct DelayLine {
+    input: Id,
+    /// The delay time, lowered (tunable params as symbols): two `delay`s with the same
+    /// input and time are one line.
+    tau_id: Id,
+    /// Its value at the params' defaults.
+    tau: f64,
+    /// Over the model's tunable params, when it reads one.
+    tunable: Option<Expr>,
 }
 
 struct Cx<'a> {
     ct: &'a CellType,
     params: &'a [f64],
+    /// The cell params set from the model's tunable params, and their expressions.
+    tunable: &'a [(usize, Expr)],
     sym_params: &'a HashMap<usize, Id>,
     /// Local symbol of the first delay line's output.
     first_delay: u32,
-    /// Each `delay(…)` met so far: its input and its delay time.
-    delays: &'a std::cell::RefCell<Vec<(Id, f64)>>,
+    /// Each `delay(…)` met so far.
+    delays: &'a std::cell::RefCell<Vec<DelayLine>>,
 }
 
 /// An expression over the model's params, param j as symbol j.
@@ -258,16 +277,38 @@ fn lower(pool: &mut Pool, cx: &Cx, e: &Expr, lets: &mut HashMap<usize, Id>) -> I
         }
         Expr::Delay(parts) => {
             let input = lower(pool, cx, &parts[0], lets);
+            // sema allows numbers and the cell's params only in a delay time
+            let tau_id = lower(pool, cx, &parts[1], lets);
             let tau = parts[1].eval(&|v| match v {
                 Var::Param(i) => cx.params[i],
                 _ => f64::NAN,
             });
+            let tunable_expr = |i: usize| cx.tunable.iter().find(|t| t.0 == i).map(|t| &t.1);
+            let tunable = parts[1]
+                .reads(&|v| matches!(v, Var::Param(i) if tunable_expr(i).is_some()))
+                .then(|| {
+                    parts[1].map_vars(&|v| match v {
+                        Var::Param(i) => match tunable_expr(i) {
+                            Some(e) => e.clone(),
+                            None => Expr::Const(cx.params[i]),
+                        },
+                        other => Expr::Var(other),
+                    })
+                });
             let mut delays = cx.delays.borrow_mut();
             // the same delayed expression twice is one line
-            let d = match delays.iter().position(|&(i, t)| i == input && t == tau) {
+            let d = match delays
+                .iter()
+                .position(|l| l.input == input && l.tau_id == tau_id)
+            {
                 Some(d) => d,
                 None => {
-                    delays.push((input, tau));
+                    delays.push(DelayLine {
+                        input,
+                        tau_id,
+                        tau,
+                        tunable,
+                    });
                     delays.len() - 1
                 }
             };

@@ -11,7 +11,7 @@
 //!
 //! Tunable params stay symbols: a term whose coefficient depends on one goes to the cell's
 //! kernel, which reads the param ([`Source::Param`]); a node whose mass depends on one has
-//! its forces stamped unscaled and its velocity row scaled at run time ([`MassScales`]).
+//! its forces stamped unscaled and its velocity row scaled at run time ([`ParamTape`]).
 
 mod equations;
 mod flat;
@@ -19,14 +19,15 @@ mod mechanics;
 
 use cellarray_kernel::{CellInfo, Local, LocalSymbols, NodeInfo, Slot, Structure, VariantInfo};
 pub use cellarray_kernel::{
-    KernelInstance, MassScales, Nonlinear, Source, Sparse, StateSpace, Target,
+    KernelInstance, Nonlinear, ParamTape, Source, Sparse, StateSpace, Target,
 };
 pub use equations::{cell_equations, CellEquations};
 
 use std::collections::HashMap;
 
+use crate::ast::BinOp;
 use crate::diagnostics::{Diagnostic, Span};
-use crate::ir::{CellTypeId, Module};
+use crate::ir::{CellTypeId, Expr, Module};
 use crate::symbolic::Pool;
 use flat::{Flat, FlatNode, OutputRef, Pos, Prim};
 
@@ -88,6 +89,7 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
         structure: structure(&flat),
         force_outputs: force_outputs(&flat),
         delays: Vec::new(),
+        delay_tunable: Vec::new(),
     };
     st.node_motion();
     for (pi, p) in flat.prims.iter().enumerate() {
@@ -98,10 +100,22 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
         nonlinear,
         structure,
         delays,
+        delay_tunable,
         ..
     } = st;
     let state_decl = state_decls(model, &flat);
-    let mass_scales = mass_scales(&flat);
+    let mass_scales = param_tape(
+        flat.nodes
+            .iter()
+            .filter_map(|n| match (&n.mass_tunable, n.v) {
+                (Some(e), Pos::State(vrow)) => Some((
+                    vrow,
+                    Expr::Bin(BinOp::Div, Box::new(Expr::Const(1.0)), Box::new(e.clone())),
+                )),
+                _ => None,
+            }),
+    );
+    let delay_times = param_tape(delay_tunable.into_iter());
     let mechanism = match flat.mechanism {
         Some(mech) => mechanics::build(mech, &flat)?,
         None => Default::default(),
@@ -123,6 +137,7 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
         params: flat.params,
         mass_scales,
         delays,
+        delay_times,
         mechanism,
     };
     if let Some(e) = overflowed_sum(&ss, &flat.nodes, &flat.prims, model) {
@@ -187,6 +202,8 @@ struct Stamper<'m, 'f> {
     structure: Structure,
     force_outputs: ForceOutputs,
     delays: Vec<f64>,
+    /// `(line, time over the tunable params)` of the delay lines whose time depends on them.
+    delay_tunable: Vec<(usize, Expr)>,
 }
 
 impl Stamper<'_, '_> {
@@ -335,7 +352,7 @@ impl Stamper<'_, '_> {
                 kernel_instance(self.model, self.flat, pi, kernel, which, &rows, &sources);
             self.nonlinear.instances.push(instance);
         }
-        for &tau in &e.delays {
+        for (&tau, tunable) in e.delays.iter().zip(&e.delay_tunable) {
             if !(tau > 0.0 && tau.is_finite()) {
                 let ct = &self.model.cells[p.variant.cell_type];
                 let message = format!(
@@ -351,6 +368,9 @@ impl Stamper<'_, '_> {
                     message,
                     diagnostic: Some(diagnostic),
                 });
+            }
+            if let Some(expr) = tunable {
+                self.delay_tunable.push((self.delays.len(), expr.clone()));
             }
             self.delays.push(tau);
         }
@@ -564,21 +584,17 @@ fn state_decls(model: &Module, flat: &Flat) -> Vec<Option<Span>> {
     state_decl
 }
 
-/// Inverse masses of the nodes whose mass is tunable, as a tape over the params.
-fn mass_scales(flat: &Flat) -> MassScales {
-    let mut mass_pool = Pool::new();
+/// `(row, expression over the tunable params)` pairs as one tape over the params.
+fn param_tape(exprs: impl Iterator<Item = (usize, Expr)>) -> ParamTape {
+    let mut pool = Pool::new();
     let mut roots = Vec::new();
     let mut rows = Vec::new();
-    for n in &flat.nodes {
-        if let (Some(e), Pos::State(vrow)) = (&n.mass_tunable, n.v) {
-            let m = equations::model_expr(&mut mass_pool, e);
-            let one = mass_pool.constant(1.0);
-            roots.push(mass_pool.div(one, m));
-            rows.push(vrow);
-        }
+    for (row, e) in exprs {
+        roots.push(equations::model_expr(&mut pool, &e));
+        rows.push(row);
     }
-    MassScales {
-        tape: mass_pool.tape(&roots),
+    ParamTape {
+        tape: pool.tape(&roots),
         rows,
     }
 }

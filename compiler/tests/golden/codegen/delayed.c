@@ -99,6 +99,13 @@ static void delayed_kernels(const double *p, double t, const double *x, const do
         }
     }
 }
+/* The time of each delay line at the params p, s. */
+static void delayed_delay_times(const double *p, double *tau)
+{
+    int l;
+    (void)p;
+    for (l = 0; l < DELAYED_N_DELAYS; l++) tau[l] = delayed_tau[l];
+}
 
 void delayed_initial_state(double *x0)
 {
@@ -155,25 +162,28 @@ static double delayed_delay_value(const delayed_model *m, int l, double at)
 
 void delayed_delay_update(delayed_model *m, double t)
 {
+    double tau[DELAYED_N_DELAYS];
     int l;
+    delayed_delay_times(m->p, tau);
     for (l = 0; l < DELAYED_N_DELAYS; l++) {
-        m->p[0 + l] = delayed_delay_value(m, l, t - delayed_tau[l]);
+        m->p[0 + l] = delayed_delay_value(m, l, t - tau[l]);
     }
 }
 
 void delayed_delay_record(delayed_model *m)
 {
     const int cap = DELAYED_DELAY_CAPACITY;
-    double din[DELAYED_N_DELAYS];
+    double din[DELAYED_N_DELAYS], tau[DELAYED_N_DELAYS];
     int l, n, i;
     delayed_delay_update(m, m->t);
+    delayed_delay_times(m->p, tau);
     for (l = 0; l < DELAYED_N_DELAYS; l++) din[l] = 0.0;
     delayed_kernels(m->p, m->t, m->x, m->u, din, 2);
     for (l = 0; l < DELAYED_N_DELAYS; l++) {
         n = m->dl_len[l];
         if (n > 0) {
             const double last = m->dl_t[l][(m->dl_start[l] + n - 1) % cap];
-            if (m->t <= last || m->t - last < delayed_tau[l] / (double)(cap - 8)) continue;
+            if (m->t <= last || m->t - last < tau[l] / (double)(cap - 8)) continue;
         }
         if (n == cap) {
             m->dl_start[l] = (m->dl_start[l] + 1) % cap;

@@ -139,8 +139,15 @@ impl Delayed {
         self.y[1]
     }
 
+    /// The time of each delay line at the params `p`, s.
+    fn delay_times(p: &[f64], tau: &mut [f64]) {
+        tau.copy_from_slice(&Self::TAU);
+        let _ = p;
+    }
+
     /// Set the delay lines' values read at time `t` into `p[0..]`.
     fn sync_delays(delays: &mut ::cellarray::__private::DelayLines, p: &mut [f64], t: f64) {
+        Self::delay_times(p, &mut delays.tau);
         delays.update(t);
         p[0..].copy_from_slice(&delays.current);
     }
@@ -262,9 +269,11 @@ impl ::cellarray::__private::Model for Delayed {
         self.delay_record(t, x, u)
     }
     fn min_delay(&self) -> ::core::option::Option<f64> {
-        let mut m = Self::TAU[0];
-        for &tau in Self::TAU.iter() {
-            m = m.min(tau);
+        let mut tau = [0.0f64; 2];
+        Self::delay_times(&self.p, &mut tau);
+        let mut m = tau[0];
+        for &t in tau.iter() {
+            m = m.min(t);
         }
         ::core::option::Option::Some(m)
     }
