@@ -1,7 +1,8 @@
 //! `cellarray-studio`: studies of a model that need both the compiler and the runtime, as
 //! a library the `cellc` CLI (and any other front end) calls: the static, stochastic and
 //! robustness analysis of an array or a two-port system (thesis ch. 5; docs/method.md
-//! §9–10), and the moment arms of a mechanism over a posture range ([`moment_arms`]).
+//! §9–10), the moment arms of a mechanism over a posture range ([`moment_arms`]) and
+//! equilibrium postures ([`trim`]).
 //!
 //! The numbers come from `cellarray::analysis`, the arrays it needs from
 //! `cellc::transform` (a two-port system as the one cell of an array, its ports the ends; a
@@ -19,6 +20,7 @@ pub mod draw;
 pub mod report;
 
 pub mod moment_arms;
+pub mod trim;
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;
