@@ -68,6 +68,9 @@ pub enum TrimError {
 /// Residual below which a held state's derivative counts as zero (for a coordinate's rate,
 /// rad/s² or m/s²: a drift of 2e-8 over 2 s).
 const TOL: f64 = 1e-8;
+/// A solve that stalls (no step improves) below this residual has found the rest point to
+/// the resolution of its differenced Jacobian (reported as the residual it reached).
+const STALL_TOL: f64 = 1e-6;
 /// Residual below which a settled state's derivative counts as zero.
 const SETTLE_TOL: f64 = 1e-11;
 const MAX_ITER: usize = 200;
@@ -308,6 +311,10 @@ pub fn trim(ss: &StateSpace, p: &TrimProblem) -> Result<Trim, TrimError> {
             return finish(&e, &w, &r, &active, iterations);
         }
         if !accepted || iterations >= MAX_ITER {
+            // stalled at the level the differenced Jacobian resolves: a rest point still
+            if res_now < STALL_TOL {
+                return finish(&e, &w, &r, &active, iterations);
+            }
             return Err(infeasible(&e, &w, &r, largest(&r, &rows).0));
         }
     }

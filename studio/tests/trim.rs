@@ -217,38 +217,82 @@ fn the_arm_rests_at_its_first_equilibrium_point() {
         "net moments {m_psi} {m_phi} N m"
     );
 
-    // a model that starts at the rest point found
+    for kp in [0.0, 0.27] {
+        let d = drift(&ss, &t, kp);
+        assert!(d < 0.01, "kp {kp}: drift {d}°");
+    }
+}
+
+/// The largest change of ψ or φ, in degrees, over 2 s of RK4 (1 ms) from the rest point `t`
+/// with its inputs held and λ = lCE at rest, the reflex gain `kp`.
+fn drift(ss: &StateSpace, t: &cellarray_studio::trim::Trim, kp: f64) -> f64 {
     let mut at_rest = ss.clone();
     at_rest.x0 = t.x.clone();
-    let (sp, sf) = (state(&ss, "psi.q"), state(&ss, "phi.q"));
-    for kp in [0.0, 0.27] {
-        let mut model = SparseModel::new(&at_rest);
-        model.set_param("kp", kp).unwrap();
-        let mut signals: Vec<Option<Signal>> =
-            t.u.iter().map(|&v| Some(Signal::Const(v))).collect();
-        for m in MUSCLES {
-            let lce = t.x[state(&ss, &format!("{m}.lCE"))];
-            signals[input(&ss, &format!("{m}.lambda"))] = Some(Signal::Const(lce));
+    let (sp, sf) = (state(ss, "psi.q"), state(ss, "phi.q"));
+    let mut model = SparseModel::new(&at_rest);
+    model.set_param("kp", kp).unwrap();
+    let mut signals: Vec<Option<Signal>> = t.u.iter().map(|&v| Some(Signal::Const(v))).collect();
+    for m in MUSCLES {
+        let lce = t.x[state(ss, &format!("{m}.lCE"))];
+        signals[input(ss, &format!("{m}.lambda"))] = Some(Signal::Const(lce));
+    }
+    let mut worst = 0.0f64;
+    simulate(
+        &mut model,
+        &mut Drive { signals },
+        Method::Rk4 { dt: 1e-3 },
+        2.0,
+        10,
+        &mut |_, x, _| {
+            worst = worst
+                .max((x[sp] - t.x[sp]).abs())
+                .max((x[sf] - t.x[sf]).abs())
+        },
+        &mut |_| {},
+    )
+    .unwrap_or_else(|e| panic!("{e:?}"));
+    worst.to_degrees()
+}
+
+/// Every equilibrium point of the four point-to-point movements (the supplement's Table 6:
+/// shoulder and elbow angles, co-contraction level, and each movement's kp) is found, with
+/// the stimulations in [0, 1], and holds: 2 s from it the arm moves less than 0.01°, with the
+/// reflex off and with the movement's kp.
+#[test]
+fn every_equilibrium_point_of_the_four_movements_holds() {
+    let ss = arm26();
+    // (movement, kp, [(ψ°, φ°, u_des); 3])
+    let table6 = [
+        (
+            "1->4",
+            0.27,
+            [(76.4, 61.1, 0.10), (42.3, 74.3, 0.077), (37.3, 67.9, 0.28)],
+        ),
+        (
+            "2->3",
+            0.09,
+            [(60.4, 70.5, 0.10), (37.5, 77.5, 0.094), (46.7, 74.3, 0.20)],
+        ),
+        (
+            "4->1",
+            0.92,
+            [(36.4, 70.0, 0.10), (54.3, 76.0, 0.38), (75.9, 61.9, 0.5)],
+        ),
+        (
+            "4->3",
+            0.39,
+            [(40.8, 69.2, 0.10), (47.1, 75.9, 0.33), (48.4, 73.4, 0.44)],
+        ),
+    ];
+    for (movement, kp, eps) in table6 {
+        for (k, (psi, phi, u_des)) in eps.into_iter().enumerate() {
+            let p = arm_problem(&ss, psi, phi, u_des);
+            let t = trim(&ss, &p).unwrap_or_else(|e| panic!("{movement} EP {}: {e:?}", k + 1));
+            assert!(t.residual < 1e-6, "{movement} EP {}: {t:?}", k + 1);
+            for kp in [0.0, kp] {
+                let d = drift(&ss, &t, kp);
+                assert!(d < 0.01, "{movement} EP {} kp {kp}: drift {d}°", k + 1);
+            }
         }
-        let mut worst = 0.0f64;
-        simulate(
-            &mut model,
-            &mut Drive { signals },
-            Method::Rk4 { dt: 1e-3 },
-            2.0,
-            10,
-            &mut |_, x, _| {
-                worst = worst
-                    .max((x[sp] - t.x[sp]).abs())
-                    .max((x[sf] - t.x[sf]).abs())
-            },
-            &mut |_| {},
-        )
-        .unwrap_or_else(|e| panic!("{e:?}"));
-        assert!(
-            worst.to_degrees() < 0.01,
-            "kp {kp}: drift {}°",
-            worst.to_degrees()
-        );
     }
 }

@@ -65,6 +65,9 @@ enum Command {
     /// Path lengths and moment arms of a mechanism over a range of one coordinate.
     #[command(after_help = crate::moment_arms::HELP)]
     MomentArms(crate::moment_arms::MomentArmsArgs),
+    /// An equilibrium posture: the inputs nearest a desired level that hold it at rest.
+    #[command(after_help = crate::trim::HELP)]
+    Trim(crate::trim::TrimArgs),
 }
 
 pub fn run(cli: Cli) -> Outcome {
@@ -81,6 +84,7 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Mc(args) => crate::mc::run(args),
         Command::Linearize(args) => crate::linearize::run(args),
         Command::MomentArms(args) => crate::moment_arms::run(args),
+        Command::Trim(args) => crate::trim::run(args),
         Command::Draw(args) => crate::draw::run(args),
         Command::PlotDesign(args) => crate::plot_design::run(args),
         Command::Report(args) => crate::report::run(args),

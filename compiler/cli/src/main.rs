@@ -21,6 +21,7 @@ mod report;
 mod simulate;
 mod sweep;
 mod topology;
+mod trim;
 
 use std::process::ExitCode;
 
