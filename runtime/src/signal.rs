@@ -51,6 +51,11 @@ pub enum Signal {
         t: Vec<f64>,
         v: Vec<f64>,
     },
+    /// Piecewise constant: `v[k]` from `t[k]` until the next time (`v[0]` before `t[0]`).
+    Steps {
+        t: Vec<f64>,
+        v: Vec<f64>,
+    },
     Broadcast {
         p: f64,
         rate: f64,
@@ -74,7 +79,7 @@ impl std::fmt::Display for SignalError {
 }
 
 /// The signal forms, for help texts.
-pub const FORMS: &str = "2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v[, delay]) | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column]) | broadcast(p, rate_hz, seed[, v])";
+pub const FORMS: &str = "2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v[, delay]) | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column]) | steps(t0: v0, t1: v1, …) | steps(file.csv[, column]) | broadcast(p, rate_hz, seed[, v])";
 
 fn splitmix(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
@@ -132,6 +137,10 @@ impl Signal {
                 } else {
                     f * (1.0 - 1.0 / (1.0 + (-5.0 * (t - t_off) + 6.0).exp()))
                 }
+            }
+            Signal::Steps { t: ts, v } => {
+                let k = ts.partition_point(|&x| x <= t);
+                v[k.saturating_sub(1)]
             }
             Signal::Table { t: ts, v } => {
                 let k = ts.partition_point(|&x| x <= t);
@@ -348,6 +357,46 @@ impl Signal {
                     .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
                 table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))?
             }
+            "steps" if args.iter().any(|a| a.0.contains(':')) => {
+                // inline `time: value` pairs, times increasing
+                let (mut t, mut v) = (Vec::new(), Vec::new());
+                for &(a, at) in &args {
+                    let at = at + (a.len() - a.trim_start().len());
+                    let Some((tt, vv)) = a.split_once(':') else {
+                        return Err(err(format!("`{}` is not `time: value`", a.trim()), at));
+                    };
+                    let number = |x: &str| match x.trim().parse::<f64>() {
+                        Ok(y) if y.is_finite() => Ok(y),
+                        _ => Err(err(format!("`{}` is not a finite number", x.trim()), at)),
+                    };
+                    let (tt, vv) = (number(tt)?, number(vv)?);
+                    if let Some(&last) = t.last() {
+                        if tt <= last {
+                            return Err(err(format!("times must increase: {tt} after {last}"), at));
+                        }
+                    }
+                    t.push(tt);
+                    v.push(vv);
+                }
+                Signal::Steps { t, v }
+            }
+            "steps" => {
+                arity(1, 2, "steps(commands.csv)")?;
+                let path = args[0].0.trim();
+                let column = if args.len() > 1 {
+                    args[1].0.trim().parse::<usize>().map_err(|_| {
+                        err("the column must be a whole number ≥ 1".into(), args[1].1)
+                    })?
+                } else {
+                    1
+                };
+                let text = read_data(std::path::Path::new(path))
+                    .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
+                match table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))? {
+                    Signal::Table { t, v } => Signal::Steps { t, v },
+                    other => other,
+                }
+            }
             _ => {
                 return Err(err(
                     format!("unknown signal `{name}`; the forms are: {FORMS}"),
@@ -523,6 +572,39 @@ mod tests {
         assert_eq!(
             (t.value(-1.0), t.value(0.5), t.value(2.0), t.value(9.0)),
             (0.0, 5.0, 20.0, 30.0)
+        );
+    }
+
+    #[test]
+    fn steps_hold_each_value_until_the_next_time() {
+        let s = Signal::parse("steps(0: 0.1, 0.35: 0.25, 0.57: 0.3)").unwrap();
+        assert_eq!(
+            [-1.0, 0.0, 0.349, 0.35, 0.5, 0.57, 9.0].map(|t| s.value(t)),
+            [0.1, 0.1, 0.1, 0.25, 0.25, 0.3, 0.3]
+        );
+        let dir = std::env::temp_dir().join(format!("cellarray-steps-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("cmd.csv");
+        std::fs::write(&f, "t,a,b\n0,1,5\n2,3,6\n").unwrap();
+        let s = Signal::parse(&format!("steps({}, 2)", f.display())).unwrap();
+        assert_eq!(
+            [0.0, 1.9, 2.0, 5.0].map(|t| s.value(t)),
+            [5.0, 5.0, 6.0, 6.0]
+        );
+        std::fs::write(&f, "t,a\n0,1\n2,3\n1,4\n").unwrap();
+        let e = Signal::parse(&format!("steps({})", f.display())).unwrap_err();
+        assert!(e.message.contains("times must increase"), "{}", e.message);
+        let _ = std::fs::remove_dir_all(&dir);
+        let e = Signal::parse("steps(0: 1, 0.5: 2, 0.5: 3)").unwrap_err();
+        assert_eq!(
+            (e.message.as_str(), e.at),
+            ("times must increase: 0.5 after 0.5", 20)
+        );
+        let e = Signal::parse("steps(0: 1, x: 2)").unwrap_err();
+        assert!(
+            e.message.contains("`x` is not a finite number"),
+            "{}",
+            e.message
         );
     }
 
