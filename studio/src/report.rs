@@ -276,6 +276,7 @@ pub fn build(module: &Module, o: &ReportOptions) -> Result<String, String> {
         name,
         &SystemOptions {
             open: o.open.clone(),
+            ..SystemOptions::default()
         },
     )?;
     let ss = cellc::stamp::stamp(module, name).map_err(|e| e.to_string())?;

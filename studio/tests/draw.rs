@@ -12,6 +12,10 @@ use cellarray_studio::draw::{self, SystemOptions};
 use cellc::topology::enumerate::{self, Enumerator};
 use cellc::topology::Fingerprint;
 
+#[path = "support/render.rs"]
+mod render;
+use render::render_non_blank;
+
 fn golden_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/draw")
 }
@@ -228,32 +232,6 @@ fn a_bridge_draws_and_its_crossings_are_counted() {
     assert_eq!(geometric_crossings(&ws), 0);
 }
 
-/// Render an SVG with resvg; fails on an unparseable file or a blank picture.
-fn render_non_blank(name: &str, svg: &str) {
-    let tree = resvg::usvg::Tree::from_str(svg, &resvg::usvg::Options::default())
-        .unwrap_or_else(|e| panic!("{name}: not a parseable SVG: {e}"));
-    let size = tree.size().to_int_size();
-    assert!(
-        size.width() > 0 && size.height() > 0,
-        "{name}: empty picture"
-    );
-    let mut pix = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).expect("pixmap");
-    resvg::render(
-        &tree,
-        resvg::tiny_skia::Transform::default(),
-        &mut pix.as_mut(),
-    );
-    let dark = pix
-        .pixels()
-        .iter()
-        .filter(|p| p.alpha() > 0 && (p.red() as u32 + p.green() as u32 + p.blue() as u32) < 600)
-        .count();
-    assert!(
-        dark > 200,
-        "{name}: the rendered picture is blank ({dark} dark pixels)"
-    );
-}
-
 fn module(path: &Path) -> cellc::ir::Module {
     let c = cellc::compile_file(path);
     assert!(!c.has_errors(), "{}", c.render(false));
@@ -292,6 +270,7 @@ fn golden_drawings_match_and_render() {
     ));
     let open = SystemOptions {
         open: vec!["all".into()],
+        ..SystemOptions::default()
     };
     cases.push((
         "macro_system_open".into(),

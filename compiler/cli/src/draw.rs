@@ -39,6 +39,16 @@ pub struct DrawArgs {
     /// In a system, draw this array element open, with its cells (repeatable; `all`).
     #[arg(long, value_name = "ELEMENT")]
     pub open: Vec<String>,
+    /// For a system with a mechanism: the posture its linkage is drawn at, NAME=VALUE
+    /// (comma-separated or repeated; radians or metres, `30deg` for degrees); the other
+    /// coordinates keep their initial values.
+    #[arg(
+        long = "at",
+        value_name = "NAME=VALUE,…",
+        allow_hyphen_values = true,
+        requires = "model"
+    )]
+    pub at: Vec<String>,
     /// The SVG file to write.
     #[arg(long, value_name = "FILE.svg")]
     pub out: PathBuf,
@@ -47,6 +57,7 @@ pub struct DrawArgs {
 pub const HELP: &str = "Examples:
   cellc draw examples/thesis6.cell --model Thesis6 --out thesis6.svg
   cellc draw examples/loads.cell --model Bench --open act --out bench.svg
+  cellc draw examples/arm26.cell --model Arm26 --at psi=30deg,phi=90deg --out arm26.svg
   cellc draw --fingerprint '[# | 3 | 1 ; 2 | 1 | #]' --out fp.svg
   cellc draw --enumerate 5 --out five.svg              # every 5-cell topology (23)
   cellc draw --enumerate 6 --unique --out six.svg      # one per class of identical ones
@@ -57,7 +68,9 @@ their numbers, groups coloured with their gains in a legend, cell types told apa
 outline, the fingerprint as caption; laid out left to right by layer with as few crossing
 wires as any order of the masses within their layers allows (exact for small layers). A
 system: nodes (fixed, prescribed, port, mass) and elements; arrays closed unless --open,
-macro-cells nested. Above 400 cells an array is drawn as a summary (layers as blocks with
+macro-cells nested; a system with a mechanism has its linkage drawn beside the network, at
+the initial posture or the one --at gives (links, joints, points, and every path through the
+via points it uses there, with a legend). Above 400 cells an array is drawn as a summary (layers as blocks with
 their counts). The output is deterministic.";
 
 fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
@@ -187,6 +200,7 @@ pub fn run(args: DrawArgs) -> Outcome {
         let module = compile(file)?;
         let opts = SystemOptions {
             open: args.open.clone(),
+            at: crate::moment_arms::postures(&args.at, 1.0)?,
         };
         if module.array(model).is_some() && !args.open.is_empty() {
             eprintln!("error: --open names elements of a system; `{model}` is an array");

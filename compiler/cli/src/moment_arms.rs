@@ -31,7 +31,8 @@ pub struct MomentArmsArgs {
     /// The sweep: LOW:HIGH:STEP.
     #[arg(long, value_name = "LOW:HIGH:STEP", allow_hyphen_values = true)]
     pub range: String,
-    /// Hold another coordinate: NAME=VALUE (repeatable; the others keep their initial value).
+    /// Hold another coordinate: NAME=VALUE (repeatable or comma-separated; `30deg`, `0.5rad`
+    /// give the unit; the others keep their initial value).
     #[arg(long = "at", value_name = "NAME=VALUE", allow_hyphen_values = true)]
     pub at: Vec<String>,
     /// Angles in degrees (--range, --at and the first CSV column).
@@ -55,6 +56,40 @@ fn number(s: &str, what: &str) -> Result<f64, Failure> {
         Ok(v) if v.is_finite() => Ok(v),
         _ => Err(user(format!("{what}: `{s}` is not a finite number"))),
     }
+}
+
+/// The coordinates `--at` sets: `NAME=VALUE` items, repeated or joined by commas
+/// (`psi=30deg,phi=90deg`). A value is multiplied by `scale` (π/180 under `--degrees`) unless
+/// it ends in `deg` (degrees) or `rad` (taken as it is). `cellc moment-arms` and `cellc draw`
+/// both read postures with it.
+pub(crate) fn postures(items: &[String], scale: f64) -> Result<Vec<(String, f64)>, Failure> {
+    let mut at: Vec<(String, f64)> = Vec::new();
+    for a in items.iter().flat_map(|a| a.split(',')) {
+        let Some((name, v)) = a.split_once('=') else {
+            return Err(user(format!(
+                "--at `{a}`: expected NAME=VALUE (e.g. psi=30deg), several joined by commas"
+            )));
+        };
+        let name = name.trim();
+        if name.is_empty() {
+            return Err(user(format!(
+                "--at `{a}`: the coordinate's name is missing"
+            )));
+        }
+        if at.iter().any(|(n, _)| n == name) {
+            return Err(user(format!("--at `{name}` is given twice")));
+        }
+        let v = v.trim();
+        let value = if let Some(d) = v.strip_suffix("deg") {
+            number(d, &format!("--at {name}"))?.to_radians()
+        } else if let Some(r) = v.strip_suffix("rad") {
+            number(r, &format!("--at {name}"))?
+        } else {
+            number(v, &format!("--at {name}"))? * scale
+        };
+        at.push((name.to_string(), value));
+    }
+    Ok(at)
 }
 
 /// The values of LOW:HIGH:STEP (HIGH included when the steps reach it).
@@ -92,16 +127,7 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
     };
     let shown = range(&args.range)?;
     let values: Vec<f64> = shown.iter().map(|v| v * scale).collect();
-    let mut at = Vec::new();
-    for a in &args.at {
-        let Some((name, v)) = a.split_once('=') else {
-            return Err(user(format!("--at `{a}`: expected NAME=VALUE")));
-        };
-        if at.iter().any(|(n, _): &(String, f64)| n == name.trim()) {
-            return Err(user(format!("--at `{}` is given twice", name.trim())));
-        }
-        at.push((name.trim().to_string(), number(v, "--at")? * scale));
-    }
+    let at = postures(&args.at, scale)?;
     let c = compile_with_sources(&args.file)?;
     let ss = stamp(&args.file, &c, &args.model)?;
     let table =

@@ -1,6 +1,7 @@
 //! Drawings of models as SVG: an array (its masses, cells, groups and fingerprint), a system
-//! (nodes and elements, arrays open or closed, macro-cells nested), a fingerprint, a sheet of
-//! many, and a summary of a model too large to draw one cell at a time.
+//! (nodes and elements, arrays open or closed, macro-cells nested, a mechanism's linkage at a
+//! posture beside its network), a fingerprint, a sheet of many, and a summary of a model too
+//! large to draw one cell at a time.
 //!
 //! Everything is placed by [`layout`] (layers left to right, few crossings) and written as
 //! plain SVG text by this module, so the output is deterministic: the same model gives the
@@ -8,6 +9,7 @@
 //! 1-based number), so the geometry can be checked from the file alone.
 
 pub mod layout;
+mod linkage;
 mod system;
 
 use std::fmt::Write as _;
@@ -15,7 +17,8 @@ use std::fmt::Write as _;
 use cellc::ir::{Array, Module};
 use cellc::topology::{Fingerprint, Topology};
 
-pub use system::{draw_system, SystemOptions};
+pub use linkage::draw_linkage;
+pub use system::{draw_mechanism, draw_system, SystemOptions};
 
 use layout::{Graph, Item, Layout};
 
@@ -722,6 +725,11 @@ pub fn summary(t: &Topology, title: &str, caption: &str) -> Picture {
 /// The named model of a module drawn: an array, or a system (see [`SystemOptions`]).
 pub fn draw_model(module: &Module, name: &str, opts: &SystemOptions) -> Result<Picture, String> {
     if let Some(a) = module.array(name) {
+        if !opts.at.is_empty() {
+            return Err(format!(
+                "`{name}` is an array: a posture (--at) applies to a system with a mechanism"
+            ));
+        }
         return Ok(draw_array(module, a));
     }
     if module.system(name).is_some() {

@@ -2,15 +2,15 @@
 //! them, arrays as closed boxes or opened to show their cells, macro-cells with the system
 //! they stand for nested inside, and the outputs listed below.
 //!
-//! Extension point: a system with a mechanism (generalized coordinates, links, paths) is
-//! drawn as its 1-D network with a note; [`draw_mechanism`] is where the linkage at a
-//! posture will be drawn once the multi-DOF stages read the mechanism.
+//! A system with a mechanism (generalized coordinates, links, paths) is drawn as its network
+//! with its linkage beside it, at a posture ([`draw_mechanism`], drawn by `linkage`).
 
 use std::fmt::Write as _;
 
 use cellc::ir::{ElementKind, Module, NodeKind, System};
 
 use super::layout::{Graph, Layout};
+use super::linkage::Linkage;
 use super::{draw_array, esc, geometry, n, points, Picture, Sizes};
 
 /// How deep macro-cells are drawn nested (below that, as closed boxes).
@@ -18,11 +18,14 @@ const NEST_DEPTH: usize = 3;
 /// The scale of a nested drawing.
 const NEST_SCALE: f64 = 0.6;
 
-/// Which array elements to draw open, showing their cells.
+/// Which array elements to draw open, showing their cells, and the posture of a linkage.
 #[derive(Clone, Debug, Default)]
 pub struct SystemOptions {
     /// Element names to open; `all` opens every array element.
     pub open: Vec<String>,
+    /// The posture a mechanism's linkage is drawn at: coordinates by name (radians for a
+    /// revolute joint, metres for a prismatic one); the others keep their initial values.
+    pub at: Vec<(String, f64)>,
 }
 
 impl SystemOptions {
@@ -31,10 +34,18 @@ impl SystemOptions {
     }
 }
 
-/// The linkage of a system with a mechanism, at a posture: not drawn yet (the multi-DOF
-/// language is still being written); a drawing goes here and is placed beside the network.
-pub fn draw_mechanism(_module: &Module, _sys: &System) -> Option<Picture> {
-    None
+/// The linkage of a system with a mechanism at the posture `at` (see
+/// [`SystemOptions::at`]), as [`draw_system`] places it beside the network; `None` for a
+/// system without a mechanism.
+pub fn draw_mechanism(
+    module: &Module,
+    sys: &System,
+    at: &[(String, f64)],
+) -> Result<Option<Picture>, String> {
+    if sys.mechanism.is_empty() {
+        return Ok(None);
+    }
+    super::linkage::draw_linkage(module, sys, at).map(Some)
 }
 
 /// A name cut to 16 characters (a path end's generated name can be long).
@@ -75,7 +86,24 @@ pub fn draw_system(module: &Module, name: &str, opts: &SystemOptions) -> Result<
             ));
         }
     }
-    Ok(system_picture(module, sys, opts, 0))
+    if sys.mechanism.is_empty() && !opts.at.is_empty() {
+        return Err(format!(
+            "`{name}` has no generalized coordinates (no `coord` in the system): a posture \
+             (--at) applies to a system with a mechanism"
+        ));
+    }
+    let net = system_picture(module, sys, opts, 0);
+    if sys.mechanism.is_empty() {
+        return Ok(net);
+    }
+    // the linkage to the right of the network
+    let x = net.width + 20.0;
+    let link = Linkage::new(module, sys, &opts.at)?.picture(x, 0.0);
+    Ok(Picture {
+        width: x + link.width,
+        height: net.height.max(link.height),
+        body: net.body + &link.body,
+    })
 }
 
 fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: usize) -> Picture {
@@ -331,20 +359,6 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             "<text x=\"10\" y=\"{}\" class=\"outputs\">outputs: {}</text>",
             n(y),
             esc(&names.join(", "))
-        );
-        y += 18.0;
-    }
-    if !sys.mechanism.is_empty() {
-        let note = match draw_mechanism(module, sys) {
-            Some(_) => "linkage drawn separately",
-            None => "this system has a mechanism (coordinates, links, paths); its linkage is not drawn yet, only the network",
-        };
-        text_w = text_w.max(10.0 + 6.6 * note.len() as f64);
-        let _ = writeln!(
-            s,
-            "<text x=\"10\" y=\"{}\" class=\"note\" fill=\"#a00\">{}</text>",
-            n(y),
-            note
         );
         y += 18.0;
     }
