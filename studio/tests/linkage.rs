@@ -3,8 +3,8 @@
 //! conditional via point is in use and one where it is not), rendered to a non-blank PNG;
 //! the elbow and the hand where the closed-form trigonometry of the arm's link lengths puts
 //! them; every path drawn through exactly the via points the wrapping rule uses, the rule
-//! and every point's position written out here from the numbers of the example file; and
-//! postures that are not the model's are errors.
+//! and every point's position written out here from the numbers of the example file;
+//! postures that are not the model's are errors; the report shows the linkage.
 
 use std::path::PathBuf;
 
@@ -367,4 +367,24 @@ fn postures_that_are_not_the_models_are_errors() {
     let e = draw_at(&s, "S", &[("psi", 1.0)]).unwrap_err();
     assert!(e.contains("no generalized coordinates"), "{e}");
     assert!(draw_at(&s, "S", &[]).unwrap().contains("system S"));
+}
+
+/// The report of a model with a mechanism shows the drawing with its linkage.
+#[test]
+fn the_report_shows_the_linkage() {
+    let m = arm26();
+    let html = cellarray_studio::report::build(
+        &m,
+        &cellarray_studio::report::ReportOptions {
+            file: "examples/arm26.cell".into(),
+            model: "ArmMechanics".into(),
+            t_end: 0.05,
+            dt: 0.001,
+            open: Vec::new(),
+        },
+    )
+    .unwrap();
+    let svg = draw_at(&m, "ArmMechanics", &[]).unwrap();
+    assert!(svg.contains("linkage of ArmMechanics"));
+    assert!(html.contains(&cellarray_studio::report::base64(svg.as_bytes())));
 }

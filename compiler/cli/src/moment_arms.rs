@@ -64,7 +64,12 @@ fn number(s: &str, what: &str) -> Result<f64, Failure> {
 /// both read postures with it.
 pub(crate) fn postures(items: &[String], scale: f64) -> Result<Vec<(String, f64)>, Failure> {
     let mut at: Vec<(String, f64)> = Vec::new();
-    for a in items.iter().flat_map(|a| a.split(',')) {
+    for (whole, a) in items.iter().flat_map(|w| w.split(',').map(move |a| (w, a))) {
+        if a.trim().is_empty() {
+            return Err(user(format!(
+                "--at `{whole}` has an empty item (two commas, or one at an end)"
+            )));
+        }
         let Some((name, v)) = a.split_once('=') else {
             return Err(user(format!(
                 "--at `{a}`: expected NAME=VALUE (e.g. psi=30deg), several joined by commas"

@@ -17,6 +17,8 @@ use super::{draw_array, esc, geometry, n, points, Picture, Sizes};
 const NEST_DEPTH: usize = 3;
 /// The scale of a nested drawing.
 const NEST_SCALE: f64 = 0.6;
+/// The longest line of the outputs list, in characters.
+const OUTPUTS_LINE: usize = 100;
 
 /// Which array elements to draw open, showing their cells, and the posture of a linkage.
 #[derive(Clone, Debug, Default)]
@@ -352,15 +354,31 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
     let mut y = geo.top + geo.height + 44.0;
     let mut text_w: f64 = 0.0;
     if !sys.outputs.is_empty() {
-        let names: Vec<&str> = sys.outputs.iter().map(|o| o.name.as_str()).collect();
-        text_w = text_w.max(10.0 + 6.6 * (9 + names.join(", ").chars().count()) as f64);
-        let _ = writeln!(
-            s,
-            "<text x=\"10\" y=\"{}\" class=\"outputs\">outputs: {}</text>",
-            n(y),
-            esc(&names.join(", "))
-        );
-        y += 18.0;
+        // one line, or several of at most OUTPUTS_LINE characters
+        let mut lines = vec![String::from("outputs:")];
+        for (k, o) in sys.outputs.iter().enumerate() {
+            let item = format!(
+                " {}{}",
+                o.name,
+                if k + 1 < sys.outputs.len() { "," } else { "" }
+            );
+            let last = lines.len() - 1;
+            if lines[last].chars().count() + item.chars().count() > OUTPUTS_LINE {
+                lines.push(format!("    {}", item.trim_start()));
+            } else {
+                lines[last].push_str(&item);
+            }
+        }
+        for line in &lines {
+            text_w = text_w.max(10.0 + 6.6 * line.chars().count() as f64);
+            let _ = writeln!(
+                s,
+                "<text x=\"10\" y=\"{}\" class=\"outputs\">{}</text>",
+                n(y),
+                esc(line)
+            );
+            y += 18.0;
+        }
     }
     Picture {
         width: geo.width.max(260.0).max(text_w),
