@@ -388,3 +388,65 @@ fn the_report_shows_the_linkage() {
     assert!(svg.contains("linkage of ArmMechanics"));
     assert!(html.contains(&cellarray_studio::report::base64(svg.as_bytes())));
 }
+
+/// Prismatic joints (tests/models/slider.cell): a cart on a rail along the world's x, a pole
+/// on it, a rod sliding along the pole's own axis. The blocks, the pole's joint and the tip
+/// are where the closed form puts them, at the initial posture and another one.
+#[test]
+fn prismatic_joints_are_rails_with_blocks_where_the_closed_form_puts_them() {
+    let c = cellc::compile_file(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/models/slider.cell"),
+    );
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let m = c.module.unwrap();
+    let mut failures = Vec::new();
+    for (golden, s, th, r) in [
+        ("slider", 0.1, 0.5, 0.05),
+        ("slider_moved", -0.2, -1.1, 0.2),
+    ] {
+        let opts = SystemOptions {
+            at: vec![("s".into(), s), ("th".into(), th), ("r".into(), r)],
+            ..SystemOptions::default()
+        };
+        let svg = draw::draw_model(&m, "Slider", &opts).unwrap().to_svg();
+        if let Err(e) = testkit::golden::check(&golden_dir().join(format!("{golden}.svg")), &svg) {
+            failures.push(e);
+        }
+        render_non_blank(golden, &svg);
+        let (sin, cos) = (th.sin(), th.cos());
+        let cart = tag(&svg, "data-joint=\"cart\"");
+        close(
+            "cart",
+            (num(cart, "data-x"), num(cart, "data-y")),
+            to_px(&svg, [s, 0.0]),
+        );
+        let pole = tag(&svg, "data-joint=\"pole\"");
+        close(
+            "pole",
+            (num(pole, "cx"), num(pole, "cy")),
+            to_px(&svg, [s, 0.0]),
+        );
+        let rod = tag(&svg, "data-joint=\"rod\"");
+        close(
+            "rod",
+            (num(rod, "data-x"), num(rod, "data-y")),
+            to_px(&svg, [s + (0.4 + r) * sin, -(0.4 + r) * cos]),
+        );
+        let tip = [s + (0.5 + r) * sin, -(0.5 + r) * cos];
+        let line = tag(&svg, "data-path=\"pull\"");
+        let end = attr(line, "points").split(' ').nth(1).unwrap();
+        let (x, y) = end.split_once(',').unwrap();
+        close(
+            "tip",
+            (x.parse().unwrap(), y.parse().unwrap()),
+            to_px(&svg, tip),
+        );
+        let length: f64 = attr(line, "data-length").parse().unwrap();
+        let want = ((tip[0] + 0.3).powi(2) + (tip[1] + 0.2).powi(2)).sqrt();
+        assert!((length - want).abs() < 1e-12, "{length} vs {want}");
+        // the caption gives the rail's travel in metres and the angle in degrees
+        assert!(svg.contains(&format!("s = {s} m, th = ")), "caption");
+        assert!(svg.contains("class=\"rail\" data-link=\"cart\""));
+    }
+    testkit::golden::assert_all(&failures);
+}
