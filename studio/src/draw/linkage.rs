@@ -290,6 +290,13 @@ impl Linkage {
         let mut via = vec![false; n_user];
         for (p, path) in mech.paths.iter().enumerate() {
             let stamped = value(length_rows[p])?;
+            if !stamped.is_finite() {
+                return Err(format!(
+                    "path `{}` cannot be evaluated at the posture {posture}: its length is not \
+                     finite (do two consecutive points coincide there?)",
+                    path.name
+                ));
+            }
             let pts = &path.value.points;
             let used = if pts.len() < 2 {
                 pts.iter().map(|pp| pp.point).collect()
