@@ -2,27 +2,32 @@
 //! them, arrays as closed boxes or opened to show their cells, macro-cells with the system
 //! they stand for nested inside, and the outputs listed below.
 //!
-//! Extension point: a system with a mechanism (generalized coordinates, links, paths) is
-//! drawn as its 1-D network with a note; [`draw_mechanism`] is where the linkage at a
-//! posture will be drawn once the multi-DOF stages read the mechanism.
+//! A system with a mechanism (generalized coordinates, links, paths) is drawn as its network
+//! with its linkage beside it, at a posture ([`draw_mechanism`], drawn by `linkage`).
 
 use std::fmt::Write as _;
 
 use cellc::ir::{ElementKind, Module, NodeKind, System};
 
 use super::layout::{Graph, Layout};
+use super::linkage::Linkage;
 use super::{draw_array, esc, geometry, n, points, Picture, Sizes};
 
 /// How deep macro-cells are drawn nested (below that, as closed boxes).
 const NEST_DEPTH: usize = 3;
 /// The scale of a nested drawing.
 const NEST_SCALE: f64 = 0.6;
+/// The longest line of the outputs list, in characters.
+const OUTPUTS_LINE: usize = 100;
 
-/// Which array elements to draw open, showing their cells.
+/// Which array elements to draw open, showing their cells, and the posture of a linkage.
 #[derive(Clone, Debug, Default)]
 pub struct SystemOptions {
     /// Element names to open; `all` opens every array element.
     pub open: Vec<String>,
+    /// The posture a mechanism's linkage is drawn at: coordinates by name (radians for a
+    /// revolute joint, metres for a prismatic one); the others keep their initial values.
+    pub at: Vec<(String, f64)>,
 }
 
 impl SystemOptions {
@@ -31,10 +36,18 @@ impl SystemOptions {
     }
 }
 
-/// The linkage of a system with a mechanism, at a posture: not drawn yet (the multi-DOF
-/// language is still being written); a drawing goes here and is placed beside the network.
-pub fn draw_mechanism(_module: &Module, _sys: &System) -> Option<Picture> {
-    None
+/// The linkage of a system with a mechanism at the posture `at` (see
+/// [`SystemOptions::at`]), as [`draw_system`] places it beside the network; `None` for a
+/// system without a mechanism.
+pub fn draw_mechanism(
+    module: &Module,
+    sys: &System,
+    at: &[(String, f64)],
+) -> Result<Option<Picture>, String> {
+    if sys.mechanism.is_empty() {
+        return Ok(None);
+    }
+    super::linkage::draw_linkage(module, sys, at).map(Some)
 }
 
 /// A name cut to 16 characters (a path end's generated name can be long).
@@ -75,7 +88,24 @@ pub fn draw_system(module: &Module, name: &str, opts: &SystemOptions) -> Result<
             ));
         }
     }
-    Ok(system_picture(module, sys, opts, 0))
+    if sys.mechanism.is_empty() && !opts.at.is_empty() {
+        return Err(format!(
+            "`{name}` has no generalized coordinates (no `coord` in the system): a posture \
+             (--at) applies to a system with a mechanism"
+        ));
+    }
+    let net = system_picture(module, sys, opts, 0);
+    if sys.mechanism.is_empty() {
+        return Ok(net);
+    }
+    // the linkage to the right of the network
+    let x = net.width + 20.0;
+    let link = Linkage::new(module, sys, &opts.at)?.picture(x, 0.0);
+    Ok(Picture {
+        width: x + link.width,
+        height: net.height.max(link.height),
+        body: net.body + &link.body,
+    })
 }
 
 fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: usize) -> Picture {
@@ -324,29 +354,31 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
     let mut y = geo.top + geo.height + 44.0;
     let mut text_w: f64 = 0.0;
     if !sys.outputs.is_empty() {
-        let names: Vec<&str> = sys.outputs.iter().map(|o| o.name.as_str()).collect();
-        text_w = text_w.max(10.0 + 6.6 * (9 + names.join(", ").chars().count()) as f64);
-        let _ = writeln!(
-            s,
-            "<text x=\"10\" y=\"{}\" class=\"outputs\">outputs: {}</text>",
-            n(y),
-            esc(&names.join(", "))
-        );
-        y += 18.0;
-    }
-    if !sys.mechanism.is_empty() {
-        let note = match draw_mechanism(module, sys) {
-            Some(_) => "linkage drawn separately",
-            None => "this system has a mechanism (coordinates, links, paths); its linkage is not drawn yet, only the network",
-        };
-        text_w = text_w.max(10.0 + 6.6 * note.len() as f64);
-        let _ = writeln!(
-            s,
-            "<text x=\"10\" y=\"{}\" class=\"note\" fill=\"#a00\">{}</text>",
-            n(y),
-            note
-        );
-        y += 18.0;
+        // one line, or several of at most OUTPUTS_LINE characters
+        let mut lines = vec![String::from("outputs:")];
+        for (k, o) in sys.outputs.iter().enumerate() {
+            let item = format!(
+                " {}{}",
+                o.name,
+                if k + 1 < sys.outputs.len() { "," } else { "" }
+            );
+            let last = lines.len() - 1;
+            if lines[last].chars().count() + item.chars().count() > OUTPUTS_LINE {
+                lines.push(format!("    {}", item.trim_start()));
+            } else {
+                lines[last].push_str(&item);
+            }
+        }
+        for line in &lines {
+            text_w = text_w.max(10.0 + 6.6 * line.chars().count() as f64);
+            let _ = writeln!(
+                s,
+                "<text x=\"10\" y=\"{}\" class=\"outputs\">{}</text>",
+                n(y),
+                esc(line)
+            );
+            y += 18.0;
+        }
     }
     Picture {
         width: geo.width.max(260.0).max(text_w),
