@@ -19,6 +19,8 @@ pub mod design;
 pub mod draw;
 pub mod report;
 
+pub mod arm26_tasks;
+pub mod ep_control;
 pub mod moment_arms;
 pub mod trim;
 

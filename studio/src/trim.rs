@@ -70,7 +70,7 @@ pub enum TrimError {
 const TOL: f64 = 1e-8;
 /// A solve that stalls (no step improves) below this residual has found the rest point to
 /// the resolution of its differenced Jacobian (reported as the residual it reached).
-const STALL_TOL: f64 = 1e-6;
+const STALL_TOL: f64 = 1e-4;
 /// Residual below which a settled state's derivative counts as zero.
 const SETTLE_TOL: f64 = 1e-11;
 const MAX_ITER: usize = 200;

@@ -1,0 +1,183 @@
+//! The point-to-point experiments of the Haeufle et al. supplement on `examples/arm26.cell`:
+//! its four movements (Table 6: three equilibrium points each, switching times, kp), run
+//! under the equilibrium-point controller ([`crate::ep_control`]); and their variation —
+//! the seven repetitions of the main movement with the EP angles of Table 2, and for the
+//! other three movements seven repetitions with their EP angles perturbed by Table 2's
+//! per-angle spread (seeded normal draws). Run in full by
+//! `cargo run --release -p cellarray-studio --example arm26_tasks -- DIR`.
+
+use rand::{rngs::StdRng, RngExt, SeedableRng};
+
+use cellarray::StateSpace;
+
+use crate::ep_control::{commands, movement, Ep};
+
+/// The six muscles of the arm.
+pub const MUSCLES: [&str; 6] = ["MEF", "MEE", "MSA", "MSR", "BEFSA", "BEESR"];
+
+/// One movement of Table 6: name, kp, and per EP (ψ°, φ°, co-contraction, switching time s).
+pub type Movement = (&'static str, f64, [(f64, f64, f64, f64); 3]);
+
+/// Table 6 of the supplement.
+pub const TABLE6: [Movement; 4] = [
+    (
+        "1->4",
+        0.27,
+        [
+            (76.4, 61.1, 0.10, 0.0),
+            (42.3, 74.3, 0.077, 0.35),
+            (37.3, 67.9, 0.28, 0.57),
+        ],
+    ),
+    (
+        "2->3",
+        0.09,
+        [
+            (60.4, 70.5, 0.10, 0.0),
+            (37.5, 77.5, 0.094, 0.43),
+            (46.7, 74.3, 0.20, 0.63),
+        ],
+    ),
+    (
+        "4->1",
+        0.92,
+        [
+            (36.4, 70.0, 0.10, 0.0),
+            (54.3, 76.0, 0.38, 0.37),
+            (75.9, 61.9, 0.5, 0.57),
+        ],
+    ),
+    (
+        "4->3",
+        0.39,
+        [
+            (40.8, 69.2, 0.10, 0.0),
+            (47.1, 75.9, 0.33, 0.19),
+            (48.4, 73.4, 0.44, 0.41),
+        ],
+    ),
+];
+
+/// Table 2 of the supplement: the seven repetitions of the main movement, per repetition
+/// (ψ°, φ°) of its initial, intermittent and target postures.
+pub const TABLE2: [[(f64, f64); 3]; 7] = [
+    [(76.03, 66.86), (76.03, 83.30), (39.91, 72.02)],
+    [(78.20, 62.73), (78.26, 78.54), (40.52, 69.08)],
+    [(76.44, 63.08), (76.45, 78.99), (36.36, 69.56)],
+    [(76.44, 61.06), (76.45, 76.61), (37.28, 67.92)],
+    [(74.67, 60.47), (74.67, 77.53), (34.88, 70.39)],
+    [(74.42, 61.53), (74.43, 80.79), (33.94, 68.77)],
+    [(73.26, 60.18), (73.26, 76.74), (33.75, 67.79)],
+];
+
+/// Seconds simulated after the last switch before the final posture is read.
+pub const SETTLE: f64 = 0.5;
+/// The RK4 step, s.
+pub const DT: f64 = 1e-3;
+
+/// The sample standard deviation of each of Table 2's six angles (ψ, φ per EP), degrees.
+pub fn table2_spread() -> [(f64, f64); 3] {
+    let sd = |values: Vec<f64>| {
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    };
+    std::array::from_fn(|k| {
+        (
+            sd(TABLE2.iter().map(|r| r[k].0).collect()),
+            sd(TABLE2.iter().map(|r| r[k].1).collect()),
+        )
+    })
+}
+
+/// One run: the movement, its repetition (0 = Table 6 as printed), the EP angles used, the
+/// trajectory `(t, ψ°, φ°)` every 10 ms and the final posture's error from the last EP.
+#[derive(Clone, Debug)]
+pub struct Run {
+    pub movement: &'static str,
+    pub repetition: usize,
+    pub eps: [(f64, f64); 3],
+    pub trajectory: Vec<(f64, f64, f64)>,
+    pub final_error: (f64, f64),
+}
+
+/// Run movement `m` with the EP angles `angles` (degrees).
+pub fn run(
+    ss: &StateSpace,
+    m: &Movement,
+    repetition: usize,
+    angles: [(f64, f64); 3],
+) -> Result<Run, String> {
+    let (name, kp, eps) = *m;
+    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
+    let ep: Vec<Ep> = eps
+        .iter()
+        .zip(angles)
+        .map(|(&(_, _, u_des, t), (psi, phi))| Ep {
+            posture: vec![
+                ("psi".into(), psi.to_radians()),
+                ("phi".into(), phi.to_radians()),
+            ],
+            u_des,
+            t,
+        })
+        .collect();
+    let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())
+        .map_err(|e| format!("{name} repetition {repetition}: {e}"))?;
+    let t_end = eps[2].3 + SETTLE;
+    let traj = movement(ss, &cmds, &[("kp".into(), kp)], t_end, DT, 10)?;
+    let ip = ss
+        .states
+        .iter()
+        .position(|s| s == "psi.q")
+        .ok_or("no psi")?;
+    let ifi = ss
+        .states
+        .iter()
+        .position(|s| s == "phi.q")
+        .ok_or("no phi")?;
+    let trajectory: Vec<(f64, f64, f64)> = traj
+        .iter()
+        .map(|(t, x)| (*t, x[ip].to_degrees(), x[ifi].to_degrees()))
+        .collect();
+    let last = trajectory.last().copied().unwrap_or_default();
+    Ok(Run {
+        movement: name,
+        repetition,
+        eps: angles,
+        final_error: (last.1 - angles[2].0, last.2 - angles[2].1),
+        trajectory,
+    })
+}
+
+/// Every run: per movement, repetition 0 (Table 6 as printed) and `reps` repetitions (the
+/// main movement: Table 2's rows; the others: Table 6's angles plus normal draws with Table
+/// 2's spread, from `seed`).
+pub fn all_runs(ss: &StateSpace, reps: usize, seed: u64) -> Result<Vec<Run>, String> {
+    let spread = table2_spread();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut normal = move || {
+        // Box–Muller from two uniform draws in (0, 1]
+        let (a, b): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+    };
+    let mut runs = Vec::new();
+    for (i, m) in TABLE6.iter().enumerate() {
+        let printed = m.2.map(|e| (e.0, e.1));
+        runs.push(run(ss, m, 0, printed)?);
+        for r in 0..reps {
+            let angles = if i == 0 {
+                TABLE2[r % TABLE2.len()]
+            } else {
+                let mut a = printed;
+                for (k, ak) in a.iter_mut().enumerate() {
+                    ak.0 += spread[k].0 * normal();
+                    ak.1 += spread[k].1 * normal();
+                }
+                a
+            };
+            runs.push(run(ss, m, r + 1, angles)?);
+        }
+    }
+    Ok(runs)
+}

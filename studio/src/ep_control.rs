@@ -1,0 +1,160 @@
+//! Equilibrium-point control of a mechanism driven by Haeufle-type muscles: a sequence of
+//! equilibrium points (EPs) — a posture, a co-contraction level and a switching time each —
+//! becomes piecewise-constant commands (each muscle's open-loop stimulation `M.u` and desired
+//! CE length `M.lambda`), found with [`crate::trim`] at every EP; and a movement is a run of
+//! the model under those commands from rest at the first EP.
+//!
+//! Naming convention (that of `examples/arm26.cell`): muscle `M` has the inputs `M.u` and
+//! `M.lambda` and the state `M.lCE`; a coordinate `q` has the states `q.q` and `q.rate`; the
+//! reflex gain is the tunable param `kp`.
+
+use cellarray::signal::Signal;
+use cellarray::simulate::{simulate, Drive, Method};
+use cellarray::{SparseModel, StateSpace};
+
+use crate::trim::{trim, Trim, TrimError, TrimProblem};
+
+/// One equilibrium point: coordinates held at values (rad or m), the co-contraction level
+/// (the desired stimulation of every muscle) and the time the controller switches to it.
+#[derive(Clone, Debug)]
+pub struct Ep {
+    pub posture: Vec<(String, f64)>,
+    pub u_des: f64,
+    pub t: f64,
+}
+
+/// The commands of a sequence of EPs: per EP, its switching time and rest point.
+#[derive(Clone, Debug)]
+pub struct Commands {
+    pub muscles: Vec<String>,
+    pub times: Vec<f64>,
+    pub rests: Vec<Trim>,
+}
+
+fn index(names: &[String], name: &str, what: &str, model: &str) -> Result<usize, String> {
+    names
+        .iter()
+        .position(|n| n == name)
+        .ok_or_else(|| format!("{model} has no {what} `{name}`"))
+}
+
+/// The rest point of every EP (stimulations in [0, 1], the other inputs 0, params `params`).
+pub fn commands(
+    ss: &StateSpace,
+    muscles: &[String],
+    eps: &[Ep],
+    params: &[f64],
+) -> Result<Commands, String> {
+    if let Some(w) = eps.windows(2).find(|w| w[1].t <= w[0].t) {
+        return Err(format!(
+            "switching times must increase: {} after {}",
+            w[1].t, w[0].t
+        ));
+    }
+    let mut rests = Vec::new();
+    for (k, ep) in eps.iter().enumerate() {
+        let mut held = Vec::new();
+        for (q, v) in &ep.posture {
+            held.push((
+                index(&ss.states, &format!("{q}.q"), "coordinate", &ss.model)?,
+                *v,
+            ));
+            held.push((
+                index(&ss.states, &format!("{q}.rate"), "coordinate", &ss.model)?,
+                0.0,
+            ));
+        }
+        let mut free = Vec::new();
+        for m in muscles {
+            free.push((
+                index(&ss.inputs, &format!("{m}.u"), "input", &ss.model)?,
+                0.0,
+                1.0,
+            ));
+        }
+        let p = TrimProblem {
+            held,
+            free,
+            u: vec![0.0; ss.inputs.len()],
+            u_des: ep.u_des,
+            params: params.to_vec(),
+        };
+        let t = trim(ss, &p).map_err(|e| match e {
+            TrimError::Infeasible {
+                state, residual, ..
+            } => format!(
+                "EP {}: no stimulations in [0, 1] hold it (`{}` stays {residual:.3e})",
+                k + 1,
+                ss.states[state]
+            ),
+            TrimError::NotFinite { state } => {
+                format!("EP {}: `{}` is not finite", k + 1, ss.states[state])
+            }
+        })?;
+        rests.push(t);
+    }
+    Ok(Commands {
+        muscles: muscles.to_vec(),
+        times: eps.iter().map(|e| e.t).collect(),
+        rests,
+    })
+}
+
+impl Commands {
+    /// The inputs as signals: `M.u` and `M.lambda` piecewise constant (λ = lCE at rest),
+    /// every other input 0.
+    pub fn signals(&self, ss: &StateSpace) -> Vec<Option<Signal>> {
+        let mut s: Vec<Option<Signal>> = vec![None; ss.inputs.len()];
+        for m in &self.muscles {
+            let u = ss.inputs.iter().position(|n| *n == format!("{m}.u"));
+            let l = ss.inputs.iter().position(|n| *n == format!("{m}.lambda"));
+            let lce = ss.states.iter().position(|n| *n == format!("{m}.lCE"));
+            if let Some(u) = u {
+                s[u] = Some(Signal::Steps {
+                    t: self.times.clone(),
+                    v: self.rests.iter().map(|r| r.u[u]).collect(),
+                });
+            }
+            if let (Some(l), Some(lce)) = (l, lce) {
+                s[l] = Some(Signal::Steps {
+                    t: self.times.clone(),
+                    v: self.rests.iter().map(|r| r.x[lce]).collect(),
+                });
+            }
+        }
+        s
+    }
+}
+
+/// A movement: `t_end` s of RK4 at `dt` from rest at the first EP under the commands, the
+/// reflex gain `kp` (other params `params`); `(t, x)` every `every` steps.
+pub fn movement(
+    ss: &StateSpace,
+    cmds: &Commands,
+    params: &[(String, f64)],
+    t_end: f64,
+    dt: f64,
+    every: usize,
+) -> Result<Vec<(f64, Vec<f64>)>, String> {
+    let mut start = ss.clone();
+    start.x0 = cmds.rests[0].x.clone();
+    let mut model = SparseModel::new(&start);
+    for (n, v) in params {
+        model.set_param(n, *v).map_err(|e| e.to_string())?;
+    }
+    let mut drive = Drive {
+        signals: cmds.signals(ss),
+    };
+    let mut out = Vec::new();
+    simulate(
+        &mut model,
+        &mut drive,
+        Method::Rk4 { dt },
+        t_end,
+        every,
+        &mut |t, x, _| out.push((t, x.to_vec())),
+        &mut |_| {},
+    )
+    .map_err(|e| format!("{e:?}"))?;
+    Ok(out)
+}

@@ -1,0 +1,53 @@
+//! The equilibrium-point controller on the arm, reduced from the full experiment
+//! (`cargo run --release -p cellarray-studio --example arm26_tasks -- DIR`): the supplement's
+//! four point-to-point movements as printed (Table 6), each from rest at its first EP — the
+//! qualitative results the README states: 4→3 ends within 1.5° of its target and 2→3 within
+//! 3°, while 1→4 (which passes through the retroversion muscle's path switch at ψ ≈ 36.6°) and
+//! 4→1 (which starts 0.2° below it) end tens of degrees away, below it; and the seven repetitions of the main movement take Table 2's
+//! angles (checked for one of them here).
+
+use cellarray::StateSpace;
+use cellarray_studio::arm26_tasks::{run, table2_spread, TABLE2, TABLE6};
+
+fn arm26() -> StateSpace {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let c = cellc::compile_file(&root.join("examples/arm26.cell"));
+    assert!(!c.has_errors(), "{}", c.render(false));
+    cellc::stamp::stamp(&c.module.unwrap(), "Arm26").unwrap()
+}
+
+#[test]
+fn the_four_movements_end_where_the_readme_says() {
+    let ss = arm26();
+    for m in &TABLE6 {
+        let r = run(&ss, m, 0, m.2.map(|e| (e.0, e.1))).unwrap();
+        let (t_end, psi, _) = *r.trajectory.last().unwrap();
+        assert!((t_end - (m.2[2].3 + 0.5)).abs() < 1e-9);
+        let err = r.final_error.0.abs().max(r.final_error.1.abs());
+        // the trajectory starts at rest at EP 1
+        let first = r.trajectory[0];
+        assert!((first.1 - m.2[0].0).abs() < 1e-9 && (first.2 - m.2[0].1).abs() < 1e-9);
+        match m.0 {
+            "4->3" => assert!(err < 1.5, "{}: {:?}", m.0, r.final_error),
+            "2->3" => assert!(err < 3.0, "{}: {:?}", m.0, r.final_error),
+            _ => {
+                // on the far side of the switch of MSR's path at ψ ≈ 36.6°, far from the
+                // target: 1→4 passes through it, 4→1 (starting 0.2° below it) never rises
+                assert!(err > 30.0 && psi < 36.6, "{}: {:?}", m.0, r.final_error);
+                let rose = r.trajectory.iter().any(|p| p.1 > 36.6);
+                assert_eq!(rose, m.0 == "1->4", "{}", m.0);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_repetition_of_the_main_movement_uses_table2_and_the_spread_is_table2s() {
+    let ss = arm26();
+    let r = run(&ss, &TABLE6[0], 4, TABLE2[3]).unwrap();
+    assert_eq!(r.eps, TABLE2[3]);
+    assert!((r.trajectory[0].1 - 76.44).abs() < 1e-9);
+    // the spread of the initial shoulder angle, by hand: sample SD 1.637°
+    let sd = table2_spread()[0].0;
+    assert!((sd - 1.637037).abs() < 1e-5, "{sd}");
+}
