@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 
 use plotters::prelude::*;
 
-use cellarray_studio::arm26_tasks::{all_runs, Run, TABLE6};
+use cellarray_studio::arm26_tasks::{all_runs, rod, Rod, Run, TABLE6};
 
 fn plot(path: &std::path::Path, name: &str, runs: &[&Run]) -> Result<(), String> {
     let root = SVGBackend::new(path, (900, 700)).into_drawing_area();
@@ -58,6 +58,58 @@ fn plot(path: &std::path::Path, name: &str, runs: &[&Run]) -> Result<(), String>
             chart
                 .draw_series(LineSeries::new(
                     r.trajectory.iter().map(|p| (p.0, value(p))),
+                    style,
+                ))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+fn plot_rod(path: &std::path::Path, r: &Rod) -> Result<(), String> {
+    let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let panels = root.split_evenly((3, 1));
+    let t_end = r.runs[0].trajectory.last().map_or(1.0, |p| p.0);
+    let labels = ["rod deflection, mm", "ψ (shoulder), °", "φ (elbow), °"];
+    for (k, (panel, label)) in panels.iter().zip(labels).enumerate() {
+        let value = |p: &(f64, f64, f64, f64)| [p.1, p.2, p.3][k];
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for run in &r.runs {
+            for p in &run.trajectory {
+                lo = lo.min(value(p));
+                hi = hi.max(value(p));
+            }
+        }
+        let pad = ((hi - lo) * 0.05).max(0.1);
+        let mut chart = ChartBuilder::on(panel)
+            .caption(
+                format!(
+                    "vibrating rod: {label} (CPG on for t < 4 s; bold: at {:.2} Hz)",
+                    r.f_arm
+                ),
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(55)
+            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("t, s")
+            .y_desc(label)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, run) in r.runs.iter().enumerate() {
+            let style = if i == 0 {
+                BLACK.stroke_width(2)
+            } else {
+                Palette99::pick(i).stroke_width(1)
+            };
+            chart
+                .draw_series(LineSeries::new(
+                    run.trajectory.iter().map(|p| (p.0, value(p))),
                     style,
                 ))
                 .map_err(|e| e.to_string())?;
@@ -115,6 +167,27 @@ fn main() -> Result<(), String> {
             printed.0,
             printed.1,
             reps.len()
+        );
+    }
+    let ss_rod = cellc::stamp::stamp(&module, "Arm26Rod").map_err(|e| e.to_string())?;
+    let r = rod(&ss_rod, 7, seed, 6.0)?;
+    plot_rod(&dir.join("rod.svg"), &r)?;
+    println!();
+    println!(
+        "Rod: alone {:.3} Hz; on the arm (linearisation at the EP, kp 0.27) {:.3} Hz, damping ratio {:.3}",
+        r.f_alone, r.f_arm, r.damping
+    );
+    println!();
+    println!(
+        "| repetition | CPG frequency | rod amplitude 2–4 s | rod amplitude 5–6 s (CPG off) |"
+    );
+    println!("|---:|---:|---:|---:|");
+    for (i, run) in r.runs.iter().enumerate() {
+        println!(
+            "| {i} | {:.3} Hz | {:.2} mm | {:.2} mm |",
+            run.f,
+            run.amplitude(2.0, 4.0),
+            run.amplitude(5.0, 6.0)
         );
     }
     eprintln!(

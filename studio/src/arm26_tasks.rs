@@ -181,3 +181,130 @@ pub fn all_runs(ss: &StateSpace, reps: usize, seed: u64) -> Result<Vec<Run>, Str
     }
     Ok(runs)
 }
+
+/// The rod task's EP: movement 1→4's first (ψ 76.4°, φ 61.1°, co-contraction 0.1, kp 0.27).
+pub const ROD_EP: (f64, f64, f64, f64) = (76.4, 61.1, 0.1, 0.27);
+/// The CPG's amplitude (eq 16) and the spread of its frequency across repetitions, Hz.
+pub const ROD_CPG: (f64, f64) = (0.1, 0.2);
+
+/// One run of the rod task at CPG frequency `f`: `(t, rod deflection mm, ψ°, φ°)` every 10 ms.
+#[derive(Clone, Debug)]
+pub struct RodRun {
+    pub f: f64,
+    pub trajectory: Vec<(f64, f64, f64, f64)>,
+}
+
+impl RodRun {
+    /// The rod's largest |deflection| over `[t0, t1]`, mm.
+    pub fn amplitude(&self, t0: f64, t1: f64) -> f64 {
+        self.trajectory
+            .iter()
+            .filter(|p| p.0 >= t0 && p.0 <= t1)
+            .map(|p| p.1.abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The rod task: the rod's own resonance, the resonance on the arm (from the linearisation
+/// at the EP, reflex at its kp: the complex pair nearest the rod's own frequency, and its
+/// damping ratio), and the runs — repetition 0 at that resonance, then `reps` with the
+/// frequency drawn from N(resonance, 0.2 Hz) from `seed`; CPG on for t < 4 s, `t_end` s.
+#[derive(Clone, Debug)]
+pub struct Rod {
+    pub f_alone: f64,
+    pub f_arm: f64,
+    pub damping: f64,
+    pub runs: Vec<RodRun>,
+}
+
+pub fn rod(ss: &StateSpace, reps: usize, seed: u64, t_end: f64) -> Result<Rod, String> {
+    let (psi, phi, u_des, kp) = ROD_EP;
+    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
+    let ep = [Ep {
+        posture: vec![
+            ("psi".into(), psi.to_radians()),
+            ("phi".into(), phi.to_radians()),
+        ],
+        u_des,
+        t: 0.0,
+    }];
+    let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())?;
+    let rest = &cmds.rests[0];
+    // the linearisation at rest with the reflex at kp
+    let mut at_kp = ss.clone();
+    for p in &mut at_kp.params {
+        if p.0 == "kp" {
+            p.1 = kp;
+        }
+    }
+    let mut u = rest.u.clone();
+    for m in MUSCLES {
+        let l = ss.inputs.iter().position(|n| *n == format!("{m}.lambda"));
+        let c = ss.states.iter().position(|n| *n == format!("{m}.lCE"));
+        if let (Some(l), Some(c)) = (l, c) {
+            u[l] = rest.x[c];
+        }
+    }
+    let lin = at_kp.linearize(0.0, &rest.x, &u);
+    let n = ss.states.len();
+    let a = nalgebra::DMatrix::from_fn(n, n, |i, j| lin.a.get(i, j));
+    // the rod's spring and mass as `Arm26Rod` writes them (plain params, folded in)
+    let (k_rod, m_rod): (f64, f64) = (300.523, 0.3);
+    let f_alone = (k_rod / m_rod).sqrt() / (2.0 * std::f64::consts::PI);
+    let pole = a
+        .complex_eigenvalues()
+        .iter()
+        .filter(|l| l.im > 0.0)
+        .min_by(|x, y| {
+            let d =
+                |l: &nalgebra::Complex<f64>| (l.im / (2.0 * std::f64::consts::PI) - f_alone).abs();
+            d(x).total_cmp(&d(y))
+        })
+        .copied()
+        .ok_or("the linearisation has no oscillating mode")?;
+    let f_arm = pole.im / (2.0 * std::f64::consts::PI);
+    let damping = -pole.re / pole.norm();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut freqs = vec![f_arm];
+    for _ in 0..reps {
+        let (a, b): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+        let z = (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos();
+        freqs.push(f_arm + ROD_CPG.1 * z);
+    }
+    let (is, ip, ifi) = (
+        ss.states
+            .iter()
+            .position(|s| s == "s.q")
+            .ok_or("no rod coordinate `s`")?,
+        ss.states
+            .iter()
+            .position(|s| s == "psi.q")
+            .ok_or("no psi")?,
+        ss.states
+            .iter()
+            .position(|s| s == "phi.q")
+            .ok_or("no phi")?,
+    );
+    let mut runs = Vec::new();
+    for f in freqs {
+        let params = [
+            ("kp".to_string(), kp),
+            ("u_cpg".to_string(), ROD_CPG.0),
+            ("f_cpg".to_string(), f),
+        ];
+        let traj = movement(ss, &cmds, &params, t_end, DT, 10)?;
+        runs.push(RodRun {
+            f,
+            trajectory: traj
+                .iter()
+                .map(|(t, x)| (*t, 1e3 * x[is], x[ip].to_degrees(), x[ifi].to_degrees()))
+                .collect(),
+        });
+    }
+    Ok(Rod {
+        f_alone,
+        f_arm,
+        damping,
+        runs,
+    })
+}

@@ -51,3 +51,31 @@ fn a_repetition_of_the_main_movement_uses_table2_and_the_spread_is_table2s() {
     let sd = table2_spread()[0].0;
     assert!((sd - 1.637037).abs() < 1e-5, "{sd}");
 }
+
+/// The vibrating rod on the arm, reduced (1.5 s, no repetitions): the linearisation at the
+/// EP puts the rod's mode on the arm just below its own 5.04 Hz and lightly damped, and the
+/// CPG at that frequency builds the rod's swing to several centimetres within 1.5 s while the
+/// arm stays within a few degrees of its EP.
+#[test]
+fn the_cpg_at_the_rods_resonance_on_the_arm_sets_it_swinging() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let c = cellc::compile_file(&root.join("examples/arm26.cell"));
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "Arm26Rod").unwrap();
+    let r = cellarray_studio::arm26_tasks::rod(&ss, 0, 1, 1.5).unwrap();
+    assert!((r.f_alone - 5.037).abs() < 1e-3, "{}", r.f_alone);
+    assert!(r.f_arm > 4.8 && r.f_arm < r.f_alone, "{}", r.f_arm);
+    assert!(r.damping > 0.0 && r.damping < 0.1, "{}", r.damping);
+    let run = &r.runs[0];
+    assert!(
+        run.amplitude(1.0, 1.5) > 40.0,
+        "{}",
+        run.amplitude(1.0, 1.5)
+    );
+    assert!(run.amplitude(1.0, 1.5) > 1.2 * run.amplitude(0.0, 0.5));
+    for p in &run.trajectory {
+        assert!(
+            (p.2 - 76.4).abs() < 5.0 && (p.3 - 61.1).abs() < 8.0,
+            "{p:?}"
+        );
+    }
+}
