@@ -9,7 +9,11 @@ use std::fmt::Write as _;
 
 use plotters::prelude::*;
 
-use cellarray_studio::arm26_tasks::{all_runs, rod, Rod, Run, TABLE6};
+use cellarray::mc::Estimator;
+use cellarray_studio::arm26_tasks::{
+    all_runs, levels, movement_series, rod, rod_series, world, Rod, Run, TABLE6,
+};
+use cellarray_studio::hierarchy::{study, Estimate, Series, Study};
 
 fn plot(path: &std::path::Path, name: &str, runs: &[&Run]) -> Result<(), String> {
     let root = SVGBackend::new(path, (900, 700)).into_drawing_area();
@@ -118,6 +122,171 @@ fn plot_rod(path: &std::path::Path, r: &Rod) -> Result<(), String> {
     root.present().map_err(|e| e.to_string())
 }
 
+fn cell(e: &Estimate) -> String {
+    format!(
+        "{:.3} ± {:.3}{}",
+        e.mean,
+        e.sd,
+        if e.meaningful { "" } else { " †" }
+    )
+}
+
+fn print_study(task: &str, period_ms: f64, st: &Study) {
+    let est = match st.estimator {
+        Estimator::Binning { bins } => format!("binning, {bins} bins"),
+        Estimator::Knn { k, .. } => format!("kNN, k = {k}"),
+    };
+    println!();
+    println!(
+        "{task}, {est}, lag {} ms: bound I(W'; W) = {} bits ({} samples per run)",
+        st.lag as f64 * period_ms,
+        cell(&st.bound),
+        st.bound.samples
+    );
+    println!();
+    println!("| level | MC_W^sel | with all below | with all above |");
+    println!("|---|---:|---:|---:|");
+    for (name, [sel, below, above]) in &st.levels {
+        println!(
+            "| {name} | {} | {} | {} |",
+            cell(sel),
+            cell(below),
+            cell(above)
+        );
+    }
+    let reasons: Vec<&String> = std::iter::once(&st.bound)
+        .chain(st.levels.iter().flat_map(|l| l.1.iter()))
+        .filter_map(|e| e.reason.as_ref())
+        .collect();
+    if let Some(r) = reasons.first() {
+        println!();
+        println!("† not meaningful by the rule, e.g. {r}");
+    }
+    if !st.constant.is_empty() {
+        println!(
+            "constant in some run (its MC is the bound): {}",
+            st.constant.join(", ")
+        );
+    }
+    // the document's claim, at face value: MC_W^sel highest at the highest level
+    let sel: Vec<f64> = st.levels.iter().map(|l| l.1[0].mean).collect();
+    let top = sel.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    println!(
+        "MC_W^sel highest at the highest level: {}",
+        if sel.last() == Some(&top) {
+            "yes"
+        } else {
+            "no"
+        }
+    );
+}
+
+fn plot_mc(path: &std::path::Path, task: &str, st: &Study) -> Result<(), String> {
+    let root = SVGBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let n = st.levels.len();
+    let lo = st
+        .levels
+        .iter()
+        .map(|l| (l.1[0].mean - l.1[0].sd).max(1e-3))
+        .fold(st.bound.mean, f64::min)
+        .max(1e-3)
+        / 2.0;
+    let hi = st
+        .levels
+        .iter()
+        .map(|l| l.1[0].mean + l.1[0].sd)
+        .fold(st.bound.mean, f64::max)
+        * 2.0;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{task}: MC_W^sel per level, bits (log scale; line: the bound I(W'; W))"),
+            ("sans-serif", 18),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..n as f64, (lo..hi).log_scale())
+        .map_err(|e| e.to_string())?;
+    let names: Vec<String> = st.levels.iter().map(|l| l.0.clone()).collect();
+    chart
+        .configure_mesh()
+        .x_labels(n * 2 + 1)
+        .x_label_formatter(&|x| {
+            let k = (x - 0.5).round();
+            if (x - 0.5 - k).abs() < 1e-6 && k >= 0.0 && (k as usize) < names.len() {
+                names[k as usize].clone()
+            } else {
+                String::new()
+            }
+        })
+        .y_desc("bits")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, (_, [sel, _, _])) in st.levels.iter().enumerate() {
+        let x0 = k as f64 + 0.2;
+        let x1 = k as f64 + 0.8;
+        let top = sel.mean.max(lo);
+        let color = if sel.meaningful {
+            BLUE.mix(0.6)
+        } else {
+            RGBColor(160, 160, 160).mix(0.8)
+        };
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [(x0, lo), (x1, top)],
+                color.filled(),
+            )))
+            .map_err(|e| e.to_string())?;
+        let xm = k as f64 + 0.5;
+        let (a, b) = ((sel.mean - sel.sd).max(lo), sel.mean + sel.sd);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(xm, a), (xm, b)],
+                BLACK.stroke_width(2),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, st.bound.mean), (n as f64, st.bound.mean)],
+            RED.stroke_width(2),
+        )))
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// The hierarchy study of one task: tables for both estimators at both lags, and the plot
+/// of the binned estimate at the longer lag as `DIR/mc_<key>.svg`.
+fn hierarchy(
+    dir: &std::path::Path,
+    (task, key): (&str, &str),
+    runs: &[Series],
+    rod: bool,
+    period_ms: f64,
+    lags: [usize; 2],
+) -> Result<(), String> {
+    let w = world(rod);
+    let lv = levels();
+    for est in [
+        Estimator::Binning { bins: 4 },
+        Estimator::Knn { k: 4, bins: 4 },
+    ] {
+        for lag in lags {
+            let st = study(runs, &w, &lv, lag, est)?;
+            print_study(task, period_ms, &st);
+            if matches!(est, Estimator::Binning { .. }) && lag == lags[1] {
+                let title = format!(
+                    "{task}, binning (4 bins), lag {} ms",
+                    lag as f64 * period_ms
+                );
+                plot_mc(&dir.join(format!("mc_{key}.svg")), &title, &st)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 fn main() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let dir = std::path::PathBuf::from(args.next().ok_or("usage: arm26_tasks DIR [SEED]")?);
@@ -190,6 +359,20 @@ fn main() -> Result<(), String> {
             run.amplitude(5.0, 6.0)
         );
     }
+    println!();
+    println!("## Morphological computation across the hierarchy");
+    let mv = movement_series(&ss, 7)?;
+    hierarchy(
+        &dir,
+        ("movement 1->4", "movement_1_to_4"),
+        &mv,
+        false,
+        1.0,
+        [1, 10],
+    )?;
+    let freqs: Vec<f64> = r.runs.iter().map(|x| x.f).collect();
+    let rs = rod_series(&ss_rod, &freqs, 6.0, 5)?;
+    hierarchy(&dir, ("rod", "rod"), &rs, true, 5.0, [1, 4])?;
     eprintln!(
         "{} runs in {:.1} s; CSV and plots in {}",
         runs.len(),

@@ -308,3 +308,195 @@ pub fn rod(ss: &StateSpace, reps: usize, seed: u64, t_end: f64) -> Result<Rod, S
         runs,
     })
 }
+
+/// Each muscle's optimal CE length, m (Table 4, as `examples/arm26.cell` sets them): the
+/// reflex term of eq 12 is scaled by it.
+pub const L_CE_OPT: [f64; 6] = [0.092, 0.093, 0.134, 0.140, 0.151, 0.152];
+/// The CPG's phase per muscle: 0 for the flexors and anteversion muscles, π for the others.
+pub const CPG_PHASE: [f64; 6] = [
+    0.0,
+    std::f64::consts::PI,
+    0.0,
+    std::f64::consts::PI,
+    0.0,
+    std::f64::consts::PI,
+];
+
+/// The levels of the control hierarchy, lowest first, as column names of [`series`]:
+/// muscle forces, activations (the Hatze activation state γ; the activation q is a static
+/// function of γ and lCE), stimulations (eq 12's u), EP commands (u_open and λ).
+pub fn levels() -> Vec<(String, Vec<String>)> {
+    let per = |prefix: &str| MUSCLES.iter().map(|m| format!("{prefix}_{m}")).collect();
+    let mut ep: Vec<String> = per("uopen");
+    ep.extend(per("lambda"));
+    vec![
+        ("muscle forces".into(), per("F")),
+        ("activations".into(), per("gamma")),
+        ("stimulations".into(), per("u")),
+        ("EP commands".into(), ep),
+    ]
+}
+
+/// The world columns: the joint angles and rates, and the rod's deflection and rate when the
+/// model has the rod.
+pub fn world(rod: bool) -> Vec<String> {
+    let mut w: Vec<String> = ["psi", "phi", "psi_rate", "phi_rate"]
+        .map(String::from)
+        .to_vec();
+    if rod {
+        w.extend(["s", "s_rate"].map(String::from));
+    }
+    w
+}
+
+/// A run's time series every `every` RK4 steps (of 1 ms), for the hierarchy: the world, and every
+/// level's actions — forces from the model's outputs, γ from its states, u recomputed from
+/// eq 12 (u_open + kp/lCEopt·(λ − lCE(t − δ)) + u_CPG, clamped to [0, 1], the delayed lCE
+/// read 10 samples back), the commands from their signals.
+fn series(
+    ss: &StateSpace,
+    cmds: &crate::ep_control::Commands,
+    params: &[(String, f64)],
+    t_end: f64,
+    every: usize,
+) -> Result<crate::hierarchy::Series, String> {
+    let traj = movement(ss, cmds, params, t_end, DT, 1)?;
+    let signals = cmds.signals(ss);
+    let mut p = ss.param_defaults();
+    for (n, v) in params {
+        if let Some(i) = ss.params.iter().position(|q| q.0 == *n) {
+            p[i] = *v;
+        }
+    }
+    let param = |n: &str| {
+        ss.params
+            .iter()
+            .position(|q| q.0 == n)
+            .map_or(0.0, |i| p[i])
+    };
+    let (kp, u_cpg, f_cpg, delta) = (param("kp"), param("u_cpg"), param("f_cpg"), param("delta"));
+    let lag = (delta / DT).round() as usize;
+    let st = |n: &str| ss.states.iter().position(|s| s == n);
+    let out = |n: &str| ss.outputs.iter().position(|s| s == n);
+    let inp = |n: &str| ss.inputs.iter().position(|s| s == n);
+    let mut names: Vec<String> = world(st("s.q").is_some());
+    let world_states: Vec<usize> = ["psi.q", "phi.q", "psi.rate", "phi.rate", "s.q", "s.rate"]
+        .iter()
+        .filter_map(|n| st(n))
+        .collect();
+    for prefix in ["F", "gamma", "u", "uopen", "lambda"] {
+        names.extend(MUSCLES.iter().map(|m| format!("{prefix}_{m}")));
+    }
+    let mut columns = vec![Vec::with_capacity(traj.len()); names.len()];
+    for (k, (t, x)) in traj.iter().enumerate().step_by(every.max(1)) {
+        let u: Vec<f64> = signals
+            .iter()
+            .map(|s| s.as_ref().map_or(0.0, |s| s.value(*t)))
+            .collect();
+        let y = ss.output_with(&p, *t, x, &u);
+        let mut row: Vec<f64> = world_states.iter().map(|&i| x[i]).collect();
+        let muscle = |m: &str, f: &dyn Fn(&str) -> Option<usize>, v: &[f64]| {
+            f(m).map(|i| v[i]).ok_or_else(|| format!("no `{m}`"))
+        };
+        for m in MUSCLES {
+            row.push(muscle(&format!("F_{m}"), &out, &y)?);
+        }
+        for m in MUSCLES {
+            row.push(muscle(&format!("{m}.gamma"), &st, x)?);
+        }
+        for (j, m) in MUSCLES.iter().enumerate() {
+            let lce_i = st(&format!("{m}.lCE")).ok_or("no lCE")?;
+            let delayed = traj[k.saturating_sub(lag)].1[lce_i];
+            let u_open = muscle(&format!("{m}.u"), &inp, &u)?;
+            let lambda = muscle(&format!("{m}.lambda"), &inp, &u)?;
+            let cpg = if *t < 4.0 {
+                u_cpg * (2.0 * std::f64::consts::PI * f_cpg * t + CPG_PHASE[j]).sin()
+            } else {
+                0.0
+            };
+            row.push((u_open + kp / L_CE_OPT[j] * (lambda - delayed) + cpg).clamp(0.0, 1.0));
+        }
+        for m in MUSCLES {
+            row.push(muscle(&format!("{m}.u"), &inp, &u)?);
+        }
+        for m in MUSCLES {
+            row.push(muscle(&format!("{m}.lambda"), &inp, &u)?);
+        }
+        for (c, v) in columns.iter_mut().zip(row) {
+            c.push(v);
+        }
+    }
+    Ok(crate::hierarchy::Series { names, columns })
+}
+
+/// The main movement's runs for the hierarchy: as printed and its `reps` repetitions from
+/// Table 2.
+pub fn movement_series(
+    ss: &StateSpace,
+    reps: usize,
+) -> Result<Vec<crate::hierarchy::Series>, String> {
+    let m = &TABLE6[0];
+    let (_, kp, eps) = *m;
+    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
+    let mut out = Vec::new();
+    for r in 0..=reps {
+        let angles = if r == 0 {
+            eps.map(|e| (e.0, e.1))
+        } else {
+            TABLE2[(r - 1) % TABLE2.len()]
+        };
+        let ep: Vec<Ep> = eps
+            .iter()
+            .zip(angles)
+            .map(|(&(_, _, u_des, t), (psi, phi))| Ep {
+                posture: vec![
+                    ("psi".into(), psi.to_radians()),
+                    ("phi".into(), phi.to_radians()),
+                ],
+                u_des,
+                t,
+            })
+            .collect();
+        let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())?;
+        out.push(series(
+            ss,
+            &cmds,
+            &[("kp".into(), kp)],
+            eps[2].3 + SETTLE,
+            1,
+        )?);
+    }
+    Ok(out)
+}
+
+/// The rod task's runs for the hierarchy at the CPG frequencies `freqs`, `t_end` s each,
+/// sampled every `every` ms.
+pub fn rod_series(
+    ss: &StateSpace,
+    freqs: &[f64],
+    t_end: f64,
+    every: usize,
+) -> Result<Vec<crate::hierarchy::Series>, String> {
+    let (psi, phi, u_des, kp) = ROD_EP;
+    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
+    let ep = [Ep {
+        posture: vec![
+            ("psi".into(), psi.to_radians()),
+            ("phi".into(), phi.to_radians()),
+        ],
+        u_des,
+        t: 0.0,
+    }];
+    let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())?;
+    freqs
+        .iter()
+        .map(|&f| {
+            let params = [
+                ("kp".to_string(), kp),
+                ("u_cpg".to_string(), ROD_CPG.0),
+                ("f_cpg".to_string(), f),
+            ];
+            series(ss, &cmds, &params, t_end, every)
+        })
+        .collect()
+}

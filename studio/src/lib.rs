@@ -21,6 +21,7 @@ pub mod report;
 
 pub mod arm26_tasks;
 pub mod ep_control;
+pub mod hierarchy;
 pub mod moment_arms;
 pub mod trim;
 
