@@ -124,6 +124,14 @@ pub fn run(args: McArgs) -> Outcome {
             );
             return Err(Failure::User);
         }
+        if lo == hi {
+            let what = if is_world {
+                "a constant world column tells nothing about the next state"
+            } else {
+                "a constant action says nothing: MC_W is then I(W'; W), its bound, and MC_A is 0"
+            };
+            eprintln!("warning: column `{name}` is constant ({lo}) in every file: {what}");
+        }
     }
     let est = match args.method {
         McMethod::Binning => Estimator::Binning { bins: args.bins },

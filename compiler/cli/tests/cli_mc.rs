@@ -113,6 +113,39 @@ fn text_form_and_starvation_warning() {
 }
 
 #[test]
+fn a_constant_column_is_named_in_a_warning() {
+    let d = scratch("constant");
+    let mut csv = String::from("t,w,a,c\n");
+    let mut w = 0usize;
+    for t in 0..200 {
+        csv.push_str(&format!("{t},{w},{},2.5\n", t % 2));
+        w ^= t % 2;
+    }
+    let f = write(&d, "c.csv", &csv);
+    let o = cellc(&["mc", &f, "--world", "w", "--action", "c", "--bins", "2"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let err = text(&o.stderr);
+    assert!(
+        err.contains(
+            "warning: column `c` is constant (2.5) in every file: a constant action says nothing"
+        ),
+        "{err}"
+    );
+    // MC_W is then the bound I(W'; W) and MC_A 0
+    assert!(
+        text(&o.stdout).contains("MC_A = I(W'; A | W) = 0.0000 bits"),
+        "{}",
+        text(&o.stdout)
+    );
+    let o = cellc(&["mc", &f, "--world", "c", "--action", "a", "--bins", "2"]);
+    assert!(
+        text(&o.stderr).contains("a constant world column tells nothing"),
+        "{}",
+        text(&o.stderr)
+    );
+}
+
+#[test]
 fn several_files_pool_without_crossing_and_knn_runs() {
     let d = scratch("pool");
     // two runs whose concatenation would add a bogus transition at the seam
