@@ -343,20 +343,6 @@ impl Signal {
                     stream: 0,
                 }
             }
-            "table" => {
-                arity(1, 2, "table(profile.csv)")?;
-                let path = args[0].0.trim();
-                let column = if args.len() > 1 {
-                    args[1].0.trim().parse::<usize>().map_err(|_| {
-                        err("the column must be a whole number ≥ 1".into(), args[1].1)
-                    })?
-                } else {
-                    1
-                };
-                let text = read_data(std::path::Path::new(path))
-                    .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
-                table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))?
-            }
             "steps" if args.iter().any(|a| a.0.contains(':')) => {
                 // inline `time: value` pairs, times increasing
                 let (mut t, mut v) = (Vec::new(), Vec::new());
@@ -380,8 +366,14 @@ impl Signal {
                 }
                 Signal::Steps { t, v }
             }
-            "steps" => {
-                arity(1, 2, "steps(commands.csv)")?;
+            // a data file: piecewise linear, or piecewise constant
+            "table" | "steps" => {
+                let form = if name == "table" {
+                    "table(profile.csv)"
+                } else {
+                    "steps(commands.csv)"
+                };
+                arity(1, 2, form)?;
                 let path = args[0].0.trim();
                 let column = if args.len() > 1 {
                     args[1].0.trim().parse::<usize>().map_err(|_| {
@@ -393,7 +385,7 @@ impl Signal {
                 let text = read_data(std::path::Path::new(path))
                     .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
                 match table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))? {
-                    Signal::Table { t, v } => Signal::Steps { t, v },
+                    Signal::Table { t, v } if name == "steps" => Signal::Steps { t, v },
                     other => other,
                 }
             }

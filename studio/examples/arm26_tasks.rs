@@ -15,33 +15,29 @@ use cellarray_studio::arm26_tasks::{
 };
 use cellarray_studio::hierarchy::{study, Estimate, Series, Study};
 
-fn plot(path: &std::path::Path, name: &str, runs: &[&Run]) -> Result<(), String> {
-    let root = SVGBackend::new(path, (900, 700)).into_drawing_area();
+/// One run to plot: whether it is drawn bold, and its samples `(t, value per panel)`.
+type Line = (bool, Vec<(f64, Vec<f64>)>);
+
+/// Stacked panels over time, one per `(caption, y label)`.
+fn panels(path: &std::path::Path, titles: &[(String, &str)], runs: &[Line]) -> Result<(), String> {
+    let root = SVGBackend::new(path, (900, 300 * titles.len() as u32 + 100)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let panels = root.split_evenly((2, 1));
+    let areas = root.split_evenly((titles.len(), 1));
     let t_end = runs
         .iter()
-        .filter_map(|r| r.trajectory.last().map(|p| p.0))
+        .filter_map(|r| r.1.last().map(|p| p.0))
         .fold(0.0, f64::max);
-    for (k, (panel, label)) in panels
-        .iter()
-        .zip(["ψ (shoulder), °", "φ (elbow), °"])
-        .enumerate()
-    {
-        let value = |p: &(f64, f64, f64)| if k == 0 { p.1 } else { p.2 };
+    for (k, (area, (caption, label))) in areas.iter().zip(titles).enumerate() {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for r in runs {
-            for p in &r.trajectory {
-                lo = lo.min(value(p));
-                hi = hi.max(value(p));
+        for (_, r) in runs {
+            for p in r {
+                lo = lo.min(p.1[k]);
+                hi = hi.max(p.1[k]);
             }
         }
-        let pad = ((hi - lo) * 0.05).max(1.0);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!("movement {name}: {label} (repetition 0 as printed, bold)"),
-                ("sans-serif", 18),
-            )
+        let pad = ((hi - lo) * 0.05).max(0.1);
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, ("sans-serif", 18))
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(55)
@@ -50,76 +46,68 @@ fn plot(path: &std::path::Path, name: &str, runs: &[&Run]) -> Result<(), String>
         chart
             .configure_mesh()
             .x_desc("t, s")
-            .y_desc(label)
+            .y_desc(*label)
             .draw()
             .map_err(|e| e.to_string())?;
-        for r in runs {
-            let style = if r.repetition == 0 {
+        for (i, (bold, r)) in runs.iter().enumerate() {
+            let style = if *bold {
                 BLACK.stroke_width(3)
             } else {
-                Palette99::pick(r.repetition).stroke_width(1)
+                Palette99::pick(i).stroke_width(1)
             };
             chart
-                .draw_series(LineSeries::new(
-                    r.trajectory.iter().map(|p| (p.0, value(p))),
-                    style,
-                ))
+                .draw_series(LineSeries::new(r.iter().map(|p| (p.0, p.1[k])), style))
                 .map_err(|e| e.to_string())?;
         }
     }
     root.present().map_err(|e| e.to_string())
 }
 
-fn plot_rod(path: &std::path::Path, r: &Rod) -> Result<(), String> {
-    let root = SVGBackend::new(path, (900, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let panels = root.split_evenly((3, 1));
-    let t_end = r.runs[0].trajectory.last().map_or(1.0, |p| p.0);
-    let labels = ["rod deflection, mm", "ψ (shoulder), °", "φ (elbow), °"];
-    for (k, (panel, label)) in panels.iter().zip(labels).enumerate() {
-        let value = |p: &(f64, f64, f64, f64)| [p.1, p.2, p.3][k];
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for run in &r.runs {
-            for p in &run.trajectory {
-                lo = lo.min(value(p));
-                hi = hi.max(value(p));
-            }
-        }
-        let pad = ((hi - lo) * 0.05).max(0.1);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(
-                format!(
-                    "vibrating rod: {label} (CPG on for t < 4 s; bold: at {:.2} Hz)",
-                    r.f_arm
-                ),
-                ("sans-serif", 18),
+fn plot(path: &std::path::Path, name: &str, runs: &[&Run]) -> Result<(), String> {
+    let titles: Vec<(String, &str)> = ["ψ (shoulder), °", "φ (elbow), °"]
+        .iter()
+        .map(|l| {
+            (
+                format!("movement {name}: {l} (repetition 0 as printed, bold)"),
+                *l,
             )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("t, s")
-            .y_desc(label)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        for (i, run) in r.runs.iter().enumerate() {
-            let style = if i == 0 {
-                BLACK.stroke_width(2)
-            } else {
-                Palette99::pick(i).stroke_width(1)
-            };
-            chart
-                .draw_series(LineSeries::new(
-                    run.trajectory.iter().map(|p| (p.0, value(p))),
-                    style,
-                ))
-                .map_err(|e| e.to_string())?;
-        }
-    }
-    root.present().map_err(|e| e.to_string())
+        })
+        .collect();
+    let series: Vec<Line> = runs
+        .iter()
+        .map(|r| {
+            let s = r.trajectory.iter().map(|p| (p.0, vec![p.1, p.2])).collect();
+            (r.repetition == 0, s)
+        })
+        .collect();
+    panels(path, &titles, &series)
+}
+
+fn plot_rod(path: &std::path::Path, r: &Rod) -> Result<(), String> {
+    let titles: Vec<(String, &str)> = ["rod deflection, mm", "ψ (shoulder), °", "φ (elbow), °"]
+        .iter()
+        .map(|l| {
+            let c = format!(
+                "vibrating rod: {l} (CPG on for t < 4 s; bold: at {:.2} Hz)",
+                r.f_arm
+            );
+            (c, *l)
+        })
+        .collect();
+    let series: Vec<Line> = r
+        .runs
+        .iter()
+        .enumerate()
+        .map(|(i, run)| {
+            let s = run
+                .trajectory
+                .iter()
+                .map(|p| (p.0, vec![p.1, p.2, p.3]))
+                .collect();
+            (i == 0, s)
+        })
+        .collect();
+    panels(path, &titles, &series)
 }
 
 fn cell(e: &Estimate) -> String {
