@@ -1043,7 +1043,10 @@ fn assert_sane(text: &str) {
     let c = compile(text);
     for d in &c.diagnostics {
         for l in &d.labels {
-            assert!(l.span.lo <= l.span.hi && l.span.hi <= text.len(), "{d:?}");
+            // a label may point into another file (the prelude's `Torque`, `Spring`)
+            let file = c.sources.text(l.span.file);
+            assert!(l.span.lo <= l.span.hi && l.span.hi <= file.len(), "{d:?}");
+            assert!(file.is_char_boundary(l.span.lo) && file.is_char_boundary(l.span.hi));
         }
     }
     assert_eq!(c.module.is_some(), !c.has_errors());
