@@ -327,33 +327,11 @@ pub const MAX_MODEL_BYTES: u64 = 16 << 20;
 /// [`MAX_MODEL_BYTES`]); a directory or a device such as `/dev/zero` is refused before it
 /// is read.
 fn read_source(path: &Path) -> std::io::Result<Vec<u8>> {
-    use std::io::{Error, ErrorKind, IsTerminal, Read};
-    let file = std::fs::File::open(path)?;
-    let kind = file.metadata()?.file_type();
-    if kind.is_dir() {
-        return Err(Error::new(ErrorKind::InvalidInput, "it is a directory"));
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if kind.is_block_device() || (kind.is_char_device() && !file.is_terminal()) {
-            return Err(Error::new(
-                ErrorKind::InvalidInput,
-                "it is a device, not a file (pipes and standard input are read)",
-            ));
-        }
-    }
     let mut bytes = Vec::new();
-    file.take(MAX_MODEL_BYTES + 1).read_to_end(&mut bytes)?;
-    if bytes.len() as u64 > MAX_MODEL_BYTES {
-        return Err(Error::new(
-            ErrorKind::InvalidData,
-            format!(
-                "it is longer than {} MiB, the most a model file may have",
-                MAX_MODEL_BYTES >> 20
-            ),
-        ));
-    }
+    std::io::Read::read_to_end(
+        &mut cellarray_kernel::files::open_limited(path, MAX_MODEL_BYTES, "a model file")?,
+        &mut bytes,
+    )?;
     Ok(bytes)
 }
 

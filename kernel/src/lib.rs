@@ -5,6 +5,7 @@
 //! and the nonlinear remainders as [`Tape`]s with per-cell bindings; [`symbols`] numbers a
 //! cell's local symbols.
 
+pub mod files;
 pub mod func;
 pub mod layout;
 pub mod linearize;

@@ -417,49 +417,7 @@ pub const MAX_DATA_BYTES: u64 = 256 << 20;
 /// device such as `/dev/zero` is refused before anything is read, and reading past
 /// [`MAX_DATA_BYTES`] is an error that names the limit (not a silent truncation).
 pub fn open_data(path: &std::path::Path) -> std::io::Result<impl std::io::Read> {
-    use std::io::{Error, ErrorKind, IsTerminal};
-    let file = std::fs::File::open(path)?;
-    let kind = file.metadata()?.file_type();
-    if kind.is_dir() {
-        return Err(Error::new(ErrorKind::InvalidInput, "it is a directory"));
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if kind.is_block_device() || (kind.is_char_device() && !file.is_terminal()) {
-            return Err(Error::new(
-                ErrorKind::InvalidInput,
-                "it is a device, not a file (pipes and standard input are read)",
-            ));
-        }
-    }
-    Ok(Limited {
-        inner: file,
-        left: MAX_DATA_BYTES,
-    })
-}
-
-/// A reader that fails once more than its limit has been read.
-struct Limited<R> {
-    inner: R,
-    left: u64,
-}
-
-impl<R: std::io::Read> std::io::Read for Limited<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        if n as u64 > self.left {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!(
-                    "it is longer than {} MiB, the most a data file may have",
-                    MAX_DATA_BYTES >> 20
-                ),
-            ));
-        }
-        self.left -= n as u64;
-        Ok(n)
-    }
+    cellarray_kernel::files::open_limited(path, MAX_DATA_BYTES, "a data file")
 }
 
 /// The text of a data file (see [`open_data`]).
