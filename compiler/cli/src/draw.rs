@@ -200,7 +200,7 @@ pub fn run(args: DrawArgs) -> Outcome {
         let module = compile(file)?;
         let opts = SystemOptions {
             open: args.open.clone(),
-            at: crate::moment_arms::postures(&args.at, 1.0)?,
+            at: crate::moment_arms::postures("--at", &args.at, 1.0)?,
         };
         if module.array(model).is_some() && !args.open.is_empty() {
             eprintln!("error: --open names elements of a system; `{model}` is an array");

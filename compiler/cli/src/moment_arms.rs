@@ -58,39 +58,43 @@ fn number(s: &str, what: &str) -> Result<f64, Failure> {
     }
 }
 
-/// The coordinates `--at` sets: `NAME=VALUE` items, repeated or joined by commas
-/// (`psi=30deg,phi=90deg`). A value is multiplied by `scale` (π/180 under `--degrees`) unless
-/// it ends in `deg` (degrees) or `rad` (taken as it is). `cellc moment-arms` and `cellc draw`
-/// both read postures with it.
-pub(crate) fn postures(items: &[String], scale: f64) -> Result<Vec<(String, f64)>, Failure> {
+/// The coordinates an option (`--at`, `--hold`) sets: `NAME=VALUE` items, repeated or joined
+/// by commas (`psi=30deg,phi=90deg`). A value is multiplied by `scale` (π/180 under
+/// `--degrees`) unless it ends in `deg` (degrees) or `rad` (taken as it is). `cellc
+/// moment-arms`, `cellc draw` and `cellc trim` read postures with it.
+pub(crate) fn postures(
+    option: &str,
+    items: &[String],
+    scale: f64,
+) -> Result<Vec<(String, f64)>, Failure> {
     let mut at: Vec<(String, f64)> = Vec::new();
     for (whole, a) in items.iter().flat_map(|w| w.split(',').map(move |a| (w, a))) {
         if a.trim().is_empty() {
             return Err(user(format!(
-                "--at `{whole}` has an empty item (two commas, or one at an end)"
+                "{option} `{whole}` has an empty item (two commas, or one at an end)"
             )));
         }
         let Some((name, v)) = a.split_once('=') else {
             return Err(user(format!(
-                "--at `{a}`: expected NAME=VALUE (e.g. psi=30deg), several joined by commas"
+                "{option} `{a}`: expected NAME=VALUE (e.g. psi=30deg), several joined by commas"
             )));
         };
         let name = name.trim();
         if name.is_empty() {
             return Err(user(format!(
-                "--at `{a}`: the coordinate's name is missing"
+                "{option} `{a}`: the coordinate's name is missing"
             )));
         }
         if at.iter().any(|(n, _)| n == name) {
-            return Err(user(format!("--at `{name}` is given twice")));
+            return Err(user(format!("{option} `{name}` is given twice")));
         }
         let v = v.trim();
         let value = if let Some(d) = v.strip_suffix("deg") {
-            number(d, &format!("--at {name}"))?.to_radians()
+            number(d, &format!("{option} {name}"))?.to_radians()
         } else if let Some(r) = v.strip_suffix("rad") {
-            number(r, &format!("--at {name}"))?
+            number(r, &format!("{option} {name}"))?
         } else {
-            number(v, &format!("--at {name}"))? * scale
+            number(v, &format!("{option} {name}"))? * scale
         };
         at.push((name.to_string(), value));
     }
@@ -132,7 +136,7 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
     };
     let shown = range(&args.range)?;
     let values: Vec<f64> = shown.iter().map(|v| v * scale).collect();
-    let at = postures(&args.at, scale)?;
+    let at = postures("--at", &args.at, scale)?;
     let c = compile_with_sources(&args.file)?;
     let ss = stamp(&args.file, &c, &args.model)?;
     let table =

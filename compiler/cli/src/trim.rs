@@ -15,7 +15,7 @@ pub const HELP: &str = "Examples:
   cellc trim examples/arm26.cell --model Arm26 --hold psi=40.8deg --hold phi=69.2deg \\
       --free '*.u' --u-des 0.1 --format json > ep.json
 
---hold NAME=VALUE holds a coordinate of the mechanism at VALUE (a number, or degrees with
+--hold NAME=VALUE (several joined by commas) holds a coordinate of the mechanism at VALUE (a number, or degrees with
 `deg`) and its rate at 0; any state may be held by its name (`tip.x=0.01`). Every other state
 is an unknown, and every state derivative must vanish. --free names the inputs the solve
 chooses (names, comma lists, or `*.u`-style patterns: `*` matches any prefix), each within
@@ -61,23 +61,17 @@ fn user(msg: String) -> Failure {
     Failure::User
 }
 
-/// `NAME=VALUE` with VALUE a finite number, or degrees with `deg` when `angles`.
-fn assignment(s: &str, what: &str, angles: bool) -> Result<(String, f64, bool), Failure> {
+/// `NAME=VALUE` with VALUE a finite number.
+fn assignment(s: &str, what: &str) -> Result<(String, f64), Failure> {
     let Some((name, v)) = s.split_once('=') else {
         return Err(user(format!("{what} `{s}`: expected NAME=VALUE")));
     };
-    let v = v.trim();
-    let (text, deg) = match v.strip_suffix("deg") {
-        Some(t) if angles => (t.trim(), true),
-        _ => (v, false),
-    };
-    match text.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok((
-            name.trim().to_string(),
-            if deg { x.to_radians() } else { x },
-            deg,
-        )),
-        _ => Err(user(format!("{what} `{s}`: `{v}` is not a finite number"))),
+    match v.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok((name.trim().to_string(), x)),
+        _ => Err(user(format!(
+            "{what} `{s}`: `{}` is not a finite number",
+            v.trim()
+        ))),
     }
 }
 
@@ -101,8 +95,12 @@ pub fn run(args: TrimArgs) -> Outcome {
         held.push((s, v));
         Ok(())
     };
-    for h in &args.hold {
-        let (name, v, deg) = assignment(h, "--hold", true)?;
+    for (name, v) in crate::moment_arms::postures("--hold", &args.hold, 1.0)? {
+        let h = format!("{name}={v}");
+        // limits are shown in degrees where the posture was given in degrees
+        let deg = args.hold.iter().flat_map(|w| w.split(',')).any(|a| {
+            a.trim_start().starts_with(&format!("{name}=")) && a.trim_end().ends_with("deg")
+        });
         if let Some(k) = mech.names.iter().position(|n| *n == name) {
             if let Some(&(_, lo, hi)) = mech.limits.iter().find(|l| l.0 == k) {
                 if v < lo || v > hi {
@@ -114,7 +112,7 @@ pub fn run(args: TrimArgs) -> Outcome {
                         }
                     };
                     return Err(user(format!(
-                        "--hold `{h}`: outside the limits of `{name}`, [{}, {}]",
+                        "--hold `{name}`: outside the limits of `{name}`, [{}, {}]",
                         show(lo),
                         show(hi)
                     )));
@@ -191,7 +189,7 @@ pub fn run(args: TrimArgs) -> Outcome {
     }
     let mut u = vec![0.0; ss.inputs.len()];
     for a in &args.input {
-        let (name, v, _) = assignment(a, "--input", false)?;
+        let (name, v) = assignment(a, "--input")?;
         let Some(i) = ss.inputs.iter().position(|n| *n == name) else {
             return Err(user(format!(
                 "--input `{a}`: {} has no input `{name}` (its inputs: {})",
@@ -208,7 +206,7 @@ pub fn run(args: TrimArgs) -> Outcome {
     }
     let mut params = ss.param_defaults();
     for a in &args.param {
-        let (name, v, _) = assignment(a, "--param", false)?;
+        let (name, v) = assignment(a, "--param")?;
         let Some(i) = ss.params.iter().position(|p| p.0 == name) else {
             let names: Vec<&str> = ss.params.iter().map(|p| p.0.as_str()).collect();
             return Err(user(format!(
