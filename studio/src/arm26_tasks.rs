@@ -90,6 +90,71 @@ pub fn table2_spread() -> [(f64, f64); 3] {
     })
 }
 
+/// The arm's EP at `(ψ°, φ°)` with co-contraction `u_des`, switched to at `t`.
+fn arm_ep((psi, phi): (f64, f64), u_des: f64, t: f64) -> Ep {
+    Ep {
+        posture: vec![
+            ("psi".into(), psi.to_radians()),
+            ("phi".into(), phi.to_radians()),
+        ],
+        u_des,
+        t,
+    }
+}
+
+/// The commands of movement `m` with the EP angles `angles` (degrees).
+fn movement_commands(
+    ss: &StateSpace,
+    m: &Movement,
+    angles: [(f64, f64); 3],
+) -> Result<crate::ep_control::Commands, String> {
+    let eps: Vec<Ep> =
+        m.2.iter()
+            .zip(angles)
+            .map(|(&(_, _, u_des, t), a)| arm_ep(a, u_des, t))
+            .collect();
+    commands(ss, &muscle_names(), &eps, &ss.param_defaults())
+}
+
+fn muscle_names() -> Vec<String> {
+    MUSCLES.map(String::from).to_vec()
+}
+
+/// A standard normal draw (Box–Muller from two uniform draws in (0, 1]).
+fn normal(rng: &mut StdRng) -> f64 {
+    let (a, b): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
+    (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
+}
+
+/// The EP angles of repetition `r` (0 = as printed) of the main movement: Table 2's rows.
+fn main_movement_angles(r: usize) -> [(f64, f64); 3] {
+    if r == 0 {
+        TABLE6[0].2.map(|e| (e.0, e.1))
+    } else {
+        TABLE2[(r - 1) % TABLE2.len()]
+    }
+}
+
+/// The rod task's commands: its one EP.
+fn rod_commands(ss: &StateSpace) -> Result<crate::ep_control::Commands, String> {
+    let (psi, phi, u_des, _) = ROD_EP;
+    commands(
+        ss,
+        &muscle_names(),
+        &[arm_ep((psi, phi), u_des, 0.0)],
+        &ss.param_defaults(),
+    )
+}
+
+/// The params of a rod run at CPG frequency `f`: the EP's kp, the CPG on.
+fn rod_params(f: f64) -> [(String, f64); 3] {
+    [
+        ("kp".to_string(), ROD_EP.3),
+        ("u_cpg".to_string(), ROD_CPG.0),
+        ("f_cpg".to_string(), f),
+    ]
+}
+
 /// One run: the movement, its repetition (0 = Table 6 as printed), the EP angles used, the
 /// trajectory `(t, ψ°, φ°)` every 10 ms and the final posture's error from the last EP.
 #[derive(Clone, Debug)]
@@ -109,20 +174,7 @@ pub fn run(
     angles: [(f64, f64); 3],
 ) -> Result<Run, String> {
     let (name, kp, eps) = *m;
-    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
-    let ep: Vec<Ep> = eps
-        .iter()
-        .zip(angles)
-        .map(|(&(_, _, u_des, t), (psi, phi))| Ep {
-            posture: vec![
-                ("psi".into(), psi.to_radians()),
-                ("phi".into(), phi.to_radians()),
-            ],
-            u_des,
-            t,
-        })
-        .collect();
-    let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())
+    let cmds = movement_commands(ss, m, angles)
         .map_err(|e| format!("{name} repetition {repetition}: {e}"))?;
     let t_end = eps[2].3 + SETTLE;
     let traj = movement(ss, &cmds, &[("kp".into(), kp)], t_end, DT, 10)?;
@@ -156,23 +208,18 @@ pub fn run(
 pub fn all_runs(ss: &StateSpace, reps: usize, seed: u64) -> Result<Vec<Run>, String> {
     let spread = table2_spread();
     let mut rng = StdRng::seed_from_u64(seed);
-    let mut normal = move || {
-        // Box–Muller from two uniform draws in (0, 1]
-        let (a, b): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
-        (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-    };
     let mut runs = Vec::new();
     for (i, m) in TABLE6.iter().enumerate() {
         let printed = m.2.map(|e| (e.0, e.1));
         runs.push(run(ss, m, 0, printed)?);
         for r in 0..reps {
             let angles = if i == 0 {
-                TABLE2[r % TABLE2.len()]
+                main_movement_angles(r + 1)
             } else {
                 let mut a = printed;
                 for (k, ak) in a.iter_mut().enumerate() {
-                    ak.0 += spread[k].0 * normal();
-                    ak.1 += spread[k].1 * normal();
+                    ak.0 += spread[k].0 * normal(&mut rng);
+                    ak.1 += spread[k].1 * normal(&mut rng);
                 }
                 a
             };
@@ -218,17 +265,8 @@ pub struct Rod {
 }
 
 pub fn rod(ss: &StateSpace, reps: usize, seed: u64, t_end: f64) -> Result<Rod, String> {
-    let (psi, phi, u_des, kp) = ROD_EP;
-    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
-    let ep = [Ep {
-        posture: vec![
-            ("psi".into(), psi.to_radians()),
-            ("phi".into(), phi.to_radians()),
-        ],
-        u_des,
-        t: 0.0,
-    }];
-    let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())?;
+    let kp = ROD_EP.3;
+    let cmds = rod_commands(ss)?;
     let rest = &cmds.rests[0];
     // the linearisation at rest with the reflex at kp
     let mut at_kp = ss.clone();
@@ -267,9 +305,7 @@ pub fn rod(ss: &StateSpace, reps: usize, seed: u64, t_end: f64) -> Result<Rod, S
     let mut rng = StdRng::seed_from_u64(seed);
     let mut freqs = vec![f_arm];
     for _ in 0..reps {
-        let (a, b): (f64, f64) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
-        let z = (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos();
-        freqs.push(f_arm + ROD_CPG.1 * z);
+        freqs.push(f_arm + ROD_CPG.1 * normal(&mut rng));
     }
     let (is, ip, ifi) = (
         ss.states
@@ -287,12 +323,7 @@ pub fn rod(ss: &StateSpace, reps: usize, seed: u64, t_end: f64) -> Result<Rod, S
     );
     let mut runs = Vec::new();
     for f in freqs {
-        let params = [
-            ("kp".to_string(), kp),
-            ("u_cpg".to_string(), ROD_CPG.0),
-            ("f_cpg".to_string(), f),
-        ];
-        let traj = movement(ss, &cmds, &params, t_end, DT, 10)?;
+        let traj = movement(ss, &cmds, &rod_params(f), t_end, DT, 10)?;
         runs.push(RodRun {
             f,
             trajectory: traj
@@ -376,52 +407,58 @@ fn series(
     };
     let (kp, u_cpg, f_cpg, delta) = (param("kp"), param("u_cpg"), param("f_cpg"), param("delta"));
     let lag = (delta / DT).round() as usize;
-    let st = |n: &str| ss.states.iter().position(|s| s == n);
-    let out = |n: &str| ss.outputs.iter().position(|s| s == n);
-    let inp = |n: &str| ss.inputs.iter().position(|s| s == n);
-    let mut names: Vec<String> = world(st("s.q").is_some());
+    let find = |names: &[String], n: String| {
+        names
+            .iter()
+            .position(|s| *s == n)
+            .ok_or_else(|| format!("{} has no `{n}`", ss.model))
+    };
+    let per_muscle = |names: &[String], f: &dyn Fn(&str) -> String| {
+        MUSCLES
+            .iter()
+            .map(|m| find(names, f(m)))
+            .collect::<Result<Vec<usize>, String>>()
+    };
+    // where every column is read, found once
+    let force = per_muscle(&ss.outputs, &|m| format!("F_{m}"))?;
+    let gamma = per_muscle(&ss.states, &|m| format!("{m}.gamma"))?;
+    let lce = per_muscle(&ss.states, &|m| format!("{m}.lCE"))?;
+    let u_open = per_muscle(&ss.inputs, &|m| format!("{m}.u"))?;
+    let lambda = per_muscle(&ss.inputs, &|m| format!("{m}.lambda"))?;
+    let has_rod = ss.states.iter().any(|s| s == "s.q");
     let world_states: Vec<usize> = ["psi.q", "phi.q", "psi.rate", "phi.rate", "s.q", "s.rate"]
         .iter()
-        .filter_map(|n| st(n))
+        .filter_map(|n| ss.states.iter().position(|s| s == n))
         .collect();
+    let mut names: Vec<String> = world(has_rod);
     for prefix in ["F", "gamma", "u", "uopen", "lambda"] {
         names.extend(MUSCLES.iter().map(|m| format!("{prefix}_{m}")));
     }
-    let mut columns = vec![Vec::with_capacity(traj.len()); names.len()];
+    let mut columns = vec![Vec::with_capacity(traj.len() / every.max(1) + 1); names.len()];
     for (k, (t, x)) in traj.iter().enumerate().step_by(every.max(1)) {
         let u: Vec<f64> = signals
             .iter()
             .map(|s| s.as_ref().map_or(0.0, |s| s.value(*t)))
             .collect();
         let y = ss.output_with(&p, *t, x, &u);
-        let mut row: Vec<f64> = world_states.iter().map(|&i| x[i]).collect();
-        let muscle = |m: &str, f: &dyn Fn(&str) -> Option<usize>, v: &[f64]| {
-            f(m).map(|i| v[i]).ok_or_else(|| format!("no `{m}`"))
-        };
-        for m in MUSCLES {
-            row.push(muscle(&format!("F_{m}"), &out, &y)?);
-        }
-        for m in MUSCLES {
-            row.push(muscle(&format!("{m}.gamma"), &st, x)?);
-        }
-        for (j, m) in MUSCLES.iter().enumerate() {
-            let lce_i = st(&format!("{m}.lCE")).ok_or("no lCE")?;
-            let delayed = traj[k.saturating_sub(lag)].1[lce_i];
-            let u_open = muscle(&format!("{m}.u"), &inp, &u)?;
-            let lambda = muscle(&format!("{m}.lambda"), &inp, &u)?;
+        let delayed = &traj[k.saturating_sub(lag)].1;
+        let stimulation = (0..MUSCLES.len()).map(|j| {
             let cpg = if *t < 4.0 {
                 u_cpg * (2.0 * std::f64::consts::PI * f_cpg * t + CPG_PHASE[j]).sin()
             } else {
                 0.0
             };
-            row.push((u_open + kp / L_CE_OPT[j] * (lambda - delayed) + cpg).clamp(0.0, 1.0));
-        }
-        for m in MUSCLES {
-            row.push(muscle(&format!("{m}.u"), &inp, &u)?);
-        }
-        for m in MUSCLES {
-            row.push(muscle(&format!("{m}.lambda"), &inp, &u)?);
-        }
+            let reflex = kp / L_CE_OPT[j] * (u[lambda[j]] - delayed[lce[j]]);
+            (u[u_open[j]] + reflex + cpg).clamp(0.0, 1.0)
+        });
+        let row = world_states
+            .iter()
+            .map(|&i| x[i])
+            .chain(force.iter().map(|&i| y[i]))
+            .chain(gamma.iter().map(|&i| x[i]))
+            .chain(stimulation)
+            .chain(u_open.iter().map(|&i| u[i]))
+            .chain(lambda.iter().map(|&i| u[i]));
         for (c, v) in columns.iter_mut().zip(row) {
             c.push(v);
         }
@@ -437,27 +474,9 @@ pub fn movement_series(
 ) -> Result<Vec<crate::hierarchy::Series>, String> {
     let m = &TABLE6[0];
     let (_, kp, eps) = *m;
-    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
     let mut out = Vec::new();
     for r in 0..=reps {
-        let angles = if r == 0 {
-            eps.map(|e| (e.0, e.1))
-        } else {
-            TABLE2[(r - 1) % TABLE2.len()]
-        };
-        let ep: Vec<Ep> = eps
-            .iter()
-            .zip(angles)
-            .map(|(&(_, _, u_des, t), (psi, phi))| Ep {
-                posture: vec![
-                    ("psi".into(), psi.to_radians()),
-                    ("phi".into(), phi.to_radians()),
-                ],
-                u_des,
-                t,
-            })
-            .collect();
-        let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())?;
+        let cmds = movement_commands(ss, m, main_movement_angles(r))?;
         out.push(series(
             ss,
             &cmds,
@@ -477,26 +496,9 @@ pub fn rod_series(
     t_end: f64,
     every: usize,
 ) -> Result<Vec<crate::hierarchy::Series>, String> {
-    let (psi, phi, u_des, kp) = ROD_EP;
-    let muscles: Vec<String> = MUSCLES.map(String::from).to_vec();
-    let ep = [Ep {
-        posture: vec![
-            ("psi".into(), psi.to_radians()),
-            ("phi".into(), phi.to_radians()),
-        ],
-        u_des,
-        t: 0.0,
-    }];
-    let cmds = commands(ss, &muscles, &ep, &ss.param_defaults())?;
+    let cmds = rod_commands(ss)?;
     freqs
         .iter()
-        .map(|&f| {
-            let params = [
-                ("kp".to_string(), kp),
-                ("u_cpg".to_string(), ROD_CPG.0),
-                ("f_cpg".to_string(), f),
-            ];
-            series(ss, &cmds, &params, t_end, every)
-        })
+        .map(|&f| series(ss, &cmds, &rod_params(f), t_end, every))
         .collect()
 }
