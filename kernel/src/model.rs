@@ -168,7 +168,7 @@ pub struct StateSpace {
     /// params' defaults.
     pub delays: Vec<f64>,
     /// The delay lines whose time depends on tunable params: line `rows[k]`'s time is
-    /// output k ([`StateSpace::delay_times_at`]).
+    /// output k ([`ParamTape::scatter`] over `delays`).
     pub delay_times: ParamTape,
     /// Generalized coordinates and the mass-matrix solve (empty for a 1-D network).
     pub mechanism: Mechanism,
@@ -364,13 +364,6 @@ impl StateSpace {
     /// The length of that vector `p`: the tunable params and the delay lines.
     pub fn n_params_and_delays(&self) -> usize {
         self.params.len() + self.delays.len()
-    }
-
-    /// Every delay line's time at `params` into `tau` (one per line), using `work`
-    /// ([`Tape::slots`] of [`StateSpace::delay_times`] long). Allocation-free.
-    pub fn delay_times_at(&self, params: &[f64], work: &mut [f64], tau: &mut [f64]) {
-        tau.copy_from_slice(&self.delays);
-        self.delay_times.scatter(params, work, tau);
     }
 
     /// Where the current value of delay line `l` sits in that vector `p`.
