@@ -350,14 +350,8 @@ fn settle(e: &Eval, z: &mut [f64], w: &[f64]) -> Result<(), usize> {
     if ns == 0 {
         return Ok(());
     }
-    let norm = |r: &[f64]| e.states.iter().map(|&s| r[s].abs()).fold(0.0, f64::max);
-    let worst = |r: &[f64]| {
-        e.states
-            .iter()
-            .copied()
-            .max_by(|&a, &b| r[a].abs().total_cmp(&r[b].abs()))
-            .unwrap_or(0)
-    };
+    let norm = |r: &[f64]| largest(r, &e.states).1;
+    let worst = |r: &[f64]| largest(r, &e.states).0;
     let mut r = e.f_at(z, w);
     for _ in 0..100 {
         if !r.iter().all(|v| v.is_finite()) {
