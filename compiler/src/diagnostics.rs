@@ -138,6 +138,10 @@ impl SourceMap {
             .map(|f| f.name().as_str())
             .unwrap_or("<unknown>")
     }
+    /// Every file read, as `(name, text)`, in the order read.
+    pub fn files(&self) -> impl Iterator<Item = (&str, &str)> + '_ {
+        (0..self.count).map(|id| (self.name(id), self.text(id)))
+    }
     pub fn text(&self, file: FileId) -> &str {
         self.files
             .get(file)

@@ -67,6 +67,10 @@ pub enum SimError {
     },
     /// The implicit step of a nonlinear model failed.
     Newton(NewtonError),
+    /// The caller's `progress` asked to stop (an interrupt) after the step that reached `t`.
+    Stopped {
+        t: f64,
+    },
 }
 
 /// The state growing away from zero fastest at `t`, as `(state, value, rate)`, if it has
@@ -159,7 +163,13 @@ impl Model for Watch<'_> {
 /// After a run diverged: replay from the last finite state `(t, x)` over `h` in small RK4
 /// steps, watching for the first cell equation that is not finite. `None` when no equation
 /// is to blame (the solution itself grew without bound).
-fn blame(model: &mut dyn Model, drive: &mut Drive, t: f64, x: &[f64], h: f64) -> Option<SimError> {
+fn blame(
+    model: &mut dyn Model,
+    drive: &mut dyn Inputs,
+    t: f64,
+    x: &[f64],
+    h: f64,
+) -> Option<SimError> {
     let n = model.n_states();
     let mut watch = Watch {
         inner: model,
@@ -203,6 +213,24 @@ pub fn simulate(
     sample: &mut Recorder,
     progress: &mut dyn FnMut(f64),
 ) -> Result<RunStats, SimError> {
+    simulate_with(model, drive, method, t_end, every, sample, &mut |t| {
+        progress(t);
+        true
+    })
+}
+
+/// [`simulate`] with any source of inputs (a [`Drive`], a closure, a caller's own type), and
+/// a `progress(t)` that may stop the run: when it returns `false`, the run ends with
+/// [`SimError::Stopped`] (the samples so far have been recorded).
+pub fn simulate_with(
+    model: &mut dyn Model,
+    drive: &mut dyn Inputs,
+    method: Method,
+    t_end: f64,
+    every: usize,
+    sample: &mut Recorder,
+    progress: &mut dyn FnMut(f64) -> bool,
+) -> Result<RunStats, SimError> {
     let n = model.n_states();
     let every = every.max(1);
     let mut x = vec![0.0; n];
@@ -213,7 +241,7 @@ pub fn simulate(
     drive.eval(0.0, &mut u);
     model.accept(0.0, &x, &u);
     let mut emit =
-        |model: &mut dyn Model, drive: &mut Drive, t: f64, x: &[f64], stats: &mut RunStats| {
+        |model: &mut dyn Model, drive: &mut dyn Inputs, t: f64, x: &[f64], stats: &mut RunStats| {
             drive.eval(t, &mut u);
             model.outputs(t, x, &u, &mut y);
             sample(t, x, &y);
@@ -269,7 +297,9 @@ pub fn simulate(
                 if (k + 1).is_multiple_of(every) || k + 1 == steps {
                     emit(model, drive, t1, &x, &mut stats);
                 }
-                progress(t1);
+                if !progress(t1) {
+                    return Err(SimError::Stopped { t: t1 });
+                }
             }
             stats.t_end = t_end;
         }
@@ -282,6 +312,7 @@ pub fn simulate(
             }
             let mut count = 0usize;
             let mut bad: Option<(f64, usize, f64)> = None;
+            let mut stopped = None;
             let mut good = (0.0, x.clone());
             let mut on_out =
                 |model: &mut dyn Model, inputs: &mut dyn Inputs, t: f64, xs: &[f64]| -> bool {
@@ -298,10 +329,16 @@ pub fn simulate(
                         stats.samples += 1;
                     }
                     count += 1;
-                    progress(t);
+                    if !progress(t) {
+                        stopped = Some(t);
+                        return false;
+                    }
                     true
                 };
             let reached = d.solve(model, drive, 0.0, t_end, dt_out, &mut x, &mut on_out);
+            if let Some(t) = stopped {
+                return Err(SimError::Stopped { t });
+            }
             if let Some((t, state, value)) =
                 bad.or_else(|| first_bad(&x).map(|(i, v)| (reached, i, v)))
             {

@@ -486,6 +486,35 @@ impl std::fmt::Display for UnknownParam {
 
 impl std::error::Error for UnknownParam {}
 
+/// Param values that make no physical model: a tunable mass or delay time that is not
+/// positive (constant ones are checked when the model is compiled).
+#[derive(Clone, Debug, PartialEq)]
+pub enum BadParams {
+    /// The mass of the node whose velocity is state `state` would be `kg`.
+    Mass { state: String, kg: f64 },
+    /// A delay line's time would be `seconds`.
+    Delay { seconds: f64 },
+}
+
+impl std::fmt::Display for BadParams {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BadParams::Mass { state, kg } => write!(
+                f,
+                "the mass of the node whose velocity is `{state}` would be {kg} kg; a mass \
+                 must be positive"
+            ),
+            BadParams::Delay { seconds } => write!(
+                f,
+                "a delay line's time would be {seconds} s; a delay time must be a positive \
+                 number of seconds"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for BadParams {}
+
 impl SparseModel {
     /// Names of the tunable params, in model order.
     pub fn param_names(&self) -> &[String] {
@@ -508,6 +537,27 @@ impl SparseModel {
     /// The current time of each delay line, s (it may depend on the tunable params).
     pub fn delay_times(&self) -> &[f64] {
         &self.delays.tau
+    }
+
+    /// Whether the current params give a physical model: every tunable mass and delay time
+    /// positive and finite.
+    pub fn check_params(&self) -> Result<(), BadParams> {
+        let p = &self.params;
+        if let Some(k) = p.inv_mass.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(BadParams::Mass {
+                state: self.states[p.scales.rows[k]].clone(),
+                kg: 1.0 / p.inv_mass[k],
+            });
+        }
+        match self
+            .delays
+            .tau
+            .iter()
+            .find(|t| !(t.is_finite() && **t > 0.0))
+        {
+            Some(&seconds) => Err(BadParams::Delay { seconds }),
+            None => Ok(()),
+        }
     }
 
     /// Set a tunable param by name.

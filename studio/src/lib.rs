@@ -2,7 +2,7 @@
 //! a library the `cellc` CLI (and any other front end) calls: the static, stochastic and
 //! robustness analysis of an array or a two-port system (thesis ch. 5; docs/method.md
 //! §9–10), the moment arms of a mechanism over a posture range ([`moment_arms`]) and
-//! equilibrium postures ([`trim`]).
+//! equilibrium postures ([`trim`]), and every topology of N cells analysed ([`sweep`]).
 //!
 //! The numbers come from `cellarray::analysis`, the arrays it needs from
 //! `cellc::transform` (a two-port system as the one cell of an array, its ports the ends; a
@@ -23,6 +23,7 @@ pub mod arm26_tasks;
 pub mod ep_control;
 pub mod hierarchy;
 pub mod moment_arms;
+pub mod sweep;
 pub mod trim;
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
@@ -30,6 +31,7 @@ use cellarray::StateSpace;
 use cellc::diagnostics::{agree, plural};
 use cellc::ir::{Array, Module};
 use cellc::transform::{self, TwoPortError};
+use serde_json::{json, Value};
 
 /// Exhaustive WFFF search while there are at most this many k-subsets of cells.
 pub const EXACT_LIMIT: usize = 5000;
@@ -193,6 +195,110 @@ pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
         identical_cells,
         robustness,
     })
+}
+
+/// The most support points of an exact PMF.
+pub const PMF_LIMIT: usize = 200_000;
+
+/// A model analysed by name: the report, and the exact PMF of the tension when asked for.
+pub struct Analysis {
+    pub report: Report,
+    /// `(p, [(tension, probability)])`.
+    pub pmf: Option<(f64, Vec<(f64, f64)>)>,
+}
+
+/// Analyse model `name` of `model`: an array, or a two-port system (its controls by its own
+/// names); with `pmf = Some(p)`, also the exact probability mass function of the tension
+/// when every control is on with probability `p`.
+pub fn analyze(model: Module, name: &str, pmf: Option<f64>) -> Result<Analysis, String> {
+    if let Some(p) = pmf {
+        if !(0.0..=1.0).contains(&p) {
+            return Err(format!("the PMF takes a probability in [0, 1], not {p}"));
+        }
+    }
+    let (model, resolved) = resolve(model, name)?;
+    let mut report = analyze_array(&model, &resolved)?;
+    if resolved != name {
+        // a two-port system: its controls by its own names
+        if let Some(sys) = model.system(name) {
+            if sys.controls.len() == report.controls.len() {
+                report.controls = sys.controls.clone();
+            }
+        }
+    }
+    let pmf = match pmf {
+        Some(p) => Some((
+            p,
+            analysis::pmf(&report.props.sensitivity, report.props.offset, p, PMF_LIMIT)
+                .map_err(|e| e.to_string())?,
+        )),
+        None => None,
+    };
+    Ok(Analysis { report, pmf })
+}
+
+fn named(names: &[String], values: &[f64]) -> Value {
+    let mut m = serde_json::Map::new();
+    for (n, v) in names.iter().zip(values) {
+        m.insert(n.clone(), json!(v));
+    }
+    Value::Object(m)
+}
+
+impl Analysis {
+    /// The JSON of `cellc analyze` (and the Python package's `analyze`) for model `name`.
+    pub fn to_json(&self, name: &str) -> Value {
+        let r = &self.report;
+        let pmf = self.pmf.as_ref();
+        let p = &r.props;
+        let rb = &r.robustness;
+        let mut v = json!({
+            "model": name,
+            "stiffness": p.stiffness,
+            "max_force": p.max_force,
+            "free_displacement": p.free_displacement,
+            "travel": p.travel,
+            "travel_normalized": p.travel / p.max_force,
+            "offset": p.offset,
+            "required_actuator_force": r.raf_rad.0,
+            "required_actuator_displacement": r.raf_rad.1,
+            "identical_cells": r.identical_cells,
+            "mclu": rb.mclu,
+            "critical_cell": rb.critical_cell + 1,
+            "critical_cell_loss": rb.critical_cell_loss,
+            "wfff": rb.wfff.iter().map(|w| json!({
+                "k": w.k,
+                "broken_cells": w.broken.iter().map(|c| c + 1).collect::<Vec<_>>(),
+                "max_force": w.max_force,
+                "loss": w.loss,
+                "stiffness": w.stiffness,
+                "sensitivity": named(&r.controls, &w.sensitivity),
+                "exact": w.exact,
+            })).collect::<Vec<_>>(),
+            "sensitivity": named(&r.controls, &p.sensitivity),
+            "end_sensitivity": {"zL": p.end_sensitivity[0], "zR": p.end_sensitivity[1]},
+            "broadcast": r.broadcast.iter().map(|b| json!({
+                "p": b.p,
+                "mean": b.mean,
+                "variance": b.variance,
+                "mean_normalized": b.mean_normalized,
+                "variance_normalized": b.variance_normalized,
+            })).collect::<Vec<_>>(),
+            "recruitment": r.recruitment.iter().map(|s| json!({
+                "level": s.level,
+                "group": if s.level == 0 { Value::Null } else { json!(r.controls[s.level - 1]) },
+                "tension": s.tension,
+                "tension_normalized": s.tension_normalized,
+            })).collect::<Vec<_>>(),
+        });
+        if let Some((prob, points)) = pmf {
+            v["pmf"] = json!({
+                "p": prob,
+                "points": points.iter().map(|(t, q)| json!({"tension": t, "probability": q})).collect::<Vec<_>>(),
+            });
+        }
+        v
+    }
 }
 
 #[cfg(test)]

@@ -8,8 +8,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use cellarray::analysis;
-use cellarray_studio::{analyze_array, resolve, Report};
-use serde_json::{json, Value};
+use cellarray_studio::{analyze, Report};
 
 use crate::common::{compile_with_sources, stamp, Failure, Format, Outcome};
 
@@ -45,9 +44,6 @@ wfff [{k, broken_cells, max_force, loss, stiffness, sensitivity, exact}], sensit
 variance_normalized}], recruitment [{level, group, tension, tension_normalized}] and, with
 --pmf P, pmf {p, points [{tension, probability}]}.";
 
-/// The most support points of an exact PMF.
-const PMF_LIMIT: usize = 200_000;
-
 fn fail(file: &Path, e: impl std::fmt::Display) -> Failure {
     eprintln!("error: {}: {e}", file.display());
     Failure::User
@@ -70,27 +66,10 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
     {
         stamp(&args.file, &compiled, &args.model)?;
     }
-    let model = compiled.module;
-    let (model, name) = resolve(model, &args.model).map_err(|e| fail(&args.file, e))?;
-    let mut r = analyze_array(&model, &name).map_err(|e| fail(&args.file, e))?;
-    if name != args.model {
-        // a two-port system: its controls by its own names
-        if let Some(sys) = model.system(&args.model) {
-            if sys.controls.len() == r.controls.len() {
-                r.controls = sys.controls.clone();
-            }
-        }
-    }
-    let pmf = match args.pmf {
-        Some(p) => Some((
-            p,
-            analysis::pmf(&r.props.sensitivity, r.props.offset, p, PMF_LIMIT)
-                .map_err(|e| fail(&args.file, e))?,
-        )),
-        None => None,
-    };
+    let a = analyze(compiled.module, &args.model, args.pmf).map_err(|e| fail(&args.file, e))?;
+    let (r, pmf) = (&a.report, a.pmf.as_ref());
     if let Some(dir) = &args.plot {
-        if let Err(e) = plots(dir, &args.model, &r) {
+        if let Err(e) = plots(dir, &args.model, r) {
             eprintln!("error: cannot draw into {}: {e}", dir.display());
             return Err(Failure::User);
         }
@@ -98,73 +77,13 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
     let mut out = std::io::stdout().lock();
     match args.format {
         Format::Json => {
-            let _ = writeln!(out, "{}", to_json(&args.model, &r, pmf.as_ref()));
+            let _ = writeln!(out, "{}", a.to_json(&args.model));
         }
         Format::Text => {
-            let _ = write!(out, "{}", to_text(&args.model, &r, pmf.as_ref()));
+            let _ = write!(out, "{}", to_text(&args.model, r, pmf));
         }
     }
     Ok(())
-}
-
-fn named(names: &[String], values: &[f64]) -> Value {
-    let mut m = serde_json::Map::new();
-    for (n, v) in names.iter().zip(values) {
-        m.insert(n.clone(), json!(v));
-    }
-    Value::Object(m)
-}
-
-/// The JSON report (the keys `HELP` lists, and a few more).
-pub fn to_json(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> Value {
-    let p = &r.props;
-    let rb = &r.robustness;
-    let mut v = json!({
-        "model": name,
-        "stiffness": p.stiffness,
-        "max_force": p.max_force,
-        "free_displacement": p.free_displacement,
-        "travel": p.travel,
-        "travel_normalized": p.travel / p.max_force,
-        "offset": p.offset,
-        "required_actuator_force": r.raf_rad.0,
-        "required_actuator_displacement": r.raf_rad.1,
-        "identical_cells": r.identical_cells,
-        "mclu": rb.mclu,
-        "critical_cell": rb.critical_cell + 1,
-        "critical_cell_loss": rb.critical_cell_loss,
-        "wfff": rb.wfff.iter().map(|w| json!({
-            "k": w.k,
-            "broken_cells": w.broken.iter().map(|c| c + 1).collect::<Vec<_>>(),
-            "max_force": w.max_force,
-            "loss": w.loss,
-            "stiffness": w.stiffness,
-            "sensitivity": named(&r.controls, &w.sensitivity),
-            "exact": w.exact,
-        })).collect::<Vec<_>>(),
-        "sensitivity": named(&r.controls, &p.sensitivity),
-        "end_sensitivity": {"zL": p.end_sensitivity[0], "zR": p.end_sensitivity[1]},
-        "broadcast": r.broadcast.iter().map(|b| json!({
-            "p": b.p,
-            "mean": b.mean,
-            "variance": b.variance,
-            "mean_normalized": b.mean_normalized,
-            "variance_normalized": b.variance_normalized,
-        })).collect::<Vec<_>>(),
-        "recruitment": r.recruitment.iter().map(|s| json!({
-            "level": s.level,
-            "group": if s.level == 0 { Value::Null } else { json!(r.controls[s.level - 1]) },
-            "tension": s.tension,
-            "tension_normalized": s.tension_normalized,
-        })).collect::<Vec<_>>(),
-    });
-    if let Some((prob, points)) = pmf {
-        v["pmf"] = json!({
-            "p": prob,
-            "points": points.iter().map(|(t, q)| json!({"tension": t, "probability": q})).collect::<Vec<_>>(),
-        });
-    }
-    v
 }
 
 fn to_text(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> String {

@@ -464,7 +464,7 @@ pub fn mirror(args: MirrorArgs) -> Outcome {
     let mut out = std::io::stdout().lock();
     match Fingerprint::from_topology(&m) {
         Some(l) => {
-            let _ = writeln!(out, "{}", tidy(&l.fingerprint));
+            let _ = writeln!(out, "{}", canon::tidy(&l.fingerprint));
         }
         None => {
             let _ = writeln!(
@@ -508,43 +508,6 @@ pub fn mirror(args: MirrorArgs) -> Outcome {
         eprintln!("note: this array is its own mirror image (identical up to renumbering)");
     }
     Ok(())
-}
-
-/// The same array with each layer's masses ordered by their lowest incoming cell (the form
-/// `enumerate` lists), renumbering the cells that leave them to match.
-fn tidy(fp: &Fingerprint) -> Fingerprint {
-    let mut layers = fp.layers.clone();
-    for k in 1..layers.len() {
-        let lowest =
-            |m: &cellc::topology::FpMass| m.front.as_ref().and_then(|f| f.first().copied());
-        let mut order: Vec<usize> = (0..layers[k].len()).collect();
-        order.sort_by_key(|&i| lowest(&layers[k][i]));
-        let sends: Vec<usize> = layers[k].iter().map(|m| m.back.unwrap_or(0)).collect();
-        let mut first = vec![0; sends.len()];
-        for i in 1..sends.len() {
-            first[i] = first[i - 1] + sends[i - 1];
-        }
-        let mut moved = vec![0; sends.iter().sum()];
-        let mut at = 0;
-        for &i in &order {
-            for j in 0..sends[i] {
-                moved[first[i] + j] = at;
-                at += 1;
-            }
-        }
-        layers[k] = order.iter().map(|&i| layers[k][i].clone()).collect();
-        if let Some(next) = layers.get_mut(k + 1) {
-            for m in next.iter_mut() {
-                if let Some(f) = m.front.as_mut() {
-                    for b in f.iter_mut() {
-                        *b = moved[*b];
-                    }
-                    f.sort_unstable();
-                }
-            }
-        }
-    }
-    Fingerprint { layers }
 }
 
 fn join(row: &[u8]) -> String {

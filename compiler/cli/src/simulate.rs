@@ -406,34 +406,10 @@ fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<Spar
             return Err(Failure::User);
         }
     }
-    // a tunable mass must stay positive (a constant one is checked when compiled, E0216)
-    if !args.params.is_empty() && !ss.mass_scales.is_empty() {
-        let ms = &ss.mass_scales;
-        let mut work = vec![0.0; ms.tape.slots()];
-        let mut inv = vec![0.0; ms.rows.len()];
-        ms.eval(rt.params(), &mut work, &mut inv);
-        if let Some(k) = inv.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
-            eprintln!(
-                "error: --param {}: the mass of the node whose velocity is `{}` would be {} kg; \
-                 a mass must be positive",
-                args.params.join(" --param "),
-                ss.states[ms.rows[k]],
-                1.0 / inv[k]
-            );
-            return Err(Failure::User);
-        }
-    }
-    // so must a delay time set from one (a constant one is checked when compiled, E0225)
-    if let Some(&l) = ss.delay_times.rows.iter().find(|&&l| {
-        let tau = rt.delay_times()[l];
-        !(tau.is_finite() && tau > 0.0)
-    }) {
-        eprintln!(
-            "error: --param {}: a delay line's time would be {} s; a delay time must be a \
-             positive number of seconds",
-            args.params.join(" --param "),
-            rt.delay_times()[l]
-        );
+    // a tunable mass or delay time must stay positive (constant ones are checked when
+    // compiled, E0216 and E0225)
+    if let Err(e) = rt.check_params() {
+        eprintln!("error: --param {}: {e}", args.params.join(" --param "));
         return Err(Failure::User);
     }
     Ok(rt)
@@ -550,6 +526,7 @@ fn report(e: &SimError, rt: &SparseModel) {
             };
             eprintln!("error: {e}; {hint}");
         }
+        SimError::Stopped { t } => eprintln!("error: the run was stopped at t = {t:.6e} s"),
         SimError::Newton(e) => match e {
             NewtonError::Pattern => eprintln!("error: {e}"),
             NewtonError::Singular { .. } => eprintln!("error: {e}; change --dt"),

@@ -148,6 +148,42 @@ pub fn mirror(t: &Topology) -> Topology {
     }
 }
 
+/// The same array with each layer's masses ordered by their lowest incoming cell (the form
+/// `enumerate` lists), renumbering the cells that leave them to match.
+pub fn tidy(fp: &Fingerprint) -> Fingerprint {
+    let mut layers = fp.layers.clone();
+    for k in 1..layers.len() {
+        let lowest = |m: &FpMass| m.front.as_ref().and_then(|f| f.first().copied());
+        let mut order: Vec<usize> = (0..layers[k].len()).collect();
+        order.sort_by_key(|&i| lowest(&layers[k][i]));
+        let sends: Vec<usize> = layers[k].iter().map(|m| m.back.unwrap_or(0)).collect();
+        let mut first = vec![0; sends.len()];
+        for i in 1..sends.len() {
+            first[i] = first[i - 1] + sends[i - 1];
+        }
+        let mut moved = vec![0; sends.iter().sum()];
+        let mut at = 0;
+        for &i in &order {
+            for j in 0..sends[i] {
+                moved[first[i] + j] = at;
+                at += 1;
+            }
+        }
+        layers[k] = order.iter().map(|&i| layers[k][i].clone()).collect();
+        if let Some(next) = layers.get_mut(k + 1) {
+            for m in next.iter_mut() {
+                if let Some(f) = m.front.as_mut() {
+                    for b in f.iter_mut() {
+                        *b = moved[*b];
+                    }
+                    f.sort_unstable();
+                }
+            }
+        }
+    }
+    Fingerprint { layers }
+}
+
 /// The certificate alone.
 pub fn certificate(t: &Topology) -> Certificate {
     canonical(t).certificate

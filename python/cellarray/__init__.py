@@ -1,0 +1,464 @@
+"""cellarray from Python: compile `.cell` models of cellular actuator arrays, simulate them,
+linearise and analyse them, enumerate topologies and estimate morphological computation.
+
+The work is done by the same Rust library as the ``cellc`` command line (the native module
+``cellarray._native``); this module checks arguments, converts them, and returns NumPy arrays,
+SciPy sparse matrices and plain dicts.
+
+>>> import cellarray
+>>> m = cellarray.load("examples/thesis6.cell", "Thesis6")
+>>> r = m.simulate(1.0, dt=1e-3, all_inputs="step(0.5, 1)")
+>>> r.t.shape, r["F_L"].shape          # doctest: +SKIP
+
+Long calls release the GIL and stop with ``KeyboardInterrupt`` on Ctrl-C. Inputs given as
+Python callables are the slow path: each call takes the GIL. ``cellarray.dask`` splits
+parameter grids, topology sweeps and Monte Carlo runs over a ``dask.distributed`` cluster.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import warnings
+from typing import Any, Callable, Iterator, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+from ._native import CompileError, SimulationError
+
+__all__ = [
+    "CompileError",
+    "SimulationError",
+    "Model",
+    "Result",
+    "load",
+    "loads",
+    "topologies",
+    "count_topologies",
+    "topology_table",
+    "TOPOLOGY_COLUMNS",
+    "same",
+    "mirror",
+    "mc",
+]
+
+#: The columns of :func:`topology_table` after ``fingerprint``.
+TOPOLOGY_COLUMNS = tuple(_native.topology_columns())
+
+#: More fixed steps (or dopri5 output samples) than any run could take.
+_MAX_STEPS = 1e11
+
+Input = Union[float, str, tuple, Callable[[float], float]]
+
+
+def load(path: Union[str, os.PathLike], model: str) -> "Model":
+    """Compile the ``.cell`` file at ``path`` (its imports relative to its folder) and stamp
+    its array or system ``model``. Raises :class:`CompileError` with the located diagnostics
+    (``file:line:col``, the source line, a caret) when it does not compile."""
+    path = os.fspath(path)
+    _check_str("model", model)
+    m = Model(_native.load(path, model), ("file", path))
+    return m
+
+
+def loads(text: str, model: str, *, name: str = "<string>", dir: Union[str, os.PathLike] = ".") -> "Model":
+    """Compile model text; ``name`` is the file name diagnostics show and ``dir`` the folder
+    its imports are relative to."""
+    _check_str("text", text)
+    _check_str("model", model)
+    _check_str("name", name)
+    return Model(_native.loads(text, model, name, os.fspath(dir)), ("text", text, name, os.fspath(dir)))
+
+
+def _check_str(what: str, v: Any) -> None:
+    if not isinstance(v, str):
+        raise TypeError(f"{what} must be a str, not {type(v).__name__}")
+
+
+def _finite(what: str, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{what} must be a number, not {type(v).__name__}")
+    f = float(v)
+    if not math.isfinite(f):
+        raise ValueError(f"{what} must be a finite number, not {f}")
+    return f
+
+
+def _sparse(triplets):
+    import scipy.sparse
+
+    rows, cols, i, j, v = triplets
+    return scipy.sparse.csr_array((np.asarray(v, dtype=float), (np.asarray(i, dtype=np.intp), np.asarray(j, dtype=np.intp))), shape=(rows, cols))
+
+
+class Result:
+    """A simulation: ``t`` (samples), ``y`` (samples × outputs), ``x`` (samples × states, when
+    asked for with ``states=True``), and each column by name: ``r["F_L"]``, ``r.outputs``,
+    ``r.states``. The arrays are read-only views of the buffers the run filled (no copy per
+    sample); ``np.array(r.y)`` gives a writable copy."""
+
+    def __init__(self, model: "Model", t: np.ndarray, y: np.ndarray, x: Optional[np.ndarray], stats: dict):
+        self.model = model
+        self.t = t
+        self.y = y
+        self.x = x
+        self.stats = stats
+        self.outputs = {name: y[:, k] for k, name in enumerate(model.outputs)}
+        self.states = {} if x is None else {name: x[:, k] for k, name in enumerate(model.states)}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "t":
+            return self.t
+        if name in self.outputs:
+            return self.outputs[name]
+        if name in self.states:
+            return self.states[name]
+        hint = "" if self.x is not None or name not in self.model.states else " (it is a state: simulate with states=True)"
+        raise KeyError(f"{self.model.name} has no output `{name}`{hint}; its outputs are: {', '.join(self.model.outputs)}")
+
+    def __repr__(self) -> str:
+        return f"<cellarray.Result {self.model.name}: {len(self.t)} samples of {len(self.model.outputs)} outputs, t = 0…{self.stats['t_end']}>"
+
+
+class Model:
+    """A compiled and stamped model (an array or a system of a ``.cell`` file)."""
+
+    def __init__(self, native, origin):
+        self._native = native
+        self._origin = origin
+        if native.warnings:
+            warnings.warn(native.warnings, stacklevel=3)
+
+    # --- names
+    @property
+    def name(self) -> str:
+        return self._native.name
+
+    @property
+    def states(self) -> list:
+        return self._native.states
+
+    @property
+    def inputs(self) -> list:
+        return self._native.inputs
+
+    @property
+    def outputs(self) -> list:
+        return self._native.outputs
+
+    @property
+    def controls(self) -> list:
+        """The control inputs (one per group): the last inputs."""
+        n = self._native.n_controls
+        return self.inputs[len(self.inputs) - n:] if n else []
+
+    @property
+    def params(self) -> dict:
+        """The tunable params and their defaults."""
+        return dict(self._native.params)
+
+    @property
+    def x0(self) -> np.ndarray:
+        """The initial state."""
+        return np.array(self._native.x0)
+
+    @property
+    def is_linear(self) -> bool:
+        return self._native.is_linear
+
+    @property
+    def files(self) -> list:
+        """``(path, text)`` of every file the model was read from, its own first."""
+        return self._native.files
+
+    def __repr__(self) -> str:
+        return f"<cellarray.Model {self.name}: {len(self.states)} states, {len(self.inputs)} inputs, {len(self.outputs)} outputs>"
+
+    # --- equations
+    def matrices(self) -> dict:
+        """``{"A", "B", "C", "D"}`` as ``scipy.sparse.csr_array``: ``dx = A x + B u (+ the
+        nonlinear remainders, not in these)``, ``y = C x + D u``."""
+        a, b, c, d = self._native.matrices()
+        return {"A": _sparse(a), "B": _sparse(b), "C": _sparse(c), "D": _sparse(d)}
+
+    def linearize(self, x: Any = None, u: Any = None, t: float = 0.0) -> dict:
+        """The linearisation at an operating point: ``{"A", "B", "C", "D"}`` (sparse) and
+        ``"operating_point"`` ``{"t", "x", "u", "dx", "y"}``. ``x`` defaults to the initial
+        state and ``u`` to zeros; each may be an array of every value or a dict of names
+        (the rest keep their default)."""
+        t = _finite("t", t)
+        xv = self._point("state", self.states, x, self.x0)
+        uv = self._point("input", self.inputs, u, np.zeros(len(self.inputs)))
+        r = self._native.linearize(t, xv.tolist(), uv.tolist())
+        op = {"t": r["t"], "x": dict(zip(self.states, r["x"])), "u": dict(zip(self.inputs, r["u"])), "dx": np.array(r["dx"]), "y": np.array(r["y"])}
+        return {"A": _sparse(r["A"]), "B": _sparse(r["B"]), "C": _sparse(r["C"]), "D": _sparse(r["D"]), "operating_point": op}
+
+    def _point(self, what: str, names: list, v: Any, default: np.ndarray) -> np.ndarray:
+        out = np.array(default, dtype=float)
+        if v is None:
+            return out
+        if isinstance(v, Mapping):
+            for k, val in v.items():
+                if k not in names:
+                    raise ValueError(f"{self.name} has no {what} `{k}`; its {what}s are: {', '.join(names) or '(none)'}")
+                out[names.index(k)] = _finite(f"{what} `{k}`", val)
+            return out
+        arr = np.asarray(v, dtype=float).ravel()
+        if arr.shape != out.shape:
+            raise ValueError(f"{what}s: expected {len(names)} values (one per {what}), got {arr.size}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{what}s must be finite numbers")
+        return arr
+
+    def analyze(self, pmf: Optional[float] = None) -> dict:
+        """The static, stochastic and robustness properties (thesis ch. 5) as the dict of
+        ``cellc analyze --format json``: stiffness, max_force, free_displacement, travel,
+        mclu, critical_cell (1-based), wfff, sensitivity, broadcast, recruitment… and, with
+        ``pmf=p``, the exact probability mass function of the tension."""
+        if pmf is not None:
+            pmf = _finite("pmf", pmf)
+        return json.loads(self._native.analyze(pmf))
+
+    def topology(self) -> Optional[str]:
+        """This array's fingerprint (``None`` when it is not layered)."""
+        fp = self._native.topology()
+        return fp or None
+
+    # --- simulation
+    def simulate(
+        self,
+        t_end: float,
+        dt: Optional[float] = None,
+        *,
+        method: Optional[str] = None,
+        rtol: Optional[float] = None,
+        atol: Optional[float] = None,
+        inputs: Optional[Mapping[str, Input]] = None,
+        all_inputs: Optional[Input] = None,
+        params: Optional[Mapping[str, float]] = None,
+        every: int = 1,
+        states: bool = False,
+    ) -> Result:
+        """Integrate from the initial state over ``[0, t_end]``, as ``cellc simulate`` does.
+
+        ``method``: ``"rk4"`` (default when ``dt`` is given without tolerances), ``"dopri5"``
+        (adaptive; ``dt`` is then the output interval, default ``t_end/1000``; ``rtol``
+        1e-6, ``atol`` 1e-9) or ``"trapezoid"`` (implicit, fixed ``dt``).
+
+        ``inputs`` maps input names to a number, a signal text (``"step(0.1, 1)"``,
+        ``"sine(0.5, 2, 0)"``, ``"table(profile.csv)"`` … the forms of the CLI), a ``(t, v)``
+        pair of arrays (linear between the points, held beyond them), or a callable
+        ``f(t) -> float`` (the slow path: it is called with the GIL at every evaluation).
+        ``all_inputs`` drives every control input (group); ``inputs`` overrides it per name.
+        Inputs not given stay 0. ``params`` sets tunable params for this run. ``every=K``
+        keeps every K-th step; ``states=True`` records the states too.
+        """
+        t_end = _finite("t_end", t_end)
+        if t_end <= 0:
+            raise ValueError(f"t_end must be a positive time, not {t_end}")
+        if dt is not None:
+            dt = _finite("dt", dt)
+            if dt <= 0:
+                raise ValueError(f"dt must be a positive step, not {dt}")
+        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+            raise ValueError(f"every must be a whole number ≥ 1 (1 keeps every step), not {every!r}")
+        tolerances = rtol is not None or atol is not None
+        if method is None:
+            method = "rk4" if dt is not None and not tolerances else "dopri5"
+        if method not in ("rk4", "dopri5", "trapezoid"):
+            raise ValueError(f"unknown method {method!r}; the methods are 'rk4', 'dopri5', 'trapezoid'")
+        if method in ("rk4", "trapezoid"):
+            if tolerances:
+                raise ValueError(f"rtol and atol set dopri5's tolerances; method={method!r} takes a fixed step dt and would ignore them")
+            if dt is None:
+                raise ValueError(f"method={method!r} needs a step: give dt")
+            if t_end / dt > _MAX_STEPS:
+                raise ValueError(f"t_end {t_end:e} with dt {dt:e} is {t_end / dt:.1e} steps: this run would not end")
+            rtol_v, atol_v, step = 0.0, 0.0, dt
+        else:
+            rtol_v = 1e-6 if rtol is None else _finite("rtol", rtol)
+            atol_v = 1e-9 if atol is None else _finite("atol", atol)
+            if rtol_v <= 0 or atol_v <= 0:
+                raise ValueError("rtol and atol must be positive")
+            step = t_end / 1000.0 if dt is None else dt
+            if t_end / step > _MAX_STEPS:
+                raise ValueError(f"dt {step:e} is dopri5's output interval: {t_end / step:.1e} samples would not end")
+            delays = self._native.delays
+            if delays and t_end / (min(delays) / 100.0) > 1e9:
+                raise ValueError(
+                    f"the shortest delay time is {min(delays):e} s, and dopri5 keeps its steps below a hundredth of it; "
+                    "use a fixed step (method='rk4', dt=…)"
+                )
+        signals = self._signals(inputs, all_inputs)
+        ps = []
+        for k, v in (params or {}).items():
+            _check_str("a param name", k)
+            ps.append((k, _finite(f"param `{k}`", v)))
+        tb, yb, xb, stats = self._native.simulate(t_end, method, step, rtol_v, atol_v, int(every), signals, ps, bool(states))
+        t = np.frombuffer(tb, dtype=np.float64)
+        y = np.frombuffer(yb, dtype=np.float64).reshape(len(t), len(self.outputs))
+        x = None if xb is None else np.frombuffer(xb, dtype=np.float64).reshape(len(t), len(self.states))
+        return Result(self, t, y, x, stats)
+
+    def _signals(self, inputs, all_inputs) -> list:
+        specs = {}
+        if all_inputs is not None:
+            if not self.controls:
+                warnings.warn(f"{self.name} has no control inputs; all_inputs drives nothing", stacklevel=3)
+            for name in self.controls:
+                specs[name] = _input_spec(name, all_inputs)
+        if inputs is not None:
+            if not isinstance(inputs, Mapping):
+                raise TypeError(f"inputs must be a dict of input names to signals, not {type(inputs).__name__}")
+            for name, v in inputs.items():
+                _check_str("an input name", name)
+                if name not in self.inputs:
+                    raise ValueError(f"{self.name} has no input `{name}`; its inputs are: {', '.join(self.inputs) or '(none)'}")
+                specs[name] = _input_spec(name, v)
+        return [(self.inputs.index(name), spec) for name, spec in specs.items()]
+
+
+def _input_spec(name: str, v: Any) -> tuple:
+    """The tagged form the native module takes: ``("const", v)``, ``("text", s)``,
+    ``("table", t, v)`` or ``("call", f)``."""
+    if isinstance(v, str):
+        return ("text", v)
+    if isinstance(v, bool):
+        raise TypeError(f"input `{name}`: a bool is not a signal; give a number")
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        return ("const", _finite(f"input `{name}`", v))
+    if isinstance(v, tuple) and len(v) == 2:
+        t = np.asarray(v[0], dtype=float).ravel()
+        vals = np.asarray(v[1], dtype=float).ravel()
+        if t.size == 0 or t.size != vals.size:
+            raise ValueError(f"input `{name}`: a (t, v) signal needs as many values as times, at least one (got {t.size} and {vals.size})")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(vals))):
+            raise ValueError(f"input `{name}`: the (t, v) signal has values that are not finite")
+        if np.any(np.diff(t) <= 0):
+            k = int(np.argmax(np.diff(t) <= 0))
+            raise ValueError(f"input `{name}`: times must increase ({t[k + 1]} after {t[k]})")
+        return ("table", t.tolist(), vals.tolist())
+    if callable(v):
+        return ("call", v)
+    raise TypeError(
+        f"input `{name}`: expected a number, a signal text such as 'step(0.1, 1)', a (t, v) pair of arrays "
+        f"or a callable f(t), not {type(v).__name__}"
+    )
+
+
+# --- topologies
+
+def _index(what: str, v: Any) -> Optional[str]:
+    if v is None:
+        return None
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+        raise ValueError(f"{what} must be a whole number ≥ 0, not {v!r}")
+    return str(int(v))
+
+
+def _cells(n: Any) -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"the number of cells must be a whole number, not {type(n).__name__}")
+    return int(n)
+
+
+def count_topologies(n: int) -> int:
+    """How many topologies (fingerprints) there are with ``n`` cells (combinatorial, instant)."""
+    return int(_native.count_topologies(_cells(n)))
+
+
+def topologies(n: int, start: int = 0, end: Optional[int] = None) -> Iterator[str]:
+    """The fingerprints of ``n`` cells in the deterministic order of ``cellc enumerate``,
+    from index ``start`` to ``end`` (default: the last), one at a time."""
+    return _native.topologies(_cells(n), _index("start", start), _index("end", end))
+
+
+def topology_table(
+    n: int,
+    *,
+    cell: str = "Spring",
+    cells: Union[str, os.PathLike, None] = None,
+    mass: float = 1.0,
+    start: int = 0,
+    end: Optional[int] = None,
+) -> np.ndarray:
+    """The static properties of every topology with ``n`` cells (``cellc enumerate N
+    --analyze``), in parallel, as a NumPy structured array in list order: ``fingerprint``
+    and the :data:`TOPOLOGY_COLUMNS`. ``cell`` is the cell at every position (``"Spring"``,
+    the forced unit spring of the thesis's Fig. 33, or e.g. ``"Hill(k = 2)"``); ``cells`` a
+    ``.cell`` file (or text) with the cell types it may name. Topologies that cannot be
+    analysed are left out (``table.dtype.metadata["failed"]`` counts them)."""
+    _check_str("cell", cell)
+    return _table(_cells(n), cell, _cell_source(cells), _finite("mass", mass), _index("start", start), _index("end", end))
+
+
+def _cell_source(cells) -> Optional[tuple]:
+    if cells is None:
+        return None
+    if isinstance(cells, os.PathLike) or (isinstance(cells, str) and "{" not in cells):
+        path = os.fspath(cells)
+        with open(path, encoding="utf-8") as f:
+            return (path, f.read())
+    _check_str("cells", cells)
+    return ("<cells>", cells)
+
+
+def _table(n, cell, cells, mass, start, end) -> np.ndarray:
+    fps, values, failed = _native.topology_table(n, start or "0", end, cell, cells, mass)
+    width = max((len(f) for f in fps), default=1)
+    dtype = np.dtype([("fingerprint", f"U{width}")] + [(c, "f8") for c in TOPOLOGY_COLUMNS], metadata={"failed": failed})
+    table = np.empty(len(fps), dtype=dtype)
+    table["fingerprint"] = fps
+    v = np.frombuffer(values, dtype=np.float64).reshape(len(fps), len(TOPOLOGY_COLUMNS))
+    for k, c in enumerate(TOPOLOGY_COLUMNS):
+        table[c] = v[:, k]
+    return table
+
+
+def _topology_arg(what: str, v: Any):
+    if isinstance(v, Model):
+        return v._native
+    if isinstance(v, str):
+        return v
+    raise TypeError(f"{what} must be a fingerprint (str) or an array Model, not {type(v).__name__}")
+
+
+def same(a: Union[str, Model], b: Union[str, Model]) -> str:
+    """``"identical"`` (b is a with masses and cells renumbered), ``"mirror"`` (b is a turned
+    end for end) or ``"neither"``; each is a fingerprint or an array :class:`Model`."""
+    return _native.same(_topology_arg("a", a), _topology_arg("b", b))
+
+
+def mirror(a: Union[str, Model]) -> Optional[str]:
+    """The fingerprint of the mirror image (the array turned end for end); ``None`` when the
+    mirror image is not layered."""
+    return _native.mirror(_topology_arg("a", a))
+
+
+# --- morphological computation
+
+def _columns(what: str, run: int, a: Any) -> list:
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2:
+        raise ValueError(f"run {run + 1}: {what} must be a 1-D array or a 2-D array (samples × columns), not {arr.ndim}-D")
+    return [np.ascontiguousarray(arr[:, k]).tolist() for k in range(arr.shape[1])]
+
+
+def mc(runs: Sequence[tuple], *, lag: int = 1, estimator: str = "binning", bins: int = 8, k: int = 4) -> dict:
+    """Morphological computation (the Haeufle et al. supplement's eqs 1–7) from runs of
+    ``(world, action)``, each an array of samples × columns (or 1-D for one column); pairs
+    (W, W') are formed inside each run, ``lag`` samples apart. ``estimator``: ``"binning"``
+    (``bins`` per column) or ``"knn"`` (``k`` neighbours). Returns mc_w_bits,
+    mc_w_normalised, mc_a_bits, mc_a_normalised, world_states, samples (and occupancy for
+    binning)."""
+    if isinstance(runs, tuple) and len(runs) == 2 and not isinstance(runs[0], tuple):
+        runs = [runs]
+    cols = [(_columns("world", i, w), _columns("action", i, a)) for i, (w, a) in enumerate(runs)]
+    for name, v in (("lag", lag), ("bins", bins), ("k", k)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise ValueError(f"{name} must be a whole number, not {v!r}")
+    return _native.mc(cols, int(lag), estimator, int(bins), int(k))

@@ -1,0 +1,819 @@
+//! The native half of the Python package `cellarray` (`cellarray._native`): a thin shell
+//! over the library entry points the CLI uses — `cellc` (compile, stamp, topologies), the
+//! runtime (`SparseModel`, `simulate_with`, signals, morphological computation) and
+//! `cellarray-studio` (analysis, the topology sweep). The Python half
+//! (`cellarray/__init__.py`) checks and converts arguments, builds NumPy and SciPy objects
+//! from what this returns, and documents the API.
+//!
+//! Numbers cross as `bytes` of native-endian `f64` (NumPy views them without a copy) or as
+//! lists. Long calls run with the GIL released and look for Ctrl-C every tenth of a second
+//! or so; an input given as a Python callable takes the GIL for each of its calls.
+
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict, PyTuple};
+use rayon::prelude::*;
+
+use cellarray::integrate::Inputs;
+use cellarray::mc::{Estimator, Run};
+use cellarray::signal::{Signal, FORMS};
+use cellarray::simulate::{simulate_with, Method, RunStats, SimError};
+use cellarray::{Model as _, SparseModel, StateSpace};
+use cellc::diagnostics::SourceMap;
+use cellc::topology::enumerate::{self, Enumerator};
+use cellc::topology::{canon, Fingerprint, Topology};
+use cellc::Compilation;
+
+create_exception!(
+    cellarray._native,
+    CompileError,
+    PyValueError,
+    "A model that does not compile or cannot be stamped; the message is the located \
+     diagnostic text (file:line:col, the source line, a caret)."
+);
+create_exception!(
+    cellarray._native,
+    SimulationError,
+    PyRuntimeError,
+    "A simulation that could not go on (it diverged, an equation could not be evaluated, \
+     the implicit step failed)."
+);
+
+/// How often a long call looks for Ctrl-C.
+const SIGNAL_CHECK: Duration = Duration::from_millis(100);
+
+/// `bytes` holding `v` as native-endian `f64`s: one copy of the whole buffer.
+fn f64_bytes<'py>(py: Python<'py>, v: &[f64]) -> PyResult<Bound<'py, PyBytes>> {
+    PyBytes::new_with(py, v.len() * 8, |buf: &mut [u8]| {
+        for (chunk, x) in buf.chunks_exact_mut(8).zip(v) {
+            chunk.copy_from_slice(&x.to_ne_bytes());
+        }
+        Ok(())
+    })
+}
+
+/// Whether Ctrl-C was pressed: checks at most every [`SIGNAL_CHECK`], taking the GIL.
+struct Interrupts {
+    last: Instant,
+}
+
+impl Interrupts {
+    fn new() -> Interrupts {
+        Interrupts {
+            last: Instant::now(),
+        }
+    }
+    fn check(&mut self) -> PyResult<()> {
+        if self.last.elapsed() < SIGNAL_CHECK {
+            return Ok(());
+        }
+        self.last = Instant::now();
+        Python::attach(|py| py.check_signals())
+    }
+}
+
+/// A compiled and stamped model, with the module it came from (for the analysis) and the
+/// files it was read from (for shipping it to other machines).
+#[pyclass(frozen, module = "cellarray._native")]
+struct NativeModel {
+    ss: StateSpace,
+    module: cellc::ir::Module,
+    files: Vec<(String, String)>,
+    warnings: String,
+}
+
+/// The located text of a compilation's errors, with the one-line summary.
+fn compile_error(c: &Compilation, shown: &str) -> PyErr {
+    let n = c.errors().count();
+    CompileError::new_err(format!(
+        "{}error: {shown} has {n} error{}",
+        c.render(false),
+        if n == 1 { "" } else { "s" }
+    ))
+}
+
+/// Model `model` of a compilation: stamped, or the located error.
+fn build(c: Compilation, shown: &str, model: &str) -> PyResult<NativeModel> {
+    if c.has_errors() {
+        return Err(compile_error(&c, shown));
+    }
+    let warnings = if c.diagnostics.is_empty() {
+        String::new()
+    } else {
+        c.render(false)
+    };
+    let Some(module) = c.module else {
+        return Err(compile_error(&c, shown));
+    };
+    let ss = cellc::stamp::stamp(&module, model).map_err(|e| {
+        CompileError::new_err(match &e.diagnostic {
+            Some(d) => format!(
+                "{}error: {shown} has 1 error (in model `{model}`)",
+                c.sources.render(std::slice::from_ref(d), false)
+            ),
+            None => format!("{shown}: {e}"),
+        })
+    })?;
+    Ok(NativeModel {
+        ss,
+        module,
+        files: files_read(&c.sources),
+        warnings,
+    })
+}
+
+/// Every file a compilation read, `(absolute path, text)`, the first being the model's own
+/// (by its shown name when it was a string).
+fn files_read(sources: &SourceMap) -> Vec<(String, String)> {
+    sources
+        .files()
+        .filter(|(name, _)| *name != "<prelude>")
+        .map(|(name, text)| {
+            let path = Path::new(name);
+            let shown = match path.exists() {
+                true => {
+                    std::path::absolute(path).map_or(name.to_string(), |p| p.display().to_string())
+                }
+                false => name.to_string(),
+            };
+            (shown, text.to_string())
+        })
+        .collect()
+}
+
+/// Compile the file at `path` (its imports relative to its folder) and stamp `model`.
+#[pyfunction]
+fn load(py: Python<'_>, path: PathBuf, model: &str) -> PyResult<NativeModel> {
+    let shown = path.display().to_string();
+    py.detach(|| build(cellc::compile_file(&path), &shown, model))
+}
+
+/// Compile model text (`name` shown in diagnostics, imports relative to `dir`) and stamp
+/// `model`.
+#[pyfunction]
+fn loads(
+    py: Python<'_>,
+    text: &str,
+    model: &str,
+    name: &str,
+    dir: PathBuf,
+) -> PyResult<NativeModel> {
+    py.detach(|| build(cellc::compile_str_in(name, text, &dir, None), name, model))
+}
+
+/// One input's source: a runtime signal, or a Python callable of time.
+enum Source {
+    Signal(Signal),
+    Call(Py<PyAny>),
+}
+
+/// The inputs of a run from Python: signals evaluated without the GIL; callables with it,
+/// their first failure kept (the run then stops at the next step).
+struct PyDrive<'a> {
+    sources: Vec<Option<Source>>,
+    names: &'a [String],
+    failure: &'a RefCell<Option<PyErr>>,
+}
+
+impl Inputs for PyDrive<'_> {
+    fn eval(&mut self, t: f64, u: &mut [f64]) {
+        for (k, (ui, s)) in u.iter_mut().zip(&self.sources).enumerate() {
+            *ui = match s {
+                None => 0.0,
+                Some(Source::Signal(s)) => s.value(t),
+                Some(Source::Call(f)) => {
+                    if self.failure.borrow().is_some() {
+                        0.0
+                    } else {
+                        let v = Python::attach(|py| -> PyResult<f64> {
+                            let v: f64 = f.call1(py, (t,))?.extract(py).map_err(|_| {
+                                PyTypeError::new_err(format!(
+                                    "input `{}`: the callable must return a number (float) at t = {t}",
+                                    self.names[k]
+                                ))
+                            })?;
+                            if !v.is_finite() {
+                                return Err(PyValueError::new_err(format!(
+                                    "input `{}`: the callable returned {v} at t = {t}; an input must be a finite number",
+                                    self.names[k]
+                                )));
+                            }
+                            Ok(v)
+                        });
+                        v.unwrap_or_else(|e| {
+                            *self.failure.borrow_mut() = Some(e);
+                            0.0
+                        })
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The source of input `k` from its tagged Python form: `("const", v)`, `("text", s)`,
+/// `("table", t, v)` or `("call", f)`.
+fn source(k: usize, name: &str, spec: &Bound<'_, PyTuple>) -> PyResult<Source> {
+    let tag: String = spec.get_item(0)?.extract()?;
+    let signal = match tag.as_str() {
+        "const" => Signal::Const(spec.get_item(1)?.extract()?),
+        "text" => {
+            let text: String = spec.get_item(1)?.extract()?;
+            Signal::parse(&text).map_err(|e| signal_error(name, &text, &e))?
+        }
+        "table" => {
+            let t: Vec<f64> = spec.get_item(1)?.extract()?;
+            let v: Vec<f64> = spec.get_item(2)?.extract()?;
+            Signal::Table { t, v }
+        }
+        "call" => return Ok(Source::Call(spec.get_item(1)?.unbind())),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown input form `{other}`"
+            )))
+        }
+    };
+    Ok(Source::Signal(signal.with_stream(k as u64)))
+}
+
+/// Why a run failed, worded for the Python API (its keyword arguments).
+fn sim_error(e: &SimError, states: &[String]) -> PyErr {
+    use cellarray::integrate::{NewtonError, TrapezoidError};
+    let name = |i: usize| states.get(i).map_or("?", |s| s.as_str()).to_string();
+    let msg = match e {
+        SimError::Diverged { t, state, value } => format!(
+            "the simulation diverged at t = {t:.6e} s: state `{}` became {value}\n  = help: try a \
+             smaller dt (or a tighter rtol with dopri5), or method=\"trapezoid\" (stiff springs \
+             between light masses need it)",
+            name(*state)
+        ),
+        SimError::Domain { t, cell, equation } if cell == cellarray::MECHANISM => format!(
+            "at t = {t:.6e} s, the mechanism cannot be evaluated: {equation}\n  = help: a mass \
+             matrix stops being positive definite where the inertia is wrong; a path whose \
+             points meet has no direction"
+        ),
+        SimError::Domain { t, cell, equation } => format!(
+            "at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a square root \
+             or logarithm of a negative number, a division by zero, …)\n  = help: guard the \
+             expression (e.g. `sqrt(max(x, 0))`), or check the params and initial state"
+        ),
+        SimError::StepTooSmall { t, blow_up } => match blow_up {
+            Some((state, value, rate)) => format!(
+                "dopri5 stopped at t = {t:.6e} s: its step fell to rounding level; state `{}` \
+                 is {value:e} and grows at {rate:e} per second (a blow-up in finite time)",
+                name(*state)
+            ),
+            None => format!(
+                "dopri5 stopped at t = {t:.6e} s: its step fell to rounding level, most likely \
+                 at a discontinuity against tolerances too tight for it\n  = help: loosen \
+                 atol/rtol, or use a fixed step (method=\"rk4\" or \"trapezoid\" with dt)"
+            ),
+        },
+        SimError::Trapezoid(e) => match e {
+            TrapezoidError::Nonlinear => format!("{e}; use method=\"rk4\" or \"dopri5\""),
+            TrapezoidError::Singular => format!("{e}; change dt"),
+        },
+        SimError::Newton(e) => match e {
+            NewtonError::Pattern => e.to_string(),
+            NewtonError::Singular { .. } => format!("{e}; change dt"),
+            NewtonError::NoConvergence { .. } => {
+                format!("{e}; try a smaller dt, or method=\"dopri5\"")
+            }
+        },
+        SimError::Stopped { t } => format!("the run was stopped at t = {t:.6e} s"),
+    };
+    SimulationError::new_err(msg)
+}
+
+/// A sparse matrix as `(rows, cols, i, j, v)`.
+type Triplets = (usize, usize, Vec<usize>, Vec<usize>, Vec<f64>);
+
+fn triplets(m: &cellc::stamp::Sparse) -> Triplets {
+    (
+        m.rows,
+        m.cols,
+        m.entries.iter().map(|e| e.0).collect(),
+        m.entries.iter().map(|e| e.1).collect(),
+        m.entries.iter().map(|e| e.2).collect(),
+    )
+}
+
+#[pymethods]
+impl NativeModel {
+    #[getter]
+    fn name(&self) -> &str {
+        &self.ss.model
+    }
+    #[getter]
+    fn states(&self) -> Vec<String> {
+        self.ss.states.clone()
+    }
+    #[getter]
+    fn inputs(&self) -> Vec<String> {
+        self.ss.inputs.clone()
+    }
+    #[getter]
+    fn outputs(&self) -> Vec<String> {
+        self.ss.outputs.clone()
+    }
+    /// `(name, default)` of every tunable param.
+    #[getter]
+    fn params(&self) -> Vec<(String, f64)> {
+        self.ss
+            .params
+            .iter()
+            .map(|p| p.0.clone())
+            .zip(self.ss.param_defaults())
+            .collect()
+    }
+    /// How many of the inputs (the last ones) are control inputs (groups).
+    #[getter]
+    fn n_controls(&self) -> usize {
+        self.ss.n_controls
+    }
+    #[getter]
+    fn x0(&self) -> Vec<f64> {
+        self.ss.x0.clone()
+    }
+    #[getter]
+    fn is_linear(&self) -> bool {
+        self.ss.nonlinear.is_empty() && self.ss.delays.is_empty() && self.ss.mechanism.is_empty()
+    }
+    /// The delay lines' default times, s.
+    #[getter]
+    fn delays(&self) -> Vec<f64> {
+        self.ss.delays.clone()
+    }
+    #[getter]
+    fn files(&self) -> Vec<(String, String)> {
+        self.files.clone()
+    }
+    #[getter]
+    fn warnings(&self) -> &str {
+        &self.warnings
+    }
+
+    /// A, B, C, D as triplets.
+    fn matrices(&self) -> (Triplets, Triplets, Triplets, Triplets) {
+        let s = &self.ss;
+        (
+            triplets(&s.a),
+            triplets(&s.b),
+            triplets(&s.c),
+            triplets(&s.d),
+        )
+    }
+
+    /// Integrate over `[0, t_end]`: `(t, y, x or None, stats)` with `t`, `y`, `x` as bytes
+    /// of f64 (samples × outputs, samples × states).
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (t_end, method, dt, rtol, atol, every, signals, params, record_states))]
+    fn simulate<'py>(
+        &self,
+        py: Python<'py>,
+        t_end: f64,
+        method: &str,
+        dt: f64,
+        rtol: f64,
+        atol: f64,
+        every: usize,
+        signals: Vec<(usize, Bound<'py, PyTuple>)>,
+        params: Vec<(String, f64)>,
+        record_states: bool,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let ss = &self.ss;
+        let method = match method {
+            "rk4" => Method::Rk4 { dt },
+            "trapezoid" => Method::Trapezoid { dt },
+            "dopri5" => Method::Dopri5 {
+                rtol,
+                atol,
+                dt_out: dt,
+            },
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown method `{other}`; the methods are rk4, dopri5, trapezoid"
+                )))
+            }
+        };
+        let mut sources: Vec<Option<Source>> = (0..ss.inputs.len()).map(|_| None).collect();
+        for (k, spec) in &signals {
+            let slot = sources
+                .get_mut(*k)
+                .ok_or_else(|| PyValueError::new_err(format!("no input {k}")))?;
+            *slot = Some(source(*k, &ss.inputs[*k], spec)?);
+        }
+        let mut rt = SparseModel::new(ss);
+        for (name, value) in &params {
+            rt.set_param(name, *value)
+                .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        }
+        rt.check_params()
+            .map_err(|e| PyValueError::new_err(format!("params {params:?}: {e}")))?;
+        let names = &ss.inputs;
+        let n_out = ss.outputs.len();
+        let estimate = match method {
+            Method::Rk4 { dt } | Method::Trapezoid { dt } => t_end / dt,
+            Method::Dopri5 { dt_out, .. } => t_end / dt_out,
+        } / every.max(1) as f64
+            + 2.0;
+        let capacity = (estimate.min(1e7)) as usize;
+        let (result, t, y, x) = py.detach(move || {
+            let failure = RefCell::new(None);
+            let mut drive = PyDrive {
+                sources,
+                names,
+                failure: &failure,
+            };
+            let mut t: Vec<f64> = Vec::with_capacity(capacity);
+            let mut y: Vec<f64> = Vec::with_capacity(capacity * n_out);
+            let mut x: Vec<f64> = Vec::new();
+            let mut record = |ti: f64, xi: &[f64], yi: &[f64]| {
+                t.push(ti);
+                y.extend_from_slice(yi);
+                if record_states {
+                    x.extend_from_slice(xi);
+                }
+            };
+            let mut interrupts = Interrupts::new();
+            let mut steps = 0u32;
+            let mut progress = |_t: f64| {
+                if failure.borrow().is_some() {
+                    return false;
+                }
+                steps = steps.wrapping_add(1);
+                if steps.is_multiple_of(64) {
+                    if let Err(e) = interrupts.check() {
+                        *failure.borrow_mut() = Some(e);
+                        return false;
+                    }
+                }
+                true
+            };
+            let r = simulate_with(
+                &mut rt,
+                &mut drive,
+                method,
+                t_end,
+                every,
+                &mut record,
+                &mut progress,
+            );
+            let r: Result<RunStats, PyErr> = match (failure.into_inner(), r) {
+                (Some(e), _) => Err(e),
+                (None, Err(e)) => Err(sim_error(&e, &rt.state_names())),
+                (None, Ok(s)) => Ok(s),
+            };
+            (r, t, y, x)
+        });
+        let stats = result?;
+        let d = PyDict::new(py);
+        d.set_item("steps", stats.steps)?;
+        d.set_item("rejected", stats.rejected)?;
+        d.set_item("samples", stats.samples)?;
+        d.set_item("t_end", stats.t_end)?;
+        let x = match record_states {
+            true => f64_bytes(py, &x)?.into_any(),
+            false => py.None().into_bound(py),
+        };
+        PyTuple::new(
+            py,
+            [
+                f64_bytes(py, &t)?.into_any(),
+                f64_bytes(py, &y)?.into_any(),
+                x,
+                d.into_any(),
+            ],
+        )
+    }
+
+    /// The linearisation at `(t, x, u)` (`x` default: the initial state): A, B, C, D as
+    /// triplets, and `dx`, `y` at the point.
+    #[pyo3(signature = (t, x, u))]
+    fn linearize<'py>(
+        &self,
+        py: Python<'py>,
+        t: f64,
+        x: Option<Vec<f64>>,
+        u: Vec<f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let ss = &self.ss;
+        let x = x.unwrap_or_else(|| ss.x0.clone());
+        if x.len() != ss.states.len() || u.len() != ss.inputs.len() {
+            return Err(PyValueError::new_err(format!(
+                "the operating point needs {} states and {} inputs, not {} and {}",
+                ss.states.len(),
+                ss.inputs.len(),
+                x.len(),
+                u.len()
+            )));
+        }
+        let (dx, y, lin) = py.detach(|| {
+            (
+                ss.derivatives(t, &x, &u),
+                ss.output(t, &x, &u),
+                ss.linearize(t, &x, &u),
+            )
+        });
+        let bad = |v: &[f64], names: &[String]| {
+            v.iter()
+                .position(|v| !v.is_finite())
+                .map(|i| names[i].clone())
+        };
+        if let Some(name) = bad(&dx, &ss.states).or_else(|| bad(&y, &ss.outputs)) {
+            return Err(PyValueError::new_err(format!(
+                "the model's equations cannot be evaluated at this operating point: `{name}` is \
+                 not finite (a square root of a negative number, a division by zero, an \
+                 overflow, …)"
+            )));
+        }
+        if [&lin.a, &lin.b, &lin.c, &lin.d]
+            .iter()
+            .any(|m| m.entries.iter().any(|e| !e.2.is_finite()))
+        {
+            return Err(PyValueError::new_err(
+                "the linearisation is not finite at this operating point (a derivative of sqrt, \
+                 abs or a power is unbounded there); choose another point",
+            ));
+        }
+        let d = PyDict::new(py);
+        d.set_item("A", triplets(&lin.a))?;
+        d.set_item("B", triplets(&lin.b))?;
+        d.set_item("C", triplets(&lin.c))?;
+        d.set_item("D", triplets(&lin.d))?;
+        d.set_item("t", t)?;
+        d.set_item("x", x)?;
+        d.set_item("u", u)?;
+        d.set_item("dx", dx)?;
+        d.set_item("y", y)?;
+        Ok(d)
+    }
+
+    /// The static, stochastic and robustness analysis as the JSON text of `cellc analyze`.
+    #[pyo3(signature = (pmf))]
+    fn analyze(&self, py: Python<'_>, pmf: Option<f64>) -> PyResult<String> {
+        let name = self.ss.model.clone();
+        let module = self.module.clone();
+        py.detach(|| {
+            cellarray_studio::analyze(module, &name, pmf)
+                .map(|a| a.to_json(&name).to_string())
+                .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
+        })
+    }
+
+    /// The topology of this model, when it is an array.
+    fn topology(&self) -> PyResult<String> {
+        let t = self.array_topology()?;
+        Ok(match Fingerprint::from_topology(&t) {
+            Some(l) => l.fingerprint.to_string(),
+            None => String::new(),
+        })
+    }
+}
+
+impl NativeModel {
+    fn array_topology(&self) -> PyResult<Topology> {
+        match self.module.array(&self.ss.model) {
+            Some(a) => Ok(a.topology.clone()),
+            None => Err(PyValueError::new_err(format!(
+                "`{}` is a system, not an array: it has no topology of its own",
+                self.ss.model
+            ))),
+        }
+    }
+}
+
+/// A topology from a fingerprint text or an array model.
+fn topology_of(v: &Bound<'_, PyAny>) -> PyResult<Topology> {
+    if let Ok(m) = v.cast::<NativeModel>() {
+        return m.get().array_topology();
+    }
+    let text: String = v.extract().map_err(|_| {
+        PyTypeError::new_err(
+            "a topology is a fingerprint (str, e.g. '[# | 3 | 1 ; 2 | 1 | #]') or an array Model",
+        )
+    })?;
+    let (sources, r) = cellc::fingerprint_str("<fingerprint>", &text);
+    r.map(|fp| fp.to_topology())
+        .map_err(|d| PyValueError::new_err(sources.render(&d, false)))
+}
+
+/// `"identical"`, `"mirror"` or `"neither"`.
+#[pyfunction]
+fn same(a: &Bound<'_, PyAny>, b: &Bound<'_, PyAny>) -> PyResult<&'static str> {
+    Ok(match canon::same(&topology_of(a)?, &topology_of(b)?) {
+        canon::Same::Identical(_) => "identical",
+        canon::Same::Mirror(_) => "mirror",
+        canon::Same::Neither => "neither",
+    })
+}
+
+/// The mirror image's fingerprint (`None` when it is not layered).
+#[pyfunction]
+fn mirror(a: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
+    let m = canon::mirror(&topology_of(a)?);
+    Ok(Fingerprint::from_topology(&m).map(|l| canon::tidy(&l.fingerprint).to_string()))
+}
+
+/// The number of topologies with `n` cells, as decimal text (it may pass 2^64).
+#[pyfunction]
+fn count_topologies(n: usize) -> PyResult<String> {
+    check_cells(n)?;
+    Ok(enumerate::count(n).to_string())
+}
+
+fn check_cells(n: usize) -> PyResult<()> {
+    if n == 0 || n > enumerate::MAX_N {
+        return Err(PyValueError::new_err(format!(
+            "the number of cells must be 1 to {}, not {n}",
+            enumerate::MAX_N
+        )));
+    }
+    Ok(())
+}
+
+fn range_of(n: usize, start: &str, end: Option<&str>) -> PyResult<(u128, u128)> {
+    check_cells(n)?;
+    let total = enumerate::count(n);
+    let parse = |s: &str| {
+        s.parse::<u128>()
+            .map_err(|_| PyValueError::new_err(format!("`{s}` is not a fingerprint index")))
+    };
+    let start = parse(start)?.min(total);
+    let end = end.map(parse).transpose()?.unwrap_or(total).min(total);
+    Ok((start, end.max(start)))
+}
+
+/// The fingerprints of `n` cells with indices `start..end` of the list, one at a time.
+#[pyclass(module = "cellarray._native")]
+struct Topologies {
+    e: Enumerator,
+    text: String,
+}
+
+#[pymethods]
+impl Topologies {
+    fn __iter__(slf: PyRef<'_, Self>) -> PyRef<'_, Self> {
+        slf
+    }
+    fn __next__(&mut self) -> Option<String> {
+        let fp = self.e.advance()?;
+        self.text.clear();
+        cellarray_studio::sweep::write_fingerprint(&mut self.text, fp);
+        Some(self.text.clone())
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (n, start, end))]
+fn topologies(n: usize, start: &str, end: Option<&str>) -> PyResult<Topologies> {
+    let (a, b) = range_of(n, start, end)?;
+    Ok(Topologies {
+        e: Enumerator::range(n, a, b),
+        text: String::new(),
+    })
+}
+
+/// The analysed table of fingerprints `start..end` of `n` cells, in list order, in
+/// parallel: `(fingerprints, rows as bytes of f64 (8 columns), failed)`.
+#[pyfunction]
+#[pyo3(signature = (n, start, end, cell, cells, mass))]
+fn topology_table<'py>(
+    py: Python<'py>,
+    n: usize,
+    start: &str,
+    end: Option<&str>,
+    cell: &str,
+    cells: Option<(String, String)>,
+    mass: f64,
+) -> PyResult<Bound<'py, PyTuple>> {
+    use cellarray_studio::sweep::{analyse_range, Analyser, SweepCell};
+    let (a, b) = range_of(n, start, end)?;
+    let analyser = Analyser::new(&SweepCell {
+        cells: cells.as_ref().map(|(n, t)| (n.as_str(), t.as_str())),
+        cell,
+        mass,
+    })
+    .map_err(PyValueError::new_err)?;
+    const CHUNK: u128 = 2048;
+    let chunks: Vec<(u128, u128)> = (0..(b - a).div_ceil(CHUNK))
+        .map(|k| (a + k * CHUNK, (a + (k + 1) * CHUNK).min(b)))
+        .collect();
+    let (fps, values, failed) = py.detach(|| -> PyResult<_> {
+        let mut interrupts = Interrupts::new();
+        let (mut fps, mut values, mut failed) = (Vec::new(), Vec::new(), 0usize);
+        for batch in chunks.chunks(64) {
+            let parts: Vec<_> = batch
+                .par_iter()
+                .map_init(
+                    || analyser.clone(),
+                    |an, &(x, y)| analyse_range(an, n, x, y),
+                )
+                .collect();
+            for (rows, f) in parts {
+                failed += f;
+                for (fp, row) in rows {
+                    fps.push(fp);
+                    values.extend_from_slice(&row);
+                }
+            }
+            interrupts.check()?;
+        }
+        Ok((fps, values, failed))
+    })?;
+    PyTuple::new(
+        py,
+        [
+            fps.into_pyobject(py)?.into_any(),
+            f64_bytes(py, &values)?.into_any(),
+            failed.into_pyobject(py)?.into_any(),
+        ],
+    )
+}
+
+/// The property columns of [`topology_table`].
+#[pyfunction]
+fn topology_columns() -> Vec<&'static str> {
+    cellarray_studio::sweep::COLUMNS.to_vec()
+}
+
+/// Columns of one run, each a time series.
+type Columns = Vec<Vec<f64>>;
+
+/// Morphological computation of runs `[(world columns, action columns)]`.
+#[pyfunction]
+#[pyo3(signature = (runs, lag, estimator, bins, k))]
+fn mc<'py>(
+    py: Python<'py>,
+    runs: Vec<(Columns, Columns)>,
+    lag: usize,
+    estimator: &str,
+    bins: usize,
+    k: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let est = match estimator {
+        "binning" => Estimator::Binning { bins },
+        "knn" => Estimator::Knn { k, bins },
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown estimator `{other}`; the estimators are binning, knn"
+            )))
+        }
+    };
+    let runs: Vec<Run> = runs
+        .into_iter()
+        .map(|(world, action)| Run { world, action })
+        .collect();
+    let r = py
+        .detach(|| cellarray::mc::estimate(&runs, lag, est))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let d = PyDict::new(py);
+    d.set_item("samples", r.samples)?;
+    d.set_item("mc_w_bits", r.mc_w_bits)?;
+    d.set_item("mc_w_normalised", r.mc_w_normalised)?;
+    d.set_item("mc_a_bits", r.mc_a_bits)?;
+    d.set_item("mc_a_normalised", r.mc_a_normalised)?;
+    d.set_item("world_states", r.world_states)?;
+    if let Some(o) = r.occupancy {
+        let occ = PyDict::new(py);
+        occ.set_item("world", o.world)?;
+        occ.set_item("action", o.action)?;
+        occ.set_item("joint", o.joint)?;
+        d.set_item("occupancy", occ)?;
+    }
+    Ok(d)
+}
+
+/// A signal text that does not parse, as the located error.
+fn signal_error(name: &str, text: &str, e: &cellarray::signal::SignalError) -> PyErr {
+    PyValueError::new_err(format!(
+        "bad signal for input `{name}`: {}\n  {text}\n  {}^\n  = help: the forms are {FORMS}",
+        e.message,
+        " ".repeat(e.at.min(text.len()))
+    ))
+}
+
+#[pymodule]
+#[pyo3(name = "_native")]
+fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("CompileError", py.get_type::<CompileError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add_class::<NativeModel>()?;
+    m.add_class::<Topologies>()?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(loads, m)?)?;
+    m.add_function(wrap_pyfunction!(same, m)?)?;
+    m.add_function(wrap_pyfunction!(mirror, m)?)?;
+    m.add_function(wrap_pyfunction!(count_topologies, m)?)?;
+    m.add_function(wrap_pyfunction!(topologies, m)?)?;
+    m.add_function(wrap_pyfunction!(topology_table, m)?)?;
+    m.add_function(wrap_pyfunction!(topology_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(mc, m)?)?;
+    Ok(())
+}
