@@ -95,18 +95,20 @@ def _sparse(triplets):
 
 class Result:
     """A simulation: ``t`` (samples), ``y`` (samples × outputs), ``x`` (samples × states, when
-    asked for with ``states=True``), and each column by name: ``r["F_L"]``, ``r.outputs``,
-    ``r.states``. The arrays are read-only views of the buffers the run filled (no copy per
+    asked for with ``states=True``), ``u`` (samples × inputs, with ``record_inputs=True``),
+    and each column by name: ``r["F_L"]``, ``r.outputs``, ``r.states``, ``r.inputs``. The arrays are read-only views of the buffers the run filled (no copy per
     sample); ``np.array(r.y)`` gives a writable copy."""
 
-    def __init__(self, model: "Model", t: np.ndarray, y: np.ndarray, x: Optional[np.ndarray], stats: dict):
+    def __init__(self, model: "Model", t: np.ndarray, y: np.ndarray, x: Optional[np.ndarray], u: Optional[np.ndarray], stats: dict):
         self.model = model
         self.t = t
         self.y = y
         self.x = x
+        self.u = u
         self.stats = stats
         self.outputs = {name: y[:, k] for k, name in enumerate(model.outputs)}
         self.states = {} if x is None else {name: x[:, k] for k, name in enumerate(model.states)}
+        self.inputs = {} if u is None else {name: u[:, k] for k, name in enumerate(model.inputs)}
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
@@ -115,7 +117,13 @@ class Result:
             return self.outputs[name]
         if name in self.states:
             return self.states[name]
-        hint = "" if self.x is not None or name not in self.model.states else " (it is a state: simulate with states=True)"
+        if name in self.inputs:
+            return self.inputs[name]
+        hint = ""
+        if self.x is None and name in self.model.states:
+            hint = " (it is a state: simulate with states=True)"
+        elif self.u is None and name in self.model.inputs:
+            hint = " (it is an input: simulate with record_inputs=True)"
         raise KeyError(f"{self.model.name} has no output `{name}`{hint}; its outputs are: {', '.join(self.model.outputs)}")
 
     def __repr__(self) -> str:
@@ -240,6 +248,7 @@ class Model:
         params: Optional[Mapping[str, float]] = None,
         every: int = 1,
         states: bool = False,
+        record_inputs: bool = False,
     ) -> Result:
         """Integrate from the initial state over ``[0, t_end]``, as ``cellc simulate`` does.
 
@@ -253,7 +262,8 @@ class Model:
         ``f(t) -> float`` (the slow path: it is called with the GIL at every evaluation).
         ``all_inputs`` drives every control input (group); ``inputs`` overrides it per name.
         Inputs not given stay 0. ``params`` sets tunable params for this run. ``every=K``
-        keeps every K-th step; ``states=True`` records the states too.
+        keeps every K-th step; ``states=True`` records the states too, ``record_inputs=True``
+        the inputs' values at the samples.
         """
         t_end = _finite("t_end", t_end)
         if t_end <= 0:
@@ -296,11 +306,12 @@ class Model:
         for k, v in (params or {}).items():
             _check_str("a param name", k)
             ps.append((k, _finite(f"param `{k}`", v)))
-        tb, yb, xb, stats = self._native.simulate(t_end, method, step, rtol_v, atol_v, int(every), signals, ps, bool(states))
+        tb, yb, xb, ub, stats = self._native.simulate(t_end, method, step, rtol_v, atol_v, int(every), signals, ps, bool(states), bool(record_inputs))
         t = np.frombuffer(tb, dtype=np.float64)
         y = np.frombuffer(yb, dtype=np.float64).reshape(len(t), len(self.outputs))
         x = None if xb is None else np.frombuffer(xb, dtype=np.float64).reshape(len(t), len(self.states))
-        return Result(self, t, y, x, stats)
+        u = None if ub is None else np.frombuffer(ub, dtype=np.float64).reshape(len(t), len(self.inputs))
+        return Result(self, t, y, x, u, stats)
 
     def _signals(self, inputs, all_inputs) -> list:
         specs = {}

@@ -174,17 +174,21 @@ def grid(
     every: int = 1,
     summary: Optional[Callable] = None,
 ) -> np.ndarray:
-    """Simulate ``model`` once per run of ``params`` (a grid ``{name: [values…]}`` or a list
-    of ``{name: value}``) on the cluster, all with the same inputs and integrator settings
+    """Simulate ``model`` (a :class:`cellarray.Model`, or a :class:`Bundle` packed before)
+    once per run of ``params`` (a grid ``{name: [values…]}`` or a list of ``{name: value}``)
+    on the cluster, all with the same inputs and integrator settings
     (those of :meth:`cellarray.Model.simulate`). Returns a structured array, one row per run
     in run order: the params, then ``summary(result)`` (a dict of numbers; default: the
     final value of every output)."""
     runs = _runs_of(params)
-    for p in runs:
-        unknown = [k for k in p if k not in model.params]
-        if unknown:
-            raise ValueError(f"{model.name} has no tunable param `{unknown[0]}`; its params are: {', '.join(model.params) or '(none)'}")
-    bundle = Bundle.of(model, _texts(inputs, all_inputs))
+    if isinstance(model, Bundle):
+        bundle = model
+    else:
+        for p in runs:
+            unknown = [k for k in p if k not in model.params]
+            if unknown:
+                raise ValueError(f"{model.name} has no tunable param `{unknown[0]}`; its params are: {', '.join(model.params) or '(none)'}")
+        bundle = Bundle.of(model, _texts(inputs, all_inputs))
     sim = dict(t_end=t_end, dt=dt, method=method, rtol=rtol, atol=atol, every=every)
     futures = [client.submit(_run, bundle, sim, p, inputs, all_inputs, summary, pure=False) for p in runs]
     results = client.gather(futures)
@@ -224,7 +228,7 @@ def _mc_run(bundle: Bundle, sim: dict, run: dict, world: list, action: list) -> 
     all_inputs = run.get("all_inputs")
     if isinstance(all_inputs, str):
         all_inputs = bundle.signal(all_inputs, folder)
-    r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=run.get("params"), states=True, **sim)
+    r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=run.get("params"), states=True, record_inputs=True, **sim)
     return np.column_stack([r[c] for c in world]), np.column_stack([r[c] for c in action])
 
 
@@ -246,19 +250,22 @@ def mc_runs(
 ) -> dict:
     """Simulate each run (a dict of ``inputs``, ``all_inputs`` and ``params``, e.g. the same
     broadcast command with different seeds) on the cluster, take the ``world`` and
-    ``action`` columns (outputs or states by name) of each, and estimate morphological
+    ``action`` columns (outputs, states or inputs by name) of each, and estimate morphological
     computation over all runs (:func:`cellarray.mc`). Returns the estimate, with the runs'
     columns under ``"runs"``."""
     runs = [dict(r) for r in runs]
     if not runs:
         raise ValueError("no runs to simulate")
-    for c in list(world) + list(action):
-        if c not in model.outputs and c not in model.states:
-            raise ValueError(f"{model.name} has no output or state `{c}`")
-    texts = []
-    for r in runs:
-        texts += _texts(r.get("inputs", {}), r.get("all_inputs"))
-    bundle = Bundle.of(model, texts)
+    if isinstance(model, Bundle):
+        bundle = model
+    else:
+        for c in list(world) + list(action):
+            if c not in model.outputs and c not in model.states and c not in model.inputs:
+                raise ValueError(f"{model.name} has no output, state or input `{c}`")
+        texts = []
+        for r in runs:
+            texts += _texts(r.get("inputs", {}), r.get("all_inputs"))
+        bundle = Bundle.of(model, texts)
     sim = dict(t_end=t_end, dt=dt, method=method, every=every)
     futures = [client.submit(_mc_run, bundle, sim, r, list(world), list(action), pure=False) for r in runs]
     series = client.gather(futures)

@@ -369,10 +369,10 @@ impl NativeModel {
         )
     }
 
-    /// Integrate over `[0, t_end]`: `(t, y, x or None, stats)` with `t`, `y`, `x` as bytes
-    /// of f64 (samples × outputs, samples × states).
+    /// Integrate over `[0, t_end]`: `(t, y, x or None, u or None, stats)` with `t`, `y`,
+    /// `x`, `u` as bytes of f64 (samples × outputs, × states, × inputs).
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t_end, method, dt, rtol, atol, every, signals, params, record_states))]
+    #[pyo3(signature = (t_end, method, dt, rtol, atol, every, signals, params, record_states, record_inputs))]
     fn simulate<'py>(
         &self,
         py: Python<'py>,
@@ -385,6 +385,7 @@ impl NativeModel {
         signals: Vec<(usize, Bound<'py, PyTuple>)>,
         params: Vec<(String, f64)>,
         record_states: bool,
+        record_inputs: bool,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let ss = &self.ss;
         let method = match method {
@@ -423,7 +424,8 @@ impl NativeModel {
         } / every.max(1) as f64
             + 2.0;
         let capacity = (estimate.min(1e7)) as usize;
-        let (result, t, y, x) = py.detach(move || {
+        let n_in = ss.inputs.len();
+        let (result, t, y, x, u) = py.detach(move || {
             let failure = RefCell::new(None);
             let mut drive = PyDrive {
                 sources,
@@ -464,12 +466,22 @@ impl NativeModel {
                 &mut record,
                 &mut progress,
             );
+            // the inputs at the samples: the same sources evaluated again
+            let mut u = Vec::new();
+            if record_inputs && r.is_ok() {
+                let mut ui = vec![0.0; n_in];
+                u.reserve(t.len() * n_in);
+                for &ti in &t {
+                    drive.eval(ti, &mut ui);
+                    u.extend_from_slice(&ui);
+                }
+            }
             let r: Result<RunStats, PyErr> = match (failure.into_inner(), r) {
                 (Some(e), _) => Err(e),
                 (None, Err(e)) => Err(sim_error(&e, &rt.state_names())),
                 (None, Ok(s)) => Ok(s),
             };
-            (r, t, y, x)
+            (r, t, y, x, u)
         });
         let stats = result?;
         let d = PyDict::new(py);
@@ -477,16 +489,20 @@ impl NativeModel {
         d.set_item("rejected", stats.rejected)?;
         d.set_item("samples", stats.samples)?;
         d.set_item("t_end", stats.t_end)?;
-        let x = match record_states {
-            true => f64_bytes(py, &x)?.into_any(),
-            false => py.None().into_bound(py),
+        let optional = |on: bool, v: &[f64]| -> PyResult<Bound<'py, PyAny>> {
+            Ok(match on {
+                true => f64_bytes(py, v)?.into_any(),
+                false => py.None().into_bound(py),
+            })
         };
+        let (x, u) = (optional(record_states, &x)?, optional(record_inputs, &u)?);
         PyTuple::new(
             py,
             [
                 f64_bytes(py, &t)?.into_any(),
                 f64_bytes(py, &y)?.into_any(),
                 x,
+                u,
                 d.into_any(),
             ],
         )
