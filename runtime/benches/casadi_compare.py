@@ -23,8 +23,9 @@ For each model the script builds the same equations twice:
 Both C sources are compiled with the same `gcc -std=c99 -O2` into one C driver, which runs
 the same classical RK4 (written once, around a pointer to each derivative function
 `f(t, x, u, dx)`). Before anything is timed the driver evaluates every derivative function
-at random states, inputs and times; they must agree with CasADi's to a relative 1e-12 per
-state (worst |a - b| / max(|a|, |b|)), or the script stops with exit code 1.
+at random states, inputs and times; each state's derivative must agree with CasADi's to
+1e-12 of the largest derivative of its kind (`check_derivatives` says why not of its own
+size), or the script stops with exit code 1.
 
 Timing, in one driver process: 7 interleaved rounds (cellarray `inline`, `csr`, `cells`,
 CasADi, `inline`, ...), each round a batch of RK4 steps from the same initial state (the
@@ -61,7 +62,6 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-STRATEGIES = ["inline", "csr", "cells"]
 GCC_FLAGS = ["-std=c99", "-O2"]
 REL_TOL = 1e-12
 # the muscle array, as runtime/benches/haeufle.rs builds it
@@ -312,11 +312,21 @@ def emit_c(cellc, cell_file, model, strategy, out):
     return sources[0], seconds
 
 
+def emit_strategies(cellc):
+    """The strategies `cellc emit --help` lists for --strategy, without `auto`."""
+    help_text = run([cellc, "emit", "--help"])
+    found = re.search(r"--strategy.*?\[possible values: ([^\]]+)\]", help_text, re.S)
+    if not found:
+        raise Failure("cellc emit --help names no strategies")
+    names = [n.strip() for n in found.group(1).split(",")]
+    return [n for n in names if n != "auto"]
+
+
 def build_cellarray(cellc, cell_file, model, work):
     """Emit and compile every strategy; find the one `auto` picks (its output is identical
     to that strategy's). Returns (list of dicts per strategy, the C name prefix)."""
     built = []
-    for strategy in STRATEGIES:
+    for strategy in emit_strategies(cellc):
         src, emit_s = emit_c(cellc, cell_file, model, strategy, work / f"emit-{strategy}")
         obj = work / f"{strategy}.o"
         gcc_s = gcc_object(src, obj)
@@ -608,7 +618,7 @@ def model_specs():
             "title": "1,000 Haeufle 2014 muscle cells (runtime/benches/haeufle.rs's array)",
             "cell_file": None,  # written into the work directory
             "model": "Haeufle1000",
-            "steps": 100, "evals": 400, "h": 1e-5,
+            "steps": 200, "evals": 800, "h": 1e-5,
         },
     }
 
@@ -638,6 +648,7 @@ def run_model(ca, args, key, spec, work):
         make = lambda: casadi_linear(ca, mats)  # noqa: E731
         samples = [random_linear(rng, mats) for _ in range(args.samples)]
         n_cells = sum(1 for s in mats["states"] if s.startswith("w["))
+    spec["samples"] = len(samples)
     built, prefix = build_cellarray(args.cellc, cell_file, model, work)
     built.append(build_casadi(make, work))
     driver = build_driver(work, nx, nu, built, prefix)
@@ -693,9 +704,11 @@ def print_table(results, specs):
     for key, built in results.items():
         worst = max(b["check_rel"] for b in built)
         drift = max(b["final_state_diff"] for b in built)
-        print(f"{key}: {specs[key]['title']}; derivatives agree to {worst:.1e} (relative, worst"
-              f" state, {len(built) - 1} cellarray strategies vs CasADi); states after the RK4"
-              f" batch agree to {drift:.1e} of max|x|.")
+        plain = max(b["check_rel_per_state"] for b in built)
+        print(f"{key}: {specs[key]['title']}; at {specs[key]['samples']} random states the"
+              f" derivatives of {len(built) - 1} cellarray strategies agree with CasADi's to"
+              f" {worst:.1e} of the largest derivative of the same kind ({plain:.1e} of the"
+              f" state's own); states after an RK4 batch agree to {drift:.1e} of max|x|.")
 
 
 def machine():
