@@ -30,7 +30,8 @@ size), or the script stops with exit code 1.
 Timing, in one driver process: 7 interleaved rounds (cellarray `inline`, `csr`, `cells`,
 CasADi, `inline`, ...), each round a batch of RK4 steps from the same initial state (the
 model's, with the control input at 1), then 7 interleaved rounds of a batch of derivative
-evaluations at that state; median and best per implementation. Build time: the wall time
+evaluations at the state such a batch ends in (not the initial state: gamma = 0 there, and
+pow(0, y) takes a fast path); median and best per implementation. Build time: the wall time
 of `cellc emit` + `gcc -O2 -c` of the emitted model, against CasADi's graph building +
 code generation + `gcc -O2 -c` of its source, per model, in the same run.
 
@@ -451,8 +452,8 @@ static int check(void)
     return 0;
 }
 
-/* time ROUNDS STEPS EVALS H u...: interleaved rounds of RK4 batches, then of derivative
-   batches, from the initial state; prints "rk4|deriv round impl seconds-per-call" and
+/* time ROUNDS STEPS EVALS H u...: interleaved rounds of RK4 batches from the initial
+   state, then of derivative batches at the state the batch reached; prints "rk4|deriv round impl seconds-per-call" and
    each implementation's state after its last RK4 batch. */
 static int timing(int argc, char **argv)
 {
@@ -479,10 +480,13 @@ static int timing(int argc, char **argv)
             memcpy(xf[k], x, sizeof x);
         }
     }
+    /* derivatives at the state one RK4 batch reached (not at the initial state, where
+       zeros take the fast paths of pow and friends) */
+    t = steps * h;
     for (r = 0; r < rounds; r++) {
         for (k = 0; k < NIMPL; k++) {
             a = now();
-            for (s = 0; s < evals; s++) IMPL[k](0.0, x0, u, dx);
+            for (s = 0; s < evals; s++) IMPL[k](t, xf[0], u, dx);
             printf("deriv %d %d %.9g\n", r, k, (now() - a) / evals);
         }
     }
