@@ -453,8 +453,9 @@ static int check(void)
 }
 
 /* time ROUNDS STEPS EVALS H u...: interleaved rounds of RK4 batches from the initial
-   state, then of derivative batches at the state the batch reached; prints "rk4|deriv round impl seconds-per-call" and
-   each implementation's state after its last RK4 batch. */
+   state, then of derivative batches at the state the batch reached; prints
+   "rk4|deriv round impl seconds-per-call" and each implementation's state after its last
+   RK4 batch. */
 static int timing(int argc, char **argv)
 {
     static double x0[NX], x[NX], xf[NIMPL][NX], dx[NX];
@@ -608,51 +609,51 @@ def time_driver(driver, built, rounds, steps, evals, h, u):
 
 # ---------------------------------------------------------------- one model
 
-def model_specs():
-    """The two models: how to build each side, sample states, the bench input and batch
-    sizes."""
-    return {
-        "big1000": {
-            "title": "1,000 damped Hill cells (runtime/benches/models/big1000.cell), one RK4 step",
-            "cell_file": lambda work: ROOT / "runtime/benches/models/big1000.cell",
-            "model": "Big",
-            "steps": 2000, "evals": 4000, "h": 1e-5,
-        },
-        "haeufle1000": {
-            "title": "1,000 Haeufle 2014 muscle cells (runtime/benches/haeufle.rs's array)",
-            "cell_file": None,  # written into the work directory
-            "model": "Haeufle1000",
-            "steps": 200, "evals": 800, "h": 1e-5,
-        },
-    }
+def prepare_big1000(ca, cellc, work, rng, n_samples):
+    """The linear array: (cell file, model, matrices, CasADi builder, samples, cells)."""
+    cell_file = ROOT / "runtime/benches/models/big1000.cell"
+    mats = cellc_json(cellc, "matrices", str(cell_file), "--model", "Big", "--format", "json")
+    samples = [random_linear(rng, mats) for _ in range(n_samples)]
+    cells = sum(1 for s in mats["states"] if s.startswith("w["))
+    return cell_file, "Big", mats, lambda: casadi_linear(ca, mats), samples, cells
 
 
-def run_model(ca, args, key, spec, work):
+def prepare_haeufle1000(ca, cellc, work, rng, n_samples):
+    """The muscle array, its model file written into `work`: like prepare_big1000."""
+    cell_file = work / "haeufle1000.cell"
+    cell_file.write_text(haeufle_model_text())
+    model = "Haeufle1000"
+    mats = cellc_json(cellc, "matrices", str(cell_file), "--model", model, "--format", "json")
+    topo = cellc_json(cellc, "topology", "--from", str(cell_file), "--array", model,
+                      "--format", "json")
+    params = cell_params(cell_file.read_text(), "Haeufle2014")
+    samples = [random_haeufle(rng, mats, params) for _ in range(n_samples)]
+    return (cell_file, model, mats, lambda: casadi_haeufle(ca, mats, topo, params), samples,
+            topo["cells"])
+
+
+MODELS = {
+    "big1000": {
+        "title": "1,000 damped Hill cells (runtime/benches/models/big1000.cell)",
+        "prepare": prepare_big1000, "steps": 2000, "evals": 4000, "h": 1e-5,
+    },
+    "haeufle1000": {
+        "title": "1,000 Haeufle 2014 muscle cells (runtime/benches/haeufle.rs's array)",
+        "prepare": prepare_haeufle1000, "steps": 200, "evals": 800, "h": 1e-5,
+    },
+}
+
+
+def run_model(ca, args, key, work):
     """Build, check and time one model; the list of implementation records."""
+    spec = MODELS[key]
     if work.exists():
         shutil.rmtree(work)
     work.mkdir(parents=True)
-    if key == "haeufle1000":
-        cell_file = work / "haeufle1000.cell"
-        cell_file.write_text(haeufle_model_text())
-    else:
-        cell_file = spec["cell_file"](work)
-    model = spec["model"]
-    mats = cellc_json(args.cellc, "matrices", str(cell_file), "--model", model, "--format", "json")
-    nx, nu = len(mats["states"]), len(mats["inputs"])
     rng = random.Random(args.seed)
-    if key == "haeufle1000":
-        topo = cellc_json(args.cellc, "topology", "--from", str(cell_file), "--array", model,
-                          "--format", "json")
-        params = cell_params(cell_file.read_text(), "Haeufle2014")
-        make = lambda: casadi_haeufle(ca, mats, topo, params)  # noqa: E731
-        samples = [random_haeufle(rng, mats, params) for _ in range(args.samples)]
-        n_cells = topo["cells"]
-    else:
-        make = lambda: casadi_linear(ca, mats)  # noqa: E731
-        samples = [random_linear(rng, mats) for _ in range(args.samples)]
-        n_cells = sum(1 for s in mats["states"] if s.startswith("w["))
-    spec["samples"] = len(samples)
+    cell_file, model, mats, make, samples, n_cells = spec["prepare"](
+        ca, args.cellc, work, rng, args.samples)
+    nx, nu = len(mats["states"]), len(mats["inputs"])
     built, prefix = build_cellarray(args.cellc, cell_file, model, work)
     built.append(build_casadi(make, work))
     driver = build_driver(work, nx, nu, built, prefix)
@@ -664,7 +665,7 @@ def run_model(ca, args, key, spec, work):
     scale = max(abs(v) for v in final[-1]) or 1.0
     for k, b in enumerate(built):
         b.update({
-            "model": key, "states": nx, "cells": n_cells,
+            "model": key, "states": nx, "cells": n_cells, "samples": len(samples),
             "rk4_median_s": statistics.median(rk4[k]), "rk4_best_s": min(rk4[k]),
             "deriv_median_s": statistics.median(deriv[k]), "deriv_best_s": min(deriv[k]),
             "rk4_steps_per_round": spec["steps"], "deriv_evals_per_round": spec["evals"],
@@ -683,7 +684,7 @@ def fmt_time(s):
     return f"{s:.3g} s"
 
 
-def print_table(results, specs):
+def print_table(results):
     """The markdown table: per model and implementation, times and ratios to CasADi."""
     print("| model | implementation | RK4 step, median (best) | × CasADi | derivative per cell,"
           " median (best) | × CasADi | generate | gcc -O2 | build total | × CasADi | C source |")
@@ -709,7 +710,7 @@ def print_table(results, specs):
         worst = max(b["check_rel"] for b in built)
         drift = max(b["final_state_diff"] for b in built)
         plain = max(b["check_rel_per_state"] for b in built)
-        print(f"{key}: {specs[key]['title']}; at {specs[key]['samples']} random states the"
+        print(f"{key}: {MODELS[key]['title']}; at {built[0]['samples']} random states the"
               f" derivatives of {len(built) - 1} cellarray strategies agree with CasADi's to"
               f" {worst:.1e} of the largest derivative of the same kind ({plain:.1e} of the"
               f" state's own); states after an RK4 batch agree to {drift:.1e} of max|x|.")
@@ -746,11 +747,10 @@ def main():
         return 1
     work = Path(args.work)
     json_path = Path(args.json) if args.json else work / "casadi_compare.jsonl"
-    specs = model_specs()
     keys = [k for k in args.models.split(",") if k]
     for k in keys:
-        if k not in specs:
-            print(f"error: unknown model {k}; use {', '.join(specs)}", file=sys.stderr)
+        if k not in MODELS:
+            print(f"error: unknown model {k}; use {', '.join(MODELS)}", file=sys.stderr)
             return 1
     info = machine()
     info.update({"run": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
@@ -761,11 +761,11 @@ def main():
     results = {}
     try:
         for key in keys:
-            results[key] = run_model(ca, args, key, specs[key], work / key)
+            results[key] = run_model(ca, args, key, work / key)
     except Failure as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    print_table(results, specs)
+    print_table(results)
     json_path.parent.mkdir(parents=True, exist_ok=True)
     with open(json_path, "w") as f:
         f.write(json.dumps({"kind": "run", **info}) + "\n")
