@@ -7,7 +7,9 @@
 //!
 //! Numbers cross as `bytes` of native-endian `f64` (NumPy views them without a copy) or as
 //! lists. Long calls run with the GIL released and look for Ctrl-C every tenth of a second
-//! or so; an input given as a Python callable takes the GIL for each of its calls.
+//! or so (simulations and sweeps between steps; the analysis and MC, which have no place to
+//! stop, on a thread of their own that an interrupt abandons); an input given as a Python
+//! callable takes the GIL for each of its calls.
 
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
@@ -75,6 +77,30 @@ impl Interrupts {
         self.last = Instant::now();
         Python::attach(|py| py.check_signals())
     }
+}
+
+/// Run `f` on a thread of its own while this one, without the GIL, waits for it and looks
+/// for Ctrl-C: on an interrupt the call returns `KeyboardInterrupt` at once and the thread is
+/// left to finish on its own (its result dropped). For work that has no place to stop.
+fn interruptible<T: Send + 'static>(
+    py: Python<'_>,
+    f: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    py.detach(move || loop {
+        match rx.recv_timeout(SIGNAL_CHECK) {
+            Ok(v) => return Ok(v),
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Python::attach(|py| py.check_signals())?,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(PyRuntimeError::new_err(
+                    "internal error: the computation stopped without a result (a panic); please report it",
+                ))
+            }
+        }
+    })
 }
 
 /// A compiled and stamped model, with the module it came from (for the analysis) and the
@@ -575,11 +601,12 @@ impl NativeModel {
     fn analyze(&self, py: Python<'_>, pmf: Option<f64>) -> PyResult<String> {
         let name = self.ss.model.clone();
         let module = self.module.clone();
-        py.detach(|| {
+        interruptible(py, move || {
             cellarray_studio::analyze(module, &name, pmf)
                 .map(|a| a.to_json(&name).to_string())
-                .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))
-        })
+                .map_err(|e| format!("{name}: {e}"))
+        })?
+        .map_err(PyValueError::new_err)
     }
 
     /// The topology of this model, when it is an array.
@@ -785,8 +812,7 @@ fn mc<'py>(
         .into_iter()
         .map(|(world, action)| Run { world, action })
         .collect();
-    let r = py
-        .detach(|| cellarray::mc::estimate(&runs, lag, est))
+    let r = interruptible(py, move || cellarray::mc::estimate(&runs, lag, est))?
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let d = PyDict::new(py);
     d.set_item("samples", r.samples)?;

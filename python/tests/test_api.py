@@ -342,15 +342,29 @@ def _big_model():
     raise AssertionError("no array in big1000.cell")
 
 
-def test_ctrl_c_interrupts_a_long_simulation():
-    code = textwrap.dedent(
-        f"""
-        import sys, time, cellarray as ca
-        m = ca.load("runtime/benches/models/big1000.cell", "{_big_model()}")
+LONG_CALLS = {
+    "simulate": f"""
+m = ca.load("runtime/benches/models/big1000.cell", "{_big_model()}")
+go = lambda: m.simulate(1e4, dt=1e-4, all_inputs=1.0)
+""",
+    # the MC estimate has no place to stop: it runs on a thread of its own that Ctrl-C abandons
+    "mc": """
+import numpy as np
+rng = np.random.default_rng(1)
+w, a = rng.random((400000, 2)), rng.random((400000, 2))
+go = lambda: ca.mc((w, a), estimator="knn", k=4)
+""",
+}
+
+
+@pytest.mark.parametrize("call", sorted(LONG_CALLS))
+def test_ctrl_c_interrupts_a_long_call(call):
+    code = "import sys, time, cellarray as ca\n" + LONG_CALLS[call] + textwrap.dedent(
+        """
         print("ready", flush=True)
         t0 = time.perf_counter()
         try:
-            m.simulate(1e4, dt=1e-4, all_inputs=1.0)
+            go()
         except KeyboardInterrupt:
             print("interrupted after %.2f s" % (time.perf_counter() - t0), flush=True)
             sys.exit(0)
@@ -365,5 +379,5 @@ def test_ctrl_c_interrupts_a_long_simulation():
         out, _ = p.communicate(timeout=20)
     except subprocess.TimeoutExpired:
         p.kill()
-        raise AssertionError("Ctrl-C did not stop the simulation within 20 s")
+        raise AssertionError("Ctrl-C did not stop the call within 20 s")
     assert p.returncode == 0 and "interrupted after" in out, out
