@@ -643,3 +643,63 @@ fn signals_drive_the_right_inputs() {
     println!("sine on pc.f: max relative error {worst:.2e}");
     assert!(worst < 1e-7, "{worst:e}");
 }
+
+/// `simulate_with`: a closure as the inputs gives the run a `Drive` gives, and a progress
+/// that returns false stops the run after that step, with the samples so far recorded.
+#[test]
+fn simulate_with_takes_any_inputs_and_stops_when_asked() {
+    use cellarray::simulate::simulate_with;
+    let ss = thesis6();
+    let want = run(
+        &ss,
+        controls_stepped(&ss, 1.0),
+        Method::Rk4 { dt: 1e-3 },
+        0.1,
+        1,
+    )
+    .unwrap();
+    let first = ss.inputs.len() - ss.n_controls;
+    for method in [
+        Method::Rk4 { dt: 1e-3 },
+        Method::Dopri5 {
+            rtol: 1e-8,
+            atol: 1e-12,
+            dt_out: 1e-3,
+        },
+    ] {
+        let mut model = SparseModel::new(&ss);
+        let mut inputs = |_t: f64, u: &mut [f64]| {
+            for (k, v) in u.iter_mut().enumerate() {
+                *v = if k >= first { 1.0 } else { 0.0 };
+            }
+        };
+        let (mut t, mut y) = (Vec::new(), Vec::new());
+        let mut calls = 0;
+        let r = simulate_with(
+            &mut model,
+            &mut inputs,
+            method,
+            0.1,
+            1,
+            &mut |ts, _xs, ys| {
+                t.push(ts);
+                y.push(ys.to_vec());
+            },
+            &mut |_| {
+                calls += 1;
+                calls < 40
+            },
+        );
+        let Err(SimError::Stopped { t: stopped }) = r else {
+            panic!("{method:?}: expected a stop, got {r:?}");
+        };
+        assert!(stopped > 0.0 && stopped < 0.1, "{stopped}");
+        assert!(*t.last().unwrap() <= stopped && t.len() >= 2);
+        if let Method::Rk4 { .. } = method {
+            // the same steps as the Drive run, up to the stop: t = 0 and the 40 steps taken
+            assert_eq!(t.len(), 41);
+            assert_eq!(y, want.y[..41].to_vec());
+            assert_eq!(stopped, want.t[40]);
+        }
+    }
+}
