@@ -92,6 +92,8 @@ pub fn powf(x: f64, e: f64) -> f64 {
         x * x
     } else if e == -1.0 {
         1.0 / x
+    } else if e == -2.0 {
+        1.0 / (x * x)
     } else if e.fract() == 0.0 && e.abs() <= 16.0 {
         x.powi(e as i32)
     } else {

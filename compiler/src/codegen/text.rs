@@ -86,7 +86,8 @@ pub fn product(factors: &[(usize, f64)], power: impl Fn(&str, f64) -> String) ->
     e
 }
 
-/// The power `v^e` both languages write alike (exponent 1, 2 or −1), else `None`.
+/// The power `v^e` both languages write alike (exponent 1, 2, −1 or −2, as the runtime's
+/// `powf` computes them), else `None`.
 pub fn simple_power(v: &str, e: f64) -> Option<String> {
     if e == 1.0 {
         Some(v.to_string())
@@ -94,6 +95,8 @@ pub fn simple_power(v: &str, e: f64) -> Option<String> {
         Some(format!("({v} * {v})"))
     } else if e == -1.0 {
         Some(format!("(1.0 / {v})"))
+    } else if e == -2.0 {
+        Some(format!("(1.0 / ({v} * {v}))"))
     } else {
         None
     }

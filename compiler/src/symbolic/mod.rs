@@ -461,6 +461,7 @@ impl Pool {
         }
         let mut slot = vec![usize::MAX; max];
         let mut ops = Vec::new();
+        let mut powers = Powers::default();
         for i in 0..max {
             if !needed[i] {
                 continue;
@@ -477,9 +478,21 @@ impl Pool {
                         .collect(),
                 ),
                 Node::Product(fs) => {
-                    Op::Product(fs.iter().map(|(t, e)| (s(t), f64::from_bits(*e))).collect())
+                    let fs: Vec<(usize, f64)> =
+                        fs.iter().map(|(t, e)| (s(t), f64::from_bits(*e))).collect();
+                    powers.product(&fs, &mut ops)
                 }
                 Node::Pow(a, b) => Op::Pow(s(a), s(b)),
+                Node::Call(Func::Sqrt, args) => {
+                    // one root per slot, shared with the products' halves
+                    let (a, next) = (s(&args[0]), ops.len());
+                    let root = *powers.sqrt.entry(a).or_insert(next);
+                    if root != next {
+                        slot[i] = root;
+                        continue;
+                    }
+                    Op::Call(Func::Sqrt, a, usize::MAX)
+                }
                 Node::Call(func, args) => {
                     Op::Call(*func, s(&args[0]), args.get(1).map_or(usize::MAX, s))
                 }
@@ -612,6 +625,67 @@ impl Pool {
     }
 }
 
+/// Largest |exponent| written as multiplications (and one `sqrt` for a half) in a tape.
+const MAX_EXPANDED_POWER: f64 = 4.5;
+
+/// Strength reduction of a product's constant powers as [`Pool::tape`] lowers it: an integer
+/// exponent n with 1 ≤ |n| ≤ 4 becomes n copies of the factor (`x³ = x·x·x`), a half-integer
+/// one up to 4.5 those copies and one `sqrt` (`x^2.5 = x·x·√x`), and every negative one goes
+/// into a single denominator (`x·y⁻³ = x · (y·y·y)⁻¹`, spelled `1.0 / …` by both codegens
+/// and by [`powf`]). Other exponents stay powers. The interpreter and the generated code read
+/// the same tape, so both skip `pow`; [`Tape::jacobian`] differentiates the reduced form.
+/// The results differ from `pow`'s by rounding only (a few ulp); `√-0 = -0` and `√-∞ = NaN`
+/// where `pow` gives `+0` and `+∞`.
+#[derive(Default)]
+struct Powers {
+    /// `√slot` already on the tape.
+    sqrt: HashMap<usize, usize>,
+    /// Denominators `Π slots` already on the tape.
+    denominators: HashMap<Vec<usize>, usize>,
+}
+
+impl Powers {
+    /// The op computing `Π fᵢ^eᵢ`, pushing the `sqrt`s and the denominator it reads first.
+    fn product(&mut self, fs: &[(usize, f64)], ops: &mut Vec<Op>) -> Op {
+        let mut num: Vec<(usize, f64)> = Vec::with_capacity(fs.len());
+        let mut den: Vec<usize> = Vec::new();
+        // the denominator takes the place of the first negative power (factors keep their order)
+        let mut den_at = None;
+        for &(t, e) in fs {
+            let twice = 2.0 * e;
+            if twice.fract() != 0.0 || e.abs() > MAX_EXPANDED_POWER || e == 0.0 {
+                num.push((t, e));
+                continue;
+            }
+            let whole = e.abs().trunc() as usize;
+            let mut copies = vec![t; whole];
+            if e.fract() != 0.0 {
+                let root = *self.sqrt.entry(t).or_insert_with(|| {
+                    ops.push(Op::Call(Func::Sqrt, t, usize::MAX));
+                    ops.len() - 1
+                });
+                copies.push(root);
+            }
+            if e > 0.0 {
+                num.extend(copies.into_iter().map(|c| (c, 1.0)));
+            } else {
+                den_at.get_or_insert(num.len());
+                den.extend(copies);
+            }
+        }
+        let d = match den.as_slice() {
+            [] => return Op::Product(num),
+            [d] => *d,
+            _ => *self.denominators.entry(den.clone()).or_insert_with(|| {
+                ops.push(Op::Product(den.iter().map(|&d| (d, 1.0)).collect()));
+                ops.len() - 1
+            }),
+        };
+        num.insert(den_at.unwrap_or(num.len()), (d, -1.0));
+        Op::Product(num)
+    }
+}
+
 fn fmt_num(v: f64) -> String {
     format!("{v}")
 }
@@ -683,6 +757,60 @@ mod tests {
             let an = p.eval(d, &|s| pt[s as usize]);
             assert!((fd - an).abs() < 1e-7, "d/d{var}: {an} vs {fd}");
         }
+    }
+
+    #[test]
+    fn constant_powers_become_products_and_roots() {
+        // x³ · y⁻³ · z^2.5 · w^-0.5 · v^1.7: no pow but the last, same values
+        let mut p = Pool::new();
+        let (x, y, z, w, v) = (p.sym(0), p.sym(1), p.sym(2), p.sym(3), p.sym(4));
+        let parts = [(x, 3.0), (y, -3.0), (z, 2.5), (w, -0.5), (v, 1.7)];
+        let mut e = p.constant(2.0);
+        for (b, ex) in parts {
+            let f = p.powf(b, ex);
+            e = p.mul(e, f);
+        }
+        let tape = p.tape(&[e]);
+        let kept: Vec<f64> = tape
+            .ops
+            .iter()
+            .flat_map(|op| match op {
+                Op::Product(fs) => fs.iter().map(|f| f.1).collect(),
+                _ => vec![],
+            })
+            .filter(|&ex| ex != 1.0 && ex != -1.0)
+            .collect();
+        assert_eq!(kept, vec![1.7], "only the non-half exponent stays a power");
+        let roots = tape
+            .ops
+            .iter()
+            .filter(|op| matches!(op, Op::Call(Func::Sqrt, ..)))
+            .count();
+        assert_eq!(roots, 2);
+        let pt = [1.3, 0.7, 2.1, 0.4, 1.9];
+        let mut work = vec![0.0; tape.slots()];
+        tape.eval(&|s| pt[s as usize], &mut work);
+        let want =
+            2.0 * pt[0].powi(3) * pt[1].powi(-3) * pt[2].powf(2.5) / pt[3].sqrt() * pt[4].powf(1.7);
+        let got = work[tape.outputs[0]];
+        assert!(
+            (got - want).abs() <= 8.0 * f64::EPSILON * want.abs(),
+            "{got} vs {want}"
+        );
+        // the tape's Jacobian of the reduced form against the DAG's derivatives
+        let jac = tape.jacobian();
+        let mut jw = vec![0.0; jac.tape.slots()];
+        jac.tape.eval(&|s| pt[s as usize], &mut jw);
+        for (k, &(_, s)) in jac.entries.iter().enumerate() {
+            let d = p.diff(e, s);
+            let want = p.eval(d, &|s| pt[s as usize]);
+            let got = jw[jac.tape.outputs[k]];
+            assert!(
+                (got - want).abs() <= 1e-13 * want.abs(),
+                "d/d{s}: {got} vs {want}"
+            );
+        }
+        assert_eq!(jac.entries.len(), 5);
     }
 
     #[test]

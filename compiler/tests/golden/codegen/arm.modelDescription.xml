@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Arm"
-  guid="{0c555414-dca5-4568-5946-17ca68397e10}"
+  guid="{a5b52996-84c6-c369-0e41-77315c56cff2}"
   description="Cellular actuator array model Arm (dX = A X + B U + f, Y = C X + D U + g)"
   generationTool="cellc 0.1.0"
   variableNamingConvention="flat"

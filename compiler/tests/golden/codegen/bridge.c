@@ -58,7 +58,7 @@ static void bridge_kernel_0(const double *s, double *o)
     const double v8 = 0.0 + 1.0 * v0 + -1.0 * v1 + -1.0 * v7;
     const double v9 = 0.0;
     const double v10 = (v4 > v5) ? v8 : v9;
-    const double v11 = 1.0 * (v10 * v10);
+    const double v11 = 1.0 * v10 * v10;
     const double v12 = fmax(v3, v9);
     const double v13 = 0.0 + 2.0 * v10 + 80.0 * v11 + 1.0 * v12;
     const double v14 = 0.0 + -2.0 * v10 + -80.0 * v11 + -1.0 * v12;

@@ -257,7 +257,7 @@ fn __bridge_kernel_0(s: &[f64], o: &mut [f64]) {
     let v8: f64 = 0.0 + 1.0 * v0 + -1.0 * v1 + -1.0 * v7;
     let v9: f64 = 0.0;
     let v10: f64 = if v4 > v5 { v8 } else { v9 };
-    let v11: f64 = 1.0 * (v10 * v10);
+    let v11: f64 = 1.0 * v10 * v10;
     let v12: f64 = v3.max(v9);
     let v13: f64 = 0.0 + 2.0 * v10 + 80.0 * v11 + 1.0 * v12;
     let v14: f64 = 0.0 + -2.0 * v10 + -80.0 * v11 + -1.0 * v12;

@@ -65,9 +65,9 @@ static void soft6_kernel_0(const double *s, double *o)
     const double v7 = 0.0 + 1.0 * v0 + -1.0 * v1 + -1.0 * v6;
     const double v8 = 0.0;
     const double v9 = (v3 > v4) ? v7 : v8;
-    const double v10 = 1.0 * pow(v9, 3.0);
+    const double v10 = 1.0 * v9 * v9 * v9;
     const double v11 = sqrt(v3);
-    const double v12 = 1.0 * pow(v11, 3.0);
+    const double v12 = 1.0 * v11 * v11 * v11;
     const double v13 = s[5];
     const double v14 = 0.0 + 1000.0 * v13;
     const double v15 = s[6];
@@ -86,7 +86,7 @@ static void soft6_kernel_0(const double *s, double *o)
     const double v28 = tanh(v15);
     const double v29 = 2.0 + 1.0 * v28;
     const double v30 = pow(v27, v29);
-    const double v31 = 1.0 * pow(v3, 1.5);
+    const double v31 = 1.0 * v3 * v11;
     const double v32 = 0.0 + 20000000.0 * v10 + 50.0 * v12 + 0.1 * v20 + 0.1 * v21;
     const double v33 = 0.0 + -20000000.0 * v10 + -50.0 * v12 + -0.1 * v20 + -0.1 * v21;
     const double v34 = -0.0001 + -0.002 * v20 + -0.002 * v21 + 0.001 * v26 + 0.0001 * v30 + 0.001 * v31;

@@ -78,7 +78,7 @@ static void tuned_kernel_1(const double *s, double *o)
     const double v2 = 0.0 + 1.0 * v0 + -1.0 * v1;
     const double v3 = s[5];
     const double v4 = 1.0 * v2 * v3;
-    const double v5 = 1.0 * pow(v2, 3.0);
+    const double v5 = 1.0 * v2 * v2 * v2;
     const double v6 = 0.0 + 1.0 * v4 + 0.1 * v5;
     const double v7 = 0.0 + -1.0 * v4 + -0.1 * v5;
     o[0] = v6;

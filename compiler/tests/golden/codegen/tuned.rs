@@ -298,7 +298,7 @@ fn __tuned_kernel_1(s: &[f64], o: &mut [f64]) {
     let v2: f64 = 0.0 + 1.0 * v0 + -1.0 * v1;
     let v3: f64 = s[5];
     let v4: f64 = 1.0 * v2 * v3;
-    let v5: f64 = 1.0 * v2.powi(3);
+    let v5: f64 = 1.0 * v2 * v2 * v2;
     let v6: f64 = 0.0 + 1.0 * v4 + 0.1 * v5;
     let v7: f64 = 0.0 + -1.0 * v4 + -0.1 * v5;
     o[0] = v6;
