@@ -356,9 +356,8 @@ fn check(crate_name: &str, variants: &[(&StateSpace, String, String, Run)], extr
 #[test]
 fn generated_rust_matches_the_runtime() {
     let (t6, soft) = (sup::thesis6(), sup::soft6());
-    for ss in [&t6, &soft] {
-        assert_eq!(Options::default().strategy_for(ss), Strategy::Inline);
-    }
+    assert_eq!(Options::default().strategy_for(&t6), Strategy::Inline);
+    assert_eq!(Options::default().strategy_for(&soft), Strategy::Cells);
     let mut variants = Vec::new();
     for strategy in sup::STRATEGIES {
         let (m, text, run) = variant(&t6, "thesis6", "thesis6.cell", strategy);
@@ -677,18 +676,19 @@ fn haeufle_check(crate_name: &str, strategies: &[Strategy]) {
     check(crate_name, &variants, "");
 }
 
-/// The Haeufle muscle's generated Rust in its default strategy (inline).
+/// The Haeufle muscle's generated Rust, inline (its default strategy is `cells`: a
+/// nonlinear cell, tested below).
 #[test]
 fn haeufle_muscle_matches_the_runtime() {
     assert_eq!(
         Options::default().strategy_for(&sup::haeufle_mef()),
-        Strategy::Inline
+        Strategy::Cells
     );
     haeufle_check("codegen-rust-haeufle", &[Strategy::Inline]);
 }
 
-/// The same in the CSR and per-cell-variant strategies (the model's C and D tables are
-/// empty: their placeholder must be a float in Rust).
+/// The same in the CSR and per-cell-variant (default) strategies (the model's C and D
+/// tables are empty: their placeholder must be a float in Rust).
 #[test]
 fn haeufle_muscle_csr_and_cells_match_the_runtime() {
     haeufle_check(

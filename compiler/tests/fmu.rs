@@ -424,12 +424,10 @@ fn fmu_sources_are_strict_c99() {
         return;
     };
     let t6 = sup::stamp_text("thesis6_group.cell", THESIS6_GROUP, "Thesis6");
-    // (Strategy::Cells on nonlinear models does not compile: an ignored test of codegen_c)
-    let nonlinear = [Strategy::Inline, Strategy::Csr];
     for (name, ss, strategies) in [
         ("thesis6", t6, &sup::STRATEGIES[..]),
         ("bench", sup::bench(), &sup::STRATEGIES[..]),
-        ("soft6", sup::soft6(), &nonlinear[..]),
+        ("soft6", sup::soft6(), &sup::STRATEGIES[..]),
     ] {
         strict_c99(&python, name, &ss, strategies).unwrap_or_else(|e| panic!("{e}"));
     }

@@ -28,7 +28,8 @@ pub struct EmitArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Straight-line statements (`inline`), static CSR tables and loops (`csr`), or one loop
-    /// per cell variant over index tables (`cells`); `auto` chooses by size.
+    /// per cell variant over index tables (`cells`); `auto` chooses by the model (`cells`
+    /// with nonlinear cells, else `inline` while small).
     #[arg(long, default_value = "auto",
           value_parser = clap::builder::PossibleValuesParser::new(codegen::STRATEGY_NAMES))]
     pub strategy: String,

@@ -40,12 +40,24 @@ pub enum Strategy {
 }
 
 impl Strategy {
-    /// Inline up to 2,000 nonzeros; beyond, per-variant loops when every cell input has at
-    /// most one driver, else CSR.
+    /// Per-variant loops for a model with nonlinear cells whenever they can express it;
+    /// else inline up to 2,000 nonzeros; beyond, per-variant loops when every cell input has
+    /// at most one driver, else CSR.
+    ///
+    /// The rules are measured (BENCHMARKS.md, "Generated code against CasADi"): with
+    /// nonlinear cells `cells` executes 0.68–0.74 of `inline`'s instructions per RK4 step at
+    /// every size tried (1 to 1,000 cells: one loop per variant with the cell's indices in
+    /// one table row, where `inline` and `csr` dispatch every kernel symbol and scatter
+    /// target through the generic kernel tables) and compiles in about a tenth of the time
+    /// at 1,000 cells; for linear models `inline` executes 0.6–0.7 of `cells`' instructions
+    /// while small.
     pub fn auto(ss: &StateSpace) -> Strategy {
-        if ss.a.nnz() + ss.b.nnz() + ss.c.nnz() + ss.d.nnz() <= 2000 {
+        let cells = cells_supported(ss);
+        if cells && !ss.nonlinear.is_empty() {
+            Strategy::Cells
+        } else if ss.a.nnz() + ss.b.nnz() + ss.c.nnz() + ss.d.nnz() <= 2000 {
             Strategy::Inline
-        } else if cells_supported(ss) {
+        } else if cells {
             Strategy::Cells
         } else {
             Strategy::Csr

@@ -21,7 +21,7 @@ use cellarray_kernel::StateSpace;
 pub struct Options {
     /// Shown in the generated files' headers (the `.cell` file).
     pub source: String,
-    /// `None`: choose by size.
+    /// `None`: choose by the model ([`Strategy::auto`]).
     pub strategy: Option<Strategy>,
     /// The fixed internal RK4 step of an FMU's co-simulation `DoStep`, s.
     pub cs_step: f64,
@@ -44,10 +44,10 @@ impl Options {
 }
 
 /// The strategy names that `cellc emit --strategy` and `cellarray!(strategy = "…")` take,
-/// `auto` (choose by size) first.
+/// `auto` (choose by the model) first.
 pub const STRATEGY_NAMES: [&str; 4] = ["auto", "inline", "csr", "cells"];
 
-/// A strategy by its name; `auto` is `None` (choose by size, [`Strategy::auto`]).
+/// A strategy by its name; `auto` is `None` (choose by the model, [`Strategy::auto`]).
 pub fn parse_strategy(name: &str) -> Result<Option<Strategy>, UnknownStrategy> {
     match name {
         "auto" => Ok(None),

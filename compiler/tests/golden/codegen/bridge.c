@@ -2,6 +2,39 @@
 #include "bridge.h"
 #include <math.h>
 
+static const int BRIDGE_FREE[2][2] = {
+    { 0, 2 },
+    { 1, 3 }
+};
+static const int BRIDGE_G0_IDX[2][4] = {
+    { 0, 0, 4, 2 },
+    { 0, 1, 6, 3 }
+};
+static const int BRIDGE_G1_IDX[2][4] = {
+    { 0, 1, 5, 2 },
+    { 1, 1, 7, 3 }
+};
+static const int BRIDGE_G2_IDX[1][7] = {
+    { 0, 1, 2, 3, 8, 2, 3 }
+};
+static const int BRIDGE_C_PTR[3] = {
+    0, 2, 4
+};
+static const int BRIDGE_C_IDX[4] = {
+    0, 1, 0, 1
+};
+static const double BRIDGE_C_VAL[4] = {
+    1.0, 1.0, 1.0, 1.0
+};
+static const int BRIDGE_D_PTR[3] = {
+    0, 3, 6
+};
+static const int BRIDGE_D_IDX[6] = {
+    0, 4, 6, 1, 5, 7
+};
+static const double BRIDGE_D_VAL[6] = {
+    -2.0, 1.0, 1.0, -2.0, -1.0, -1.0
+};
 static const int BRIDGE_INST_KERNEL[1] = {
     0
 };
@@ -120,13 +153,56 @@ void bridge_derivatives(double t, const double *x, const double *u, double *dx)
     (void)x;
     (void)u;
     (void)dx;
-    dx[0] = x[2];
-    dx[1] = x[3];
-    dx[2] = -2.0 * x[0];
-    dx[3] = -2.0 * x[1];
-    dx[2] += (u[0] + u[1] + -u[4] + u[5]);
-    dx[3] += (u[0] + u[1] + -u[6] + u[7]);
-    bridge_kernels(t, x, u, dx, 0);
+    {
+        int k;
+        for (k = 0; k < 2; k++) {
+            dx[BRIDGE_FREE[k][0]] = x[BRIDGE_FREE[k][1]];
+            dx[BRIDGE_FREE[k][1]] = 0.0;
+        }
+    }
+    {
+        int c;
+        for (c = 0; c < 2; c++) {
+            const int *r = BRIDGE_G0_IDX[c];
+            const double s0 = u[r[0]];
+            const double s1 = x[r[1]];
+            const double s5 = u[r[2]];
+            double e1 = 1.0 * s0 + -1.0 * s1 + -1.0 * s5;
+            dx[r[3]] += e1 * 1.0;
+        }
+    }
+    {
+        int c;
+        for (c = 0; c < 2; c++) {
+            const int *r = BRIDGE_G1_IDX[c];
+            const double s0 = x[r[0]];
+            const double s1 = u[r[1]];
+            const double s5 = u[r[2]];
+            double e0 = -1.0 * s0 + 1.0 * s1 + 1.0 * s5;
+            dx[r[3]] += e0 * 1.0;
+        }
+    }
+    {
+        int c;
+        for (c = 0; c < 1; c++) {
+            const int *r = BRIDGE_G2_IDX[c];
+            const double s0 = x[r[0]];
+            const double s1 = x[r[1]];
+            const double s2 = x[r[2]];
+            const double s3 = x[r[3]];
+            const double s4 = t;
+            const double s5 = u[r[4]];
+            double e0 = 0.0;
+            double e1 = 0.0;
+            const double sv[6] = { s0, s1, s2, s3, s4, s5 };
+            double o[2];
+            bridge_kernel_0(sv, o);
+            e0 += o[0];
+            e1 += o[1];
+            dx[r[5]] += e0 * 1.0;
+            dx[r[6]] += e1 * 1.0;
+        }
+    }
 }
 
 void bridge_outputs(double t, const double *x, const double *u, double *y)
@@ -135,10 +211,22 @@ void bridge_outputs(double t, const double *x, const double *u, double *y)
     (void)x;
     (void)u;
     (void)y;
-    y[0] = x[0] + x[1];
-    y[1] = x[0] + x[1];
-    y[0] += (-2.0 * u[0] + u[4] + u[6]);
-    y[1] += (-2.0 * u[1] + -u[5] + -u[7]);
+    {
+        int i, k;
+        for (i = 0; i < 2; i++) {
+            double s = 0.0;
+            for (k = BRIDGE_C_PTR[i]; k < BRIDGE_C_PTR[i + 1]; k++) s += BRIDGE_C_VAL[k] * x[BRIDGE_C_IDX[k]];
+            y[i] = s;
+        }
+    }
+    {
+        int i, k;
+        for (i = 0; i < 2; i++) {
+            double s = 0.0;
+            for (k = BRIDGE_D_PTR[i]; k < BRIDGE_D_PTR[i + 1]; k++) s += BRIDGE_D_VAL[k] * u[BRIDGE_D_IDX[k]];
+            y[i] += s;
+        }
+    }
     bridge_kernels(t, x, u, y, 1);
 }
 

@@ -46,23 +46,97 @@ impl Bridge {
     pub fn eval_derivatives(t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
         let _ = (t, &x, &u);
         let _ = &dx;
-        dx[0] = x[2];
-        dx[1] = x[3];
-        dx[2] = -2.0 * x[0];
-        dx[3] = -2.0 * x[1];
-        dx[2] += (u[0] + u[1] + -u[4] + u[5]);
-        dx[3] += (u[0] + u[1] + -u[6] + u[7]);
-        __bridge_kernels(t, x, u, dx, 0);
+        static __BRIDGE_FREE: [[usize; 2]; 2] = [
+            [0, 2],
+            [1, 3]
+        ];
+        for r in __BRIDGE_FREE.iter() {
+            dx[r[0]] = x[r[1]];
+            dx[r[1]] = 0.0;
+        }
+        static __BRIDGE_G0_IDX: [[usize; 4]; 2] = [
+            [0, 0, 4, 2],
+            [0, 1, 6, 3]
+        ];
+        for c in 0..2 {
+            let r = &__BRIDGE_G0_IDX[c];
+            let s0: f64 = u[r[0]];
+            let s1: f64 = x[r[1]];
+            let s5: f64 = u[r[2]];
+            let e1: f64 = 1.0 * s0 + -1.0 * s1 + -1.0 * s5;
+            dx[r[3]] += e1 * 1.0;
+        }
+        static __BRIDGE_G1_IDX: [[usize; 4]; 2] = [
+            [0, 1, 5, 2],
+            [1, 1, 7, 3]
+        ];
+        for c in 0..2 {
+            let r = &__BRIDGE_G1_IDX[c];
+            let s0: f64 = x[r[0]];
+            let s1: f64 = u[r[1]];
+            let s5: f64 = u[r[2]];
+            let e0: f64 = -1.0 * s0 + 1.0 * s1 + 1.0 * s5;
+            dx[r[3]] += e0 * 1.0;
+        }
+        static __BRIDGE_G2_IDX: [[usize; 7]; 1] = [
+            [0, 1, 2, 3, 8, 2, 3]
+        ];
+        for c in 0..1 {
+            let r = &__BRIDGE_G2_IDX[c];
+            let s0: f64 = x[r[0]];
+            let s1: f64 = x[r[1]];
+            let s2: f64 = x[r[2]];
+            let s3: f64 = x[r[3]];
+            let s4: f64 = t;
+            let s5: f64 = u[r[4]];
+            let mut e0: f64 = 0.0;
+            let mut e1: f64 = 0.0;
+            let sv: [f64; 6] = [s0, s1, s2, s3, s4, s5];
+            let mut o = [0.0f64; 2];
+            __bridge_kernel_0(&sv, &mut o);
+            e0 += o[0];
+            e1 += o[1];
+            dx[r[5]] += e0 * 1.0;
+            dx[r[6]] += e1 * 1.0;
+        }
     }
 
     /// `y = g(t, x, u)`.
     pub fn eval_outputs(t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
         let _ = (t, &x, &u);
         let _ = &y;
-        y[0] = x[0] + x[1];
-        y[1] = x[0] + x[1];
-        y[0] += (-2.0 * u[0] + u[4] + u[6]);
-        y[1] += (-2.0 * u[1] + -u[5] + -u[7]);
+        static __BRIDGE_C_PTR: [usize; 3] = [
+            0, 2, 4
+        ];
+        static __BRIDGE_C_IDX: [usize; 4] = [
+            0, 1, 0, 1
+        ];
+        static __BRIDGE_C_VAL: [f64; 4] = [
+            1.0, 1.0, 1.0, 1.0
+        ];
+        for i in 0..2 {
+            let mut s = 0.0;
+            for k in __BRIDGE_C_PTR[i]..__BRIDGE_C_PTR[i + 1] {
+                s += __BRIDGE_C_VAL[k] * x[__BRIDGE_C_IDX[k]];
+            }
+            y[i] = s;
+        }
+        static __BRIDGE_D_PTR: [usize; 3] = [
+            0, 3, 6
+        ];
+        static __BRIDGE_D_IDX: [usize; 6] = [
+            0, 4, 6, 1, 5, 7
+        ];
+        static __BRIDGE_D_VAL: [f64; 6] = [
+            -2.0, 1.0, 1.0, -2.0, -1.0, -1.0
+        ];
+        for i in 0..2 {
+            let mut s = 0.0;
+            for k in __BRIDGE_D_PTR[i]..__BRIDGE_D_PTR[i + 1] {
+                s += __BRIDGE_D_VAL[k] * u[__BRIDGE_D_IDX[k]];
+            }
+            y[i] += s;
+        }
         __bridge_kernels(t, x, u, y, 1);
     }
 

@@ -2,6 +2,41 @@
 #include "soft6.h"
 #include <math.h>
 
+static const int SOFT6_FREE[3][2] = {
+    { 0, 3 },
+    { 1, 4 },
+    { 2, 5 }
+};
+static const int SOFT6_G0_IDX[2][7] = {
+    { 0, 0, 2, 3, 6, 4, 3 },
+    { 0, 0, 2, 3, 7, 4, 3 }
+};
+static const int SOFT6_G1_IDX[3][8] = {
+    { 0, 1, 3, 4, 8, 5, 3, 4 },
+    { 1, 2, 4, 5, 9, 5, 4, 5 },
+    { 1, 2, 4, 5, 10, 5, 4, 5 }
+};
+static const int SOFT6_G2_IDX[1][7] = {
+    { 2, 1, 5, 3, 11, 5, 5 }
+};
+static const int SOFT6_C_PTR[3] = {
+    0, 3, 5
+};
+static const int SOFT6_C_IDX[5] = {
+    0, 6, 7, 2, 11
+};
+static const double SOFT6_C_VAL[5] = {
+    40.0, 1000.0, 1000.0, 20.0, -1000.0
+};
+static const int SOFT6_D_PTR[3] = {
+    0, 2, 4
+};
+static const int SOFT6_D_IDX[4] = {
+    0, 4, 1, 5
+};
+static const double SOFT6_D_VAL[4] = {
+    -40.0, 2.0, -20.0, -1.0
+};
 static const int SOFT6_INST_KERNEL[6] = {
     0, 0, 0, 0, 0, 0
 };
@@ -149,25 +184,82 @@ void soft6_derivatives(double t, const double *x, const double *u, double *dx)
     (void)x;
     (void)u;
     (void)dx;
-    dx[0] = x[3];
-    dx[1] = x[4];
-    dx[2] = x[5];
-    dx[3] = -3790.271636133923 * x[0] + 1263.4238787113077 * x[1] + -63171.19393556538 * x[6] + -63171.19393556538 * x[7] + 63171.19393556538 * x[8];
-    dx[4] = 1263.4238787113077 * x[0] + -3790.271636133923 * x[1] + 2526.8477574226154 * x[2] + -63171.19393556538 * x[8] + 63171.19393556538 * x[9] + 63171.19393556538 * x[10];
-    dx[5] = 2526.8477574226154 * x[1] + -3790.271636133923 * x[2] + -63171.19393556538 * x[9] + -63171.19393556538 * x[10] + 63171.19393556538 * x[11];
-    dx[6] = 0.77304 * x[0] + x[3] + -2.77304 * x[6];
-    dx[7] = 0.77304 * x[0] + x[3] + -2.77304 * x[7];
-    dx[8] = -0.77304 * x[0] + 0.77304 * x[1] + -x[3] + x[4] + -2.77304 * x[8];
-    dx[9] = -0.77304 * x[1] + 0.77304 * x[2] + -x[4] + x[5] + -2.77304 * x[9];
-    dx[10] = -0.77304 * x[1] + 0.77304 * x[2] + -x[4] + x[5] + -2.77304 * x[10];
-    dx[11] = -0.77304 * x[2] + -x[5] + -2.77304 * x[11];
-    dx[3] += (2526.8477574226154 * u[0] + -126.34238787113077 * u[4] + 63.171193935565384 * u[5]);
-    dx[4] += 63.171193935565384 * u[5];
-    dx[5] += (1263.4238787113077 * u[1] + -63.171193935565384 * u[5]);
-    dx[6] += (-0.77304 * u[0] + -u[2]);
-    dx[7] += (-0.77304 * u[0] + -u[2]);
-    dx[11] += (0.77304 * u[1] + u[3]);
-    soft6_kernels(t, x, u, dx, 0);
+    {
+        int k;
+        for (k = 0; k < 3; k++) {
+            dx[SOFT6_FREE[k][0]] = x[SOFT6_FREE[k][1]];
+            dx[SOFT6_FREE[k][1]] = 0.0;
+        }
+    }
+    {
+        int c;
+        for (c = 0; c < 2; c++) {
+            const int *r = SOFT6_G0_IDX[c];
+            const double s0 = u[r[0]];
+            const double s1 = x[r[1]];
+            const double s2 = u[r[2]];
+            const double s3 = x[r[3]];
+            const double s4 = t;
+            const double s5 = x[r[4]];
+            const double s6 = u[r[5]];
+            double e1 = 20.0 * s0 + -20.0 * s1 + -1000.0 * s5 + -1.0 * s6;
+            double e2 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
+            const double sv[7] = { s0, s1, s2, s3, s4, s5, s6 };
+            double o[3];
+            soft6_kernel_0(sv, o);
+            e1 += o[1];
+            e2 += o[2];
+            dx[r[6]] += e1 * 63.171193935565384;
+            dx[r[4]] = e2;
+        }
+    }
+    {
+        int c;
+        for (c = 0; c < 3; c++) {
+            const int *r = SOFT6_G1_IDX[c];
+            const double s0 = x[r[0]];
+            const double s1 = x[r[1]];
+            const double s2 = x[r[2]];
+            const double s3 = x[r[3]];
+            const double s4 = t;
+            const double s5 = x[r[4]];
+            const double s6 = u[r[5]];
+            double e0 = -20.0 * s0 + 20.0 * s1 + 1000.0 * s5 + 1.0 * s6;
+            double e1 = 20.0 * s0 + -20.0 * s1 + -1000.0 * s5 + -1.0 * s6;
+            double e2 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
+            const double sv[7] = { s0, s1, s2, s3, s4, s5, s6 };
+            double o[3];
+            soft6_kernel_0(sv, o);
+            e0 += o[0];
+            e1 += o[1];
+            e2 += o[2];
+            dx[r[6]] += e0 * 63.171193935565384;
+            dx[r[7]] += e1 * 63.171193935565384;
+            dx[r[4]] = e2;
+        }
+    }
+    {
+        int c;
+        for (c = 0; c < 1; c++) {
+            const int *r = SOFT6_G2_IDX[c];
+            const double s0 = x[r[0]];
+            const double s1 = u[r[1]];
+            const double s2 = x[r[2]];
+            const double s3 = u[r[3]];
+            const double s4 = t;
+            const double s5 = x[r[4]];
+            const double s6 = u[r[5]];
+            double e0 = -20.0 * s0 + 20.0 * s1 + 1000.0 * s5 + 1.0 * s6;
+            double e2 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
+            const double sv[7] = { s0, s1, s2, s3, s4, s5, s6 };
+            double o[3];
+            soft6_kernel_0(sv, o);
+            e0 += o[0];
+            e2 += o[2];
+            dx[r[6]] += e0 * 63.171193935565384;
+            dx[r[4]] = e2;
+        }
+    }
 }
 
 void soft6_outputs(double t, const double *x, const double *u, double *y)
@@ -176,10 +268,22 @@ void soft6_outputs(double t, const double *x, const double *u, double *y)
     (void)x;
     (void)u;
     (void)y;
-    y[0] = 40.0 * x[0] + 1000.0 * x[6] + 1000.0 * x[7];
-    y[1] = 20.0 * x[2] + -1000.0 * x[11];
-    y[0] += (-40.0 * u[0] + 2.0 * u[4]);
-    y[1] += (-20.0 * u[1] + -u[5]);
+    {
+        int i, k;
+        for (i = 0; i < 2; i++) {
+            double s = 0.0;
+            for (k = SOFT6_C_PTR[i]; k < SOFT6_C_PTR[i + 1]; k++) s += SOFT6_C_VAL[k] * x[SOFT6_C_IDX[k]];
+            y[i] = s;
+        }
+    }
+    {
+        int i, k;
+        for (i = 0; i < 2; i++) {
+            double s = 0.0;
+            for (k = SOFT6_D_PTR[i]; k < SOFT6_D_PTR[i + 1]; k++) s += SOFT6_D_VAL[k] * u[SOFT6_D_IDX[k]];
+            y[i] += s;
+        }
+    }
     soft6_kernels(t, x, u, y, 1);
 }
 
