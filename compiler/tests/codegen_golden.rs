@@ -81,6 +81,24 @@ fn thesis6_linear_cells() {
     );
 }
 
+/// A layered array in `cells`: one row per layer (a run of ten cells), the layer's shared
+/// end reads made once and its forces summed in locals.
+#[test]
+fn layered_cells_in_runs() {
+    let ss = sup::stamp_text("<big20>", &sup::big_array_text(2), "Big20");
+    let o = opts("big20.cell", None);
+    assert_eq!(
+        o.strategy_for(&ss),
+        Strategy::Inline,
+        "small linear models inline"
+    );
+    check(
+        &ss,
+        &opts("big20.cell", Some(Strategy::Cells)),
+        "big20_cells",
+    );
+}
+
 #[test]
 fn nonlinear_cell_model() {
     // if, abs, max, min, exp, tanh, sqrt, sin(t), integer, fractional and variable powers

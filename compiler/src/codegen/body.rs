@@ -404,11 +404,19 @@ pub enum CellStmt {
 /// inputs alike.
 #[derive(Clone, Debug)]
 pub struct Group {
+    /// Rows of the index table: cells, or runs of cells when `runs` is set.
     pub cells: usize,
     /// `G<i>_IDX` (the packed rows `r`; `i` counts the groups, skipped ones too), then the
     /// per-cell factors the body names.
     pub tables: Vec<Table>,
     pub body: Vec<CellStmt>,
+    /// Runs of consecutive cells (a layer of a layered array): each row of `G<i>_IDX` is a
+    /// run's first cell, with the run's length in column `runs.len()`; column `col` of
+    /// the run's cell `j` is `r[col] + j` where `runs[col]` (the cells' own states), else
+    /// `r[col]` for every cell of the run (the shared ends and inputs). The reads of the
+    /// shared columns are made once per run and the forces on the shared ends summed in a
+    /// local, in the cells' order (so the sums are the per-cell loop's, bit for bit).
+    pub runs: Option<Vec<bool>>,
 }
 
 impl Group {
@@ -416,6 +424,77 @@ impl Group {
     pub fn idx_table(&self) -> &str {
         &self.tables[0].name
     }
+
+    /// Whether column `col` steps with the cell inside a run (so is read per cell).
+    pub fn per_cell(&self, col: usize) -> bool {
+        self.runs.as_ref().is_some_and(|r| r[col])
+    }
+
+    /// The index expression of column `col` for the current cell.
+    pub fn at(&self, col: usize) -> String {
+        if self.per_cell(col) {
+            format!("r[{col}] + j")
+        } else {
+            format!("r[{col}]")
+        }
+    }
+
+    /// Whether a statement of the body is made once per run (before the cells' loop).
+    pub fn per_run(&self, s: &CellStmt) -> bool {
+        self.runs.is_some()
+            && match s {
+                CellStmt::Sym { value, .. } => match value {
+                    CellValue::Zero | CellValue::Time => true,
+                    CellValue::Read(_, col) | CellValue::Input { col, .. } => !self.per_cell(*col),
+                },
+                _ => false,
+            }
+    }
+
+    /// The columns whose force is summed in a local `a<col>` over a run.
+    pub fn summed(&self) -> Vec<usize> {
+        if self.runs.is_none() {
+            return vec![];
+        }
+        self.body
+            .iter()
+            .filter_map(|s| match s {
+                CellStmt::Force { col, .. } => Some(*col),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+/// The stepping columns of a group's runs, and each run as `(first cell, length)`.
+type Runs = (Vec<bool>, Vec<(usize, usize)>);
+
+/// Runs of consecutive cells whose columns either stay or step by one together: the
+/// stepping columns (from the first two cells; the cells' own state columns must step,
+/// the force columns must stay) and the runs as `(first cell, length)`; `None` when the
+/// runs would average fewer than 4 cells.
+fn runs_of(cols: &[Vec<usize>], force_cols: &[usize], state_cols: &[usize]) -> Option<Runs> {
+    let n = cols.first().map_or(0, |c| c.len());
+    if n < 4 {
+        return None;
+    }
+    let step: Vec<bool> = cols.iter().map(|c| c[1] == c[0] + 1).collect();
+    if force_cols.iter().any(|&c| step[c]) || state_cols.iter().any(|&c| !step[c]) {
+        return None;
+    }
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for c in 0..n {
+        let continues = c > 0
+            && cols
+                .iter()
+                .zip(&step)
+                .all(|(col, &st)| col[c] == col[c - 1] + usize::from(st));
+        match runs.last_mut() {
+            Some(run) if continues => run.1 += 1,
+            _ => runs.push((c, 1)),
+        }
+    }
+    (runs.len() * 4 <= n).then_some((step, runs))
 }
 
 /// The derivative as per-variant loops.
@@ -795,15 +874,41 @@ fn group(ss: &StateSpace, gi: usize, sig: &Signature, cells: &[usize]) -> Option
     for (q, &r) in state_cols.iter().enumerate() {
         body.push(CellStmt::Rate { col: r, eq: 2 + q });
     }
-    // the packed index rows of this group
-    let rows: Vec<Vec<usize>> = (0..cells.len())
-        .map(|c| cols.iter().map(|col| col[c]).collect())
+    // the packed index rows of this group: one per run of cells where the cells' rows
+    // step together (and no per-cell factor table needs the cell's number), else per cell
+    let force_cols: Vec<usize> = body
+        .iter()
+        .filter_map(|s| match s {
+            CellStmt::Force { col, .. } => Some(*col),
+            _ => None,
+        })
         .collect();
+    let runs = if float_tables.is_empty() {
+        runs_of(&cols, &force_cols, &state_cols)
+    } else {
+        None
+    };
+    let (rows, runs): (Vec<Vec<usize>>, _) = match runs {
+        Some((step, runs)) => (
+            runs.iter()
+                .map(|&(c, len)| cols.iter().map(|col| col[c]).chain([len]).collect())
+                .collect(),
+            Some(step),
+        ),
+        None => (
+            (0..cells.len())
+                .map(|c| cols.iter().map(|col| col[c]).collect())
+                .collect(),
+            None,
+        ),
+    };
+    let n_rows = rows.len();
     let mut tables = vec![Table::new(format!("{g}IDX"), Values::Rows(rows))];
     tables.extend(float_tables);
     Some(Group {
-        cells: cells.len(),
+        cells: n_rows,
         tables,
         body,
+        runs,
     })
 }

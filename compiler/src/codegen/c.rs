@@ -287,13 +287,20 @@ impl Writer {
         }
         for g in &loops.groups {
             tables.push_str(&self.tables(&g.tables));
-            let ind = "            ";
+            let (outer, inner) = ("            ", "                ");
+            let mut pre = String::new();
             let mut body = String::new();
             for s in &g.body {
-                body.push_str(&match s {
+                let run_wide = g.per_run(s);
+                let ind = if g.runs.is_some() && !run_wide {
+                    inner
+                } else {
+                    outer
+                };
+                let text = match s {
                     CellStmt::Sym { sym, value } => format!(
                         "{ind}const double s{sym} = {};\n",
-                        text::cell_value(value, up)
+                        text::cell_value(value, up, g)
                     ),
                     CellStmt::Eq { eq, terms, .. } => {
                         format!("{ind}double e{eq} = {};\n", text::affine(terms))
@@ -310,11 +317,32 @@ impl Writer {
                             self.prefix
                         )
                     }
-                    s => text::cell_stmt(s, up, ind).expect("not a declaration"),
-                });
+                    s => text::cell_stmt(s, up, ind, g).expect("not a declaration"),
+                };
+                if run_wide {
+                    pre.push_str(&text);
+                } else {
+                    body.push_str(&text);
+                }
             }
+            if let Some(cols) = &g.runs {
+                // a run: the shared reads and force sums, then its cells
+                let summed = g.summed();
+                for col in &summed {
+                    pre.push_str(&format!("{outer}double a{col} = dx[r[{col}]];\n"));
+                }
+                let mut post = String::new();
+                for col in &summed {
+                    post.push_str(&format!("{outer}dx[r[{col}]] = a{col};\n"));
+                }
+                body = format!(
+                    "{pre}{outer}for (j = 0; j < r[{len}]; j++) {{\n{body}{outer}}}\n{post}",
+                    len = cols.len()
+                );
+            }
+            let j = if g.runs.is_some() { ", j" } else { "" };
             code.push_str(&format!(
-                "{IND}{{\n{IND}    int c;\n{IND}    for (c = 0; c < {n}; c++) {{\n{IND}        const int *r = {up}{idx}[c];\n{body}{IND}    }}\n{IND}}}\n",
+                "{IND}{{\n{IND}    int c{j};\n{IND}    for (c = 0; c < {n}; c++) {{\n{IND}        const int *r = {up}{idx}[c];\n{body}{IND}    }}\n{IND}}}\n",
                 n = g.cells,
                 idx = g.idx_table()
             ));

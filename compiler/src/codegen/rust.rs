@@ -323,13 +323,20 @@ impl Writer {
             code.push_str(&format!("{IND}for r in {up}FREE.iter() {{\n{IND}    dx[r[0]] = x[r[1]];\n{IND}    dx[r[1]] = 0.0;\n{IND}}}\n"));
         }
         for g in &loops.groups {
-            let ind = "        ";
+            let (outer, inner) = ("        ", "            ");
+            let mut pre = String::new();
             let mut body = String::new();
             for s in &g.body {
-                body.push_str(&match s {
+                let run_wide = g.per_run(s);
+                let ind = if g.runs.is_some() && !run_wide {
+                    inner
+                } else {
+                    outer
+                };
+                let text = match s {
                     CellStmt::Sym { sym, value } => format!(
                         "{ind}let s{sym}: f64 = {};\n",
-                        text::cell_value(value, up)
+                        text::cell_value(value, up, g)
                     ),
                     CellStmt::Eq {
                         eq,
@@ -351,8 +358,28 @@ impl Writer {
                             self.prefix
                         )
                     }
-                    s => text::cell_stmt(s, up, ind).expect("not a declaration"),
-                });
+                    s => text::cell_stmt(s, up, ind, g).expect("not a declaration"),
+                };
+                if run_wide {
+                    pre.push_str(&text);
+                } else {
+                    body.push_str(&text);
+                }
+            }
+            if let Some(cols) = &g.runs {
+                // a run: the shared reads and force sums, then its cells
+                let summed = g.summed();
+                for col in &summed {
+                    pre.push_str(&format!("{outer}let mut a{col}: f64 = dx[r[{col}]];\n"));
+                }
+                let mut post = String::new();
+                for col in &summed {
+                    post.push_str(&format!("{outer}dx[r[{col}]] = a{col};\n"));
+                }
+                body = format!(
+                    "{pre}{outer}for j in 0..r[{len}] {{\n{body}{outer}}}\n{post}",
+                    len = cols.len()
+                );
             }
             code.push_str(&indent_lines(&self.tables(&g.tables), IND));
             code.push_str(&format!(

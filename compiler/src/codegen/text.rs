@@ -2,7 +2,7 @@
 //! the arithmetic and indexing both languages write alike (`a * x[r[0]] + …`), so that each
 //! writer holds only what differs.
 
-use super::body::{CellStmt, CellValue, Coef, Dispatch, MechPlan, SymKind, Vector, Which};
+use super::body::{CellStmt, CellValue, Coef, Dispatch, Group, MechPlan, SymKind, Vector, Which};
 
 /// An exactly round-tripping float literal valid in C and Rust.
 pub fn num(v: f64) -> String {
@@ -119,14 +119,16 @@ pub fn coef(c: &Coef, upper: &str) -> String {
     }
 }
 
-/// The value of a local symbol in a per-variant loop.
-pub fn cell_value(v: &CellValue, upper: &str) -> String {
+/// The value of a local symbol in a per-variant loop of `g`.
+pub fn cell_value(v: &CellValue, upper: &str, g: &Group) -> String {
     match v {
         CellValue::Zero => "0.0".into(),
         CellValue::Time => "t".into(),
-        CellValue::Read(vec, col) => format!("{}[r[{col}]]", vec.name()),
-        CellValue::Input { col, gain: None } => format!("u[r[{col}]]"),
-        CellValue::Input { col, gain: Some(g) } => format!("{} * u[r[{col}]]", coef(g, upper)),
+        CellValue::Read(vec, col) => format!("{}[{}]", vec.name(), g.at(*col)),
+        CellValue::Input { col, gain: None } => format!("u[{}]", g.at(*col)),
+        CellValue::Input { col, gain: Some(c) } => {
+            format!("{} * u[{}]", coef(c, upper), g.at(*col))
+        }
     }
 }
 
@@ -144,13 +146,17 @@ pub fn affine(terms: &[(u32, f64)]) -> String {
 
 /// A statement of a per-variant loop both languages write alike (not a declaration), with
 /// its indentation and newline.
-pub fn cell_stmt(s: &CellStmt, upper: &str, ind: &str) -> Option<String> {
+/// In runs (see [`Group::runs`]) a force is added to the run's local `a<col>`.
+pub fn cell_stmt(s: &CellStmt, upper: &str, ind: &str, g: &Group) -> Option<String> {
     Some(match s {
         CellStmt::AddOutput { eq, out } => format!("{ind}e{eq} += o[{out}];\n"),
+        CellStmt::Force { col, eq, inv_mass } if g.runs.is_some() => {
+            format!("{ind}a{col} += e{eq} * {};\n", coef(inv_mass, upper))
+        }
         CellStmt::Force { col, eq, inv_mass } => {
             format!("{ind}dx[r[{col}]] += e{eq} * {};\n", coef(inv_mass, upper))
         }
-        CellStmt::Rate { col, eq } => format!("{ind}dx[r[{col}]] = e{eq};\n"),
+        CellStmt::Rate { col, eq } => format!("{ind}dx[{}] = e{eq};\n", g.at(*col)),
         _ => return None,
     })
 }
