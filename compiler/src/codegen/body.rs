@@ -382,6 +382,8 @@ pub enum CellStmt {
         terms: Vec<(u32, f64)>,
         accumulates: bool,
     },
+    /// `e<eq> = -e<of>` (the right end's force of a cell whose left one is `e<of>`).
+    Neg { eq: usize, of: usize },
     /// `o = kernel_<kernel>(s0 … s<nsyms - 1>)`, `nout` outputs.
     Kernel {
         kernel: usize,
@@ -819,8 +821,22 @@ fn group(ss: &StateSpace, gi: usize, sig: &Signature, cells: &[usize]) -> Option
         body.push(CellStmt::Sym { sym, value });
     }
     let kernel_outputs = |k: usize| var.kernel.as_ref().is_some_and(|(_, w)| w.contains(&k));
+    // the force on the right end is the left's negated (a cell's tension pulls both ends):
+    // computed once, `e1 = -e0`, the same value to the bit (rounding is symmetric)
+    let negated = |a: &[(u32, f64)], b: &[(u32, f64)]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0 && x.1 == -y.1)
+    };
+    let tension_once = var.eqs.len() > 1
+        && needed(0)
+        && needed(1)
+        && !kernel_outputs(0)
+        && !kernel_outputs(1)
+        && !var.eqs[0].is_empty()
+        && negated(&var.eqs[0], &var.eqs[1]);
     for (k, eq) in var.eqs.iter().enumerate() {
-        if needed(k) {
+        if k == 1 && tension_once {
+            body.push(CellStmt::Neg { eq: 1, of: 0 });
+        } else if needed(k) {
             body.push(CellStmt::Eq {
                 eq: k,
                 terms: eq.clone(),

@@ -305,6 +305,7 @@ impl Writer {
                     CellStmt::Eq { eq, terms, .. } => {
                         format!("{ind}double e{eq} = {};\n", text::affine(terms))
                     }
+                    CellStmt::Neg { eq, of } => format!("{ind}double e{eq} = -e{of};\n"),
                     CellStmt::Kernel {
                         kernel,
                         nsyms,

@@ -346,6 +346,7 @@ impl Writer {
                         let m = if *accumulates { "mut " } else { "" };
                         format!("{ind}let {m}e{eq}: f64 = {};\n", text::affine(terms))
                     }
+                    CellStmt::Neg { eq, of } => format!("{ind}let e{eq}: f64 = -e{of};\n"),
                     CellStmt::Kernel {
                         kernel,
                         nsyms,

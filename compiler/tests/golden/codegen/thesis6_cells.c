@@ -102,7 +102,7 @@ void thesis6_derivatives(double t, const double *x, const double *u, double *dx)
             const double s5 = x[r[4]];
             const double s6 = u[r[5]];
             double e0 = -20.0 * s0 + 20.0 * s1 + 1000.0 * s5 + 1.0 * s6;
-            double e1 = 20.0 * s0 + -20.0 * s1 + -1000.0 * s5 + -1.0 * s6;
+            double e1 = -e0;
             double e2 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5 + -0.002 * s6;
             dx[r[6]] += e0 * 63.171193935565384;
             dx[r[7]] += e1 * 63.171193935565384;
