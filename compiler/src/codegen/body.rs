@@ -40,12 +40,24 @@ pub enum Strategy {
 }
 
 impl Strategy {
-    /// Inline up to 2,000 nonzeros; beyond, per-variant loops when every cell input has at
-    /// most one driver, else CSR.
+    /// Per-variant loops for a model with nonlinear cells whenever they can express it;
+    /// else inline up to 2,000 nonzeros; beyond, per-variant loops when every cell input has
+    /// at most one driver, else CSR.
+    ///
+    /// The rules are measured (BENCHMARKS.md, "Generated code against CasADi"): with
+    /// nonlinear cells `cells` executes 0.68–0.74 of `inline`'s instructions per RK4 step at
+    /// every size tried (1 to 1,000 cells: one loop per variant with the cell's indices in
+    /// one table row, where `inline` and `csr` dispatch every kernel symbol and scatter
+    /// target through the generic kernel tables) and compiles in about a tenth of the time
+    /// at 1,000 cells; for linear models `inline` executes 0.6–0.7 of `cells`' instructions
+    /// while small.
     pub fn auto(ss: &StateSpace) -> Strategy {
-        if ss.a.nnz() + ss.b.nnz() + ss.c.nnz() + ss.d.nnz() <= 2000 {
+        let cells = cells_supported(ss);
+        if cells && !ss.nonlinear.is_empty() {
+            Strategy::Cells
+        } else if ss.a.nnz() + ss.b.nnz() + ss.c.nnz() + ss.d.nnz() <= 2000 {
             Strategy::Inline
-        } else if cells_supported(ss) {
+        } else if cells {
             Strategy::Cells
         } else {
             Strategy::Csr
@@ -370,6 +382,8 @@ pub enum CellStmt {
         terms: Vec<(u32, f64)>,
         accumulates: bool,
     },
+    /// `e<eq> = -e<of>` (the right end's force of a cell whose left one is `e<of>`).
+    Neg { eq: usize, of: usize },
     /// `o = kernel_<kernel>(s0 … s<nsyms - 1>)`, `nout` outputs.
     Kernel {
         kernel: usize,
@@ -392,11 +406,19 @@ pub enum CellStmt {
 /// inputs alike.
 #[derive(Clone, Debug)]
 pub struct Group {
+    /// Rows of the index table: cells, or runs of cells when `runs` is set.
     pub cells: usize,
     /// `G<i>_IDX` (the packed rows `r`; `i` counts the groups, skipped ones too), then the
     /// per-cell factors the body names.
     pub tables: Vec<Table>,
     pub body: Vec<CellStmt>,
+    /// Runs of consecutive cells (a layer of a layered array): each row of `G<i>_IDX` is a
+    /// run's first cell, with the run's length in column `runs.len()`; column `col` of
+    /// the run's cell `j` is `r[col] + j` where `runs[col]` (the cells' own states), else
+    /// `r[col]` for every cell of the run (the shared ends and inputs). The reads of the
+    /// shared columns are made once per run and the forces on the shared ends summed in a
+    /// local, in the cells' order (so the sums are the per-cell loop's, bit for bit).
+    pub runs: Option<Vec<bool>>,
 }
 
 impl Group {
@@ -404,6 +426,77 @@ impl Group {
     pub fn idx_table(&self) -> &str {
         &self.tables[0].name
     }
+
+    /// Whether column `col` steps with the cell inside a run (so is read per cell).
+    pub fn per_cell(&self, col: usize) -> bool {
+        self.runs.as_ref().is_some_and(|r| r[col])
+    }
+
+    /// The index expression of column `col` for the current cell.
+    pub fn at(&self, col: usize) -> String {
+        if self.per_cell(col) {
+            format!("r[{col}] + j")
+        } else {
+            format!("r[{col}]")
+        }
+    }
+
+    /// Whether a statement of the body is made once per run (before the cells' loop).
+    pub fn per_run(&self, s: &CellStmt) -> bool {
+        self.runs.is_some()
+            && match s {
+                CellStmt::Sym { value, .. } => match value {
+                    CellValue::Zero | CellValue::Time => true,
+                    CellValue::Read(_, col) | CellValue::Input { col, .. } => !self.per_cell(*col),
+                },
+                _ => false,
+            }
+    }
+
+    /// The columns whose force is summed in a local `a<col>` over a run.
+    pub fn summed(&self) -> Vec<usize> {
+        if self.runs.is_none() {
+            return vec![];
+        }
+        self.body
+            .iter()
+            .filter_map(|s| match s {
+                CellStmt::Force { col, .. } => Some(*col),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+/// The stepping columns of a group's runs, and each run as `(first cell, length)`.
+type Runs = (Vec<bool>, Vec<(usize, usize)>);
+
+/// Runs of consecutive cells whose columns either stay or step by one together: the
+/// stepping columns (from the first two cells; the cells' own state columns must step,
+/// the force columns must stay) and the runs as `(first cell, length)`; `None` when the
+/// runs would average fewer than 4 cells.
+fn runs_of(cols: &[Vec<usize>], force_cols: &[usize], state_cols: &[usize]) -> Option<Runs> {
+    let n = cols.first().map_or(0, |c| c.len());
+    if n < 4 {
+        return None;
+    }
+    let step: Vec<bool> = cols.iter().map(|c| c[1] == c[0] + 1).collect();
+    if force_cols.iter().any(|&c| step[c]) || state_cols.iter().any(|&c| !step[c]) {
+        return None;
+    }
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for c in 0..n {
+        let continues = c > 0
+            && cols
+                .iter()
+                .zip(&step)
+                .all(|(col, &st)| col[c] == col[c - 1] + usize::from(st));
+        match runs.last_mut() {
+            Some(run) if continues => run.1 += 1,
+            _ => runs.push((c, 1)),
+        }
+    }
+    (runs.len() * 4 <= n).then_some((step, runs))
 }
 
 /// The derivative as per-variant loops.
@@ -728,8 +821,22 @@ fn group(ss: &StateSpace, gi: usize, sig: &Signature, cells: &[usize]) -> Option
         body.push(CellStmt::Sym { sym, value });
     }
     let kernel_outputs = |k: usize| var.kernel.as_ref().is_some_and(|(_, w)| w.contains(&k));
+    // the force on the right end is the left's negated (a cell's tension pulls both ends):
+    // computed once, `e1 = -e0`, the same value to the bit (rounding is symmetric)
+    let negated = |a: &[(u32, f64)], b: &[(u32, f64)]| {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0 && x.1 == -y.1)
+    };
+    let tension_once = var.eqs.len() > 1
+        && needed(0)
+        && needed(1)
+        && !kernel_outputs(0)
+        && !kernel_outputs(1)
+        && !var.eqs[0].is_empty()
+        && negated(&var.eqs[0], &var.eqs[1]);
     for (k, eq) in var.eqs.iter().enumerate() {
-        if needed(k) {
+        if k == 1 && tension_once {
+            body.push(CellStmt::Neg { eq: 1, of: 0 });
+        } else if needed(k) {
             body.push(CellStmt::Eq {
                 eq: k,
                 terms: eq.clone(),
@@ -783,15 +890,41 @@ fn group(ss: &StateSpace, gi: usize, sig: &Signature, cells: &[usize]) -> Option
     for (q, &r) in state_cols.iter().enumerate() {
         body.push(CellStmt::Rate { col: r, eq: 2 + q });
     }
-    // the packed index rows of this group
-    let rows: Vec<Vec<usize>> = (0..cells.len())
-        .map(|c| cols.iter().map(|col| col[c]).collect())
+    // the packed index rows of this group: one per run of cells where the cells' rows
+    // step together (and no per-cell factor table needs the cell's number), else per cell
+    let force_cols: Vec<usize> = body
+        .iter()
+        .filter_map(|s| match s {
+            CellStmt::Force { col, .. } => Some(*col),
+            _ => None,
+        })
         .collect();
+    let runs = if float_tables.is_empty() {
+        runs_of(&cols, &force_cols, &state_cols)
+    } else {
+        None
+    };
+    let (rows, runs): (Vec<Vec<usize>>, _) = match runs {
+        Some((step, runs)) => (
+            runs.iter()
+                .map(|&(c, len)| cols.iter().map(|col| col[c]).chain([len]).collect())
+                .collect(),
+            Some(step),
+        ),
+        None => (
+            (0..cells.len())
+                .map(|c| cols.iter().map(|col| col[c]).collect())
+                .collect(),
+            None,
+        ),
+    };
+    let n_rows = rows.len();
     let mut tables = vec![Table::new(format!("{g}IDX"), Values::Rows(rows))];
     tables.extend(float_tables);
     Some(Group {
-        cells: cells.len(),
+        cells: n_rows,
         tables,
         body,
+        runs,
     })
 }
