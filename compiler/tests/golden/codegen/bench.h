@@ -28,6 +28,7 @@ extern const char *const bench_output_names[2];
 void bench_init(bench_model *m);
 /* The initial state into x0. */
 void bench_initial_state(double *x0);
+/* dx = f(t, x, u) and y = g(t, x, u): the result buffer must not overlap x or u. */
 void bench_derivatives(double t, const double *x, const double *u, double *dx);
 void bench_outputs(double t, const double *x, const double *u, double *y);
 /* One classical RK4 step of m->x from m->t, inputs m->u held over the step. */

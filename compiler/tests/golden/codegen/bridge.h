@@ -28,6 +28,7 @@ extern const char *const bridge_output_names[2];
 void bridge_init(bridge_model *m);
 /* The initial state into x0. */
 void bridge_initial_state(double *x0);
+/* dx = f(t, x, u) and y = g(t, x, u): the result buffer must not overlap x or u. */
 void bridge_derivatives(double t, const double *x, const double *u, double *dx);
 void bridge_outputs(double t, const double *x, const double *u, double *y);
 /* One classical RK4 step of m->x from m->t, inputs m->u held over the step. */

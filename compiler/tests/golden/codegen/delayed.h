@@ -36,6 +36,7 @@ extern const char *const delayed_output_names[2];
 void delayed_init(delayed_model *m);
 /* The initial state into x0. */
 void delayed_initial_state(double *x0);
+/* dx = f(t, x, u) and y = g(t, x, u): the result buffer must not overlap x or u. */
 void delayed_derivatives(const double *p, double t, const double *x, const double *u, double *dx);
 void delayed_outputs(const double *p, double t, const double *x, const double *u, double *y);
 /* Record the delay lines' inputs at (m->t, m->x, m->u): call at the start of every step

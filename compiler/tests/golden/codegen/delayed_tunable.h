@@ -39,6 +39,7 @@ extern const double delayedtunable_param_defaults[1];
 void delayedtunable_init(delayedtunable_model *m);
 /* The initial state into x0. */
 void delayedtunable_initial_state(double *x0);
+/* dx = f(t, x, u) and y = g(t, x, u): the result buffer must not overlap x or u. */
 void delayedtunable_derivatives(const double *p, double t, const double *x, const double *u, double *dx);
 void delayedtunable_outputs(const double *p, double t, const double *x, const double *u, double *y);
 /* The index of a tunable param, or -1. */

@@ -28,6 +28,7 @@ extern const char *const soft6_output_names[2];
 void soft6_init(soft6_model *m);
 /* The initial state into x0. */
 void soft6_initial_state(double *x0);
+/* dx = f(t, x, u) and y = g(t, x, u): the result buffer must not overlap x or u. */
 void soft6_derivatives(double t, const double *x, const double *u, double *dx);
 void soft6_outputs(double t, const double *x, const double *u, double *y);
 /* One classical RK4 step of m->x from m->t, inputs m->u held over the step. */

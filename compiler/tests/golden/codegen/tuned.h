@@ -33,6 +33,7 @@ extern const double tuned_param_defaults[2];
 void tuned_init(tuned_model *m);
 /* The initial state into x0. */
 void tuned_initial_state(double *x0);
+/* dx = f(t, x, u) and y = g(t, x, u): the result buffer must not overlap x or u. */
 void tuned_derivatives(const double *p, double t, const double *x, const double *u, double *dx);
 void tuned_outputs(const double *p, double t, const double *x, const double *u, double *y);
 /* The index of a tunable param, or -1. */
