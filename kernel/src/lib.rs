@@ -20,7 +20,7 @@ pub mod words;
 
 pub use func::{powf, CmpOp, Func};
 pub use layout::{Layout, SubArray};
-pub use linearize::KernelJacobians;
+pub use linearize::{KernelJacobians, LinearizeError, Linearized};
 pub use mechanism::{AuxInfo, MechLayout, Mechanism, NotPositiveDefinite};
 pub use model::{
     CellInfo, KernelInstance, NodeInfo, Nonlinear, ParamTape, Slot, Source, StateSpace, Structure,

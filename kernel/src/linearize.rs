@@ -112,6 +112,29 @@ impl StateSpace {
         self.linearize_with(&self.kernel_jacobians(), t, x, u)
     }
 
+    /// [`StateSpace::linearize`] at an operating point where the model can be evaluated:
+    /// `dx` and `y` at the point and the linear model, or why the point does not do.
+    pub fn linearize_at(&self, t: f64, x: &[f64], u: &[f64]) -> Result<Linearized, LinearizeError> {
+        let dx = self.derivatives(t, x, u);
+        let y = self.output(t, x, u);
+        let bad = |v: &[f64], names: &[String]| {
+            v.iter()
+                .position(|v| !v.is_finite())
+                .map(|i| names[i].clone())
+        };
+        if let Some(name) = bad(&dx, &self.states).or_else(|| bad(&y, &self.outputs)) {
+            return Err(LinearizeError::NotFinite(name));
+        }
+        let model = self.linearize(t, x, u);
+        if [&model.a, &model.b, &model.c, &model.d]
+            .iter()
+            .any(|m| m.entries.iter().any(|e| !e.2.is_finite()))
+        {
+            return Err(LinearizeError::Unbounded);
+        }
+        Ok(Linearized { dx, y, model })
+    }
+
     /// [`StateSpace::linearize`] with the kernels' Jacobians already built.
     pub fn linearize_with(
         &self,
@@ -213,3 +236,39 @@ impl StateSpace {
         }
     }
 }
+
+/// A linearisation with its operating point's `dx = f(t, x, u)` and `y`.
+#[derive(Clone, Debug)]
+pub struct Linearized {
+    pub dx: Vec<f64>,
+    pub y: Vec<f64>,
+    pub model: StateSpace,
+}
+
+/// Why a point cannot be linearised at.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LinearizeError {
+    /// This state's derivative or output is not finite there.
+    NotFinite(String),
+    /// A derivative of the equations is unbounded there.
+    Unbounded,
+}
+
+impl std::fmt::Display for LinearizeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LinearizeError::NotFinite(name) => write!(
+                f,
+                "the model's equations cannot be evaluated at this operating point: `{name}` is \
+                 not finite (a square root of a negative number, a division by zero, an \
+                 overflow, …)"
+            ),
+            LinearizeError::Unbounded => f.write_str(
+                "the linearisation is not finite at this operating point (a derivative of sqrt, \
+                 abs or a power is unbounded there); choose another point",
+            ),
+        }
+    }
+}
+
+impl std::error::Error for LinearizeError {}

@@ -111,6 +111,12 @@ class Bundle:
 
         return _DATA.sub(swap, text)
 
+    def inputs(self, inputs: Optional[Mapping[str, Any]], all_inputs: Any, folder: str) -> tuple:
+        """``inputs`` and ``all_inputs`` with every signal text's data files in the worker's
+        copy (:meth:`signal`)."""
+        local = lambda v: self.signal(v, folder) if isinstance(v, str) else v
+        return (None if inputs is None else {k: local(v) for k, v in inputs.items()}), local(all_inputs)
+
 
 # per worker process: compiled bundles, and how often each was compiled (for tests)
 _CACHE: dict = {}
@@ -135,10 +141,7 @@ def _texts(*specs) -> list:
 
 def _run(bundle: Bundle, sim: dict, params: dict, inputs: Optional[dict], all_inputs: Any, summary: Optional[Callable]) -> tuple:
     model, folder = bundle.open()
-    if inputs is not None:
-        inputs = {k: (bundle.signal(v, folder) if isinstance(v, str) else v) for k, v in inputs.items()}
-    if isinstance(all_inputs, str):
-        all_inputs = bundle.signal(all_inputs, folder)
+    inputs, all_inputs = bundle.inputs(inputs, all_inputs, folder)
     r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=params, **sim)
     values = summary(r) if summary is not None else {name: float(col[-1]) for name, col in r.outputs.items()}
     return tuple(float(values[k]) for k in values), tuple(values)
@@ -224,10 +227,7 @@ def topology_table(client, n: int, *, cell: str = "Spring", cells=None, mass: fl
 
 def _mc_run(bundle: Bundle, sim: dict, run: dict, world: list, action: list) -> tuple:
     model, folder = bundle.open()
-    inputs = {k: (bundle.signal(v, folder) if isinstance(v, str) else v) for k, v in run.get("inputs", {}).items()}
-    all_inputs = run.get("all_inputs")
-    if isinstance(all_inputs, str):
-        all_inputs = bundle.signal(all_inputs, folder)
+    inputs, all_inputs = bundle.inputs(run.get("inputs"), run.get("all_inputs"), folder)
     r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=run.get("params"), states=True, record_inputs=True, **sim)
     return np.column_stack([r[c] for c in world]), np.column_stack([r[c] for c in action])
 

@@ -23,7 +23,7 @@ use rayon::prelude::*;
 
 use cellarray::integrate::Inputs;
 use cellarray::mc::{Estimator, Run};
-use cellarray::signal::{Signal, FORMS};
+use cellarray::signal::Signal;
 use cellarray::simulate::{simulate_with, Method, RunStats, SimError};
 use cellarray::{Model as _, SparseModel, StateSpace};
 use cellc::diagnostics::SourceMap;
@@ -250,7 +250,8 @@ fn source(k: usize, name: &str, spec: &Bound<'_, PyTuple>) -> PyResult<Source> {
         "const" => Signal::Const(spec.get_item(1)?.extract()?),
         "text" => {
             let text: String = spec.get_item(1)?.extract()?;
-            Signal::parse(&text).map_err(|e| signal_error(name, &text, &e))?
+            Signal::parse(&text)
+                .map_err(|e| PyValueError::new_err(e.explain(&format!("input `{name}`"), &text)))?
         }
         "table" => {
             let t: Vec<f64> = spec.get_item(1)?.extract()?;
@@ -555,34 +556,9 @@ impl NativeModel {
                 u.len()
             )));
         }
-        let (dx, y, lin) = py.detach(|| {
-            (
-                ss.derivatives(t, &x, &u),
-                ss.output(t, &x, &u),
-                ss.linearize(t, &x, &u),
-            )
-        });
-        let bad = |v: &[f64], names: &[String]| {
-            v.iter()
-                .position(|v| !v.is_finite())
-                .map(|i| names[i].clone())
-        };
-        if let Some(name) = bad(&dx, &ss.states).or_else(|| bad(&y, &ss.outputs)) {
-            return Err(PyValueError::new_err(format!(
-                "the model's equations cannot be evaluated at this operating point: `{name}` is \
-                 not finite (a square root of a negative number, a division by zero, an \
-                 overflow, …)"
-            )));
-        }
-        if [&lin.a, &lin.b, &lin.c, &lin.d]
-            .iter()
-            .any(|m| m.entries.iter().any(|e| !e.2.is_finite()))
-        {
-            return Err(PyValueError::new_err(
-                "the linearisation is not finite at this operating point (a derivative of sqrt, \
-                 abs or a power is unbounded there); choose another point",
-            ));
-        }
+        let cellc::stamp::Linearized { dx, y, model: lin } = py
+            .detach(|| ss.linearize_at(t, &x, &u))
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
         let d = PyDict::new(py);
         d.set_item("A", triplets(&lin.a))?;
         d.set_item("B", triplets(&lin.b))?;
@@ -743,10 +719,7 @@ fn topology_table<'py>(
         mass,
     })
     .map_err(PyValueError::new_err)?;
-    const CHUNK: u128 = 2048;
-    let chunks: Vec<(u128, u128)> = (0..(b - a).div_ceil(CHUNK))
-        .map(|k| (a + k * CHUNK, (a + (k + 1) * CHUNK).min(b)))
-        .collect();
+    let chunks = cellarray_studio::sweep::chunks(a, b);
     let (fps, values, failed) = py.detach(|| -> PyResult<_> {
         let mut interrupts = Interrupts::new();
         let (mut fps, mut values, mut failed) = (Vec::new(), Vec::new(), 0usize);
@@ -829,15 +802,6 @@ fn mc<'py>(
         d.set_item("occupancy", occ)?;
     }
     Ok(d)
-}
-
-/// A signal text that does not parse, as the located error.
-fn signal_error(name: &str, text: &str, e: &cellarray::signal::SignalError) -> PyErr {
-    PyValueError::new_err(format!(
-        "bad signal for input `{name}`: {}\n  {text}\n  {}^\n  = help: the forms are {FORMS}",
-        e.message,
-        " ".repeat(e.at.min(text.len()))
-    ))
 }
 
 #[pymodule]

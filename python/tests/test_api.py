@@ -165,7 +165,6 @@ def test_topologies_and_their_table_equal_the_cli(cellc):
     assert list(ca.topologies(5)) == cellc("enumerate", "5").split("\n")[:-1]
     assert ca.count_topologies(12) == int(cellc("enumerate", "12", "--count"))
     assert list(ca.topologies(6, start=10, end=20)) == cellc("enumerate", "6").split("\n")[10:20]
-    header, rows = None, None
     text = cellc("enumerate", "6", "--analyze")
     lines = text.strip().split("\n")
     header = lines[0].split(",")

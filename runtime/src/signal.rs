@@ -78,6 +78,18 @@ impl std::fmt::Display for SignalError {
     }
 }
 
+impl SignalError {
+    /// The error shown against its text: `bad signal for WHAT: message`, the text, a caret
+    /// under the place, and the forms.
+    pub fn explain(&self, what: &str, text: &str) -> String {
+        format!(
+            "bad signal for {what}: {}\n  {text}\n  {}^\n  = help: the forms are {FORMS}",
+            self.message,
+            " ".repeat(self.at.min(text.len()))
+        )
+    }
+}
+
 /// The signal forms, for help texts.
 pub const FORMS: &str = "2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v[, delay]) | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column]) | steps(t0: v0, t1: v1, …) | steps(file.csv[, column]) | broadcast(p, rate_hz, seed[, v])";
 

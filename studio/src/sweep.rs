@@ -162,6 +162,15 @@ impl Analyser {
     }
 }
 
+/// `start..end` in consecutive ranges of at most 2,048 fingerprints: the units of work a
+/// front end hands its threads, in list order.
+pub fn chunks(start: u128, end: u128) -> Vec<(u128, u128)> {
+    const CHUNK: u128 = 2048;
+    (0..end.saturating_sub(start).div_ceil(CHUNK))
+        .map(|k| (start + k * CHUNK, (start + (k + 1) * CHUNK).min(end)))
+        .collect()
+}
+
 /// The analysed rows of fingerprints `start..end` of the list of `n`-cell topologies, in
 /// list order, with their fingerprints as text; and how many could not be analysed (they
 /// are left out).

@@ -201,30 +201,9 @@ pub fn run(args: LinearizeArgs) -> Outcome {
             plural(n)
         );
     }
-    let dx = ss.derivatives(t, &x, &u);
-    let y = ss.output(t, &x, &u);
-    let lin = ss.linearize(t, &x, &u);
-    let bad = |v: &[f64], names: &[String]| {
-        v.iter()
-            .position(|v| !v.is_finite())
-            .map(|i| names[i].clone())
-    };
-    let bad_entry = [&lin.a, &lin.b, &lin.c, &lin.d]
-        .iter()
-        .any(|m| m.entries.iter().any(|e| !e.2.is_finite()));
-    if let Some(name) = bad(&dx, &ss.states).or_else(|| bad(&y, &ss.outputs)) {
-        return Err(user(format!(
-            "the model's equations cannot be evaluated at this operating point: `{name}` is not \
-             finite (a square root of a negative number, a division by zero, an overflow, …)"
-        )));
-    }
-    if bad_entry {
-        return Err(user(
-            "the linearisation is not finite at this operating point (a derivative of sqrt, \
-             abs or a power is unbounded there); choose another point"
-                .to_string(),
-        ));
-    }
+    let cellc::stamp::Linearized { dx, y, model: lin } = ss
+        .linearize_at(t, &x, &u)
+        .map_err(|e| user(e.to_string()))?;
     let named = |names: &[String], v: &[f64]| {
         names
             .iter()

@@ -5,7 +5,7 @@ use std::io::{BufWriter, IsTerminal, Write};
 use std::path::PathBuf;
 
 use cellarray::integrate::{NewtonError, TrapezoidError};
-use cellarray::signal::{Signal, FORMS};
+use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method, SimError};
 use cellarray::{Model, SparseModel};
 
@@ -96,10 +96,7 @@ Inputs not named stay 0: the ends of a bare array are fixed (the isometric case)
 driven with --input zR=… (and vR=…). The CSV header is t,<outputs…>[,<states…>][,<controls…>,cell_input[n]…,p[NAME]…].";
 
 fn bad_signal(what: &str, text: &str, e: &cellarray::signal::SignalError) -> Failure {
-    eprintln!("error: bad signal for {what}: {}", e.message);
-    eprintln!("  {text}");
-    eprintln!("  {}^", " ".repeat(e.at.min(text.len())));
-    eprintln!("  = help: the forms are {FORMS}");
+    eprintln!("error: {}", e.explain(what, text));
     Failure::User
 }
 

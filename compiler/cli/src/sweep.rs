@@ -151,10 +151,7 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    const CHUNK: u128 = 2048;
-    let chunks: Vec<(u128, u128)> = (0..(end - start).div_ceil(CHUNK))
-        .map(|k| (start + k * CHUNK, (start + (k + 1) * CHUNK).min(end)))
-        .collect();
+    let chunks = core::chunks(start, end);
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let header = std::iter::once("fingerprint")
         .chain(COLUMNS.iter().copied())

@@ -19,7 +19,7 @@ mod mechanics;
 
 use cellarray_kernel::{CellInfo, Local, LocalSymbols, NodeInfo, Slot, Structure, VariantInfo};
 pub use cellarray_kernel::{
-    KernelInstance, Nonlinear, ParamTape, Source, Sparse, StateSpace, Target,
+    KernelInstance, Linearized, Nonlinear, ParamTape, Source, Sparse, StateSpace, Target,
 };
 pub use equations::{cell_equations, CellEquations};
 
