@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Generated C against CasADi's generated C, for two 1,000-cell models (issue #20).
+"""Generated C and Rust against CasADi's generated C, for two 1,000-cell models (issue #20).
 
 For each model the script builds the same equations twice:
 
@@ -27,7 +27,17 @@ at random states, inputs and times; each state's derivative must agree with CasA
 1e-12 of the largest derivative of its kind (`check_derivatives` says why not of its own
 size), or the script stops with exit code 1.
 
-Timing, in one driver process: 7 interleaved rounds (cellarray `inline`, `csr`, `cells`,
+The generated Rust is measured the same way in a second driver, a cargo crate (release
+profile) written by the script: `cellc emit --target rust` of every strategy as modules, a
+module with `cellarray!(file = ..., model = ...)` (the macro, which emits `auto`'s code: its
+derivatives and RK4 states must equal that strategy's bit for bit), and CasADi's object from
+the C build linked as a static library, all called through one RK4 written in Rust like the
+C driver's (each derivative function behind a `Box<dyn FnMut>`, as the C driver calls
+through a function pointer). Its derivatives are checked against CasADi's like the C ones.
+Its target directory, target/bench-casadi-rust, is kept between runs (the runtime crate
+and the macro's compiler are built once); `--no-rust` skips it.
+
+Timing, in each driver process: 7 interleaved rounds (cellarray `inline`, `csr`, `cells`,
 CasADi, `inline`, ...), each round a batch of RK4 steps from the same initial state (the
 model's, with the control input at 1), then 7 interleaved rounds of a batch of derivative
 evaluations at the state such a batch ends in (not the initial state: gamma = 0 there, and
@@ -93,6 +103,8 @@ def parse_args():
     p.add_argument("--seed", type=int, default=20, help="seed of the random states")
     p.add_argument("--models", default="big1000,haeufle1000",
                    help="comma-separated: big1000, haeufle1000")
+    p.add_argument("--no-rust", action="store_true",
+                   help="skip the generated Rust and the macro (no cargo build)")
     return p.parse_args()
 
 
@@ -532,6 +544,261 @@ def build_driver(work, nx, nu, built, prefix):
     return work / "driver"
 
 
+RUST_MAIN = r"""
+//! The Rust side of casadi_compare.py: cellarray's generated Rust (every strategy, and
+//! the `cellarray!` macro with `auto`) and CasADi's C, called through one RK4.
+use std::io::Read;
+use std::time::Instant;
+
+@MODS@
+
+const NX: usize = @NX@;
+const NU: usize = @NU@;
+
+extern "C" {
+    fn casadi_model(arg: *mut *const f64, res: *mut *mut f64, iw: *mut i64, w: *mut f64,
+                    mem: i32) -> i32;
+    fn casadi_model_work(sz_arg: *mut i64, sz_res: *mut i64, sz_iw: *mut i64,
+                         sz_w: *mut i64) -> i32;
+}
+
+/// CasADi's function and its work arrays behind the same signature as cellarray's
+/// `eval_derivatives`.
+struct Casadi {
+    arg: Vec<*const f64>,
+    res: Vec<*mut f64>,
+    iw: Vec<i64>,
+    w: Vec<f64>,
+}
+
+impl Casadi {
+    fn new() -> Casadi {
+        let (mut na, mut nr, mut ni, mut nw) = (0i64, 0i64, 0i64, 0i64);
+        // SAFETY: CasADi writes the four sizes.
+        unsafe { casadi_model_work(&mut na, &mut nr, &mut ni, &mut nw) };
+        Casadi {
+            arg: vec![std::ptr::null(); na.max(3) as usize],
+            res: vec![std::ptr::null_mut(); nr.max(1) as usize],
+            iw: vec![0; ni.max(1) as usize],
+            w: vec![0.0; nw.max(1) as usize],
+        }
+    }
+
+    fn eval(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        let t = [t];
+        self.arg[0] = t.as_ptr();
+        self.arg[1] = x.as_ptr();
+        self.arg[2] = u.as_ptr();
+        self.res[0] = dx.as_mut_ptr();
+        // SAFETY: the arrays are as large as casadi_model_work asked; x, u, dx hold NX, NU
+        // and NX values, the sizes of the function's arguments.
+        unsafe {
+            casadi_model(self.arg.as_mut_ptr(), self.res.as_mut_ptr(), self.iw.as_mut_ptr(),
+                         self.w.as_mut_ptr(), 0)
+        };
+    }
+}
+
+type Deriv = Box<dyn FnMut(f64, &[f64], &[f64], &mut [f64])>;
+
+fn implementations() -> Vec<Deriv> {
+    let mut cas = Casadi::new();
+    vec![@IMPLS@, Box::new(move |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
+        cas.eval(t, x, u, dx)
+    }) as Deriv]
+}
+
+/// One classical RK4 step of x from t, u held over the step: the same for every
+/// implementation (as the generated `step_rk4`, and as the C driver's).
+struct Rk4 {
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl Rk4 {
+    fn new() -> Rk4 {
+        Rk4 { k1: vec![0.0; NX], k2: vec![0.0; NX], k3: vec![0.0; NX], k4: vec![0.0; NX],
+              tmp: vec![0.0; NX] }
+    }
+
+    fn step(&mut self, f: &mut Deriv, t: f64, x: &mut [f64], u: &[f64], h: f64) {
+        f(t, x, u, &mut self.k1);
+        for ((s, xi), k) in self.tmp.iter_mut().zip(x.iter()).zip(&self.k1) {
+            *s = xi + 0.5 * h * k;
+        }
+        f(t + 0.5 * h, &self.tmp, u, &mut self.k2);
+        for ((s, xi), k) in self.tmp.iter_mut().zip(x.iter()).zip(&self.k2) {
+            *s = xi + 0.5 * h * k;
+        }
+        f(t + 0.5 * h, &self.tmp, u, &mut self.k3);
+        for ((s, xi), k) in self.tmp.iter_mut().zip(x.iter()).zip(&self.k3) {
+            *s = xi + h * k;
+        }
+        f(t + h, &self.tmp, u, &mut self.k4);
+        for (i, xi) in x.iter_mut().enumerate() {
+            *xi += h / 6.0 * (self.k1[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
+        }
+    }
+}
+
+fn fmt(v: &[f64]) -> String {
+    v.iter().map(|a| format!(" {a:?}")).collect()
+}
+
+/// check: lines of t, x[NX], u[NU] on stdin; for each, every implementation's dx.
+fn check(impls: &mut [Deriv]) {
+    let mut text = String::new();
+    std::io::stdin().read_to_string(&mut text).expect("stdin");
+    let vals: Vec<f64> = text.split_whitespace().map(|v| v.parse().expect("a number")).collect();
+    let mut dx = vec![0.0; NX];
+    for s in vals.chunks(1 + NX + NU) {
+        assert_eq!(s.len(), 1 + NX + NU, "a short sample line");
+        for (k, f) in impls.iter_mut().enumerate() {
+            dx.fill(1e300); // every entry must be written
+            f(s[0], &s[1..1 + NX], &s[1 + NX..], &mut dx);
+            println!("{k}{}", fmt(&dx));
+        }
+    }
+}
+
+/// time ROUNDS STEPS EVALS H u...: interleaved rounds of RK4 batches, then of derivative
+/// evaluations at the state a batch ends in; the state after each implementation's batch.
+fn timing(impls: &mut [Deriv], a: &[String]) {
+    let num = |s: &String| -> f64 { s.parse().expect("a number") };
+    let (rounds, steps, evals) = (num(&a[0]) as usize, num(&a[1]) as usize, num(&a[2]) as usize);
+    let h = num(&a[3]);
+    let u: Vec<f64> = a[4..].iter().map(num).collect();
+    assert_eq!(u.len(), NU, "time: NU inputs");
+    let mut rk4 = Rk4::new();
+    let mut xf = vec![vec![0.0; NX]; impls.len()];
+    for r in 0..rounds {
+        for (k, f) in impls.iter_mut().enumerate() {
+            let mut x = X0.to_vec();
+            let mut t = 0.0;
+            let start = Instant::now();
+            for _ in 0..steps {
+                rk4.step(f, t, &mut x, &u, h);
+                t += h;
+            }
+            println!("rk4 {r} {k} {:e}", start.elapsed().as_secs_f64() / steps as f64);
+            xf[k] = std::hint::black_box(x);
+        }
+    }
+    let t = steps as f64 * h;
+    let mut dx = vec![0.0; NX];
+    for r in 0..rounds {
+        for (k, f) in impls.iter_mut().enumerate() {
+            let start = Instant::now();
+            for _ in 0..evals {
+                f(t, std::hint::black_box(&xf[0]), &u, &mut dx);
+                std::hint::black_box(&mut dx);
+            }
+            println!("deriv {r} {k} {:e}", start.elapsed().as_secs_f64() / evals as f64);
+        }
+    }
+    for (k, x) in xf.iter().enumerate() {
+        println!("final {k}{}", fmt(x));
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut impls = implementations();
+    match args.first().map(String::as_str) {
+        Some("check") => check(&mut impls),
+        Some("time") if args.len() >= 5 => timing(&mut impls, &args[1..]),
+        _ => {
+            eprintln!("usage: driver check < samples | driver time ROUNDS STEPS EVALS H u...");
+            std::process::exit(2);
+        }
+    }
+}
+"""
+
+BUILD_RS = r"""
+fn main() {
+    println!("cargo:rustc-link-search=native=@LIBDIR@");
+    println!("cargo:rustc-link-lib=static=casadi_model");
+    println!("cargo:rustc-link-lib=m");
+    println!("cargo:rerun-if-changed=@LIBDIR@/libcasadi_model.a");
+}
+"""
+
+
+def emit_rust(cellc, cell_file, model, strategy, out):
+    """`cellc emit --target rust` into the file `out`: (its type name, wall seconds)."""
+    _, seconds = timed(run, [cellc, "emit", str(cell_file), "--model", model, "--target",
+                             "rust", "--strategy", strategy, "--out", str(out)])
+    found = re.search(r"^pub struct (\w+)", out.read_text(), re.M)
+    if not found:
+        raise Failure(f"emit {model} ({strategy}, rust): no model struct in {out}")
+    return found.group(1), seconds
+
+
+def build_rust_driver(cellc, cell_file, model, work, nx, nu, casadi_obj, key):
+    """The Rust driver: a cargo crate with the emitted Rust of every strategy as modules,
+    a module with `cellarray!(file, model)` (the macro, `auto`), and CasADi's object as a
+    static library, built with `cargo build --release` (its target directory is kept
+    between runs, under target/, so the runtime crate is compiled once). Returns (the
+    driver, records like build_cellarray's: the strategies, the macro, CasADi last)."""
+    crate = work / "rust-driver"
+    (crate / "src").mkdir(parents=True)
+    built, mods, impls = [], [], []
+    for strategy in emit_strategies(cellc):
+        src = crate / "src" / f"{strategy}.rs"
+        ty, emit_s = emit_rust(cellc, cell_file, model, strategy, src)
+        mods.append(f"mod {strategy};")
+        impls.append(f"Box::new({strategy}::{ty}::eval_derivatives) as Deriv")
+        built.append({"impl": f"cellarray Rust {strategy}", "strategy": strategy,
+                      "emit_s": emit_s, "auto": False, "source_bytes": src.stat().st_size,
+                      "text": src.read_bytes(), "lang": "Rust"})
+    auto_src = work / "auto.rs"
+    ty, _ = emit_rust(cellc, cell_file, model, "auto", auto_src)
+    picks = [b for b in built if b["text"] == auto_src.read_bytes()]
+    if len(picks) != 1:
+        raise Failure(f"{model}: Rust `auto` output matches {len(picks)} strategies")
+    picks[0]["auto"] = True
+    mods.append(f"mod via_macro {{\n    ::cellarray::cellarray!(file = {json.dumps(str(cell_file))}, "
+                f"model = {json.dumps(model)});\n}}\nuse via_macro::{ty} as Macro;\n"
+                f"const X0: [f64; {nx}] = Macro::X0;")
+    impls.append("Box::new(Macro::eval_derivatives) as Deriv")
+    built.append({"impl": f"cellarray! macro (`auto` = {picks[0]['strategy']})",
+                  "strategy": "macro", "emit_s": None, "auto": False, "source_bytes": None,
+                  "lang": "Rust", "same_as": next(i for i, b in enumerate(built) if b["auto"])})
+    built.append({"impl": "CasADi SX -> C (called from Rust)", "strategy": None,
+                  "emit_s": None, "auto": False, "source_bytes": None, "lang": "Rust"})
+    libdir = work / "casadi-lib"
+    libdir.mkdir()
+    run(["ar", "crs", str(libdir / "libcasadi_model.a"), str(casadi_obj)])
+    runtime = (ROOT / "runtime").resolve()
+    (crate / "Cargo.toml").write_text(
+        f'[package]\nname = "casadi_compare_{key}"\nversion = "0.1.0"\nedition = "2021"\n'
+        f'[dependencies]\ncellarray = {{ path = {json.dumps(str(runtime))}, '
+        f'default-features = false, features = ["macros"] }}\n'
+        f'[profile.release]\ndebug = 0\n[workspace]\n')
+    shutil.copy(ROOT / "Cargo.lock", crate / "Cargo.lock")
+    (crate / "build.rs").write_text(BUILD_RS.replace("@LIBDIR@", str(libdir)))
+    (crate / "src" / "main.rs").write_text(
+        RUST_MAIN.replace("@MODS@", "\n".join(mods)).replace("@NX@", str(nx))
+        .replace("@NU@", str(nu)).replace("@IMPLS@", ", ".join(impls)))
+    target = ROOT / "target" / "bench-casadi-rust"
+    cmd = ["cargo", "build", "--release", "--quiet", "--offline",
+           "--manifest-path", str(crate / "Cargo.toml")]
+    env = dict(os.environ, CARGO_TARGET_DIR=str(target))
+    t0 = time.perf_counter()
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    if out.returncode != 0:
+        raise Failure(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stdout}{out.stderr}")
+    build_s = time.perf_counter() - t0
+    for b in built:
+        b.pop("text", None)
+        b["cargo_build_s"] = build_s
+    return target / "release" / f"casadi_compare_{key}", built
+
+
 # ---------------------------------------------------------------- checking and timing
 
 def state_kinds(states):
@@ -547,7 +814,8 @@ def check_derivatives(driver, built, samples, states):
     against the largest CE velocity): the roots of the Hill quadratic lose digits by
     cancellation near v = 0, in both implementations alike, so a plain per-state ratio
     measures that cancellation, not a disagreement; it is recorded as well
-    (`check_rel_per_state`). Raises Failure when the scaled difference exceeds REL_TOL."""
+    (`check_rel_per_state`). Raises Failure when the scaled difference exceeds REL_TOL;
+    an implementation with `same_as` (the macro) must equal that one's bit for bit."""
     lines = [" ".join(repr(v) for v in [t, *x, *u]) for t, x, u in samples]
     out = subprocess.run([str(driver), "check"], input="\n".join(lines) + "\n",
                          capture_output=True, text=True)
@@ -586,6 +854,11 @@ def check_derivatives(driver, built, samples, states):
             raise Failure(f"{b['impl']}: derivative of {states[i]} at sample {s} is {a!r}, "
                           f"CasADi's {r!r}: difference {worst[k]:.3e} of the largest "
                           f"{kinds[i]} derivative > {REL_TOL:g}")
+    for k, b in enumerate(built):
+        twin = b.get("same_as")
+        if twin is not None and any(rows[s * nimpl + k][1:] != rows[s * nimpl + twin][1:]
+                                    for s in range(len(samples))):
+            raise Failure(f"{b['impl']}: derivatives differ from {built[twin]['impl']}'s")
 
 
 def time_driver(driver, built, rounds, steps, evals, h, u):
@@ -660,18 +933,31 @@ def run_model(ca, args, key, work):
     check_derivatives(driver, built, samples, mats["states"])
     u = [0.0] * nu
     u[mats["inputs"].index("all")] = 1.0
-    rk4, deriv, final = time_driver(driver, built, args.rounds, spec["steps"], spec["evals"],
-                                    spec["h"], u)
-    scale = max(abs(v) for v in final[-1]) or 1.0
-    for k, b in enumerate(built):
-        b.update({
-            "model": key, "states": nx, "cells": n_cells, "samples": len(samples),
-            "rk4_median_s": statistics.median(rk4[k]), "rk4_best_s": min(rk4[k]),
-            "deriv_median_s": statistics.median(deriv[k]), "deriv_best_s": min(deriv[k]),
-            "rk4_steps_per_round": spec["steps"], "deriv_evals_per_round": spec["evals"],
-            "final_state_diff": max(abs(a - c) for a, c in zip(final[k], final[-1])) / scale,
-        })
-    return built
+    results = {"C": built}
+    if not args.no_rust:
+        casadi_obj = built[-1]["obj"]
+        rdriver, rbuilt = build_rust_driver(args.cellc, cell_file, model, work, nx, nu,
+                                            casadi_obj, key)
+        check_derivatives(rdriver, rbuilt, samples, mats["states"])
+        results["Rust"] = rbuilt
+    for lang, recs in results.items():
+        exe = driver if lang == "C" else rdriver
+        rk4, deriv, final = time_driver(exe, recs, args.rounds, spec["steps"], spec["evals"],
+                                        spec["h"], u)
+        scale = max(abs(v) for v in final[-1]) or 1.0
+        for k, b in enumerate(recs):
+            if b.get("same_as") is not None and final[k] != final[b["same_as"]]:
+                raise Failure(f"{b['impl']}: RK4 state differs from "
+                              f"{recs[b['same_as']]['impl']}'s")
+            b.update({
+                "lang": lang, "model": key, "states": nx, "cells": n_cells,
+                "samples": len(samples),
+                "rk4_median_s": statistics.median(rk4[k]), "rk4_best_s": min(rk4[k]),
+                "deriv_median_s": statistics.median(deriv[k]), "deriv_best_s": min(deriv[k]),
+                "rk4_steps_per_round": spec["steps"], "deriv_evals_per_round": spec["evals"],
+                "final_state_diff": max(abs(a - c) for a, c in zip(final[k], final[-1])) / scale,
+            })
+    return results
 
 
 # ---------------------------------------------------------------- report
@@ -685,35 +971,66 @@ def fmt_time(s):
 
 
 def print_table(results):
-    """The markdown table: per model and implementation, times and ratios to CasADi."""
+    """The markdown tables: per model and implementation, times and ratios to CasADi;
+    generated C first (built into the C driver), then generated Rust and the macro (the
+    Rust driver, which calls the same CasADi object)."""
     print("| model | implementation | RK4 step, median (best) | × CasADi | derivative per cell,"
           " median (best) | × CasADi | generate | gcc -O2 | build total | × CasADi | C source |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for key, built in results.items():
+    for key, langs in results.items():
+        built = langs["C"]
         cas = built[-1]
         cas_build = cas["emit_s"] + cas["gcc_s"]
         for b in built:
-            name = b["impl"] + (" (`auto`)" if b["auto"] else "")
             build = b["emit_s"] + b["gcc_s"]
-            n = b["cells"]
-            print(f"| {key} | {name} | {fmt_time(b['rk4_median_s'])} ({fmt_time(b['rk4_best_s'])})"
-                  f" | {b['rk4_median_s'] / cas['rk4_median_s']:.2f} "
-                  f"| {fmt_time(b['deriv_median_s'] / n)} ({fmt_time(b['deriv_best_s'] / n)})"
-                  f" | {b['deriv_median_s'] / cas['deriv_median_s']:.2f} "
+            print(f"| {key} | {label(b)} | {timing_cells(b, cas)} "
                   f"| {b['emit_s']:.2f} s | {b['gcc_s']:.2f} s | {build:.2f} s "
                   f"| {build / cas_build:.3f} | {b['source_bytes'] // 1024} KB |")
     print()
     print("(× CasADi: ours / CasADi's in this run; below 1 = faster than CasADi. Medians and"
           " bests of interleaved rounds; derivative per cell = one evaluation of the whole"
           " array's derivative / cells. generate = `cellc emit` or CasADi's graph + codegen.)")
-    for key, built in results.items():
-        worst = max(b["check_rel"] for b in built)
-        drift = max(b["final_state_diff"] for b in built)
-        plain = max(b["check_rel_per_state"] for b in built)
-        print(f"{key}: {MODELS[key]['title']}; at {built[0]['samples']} random states the"
-              f" derivatives of {len(built) - 1} cellarray strategies agree with CasADi's to"
-              f" {worst:.1e} of the largest derivative of the same kind ({plain:.1e} of the"
-              f" state's own); states after an RK4 batch agree to {drift:.1e} of max|x|.")
+    rust = {key: langs["Rust"] for key, langs in results.items() if "Rust" in langs}
+    if rust:
+        print()
+        print("| model | implementation (Rust driver) | RK4 step, median (best) | × CasADi |"
+              " derivative per cell, median (best) | × CasADi | emit | Rust source |")
+        print("|---|---|---:|---:|---:|---:|---:|---:|")
+        for key, built in rust.items():
+            cas = built[-1]
+            for b in built:
+                emit = f"{b['emit_s']:.2f} s" if b["emit_s"] is not None else "—"
+                size = f"{b['source_bytes'] // 1024} KB" if b["source_bytes"] else "—"
+                print(f"| {key} | {label(b)} | {timing_cells(b, cas)} | {emit} | {size} |")
+        print()
+        for key, built in rust.items():
+            print(f"{key}: the Rust driver crate (every strategy, the macro, CasADi's object)"
+                  f" built in {built[0]['cargo_build_s']:.1f} s (cargo build --release); the"
+                  f" macro's derivatives and RK4 states equal the `auto` strategy's bit for bit.")
+    for key, langs in results.items():
+        for lang, built in langs.items():
+            worst = max(b["check_rel"] for b in built)
+            drift = max(b["final_state_diff"] for b in built)
+            plain = max(b["check_rel_per_state"] for b in built)
+            print(f"{key} ({lang}): {MODELS[key]['title']}; at {built[0]['samples']} random"
+                  f" states the derivatives of {len(built) - 1} cellarray implementations agree"
+                  f" with CasADi's to {worst:.1e} of the largest derivative of the same kind"
+                  f" ({plain:.1e} of the state's own); states after an RK4 batch agree to"
+                  f" {drift:.1e} of max|x|.")
+
+
+def label(b):
+    """An implementation's name, `auto`'s pick marked."""
+    return b["impl"] + (" (`auto`)" if b["auto"] else "")
+
+
+def timing_cells(b, cas):
+    """The four timing columns of a record against CasADi's record `cas`."""
+    n = b["cells"]
+    return (f"{fmt_time(b['rk4_median_s'])} ({fmt_time(b['rk4_best_s'])})"
+            f" | {b['rk4_median_s'] / cas['rk4_median_s']:.2f} "
+            f"| {fmt_time(b['deriv_median_s'] / n)} ({fmt_time(b['deriv_best_s'] / n)})"
+            f" | {b['deriv_median_s'] / cas['deriv_median_s']:.2f}")
 
 
 def machine():
@@ -769,8 +1086,8 @@ def main():
     json_path.parent.mkdir(parents=True, exist_ok=True)
     with open(json_path, "w") as f:
         f.write(json.dumps({"kind": "run", **info}) + "\n")
-        for key, built in results.items():
-            for b in built:
+        for key, langs in results.items():
+            for b in (b for built in langs.values() for b in built):
                 rec = {k: v for k, v in b.items() if k not in ("src", "obj")}
                 rec["kind"] = "result"
                 f.write(json.dumps(rec) + "\n")
