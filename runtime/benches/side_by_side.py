@@ -42,7 +42,9 @@ from pathlib import Path
 # The manifests whose [[bench]]s are compared, relative to a tree's root.
 MANIFESTS = ["runtime/Cargo.toml", "compiler/Cargo.toml"]
 # Not run unless named with --bench: what they need is not part of a tree's build.
-DEFAULT_SKIP = {"python_overhead": "needs the Python package installed in a venv (CELLARRAY_PYTHON)"}
+DEFAULT_SKIP = {
+    "python_overhead": "needs the Python package installed in a venv (CELLARRAY_PYTHON)"
+}
 # Unset for every run: the SciPy (rk4_step) and OpenSim (arm26) baselines are not cellarray.
 UNSET_ENV = ["CELLARRAY_PYTHON", "CELLARRAY_OPENSIM_ARM26"]
 CRITERION_ARGS = "--warm-up-time 1 --measurement-time 3"
@@ -51,7 +53,9 @@ NOT_TIMINGS = re.compile(r"\bdt\b|\bt_end\b|MATLAB|^Arm26|real-time factor")
 SLOWER = 1.05
 
 UNITS = {"ns": 1e-9, "µs": 1e-6, "μs": 1e-6, "us": 1e-6, "ms": 1e-3, "s": 1.0}
-TIME = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?(?:[eE][-+]?\d+)?) ?(ns|µs|μs|us|ms|s)(?:/\w+)?(?![\w²])")
+TIME = re.compile(
+    r"(?<![\w.])(\d+(?:\.\d+)?(?:[eE][-+]?\d+)?) ?(ns|µs|μs|us|ms|s)(?:/\w+)?(?![\w²])"
+)
 CRITERION_TIME = re.compile(r"^(\S.*?)?\s*time:\s+\[(\S+ \S+) (\S+ \S+) (\S+ \S+)\]")
 # criterion's progress and analysis lines (on stdout when it is not a terminal)
 CRITERION_NOISE = re.compile(
@@ -65,7 +69,9 @@ def log(msg):
 
 
 def git(repo, *args):
-    return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True).stdout.strip()
+    return subprocess.run(
+        ["git", "-C", str(repo), *args], check=True, capture_output=True, text=True
+    ).stdout.strip()
 
 
 # ---------------------------------------------------------------- trees and builds
@@ -104,7 +110,10 @@ class Tree:
             log(f"== build {self.side} ({self.rev}): cargo bench -p {pkg} --no-run in {self.root}")
             out = subprocess.run(
                 ["cargo", "bench", "-p", pkg, "--no-run", "--offline", "--message-format=json"],
-                cwd=self.root, env=env, stdout=subprocess.PIPE, text=True,
+                cwd=self.root,
+                env=env,
+                stdout=subprocess.PIPE,
+                text=True,
             )
             if out.returncode != 0:
                 sys.exit(f"build failed in {self.root} (cargo bench -p {pkg} --no-run)")
@@ -120,7 +129,9 @@ def checkout(repo, rev, trees_dir, side):
     """The tree for `rev`: `.` is the working tree itself, else a worktree at the commit
     under trees_dir (made once, reused)."""
     if rev == ".":
-        return Tree(side, "working tree", repo, repo / "target")
+        return Tree(
+            side, "the working tree", repo, os.environ.get("CARGO_TARGET_DIR", repo / "target")
+        )
     sha = git(repo, "rev-parse", "--verify", f"{rev}^{{commit}}")
     path = trees_dir / sha[:10]
     if path.exists():
@@ -131,12 +142,14 @@ def checkout(repo, rev, trees_dir, side):
         trees_dir.mkdir(parents=True, exist_ok=True)
         log(f"== git worktree add {path} {sha[:10]}")
         git(repo, "worktree", "add", "--detach", str(path), sha)
-    return Tree(side, sha[:10] if sha.startswith(rev) else f"{rev} ({sha[:10]})", path, path / "target")
+    return Tree(
+        side, sha[:10] if sha.startswith(rev) else f"{rev} ({sha[:10]})", path, path / "target"
+    )
 
 
 def select(old, new, wanted):
     """The benches to run (in both trees), and (name, why) for those left out."""
-    names = wanted or sorted(set(old.benches) | set(new.benches), key=lambda n: (n not in new.benches, n))
+    names = wanted or list(new.benches) + [n for n in old.benches if n not in new.benches]
     run, skipped = [], []
     for n in names:
         missing = [t.side for t in (old, new) if n not in t.benches]
@@ -194,9 +207,16 @@ def table_figures(header, cells):
         elif times and j > 0:
             parts = [clean(p) for p in head.split(" / ")]  # `emit C / Rust`: emit C, emit Rust
             lead = parts[0].split()[:-1]
-            parts = parts[:1] + [" ".join(lead + [p]) if len(p.split()) < len(parts[0].split()) else p for p in parts[1:]]
+            parts = parts[:1] + [
+                " ".join(lead + [p]) if len(p.split()) < len(parts[0].split()) else p
+                for p in parts[1:]
+            ]
             for k, m in enumerate(times):
-                col = parts[k] if len(parts) == len(times) else (head if len(times) == 1 else f"{head} #{k + 1}")
+                col = (
+                    parts[k]
+                    if len(parts) == len(times)
+                    else (head if len(times) == 1 else f"{head} #{k + 1}")
+                )
                 found.append((col, seconds(m.group(1), m.group(2))))
     row = ", ".join(k for k in keys if k)
     return [(f"{row} | {col}", s) for col, s in found]
@@ -251,7 +271,7 @@ def run_bench(tree, name, round_no, args, out):
         env.pop(k, None)
     up, avg = load()
     started = datetime.datetime.now(datetime.timezone.utc)
-    log(f"-- round {round_no} {tree.side:3} {name:12} load {avg[0] if avg else '?'}  {' '.join(cmd[1:])}")
+    log(f"-- round {round_no} {tree.side:3} {name:12} load {avg and avg[0]}  {' '.join(cmd[1:])}")
     t = time.monotonic()
     p = subprocess.run(cmd, cwd=b["dir"], env=env, capture_output=True, text=True)
     wall = time.monotonic() - t
@@ -261,8 +281,17 @@ def run_bench(tree, name, round_no, args, out):
     figures = parse(p.stdout) if p.returncode == 0 else []
     log(f"   {wall:.1f} s, exit {p.returncode}, {len(figures)} figures")
     run = {
-        "round": round_no, "side": tree.side, "rev": tree.rev, "bench": name, "started": started.isoformat(timespec="seconds"),
-        "uptime": up, "load": avg, "wall_s": round(wall, 3), "exit": p.returncode, "cmd": cmd, "cwd": str(b["dir"]),
+        "round": round_no,
+        "side": tree.side,
+        "rev": tree.rev,
+        "bench": name,
+        "started": started.isoformat(timespec="seconds"),
+        "uptime": up,
+        "load": avg,
+        "wall_s": round(wall, 3),
+        "exit": p.returncode,
+        "cmd": cmd,
+        "cwd": str(b["dir"]),
     }
     with open(out / "runs.jsonl", "a") as f:
         f.write(json.dumps(run, ensure_ascii=False) + "\n")
@@ -283,22 +312,37 @@ def fmt(s):
             return f"{v:.3g} {unit}" if v < 1000 else f"{v:.0f} {unit}"
 
 
+def plural(n, word):
+    return f"{n} {word}{'s' * (n != 1)}"
+
+
 def report(name, rounds, results, runs):
     """The markdown table of one bench: results[(round, side)] = {figure: seconds}."""
     old_names = [f for r in rounds for f in results.get((r, "old"), {})]
     new_names = [f for r in rounds for f in results.get((r, "new"), {})]
     both = [f for f in dict.fromkeys(new_names) if f in set(old_names)]
     loads = ", ".join(
-        "/".join(f"{runs[(r, s)]['load'][0]:.2f}" if runs.get((r, s), {}).get("load") else "?" for s in ("old", "new"))
+        "/".join(
+            f"{runs[(r, s)]['load'][0]:.2f}" if runs.get((r, s), {}).get("load") else "?"
+            for s in ("old", "new")
+        )
         for r in rounds
     )
-    lines = [f"#### `{name}` ({len(rounds)} round{'s' * (len(rounds) > 1)}; load old/new before each round's run: {loads})", ""]
+    lines = [
+        f"#### `{name}` ({plural(len(rounds), 'round')}; load old/new before each run: {loads})",
+        "",
+    ]
     failed = [f"round {r} {s}" for (r, s), run in sorted(runs.items()) if run["exit"] != 0]
     if failed:
         lines += [f"Failed (exit code not 0, see logs/): {', '.join(failed)}", ""]
     if not both:
         return lines + ["No figure found in both trees.", ""]
-    cols = [f"round {r}" for r in rounds] + ["best old", "best new", "best new / old", ""]
+    cols = [f"round {r}" for r in rounds] + [
+        "best old",
+        "best new",
+        "best new / old",
+        f"> {SLOWER - 1:.0%} slower",
+    ]
     lines += ["| figure | " + " | ".join(cols) + " |", "|---|" + "---:|" * (len(cols) - 1) + "---|"]
     flagged = 0
     for fig in both:
@@ -314,7 +358,7 @@ def report(name, rounds, results, runs):
         best = f"**{min(news) / min(olds):.2f}**" if olds and news and min(olds) > 0 else "–"
         cells = [f"{x:.2f}" if x is not None else "–" for x in ratios]
         cells += [fmt(min(olds)) if olds else "–", fmt(min(news)) if news else "–", best]
-        cells.append("**slower in every round**" if slower else "")
+        cells.append(f"**in {plural(len(have), 'round')}**" if slower else "")
         lines.append(f"| {fig} | " + " | ".join(cells) + " |")
     lines.append("")
     only_old = [f for f in dict.fromkeys(old_names) if f not in set(new_names)]
@@ -324,7 +368,10 @@ def report(name, rounds, results, runs):
     if only_new:
         lines += [f"Only in new, not compared: {'; '.join(only_new)}", ""]
     if flagged:
-        lines += [f"{flagged} figure(s) slower by more than {SLOWER - 1:.0%} in every round.", ""]
+        lines += [
+            f"{plural(flagged, 'figure')} slower by more than {SLOWER - 1:.0%} in every round.",
+            "",
+        ]
     return lines
 
 
@@ -332,21 +379,51 @@ def report(name, rounds, results, runs):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], epilog=__doc__.split("\n\n", 1)[1],
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        epilog=__doc__.split("\n\n", 1)[1],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("old", help="the commit before (e.g. b348fbf)")
-    ap.add_argument("new", nargs="?", default="HEAD", help="the commit after (default HEAD), or . for the working tree")
+    ap.add_argument(
+        "new",
+        nargs="?",
+        default="HEAD",
+        help="the commit after (default HEAD), or . for the working tree",
+    )
     ap.add_argument("--rounds", type=int, default=3, help="rounds (default 3)")
-    ap.add_argument("--bench", nargs="+", default=[], metavar="NAME",
-                    help="benches to run (default: every [[bench]] of runtime/ and compiler/, but "
-                    + ", ".join(DEFAULT_SKIP) + " and those needing tools that are absent)")
-    ap.add_argument("--trees", type=Path, help="where the worktrees are made or found (default REPO/target/side-by-side)")
+    ap.add_argument(
+        "--bench",
+        nargs="+",
+        default=[],
+        metavar="NAME",
+        help="benches to run (default: every [[bench]] of runtime/ and compiler/, but "
+        + ", ".join(DEFAULT_SKIP)
+        + " and those needing tools that are absent)",
+    )
+    ap.add_argument(
+        "--trees",
+        type=Path,
+        help="where the worktrees are made or found (default REPO/target/side-by-side)",
+    )
     ap.add_argument("--out", type=Path, help="results dir (default TREES/results-DATE-TIME)")
-    ap.add_argument("--criterion-args", default=os.environ.get("SIDE_BY_SIDE_CRITERION_ARGS", CRITERION_ARGS),
-                    help=f"passed to criterion benches, written --criterion-args='...' "
-                    f"(default {CRITERION_ARGS!r}, or $SIDE_BY_SIDE_CRITERION_ARGS)")
-    ap.add_argument("--build-only", action="store_true", help="make and build the trees, list the binaries, stop")
-    ap.add_argument("--parse", type=Path, metavar="LOG", help="print the figures read from a bench's saved stdout, stop")
+    ap.add_argument(
+        "--criterion-args",
+        default=os.environ.get("SIDE_BY_SIDE_CRITERION_ARGS", CRITERION_ARGS),
+        help=f"passed to criterion benches, written --criterion-args='...' "
+        f"(default {CRITERION_ARGS!r}, or $SIDE_BY_SIDE_CRITERION_ARGS)",
+    )
+    ap.add_argument(
+        "--build-only",
+        action="store_true",
+        help="make and build the trees, list the binaries, stop",
+    )
+    ap.add_argument(
+        "--parse",
+        type=Path,
+        metavar="LOG",
+        help="print the figures read from a bench's saved stdout, stop",
+    )
     args = ap.parse_args()
 
     if args.parse:
@@ -373,7 +450,9 @@ def main():
     if args.build_only:
         return
 
-    out = (args.out or trees_dir / datetime.datetime.now().strftime("results-%Y%m%d-%H%M%S")).resolve()
+    out = (
+        args.out or trees_dir / datetime.datetime.now().strftime("results-%Y%m%d-%H%M%S")
+    ).resolve()
     (out / "logs").mkdir(parents=True, exist_ok=True)
     rounds = list(range(1, args.rounds + 1))
     results, runs = {}, {}  # [bench][(round, side)]
@@ -385,19 +464,25 @@ def main():
                 run, figs = run_bench(tree, n, r, args, out)
                 runs.setdefault(n, {})[(r, tree.side)] = run
                 results.setdefault(n, {})[(r, tree.side)] = figs
+        log(f"== round {r} of {len(rounds)} done, {(time.monotonic() - t0) / 60:.1f} min so far")
 
+    now = datetime.datetime.now(datetime.timezone.utc)
     text = [
         f"## Side by side: old {old.rev} against new {new.rev}",
         "",
-        f"Generated by runtime/benches/side_by_side.py on {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC, "
-        f"{len(rounds)} round(s) in {(time.monotonic() - t0) / 60:.0f} min; odd rounds old first, even rounds new first; "
+        f"By runtime/benches/side_by_side.py, finished {now:%Y-%m-%d %H:%M} UTC: "
+        f"{plural(len(rounds), 'round')} in {(time.monotonic() - t0) / 60:.1f} min, "
+        "odd rounds old first, even rounds new first; "
         f"criterion args `{args.criterion_args}`; {', '.join(UNSET_ENV)} unset. "
         f"Machine: nproc = {os.cpu_count()}. Ratios are new / old: below 1, new is faster. "
         f"Raw figures: {out / 'figures.jsonl'}.",
         "",
     ]
     if skipped:
-        text += ["Benches not compared: " + "; ".join(f"`{n}` ({why})" for n, why in skipped) + ".", ""]
+        text += [
+            "Benches not compared: " + "; ".join(f"`{n}` ({why})" for n, why in skipped) + ".",
+            "",
+        ]
     for n in names:
         text += report(n, rounds, results[n], runs[n])
     (out / "report.md").write_text("\n".join(text))
