@@ -457,14 +457,18 @@ def main():
     rounds = list(range(1, args.rounds + 1))
     results, runs = {}, {}  # [bench][(round, side)]
     t0 = time.monotonic()
-    for r in rounds:
-        order = (old, new) if r % 2 == 1 else (new, old)
-        for n in names:
-            for tree in order:
-                run, figs = run_bench(tree, n, r, args, out)
-                runs.setdefault(n, {})[(r, tree.side)] = run
-                results.setdefault(n, {})[(r, tree.side)] = figs
-        log(f"== round {r} of {len(rounds)} done, {(time.monotonic() - t0) / 60:.1f} min so far")
+    try:
+        for r in rounds:
+            order = (old, new) if r % 2 == 1 else (new, old)
+            for n in names:
+                for tree in order:
+                    run, figs = run_bench(tree, n, r, args, out)
+                    runs.setdefault(n, {})[(r, tree.side)] = run
+                    results.setdefault(n, {})[(r, tree.side)] = figs
+            log(f"== round {r} of {len(rounds)} done, {(time.monotonic() - t0) / 60:.1f} min")
+    except KeyboardInterrupt:  # report what has run
+        log("== interrupted")
+        rounds = sorted({r for n in runs for (r, _) in runs[n]})
 
     now = datetime.datetime.now(datetime.timezone.utc)
     text = [
@@ -484,7 +488,7 @@ def main():
             "",
         ]
     for n in names:
-        text += report(n, rounds, results[n], runs[n])
+        text += report(n, rounds, results.get(n, {}), runs.get(n, {}))
     (out / "report.md").write_text("\n".join(text))
     print("\n".join(text))
     log(f"== results in {out}")
