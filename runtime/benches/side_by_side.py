@@ -50,6 +50,7 @@ UNSET_ENV = ["CELLARRAY_PYTHON", "CELLARRAY_OPENSIM_ARM26"]
 CRITERION_ARGS = "--warm-up-time 1 --measurement-time 3"
 # Labels of printed values with a time unit that are not timings.
 NOT_TIMINGS = re.compile(r"\bdt\b|\bt_end\b|MATLAB|^Arm26|real-time factor")
+# flagged: the ratio new / old, rounded to 2 digits as shown, above this in every round
 SLOWER = 1.05
 
 UNITS = {"ns": 1e-9, "µs": 1e-6, "μs": 1e-6, "us": 1e-6, "ms": 1e-3, "s": 1.0}
@@ -168,7 +169,7 @@ def select(old, new, wanted):
 
 
 def seconds(value, unit):
-    return float(value) * UNITS[unit]
+    return float(f"{float(value) * UNITS[unit]:.6g}")
 
 
 def clean(label):
@@ -351,7 +352,7 @@ def report(name, rounds, results, runs):
             o, n = results.get((r, "old"), {}).get(fig), results.get((r, "new"), {}).get(fig)
             olds += [o] if o is not None else []
             news += [n] if n is not None else []
-            ratios.append(n / o if o and n is not None else None)
+            ratios.append(round(n / o, 2) if o and n is not None else None)
         have = [x for x in ratios if x is not None]
         slower = bool(have) and all(x > SLOWER for x in have)
         flagged += slower
