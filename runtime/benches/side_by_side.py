@@ -43,7 +43,7 @@ from pathlib import Path
 MANIFESTS = ["runtime/Cargo.toml", "compiler/Cargo.toml"]
 # Not run unless named with --bench: what they need is not part of a tree's build.
 DEFAULT_SKIP = {
-    "python_overhead": "needs the Python package installed in a venv (CELLARRAY_PYTHON)"
+    "python_overhead": "needs the Python package built into a venv per tree (CELLARRAY_PYTHON)"
 }
 # Unset for every run: the SciPy (rk4_step) and OpenSim (arm26) baselines are not cellarray.
 UNSET_ENV = ["CELLARRAY_PYTHON", "CELLARRAY_OPENSIM_ARM26"]
@@ -157,7 +157,7 @@ def select(old, new, wanted):
         if missing:
             skipped.append((n, f"not a bench in {' and '.join(missing)}"))
         elif not wanted and n in DEFAULT_SKIP:
-            skipped.append((n, DEFAULT_SKIP[n] + "; name it with --bench to run it"))
+            skipped.append((n, DEFAULT_SKIP[n]))
         elif absent := [x for x in new.benches[n]["tools"] if shutil.which(x) is None]:
             skipped.append((n, f"needs {', '.join(absent)}"))
         else:
