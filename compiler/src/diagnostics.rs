@@ -53,6 +53,9 @@ pub struct Diagnostic {
     pub labels: Vec<Label>,
     /// Lines shown after the source, each starting with `help:` or `note:`.
     pub notes: Vec<String>,
+    /// The array or system a warning is about, when it is about one: a command on another
+    /// model of the file leaves it out ([`crate::Compilation::render_for`]).
+    pub model: Option<String>,
 }
 
 /// Counted words for messages ("1 cell", "2 cells"), shared with the runtime and the CLI.
@@ -66,6 +69,7 @@ impl Diagnostic {
             message: message.into(),
             labels: Vec::new(),
             notes: Vec::new(),
+            model: None,
         }
     }
     pub fn warning(code: &'static str, message: impl Into<String>) -> Diagnostic {
@@ -98,6 +102,11 @@ impl Diagnostic {
     }
     pub fn note(mut self, text: impl Into<String>) -> Diagnostic {
         self.notes.push(format!("note: {}", text.into()));
+        self
+    }
+    /// Says the diagnostic is about the array or system `name`.
+    pub fn about(mut self, name: impl Into<String>) -> Diagnostic {
+        self.model = Some(name.into());
         self
     }
     pub fn is_error(&self) -> bool {

@@ -33,6 +33,31 @@ impl Compilation {
         self.sources.render(&self.diagnostics, color)
     }
 
+    /// The diagnostics that matter to a command on model `model`, rendered: every error,
+    /// and the warnings that are about no model in particular, about `model`, or about an
+    /// array that system `model` holds; not the warnings about the file's other models.
+    /// With errors, or without a checked module, the same as [`Compilation::render`].
+    pub fn render_for(&self, model: &str, color: bool) -> String {
+        let Some(module) = self.module.as_ref().filter(|_| !self.has_errors()) else {
+            return self.render(color);
+        };
+        let mut relevant = vec![model];
+        if let Some(sys) = module.system(model) {
+            for e in &sys.elements {
+                if let crate::ir::ElementKind::Array(id) = &e.kind {
+                    relevant.push(module.arrays[*id].name.as_str());
+                }
+            }
+        }
+        let shown: Vec<Diagnostic> = self
+            .diagnostics
+            .iter()
+            .filter(|d| d.is_error() || d.model.as_deref().is_none_or(|m| relevant.contains(&m)))
+            .cloned()
+            .collect();
+        self.sources.render(&shown, color)
+    }
+
     /// What a failure of [`emit`] shows besides its one-line summary: for errors in the
     /// source, every diagnostic (warnings too); for a stamping error with one place in the
     /// source, its diagnostic. `None` for a stamping error with no such place: its
@@ -42,7 +67,7 @@ impl Compilation {
             EmitError::Source { .. } => Some(self.render(color)),
             EmitError::Stamp(e) => e
                 .diagnostic
-                .as_ref()
+                .as_deref()
                 .map(|d| self.sources.render(std::slice::from_ref(d), color)),
         }
     }

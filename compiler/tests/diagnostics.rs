@@ -1810,3 +1810,36 @@ fn tunable_params_check_clean() {
     assert!(!c.has_errors(), "{}", c.render(false));
     assert!(c.diagnostics.is_empty(), "{}", c.render(false));
 }
+
+/// A warning about one array is shown to a command on that array, or on a system that holds
+/// it, and left out for the file's other models; errors and `render` show everything.
+#[test]
+fn warnings_about_other_models_are_left_out_for_one_model() {
+    let src = "cell Spring { param k = 1.0; input u; force = k*(xR - xL) + u; }\n\
+               array Idle { cell = Spring; mass = 1.0; fingerprint = [# | 3 | 1 ; 2 | 1 | #]; group one = [1]; }\n\
+               array Busy { cell = Spring; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; group all = [1]; }\n\
+               system Holds { node base fixed; node tip mass 0.1; element act = Idle between base tip; output x = tip.x; }\n\
+               system Other { node base fixed; node tip mass 0.1; element act = Busy between base tip; output x = tip.x; }\n";
+    let c = compile_str("two.cell", src);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    assert_eq!(codes(&c), ["W0202"]);
+    let all = c.render(false);
+    assert!(all.contains("array `Idle`"), "{all}");
+    for shown in ["Idle", "Holds"] {
+        let r = c.render_for(shown, false);
+        assert!(
+            r.contains("warning[W0202]") && r.contains("array `Idle`"),
+            "{shown}: {r}"
+        );
+    }
+    for quiet in ["Busy", "Other", "NoSuchModel"] {
+        assert_eq!(c.render_for(quiet, false), "", "{quiet}");
+    }
+    // with an error in the file, every diagnostic is shown whatever the model
+    let bad = format!(
+        "{src}array Broken {{ cell = Nope; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }}\n"
+    );
+    let c = compile_str("bad.cell", &bad);
+    assert!(c.has_errors());
+    assert_eq!(c.render_for("Busy", false), c.render(false));
+}

@@ -18,7 +18,7 @@ fn stamp_error(src: &str, model: &str) -> (String, String) {
     assert!(!c.has_errors(), "{}", c.render(false));
     let module = c.module.as_ref().unwrap();
     let e = cellc::stamp::stamp(module, model).expect_err("stamping must fail");
-    let d = e
+    let d = *e
         .diagnostic
         .unwrap_or_else(|| panic!("not located: {}", e.message));
     (d.code.to_string(), c.sources.render(&[d], false))
@@ -49,7 +49,7 @@ fn the_reflex_example_with_a_tiny_fmax_points_into_the_muscle_cell() {
     assert!(!c.has_errors(), "{}", c.render(false));
     let module = c.module.as_ref().unwrap();
     let e = cellc::stamp::stamp(module, "ReflexRod").expect_err("not finite");
-    let d = e
+    let d = *e
         .diagnostic
         .unwrap_or_else(|| panic!("not located: {}", e.message));
     // the tiny Fmax makes a folded constant NaN (E0271); were the constants finite, the

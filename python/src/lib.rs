@@ -131,13 +131,13 @@ fn build(c: Compilation, shown: &str, model: &str) -> PyResult<NativeModel> {
     let warnings = if c.diagnostics.is_empty() {
         String::new()
     } else {
-        c.render(false)
+        c.render_for(model, false)
     };
     let Some(module) = c.module else {
         return Err(compile_error(&c, shown));
     };
     let ss = cellc::stamp::stamp(&module, model).map_err(|e| {
-        CompileError::new_err(match &e.diagnostic {
+        CompileError::new_err(match e.diagnostic.as_deref() {
             Some(d) => format!(
                 "{}error: {shown} has 1 error (in model `{model}`)",
                 c.sources.render(std::slice::from_ref(d), false)

@@ -380,3 +380,15 @@ def test_ctrl_c_interrupts_a_long_call(call):
         p.kill()
         raise AssertionError("Ctrl-C did not stop the call within 20 s")
     assert p.returncode == 0 and "interrupted after" in out, out
+
+
+def test_loading_one_model_warns_only_about_that_model():
+    """examples/analysis.cell warns (W0202) about its array Recruit14: loading another model
+    of the file says nothing, loading Recruit14 gives the located warning."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ca.load("examples/analysis.cell", "FourParallel")
+    with pytest.warns(UserWarning, match=r"W0202.*Recruit14"):
+        ca.load("examples/analysis.cell", "Recruit14")

@@ -359,7 +359,7 @@ array Two { cell = Relax; mass = 1.0; fingerprint = [# | 3 ; 2 | #]; cell 2 = Re
         e.message
     );
     // located at the state's declaration (E0227), in the file that declares it
-    let d = e.diagnostic.expect("a located diagnostic");
+    let d = *e.diagnostic.expect("a located diagnostic");
     assert_eq!(d.code, "E0227");
     let at = c.sources.location(d.primary_span().unwrap());
     assert_eq!(at, "<test>:5:11", "{}", c.sources.render(&[d], false));

@@ -59,7 +59,7 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
     if let Some(dir) = &args.plot {
         crate::output::ensure_dir(dir, "--plot")?;
     }
-    let compiled = compile_with_sources(&args.file)?;
+    let compiled = compile_with_sources(&args.file, Some(&args.model))?;
     // a model that cannot be stamped is reported where its cause is (E0227 …), as every
     // other command does
     if compiled.module.array(&args.model).is_some() || compiled.module.system(&args.model).is_some()

@@ -19,7 +19,7 @@ pub struct CheckArgs {
 
 pub fn run(args: CheckArgs) -> Outcome {
     let file = args.file;
-    let c = compile_with_sources(&file)?;
+    let c = compile_with_sources(&file, None)?;
     // what only stamping finds (a `steady` state without a solution, …) is an error too
     let names = c.module.arrays.iter().map(|a| &a.name);
     let names: Vec<String> = names
@@ -34,12 +34,12 @@ pub fn run(args: CheckArgs) -> Outcome {
             continue;
         };
         failed += 1;
-        match &e.diagnostic {
+        match e.diagnostic.as_deref() {
             Some(d) if seen.contains(d) => continue,
             Some(_) => print_stamp_error(&file, &c, &e),
             None => eprintln!("error: {}: model `{name}`: {e}", file.display()),
         }
-        seen.extend(e.diagnostic);
+        seen.extend(e.diagnostic.map(|d| *d));
     }
     if failed > 0 {
         eprintln!(

@@ -34,14 +34,21 @@ pub struct Compiled {
 
 /// Compile a file, print its diagnostics, and give back the model when it has no errors.
 pub fn compile(file: &Path) -> Result<cellc::ir::Module, Failure> {
-    compile_with_sources(file).map(|c| c.module)
+    compile_with_sources(file, None).map(|c| c.module)
 }
 
-/// [`compile`], keeping the sources for located errors of later stages ([`stamp`]).
-pub fn compile_with_sources(file: &Path) -> Result<Compiled, Failure> {
+/// [`compile`], keeping the sources for located errors of later stages ([`stamp`]). With
+/// `model`, the warnings about the file's other models are left out.
+pub fn compile_with_sources(file: &Path, model: Option<&str>) -> Result<Compiled, Failure> {
     let c = cellc::compile_file(file);
     if !c.diagnostics.is_empty() {
-        eprint!("{}", c.render(color()));
+        eprint!(
+            "{}",
+            match model {
+                Some(m) => c.render_for(m, color()),
+                None => c.render(color()),
+            }
+        );
     }
     if c.has_errors() {
         let n = c.errors().count();
@@ -71,7 +78,7 @@ pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::Stat
 
 /// A stamping error: its located diagnostic rendered, else `file: message`.
 pub fn print_stamp_error(file: &Path, c: &Compiled, e: &cellc::stamp::StampError) {
-    match &e.diagnostic {
+    match e.diagnostic.as_deref() {
         Some(d) => eprint!("{}", c.sources.render(std::slice::from_ref(d), color())),
         None => eprintln!("error: {}: {e}", file.display()),
     }

@@ -79,7 +79,7 @@ pub fn run(args: EmitArgs) -> Outcome {
     let emitted = match result {
         Ok(emitted) => {
             if !c.diagnostics.is_empty() {
-                eprint!("{}", c.render(color()));
+                eprint!("{}", c.render_for(&args.model, color()));
             }
             emitted
         }
@@ -92,7 +92,7 @@ pub fn run(args: EmitArgs) -> Outcome {
                 }
                 EmitError::Stamp(stamp_error) => {
                     if !c.diagnostics.is_empty() {
-                        eprint!("{}", c.render(color()));
+                        eprint!("{}", c.render_for(&args.model, color()));
                     }
                     match shown {
                         Some(shown) => {

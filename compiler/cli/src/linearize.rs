@@ -153,7 +153,7 @@ fn read_point(
 }
 
 pub fn run(args: LinearizeArgs) -> Outcome {
-    let compiled = compile_with_sources(&args.file)?;
+    let compiled = compile_with_sources(&args.file, Some(&args.model))?;
     let ss = stamp(&args.file, &compiled, &args.model)?;
     let mut t = 0.0;
     let mut x = ss.x0.clone();

@@ -22,7 +22,7 @@ pub struct MatricesArgs {
 }
 
 pub fn run(args: MatricesArgs) -> Outcome {
-    let c = compile_with_sources(&args.file)?;
+    let c = compile_with_sources(&args.file, Some(&args.model))?;
     let ss = stamp(&args.file, &c, &args.model)?;
     print_state_space(&ss, ss.to_json(), args.format);
     Ok(())

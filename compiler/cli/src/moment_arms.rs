@@ -137,7 +137,7 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
     let shown = range(&args.range)?;
     let values: Vec<f64> = shown.iter().map(|v| v * scale).collect();
     let at = postures("--at", &args.at, scale)?;
-    let c = compile_with_sources(&args.file)?;
+    let c = compile_with_sources(&args.file, Some(&args.model))?;
     let ss = stamp(&args.file, &c, &args.model)?;
     let table =
         cellarray_studio::moment_arms::moment_arms(&ss, &args.coord, &values, &at).map_err(user)?;

@@ -54,7 +54,7 @@ pub fn run(args: ReportArgs) -> Outcome {
         eprintln!("error: --t-end / --dt is more than 10^7 steps; take a larger --dt");
         return Err(Failure::User);
     }
-    let compiled = compile_with_sources(&args.file)?;
+    let compiled = compile_with_sources(&args.file, Some(&args.model))?;
     let module = &compiled.module;
     if module.array(&args.model).is_none() && module.system(&args.model).is_none() {
         let mut names: Vec<&str> = module.arrays.iter().map(|a| a.name.as_str()).collect();

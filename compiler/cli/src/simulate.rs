@@ -102,7 +102,7 @@ fn bad_signal(what: &str, text: &str, e: &cellarray::signal::SignalError) -> Fai
 
 pub fn run(args: SimulateArgs) -> Outcome {
     let method = method(&args)?;
-    let compiled = compile_with_sources(&args.file)?;
+    let compiled = compile_with_sources(&args.file, Some(&args.model))?;
     let ss = stamp(&args.file, &compiled, &args.model)?;
     let signals = signals(&args, &ss)?;
     if args.plot.is_some() && ss.outputs.is_empty() {

@@ -83,7 +83,7 @@ fn matches(pattern: &str, name: &str) -> bool {
 }
 
 pub fn run(args: TrimArgs) -> Outcome {
-    let c = compile_with_sources(&args.file)?;
+    let c = compile_with_sources(&args.file, Some(&args.model))?;
     let ss = stamp(&args.file, &c, &args.model)?;
     let mech = &ss.mechanism;
     // held states

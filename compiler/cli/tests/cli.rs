@@ -656,3 +656,24 @@ fn dopri5_that_cannot_pass_a_discontinuity_is_an_error_not_a_short_run() {
         text(&o.stderr)
     );
 }
+
+/// A command on one model of a file does not print the warnings about the file's other
+/// models; `check` (the whole file) and a command on the warned-about array still do.
+#[test]
+fn a_command_on_one_model_leaves_out_the_other_models_warnings() {
+    let file = "examples/analysis.cell";
+    let warned = "cells 11, 12, 14 of array `Recruit14` are in no group";
+    let out = cellc(&["matrices", file, "--model", "FourParallel"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        !text(&out.stderr).contains("Recruit14"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = cellc(&["matrices", file, "--model", "Recruit14"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains(warned), "{}", text(&out.stderr));
+    let out = cellc(&["check", file]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(text(&out.stderr).contains(warned), "{}", text(&out.stderr));
+}

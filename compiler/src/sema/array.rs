@@ -403,6 +403,7 @@ impl<'a> Checker<'a> {
                                     format!("mass {} is the {} end of array `{name}`: its value has no effect", m + 1, if m == 0 { "left" } else { "right" }),
                                 )
                                 .at(*span, "sets an end mass")
+                                .about(name)
                                 .note("the ends of a bare array move as its inputs prescribe; attach a load in a `system` to give an end a mass"),
                             );
                         }
@@ -672,6 +673,7 @@ impl<'a> Checker<'a> {
                     ),
                 )
                 .at(self.a.name.span, "some cell inputs are not driven")
+                .about(name)
                 .help("add the cells to a group if they should be controlled"),
             );
         }

@@ -175,7 +175,7 @@ fn located(
     });
     StampError {
         message: format!("{message}; {help}"),
-        diagnostic,
+        diagnostic: diagnostic.map(Box::new),
     }
 }
 
@@ -559,7 +559,7 @@ impl Geometry {
                     );
                 return Err(StampError {
                     message,
-                    diagnostic: Some(diagnostic),
+                    diagnostic: Some(Box::new(diagnostic)),
                 });
             }
         }

@@ -36,7 +36,8 @@ use flat::{Flat, FlatNode, OutputRef, Pos, Prim};
 #[derive(Clone, Debug, PartialEq)]
 pub struct StampError {
     pub message: String,
-    pub diagnostic: Option<Diagnostic>,
+    /// Boxed: an error path, kept small.
+    pub diagnostic: Option<Box<Diagnostic>>,
 }
 
 impl StampError {
@@ -166,7 +167,7 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
         });
         return Err(StampError {
             message,
-            diagnostic,
+            diagnostic: diagnostic.map(Box::new),
         });
     }
     if let Err(e) = ss.solve_steady(&steady) {
@@ -269,7 +270,7 @@ impl Stamper<'_, '_> {
                 .help("a param makes the factor overflow (a division by zero or by a tiny number, a huge product): change its value");
                 return Err(StampError {
                     message,
-                    diagnostic: Some(diagnostic),
+                    diagnostic: Some(Box::new(diagnostic)),
                 });
             }
         }
@@ -300,7 +301,7 @@ impl Stamper<'_, '_> {
             .help("a param makes a term overflow or leave its domain (a division by a tiny number, `ln` of 0, `exp` of a huge value): change its value");
             return Err(StampError {
                 message,
-                diagnostic: Some(diagnostic),
+                diagnostic: Some(Box::new(diagnostic)),
             });
         }
         let kidx = e.kernel.as_ref().map(|(tape, _)| {
@@ -366,7 +367,7 @@ impl Stamper<'_, '_> {
                     .help("`delay(value, tau)` needs a positive delay time in seconds");
                 return Err(StampError {
                     message,
-                    diagnostic: Some(diagnostic),
+                    diagnostic: Some(Box::new(diagnostic)),
                 });
             }
             if let Some(expr) = tunable {
@@ -654,7 +655,7 @@ fn steady_error(
     });
     StampError {
         message: format!("{problem}; {help}"),
-        diagnostic,
+        diagnostic: diagnostic.map(Box::new),
     }
 }
 
@@ -742,7 +743,7 @@ fn overflowed_sum(
     });
     Some(StampError {
         message,
-        diagnostic,
+        diagnostic: diagnostic.map(Box::new),
     })
 }
 
