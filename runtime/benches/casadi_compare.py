@@ -110,9 +110,9 @@ def parse_args():
 
 # ---------------------------------------------------------------- processes and timing
 
-def run(cmd, cwd=None):
+def run(cmd, cwd=None, env=None):
     """Run a command; return its stdout, or raise Failure with its output."""
-    out = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
+    out = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True)
     if out.returncode != 0:
         raise Failure(f"{' '.join(map(str, cmd))} failed ({out.returncode}):\n"
                       f"{out.stdout}{out.stderr}")
@@ -347,15 +347,21 @@ def build_cellarray(cellc, cell_file, model, work):
                       "obj": obj, "emit_s": emit_s, "gcc_s": gcc_s, "auto": False,
                       "source_bytes": src.stat().st_size})
     auto_src, _ = emit_c(cellc, cell_file, model, "auto", work / "emit-auto")
-    auto_text = auto_src.read_bytes()
-    picks = [b for b in built if b["src"].read_bytes() == auto_text]
-    if len(picks) != 1:
-        raise Failure(f"{model}: `auto` output matches {len(picks)} strategies")
-    picks[0]["auto"] = True
+    mark_auto(built, auto_src, f"{model} (C)")
     prefix = auto_src.stem  # the C prefix: <p>_derivatives, <p>_initial_state
     for b in built:
         rename_globals(b["obj"], f"{b['strategy']}_")
     return built, prefix
+
+
+def mark_auto(built, auto_src, what):
+    """Mark the record whose emitted source (`src`) is byte for byte `auto`'s; its index."""
+    auto_text = auto_src.read_bytes()
+    picks = [i for i, b in enumerate(built) if b["src"].read_bytes() == auto_text]
+    if len(picks) != 1:
+        raise Failure(f"{what}: `auto` output matches {len(picks)} strategies")
+    built[picks[0]]["auto"] = True
+    return picks[0]
 
 
 def build_casadi(make_function, work):
@@ -754,20 +760,17 @@ def build_rust_driver(cellc, cell_file, model, work, nx, nu, casadi_obj, key):
         impls.append(f"Box::new({strategy}::{ty}::eval_derivatives) as Deriv")
         built.append({"impl": f"cellarray Rust {strategy}", "strategy": strategy,
                       "emit_s": emit_s, "auto": False, "source_bytes": src.stat().st_size,
-                      "text": src.read_bytes(), "lang": "Rust"})
+                      "src": src, "lang": "Rust"})
     auto_src = work / "auto.rs"
     ty, _ = emit_rust(cellc, cell_file, model, "auto", auto_src)
-    picks = [b for b in built if b["text"] == auto_src.read_bytes()]
-    if len(picks) != 1:
-        raise Failure(f"{model}: Rust `auto` output matches {len(picks)} strategies")
-    picks[0]["auto"] = True
+    pick = mark_auto(built, auto_src, f"{model} (Rust)")
     mods.append(f"mod via_macro {{\n    ::cellarray::cellarray!(file = {json.dumps(str(cell_file))}, "
                 f"model = {json.dumps(model)});\n}}\nuse via_macro::{ty} as Macro;\n"
                 f"const X0: [f64; {nx}] = Macro::X0;")
     impls.append("Box::new(Macro::eval_derivatives) as Deriv")
-    built.append({"impl": f"cellarray! macro (`auto` = {picks[0]['strategy']})",
+    built.append({"impl": f"cellarray! macro (`auto` = {built[pick]['strategy']})",
                   "strategy": "macro", "emit_s": None, "auto": False, "source_bytes": None,
-                  "lang": "Rust", "same_as": next(i for i, b in enumerate(built) if b["auto"])})
+                  "lang": "Rust", "same_as": pick})
     built.append({"impl": "CasADi SX -> C (called from Rust)", "strategy": None,
                   "emit_s": None, "auto": False, "source_bytes": None, "lang": "Rust"})
     libdir = work / "casadi-lib"
@@ -787,14 +790,8 @@ def build_rust_driver(cellc, cell_file, model, work, nx, nu, casadi_obj, key):
     target = ROOT / "target" / "bench-casadi-rust"
     cmd = ["cargo", "build", "--release", "--quiet", "--offline",
            "--manifest-path", str(crate / "Cargo.toml")]
-    env = dict(os.environ, CARGO_TARGET_DIR=str(target))
-    t0 = time.perf_counter()
-    out = subprocess.run(cmd, capture_output=True, text=True, env=env)
-    if out.returncode != 0:
-        raise Failure(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stdout}{out.stderr}")
-    build_s = time.perf_counter() - t0
+    _, build_s = timed(run, cmd, env=dict(os.environ, CARGO_TARGET_DIR=str(target)))
     for b in built:
-        b.pop("text", None)
         b["cargo_build_s"] = build_s
     return target / "release" / f"casadi_compare_{key}", built
 
