@@ -475,7 +475,8 @@ pub struct Point {
 
 /// One point of a path; a via point with `wraps: Some(l)` is conditional: it is used only
 /// while the straight line from the last used point to the path's end would pass between
-/// it and the joint of link `l` (the two on opposite sides of that line).
+/// it and the joint of link `l` — the point on the side of that line opposite to the one
+/// the joint lies on in the zero configuration (every coordinate 0).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PathPoint {
     pub point: usize,

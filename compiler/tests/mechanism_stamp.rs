@@ -311,3 +311,33 @@ fn prismatic_joints_follow_newton() {
         r * w * w
     );
 }
+
+/// A conditional via point whose joint lies on the tested line in the zero configuration has
+/// no side to compare with: a located error (E0404) at the path, not a guess.
+#[test]
+fn a_joint_on_the_line_in_the_zero_configuration_is_a_located_error() {
+    let src = "system Arm { coord psi = 0.3;
+        link upper revolute psi { length = 0.3; mass = 1; inertia = 0.01; }
+        point o on ground at (0, 0.1);
+        point v on ground at (0.02, 0.0);
+        point i on upper at (0, -0.2);
+        path p = o, v wraps upper, i;
+    }";
+    let c = cellc::compile_str("line.cell", src);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let e = cellc::stamp::stamp(c.module.as_ref().unwrap(), "Arm").unwrap_err();
+    assert!(e.message.contains("zero configuration"), "{}", e.message);
+    assert!(e.message.contains("via point `v`"), "{}", e.message);
+    assert!(e.message.contains("from `o` to `i`"), "{}", e.message);
+    let d = e.diagnostic.expect("located");
+    assert_eq!(d.code, "E0404");
+    let at = &src[d.labels[0].span.lo..d.labels[0].span.hi];
+    assert_eq!(at, "p", "the label is on the path's name");
+    // moved off the line (the origin a little forward), the same model stamps
+    let moved = src.replace(
+        "point o on ground at (0, 0.1)",
+        "point o on ground at (0.01, 0.1)",
+    );
+    let c = cellc::compile_str("line.cell", &moved);
+    cellc::stamp::stamp(c.module.as_ref().unwrap(), "Arm").unwrap_or_else(|e| panic!("{e}"));
+}

@@ -300,6 +300,145 @@ fn muscle_paths_match_an_independent_numpy_geometry() {
     );
 }
 
+/// Every path of the arm is continuous and keeps its moment arms' anatomical signs over
+/// ψ ∈ [−20°, 120°], φ ∈ [5°, 140°] (the wrapping rule takes the joint's side of the line in
+/// the zero configuration). Continuity: on a 0.25° grid along each coordinate, no step of a
+/// length is larger than the largest |moment arm| at its two ends times the step (plus 1 µm
+/// for the curvature of a 0.25° step); a jump of the first rule's size (7–21 mm) would be 40
+/// times that.
+#[test]
+fn every_arm_path_is_continuous_and_keeps_its_moment_arm_signs() {
+    let ss = stamp("Arm26");
+    let mut m = SparseModel::new(&ss);
+    let mut x = vec![0.0; m.n_states()];
+    m.initial_state(&mut x);
+    let u = vec![0.0; m.n_inputs()];
+    let mut y = vec![0.0; m.n_outputs()];
+    let out = |name: &str| {
+        ss.outputs
+            .iter()
+            .position(|o| o == name)
+            .unwrap_or_else(|| panic!("no output {name}"))
+    };
+    let (q1, q2) = (state(&ss, "psi.q"), state(&ss, "phi.q"));
+    // (muscle, coordinates it spans, the sign of its moment arm about each)
+    let muscles: [(&str, &[(&str, f64)]); 6] = [
+        ("MEF", &[("phi", 1.0)]),
+        ("MEE", &[("phi", -1.0)]),
+        ("MSA", &[("psi", 1.0)]),
+        ("MSR", &[("psi", -1.0)]),
+        ("BEFSA", &[("psi", 1.0), ("phi", 1.0)]),
+        ("BEESR", &[("psi", -1.0), ("phi", -1.0)]),
+    ];
+    let step = 0.25f64.to_radians();
+    let (psi_lo, psi_hi) = ((-20f64).to_radians(), 120f64.to_radians());
+    let (phi_lo, phi_hi) = (5f64.to_radians(), 140f64.to_radians());
+    let n_psi = ((psi_hi - psi_lo) / step).round() as usize;
+    let n_phi = ((phi_hi - phi_lo) / step).round() as usize;
+    let mut eval = |psi: f64, phi: f64, y: &mut Vec<f64>| {
+        x[q1] = psi;
+        x[q2] = phi;
+        m.outputs(0.0, &x, &u, y);
+    };
+    let mut checked = 0usize;
+    for (muscle, arms) in muscles {
+        let l_out = out(&format!("l_{muscle}"));
+        let arm_outs: Vec<(usize, usize, f64)> = arms
+            .iter()
+            .map(|&(c, sign)| {
+                let k = if c == "psi" { 0 } else { 1 };
+                (k, out(&format!("r_{muscle}_{c}")), sign)
+            })
+            .collect();
+        // lines along psi (phi held) and along phi (psi held), 10 of each
+        for along in 0..2 {
+            for held in 0..=9 {
+                let (n, fixed) = if along == 0 {
+                    (n_psi, phi_lo + (phi_hi - phi_lo) * held as f64 / 9.0)
+                } else {
+                    (n_phi, psi_lo + (psi_hi - psi_lo) * held as f64 / 9.0)
+                };
+                let at = |i: usize| {
+                    if along == 0 {
+                        (psi_lo + step * i as f64, fixed)
+                    } else {
+                        (fixed, phi_lo + step * i as f64)
+                    }
+                };
+                let mut prev: Option<(f64, f64)> = None;
+                for i in 0..=n {
+                    let (psi, phi) = at(i);
+                    eval(psi, phi, &mut y);
+                    let l = y[l_out];
+                    let mut arm_along = 0.0f64;
+                    for &(k, o, sign) in &arm_outs {
+                        let r = y[o];
+                        assert!(
+                            r * sign > 0.0,
+                            "{muscle}'s moment arm about {} is {r:+.4} m at ψ = {:.2}°, \
+                             φ = {:.2}°; its sign should be {sign:+}",
+                            ["psi", "phi"][k],
+                            psi.to_degrees(),
+                            phi.to_degrees()
+                        );
+                        if k == along {
+                            arm_along = r.abs();
+                        }
+                    }
+                    if let Some((l0, r0)) = prev {
+                        let allowed = r0.max(arm_along) * step + 1e-6;
+                        assert!(
+                            (l - l0).abs() <= allowed,
+                            "{muscle}'s length steps by {:.3} mm into ψ = {:.2}°, φ = {:.2}° \
+                             (its moment arm allows {:.3} mm)",
+                            1e3 * (l - l0),
+                            psi.to_degrees(),
+                            phi.to_degrees(),
+                            1e3 * allowed
+                        );
+                    }
+                    prev = Some((l, arm_along));
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 6 * 20 * 500, "{checked} postures");
+}
+
+/// The first version of the wrapping rule (the joint's side at the current posture) made
+/// MSR's length jump by 21.2 mm at ψ = 36.618° (φ = 70°), where its moment arm flipped from
+/// −3.5 cm to +0.2 cm. Under the project's rule the length is continuous there and the
+/// muscle stays a retroversion muscle on both sides.
+#[test]
+fn msr_does_not_jump_where_the_first_rule_switched() {
+    let ss = stamp("Arm26");
+    let mut m = SparseModel::new(&ss);
+    let mut x = vec![0.0; m.n_states()];
+    m.initial_state(&mut x);
+    let u = vec![0.0; m.n_inputs()];
+    let mut y = vec![0.0; m.n_outputs()];
+    let l = ss.outputs.iter().position(|o| o == "l_MSR").unwrap();
+    let r = ss.outputs.iter().position(|o| o == "r_MSR_psi").unwrap();
+    let (q1, q2) = (state(&ss, "psi.q"), state(&ss, "phi.q"));
+    x[q2] = 70f64.to_radians();
+    let switch = 0.6391077609189908; // rad, from arm_paths.py --rule current --switches psi
+    let mut at = |psi: f64| {
+        x[q1] = psi;
+        m.outputs(0.0, &x, &u, &mut y);
+        (y[l], y[r])
+    };
+    let (below, above) = (at(switch - 1e-7), at(switch + 1e-7));
+    assert!(
+        (above.0 - below.0).abs() < 1e-8,
+        "MSR's length changes by {:e} m across ψ = 36.618°",
+        above.0 - below.0
+    );
+    for (l, r) in [below, above] {
+        assert!(r < -0.02, "MSR's moment arm is {r} m (length {l} m)");
+    }
+}
+
 /// The reflex delay is a tunable param of Arm26: all six muscles' delay lines follow `delta`,
 /// and a run with `delta` (and `kp`) set equals, sample for sample, the run of the model with
 /// `param delta = 0.02;` written in (RK4, the reflex on and unsaturated, two muscles stimulated); the setting is not

@@ -14,9 +14,15 @@
 //! rates), and the bias is `h = −c − ∂V/∂q`.
 //!
 //! Paths: the polyline from the origin through the used via points to the insertion. A
-//! conditional via point `P` wrapping joint `J` is used iff `P` and `J` lie on opposite sides
-//! of the straight line from the last used point to the insertion; with k conditional points
-//! the length is a tree of `if`s with at most 2^k leaves.
+//! conditional via point `P` wrapping joint `J` is used iff the straight line from the last
+//! used point `A` to the insertion `B` passes between `P` and `J`, with `J`'s side of that
+//! line taken **in the zero configuration** (every coordinate 0), not at the current
+//! posture: `P` is used iff `s(P) · s⁰(J) < 0`, `s(X) = (B − A) × (X − A)` and `s⁰` the same
+//! cross product at q = 0, a constant of the model. The switch then happens where the line
+//! passes through `P`, where both candidate lengths are equal, so the length is continuous
+//! (comparing with `J`'s current side switches where `J` crosses the line, and the length
+//! jumps). A joint on the line in the zero configuration has no side: an error (E0404).
+//! With k conditional points the length is a tree of `if`s with at most 2^k leaves.
 
 use cellarray_kernel::{CmpOp, Func, Mechanism};
 
@@ -28,7 +34,7 @@ use crate::symbolic::{Id, Pool};
 
 /// Build the mechanism of `flat`'s system.
 pub(super) fn build(mech: &ir::Mechanism, flat: &Flat) -> Result<Mechanism, StampError> {
-    let mut g = Geometry::new(mech, &flat.coords);
+    let mut g = Geometry::new(mech, &flat.coords)?;
     // kinematic nodes: position l − ref, velocity dl/dt, and ∂l/∂q_j
     let mut aux_x = Vec::new();
     let mut aux_v = Vec::new();
@@ -179,6 +185,58 @@ fn located(
     }
 }
 
+/// A point of a path during the walk: its position, its number, and for a conditional via
+/// point the link whose joint it wraps and that joint's position.
+#[derive(Clone, Copy)]
+struct Stop {
+    at: [Id; 2],
+    point: usize,
+    joint: Option<(usize, [Id; 2])>,
+}
+
+/// E0404: the joint a via point wraps lies on the line it is tested against in the zero
+/// configuration, so the joint has no side there and the rule cannot say when to use it.
+fn on_the_line(
+    mech: &ir::Mechanism,
+    path: &ir::Named<ir::Path>,
+    from: usize,
+    via: usize,
+    link: usize,
+) -> StampError {
+    let name = |p: usize| mech.points.get(p).map_or("?", |n| n.name.as_str());
+    let end = path.value.points.last().map_or(0, |pp| pp.point);
+    let link_name = mech.links.get(link).map_or("?", |l| l.name.as_str());
+    let message = format!(
+        "in path `{}`, the joint of `{link_name}` that via point `{}` wraps lies on the line \
+         from `{}` to `{}` in the zero configuration (every coordinate 0), so it has no side \
+         of that line and the wrapping rule cannot tell when `{}` is used",
+        path.name,
+        name(via),
+        name(from),
+        name(end),
+        name(via),
+    );
+    let help = format!(
+        "move `{}` or `{}` (or the joint) off that line: the rule uses `{}` while the line \
+         passes on the other side of it than the joint does at q = 0",
+        name(from),
+        name(end),
+        name(via)
+    );
+    let diagnostic = Diagnostic::error("E0404", message.clone())
+        .at(path.span, "this path")
+        .note(
+            "a conditional via point is used while the straight line from the last used point \
+             to the insertion passes between it and its joint, the joint's side being taken in \
+             the zero configuration",
+        )
+        .help(help.clone());
+    StampError {
+        message: format!("{message}; {help}"),
+        diagnostic: Some(Box::new(diagnostic)),
+    }
+}
+
 /// A link's frame in the world: its angle and origin.
 #[derive(Clone, Copy)]
 struct Frame {
@@ -200,7 +258,7 @@ struct Geometry {
 }
 
 impl Geometry {
-    fn new(mech: &ir::Mechanism, coords: &[(usize, usize)]) -> Geometry {
+    fn new(mech: &ir::Mechanism, coords: &[(usize, usize)]) -> Result<Geometry, StampError> {
         let mut pool = Pool::new();
         let q = coords.iter().map(|&(x, _)| pool.sym(x as u32)).collect();
         let qd = coords.iter().map(|&(_, v)| pool.sym(v as u32)).collect();
@@ -229,8 +287,11 @@ impl Geometry {
             .iter()
             .map(|p| g.point(p.value.link, p.value.at))
             .collect();
-        g.lengths = mech.paths.iter().map(|p| g.path_length(&p.value)).collect();
-        g
+        for path in &mech.paths {
+            let l = g.path_length(mech, path)?;
+            g.lengths.push(l);
+        }
+        Ok(g)
     }
 
     fn ground(&mut self) -> Frame {
@@ -360,43 +421,70 @@ impl Geometry {
         self.pool.sub(l, r)
     }
 
-    fn path_length(&mut self, path: &ir::Path) -> Id {
-        let pts: Vec<([Id; 2], Option<[Id; 2]>)> = path
+    fn path_length(
+        &mut self,
+        mech: &ir::Mechanism,
+        path: &ir::Named<ir::Path>,
+    ) -> Result<Id, StampError> {
+        let pts: Vec<Stop> = path
+            .value
             .points
             .iter()
-            .map(|pp| {
-                let joint = pp.wraps.map(|l| self.frames[l].origin);
-                (self.points[pp.point], joint)
+            .map(|pp| Stop {
+                at: self.points[pp.point],
+                point: pp.point,
+                joint: pp.wraps.map(|l| (l, self.frames[l].origin)),
             })
             .collect();
         match pts.split_first() {
-            Some((first, rest)) if !rest.is_empty() => self.rest_length(first.0, rest),
-            _ => self.pool.constant(0.0),
+            Some((first, rest)) if !rest.is_empty() => {
+                self.rest_length(mech, path, first.point, first.at, rest)
+            }
+            _ => Ok(self.pool.constant(0.0)),
         }
     }
 
-    /// The length from `from` (the last used point) through `rest` (its last is the insertion).
-    fn rest_length(&mut self, from: [Id; 2], rest: &[([Id; 2], Option<[Id; 2]>)]) -> Id {
-        let end = rest[rest.len() - 1].0;
-        let Some(((p, joint), more)) = rest.split_first().filter(|_| rest.len() > 1) else {
-            return self.distance(from, end);
+    /// The value of an expression of the coordinates in the zero configuration.
+    fn at_zero(&self, e: Id) -> f64 {
+        self.pool.eval(e, &|_| 0.0)
+    }
+
+    /// The length from `from` (the last used point, number `from_point`) through `rest`
+    /// (its last is the insertion).
+    fn rest_length(
+        &mut self,
+        mech: &ir::Mechanism,
+        path: &ir::Named<ir::Path>,
+        from_point: usize,
+        from: [Id; 2],
+        rest: &[Stop],
+    ) -> Result<Id, StampError> {
+        let end = rest[rest.len() - 1].at;
+        let Some((stop, more)) = rest.split_first().filter(|_| rest.len() > 1) else {
+            return Ok(self.distance(from, end));
         };
         let via = {
-            let d = self.distance(from, *p);
-            let tail = self.rest_length(*p, more);
+            let d = self.distance(from, stop.at);
+            let tail = self.rest_length(mech, path, stop.point, stop.at, more)?;
             self.pool.add(d, tail)
         };
-        match joint {
-            None => via,
-            Some(j) => {
-                let skip = self.rest_length(from, more);
-                let sp = self.side(from, end, *p);
-                let sj = self.side(from, end, *j);
-                let prod = self.pool.mul(sp, sj);
-                let zero = self.pool.constant(0.0);
-                self.pool.if_(CmpOp::Lt, prod, zero, via, skip)
-            }
+        let Some((link, j)) = stop.joint else {
+            return Ok(via);
+        };
+        let skip = self.rest_length(mech, path, from_point, from, more)?;
+        let sp = self.side(from, end, stop.at);
+        let sj = self.side(from, end, j);
+        // J's side in the zero configuration, relative to the line's length and J's distance
+        let s0 = self.at_zero(sj);
+        let line = self.distance(from, end);
+        let reach = self.distance(from, j);
+        let scale = self.at_zero(line) * self.at_zero(reach);
+        if !s0.is_finite() || s0.abs() <= 1e-9 * scale {
+            return Err(on_the_line(mech, path, from_point, stop.point, link));
         }
+        let zero = self.pool.constant(0.0);
+        let op = if s0 > 0.0 { CmpOp::Lt } else { CmpOp::Gt };
+        Ok(self.pool.if_(op, sp, zero, via, skip))
     }
 
     /// A mechanism expression (params folded by sema) over the geometry.

@@ -27,12 +27,16 @@ Each muscle runs from an origin r0 over two deflection points E1, E2 to an inser
     BEESR   trunk (-0.020,-0.030)  upper (-0.0225,-0.165) elb fore (0.000, 0.1975) elb   fore (-0.0225,0.1925)
 
 Conditional via points: walking from r0 towards rI, a deflection point P that belongs to
-joint J (the shoulder at the origin, or the elbow at L_u e_u) is used exactly when P and J
-are strictly on opposite sides of the straight line from the last point used so far (r0 at
-the start) to rI -- that is, when the straight line would pass between the point and the
-joint. The path is the polyline r0, the used points, rI; its length l(psi, phi) is the sum
-of the segment lengths. (A point exactly on the line is not used; the length is the same
-either way.)
+joint J (the shoulder at the origin, or the elbow at L_u e_u) is used exactly when the
+straight line from the last point used so far, A (r0 at the start), to B = rI would pass
+between P and J, where J's side of that line is the side it lies on in the zero
+configuration (psi = phi = 0, the arm hanging straight), not the side it lies on now. With
+s(X) = sign((B - A) x (X - A)): P is used iff s(P) = -s0(J), s0(J) the same sign computed
+with A, B and J all placed at psi = phi = 0 (A being the same point of the model). The path
+is the polyline r0, the used points, rI; its length l(psi, phi) is the sum of the segment
+lengths. (A point exactly on the line is not used; the length is the same either way.)
+Should J lie on the line in the zero configuration the side is undefined and this program
+stops with an error; it never does for these six muscles.
 
 Moment arms r_j = -dl/dq_j, q = (psi, phi); positive means the muscle's tension drives q_j
 positive. Two ways, which must agree:
@@ -65,7 +69,7 @@ Numbers as the shortest decimal that reads back exactly.
 l / (lCEopt + l_SEE0) with the optimal CE lengths and SEE rest lengths of the muscle table
 (MEF 0.092/0.182, MEE 0.093/0.187, MSA 0.134/0.039, MSR 0.140/0.066, BEFSA 0.151/0.245,
 BEESR 0.152/0.260 m), its moment arms, and compares against the expected figures:
-ratios MEF 0.89, MEE 0.95, MSA 0.78, MSR 0.76, BEFSA 0.87, BEESR 0.86 (to 2 decimals),
+ratios MEF 0.89, MEE 0.95, MSA 0.78, MSR 0.93, BEFSA 0.87, BEESR 0.86 (to 2 decimals),
 MEF's elbow moment arm about +5.5 cm, MEE's about -2.1 cm, MSA's shoulder one about
 +4.4 cm (to 0.1 cm). Exit 0 if all agree, else 1 with each failing figure named.
 
@@ -75,12 +79,12 @@ the used via points to machine precision and writes
     muscle,coord,at_deg,switch_rad,switch_deg,before,after,jump_m,cause
 with before/after the flags as e<E1><E2> (e10: E1 used, E2 not), jump_m = l(after) -
 l(before), and cause "point" when the via point crosses the tested line (the length is
-continuous there, and so is its derivative: the detour through a point near the line is
-second order) or "joint" when the joint crosses it while the point is off the line -- the
-rule then drops or takes the point with the path's length jumping. Within the posture range
-the rule has such jumps: MSA at psi = -5.654 deg (+19.6 mm), MSR at psi = 36.618 deg
-(-21.2 mm), MEE at phi = 126.003 deg (-7.5 mm) and BEESR at phi = 120.6 ... 127.1 deg
-(-7.2 ... -7.8 mm, depending on psi); the other switches are continuous.
+continuous there) or "joint" when a flag changed while the point is off the line. Under the
+rule above only "point" switches occur (the joint's side is fixed); --rule current selects
+the first version of the reconstruction (J's side at the current posture), kept as a
+regression reference: it switches where the joint crosses the line and the length jumps
+there -- MSA at psi = -5.654 deg (+19.6 mm), MSR at psi = 36.618 deg (-21.2 mm), MEE at
+phi = 126.003 deg (-7.5 mm), BEESR at phi = 120.6 ... 127.1 deg.
 
 Exit codes: 0 ok, 1 bad input or a failed self-check.
 This program does not read anything of the project; it only needs numpy.
@@ -129,7 +133,9 @@ LENGTHS = {
     "BEFSA": (0.151, 0.245),
     "BEESR": (0.152, 0.260),
 }
-EXPECTED_RATIO = {"MEF": 0.89, "MEE": 0.95, "MSA": 0.78, "MSR": 0.76, "BEFSA": 0.87, "BEESR": 0.86}
+# MSR: 0.93 under the zero-configuration rule (it keeps both via points behind the shoulder
+# at 57 deg); the first version's 0.76 was its straight path in front of the joint.
+EXPECTED_RATIO = {"MEF": 0.89, "MEE": 0.95, "MSA": 0.78, "MSR": 0.93, "BEFSA": 0.87, "BEESR": 0.86}
 # (muscle, coordinate index, expected moment arm in cm)
 EXPECTED_ARM = [("MEF", 1, 5.5), ("MEE", 1, -2.1), ("MSA", 0, 4.4)]
 
@@ -166,23 +172,49 @@ def cross(a, b):
     return a[0] * b[1] - a[1] * b[0]
 
 
+# "zero": J's side of the line in the zero configuration (the project's rule);
+# "current": J's side at the posture itself (the first reconstruction, which jumps).
+RULE = "zero"
+
+
+class UndefinedSide(Exception):
+    """A joint lies on its tested line in the zero configuration."""
+
+
+def joint_side(j, last_spec, ri, psi):
+    """The sign of (B - A) x (J - A) that the rule compares with: at q = 0 under "zero"."""
+    if RULE == "zero":
+        a = point(last_spec, 0.0, 0.0)[0]
+        b = point(ri, 0.0, 0.0)[0]
+        s = cross(b - a, joint(j, 0.0) - a)
+        scale = math.hypot(*(b - a)) * math.hypot(*(joint(j, 0.0) - a))
+        if not abs(s) > 1e-9 * scale:
+            raise UndefinedSide("joint %s on the line from %r to %r at q = 0" % (j, last_spec, ri))
+        return s
+    return None
+
+
 def path(muscle, psi, phi):
     """(length, dl/dpsi, dl/dphi, used flags) of one muscle at one posture."""
     _, r0, vias, ri = muscle
     p_i = point(ri, psi, phi)
     last = point(r0, psi, phi)
+    last_spec = r0
     pts = [last]
     used = []
     for e, j in vias:
         p_e = point(e, psi, phi)
         line = p_i[0] - last[0]
         s_p = cross(line, p_e[0] - last[0])
-        s_j = cross(line, joint(j, psi) - last[0])
+        s_j = joint_side(j, last_spec, ri, psi)
+        if s_j is None:
+            s_j = cross(line, joint(j, psi) - last[0])
         use = s_p * s_j < 0.0
         used.append(use)
         if use:
             pts.append(p_e)
             last = p_e
+            last_spec = e
     pts.append(p_i)
     length = 0.0
     dl = np.zeros(2)
@@ -234,6 +266,7 @@ def via_distances(muscle, psi, phi):
     _, r0, vias, ri = muscle
     p_i = point(ri, psi, phi)[0]
     last = point(r0, psi, phi)[0]
+    last_spec = r0
     out = []
     for e, j in vias:
         p_e = point(e, psi, phi)[0]
@@ -241,9 +274,11 @@ def via_distances(muscle, psi, phi):
         n = math.hypot(line[0], line[1])
         d_p = cross(line, p_e - last) / n
         d_j = cross(line, joint(j, psi) - last) / n
+        s_j = joint_side(j, last_spec, ri, psi)
         out.append((d_p, d_j))
-        if d_p * d_j < 0.0:
+        if d_p * (d_j if s_j is None else s_j) < 0.0:
             last = p_e
+            last_spec = e
     return out
 
 
@@ -347,7 +382,11 @@ def main(argv=None):
     ap.add_argument("--range", default=None,
                     help="with --switches: LO,HI in deg (default the posture range)")
     ap.add_argument("--steps", type=int, default=20000, help="with --switches: grid intervals")
+    ap.add_argument("--rule", choices=("zero", "current"), default="zero",
+                    help="the joint's side at q = 0 (default) or at the posture (first version)")
     a = ap.parse_args(argv)
+    global RULE
+    RULE = a.rule
 
     def fail(msg):
         print("arm_paths.py: error: " + msg, file=sys.stderr)
