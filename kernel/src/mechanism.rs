@@ -218,11 +218,17 @@ impl Mechanism {
             .join(", ")
     }
 
-    /// The first joint limit `x` is outside: `(coordinate, value, low, high)`.
-    pub fn limit_crossed(&self, x: &[f64]) -> Option<(usize, f64, f64, f64)> {
-        self.limits.iter().find_map(|&(c, lo, hi)| {
+    /// Every joint limit `x` is outside, in the order of [`Mechanism::limits`]:
+    /// `(coordinate, value, low, high)`. A NaN coordinate is outside every limit. The one
+    /// check of joint limits: the runtime's `LimitWatch` (which every front end reports
+    /// from) calls it.
+    pub fn limits_crossed<'a>(
+        &'a self,
+        x: &'a [f64],
+    ) -> impl Iterator<Item = (usize, f64, f64, f64)> + 'a {
+        self.limits.iter().filter_map(|&(c, lo, hi)| {
             let q = x[self.coords[c].0];
-            (q < lo || q > hi).then_some((c, q, lo, hi))
+            (!(lo..=hi).contains(&q)).then_some((c, q, lo, hi))
         })
     }
 }

@@ -8,6 +8,8 @@
 //! - [`signal`]: input signals (step, ramp, pulse, sine, SMA sigmoid, CSV table, broadcast).
 //! - [`simulate`]: run a model over time with signals, recording samples.
 //! - [`mc`]: morphological computation MC_W, MC_A from trajectories (binning, kNN).
+//! - [`start`]: a run's initial state from named values (checked), the posture JSON of
+//!   `cellc trim` and `--final-state`, and the joint-limit watch every front end reports.
 //!
 //! The runtime knows nothing of the compiler; the model format comes from
 //! `cellarray-kernel`.
@@ -51,6 +53,7 @@ pub mod simulate;
 #[cfg(feature = "implicit")]
 pub mod sparse_lu;
 pub mod sparse_model;
+pub mod start;
 #[cfg(not(feature = "implicit"))]
 mod without_implicit;
 

@@ -184,6 +184,17 @@ impl SparseModel {
             .add_outputs(&self.mech.work, &self.mech.force, y);
     }
 
+    /// Start runs from `x0` instead of the model's written initial values (what
+    /// [`Model::initial_state`] gives from now on); `x0` has one value per state, e.g. from
+    /// [`crate::start::start_state`], which checks names, values and joint limits.
+    ///
+    /// # Panics
+    /// When `x0` is not `n_states` long.
+    pub fn set_initial_state(&mut self, x0: &[f64]) {
+        assert_eq!(x0.len(), self.x0.len(), "one initial value per state");
+        self.x0.copy_from_slice(x0);
+    }
+
     /// The model's mechanism (empty for a 1-D network): its coordinates, joint limits, …
     pub fn mechanism(&self) -> &Mechanism {
         &self.mech.m
