@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use cellarray::integrate::{NewtonError, TrapezoidError};
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method, SimError};
+use cellarray::start::{start_state, LimitWatch, Posture, StateValue};
 use cellarray::{Model, SparseModel};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
@@ -82,6 +83,21 @@ pub struct SimulateArgs {
     /// Set a tunable param for this run: NAME=VALUE (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     pub params: Vec<String>,
+    /// Start from the states of a posture file: what `cellc trim --format json` or
+    /// `--final-state` writes (states not in it keep their initial values).
+    #[arg(long, value_name = "FILE.json")]
+    pub init: Option<PathBuf>,
+    /// Also hold each input of the --init file at its value there (an input given a signal
+    /// by --input or --all-inputs takes that signal instead).
+    #[arg(long, requires = "init")]
+    pub init_inputs: bool,
+    /// Start a state at a value: NAME=VALUE, a coordinate in degrees with `deg` (`psi` is
+    /// `psi.q`; repeatable or comma-joined; overrides --init).
+    #[arg(long = "state", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub start: Vec<String>,
+    /// Write the final state (and the inputs at the end) here, in the JSON form --init reads.
+    #[arg(long, value_name = "FILE.json")]
+    pub final_state: Option<PathBuf>,
 }
 
 pub const HELP: &str = "Examples:
@@ -93,7 +109,15 @@ Signals: 2.5 | const(v) | step(t0, v) | ramp(t0, t1, v) | pulse(period, width, v
          | sine(amp, freq_hz, phase[, offset]) | sma(F, t_on[, t_off]) | table(file.csv[, column])
          | broadcast(p, rate_hz, seed[, v])
 Inputs not named stay 0: the ends of a bare array are fixed (the isometric case) unless
-driven with --input zR=… (and vR=…). The CSV header is t,<outputs…>[,<states…>][,<controls…>,cell_input[n]…,p[NAME]…].";
+driven with --input zR=… (and vR=…). The CSV header is t,<outputs…>[,<states…>][,<controls…>,cell_input[n]…,p[NAME]…].
+
+Starting from a posture, and chaining runs:
+  cellc trim examples/arm26.cell --model Arm26 --hold psi=76.4deg --hold phi=61.1deg \\
+      --free '*.u' --u-des 0.1 --format json > ep.json
+  cellc simulate examples/arm26.cell --model Arm26 --t-end 1 --dt 1e-4 --init ep.json --init-inputs
+  cellc simulate examples/arm26.cell --model ArmMechanics --t-end 1 --dt 1e-3 --state psi=30deg,phi=90deg \\
+      --final-state end.json
+  cellc simulate examples/arm26.cell --model ArmMechanics --t-end 1 --dt 1e-3 --init end.json";
 
 fn bad_signal(what: &str, text: &str, e: &cellarray::signal::SignalError) -> Failure {
     eprintln!("error: {}", e.explain(what, text));
@@ -113,12 +137,24 @@ pub fn run(args: SimulateArgs) -> Outcome {
         return Err(Failure::User);
     }
     let mut rt = runtime_model(&args, &ss)?;
+    let (x0, held) = start(&args, &ss)?;
+    rt.set_initial_state(&x0);
+    let mut signals = signals;
+    for (k, v) in held {
+        // the user's signals take precedence over the held inputs of --init-inputs
+        if signals[k].is_none() {
+            signals[k] = Some(Signal::Const(v));
+        }
+    }
     check_delays(method, rt.delay_times(), args.t_end)?;
     let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
     let mut drive = Drive { signals };
-    // the plot's folder is checked before the run, not after it
+    // the plot's (and the final state's) folder is checked before the run, not after it
     if let Some(p) = &args.plot {
         crate::output::ensure_parent(p, "--plot")?;
+    }
+    if let Some(p) = &args.final_state {
+        crate::output::ensure_parent(p, "--final-state")?;
     }
     let mut out = open_csv(&args)?;
     let _ = writeln!(out, "{}", header(&args, &ss, levels.as_ref()).join(","));
@@ -126,14 +162,13 @@ pub fn run(args: SimulateArgs) -> Outcome {
     let want_plot = args.plot.is_some();
     let mut write_err = None;
     // joint limits, checked at every sample: the first crossing of each coordinate
-    let mech = rt.mechanism().clone();
-    let mut crossed: Vec<Option<(f64, f64)>> = vec![None; mech.n()];
+    let mut limits = LimitWatch::new(rt.mechanism());
+    let mut last = (0.0, x0.clone());
     let mut on_sample = |t: f64, x: &[f64], y: &[f64]| {
-        for &(c, lo, hi) in &mech.limits {
-            let q = x[mech.coords[c].0];
-            if crossed[c].is_none() && (q < lo || q > hi) {
-                crossed[c] = Some((t, q));
-            }
+        limits.observe(t, x);
+        if args.final_state.is_some() {
+            last.0 = t;
+            last.1.copy_from_slice(x);
         }
         let line = csv_line(t, y, args.states.then_some(x), levels.as_ref());
         if let Err(e) = writeln!(out, "{line}") {
@@ -158,14 +193,8 @@ pub fn run(args: SimulateArgs) -> Outcome {
     );
     bar.finish_and_clear();
     let _ = out.flush();
-    for &(c, lo, hi) in &mech.limits {
-        if let Some((t, q)) = crossed[c] {
-            eprintln!(
-                "warning: coordinate `{}` left its limits [{lo}, {hi}] at t = {t} ({} = {q}; \
-                 checked at the output samples)",
-                mech.names[c], mech.names[c]
-            );
-        }
+    for c in limits.crossings() {
+        eprintln!("warning: {c}");
     }
     if let Some(e) = write_err {
         eprintln!("error: writing the CSV failed: {e}");
@@ -183,7 +212,64 @@ pub fn run(args: SimulateArgs) -> Outcome {
             crate::common::line_plot(at, &ss.model, ("t (s)", "output"), &ss.outputs, &series)
         })?;
     }
+    if let Some(p) = &args.final_state {
+        // the inputs at the last sample, as the run's signals give them
+        let (t, x) = last;
+        let mut u = vec![0.0; ss.inputs.len()];
+        cellarray::integrate::Inputs::eval(&mut drive, t, &mut u);
+        let text = Posture::to_json(&ss.model, t, &ss.states, &x, &ss.inputs, &u);
+        crate::output::write_whole(p, text.as_bytes(), "--final-state")?;
+    }
     Ok(())
+}
+
+/// `(input, value)` of each input `--init-inputs` holds.
+type Held = Vec<(usize, f64)>;
+
+/// The run's initial state from `--init` and `--state` (over the model's initial values),
+/// and the inputs `--init-inputs` holds.
+fn start(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<(Vec<f64>, Held), Failure> {
+    let user = |msg: String| {
+        eprintln!("error: {msg}");
+        Failure::User
+    };
+    let mut file_states = Vec::new();
+    let mut held = Vec::new();
+    let shown = args.init.as_ref().map(|p| p.display().to_string());
+    if let (Some(path), Some(shown)) = (&args.init, &shown) {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| user(format!("--init: cannot read {shown}: {e}")))?;
+        let posture = Posture::parse(&text).map_err(|e| user(format!("--init {shown}: {e}")))?;
+        if let Some(m) = posture.model.as_deref().filter(|m| *m != ss.model) {
+            eprintln!(
+                "warning: --init {shown} is a posture of `{m}`, and this run is of `{}`",
+                ss.model
+            );
+        }
+        if args.init_inputs {
+            held = posture
+                .input_values(&ss.inputs)
+                .map_err(|e| user(format!("--init {shown}: {e}")))?;
+        }
+        file_states = posture.states;
+    }
+    let mut given = Vec::new();
+    for (name, value) in crate::moment_arms::postures("--state", &args.start, 1.0)? {
+        // limits are shown in degrees where the value was given in degrees
+        let degrees = args.start.iter().flat_map(|w| w.split(',')).any(|a| {
+            a.trim_start().starts_with(&format!("{name}=")) && a.trim_end().ends_with("deg")
+        });
+        given.push(StateValue {
+            name,
+            value,
+            degrees,
+        });
+    }
+    let init = shown.map(|s| format!("--init {s}")).unwrap_or_default();
+    let sources: [(&str, &[StateValue]); 2] = [(&init, &file_states), ("--state", &given)];
+    let x0 = start_state(&ss.model, &ss.states, &ss.x0, &ss.mechanism, &sources)
+        .map_err(|e| user(e.to_string()))?;
+    Ok((x0, held))
 }
 
 /// Where the CSV goes: stdout, or a file written whole (see [`crate::output`]).
