@@ -275,6 +275,12 @@ fn hierarchy(
     Ok(())
 }
 
+/// When a run comes within 1° of EP 3 for good, as table text.
+fn within_text(r: &Run) -> String {
+    r.time_within(1.0)
+        .map_or("not within 1°".to_string(), |t| format!("{t:.2} s"))
+}
+
 fn main() -> Result<(), String> {
     let mut args = std::env::args().skip(1);
     let dir = std::path::PathBuf::from(args.next().ok_or("usage: arm26_tasks DIR [SEED]")?);
@@ -291,17 +297,25 @@ fn main() -> Result<(), String> {
     let ss = cellc::stamp::stamp(&module, "Arm26").map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
     let runs = all_runs(&ss, 7, seed)?;
-    let mut csv = String::from("movement,repetition,psi_target,phi_target,psi_error,phi_error\n");
+    let mut csv = String::from(
+        "movement,repetition,psi_target,phi_target,psi_error,phi_error,time_within_1deg\n",
+    );
     for r in &runs {
         let _ = writeln!(
             csv,
-            "{},{},{},{},{},{}",
-            r.movement, r.repetition, r.eps[2].0, r.eps[2].1, r.final_error.0, r.final_error.1
+            "{},{},{},{},{},{},{}",
+            r.movement,
+            r.repetition,
+            r.eps[2].0,
+            r.eps[2].1,
+            r.final_error.0,
+            r.final_error.1,
+            r.time_within(1.0).map_or(String::new(), |t| t.to_string())
         );
     }
     std::fs::write(dir.join("movements.csv"), csv).map_err(|e| e.to_string())?;
-    println!("| movement | kp | final error ψ, φ (as printed) | repetitions within 1° of EP 3 | largest error of a repetition |");
-    println!("|---|---:|---:|---:|---:|");
+    println!("| movement | kp | final error ψ, φ (as printed) | within 1° after the last switch | repetitions within 1° of EP 3 | largest error of a repetition |");
+    println!("|---|---:|---:|---:|---:|---:|");
     for (name, kp, _) in TABLE6 {
         let mine: Vec<&Run> = runs.iter().filter(|r| r.movement == name).collect();
         plot(
@@ -320,10 +334,28 @@ fn main() -> Result<(), String> {
             .map(|r| r.final_error.0.abs().max(r.final_error.1.abs()))
             .fold(0.0, f64::max);
         println!(
-            "| {name} | {kp} | {:+.2}°, {:+.2}° | {within} of {} | {worst:.2}° |",
+            "| {name} | {kp} | {:+.2}°, {:+.2}° | {} | {within} of {} | {worst:.2}° |",
             printed.0,
             printed.1,
+            within_text(mine[0]),
             reps.len()
+        );
+    }
+    println!();
+    println!("Repetitions (the main movement: Table 2's rows; the others: seeded draws):");
+    println!();
+    println!("| movement | repetition | EP 3 ψ, φ | final error ψ, φ | within 1° after the last switch |");
+    println!("|---|---:|---:|---:|---:|");
+    for r in runs.iter().filter(|r| r.repetition > 0) {
+        println!(
+            "| {} | {} | {:.1}°, {:.1}° | {:+.2}°, {:+.2}° | {} |",
+            r.movement,
+            r.repetition,
+            r.eps[2].0,
+            r.eps[2].1,
+            r.final_error.0,
+            r.final_error.1,
+            within_text(r)
         );
     }
     let ss_rod = cellc::stamp::stamp(&module, "Arm26Rod").map_err(|e| e.to_string())?;

@@ -164,6 +164,26 @@ pub struct Run {
     pub eps: [(f64, f64); 3],
     pub trajectory: Vec<(f64, f64, f64)>,
     pub final_error: (f64, f64),
+    /// The time of the last switch (to EP 3), s.
+    pub last_switch: f64,
+}
+
+impl Run {
+    /// How long after the last switch the posture comes within `tol` degrees of EP 3 in both
+    /// angles and stays there to the end of the run; `None` if it is not within at the end.
+    pub fn time_within(&self, tol: f64) -> Option<f64> {
+        let (psi, phi) = self.eps[2];
+        let inside = |p: &(f64, f64, f64)| (p.1 - psi).abs() < tol && (p.2 - phi).abs() < tol;
+        if !self.trajectory.last().is_some_and(inside) {
+            return None;
+        }
+        let first = self
+            .trajectory
+            .iter()
+            .rposition(|p| !inside(p))
+            .map_or(0, |k| k + 1);
+        Some((self.trajectory[first].0 - self.last_switch).max(0.0))
+    }
 }
 
 /// Run movement `m` with the EP angles `angles` (degrees).
@@ -199,6 +219,7 @@ pub fn run(
         eps: angles,
         final_error: (last.1 - angles[2].0, last.2 - angles[2].1),
         trajectory,
+        last_switch: eps[2].3,
     })
 }
 

@@ -1,9 +1,9 @@
 //! The equilibrium-point controller on the arm, reduced from the full experiment
 //! (`cargo run --release -p cellarray-studio --example arm26_tasks -- DIR`): the supplement's
-//! four point-to-point movements as printed (Table 6), each from rest at its first EP — the
-//! qualitative results the README states: 4→3 ends within 1.5° of its target and 2→3 within
-//! 3°, while 1→4 (which passes through the retroversion muscle's path switch at ψ ≈ 36.6°) and
-//! 4→1 (which starts 0.2° below it) end tens of degrees away, below it; and the seven repetitions of the main movement take Table 2's
+//! four point-to-point movements as printed (Table 6), each from rest at its first EP, all
+//! end within 1° of EP 3 0.5 s after the last switch — the document's headline result, which
+//! the continuous muscle paths (the wrapping rule's joint side taken in the zero
+//! configuration) make hold; and the seven repetitions of the main movement take Table 2's
 //! angles (checked for one of them here).
 
 use cellarray::StateSpace;
@@ -27,17 +27,18 @@ fn the_four_movements_end_where_the_readme_says() {
         // the trajectory starts at rest at EP 1
         let first = r.trajectory[0];
         assert!((first.1 - m.2[0].0).abs() < 1e-9 && (first.2 - m.2[0].1).abs() < 1e-9);
-        match m.0 {
-            "4->3" => assert!(err < 1.5, "{}: {:?}", m.0, r.final_error),
-            "2->3" => assert!(err < 3.0, "{}: {:?}", m.0, r.final_error),
-            _ => {
-                // on the far side of the switch of MSR's path at ψ ≈ 36.6°, far from the
-                // target: 1→4 passes through it, 4→1 (starting 0.2° below it) never rises
-                assert!(err > 30.0 && psi < 36.6, "{}: {:?}", m.0, r.final_error);
-                let rose = r.trajectory.iter().any(|p| p.1 > 36.6);
-                assert_eq!(rose, m.0 == "1->4", "{}", m.0);
-            }
-        }
+        assert!(err < 1.0, "{}: final error {:?}°", m.0, r.final_error);
+        let settled = r.time_within(1.0).expect("within 1° at the end");
+        assert!(settled > 0.0 && settled < 0.5, "{}: {settled} s", m.0);
+        // and it moved: EP 3 is several degrees from EP 1 in every movement
+        let travel = (m.2[2].0 - m.2[0].0).abs().max((m.2[2].1 - m.2[0].1).abs());
+        assert!(travel > 5.0, "{}", m.0);
+        assert!(
+            (psi - m.2[2].0).abs() < 1.0,
+            "{}: ends at ψ = {psi}°, EP 3 at {}°",
+            m.0,
+            m.2[2].0
+        );
     }
 }
 

@@ -272,23 +272,31 @@ fn side(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
 }
 
-/// The wrapping rule: a via point is used while it and the joint it wraps lie on opposite
-/// sides of the straight line from the last point in use to the insertion. Arm26's paths
-/// are origin, two via points that wrap the same joint, insertion.
+/// The wrapping rule: a via point is used while the straight line from the last point in use
+/// to the insertion passes between it and the joint it wraps — the point on the side of that
+/// line opposite to the joint's side in the zero configuration (ψ = φ = 0, the same two
+/// points placed there). Arm26's paths are origin, two via points that wrap the same joint,
+/// insertion.
 fn used_points(path: &str, psi: f64, phi: f64) -> Vec<String> {
-    let joint = match path {
+    let joint = |psi: f64| match path {
         "msa" | "msr" => [0.0, 0.0],
         _ => elbow(psi),
     };
     let name = |s: &str| format!("{path}_{s}");
     let insertion = world(&name("i"), psi, phi);
     let mut used = vec![name("o")];
-    let mut last = world(&name("o"), psi, phi);
+    let mut last = name("o");
     for via in ["1", "2"] {
         let p = world(&name(via), psi, phi);
-        if side(last, insertion, p) * side(last, insertion, joint) < 0.0 {
+        let from = world(&last, psi, phi);
+        let zero = side(
+            world(&last, 0.0, 0.0),
+            world(&name("i"), 0.0, 0.0),
+            joint(0.0),
+        );
+        if side(from, insertion, p) * zero < 0.0 {
             used.push(name(via));
-            last = p;
+            last = name(via);
         }
     }
     used.push(name("i"));
@@ -328,9 +336,10 @@ fn via_points_are_drawn_exactly_when_the_wrapping_rule_uses_them() {
             }
         }
     }
-    // MSA's via point is used at psi = 57° and not at psi = -20° (the switch is near -5.7°)
+    // MSA's second via point is used at psi = -20° and not at psi = 57° (it switches at
+    // 14.57°, where the line from msa_1 to the insertion passes through it)
     assert_eq!(msa[0], ["msa_o", "msa_1", "msa_i"]);
-    assert_eq!(msa[1], ["msa_o", "msa_i"]);
+    assert_eq!(msa[1], ["msa_o", "msa_1", "msa_2", "msa_i"]);
     assert!(on > 0 && off > 0, "both kinds of via point are exercised");
 }
 
@@ -449,4 +458,63 @@ fn prismatic_joints_are_rails_with_blocks_where_the_closed_form_puts_them() {
         assert!(svg.contains("class=\"rail\" data-link=\"cart\""));
     }
     testkit::golden::assert_all(&failures);
+}
+
+/// The point labels of every drawing, read back from the SVG: no two overlap, and none
+/// covers a point's dot (boxes at 0.58 em per character, 9 px type; the labels crowd
+/// around the shoulder and the elbow in the arm).
+#[test]
+fn point_labels_do_not_overlap_each_other_or_the_points() {
+    for c in cases() {
+        let mut boxes = Vec::new();
+        let mut dots = Vec::new();
+        for g in c.svg.split("<g class=\"point\"").skip(1) {
+            let g = &g[..g.find("</g>").unwrap()];
+            let circle = tag(g, "<circle");
+            dots.push((
+                attr(circle, "cx").parse::<f64>().unwrap(),
+                attr(circle, "cy").parse::<f64>().unwrap(),
+            ));
+            let Some(at) = g.find("<text") else { continue };
+            let text = tag(&g[at..], "<text");
+            let body = &g[at + text.len()..g.find("</text>").unwrap()];
+            let (x, y): (f64, f64) = (
+                attr(text, "x").parse().unwrap(),
+                attr(text, "y").parse().unwrap(),
+            );
+            let w = 0.58 * 9.0 * body.chars().count() as f64;
+            // the baseline is 2 px above the box's bottom, the box 11 px high
+            boxes.push((body.to_string(), x, y + 2.0 - 11.0, w, 11.0));
+        }
+        assert!(
+            c.model != "Arm26" || boxes.len() > 20,
+            "{}: {} labels",
+            c.golden,
+            boxes.len()
+        );
+        let overlap = |a: (f64, f64, f64, f64), b: (f64, f64, f64, f64)| {
+            let w = (a.0 + a.2).min(b.0 + b.2) - a.0.max(b.0);
+            let h = (a.1 + a.3).min(b.1 + b.3) - a.1.max(b.1);
+            w > 0.5 && h > 0.5
+        };
+        for (i, a) in boxes.iter().enumerate() {
+            for b in &boxes[i + 1..] {
+                assert!(
+                    !overlap((a.1, a.2, a.3, a.4), (b.1, b.2, b.3, b.4)),
+                    "{}: labels `{}` and `{}` overlap",
+                    c.golden,
+                    a.0,
+                    b.0
+                );
+            }
+            for &(x, y) in &dots {
+                assert!(
+                    !overlap((a.1, a.2, a.3, a.4), (x - 3.0, y - 3.0, 6.0, 6.0)),
+                    "{}: label `{}` covers the point at ({x}, {y})",
+                    c.golden,
+                    a.0
+                );
+            }
+        }
+    }
 }

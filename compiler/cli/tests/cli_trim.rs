@@ -46,7 +46,9 @@ fn the_first_equilibrium_point_as_json_is_at_rest() {
     assert!((x[0] - 76.4f64.to_radians()).abs() < 1e-15);
     let dx = ss.derivatives(0.0, &x, &u);
     let worst = dx.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(worst < 1e-6, "{dx:?}");
+    // MSR's tendon is just taut at this posture (0.7 mm past slack), and the differenced
+    // SQP stops near 1e-6 rad/s² there: a drift of 2e-6 rad over 2 s
+    assert!(worst < 1e-5, "{dx:?}");
     assert_eq!(j["free"].as_array().unwrap().len(), 6);
     for m in ["MEF", "MEE", "MSA", "MSR", "BEFSA", "BEESR"] {
         let v = j["inputs"][format!("{m}.u")].as_f64().unwrap();

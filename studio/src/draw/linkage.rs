@@ -559,34 +559,49 @@ impl Linkage {
                 None => labels.push((at, vec![name])),
             }
         }
+        let dots: Vec<(f64, f64)> = self.points.iter().map(|(_, p)| px(*p)).collect();
+        let joints: Vec<(f64, f64)> = self.links.iter().map(|l| px(l.joint)).collect();
+        let places = place_labels(&labels, &dots, &joints);
         for ((name, p), &unused) in self.points.iter().zip(&self.unused_via) {
             let (x, y) = xy(*p);
             let (cx, cy) = px(*p);
             let label = labels
                 .iter()
-                .find(|(_, names)| names[0] == name)
-                .map_or(String::new(), |(_, names)| names.join(", "));
+                .position(|(_, names)| names[0] == name)
+                .map(|k| (labels[k].1.join(", "), places[k]));
             let (fill, stroke) = if unused {
                 ("white", "#777")
             } else {
                 ("#222", "#222")
             };
-            let _ = writeln!(
-                s,
-                "<g class=\"point\" data-point=\"{}\"{}><circle cx=\"{x}\" cy=\"{y}\" r=\"3\" fill=\"{fill}\" stroke=\"{stroke}\"/>\
-                 {}</g>",
-                esc(name),
-                if unused { " data-used=\"no\"" } else { "" },
-                if label.is_empty() {
-                    String::new()
-                } else {
+            let text = match label {
+                None => String::new(),
+                Some((label, b)) => {
+                    // a leader line when the label had to move away from its point
+                    let (nx, ny) = (cx.clamp(b.x, b.x + b.w), cy.clamp(b.y, b.y + b.h));
+                    let leader = if (nx - cx).hypot(ny - cy) > 9.0 {
+                        format!(
+                            "<line x1=\"{x}\" y1=\"{y}\" x2=\"{}\" y2=\"{}\" stroke=\"#aaa\" stroke-width=\"0.7\"/>",
+                            n(nx),
+                            n(ny)
+                        )
+                    } else {
+                        String::new()
+                    };
                     format!(
-                        "<text x=\"{}\" y=\"{}\" font-size=\"9\" fill=\"#333\">{}</text>",
-                        n(cx + 5.0),
-                        n(cy - 4.0),
+                        "{leader}<text x=\"{}\" y=\"{}\" font-size=\"{LABEL_SIZE}\" fill=\"#333\">{}</text>",
+                        n(b.x),
+                        n(b.y + b.h - 2.0),
                         esc(&label)
                     )
                 }
+            };
+            let _ = writeln!(
+                s,
+                "<g class=\"point\" data-point=\"{}\"{}><circle cx=\"{x}\" cy=\"{y}\" r=\"3\" fill=\"{fill}\" stroke=\"{stroke}\"/>\
+                 {text}</g>",
+                esc(name),
+                if unused { " data-used=\"no\"" } else { "" },
             );
         }
         // gravity, at the top right of the drawing area
@@ -657,6 +672,107 @@ impl Linkage {
             body: s,
         }
     }
+}
+
+/// Font size of the point labels, pixels.
+const LABEL_SIZE: f64 = 9.0;
+
+/// A label's box on the page, pixels (y down).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LabelBox {
+    pub x: f64,
+    pub y: f64,
+    pub w: f64,
+    pub h: f64,
+}
+
+impl LabelBox {
+    /// The area this box shares with `o`.
+    fn overlap(&self, o: &LabelBox) -> f64 {
+        let w = (self.x + self.w).min(o.x + o.w) - self.x.max(o.x);
+        let h = (self.y + self.h).min(o.y + o.h) - self.y.max(o.y);
+        w.max(0.0) * h.max(0.0)
+    }
+}
+
+/// Boxes for the point labels (`labels[k]`: a place and the names drawn there) such that no
+/// two overlap and none covers a point or a joint where that can be had: each label tries
+/// places around its point, nearest first (right above, right below, left, above, below, at
+/// growing distances), and takes the first free one, else the least covered one. Labels
+/// are placed in order of how crowded their point is, the most crowded first.
+pub(crate) fn place_labels(
+    labels: &[((f64, f64), Vec<&str>)],
+    dots: &[(f64, f64)],
+    joints: &[(f64, f64)],
+) -> Vec<LabelBox> {
+    let h = LABEL_SIZE + 2.0;
+    let width = |names: &[&str]| 0.58 * LABEL_SIZE * names.join(", ").chars().count() as f64;
+    let mut obstacles: Vec<LabelBox> = dots
+        .iter()
+        .map(|&(x, y)| LabelBox {
+            x: x - 3.5,
+            y: y - 3.5,
+            w: 7.0,
+            h: 7.0,
+        })
+        .chain(joints.iter().map(|&(x, y)| LabelBox {
+            x: x - 7.0,
+            y: y - 7.0,
+            w: 14.0,
+            h: 14.0,
+        }))
+        .collect();
+    let crowd = |k: usize| {
+        let (x, y) = labels[k].0;
+        dots.iter()
+            .filter(|&&(a, b)| (a - x).hypot(b - y) < 40.0)
+            .count()
+    };
+    let mut order: Vec<usize> = (0..labels.len()).collect();
+    order.sort_by_key(|&k| std::cmp::Reverse(crowd(k)));
+    let mut out = vec![
+        LabelBox {
+            x: 0.0,
+            y: 0.0,
+            w: 0.0,
+            h: 0.0
+        };
+        labels.len()
+    ];
+    for k in order {
+        let ((cx, cy), names) = &labels[k];
+        let w = width(names);
+        let mut best: Option<(f64, LabelBox)> = None;
+        'search: for r in [5.0, 12.0, 20.0, 30.0, 42.0, 56.0] {
+            let candidates = [
+                (cx + r, cy - r * 0.6 - h),
+                (cx + r, cy + r * 0.6),
+                (cx - r - w, cy - r * 0.6 - h),
+                (cx - r - w, cy + r * 0.6),
+                (cx - w / 2.0, cy - r - h),
+                (cx - w / 2.0, cy + r),
+                (cx + r, cy - h / 2.0),
+                (cx - r - w, cy - h / 2.0),
+            ];
+            for (x, y) in candidates {
+                let b = LabelBox { x, y, w, h };
+                let covered: f64 = obstacles.iter().map(|o| b.overlap(o)).sum();
+                // a farther place must be clearly better to be taken
+                let cost = covered + 0.5 * r;
+                if best.is_none_or(|(c, _)| cost < c) {
+                    best = Some((cost, b));
+                }
+                if covered == 0.0 {
+                    break 'search;
+                }
+            }
+        }
+        if let Some((_, b)) = best {
+            out[k] = b;
+            obstacles.push(b);
+        }
+    }
+    out
 }
 
 /// The linkage of system `sys` of `module` at the posture `at` (coordinates by name, the

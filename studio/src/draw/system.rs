@@ -302,10 +302,23 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
                 format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#ffd\" stroke=\"#222\"/>", n(x), n(y)),
                 "coordinate".to_string(),
             ),
-            NodeKind::Path { .. } => (
+            NodeKind::Path { reference, .. } => (
                 format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#dff\" stroke=\"#222\"/>", n(x), n(y)),
-                "path end".to_string(),
+                if reference == 0.0 {
+                    "path end".to_string()
+                } else {
+                    format!("ref {} mm", n(1000.0 * reference))
+                },
             ),
+        };
+        // a path's end is named by its path, not by its internal node name
+        let title = match node.value {
+            NodeKind::Path { path, .. } => sys
+                .mechanism
+                .paths
+                .get(path)
+                .map_or_else(|| short(&node.name), |p| format!("path {}", p.name)),
+            _ => short(&node.name),
         };
         let _ = writeln!(
             s,
@@ -314,7 +327,7 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             esc(&node.name),
             n(x),
             n(y - 16.0),
-            esc(&short(&node.name)),
+            esc(&title),
             n(x),
             n(y + 28.0),
             esc(&label)

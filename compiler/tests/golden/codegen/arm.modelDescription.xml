@@ -3,7 +3,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="Arm"
-  guid="{a5b52996-84c6-c369-0e41-77315c56cff2}"
+  guid="{3383477e-0a04-85b1-30ac-ca2b20a8b0bf}"
   description="Cellular actuator array model Arm (dX = A X + B U + f, Y = C X + D U + g)"
   generationTool="cellc 0.1.0"
   variableNamingConvention="flat"
