@@ -568,6 +568,20 @@ mod tests {
     }
 
     #[test]
+    fn postures_read_back_exactly_what_was_written() {
+        // serde_json's default float parsing reads this one an ulp off (76.4° in radians, as
+        // `cellc trim` writes it); a chained run must start exactly where the last one ended
+        let text = "1.3334315485236679";
+        let p = Posture::parse(&format!("{{\"states\": {{\"psi.q\": {text}}}}}")).unwrap();
+        assert_eq!(p.states[0].value, text.parse::<f64>().unwrap());
+        let x = [0.1 + 0.2, 1.0 / 3.0, 76.4f64.to_radians(), 1e-300, -2.5e17];
+        let names: Vec<String> = (0..x.len()).map(|k| format!("s{k}")).collect();
+        let back = Posture::parse(&Posture::to_json("M", 0.0, &names, &x, &[], &[])).unwrap();
+        let got: Vec<f64> = back.states.iter().map(|v| v.value).collect();
+        assert_eq!(got, x);
+    }
+
+    #[test]
     fn the_watch_keeps_each_first_crossing() {
         let (_, mech) = arm();
         let mut w = LimitWatch::new(&mech);
