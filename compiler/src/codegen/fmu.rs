@@ -181,6 +181,20 @@ pub fn source(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
     let model = render(include_str!("../../../templates/c/model.c.hbs"), &d);
     let (nx, nu, ny) = (ss.states.len(), ss.inputs.len(), ss.outputs.len());
     let np = ss.params.len();
+    // joint limits: each coordinate's first crossing is logged (fmi2Warning)
+    let mech = &ss.mechanism;
+    let limits: Vec<serde_json::Value> = mech
+        .limits
+        .iter()
+        .map(|&(c, lo, hi)| {
+            serde_json::json!({
+                "x": mech.coords[c].0,
+                "lo": super::body::num(lo),
+                "hi": super::body::num(hi),
+                "name": mech.names[c],
+            })
+        })
+        .collect();
     let glue = render(
         include_str!("../../../templates/fmu/fmi2.c.hbs"),
         &serde_json::json!({
@@ -200,6 +214,8 @@ pub fn source(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
             "p_last": (2 * nx + nu + ny + np) as i64 - 1,
             "p_arg": if ss.has_params_or_delays() { "i->m.p, " } else { "" },
             "nd": ss.delays.len(),
+            "nl": limits.len(),
+            "limits": limits,
             "cs_step": super::body::num(opts.cs_step),
         }),
     );
