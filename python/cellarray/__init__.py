@@ -26,11 +26,12 @@ from typing import Any, Callable, Iterator, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _native
-from ._native import CompileError, SimulationError
+from ._native import CompileError, LimitWarning, SimulationError
 
 __all__ = [
     "CompileError",
     "SimulationError",
+    "LimitWarning",
     "Model",
     "Result",
     "load",
@@ -99,8 +100,9 @@ class Result:
     and each column by name: ``r["F_L"]``, ``r.outputs``, ``r.states``, ``r.inputs``. The arrays are read-only views of the buffers the run filled (no copy per
     sample); ``np.array(r.y)`` gives a writable copy."""
 
-    def __init__(self, model: "Model", t: np.ndarray, y: np.ndarray, x: Optional[np.ndarray], u: Optional[np.ndarray], stats: dict):
+    def __init__(self, model: "Model", t: np.ndarray, y: np.ndarray, x: Optional[np.ndarray], u: Optional[np.ndarray], stats: dict, final: Optional[list] = None):
         self.model = model
+        self._final = final
         self.t = t
         self.y = y
         self.x = x
@@ -109,6 +111,12 @@ class Result:
         self.outputs = {name: y[:, k] for k, name in enumerate(model.outputs)}
         self.states = {} if x is None else {name: x[:, k] for k, name in enumerate(model.states)}
         self.inputs = {} if u is None else {name: u[:, k] for k, name in enumerate(model.inputs)}
+
+    @property
+    def final_state(self) -> dict:
+        """The state at the end of the run by name (recorded whether or not ``states=True``):
+        ``m.simulate(…, x0=r.final_state)`` goes on from there."""
+        return dict(zip(self.model.states, self._final or []))
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
@@ -249,8 +257,10 @@ class Model:
         every: int = 1,
         states: bool = False,
         record_inputs: bool = False,
+        x0: Any = None,
     ) -> Result:
-        """Integrate from the initial state over ``[0, t_end]``, as ``cellc simulate`` does.
+        """Integrate from the initial state (or ``x0``) over ``[0, t_end]``, as ``cellc
+        simulate`` does.
 
         ``method``: ``"rk4"`` (default when ``dt`` is given without tolerances), ``"dopri5"``
         (adaptive; ``dt`` is then the output interval, default ``t_end/1000``; ``rtol``
@@ -264,6 +274,17 @@ class Model:
         Inputs not given stay 0. ``params`` sets tunable params for this run. ``every=K``
         keeps every K-th step; ``states=True`` records the states too, ``record_inputs=True``
         the inputs' values at the samples.
+
+        ``x0`` starts the run elsewhere: a dict of state names to values (a coordinate's name,
+        ``"psi"``, sets its position ``"psi.q"``; a value may be a text in degrees,
+        ``"76.4deg"``), a trim result or anything dict-like with a ``"states"`` dict in it, a
+        path to a posture JSON file (what ``cellc trim --format json`` and ``cellc simulate
+        --final-state`` write), or an array of every state's value. States not given keep
+        their initial values; an unknown name raises ``KeyError`` (with a near name when
+        there is one), a value that is not finite or a coordinate outside its limits
+        ``ValueError``. ``r.final_state`` is the end of the run in the form ``x0`` takes.
+        A coordinate that leaves its limits gives a :class:`LimitWarning` (the first time for
+        each: its name, its limits, the time and the value, checked at the recorded samples).
         """
         t_end = _finite("t_end", t_end)
         if t_end <= 0:
@@ -306,12 +327,43 @@ class Model:
         for k, v in (params or {}).items():
             _check_str("a param name", k)
             ps.append((k, _finite(f"param `{k}`", v)))
-        tb, yb, xb, ub, stats = self._native.simulate(t_end, method, step, rtol_v, atol_v, int(every), signals, ps, bool(states), bool(record_inputs))
+        start = self._start(x0)
+        tb, yb, xb, ub, stats, final = self._native.simulate(
+            t_end, method, step, rtol_v, atol_v, int(every), signals, ps, bool(states), bool(record_inputs), start
+        )
         t = np.frombuffer(tb, dtype=np.float64)
         y = np.frombuffer(yb, dtype=np.float64).reshape(len(t), len(self.outputs))
         x = None if xb is None else np.frombuffer(xb, dtype=np.float64).reshape(len(t), len(self.states))
         u = None if ub is None else np.frombuffer(ub, dtype=np.float64).reshape(len(t), len(self.inputs))
-        return Result(self, t, y, x, u, stats)
+        return Result(self, t, y, x, u, stats, final)
+
+    def _start(self, x0: Any) -> Optional[list]:
+        """``x0`` as ``[(name, value, in degrees)]`` for the runtime's one check of start
+        values (names, finiteness, joint limits)."""
+        if x0 is None:
+            return None
+        if isinstance(x0, (str, os.PathLike)):
+            _, _, values, _ = _native.read_posture(os.fspath(x0))
+            return [(n, v, False) for n, v in values]
+        if isinstance(x0, Mapping) or (hasattr(x0, "keys") and hasattr(x0, "__getitem__")):
+            if "states" in x0 and (isinstance(x0["states"], Mapping) or hasattr(x0["states"], "keys")):
+                x0 = x0["states"]
+            out = []
+            for k in x0.keys():
+                if not isinstance(k, str):
+                    raise TypeError(f"x0: a state name must be a str, not {type(k).__name__} ({k!r})")
+                out.append(_start_value(k, x0[k]))
+            return out
+        try:
+            arr = np.asarray(x0, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"x0 must be a dict of state names to values, a trim result, a posture file's path or an array of "
+                f"{len(self.states)} values, not {type(x0).__name__}"
+            ) from None
+        if arr.ndim != 1 or arr.size != len(self.states):
+            raise ValueError(f"x0: an array needs one value per state, {len(self.states)}, not shape {arr.shape}")
+        return [(n, float(v), False) for n, v in zip(self.states, arr.tolist())]
 
     def _signals(self, inputs, all_inputs) -> list:
         specs = {}
@@ -329,6 +381,23 @@ class Model:
                     raise ValueError(f"{self.name} has no input `{name}`; its inputs are: {', '.join(self.inputs) or '(none)'}")
                 specs[name] = _input_spec(name, v)
         return [(self.inputs.index(name), spec) for name, spec in specs.items()]
+
+
+def _start_value(name: str, v: Any) -> tuple:
+    """``(name, value, in degrees)`` of one start value: a number, or a text such as
+    ``"76.4deg"`` (degrees) or ``"1.3rad"``; finiteness and limits are checked natively."""
+    if isinstance(v, str):
+        text = v.strip()
+        for suffix, scale, deg in (("deg", math.pi / 180.0, True), ("rad", 1.0, False)):
+            if text.endswith(suffix):
+                try:
+                    return (name, float(text[: -len(suffix)]) * scale, deg)
+                except ValueError:
+                    break
+        raise ValueError(f"x0: state `{name}`: {v!r} is not a number (a text value is degrees, '76.4deg', or radians, '1.3rad')")
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise TypeError(f"x0: state `{name}` must be a number, not {type(v).__name__}")
+    return (name, float(v), False)
 
 
 def _input_spec(name: str, v: Any) -> tuple:

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use pyo3::create_exception;
-use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
 use rayon::prelude::*;
@@ -25,6 +25,7 @@ use cellarray::integrate::Inputs;
 use cellarray::mc::{Estimator, Run};
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate_with, Method, RunStats, SimError};
+use cellarray::start::{start_state, LimitWatch, Posture, StateValue};
 use cellarray::{Model as _, SparseModel, StateSpace};
 use cellc::diagnostics::SourceMap;
 use cellc::topology::enumerate::{self, Enumerator};
@@ -37,6 +38,13 @@ create_exception!(
     PyValueError,
     "A model that does not compile or cannot be stamped; the message is the located \
      diagnostic text (file:line:col, the source line, a caret)."
+);
+create_exception!(
+    cellarray._native,
+    LimitWarning,
+    pyo3::exceptions::PyUserWarning,
+    "A coordinate left its joint limits during a run (the first time for each coordinate: \
+     its name, its limits, the time and the value, checked at the recorded samples)."
 );
 create_exception!(
     cellarray._native,
@@ -330,6 +338,26 @@ fn triplets(m: &cellc::stamp::Sparse) -> Triplets {
     )
 }
 
+/// A posture file (what `cellc trim --format json` and `cellc simulate --final-state`
+/// write): `(model or None, t or None, [(state, value)], [(input, value)])`.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+fn read_posture(
+    path: PathBuf,
+) -> PyResult<(
+    Option<String>,
+    Option<f64>,
+    Vec<(String, f64)>,
+    Vec<(String, f64)>,
+)> {
+    let shown = path.display().to_string();
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| PyValueError::new_err(format!("cannot read {shown}: {e}")))?;
+    let p = Posture::parse(&text).map_err(|e| PyValueError::new_err(format!("{shown}: {e}")))?;
+    let states = p.states.into_iter().map(|v| (v.name, v.value)).collect();
+    Ok((p.model, p.t, states, p.inputs))
+}
+
 #[pymethods]
 impl NativeModel {
     #[getter]
@@ -398,8 +426,11 @@ impl NativeModel {
 
     /// Integrate over `[0, t_end]`: `(t, y, x or None, u or None, stats)` with `t`, `y`,
     /// `x`, `u` as bytes of f64 (samples × outputs, × states, × inputs).
+    /// `x0`: `(name, value, in degrees)` of the states to start from (the rest keep their
+    /// initial values), checked by the runtime's `start_state`. Also returns the final state
+    /// (a list); a coordinate that left its limits is reported by a `LimitWarning`.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t_end, method, dt, rtol, atol, every, signals, params, record_states, record_inputs))]
+    #[pyo3(signature = (t_end, method, dt, rtol, atol, every, signals, params, record_states, record_inputs, x0))]
     fn simulate<'py>(
         &self,
         py: Python<'py>,
@@ -413,6 +444,7 @@ impl NativeModel {
         params: Vec<(String, f64)>,
         record_states: bool,
         record_inputs: bool,
+        x0: Option<Vec<(String, f64, bool)>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let ss = &self.ss;
         let method = match method {
@@ -443,6 +475,29 @@ impl NativeModel {
         }
         rt.check_params()
             .map_err(|e| PyValueError::new_err(format!("params {params:?}: {e}")))?;
+        if let Some(values) = x0 {
+            let values: Vec<StateValue> = values
+                .into_iter()
+                .map(|(name, value, degrees)| StateValue {
+                    name,
+                    value,
+                    degrees,
+                })
+                .collect();
+            let start = start_state(
+                &ss.model,
+                &ss.states,
+                &ss.x0,
+                &ss.mechanism,
+                &[("x0", &values)],
+            )
+            .map_err(|e| match e.is_unknown() {
+                true => PyKeyError::new_err(e.to_string()),
+                false => PyValueError::new_err(e.to_string()),
+            })?;
+            rt.set_initial_state(&start);
+        }
+        let mut limits = LimitWatch::new(rt.mechanism());
         let names = &ss.inputs;
         let n_out = ss.outputs.len();
         let estimate = match method {
@@ -452,7 +507,8 @@ impl NativeModel {
             + 2.0;
         let capacity = (estimate.min(1e7)) as usize;
         let n_in = ss.inputs.len();
-        let (result, t, y, x, u) = py.detach(move || {
+        let n_x = ss.states.len();
+        let (result, t, y, x, u, last, crossings) = py.detach(move || {
             let failure = RefCell::new(None);
             let mut drive = PyDrive {
                 sources,
@@ -462,12 +518,15 @@ impl NativeModel {
             let mut t: Vec<f64> = Vec::with_capacity(capacity);
             let mut y: Vec<f64> = Vec::with_capacity(capacity * n_out);
             let mut x: Vec<f64> = Vec::new();
+            let mut last = vec![0.0; n_x];
             let mut record = |ti: f64, xi: &[f64], yi: &[f64]| {
                 t.push(ti);
                 y.extend_from_slice(yi);
                 if record_states {
                     x.extend_from_slice(xi);
                 }
+                last.copy_from_slice(xi);
+                limits.observe(ti, xi);
             };
             let mut interrupts = Interrupts::new();
             let mut steps = 0u32;
@@ -508,8 +567,13 @@ impl NativeModel {
                 (None, Err(e)) => Err(sim_error(&e, &rt.state_names())),
                 (None, Ok(s)) => Ok(s),
             };
-            (r, t, y, x, u)
+            (r, t, y, x, u, last, limits.crossings())
         });
+        // the crossings before the run ended, whether it ended well or not
+        for c in &crossings {
+            let category = py.get_type::<LimitWarning>();
+            PyErr::warn(py, &category, &std::ffi::CString::new(c.to_string())?, 2)?;
+        }
         let stats = result?;
         let d = PyDict::new(py);
         d.set_item("steps", stats.steps)?;
@@ -531,6 +595,7 @@ impl NativeModel {
                 x,
                 u,
                 d.into_any(),
+                last.into_pyobject(py)?.into_any(),
             ],
         )
     }
@@ -810,6 +875,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("CompileError", py.get_type::<CompileError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("LimitWarning", py.get_type::<LimitWarning>())?;
     m.add_class::<NativeModel>()?;
     m.add_class::<Topologies>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
@@ -821,5 +887,6 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(topology_table, m)?)?;
     m.add_function(wrap_pyfunction!(topology_columns, m)?)?;
     m.add_function(wrap_pyfunction!(mc, m)?)?;
+    m.add_function(wrap_pyfunction!(read_posture, m)?)?;
     Ok(())
 }
