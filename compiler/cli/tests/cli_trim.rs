@@ -68,7 +68,7 @@ fn trim_refuses_what_it_cannot_do() {
         (&["--hold", "psi=1deg"], "no free inputs"),
         (
             &["--hold", "psi=120deg", "--hold", "phi=10deg", "--free", "*.u", "--bounds", "0,0.02"],
-            "no inputs in [0, 0.02] hold Arm26 at rest: the generalized force about `phi` cannot be balanced",
+            "no inputs in [0, 0.02] hold Arm26 at rest: the generalized force about `psi` cannot be balanced",
         ),
     ];
     for (args, needle) in cases {
