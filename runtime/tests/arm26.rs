@@ -2,11 +2,11 @@
 //! from the project's code:
 //! - the two segments under gravity with prescribed joint torques against a
 //!   `sympy.physics.mechanics` derivation integrated by SciPy
-//!   (`compiler/cli/tests/reference/arm_sympy.py`): joint angles within 1e-8 rad over 2 s;
+//!   (`cli/tests/reference/arm_sympy.py`): joint angles within 1e-8 rad over 2 s;
 //! - the frictionless double pendulum conserves its energy (the textbook T and V of two rigid
 //!   bodies, written here) to 1e-9 of its largest kinetic energy over 10 s;
 //! - the six muscle paths' lengths and moment arms against an independent numpy computation
-//!   of the geometry (`compiler/cli/tests/reference/arm_paths.py`) at 200 postures;
+//!   of the geometry (`cli/tests/reference/arm_paths.py`) at 200 postures;
 //! - a step of the arm with its muscles allocates nothing.
 //!
 //! The Python checks need `CELLARRAY_PYTHON` (a Python with numpy, scipy and sympy: the test
@@ -199,7 +199,7 @@ fn joint_angles_match_a_sympy_derivation() {
         ],
     );
     let ours = run(&ss, &mut d, 2.0, 0.01, 1e-12);
-    let script = root().join("compiler/cli/tests/reference/arm_sympy.py");
+    let script = root().join("cli/tests/reference/arm_sympy.py");
     let out = Command::new(&python)
         .arg(&script)
         .args([
@@ -243,7 +243,7 @@ fn joint_angles_match_a_sympy_derivation() {
 fn muscle_paths_match_an_independent_numpy_geometry() {
     let Some(python) = python() else { return };
     let ss = stamp("Arm26");
-    let script = root().join("compiler/cli/tests/reference/arm_paths.py");
+    let script = root().join("cli/tests/reference/arm_paths.py");
     let out = Command::new(&python)
         .arg(&script)
         .args(["--random", "200", "--seed", "7"])

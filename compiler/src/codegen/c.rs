@@ -93,11 +93,11 @@ pub fn emit(ss: &StateSpace, opts: &Options, strategy: Strategy) -> Vec<(String,
     vec![
         (
             h,
-            render(include_str!("../../../templates/c/model.h.hbs"), &d),
+            render(include_str!("../../templates/c/model.h.hbs"), &d),
         ),
         (
             format!("{p}.c"),
-            render(include_str!("../../../templates/c/model.c.hbs"), &d),
+            render(include_str!("../../templates/c/model.c.hbs"), &d),
         ),
     ]
 }
@@ -162,7 +162,7 @@ impl Writer {
             let mech = b.mechanism.is_some();
             let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, "");
             kernels.push_str(&render(
-                include_str!("../../../templates/c/kernels.c.hbs"),
+                include_str!("../../templates/c/kernels.c.hbs"),
                 &data,
             ));
             let args = if mech { "mv, fa, " } else { "" };

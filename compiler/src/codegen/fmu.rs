@@ -169,7 +169,7 @@ pub fn model_description(ss: &StateSpace, opts: &Options) -> String {
         "structure": st,
     });
     render(
-        include_str!("../../../templates/fmu/modelDescription.xml.hbs"),
+        include_str!("../../templates/fmu/modelDescription.xml.hbs"),
         &data,
     )
 }
@@ -177,8 +177,8 @@ pub fn model_description(ss: &StateSpace, opts: &Options) -> String {
 /// The FMU's one C source: the model followed by the FMI functions.
 pub fn source(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
     let d = c::data(ss, opts, strategy, None);
-    let header = render(include_str!("../../../templates/c/model.h.hbs"), &d);
-    let model = render(include_str!("../../../templates/c/model.c.hbs"), &d);
+    let header = render(include_str!("../../templates/c/model.h.hbs"), &d);
+    let model = render(include_str!("../../templates/c/model.c.hbs"), &d);
     let (nx, nu, ny) = (ss.states.len(), ss.inputs.len(), ss.outputs.len());
     let np = ss.params.len();
     // joint limits: each coordinate's first crossing is logged (fmi2Warning)
@@ -196,7 +196,7 @@ pub fn source(ss: &StateSpace, opts: &Options, strategy: Strategy) -> String {
         })
         .collect();
     let glue = render(
-        include_str!("../../../templates/fmu/fmi2.c.hbs"),
+        include_str!("../../templates/fmu/fmi2.c.hbs"),
         &serde_json::json!({
             "model": ss.model,
             "version": env!("CARGO_PKG_VERSION"),

@@ -157,7 +157,7 @@ pub fn emit_with_runtime(
         "which_delay": Which::Delay.code(),
         "delay_times": delay_times(ss),
     });
-    let text = render(include_str!("../../../templates/rust/model.rs.hbs"), &data);
+    let text = render(include_str!("../../templates/rust/model.rs.hbs"), &data);
     if runtime == "::cellarray" {
         text
     } else {
@@ -205,7 +205,7 @@ impl Writer {
             let mech = b.mechanism.is_some();
             let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, &tables);
             kernels.push_str(&render(
-                include_str!("../../../templates/rust/kernels.rs.hbs"),
+                include_str!("../../templates/rust/kernels.rs.hbs"),
                 &data,
             ));
             let args = if mech { "&mv, &mut fa, " } else { "" };

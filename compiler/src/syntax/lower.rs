@@ -1,4 +1,4 @@
-//! Lowering: the pest parse tree of `grammar/cell.pest` → the [`ast`](super::ast), with
+//! Lowering: the pest parse tree of `compiler/grammar/cell.pest` → the [`ast`](super::ast), with
 //! spans. Numbers out of range are the only errors found here.
 
 use pest::iterators::Pair;

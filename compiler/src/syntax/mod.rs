@@ -1,4 +1,4 @@
-//! Syntax: the `.cell` grammar (`grammar/cell.pest`), its AST, and the parser between them.
+//! Syntax: the `.cell` grammar (`compiler/grammar/cell.pest`), its AST, and the parser between them.
 //!
 //! [`parser`] holds the entry points; `lower` turns pest's tree into the AST, `errors`
 //! words syntax errors, `recover` parses a broken file item by item, and `limits` and

@@ -1,7 +1,7 @@
 //! Parsing: the entry points from `.cell` text to the [`ast`](super::ast).
 //!
 //! The text is checked against the size limits (`limits`), parsed by pest
-//! against `grammar/cell.pest`, and the parse tree lowered to the AST
+//! against `compiler/grammar/cell.pest`, and the parse tree lowered to the AST
 //! (`lower`). Syntax errors become [`Diagnostic`]s
 //! (`errors`); a file that does not parse is cut into its items and each
 //! parsed alone (`recover`), so every broken item is reported and the items
@@ -19,7 +19,7 @@ use crate::diagnostics::{Diagnostic, FileId};
 pub use super::limits::{MAX_NESTING, MAX_OPERATORS};
 
 #[derive(pest_derive::Parser)]
-#[grammar = "../../grammar/cell.pest"]
+#[grammar = "../grammar/cell.pest"]
 pub(super) struct CellParser;
 
 /// Parse a whole `.cell` file. Returns the items that parsed and every syntax error.

@@ -19,7 +19,7 @@
 //!
 //! [`Workspace`] owns every buffer (assembly, LU, graph search). [`Sweep`] analyses one
 //! topology after another of one cell type with a single workspace: after the first
-//! topology of the largest size it allocates nothing (`compiler/cli/tests/analysis_alloc.rs`).
+//! topology of the largest size it allocates nothing (`cli/tests/analysis_alloc.rs`).
 
 use std::ops::Range;
 

@@ -8,7 +8,7 @@ use std::process::{Command, Output};
 
 /// The repository root (relative paths in the tests start here).
 pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
 /// Run `cellc` with `args` in the repository root.
