@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::common::{compile_with_sources, stamp, Failure, Format, Outcome};
-use cellarray_studio::trim::{trim, TrimError, TrimProblem};
+use cellarray::StateSpace;
+use cellarray_studio::trim::TrimError;
+use cellarray_studio::trim_request::{
+    trim_request, unbalanced, Hold, RequestError, TrimRequest, TrimRequestError,
+};
 
 pub const HELP: &str = "Examples:
   cellc trim examples/arm26.cell --model Arm26 --hold psi=76.4deg --hold phi=61.1deg \\
@@ -75,174 +79,153 @@ fn assignment(s: &str, what: &str) -> Result<(String, f64), Failure> {
     }
 }
 
-fn matches(pattern: &str, name: &str) -> bool {
-    match pattern.strip_prefix('*') {
-        Some(suffix) => name.ends_with(suffix),
-        None => pattern == name,
+/// `LOW,HIGH` as two numbers; NaN where the text is not that (the request refuses it in
+/// its turn, and [`request_error`] words why).
+fn bounds(text: &str) -> (f64, f64) {
+    let parts: Vec<&str> = text.split(',').collect();
+    match parts[..] {
+        [a, b] => (
+            a.trim().parse().unwrap_or(f64::NAN),
+            b.trim().parse().unwrap_or(f64::NAN),
+        ),
+        _ => (f64::NAN, f64::NAN),
     }
 }
 
-pub fn run(args: TrimArgs) -> Outcome {
-    let c = compile_with_sources(&args.file, Some(&args.model))?;
-    let ss = stamp(&args.file, &c, &args.model)?;
+/// The request's error in the CLI's words (`args` gives the arguments as typed).
+fn request_error(e: RequestError, args: &TrimArgs, req: &TrimRequest, ss: &StateSpace) -> Failure {
+    let model = &ss.model;
     let mech = &ss.mechanism;
-    // held states
-    let mut held: Vec<(usize, f64)> = Vec::new();
-    let mut hold = |s: usize, v: f64, what: &str| {
-        if held.iter().any(|h| h.0 == s) {
-            return Err(user(format!("--hold: `{what}` is held twice")));
-        }
-        held.push((s, v));
-        Ok(())
-    };
-    for (name, v) in crate::moment_arms::postures("--hold", &args.hold, 1.0)? {
-        let h = format!("{name}={v}");
-        // limits are shown in degrees where the posture was given in degrees
-        let deg = args.hold.iter().flat_map(|w| w.split(',')).any(|a| {
-            a.trim_start().starts_with(&format!("{name}=")) && a.trim_end().ends_with("deg")
-        });
-        if let Some(k) = mech.names.iter().position(|n| *n == name) {
-            if let Some(&(_, lo, hi)) = mech.limits.iter().find(|l| l.0 == k) {
-                if v < lo || v > hi {
-                    let show = |x: f64| {
-                        if deg {
-                            format!("{:.1}°", x.to_degrees())
-                        } else {
-                            format!("{x}")
-                        }
-                    };
-                    return Err(user(format!(
-                        "--hold `{name}`: outside the limits of `{name}`, [{}, {}]",
-                        show(lo),
-                        show(hi)
-                    )));
+    let msg = match e {
+        RequestError::HeldTwice { name } => format!("--hold: `{name}` is held twice"),
+        RequestError::OutsideLimits { k, lo, hi } => {
+            let h = &req.hold[k];
+            let show = |x: f64| {
+                if h.degrees {
+                    format!("{:.1}°", x.to_degrees())
+                } else {
+                    format!("{x}")
                 }
-            }
-            let (q, rate) = mech.coords[k];
-            hold(q, v, &name)?;
-            hold(rate, 0.0, &format!("{name}.rate"))?;
-        } else if let Some(s) = ss.states.iter().position(|n| *n == name) {
-            hold(s, v, &name)?;
-        } else {
+            };
+            format!(
+                "--hold `{}`: outside the limits of `{}`, [{}, {}]",
+                h.name,
+                h.name,
+                show(lo),
+                show(hi)
+            )
+        }
+        RequestError::UnknownHold { k } => {
+            let h = &req.hold[k];
             let coords = if mech.names.is_empty() {
                 String::new()
             } else {
                 format!("coordinates {}; ", mech.names.join(", "))
             };
-            return Err(user(format!(
-                "--hold `{h}`: {} has no coordinate or state `{name}` ({coords}states {})",
-                ss.model,
+            format!(
+                "--hold `{}={}`: {model} has no coordinate or state `{}` ({coords}states {})",
+                h.name,
+                h.value,
+                h.name,
                 ss.states.join(", ")
-            )));
+            )
         }
-    }
-    if held.is_empty() {
-        return Err(user(
-            "nothing to hold: give the posture with --hold NAME=VALUE".to_string(),
-        ));
-    }
-    // bounds and free inputs
-    let parts: Vec<&str> = args.bounds.split(',').collect();
-    let (lo, hi) = match parts[..] {
-        [a, b] => match (a.trim().parse::<f64>(), b.trim().parse::<f64>()) {
-            (Ok(a), Ok(b)) if a.is_finite() && b.is_finite() && a <= b => (a, b),
-            _ => {
-                return Err(user(format!(
-                    "--bounds `{}`: expected LOW,HIGH with finite LOW <= HIGH",
-                    args.bounds
-                )))
+        RequestError::NothingHeld => {
+            "nothing to hold: give the posture with --hold NAME=VALUE".to_string()
+        }
+        RequestError::BadBounds => format!(
+            "--bounds `{}`: expected LOW,HIGH{}",
+            args.bounds,
+            if args.bounds.split(',').count() == 2 {
+                " with finite LOW <= HIGH"
+            } else {
+                ", e.g. 0,1"
             }
-        },
-        _ => {
-            return Err(user(format!(
-                "--bounds `{}`: expected LOW,HIGH, e.g. 0,1",
-                args.bounds
-            )))
+        ),
+        RequestError::NoMatch { k } => format!(
+            "--free `{}`: matches no input of {model} (its inputs: {})",
+            req.free[k],
+            ss.inputs.join(", ")
+        ),
+        RequestError::NoFree => {
+            "no free inputs: name the inputs the solve may choose with --free".to_string()
+        }
+        RequestError::BadUDes => "--u-des must be a finite number".to_string(),
+        RequestError::UnknownInput { k } => format!(
+            "--input `{}`: {model} has no input `{}` (its inputs: {})",
+            args.input[k],
+            req.inputs[k].0,
+            ss.inputs.join(", ")
+        ),
+        RequestError::AlsoFree { k } => format!(
+            "--input `{}`: `{}` is also --free; give it one role",
+            args.input[k], req.inputs[k].0
+        ),
+        RequestError::UnknownParam { k } => {
+            let names: Vec<&str> = ss.params.iter().map(|p| p.0.as_str()).collect();
+            format!(
+                "--param `{}`: {model} has no tunable param `{}` (its params: {})",
+                args.param[k],
+                req.params[k].0,
+                names.join(", ")
+            )
         }
     };
-    let mut free: Vec<(usize, f64, f64)> = Vec::new();
-    for pat in args.free.iter().flat_map(|f| f.split(',')) {
-        let pat = pat.trim();
-        let hits: Vec<usize> = (0..ss.inputs.len())
-            .filter(|&i| matches(pat, &ss.inputs[i]))
-            .collect();
-        if hits.is_empty() {
-            return Err(user(format!(
-                "--free `{pat}`: matches no input of {} (its inputs: {})",
-                ss.model,
-                ss.inputs.join(", ")
-            )));
-        }
-        for i in hits {
-            if !free.iter().any(|f| f.0 == i) {
-                free.push((i, lo, hi));
-            }
-        }
+    user(msg)
+}
+
+pub fn run(args: TrimArgs) -> Outcome {
+    let c = compile_with_sources(&args.file, Some(&args.model))?;
+    let ss = stamp(&args.file, &c, &args.model)?;
+    let mut hold = Vec::new();
+    for (name, value) in crate::moment_arms::postures("--hold", &args.hold, 1.0)? {
+        // limits are shown in degrees where the posture was given in degrees
+        let degrees = args.hold.iter().flat_map(|w| w.split(',')).any(|a| {
+            a.trim_start().starts_with(&format!("{name}=")) && a.trim_end().ends_with("deg")
+        });
+        hold.push(Hold {
+            name,
+            value,
+            degrees,
+        });
     }
-    if free.is_empty() {
-        return Err(user(
-            "no free inputs: name the inputs the solve may choose with --free".to_string(),
-        ));
-    }
-    if !args.u_des.is_finite() {
-        return Err(user("--u-des must be a finite number".to_string()));
-    }
-    let mut u = vec![0.0; ss.inputs.len()];
-    for a in &args.input {
-        let (name, v) = assignment(a, "--input")?;
-        let Some(i) = ss.inputs.iter().position(|n| *n == name) else {
-            return Err(user(format!(
-                "--input `{a}`: {} has no input `{name}` (its inputs: {})",
-                ss.model,
-                ss.inputs.join(", ")
-            )));
-        };
-        if free.iter().any(|f| f.0 == i) {
-            return Err(user(format!(
-                "--input `{a}`: `{name}` is also --free; give it one role"
-            )));
-        }
-        u[i] = v;
-    }
-    let mut params = ss.param_defaults();
-    for a in &args.param {
-        let (name, v) = assignment(a, "--param")?;
-        let Some(i) = ss.params.iter().position(|p| p.0 == name) else {
-            let names: Vec<&str> = ss.params.iter().map(|p| p.0.as_str()).collect();
-            return Err(user(format!(
-                "--param `{a}`: {} has no tunable param `{name}` (its params: {})",
-                ss.model,
-                names.join(", ")
-            )));
-        };
-        params[i] = v;
-    }
-    let problem = TrimProblem {
-        held,
-        free,
-        u,
+    let inputs = args
+        .input
+        .iter()
+        .map(|a| assignment(a, "--input"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let params = args
+        .param
+        .iter()
+        .map(|a| assignment(a, "--param"))
+        .collect::<Result<Vec<_>, _>>()?;
+    let req = TrimRequest {
+        hold,
+        free: args
+            .free
+            .iter()
+            .flat_map(|f| f.split(','))
+            .map(|p| p.trim().to_string())
+            .collect(),
+        bounds: bounds(&args.bounds),
         u_des: args.u_des,
+        inputs,
         params,
     };
-    let t = match trim(&ss, &problem) {
+    let done = match trim_request(&ss, &req) {
         Ok(t) => t,
-        Err(TrimError::Infeasible { state, residual, u }) => {
-            let what = match mech.coords.iter().position(|c| c.1 == state) {
-                Some(k) => format!(
-                    "the generalized force about `{}` cannot be balanced",
-                    mech.names[k]
-                ),
-                None => format!(
-                    "the derivative of `{}` cannot be made zero",
-                    ss.states[state]
-                ),
-            };
+        Err(TrimRequestError::Request(e)) => return Err(request_error(e, &args, &req, &ss)),
+        Err(TrimRequestError::Solve(TrimError::Infeasible { state, residual, u })) => {
+            let (lo, hi) = req.bounds;
             eprintln!(
-                "error: no inputs in [{lo}, {hi}] hold {} at rest: {what} (it stays {residual:.3e})",
-                ss.model
+                "error: no inputs in [{lo}, {hi}] hold {} at rest: {} (it stays {residual:.3e})",
+                ss.model,
+                unbalanced(&ss, state)
             );
-            let best: Vec<String> = problem
-                .free
+            let best: Vec<String> = req
+                .problem(&ss)
+                .map(|p| p.free)
+                .unwrap_or_default()
                 .iter()
                 .map(|&(i, _, _)| format!("{} = {:.4}", ss.inputs[i], u[i]))
                 .collect();
@@ -250,40 +233,18 @@ pub fn run(args: TrimArgs) -> Outcome {
             eprintln!("  = help: a posture nearer the middle of the range, or wider --bounds");
             return Err(Failure::User);
         }
-        Err(TrimError::NotFinite { state }) => {
+        Err(TrimRequestError::Solve(TrimError::NotFinite { state })) => {
             return Err(user(format!(
                 "the derivative of `{}` is not finite at the posture or along the solve",
                 ss.states[state]
             )))
         }
     };
+    let (problem, t) = (&done.problem, &done.trim);
     let mut out = String::new();
     match args.format {
         Format::Json => {
-            let obj = |names: &[String], v: &[f64]| {
-                serde_json::Value::Object(
-                    names
-                        .iter()
-                        .zip(v)
-                        .map(|(n, x)| (n.clone(), serde_json::json!(x)))
-                        .collect(),
-                )
-            };
-            let free: Vec<&String> = problem.free.iter().map(|f| &ss.inputs[f.0]).collect();
-            let at: Vec<&String> = t.at_bounds.iter().map(|&k| free[k]).collect();
-            let j = serde_json::json!({
-                "model": ss.model,
-                "inputs": obj(&ss.inputs, &t.u),
-                "states": obj(&ss.states, &t.x),
-                "free": free,
-                "at_bounds": at,
-                "u_des": args.u_des,
-                "objective": t.objective,
-                "residual": t.residual,
-                "residual_state": ss.states[t.residual_state],
-                "iterations": t.iterations,
-            });
-            out.push_str(&serde_json::to_string_pretty(&j).unwrap_or_default());
+            out.push_str(&serde_json::to_string_pretty(&done.to_json(&ss)).unwrap_or_default());
             out.push('\n');
         }
         Format::Text => {

@@ -5,14 +5,15 @@
 //! the model under those commands from rest at the first EP.
 //!
 //! Naming convention (that of `examples/arm26.cell`): muscle `M` has the inputs `M.u` and
-//! `M.lambda` and the state `M.lCE`; a coordinate `q` has the states `q.q` and `q.rate`; the
-//! reflex gain is the tunable param `kp`.
+//! `M.lambda` and the state `M.lCE`; the reflex gain is the tunable param `kp`. The EPs'
+//! coordinates are resolved as `cellc trim` resolves them ([`crate::trim_request`]).
 
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
 
-use crate::trim::{trim, Trim, TrimError, TrimProblem};
+use crate::trim::{trim, Trim, TrimError};
+use crate::trim_request::{Hold, RequestError, TrimRequest};
 
 /// One equilibrium point: coordinates held at values (rad or m), the co-contraction level
 /// (the desired stimulation of every muscle) and the time the controller switches to it.
@@ -31,13 +32,6 @@ pub struct Commands {
     pub rests: Vec<Trim>,
 }
 
-fn index(names: &[String], name: &str, what: &str, model: &str) -> Result<usize, String> {
-    names
-        .iter()
-        .position(|n| n == name)
-        .ok_or_else(|| format!("{model} has no {what} `{name}`"))
-}
-
 /// The rest point of every EP (stimulations in [0, 1], the other inputs 0, params `params`).
 pub fn commands(
     ss: &StateSpace,
@@ -53,32 +47,30 @@ pub fn commands(
     }
     let mut rests = Vec::new();
     for (k, ep) in eps.iter().enumerate() {
-        let mut held = Vec::new();
-        for (q, v) in &ep.posture {
-            held.push((
-                index(&ss.states, &format!("{q}.q"), "coordinate", &ss.model)?,
-                *v,
-            ));
-            held.push((
-                index(&ss.states, &format!("{q}.rate"), "coordinate", &ss.model)?,
-                0.0,
-            ));
-        }
-        let mut free = Vec::new();
-        for m in muscles {
-            free.push((
-                index(&ss.inputs, &format!("{m}.u"), "input", &ss.model)?,
-                0.0,
-                1.0,
-            ));
-        }
-        let p = TrimProblem {
-            held,
-            free,
-            u: vec![0.0; ss.inputs.len()],
+        let req = TrimRequest {
+            hold: ep
+                .posture
+                .iter()
+                .map(|(q, v)| Hold {
+                    name: q.clone(),
+                    value: *v,
+                    degrees: false,
+                })
+                .collect(),
+            free: muscles.iter().map(|m| format!("{m}.u")).collect(),
+            bounds: (0.0, 1.0),
             u_des: ep.u_des,
-            params: params.to_vec(),
+            inputs: Vec::new(),
+            params: Vec::new(),
         };
+        let mut p = req.problem(ss).map_err(|e| match e {
+            RequestError::UnknownHold { k } => {
+                format!("{} has no coordinate `{}`", ss.model, req.hold[k].name)
+            }
+            RequestError::NoMatch { k } => format!("{} has no input `{}`", ss.model, req.free[k]),
+            e => format!("EP {}: {e:?}", k + 1),
+        })?;
+        p.params = params.to_vec();
         let t = trim(ss, &p).map_err(|e| match e {
             TrimError::Infeasible {
                 state, residual, ..

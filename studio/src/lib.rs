@@ -25,6 +25,7 @@ pub mod hierarchy;
 pub mod moment_arms;
 pub mod sweep;
 pub mod trim;
+pub mod trim_request;
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;
