@@ -4,6 +4,9 @@
 //! labelled source spans, help and notes). [`SourceMap`] owns the text of every file so that
 //! [`SourceMap::render`] can show `file:line:col`, the source line and a caret through
 //! codespan-reporting. Nothing here panics on any span: out-of-range spans are clamped.
+//! Every code, with its title, explanation and an example, is listed in [`catalogue`].
+
+pub mod catalogue;
 
 use codespan_reporting::diagnostic as cs;
 use codespan_reporting::files::SimpleFiles;
@@ -47,7 +50,7 @@ pub struct Label {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Diagnostic {
     pub severity: Severity,
-    /// Stable code (`E0xxx`), listed in the README's error catalogue.
+    /// Stable code (`E0xxx`, `W0xxx`), listed in [`catalogue`].
     pub code: &'static str,
     pub message: String,
     pub labels: Vec<Label>,
