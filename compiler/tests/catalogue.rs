@@ -1,6 +1,8 @@
 //! The error catalogue (`cellc::diagnostics::catalogue`) against the code: every code
 //! literal of the sources is catalogued and every entry is used; every entry's example
-//! raises exactly its code (compiled, or stamped for what only stamping finds).
+//! raises exactly its code (compiled, or stamped for what only stamping finds); the README's
+//! table is the catalogue's (`UPDATE_GOLDEN=1 cargo test -p cellc --test catalogue` rewrites
+//! it between its markers).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -223,4 +225,34 @@ fn nearest_suggests_a_code_of_the_same_range() {
     assert_eq!(near("E05"), Some("E0005"));
     assert_eq!(near("hello"), None);
     assert_eq!(near(""), None);
+}
+
+// ------------------------------------------------------------------------------------------
+// the README's table
+
+const START: &str = "<!-- catalogue:start -->\n";
+const END: &str = "<!-- catalogue:end -->";
+
+#[test]
+fn the_readme_table_is_the_catalogue() {
+    let path = root().join("README.md");
+    let readme = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("README.md: {e}"));
+    let readme = readme.replace("\r\n", "\n");
+    let (Some(a), Some(b)) = (readme.find(START), readme.find(END)) else {
+        panic!("README.md has no `{}` … `{END}` block", START.trim_end());
+    };
+    let (lo, hi) = (a + START.len(), b);
+    assert!(lo <= hi, "README.md: the markers are out of order");
+    let table = catalogue::markdown_table();
+    if testkit::golden::updating() {
+        let text = format!("{}{table}{}", &readme[..lo], &readme[hi..]);
+        std::fs::write(&path, text).unwrap_or_else(|e| panic!("README.md: {e}"));
+        return;
+    }
+    assert!(
+        readme[lo..hi] == table,
+        "README.md's table differs from the catalogue (- README, + catalogue):\n{}\n\
+         If the catalogue is right, rerun with UPDATE_GOLDEN=1 and review the change (git diff).",
+        testkit::golden::diff(&readme[lo..hi], &table)
+    );
 }
