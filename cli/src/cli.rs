@@ -68,6 +68,9 @@ enum Command {
     /// An equilibrium posture: the inputs nearest a desired level that hold it at rest.
     #[command(after_help = crate::trim::HELP)]
     Trim(crate::trim::TrimArgs),
+    /// Explain an error code (what it means, how to fix it, a model that raises it).
+    #[command(after_help = crate::explain::HELP)]
+    Explain(crate::explain::ExplainArgs),
 }
 
 pub fn run(cli: Cli) -> Outcome {
@@ -88,5 +91,6 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Draw(args) => crate::draw::run(args),
         Command::PlotDesign(args) => crate::plot_design::run(args),
         Command::Report(args) => crate::report::run(args),
+        Command::Explain(args) => crate::explain::run(args),
     }
 }

@@ -10,6 +10,7 @@ mod cli;
 mod common;
 mod draw;
 mod emit;
+mod explain;
 mod explore;
 mod linearize;
 mod matrices;
