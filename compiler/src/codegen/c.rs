@@ -91,10 +91,7 @@ pub fn emit(ss: &StateSpace, opts: &Options, strategy: Strategy) -> Vec<(String,
     let h = format!("{p}.h");
     let d = data(ss, opts, strategy, Some(&h));
     vec![
-        (
-            h,
-            render(include_str!("../../templates/c/model.h.hbs"), &d),
-        ),
+        (h, render(include_str!("../../templates/c/model.h.hbs"), &d)),
         (
             format!("{p}.c"),
             render(include_str!("../../templates/c/model.c.hbs"), &d),
