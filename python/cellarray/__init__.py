@@ -26,12 +26,13 @@ from typing import Any, Callable, Iterator, Mapping, Optional, Sequence, Union
 import numpy as np
 
 from . import _native
-from ._native import CompileError, LimitWarning, SimulationError
+from ._native import CompileError, LimitWarning, SimulationError, TrimInfeasible
 
 __all__ = [
     "CompileError",
     "SimulationError",
     "LimitWarning",
+    "TrimInfeasible",
     "Model",
     "Result",
     "load",
@@ -237,6 +238,47 @@ class Model:
             pmf = _finite("pmf", pmf)
         return json.loads(self._native.analyze(pmf))
 
+    def trim(
+        self,
+        hold: Mapping,
+        free: Union[str, Sequence[str]],
+        *,
+        bounds: tuple = (0.0, 1.0),
+        u_des: float = 0.0,
+        inputs: Optional[Mapping] = None,
+        params: Optional[Mapping] = None,
+    ) -> dict:
+        """An equilibrium posture, as ``cellc trim``: the coordinates (or states) in ``hold``
+        held at their values (a number, or a text in degrees such as ``"76.4deg"``; a
+        coordinate's rate is held at 0), every other state where its derivative vanishes, and
+        the ``free`` inputs (names or ``"*.u"``-style patterns) within ``bounds`` chosen
+        nearest ``u_des``: min Σ (u_i − u_des)². ``inputs`` fixes other inputs (default 0),
+        ``params`` sets tunable params. Returns the dict of ``cellc trim --format json``
+        (``"inputs"``, ``"states"``, ``"free"``, ``"at_bounds"``, ``"objective"``,
+        ``"residual"``…), which ``simulate(x0=…)`` takes. Raises :class:`TrimInfeasible` when
+        no inputs in the bounds hold the posture, ``KeyError`` for an unknown name and
+        ``ValueError`` for a value out of range (a coordinate outside its limits)."""
+        if not isinstance(hold, Mapping):
+            raise TypeError(f"hold must be a dict of coordinate or state names to values, not {type(hold).__name__}")
+        held = []
+        for k, v in hold.items():
+            _check_str("a held name", k)
+            name, value, deg = _start_value(k, v, "hold")
+            held.append((name, value, deg))
+        if isinstance(free, str):
+            free = [free]
+        for f in free:
+            _check_str("a free input", f)
+        try:
+            lo, hi = bounds
+        except (TypeError, ValueError):
+            raise ValueError(f"bounds must be two numbers (low, high), not {bounds!r}") from None
+        lo, hi = _finite("bounds[0]", lo), _finite("bounds[1]", hi)
+        u_des = _finite("u_des", u_des)
+        fixed = [(str(k), _finite(f"inputs[{k!r}]", v)) for k, v in (inputs or {}).items()]
+        ps = [(str(k), _finite(f"params[{k!r}]", v)) for k, v in (params or {}).items()]
+        return json.loads(self._native.trim(held, [f.strip() for f in free], (lo, hi), u_des, fixed, ps))
+
     def topology(self) -> Optional[str]:
         """This array's fingerprint (``None`` when it is not layered)."""
         fp = self._native.topology()
@@ -383,7 +425,7 @@ class Model:
         return [(self.inputs.index(name), spec) for name, spec in specs.items()]
 
 
-def _start_value(name: str, v: Any) -> tuple:
+def _start_value(name: str, v: Any, what: str = "x0") -> tuple:
     """``(name, value, in degrees)`` of one start value: a number, or a text such as
     ``"76.4deg"`` (degrees) or ``"1.3rad"``; finiteness and limits are checked natively."""
     if isinstance(v, str):
@@ -394,9 +436,9 @@ def _start_value(name: str, v: Any) -> tuple:
                     return (name, float(text[: -len(suffix)]) * scale, deg)
                 except ValueError:
                     break
-        raise ValueError(f"x0: state `{name}`: {v!r} is not a number (a text value is degrees, '76.4deg', or radians, '1.3rad')")
+        raise ValueError(f"{what}: state `{name}`: {v!r} is not a number (a text value is degrees, '76.4deg', or radians, '1.3rad')")
     if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-        raise TypeError(f"x0: state `{name}` must be a number, not {type(v).__name__}")
+        raise TypeError(f"{what}: state `{name}` must be a number, not {type(v).__name__}")
     return (name, float(v), False)
 
 

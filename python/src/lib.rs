@@ -41,6 +41,15 @@ create_exception!(
 );
 create_exception!(
     cellarray._native,
+    TrimInfeasible,
+    PyValueError,
+    "No inputs within the bounds hold the posture at rest: the message names the coordinate \
+     whose generalized force (or the state whose derivative) stays unbalanced and the nearest \
+     point found."
+);
+
+create_exception!(
+    cellarray._native,
     LimitWarning,
     pyo3::exceptions::PyUserWarning,
     "A coordinate left its joint limits during a run (the first time for each coordinate: \
@@ -159,6 +168,74 @@ fn build(c: Compilation, shown: &str, model: &str) -> PyResult<NativeModel> {
         files: files_read(&c.sources),
         warnings,
     })
+}
+
+/// A trim request's error in Python's words: the argument (`hold`, `free`, `bounds`,
+/// `u_des`, `inputs`, `params`) and what is wrong with it; an unknown name is a `KeyError`.
+fn request_error(
+    e: &cellarray_studio::trim_request::RequestError,
+    req: &cellarray_studio::trim_request::TrimRequest,
+    ss: &StateSpace,
+) -> PyErr {
+    use cellarray_studio::trim_request::RequestError as E;
+    let model = &ss.model;
+    let mech = &ss.mechanism;
+    match e {
+        E::HeldTwice { name } => PyValueError::new_err(format!("hold: `{name}` is held twice")),
+        E::OutsideLimits { k, lo, hi } => {
+            let h = &req.hold[*k];
+            let show = |x: f64| match h.degrees {
+                true => format!("{:.1}°", x.to_degrees()),
+                false => format!("{x}"),
+            };
+            PyValueError::new_err(format!(
+                "hold: `{}` is outside the limits of `{}`, [{}, {}]",
+                h.name,
+                h.name,
+                show(*lo),
+                show(*hi)
+            ))
+        }
+        E::UnknownHold { k } => PyKeyError::new_err(format!(
+            "hold: {model} has no coordinate or state `{}` (coordinates: {}; states: {})",
+            req.hold[*k].name,
+            mech.names.join(", "),
+            ss.states.join(", ")
+        )),
+        E::NothingHeld => PyValueError::new_err(
+            "hold: nothing to hold; give the posture, e.g. hold={\"psi\": \"76.4deg\"}",
+        ),
+        E::BadBounds => PyValueError::new_err(format!(
+            "bounds must be two finite numbers (low, high) with low <= high, not {:?}",
+            req.bounds
+        )),
+        E::NoMatch { k } => PyKeyError::new_err(format!(
+            "free: `{}` matches no input of {model} (its inputs: {})",
+            req.free[*k],
+            ss.inputs.join(", ")
+        )),
+        E::NoFree => PyValueError::new_err(
+            "free: no free inputs; name the inputs the solve may choose, e.g. free=\"*.u\"",
+        ),
+        E::BadUDes => PyValueError::new_err("u_des must be a finite number"),
+        E::UnknownInput { k } => PyKeyError::new_err(format!(
+            "inputs: {model} has no input `{}` (its inputs: {})",
+            req.inputs[*k].0,
+            ss.inputs.join(", ")
+        )),
+        E::AlsoFree { k } => PyValueError::new_err(format!(
+            "inputs: `{}` is also free; give it one role",
+            req.inputs[*k].0
+        )),
+        E::UnknownParam { k } => {
+            let names: Vec<&str> = ss.params.iter().map(|p| p.0.as_str()).collect();
+            PyKeyError::new_err(format!(
+                "params: {model} has no tunable param `{}` (its params: {})",
+                req.params[*k].0,
+                names.join(", ")
+            ))
+        }
+    }
 }
 
 /// Every file a compilation read, `(absolute path, text)`, the first being the model's own
@@ -637,6 +714,69 @@ impl NativeModel {
         Ok(d)
     }
 
+    /// An equilibrium posture (`cellc trim`): `hold` as `(name, value, given in degrees)`,
+    /// `free` input names or `*suffix` patterns, the bounds, the desired level, fixed inputs
+    /// and params by name; the posture JSON text that `cellc trim --format json` prints.
+    #[pyo3(signature = (hold, free, bounds, u_des, inputs, params))]
+    #[allow(clippy::too_many_arguments)]
+    fn trim(
+        &self,
+        py: Python<'_>,
+        hold: Vec<(String, f64, bool)>,
+        free: Vec<String>,
+        bounds: (f64, f64),
+        u_des: f64,
+        inputs: Vec<(String, f64)>,
+        params: Vec<(String, f64)>,
+    ) -> PyResult<String> {
+        use cellarray_studio::trim::TrimError as Solve;
+        use cellarray_studio::trim_request::{trim_request, Hold, TrimRequest, TrimRequestError};
+        let ss = &self.ss;
+        let req = TrimRequest {
+            hold: hold
+                .into_iter()
+                .map(|(name, value, degrees)| Hold {
+                    name,
+                    value,
+                    degrees,
+                })
+                .collect(),
+            free,
+            bounds,
+            u_des,
+            inputs,
+            params,
+        };
+        match py.detach(|| trim_request(ss, &req)) {
+            Ok(t) => Ok(t.to_json(ss).to_string()),
+            Err(TrimRequestError::Request(e)) => Err(request_error(&e, &req, ss)),
+            Err(TrimRequestError::Solve(Solve::Infeasible { state, residual, u })) => {
+                let best: Vec<String> = req
+                    .problem(ss)
+                    .map(|p| p.free)
+                    .unwrap_or_default()
+                    .iter()
+                    .map(|&(i, _, _)| format!("{} = {:.4}", ss.inputs[i], u[i]))
+                    .collect();
+                Err(TrimInfeasible::new_err(format!(
+                    "no inputs in [{}, {}] hold {} at rest: {} (it stays {residual:.3e}); the \
+                     nearest point found: {}",
+                    bounds.0,
+                    bounds.1,
+                    ss.model,
+                    cellarray_studio::trim_request::unbalanced(ss, state),
+                    best.join(", ")
+                )))
+            }
+            Err(TrimRequestError::Solve(Solve::NotFinite { state })) => {
+                Err(PyValueError::new_err(format!(
+                    "the derivative of `{}` is not finite at the posture or along the solve",
+                    ss.states[state]
+                )))
+            }
+        }
+    }
+
     /// The static, stochastic and robustness analysis as the JSON text of `cellc analyze`.
     #[pyo3(signature = (pmf))]
     fn analyze(&self, py: Python<'_>, pmf: Option<f64>) -> PyResult<String> {
@@ -876,6 +1016,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CompileError", py.get_type::<CompileError>())?;
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("LimitWarning", py.get_type::<LimitWarning>())?;
+    m.add("TrimInfeasible", py.get_type::<TrimInfeasible>())?;
     m.add_class::<NativeModel>()?;
     m.add_class::<Topologies>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
