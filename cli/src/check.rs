@@ -5,7 +5,7 @@ use cellc::diagnostics::plural;
 use std::io::Write;
 use std::path::PathBuf;
 
-use crate::common::{compile_with_sources, print_stamp_error, Failure, Outcome};
+use crate::common::{color, compile_with_sources, Failure, Outcome};
 
 pub const HELP: &str = "Example:\n  cellc check examples/thesis6.cell\n\n\
                         Prints one line per array (cells, masses, control inputs, states) and exits 0,\n\
@@ -36,7 +36,7 @@ pub fn run(args: CheckArgs) -> Outcome {
         failed += 1;
         match e.diagnostic.as_deref() {
             Some(d) if seen.contains(d) => continue,
-            Some(_) => print_stamp_error(&file, &c, &e),
+            Some(d) => eprint!("{}", c.sources.render(std::slice::from_ref(d), color())),
             None => eprintln!("error: {}: model `{name}`: {e}", file.display()),
         }
         seen.extend(e.diagnostic.map(|d| *d));

@@ -1,7 +1,6 @@
 //! What the subcommands share: the failure type, the one output format, compiling a file
 //! with its sources kept, stamping with located errors, and printing a state space.
 
-use cellc::diagnostics::plural;
 use std::io::{IsTerminal, Write};
 use std::path::Path;
 
@@ -52,7 +51,7 @@ pub fn compile_with_sources(file: &Path, model: Option<&str>) -> Result<Compiled
     }
     if c.has_errors() {
         let n = c.errors().count();
-        eprintln!("error: {} has {n} error{}", file.display(), plural(n));
+        eprintln!("{}", cellc::driver::summary(&file.display().to_string(), n));
         return Err(Failure::User);
     }
     match c.module {
@@ -68,20 +67,13 @@ pub fn compile_with_sources(file: &Path, model: Option<&str>) -> Result<Compiled
 /// diagnostic where the cause is one place in the source, else `file: message`.
 pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::StateSpace, Failure> {
     cellc::stamp::stamp(&c.module, name).map_err(|e| {
-        print_stamp_error(file, c, &e);
-        if e.diagnostic.is_some() {
-            eprintln!("error: {} has 1 error (in model `{name}`)", file.display());
-        }
+        let shown = file.display().to_string();
+        eprint!(
+            "{}",
+            cellc::driver::stamp_failure(&c.sources, &e, &shown, name, color())
+        );
         Failure::User
     })
-}
-
-/// A stamping error: its located diagnostic rendered, else `file: message`.
-pub fn print_stamp_error(file: &Path, c: &Compiled, e: &cellc::stamp::StampError) {
-    match e.diagnostic.as_deref() {
-        Some(d) => eprint!("{}", c.sources.render(std::slice::from_ref(d), color())),
-        None => eprintln!("error: {}: {e}", file.display()),
-    }
 }
 
 /// The topology of array `name` in `file`, or a message listing the file's arrays.

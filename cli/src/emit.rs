@@ -1,6 +1,5 @@
 //! `cellc emit`: write a model as Rust, C, or an FMI 2.0 source FMU.
 
-use cellc::diagnostics::plural;
 use std::path::{Path, PathBuf};
 
 use cellc::codegen::{self, Options};
@@ -84,25 +83,13 @@ pub fn run(args: EmitArgs) -> Outcome {
             emitted
         }
         Err(e) => {
-            let shown = c.render_error(&e, color());
-            match &e {
-                EmitError::Source { count } => {
-                    eprint!("{}", shown.unwrap_or_default());
-                    eprintln!("error: {file} has {count} error{}", plural(*count));
-                }
-                EmitError::Stamp(stamp_error) => {
-                    if !c.diagnostics.is_empty() {
-                        eprint!("{}", c.render_for(&args.model, color()));
-                    }
-                    match shown {
-                        Some(shown) => {
-                            eprint!("{shown}");
-                            eprintln!("error: {file} has 1 error (in model `{}`)", args.model);
-                        }
-                        None => eprintln!("error: {file}: {stamp_error}"),
-                    }
-                }
+            if matches!(e, EmitError::Stamp(_)) {
+                eprint!("{}", c.warnings_for(&args.model, color()));
             }
+            eprint!(
+                "{}",
+                c.failure_text(&e, &file.to_string(), &args.model, color())
+            );
             return Err(Failure::User);
         }
     };

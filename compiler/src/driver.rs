@@ -1,7 +1,9 @@
-//! Entry points shared by the CLI and the proc macro: read a file or a string, parse, check,
-//! and hand back the checked module with every diagnostic and the sources to render them; and
-//! [`emit`], the one pipeline behind `cellc emit` and `cellarray!` (compile → stamp →
-//! generate), whose failures are rendered by [`Compilation::render_error`].
+//! Entry points shared by the CLI, the Python package and the proc macro: read a file or a
+//! string, parse, check, and hand back the checked module with every diagnostic and the
+//! sources to render them; [`load`] (compile → stamp), what every command on one model starts
+//! from, with its failures worded once ([`Compilation::failure_text`], [`stamp_failure`],
+//! [`summary`]); and [`emit`], the one pipeline behind `cellc emit` and `cellarray!`
+//! (compile → stamp → generate), whose located part [`Compilation::render_error`] renders.
 
 use std::path::Path;
 
@@ -56,6 +58,29 @@ impl Compilation {
             .cloned()
             .collect();
         self.sources.render(&shown, color)
+    }
+
+    /// The warnings that matter to a command on model `model` ([`Compilation::render_for`]),
+    /// or nothing when there are none.
+    pub fn warnings_for(&self, model: &str, color: bool) -> String {
+        if self.diagnostics.is_empty() {
+            String::new()
+        } else {
+            self.render_for(model, color)
+        }
+    }
+
+    /// What a front end shows when [`load`] or [`emit`] of model `model` from the file shown
+    /// as `shown` fails: for errors in the source, every diagnostic and the summary line
+    /// ([`summary`]); for a stamping error, [`stamp_failure`]. The warnings shown before a
+    /// stamping error are [`Compilation::warnings_for`]'s.
+    pub fn failure_text(&self, e: &EmitError, shown: &str, model: &str, color: bool) -> String {
+        match e {
+            EmitError::Source { count } => {
+                format!("{}{}\n", self.render(color), summary(shown, *count))
+            }
+            EmitError::Stamp(e) => stamp_failure(&self.sources, e, shown, model, color),
+        }
     }
 
     /// What a failure of [`emit`] shows besides its one-line summary: for errors in the
@@ -129,15 +154,37 @@ pub enum EmitError {
     Stamp(StampError),
 }
 
-/// Compile, stamp model `model` and write it with `target`'s generator: what `cellc emit`
-/// and `cellarray!` both run. The compilation comes back either way, for its diagnostics
-/// (warnings too) and the sources they point into.
-pub fn emit(
-    input: Input<'_>,
+/// The summary line of a file with `count` errors: `error: FILE has N errors`.
+pub fn summary(shown: &str, count: usize) -> String {
+    format!(
+        "error: {shown} has {count} error{}",
+        crate::diagnostics::plural(count)
+    )
+}
+
+/// What a front end shows for model `model` that cannot be stamped: its located diagnostic
+/// and `error: FILE has 1 error (in model `M`)`, or `error: FILE: MESSAGE` when no one place
+/// in the source is the cause. Ends with a newline.
+pub fn stamp_failure(
+    sources: &SourceMap,
+    e: &StampError,
+    shown: &str,
     model: &str,
-    target: Target<'_>,
-    opts: &Options,
-) -> (Compilation, Result<Emitted, EmitError>) {
+    color: bool,
+) -> String {
+    match e.diagnostic.as_deref() {
+        Some(d) => format!(
+            "{}error: {shown} has 1 error (in model `{model}`)\n",
+            sources.render(std::slice::from_ref(d), color)
+        ),
+        None => format!("error: {shown}: {e}\n"),
+    }
+}
+
+/// Compile and stamp model `model`: what every command on one model starts from. The
+/// compilation comes back either way, for its diagnostics (warnings too) and the sources
+/// they point into.
+pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, EmitError>) {
     let c = match input {
         Input::File(path) => compile_file(path),
         Input::Text {
@@ -147,18 +194,29 @@ pub fn emit(
             path,
         } => compile_str_in(name, text, dir, path),
     };
-    let result =
-        match &c.module {
-            Some(m) if !c.has_errors() => crate::stamp::stamp(m, model)
-                .map_err(EmitError::Stamp)
-                .map(|ss| Emitted {
-                    generated: generate(&ss, target, opts),
-                    state_space: ss,
-                }),
-            _ => Err(EmitError::Source {
-                count: c.errors().count(),
-            }),
-        };
+    let result = match &c.module {
+        Some(m) if !c.has_errors() => crate::stamp::stamp(m, model).map_err(EmitError::Stamp),
+        _ => Err(EmitError::Source {
+            count: c.errors().count(),
+        }),
+    };
+    (c, result)
+}
+
+/// Compile, stamp model `model` and write it with `target`'s generator: what `cellc emit`
+/// and `cellarray!` both run. The compilation comes back either way, for its diagnostics
+/// (warnings too) and the sources they point into.
+pub fn emit(
+    input: Input<'_>,
+    model: &str,
+    target: Target<'_>,
+    opts: &Options,
+) -> (Compilation, Result<Emitted, EmitError>) {
+    let (c, result) = load(input, model);
+    let result = result.map(|ss| Emitted {
+        generated: generate(&ss, target, opts),
+        state_space: ss,
+    });
     (c, result)
 }
 

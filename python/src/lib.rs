@@ -30,7 +30,6 @@ use cellarray::{Model as _, SparseModel, StateSpace};
 use cellc::diagnostics::SourceMap;
 use cellc::topology::enumerate::{self, Enumerator};
 use cellc::topology::{canon, Fingerprint, Topology};
-use cellc::Compilation;
 
 create_exception!(
     cellarray._native,
@@ -130,38 +129,19 @@ struct NativeModel {
     warnings: String,
 }
 
-/// The located text of a compilation's errors, with the one-line summary.
-fn compile_error(c: &Compilation, shown: &str) -> PyErr {
-    let n = c.errors().count();
-    CompileError::new_err(format!(
-        "{}error: {shown} has {n} error{}",
-        c.render(false),
-        if n == 1 { "" } else { "s" }
-    ))
-}
-
-/// Model `model` of a compilation: stamped, or the located error.
-fn build(c: Compilation, shown: &str, model: &str) -> PyResult<NativeModel> {
-    if c.has_errors() {
-        return Err(compile_error(&c, shown));
-    }
-    let warnings = if c.diagnostics.is_empty() {
-        String::new()
-    } else {
-        c.render_for(model, false)
-    };
-    let Some(module) = c.module else {
-        return Err(compile_error(&c, shown));
-    };
-    let ss = cellc::stamp::stamp(&module, model).map_err(|e| {
-        CompileError::new_err(match e.diagnostic.as_deref() {
-            Some(d) => format!(
-                "{}error: {shown} has 1 error (in model `{model}`)",
-                c.sources.render(std::slice::from_ref(d), false)
-            ),
-            None => format!("{shown}: {e}"),
-        })
+/// Model `model` of `input`, compiled and stamped by the library's one `load`; a failure is
+/// a `CompileError` with the text `cellc` prints (the located diagnostics and the summary
+/// line).
+fn build(input: cellc::driver::Input<'_>, shown: &str, model: &str) -> PyResult<NativeModel> {
+    let (c, result) = cellc::driver::load(input, model);
+    let ss = result.map_err(|e| {
+        let text = c.failure_text(&e, shown, model, false);
+        CompileError::new_err(text.trim_end().to_string())
     })?;
+    let warnings = c.warnings_for(model, false);
+    let Some(module) = c.module else {
+        return Err(CompileError::new_err(cellc::driver::summary(shown, 0)));
+    };
     Ok(NativeModel {
         ss,
         module,
@@ -261,7 +241,7 @@ fn files_read(sources: &SourceMap) -> Vec<(String, String)> {
 #[pyfunction]
 fn load(py: Python<'_>, path: PathBuf, model: &str) -> PyResult<NativeModel> {
     let shown = path.display().to_string();
-    py.detach(|| build(cellc::compile_file(&path), &shown, model))
+    py.detach(|| build(cellc::driver::Input::File(&path), &shown, model))
 }
 
 /// Compile model text (`name` shown in diagnostics, imports relative to `dir`) and stamp
@@ -274,7 +254,13 @@ fn loads(
     name: &str,
     dir: PathBuf,
 ) -> PyResult<NativeModel> {
-    py.detach(|| build(cellc::compile_str_in(name, text, &dir, None), name, model))
+    let input = cellc::driver::Input::Text {
+        name,
+        text,
+        dir: &dir,
+        path: None,
+    };
+    py.detach(|| build(input, name, model))
 }
 
 /// One input's source: a runtime signal, or a Python callable of time.
