@@ -199,7 +199,6 @@ impl Signal {
     /// Parse the text form (see the module docs). `table` files are read relative to the
     /// current directory.
     pub fn parse(text: &str) -> Result<Signal, SignalError> {
-        let err = |message: String, at: usize| SignalError { message, at };
         let s = text.trim();
         let lead = text.len() - text.trim_start().len();
         if s.is_empty() {
@@ -208,6 +207,27 @@ impl Signal {
         if let Ok(v) = s.parse::<f64>() {
             return finite(v, lead).map(Signal::Const);
         }
+        Call::split(s, lead)?.build()
+    }
+}
+
+/// A `SignalError` with this message at this byte offset.
+fn err(message: String, at: usize) -> SignalError {
+    SignalError { message, at }
+}
+
+/// A signal call `name(arg, …)` split into its name and arguments, each argument with the
+/// byte offset (in the original text) where it starts.
+struct Call<'a> {
+    name: &'a str,
+    args: Vec<(&'a str, usize)>,
+    /// Where the trimmed text starts: errors about the whole call point here.
+    lead: usize,
+}
+
+impl<'a> Call<'a> {
+    /// Split the trimmed text `s` (starting at byte `lead`) into a name and arguments.
+    fn split(s: &'a str, lead: usize) -> Result<Call<'a>, SignalError> {
         let Some(open) = s.find('(') else {
             return Err(err(
                 format!("`{s}` is neither a number nor a signal like `step(0.1, 1)`"),
@@ -232,182 +252,224 @@ impl Signal {
         if !inner.trim().is_empty() || start > 0 {
             args.push((&inner[start..], base + start));
         }
-        let num = |k: usize| -> Result<f64, SignalError> {
-            let (a, at) = args[k];
-            let t = a.trim();
-            let at = at + (a.len() - a.trim_start().len());
-            match t.parse::<f64>() {
-                Ok(v) => finite(v, at),
-                Err(_) => Err(err(format!("`{t}` is not a number"), at)),
-            }
-        };
-        let arity = |lo: usize, hi: usize, form: &str| -> Result<(), SignalError> {
-            if args.len() < lo || args.len() > hi {
-                Err(err(
-                    format!(
-                        "`{name}` takes {}, as in `{form}`; got {} argument{}",
-                        if lo == hi {
-                            format!("{lo} arguments")
-                        } else {
-                            format!("{lo} to {hi} arguments")
-                        },
-                        args.len(),
-                        plural(args.len())
-                    ),
-                    lead,
-                ))
-            } else {
-                Ok(())
-            }
-        };
-        let opt = |k: usize, d: f64| -> Result<f64, SignalError> {
-            if k < args.len() {
-                num(k)
-            } else {
-                Ok(d)
-            }
-        };
-        let positive = |v: f64, k: usize, what: &str| -> Result<f64, SignalError> {
-            if v > 0.0 {
-                Ok(v)
-            } else {
-                Err(err(format!("{what} must be positive, not {v}"), args[k].1))
-            }
-        };
-        Ok(match name {
+        Ok(Call { name, args, lead })
+    }
+
+    /// Argument `k` as a finite number.
+    fn num(&self, k: usize) -> Result<f64, SignalError> {
+        let (a, at) = self.args[k];
+        let t = a.trim();
+        let at = at + (a.len() - a.trim_start().len());
+        match t.parse::<f64>() {
+            Ok(v) => finite(v, at),
+            Err(_) => Err(err(format!("`{t}` is not a number"), at)),
+        }
+    }
+
+    /// Check that the call has `lo..=hi` arguments; `form` is an example for the message.
+    fn arity(&self, lo: usize, hi: usize, form: &str) -> Result<(), SignalError> {
+        let (name, n) = (self.name, self.args.len());
+        if n < lo || n > hi {
+            Err(err(
+                format!(
+                    "`{name}` takes {}, as in `{form}`; got {} argument{}",
+                    if lo == hi {
+                        format!("{lo} arguments")
+                    } else {
+                        format!("{lo} to {hi} arguments")
+                    },
+                    n,
+                    plural(n)
+                ),
+                self.lead,
+            ))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Optional argument `k` as a number, `d` when it is absent.
+    fn opt(&self, k: usize, d: f64) -> Result<f64, SignalError> {
+        if k < self.args.len() {
+            self.num(k)
+        } else {
+            Ok(d)
+        }
+    }
+
+    /// `v` (argument `k`, called `what` in the message) if it is positive.
+    fn positive(&self, v: f64, k: usize, what: &str) -> Result<f64, SignalError> {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(err(
+                format!("{what} must be positive, not {v}"),
+                self.args[k].1,
+            ))
+        }
+    }
+
+    /// The signal this call names, its arguments checked.
+    fn build(&self) -> Result<Signal, SignalError> {
+        Ok(match self.name {
             "const" => {
-                arity(1, 1, "const(2.5)")?;
-                Signal::Const(num(0)?)
+                self.arity(1, 1, "const(2.5)")?;
+                Signal::Const(self.num(0)?)
             }
             "step" => {
-                arity(2, 2, "step(0.1, 11.1)")?;
+                self.arity(2, 2, "step(0.1, 11.1)")?;
                 Signal::Step {
-                    t0: num(0)?,
-                    v: num(1)?,
+                    t0: self.num(0)?,
+                    v: self.num(1)?,
                 }
             }
-            "ramp" => {
-                arity(3, 3, "ramp(0, 1, 5)")?;
-                let (t0, t1) = (num(0)?, num(1)?);
-                if t1 <= t0 {
-                    return Err(err(
-                        format!("the ramp must end after it starts ({t1} ≤ {t0})"),
-                        args[1].1,
-                    ));
-                }
-                Signal::Ramp { t0, t1, v: num(2)? }
-            }
-            "pulse" => {
-                arity(3, 4, "pulse(1.0, 0.5, 11.1)")?;
-                let period = positive(num(0)?, 0, "the period")?;
-                let width = num(1)?;
-                if !(0.0..=period).contains(&width) {
-                    return Err(err(
-                        format!("the width must lie between 0 and the period ({period})"),
-                        args[1].1,
-                    ));
-                }
-                Signal::Pulse {
-                    period,
-                    width,
-                    v: num(2)?,
-                    delay: opt(3, 0.0)?,
-                }
-            }
+            "ramp" => self.ramp()?,
+            "pulse" => self.pulse()?,
             "sine" => {
-                arity(3, 4, "sine(0.1, 2.0, 0)")?;
+                self.arity(3, 4, "sine(0.1, 2.0, 0)")?;
                 Signal::Sine {
-                    amp: num(0)?,
-                    freq: num(1)?,
-                    phase: num(2)?,
-                    offset: opt(3, 0.0)?,
+                    amp: self.num(0)?,
+                    freq: self.num(1)?,
+                    phase: self.num(2)?,
+                    offset: self.opt(3, 0.0)?,
                 }
             }
             "sma" => {
-                arity(2, 3, "sma(0.41, 0, 3)")?;
+                self.arity(2, 3, "sma(0.41, 0, 3)")?;
                 Signal::Sma {
-                    f: num(0)?,
-                    t_on: num(1)?,
-                    t_off: opt(2, f64::INFINITY)?,
+                    f: self.num(0)?,
+                    t_on: self.num(1)?,
+                    t_off: self.opt(2, f64::INFINITY)?,
                 }
             }
-            "broadcast" => {
-                arity(3, 4, "broadcast(0.5, 10, 42)")?;
-                let p = num(0)?;
-                if !(0.0..=1.0).contains(&p) {
-                    return Err(err(
-                        format!("the probability must lie in [0, 1], not {p}"),
-                        args[0].1,
-                    ));
-                }
-                let rate = positive(num(1)?, 1, "the rate")?;
-                let seed = args[2].0.trim().parse::<u64>().map_err(|_| {
-                    err(
-                        format!("the seed `{}` is not a whole number", args[2].0.trim()),
-                        args[2].1,
-                    )
-                })?;
-                Signal::Broadcast {
-                    p,
-                    rate,
-                    seed,
-                    v: opt(3, 1.0)?,
-                    stream: 0,
-                }
-            }
-            "steps" if args.iter().any(|a| a.0.contains(':')) => {
-                // inline `time: value` pairs, times increasing
-                let (mut t, mut v) = (Vec::new(), Vec::new());
-                for &(a, at) in &args {
-                    let at = at + (a.len() - a.trim_start().len());
-                    let Some((tt, vv)) = a.split_once(':') else {
-                        return Err(err(format!("`{}` is not `time: value`", a.trim()), at));
-                    };
-                    let number = |x: &str| match x.trim().parse::<f64>() {
-                        Ok(y) if y.is_finite() => Ok(y),
-                        _ => Err(err(format!("`{}` is not a finite number", x.trim()), at)),
-                    };
-                    let (tt, vv) = (number(tt)?, number(vv)?);
-                    if let Some(&last) = t.last() {
-                        if tt <= last {
-                            return Err(err(format!("times must increase: {tt} after {last}"), at));
-                        }
-                    }
-                    t.push(tt);
-                    v.push(vv);
-                }
-                Signal::Steps { t, v }
-            }
+            "broadcast" => self.broadcast()?,
+            "steps" if self.args.iter().any(|a| a.0.contains(':')) => self.inline_steps()?,
             // a data file: piecewise linear, or piecewise constant
-            "table" | "steps" => {
-                let form = if name == "table" {
-                    "table(profile.csv)"
-                } else {
-                    "steps(commands.csv)"
-                };
-                arity(1, 2, form)?;
-                let path = args[0].0.trim();
-                let column = if args.len() > 1 {
-                    args[1].0.trim().parse::<usize>().map_err(|_| {
-                        err("the column must be a whole number ≥ 1".into(), args[1].1)
-                    })?
-                } else {
-                    1
-                };
-                let text = read_data(std::path::Path::new(path))
-                    .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
-                match table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))? {
-                    Signal::Table { t, v } if name == "steps" => Signal::Steps { t, v },
-                    other => other,
-                }
-            }
-            _ => {
+            "table" | "steps" => self.data_file()?,
+            name => {
                 return Err(err(
                     format!("unknown signal `{name}`; the forms are: {FORMS}"),
-                    lead,
+                    self.lead,
                 ))
             }
         })
+    }
+
+    /// `ramp(t0, t1, v)`, ending after it starts.
+    fn ramp(&self) -> Result<Signal, SignalError> {
+        self.arity(3, 3, "ramp(0, 1, 5)")?;
+        let (t0, t1) = (self.num(0)?, self.num(1)?);
+        if t1 <= t0 {
+            return Err(err(
+                format!("the ramp must end after it starts ({t1} ≤ {t0})"),
+                self.args[1].1,
+            ));
+        }
+        Ok(Signal::Ramp {
+            t0,
+            t1,
+            v: self.num(2)?,
+        })
+    }
+
+    /// `pulse(period, width, v[, delay])`, the width within the period.
+    fn pulse(&self) -> Result<Signal, SignalError> {
+        self.arity(3, 4, "pulse(1.0, 0.5, 11.1)")?;
+        let period = self.positive(self.num(0)?, 0, "the period")?;
+        let width = self.num(1)?;
+        if !(0.0..=period).contains(&width) {
+            return Err(err(
+                format!("the width must lie between 0 and the period ({period})"),
+                self.args[1].1,
+            ));
+        }
+        Ok(Signal::Pulse {
+            period,
+            width,
+            v: self.num(2)?,
+            delay: self.opt(3, 0.0)?,
+        })
+    }
+
+    /// `broadcast(p, rate_hz, seed[, v])`: a probability, a positive rate, a whole seed.
+    fn broadcast(&self) -> Result<Signal, SignalError> {
+        let args = &self.args;
+        self.arity(3, 4, "broadcast(0.5, 10, 42)")?;
+        let p = self.num(0)?;
+        if !(0.0..=1.0).contains(&p) {
+            return Err(err(
+                format!("the probability must lie in [0, 1], not {p}"),
+                args[0].1,
+            ));
+        }
+        let rate = self.positive(self.num(1)?, 1, "the rate")?;
+        let seed = args[2].0.trim().parse::<u64>().map_err(|_| {
+            err(
+                format!("the seed `{}` is not a whole number", args[2].0.trim()),
+                args[2].1,
+            )
+        })?;
+        Ok(Signal::Broadcast {
+            p,
+            rate,
+            seed,
+            v: self.opt(3, 1.0)?,
+            stream: 0,
+        })
+    }
+
+    /// `steps(t: v, …)`: inline `time: value` pairs, times increasing.
+    fn inline_steps(&self) -> Result<Signal, SignalError> {
+        let (mut t, mut v) = (Vec::new(), Vec::new());
+        for &(a, at) in &self.args {
+            let at = at + (a.len() - a.trim_start().len());
+            let Some((tt, vv)) = a.split_once(':') else {
+                return Err(err(format!("`{}` is not `time: value`", a.trim()), at));
+            };
+            let number = |x: &str| match x.trim().parse::<f64>() {
+                Ok(y) if y.is_finite() => Ok(y),
+                _ => Err(err(format!("`{}` is not a finite number", x.trim()), at)),
+            };
+            let (tt, vv) = (number(tt)?, number(vv)?);
+            if let Some(&last) = t.last() {
+                if tt <= last {
+                    return Err(err(format!("times must increase: {tt} after {last}"), at));
+                }
+            }
+            t.push(tt);
+            v.push(vv);
+        }
+        Ok(Signal::Steps { t, v })
+    }
+
+    /// `table(file.csv[, column])` or `steps(file.csv[, column])`: a data file read as
+    /// piecewise linear or piecewise constant.
+    fn data_file(&self) -> Result<Signal, SignalError> {
+        let (name, args) = (self.name, &self.args);
+        let form = if name == "table" {
+            "table(profile.csv)"
+        } else {
+            "steps(commands.csv)"
+        };
+        self.arity(1, 2, form)?;
+        let path = args[0].0.trim();
+        let column = if args.len() > 1 {
+            args[1]
+                .0
+                .trim()
+                .parse::<usize>()
+                .map_err(|_| err("the column must be a whole number ≥ 1".into(), args[1].1))?
+        } else {
+            1
+        };
+        let text = read_data(std::path::Path::new(path))
+            .map_err(|e| err(format!("cannot read `{path}`: {e}"), args[0].1))?;
+        Ok(
+            match table(&text, column).map_err(|m| err(format!("`{path}`: {m}"), args[0].1))? {
+                Signal::Table { t, v } if name == "steps" => Signal::Steps { t, v },
+                other => other,
+            },
+        )
     }
 }
 
