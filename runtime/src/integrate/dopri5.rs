@@ -119,54 +119,8 @@ impl Dopri5 {
             if h_step <= 16.0 * f64::EPSILON * t.abs().max(1.0) {
                 break;
             }
-            // stages 2..7
-            let k = &mut self.k;
-            macro_rules! stage {
-                ($s:expr, $c:expr, $($a:expr => $j:expr),*) => {{
-                    for i in 0..n {
-                        self.tmp[i] = x[i] + h_step * (0.0 $(+ $a * k[$j][i])*);
-                    }
-                    inputs.eval(t + $c * h_step, &mut self.u);
-                    let (lo, hi) = k.split_at_mut($s);
-                    let _ = lo;
-                    model.derivatives(t + $c * h_step, &self.tmp, &self.u, &mut hi[0]);
-                }};
-            }
-            stage!(1, C[1], A21 => 0);
-            stage!(2, C[2], A31 => 0, A32 => 1);
-            stage!(3, C[3], A41 => 0, A42 => 1, A43 => 2);
-            stage!(4, C[4], A51 => 0, A52 => 1, A53 => 2, A54 => 3);
-            stage!(5, C[5], A61 => 0, A62 => 1, A63 => 2, A64 => 3, A65 => 4);
-            for i in 0..n {
-                self.y1[i] = x[i]
-                    + h_step
-                        * (A71 * k[0][i]
-                            + A73 * k[2][i]
-                            + A74 * k[3][i]
-                            + A75 * k[4][i]
-                            + A76 * k[5][i]);
-            }
-            inputs.eval(t + h_step, &mut self.u);
-            {
-                let (lo, hi) = k.split_at_mut(6);
-                let _ = lo;
-                model.derivatives(t + h_step, &self.y1, &self.u, &mut hi[0]);
-            }
-            self.stats.evaluations += 6;
-            // error estimate
-            let mut err = 0.0;
-            for i in 0..n {
-                let e = h_step
-                    * (E1 * k[0][i]
-                        + E3 * k[2][i]
-                        + E4 * k[3][i]
-                        + E5 * k[4][i]
-                        + E6 * k[5][i]
-                        + E7 * k[6][i]);
-                let sk = self.atol + self.rtol * x[i].abs().max(self.y1[i].abs());
-                err += (e / sk) * (e / sk);
-            }
-            let err = (err / n.max(1) as f64).sqrt();
+            self.stages(model, inputs, t, h_step, x);
+            let err = self.error_norm(h_step, x);
             if !err.is_finite() {
                 // a blow-up: shrink hard and retry; give up when the step underflows
                 self.stats.rejected += 1;
@@ -187,34 +141,10 @@ impl Dopri5 {
             if err <= 1.0 {
                 fac_old = err.max(1e-4);
                 self.stats.accepted += 1;
-                // dense output
-                for i in 0..n {
-                    let ydiff = self.y1[i] - x[i];
-                    let bspl = h_step * k[0][i] - ydiff;
-                    self.r[0][i] = x[i];
-                    self.r[1][i] = ydiff;
-                    self.r[2][i] = bspl;
-                    self.r[3][i] = ydiff - h_step * k[6][i] - bspl;
-                    self.r[4][i] = h_step
-                        * (D1 * k[0][i]
-                            + D3 * k[2][i]
-                            + D4 * k[3][i]
-                            + D5 * k[4][i]
-                            + D6 * k[5][i]
-                            + D7 * k[6][i]);
-                }
+                self.dense_coefficients(h_step, x);
                 let t_new = t + h_step;
                 while let Some(to) = before_end(next_out).filter(|&to| to <= t_new) {
-                    let theta = ((to - t) / h_step).clamp(0.0, 1.0);
-                    let th1 = 1.0 - theta;
-                    for i in 0..n {
-                        self.tmp[i] = self.r[0][i]
-                            + theta
-                                * (self.r[1][i]
-                                    + th1
-                                        * (self.r[2][i]
-                                            + theta * (self.r[3][i] + th1 * self.r[4][i])));
-                    }
+                    self.dense_value(((to - t) / h_step).clamp(0.0, 1.0), n);
                     next_out += 1;
                     if !sample(model, inputs, to, &self.tmp) {
                         x.copy_from_slice(&self.tmp);
@@ -222,6 +152,7 @@ impl Dopri5 {
                     }
                 }
                 x.copy_from_slice(&self.y1);
+                let k = &mut self.k;
                 let k6 = std::mem::take(&mut k[6]);
                 let k0 = std::mem::replace(&mut k[0], k6);
                 k[6] = k0;
@@ -240,6 +171,100 @@ impl Dopri5 {
         }
         let _ = sample(model, inputs, t, x);
         t
+    }
+
+    /// Stages 2..7 of a step of size `h_step` from `(t, x)`: `k[1..7]` and the fifth-order
+    /// solution `y1` (`k[0]` holds the derivative at `t`).
+    fn stages(
+        &mut self,
+        model: &mut dyn Model,
+        inputs: &mut dyn Inputs,
+        t: f64,
+        h_step: f64,
+        x: &[f64],
+    ) {
+        let n = x.len();
+        let k = &mut self.k;
+        macro_rules! stage {
+            ($s:expr, $c:expr, $($a:expr => $j:expr),*) => {{
+                for i in 0..n {
+                    self.tmp[i] = x[i] + h_step * (0.0 $(+ $a * k[$j][i])*);
+                }
+                inputs.eval(t + $c * h_step, &mut self.u);
+                let (lo, hi) = k.split_at_mut($s);
+                let _ = lo;
+                model.derivatives(t + $c * h_step, &self.tmp, &self.u, &mut hi[0]);
+            }};
+        }
+        stage!(1, C[1], A21 => 0);
+        stage!(2, C[2], A31 => 0, A32 => 1);
+        stage!(3, C[3], A41 => 0, A42 => 1, A43 => 2);
+        stage!(4, C[4], A51 => 0, A52 => 1, A53 => 2, A54 => 3);
+        stage!(5, C[5], A61 => 0, A62 => 1, A63 => 2, A64 => 3, A65 => 4);
+        for i in 0..n {
+            self.y1[i] = x[i]
+                + h_step
+                    * (A71 * k[0][i]
+                        + A73 * k[2][i]
+                        + A74 * k[3][i]
+                        + A75 * k[4][i]
+                        + A76 * k[5][i]);
+        }
+        inputs.eval(t + h_step, &mut self.u);
+        {
+            let (lo, hi) = k.split_at_mut(6);
+            let _ = lo;
+            model.derivatives(t + h_step, &self.y1, &self.u, &mut hi[0]);
+        }
+        self.stats.evaluations += 6;
+    }
+
+    /// The RMS of the embedded error estimate of the last step, scaled by the tolerances.
+    fn error_norm(&self, h_step: f64, x: &[f64]) -> f64 {
+        let (n, k) = (x.len(), &self.k);
+        let mut err = 0.0;
+        for i in 0..n {
+            let e = h_step
+                * (E1 * k[0][i]
+                    + E3 * k[2][i]
+                    + E4 * k[3][i]
+                    + E5 * k[4][i]
+                    + E6 * k[5][i]
+                    + E7 * k[6][i]);
+            let sk = self.atol + self.rtol * x[i].abs().max(self.y1[i].abs());
+            err += (e / sk) * (e / sk);
+        }
+        (err / n.max(1) as f64).sqrt()
+    }
+
+    /// The dense-output coefficients `r` of the accepted step from `x` to `y1`.
+    fn dense_coefficients(&mut self, h_step: f64, x: &[f64]) {
+        let k = &self.k;
+        for i in 0..x.len() {
+            let ydiff = self.y1[i] - x[i];
+            let bspl = h_step * k[0][i] - ydiff;
+            self.r[0][i] = x[i];
+            self.r[1][i] = ydiff;
+            self.r[2][i] = bspl;
+            self.r[3][i] = ydiff - h_step * k[6][i] - bspl;
+            self.r[4][i] = h_step
+                * (D1 * k[0][i]
+                    + D3 * k[2][i]
+                    + D4 * k[3][i]
+                    + D5 * k[4][i]
+                    + D6 * k[5][i]
+                    + D7 * k[6][i]);
+        }
+    }
+
+    /// The dense output at fraction `theta` of the last step, into `tmp`.
+    fn dense_value(&mut self, theta: f64, n: usize) {
+        let th1 = 1.0 - theta;
+        let r = &self.r;
+        for i in 0..n {
+            self.tmp[i] =
+                r[0][i] + theta * (r[1][i] + th1 * (r[2][i] + theta * (r[3][i] + th1 * r[4][i])));
+        }
     }
 
     /// Hairer's starting step: the size at which an explicit Euler step would be accurate.
