@@ -232,141 +232,207 @@ pub fn simulate_with(
     progress: &mut dyn FnMut(f64) -> bool,
 ) -> Result<RunStats, SimError> {
     let n = model.n_states();
-    let every = every.max(1);
-    let mut x = vec![0.0; n];
-    model.initial_state(&mut x);
-    let mut u = vec![0.0; model.n_inputs()];
-    let mut y = vec![0.0; model.n_outputs()];
-    let mut stats = RunStats::default();
-    drive.eval(0.0, &mut u);
-    model.accept(0.0, &x, &u);
-    let mut emit =
-        |model: &mut dyn Model, drive: &mut dyn Inputs, t: f64, x: &[f64], stats: &mut RunStats| {
-            drive.eval(t, &mut u);
-            model.outputs(t, x, &u, &mut y);
-            sample(t, x, &y);
-            stats.samples += 1;
-        };
+    let mut run = Run {
+        t_end,
+        every: every.max(1),
+        x: vec![0.0; n],
+        u: vec![0.0; model.n_inputs()],
+        y: vec![0.0; model.n_outputs()],
+        stats: RunStats::default(),
+    };
+    model.initial_state(&mut run.x);
+    drive.eval(0.0, &mut run.u);
+    model.accept(0.0, &run.x, &run.u);
     match method {
         Method::Rk4 { dt } | Method::Trapezoid { dt } => {
-            let steps = ((t_end / dt) - 1e-9).ceil().max(1.0) as usize;
-            let mut rk4 = Rk4::new(n, model.n_inputs());
             let implicit = matches!(method, Method::Trapezoid { .. });
-            let mut trap = match implicit && model.linear_parts().is_some() {
-                true => Some(Trapezoid::new(model, dt).map_err(SimError::Trapezoid)?),
-                false => None,
-            };
-            let mut newton = match implicit && trap.is_none() {
-                true => Some(NewtonTrapezoid::new(model).map_err(SimError::Newton)?),
-                false => None,
-            };
-            emit(model, drive, 0.0, &x, &mut stats);
-            let mut x_prev = x.clone();
-            for k in 0..steps {
-                x_prev.copy_from_slice(&x);
-                let t = k as f64 * dt;
-                let h = if k + 1 == steps { t_end - t } else { dt };
-                match (&mut trap, &mut newton) {
-                    (Some(tr), _) if (h - dt).abs() <= 1e-12 * dt => tr.step(drive, t, &mut x),
-                    (Some(_), _) => {
-                        // a short last step: one trapezoid step of its own length
-                        let mut last = Trapezoid::new(model, h).map_err(SimError::Trapezoid)?;
-                        last.step(drive, t, &mut x);
-                    }
-                    (None, Some(nt)) => {
-                        if let Err(e) = nt.step(model, drive, t, h, &mut x) {
-                            return Err(
-                                blame(model, drive, t, &x_prev, h).unwrap_or(SimError::Newton(e))
-                            );
-                        }
-                    }
-                    (None, None) => rk4.step(model, drive, t, &mut x, h),
-                }
-                stats.steps += 1;
-                let t1 = t + h;
-                if let Some((state, value)) = first_bad(&x) {
-                    if let Some(e) = blame(model, drive, t, &x_prev, h) {
-                        return Err(e);
-                    }
-                    return Err(SimError::Diverged {
-                        t: t1,
-                        state,
-                        value,
-                    });
-                }
-                if (k + 1).is_multiple_of(every) || k + 1 == steps {
-                    emit(model, drive, t1, &x, &mut stats);
-                }
-                if !progress(t1) {
-                    return Err(SimError::Stopped { t: t1 });
-                }
-            }
-            stats.t_end = t_end;
+            run.fixed_step(model, drive, dt, implicit, sample, progress)?;
         }
         Method::Dopri5 { rtol, atol, dt_out } => {
-            let x_start = x.clone();
             let mut d = Dopri5::new(n, model.n_inputs(), rtol, atol);
             if let Some(tau) = model.min_delay() {
                 // the delay history is interpolated (cubic) between accepted steps: keep them short
                 d.h_max = tau / 100.0;
             }
-            let mut count = 0usize;
-            let mut bad: Option<(f64, usize, f64)> = None;
-            let mut stopped = None;
-            let mut good = (0.0, x.clone());
-            let mut on_out =
-                |model: &mut dyn Model, inputs: &mut dyn Inputs, t: f64, xs: &[f64]| -> bool {
-                    if let Some((i, v)) = first_bad(xs) {
-                        bad = Some((t, i, v));
-                        return false;
-                    }
-                    good.0 = t;
-                    good.1.copy_from_slice(xs);
-                    if count.is_multiple_of(every) || t >= t_end {
-                        inputs.eval(t, &mut u);
-                        model.outputs(t, xs, &u, &mut y);
-                        sample(t, xs, &y);
-                        stats.samples += 1;
-                    }
-                    count += 1;
-                    if !progress(t) {
-                        stopped = Some(t);
-                        return false;
-                    }
-                    true
-                };
-            let reached = d.solve(model, drive, 0.0, t_end, dt_out, &mut x, &mut on_out);
-            if let Some(t) = stopped {
-                return Err(SimError::Stopped { t });
-            }
-            if let Some((t, state, value)) =
-                bad.or_else(|| first_bad(&x).map(|(i, v)| (reached, i, v)))
-            {
-                let span = (t - good.0).max(f64::EPSILON);
-                if let Some(e) = blame(model, drive, good.0, &good.1, span) {
-                    return Err(e);
-                }
-                return Err(SimError::Diverged { t, state, value });
-            }
-            stats.steps = d.stats.accepted;
-            stats.rejected = d.stats.rejected;
-            stats.t_end = reached;
-            if reached < t_end - 1e-9 * t_end.abs().max(1.0) {
-                // an equation that stops being finite just ahead (a mass matrix that stops
-                // being positive definite) stalls the step rather than giving NaN states
-                let probe = 1e-6 * reached.abs().max(1e-3);
-                if let Some(e) = blame(model, drive, reached, &x, probe) {
-                    return Err(e);
-                }
-                let mut dx = vec![0.0; n];
-                drive.eval(reached, &mut u);
-                model.derivatives(reached, &x, &u, &mut dx);
-                return Err(SimError::StepTooSmall {
-                    t: reached,
-                    blow_up: blow_up(reached, &x_start, &x, &dx),
-                });
-            }
+            run.adaptive(model, drive, &mut d, dt_out, sample, progress)?;
         }
     }
-    Ok(stats)
+    Ok(run.stats)
+}
+
+/// The state of a run of [`simulate_with`]: its end and sampling, the state, input and
+/// output buffers, and the counts so far.
+struct Run {
+    t_end: f64,
+    every: usize,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    y: Vec<f64>,
+    stats: RunStats,
+}
+
+impl Run {
+    /// Fixed steps of `dt` (the last one shorter to end at `t_end`): RK4, or the trapezoid
+    /// rule when `implicit` (linear, or by Newton's method for a nonlinear model).
+    fn fixed_step(
+        &mut self,
+        model: &mut dyn Model,
+        drive: &mut dyn Inputs,
+        dt: f64,
+        implicit: bool,
+        sample: &mut Recorder,
+        progress: &mut dyn FnMut(f64) -> bool,
+    ) -> Result<(), SimError> {
+        let Run {
+            t_end,
+            every,
+            x,
+            u,
+            y,
+            stats,
+        } = self;
+        let (t_end, every, n) = (*t_end, *every, x.len());
+        let mut emit = |model: &mut dyn Model,
+                        drive: &mut dyn Inputs,
+                        t: f64,
+                        x: &[f64],
+                        stats: &mut RunStats| {
+            drive.eval(t, u);
+            model.outputs(t, x, u, y);
+            sample(t, x, y);
+            stats.samples += 1;
+        };
+        let steps = ((t_end / dt) - 1e-9).ceil().max(1.0) as usize;
+        let mut rk4 = Rk4::new(n, model.n_inputs());
+        let mut trap = match implicit && model.linear_parts().is_some() {
+            true => Some(Trapezoid::new(model, dt).map_err(SimError::Trapezoid)?),
+            false => None,
+        };
+        let mut newton = match implicit && trap.is_none() {
+            true => Some(NewtonTrapezoid::new(model).map_err(SimError::Newton)?),
+            false => None,
+        };
+        emit(model, drive, 0.0, x, stats);
+        let mut x_prev = x.clone();
+        for k in 0..steps {
+            x_prev.copy_from_slice(x);
+            let t = k as f64 * dt;
+            let h = if k + 1 == steps { t_end - t } else { dt };
+            match (&mut trap, &mut newton) {
+                (Some(tr), _) if (h - dt).abs() <= 1e-12 * dt => tr.step(drive, t, x),
+                (Some(_), _) => {
+                    // a short last step: one trapezoid step of its own length
+                    let mut last = Trapezoid::new(model, h).map_err(SimError::Trapezoid)?;
+                    last.step(drive, t, x);
+                }
+                (None, Some(nt)) => {
+                    if let Err(e) = nt.step(model, drive, t, h, x) {
+                        return Err(
+                            blame(model, drive, t, &x_prev, h).unwrap_or(SimError::Newton(e))
+                        );
+                    }
+                }
+                (None, None) => rk4.step(model, drive, t, x, h),
+            }
+            stats.steps += 1;
+            let t1 = t + h;
+            if let Some((state, value)) = first_bad(x) {
+                if let Some(e) = blame(model, drive, t, &x_prev, h) {
+                    return Err(e);
+                }
+                return Err(SimError::Diverged {
+                    t: t1,
+                    state,
+                    value,
+                });
+            }
+            if (k + 1).is_multiple_of(every) || k + 1 == steps {
+                emit(model, drive, t1, x, stats);
+            }
+            if !progress(t1) {
+                return Err(SimError::Stopped { t: t1 });
+            }
+        }
+        stats.t_end = t_end;
+        Ok(())
+    }
+
+    /// Adaptive Dormand–Prince steps with samples every `dt_out`; a blow-up or a step that
+    /// shrinks to nothing is blamed on the equation that stopped being finite, if any.
+    fn adaptive(
+        &mut self,
+        model: &mut dyn Model,
+        drive: &mut dyn Inputs,
+        d: &mut Dopri5,
+        dt_out: f64,
+        sample: &mut Recorder,
+        progress: &mut dyn FnMut(f64) -> bool,
+    ) -> Result<(), SimError> {
+        let Run {
+            t_end,
+            every,
+            x,
+            u,
+            y,
+            stats,
+        } = self;
+        let (t_end, every, n) = (*t_end, *every, x.len());
+        let x_start = x.clone();
+        let mut count = 0usize;
+        let mut bad: Option<(f64, usize, f64)> = None;
+        let mut stopped = None;
+        let mut good = (0.0, x.clone());
+        let mut on_out =
+            |model: &mut dyn Model, inputs: &mut dyn Inputs, t: f64, xs: &[f64]| -> bool {
+                if let Some((i, v)) = first_bad(xs) {
+                    bad = Some((t, i, v));
+                    return false;
+                }
+                good.0 = t;
+                good.1.copy_from_slice(xs);
+                if count.is_multiple_of(every) || t >= t_end {
+                    inputs.eval(t, u);
+                    model.outputs(t, xs, u, y);
+                    sample(t, xs, y);
+                    stats.samples += 1;
+                }
+                count += 1;
+                if !progress(t) {
+                    stopped = Some(t);
+                    return false;
+                }
+                true
+            };
+        let reached = d.solve(model, drive, 0.0, t_end, dt_out, x, &mut on_out);
+        if let Some(t) = stopped {
+            return Err(SimError::Stopped { t });
+        }
+        if let Some((t, state, value)) = bad.or_else(|| first_bad(x).map(|(i, v)| (reached, i, v)))
+        {
+            let span = (t - good.0).max(f64::EPSILON);
+            if let Some(e) = blame(model, drive, good.0, &good.1, span) {
+                return Err(e);
+            }
+            return Err(SimError::Diverged { t, state, value });
+        }
+        stats.steps = d.stats.accepted;
+        stats.rejected = d.stats.rejected;
+        stats.t_end = reached;
+        if reached < t_end - 1e-9 * t_end.abs().max(1.0) {
+            // an equation that stops being finite just ahead (a mass matrix that stops
+            // being positive definite) stalls the step rather than giving NaN states
+            let probe = 1e-6 * reached.abs().max(1e-3);
+            if let Some(e) = blame(model, drive, reached, x, probe) {
+                return Err(e);
+            }
+            let mut dx = vec![0.0; n];
+            drive.eval(reached, u);
+            model.derivatives(reached, x, u, &mut dx);
+            return Err(SimError::StepTooSmall {
+                t: reached,
+                blow_up: blow_up(reached, &x_start, x, &dx),
+            });
+        }
+        Ok(())
+    }
 }
