@@ -95,25 +95,7 @@ where
         Ok(l)
     };
     // classes of interchangeable cells (see `Layout::cell_kind`); a search tries one of each
-    let mut class: Vec<usize> = (0..n).collect();
-    if layout.cell_kind.len() == n {
-        let mut controls: Vec<Vec<usize>> = vec![Vec::new(); n];
-        for (v, cs) in layout.control_cells.iter().enumerate() {
-            for &c in cs {
-                controls[c].push(v);
-            }
-        }
-        let mut first: HashMap<(usize, usize, usize, Vec<usize>), usize> = HashMap::new();
-        for c in 0..n {
-            let key = (
-                layout.left[c],
-                layout.right[c],
-                layout.cell_kind[c],
-                std::mem::take(&mut controls[c]),
-            );
-            class[c] = *first.entry(key).or_insert(c);
-        }
-    }
+    let class = classes(layout);
     let mut wfff: Vec<Wfff> = Vec::new();
     let mut worst_prev: Vec<usize> = Vec::new();
     for k in 1..=k_max.min(cut) {
@@ -178,6 +160,33 @@ where
         critical_cell_loss: first.loss,
         wfff,
     })
+}
+
+/// Each cell's class of interchangeable cells, as the class's first cell: cells between
+/// the same nodes, of the same kind and on the same controls (every cell its own class
+/// when the layout has no kinds).
+fn classes(layout: &Layout) -> Vec<usize> {
+    let n = layout.cells();
+    let mut class: Vec<usize> = (0..n).collect();
+    if layout.cell_kind.len() == n {
+        let mut controls: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (v, cs) in layout.control_cells.iter().enumerate() {
+            for &c in cs {
+                controls[c].push(v);
+            }
+        }
+        let mut first: HashMap<(usize, usize, usize, Vec<usize>), usize> = HashMap::new();
+        for c in 0..n {
+            let key = (
+                layout.left[c],
+                layout.right[c],
+                layout.cell_kind[c],
+                std::mem::take(&mut controls[c]),
+            );
+            class[c] = *first.entry(key).or_insert(c);
+        }
+    }
+    class
 }
 
 fn loss(before: f64, after: f64) -> f64 {

@@ -258,7 +258,6 @@ impl Workspace {
     /// [`Workspace::tension`], [`Workspace::right`] and [`Workspace::offsets`].
     pub fn solve(&mut self, net: &Network, active: Option<&[bool]>) -> Result<(), AnalysisError> {
         let is_active = |p: usize| active.is_none_or(|a| a[p]);
-        let nodes = net.node_x.len();
         let prims = net.prims();
         let nl = (0..prims)
             .filter(|&p| is_active(p) && net.nonlinear[net.prim_variant[p]])
@@ -266,7 +265,37 @@ impl Workspace {
         if nl > 0 {
             return Err(AnalysisError::Nonlinear { cells: nl });
         }
-        // number the unknowns: each active cell's states, then the used free nodes
+        self.number_unknowns(net, active);
+        let nx = self.unknown_slot.len();
+        let nu = net.n_inputs;
+        self.lu.clear(nx);
+        self.b.clear();
+        for v in &mut self.c {
+            v.clear();
+            v.resize(nx, 0.0);
+        }
+        for g in &mut self.gains {
+            g.clear();
+            g.resize(nu + 1, 0.0);
+        }
+        for p in (0..prims).filter(|&p| is_active(p)) {
+            self.assemble(net, p);
+        }
+        if nx > 0 {
+            self.eliminate(net)?;
+        }
+        if self.gains.iter().flatten().any(|g| !g.is_finite()) {
+            return Err(AnalysisError::Singular { state: None });
+        }
+        Ok(())
+    }
+
+    /// Number the unknowns: each active cell's states, then the free nodes an active cell
+    /// touches.
+    fn number_unknowns(&mut self, net: &Network, active: Option<&[bool]>) {
+        let is_active = |p: usize| active.is_none_or(|a| a[p]);
+        let nodes = net.node_x.len();
+        let prims = net.prims();
         self.used.clear();
         self.used.resize(nodes, false);
         self.prim_col.clear();
@@ -287,109 +316,101 @@ impl Workspace {
                 self.unknown_slot.push(j);
             }
         }
-        let nx = self.unknown_slot.len();
+    }
+
+    /// Add cell `p`'s affine equations: their unknowns' coefficients to the matrix (balance
+    /// and state rows) and to the outputs `c`, their inputs' to `B` and the output gains.
+    fn assemble(&mut self, net: &Network, p: usize) {
         let nu = net.n_inputs;
-        self.lu.clear(nx);
-        self.b.clear();
-        for v in &mut self.c {
-            v.clear();
-            v.resize(nx, 0.0);
-        }
-        for g in &mut self.gains {
-            g.clear();
-            g.resize(nu + 1, 0.0);
-        }
-        for p in (0..prims).filter(|&p| is_active(p)) {
-            let var = &net.variants[net.prim_variant[p]];
-            let (ln, rn) = (net.prim_left[p], net.prim_right[p]);
-            let drives = &net.drives[net.prim_drive[p]..net.prim_drive[p + 1]];
-            let node_x = |k: usize| match net.node_x[k] {
-                Slot::X(_) => Src::Unknown(self.node_col[k]),
-                Slot::U(j) => Src::Input(j),
-                Slot::Zero => Src::Nothing,
+        let var = &net.variants[net.prim_variant[p]];
+        let (ln, rn) = (net.prim_left[p], net.prim_right[p]);
+        let drives = &net.drives[net.prim_drive[p]..net.prim_drive[p + 1]];
+        let node_x = |k: usize| match net.node_x[k] {
+            Slot::X(_) => Src::Unknown(self.node_col[k]),
+            Slot::U(j) => Src::Input(j),
+            Slot::Zero => Src::Nothing,
+        };
+        let node_v = |k: usize| match net.node_v[k] {
+            Slot::U(j) => Src::Input(j),
+            _ => Src::Nothing,
+        };
+        let col = self.prim_col[p];
+        for (k, eq) in var.eqs.iter().enumerate() {
+            // where equation k goes: a balance row, a state row, an output
+            let (row, out) = match k {
+                0 | 1 => {
+                    let nd = if k == 0 { ln } else { rn };
+                    let out = net.ends.iter().position(|&e| e == nd);
+                    (self.node_col[nd], out)
+                }
+                q => (col + q - 2, None),
             };
-            let node_v = |k: usize| match net.node_v[k] {
-                Slot::U(j) => Src::Input(j),
-                _ => Src::Nothing,
+            let mut add = |src: Src, v: f64, lu: &mut Lu| match src {
+                Src::Unknown(j) => {
+                    if row != NONE {
+                        lu.push(row, j, v);
+                    }
+                    if let Some(o) = out {
+                        self.c[o][j] += v;
+                    }
+                }
+                Src::Input(j) => {
+                    if row != NONE {
+                        self.b.push((row, j, v));
+                    }
+                    if let Some(o) = out {
+                        self.gains[o][j] += v;
+                    }
+                }
+                Src::Nothing => {}
             };
-            let col = self.prim_col[p];
-            for (k, eq) in var.eqs.iter().enumerate() {
-                // where equation k goes: a balance row, a state row, an output
-                let (row, out) = match k {
-                    0 | 1 => {
-                        let nd = if k == 0 { ln } else { rn };
-                        let out = net.ends.iter().position(|&e| e == nd);
-                        (self.node_col[nd], out)
-                    }
-                    q => (col + q - 2, None),
-                };
-                let mut add = |src: Src, v: f64, lu: &mut Lu| match src {
-                    Src::Unknown(j) => {
-                        if row != NONE {
-                            lu.push(row, j, v);
-                        }
-                        if let Some(o) = out {
-                            self.c[o][j] += v;
-                        }
-                    }
-                    Src::Input(j) => {
-                        if row != NONE {
-                            self.b.push((row, j, v));
-                        }
-                        if let Some(o) = out {
-                            self.gains[o][j] += v;
-                        }
-                    }
-                    Src::Nothing => {}
-                };
-                for &(s, coef) in eq {
-                    match var.symbols().local(s) {
-                        Local::XL => add(node_x(ln), coef, &mut self.lu),
-                        Local::XR => add(node_x(rn), coef, &mut self.lu),
-                        Local::VL => add(node_v(ln), coef, &mut self.lu),
-                        Local::VR => add(node_v(rn), coef, &mut self.lu),
-                        Local::T => {}
-                        Local::State(q) => add(Src::Unknown(col + q), coef, &mut self.lu),
-                        // the affine equations read no tunable param and no delay line
-                        Local::Param(_) | Local::Delay(_) => {}
-                        Local::Input(i) => {
-                            for &(ci, u, g) in drives {
-                                if ci == i {
-                                    add(Src::Input(u), coef * g, &mut self.lu);
-                                }
+            for &(s, coef) in eq {
+                match var.symbols().local(s) {
+                    Local::XL => add(node_x(ln), coef, &mut self.lu),
+                    Local::XR => add(node_x(rn), coef, &mut self.lu),
+                    Local::VL => add(node_v(ln), coef, &mut self.lu),
+                    Local::VR => add(node_v(rn), coef, &mut self.lu),
+                    Local::T => {}
+                    Local::State(q) => add(Src::Unknown(col + q), coef, &mut self.lu),
+                    // the affine equations read no tunable param and no delay line
+                    Local::Param(_) | Local::Delay(_) => {}
+                    Local::Input(i) => {
+                        for &(ci, u, g) in drives {
+                            if ci == i {
+                                add(Src::Input(u), coef * g, &mut self.lu);
                             }
                         }
                     }
                 }
-                for &(e, v) in &net.constants[net.prim_variant[p]] {
-                    if e == k {
-                        add(Src::Input(nu), v, &mut self.lu);
-                    }
+            }
+            for &(e, v) in &net.constants[net.prim_variant[p]] {
+                if e == k {
+                    add(Src::Input(nu), v, &mut self.lu);
                 }
             }
         }
-        if nx > 0 {
-            // the same equations with every row scaled to a largest coefficient of 1
-            self.lu.equilibrate_rows();
-            let scale = self.lu.row_scale();
-            for e in &mut self.b {
-                e.2 *= scale[e.0];
-            }
-            if let Err(j) = self.lu.factor() {
-                return Err(AnalysisError::Singular {
-                    state: net.names.get(self.unknown_slot[j]).cloned(),
-                });
-            }
-            for o in 0..2 {
-                self.lu.solve_transpose(&mut self.c[o]);
-                let (lambda, gains) = (&self.c[o], &mut self.gains[o]);
-                for &(row, j, v) in &self.b {
-                    gains[j] -= lambda[row] * v;
-                }
-            }
+    }
+
+    /// Factor the assembled matrix and eliminate the unknowns from the end tensions: the
+    /// gains become `∂F/∂U − λᵀB` with `Aᵀλ = c`.
+    fn eliminate(&mut self, net: &Network) -> Result<(), AnalysisError> {
+        // the same equations with every row scaled to a largest coefficient of 1
+        self.lu.equilibrate_rows();
+        let scale = self.lu.row_scale();
+        for e in &mut self.b {
+            e.2 *= scale[e.0];
         }
-        if self.gains.iter().flatten().any(|g| !g.is_finite()) {
-            return Err(AnalysisError::Singular { state: None });
+        if let Err(j) = self.lu.factor() {
+            return Err(AnalysisError::Singular {
+                state: net.names.get(self.unknown_slot[j]).cloned(),
+            });
+        }
+        for o in 0..2 {
+            self.lu.solve_transpose(&mut self.c[o]);
+            let (lambda, gains) = (&self.c[o], &mut self.gains[o]);
+            for &(row, j, v) in &self.b {
+                gains[j] -= lambda[row] * v;
+            }
         }
         Ok(())
     }
