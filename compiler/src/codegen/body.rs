@@ -22,6 +22,7 @@
 //! arithmetic order of `cellarray_kernel::mechanism::cholesky_solve` (NaN rows on a failed
 //! pivot). Outputs add the geometric outputs and the moments.
 
+use cellarray_kernel::model::{Structure, VariantInfo};
 use cellarray_kernel::{Local, Mechanism, Slot, Source, Sparse, StateSpace, Tape, Target};
 
 pub use super::text::num;
@@ -723,208 +724,306 @@ fn group(ss: &StateSpace, gi: usize, sig: &Signature, cells: &[usize]) -> Option
     let st = &ss.structure;
     let (vi, reads, lfree, rfree, ins) = sig;
     let var = &st.variants[*vi];
-    let syms = var.symbols();
-    let g = format!("G{gi}_");
-    let mut cols: Vec<Vec<usize>> = Vec::new(); // one per packed column
-    let mut col = |values: Vec<usize>| {
-        cols.push(values);
-        cols.len() - 1
+    let mut plan = GroupPlan {
+        st,
+        var,
+        cells,
+        g: format!("G{gi}_"),
+        lfree: *lfree,
+        rfree: *rfree,
+        cols: Vec::new(),
+        float_tables: Vec::new(),
+        body: Vec::new(),
     };
-    let mut float_tables = Vec::new();
-    let mut body = Vec::new();
-    let nsyms = syms.len();
     // equations whose value goes somewhere: forces on free ends, every state's derivative
-    let needed = |k: usize| k >= 2 || (k == 0 && *lfree) || (k == 1 && *rfree);
-    if !(0..var.eqs.len()).any(needed) {
+    if !(0..var.eqs.len()).any(|k| plan.needed(k)) {
         return None;
     }
     let kernel_needed = var
         .kernel
         .as_ref()
-        .is_some_and(|(_, w)| w.iter().any(|&k| needed(k)));
-    let mut used = vec![kernel_needed; nsyms];
-    for (k, eq) in var.eqs.iter().enumerate() {
-        if needed(k) {
-            for &(sym, _) in eq {
-                used[sym as usize] = true;
+        .is_some_and(|(_, w)| w.iter().any(|&k| plan.needed(k)));
+    let used = plan.used(kernel_needed);
+    plan.read_ends(reads, &used);
+    let state_cols = plan.read_states(&used);
+    plan.read_inputs(ins, &used);
+    plan.equations(kernel_needed);
+    plan.forces();
+    Some(plan.finish(&state_cols))
+}
+
+/// A group's loop under construction: its cells, the packed index columns, the per-cell
+/// factor tables and the body so far.
+struct GroupPlan<'a> {
+    st: &'a Structure,
+    var: &'a VariantInfo,
+    cells: &'a [usize],
+    /// The prefix of the group's table names, `G{gi}_`.
+    g: String,
+    /// Whether the cells' left and right ends are free nodes.
+    lfree: bool,
+    rfree: bool,
+    /// One per packed column: each cell's value.
+    cols: Vec<Vec<usize>>,
+    float_tables: Vec<Table>,
+    body: Vec<CellStmt>,
+}
+
+impl GroupPlan<'_> {
+    /// Whether equation `k`'s value goes somewhere: a force on a free end, a state's rate.
+    fn needed(&self, k: usize) -> bool {
+        k >= 2 || (k == 0 && self.lfree) || (k == 1 && self.rfree)
+    }
+
+    /// Add a packed column; its index.
+    fn col(&mut self, values: Vec<usize>) -> usize {
+        self.cols.push(values);
+        self.cols.len() - 1
+    }
+
+    /// Which local symbols the needed equations (and the kernel, if needed: all) read.
+    fn used(&self, kernel_needed: bool) -> Vec<bool> {
+        let mut used = vec![kernel_needed; self.var.symbols().len()];
+        for (k, eq) in self.var.eqs.iter().enumerate() {
+            if self.needed(k) {
+                for &(sym, _) in eq {
+                    used[sym as usize] = true;
+                }
             }
         }
+        used
     }
-    let slot_of = |ci: usize, k: usize| {
-        let c = &st.cells[ci];
-        let node = &st.nodes[if k.is_multiple_of(2) { c.left } else { c.right }];
-        if k < 2 {
-            node.x
-        } else {
-            node.v
-        }
-    };
-    // the ends: xL, xR, vL, vR
-    for k in 0..4 {
-        if !used[k] {
-            continue;
-        }
-        let value = match reads[k] {
-            Read::Zero => CellValue::Zero,
-            src => {
-                let r = col(cells.iter().map(|&ci| read_of(slot_of(ci, k)).1).collect());
-                CellValue::Read(if src == Read::X { Vector::X } else { Vector::U }, r)
+
+    /// Read the ends (xL, xR, vL, vR) and the time, those that are used.
+    fn read_ends(&mut self, reads: &[Read; 4], used: &[bool]) {
+        let st = self.st;
+        let slot_of = |ci: usize, k: usize| {
+            let c = &st.cells[ci];
+            let node = &st.nodes[if k.is_multiple_of(2) { c.left } else { c.right }];
+            if k < 2 {
+                node.x
+            } else {
+                node.v
             }
         };
-        body.push(CellStmt::Sym { sym: k, value });
-    }
-    let t = syms.id(Local::T) as usize;
-    if used[t] {
-        body.push(CellStmt::Sym {
-            sym: t,
-            value: CellValue::Time,
-        });
-    }
-    let mut state_cols = Vec::new();
-    for q in 0..var.states {
-        let r = col(cells.iter().map(|&ci| st.cells[ci].states[q]).collect());
-        let sym = syms.id(Local::State(q)) as usize;
-        if used[sym] {
-            body.push(CellStmt::Sym {
-                sym,
-                value: CellValue::Read(Vector::X, r),
+        for k in 0..4 {
+            if !used[k] {
+                continue;
+            }
+            let value = match reads[k] {
+                Read::Zero => CellValue::Zero,
+                src => {
+                    let r = self.col(
+                        self.cells
+                            .iter()
+                            .map(|&ci| read_of(slot_of(ci, k)).1)
+                            .collect(),
+                    );
+                    CellValue::Read(if src == Read::X { Vector::X } else { Vector::U }, r)
+                }
+            };
+            self.body.push(CellStmt::Sym { sym: k, value });
+        }
+        let t = self.var.symbols().id(Local::T) as usize;
+        if used[t] {
+            self.body.push(CellStmt::Sym {
+                sym: t,
+                value: CellValue::Time,
             });
         }
-        state_cols.push(r);
     }
-    for (i, rd) in ins.iter().enumerate() {
-        let sym = syms.id(Local::Input(i)) as usize;
-        if !used[sym] {
-            continue;
-        }
-        let value = match rd {
-            Read::U => {
-                let r = col(cells
+
+    /// Read the used states; every state's column (the rates write them all).
+    fn read_states(&mut self, used: &[bool]) -> Vec<usize> {
+        let (st, syms) = (self.st, self.var.symbols());
+        let mut state_cols = Vec::new();
+        for q in 0..self.var.states {
+            let r = self.col(
+                self.cells
                     .iter()
-                    .map(|&ci| st.cells[ci].inputs[i][0].0)
-                    .collect());
-                let gains: Vec<f64> = cells
-                    .iter()
-                    .map(|&ci| st.cells[ci].inputs[i][0].1)
-                    .collect();
-                let gain = if gains.iter().all(|&v| v == gains[0]) {
-                    (gains[0] != 1.0).then_some(Coef::Const(gains[0]))
-                } else {
-                    let name = format!("{g}GAIN{i}");
-                    float_tables.push(Table::new(name.clone(), Values::Real(gains)));
-                    Some(Coef::Table(name))
-                };
-                CellValue::Input { col: r, gain }
+                    .map(|&ci| st.cells[ci].states[q])
+                    .collect(),
+            );
+            let sym = syms.id(Local::State(q)) as usize;
+            if used[sym] {
+                self.body.push(CellStmt::Sym {
+                    sym,
+                    value: CellValue::Read(Vector::X, r),
+                });
             }
-            _ => CellValue::Zero,
-        };
-        body.push(CellStmt::Sym { sym, value });
+            state_cols.push(r);
+        }
+        state_cols
     }
-    let kernel_outputs = |k: usize| var.kernel.as_ref().is_some_and(|(_, w)| w.contains(&k));
-    // the force on the right end is the left's negated (a cell's tension pulls both ends):
-    // computed once, `e1 = -e0`, the same value to the bit (rounding is symmetric)
-    let negated = |a: &[(u32, f64)], b: &[(u32, f64)]| {
-        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0 && x.1 == -y.1)
-    };
-    let tension_once = var.eqs.len() > 1
-        && needed(0)
-        && needed(1)
-        && !kernel_outputs(0)
-        && !kernel_outputs(1)
-        && !var.eqs[0].is_empty()
-        && negated(&var.eqs[0], &var.eqs[1]);
-    for (k, eq) in var.eqs.iter().enumerate() {
-        if k == 1 && tension_once {
-            body.push(CellStmt::Neg { eq: 1, of: 0 });
-        } else if needed(k) {
-            body.push(CellStmt::Eq {
+
+    /// Read the used inputs, each with its gain (a constant, or a table when the cells'
+    /// gains differ).
+    fn read_inputs(&mut self, ins: &[Read], used: &[bool]) {
+        let (st, syms) = (self.st, self.var.symbols());
+        for (i, rd) in ins.iter().enumerate() {
+            let sym = syms.id(Local::Input(i)) as usize;
+            if !used[sym] {
+                continue;
+            }
+            let value = match rd {
+                Read::U => {
+                    let r = self.col(
+                        self.cells
+                            .iter()
+                            .map(|&ci| st.cells[ci].inputs[i][0].0)
+                            .collect(),
+                    );
+                    let gains: Vec<f64> = self
+                        .cells
+                        .iter()
+                        .map(|&ci| st.cells[ci].inputs[i][0].1)
+                        .collect();
+                    let gain = if gains.iter().all(|&v| v == gains[0]) {
+                        (gains[0] != 1.0).then_some(Coef::Const(gains[0]))
+                    } else {
+                        let name = format!("{}GAIN{i}", self.g);
+                        self.float_tables
+                            .push(Table::new(name.clone(), Values::Real(gains)));
+                        Some(Coef::Table(name))
+                    };
+                    CellValue::Input { col: r, gain }
+                }
+                _ => CellValue::Zero,
+            };
+            self.body.push(CellStmt::Sym { sym, value });
+        }
+    }
+
+    /// The needed equations (the right end's force as the left's negated when it is), then
+    /// the kernel and the outputs it adds.
+    fn equations(&mut self, kernel_needed: bool) {
+        let var = self.var;
+        let kernel_outputs = |k: usize| var.kernel.as_ref().is_some_and(|(_, w)| w.contains(&k));
+        // the force on the right end is the left's negated (a cell's tension pulls both ends):
+        // computed once, `e1 = -e0`, the same value to the bit (rounding is symmetric)
+        let negated = |a: &[(u32, f64)], b: &[(u32, f64)]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.0 == y.0 && x.1 == -y.1)
+        };
+        let tension_once = var.eqs.len() > 1
+            && self.needed(0)
+            && self.needed(1)
+            && !kernel_outputs(0)
+            && !kernel_outputs(1)
+            && !var.eqs[0].is_empty()
+            && negated(&var.eqs[0], &var.eqs[1]);
+        for (k, eq) in var.eqs.iter().enumerate() {
+            if k == 1 && tension_once {
+                self.body.push(CellStmt::Neg { eq: 1, of: 0 });
+            } else if self.needed(k) {
+                self.body.push(CellStmt::Eq {
+                    eq: k,
+                    terms: eq.clone(),
+                    accumulates: kernel_outputs(k),
+                });
+            }
+        }
+        if let Some((kernel, which)) = var.kernel.as_ref().filter(|_| kernel_needed) {
+            self.body.push(CellStmt::Kernel {
+                kernel: *kernel,
+                nsyms: var.symbols().len(),
+                nout: which.len().max(1),
+            });
+            for (j, &k) in which.iter().enumerate() {
+                if self.needed(k) {
+                    self.body.push(CellStmt::AddOutput { eq: k, out: j });
+                }
+            }
+        }
+    }
+
+    /// The forces on the free ends, each over its node's inverse mass (a constant, or a
+    /// table when the cells' masses differ).
+    fn forces(&mut self) {
+        let st = self.st;
+        for (k, free_end) in [(0usize, self.lfree), (1usize, self.rfree)] {
+            if !free_end {
+                continue;
+            }
+            let side = if k == 0 { "L" } else { "R" };
+            let (rows, invm): (Vec<usize>, Vec<f64>) = self
+                .cells
+                .iter()
+                .map(|&ci| {
+                    let c = &st.cells[ci];
+                    let node = &st.nodes[if k == 0 { c.left } else { c.right }];
+                    let v = match node.v {
+                        Slot::X(j) => j,
+                        _ => unreachable!("free nodes have velocity states"),
+                    };
+                    (v, node.inv_mass.unwrap_or(0.0))
+                })
+                .unzip();
+            let r = self.col(rows);
+            let inv_mass = if invm.iter().all(|&m| m == invm[0]) {
+                Coef::Const(invm[0])
+            } else {
+                let name = format!("{}INVM{side}", self.g);
+                self.float_tables
+                    .push(Table::new(name.clone(), Values::Real(invm)));
+                Coef::Table(name)
+            };
+            self.body.push(CellStmt::Force {
+                col: r,
                 eq: k,
-                terms: eq.clone(),
-                accumulates: kernel_outputs(k),
+                inv_mass,
             });
         }
     }
-    if let Some((kernel, which)) = var.kernel.as_ref().filter(|_| kernel_needed) {
-        body.push(CellStmt::Kernel {
-            kernel: *kernel,
-            nsyms,
-            nout: which.len().max(1),
-        });
-        for (j, &k) in which.iter().enumerate() {
-            if needed(k) {
-                body.push(CellStmt::AddOutput { eq: k, out: j });
-            }
+
+    /// The states' rates, then the group with its packed index rows: one per run of cells
+    /// where the cells' rows step together (and no per-cell factor table needs the cell's
+    /// number), else per cell.
+    fn finish(mut self, state_cols: &[usize]) -> Group {
+        for (q, &r) in state_cols.iter().enumerate() {
+            self.body.push(CellStmt::Rate { col: r, eq: 2 + q });
         }
-    }
-    for (k, free_end) in [(0usize, *lfree), (1usize, *rfree)] {
-        if !free_end {
-            continue;
-        }
-        let side = if k == 0 { "L" } else { "R" };
-        let (rows, invm): (Vec<usize>, Vec<f64>) = cells
+        let GroupPlan {
+            cells,
+            g,
+            cols,
+            float_tables,
+            body,
+            ..
+        } = self;
+        let force_cols: Vec<usize> = body
             .iter()
-            .map(|&ci| {
-                let c = &st.cells[ci];
-                let node = &st.nodes[if k == 0 { c.left } else { c.right }];
-                let v = match node.v {
-                    Slot::X(j) => j,
-                    _ => unreachable!("free nodes have velocity states"),
-                };
-                (v, node.inv_mass.unwrap_or(0.0))
+            .filter_map(|s| match s {
+                CellStmt::Force { col, .. } => Some(*col),
+                _ => None,
             })
-            .unzip();
-        let r = col(rows);
-        let inv_mass = if invm.iter().all(|&m| m == invm[0]) {
-            Coef::Const(invm[0])
+            .collect();
+        let runs = if float_tables.is_empty() {
+            runs_of(&cols, &force_cols, state_cols)
         } else {
-            let name = format!("{g}INVM{side}");
-            float_tables.push(Table::new(name.clone(), Values::Real(invm)));
-            Coef::Table(name)
+            None
         };
-        body.push(CellStmt::Force {
-            col: r,
-            eq: k,
-            inv_mass,
-        });
+        let (rows, runs): (Vec<Vec<usize>>, _) = match runs {
+            Some((step, runs)) => (
+                runs.iter()
+                    .map(|&(c, len)| cols.iter().map(|col| col[c]).chain([len]).collect())
+                    .collect(),
+                Some(step),
+            ),
+            None => (
+                (0..cells.len())
+                    .map(|c| cols.iter().map(|col| col[c]).collect())
+                    .collect(),
+                None,
+            ),
+        };
+        let n_rows = rows.len();
+        let mut tables = vec![Table::new(format!("{g}IDX"), Values::Rows(rows))];
+        tables.extend(float_tables);
+        Group {
+            cells: n_rows,
+            tables,
+            body,
+            runs,
+        }
     }
-    for (q, &r) in state_cols.iter().enumerate() {
-        body.push(CellStmt::Rate { col: r, eq: 2 + q });
-    }
-    // the packed index rows of this group: one per run of cells where the cells' rows
-    // step together (and no per-cell factor table needs the cell's number), else per cell
-    let force_cols: Vec<usize> = body
-        .iter()
-        .filter_map(|s| match s {
-            CellStmt::Force { col, .. } => Some(*col),
-            _ => None,
-        })
-        .collect();
-    let runs = if float_tables.is_empty() {
-        runs_of(&cols, &force_cols, &state_cols)
-    } else {
-        None
-    };
-    let (rows, runs): (Vec<Vec<usize>>, _) = match runs {
-        Some((step, runs)) => (
-            runs.iter()
-                .map(|&(c, len)| cols.iter().map(|col| col[c]).chain([len]).collect())
-                .collect(),
-            Some(step),
-        ),
-        None => (
-            (0..cells.len())
-                .map(|c| cols.iter().map(|col| col[c]).collect())
-                .collect(),
-            None,
-        ),
-    };
-    let n_rows = rows.len();
-    let mut tables = vec![Table::new(format!("{g}IDX"), Values::Rows(rows))];
-    tables.extend(float_tables);
-    Some(Group {
-        cells: n_rows,
-        tables,
-        body,
-        runs,
-    })
 }
