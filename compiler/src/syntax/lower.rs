@@ -332,97 +332,10 @@ impl Builder {
             let kw = parts.next().expect("keyword");
             let (kw_span, kw_rule) = (self.span(kw.as_span()), kw.as_rule());
             stmts.push(match rule {
-                Rule::node_decl => {
-                    let mut names = Vec::new();
-                    let mut kind = None;
-                    for q in parts {
-                        match q.as_rule() {
-                            Rule::ident => names.push(self.ident(q)),
-                            _ => {
-                                let mut k = q.into_inner();
-                                let kw = k.next().expect("node kind");
-                                kind = Some(match kw.as_rule() {
-                                    Rule::kw_fixed => NodeKindAst::Fixed,
-                                    Rule::kw_input => NodeKindAst::Input,
-                                    Rule::kw_port => NodeKindAst::Port,
-                                    _ => NodeKindAst::Mass(self.expr(k.next().expect("mass"))?),
-                                });
-                            }
-                        }
-                    }
-                    SystemStmt::Node {
-                        names,
-                        kind,
-                        span: sspan,
-                    }
-                }
-                Rule::element_decl => {
-                    let name = self.ident(parts.next().expect("element name"));
-                    let target = self.cell_ref(parts.next().expect("element type"))?;
-                    let p = parts.next().expect("placement");
-                    let is_between = p.as_rule() == Rule::between;
-                    let mut q = p.into_inner();
-                    q.next(); // between | along
-                    let first = self.ident(q.next().expect("node"));
-                    let place = if is_between {
-                        Placement::Between(first, self.ident(q.next().expect("right node")))
-                    } else {
-                        q.next(); // ref
-                        let reference = q.next().map(|e| self.expr(e)).transpose()?;
-                        Placement::Along {
-                            of: first,
-                            reference,
-                        }
-                    };
-                    SystemStmt::Element {
-                        name,
-                        target,
-                        place,
-                        span: sspan,
-                    }
-                }
-                Rule::output_decl => {
-                    let name = self.ident(parts.next().expect("output name"));
-                    let v = parts.next().expect("output value");
-                    let value = if v.as_rule() == Rule::field_ref {
-                        let mut f = v.into_inner();
-                        let of = self.ident(f.next().expect("node or element"));
-                        let field = self.ident(f.next().expect("field"));
-                        OutputValue::Field { of, field }
-                    } else {
-                        OutputValue::Expr(self.expr(v)?)
-                    };
-                    SystemStmt::Output {
-                        name,
-                        value,
-                        span: sspan,
-                    }
-                }
-                Rule::coord_decl => {
-                    let name = self.ident(parts.next().expect("coordinate name"));
-                    let init = self.expr(parts.next().expect("initial value"))?;
-                    let (mut rate, mut limits) = (None, None);
-                    for o in parts {
-                        let ospan = self.span(o.as_span());
-                        let is_rate = o.as_rule() == Rule::coord_rate;
-                        let mut q = o.into_inner();
-                        q.next(); // keyword
-                        let a = self.expr(q.next().expect("value"))?;
-                        if is_rate {
-                            rate = Some(a);
-                        } else {
-                            let b = self.expr(q.next().expect("upper limit"))?;
-                            limits = Some((a, b, ospan));
-                        }
-                    }
-                    SystemStmt::Coord {
-                        name,
-                        init,
-                        rate,
-                        limits,
-                        span: sspan,
-                    }
-                }
+                Rule::node_decl => self.node_decl(sspan, parts)?,
+                Rule::element_decl => self.element_decl(sspan, parts)?,
+                Rule::output_decl => self.output_decl(sspan, parts)?,
+                Rule::coord_decl => self.coord_decl(sspan, parts)?,
                 Rule::link_decl => SystemStmt::Link(self.link(sspan, parts)?),
                 Rule::point_decl => {
                     let name = self.ident(parts.next().expect("point name"));
@@ -470,6 +383,117 @@ impl Builder {
             });
         }
         Ok(SystemDef { name, stmts, span })
+    }
+
+    /// `node a, b [fixed | input | port | mass M];`, from after the keyword.
+    fn node_decl(&self, sspan: Span, parts: pest::iterators::Pairs<Rule>) -> PResult<SystemStmt> {
+        let mut names = Vec::new();
+        let mut kind = None;
+        for q in parts {
+            match q.as_rule() {
+                Rule::ident => names.push(self.ident(q)),
+                _ => {
+                    let mut k = q.into_inner();
+                    let kw = k.next().expect("node kind");
+                    kind = Some(match kw.as_rule() {
+                        Rule::kw_fixed => NodeKindAst::Fixed,
+                        Rule::kw_input => NodeKindAst::Input,
+                        Rule::kw_port => NodeKindAst::Port,
+                        _ => NodeKindAst::Mass(self.expr(k.next().expect("mass"))?),
+                    });
+                }
+            }
+        }
+        Ok(SystemStmt::Node {
+            names,
+            kind,
+            span: sspan,
+        })
+    }
+
+    /// `element NAME = CELL between A B;` or `... along A [ref R];`, from after the keyword.
+    fn element_decl(
+        &self,
+        sspan: Span,
+        mut parts: pest::iterators::Pairs<Rule>,
+    ) -> PResult<SystemStmt> {
+        let name = self.ident(parts.next().expect("element name"));
+        let target = self.cell_ref(parts.next().expect("element type"))?;
+        let p = parts.next().expect("placement");
+        let is_between = p.as_rule() == Rule::between;
+        let mut q = p.into_inner();
+        q.next(); // between | along
+        let first = self.ident(q.next().expect("node"));
+        let place = if is_between {
+            Placement::Between(first, self.ident(q.next().expect("right node")))
+        } else {
+            q.next(); // ref
+            let reference = q.next().map(|e| self.expr(e)).transpose()?;
+            Placement::Along {
+                of: first,
+                reference,
+            }
+        };
+        Ok(SystemStmt::Element {
+            name,
+            target,
+            place,
+            span: sspan,
+        })
+    }
+
+    /// `output NAME = of.field;` or `output NAME = EXPR;`, from after the keyword.
+    fn output_decl(
+        &self,
+        sspan: Span,
+        mut parts: pest::iterators::Pairs<Rule>,
+    ) -> PResult<SystemStmt> {
+        let name = self.ident(parts.next().expect("output name"));
+        let v = parts.next().expect("output value");
+        let value = if v.as_rule() == Rule::field_ref {
+            let mut f = v.into_inner();
+            let of = self.ident(f.next().expect("node or element"));
+            let field = self.ident(f.next().expect("field"));
+            OutputValue::Field { of, field }
+        } else {
+            OutputValue::Expr(self.expr(v)?)
+        };
+        Ok(SystemStmt::Output {
+            name,
+            value,
+            span: sspan,
+        })
+    }
+
+    /// `coord NAME = INIT [rate R] [limits [A, B]];`, from after the keyword.
+    fn coord_decl(
+        &self,
+        sspan: Span,
+        mut parts: pest::iterators::Pairs<Rule>,
+    ) -> PResult<SystemStmt> {
+        let name = self.ident(parts.next().expect("coordinate name"));
+        let init = self.expr(parts.next().expect("initial value"))?;
+        let (mut rate, mut limits) = (None, None);
+        for o in parts {
+            let ospan = self.span(o.as_span());
+            let is_rate = o.as_rule() == Rule::coord_rate;
+            let mut q = o.into_inner();
+            q.next(); // keyword
+            let a = self.expr(q.next().expect("value"))?;
+            if is_rate {
+                rate = Some(a);
+            } else {
+                let b = self.expr(q.next().expect("upper limit"))?;
+                limits = Some((a, b, ospan));
+            }
+        }
+        Ok(SystemStmt::Coord {
+            name,
+            init,
+            rate,
+            limits,
+            span: sspan,
+        })
     }
 
     /// `(X, Z)`.
