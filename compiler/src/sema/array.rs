@@ -889,6 +889,50 @@ fn topology_from_connects(
         );
         return Err(errs);
     }
+    let ends = connect_ends(connects, n_cells, &mut errs);
+    let unconnected: Vec<usize> = (0..n_cells).filter(|&n| ends[n].is_none()).collect();
+    if !unconnected.is_empty() && errs.is_empty() {
+        errs.push(
+            Diagnostic::error(
+                "E0209",
+                format!(
+                    "cell{} {} of array `{}` ha{} no left or right mass",
+                    plural(unconnected.len()),
+                    list(&unconnected),
+                    a.name.name,
+                    agree(unconnected.len(), "s", "ve")
+                ),
+            )
+            .at(
+                a.name.span,
+                format!("cells are numbered 1 to {n_cells} here"),
+            )
+            .help("add a `connect N: from -> to;` line for each, or renumber the cells"),
+        );
+    }
+    if !errs.is_empty() {
+        return Err(errs);
+    }
+    let t = Topology {
+        masses: n_masses,
+        left: ends.iter().map(|e| e.expect("checked").0).collect(),
+        right: ends.iter().map(|e| e.expect("checked").1).collect(),
+    };
+    errs.extend(topology_errors(a, connects, &t));
+    if errs.is_empty() {
+        Ok(t)
+    } else {
+        Err(errs)
+    }
+}
+
+/// Each cell's left and right mass (0-based) and its `connect` line, from the `connect`s;
+/// numbers 0, a cell on one mass and a cell connected twice go to `errs`.
+fn connect_ends(
+    connects: &[(&ast::Int, &ast::Int, &ast::Int, Span)],
+    n_cells: usize,
+    errs: &mut Vec<Diagnostic>,
+) -> Vec<Option<(usize, usize, Span)>> {
     let mut ends: Vec<Option<(usize, usize, Span)>> = vec![None; n_cells];
     for &(cell, from, to, span) in connects {
         let mut ok = true;
@@ -928,34 +972,18 @@ fn topology_from_connects(
         }
         ends[n] = Some((from.value as usize - 1, to.value as usize - 1, span));
     }
-    let unconnected: Vec<usize> = (0..n_cells).filter(|&n| ends[n].is_none()).collect();
-    if !unconnected.is_empty() && errs.is_empty() {
-        errs.push(
-            Diagnostic::error(
-                "E0209",
-                format!(
-                    "cell{} {} of array `{}` ha{} no left or right mass",
-                    plural(unconnected.len()),
-                    list(&unconnected),
-                    a.name.name,
-                    agree(unconnected.len(), "s", "ve")
-                ),
-            )
-            .at(
-                a.name.span,
-                format!("cells are numbered 1 to {n_cells} here"),
-            )
-            .help("add a `connect N: from -> to;` line for each, or renumber the cells"),
-        );
-    }
-    if !errs.is_empty() {
-        return Err(errs);
-    }
-    let t = Topology {
-        masses: n_masses,
-        left: ends.iter().map(|e| e.expect("checked").0).collect(),
-        right: ends.iter().map(|e| e.expect("checked").1).collect(),
-    };
+    ends
+}
+
+/// What [`Topology::validate`] finds wrong with the topology of `a`, as diagnostics that
+/// point at the array or at a `connect` line touching the mass.
+fn topology_errors(
+    a: &ast::ArrayDef,
+    connects: &[(&ast::Int, &ast::Int, &ast::Int, Span)],
+    t: &Topology,
+) -> Vec<Diagnostic> {
+    let n_masses = t.masses;
+    let mut errs = Vec::new();
     let touching = |m: usize| {
         connects
             .iter()
@@ -986,11 +1014,7 @@ fn topology_from_connects(
             .help("connect it onward towards the right end, or remove it"),
         });
     }
-    if errs.is_empty() {
-        Ok(t)
-    } else {
-        Err(errs)
-    }
+    errs
 }
 
 /// `1, 2, 5` (1-based) from 0-based indices, cut short for long lists.
