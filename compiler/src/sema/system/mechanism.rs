@@ -388,98 +388,13 @@ impl<'a> Checker<'a> {
                 Some(p) => self.find_link(p).flatten(),
                 None => None,
             };
-            let mut vals = PROPS.map(|(_, d)| d);
-            let mut seen: [Option<Span>; 5] = [None; 5];
-            for (p, e) in &l.props {
-                let Some(i) = PROPS.iter().position(|(k, _)| *k == p.name) else {
-                    let mut d =
-                        Diagnostic::error("E0258", format!("a link has no property `{}`", p.name))
-                            .at(p.span, "unknown property");
-                    d = match suggest(&p.name, PROPS.iter().map(|(k, _)| *k)) {
-                        Some(x) => d.help(format!("did you mean `{x}`?")),
-                        None => d.note("a link's properties are `length`, `com` (the distance of its centre of mass from the joint), `mass`, `inertia` (about the centre of mass) and `gravity` (a factor on the system's gravity)"),
-                    };
-                    self.errs.push(d);
-                    continue;
-                };
-                if !self.once(&mut seen[i], p.span, &format!("{}` of link `{n}", p.name)) {
-                    continue;
-                }
-                let v = self.constant(scope, e, &format!("the {} of link `{n}`", p.name));
-                if (p.name == "mass" || p.name == "inertia") && v < 0.0 {
-                    self.errs.push(
-                        Diagnostic::error(
-                            "E0257",
-                            format!("the {} of link `{n}` is negative ({v})", p.name),
-                        )
-                        .at(e.span, "negative")
-                        .help(format!("a {} is zero or positive", p.name)),
-                    );
-                }
-                vals[i] = v;
-            }
-            let [length, com, mass, inertia, gravity] = vals;
+            let [length, com, mass, inertia, gravity] = self.link_props(scope, l);
             let at =
                 l.at.as_ref()
                     .map(|v| self.vec2(scope, v, &format!("the joint of link `{n}`")));
             explicit_at.push(at.is_some());
             let at = at.unwrap_or([0.0, 0.0]);
-            let joint = match (l.joint, &l.axis) {
-                (JointKind::Revolute, None) => ir::Joint::Revolute { coord, at },
-                (JointKind::Revolute, Some((v, _))) => {
-                    self.errs.push(
-                        Diagnostic::error(
-                            "E0256",
-                            format!("link `{n}` turns on a revolute joint: it has no axis"),
-                        )
-                        .at(v.span, "an axis")
-                        .also(l.joint_span, "revolute")
-                        .help("remove the axis, or make the joint `prismatic`"),
-                    );
-                    ir::Joint::Revolute { coord, at }
-                }
-                (JointKind::Prismatic, None) => {
-                    self.errs.push(
-                        Diagnostic::error(
-                            "E0256",
-                            format!("the prismatic joint of link `{n}` has no axis"),
-                        )
-                        .at(l.joint_span, "slides along what?")
-                        .help(format!("give its direction in the parent's frame, `prismatic {c} axis (1, 0)`, or in the world's, `axis world (1, 0)`", c = l.coord.name)),
-                    );
-                    ir::Joint::Prismatic {
-                        coord,
-                        at,
-                        axis: [1.0, 0.0],
-                        world: false,
-                    }
-                }
-                (JointKind::Prismatic, Some((v, world))) => {
-                    let [ax, az] = self.vec2(scope, v, &format!("the axis of link `{n}`"));
-                    let norm = ax.hypot(az);
-                    let axis = if norm > 0.0 && norm.is_finite() {
-                        [ax / norm, az / norm]
-                    } else {
-                        if !norm.is_nan() {
-                            self.errs.push(
-                                Diagnostic::error(
-                                    "E0256",
-                                    format!("the axis of link `{n}` is zero"),
-                                )
-                                .at(v.span, "no direction")
-                                .help("give the direction of the slide, e.g. `(1, 0)` (it is normalised)"),
-                            );
-                        }
-                        [1.0, 0.0]
-                    };
-                    ir::Joint::Prismatic {
-                        coord,
-                        at,
-                        axis,
-                        world: *world,
-                    }
-                }
-            };
+            let joint = self.joint(scope, l, coord, at);
             out.push(Named {
                 name: n.clone(),
                 span: l.name.span,
@@ -508,6 +423,105 @@ impl<'a> Checker<'a> {
         self.driven_twice(defs, &out);
         self.loops(defs, &out);
         out
+    }
+
+    /// The properties of link `l` (`length`, `com`, `mass`, `inertia`, `gravity`, each its
+    /// default when not given), checking the names, repeats and signs.
+    fn link_props(&mut self, scope: &Scope, l: &ast::LinkDef) -> [f64; 5] {
+        let n = &l.name.name;
+        let mut vals = PROPS.map(|(_, d)| d);
+        let mut seen: [Option<Span>; 5] = [None; 5];
+        for (p, e) in &l.props {
+            let Some(i) = PROPS.iter().position(|(k, _)| *k == p.name) else {
+                let mut d =
+                    Diagnostic::error("E0258", format!("a link has no property `{}`", p.name))
+                        .at(p.span, "unknown property");
+                d = match suggest(&p.name, PROPS.iter().map(|(k, _)| *k)) {
+                Some(x) => d.help(format!("did you mean `{x}`?")),
+                None => d.note("a link's properties are `length`, `com` (the distance of its centre of mass from the joint), `mass`, `inertia` (about the centre of mass) and `gravity` (a factor on the system's gravity)"),
+            };
+                self.errs.push(d);
+                continue;
+            };
+            if !self.once(&mut seen[i], p.span, &format!("{}` of link `{n}", p.name)) {
+                continue;
+            }
+            let v = self.constant(scope, e, &format!("the {} of link `{n}`", p.name));
+            if (p.name == "mass" || p.name == "inertia") && v < 0.0 {
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0257",
+                        format!("the {} of link `{n}` is negative ({v})", p.name),
+                    )
+                    .at(e.span, "negative")
+                    .help(format!("a {} is zero or positive", p.name)),
+                );
+            }
+            vals[i] = v;
+        }
+        vals
+    }
+
+    /// The joint of link `l` on coordinate `coord` at `at`: a prismatic joint's axis
+    /// normalised, a missing or superfluous axis reported.
+    fn joint(&mut self, scope: &Scope, l: &ast::LinkDef, coord: usize, at: [f64; 2]) -> ir::Joint {
+        let n = &l.name.name;
+        match (l.joint, &l.axis) {
+            (JointKind::Revolute, None) => ir::Joint::Revolute { coord, at },
+            (JointKind::Revolute, Some((v, _))) => {
+                self.errs.push(
+                    Diagnostic::error(
+                        "E0256",
+                        format!("link `{n}` turns on a revolute joint: it has no axis"),
+                    )
+                    .at(v.span, "an axis")
+                    .also(l.joint_span, "revolute")
+                    .help("remove the axis, or make the joint `prismatic`"),
+                );
+                ir::Joint::Revolute { coord, at }
+            }
+            (JointKind::Prismatic, None) => {
+                self.errs.push(
+                Diagnostic::error(
+                    "E0256",
+                    format!("the prismatic joint of link `{n}` has no axis"),
+                )
+                .at(l.joint_span, "slides along what?")
+                .help(format!("give its direction in the parent's frame, `prismatic {c} axis (1, 0)`, or in the world's, `axis world (1, 0)`", c = l.coord.name)),
+            );
+                ir::Joint::Prismatic {
+                    coord,
+                    at,
+                    axis: [1.0, 0.0],
+                    world: false,
+                }
+            }
+            (JointKind::Prismatic, Some((v, world))) => {
+                let [ax, az] = self.vec2(scope, v, &format!("the axis of link `{n}`"));
+                let norm = ax.hypot(az);
+                let axis = if norm > 0.0 && norm.is_finite() {
+                    [ax / norm, az / norm]
+                } else {
+                    if !norm.is_nan() {
+                        self.errs.push(
+                        Diagnostic::error(
+                            "E0256",
+                            format!("the axis of link `{n}` is zero"),
+                        )
+                        .at(v.span, "no direction")
+                        .help("give the direction of the slide, e.g. `(1, 0)` (it is normalised)"),
+                    );
+                    }
+                    [1.0, 0.0]
+                };
+                ir::Joint::Prismatic {
+                    coord,
+                    at,
+                    axis,
+                    world: *world,
+                }
+            }
+        }
     }
 
     /// E0252: a coordinate that two joints turn or slide.
