@@ -68,69 +68,10 @@ pub(crate) fn lower(e: &ast::Expr, resolve: &mut dyn Names, diags: &mut Vec<Diag
                 });
             }
             if f.name == "if" {
-                if args.len() != 3 {
-                    diags.push(
-                        Diagnostic::error(
-                            "E0115",
-                            format!("`if` takes 3 arguments, not {}", args.len()),
-                        )
-                        .at(e.span, "wrong number of arguments")
-                        .help("write `if(a < b, value_if_true, value_if_false)`"),
-                    );
-                    return Expr::Const(f64::NAN);
-                }
-                let ExprKind::Cmp(op, a, b) = &args[0].kind else {
-                    diags.push(
-                        Diagnostic::error("E0116", "the condition of `if` must be a comparison")
-                            .at(args[0].span, "not a comparison")
-                            .help("compare with one of `<`, `<=`, `>`, `>=`, `==`, `!=`"),
-                    );
-                    return Expr::Const(f64::NAN);
-                };
-                let parts = [
-                    lower(a, resolve, diags),
-                    lower(b, resolve, diags),
-                    lower(&args[1], resolve, diags),
-                    lower(&args[2], resolve, diags),
-                ];
-                return Expr::If(*op, Box::new(parts));
+                return lower_if(e, args, resolve, diags);
             }
             if f.name == "delay" {
-                if args.len() != 2 {
-                    diags.push(
-                        Diagnostic::error(
-                            "E0115",
-                            format!("`delay` takes 2 arguments, not {}", args.len()),
-                        )
-                        .at(e.span, "wrong number of arguments")
-                        .help("write `delay(value, tau)`: `value` as it was `tau` seconds ago"),
-                    );
-                    return Expr::Const(f64::NAN);
-                }
-                let value = lower(&args[0], resolve, diags);
-                let tau = lower(&args[1], resolve, diags);
-                if tau.reads(&|v| !matches!(v, Var::Param(_))) {
-                    diags.push(
-                        Diagnostic::error("E0119", "the delay time of `delay` must be a constant")
-                            .at(args[1].span, "changes during a simulation")
-                            .help("use numbers and params only, e.g. `delay(lCE, 0.01)`"),
-                    );
-                    return Expr::Const(f64::NAN);
-                }
-                // a delay time written as a number is checked here, at the `delay`; one set
-                // through params is checked where the params get their values (E0225 too)
-                if !tau.reads(&|_| true) {
-                    let t = tau.eval(&|_| f64::NAN);
-                    if !(t > 0.0 && t.is_finite()) {
-                        diags.push(
-                            Diagnostic::error("E0225", format!("a delay time of {t} s"))
-                                .at(args[1].span, "not a positive time")
-                                .help("`delay(value, tau)` needs a positive delay time in seconds"),
-                        );
-                        return Expr::Const(f64::NAN);
-                    }
-                }
-                return Expr::Delay(Box::new([value, tau]));
+                return lower_delay(e, args, resolve, diags);
             }
             let Some((func, arity)) = Func::lookup(&f.name) else {
                 let mut d = Diagnostic::error("E0114", format!("unknown function `{}`", f.name))
@@ -164,6 +105,86 @@ pub(crate) fn lower(e: &ast::Expr, resolve: &mut dyn Names, diags: &mut Vec<Diag
             )
         }
     }
+}
+
+/// `if(a < b, then, else)`: three arguments, the first a comparison.
+fn lower_if(
+    e: &ast::Expr,
+    args: &[ast::Expr],
+    resolve: &mut dyn Names,
+    diags: &mut Vec<Diagnostic>,
+) -> Expr {
+    if args.len() != 3 {
+        diags.push(
+            Diagnostic::error(
+                "E0115",
+                format!("`if` takes 3 arguments, not {}", args.len()),
+            )
+            .at(e.span, "wrong number of arguments")
+            .help("write `if(a < b, value_if_true, value_if_false)`"),
+        );
+        return Expr::Const(f64::NAN);
+    }
+    let ExprKind::Cmp(op, a, b) = &args[0].kind else {
+        diags.push(
+            Diagnostic::error("E0116", "the condition of `if` must be a comparison")
+                .at(args[0].span, "not a comparison")
+                .help("compare with one of `<`, `<=`, `>`, `>=`, `==`, `!=`"),
+        );
+        return Expr::Const(f64::NAN);
+    };
+    let parts = [
+        lower(a, resolve, diags),
+        lower(b, resolve, diags),
+        lower(&args[1], resolve, diags),
+        lower(&args[2], resolve, diags),
+    ];
+    Expr::If(*op, Box::new(parts))
+}
+
+/// `delay(value, tau)`: two arguments, `tau` a constant and, when written as a number, a
+/// positive time.
+fn lower_delay(
+    e: &ast::Expr,
+    args: &[ast::Expr],
+    resolve: &mut dyn Names,
+    diags: &mut Vec<Diagnostic>,
+) -> Expr {
+    if args.len() != 2 {
+        diags.push(
+            Diagnostic::error(
+                "E0115",
+                format!("`delay` takes 2 arguments, not {}", args.len()),
+            )
+            .at(e.span, "wrong number of arguments")
+            .help("write `delay(value, tau)`: `value` as it was `tau` seconds ago"),
+        );
+        return Expr::Const(f64::NAN);
+    }
+    let value = lower(&args[0], resolve, diags);
+    let tau = lower(&args[1], resolve, diags);
+    if tau.reads(&|v| !matches!(v, Var::Param(_))) {
+        diags.push(
+            Diagnostic::error("E0119", "the delay time of `delay` must be a constant")
+                .at(args[1].span, "changes during a simulation")
+                .help("use numbers and params only, e.g. `delay(lCE, 0.01)`"),
+        );
+        return Expr::Const(f64::NAN);
+    }
+    // a delay time written as a number is checked here, at the `delay`; one set
+    // through params is checked where the params get their values (E0225 too)
+    if !tau.reads(&|_| true) {
+        let t = tau.eval(&|_| f64::NAN);
+        if !(t > 0.0 && t.is_finite()) {
+            diags.push(
+                Diagnostic::error("E0225", format!("a delay time of {t} s"))
+                    .at(args[1].span, "not a positive time")
+                    .help("`delay(value, tau)` needs a positive delay time in seconds"),
+            );
+            return Expr::Const(f64::NAN);
+        }
+    }
+    Expr::Delay(Box::new([value, tau]))
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
