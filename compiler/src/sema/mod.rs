@@ -38,33 +38,7 @@ cell Torque { input tau; force_left = -tau; force_right = tau; }
 /// and all diagnostics.
 pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnostic>) {
     let mut diags = Vec::new();
-    let mut seen: HashMap<&str, Span> = HashMap::new();
-    for item in &file.items {
-        let name = item.name();
-        if let Some(first) = seen.get(name.name.as_str()) {
-            diags.push(
-                Diagnostic::error("E0100", format!("`{}` is defined twice", name.name))
-                    .at(
-                        name.span,
-                        format!("second {} named `{}`", item.kind(), name.name),
-                    )
-                    .also(*first, "first defined here")
-                    .help("cells, arrays and systems share one namespace: rename one of them"),
-            );
-        } else {
-            seen.insert(&name.name, name.span);
-        }
-    }
-    let items: Vec<&ast::Item> = file
-        .items
-        .iter()
-        .chain(
-            prelude
-                .items
-                .iter()
-                .filter(|p| !seen.contains_key(p.name().name.as_str())),
-        )
-        .collect();
+    let items = items(file, prelude, &mut diags);
 
     let mut model = ir::Module::default();
     // items that did not parse were reported by the parser
@@ -102,35 +76,7 @@ pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnost
             done.insert(item);
             progress = true;
             let name = item.name().name.clone();
-            let result = match item {
-                ast::Item::Array(a) => {
-                    let cx = array::Context {
-                        cells: &model.cells,
-                        broken: &broken,
-                    };
-                    array::check_array(&cx, a).map(|(arr, w)| {
-                        model.arrays.push(arr);
-                        w
-                    })
-                }
-                ast::Item::System(s) => system::check_system(&model, &broken, s).map(|sys| {
-                    model.systems.push(sys);
-                    Vec::new()
-                }),
-                ast::Item::CellAlias { name, system, .. } => {
-                    system::macro_cell(&model, &broken, name, system).map(|ct| {
-                        model.cells.push(ct);
-                        Vec::new()
-                    })
-                }
-                ast::Item::CellPreset {
-                    name, base, inputs, ..
-                } => preset::preset(&model, &broken, name, base, inputs).map(|ct| {
-                    model.cells.push(ct);
-                    Vec::new()
-                }),
-                ast::Item::Cell(_) => unreachable!("cells are checked first"),
-            };
+            let result = check_item(&mut model, &broken, item);
             match result {
                 Ok(mut warnings) => diags.append(&mut warnings),
                 Err(mut d) => {
@@ -161,6 +107,79 @@ pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnost
         }
     }
     (model, diags)
+}
+
+/// The items of `file` and those of `prelude` it does not define itself; a name defined
+/// twice in `file` is an error.
+fn items<'a>(
+    file: &'a ast::File,
+    prelude: &'a ast::File,
+    diags: &mut Vec<Diagnostic>,
+) -> Vec<&'a ast::Item> {
+    let mut seen: HashMap<&str, Span> = HashMap::new();
+    for item in &file.items {
+        let name = item.name();
+        if let Some(first) = seen.get(name.name.as_str()) {
+            diags.push(
+                Diagnostic::error("E0100", format!("`{}` is defined twice", name.name))
+                    .at(
+                        name.span,
+                        format!("second {} named `{}`", item.kind(), name.name),
+                    )
+                    .also(*first, "first defined here")
+                    .help("cells, arrays and systems share one namespace: rename one of them"),
+            );
+        } else {
+            seen.insert(&name.name, name.span);
+        }
+    }
+    file.items
+        .iter()
+        .chain(
+            prelude
+                .items
+                .iter()
+                .filter(|p| !seen.contains_key(p.name().name.as_str())),
+        )
+        .collect()
+}
+
+/// Check an array, system, macro-cell or preset whose dependencies are checked, adding it to
+/// `model`; its warnings, or its errors.
+fn check_item(
+    model: &mut ir::Module,
+    broken: &[String],
+    item: &ast::Item,
+) -> Result<Vec<Diagnostic>, Vec<Diagnostic>> {
+    match item {
+        ast::Item::Array(a) => {
+            let cx = array::Context {
+                cells: &model.cells,
+                broken,
+            };
+            array::check_array(&cx, a).map(|(arr, w)| {
+                model.arrays.push(arr);
+                w
+            })
+        }
+        ast::Item::System(s) => system::check_system(model, broken, s).map(|sys| {
+            model.systems.push(sys);
+            Vec::new()
+        }),
+        ast::Item::CellAlias { name, system, .. } => {
+            system::macro_cell(model, broken, name, system).map(|ct| {
+                model.cells.push(ct);
+                Vec::new()
+            })
+        }
+        ast::Item::CellPreset {
+            name, base, inputs, ..
+        } => preset::preset(model, broken, name, base, inputs).map(|ct| {
+            model.cells.push(ct);
+            Vec::new()
+        }),
+        ast::Item::Cell(_) => unreachable!("cells are checked first"),
+    }
 }
 
 /// Names an array, system or macro-cell refers to.
