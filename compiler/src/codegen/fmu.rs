@@ -52,6 +52,27 @@ fn real(start: Option<f64>, derivative: Option<usize>) -> String {
 
 /// `modelDescription.xml`.
 pub fn model_description(ss: &StateSpace, opts: &Options) -> String {
+    let v = model_variables(ss);
+    let st = model_structure(ss);
+    let data = serde_json::json!({
+        "model": xml_escape(&ss.model),
+        "version": env!("CARGO_PKG_VERSION"),
+        "source": xml_escape(&opts.source),
+        "guid": guid(ss, opts),
+        "id": c::prefix(ss),
+        "cs_step": super::body::num(opts.cs_step),
+        "variables": v,
+        "structure": st,
+    });
+    render(
+        include_str!("../../templates/fmu/modelDescription.xml.hbs"),
+        &data,
+    )
+}
+
+/// The `ScalarVariable`s of `ModelVariables`: states, their derivatives, inputs, outputs,
+/// then the tunable params.
+fn model_variables(ss: &StateSpace) -> String {
     let (nx, nu, ny) = (ss.states.len(), ss.inputs.len(), ss.outputs.len());
     let mut v = String::new();
     let mut var = |name: &str, vr: usize, attrs: &str, real_el: String, desc: &str| {
@@ -113,6 +134,13 @@ pub fn model_description(ss: &StateSpace, opts: &Options) -> String {
             "tunable param",
         );
     }
+    v
+}
+
+/// The `ModelStructure`'s contents: the outputs' and derivatives' dependencies and the
+/// initial unknowns.
+fn model_structure(ss: &StateSpace) -> String {
+    let (nx, nu, ny) = (ss.states.len(), ss.inputs.len(), ss.outputs.len());
     // 1-based indices in ModelVariables: states, derivatives, inputs, outputs
     let state_index = |j: usize| j + 1;
     let input_index = |j: usize| 2 * nx + j + 1;
@@ -158,20 +186,7 @@ pub fn model_description(ss: &StateSpace, opts: &Options) -> String {
         }
         st.push_str("    </InitialUnknowns>\n");
     }
-    let data = serde_json::json!({
-        "model": xml_escape(&ss.model),
-        "version": env!("CARGO_PKG_VERSION"),
-        "source": xml_escape(&opts.source),
-        "guid": guid(ss, opts),
-        "id": c::prefix(ss),
-        "cs_step": super::body::num(opts.cs_step),
-        "variables": v,
-        "structure": st,
-    });
-    render(
-        include_str!("../../templates/fmu/modelDescription.xml.hbs"),
-        &data,
-    )
+    st
 }
 
 /// The FMU's one C source: the model followed by the FMI functions.
