@@ -213,56 +213,7 @@ impl Builder {
                     _ => Some(self.push(Op::Sum(0.0, terms))),
                 }
             }
-            Op::Call(f, a, b) => {
-                let (a, b) = (*a, *b);
-                let da = d[a];
-                let db = if b == usize::MAX { None } else { d[b] };
-                if da.is_none() && db.is_none() {
-                    return None;
-                }
-                Some(match f {
-                    Func::Min | Func::Max => {
-                        let z = self.zero();
-                        let cmp = if *f == Func::Min {
-                            CmpOp::Le
-                        } else {
-                            CmpOp::Ge
-                        };
-                        self.push(Op::If(cmp, [a, b, da.unwrap_or(z), db.unwrap_or(z)]))
-                    }
-                    _ => {
-                        let da = da.expect("unary function with a derivative");
-                        match f {
-                            Func::Exp => self.scaled_product(1.0, vec![(i, 1.0), (da, 1.0)]),
-                            Func::Ln => self.scaled_product(1.0, vec![(da, 1.0), (a, -1.0)]),
-                            Func::Sqrt => self.scaled_product(0.5, vec![(da, 1.0), (i, -1.0)]),
-                            Func::Sin => {
-                                let c = self.push(Op::Call(Func::Cos, a, usize::MAX));
-                                self.scaled_product(1.0, vec![(c, 1.0), (da, 1.0)])
-                            }
-                            Func::Cos => {
-                                let s = self.push(Op::Call(Func::Sin, a, usize::MAX));
-                                self.scaled_product(-1.0, vec![(s, 1.0), (da, 1.0)])
-                            }
-                            Func::Tan => {
-                                let c = self.push(Op::Call(Func::Cos, a, usize::MAX));
-                                self.scaled_product(1.0, vec![(c, -2.0), (da, 1.0)])
-                            }
-                            Func::Tanh => {
-                                let sq = self.push(Op::Product(vec![(i, 2.0)]));
-                                let one_minus = self.push(Op::Sum(1.0, vec![(sq, -1.0)]));
-                                self.scaled_product(1.0, vec![(one_minus, 1.0), (da, 1.0)])
-                            }
-                            Func::Abs => {
-                                let z = self.zero();
-                                let neg = self.push(Op::Sum(0.0, vec![(da, -1.0)]));
-                                self.push(Op::If(CmpOp::Ge, [a, z, da, neg]))
-                            }
-                            Func::Min | Func::Max => unreachable!(),
-                        }
-                    }
-                })
-            }
+            Op::Call(f, a, b) => self.derive_call(*f, *a, *b, i, d),
             Op::If(cmp, [a, b, t, e]) => {
                 let (dt, de) = (d[*t], d[*e]);
                 if dt.is_none() && de.is_none() {
@@ -272,6 +223,61 @@ impl Builder {
                 Some(self.push(Op::If(*cmp, [*a, *b, dt.unwrap_or(z), de.unwrap_or(z)])))
             }
         }
+    }
+
+    /// The slot of `∂ op_i / ∂ s` for `op_i = f(a[, b])` (`b` is `usize::MAX` for a unary
+    /// function), given the derivatives `d` of earlier slots.
+    fn derive_call(
+        &mut self,
+        f: Func,
+        a: usize,
+        b: usize,
+        i: usize,
+        d: &[Option<usize>],
+    ) -> Option<usize> {
+        let da = d[a];
+        let db = if b == usize::MAX { None } else { d[b] };
+        if da.is_none() && db.is_none() {
+            return None;
+        }
+        Some(match f {
+            Func::Min | Func::Max => {
+                let z = self.zero();
+                let cmp = if f == Func::Min { CmpOp::Le } else { CmpOp::Ge };
+                self.push(Op::If(cmp, [a, b, da.unwrap_or(z), db.unwrap_or(z)]))
+            }
+            _ => {
+                let da = da.expect("unary function with a derivative");
+                match f {
+                    Func::Exp => self.scaled_product(1.0, vec![(i, 1.0), (da, 1.0)]),
+                    Func::Ln => self.scaled_product(1.0, vec![(da, 1.0), (a, -1.0)]),
+                    Func::Sqrt => self.scaled_product(0.5, vec![(da, 1.0), (i, -1.0)]),
+                    Func::Sin => {
+                        let c = self.push(Op::Call(Func::Cos, a, usize::MAX));
+                        self.scaled_product(1.0, vec![(c, 1.0), (da, 1.0)])
+                    }
+                    Func::Cos => {
+                        let s = self.push(Op::Call(Func::Sin, a, usize::MAX));
+                        self.scaled_product(-1.0, vec![(s, 1.0), (da, 1.0)])
+                    }
+                    Func::Tan => {
+                        let c = self.push(Op::Call(Func::Cos, a, usize::MAX));
+                        self.scaled_product(1.0, vec![(c, -2.0), (da, 1.0)])
+                    }
+                    Func::Tanh => {
+                        let sq = self.push(Op::Product(vec![(i, 2.0)]));
+                        let one_minus = self.push(Op::Sum(1.0, vec![(sq, -1.0)]));
+                        self.scaled_product(1.0, vec![(one_minus, 1.0), (da, 1.0)])
+                    }
+                    Func::Abs => {
+                        let z = self.zero();
+                        let neg = self.push(Op::Sum(0.0, vec![(da, -1.0)]));
+                        self.push(Op::If(CmpOp::Ge, [a, z, da, neg]))
+                    }
+                    Func::Min | Func::Max => unreachable!(),
+                }
+            }
+        })
     }
 }
 
