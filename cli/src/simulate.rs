@@ -12,10 +12,7 @@ use cellarray::{Model, SparseModel};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
 
-/// More fixed steps (or dopri5 output samples) than any run could take.
-const MAX_STEPS: f64 = 1e11;
-/// The most dopri5 steps a delay's step limit may force on a run before it is refused.
-const MAX_DELAY_STEPS: f64 = 1e9;
+use cellarray::method::{MethodError, MethodName, MethodRequest, MAX_STEPS};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum MethodArg {
@@ -25,11 +22,11 @@ pub enum MethodArg {
 }
 
 impl MethodArg {
-    fn name(self) -> &'static str {
+    fn method(self) -> MethodName {
         match self {
-            MethodArg::Rk4 => "rk4",
-            MethodArg::Dopri5 => "dopri5",
-            MethodArg::Trapezoid => "trapezoid",
+            MethodArg::Rk4 => MethodName::Rk4,
+            MethodArg::Dopri5 => MethodName::Dopri5,
+            MethodArg::Trapezoid => MethodName::Trapezoid,
         }
     }
 }
@@ -146,7 +143,8 @@ pub fn run(args: SimulateArgs) -> Outcome {
             signals[k] = Some(Signal::Const(v));
         }
     }
-    check_delays(method, rt.delay_times(), args.t_end)?;
+    cellarray::method::check_delays(method, rt.delay_times(), args.t_end)
+        .map_err(|e| method_error(e, args.t_end))?;
     let levels = args.controls.then(|| crate::mc::Levels::new(&ss, &signals));
     let mut drive = Drive { signals };
     // the plot's (and the final state's) folder is checked before the run, not after it
@@ -310,102 +308,60 @@ impl Write for Csv<'_> {
     }
 }
 
-/// The integrator the arguments ask for, with its step or tolerances, after checking
-/// `--t-end`, `--dt`, `--rtol` and `--atol`.
+/// The method of the run (`cellarray::method` checks the request), its errors worded with
+/// the CLI's flags.
 fn method(args: &SimulateArgs) -> Result<Method, Failure> {
-    if args.every == 0 {
-        eprintln!("error: --every 0 keeps no step; give a whole number ≥ 1 (1 keeps every step)");
-        return Err(Failure::User);
-    }
-    if !(args.t_end > 0.0 && args.t_end.is_finite()) {
-        eprintln!("error: --t-end must be a positive time, not {}", args.t_end);
-        return Err(Failure::User);
-    }
-    if let Some(dt) = args.dt {
-        if !(dt > 0.0 && dt.is_finite()) {
-            eprintln!("error: --dt must be a positive step, not {dt}");
-            return Err(Failure::User);
+    let req = MethodRequest {
+        name: args.method.map(MethodArg::method),
+        dt: args.dt,
+        rtol: args.rtol,
+        atol: args.atol,
+        t_end: args.t_end,
+    };
+    req.resolve().map_err(|e| method_error(e, args.t_end))
+}
+
+/// A method error in the CLI's words.
+fn method_error(e: MethodError, t_end: f64) -> Failure {
+    match e {
+        MethodError::BadTEnd => {
+            eprintln!("error: --t-end must be a positive time, not {t_end}")
         }
-    }
-    let tolerances = args.rtol.is_some() || args.atol.is_some();
-    let method = args.method.unwrap_or(if args.dt.is_some() && !tolerances {
-        MethodArg::Rk4
-    } else {
-        MethodArg::Dopri5
-    });
-    match method {
-        MethodArg::Rk4 | MethodArg::Trapezoid if tolerances => {
+        MethodError::BadDt { dt } => eprintln!("error: --dt must be a positive step, not {dt}"),
+        MethodError::TolerancesIgnored { method } => {
             eprintln!(
                 "error: --rtol and --atol set dopri5's tolerances; --method {} takes a fixed \
                  step and would ignore them",
                 method.name()
             );
             eprintln!("  = help: drop --rtol/--atol, or use --method dopri5 (--dt is then the output interval)");
-            Err(Failure::User)
         }
-        MethodArg::Rk4 | MethodArg::Trapezoid => {
-            let Some(dt) = args.dt else {
-                eprintln!("error: --method {} needs a step: add --dt", method.name());
-                return Err(Failure::User);
-            };
-            let steps = args.t_end / dt;
-            if steps > MAX_STEPS {
-                eprintln!(
-                    "error: --t-end {:e} with --dt {dt:e} is {steps:.1e} steps: this run would not end",
-                    args.t_end
-                );
-                eprintln!(
-                    "  = help: at most {MAX_STEPS:.0e} steps; raise --dt or shorten --t-end (a \
-                     stiff model runs with a large step under --method trapezoid)"
-                );
-                return Err(Failure::User);
-            }
-            if method == MethodArg::Rk4 {
-                Ok(Method::Rk4 { dt })
-            } else {
-                Ok(Method::Trapezoid { dt })
-            }
+        MethodError::NeedsStep { method } => {
+            eprintln!("error: --method {} needs a step: add --dt", method.name())
         }
-        MethodArg::Dopri5 => {
-            let (rtol, atol) = (args.rtol.unwrap_or(1e-6), args.atol.unwrap_or(1e-9));
-            if !(rtol > 0.0 && atol > 0.0 && rtol.is_finite() && atol.is_finite()) {
-                eprintln!("error: --rtol and --atol must be positive");
-                return Err(Failure::User);
-            }
-            if let Some(dt) = args.dt.filter(|dt| args.t_end / dt > MAX_STEPS) {
-                eprintln!(
-                    "error: --dt {dt:e} is dopri5's output interval: {:.1e} samples to --t-end {:e} \
-                     would not end",
-                    args.t_end / dt,
-                    args.t_end
-                );
-                return Err(Failure::User);
-            }
-            Ok(Method::Dopri5 {
-                rtol,
-                atol,
-                dt_out: args.dt.unwrap_or(args.t_end / 1000.0),
-            })
+        MethodError::TooManySteps { dt, steps } => {
+            eprintln!(
+                "error: --t-end {t_end:e} with --dt {dt:e} is {steps:.1e} steps: this run would not end"
+            );
+            eprintln!(
+                "  = help: at most {MAX_STEPS:.0e} steps; raise --dt or shorten --t-end (a \
+                 stiff model runs with a large step under --method trapezoid)"
+            );
         }
-    }
-}
-
-/// Refuse a dopri5 run whose shortest delay would make it take too many steps: dopri5 keeps
-/// its steps below a hundredth of the shortest delay, so a delay far shorter than the run
-/// would take forever (or stall at rounding level), not give an answer.
-fn check_delays(method: Method, taus: &[f64], t_end: f64) -> Outcome {
-    if let (Method::Dopri5 { .. }, Some(tau)) = (method, taus.iter().copied().reduce(f64::min)) {
-        let steps = t_end / (tau / 100.0);
-        if steps > MAX_DELAY_STEPS || steps.is_nan() {
+        MethodError::BadTolerances => eprintln!("error: --rtol and --atol must be positive"),
+        MethodError::TooManySamples { dt, samples } => eprintln!(
+            "error: --dt {dt:e} is dopri5's output interval: {samples:.1e} samples to --t-end \
+             {t_end:e} would not end"
+        ),
+        MethodError::DelayTooShort { tau, steps } => {
             eprintln!(
                 "error: the shortest delay time is {tau:e} s, and dopri5 keeps its steps below \
                  a hundredth of it: {steps:.1e} steps to --t-end {t_end}"
             );
             eprintln!("  = help: use a fixed step (--method rk4 --dt …), or a longer delay time");
-            return Err(Failure::User);
         }
     }
-    Ok(())
+    Failure::User
 }
 
 /// The signal of each input (`None`: it stays 0) from `--all-inputs` and `--input`.

@@ -49,9 +49,6 @@ __all__ = [
 #: The columns of :func:`topology_table` after ``fingerprint``.
 TOPOLOGY_COLUMNS = tuple(_native.topology_columns())
 
-#: More fixed steps (or dopri5 output samples) than any run could take.
-_MAX_STEPS = 1e11
-
 Input = Union[float, str, tuple, Callable[[float], float]]
 
 
@@ -337,33 +334,10 @@ class Model:
                 raise ValueError(f"dt must be a positive step, not {dt}")
         if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
             raise ValueError(f"every must be a whole number ≥ 1 (1 keeps every step), not {every!r}")
-        tolerances = rtol is not None or atol is not None
-        if method is None:
-            method = "rk4" if dt is not None and not tolerances else "dopri5"
-        if method not in ("rk4", "dopri5", "trapezoid"):
-            raise ValueError(f"unknown method {method!r}; the methods are 'rk4', 'dopri5', 'trapezoid'")
-        if method in ("rk4", "trapezoid"):
-            if tolerances:
-                raise ValueError(f"rtol and atol set dopri5's tolerances; method={method!r} takes a fixed step dt and would ignore them")
-            if dt is None:
-                raise ValueError(f"method={method!r} needs a step: give dt")
-            if t_end / dt > _MAX_STEPS:
-                raise ValueError(f"t_end {t_end:e} with dt {dt:e} is {t_end / dt:.1e} steps: this run would not end")
-            rtol_v, atol_v, step = 0.0, 0.0, dt
-        else:
-            rtol_v = 1e-6 if rtol is None else _finite("rtol", rtol)
-            atol_v = 1e-9 if atol is None else _finite("atol", atol)
-            if rtol_v <= 0 or atol_v <= 0:
-                raise ValueError("rtol and atol must be positive")
-            step = t_end / 1000.0 if dt is None else dt
-            if t_end / step > _MAX_STEPS:
-                raise ValueError(f"dt {step:e} is dopri5's output interval: {t_end / step:.1e} samples would not end")
-            delays = self._native.delays
-            if delays and t_end / (min(delays) / 100.0) > 1e9:
-                raise ValueError(
-                    f"the shortest delay time is {min(delays):e} s, and dopri5 keeps its steps below a hundredth of it; "
-                    "use a fixed step (method='rk4', dt=…)"
-                )
+        if method is not None:
+            _check_str("method", method)
+        rtol_v = None if rtol is None else _finite("rtol", rtol)
+        atol_v = None if atol is None else _finite("atol", atol)
         signals = self._signals(inputs, all_inputs)
         ps = []
         for k, v in (params or {}).items():
@@ -371,7 +345,7 @@ class Model:
             ps.append((k, _finite(f"param `{k}`", v)))
         start = self._start(x0)
         tb, yb, xb, ub, stats, final = self._native.simulate(
-            t_end, method, step, rtol_v, atol_v, int(every), signals, ps, bool(states), bool(record_inputs), start
+            t_end, method, dt, rtol_v, atol_v, int(every), signals, ps, bool(states), bool(record_inputs), start
         )
         t = np.frombuffer(tb, dtype=np.float64)
         y = np.frombuffer(yb, dtype=np.float64).reshape(len(t), len(self.outputs))

@@ -23,6 +23,7 @@ use rayon::prelude::*;
 
 use cellarray::integrate::Inputs;
 use cellarray::mc::{Estimator, Run};
+use cellarray::method::{MethodError, MethodName, MethodRequest};
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate_with, Method, RunStats, SimError};
 use cellarray::start::{start_state, LimitWatch, Posture, StateValue};
@@ -147,6 +148,35 @@ fn build(input: cellc::driver::Input<'_>, shown: &str, model: &str) -> PyResult<
         module,
         files: files_read(&c.sources),
         warnings,
+    })
+}
+
+/// A method request's error in Python's words (its argument names).
+fn method_error(e: MethodError, req: &MethodRequest) -> PyErr {
+    let t_end = req.t_end;
+    let name = |m: MethodName| m.name();
+    PyValueError::new_err(match e {
+        MethodError::BadTEnd => format!("t_end must be a positive time, not {t_end}"),
+        MethodError::BadDt { dt } => format!("dt must be a positive step, not {dt}"),
+        MethodError::TolerancesIgnored { method } => format!(
+            "rtol and atol set dopri5's tolerances; method='{}' takes a fixed step dt and \
+             would ignore them",
+            name(method)
+        ),
+        MethodError::NeedsStep { method } => {
+            format!("method='{}' needs a step: give dt", name(method))
+        }
+        MethodError::TooManySteps { dt, steps } => {
+            format!("t_end {t_end:e} with dt {dt:e} is {steps:.1e} steps: this run would not end")
+        }
+        MethodError::BadTolerances => "rtol and atol must be positive".to_string(),
+        MethodError::TooManySamples { dt, samples } => {
+            format!("dt {dt:e} is dopri5's output interval: {samples:.1e} samples would not end")
+        }
+        MethodError::DelayTooShort { tau, .. } => format!(
+            "the shortest delay time is {tau:e} s, and dopri5 keeps its steps below a \
+             hundredth of it; use a fixed step (method='rk4', dt=…)"
+        ),
     })
 }
 
@@ -498,10 +528,10 @@ impl NativeModel {
         &self,
         py: Python<'py>,
         t_end: f64,
-        method: &str,
-        dt: f64,
-        rtol: f64,
-        atol: f64,
+        method: Option<&str>,
+        dt: Option<f64>,
+        rtol: Option<f64>,
+        atol: Option<f64>,
         every: usize,
         signals: Vec<(usize, Bound<'py, PyTuple>)>,
         params: Vec<(String, f64)>,
@@ -510,20 +540,22 @@ impl NativeModel {
         x0: Option<Vec<(String, f64, bool)>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let ss = &self.ss;
-        let method = match method {
-            "rk4" => Method::Rk4 { dt },
-            "trapezoid" => Method::Trapezoid { dt },
-            "dopri5" => Method::Dopri5 {
-                rtol,
-                atol,
-                dt_out: dt,
-            },
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "unknown method `{other}`; the methods are rk4, dopri5, trapezoid"
-                )))
-            }
+        let name = match method {
+            None => None,
+            Some(m) => Some(MethodName::from_name(m).ok_or_else(|| {
+                PyValueError::new_err(format!(
+                    "unknown method {m:?}; the methods are 'rk4', 'dopri5', 'trapezoid'"
+                ))
+            })?),
         };
+        let req = MethodRequest {
+            name,
+            dt,
+            rtol,
+            atol,
+            t_end,
+        };
+        let method = req.resolve().map_err(|e| method_error(e, &req))?;
         let mut sources: Vec<Option<Source>> = (0..ss.inputs.len()).map(|_| None).collect();
         for (k, spec) in &signals {
             let slot = sources
@@ -538,6 +570,8 @@ impl NativeModel {
         }
         rt.check_params()
             .map_err(|e| PyValueError::new_err(format!("params {params:?}: {e}")))?;
+        cellarray::method::check_delays(method, rt.delay_times(), t_end)
+            .map_err(|e| method_error(e, &req))?;
         if let Some(values) = x0 {
             let values: Vec<StateValue> = values
                 .into_iter()

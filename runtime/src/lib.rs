@@ -46,6 +46,8 @@ pub mod delay;
 pub mod integrate;
 #[cfg(feature = "mc")]
 pub mod mc;
+#[cfg(feature = "implicit")]
+pub mod method;
 pub mod model;
 pub mod signal;
 #[cfg(feature = "implicit")]
