@@ -137,36 +137,7 @@ impl fmt::Display for StartError {
 
 impl std::error::Error for StartError {}
 
-/// The closest of `candidates` to `name` (edit distance at most 2, or a third of its
-/// length), as the compiler suggests names.
-fn suggest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
-    let limit = (name.chars().count() / 3).max(2);
-    candidates
-        .into_iter()
-        .map(|c| (edit_distance(name, c), c))
-        .filter(|&(d, c)| d <= limit && d < c.chars().count().max(1))
-        .min_by_key(|&(d, _)| d)
-        .map(|(_, c)| c)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for j in 0..b.len() {
-            let cur = row[j + 1];
-            row[j + 1] = if ca == b[j] {
-                prev
-            } else {
-                1 + prev.min(row[j]).min(row[j + 1])
-            };
-            prev = cur;
-        }
-    }
-    row[b.len()]
-}
+use cellarray_kernel::suggest;
 
 /// `a, b, c` of at most 24 names, then how many there are.
 fn listing(names: &[String]) -> String {
@@ -365,15 +336,7 @@ impl Posture {
         inputs: &[String],
         u: &[f64],
     ) -> String {
-        let obj = |names: &[String], v: &[f64]| {
-            serde_json::Value::Object(
-                names
-                    .iter()
-                    .zip(v)
-                    .map(|(n, x)| (n.clone(), serde_json::json!(x)))
-                    .collect(),
-            )
-        };
+        let obj = by_name;
         let j = serde_json::json!({
             "model": model,
             "t": t,
@@ -474,6 +437,18 @@ impl LimitWatch {
             })
             .collect()
     }
+}
+
+/// Values by name as a JSON object, in the names' order: how a posture file writes its
+/// states and inputs.
+pub fn by_name(names: &[String], v: &[f64]) -> serde_json::Value {
+    serde_json::Value::Object(
+        names
+            .iter()
+            .zip(v)
+            .map(|(n, x)| (n.clone(), serde_json::json!(x)))
+            .collect(),
+    )
 }
 
 #[cfg(test)]

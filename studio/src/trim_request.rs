@@ -205,15 +205,7 @@ impl Trimmed {
     /// iterations (what `cellc trim --format json` prints; `cellc simulate --init` and
     /// Python's `simulate(x0=…)` read its states).
     pub fn to_json(&self, ss: &StateSpace) -> serde_json::Value {
-        let obj = |names: &[String], v: &[f64]| {
-            serde_json::Value::Object(
-                names
-                    .iter()
-                    .zip(v)
-                    .map(|(n, x)| (n.clone(), serde_json::json!(x)))
-                    .collect(),
-            )
-        };
+        let obj = cellarray::start::by_name;
         let t = &self.trim;
         let free = self.free(ss);
         let at: Vec<&String> = t.at_bounds.iter().map(|&k| free[k]).collect();

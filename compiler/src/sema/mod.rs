@@ -230,38 +230,7 @@ pub(crate) fn unknown_param(ct: &ir::CellType, p: &ast::Ident) -> Diagnostic {
     }
 }
 
-/// The closest candidate to `name` (edit distance ≤ 2, or ≤ a third of its length).
-pub(crate) fn suggest<'a>(
-    name: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-) -> Option<&'a str> {
-    let limit = (name.chars().count() / 3).max(2);
-    candidates
-        .into_iter()
-        .map(|c| (edit_distance(name, c), c))
-        .filter(|&(d, c)| d <= limit && d < c.chars().count().max(1))
-        .min_by_key(|&(d, _)| d)
-        .map(|(_, c)| c)
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for j in 0..b.len() {
-            let cur = row[j + 1];
-            row[j + 1] = if ca == b[j] {
-                prev
-            } else {
-                1 + prev.min(row[j]).min(row[j + 1])
-            };
-            prev = cur;
-        }
-    }
-    row[b.len()]
-}
+pub(crate) use cellarray_kernel::suggest;
 
 /// The value of a constant expression given on its own (a cell param set on the command
 /// line): numbers, operators and functions, no names. `what` names it in the diagnostics
