@@ -196,42 +196,9 @@ pub fn analyse_range(
     (rows, failed)
 }
 
-/// Append `fp` as its `Display` writes it (`[# | 3 | 1 ; 2 | 1 | #]`), without the
-/// intermediate strings `Display` builds.
+/// Append `fp` as text (its `Display`, which builds no intermediate strings).
 pub fn write_fingerprint(out: &mut String, fp: &Fingerprint) {
-    out.push('[');
-    for front in [true, false] {
-        if !front {
-            out.push_str(" ; ");
-        }
-        for (k, layer) in fp.layers.iter().enumerate() {
-            if k > 0 {
-                out.push_str(" | ");
-            }
-            for (i, m) in layer.iter().enumerate() {
-                if i > 0 {
-                    out.push_str(", ");
-                }
-                match (front, m.front.as_deref(), m.back) {
-                    (true, Some(bits), _) => {
-                        let top = bits.iter().copied().max().unwrap_or(0) / 4;
-                        for d in (0..=top).rev() {
-                            let v = bits
-                                .iter()
-                                .filter(|&&b| b / 4 == d)
-                                .fold(0u32, |v, &b| v | 1 << (b % 4));
-                            out.push(char::from_digit(v, 16).unwrap_or('0').to_ascii_uppercase());
-                        }
-                    }
-                    (false, _, Some(n)) => {
-                        let _ = write!(out, "{n}");
-                    }
-                    _ => out.push('#'),
-                }
-            }
-        }
-    }
-    out.push(']');
+    let _ = write!(out, "{fp}");
 }
 
 #[cfg(test)]
@@ -261,7 +228,7 @@ mod tests {
     }
 
     #[test]
-    fn write_fingerprint_matches_display() {
+    fn fingerprint_text_reads_back_and_has_the_documented_form() {
         for n in 1..=7 {
             let mut e = Enumerator::range(n, 0, u128::MAX);
             let mut text = String::new();
@@ -269,7 +236,10 @@ mod tests {
             while let Some(fp) = e.advance() {
                 text.clear();
                 write_fingerprint(&mut text, fp);
-                assert_eq!(text, fp.to_string());
+                let back = cellc::fingerprint_str("<sweep>", &text)
+                    .1
+                    .expect("reads back");
+                assert_eq!(&back, fp, "{text}");
                 count += 1;
             }
             assert!(count > 0);
@@ -282,7 +252,7 @@ mod tests {
         .expect("valid");
         let mut text = String::new();
         write_fingerprint(&mut text, &fp);
-        assert_eq!(text, fp.to_string());
+        assert_eq!(text, "[# | 1, E, 10 | 1F ; 5 | 1, 3, 1 | #]");
     }
 
     #[test]

@@ -128,19 +128,6 @@ fn parse_mask(s: &str) -> Option<Vec<usize>> {
     Some(bits)
 }
 
-fn mask_text(bits: &[usize]) -> String {
-    let top = bits.iter().copied().max().unwrap_or(0);
-    let mut digits = vec![0u32; top / 4 + 1];
-    for &b in bits {
-        digits[b / 4] |= 1 << (b % 4);
-    }
-    digits
-        .iter()
-        .rev()
-        .map(|&d| char::from_digit(d, 16).unwrap_or('0').to_ascii_uppercase())
-        .collect()
-}
-
 impl Fingerprint {
     /// Validate raw rows (entries as written) into a fingerprint, reporting every error.
     pub fn from_rows(front: &[Vec<&str>], back: &[Vec<&str>]) -> Result<Fingerprint, Vec<FpError>> {
@@ -722,29 +709,50 @@ fn uncovered(
     ))
 }
 
+/// `[# | 3 | 1 ; 2 | 1 | #]`: the front row (masks in hexadecimal, `#` for the left end),
+/// ` ; `, the back row (counts, `#` for the right end); layers joined by ` | `, masses by `, `.
+/// Written straight into the formatter, with no intermediate strings (the topology sweep
+/// writes millions).
 impl fmt::Display for Fingerprint {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let row = |front: bool| {
-            self.layers
-                .iter()
-                .map(|layer| {
-                    layer
-                        .iter()
-                        .map(|m| {
-                            if front {
-                                m.front.as_deref().map_or("#".to_string(), mask_text)
-                            } else {
-                                m.back.map_or("#".to_string(), |n| n.to_string())
-                            }
-                        })
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                })
-                .collect::<Vec<_>>()
-                .join(" | ")
-        };
-        write!(f, "[{} ; {}]", row(true), row(false))
+        use fmt::Write as _;
+        f.write_char('[')?;
+        for front in [true, false] {
+            if !front {
+                f.write_str(" ; ")?;
+            }
+            for (k, layer) in self.layers.iter().enumerate() {
+                if k > 0 {
+                    f.write_str(" | ")?;
+                }
+                for (i, m) in layer.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(", ")?;
+                    }
+                    match (front, m.front.as_deref(), m.back) {
+                        (true, Some(bits), _) => write_mask(f, bits)?,
+                        (false, _, Some(n)) => write!(f, "{n}")?,
+                        _ => f.write_char('#')?,
+                    }
+                }
+            }
+        }
+        f.write_char(']')
     }
+}
+
+/// A mask's hexadecimal digits, most significant first (bit 0 = the previous layer's first
+/// cell).
+fn write_mask(f: &mut impl fmt::Write, bits: &[usize]) -> fmt::Result {
+    let top = bits.iter().copied().max().unwrap_or(0) / 4;
+    for d in (0..=top).rev() {
+        let v = bits
+            .iter()
+            .filter(|&&b| b / 4 == d)
+            .fold(0u32, |v, &b| v | 1 << (b % 4));
+        f.write_char(char::from_digit(v, 16).unwrap_or('0').to_ascii_uppercase())?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
