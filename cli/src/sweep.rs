@@ -1,9 +1,9 @@
 //! `cellc enumerate N --analyze`: the static properties of every topology with N cells, in
 //! parallel on all cores, filtered and sorted by property, as CSV or JSON.
 //!
-//! The analysis is `cellarray_studio::sweep` (the cell stamped once, one allocation-free
-//! workspace per thread); this module splits the deterministic list into chunks for rayon,
-//! filters (`--where`), sorts, formats and plots. Results come out in list order unless
+//! The analysis and its parallel loop are `cellarray_studio::sweep` (the cell stamped once,
+//! one allocation-free workspace per thread, chunks of the list in order, the loop Python's
+//! `topology_table` runs too); this module filters (`--where`), sorts, formats and plots. Results come out in list order unless
 //! sorted.
 
 use std::fmt::Write as _;
@@ -12,7 +12,6 @@ use std::path::PathBuf;
 
 use cellarray_studio::sweep::{self as core, Analyser, SweepCell, COLUMNS};
 use cellc::topology::enumerate::Enumerator;
-use rayon::prelude::*;
 
 use crate::common::{Failure, Outcome};
 
@@ -151,7 +150,6 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let chunks = core::chunks(start, end);
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     let header = std::iter::once("fingerprint")
         .chain(COLUMNS.iter().copied())
@@ -211,54 +209,60 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
     let fig33 = cellarray_studio::design::Fig33::new();
     let fig33_cells = fig33.has_cells(n);
     let mut points = Vec::new();
-    for batch in chunks.chunks(64) {
-        let results: Vec<ChunkOut> = batch
-            .par_iter()
-            .map_init(
-                || (sweep.clone(), String::new()),
-                |(sweep, fp_text), &(a, b)| {
-                    let mut e = Enumerator::range(n, a, b);
-                    let mut c = ChunkOut::default();
-                    while let Some(fp) = e.advance() {
-                        let Some(row) = sweep.analyse(fp) else {
-                            c.failed += 1;
-                            continue;
-                        };
-                        let kept = args.conds.iter().all(|k| k.holds(&row));
-                        if plotting {
-                            c.points.push(cellarray_studio::design::DesignPoint {
-                                stiffness: row[0],
-                                max_force: row[1],
-                                travel: row[3],
-                                mclu: row[4] as u32,
-                                kept,
-                                fig33: if fig33_cells { fig33.which(fp) } else { None },
-                            });
-                        }
-                        if !kept {
-                            continue;
-                        }
-                        fp_text.clear();
-                        core::write_fingerprint(fp_text, fp);
-                        if sorting {
-                            c.rows.push((fp_text.clone(), row));
-                        } else {
-                            format_row(&mut c.text, fp_text, &row);
-                        }
-                    }
-                    bar.inc(b as u64 - a as u64);
-                    c
-                },
-            )
-            .collect();
-        for mut c in results {
-            failed += c.failed;
-            points.append(&mut c.points);
-            rows_all.extend(c.rows);
-            if io(emit(&mut out, &c.text, &mut first_json)).is_err() {
-                return Ok(());
+    let mut stopped = false;
+    core::par_chunks(
+        &sweep,
+        start,
+        end,
+        |sweep, a, b| {
+            let mut fp_text = String::new();
+            let mut e = Enumerator::range(n, a, b);
+            let mut c = ChunkOut::default();
+            while let Some(fp) = e.advance() {
+                let Some(row) = sweep.analyse(fp) else {
+                    c.failed += 1;
+                    continue;
+                };
+                let kept = args.conds.iter().all(|k| k.holds(&row));
+                if plotting {
+                    c.points.push(cellarray_studio::design::DesignPoint {
+                        stiffness: row[0],
+                        max_force: row[1],
+                        travel: row[3],
+                        mclu: row[4] as u32,
+                        kept,
+                        fig33: if fig33_cells { fig33.which(fp) } else { None },
+                    });
+                }
+                if !kept {
+                    continue;
+                }
+                fp_text.clear();
+                core::write_fingerprint(&mut fp_text, fp);
+                if sorting {
+                    c.rows.push((fp_text.clone(), row));
+                } else {
+                    format_row(&mut c.text, &fp_text, &row);
+                }
             }
-        }
+            bar.inc(b as u64 - a as u64);
+            c
+        },
+        |results| {
+            for mut c in results {
+                failed += c.failed;
+                points.append(&mut c.points);
+                rows_all.extend(c.rows);
+                if io(emit(&mut out, &c.text, &mut first_json)).is_err() {
+                    stopped = true;
+                    return false;
+                }
+            }
+            true
+        },
+    );
+    if stopped {
+        return Ok(());
     }
     bar.finish_and_clear();
     if let Some((k, desc)) = sort_key {

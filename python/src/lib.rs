@@ -19,7 +19,6 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyKeyError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
-use rayon::prelude::*;
 
 use cellarray::integrate::Inputs;
 use cellarray::mc::{Estimator, Run};
@@ -936,7 +935,7 @@ fn topology_table<'py>(
     cells: Option<(String, String)>,
     mass: f64,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    use cellarray_studio::sweep::{analyse_range, Analyser, SweepCell};
+    use cellarray_studio::sweep::{analyse_range, par_chunks, Analyser, SweepCell};
     let (a, b) = range_of(n, start, end)?;
     let analyser = Analyser::new(&SweepCell {
         cells: cells.as_ref().map(|(n, t)| (n.as_str(), t.as_str())),
@@ -944,27 +943,28 @@ fn topology_table<'py>(
         mass,
     })
     .map_err(PyValueError::new_err)?;
-    let chunks = cellarray_studio::sweep::chunks(a, b);
     let (fps, values, failed) = py.detach(|| -> PyResult<_> {
         let mut interrupts = Interrupts::new();
         let (mut fps, mut values, mut failed) = (Vec::new(), Vec::new(), 0usize);
-        for batch in chunks.chunks(64) {
-            let parts: Vec<_> = batch
-                .par_iter()
-                .map_init(
-                    || analyser.clone(),
-                    |an, &(x, y)| analyse_range(an, n, x, y),
-                )
-                .collect();
-            for (rows, f) in parts {
-                failed += f;
-                for (fp, row) in rows {
-                    fps.push(fp);
-                    values.extend_from_slice(&row);
+        let mut stop = Ok(());
+        par_chunks(
+            &analyser,
+            a,
+            b,
+            |an, x, y| analyse_range(an, n, x, y),
+            |parts| {
+                for (rows, f) in parts {
+                    failed += f;
+                    for (fp, row) in rows {
+                        fps.push(fp);
+                        values.extend_from_slice(&row);
+                    }
                 }
-            }
-            interrupts.check()?;
-        }
+                stop = interrupts.check();
+                stop.is_ok()
+            },
+        );
+        stop?;
         Ok((fps, values, failed))
     })?;
     PyTuple::new(

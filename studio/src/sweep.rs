@@ -171,6 +171,30 @@ pub fn chunks(start: u128, end: u128) -> Vec<(u128, u128)> {
         .collect()
 }
 
+/// Fingerprints `start..end` analysed in parallel, the one loop of `cellc enumerate
+/// --analyze` and Python's `topology_table`: the range is cut into [`chunks`], `visit(
+/// analyser, a, b)` runs on each chunk on rayon's threads (each thread with its own clone of
+/// `analyser`), and `done` receives the chunks' results in list order, 64 chunks at a time;
+/// when it returns `false` the sweep stops there.
+pub fn par_chunks<T: Send>(
+    analyser: &Analyser,
+    start: u128,
+    end: u128,
+    visit: impl Fn(&mut Analyser, u128, u128) -> T + Sync + Send,
+    mut done: impl FnMut(Vec<T>) -> bool,
+) {
+    use rayon::prelude::*;
+    for batch in chunks(start, end).chunks(64) {
+        let results: Vec<T> = batch
+            .par_iter()
+            .map_init(|| analyser.clone(), |an, &(a, b)| visit(an, a, b))
+            .collect();
+        if !done(results) {
+            return;
+        }
+    }
+}
+
 /// The analysed rows of fingerprints `start..end` of the list of `n`-cell topologies, in
 /// list order, with their fingerprints as text; and how many could not be analysed (they
 /// are left out).
