@@ -1,7 +1,7 @@
 //! Syntax errors: a pest error turned into a [`Diagnostic`] that names, in the grammar's
 //! words, what was expected and what stands there, with a hint for the usual slips.
 
-use super::parser::Rule;
+use super::grammar::Rule;
 use crate::diagnostics::{Diagnostic, FileId, Span};
 
 fn rule_name(rule: &Rule) -> Option<&'static str> {

@@ -5,7 +5,7 @@ use pest::iterators::Pair;
 use pest::pratt_parser::{Assoc, Op, PrattParser};
 
 use super::ast::*;
-use super::parser::Rule;
+use super::grammar::Rule;
 use crate::diagnostics::{Diagnostic, FileId, Span};
 
 type PResult<T> = Result<T, Diagnostic>;

@@ -1,11 +1,14 @@
 //! Syntax: the `.cell` grammar (`compiler/grammar/cell.pest`), its AST, and the parser between them.
 //!
-//! [`parser`] holds the entry points; `lower` turns pest's tree into the AST, `errors`
-//! words syntax errors, `recover` parses a broken file item by item, and `limits` and
-//! the item cutter read the text through the one scanner, `scan`.
+//! [`parser`] holds the entry points; `grammar` is the pest parser derived from the
+//! grammar, `lower` turns pest's tree into the AST, `errors` words syntax errors, `recover`
+//! parses a broken file item by item, and `limits` and the item cutter read the text
+//! through the one scanner, `scan`. Imports run one way: `parser` uses the others, and they
+//! use only `grammar`, `ast` and `scan`.
 
 pub mod ast;
 mod errors;
+mod grammar;
 mod limits;
 mod lower;
 pub mod parser;

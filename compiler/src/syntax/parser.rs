@@ -11,16 +11,13 @@ use pest::Parser;
 
 use super::ast::*;
 use super::errors::syntax_error;
+use super::grammar::{CellParser, Rule};
 use super::limits::check_limits;
 use super::lower::Builder;
 use super::recover::parse_items_separately;
 use crate::diagnostics::{Diagnostic, FileId};
 
 pub use super::limits::{MAX_NESTING, MAX_OPERATORS};
-
-#[derive(pest_derive::Parser)]
-#[grammar = "../grammar/cell.pest"]
-pub(super) struct CellParser;
 
 /// Parse a whole `.cell` file. Returns the items that parsed and every syntax error.
 pub fn parse_file(file: FileId, text: &str) -> (File, Vec<Diagnostic>) {

@@ -6,8 +6,8 @@ use pest::Parser;
 
 use super::ast::File;
 use super::errors::syntax_error;
+use super::grammar::{CellParser, Rule};
 use super::lower::Builder;
-use super::parser::{CellParser, Rule};
 use super::scan::{scan, Piece, Quotes};
 use crate::diagnostics::{Diagnostic, FileId};
 
