@@ -170,13 +170,18 @@ fn to_text(name: &str, r: &Report, pmf: Option<&(f64, Vec<(f64, f64)>)>) -> Stri
 /// PMF strips of Fig. 34: for each p, the reachable normalised tensions shaded by their
 /// probability) and recruitment.svg (tension against command level).
 fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
-    use plotters::prelude::*;
     // the folder is made (one level at most) by the caller
+    variance_plot(dir, title, r)?;
+    pmf_plot(dir, title, r)?;
+    recruitment_plot(dir, title, r)
+}
+
+/// `variance.svg`: the tension's variance under broadcast against the input probability.
+fn variance_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
+    use plotters::prelude::*;
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let sens = &r.props.sensitivity;
     let maxf = r.props.max_force;
-
-    // variance
     let path = crate::output::partial_path(&dir.join("variance.svg"));
     let curve: Vec<(f64, f64)> = (0..=100)
         .map(|i| {
@@ -209,7 +214,15 @@ fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
     drop(root);
     std::fs::rename(&path, dir.join("variance.svg")).map_err(|x| e(&x))?;
 
-    // pmf strips
+    Ok(())
+}
+
+/// `pmf.svg`: the tension's probability mass function under broadcast, as shaded strips.
+fn pmf_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
+    use plotters::prelude::*;
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let sens = &r.props.sensitivity;
+    let maxf = r.props.max_force;
     let path = crate::output::partial_path(&dir.join("pmf.svg"));
     let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
@@ -249,7 +262,14 @@ fn plots(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
     drop(root);
     std::fs::rename(&path, dir.join("pmf.svg")).map_err(|x| e(&x))?;
 
-    // recruitment staircase
+    Ok(())
+}
+
+/// `recruitment.svg`: the tension at each command level, as a staircase.
+fn recruitment_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
+    use plotters::prelude::*;
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let color = Palette99::pick(0).to_rgba();
     let path = crate::output::partial_path(&dir.join("recruitment.svg"));
     let levels = r.recruitment.len().saturating_sub(1).max(1) as f64;
     let (lo, hi) = r.recruitment.iter().fold((0.0f64, 0.0f64), |(l, h), s| {

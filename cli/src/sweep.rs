@@ -121,44 +121,73 @@ struct ChunkOut {
     points: Vec<cellarray_studio::design::DesignPoint>,
 }
 
-pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
-    let sweep = analyser(&args).map_err(|e| {
-        eprintln!("error: {e}");
-        Failure::User
-    })?;
-    let sort_key = match &args.sort {
-        Some(s) => {
-            let (desc, key) = s
-                .strip_prefix('-')
-                .map_or((false, s.as_str()), |k| (true, k));
-            match COLUMNS.iter().position(|c| *c == key) {
-                Some(k) => Some((k, desc)),
-                None => {
-                    eprintln!(
-                        "error: --sort `{key}` is not a property; the properties are {}",
-                        COLUMNS.join(", ")
-                    );
-                    return Err(Failure::User);
+/// `--sort KEY` or `--sort -KEY` as (column, descending).
+fn sort_key(sort: &Option<String>) -> Result<Option<(usize, bool)>, Failure> {
+    let Some(s) = sort else { return Ok(None) };
+    let (desc, key) = s
+        .strip_prefix('-')
+        .map_or((false, s.as_str()), |k| (true, k));
+    match COLUMNS.iter().position(|c| *c == key) {
+        Some(k) => Ok(Some((k, desc))),
+        None => {
+            eprintln!(
+                "error: --sort `{key}` is not a property; the properties are {}",
+                COLUMNS.join(", ")
+            );
+            Err(Failure::User)
+        }
+    }
+}
+
+/// The rows on stdout as CSV or JSON (the JSON separators added as rows come).
+struct RowWriter<W: Write> {
+    out: W,
+    format: SweepFormat,
+    first_json: bool,
+}
+
+impl<W: Write> RowWriter<W> {
+    /// The header line (CSV) or the opening bracket (JSON).
+    fn start(&mut self) -> std::io::Result<()> {
+        match self.format {
+            SweepFormat::Csv => {
+                let header = std::iter::once("fingerprint")
+                    .chain(COLUMNS.iter().copied())
+                    .collect::<Vec<_>>()
+                    .join(",");
+                writeln!(self.out, "{header}")
+            }
+            SweepFormat::Json => writeln!(self.out, "["),
+        }
+    }
+
+    /// Formatted rows, with the JSON separators.
+    fn emit(&mut self, text: &str) -> std::io::Result<()> {
+        match self.format {
+            SweepFormat::Csv => self.out.write_all(text.as_bytes()),
+            SweepFormat::Json => {
+                for line in text.lines() {
+                    let sep = if self.first_json { "" } else { "," };
+                    self.first_json = false;
+                    writeln!(self.out, "{sep}{line}")?;
                 }
+                Ok(())
             }
         }
-        None => None,
-    };
-    let total = (end - start) as u64;
-    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        indicatif::ProgressBar::new(total)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
-    let header = std::iter::once("fingerprint")
-        .chain(COLUMNS.iter().copied())
-        .collect::<Vec<_>>()
-        .join(",");
-    let mut rows_all: Vec<(String, core::Row)> = Vec::new();
-    let mut first_json = true;
-    // one row: CSV as `"fp",v,…`; JSON as one object (the separators are added on output)
-    let format_row = |out: &mut String, fp: &str, row: &[f64]| match args.format {
+    }
+
+    /// The closing bracket (JSON) and the flush.
+    fn finish(&mut self) -> std::io::Result<()> {
+        if self.format == SweepFormat::Json {
+            writeln!(self.out, "]")?;
+        }
+        self.out.flush()
+    }
+}
+
+/// One row: CSV as `"fp",v,…`; JSON as one object.
+fn format_row(format: SweepFormat, out: &mut String, fp: &str, row: &[f64]) {
+    match format {
         SweepFormat::Csv => {
             let _ = write!(out, "\"{fp}\"");
             for v in row {
@@ -174,86 +203,113 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
             }
             let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
         }
-    };
-    // write formatted rows, adding the JSON separators
-    let emit = |out: &mut dyn Write, text: &str, first: &mut bool| -> std::io::Result<()> {
-        match args.format {
-            SweepFormat::Csv => out.write_all(text.as_bytes()),
-            SweepFormat::Json => {
-                for line in text.lines() {
-                    let sep = if *first { "" } else { "," };
-                    *first = false;
-                    writeln!(out, "{sep}{line}")?;
-                }
-                Ok(())
-            }
-        }
-    };
-    let io = |r: std::io::Result<()>| -> Outcome {
-        match r {
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Failure::User),
-            Err(e) => {
-                eprintln!("error: cannot write: {e}");
-                Err(Failure::User)
-            }
-            Ok(()) => Ok(()),
-        }
-    };
-    match args.format {
-        SweepFormat::Csv => io(writeln!(out, "{header}"))?,
-        SweepFormat::Json => io(writeln!(out, "["))?,
     }
-    let mut failed = 0usize;
-    let sorting = sort_key.is_some();
+}
+
+/// A write's outcome: a closed pipe ends the command quietly, another error is reported.
+fn io(r: std::io::Result<()>) -> Outcome {
+    match r {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(Failure::User),
+        Err(e) => {
+            eprintln!("error: cannot write: {e}");
+            Err(Failure::User)
+        }
+        Ok(()) => Ok(()),
+    }
+}
+
+/// What the sweep keeps besides the rows it writes as it goes.
+struct Kept {
+    failed: usize,
+    rows: Vec<(String, core::Row)>,
+    points: Vec<cellarray_studio::design::DesignPoint>,
+}
+
+/// One chunk of the list analysed: its rows filtered, formatted (or kept to sort) and,
+/// with --plot, every topology's design point.
+fn chunk(
+    sweep: &mut Analyser,
+    (n, a, b): (usize, u128, u128),
+    args: &SweepArgs,
+    fig33: &cellarray_studio::design::Fig33,
+    sorting: bool,
+) -> ChunkOut {
     let plotting = args.plot.is_some();
-    let fig33 = cellarray_studio::design::Fig33::new();
     let fig33_cells = fig33.has_cells(n);
-    let mut points = Vec::new();
+    let mut fp_text = String::new();
+    let mut e = Enumerator::range(n, a, b);
+    let mut c = ChunkOut::default();
+    while let Some(fp) = e.advance() {
+        let Some(row) = sweep.analyse(fp) else {
+            c.failed += 1;
+            continue;
+        };
+        let kept = args.conds.iter().all(|k| k.holds(&row));
+        if plotting {
+            c.points.push(cellarray_studio::design::DesignPoint {
+                stiffness: row[0],
+                max_force: row[1],
+                travel: row[3],
+                mclu: row[4] as u32,
+                kept,
+                fig33: if fig33_cells { fig33.which(fp) } else { None },
+            });
+        }
+        if !kept {
+            continue;
+        }
+        fp_text.clear();
+        core::write_fingerprint(&mut fp_text, fp);
+        if sorting {
+            c.rows.push((fp_text.clone(), row));
+        } else {
+            format_row(args.format, &mut c.text, &fp_text, &row);
+        }
+    }
+    c
+}
+
+pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
+    let sweep = analyser(&args).map_err(|e| {
+        eprintln!("error: {e}");
+        Failure::User
+    })?;
+    let sort_key = sort_key(&args.sort)?;
+    let total = (end - start) as u64;
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(total)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut writer = RowWriter {
+        out: std::io::BufWriter::new(std::io::stdout().lock()),
+        format: args.format,
+        first_json: true,
+    };
+    io(writer.start())?;
+    let mut kept = Kept {
+        failed: 0,
+        rows: Vec::new(),
+        points: Vec::new(),
+    };
     let mut stopped = false;
+    let sorting = sort_key.is_some();
+    let fig33 = cellarray_studio::design::Fig33::new();
     core::par_chunks(
         &sweep,
         start,
         end,
         |sweep, a, b| {
-            let mut fp_text = String::new();
-            let mut e = Enumerator::range(n, a, b);
-            let mut c = ChunkOut::default();
-            while let Some(fp) = e.advance() {
-                let Some(row) = sweep.analyse(fp) else {
-                    c.failed += 1;
-                    continue;
-                };
-                let kept = args.conds.iter().all(|k| k.holds(&row));
-                if plotting {
-                    c.points.push(cellarray_studio::design::DesignPoint {
-                        stiffness: row[0],
-                        max_force: row[1],
-                        travel: row[3],
-                        mclu: row[4] as u32,
-                        kept,
-                        fig33: if fig33_cells { fig33.which(fp) } else { None },
-                    });
-                }
-                if !kept {
-                    continue;
-                }
-                fp_text.clear();
-                core::write_fingerprint(&mut fp_text, fp);
-                if sorting {
-                    c.rows.push((fp_text.clone(), row));
-                } else {
-                    format_row(&mut c.text, &fp_text, &row);
-                }
-            }
+            let c = chunk(sweep, (n, a, b), &args, &fig33, sorting);
             bar.inc(b as u64 - a as u64);
             c
         },
         |results| {
             for mut c in results {
-                failed += c.failed;
-                points.append(&mut c.points);
-                rows_all.extend(c.rows);
-                if io(emit(&mut out, &c.text, &mut first_json)).is_err() {
+                kept.failed += c.failed;
+                kept.points.append(&mut c.points);
+                kept.rows.extend(c.rows);
+                if io(writer.emit(&c.text)).is_err() {
                     stopped = true;
                     return false;
                 }
@@ -261,54 +317,73 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
             true
         },
     );
+    bar.finish_and_clear();
     if stopped {
         return Ok(());
     }
-    bar.finish_and_clear();
     if let Some((k, desc)) = sort_key {
-        rows_all.sort_by(|a, b| {
-            let o = a.1[k]
-                .partial_cmp(&b.1[k])
-                .unwrap_or(std::cmp::Ordering::Equal);
-            if desc {
-                o.reverse()
-            } else {
-                o
-            }
-        });
-        let mut text = String::new();
-        for (fp, row) in &rows_all {
-            text.clear();
-            format_row(&mut text, fp, row);
-            if io(emit(&mut out, &text, &mut first_json)).is_err() {
-                return Ok(());
-            }
+        if write_sorted(&mut writer, &mut kept.rows, k, desc).is_err() {
+            return Ok(());
         }
     }
-    if args.format == SweepFormat::Json {
-        io(writeln!(out, "]"))?;
+    io(writer.finish())?;
+    if kept.failed > 0 {
+        eprintln!(
+            "note: {} topologies could not be analysed (and are left out)",
+            kept.failed
+        );
     }
-    io(out.flush().map_err(std::io::Error::other))?;
-    if failed > 0 {
-        eprintln!("note: {failed} topologies could not be analysed (and are left out)");
+    match &args.plot {
+        Some(dir) => plot(n, dir, kept.points, !args.conds.is_empty()),
+        None => Ok(()),
     }
-    if let Some(dir) = &args.plot {
-        let design = cellarray_studio::design::Design {
-            points,
-            filtered: !args.conds.is_empty(),
-        };
-        let title = format!("{n}-cell topologies");
-        match cellarray_studio::design::plot(&design, &title, dir) {
-            Ok(paths) => {
-                for p in paths {
-                    eprintln!("wrote {}", p.display());
-                }
-            }
-            Err(e) => {
-                eprintln!("error: cannot plot into {}: {e}", dir.display());
-                return Err(Failure::User);
-            }
+}
+
+/// The kept rows sorted by column `k` (descending with `desc`), written.
+fn write_sorted<W: Write>(
+    writer: &mut RowWriter<W>,
+    rows: &mut [(String, core::Row)],
+    k: usize,
+    desc: bool,
+) -> Outcome {
+    rows.sort_by(|a, b| {
+        let o = a.1[k]
+            .partial_cmp(&b.1[k])
+            .unwrap_or(std::cmp::Ordering::Equal);
+        if desc {
+            o.reverse()
+        } else {
+            o
         }
+    });
+    let mut text = String::new();
+    for (fp, row) in rows.iter() {
+        text.clear();
+        format_row(writer.format, &mut text, fp, row);
+        io(writer.emit(&text))?;
     }
     Ok(())
+}
+
+/// `--plot DIR`: the design space of every analysed topology.
+fn plot(
+    n: usize,
+    dir: &std::path::Path,
+    points: Vec<cellarray_studio::design::DesignPoint>,
+    filtered: bool,
+) -> Outcome {
+    let design = cellarray_studio::design::Design { points, filtered };
+    let title = format!("{n}-cell topologies");
+    match cellarray_studio::design::plot(&design, &title, dir) {
+        Ok(paths) => {
+            for p in paths {
+                eprintln!("wrote {}", p.display());
+            }
+            Ok(())
+        }
+        Err(e) => {
+            eprintln!("error: cannot plot into {}: {e}", dir.display());
+            Err(Failure::User)
+        }
+    }
 }
