@@ -1,14 +1,14 @@
 //! `cellc analyze`: the static, stochastic and robustness properties of an array or a
 //! two-port system (thesis ch. 5) as JSON or text, and optionally SVG plots.
 //!
-//! The analysis itself is `cellarray_studio` (the join of compiler and runtime); this module
-//! parses the arguments and writes the report.
+//! The analysis itself is `cellarray_studio::studies::analysis` (the join of compiler and
+//! runtime); this module parses the arguments and writes the report.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use cellarray::analysis;
-use cellarray_studio::{analyze, Report};
+use cellarray_studio::studies::analysis::{analyze, Report};
 
 use crate::common::{compile_with_sources, stamp, Failure, Format, Outcome};
 

@@ -1,11 +1,11 @@
 //! `cellc draw`: an SVG drawing of an array or system of a file, of a fingerprint, or a
 //! sheet of many fingerprints (every topology of N cells, or a list). The drawing is
-//! `cellarray_studio::draw`; this module parses the arguments and writes the file.
+//! `cellarray_studio::pictures::draw`; this module parses the arguments and writes the file.
 
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
-use cellarray_studio::draw::{self, Picture, SystemOptions};
+use cellarray_studio::pictures::draw::{self, Picture, SystemOptions};
 use cellc::topology::canon;
 use cellc::topology::enumerate::{self, Enumerator};
 use cellc::topology::Fingerprint;

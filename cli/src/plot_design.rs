@@ -1,10 +1,10 @@
 //! `cellc plot-design`: the design-space plots of a CSV that `enumerate --analyze` wrote
 //! (max force and stiffness against travel, by MCLU, the Pareto front, Fig. 33 marked).
-//! The plots are `cellarray_studio::design`; this module parses the arguments.
+//! The plots are `cellarray_studio::pictures::design`; this module parses the arguments.
 
 use std::path::PathBuf;
 
-use cellarray_studio::design;
+use cellarray_studio::pictures::design;
 
 use crate::common::{Failure, Outcome};
 

@@ -1,10 +1,10 @@
 //! `cellc report`: one self-contained HTML page for a model (drawing, matrices, properties,
 //! a step response, and the command behind each number). The page is
-//! `cellarray_studio::report`; this module parses the arguments and writes the file.
+//! `cellarray_studio::pictures::report`; this module parses the arguments and writes the file.
 
 use std::path::PathBuf;
 
-use cellarray_studio::report::{self, ReportOptions};
+use cellarray_studio::pictures::report::{self, ReportOptions};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
 

@@ -1,7 +1,7 @@
 //! `cellc enumerate N --analyze`: the static properties of every topology with N cells, in
 //! parallel on all cores, filtered and sorted by property, as CSV or JSON.
 //!
-//! The analysis is `cellarray_studio::sweep` (the cell stamped once, one allocation-free
+//! The analysis is `cellarray_studio::studies::sweep` (the cell stamped once, one allocation-free
 //! workspace per thread); this module splits the deterministic list into chunks for rayon,
 //! filters (`--where`), sorts, formats and plots. Results come out in list order unless
 //! sorted.
@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
 
-use cellarray_studio::sweep::{self as core, Analyser, SweepCell, COLUMNS};
+use cellarray_studio::studies::sweep::{self as core, Analyser, SweepCell, COLUMNS};
 use cellc::topology::enumerate::Enumerator;
 use rayon::prelude::*;
 
@@ -119,7 +119,7 @@ struct ChunkOut {
     rows: Vec<(String, core::Row)>,
     failed: usize,
     /// With --plot: every analysed topology, kept or not.
-    points: Vec<cellarray_studio::design::DesignPoint>,
+    points: Vec<cellarray_studio::pictures::design::DesignPoint>,
 }
 
 pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
@@ -208,7 +208,7 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
     let mut failed = 0usize;
     let sorting = sort_key.is_some();
     let plotting = args.plot.is_some();
-    let fig33 = cellarray_studio::design::Fig33::new();
+    let fig33 = cellarray_studio::pictures::design::Fig33::new();
     let fig33_cells = fig33.has_cells(n);
     let mut points = Vec::new();
     for batch in chunks.chunks(64) {
@@ -226,14 +226,15 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
                         };
                         let kept = args.conds.iter().all(|k| k.holds(&row));
                         if plotting {
-                            c.points.push(cellarray_studio::design::DesignPoint {
-                                stiffness: row[0],
-                                max_force: row[1],
-                                travel: row[3],
-                                mclu: row[4] as u32,
-                                kept,
-                                fig33: if fig33_cells { fig33.which(fp) } else { None },
-                            });
+                            c.points
+                                .push(cellarray_studio::pictures::design::DesignPoint {
+                                    stiffness: row[0],
+                                    max_force: row[1],
+                                    travel: row[3],
+                                    mclu: row[4] as u32,
+                                    kept,
+                                    fig33: if fig33_cells { fig33.which(fp) } else { None },
+                                });
                         }
                         if !kept {
                             continue;
@@ -289,12 +290,12 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         eprintln!("note: {failed} topologies could not be analysed (and are left out)");
     }
     if let Some(dir) = &args.plot {
-        let design = cellarray_studio::design::Design {
+        let design = cellarray_studio::pictures::design::Design {
             points,
             filtered: !args.conds.is_empty(),
         };
         let title = format!("{n}-cell topologies");
-        match cellarray_studio::design::plot(&design, &title, dir) {
+        match cellarray_studio::pictures::design::plot(&design, &title, dir) {
             Ok(paths) => {
                 for p in paths {
                     eprintln!("wrote {}", p.display());

@@ -8,8 +8,8 @@ use clap::Args;
 
 use crate::common::{compile_with_sources, stamp, Failure, Format, Outcome};
 use cellarray::StateSpace;
-use cellarray_studio::trim::TrimError;
-use cellarray_studio::trim_request::{
+use cellarray_studio::control::trim::TrimError;
+use cellarray_studio::control::trim_request::{
     trim_request, unbalanced, Hold, RequestError, TrimRequest, TrimRequestError,
 };
 

@@ -173,11 +173,11 @@ fn build(c: Compilation, shown: &str, model: &str) -> PyResult<NativeModel> {
 /// A trim request's error in Python's words: the argument (`hold`, `free`, `bounds`,
 /// `u_des`, `inputs`, `params`) and what is wrong with it; an unknown name is a `KeyError`.
 fn request_error(
-    e: &cellarray_studio::trim_request::RequestError,
-    req: &cellarray_studio::trim_request::TrimRequest,
+    e: &cellarray_studio::control::trim_request::RequestError,
+    req: &cellarray_studio::control::trim_request::TrimRequest,
     ss: &StateSpace,
 ) -> PyErr {
-    use cellarray_studio::trim_request::RequestError as E;
+    use cellarray_studio::control::trim_request::RequestError as E;
     let model = &ss.model;
     let mech = &ss.mechanism;
     match e {
@@ -729,8 +729,10 @@ impl NativeModel {
         inputs: Vec<(String, f64)>,
         params: Vec<(String, f64)>,
     ) -> PyResult<String> {
-        use cellarray_studio::trim::TrimError as Solve;
-        use cellarray_studio::trim_request::{trim_request, Hold, TrimRequest, TrimRequestError};
+        use cellarray_studio::control::trim::TrimError as Solve;
+        use cellarray_studio::control::trim_request::{
+            trim_request, Hold, TrimRequest, TrimRequestError,
+        };
         let ss = &self.ss;
         let req = TrimRequest {
             hold: hold
@@ -764,7 +766,7 @@ impl NativeModel {
                     bounds.0,
                     bounds.1,
                     ss.model,
-                    cellarray_studio::trim_request::unbalanced(ss, state),
+                    cellarray_studio::control::trim_request::unbalanced(ss, state),
                     best.join(", ")
                 )))
             }
@@ -783,7 +785,7 @@ impl NativeModel {
         let name = self.ss.model.clone();
         let module = self.module.clone();
         interruptible(py, move || {
-            cellarray_studio::analyze(module, &name, pmf)
+            cellarray_studio::studies::analysis::analyze(module, &name, pmf)
                 .map(|a| a.to_json(&name).to_string())
                 .map_err(|e| format!("{name}: {e}"))
         })?
@@ -888,7 +890,7 @@ impl Topologies {
     fn __next__(&mut self) -> Option<String> {
         let fp = self.e.advance()?;
         self.text.clear();
-        cellarray_studio::sweep::write_fingerprint(&mut self.text, fp);
+        cellarray_studio::studies::sweep::write_fingerprint(&mut self.text, fp);
         Some(self.text.clone())
     }
 }
@@ -916,7 +918,7 @@ fn topology_table<'py>(
     cells: Option<(String, String)>,
     mass: f64,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    use cellarray_studio::sweep::{analyse_range, Analyser, SweepCell};
+    use cellarray_studio::studies::sweep::{analyse_range, Analyser, SweepCell};
     let (a, b) = range_of(n, start, end)?;
     let analyser = Analyser::new(&SweepCell {
         cells: cells.as_ref().map(|(n, t)| (n.as_str(), t.as_str())),
@@ -924,7 +926,7 @@ fn topology_table<'py>(
         mass,
     })
     .map_err(PyValueError::new_err)?;
-    let chunks = cellarray_studio::sweep::chunks(a, b);
+    let chunks = cellarray_studio::studies::sweep::chunks(a, b);
     let (fps, values, failed) = py.detach(|| -> PyResult<_> {
         let mut interrupts = Interrupts::new();
         let (mut fps, mut values, mut failed) = (Vec::new(), Vec::new(), 0usize);
@@ -960,7 +962,7 @@ fn topology_table<'py>(
 /// The property columns of [`topology_table`].
 #[pyfunction]
 fn topology_columns() -> Vec<&'static str> {
-    cellarray_studio::sweep::COLUMNS.to_vec()
+    cellarray_studio::studies::sweep::COLUMNS.to_vec()
 }
 
 /// Columns of one run, each a time series.

@@ -13,7 +13,7 @@ use cellarray::mc::Estimator;
 use cellarray_studio::arm26_tasks::{
     all_runs, levels, movement_series, rod, rod_series, world, Rod, Run, TABLE6,
 };
-use cellarray_studio::hierarchy::{study, Estimate, Series, Study};
+use cellarray_studio::control::hierarchy::{study, Estimate, Series, Study};
 
 /// One run to plot: whether it is drawn bold, and its samples `(t, value per panel)`.
 type Line = (bool, Vec<(f64, Vec<f64>)>);

@@ -1,6 +1,6 @@
 //! The point-to-point experiments of the Haeufle et al. supplement on `examples/arm26.cell`:
 //! its four movements (Table 6: three equilibrium points each, switching times, kp), run
-//! under the equilibrium-point controller ([`crate::ep_control`]); and their variation —
+//! under the equilibrium-point controller ([`crate::control::ep_control`]); and their variation —
 //! the seven repetitions of the main movement with the EP angles of Table 2, and for the
 //! other three movements seven repetitions with their EP angles perturbed by Table 2's
 //! per-angle spread (seeded normal draws). Run in full by
@@ -10,7 +10,7 @@ use rand::{rngs::StdRng, RngExt, SeedableRng};
 
 use cellarray::StateSpace;
 
-use crate::ep_control::{commands, movement, Ep};
+use crate::control::ep_control::{commands, movement, Ep};
 
 /// The six muscles of the arm.
 pub const MUSCLES: [&str; 6] = ["MEF", "MEE", "MSA", "MSR", "BEFSA", "BEESR"];
@@ -107,7 +107,7 @@ fn movement_commands(
     ss: &StateSpace,
     m: &Movement,
     angles: [(f64, f64); 3],
-) -> Result<crate::ep_control::Commands, String> {
+) -> Result<crate::control::ep_control::Commands, String> {
     let eps: Vec<Ep> =
         m.2.iter()
             .zip(angles)
@@ -136,7 +136,7 @@ fn main_movement_angles(r: usize) -> [(f64, f64); 3] {
 }
 
 /// The rod task's commands: its one EP.
-fn rod_commands(ss: &StateSpace) -> Result<crate::ep_control::Commands, String> {
+fn rod_commands(ss: &StateSpace) -> Result<crate::control::ep_control::Commands, String> {
     let (psi, phi, u_des, _) = ROD_EP;
     commands(
         ss,
@@ -407,11 +407,11 @@ pub fn world(rod: bool) -> Vec<String> {
 /// read 10 samples back), the commands from their signals.
 fn series(
     ss: &StateSpace,
-    cmds: &crate::ep_control::Commands,
+    cmds: &crate::control::ep_control::Commands,
     params: &[(String, f64)],
     t_end: f64,
     every: usize,
-) -> Result<crate::hierarchy::Series, String> {
+) -> Result<crate::control::hierarchy::Series, String> {
     let traj = movement(ss, cmds, params, t_end, DT, 1)?;
     let signals = cmds.signals(ss);
     let mut p = ss.param_defaults();
@@ -484,7 +484,7 @@ fn series(
             c.push(v);
         }
     }
-    Ok(crate::hierarchy::Series { names, columns })
+    Ok(crate::control::hierarchy::Series { names, columns })
 }
 
 /// The main movement's runs for the hierarchy: as printed and its `reps` repetitions from
@@ -492,7 +492,7 @@ fn series(
 pub fn movement_series(
     ss: &StateSpace,
     reps: usize,
-) -> Result<Vec<crate::hierarchy::Series>, String> {
+) -> Result<Vec<crate::control::hierarchy::Series>, String> {
     let m = &TABLE6[0];
     let (_, kp, eps) = *m;
     let mut out = Vec::new();
@@ -516,7 +516,7 @@ pub fn rod_series(
     freqs: &[f64],
     t_end: f64,
     every: usize,
-) -> Result<Vec<crate::hierarchy::Series>, String> {
+) -> Result<Vec<crate::control::hierarchy::Series>, String> {
     let cmds = rod_commands(ss)?;
     freqs
         .iter()

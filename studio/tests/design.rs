@@ -3,7 +3,7 @@
 //! 2,681,903 fourteen-cell topologies' worth of points give an SVG of a few MB; a CSV
 //! without the needed columns is an error that names them.
 
-use cellarray_studio::design::{self, Design, DesignPoint};
+use cellarray_studio::pictures::design::{self, Design, DesignPoint};
 
 fn point(i: usize) -> DesignPoint {
     // a deterministic cloud

@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use cellarray_studio::draw::{self, SystemOptions};
+use cellarray_studio::pictures::draw::{self, SystemOptions};
 use cellc::topology::enumerate::{self, Enumerator};
 use cellc::topology::Fingerprint;
 

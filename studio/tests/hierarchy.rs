@@ -5,7 +5,7 @@
 //! 4 bins passes the rule and puts MC_W^sel highest at the EP-command level.
 
 use cellarray::mc::Estimator;
-use cellarray_studio::hierarchy::{study, Series};
+use cellarray_studio::control::hierarchy::{study, Series};
 
 /// W is a slow random walk; level `low` is W's next step itself (it determines W'), level
 /// `mid` is noise, level `top` is constant.

@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use cellarray_studio::draw::{self, SystemOptions};
+use cellarray_studio::pictures::draw::{self, SystemOptions};
 
 #[path = "support/render.rs"]
 mod render;
@@ -382,9 +382,9 @@ fn postures_that_are_not_the_models_are_errors() {
 #[test]
 fn the_report_shows_the_linkage() {
     let m = arm26();
-    let html = cellarray_studio::report::build(
+    let html = cellarray_studio::pictures::report::build(
         &m,
-        &cellarray_studio::report::ReportOptions {
+        &cellarray_studio::pictures::report::ReportOptions {
             file: "examples/arm26.cell".into(),
             model: "ArmMechanics".into(),
             t_end: 0.05,
@@ -395,7 +395,7 @@ fn the_report_shows_the_linkage() {
     .unwrap();
     let svg = draw_at(&m, "ArmMechanics", &[]).unwrap();
     assert!(svg.contains("linkage of ArmMechanics"));
-    assert!(html.contains(&cellarray_studio::report::base64(svg.as_bytes())));
+    assert!(html.contains(&cellarray_studio::pictures::report::base64(svg.as_bytes())));
 }
 
 /// Prismatic joints (tests/models/slider.cell): a cart on a rail along the world's x, a pole

@@ -6,7 +6,7 @@
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
-use cellarray_studio::trim::{trim, TrimError, TrimProblem};
+use cellarray_studio::control::trim::{trim, TrimError, TrimProblem};
 
 fn root() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -227,7 +227,7 @@ fn the_arm_rests_at_its_first_equilibrium_point() {
 
 /// The largest change of ψ or φ, in degrees, over 2 s of RK4 (1 ms) from the rest point `t`
 /// with its inputs held and λ = lCE at rest, the reflex gain `kp`.
-fn drift(ss: &StateSpace, t: &cellarray_studio::trim::Trim, kp: f64) -> f64 {
+fn drift(ss: &StateSpace, t: &cellarray_studio::control::trim::Trim, kp: f64) -> f64 {
     let mut at_rest = ss.clone();
     at_rest.x0 = t.x.clone();
     let (sp, sf) = (state(ss, "psi.q"), state(ss, "phi.q"));

@@ -7,7 +7,7 @@
 
 use cellarray::StateSpace;
 
-use crate::trim::{trim, Trim, TrimError, TrimProblem};
+use crate::control::trim::{trim, Trim, TrimError, TrimProblem};
 
 /// One value to hold: a coordinate of the mechanism (its rate is held at 0 with it) or any
 /// state, by name; `degrees` records that the user gave it in degrees (limits are then

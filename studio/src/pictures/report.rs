@@ -18,7 +18,8 @@ use cellarray::{SparseModel, StateSpace};
 use cellc::ir::Module;
 use plotters::prelude::*;
 
-use crate::draw::{self, esc, SystemOptions};
+use crate::pictures::draw::{self, esc, SystemOptions};
+use crate::studies::analysis::{analyze_array, resolve, Report};
 
 /// What the report is of, and how to say where it came from.
 pub struct ReportOptions {
@@ -310,8 +311,7 @@ pub fn build(module: &Module, o: &ReportOptions) -> Result<String, String> {
     )));
     // properties
     s.push_str("<h2>Static, stochastic and robustness properties</h2>\n");
-    let analysed =
-        crate::resolve(module.clone(), name).and_then(|(m, n)| crate::analyze_array(&m, &n));
+    let analysed = resolve(module.clone(), name).and_then(|(m, n)| analyze_array(&m, &n));
     match analysed {
         Ok(r) => properties(&mut s, &r, &file, &model_q)?,
         Err(e) => {
@@ -342,7 +342,7 @@ pub fn build(module: &Module, o: &ReportOptions) -> Result<String, String> {
     Ok(s)
 }
 
-fn properties(s: &mut String, r: &crate::Report, file: &str, model: &str) -> Result<(), String> {
+fn properties(s: &mut String, r: &Report, file: &str, model: &str) -> Result<(), String> {
     let p = &r.props;
     let rb = &r.robustness;
     s.push_str("<table><tr><th>property</th><th>value</th></tr>\n");

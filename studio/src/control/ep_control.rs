@@ -1,19 +1,19 @@
 //! Equilibrium-point control of a mechanism driven by Haeufle-type muscles: a sequence of
 //! equilibrium points (EPs) — a posture, a co-contraction level and a switching time each —
 //! becomes piecewise-constant commands (each muscle's open-loop stimulation `M.u` and desired
-//! CE length `M.lambda`), found with [`crate::trim`] at every EP; and a movement is a run of
+//! CE length `M.lambda`), found with [`crate::control::trim`] at every EP; and a movement is a run of
 //! the model under those commands from rest at the first EP.
 //!
 //! Naming convention (that of `examples/arm26.cell`): muscle `M` has the inputs `M.u` and
 //! `M.lambda` and the state `M.lCE`; the reflex gain is the tunable param `kp`. The EPs'
-//! coordinates are resolved as `cellc trim` resolves them ([`crate::trim_request`]).
+//! coordinates are resolved as `cellc trim` resolves them ([`crate::control::trim_request`]).
 
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
 
-use crate::trim::{trim, Trim, TrimError};
-use crate::trim_request::{Hold, RequestError, TrimRequest};
+use crate::control::trim::{trim, Trim, TrimError};
+use crate::control::trim_request::{Hold, RequestError, TrimRequest};
 
 /// One equilibrium point: coordinates held at values (rad or m), the co-contraction level
 /// (the desired stimulation of every muscle) and the time the controller switches to it.
