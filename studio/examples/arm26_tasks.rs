@@ -1,7 +1,8 @@
 //! The supplement's point-to-point experiments on the arm, in full: every movement of its
-//! Table 6 with seven repetitions each (see `cellarray_studio::arm26_tasks`), the final
-//! posture errors as a Markdown table on stdout, `DIR/movements.csv` with every run's final
-//! posture, and `DIR/<movement>.svg` with ψ(t) and φ(t) of the repetitions overlaid.
+//! Table 6 with seven repetitions each (the runners in `arm26/tasks.rs`, the supplement's
+//! tables in `arm26/tables.rs`), the final posture errors as a Markdown table on stdout,
+//! `DIR/movements.csv` with every run's final posture, and `DIR/<movement>.svg` with ψ(t)
+//! and φ(t) of the repetitions overlaid.
 //!
 //! `cargo run --release -p cellarray-studio --example arm26_tasks -- DIR [SEED]`
 
@@ -10,10 +11,15 @@ use std::fmt::Write as _;
 use plotters::prelude::*;
 
 use cellarray::mc::Estimator;
-use cellarray_studio::arm26_tasks::{
-    all_runs, levels, movement_series, rod, rod_series, world, Rod, Run, TABLE6,
-};
 use cellarray_studio::control::hierarchy::{study, Estimate, Series, Study};
+
+#[path = "arm26/tables.rs"]
+mod tables;
+#[path = "arm26/tasks.rs"]
+mod tasks;
+
+use tables::TABLE6;
+use tasks::{all_runs, levels, movement_series, rod, rod_series, world, Rod, Run};
 
 /// One run to plot: whether it is drawn bold, and its samples `(t, value per panel)`.
 type Line = (bool, Vec<(f64, Vec<f64>)>);

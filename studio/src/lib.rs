@@ -23,5 +23,3 @@ pub mod studies;
 pub mod pictures;
 
 pub mod control;
-
-pub mod arm26_tasks;

@@ -7,7 +7,17 @@
 //! angles (checked for one of them here).
 
 use cellarray::StateSpace;
-use cellarray_studio::arm26_tasks::{run, table2_spread, TABLE2, TABLE6};
+
+// the supplement's data and the experiment runners, as the example has them
+#[path = "../examples/arm26/tables.rs"]
+#[allow(dead_code)]
+mod tables;
+#[path = "../examples/arm26/tasks.rs"]
+#[allow(dead_code)]
+mod tasks;
+
+use tables::{TABLE2, TABLE6};
+use tasks::{run, table2_spread};
 
 fn arm26() -> StateSpace {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -62,7 +72,7 @@ fn the_cpg_at_the_rods_resonance_on_the_arm_sets_it_swinging() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let c = cellc::compile_file(&root.join("examples/arm26.cell"));
     let ss = cellc::stamp::stamp(&c.module.unwrap(), "Arm26Rod").unwrap();
-    let r = cellarray_studio::arm26_tasks::rod(&ss, 0, 1, 1.5).unwrap();
+    let r = tasks::rod(&ss, 0, 1, 1.5).unwrap();
     assert!((r.f_alone - 5.037).abs() < 1e-3, "{}", r.f_alone);
     assert!(r.f_arm > 4.8 && r.f_arm < r.f_alone, "{}", r.f_arm);
     assert!(r.damping > 0.0 && r.damping < 0.1, "{}", r.damping);

@@ -7,6 +7,14 @@
 use cellarray::mc::Estimator;
 use cellarray_studio::control::hierarchy::{study, Series};
 
+// the arm's experiment runners and the supplement's data, as the `arm26_tasks` example has them
+#[path = "../examples/arm26/tables.rs"]
+#[allow(dead_code)]
+mod tables;
+#[path = "../examples/arm26/tasks.rs"]
+#[allow(dead_code)]
+mod tasks;
+
 /// W is a slow random walk; level `low` is W's next step itself (it determines W'), level
 /// `mid` is noise, level `top` is constant.
 fn synthetic(seed: u64, n: usize) -> Series {
@@ -84,12 +92,12 @@ fn the_main_movement_puts_mc_highest_at_the_ep_commands_by_binning() {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let c = cellc::compile_file(&root.join("examples/arm26.cell"));
     let ss = cellc::stamp::stamp(&c.module.unwrap(), "Arm26").unwrap();
-    let runs = cellarray_studio::arm26_tasks::movement_series(&ss, 1).unwrap();
+    let runs = tasks::movement_series(&ss, 1).unwrap();
     assert_eq!(runs.len(), 2);
     let st = study(
         &runs,
-        &cellarray_studio::arm26_tasks::world(false),
-        &cellarray_studio::arm26_tasks::levels(),
+        &tasks::world(false),
+        &tasks::levels(),
         10,
         Estimator::Binning { bins: 4 },
     )

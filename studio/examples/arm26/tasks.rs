@@ -1,74 +1,21 @@
 //! The point-to-point experiments of the Haeufle et al. supplement on `examples/arm26.cell`:
 //! its four movements (Table 6: three equilibrium points each, switching times, kp), run
-//! under the equilibrium-point controller ([`crate::control::ep_control`]); and their variation —
-//! the seven repetitions of the main movement with the EP angles of Table 2, and for the
-//! other three movements seven repetitions with their EP angles perturbed by Table 2's
-//! per-angle spread (seeded normal draws). Run in full by
-//! `cargo run --release -p cellarray-studio --example arm26_tasks -- DIR`.
+//! under the equilibrium-point controller (`cellarray_studio::control::ep_control`); and
+//! their variation — the seven repetitions of the main movement with the EP angles of Table
+//! 2, and for the other three movements seven repetitions with their EP angles perturbed by
+//! Table 2's per-angle spread (seeded normal draws); the vibrating rod; and the time series
+//! of the control hierarchy. Run in full by
+//! `cargo run --release -p cellarray-studio --example arm26_tasks -- DIR`; included with
+//! `tables.rs` by that example and by the tests that reduce it.
 
 use rand::{rngs::StdRng, RngExt, SeedableRng};
 
 use cellarray::StateSpace;
 
-use crate::control::ep_control::{commands, movement, Ep};
+use cellarray_studio::control::ep_control::{commands, movement, Commands, Ep};
+use cellarray_studio::control::hierarchy::Series;
 
-/// The six muscles of the arm.
-pub const MUSCLES: [&str; 6] = ["MEF", "MEE", "MSA", "MSR", "BEFSA", "BEESR"];
-
-/// One movement of Table 6: name, kp, and per EP (ψ°, φ°, co-contraction, switching time s).
-pub type Movement = (&'static str, f64, [(f64, f64, f64, f64); 3]);
-
-/// Table 6 of the supplement.
-pub const TABLE6: [Movement; 4] = [
-    (
-        "1->4",
-        0.27,
-        [
-            (76.4, 61.1, 0.10, 0.0),
-            (42.3, 74.3, 0.077, 0.35),
-            (37.3, 67.9, 0.28, 0.57),
-        ],
-    ),
-    (
-        "2->3",
-        0.09,
-        [
-            (60.4, 70.5, 0.10, 0.0),
-            (37.5, 77.5, 0.094, 0.43),
-            (46.7, 74.3, 0.20, 0.63),
-        ],
-    ),
-    (
-        "4->1",
-        0.92,
-        [
-            (36.4, 70.0, 0.10, 0.0),
-            (54.3, 76.0, 0.38, 0.37),
-            (75.9, 61.9, 0.5, 0.57),
-        ],
-    ),
-    (
-        "4->3",
-        0.39,
-        [
-            (40.8, 69.2, 0.10, 0.0),
-            (47.1, 75.9, 0.33, 0.19),
-            (48.4, 73.4, 0.44, 0.41),
-        ],
-    ),
-];
-
-/// Table 2 of the supplement: the seven repetitions of the main movement, per repetition
-/// (ψ°, φ°) of its initial, intermittent and target postures.
-pub const TABLE2: [[(f64, f64); 3]; 7] = [
-    [(76.03, 66.86), (76.03, 83.30), (39.91, 72.02)],
-    [(78.20, 62.73), (78.26, 78.54), (40.52, 69.08)],
-    [(76.44, 63.08), (76.45, 78.99), (36.36, 69.56)],
-    [(76.44, 61.06), (76.45, 76.61), (37.28, 67.92)],
-    [(74.67, 60.47), (74.67, 77.53), (34.88, 70.39)],
-    [(74.42, 61.53), (74.43, 80.79), (33.94, 68.77)],
-    [(73.26, 60.18), (73.26, 76.74), (33.75, 67.79)],
-];
+use crate::tables::{Movement, CPG_PHASE, L_CE_OPT, MUSCLES, ROD_CPG, ROD_EP, TABLE2, TABLE6};
 
 /// Seconds simulated after the last switch before the final posture is read.
 pub const SETTLE: f64 = 0.5;
@@ -107,7 +54,7 @@ fn movement_commands(
     ss: &StateSpace,
     m: &Movement,
     angles: [(f64, f64); 3],
-) -> Result<crate::control::ep_control::Commands, String> {
+) -> Result<Commands, String> {
     let eps: Vec<Ep> =
         m.2.iter()
             .zip(angles)
@@ -136,7 +83,7 @@ fn main_movement_angles(r: usize) -> [(f64, f64); 3] {
 }
 
 /// The rod task's commands: its one EP.
-fn rod_commands(ss: &StateSpace) -> Result<crate::control::ep_control::Commands, String> {
+fn rod_commands(ss: &StateSpace) -> Result<Commands, String> {
     let (psi, phi, u_des, _) = ROD_EP;
     commands(
         ss,
@@ -250,11 +197,6 @@ pub fn all_runs(ss: &StateSpace, reps: usize, seed: u64) -> Result<Vec<Run>, Str
     Ok(runs)
 }
 
-/// The rod task's EP: movement 1→4's first (ψ 76.4°, φ 61.1°, co-contraction 0.1, kp 0.27).
-pub const ROD_EP: (f64, f64, f64, f64) = (76.4, 61.1, 0.1, 0.27);
-/// The CPG's amplitude (eq 16) and the spread of its frequency across repetitions, Hz.
-pub const ROD_CPG: (f64, f64) = (0.1, 0.2);
-
 /// One run of the rod task at CPG frequency `f`: `(t, rod deflection mm, ψ°, φ°)` every 10 ms.
 #[derive(Clone, Debug)]
 pub struct RodRun {
@@ -361,19 +303,6 @@ pub fn rod(ss: &StateSpace, reps: usize, seed: u64, t_end: f64) -> Result<Rod, S
     })
 }
 
-/// Each muscle's optimal CE length, m (Table 4, as `examples/arm26.cell` sets them): the
-/// reflex term of eq 12 is scaled by it.
-pub const L_CE_OPT: [f64; 6] = [0.092, 0.093, 0.134, 0.140, 0.151, 0.152];
-/// The CPG's phase per muscle: 0 for the flexors and anteversion muscles, π for the others.
-pub const CPG_PHASE: [f64; 6] = [
-    0.0,
-    std::f64::consts::PI,
-    0.0,
-    std::f64::consts::PI,
-    0.0,
-    std::f64::consts::PI,
-];
-
 /// The levels of the control hierarchy, lowest first, as column names of [`series`]:
 /// muscle forces, activations (the Hatze activation state γ; the activation q is a static
 /// function of γ and lCE), stimulations (eq 12's u), EP commands (u_open and λ).
@@ -407,11 +336,11 @@ pub fn world(rod: bool) -> Vec<String> {
 /// read 10 samples back), the commands from their signals.
 fn series(
     ss: &StateSpace,
-    cmds: &crate::control::ep_control::Commands,
+    cmds: &Commands,
     params: &[(String, f64)],
     t_end: f64,
     every: usize,
-) -> Result<crate::control::hierarchy::Series, String> {
+) -> Result<Series, String> {
     let traj = movement(ss, cmds, params, t_end, DT, 1)?;
     let signals = cmds.signals(ss);
     let mut p = ss.param_defaults();
@@ -484,15 +413,12 @@ fn series(
             c.push(v);
         }
     }
-    Ok(crate::control::hierarchy::Series { names, columns })
+    Ok(Series { names, columns })
 }
 
 /// The main movement's runs for the hierarchy: as printed and its `reps` repetitions from
 /// Table 2.
-pub fn movement_series(
-    ss: &StateSpace,
-    reps: usize,
-) -> Result<Vec<crate::control::hierarchy::Series>, String> {
+pub fn movement_series(ss: &StateSpace, reps: usize) -> Result<Vec<Series>, String> {
     let m = &TABLE6[0];
     let (_, kp, eps) = *m;
     let mut out = Vec::new();
@@ -516,7 +442,7 @@ pub fn rod_series(
     freqs: &[f64],
     t_end: f64,
     every: usize,
-) -> Result<Vec<crate::control::hierarchy::Series>, String> {
+) -> Result<Vec<Series>, String> {
     let cmds = rod_commands(ss)?;
     freqs
         .iter()
