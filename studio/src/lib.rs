@@ -20,6 +20,8 @@
 
 pub mod studies;
 
+#[cfg(feature = "pictures")]
 pub mod pictures;
 
+#[cfg(feature = "control")]
 pub mod control;
