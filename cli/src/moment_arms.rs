@@ -140,7 +140,7 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
     let c = compile_with_sources(&args.file, Some(&args.model))?;
     let ss = stamp(&args.file, &c, &args.model)?;
     let table = cellarray_studio::studies::moment_arms::moment_arms(&ss, &args.coord, &values, &at)
-        .map_err(user)?;
+        .map_err(|e| user(e.to_string()))?;
     let csv = table.csv(&shown);
     match &args.csv {
         Some(p) => crate::output::write_whole(p, csv.as_bytes(), "--csv")?,

@@ -46,10 +46,11 @@ pub fn run(args: PlotDesignArgs) -> Outcome {
         Some(&keep)
     };
     let read = if args.csv.as_os_str() == "-" {
-        design::read_csv(std::io::stdin().lock(), "<stdin>", keep_ref)
+        design::read_csv(std::io::stdin().lock(), "<stdin>", keep_ref).map_err(|e| e.to_string())
     } else {
         match std::fs::File::open(&args.csv) {
-            Ok(f) => design::read_csv(std::io::BufReader::new(f), &source, keep_ref),
+            Ok(f) => design::read_csv(std::io::BufReader::new(f), &source, keep_ref)
+                .map_err(|e| e.to_string()),
             Err(e) => Err(format!("cannot read {source}: {e}")),
         }
     };

@@ -925,7 +925,7 @@ fn topology_table<'py>(
         cell,
         mass,
     })
-    .map_err(PyValueError::new_err)?;
+    .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let chunks = cellarray_studio::studies::sweep::chunks(a, b);
     let (fps, values, failed) = py.detach(|| -> PyResult<_> {
         let mut interrupts = Interrupts::new();

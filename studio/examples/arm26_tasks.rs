@@ -267,7 +267,7 @@ fn hierarchy(
         Estimator::Knn { k: 4, bins: 4 },
     ] {
         for lag in lags {
-            let st = study(runs, &w, &lv, lag, est)?;
+            let st = study(runs, &w, &lv, lag, est).map_err(|e| e.to_string())?;
             print_study(task, period_ms, &st);
             if matches!(est, Estimator::Binning { .. }) && lag == lags[1] {
                 let title = format!(

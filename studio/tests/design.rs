@@ -79,7 +79,8 @@ fn a_csv_without_the_columns_is_an_error_naming_them() {
         "x.csv",
         None,
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("x.csv") && e.contains("max_force, travel, mclu"),
         "{e}"
@@ -89,7 +90,8 @@ fn a_csv_without_the_columns_is_an_error_naming_them() {
         "y.csv",
         None,
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("y.csv:2") && e.contains("oops") && e.contains("travel"),
         "{e}"

@@ -46,7 +46,9 @@ fn draw_at(m: &cellc::ir::Module, model: &str, at: &[(&str, f64)]) -> Result<Str
         at: at.iter().map(|&(n, v)| (n.to_string(), deg(v))).collect(),
         ..SystemOptions::default()
     };
-    draw::draw_model(m, model, &opts).map(|p| p.to_svg())
+    draw::draw_model(m, model, &opts)
+        .map(|p| p.to_svg())
+        .map_err(|e| e.to_string())
 }
 
 /// (golden name, model, --at in degrees, the posture in degrees).
@@ -359,7 +361,8 @@ fn postures_that_are_not_the_models_are_errors() {
             ..SystemOptions::default()
         },
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("not a finite number"), "{e}");
     let e = draw_at(&m, "Arm26", &[("psi", 1.0), ("psi", 2.0)]).unwrap_err();
     assert!(e.contains("given twice"), "{e}");

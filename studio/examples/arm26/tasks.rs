@@ -60,7 +60,7 @@ fn movement_commands(
             .zip(angles)
             .map(|(&(_, _, u_des, t), a)| arm_ep(a, u_des, t))
             .collect();
-    commands(ss, &muscle_names(), &eps, &ss.param_defaults())
+    commands(ss, &muscle_names(), &eps, &ss.param_defaults()).map_err(|e| e.to_string())
 }
 
 fn muscle_names() -> Vec<String> {
@@ -91,6 +91,7 @@ fn rod_commands(ss: &StateSpace) -> Result<Commands, String> {
         &[arm_ep((psi, phi), u_des, 0.0)],
         &ss.param_defaults(),
     )
+    .map_err(|e| e.to_string())
 }
 
 /// The params of a rod run at CPG frequency `f`: the EP's kp, the CPG on.
@@ -144,7 +145,8 @@ pub fn run(
     let cmds = movement_commands(ss, m, angles)
         .map_err(|e| format!("{name} repetition {repetition}: {e}"))?;
     let t_end = eps[2].3 + SETTLE;
-    let traj = movement(ss, &cmds, &[("kp".into(), kp)], t_end, DT, 10)?;
+    let traj =
+        movement(ss, &cmds, &[("kp".into(), kp)], t_end, DT, 10).map_err(|e| e.to_string())?;
     let ip = ss
         .states
         .iter()
@@ -286,7 +288,7 @@ pub fn rod(ss: &StateSpace, reps: usize, seed: u64, t_end: f64) -> Result<Rod, S
     );
     let mut runs = Vec::new();
     for f in freqs {
-        let traj = movement(ss, &cmds, &rod_params(f), t_end, DT, 10)?;
+        let traj = movement(ss, &cmds, &rod_params(f), t_end, DT, 10).map_err(|e| e.to_string())?;
         runs.push(RodRun {
             f,
             trajectory: traj
@@ -341,7 +343,7 @@ fn series(
     t_end: f64,
     every: usize,
 ) -> Result<Series, String> {
-    let traj = movement(ss, cmds, params, t_end, DT, 1)?;
+    let traj = movement(ss, cmds, params, t_end, DT, 1).map_err(|e| e.to_string())?;
     let signals = cmds.signals(ss);
     let mut p = ss.param_defaults();
     for (n, v) in params {

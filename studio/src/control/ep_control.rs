@@ -9,11 +9,65 @@
 //! coordinates are resolved as `cellc trim` resolves them ([`crate::control::trim_request`]).
 
 use cellarray::signal::Signal;
-use cellarray::simulate::{simulate, Drive, Method};
+use cellarray::simulate::{simulate, Drive, Method, SimError};
+use cellarray::sparse_model::UnknownParam;
 use cellarray::{SparseModel, StateSpace};
 
 use crate::control::trim::{trim, Trim, TrimError};
 use crate::control::trim_request::{Hold, RequestError, TrimRequest};
+
+/// Why EP commands cannot be found or a movement run. `Display` gives the message.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EpError {
+    /// The switching times do not increase: `later` comes after `earlier`.
+    SwitchingTimes { later: f64, earlier: f64 },
+    /// An EP holds a coordinate the model does not have.
+    NoCoordinate { model: String, name: String },
+    /// A muscle's stimulation input `M.u` is not in the model.
+    NoInput { model: String, name: String },
+    /// EP `ep` (from 1) is not a trim request the model can take.
+    Request { ep: usize, error: RequestError },
+    /// No stimulations in [0, 1] hold EP `ep` (from 1): state `state` stays `residual`.
+    Infeasible {
+        ep: usize,
+        state: String,
+        residual: f64,
+    },
+    /// State `state` is not finite at EP `ep` (from 1).
+    NotFinite { ep: usize, state: String },
+    /// A movement's param is not a tunable param of the model.
+    Param(UnknownParam),
+    /// The movement's run failed.
+    Simulation(SimError),
+}
+
+impl std::fmt::Display for EpError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EpError::SwitchingTimes { later, earlier } => {
+                write!(f, "switching times must increase: {later} after {earlier}")
+            }
+            EpError::NoCoordinate { model, name } => {
+                write!(f, "{model} has no coordinate `{name}`")
+            }
+            EpError::NoInput { model, name } => write!(f, "{model} has no input `{name}`"),
+            EpError::Request { ep, error } => write!(f, "EP {ep}: {error:?}"),
+            EpError::Infeasible {
+                ep,
+                state,
+                residual,
+            } => write!(
+                f,
+                "EP {ep}: no stimulations in [0, 1] hold it (`{state}` stays {residual:.3e})"
+            ),
+            EpError::NotFinite { ep, state } => write!(f, "EP {ep}: `{state}` is not finite"),
+            EpError::Param(e) => write!(f, "{e}"),
+            EpError::Simulation(e) => write!(f, "{e:?}"),
+        }
+    }
+}
+
+impl std::error::Error for EpError {}
 
 /// One equilibrium point: coordinates held at values (rad or m), the co-contraction level
 /// (the desired stimulation of every muscle) and the time the controller switches to it.
@@ -38,12 +92,12 @@ pub fn commands(
     muscles: &[String],
     eps: &[Ep],
     params: &[f64],
-) -> Result<Commands, String> {
+) -> Result<Commands, EpError> {
     if let Some(w) = eps.windows(2).find(|w| w[1].t <= w[0].t) {
-        return Err(format!(
-            "switching times must increase: {} after {}",
-            w[1].t, w[0].t
-        ));
+        return Err(EpError::SwitchingTimes {
+            later: w[1].t,
+            earlier: w[0].t,
+        });
     }
     let mut rests = Vec::new();
     for (k, ep) in eps.iter().enumerate() {
@@ -64,24 +118,29 @@ pub fn commands(
             params: Vec::new(),
         };
         let mut p = req.problem(ss).map_err(|e| match e {
-            RequestError::UnknownHold { k } => {
-                format!("{} has no coordinate `{}`", ss.model, req.hold[k].name)
-            }
-            RequestError::NoMatch { k } => format!("{} has no input `{}`", ss.model, req.free[k]),
-            e => format!("EP {}: {e:?}", k + 1),
+            RequestError::UnknownHold { k } => EpError::NoCoordinate {
+                model: ss.model.clone(),
+                name: req.hold[k].name.clone(),
+            },
+            RequestError::NoMatch { k } => EpError::NoInput {
+                model: ss.model.clone(),
+                name: req.free[k].clone(),
+            },
+            error => EpError::Request { ep: k + 1, error },
         })?;
         p.params = params.to_vec();
         let t = trim(ss, &p).map_err(|e| match e {
             TrimError::Infeasible {
                 state, residual, ..
-            } => format!(
-                "EP {}: no stimulations in [0, 1] hold it (`{}` stays {residual:.3e})",
-                k + 1,
-                ss.states[state]
-            ),
-            TrimError::NotFinite { state } => {
-                format!("EP {}: `{}` is not finite", k + 1, ss.states[state])
-            }
+            } => EpError::Infeasible {
+                ep: k + 1,
+                state: ss.states[state].clone(),
+                residual,
+            },
+            TrimError::NotFinite { state } => EpError::NotFinite {
+                ep: k + 1,
+                state: ss.states[state].clone(),
+            },
         })?;
         rests.push(t);
     }
@@ -127,12 +186,12 @@ pub fn movement(
     t_end: f64,
     dt: f64,
     every: usize,
-) -> Result<Vec<(f64, Vec<f64>)>, String> {
+) -> Result<Vec<(f64, Vec<f64>)>, EpError> {
     let mut start = ss.clone();
     start.x0 = cmds.rests[0].x.clone();
     let mut model = SparseModel::new(&start);
     for (n, v) in params {
-        model.set_param(n, *v).map_err(|e| e.to_string())?;
+        model.set_param(n, *v).map_err(EpError::Param)?;
     }
     let mut drive = Drive {
         signals: cmds.signals(ss),
@@ -147,6 +206,6 @@ pub fn movement(
         &mut |t, x, _| out.push((t, x.to_vec())),
         &mut |_| {},
     )
-    .map_err(|e| format!("{e:?}"))?;
+    .map_err(EpError::Simulation)?;
     Ok(out)
 }

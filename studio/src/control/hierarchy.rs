@@ -13,7 +13,34 @@
 //! A level whose columns are all constant in a run says nothing about the world (its MC
 //! equals the bound): it is reported, not estimated silently.
 
-use cellarray::mc::{estimate, Estimator, Run};
+use cellarray::mc::{estimate, Estimator, McError, Run};
+
+/// Why a hierarchy study cannot be made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StudyError {
+    /// A run has no column of this name.
+    NoColumn(String),
+    /// The estimator failed.
+    Estimate(McError),
+}
+
+impl std::fmt::Display for StudyError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StudyError::NoColumn(name) => write!(f, "no column `{name}`"),
+            StudyError::Estimate(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for StudyError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            StudyError::Estimate(e) => Some(e),
+            StudyError::NoColumn(_) => None,
+        }
+    }
+}
 
 /// Fewest samples per occupied joint cell for a binned estimate to count.
 pub const MIN_PER_CELL: f64 = 5.0;
@@ -26,7 +53,7 @@ pub struct Series {
 }
 
 impl Series {
-    fn columns(&self, names: &[String]) -> Result<Vec<Vec<f64>>, String> {
+    fn columns(&self, names: &[String]) -> Result<Vec<Vec<f64>>, StudyError> {
         names
             .iter()
             .map(|n| {
@@ -34,7 +61,7 @@ impl Series {
                     .iter()
                     .position(|m| m == n)
                     .map(|i| self.columns[i].clone())
-                    .ok_or_else(|| format!("no column `{n}`"))
+                    .ok_or_else(|| StudyError::NoColumn(n.clone()))
             })
             .collect()
     }
@@ -90,7 +117,7 @@ fn one(
     action: &[String],
     lag: usize,
     est: Estimator,
-) -> Result<(f64, usize, Option<String>), String> {
+) -> Result<(f64, usize, Option<String>), StudyError> {
     let w = run.columns(world)?;
     let a = if action.is_empty() {
         vec![vec![0.0; w[0].len()]]
@@ -106,7 +133,7 @@ fn one(
         lag,
         est,
     )
-    .map_err(|e| e.to_string())?;
+    .map_err(StudyError::Estimate)?;
     let reason = match est {
         Estimator::Binning { .. } => {
             let cells = r.occupancy.map_or(1, |o| o.joint).max(1);
@@ -134,7 +161,7 @@ pub fn study(
     levels: &[(String, Vec<String>)],
     lag: usize,
     est: Estimator,
-) -> Result<Study, String> {
+) -> Result<Study, StudyError> {
     let mut constant = Vec::new();
     for (name, cols) in levels {
         for run in runs {
@@ -147,7 +174,7 @@ pub fn study(
             }
         }
     }
-    let per_run = |action: &[String]| -> Result<Estimate, String> {
+    let per_run = |action: &[String]| -> Result<Estimate, StudyError> {
         let v = runs
             .iter()
             .map(|r| one(r, world, action, lag, est))

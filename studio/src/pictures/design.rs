@@ -165,6 +165,91 @@ pub fn pareto(points: &[DesignPoint]) -> Vec<usize> {
     front
 }
 
+/// Why a design CSV cannot be read or its plots drawn. `Display` gives the message
+/// `cellc plot-design` and `cellc enumerate --plot` print.
+#[derive(Debug)]
+pub enum DesignError {
+    /// The CSV's header cannot be read.
+    Header { source: String, error: csv::Error },
+    /// Columns a plot needs are missing; the header there is.
+    MissingColumns {
+        source: String,
+        missing: Vec<String>,
+        header: Vec<String>,
+    },
+    /// A record cannot be read.
+    Record { source: String, error: csv::Error },
+    /// A value a plot needs is not a finite number (`line` from 1, the header's).
+    NotANumber {
+        source: String,
+        line: usize,
+        value: String,
+        column: String,
+    },
+    /// The design has no points.
+    NoPoints,
+    /// plotters could not draw (its message).
+    Plot(String),
+    /// The directory for the plots cannot be created.
+    CreateDir { dir: PathBuf, error: std::io::Error },
+    /// A plot cannot be written.
+    Write {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+}
+
+impl std::fmt::Display for DesignError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DesignError::Header { source, error } => {
+                write!(f, "{source}: cannot read the header: {error}")
+            }
+            DesignError::MissingColumns {
+                source,
+                missing,
+                header,
+            } => write!(
+                f,
+                "{source}: the design CSV has no column{} {}; a plot needs the columns {} (as \
+                 `cellc enumerate N --analyze` writes them); its header is `{}`",
+                if missing.len() == 1 { "" } else { "s" },
+                missing.join(", "),
+                NEEDED.join(", "),
+                header.join(",")
+            ),
+            DesignError::Record { source, error } => write!(f, "{source}: {error}"),
+            DesignError::NotANumber {
+                source,
+                line,
+                value,
+                column,
+            } => write!(
+                f,
+                "{source}:{line}: `{value}` in column {column} is not a finite number"
+            ),
+            DesignError::NoPoints => f.write_str("there are no points to plot"),
+            DesignError::Plot(message) => f.write_str(message),
+            DesignError::CreateDir { dir, error } => {
+                write!(f, "cannot create {}: {error}", dir.display())
+            }
+            DesignError::Write { path, error } => {
+                write!(f, "cannot write {}: {error}", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for DesignError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            DesignError::Header { error, .. } | DesignError::Record { error, .. } => Some(error),
+            DesignError::CreateDir { error, .. } | DesignError::Write { error, .. } => Some(error),
+            _ => None,
+        }
+    }
+}
+
 /// Whether a CSV row (the header, the row's values) is highlighted.
 pub type Keep<'a> = &'a dyn Fn(&[String], &[f64]) -> bool;
 
@@ -174,30 +259,30 @@ pub fn read_csv(
     reader: impl std::io::Read,
     source: &str,
     keep: Option<Keep<'_>>,
-) -> Result<Design, String> {
+) -> Result<Design, DesignError> {
     let mut r = csv::ReaderBuilder::new()
         .has_headers(true)
         .from_reader(reader);
     let header: Vec<String> = r
         .headers()
-        .map_err(|e| format!("{source}: cannot read the header: {e}"))?
+        .map_err(|error| DesignError::Header {
+            source: source.to_string(),
+            error,
+        })?
         .iter()
         .map(|h| h.trim().to_string())
         .collect();
-    let missing: Vec<&str> = NEEDED
+    let missing: Vec<String> = NEEDED
         .iter()
-        .copied()
-        .filter(|c| !header.iter().any(|h| h == c))
+        .filter(|c| !header.iter().any(|h| h == *c))
+        .map(|c| c.to_string())
         .collect();
     if !missing.is_empty() {
-        return Err(format!(
-            "{source}: the design CSV has no column{} {}; a plot needs the columns {} (as \
-             `cellc enumerate N --analyze` writes them); its header is `{}`",
-            if missing.len() == 1 { "" } else { "s" },
-            missing.join(", "),
-            NEEDED.join(", "),
-            header.join(",")
-        ));
+        return Err(DesignError::MissingColumns {
+            source: source.to_string(),
+            missing,
+            header,
+        });
     }
     let col = |name: &str| header.iter().position(|h| h == name).unwrap_or(0);
     let (cf, cm, ct, cs, cu) = (
@@ -219,7 +304,12 @@ pub fn read_csv(
         match r.read_record(&mut rec) {
             Ok(false) => break,
             Ok(true) => {}
-            Err(e) => return Err(format!("{source}: {e}")),
+            Err(error) => {
+                return Err(DesignError::Record {
+                    source: source.to_string(),
+                    error,
+                })
+            }
         }
         line += 1;
         for (k, v) in values.iter_mut().enumerate() {
@@ -228,15 +318,17 @@ pub fn read_csv(
                 .and_then(|s| s.trim().parse().ok())
                 .unwrap_or(f64::NAN);
         }
-        let num = |c: usize, name: &str| -> Result<f64, String> {
+        let num = |c: usize, name: &str| -> Result<f64, DesignError> {
             let v = values[c];
             if v.is_finite() {
                 Ok(v)
             } else {
-                Err(format!(
-                    "{source}:{line}: `{}` in column {name} is not a finite number",
-                    rec.get(c).unwrap_or("")
-                ))
+                Err(DesignError::NotANumber {
+                    source: source.to_string(),
+                    line,
+                    value: rec.get(c).unwrap_or("").to_string(),
+                    column: name.to_string(),
+                })
             }
         };
         let (mf, tr, st, mc) = (
@@ -296,8 +388,11 @@ fn xy(p: &DesignPoint, a: Axes) -> (f64, f64) {
 }
 
 /// Write `force_travel.svg` and `stiffness_travel.svg` into `dir`; gives their paths.
-pub fn plot(d: &Design, title: &str, dir: &Path) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+pub fn plot(d: &Design, title: &str, dir: &Path) -> Result<Vec<PathBuf>, DesignError> {
+    std::fs::create_dir_all(dir).map_err(|error| DesignError::CreateDir {
+        dir: dir.to_path_buf(),
+        error,
+    })?;
     let mut out = Vec::new();
     for (name, axes) in [
         ("force_travel.svg", Axes::ForceTravel),
@@ -305,21 +400,23 @@ pub fn plot(d: &Design, title: &str, dir: &Path) -> Result<Vec<PathBuf>, String>
     ] {
         let svg = plot_svg(d, title, axes)?;
         let path = dir.join(name);
-        std::fs::write(&path, svg).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        if let Err(error) = std::fs::write(&path, svg) {
+            return Err(DesignError::Write { path, error });
+        }
         out.push(path);
     }
     Ok(out)
 }
 
 /// The max force–travel plot as SVG text (for the report).
-pub fn force_travel_svg(d: &Design, title: &str) -> Result<String, String> {
+pub fn force_travel_svg(d: &Design, title: &str) -> Result<String, DesignError> {
     plot_svg(d, title, Axes::ForceTravel)
 }
 
-fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, DesignError> {
+    let e = |x: &dyn std::fmt::Display| DesignError::Plot(x.to_string());
     if d.points.is_empty() {
-        return Err("there are no points to plot".into());
+        return Err(DesignError::NoPoints);
     }
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in &d.points {

@@ -18,8 +18,41 @@ use cellarray::{SparseModel, StateSpace};
 use cellc::ir::Module;
 use plotters::prelude::*;
 
-use crate::pictures::draw::{self, esc, SystemOptions};
+use crate::pictures::draw::{self, esc, DrawError, SystemOptions};
 use crate::studies::analysis::{analyze_array, resolve, Report};
+
+/// Why the report cannot be built. `Display` gives the message `cellc report` prints.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReportError {
+    /// The model cannot be drawn.
+    Draw(DrawError),
+    /// The model cannot be stamped.
+    Stamp(cellc::stamp::StampError),
+    /// A plot has no finite point.
+    NothingToPlot,
+    /// plotters could not draw (its message).
+    Plot(String),
+}
+
+impl std::fmt::Display for ReportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReportError::Draw(e) => write!(f, "{e}"),
+            ReportError::Stamp(e) => write!(f, "{e}"),
+            ReportError::NothingToPlot => f.write_str("nothing to plot"),
+            ReportError::Plot(message) => f.write_str(message),
+        }
+    }
+}
+
+impl std::error::Error for ReportError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            ReportError::Draw(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 /// What the report is of, and how to say where it came from.
 pub struct ReportOptions {
@@ -128,8 +161,8 @@ fn line_plot(
     xlabel: &str,
     ylabel: &str,
     series: &[(String, Vec<(f64, f64)>)],
-) -> Result<String, String> {
-    let e = |x: &dyn std::fmt::Display| x.to_string();
+) -> Result<String, ReportError> {
+    let e = |x: &dyn std::fmt::Display| ReportError::Plot(x.to_string());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for (_, pts) in series {
         for &(x, y) in pts {
@@ -142,7 +175,7 @@ fn line_plot(
         }
     }
     if x0 > x1 {
-        return Err("nothing to plot".into());
+        return Err(ReportError::NothingToPlot);
     }
     if x1 - x0 < 1e-12 {
         x1 = x0 + 1.0;
@@ -268,7 +301,7 @@ fn state_space_section(s: &mut String, ss: &StateSpace, what: &str) {
 }
 
 /// The report page.
-pub fn build(module: &Module, o: &ReportOptions) -> Result<String, String> {
+pub fn build(module: &Module, o: &ReportOptions) -> Result<String, ReportError> {
     let name = &o.model;
     let file = quote(&o.file);
     let model_q = quote(name);
@@ -279,8 +312,9 @@ pub fn build(module: &Module, o: &ReportOptions) -> Result<String, String> {
             open: o.open.clone(),
             ..SystemOptions::default()
         },
-    )?;
-    let ss = cellc::stamp::stamp(module, name).map_err(|e| e.to_string())?;
+    )
+    .map_err(ReportError::Draw)?;
+    let ss = cellc::stamp::stamp(module, name).map_err(ReportError::Stamp)?;
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -318,7 +352,7 @@ pub fn build(module: &Module, o: &ReportOptions) -> Result<String, String> {
             let _ = writeln!(
                 s,
                 "<p class=\"note\" id=\"no-properties\">Not computed: {}</p>",
-                esc(&e)
+                esc(&e.to_string())
             );
             if !ss.nonlinear.is_empty() {
                 let u = vec![0.0; ss.inputs.len()];
@@ -342,7 +376,7 @@ pub fn build(module: &Module, o: &ReportOptions) -> Result<String, String> {
     Ok(s)
 }
 
-fn properties(s: &mut String, r: &Report, file: &str, model: &str) -> Result<(), String> {
+fn properties(s: &mut String, r: &Report, file: &str, model: &str) -> Result<(), ReportError> {
     let p = &r.props;
     let rb = &r.robustness;
     s.push_str("<table><tr><th>property</th><th>value</th></tr>\n");
@@ -509,7 +543,7 @@ fn step_response(s: &mut String, ss: &StateSpace, o: &ReportOptions, file: &str,
             ) {
                 Ok(svg) => s.push_str(&img(&svg, "step response")),
                 Err(e) => {
-                    let _ = writeln!(s, "<p class=\"note\">No plot: {}</p>", esc(&e));
+                    let _ = writeln!(s, "<p class=\"note\">No plot: {}</p>", esc(&e.to_string()));
                 }
             }
         }

@@ -13,17 +13,140 @@ use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;
 use cellc::diagnostics::{agree, plural};
 use cellc::ir::{Array, Module};
+use cellc::stamp::StampError;
 use cellc::transform::{self, TwoPortError};
 use serde_json::{json, Value};
+
+/// Why a model could not be analysed. `Display` gives the message `cellc analyze` and the
+/// Python package print.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnalyzeError {
+    /// A system with an `input` node: not usable as a cell.
+    InputNode { name: String },
+    /// A system without exactly two `port` nodes.
+    NotTwoPort { name: String },
+    /// No array or two-port system of that name; the ones there are.
+    NoModel { name: String, models: Vec<String> },
+    /// No array of that name; the arrays there are.
+    NoArray { name: String, arrays: Vec<String> },
+    /// The array (or a variant of it) could not be stamped.
+    Stamp(StampError),
+    /// The runtime's analysis failed.
+    Analysis(AnalysisError),
+    /// Some cells are nonlinear: their numbers (from 1; at most 8, `more` if there are more),
+    /// how many, and the cell type of the first (a macro-cell or not).
+    Nonlinear {
+        name: String,
+        cells: Vec<usize>,
+        count: usize,
+        cell_type: String,
+        macro_cell: bool,
+    },
+    /// No control input moves the tension.
+    NoMaxForce { name: String },
+    /// The PMF's probability is outside [0, 1].
+    PmfProbability(f64),
+}
+
+/// `names` joined by commas, or `(none)`.
+fn list(names: &[String]) -> String {
+    if names.is_empty() {
+        "(none)".to_string()
+    } else {
+        names.join(", ")
+    }
+}
+
+impl std::fmt::Display for AnalyzeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            AnalyzeError::InputNode { name } => write!(
+                f,
+                "`{name}` cannot be used as a cell: it has an `input` node; a macro-cell's only \
+                 prescribed nodes are its two ports"
+            ),
+            AnalyzeError::NotTwoPort { name } => write!(
+                f,
+                "`{name}` is a system without exactly two `port` nodes; analyze takes an array \
+                 or a two-port system (`node left port; node right port;`), whose ports are \
+                 its ends"
+            ),
+            AnalyzeError::NoModel { name, models } => write!(
+                f,
+                "no array or two-port system named `{name}`; the models are: {}",
+                list(models)
+            ),
+            AnalyzeError::NoArray { name, arrays } => write!(
+                f,
+                "no array named `{name}`; the arrays are: {}",
+                list(arrays)
+            ),
+            AnalyzeError::Stamp(e) => write!(f, "{e}"),
+            AnalyzeError::Analysis(e) => write!(f, "{e}"),
+            AnalyzeError::Nonlinear {
+                name,
+                cells,
+                count,
+                cell_type,
+                macro_cell,
+            } => {
+                let shown: Vec<String> = cells.iter().map(|c| c.to_string()).collect();
+                write!(
+                    f,
+                    "cell{} {}{} of `{name}` (`{cell_type}`{}) {} nonlinear: {} equations are not \
+                     affine in xL, xR, vL, vR, its states and inputs. Static analysis covers \
+                     affine models (linear cells, constant offsets, macro-cells of them), whose \
+                     static force function is exact; for a nonlinear array, simulate to steady \
+                     state (`cellc simulate`) instead",
+                    plural(*count),
+                    shown.join(", "),
+                    if *count > cells.len() { ", …" } else { "" },
+                    if *macro_cell {
+                        ", a macro-cell containing a nonlinear cell"
+                    } else {
+                        ""
+                    },
+                    agree(*count, "is", "are"),
+                    if *macro_cell {
+                        "some of its cells'"
+                    } else {
+                        "its"
+                    },
+                )
+            }
+            AnalyzeError::NoMaxForce { name } => write!(
+                f,
+                "`{name}` has no maximum force (no control input moves the tension); nothing to normalise by"
+            ),
+            AnalyzeError::PmfProbability(p) => {
+                write!(f, "the PMF takes a probability in [0, 1], not {p}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for AnalyzeError {}
+
+impl From<StampError> for AnalyzeError {
+    fn from(e: StampError) -> Self {
+        AnalyzeError::Stamp(e)
+    }
+}
+
+impl From<AnalysisError> for AnalyzeError {
+    fn from(e: AnalysisError) -> Self {
+        AnalyzeError::Analysis(e)
+    }
+}
 
 /// Exhaustive WFFF search while there are at most this many k-subsets of cells.
 pub const EXACT_LIMIT: usize = 5000;
 
 /// Stamp `replacement` in place of array `ai` of `work` (same name).
-fn stamp_as(work: &mut Module, ai: usize, replacement: Array) -> Result<StateSpace, String> {
+fn stamp_as(work: &mut Module, ai: usize, replacement: Array) -> Result<StateSpace, StampError> {
     let name = work.arrays[ai].name.clone();
     work.arrays[ai] = replacement;
-    cellc::stamp::stamp(work, &name).map_err(|e| e.to_string())
+    cellc::stamp::stamp(work, &name)
 }
 
 /// Everything `analyze` prints, computed.
@@ -41,60 +164,47 @@ pub struct Report {
 const WRAP: &str = "AnalyzeTwoPort";
 
 /// What `analyze NAME` analyses: an array, or a two-port system as a one-cell array.
-pub fn resolve(model: Module, name: &str) -> Result<(Module, String), String> {
+pub fn resolve(model: Module, name: &str) -> Result<(Module, String), AnalyzeError> {
     if model.arrays.iter().any(|a| a.name == name) {
         return Ok((model, name.to_string()));
     }
     if model.system(name).is_some() {
         return match transform::two_port_array(&model, name, WRAP) {
             Ok(m) => Ok((m, WRAP.to_string())),
-            Err(TwoPortError::InputNode) => Err(format!(
-                "`{name}` cannot be used as a cell: it has an `input` node; a macro-cell's only \
-                 prescribed nodes are its two ports"
-            )),
-            Err(_) => Err(format!(
-                "`{name}` is a system without exactly two `port` nodes; analyze takes an array \
-                 or a two-port system (`node left port; node right port;`), whose ports are \
-                 its ends"
-            )),
+            Err(TwoPortError::InputNode) => Err(AnalyzeError::InputNode {
+                name: name.to_string(),
+            }),
+            Err(_) => Err(AnalyzeError::NotTwoPort {
+                name: name.to_string(),
+            }),
         };
     }
-    let mut names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
-    names.extend(
+    let mut models: Vec<String> = model.arrays.iter().map(|a| a.name.clone()).collect();
+    models.extend(
         model
             .systems
             .iter()
             .filter(|s| s.ports().is_some())
-            .map(|s| s.name.as_str()),
+            .map(|s| s.name.clone()),
     );
-    Err(format!(
-        "no array or two-port system named `{name}`; the models are: {}",
-        if names.is_empty() {
-            "(none)".to_string()
-        } else {
-            names.join(", ")
-        }
-    ))
+    Err(AnalyzeError::NoModel {
+        name: name.to_string(),
+        models,
+    })
 }
 
 /// Analyse array `name` of `model`.
-pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
+pub fn analyze_array(model: &Module, name: &str) -> Result<Report, AnalyzeError> {
     let Some(ai) = model.arrays.iter().position(|a| a.name == name) else {
-        let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
-        return Err(format!(
-            "no array named `{name}`; the arrays are: {}",
-            if names.is_empty() {
-                "(none)".to_string()
-            } else {
-                names.join(", ")
-            }
-        ));
+        return Err(AnalyzeError::NoArray {
+            name: name.to_string(),
+            arrays: model.arrays.iter().map(|a| a.name.clone()).collect(),
+        });
     };
     let a = &model.arrays[ai];
     let lay = transform::layout(a);
-    let err = |e: AnalysisError| e.to_string();
-    analysis::graph::check(&lay).map_err(err)?;
-    let ss = cellc::stamp::stamp(model, name).map_err(|e| e.to_string())?;
+    analysis::graph::check(&lay)?;
+    let ss = cellc::stamp::stamp(model, name)?;
     // how many primitive cells each cell variant flattens into (a macro-cell: several)
     let mut work = model.clone();
     let mut prims_of_variant: Vec<Option<usize>> = vec![None; a.variants.len()];
@@ -109,7 +219,7 @@ pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
         .iter()
         .map(|&v| prims_of_variant[v.index()].unwrap_or(1))
         .collect();
-    let mut statics = analysis::StaticArray::new(&ss, &lay, &counts).map_err(err)?;
+    let mut statics = analysis::StaticArray::new(&ss, &lay, &counts)?;
     // nonlinear cells: name them (array numbering) and their types
     let nonlinear: Vec<usize> = (0..a.topology.cells())
         .filter(|&c| {
@@ -120,40 +230,20 @@ pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
         .collect();
     if let Some(&c) = nonlinear.first() {
         let ct = &model.cells[a.variant_of(c).cell_type];
-        let list: Vec<String> = nonlinear
-            .iter()
-            .take(8)
-            .map(|c| (c + 1).to_string())
-            .collect();
-        return Err(format!(
-            "cell{} {}{} of `{name}` (`{}`{}) {} nonlinear: {} equations are not affine in \
-             xL, xR, vL, vR, its states and inputs. Static analysis covers affine models \
-             (linear cells, constant offsets, macro-cells of them), whose static force \
-             function is exact; for a nonlinear array, simulate to steady state \
-             (`cellc simulate`) instead",
-            plural(nonlinear.len()),
-            list.join(", "),
-            if nonlinear.len() > 8 { ", …" } else { "" },
-            ct.name,
-            if ct.system.is_some() {
-                ", a macro-cell containing a nonlinear cell"
-            } else {
-                ""
-            },
-            agree(nonlinear.len(), "is", "are"),
-            if ct.system.is_some() {
-                "some of its cells'"
-            } else {
-                "its"
-            },
-        ));
+        return Err(AnalyzeError::Nonlinear {
+            name: name.to_string(),
+            cells: nonlinear.iter().take(8).map(|c| c + 1).collect(),
+            count: nonlinear.len(),
+            cell_type: ct.name.clone(),
+            macro_cell: ct.system.is_some(),
+        });
     }
-    let ff = statics.force_function().map_err(err)?;
-    let props = analysis::properties(&ff).map_err(err)?;
+    let ff = statics.force_function()?;
+    let props = analysis::properties(&ff)?;
     if props.max_force.abs() < 1e-300 {
-        return Err(format!(
-            "`{name}` has no maximum force (no control input moves the tension); nothing to normalise by"
-        ));
+        return Err(AnalyzeError::NoMaxForce {
+            name: name.to_string(),
+        });
     }
     let gain = transform::cell_gains(a);
     // one lone cell (the first driven one) with its controls, for RAF / RAD
@@ -161,13 +251,12 @@ pub fn analyze_array(model: &Module, name: &str) -> Result<Report, String> {
     let identical_cells = a.cell_variant.iter().all(|&v| v == a.cell_variant[first])
         && gain.iter().all(|&g| g == 0.0 || g == gain[first]);
     let lone_ss = stamp_as(&mut work, ai, transform::lone_cell(a, first))?;
-    let lone_ff = analysis::force_function(&lone_ss, &Layout::lone_cell()).map_err(err)?;
-    let lone_props = analysis::properties(&lone_ff).map_err(err)?;
+    let lone_ff = analysis::force_function(&lone_ss, &Layout::lone_cell())?;
+    let lone_props = analysis::properties(&lone_ff)?;
     let raf_rad = analysis::raf_rad(&props, &lone_props);
     let robustness = analysis::robustness(&lay, props.max_force, 3, EXACT_LIMIT, |sub| {
         statics.sub_force_function(sub)
-    })
-    .map_err(err)?;
+    })?;
     let base = props.offset; // the tension at relaxed length with every control off
     Ok(Report {
         broadcast: analysis::broadcast_rows(&props.sensitivity, base, props.max_force),
@@ -193,10 +282,10 @@ pub struct Analysis {
 /// Analyse model `name` of `model`: an array, or a two-port system (its controls by its own
 /// names); with `pmf = Some(p)`, also the exact probability mass function of the tension
 /// when every control is on with probability `p`.
-pub fn analyze(model: Module, name: &str, pmf: Option<f64>) -> Result<Analysis, String> {
+pub fn analyze(model: Module, name: &str, pmf: Option<f64>) -> Result<Analysis, AnalyzeError> {
     if let Some(p) = pmf {
         if !(0.0..=1.0).contains(&p) {
-            return Err(format!("the PMF takes a probability in [0, 1], not {p}"));
+            return Err(AnalyzeError::PmfProbability(p));
         }
     }
     let (model, resolved) = resolve(model, name)?;
@@ -212,8 +301,7 @@ pub fn analyze(model: Module, name: &str, pmf: Option<f64>) -> Result<Analysis, 
     let pmf = match pmf {
         Some(p) => Some((
             p,
-            analysis::pmf(&report.props.sensitivity, report.props.offset, p, PMF_LIMIT)
-                .map_err(|e| e.to_string())?,
+            analysis::pmf(&report.props.sensitivity, report.props.offset, p, PMF_LIMIT)?,
         )),
         None => None,
     };
@@ -338,6 +426,7 @@ mod tests {
         assert!((two.props.max_force - arr.props.max_force).abs() < 1e-12);
         assert!(resolve(m, "Nope")
             .unwrap_err()
+            .to_string()
             .contains("no array or two-port system"));
     }
 }

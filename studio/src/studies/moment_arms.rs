@@ -7,6 +7,53 @@
 
 use cellarray::StateSpace;
 
+/// Why the moment arms cannot be taken.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MomentArmsError {
+    /// The model has no generalized coordinates.
+    NoCoordinates { model: String },
+    /// No coordinate of that name; the model's coordinates.
+    NoCoordinate {
+        model: String,
+        name: String,
+        coords: Vec<String>,
+    },
+    /// No element is placed along a path.
+    NoPath { model: String },
+    /// The swept coordinate is also held.
+    SweptAndHeld { name: String },
+}
+
+impl std::fmt::Display for MomentArmsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            MomentArmsError::NoCoordinates { model } => write!(
+                f,
+                "`{model}` has no generalized coordinates (no `coord` in the system)"
+            ),
+            MomentArmsError::NoCoordinate {
+                model,
+                name,
+                coords,
+            } => write!(
+                f,
+                "`{model}` has no coordinate `{name}`; its coordinates are: {}",
+                coords.join(", ")
+            ),
+            MomentArmsError::NoPath { model } => write!(
+                f,
+                "`{model}` has no element placed along a path: there are no moment arms to show"
+            ),
+            MomentArmsError::SweptAndHeld { name } => write!(
+                f,
+                "`{name}` is the swept coordinate; it cannot also be held"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for MomentArmsError {}
+
 /// One element's path length and its moment arm about every coordinate.
 pub type LengthAndArms = (f64, Vec<f64>);
 
@@ -54,29 +101,28 @@ pub fn moment_arms(
     coord: &str,
     values: &[f64],
     at: &[(String, f64)],
-) -> Result<MomentArms, String> {
+) -> Result<MomentArms, MomentArmsError> {
     let m = &ss.mechanism;
     if m.is_empty() {
-        return Err(format!(
-            "`{}` has no generalized coordinates (no `coord` in the system)",
-            ss.model
-        ));
+        return Err(MomentArmsError::NoCoordinates {
+            model: ss.model.clone(),
+        });
     }
     let index = |name: &str| {
-        m.names.iter().position(|n| n == name).ok_or_else(|| {
-            format!(
-                "`{}` has no coordinate `{name}`; its coordinates are: {}",
-                ss.model,
-                m.names.join(", ")
-            )
-        })
+        m.names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| MomentArmsError::NoCoordinate {
+                model: ss.model.clone(),
+                name: name.to_string(),
+                coords: m.names.clone(),
+            })
     };
     let c = index(coord)?;
     if m.n_aux == 0 {
-        return Err(format!(
-            "`{}` has no element placed along a path: there are no moment arms to show",
-            ss.model
-        ));
+        return Err(MomentArmsError::NoPath {
+            model: ss.model.clone(),
+        });
     }
     let mut x = ss.x0.clone();
     for &(_, v) in &m.coords {
@@ -85,9 +131,7 @@ pub fn moment_arms(
     for (name, value) in at {
         let k = index(name)?;
         if k == c {
-            return Err(format!(
-                "`{name}` is the swept coordinate; it cannot also be held"
-            ));
+            return Err(MomentArmsError::SweptAndHeld { name: name.clone() });
         }
         x[m.coords[k].0] = *value;
     }

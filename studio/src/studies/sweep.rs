@@ -15,9 +15,74 @@ use std::fmt::Write as _;
 use cellarray::analysis;
 use cellc::diagnostics::Span;
 use cellc::ir::Module;
+use cellc::stamp::StampError;
 use cellc::topology::enumerate::Enumerator;
 use cellc::topology::Fingerprint;
-use cellc::transform;
+use cellc::transform::{self, VariantError};
+
+/// A cell reference that does not parse or whose params are not constants: the located
+/// diagnostics, rendered against the text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellRefError {
+    pub rendered: String,
+}
+
+impl std::fmt::Display for CellRefError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.rendered)
+    }
+}
+
+impl std::error::Error for CellRefError {}
+
+/// Why the sweep's cell cannot be analysed. Whole sentences (with the located diagnostics
+/// of the cell text or reference) naming no front end's flags.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SweepError {
+    /// The cell types do not compile: their rendered diagnostics (`None`: no module and no
+    /// diagnostics).
+    CellsDoNotCompile(Option<String>),
+    /// The inner mass is not a positive finite number.
+    Mass(f64),
+    /// The cell reference does not parse.
+    CellRef { cell: String, error: CellRefError },
+    /// The cell reference names no variant of the cell types.
+    Variant { cell: String, error: VariantError },
+    /// The cell type has other than one input.
+    Inputs { cell_type: String, inputs: usize },
+    /// The one-cell array could not be stamped.
+    Stamp(StampError),
+    /// The runtime cannot analyse the stamped cell.
+    Analysis(analysis::AnalysisError),
+}
+
+impl std::fmt::Display for SweepError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SweepError::CellsDoNotCompile(Some(rendered)) => {
+                write!(f, "the cell for the sweep does not compile:\n{rendered}")
+            }
+            SweepError::CellsDoNotCompile(None) => {
+                f.write_str("the cell for the sweep does not compile")
+            }
+            SweepError::Mass(m) => {
+                write!(f, "the inner mass must be a positive mass (kg), not {m}")
+            }
+            SweepError::CellRef { cell, error } => {
+                write!(f, "`{cell}` is not a cell reference:\n\n{error}")
+            }
+            SweepError::Variant { cell, error } => write!(f, "`{cell}`: {error}"),
+            SweepError::Inputs { cell_type, inputs } => write!(
+                f,
+                "the cell `{cell_type}` must have exactly one input for the sweep (it has {inputs})"
+            ),
+            SweepError::Stamp(e) => write!(f, "{e}"),
+            SweepError::Analysis(e) => write!(f, "the cell for the sweep cannot be analysed: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SweepError {}
 
 /// The name of the array each topology is written into.
 const TEMPLATE: &str = "SweepTopology";
@@ -44,10 +109,15 @@ pub const DEFAULT_CELLS: &str =
 /// A cell reference `Name` or `Name(p = v, …)` as after `cell =` in an array, each `v` a
 /// constant expression: the cell type name and the params it sets. An error is the located
 /// diagnostic, rendered against the text (shown as file `shown`).
-pub fn parse_cell_ref(shown: &str, text: &str) -> Result<(String, Vec<(String, f64)>), String> {
+pub fn parse_cell_ref(
+    shown: &str,
+    text: &str,
+) -> Result<(String, Vec<(String, f64)>), CellRefError> {
     let mut sources = cellc::diagnostics::SourceMap::new();
     let file = sources.add(shown, text);
-    let rendered = |d: Vec<cellc::diagnostics::Diagnostic>| sources.render(&d, false);
+    let rendered = |d: Vec<cellc::diagnostics::Diagnostic>| CellRefError {
+        rendered: sources.render(&d, false),
+    };
     let r = cellc::syntax::parse_cell_ref(file, text).map_err(|d| rendered(vec![d]))?;
     let mut settings = Vec::new();
     let mut errs = Vec::new();
@@ -88,37 +158,35 @@ impl Default for SweepCell<'_> {
 /// The template model: the cell types, and the one-cell array `SweepTopology` of the
 /// sweep's cell (built in the IR by `cellc::transform`). Errors are whole sentences (with
 /// the located diagnostics of the cell text or reference) naming no front end's flags.
-fn template(c: &SweepCell) -> Result<Module, String> {
+fn template(c: &SweepCell) -> Result<Module, SweepError> {
     let compiled = match c.cells {
         Some((name, text)) => cellc::compile_str(name, text),
         None => cellc::compile_str("<sweep cells>", DEFAULT_CELLS),
     };
     if compiled.has_errors() {
-        return Err(format!(
-            "the cell for the sweep does not compile:\n{}",
-            compiled.render(false)
-        ));
+        return Err(SweepError::CellsDoNotCompile(Some(compiled.render(false))));
     }
     let Some(mut model) = compiled.module else {
-        return Err("the cell for the sweep does not compile".into());
+        return Err(SweepError::CellsDoNotCompile(None));
     };
     if !(c.mass > 0.0 && c.mass.is_finite()) {
-        return Err(format!(
-            "the inner mass must be a positive mass (kg), not {}",
-            c.mass
-        ));
+        return Err(SweepError::Mass(c.mass));
     }
-    let (cell, settings) = parse_cell_ref("cell", c.cell)
-        .map_err(|e| format!("`{}` is not a cell reference:\n\n{e}", c.cell))?;
-    let variant = transform::cell_variant(&model, &cell, &settings)
-        .map_err(|e| format!("`{}`: {e}", c.cell))?;
+    let (cell, settings) = parse_cell_ref("cell", c.cell).map_err(|error| SweepError::CellRef {
+        cell: c.cell.to_string(),
+        error,
+    })?;
+    let variant =
+        transform::cell_variant(&model, &cell, &settings).map_err(|error| SweepError::Variant {
+            cell: c.cell.to_string(),
+            error,
+        })?;
     let ct = &model.cells[variant.cell_type];
     if ct.inputs.len() != 1 {
-        return Err(format!(
-            "the cell `{}` must have exactly one input for the sweep (it has {})",
-            ct.name,
-            ct.inputs.len()
-        ));
+        return Err(SweepError::Inputs {
+            cell_type: ct.name.clone(),
+            inputs: ct.inputs.len(),
+        });
     }
     let array = transform::one_cell_array(&model, TEMPLATE, Span::default(), variant);
     model.arrays.push(array);
@@ -133,11 +201,10 @@ pub struct Analyser {
 
 impl Analyser {
     /// The analyser of `cell`'s topologies: the cell compiled and stamped once.
-    pub fn new(cell: &SweepCell) -> Result<Analyser, String> {
+    pub fn new(cell: &SweepCell) -> Result<Analyser, SweepError> {
         let model = template(cell)?;
-        let ss = cellc::stamp::stamp(&model, TEMPLATE).map_err(|e| e.to_string())?;
-        let sweep = analysis::Sweep::new(&ss)
-            .map_err(|e| format!("the cell for the sweep cannot be analysed: {e}"))?;
+        let ss = cellc::stamp::stamp(&model, TEMPLATE).map_err(SweepError::Stamp)?;
+        let sweep = analysis::Sweep::new(&ss).map_err(SweepError::Analysis)?;
         Ok(Analyser { sweep })
     }
 
@@ -251,7 +318,7 @@ mod tests {
             p("Spring(k = 2*3 - 1)"),
             Ok(("Spring".into(), vec![("k".into(), 5.0)]))
         );
-        let e = p("Spring(k = x)").unwrap_err();
+        let e = p("Spring(k = x)").unwrap_err().rendered;
         assert!(e.contains("E0206") && e.contains("--cell:1:12"), "{e}");
         assert!(p("Spring(k = 2").is_err());
         assert!(p("Spring(k)").is_err());

@@ -23,7 +23,7 @@ use std::fmt::Write as _;
 
 use cellc::ir::{self, Expr, Joint, MVar, Module, Named, NodeKind, OutputKind, System, Var};
 
-use super::{esc, n, Picture};
+use super::{esc, n, DrawError, Picture};
 
 /// Path colours (lines).
 const LINES: [&str; 10] = [
@@ -37,7 +37,7 @@ const PAD: f64 = 46.0;
 /// Height of the title and caption.
 const HEAD: f64 = 50.0;
 /// The most conditional via points on one path whose combinations are tried.
-const MAX_CONDITIONAL: usize = 16;
+pub(super) const MAX_CONDITIONAL: usize = 16;
 
 type P2 = [f64; 2];
 
@@ -151,35 +151,38 @@ impl Linkage {
         module: &Module,
         sys: &System,
         at: &[(String, f64)],
-    ) -> Result<Linkage, String> {
+    ) -> Result<Linkage, DrawError> {
         let mech = &sys.mechanism;
         if mech.is_empty() {
-            return Err(format!(
-                "`{}` has no generalized coordinates (no `coord` in the system): there is no \
-                 linkage to put at a posture",
-                sys.name
-            ));
+            return Err(DrawError::NoCoordinates {
+                system: sys.name.clone(),
+            });
         }
         let names: Vec<&str> = mech.coords.iter().map(|c| c.name.as_str()).collect();
         let mut set: Vec<(usize, f64)> = Vec::new();
         for (name, v) in at {
             let Some(c) = names.iter().position(|c| c == name) else {
-                return Err(format!(
-                    "`{}` has no coordinate `{name}`; its coordinates are: {}",
-                    sys.name,
-                    names.join(", ")
-                ));
+                return Err(DrawError::NoCoordinate {
+                    system: sys.name.clone(),
+                    name: name.clone(),
+                    coords: names.iter().map(|c| c.to_string()).collect(),
+                });
             };
             if !v.is_finite() {
-                return Err(format!("coordinate `{name}`: {v} is not a finite number"));
+                return Err(DrawError::NotFinite {
+                    name: name.clone(),
+                    value: *v,
+                });
             }
             if set.iter().any(|&(k, _)| k == c) {
-                return Err(format!("coordinate `{name}` is given twice"));
+                return Err(DrawError::GivenTwice { name: name.clone() });
             }
             set.push((c, *v));
         }
         let Some(si) = module.system_id(&sys.name) else {
-            return Err(format!("no system named `{}`", sys.name));
+            return Err(DrawError::NoSystem {
+                name: sys.name.clone(),
+            });
         };
         // the system again, with the geometry the drawing needs as outputs
         let mut work = module.clone();
@@ -221,7 +224,7 @@ impl Linkage {
         let length_rows: Vec<usize> = (0..s.mechanism.paths.len())
             .map(|p| add_output(s, MVar::Length(p)))
             .collect();
-        let ss = cellc::stamp::stamp(&work, &sys.name).map_err(|e| e.to_string())?;
+        let ss = cellc::stamp::stamp(&work, &sys.name).map_err(DrawError::Stamp)?;
         let m = &ss.mechanism;
         let mut x = ss.x0.clone();
         for &(c, v) in &set {
@@ -230,10 +233,12 @@ impl Linkage {
         let mut buf = vec![0.0; m.work_len().0];
         m.eval(&x, &ss.param_defaults(), &mut buf);
         let base = m.layout().outputs;
-        let value = |row: usize| -> Result<f64, String> {
-            let k = m.outputs.iter().position(|&r| r == row).ok_or_else(|| {
-                format!("internal: the drawing's output {row} is not in the mechanism")
-            })?;
+        let value = |row: usize| -> Result<f64, DrawError> {
+            let k = m
+                .outputs
+                .iter()
+                .position(|&r| r == row)
+                .ok_or(DrawError::MissingOutput { row })?;
             Ok(m.value(&buf, base + k))
         };
         let posture = m.posture(&x);
@@ -246,9 +251,10 @@ impl Linkage {
                 } else {
                     "a link's joint".to_string()
                 };
-                return Err(format!(
-                    "the position of {name} is not finite at the posture {posture}"
-                ));
+                return Err(DrawError::PointNotFinite {
+                    point: name,
+                    posture,
+                });
             }
             world.push(pos);
         }
@@ -291,11 +297,10 @@ impl Linkage {
         for (p, path) in mech.paths.iter().enumerate() {
             let stamped = value(length_rows[p])?;
             if !stamped.is_finite() {
-                return Err(format!(
-                    "path `{}` cannot be evaluated at the posture {posture}: its length is not \
-                     finite (do two consecutive points coincide there?)",
-                    path.name
-                ));
+                return Err(DrawError::PathNotFinite {
+                    path: path.name.clone(),
+                    posture,
+                });
             }
             let pts = &path.value.points;
             let used = if pts.len() < 2 {
@@ -306,12 +311,10 @@ impl Linkage {
                     .filter(|&k| middle[k].wraps.is_some())
                     .collect();
                 if cond.len() > MAX_CONDITIONAL {
-                    return Err(format!(
-                        "path `{}` has {} conditional via points; the drawing tries their \
-                         combinations for at most {MAX_CONDITIONAL}",
-                        path.name,
-                        cond.len()
-                    ));
+                    return Err(DrawError::TooManyConditional {
+                        path: path.name.clone(),
+                        count: cond.len(),
+                    });
                 }
                 let mut best: Option<(f64, Vec<usize>)> = None;
                 for mask in 0u32..(1u32 << cond.len()) {
@@ -334,11 +337,11 @@ impl Linkage {
                 }
                 let (d, seq) = best.unwrap_or((f64::INFINITY, Vec::new()));
                 if d.is_nan() || d > 1e-9 * (1.0 + stamped.abs()) {
-                    return Err(format!(
-                        "internal: path `{}` has the length {stamped} at the posture {posture}, \
-                         which no polyline through its points has",
-                        path.name
-                    ));
+                    return Err(DrawError::NoPolyline {
+                        path: path.name.clone(),
+                        length: stamped,
+                        posture,
+                    });
                 }
                 for pp in middle {
                     via[pp.point] = true;
@@ -781,6 +784,6 @@ pub fn draw_linkage(
     module: &Module,
     sys: &System,
     at: &[(String, f64)],
-) -> Result<Picture, String> {
+) -> Result<Picture, DrawError> {
     Ok(Linkage::new(module, sys, at)?.picture(0.0, 0.0))
 }

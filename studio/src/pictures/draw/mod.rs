@@ -18,6 +18,145 @@ use cellc::ir::{Array, Module};
 use cellc::topology::{Fingerprint, Topology};
 
 pub use linkage::draw_linkage;
+
+use cellc::stamp::StampError;
+
+/// Why a model cannot be drawn. `Display` gives the message `cellc draw` prints.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DrawError {
+    /// No array or system of that name; the models there are.
+    NoModel { name: String, models: Vec<String> },
+    /// No system of that name.
+    NoSystem { name: String },
+    /// An array was given a posture.
+    PostureOnArray { name: String },
+    /// A system without a mechanism was given a posture.
+    PostureWithoutMechanism { name: String },
+    /// An element to open is not an array element of the system; its array elements.
+    NoArrayElement {
+        open: String,
+        system: String,
+        arrays: Vec<String>,
+    },
+    /// The system has no generalized coordinates, so no linkage.
+    NoCoordinates { system: String },
+    /// No coordinate of that name; the system's coordinates.
+    NoCoordinate {
+        system: String,
+        name: String,
+        coords: Vec<String>,
+    },
+    /// A coordinate's value is not finite.
+    NotFinite { name: String, value: f64 },
+    /// A coordinate is given twice.
+    GivenTwice { name: String },
+    /// The system with the drawing's outputs could not be stamped.
+    Stamp(StampError),
+    /// A point of the linkage is not finite at the posture.
+    PointNotFinite { point: String, posture: String },
+    /// A path's length is not finite at the posture.
+    PathNotFinite { path: String, posture: String },
+    /// A path has more conditional via points than the drawing tries.
+    TooManyConditional { path: String, count: usize },
+    /// Internal: an output the drawing added is not in the stamped mechanism.
+    MissingOutput { row: usize },
+    /// Internal: no polyline through a path's points has its stamped length.
+    NoPolyline {
+        path: String,
+        length: f64,
+        posture: String,
+    },
+}
+
+/// `names` joined by commas, or `(none)`.
+fn list(names: &[String]) -> String {
+    if names.is_empty() {
+        "(none)".to_string()
+    } else {
+        names.join(", ")
+    }
+}
+
+impl std::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DrawError::NoModel { name, models } => write!(
+                f,
+                "no array or system named `{name}`; the models are: {}",
+                list(models)
+            ),
+            DrawError::NoSystem { name } => write!(f, "no system named `{name}`"),
+            DrawError::PostureOnArray { name } => write!(
+                f,
+                "`{name}` is an array: a posture (--at) applies to a system with a mechanism"
+            ),
+            DrawError::PostureWithoutMechanism { name } => write!(
+                f,
+                "`{name}` has no generalized coordinates (no `coord` in the system): a posture \
+                 (--at) applies to a system with a mechanism"
+            ),
+            DrawError::NoArrayElement {
+                open,
+                system,
+                arrays,
+            } => write!(
+                f,
+                "--open `{open}`: system `{system}` has no array element of that name; its array \
+                 elements are: {}",
+                list(arrays)
+            ),
+            DrawError::NoCoordinates { system } => write!(
+                f,
+                "`{system}` has no generalized coordinates (no `coord` in the system): there is no \
+                 linkage to put at a posture"
+            ),
+            DrawError::NoCoordinate {
+                system,
+                name,
+                coords,
+            } => write!(
+                f,
+                "`{system}` has no coordinate `{name}`; its coordinates are: {}",
+                coords.join(", ")
+            ),
+            DrawError::NotFinite { name, value } => {
+                write!(f, "coordinate `{name}`: {value} is not a finite number")
+            }
+            DrawError::GivenTwice { name } => write!(f, "coordinate `{name}` is given twice"),
+            DrawError::Stamp(e) => write!(f, "{e}"),
+            DrawError::PointNotFinite { point, posture } => write!(
+                f,
+                "the position of {point} is not finite at the posture {posture}"
+            ),
+            DrawError::PathNotFinite { path, posture } => write!(
+                f,
+                "path `{path}` cannot be evaluated at the posture {posture}: its length is not \
+                 finite (do two consecutive points coincide there?)"
+            ),
+            DrawError::TooManyConditional { path, count } => write!(
+                f,
+                "path `{path}` has {count} conditional via points; the drawing tries their \
+                 combinations for at most {}",
+                linkage::MAX_CONDITIONAL
+            ),
+            DrawError::MissingOutput { row } => write!(
+                f,
+                "internal: the drawing's output {row} is not in the mechanism"
+            ),
+            DrawError::NoPolyline {
+                path,
+                length,
+                posture,
+            } => write!(
+                f,
+                "internal: path `{path}` has the length {length} at the posture {posture}, \
+                 which no polyline through its points has"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for DrawError {}
 pub use system::{draw_mechanism, draw_system, SystemOptions};
 
 use layout::{Graph, Item, Layout};
@@ -723,26 +862,22 @@ pub fn summary(t: &Topology, title: &str, caption: &str) -> Picture {
 }
 
 /// The named model of a module drawn: an array, or a system (see [`SystemOptions`]).
-pub fn draw_model(module: &Module, name: &str, opts: &SystemOptions) -> Result<Picture, String> {
+pub fn draw_model(module: &Module, name: &str, opts: &SystemOptions) -> Result<Picture, DrawError> {
     if let Some(a) = module.array(name) {
         if !opts.at.is_empty() {
-            return Err(format!(
-                "`{name}` is an array: a posture (--at) applies to a system with a mechanism"
-            ));
+            return Err(DrawError::PostureOnArray {
+                name: name.to_string(),
+            });
         }
         return Ok(draw_array(module, a));
     }
     if module.system(name).is_some() {
         return draw_system(module, name, opts);
     }
-    let mut names: Vec<&str> = module.arrays.iter().map(|a| a.name.as_str()).collect();
-    names.extend(module.systems.iter().map(|s| s.name.as_str()));
-    Err(format!(
-        "no array or system named `{name}`; the models are: {}",
-        if names.is_empty() {
-            "(none)".to_string()
-        } else {
-            names.join(", ")
-        }
-    ))
+    let mut models: Vec<String> = module.arrays.iter().map(|a| a.name.clone()).collect();
+    models.extend(module.systems.iter().map(|s| s.name.clone()));
+    Err(DrawError::NoModel {
+        name: name.to_string(),
+        models,
+    })
 }

@@ -11,7 +11,7 @@ use cellc::ir::{ElementKind, Module, NodeKind, System};
 
 use super::layout::{Graph, Layout};
 use super::linkage::Linkage;
-use super::{draw_array, esc, geometry, n, points, Picture, Sizes};
+use super::{draw_array, esc, geometry, n, points, DrawError, Picture, Sizes};
 
 /// How deep macro-cells are drawn nested (below that, as closed boxes).
 const NEST_DEPTH: usize = 3;
@@ -43,7 +43,7 @@ pub fn draw_mechanism(
     module: &Module,
     sys: &System,
     at: &[(String, f64)],
-) -> Result<Option<Picture>, String> {
+) -> Result<Option<Picture>, DrawError> {
     if sys.mechanism.is_empty() {
         return Ok(None);
     }
@@ -60,9 +60,15 @@ fn short(name: &str) -> String {
 }
 
 /// System `name` of `module`.
-pub fn draw_system(module: &Module, name: &str, opts: &SystemOptions) -> Result<Picture, String> {
+pub fn draw_system(
+    module: &Module,
+    name: &str,
+    opts: &SystemOptions,
+) -> Result<Picture, DrawError> {
     let Some(sys) = module.system(name) else {
-        return Err(format!("no system named `{name}`"));
+        return Err(DrawError::NoSystem {
+            name: name.to_string(),
+        });
     };
     for o in &opts.open {
         if o != "all"
@@ -71,28 +77,22 @@ pub fn draw_system(module: &Module, name: &str, opts: &SystemOptions) -> Result<
                 .iter()
                 .any(|e| &e.name == o && matches!(e.kind, ElementKind::Array(_)))
         {
-            let arrays: Vec<&str> = sys
-                .elements
-                .iter()
-                .filter(|e| matches!(e.kind, ElementKind::Array(_)))
-                .map(|e| e.name.as_str())
-                .collect();
-            return Err(format!(
-                "--open `{o}`: system `{name}` has no array element of that name; its array \
-                 elements are: {}",
-                if arrays.is_empty() {
-                    "(none)".to_string()
-                } else {
-                    arrays.join(", ")
-                }
-            ));
+            return Err(DrawError::NoArrayElement {
+                open: o.clone(),
+                system: name.to_string(),
+                arrays: sys
+                    .elements
+                    .iter()
+                    .filter(|e| matches!(e.kind, ElementKind::Array(_)))
+                    .map(|e| e.name.clone())
+                    .collect(),
+            });
         }
     }
     if sys.mechanism.is_empty() && !opts.at.is_empty() {
-        return Err(format!(
-            "`{name}` has no generalized coordinates (no `coord` in the system): a posture \
-             (--at) applies to a system with a mechanism"
-        ));
+        return Err(DrawError::PostureWithoutMechanism {
+            name: name.to_string(),
+        });
     }
     let net = system_picture(module, sys, opts, 0);
     if sys.mechanism.is_empty() {
