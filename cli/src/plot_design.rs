@@ -1,10 +1,10 @@
 //! `cellc plot-design`: the design-space plots of a CSV that `enumerate --analyze` wrote
 //! (max force and stiffness against travel, by MCLU, the Pareto front, Fig. 33 marked).
-//! The plots are `cellarray_studio::design`; this module parses the arguments.
+//! The plots are `cellarray_studio::pictures::design`; this module parses the arguments.
 
 use std::path::PathBuf;
 
-use cellarray_studio::design;
+use cellarray_studio::pictures::design;
 
 use crate::common::{Failure, Outcome};
 
@@ -46,10 +46,11 @@ pub fn run(args: PlotDesignArgs) -> Outcome {
         Some(&keep)
     };
     let read = if args.csv.as_os_str() == "-" {
-        design::read_csv(std::io::stdin().lock(), "<stdin>", keep_ref)
+        design::read_csv(std::io::stdin().lock(), "<stdin>", keep_ref).map_err(|e| e.to_string())
     } else {
         match std::fs::File::open(&args.csv) {
-            Ok(f) => design::read_csv(std::io::BufReader::new(f), &source, keep_ref),
+            Ok(f) => design::read_csv(std::io::BufReader::new(f), &source, keep_ref)
+                .map_err(|e| e.to_string()),
             Err(e) => Err(format!("cannot read {source}: {e}")),
         }
     };

@@ -1,7 +1,7 @@
 //! `cellc enumerate N --analyze`: the static properties of every topology with N cells, in
 //! parallel on all cores, filtered and sorted by property, as CSV or JSON.
 //!
-//! The analysis and its parallel loop are `cellarray_studio::sweep` (the cell stamped once,
+//! The analysis and its parallel loop are `cellarray_studio::studies::sweep` (the cell stamped once,
 //! one allocation-free workspace per thread, chunks of the list in order, the loop Python's
 //! `topology_table` runs too); this module filters (`--where`), sorts, formats and plots. Results come out in list order unless
 //! sorted.
@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::PathBuf;
 
-use cellarray_studio::sweep::{self as core, Analyser, SweepCell, COLUMNS};
+use cellarray_studio::studies::sweep::{self as core, Analyser, SweepCell, COLUMNS};
 use cellc::topology::enumerate::Enumerator;
 
 use crate::common::{Failure, Outcome};
@@ -118,7 +118,7 @@ struct ChunkOut {
     rows: Vec<(String, core::Row)>,
     failed: usize,
     /// With --plot: every analysed topology, kept or not.
-    points: Vec<cellarray_studio::design::DesignPoint>,
+    points: Vec<cellarray_studio::pictures::design::DesignPoint>,
 }
 
 /// `--sort KEY` or `--sort -KEY` as (column, descending).
@@ -222,7 +222,7 @@ fn io(r: std::io::Result<()>) -> Outcome {
 struct Kept {
     failed: usize,
     rows: Vec<(String, core::Row)>,
-    points: Vec<cellarray_studio::design::DesignPoint>,
+    points: Vec<cellarray_studio::pictures::design::DesignPoint>,
 }
 
 /// One chunk of the list analysed: its rows filtered, formatted (or kept to sort) and,
@@ -231,7 +231,7 @@ fn chunk(
     sweep: &mut Analyser,
     (n, a, b): (usize, u128, u128),
     args: &SweepArgs,
-    fig33: &cellarray_studio::design::Fig33,
+    fig33: &cellarray_studio::pictures::design::Fig33,
     sorting: bool,
 ) -> ChunkOut {
     let plotting = args.plot.is_some();
@@ -246,14 +246,15 @@ fn chunk(
         };
         let kept = args.conds.iter().all(|k| k.holds(&row));
         if plotting {
-            c.points.push(cellarray_studio::design::DesignPoint {
-                stiffness: row[0],
-                max_force: row[1],
-                travel: row[3],
-                mclu: row[4] as u32,
-                kept,
-                fig33: if fig33_cells { fig33.which(fp) } else { None },
-            });
+            c.points
+                .push(cellarray_studio::pictures::design::DesignPoint {
+                    stiffness: row[0],
+                    max_force: row[1],
+                    travel: row[3],
+                    mclu: row[4] as u32,
+                    kept,
+                    fig33: if fig33_cells { fig33.which(fp) } else { None },
+                });
         }
         if !kept {
             continue;
@@ -294,7 +295,7 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
     };
     let mut stopped = false;
     let sorting = sort_key.is_some();
-    let fig33 = cellarray_studio::design::Fig33::new();
+    let fig33 = cellarray_studio::pictures::design::Fig33::new();
     core::par_chunks(
         &sweep,
         start,
@@ -369,12 +370,12 @@ fn write_sorted<W: Write>(
 fn plot(
     n: usize,
     dir: &std::path::Path,
-    points: Vec<cellarray_studio::design::DesignPoint>,
+    points: Vec<cellarray_studio::pictures::design::DesignPoint>,
     filtered: bool,
 ) -> Outcome {
-    let design = cellarray_studio::design::Design { points, filtered };
+    let design = cellarray_studio::pictures::design::Design { points, filtered };
     let title = format!("{n}-cell topologies");
-    match cellarray_studio::design::plot(&design, &title, dir) {
+    match cellarray_studio::pictures::design::plot(&design, &title, dir) {
         Ok(paths) => {
             for p in paths {
                 eprintln!("wrote {}", p.display());

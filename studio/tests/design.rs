@@ -3,7 +3,7 @@
 //! 2,681,903 fourteen-cell topologies' worth of points give an SVG of a few MB; a CSV
 //! without the needed columns is an error that names them.
 
-use cellarray_studio::design::{self, Design, DesignPoint};
+use cellarray_studio::pictures::design::{self, Design, DesignPoint};
 
 fn point(i: usize) -> DesignPoint {
     // a deterministic cloud
@@ -79,7 +79,8 @@ fn a_csv_without_the_columns_is_an_error_naming_them() {
         "x.csv",
         None,
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("x.csv") && e.contains("max_force, travel, mclu"),
         "{e}"
@@ -89,7 +90,8 @@ fn a_csv_without_the_columns_is_an_error_naming_them() {
         "y.csv",
         None,
     )
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("y.csv:2") && e.contains("oops") && e.contains("travel"),
         "{e}"
