@@ -1,5 +1,5 @@
 """Model.trim: the same equilibrium posture as `cellc trim`, from the one library request
-(`studio::trim_request`), and its refusals by argument."""
+(`cellarray_studio::control::trim_request`), and its refusals by argument."""
 
 import json
 import math
