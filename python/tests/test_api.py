@@ -392,3 +392,20 @@ def test_loading_one_model_warns_only_about_that_model():
         ca.load("examples/analysis.cell", "FourParallel")
     with pytest.warns(UserWarning, match=r"W0202.*Recruit14"):
         ca.load("examples/analysis.cell", "Recruit14")
+
+
+@pytest.mark.parametrize("method", ["binning", "knn"])
+def test_mc_equals_the_cli(cellc, tmp_path, method):
+    # one simulated run of the MC example model, read by both from the same CSV
+    run = tmp_path / "run.csv"
+    cellc("simulate", "examples/mc_load.cell", "--model", "Rod", "--t-end", "4", "--dt", "1e-3",
+          "--every", "10", "--all-inputs", "broadcast(0.5, 20, 1)", "--controls", "--out", str(run))
+    head = run.read_text().splitlines()[0].split(",")
+    data = np.loadtxt(run, delimiter=",", skiprows=1)
+    world = data[:, [head.index("x"), head.index("v")]]
+    action = data[:, [head.index("act.g1"), head.index("act.g2")]]
+    want = json.loads(cellc("mc", str(run), "--world", "x,v", "--action", "act.g1,act.g2", "--lag", "3",
+                            "--method", method, "--bins", "6", "--format", "json"))
+    got = ca.mc([(world, action)], lag=3, estimator=method, bins=6)
+    for key in ("mc_w_bits", "mc_a_bits", "mc_w_normalised", "mc_a_normalised", "world_states", "samples"):
+        assert got[key] == want[key], key
