@@ -11,7 +11,7 @@ use cellc::ir::{ElementKind, Module, NodeKind, System};
 
 use super::layout::{Graph, Layout};
 use super::linkage::Linkage;
-use super::{draw_array, esc, geometry, n, points, DrawError, Picture, Sizes};
+use super::{draw_array, esc, geometry, n, points, DrawError, Geometry, Picture, Sizes};
 
 /// How deep macro-cells are drawn nested (below that, as closed boxes).
 const NEST_DEPTH: usize = 3;
@@ -110,8 +110,39 @@ pub fn draw_system(
 
 fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: usize) -> Picture {
     let nodes = sys.nodes.len();
-    // orient every element from the node nearer a held node (fixed, input, port) to the
-    // farther, ties by node number: the network is undirected
+    let lay = Layout::new(&Graph {
+        nodes,
+        edges: oriented_edges(sys),
+        last: None,
+    });
+    let inner = element_insides(module, sys, opts, depth);
+    let labels = element_labels(module, sys);
+    let sz = Sizes {
+        // room for the name above and the kind below
+        node_h: vec![46.0; nodes],
+        node_r: vec![14.0; nodes],
+        boxes: element_boxes(&labels, &inner),
+        wall: vec![false; nodes],
+    };
+    let head = 44.0;
+    let geo = geometry(&lay, &sz, 40.0, head);
+    let mut s = String::new();
+    write_heading(&mut s, sys);
+    write_wires(&mut s, sys, &geo);
+    write_nodes(&mut s, sys, &geo);
+    write_elements(&mut s, module, sys, &labels, &inner, &geo, &sz.boxes);
+    let (y, text_w) = write_outputs(&mut s, sys, geo.top + geo.height + 44.0);
+    Picture {
+        width: geo.width.max(260.0).max(text_w),
+        height: y,
+        body: s,
+    }
+}
+
+/// Every element oriented from the node nearer a held node (fixed, input, port) to the
+/// farther, ties by node number: the network is undirected.
+fn oriented_edges(sys: &System) -> Vec<(usize, usize)> {
+    let nodes = sys.nodes.len();
     let mut adj: Vec<Vec<usize>> = vec![Vec::new(); nodes];
     for e in &sys.elements {
         adj[e.left.index()].push(e.right.index());
@@ -146,8 +177,7 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
         }
     }
     let key = |v: usize| (dist[v], v);
-    let edges: Vec<(usize, usize)> = sys
-        .elements
+    sys.elements
         .iter()
         .map(|e| {
             let (a, b) = (e.left.index(), e.right.index());
@@ -157,15 +187,18 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
                 (b, a)
             }
         })
-        .collect();
-    let lay = Layout::new(&Graph {
-        nodes,
-        edges,
-        last: None,
-    });
-    // element boxes: closed, open (an array's drawing) or nested (a macro-cell's system)
-    let inner: Vec<Option<Picture>> = sys
-        .elements
+        .collect()
+}
+
+/// Per element, what its box shows inside: an open array's drawing, a macro-cell's system
+/// (down to [`NEST_DEPTH`]), or nothing (a closed box).
+fn element_insides(
+    module: &Module,
+    sys: &System,
+    opts: &SystemOptions,
+    depth: usize,
+) -> Vec<Option<Picture>> {
+    sys.elements
         .iter()
         .map(|e| match &e.kind {
             ElementKind::Array(id) if opts.opens(&e.name) => {
@@ -182,9 +215,12 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             },
             _ => None,
         })
-        .collect();
-    let labels: Vec<(String, String)> = sys
-        .elements
+        .collect()
+}
+
+/// Per element, its name and its kind's line (`array …`, `macro-cell …`, `cell …`).
+fn element_labels(module: &Module, sys: &System) -> Vec<(String, String)> {
+    sys.elements
         .iter()
         .map(|e| {
             let kind = match &e.kind {
@@ -203,10 +239,14 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             };
             (e.name.clone(), kind)
         })
-        .collect();
-    let boxes: Vec<(f64, f64)> = labels
+        .collect()
+}
+
+/// Per element, its box (width, height): room for its two lines and what it shows inside.
+fn element_boxes(labels: &[(String, String)], inner: &[Option<Picture>]) -> Vec<(f64, f64)> {
+    labels
         .iter()
-        .zip(&inner)
+        .zip(inner)
         .map(|((a, b), pic)| {
             let tw = 16.0 + 6.6 * a.len().max(b.len()) as f64;
             match pic {
@@ -217,17 +257,12 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
                 None => (tw, 36.0),
             }
         })
-        .collect();
-    let sz = Sizes {
-        // room for the name above and the kind below
-        node_h: vec![46.0; nodes],
-        node_r: vec![14.0; nodes],
-        boxes,
-        wall: vec![false; nodes],
-    };
-    let head = 44.0;
-    let geo = geometry(&lay, &sz, 40.0, head);
-    let mut s = String::new();
+        .collect()
+}
+
+/// The title (`system …`) and the caption line counting nodes, elements and states.
+fn write_heading(s: &mut String, sys: &System) {
+    let nodes = sys.nodes.len();
     let _ = writeln!(
         s,
         "<text x=\"10\" y=\"18\" font-size=\"15\" font-weight=\"bold\">system {}</text>\n\
@@ -240,6 +275,10 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
         sys.states.len(),
         if sys.states.len() == 1 { "" } else { "s" },
     );
+}
+
+/// One polyline per element, along its laid-out path.
+fn write_wires(s: &mut String, sys: &System, geo: &Geometry) {
     for (e, pts) in geo.path.iter().enumerate() {
         let _ = writeln!(
             s,
@@ -248,69 +287,78 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             points(pts)
         );
     }
+}
+
+/// A node's symbol at (x, y) and the line below it that says what it is.
+fn node_shape(kind: &NodeKind, x: f64, y: f64) -> (String, String) {
+    match *kind {
+        NodeKind::Fixed => (
+            format!(
+                "<circle cx=\"{x}\" cy=\"{y}\" r=\"7\" fill=\"#333\"/>\
+                 <line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#333\" stroke-width=\"2\"/>\
+                 <path d=\"M{} {} l-5 6 M{} {} l-5 6 M{} {} l-5 6\" stroke=\"#333\"/>",
+                n(x - 10.0),
+                n(y + 9.0),
+                n(x + 10.0),
+                n(y + 9.0),
+                n(x - 5.0),
+                n(y + 9.0),
+                n(x + 1.0),
+                n(y + 9.0),
+                n(x + 7.0),
+                n(y + 9.0),
+                x = n(x),
+                y = n(y)
+            ),
+            "fixed".to_string(),
+        ),
+        NodeKind::Input => (
+            format!(
+                "<circle cx=\"{x}\" cy=\"{y}\" r=\"9\" fill=\"white\" stroke=\"#a33\" stroke-width=\"2\"/>\
+                 <path d=\"M{} {} l10 0 l-4 -3 m4 3 l-4 3\" stroke=\"#a33\" fill=\"none\"/>",
+                n(x - 5.0),
+                n(y),
+                x = n(x),
+                y = n(y)
+            ),
+            "prescribed x, v".to_string(),
+        ),
+        NodeKind::Port => (
+            format!(
+                "<rect x=\"{}\" y=\"{}\" width=\"16\" height=\"16\" fill=\"white\" stroke=\"#236\" stroke-width=\"2\"/>",
+                n(x - 8.0),
+                n(y - 8.0)
+            ),
+            "port".to_string(),
+        ),
+        NodeKind::Mass(m) => (
+            format!(
+                "<circle cx=\"{}\" cy=\"{}\" r=\"11\" fill=\"white\" stroke=\"#222\" stroke-width=\"1.5\"/>",
+                n(x),
+                n(y)
+            ),
+            format!("{m} kg"),
+        ),
+        NodeKind::Coord(_) => (
+            format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#ffd\" stroke=\"#222\"/>", n(x), n(y)),
+            "coordinate".to_string(),
+        ),
+        NodeKind::Path { reference, .. } => (
+            format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#dff\" stroke=\"#222\"/>", n(x), n(y)),
+            if reference == 0.0 {
+                "path end".to_string()
+            } else {
+                format!("ref {} mm", n(1000.0 * reference))
+            },
+        ),
+    }
+}
+
+/// Every node: its symbol, its name above (a path's end by its path) and its kind below.
+fn write_nodes(s: &mut String, sys: &System, geo: &Geometry) {
     for (v, node) in sys.nodes.iter().enumerate() {
         let (x, y) = geo.node[v];
-        let (shape, label) = match node.value {
-            NodeKind::Fixed => (
-                format!(
-                    "<circle cx=\"{x}\" cy=\"{y}\" r=\"7\" fill=\"#333\"/>\
-                     <line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#333\" stroke-width=\"2\"/>\
-                     <path d=\"M{} {} l-5 6 M{} {} l-5 6 M{} {} l-5 6\" stroke=\"#333\"/>",
-                    n(x - 10.0),
-                    n(y + 9.0),
-                    n(x + 10.0),
-                    n(y + 9.0),
-                    n(x - 5.0),
-                    n(y + 9.0),
-                    n(x + 1.0),
-                    n(y + 9.0),
-                    n(x + 7.0),
-                    n(y + 9.0),
-                    x = n(x),
-                    y = n(y)
-                ),
-                "fixed".to_string(),
-            ),
-            NodeKind::Input => (
-                format!(
-                    "<circle cx=\"{x}\" cy=\"{y}\" r=\"9\" fill=\"white\" stroke=\"#a33\" stroke-width=\"2\"/>\
-                     <path d=\"M{} {} l10 0 l-4 -3 m4 3 l-4 3\" stroke=\"#a33\" fill=\"none\"/>",
-                    n(x - 5.0),
-                    n(y),
-                    x = n(x),
-                    y = n(y)
-                ),
-                "prescribed x, v".to_string(),
-            ),
-            NodeKind::Port => (
-                format!(
-                    "<rect x=\"{}\" y=\"{}\" width=\"16\" height=\"16\" fill=\"white\" stroke=\"#236\" stroke-width=\"2\"/>",
-                    n(x - 8.0),
-                    n(y - 8.0)
-                ),
-                "port".to_string(),
-            ),
-            NodeKind::Mass(m) => (
-                format!(
-                    "<circle cx=\"{}\" cy=\"{}\" r=\"11\" fill=\"white\" stroke=\"#222\" stroke-width=\"1.5\"/>",
-                    n(x),
-                    n(y)
-                ),
-                format!("{m} kg"),
-            ),
-            NodeKind::Coord(_) => (
-                format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#ffd\" stroke=\"#222\"/>", n(x), n(y)),
-                "coordinate".to_string(),
-            ),
-            NodeKind::Path { reference, .. } => (
-                format!("<circle cx=\"{}\" cy=\"{}\" r=\"9\" fill=\"#dff\" stroke=\"#222\"/>", n(x), n(y)),
-                if reference == 0.0 {
-                    "path end".to_string()
-                } else {
-                    format!("ref {} mm", n(1000.0 * reference))
-                },
-            ),
-        };
+        let (shape, label) = node_shape(&node.value, x, y);
         // a path's end is named by its path, not by its internal node name
         let title = match node.value {
             NodeKind::Path { path, .. } => sys
@@ -333,9 +381,21 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             esc(&label)
         );
     }
-    for (e, ((name, kind), pic)) in labels.iter().zip(&inner).enumerate() {
+}
+
+/// Every element's box with its name and kind, and what it shows inside, scaled.
+fn write_elements(
+    s: &mut String,
+    module: &Module,
+    sys: &System,
+    labels: &[(String, String)],
+    inner: &[Option<Picture>],
+    geo: &Geometry,
+    boxes: &[(f64, f64)],
+) {
+    for (e, ((name, kind), pic)) in labels.iter().zip(inner).enumerate() {
         let (cx, cy) = geo.center[e];
-        let (w, h) = sz.boxes[e];
+        let (w, h) = boxes[e];
         let (x0, y0) = (cx - w / 2.0, cy - h / 2.0);
         let fill = match &sys.elements[e].kind {
             ElementKind::Array(_) => "#e8eef7",
@@ -364,7 +424,11 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
         }
         let _ = writeln!(s, "</g>");
     }
-    let mut y = geo.top + geo.height + 44.0;
+}
+
+/// The outputs listed from height `y` down, in lines of at most [`OUTPUTS_LINE`]
+/// characters; the height below them and the width of the longest.
+fn write_outputs(s: &mut String, sys: &System, mut y: f64) -> (f64, f64) {
     let mut text_w: f64 = 0.0;
     if !sys.outputs.is_empty() {
         // one line, or several of at most OUTPUTS_LINE characters
@@ -393,9 +457,5 @@ fn system_picture(module: &Module, sys: &System, opts: &SystemOptions, depth: us
             y += 18.0;
         }
     }
-    Picture {
-        width: geo.width.max(260.0).max(text_w),
-        height: y,
-        body: s,
-    }
+    (y, text_w)
 }
