@@ -144,6 +144,322 @@ fn posture_text(mech: &ir::Mechanism, c: usize, v: f64) -> String {
     }
 }
 
+/// The points added for a link: its joint, its far end and, for a prismatic joint, its
+/// rail (its base, a point one axis further unless the axis is the world's, and the axis).
+type LinkPoints = (usize, usize, Option<(usize, Option<usize>, P2)>);
+
+/// The geometric outputs the drawing reads, as [`add_draw_outputs`] added them.
+struct DrawOutputs {
+    /// How many points the system itself has (the drawing's come after them).
+    n_user: usize,
+    /// Per link, the points added for it.
+    link_pts: Vec<LinkPoints>,
+    /// Per point, the output rows of its x and z.
+    rows: Vec<[usize; 2]>,
+    /// Per path, the output row of its length.
+    length_rows: Vec<usize>,
+}
+
+/// The posture `at` as (coordinate, value) pairs: every name a coordinate of `sys`, every
+/// value finite, no coordinate twice.
+fn posture_set(sys: &System, at: &[(String, f64)]) -> Result<Vec<(usize, f64)>, DrawError> {
+    let mech = &sys.mechanism;
+    let names: Vec<&str> = mech.coords.iter().map(|c| c.name.as_str()).collect();
+    let mut set: Vec<(usize, f64)> = Vec::new();
+    for (name, v) in at {
+        let Some(c) = names.iter().position(|c| c == name) else {
+            return Err(DrawError::NoCoordinate {
+                system: sys.name.clone(),
+                name: name.clone(),
+                coords: names.iter().map(|c| c.to_string()).collect(),
+            });
+        };
+        if !v.is_finite() {
+            return Err(DrawError::NotFinite {
+                name: name.clone(),
+                value: *v,
+            });
+        }
+        if set.iter().any(|&(k, _)| k == c) {
+            return Err(DrawError::GivenTwice { name: name.clone() });
+        }
+        set.push((c, *v));
+    }
+    Ok(set)
+}
+
+/// System `s` with the geometry the drawing needs: a point at each link's joint and far
+/// end and on each rail, and as outputs every point's x and z and every path's length.
+fn add_draw_outputs(s: &mut System) -> DrawOutputs {
+    let span = s.span;
+    let n_user = s.mechanism.points.len();
+    let mut link_pts = Vec::new();
+    for l in 0..s.mechanism.links.len() {
+        let link = s.mechanism.links[l].value.clone();
+        let joint = add_point(&mut s.mechanism, span, Some(l), [0.0, 0.0]);
+        let tip = add_point(&mut s.mechanism, span, Some(l), [0.0, -link.length]);
+        let rail = match link.joint {
+            Joint::Revolute { .. } => None,
+            Joint::Prismatic {
+                at, axis, world, ..
+            } => {
+                let base = add_point(&mut s.mechanism, span, link.parent, at);
+                let along = (!world).then(|| {
+                    add_point(
+                        &mut s.mechanism,
+                        span,
+                        link.parent,
+                        [at[0] + axis[0], at[1] + axis[1]],
+                    )
+                });
+                Some((base, along, axis))
+            }
+        };
+        link_pts.push((joint, tip, rail));
+    }
+    let rows: Vec<[usize; 2]> = (0..s.mechanism.points.len())
+        .map(|p| {
+            [
+                add_output(s, MVar::PointX(p)),
+                add_output(s, MVar::PointZ(p)),
+            ]
+        })
+        .collect();
+    let length_rows: Vec<usize> = (0..s.mechanism.paths.len())
+        .map(|p| add_output(s, MVar::Length(p)))
+        .collect();
+    DrawOutputs {
+        n_user,
+        link_pts,
+        rows,
+        length_rows,
+    }
+}
+
+/// Every point's world position (the system's and the drawing's), read from the outputs;
+/// an error for one that is not finite.
+fn world_positions(
+    mech: &ir::Mechanism,
+    out: &DrawOutputs,
+    value: &dyn Fn(usize) -> Result<f64, DrawError>,
+    posture: &str,
+) -> Result<Vec<P2>, DrawError> {
+    let mut world = Vec::with_capacity(out.rows.len());
+    for (p, r) in out.rows.iter().enumerate() {
+        let pos = [value(r[0])?, value(r[1])?];
+        if !pos.iter().all(|v| v.is_finite()) {
+            let name = if p < out.n_user {
+                mech.points[p].name.clone()
+            } else {
+                "a link's joint".to_string()
+            };
+            return Err(DrawError::PointNotFinite {
+                point: name,
+                posture: posture.to_string(),
+            });
+        }
+        world.push(pos);
+    }
+    Ok(world)
+}
+
+/// Every link placed: its joint, far end and coordinate, and a prismatic joint's rail.
+fn link_geos(mech: &ir::Mechanism, link_pts: &[LinkPoints], world: &[P2]) -> Vec<LinkGeo> {
+    mech.links
+        .iter()
+        .zip(link_pts)
+        .map(|(l, &(joint, tip, rail))| {
+            let coord = match l.value.joint {
+                Joint::Revolute { coord, .. } | Joint::Prismatic { coord, .. } => coord,
+            };
+            let kind = match rail {
+                None => LinkKind::Revolute,
+                Some((b, along, axis)) => {
+                    let base = world[b];
+                    let d = match along {
+                        Some(a) => [world[a][0] - base[0], world[a][1] - base[1]],
+                        None => axis,
+                    };
+                    let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-300);
+                    LinkKind::Prismatic {
+                        base,
+                        dir: [d[0] / len, d[1] / len],
+                    }
+                }
+            };
+            LinkGeo {
+                name: l.name.clone(),
+                coord: mech.coords[coord].name.clone(),
+                joint: world[joint],
+                tip: world[tip],
+                length: l.value.length,
+                kind,
+            }
+        })
+        .collect()
+}
+
+/// The points `path` runs through at this posture: of the polylines through its ends, its
+/// always-used via points and any subset of its conditional ones, the one whose length is
+/// the `stamped` one. Its via points are marked in `via`.
+fn used_points(
+    path: &Named<ir::Path>,
+    world: &[P2],
+    stamped: f64,
+    posture: &str,
+    via: &mut [bool],
+) -> Result<Vec<usize>, DrawError> {
+    let pts = &path.value.points;
+    if pts.len() < 2 {
+        return Ok(pts.iter().map(|pp| pp.point).collect());
+    }
+    let middle = &pts[1..pts.len() - 1];
+    let cond: Vec<usize> = (0..middle.len())
+        .filter(|&k| middle[k].wraps.is_some())
+        .collect();
+    if cond.len() > MAX_CONDITIONAL {
+        return Err(DrawError::TooManyConditional {
+            path: path.name.clone(),
+            count: cond.len(),
+        });
+    }
+    let mut best: Option<(f64, Vec<usize>)> = None;
+    for mask in 0u32..(1u32 << cond.len()) {
+        let mut seq = vec![pts[0].point];
+        for (k, pp) in middle.iter().enumerate() {
+            let on = match cond.iter().position(|&c| c == k) {
+                Some(bit) => mask & (1 << bit) != 0,
+                None => true,
+            };
+            if on {
+                seq.push(pp.point);
+            }
+        }
+        seq.push(pts[pts.len() - 1].point);
+        let l: f64 = seq.windows(2).map(|w| dist(world[w[0]], world[w[1]])).sum();
+        let d = (l - stamped).abs();
+        if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+            best = Some((d, seq));
+        }
+    }
+    let (d, seq) = best.unwrap_or((f64::INFINITY, Vec::new()));
+    if d.is_nan() || d > 1e-9 * (1.0 + stamped.abs()) {
+        return Err(DrawError::NoPolyline {
+            path: path.name.clone(),
+            length: stamped,
+            posture: posture.to_string(),
+        });
+    }
+    for pp in middle {
+        via[pp.point] = true;
+    }
+    Ok(seq)
+}
+
+/// The names of the elements of `sys` with an end on path `p`.
+fn path_elements(sys: &System, p: usize) -> Vec<String> {
+    sys.elements
+        .iter()
+        .filter(|e| {
+            [e.left, e.right].iter().any(|nd| {
+                matches!(sys.nodes[nd.index()].value, NodeKind::Path { path: q, .. } if q == p)
+            })
+        })
+        .map(|e| e.name.clone())
+        .collect()
+}
+
+/// Every path at this posture (its length read from the outputs, the points it uses), and
+/// per point of the system whether it is a via point that no path uses.
+fn path_geos(
+    sys: &System,
+    world: &[P2],
+    out: &DrawOutputs,
+    value: &dyn Fn(usize) -> Result<f64, DrawError>,
+    posture: &str,
+) -> Result<(Vec<PathGeo>, Vec<bool>), DrawError> {
+    let mech = &sys.mechanism;
+    let n_user = out.n_user;
+    let mut paths = Vec::new();
+    let mut used_any = vec![false; n_user];
+    let mut via = vec![false; n_user];
+    for (p, path) in mech.paths.iter().enumerate() {
+        let stamped = value(out.length_rows[p])?;
+        if !stamped.is_finite() {
+            return Err(DrawError::PathNotFinite {
+                path: path.name.clone(),
+                posture: posture.to_string(),
+            });
+        }
+        let used = used_points(path, world, stamped, posture, &mut via)?;
+        for &k in &used {
+            used_any[k] = true;
+        }
+        paths.push(PathGeo {
+            name: path.name.clone(),
+            elements: path_elements(sys, p),
+            used,
+            length: stamped,
+        });
+    }
+    let unused_via = (0..n_user).map(|k| via[k] && !used_any[k]).collect();
+    Ok((paths, unused_via))
+}
+
+/// Where the world is on the page: the origin's place and pixels per metre (world z up,
+/// page y down).
+#[derive(Clone, Copy)]
+struct Frame {
+    ox: f64,
+    oy: f64,
+    scale: f64,
+}
+
+impl Frame {
+    /// A world position on the page.
+    fn px(&self, p: P2) -> (f64, f64) {
+        (self.ox + self.scale * p[0], self.oy - self.scale * p[1])
+    }
+
+    /// A world position on the page as text, to six decimals.
+    fn xy(&self, p: P2) -> (String, String) {
+        let (x, y) = self.px(p);
+        (n6(x), n6(y))
+    }
+}
+
+/// The ground: a hatched base above the world origin.
+fn write_ground(s: &mut String, f: Frame) {
+    let (gx, gy) = f.px([0.0, 0.0]);
+    let _ = write!(
+        s,
+        "<g class=\"ground\"><path d=\"M{} {} L{} {} L{} {} Z\" fill=\"#ddd\" stroke=\"#333\"/>\
+         <line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#333\" stroke-width=\"2\"/>",
+        n(gx),
+        n(gy),
+        n(gx - 9.0),
+        n(gy - 12.0),
+        n(gx + 9.0),
+        n(gy - 12.0),
+        n(gx - 18.0),
+        n(gy - 12.0),
+        n(gx + 18.0),
+        n(gy - 12.0)
+    );
+    for k in 0..6 {
+        let x = gx - 16.0 + 6.0 * k as f64;
+        let _ = write!(
+            s,
+            "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#555\"/>",
+            n(x),
+            n(gy - 12.0),
+            n(x + 5.0),
+            n(gy - 19.0)
+        );
+    }
+    let _ = writeln!(s, "</g>");
+}
+
 impl Linkage {
     /// The linkage of `sys` (a system of `module`) at the posture `at` (coordinates by name;
     /// the others keep their initial values).
@@ -158,27 +474,7 @@ impl Linkage {
                 system: sys.name.clone(),
             });
         }
-        let names: Vec<&str> = mech.coords.iter().map(|c| c.name.as_str()).collect();
-        let mut set: Vec<(usize, f64)> = Vec::new();
-        for (name, v) in at {
-            let Some(c) = names.iter().position(|c| c == name) else {
-                return Err(DrawError::NoCoordinate {
-                    system: sys.name.clone(),
-                    name: name.clone(),
-                    coords: names.iter().map(|c| c.to_string()).collect(),
-                });
-            };
-            if !v.is_finite() {
-                return Err(DrawError::NotFinite {
-                    name: name.clone(),
-                    value: *v,
-                });
-            }
-            if set.iter().any(|&(k, _)| k == c) {
-                return Err(DrawError::GivenTwice { name: name.clone() });
-            }
-            set.push((c, *v));
-        }
+        let set = posture_set(sys, at)?;
         let Some(si) = module.system_id(&sys.name) else {
             return Err(DrawError::NoSystem {
                 name: sys.name.clone(),
@@ -186,44 +482,7 @@ impl Linkage {
         };
         // the system again, with the geometry the drawing needs as outputs
         let mut work = module.clone();
-        let s = &mut work.systems[si.index()];
-        let span = s.span;
-        let n_user = s.mechanism.points.len();
-        let mut link_pts = Vec::new();
-        for l in 0..s.mechanism.links.len() {
-            let link = s.mechanism.links[l].value.clone();
-            let joint = add_point(&mut s.mechanism, span, Some(l), [0.0, 0.0]);
-            let tip = add_point(&mut s.mechanism, span, Some(l), [0.0, -link.length]);
-            let rail = match link.joint {
-                Joint::Revolute { .. } => None,
-                Joint::Prismatic {
-                    at, axis, world, ..
-                } => {
-                    let base = add_point(&mut s.mechanism, span, link.parent, at);
-                    let along = (!world).then(|| {
-                        add_point(
-                            &mut s.mechanism,
-                            span,
-                            link.parent,
-                            [at[0] + axis[0], at[1] + axis[1]],
-                        )
-                    });
-                    Some((base, along, axis))
-                }
-            };
-            link_pts.push((joint, tip, rail));
-        }
-        let rows: Vec<[usize; 2]> = (0..s.mechanism.points.len())
-            .map(|p| {
-                [
-                    add_output(s, MVar::PointX(p)),
-                    add_output(s, MVar::PointZ(p)),
-                ]
-            })
-            .collect();
-        let length_rows: Vec<usize> = (0..s.mechanism.paths.len())
-            .map(|p| add_output(s, MVar::Length(p)))
-            .collect();
+        let out = add_draw_outputs(&mut work.systems[si.index()]);
         let ss = cellc::stamp::stamp(&work, &sys.name).map_err(DrawError::Stamp)?;
         let m = &ss.mechanism;
         let mut x = ss.x0.clone();
@@ -242,132 +501,9 @@ impl Linkage {
             Ok(m.value(&buf, base + k))
         };
         let posture = m.posture(&x);
-        let mut world = Vec::with_capacity(rows.len());
-        for (p, r) in rows.iter().enumerate() {
-            let pos = [value(r[0])?, value(r[1])?];
-            if !pos.iter().all(|v| v.is_finite()) {
-                let name = if p < n_user {
-                    mech.points[p].name.clone()
-                } else {
-                    "a link's joint".to_string()
-                };
-                return Err(DrawError::PointNotFinite {
-                    point: name,
-                    posture,
-                });
-            }
-            world.push(pos);
-        }
-        let links = mech
-            .links
-            .iter()
-            .zip(&link_pts)
-            .map(|(l, &(joint, tip, rail))| {
-                let coord = match l.value.joint {
-                    Joint::Revolute { coord, .. } | Joint::Prismatic { coord, .. } => coord,
-                };
-                let kind = match rail {
-                    None => LinkKind::Revolute,
-                    Some((b, along, axis)) => {
-                        let base = world[b];
-                        let d = match along {
-                            Some(a) => [world[a][0] - base[0], world[a][1] - base[1]],
-                            None => axis,
-                        };
-                        let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-300);
-                        LinkKind::Prismatic {
-                            base,
-                            dir: [d[0] / len, d[1] / len],
-                        }
-                    }
-                };
-                LinkGeo {
-                    name: l.name.clone(),
-                    coord: mech.coords[coord].name.clone(),
-                    joint: world[joint],
-                    tip: world[tip],
-                    length: l.value.length,
-                    kind,
-                }
-            })
-            .collect();
-        let mut paths = Vec::new();
-        let mut used_any = vec![false; n_user];
-        let mut via = vec![false; n_user];
-        for (p, path) in mech.paths.iter().enumerate() {
-            let stamped = value(length_rows[p])?;
-            if !stamped.is_finite() {
-                return Err(DrawError::PathNotFinite {
-                    path: path.name.clone(),
-                    posture,
-                });
-            }
-            let pts = &path.value.points;
-            let used = if pts.len() < 2 {
-                pts.iter().map(|pp| pp.point).collect()
-            } else {
-                let middle = &pts[1..pts.len() - 1];
-                let cond: Vec<usize> = (0..middle.len())
-                    .filter(|&k| middle[k].wraps.is_some())
-                    .collect();
-                if cond.len() > MAX_CONDITIONAL {
-                    return Err(DrawError::TooManyConditional {
-                        path: path.name.clone(),
-                        count: cond.len(),
-                    });
-                }
-                let mut best: Option<(f64, Vec<usize>)> = None;
-                for mask in 0u32..(1u32 << cond.len()) {
-                    let mut seq = vec![pts[0].point];
-                    for (k, pp) in middle.iter().enumerate() {
-                        let on = match cond.iter().position(|&c| c == k) {
-                            Some(bit) => mask & (1 << bit) != 0,
-                            None => true,
-                        };
-                        if on {
-                            seq.push(pp.point);
-                        }
-                    }
-                    seq.push(pts[pts.len() - 1].point);
-                    let l: f64 = seq.windows(2).map(|w| dist(world[w[0]], world[w[1]])).sum();
-                    let d = (l - stamped).abs();
-                    if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
-                        best = Some((d, seq));
-                    }
-                }
-                let (d, seq) = best.unwrap_or((f64::INFINITY, Vec::new()));
-                if d.is_nan() || d > 1e-9 * (1.0 + stamped.abs()) {
-                    return Err(DrawError::NoPolyline {
-                        path: path.name.clone(),
-                        length: stamped,
-                        posture,
-                    });
-                }
-                for pp in middle {
-                    via[pp.point] = true;
-                }
-                seq
-            };
-            for &k in &used {
-                used_any[k] = true;
-            }
-            let elements = sys
-                .elements
-                .iter()
-                .filter(|e| {
-                    [e.left, e.right].iter().any(|nd| {
-                        matches!(sys.nodes[nd.index()].value, NodeKind::Path { path: q, .. } if q == p)
-                    })
-                })
-                .map(|e| e.name.clone())
-                .collect();
-            paths.push(PathGeo {
-                name: path.name.clone(),
-                elements,
-                used,
-                length: stamped,
-            });
-        }
+        let world = world_positions(mech, &out, &value, &posture)?;
+        let links = link_geos(mech, &out.link_pts, &world);
+        let (paths, unused_via) = path_geos(sys, &world, &out, &value, &posture)?;
         let caption = (0..mech.coords.len())
             .map(|c| posture_text(mech, c, x[m.coords[c].0]))
             .collect::<Vec<_>>()
@@ -382,12 +518,11 @@ impl Linkage {
                 .zip(&world)
                 .map(|(p, &w)| (p.name.clone(), w))
                 .collect(),
-            unused_via: (0..n_user).map(|k| via[k] && !used_any[k]).collect(),
+            unused_via,
             links,
             paths,
         })
     }
-
     /// The world positions the drawing must hold.
     fn extent(&self) -> (P2, P2) {
         let mut lo = [0.0f64, 0.0];
@@ -416,67 +551,60 @@ impl Linkage {
         let (lo, hi) = self.extent();
         let span = (hi[0] - lo[0]).max(hi[1] - lo[1]);
         let scale = if span > 1e-9 { FIT / span } else { 1000.0 };
-        let ox = x0 + PAD - scale * lo[0];
-        let oy = y0 + HEAD + PAD + scale * hi[1];
-        let px = |p: P2| (ox + scale * p[0], oy - scale * p[1]);
-        let xy = |p: P2| {
-            let (x, y) = px(p);
-            (n6(x), n6(y))
+        let f = Frame {
+            ox: x0 + PAD - scale * lo[0],
+            oy: y0 + HEAD + PAD + scale * hi[1],
+            scale,
         };
         let draw_w = scale * (hi[0] - lo[0]) + 2.0 * PAD;
         let draw_h = scale * (hi[1] - lo[1]) + 2.0 * PAD;
         let title = format!("linkage of {}", self.system);
         let mut s = String::new();
+        self.write_heading(&mut s, f, x0, y0, &title);
+        write_ground(&mut s, f);
+        self.write_links(&mut s, f);
+        self.write_paths(&mut s, f);
+        self.write_joints(&mut s, f);
+        self.write_points(&mut s, f);
+        let width = self.write_gravity(&mut s, x0, y0, draw_w);
+        let (y, text_w) = self.write_legend(&mut s, x0, y0 + HEAD + draw_h + 6.0, &title);
+        let _ = writeln!(s, "</g>");
+        Picture {
+            width: width.max(text_w),
+            height: y - y0 + 4.0,
+            body: s,
+        }
+    }
+
+    /// The linkage's group opened (with the origin and scale), its title and the posture.
+    fn write_heading(&self, s: &mut String, f: Frame, x0: f64, y0: f64, title: &str) {
         let _ = writeln!(
             s,
-            "<g class=\"linkage\" data-system=\"{}\" data-origin-x=\"{ox}\" data-origin-y=\"{oy}\" data-scale=\"{scale}\">\n\
+            "<g class=\"linkage\" data-system=\"{}\" data-origin-x=\"{}\" data-origin-y=\"{}\" data-scale=\"{}\">\n\
              <text x=\"{}\" y=\"{}\" font-size=\"15\" font-weight=\"bold\">{}</text>\n\
              <text x=\"{}\" y=\"{}\" class=\"posture\">{}</text>",
             esc(&self.system),
+            f.ox,
+            f.oy,
+            f.scale,
             n(x0 + 10.0),
             n(y0 + 18.0),
-            esc(&title),
+            esc(title),
             n(x0 + 10.0),
             n(y0 + 34.0),
             esc(&self.caption)
         );
-        // the ground: a hatched base above the world origin
-        let (gx, gy) = px([0.0, 0.0]);
-        let _ = write!(
-            s,
-            "<g class=\"ground\"><path d=\"M{} {} L{} {} L{} {} Z\" fill=\"#ddd\" stroke=\"#333\"/>\
-             <line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#333\" stroke-width=\"2\"/>",
-            n(gx),
-            n(gy),
-            n(gx - 9.0),
-            n(gy - 12.0),
-            n(gx + 9.0),
-            n(gy - 12.0),
-            n(gx - 18.0),
-            n(gy - 12.0),
-            n(gx + 18.0),
-            n(gy - 12.0)
-        );
-        for k in 0..6 {
-            let x = gx - 16.0 + 6.0 * k as f64;
-            let _ = write!(
-                s,
-                "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#555\"/>",
-                n(x),
-                n(gy - 12.0),
-                n(x + 5.0),
-                n(gy - 19.0)
-            );
-        }
-        let _ = writeln!(s, "</g>");
-        // rails and links
+    }
+
+    /// The rails of the prismatic joints and the links as bars.
+    fn write_links(&self, s: &mut String, f: Frame) {
         for l in &self.links {
             if let LinkKind::Prismatic { base, dir } = l.kind {
-                let reach = 28.0 / scale;
+                let reach = 28.0 / f.scale;
                 let t = (l.joint[0] - base[0]) * dir[0] + (l.joint[1] - base[1]) * dir[1];
                 let (a0, a1) = (t.min(0.0) - reach, t.max(0.0) + reach);
-                let a = xy([base[0] + a0 * dir[0], base[1] + a0 * dir[1]]);
-                let b = xy([base[0] + a1 * dir[0], base[1] + a1 * dir[1]]);
+                let a = f.xy([base[0] + a0 * dir[0], base[1] + a0 * dir[1]]);
+                let b = f.xy([base[0] + a1 * dir[0], base[1] + a1 * dir[1]]);
                 let _ = writeln!(
                     s,
                     "<line class=\"rail\" data-link=\"{}\" x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#666\" stroke-width=\"3\" stroke-dasharray=\"8 3\"/>",
@@ -488,7 +616,7 @@ impl Linkage {
                 );
             }
             if l.length > 0.0 {
-                let (a, b) = (xy(l.joint), xy(l.tip));
+                let (a, b) = (f.xy(l.joint), f.xy(l.tip));
                 let _ = writeln!(
                     s,
                     "<line class=\"link\" data-link=\"{}\" x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#9aa7b4\" stroke-width=\"10\" stroke-linecap=\"round\"/>",
@@ -500,13 +628,16 @@ impl Linkage {
                 );
             }
         }
-        // paths
+    }
+
+    /// Every path as a coloured polyline through the points it uses.
+    fn write_paths(&self, s: &mut String, f: Frame) {
         for (k, p) in self.paths.iter().enumerate() {
             let pts: Vec<String> = p
                 .used
                 .iter()
                 .map(|&i| {
-                    let (x, y) = xy(self.points[i].1);
+                    let (x, y) = f.xy(self.points[i].1);
                     format!("{x},{y}")
                 })
                 .collect();
@@ -521,9 +652,13 @@ impl Linkage {
                 LINES[k % LINES.len()]
             );
         }
-        // joints on top of the links
+    }
+
+    /// The joints, on top of the links: revolute ones as circles, prismatic ones as blocks
+    /// along their rail.
+    fn write_joints(&self, s: &mut String, f: Frame) {
         for l in &self.links {
-            let (x, y) = xy(l.joint);
+            let (x, y) = f.xy(l.joint);
             match l.kind {
                 LinkKind::Revolute => {
                     let _ = writeln!(
@@ -535,7 +670,7 @@ impl Linkage {
                 }
                 LinkKind::Prismatic { dir, .. } => {
                     let angle = (-dir[1]).atan2(dir[0]).to_degrees();
-                    let (cx, cy) = px(l.joint);
+                    let (cx, cy) = f.px(l.joint);
                     let _ = writeln!(
                         s,
                         "<g class=\"joint\" data-joint=\"{}\" data-coord=\"{}\" data-x=\"{x}\" data-y=\"{y}\"><rect x=\"{}\" y=\"{}\" width=\"28\" height=\"16\" fill=\"#f4efe4\" stroke=\"#222\" stroke-width=\"2\" transform=\"rotate({} {} {})\"/></g>",
@@ -550,10 +685,14 @@ impl Linkage {
                 }
             }
         }
-        // points; points drawn at one place share one label
+    }
+
+    /// The points as dots with their names; points drawn at one place share one label,
+    /// placed clear of the others (with a leader line when it had to move away).
+    fn write_points(&self, s: &mut String, f: Frame) {
         let mut labels: Vec<((f64, f64), Vec<&str>)> = Vec::new();
         for (name, p) in &self.points {
-            let at = px(*p);
+            let at = f.px(*p);
             match labels
                 .iter_mut()
                 .find(|(q, _)| (q.0 - at.0).abs() < 1.0 && (q.1 - at.1).abs() < 1.0)
@@ -562,12 +701,12 @@ impl Linkage {
                 None => labels.push((at, vec![name])),
             }
         }
-        let dots: Vec<(f64, f64)> = self.points.iter().map(|(_, p)| px(*p)).collect();
-        let joints: Vec<(f64, f64)> = self.links.iter().map(|l| px(l.joint)).collect();
+        let dots: Vec<(f64, f64)> = self.points.iter().map(|(_, p)| f.px(*p)).collect();
+        let joints: Vec<(f64, f64)> = self.links.iter().map(|l| f.px(l.joint)).collect();
         let places = place_labels(&labels, &dots, &joints);
         for ((name, p), &unused) in self.points.iter().zip(&self.unused_via) {
-            let (x, y) = xy(*p);
-            let (cx, cy) = px(*p);
+            let (x, y) = f.xy(*p);
+            let (cx, cy) = f.px(*p);
             let label = labels
                 .iter()
                 .position(|(_, names)| names[0] == name)
@@ -607,7 +746,11 @@ impl Linkage {
                 if unused { " data-used=\"no\"" } else { "" },
             );
         }
-        // gravity, at the top right of the drawing area
+    }
+
+    /// Gravity as an arrow at the top right of the drawing area (`draw_w` wide), if there
+    /// is gravity; the width with it.
+    fn write_gravity(&self, s: &mut String, x0: f64, y0: f64, draw_w: f64) -> f64 {
         let mut width = draw_w;
         if self.gravity != 0.0 {
             width += 60.0;
@@ -638,8 +781,12 @@ impl Linkage {
                 x = n(gx)
             );
         }
-        // legend: one line per path
-        let mut y = y0 + HEAD + draw_h + 6.0;
+        width
+    }
+
+    /// The legend from height `y` down, one line per path (its colour, name, elements and
+    /// length); the height below it and the width the text needs (title and caption too).
+    fn write_legend(&self, s: &mut String, x0: f64, mut y: f64, title: &str) -> (f64, f64) {
         let mut text_w: f64 = 20.0 + 7.0 * title.len().max(self.caption.chars().count()) as f64;
         for (k, p) in self.paths.iter().enumerate() {
             let text = format!(
@@ -668,12 +815,7 @@ impl Linkage {
             );
             y += 17.0;
         }
-        let _ = writeln!(s, "</g>");
-        Picture {
-            width: width.max(text_w),
-            height: y - y0 + 4.0,
-            body: s,
-        }
+        (y, text_w)
     }
 }
 
