@@ -11,6 +11,7 @@
 use std::path::{Path, PathBuf};
 
 use cellc::topology::{canon, Fingerprint};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 /// Above this many points, plots are binned.
@@ -413,11 +414,11 @@ pub fn force_travel_svg(d: &Design, title: &str) -> Result<String, DesignError> 
     plot_svg(d, title, Axes::ForceTravel)
 }
 
-fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, DesignError> {
-    let e = |x: &dyn std::fmt::Display| DesignError::Plot(x.to_string());
-    if d.points.is_empty() {
-        return Err(DesignError::NoPoints);
-    }
+/// The plot's chart: SVG, travel across and max force or stiffness up.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The plot's ranges (x0, x1, y0, y1): the finite points' extent, 5 % added on each side.
+fn plot_ranges(d: &Design, axes: Axes) -> (f64, f64, f64, f64) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for p in &d.points {
         let (x, y) = xy(p, axes);
@@ -430,7 +431,208 @@ fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, DesignError> 
     }
     let pad = |a: f64, b: f64| ((b - a) * 0.05).max(1e-9 * a.abs().max(1.0));
     let (px, py) = (pad(x0, x1), pad(y0, y1));
-    let (x0, x1, y0, y1) = (x0 - px, x1 + px, y0 - py, y1 + py);
+    (x0 - px, x1 + px, y0 - py, y1 + py)
+}
+
+/// A plotters error as a design error.
+fn plot_error(x: &dyn std::fmt::Display) -> DesignError {
+    DesignError::Plot(x.to_string())
+}
+
+/// The points binned: per bin a rectangle shaded by its count and coloured by the MCLU most
+/// of its kept points have (grey when none is kept).
+fn draw_density(
+    chart: &mut Chart,
+    d: &Design,
+    axes: Axes,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> Result<(), DesignError> {
+    let e = plot_error;
+    let grey = RGBColor(190, 190, 190);
+    let (bx, by) = BINS;
+    // per bin: count, kept count, and counts per MCLU (capped at 8 colours)
+    let mut count = vec![0u32; bx * by];
+    let mut kept = vec![0u32; bx * by];
+    let mut per = vec![[0u32; 9]; bx * by];
+    for p in &d.points {
+        let (x, y) = xy(p, axes);
+        if !(x.is_finite() && y.is_finite()) {
+            continue;
+        }
+        let i = (((x - x0) / (x1 - x0) * bx as f64) as usize).min(bx - 1);
+        let j = (((y - y0) / (y1 - y0) * by as f64) as usize).min(by - 1);
+        let k = j * bx + i;
+        count[k] += 1;
+        if p.kept {
+            kept[k] += 1;
+            per[k][(p.mclu as usize).min(8)] += 1;
+        }
+    }
+    let top = count.iter().copied().max().unwrap_or(1).max(1) as f64;
+    let mut rects = Vec::new();
+    for j in 0..by {
+        for i in 0..bx {
+            let k = j * bx + i;
+            if count[k] == 0 {
+                continue;
+            }
+            let shade = 0.25 + 0.75 * ((count[k] as f64).ln_1p() / top.ln_1p());
+            let color = if kept[k] > 0 {
+                let m = (0..9)
+                    .max_by_key(|&m| (per[k][m], std::cmp::Reverse(m)))
+                    .unwrap_or(1);
+                mclu_color(m as u32)
+            } else {
+                grey
+            };
+            let (ax, ay) = (
+                x0 + (x1 - x0) * i as f64 / bx as f64,
+                y0 + (y1 - y0) * j as f64 / by as f64,
+            );
+            rects.push(Rectangle::new(
+                [
+                    (ax, ay),
+                    (ax + (x1 - x0) / bx as f64, ay + (y1 - y0) / by as f64),
+                ],
+                color.mix(shade).filled(),
+            ));
+        }
+    }
+    chart.draw_series(rects).map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// One mark per point: those a filter dropped grey, the kept ones by MCLU, each in the
+/// legend; `origin` is where the legend-only grey mark goes.
+fn draw_marks(
+    chart: &mut Chart,
+    d: &Design,
+    axes: Axes,
+    max_mclu: u32,
+    origin: (f64, f64),
+) -> Result<(), DesignError> {
+    let e = plot_error;
+    let grey = RGBColor(190, 190, 190);
+    if d.filtered {
+        chart
+            .draw_series(
+                d.points
+                    .iter()
+                    .filter(|p| !p.kept)
+                    .map(|p| Circle::new(xy(p, axes), 3, grey.filled())),
+            )
+            .map_err(|x| e(&x))?;
+    }
+    for m in 1..=max_mclu {
+        if !d.points.iter().any(|p| p.kept && p.mclu == m) {
+            continue;
+        }
+        let c = mclu_color(m);
+        let s = chart
+            .draw_series(
+                d.points
+                    .iter()
+                    .filter(|p| p.kept && p.mclu == m)
+                    .map(|p| Circle::new(xy(p, axes), 3, c.mix(0.8).filled())),
+            )
+            .map_err(|x| e(&x))?;
+        s.label(format!("MCLU {m}"))
+            .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
+    }
+    if d.filtered {
+        chart
+            .draw_series(std::iter::once(Circle::new(origin, 0, grey.filled())))
+            .map_err(|x| e(&x))?
+            .label("not kept by --where")
+            .legend(move |(x, y)| Circle::new((x, y), 4, grey.filled()));
+    }
+    Ok(())
+}
+
+/// The density plot's legend: one entry per MCLU (up to 8) some kept point has, drawn as
+/// an invisible mark at `origin`.
+fn draw_density_legend(
+    chart: &mut Chart,
+    d: &Design,
+    max_mclu: u32,
+    origin: (f64, f64),
+) -> Result<(), DesignError> {
+    let e = plot_error;
+    for m in 1..=max_mclu.min(8) {
+        if !d.points.iter().any(|p| p.kept && p.mclu == m) {
+            continue;
+        }
+        let c = mclu_color(m);
+        chart
+            .draw_series(std::iter::once(Circle::new(origin, 0, c.filled())))
+            .map_err(|x| e(&x))?
+            .label(format!("MCLU {m} (most in bin)"))
+            .legend(move |(x, y)| Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], c.filled()));
+    }
+    Ok(())
+}
+
+/// The Pareto front of (max force, travel) as a line through circled marks, topologies
+/// with the same values one mark.
+fn draw_pareto(chart: &mut Chart, d: &Design, axes: Axes) -> Result<(), DesignError> {
+    let e = plot_error;
+    let front = pareto(&d.points);
+    let mut pts: Vec<(f64, f64)> = front.iter().map(|&i| xy(&d.points[i], axes)).collect();
+    // topologies with the same values are one mark
+    pts.dedup_by(|a, b| {
+        (a.0 - b.0).abs() <= 1e-9 * a.0.abs().max(1e-300)
+            && (a.1 - b.1).abs() <= 1e-9 * a.1.abs().max(1e-300)
+    });
+    chart
+        .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(1)))
+        .map_err(|x| e(&x))?
+        .label(format!(
+            "Pareto front ({} topologies, {} distinct)",
+            front.len(),
+            pts.len()
+        ))
+        .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
+    chart
+        .draw_series(
+            pts.iter()
+                .map(|&p| Circle::new(p, 5, BLACK.stroke_width(1))),
+        )
+        .map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// The Fig. 33 arrays among the points, each boxed and labelled once.
+fn draw_fig33(chart: &mut Chart, d: &Design, axes: Axes) -> Result<(), DesignError> {
+    let e = plot_error;
+    let mut seen = [false; 5];
+    for p in &d.points {
+        if let Some(k) = p.fig33 {
+            if std::mem::replace(&mut seen[k as usize], true) {
+                continue;
+            }
+            let at = xy(p, axes);
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at(at)
+                        + Rectangle::new([(-5, -5), (5, 5)], BLACK.stroke_width(2))
+                        + Text::new(
+                            format!("Fig. 33 {}", FIG33[k as usize].0),
+                            (7, -14),
+                            ("sans-serif", 13),
+                        ),
+                ))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    Ok(())
+}
+
+fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, DesignError> {
+    let e = plot_error;
+    if d.points.is_empty() {
+        return Err(DesignError::NoPoints);
+    }
+    let (x0, x1, y0, y1) = plot_ranges(d, axes);
     let ylabel = match axes {
         Axes::ForceTravel => "max force",
         Axes::StiffnessTravel => "stiffness",
@@ -464,153 +666,17 @@ fn plot_svg(d: &Design, title: &str, axes: Axes) -> Result<String, DesignError> 
             .y_desc(ylabel)
             .draw()
             .map_err(|x| e(&x))?;
-        let grey = RGBColor(190, 190, 190);
         if density {
-            let (bx, by) = BINS;
-            // per bin: count, kept count, and counts per MCLU (capped at 8 colours)
-            let mut count = vec![0u32; bx * by];
-            let mut kept = vec![0u32; bx * by];
-            let mut per = vec![[0u32; 9]; bx * by];
-            for p in &d.points {
-                let (x, y) = xy(p, axes);
-                if !(x.is_finite() && y.is_finite()) {
-                    continue;
-                }
-                let i = (((x - x0) / (x1 - x0) * bx as f64) as usize).min(bx - 1);
-                let j = (((y - y0) / (y1 - y0) * by as f64) as usize).min(by - 1);
-                let k = j * bx + i;
-                count[k] += 1;
-                if p.kept {
-                    kept[k] += 1;
-                    per[k][(p.mclu as usize).min(8)] += 1;
-                }
-            }
-            let top = count.iter().copied().max().unwrap_or(1).max(1) as f64;
-            let mut rects = Vec::new();
-            for j in 0..by {
-                for i in 0..bx {
-                    let k = j * bx + i;
-                    if count[k] == 0 {
-                        continue;
-                    }
-                    let shade = 0.25 + 0.75 * ((count[k] as f64).ln_1p() / top.ln_1p());
-                    let color = if kept[k] > 0 {
-                        let m = (0..9)
-                            .max_by_key(|&m| (per[k][m], std::cmp::Reverse(m)))
-                            .unwrap_or(1);
-                        mclu_color(m as u32)
-                    } else {
-                        grey
-                    };
-                    let (ax, ay) = (
-                        x0 + (x1 - x0) * i as f64 / bx as f64,
-                        y0 + (y1 - y0) * j as f64 / by as f64,
-                    );
-                    rects.push(Rectangle::new(
-                        [
-                            (ax, ay),
-                            (ax + (x1 - x0) / bx as f64, ay + (y1 - y0) / by as f64),
-                        ],
-                        color.mix(shade).filled(),
-                    ));
-                }
-            }
-            chart.draw_series(rects).map_err(|x| e(&x))?;
+            draw_density(&mut chart, d, axes, (x0, x1, y0, y1))?;
+            draw_density_legend(&mut chart, d, max_mclu, (x0, y0))?;
         } else {
-            if d.filtered {
-                chart
-                    .draw_series(
-                        d.points
-                            .iter()
-                            .filter(|p| !p.kept)
-                            .map(|p| Circle::new(xy(p, axes), 3, grey.filled())),
-                    )
-                    .map_err(|x| e(&x))?;
-            }
-            for m in 1..=max_mclu {
-                if !d.points.iter().any(|p| p.kept && p.mclu == m) {
-                    continue;
-                }
-                let c = mclu_color(m);
-                let s = chart
-                    .draw_series(
-                        d.points
-                            .iter()
-                            .filter(|p| p.kept && p.mclu == m)
-                            .map(|p| Circle::new(xy(p, axes), 3, c.mix(0.8).filled())),
-                    )
-                    .map_err(|x| e(&x))?;
-                s.label(format!("MCLU {m}"))
-                    .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
-            }
-            if d.filtered {
-                chart
-                    .draw_series(std::iter::once(Circle::new((x0, y0), 0, grey.filled())))
-                    .map_err(|x| e(&x))?
-                    .label("not kept by --where")
-                    .legend(move |(x, y)| Circle::new((x, y), 4, grey.filled()));
-            }
-        }
-        if density {
-            for m in 1..=max_mclu.min(8) {
-                if !d.points.iter().any(|p| p.kept && p.mclu == m) {
-                    continue;
-                }
-                let c = mclu_color(m);
-                chart
-                    .draw_series(std::iter::once(Circle::new((x0, y0), 0, c.filled())))
-                    .map_err(|x| e(&x))?
-                    .label(format!("MCLU {m} (most in bin)"))
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], c.filled())
-                    });
-            }
+            draw_marks(&mut chart, d, axes, max_mclu, (x0, y0))?;
         }
         if let Axes::ForceTravel = axes {
-            let front = pareto(&d.points);
-            let mut pts: Vec<(f64, f64)> = front.iter().map(|&i| xy(&d.points[i], axes)).collect();
-            // topologies with the same values are one mark
-            pts.dedup_by(|a, b| {
-                (a.0 - b.0).abs() <= 1e-9 * a.0.abs().max(1e-300)
-                    && (a.1 - b.1).abs() <= 1e-9 * a.1.abs().max(1e-300)
-            });
-            chart
-                .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(1)))
-                .map_err(|x| e(&x))?
-                .label(format!(
-                    "Pareto front ({} topologies, {} distinct)",
-                    front.len(),
-                    pts.len()
-                ))
-                .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK));
-            chart
-                .draw_series(
-                    pts.iter()
-                        .map(|&p| Circle::new(p, 5, BLACK.stroke_width(1))),
-                )
-                .map_err(|x| e(&x))?;
+            draw_pareto(&mut chart, d, axes)?;
         }
         // the Fig. 33 arrays, labelled
-        let mut seen = [false; 5];
-        for p in &d.points {
-            if let Some(k) = p.fig33 {
-                if std::mem::replace(&mut seen[k as usize], true) {
-                    continue;
-                }
-                let at = xy(p, axes);
-                chart
-                    .draw_series(std::iter::once(
-                        EmptyElement::at(at)
-                            + Rectangle::new([(-5, -5), (5, 5)], BLACK.stroke_width(2))
-                            + Text::new(
-                                format!("Fig. 33 {}", FIG33[k as usize].0),
-                                (7, -14),
-                                ("sans-serif", 13),
-                            ),
-                    ))
-                    .map_err(|x| e(&x))?;
-            }
-        }
+        draw_fig33(&mut chart, d, axes)?;
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
