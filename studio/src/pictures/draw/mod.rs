@@ -254,45 +254,39 @@ pub(crate) struct Sizes {
 const SEP: f64 = 12.0;
 const THIN: f64 = 4.0;
 
-pub(crate) fn geometry(lay: &Layout, sz: &Sizes, margin: f64, top: f64) -> Geometry {
-    let layers = lay.order.len();
-    let item_h = |it: &Item| match it {
+/// An item's height in its column: a node's own, a dummy's thin one.
+fn item_h(sz: &Sizes, it: &Item) -> f64 {
+    match it {
         Item::Node(v) => sz.node_h[*v],
         Item::Dummy(_) => THIN,
-    };
-    let stack = |hs: &mut dyn Iterator<Item = f64>| {
-        let mut total = 0.0;
-        let mut k = 0;
-        for h in hs {
-            total += h;
-            k += 1;
-        }
-        total + SEP * (k.max(1) - 1) as f64
-    };
-    let col_h: Vec<f64> = lay
-        .order
-        .iter()
-        .map(|l| stack(&mut l.iter().map(item_h)))
-        .collect();
-    let slot_h = |gap: usize, e: usize| {
-        if lay.span[e].0 == gap {
-            sz.boxes[e].1
-        } else {
-            THIN
-        }
-    };
-    let gap_h: Vec<f64> = lay
-        .gaps
-        .iter()
-        .enumerate()
-        .map(|(g, ps)| stack(&mut ps.iter().map(|p| slot_h(g, p.edge))))
-        .collect();
-    let height = col_h
-        .iter()
-        .chain(&gap_h)
-        .fold(0.0f64, |m, &h| m.max(h))
-        .max(24.0);
-    // columns
+    }
+}
+
+/// The height of things stacked with [`SEP`] between them.
+fn stack(hs: &mut dyn Iterator<Item = f64>) -> f64 {
+    let mut total = 0.0;
+    let mut k = 0;
+    for h in hs {
+        total += h;
+        k += 1;
+    }
+    total + SEP * (k.max(1) - 1) as f64
+}
+
+/// The height of edge `e`'s slot in gap `gap`: its box in the first gap it crosses, thin
+/// after.
+fn slot_h(lay: &Layout, sz: &Sizes, gap: usize, e: usize) -> f64 {
+    if lay.span[e].0 == gap {
+        sz.boxes[e].1
+    } else {
+        THIN
+    }
+}
+
+/// Each layer's x, and the width of the whole: a layer's widest node on either side of it,
+/// each gap as wide as its widest box and 56 pixels more.
+fn layer_columns(lay: &Layout, sz: &Sizes, margin: f64) -> (Vec<f64>, f64) {
+    let layers = lay.order.len();
     let mut layer_x = Vec::with_capacity(layers);
     let max_r = |l: usize| {
         lay.order[l]
@@ -316,12 +310,83 @@ pub(crate) fn geometry(lay: &Layout, sz: &Sizes, margin: f64, top: f64) -> Geome
         }
     }
     let width = x + if layers > 0 { max_r(layers - 1) } else { 0.0 } + margin;
+    (layer_x, width)
+}
+
+/// The polyline of edge `e` through its layers and slots (leaving a wall at the height of
+/// the adjacent slot), and the centre of its box.
+fn edge_path(
+    lay: &Layout,
+    sz: &Sizes,
+    e: usize,
+    layer_x: &[f64],
+    item_pos: &std::collections::HashMap<Item, (f64, f64)>,
+    slots: &[(f64, f64)],
+    top: f64,
+) -> (Vec<(f64, f64)>, (f64, f64)) {
+    let (la, lb) = lay.span[e];
+    let at = |l: usize| -> Item {
+        lay.order[l]
+            .iter()
+            .copied()
+            .find(|it| match it {
+                Item::Dummy(d) => *d == e,
+                Item::Node(v) => lay.layer[*v] == l && ends_of(lay, e, *v, l),
+            })
+            .unwrap_or(Item::Dummy(e))
+    };
+    let mut pts = Vec::new();
+    #[allow(clippy::needless_range_loop)] // l is a layer number, not only an index
+    for l in la..=lb {
+        let it = at(l);
+        let mut p = item_pos.get(&it).copied().unwrap_or((layer_x[l], top));
+        if let Item::Node(v) = it {
+            if sz.wall[v] {
+                // leave the wall at the height of the adjacent slot
+                let k = if l == la { 0 } else { slots.len() - 1 };
+                if let Some(s) = slots.get(k) {
+                    p.1 = s.1;
+                }
+            }
+        }
+        pts.push(p);
+        if l < lb {
+            if let Some(&s) = slots.get(l - la) {
+                pts.push(s);
+            }
+        }
+    }
+    let center = slots.first().copied().unwrap_or(pts[0]);
+    (pts, center)
+}
+
+/// Where `lay` puts everything, in pixels, for things of sizes `sz`, with `margin` left
+/// and right and the drawing starting at height `top`.
+pub(crate) fn geometry(lay: &Layout, sz: &Sizes, margin: f64, top: f64) -> Geometry {
+    let col_h: Vec<f64> = lay
+        .order
+        .iter()
+        .map(|l| stack(&mut l.iter().map(|it| item_h(sz, it))))
+        .collect();
+    let gap_h: Vec<f64> = lay
+        .gaps
+        .iter()
+        .enumerate()
+        .map(|(g, ps)| stack(&mut ps.iter().map(|p| slot_h(lay, sz, g, p.edge))))
+        .collect();
+    let height = col_h
+        .iter()
+        .chain(&gap_h)
+        .fold(0.0f64, |m, &h| m.max(h))
+        .max(24.0);
+    // columns
+    let (layer_x, width) = layer_columns(lay, sz, margin);
     // items
     let mut item_pos: std::collections::HashMap<Item, (f64, f64)> = Default::default();
     for (l, items) in lay.order.iter().enumerate() {
         let mut y = top + (height - col_h[l]) / 2.0;
         for it in items {
-            let h = item_h(it);
+            let h = item_h(sz, it);
             item_pos.insert(*it, (layer_x[l], y + h / 2.0));
             y += h + SEP;
         }
@@ -332,7 +397,7 @@ pub(crate) fn geometry(lay: &Layout, sz: &Sizes, margin: f64, top: f64) -> Geome
         let xm = (layer_x[g] + layer_x[g + 1]) / 2.0;
         let mut y = top + (height - gap_h[g]) / 2.0;
         for p in ps {
-            let h = slot_h(g, p.edge);
+            let h = slot_h(lay, sz, g, p.edge);
             slots[p.edge].push((xm, y + h / 2.0));
             y += h + SEP;
         }
@@ -342,41 +407,9 @@ pub(crate) fn geometry(lay: &Layout, sz: &Sizes, margin: f64, top: f64) -> Geome
         .collect();
     let mut path = Vec::with_capacity(edges);
     let mut center = Vec::with_capacity(edges);
-    #[allow(clippy::needless_range_loop)] // e indexes the layout's edges and the slots
-    for e in 0..edges {
-        let (la, lb) = lay.span[e];
-        let at = |l: usize| -> Item {
-            lay.order[l]
-                .iter()
-                .copied()
-                .find(|it| match it {
-                    Item::Dummy(d) => *d == e,
-                    Item::Node(v) => lay.layer[*v] == l && ends_of(lay, e, *v, l),
-                })
-                .unwrap_or(Item::Dummy(e))
-        };
-        let mut pts = Vec::new();
-        #[allow(clippy::needless_range_loop)] // l is a layer number, not only an index
-        for l in la..=lb {
-            let it = at(l);
-            let mut p = item_pos.get(&it).copied().unwrap_or((layer_x[l], top));
-            if let Item::Node(v) = it {
-                if sz.wall[v] {
-                    // leave the wall at the height of the adjacent slot
-                    let k = if l == la { 0 } else { slots[e].len() - 1 };
-                    if let Some(s) = slots[e].get(k) {
-                        p.1 = s.1;
-                    }
-                }
-            }
-            pts.push(p);
-            if l < lb {
-                if let Some(&s) = slots[e].get(l - la) {
-                    pts.push(s);
-                }
-            }
-        }
-        center.push(slots[e].first().copied().unwrap_or(pts[0]));
+    for (e, edge_slots) in slots.iter().enumerate() {
+        let (pts, c) = edge_path(lay, sz, e, &layer_x, &item_pos, edge_slots, top);
+        center.push(c);
         path.push(pts);
     }
     Geometry {
