@@ -553,7 +553,32 @@ pub fn draw_topology(t: &Topology, style: &CellStyle, title: &str, caption: &str
         esc(title),
         esc(caption)
     );
-    // walls
+    write_walls(&mut s, &geo, m);
+    // wires, then boxes on top
+    for (c, pts) in geo.path.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "<polyline class=\"wire\" data-cell=\"{}\" points=\"{}\" fill=\"none\" stroke=\"#555\" stroke-width=\"1.4\"/>",
+            c + 1,
+            points(pts)
+        );
+    }
+    write_masses(&mut s, &geo, m);
+    write_cells(&mut s, &geo, &sz.boxes, style);
+    let y = write_legend(&mut s, style, geo.top + geo.height + 34.0);
+    let width = geo
+        .width
+        .max(20.0 + 7.0 * title.len().max(caption.len()) as f64)
+        .max(240.0);
+    Picture {
+        width,
+        height: y + 4.0,
+        body: s,
+    }
+}
+
+/// The two ends of a topology of `m` masses as hatched walls, labelled `zL` and `zR`.
+fn write_walls(s: &mut String, geo: &Geometry, m: usize) {
     let (y0, y1) = (geo.top - 8.0, geo.top + geo.height + 8.0);
     for (v, label, dir) in [(0usize, "zL", -1.0), (m - 1, "zR", 1.0)] {
         let x = geo.node[v].0;
@@ -585,15 +610,10 @@ pub fn draw_topology(t: &Topology, style: &CellStyle, title: &str, caption: &str
             v + 1
         );
     }
-    // wires, then boxes on top
-    for (c, pts) in geo.path.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "<polyline class=\"wire\" data-cell=\"{}\" points=\"{}\" fill=\"none\" stroke=\"#555\" stroke-width=\"1.4\"/>",
-            c + 1,
-            points(pts)
-        );
-    }
+}
+
+/// The inner masses (all but the two ends) as numbered circles.
+fn write_masses(s: &mut String, geo: &Geometry, m: usize) {
     for v in 1..m.saturating_sub(1) {
         let (x, y) = geo.node[v];
         let _ = writeln!(
@@ -607,9 +627,13 @@ pub fn draw_topology(t: &Topology, style: &CellStyle, title: &str, caption: &str
             k = v + 1
         );
     }
-    for c in 0..t.cells() {
+}
+
+/// The cells as numbered boxes, filled by group and outlined by type, with a tooltip.
+fn write_cells(s: &mut String, geo: &Geometry, boxes: &[(f64, f64)], style: &CellStyle) {
+    for c in 0..boxes.len() {
         let (cx, cy) = geo.center[c];
-        let (w, h) = sz.boxes[c];
+        let (w, h) = boxes[c];
         let fill = style.group[c].map_or(NO_GROUP, |g| PALETTE[g % PALETTE.len()]);
         let (dash, r) = TYPE_STYLES[style.cell_type[c] % TYPE_STYLES.len()];
         let tip = match (style.types.get(style.cell_type[c]), style.group[c]) {
@@ -637,8 +661,12 @@ pub fn draw_topology(t: &Topology, style: &CellStyle, title: &str, caption: &str
             k = c + 1
         );
     }
-    // legend
-    let mut y = geo.top + geo.height + 34.0;
+}
+
+/// The legend from height `top` down: a swatch per group with its gain, then one per cell
+/// type when there are several; the height below it.
+fn write_legend(s: &mut String, style: &CellStyle, top: f64) -> f64 {
+    let mut y = top;
     let mut lines = Vec::new();
     for (i, (name, gain)) in style.groups.iter().enumerate() {
         lines.push((
@@ -666,7 +694,7 @@ pub fn draw_topology(t: &Topology, style: &CellStyle, title: &str, caption: &str
             y += 17.0;
         }
     }
-    let mut ly = geo.top + geo.height + 34.0;
+    let mut ly = top;
     for (sw, text) in &lines {
         let _ = writeln!(
             s,
@@ -676,15 +704,7 @@ pub fn draw_topology(t: &Topology, style: &CellStyle, title: &str, caption: &str
         );
         ly += 17.0;
     }
-    let width = geo
-        .width
-        .max(20.0 + 7.0 * title.len().max(caption.len()) as f64)
-        .max(240.0);
-    Picture {
-        width,
-        height: y + 4.0,
-        body: s,
-    }
+    y
 }
 
 fn trim(v: f64) -> String {
