@@ -1,5 +1,5 @@
 //! `cellc linearize`: the A/B/C/D of a model's linearisation at an operating point (the
-//! initial state, or one read from JSON), from the kernels' symbolic Jacobians.
+//! initial state, or one read from JSON), from the remainders' symbolic Jacobians.
 
 use cellc::diagnostics::plural;
 use std::collections::BTreeMap;

@@ -356,7 +356,7 @@ fn thousand_cells_cells() {
 }
 
 /// The driver under valgrind: no error, no leak, and still the runtime's numbers. The
-/// nonlinear model exercises the kernels' instance tables as well.
+/// nonlinear model exercises the remainders' instance tables as well.
 fn valgrind(strategy: Strategy) {
     if !sup::have("valgrind") {
         eprintln!("notice: valgrind not found; skipped");
@@ -477,7 +477,7 @@ fn sanitizers_find_nothing() {
         };
         sanitized(strategy, c);
     }
-    // nonlinear kernels with their instance tables, and delay lines
+    // nonlinear remainders with their instance tables, and delay lines
     sanitized(Strategy::Cells, haeufle_mef());
     sanitized(Strategy::Inline, reflex_rod());
 }

@@ -249,7 +249,7 @@ fn strategies_differ_where_they_should() {
     }
 }
 
-/// Tunable params (examples/tunable.cell): params in the instance with setters, kernels
+/// Tunable params (examples/tunable.cell): params in the instance with setters, remainders
 /// that read them, the tunable mass's row scale, and tunable FMU parameters after the
 /// outputs.
 #[test]

@@ -662,7 +662,7 @@ fn generated_rust_tunable_params_equal_folding() {
 
 /// Build and run the generated Rust of the Haeufle muscle (examples/lib/haeufle2014.cell,
 /// MEF isometric array) in `strategies`; every run must step like the runtime's
-/// interpreted kernels (RK4, 1e-4, u = 0.8, right end held 0.2 mm out) to 1e-12.
+/// interpreted tapes (RK4, 1e-4, u = 0.8, right end held 0.2 mm out) to 1e-12.
 fn haeufle_check(crate_name: &str, strategies: &[Strategy]) {
     let ss = sup::haeufle_mef();
     assert!(!ss.nonlinear.is_empty());

@@ -837,7 +837,7 @@ fn nonlinear_cells_at_random_points() {
         let (r, s) = check_spec(&model, spec, false);
         assert!(
             !s.nonlinear.is_empty(),
-            "{}: the nonlinear cells need a kernel",
+            "{}: the nonlinear cells need a remainder",
             spec.name
         );
         check_points(&mut rng, spec, &r, &s, 50);

@@ -20,11 +20,11 @@ pub mod words;
 
 pub use func::{powf, CmpOp, Func};
 pub use layout::{Layout, SubArray};
-pub use linearize::{KernelJacobians, LinearizeError, Linearized};
+pub use linearize::{LinearizeError, Linearized, RemainderJacobians};
 pub use mechanism::{AuxInfo, MechLayout, Mechanism, NotPositiveDefinite};
 pub use model::{
-    CellInfo, KernelInstance, NodeInfo, Nonlinear, ParamTape, Slot, Source, StateSpace, Structure,
-    Target, VariantInfo,
+    CellInfo, NodeInfo, Nonlinear, ParamTape, RemainderInstance, Slot, Source, StateSpace,
+    Structure, Target, VariantInfo,
 };
 pub use sparse::Sparse;
 pub use steady::SteadyError;

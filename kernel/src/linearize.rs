@@ -1,13 +1,13 @@
 //! Linearisation of a stamped model at an operating point: the constant A/B/C/D plus the
-//! kernels' symbolic Jacobians ([`Tape::jacobian`]) evaluated there.
+//! remainders' symbolic Jacobians ([`Tape::jacobian`]) evaluated there.
 
 use crate::model::{Source, StateSpace, Target};
 use crate::sparse::Sparse;
 use crate::tape::{Tape, TapeJacobian};
 
-/// `∂f/∂x`, `∂f/∂u`, `∂g/∂x`, `∂g/∂u` of the kernels at one point, as triplets.
+/// `∂f/∂x`, `∂f/∂u`, `∂g/∂x`, `∂g/∂u` of the remainders at one point, as triplets.
 #[derive(Default)]
-pub struct KernelJacobians {
+pub struct RemainderJacobians {
     pub a: Vec<(usize, usize, f64)>,
     pub b: Vec<(usize, usize, f64)>,
     pub c: Vec<(usize, usize, f64)>,
@@ -15,20 +15,24 @@ pub struct KernelJacobians {
 }
 
 impl StateSpace {
-    /// The symbolic Jacobian of each kernel (same order as `nonlinear.kernels`).
-    pub fn kernel_jacobians(&self) -> Vec<TapeJacobian> {
-        self.nonlinear.kernels.iter().map(Tape::jacobian).collect()
+    /// The symbolic Jacobian of each remainder (same order as `nonlinear.remainders`).
+    pub fn remainder_jacobians(&self) -> Vec<TapeJacobian> {
+        self.nonlinear
+            .remainders
+            .iter()
+            .map(Tape::jacobian)
+            .collect()
     }
 
-    /// The kernels' contributions to the Jacobians at `(t, x, u)`.
-    pub fn kernel_jacobian_at(
+    /// The remainders' contributions to the Jacobians at `(t, x, u)`.
+    pub fn remainder_jacobian_at(
         &self,
         jacobians: &[TapeJacobian],
         t: f64,
         x: &[f64],
         u: &[f64],
-    ) -> KernelJacobians {
-        let mut out = KernelJacobians::default();
+    ) -> RemainderJacobians {
+        let mut out = RemainderJacobians::default();
         let mut work = Vec::new();
         let mut values = Vec::new();
         let p = self.param_defaults();
@@ -41,7 +45,7 @@ impl StateSpace {
         for inst in &self.nonlinear.instances {
             // delayed values at their steady state, as in the reference evaluation
             self.eval_instance(inst, &p, t, x, u, &mwork, &mut values, &mut delayed);
-            let jac = &jacobians[inst.kernel];
+            let jac = &jacobians[inst.remainder];
             work.resize(jac.tape.slots(), 0.0);
             jac.tape.eval(
                 &|s| inst.symbol(s, t, x, u, &p, &delayed, &|i| self.mechanism.aux(&mwork, i)),
@@ -106,10 +110,10 @@ impl StateSpace {
     }
 
     /// The linear model `d(δx) = A δx + B δu`, `δy = C δx + D δu` of small deviations from
-    /// `(t, x, u)`. A linear model is returned unchanged (but for the kernels, which it has
+    /// `(t, x, u)`. A linear model is returned unchanged (but for the remainders, which it has
     /// none of).
     pub fn linearize(&self, t: f64, x: &[f64], u: &[f64]) -> StateSpace {
-        self.linearize_with(&self.kernel_jacobians(), t, x, u)
+        self.linearize_with(&self.remainder_jacobians(), t, x, u)
     }
 
     /// [`StateSpace::linearize`] at an operating point where the model can be evaluated:
@@ -135,7 +139,7 @@ impl StateSpace {
         Ok(Linearized { dx, y, model })
     }
 
-    /// [`StateSpace::linearize`] with the kernels' Jacobians already built.
+    /// [`StateSpace::linearize`] with the remainders' Jacobians already built.
     pub fn linearize_with(
         &self,
         jacobians: &[TapeJacobian],
@@ -146,7 +150,7 @@ impl StateSpace {
         if !self.mechanism.is_empty() {
             return self.linearize_by_differences(t, x, u);
         }
-        let k = self.kernel_jacobian_at(jacobians, t, x, u);
+        let k = self.remainder_jacobian_at(jacobians, t, x, u);
         // rows of nodes with a tunable mass are the forces times 1/mass(params), which does
         // not depend on the state: their derivatives scale the same way
         let mut scale = vec![1.0; self.states.len()];

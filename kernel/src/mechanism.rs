@@ -2,13 +2,13 @@
 //! from Lagrange's equations `M(q) q̈ = Q + h(q, q̇)`, `h = −c(q, q̇) − ∂V/∂q`.
 //!
 //! Everything affine stays in the sparse matrices; what a [`Mechanism`] adds is one tape over
-//! the states (the geometry, the mass matrix, the bias `h`) evaluated before the kernels, and
+//! the states (the geometry, the mass matrix, the bias `h`) evaluated before the remainders, and
 //! a small dense solve after them:
 //!
 //! 1. the tape gives the position and velocity of every *kinematic node* (the moving end of
-//!    an element placed along a path: `x = l(q) − l_ref`, `v = dl/dt`), which kernels read as
+//!    an element placed along a path: `x = l(q) − l_ref`, `v = dl/dt`), which remainders read as
 //!    [`crate::Source::Aux`];
-//! 2. the kernels add the forces on those nodes to a buffer ([`crate::Target::Aux`]);
+//! 2. the remainders add the forces on those nodes to a buffer ([`crate::Target::Aux`]);
 //! 3. each force enters the coordinates as a generalized force `Q_j += F ∂x/∂q_j` (virtual
 //!    work), the bias is added, and the coordinates' velocity rows — which held the
 //!    generalized forces of the elements placed on coordinates directly — are replaced by
@@ -127,7 +127,7 @@ impl Mechanism {
         work[self.tape.outputs[k]]
     }
 
-    /// The kinematic node values kernels read: `aux[i]`, i < n_aux, positions, then velocities.
+    /// The kinematic node values remainders read: `aux[i]`, i < n_aux, positions, then velocities.
     pub fn aux(&self, work: &[f64], i: usize) -> f64 {
         self.value(work, i)
     }

@@ -1,12 +1,12 @@
 //! The stamped model as both sides see it: `dX = A X + B U + f(t, X, U)`,
-//! `Y = C X + D U + g(t, X, U)`, with `f`, `g` given by nonlinear kernels.
+//! `Y = C X + D U + g(t, X, U)`, with `f`, `g` given by nonlinear remainders.
 //!
 //! The compiler produces a [`StateSpace`]; the runtime turns it into a fast, allocation-free
 //! model; [`StateSpace::derivatives`] and [`StateSpace::output`] are the plain reference
 //! evaluation that both are tested against.
 //!
 //! Tunable params ([`StateSpace::params`]) never enter A, B, C, D: a term whose coefficient
-//! depends on one is part of a kernel, which reads the param as [`Source::Param`], and the
+//! depends on one is part of a remainder, which reads the param as [`Source::Param`], and the
 //! velocity row of a node whose mass depends on one is scaled by an inverse mass computed
 //! from the params ([`ParamTape`]); a delay line's time may depend on them the same way.
 
@@ -14,7 +14,7 @@ use crate::mechanism::Mechanism;
 use crate::sparse::Sparse;
 use crate::tape::Tape;
 
-/// Where a nonlinear kernel reads one of its symbols.
+/// Where a nonlinear remainder reads one of its symbols.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Source {
     State(usize),
@@ -31,7 +31,7 @@ pub enum Source {
     Aux(usize),
 }
 
-/// Where a kernel output goes, scaled.
+/// Where a remainder output goes, scaled.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Target {
     Deriv(usize),
@@ -42,10 +42,10 @@ pub enum Target {
     Aux(usize),
 }
 
-/// One use of a kernel by one primitive cell.
+/// One use of a remainder by one primitive cell.
 #[derive(Clone, Debug)]
-pub struct KernelInstance {
-    pub kernel: usize,
+pub struct RemainderInstance {
+    pub remainder: usize,
     /// The source of each local symbol of the cell.
     pub syms: Vec<Source>,
     /// For each tape output, where it is added and with what factor.
@@ -56,7 +56,7 @@ pub struct KernelInstance {
     pub equations: Vec<String>,
 }
 
-impl KernelInstance {
+impl RemainderInstance {
     /// The value of local symbol `s` at `(t, x, u)` with tunable params `p` and the current
     /// values `delayed` of the delay lines.
     #[allow(clippy::too_many_arguments)]
@@ -90,8 +90,8 @@ impl KernelInstance {
 /// The nonlinear remainders of a model: one tape per distinct cell variant, used by cells.
 #[derive(Clone, Debug, Default)]
 pub struct Nonlinear {
-    pub kernels: Vec<Tape>,
-    pub instances: Vec<KernelInstance>,
+    pub remainders: Vec<Tape>,
+    pub instances: Vec<RemainderInstance>,
 }
 
 impl Nonlinear {
@@ -193,19 +193,19 @@ pub struct NodeInfo {
 
 /// One distinct cell variant: its affine equations over local symbols (numbered as in
 /// [`crate::symbols`]: the ends, time, its states, its inputs) — equation 0 is `E_L`, 1 `E_R`,
-/// then `dw_q/dt` — and its nonlinear kernel (index into [`Nonlinear::kernels`], and the
-/// equation each kernel output adds to).
+/// then `dw_q/dt` — and its nonlinear remainder (index into [`Nonlinear::remainders`], and the
+/// equation each remainder output adds to).
 #[derive(Clone, Debug, PartialEq)]
 pub struct VariantInfo {
     pub states: usize,
     pub inputs: usize,
     pub eqs: Vec<Vec<(u32, f64)>>,
-    pub kernel: Option<(usize, Vec<usize>)>,
+    pub remainder: Option<(usize, Vec<usize>)>,
 }
 
 impl VariantInfo {
     /// Its local symbols up to its inputs (the structure does not count the tunable params
-    /// and delay lines a kernel may read after them).
+    /// and delay lines a remainder may read after them).
     pub fn symbols(&self) -> crate::LocalSymbols {
         crate::LocalSymbols {
             states: self.states,
@@ -238,7 +238,7 @@ pub struct Structure {
 
 impl StateSpace {
     /// `(row, col)` of every entry of `∂f/∂x` that may be nonzero: A's pattern and the
-    /// states each kernel reads, for each derivative it feeds. Sorted, no duplicates.
+    /// states each remainder reads, for each derivative it feeds. Sorted, no duplicates.
     pub fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
         let mut pattern: Vec<(usize, usize)> = self.a.entries.iter().map(|e| (e.0, e.1)).collect();
         let mech = &self.mechanism;
@@ -297,7 +297,7 @@ impl StateSpace {
     }
 
     /// For each output (or, with `outputs = false`, each derivative): the states and the
-    /// inputs it may depend on, from C/D (A/B) and the kernels. Sorted.
+    /// inputs it may depend on, from C/D (A/B) and the remainders. Sorted.
     pub fn dependencies(&self, outputs: bool) -> Vec<(Vec<usize>, Vec<usize>)> {
         let (mx, mu) = if outputs {
             (&self.c, &self.d)
@@ -371,13 +371,13 @@ impl StateSpace {
         self.params.len() + l
     }
 
-    /// Whether the model is `dX = A X + B U`, `Y = C X + D U` exactly: no kernels, no
+    /// Whether the model is `dX = A X + B U`, `Y = C X + D U` exactly: no remainders, no
     /// mass that depends on a tunable param and no mechanism.
     pub fn is_linear(&self) -> bool {
         self.nonlinear.is_empty() && self.mass_scales.is_empty() && self.mechanism.is_empty()
     }
 
-    /// Add the kernels' contributions to `dx` and `y`. Returns the mechanism's evaluated
+    /// Add the remainders' contributions to `dx` and `y`. Returns the mechanism's evaluated
     /// tape and the forces on its kinematic nodes (empty without a mechanism).
     fn eval_nonlinear(
         &self,
@@ -399,7 +399,7 @@ impl StateSpace {
             mech.eval(x, p, &mut mwork);
         }
         for inst in &self.nonlinear.instances {
-            let tape = &self.nonlinear.kernels[inst.kernel];
+            let tape = &self.nonlinear.remainders[inst.remainder];
             self.eval_instance(inst, p, t, x, u, &mwork, &mut work, &mut delayed);
             for (k, targets) in inst.targets.iter().enumerate() {
                 let v = work[tape.outputs[k]];
@@ -416,14 +416,14 @@ impl StateSpace {
         (mwork, force)
     }
 
-    /// Evaluate one kernel instance into `work`. Without a history, a delayed value is
+    /// Evaluate one remainder instance into `work`. Without a history, a delayed value is
     /// taken at its steady state (the delay line's input now): the tape runs once to find
     /// the inputs of its delay lines (written to `delayed`), then again reading them, once
     /// more for each level of delays of delays.
     #[allow(clippy::too_many_arguments)]
     pub fn eval_instance(
         &self,
-        inst: &KernelInstance,
+        inst: &RemainderInstance,
         p: &[f64],
         t: f64,
         x: &[f64],
@@ -432,7 +432,7 @@ impl StateSpace {
         work: &mut Vec<f64>,
         delayed: &mut [f64],
     ) {
-        let tape = &self.nonlinear.kernels[inst.kernel];
+        let tape = &self.nonlinear.remainders[inst.remainder];
         let aux = |i: usize| self.mechanism.aux(mwork, i);
         work.resize(tape.slots(), 0.0);
         // a delay of a delay needs one more pass per level: at most one per line it reads
@@ -453,7 +453,7 @@ impl StateSpace {
         }
     }
 
-    /// `dX/dt` at (t, x, u): the reference evaluation (interpreted kernels), params at
+    /// `dX/dt` at (t, x, u): the reference evaluation (interpreted tapes), params at
     /// their defaults.
     pub fn derivatives(&self, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
         self.derivatives_with(&self.param_defaults(), t, x, u)

@@ -88,7 +88,7 @@ fn newton(
     x: &mut [f64],
     u: &[f64],
 ) -> Result<(), SteadyError> {
-    let jacobians = ss.kernel_jacobians();
+    let jacobians = ss.remainder_jacobians();
     let mut active: Vec<usize> = (0..groups.len()).collect();
     let mut dx = residuals(ss, x, u, groups)?;
     for _ in 0..100 {
@@ -184,7 +184,7 @@ fn newton(
 /// when singular.
 ///
 /// Dense and written here because the groups are tiny (a cell's own states, a few
-/// unknowns) and the kernel is the leaf crate every other one builds on: it cannot reach
+/// unknowns) and `cellarray-kernel` is the leaf crate every other one builds on: it cannot reach
 /// the runtime's sparse LUs, and a dependency on faer for a handful of 2×2 solves would be
 /// a bad trade.
 fn solve_dense(m: &mut [f64], b: &mut [f64], k: usize) -> Result<(), usize> {
@@ -228,7 +228,7 @@ impl StateSpace {
             self.mechanism.eval(x, &p, &mut mwork);
         }
         for inst in &self.nonlinear.instances {
-            let tape = &self.nonlinear.kernels[inst.kernel];
+            let tape = &self.nonlinear.remainders[inst.remainder];
             self.eval_instance(inst, &p, t, x, u, &mwork, &mut work, &mut delayed);
             if let Some(k) = (0..tape.outputs.len()).find(|&k| !work[tape.outputs[k]].is_finite()) {
                 let eq = inst.equations.get(k).cloned().unwrap_or_default();

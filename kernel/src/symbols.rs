@@ -1,6 +1,6 @@
 //! The local symbols of a cell variant: the one numbering the compiler stamps a cell's
-//! equations with, its kernel's tape reads, and every consumer of [`crate::VariantInfo`]
-//! and [`crate::KernelInstance::syms`] decodes.
+//! equations with, its remainder's tape reads, and every consumer of [`crate::VariantInfo`]
+//! and [`crate::RemainderInstance::syms`] decodes.
 //!
 //! 0 `xL`, 1 `xR`, 2 `vL`, 3 `vR`, 4 `t`, then the cell's states, then its inputs, then the
 //! model's tunable params it reads, then its delay lines (the value each `delay(…)` reads).

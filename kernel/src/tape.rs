@@ -1,4 +1,4 @@
-//! A flat, evaluable form of a set of expressions: the nonlinear kernels' interpreter format.
+//! A flat, evaluable form of a set of expressions: the nonlinear remainders' interpreter format.
 //!
 //! A [`Tape`] lists the operations its outputs need, in dependency order, each reading the
 //! slots of earlier ones; evaluating it is one pass over a caller-owned buffer (no

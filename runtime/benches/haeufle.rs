@@ -1,7 +1,7 @@
 //! RK4 step time of 1,000 Haeufle 2014 muscle-tendon cells (examples/lib/haeufle2014.cell,
 //! the MEF parameters): 10 layers of 100 cells in parallel, joined in series by 0.1 kg
 //! masses, one control group driving every cell (u = 1), step 1e-5 s. The generated Rust
-//! (the strategy `emit` picks, and the per-cell-variant loops) against the runtime's interpreted kernels (`SparseModel` +
+//! (the strategy `emit` picks, and the per-cell-variant loops) against the runtime's interpreted tapes (`SparseModel` +
 //! `integrate::Rk4`), in the same run: each is timed as the best of 7 repetitions of
 //! `STEPS` steps from the same initial state; both states are compared after the timed
 //! steps. Criterion then times one interpreted step on its own.
@@ -143,7 +143,7 @@ fn main() {
         u[control] = 1.0;
     };
 
-    // the runtime: interpreted kernels
+    // the runtime: interpreted tapes
     let mut model = SparseModel::new(&ss);
     let mut rk4 = Rk4::new(nx, ss.inputs.len());
     let mut x0 = vec![0.0; nx];
@@ -170,7 +170,7 @@ fn main() {
     println!("| | RK4 step | interpreted / generated |");
     println!("|---|---:|---:|");
     println!(
-        "| runtime, interpreted kernels (`SparseModel`) | {:.1} µs | |",
+        "| runtime, interpreted tapes (`SparseModel`) | {:.1} µs | |",
         interpreted * 1e6
     );
     // the generated Rust, each strategy in a crate of its own (dependencies built once,

@@ -2,7 +2,7 @@
 //!
 //! - [`Model`]: what any model offers (sizes, names, derivatives, outputs, initial state).
 //! - [`SparseModel`]: a model built from a stamped [`StateSpace`] (sparse A/B/C/D plus
-//!   interpreted nonlinear kernels), allocation-free after construction.
+//!   the nonlinear remainders, their tapes interpreted), allocation-free after construction.
 //! - [`integrate`]: fixed-step RK4, adaptive Dormand–Prince 5(4) with dense output, and the
 //!   implicit trapezoidal rule for stiff linear models.
 //! - [`signal`]: input signals (step, ramp, pulse, sine, SMA sigmoid, CSV table, broadcast).

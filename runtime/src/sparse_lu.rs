@@ -9,8 +9,8 @@
 //! This is one of three LU solvers, each for a reason: this one (faer's supernodal/simplicial
 //! LU with a symbolic analysis reused across steps) serves the implicit integrators, whose
 //! matrices are large and general; [`crate::analysis`] has its own allocation-free LU for
-//! the static solves (see its `lu` module); and the kernel's steady-state solve uses a
-//! small dense LU per coupled group, because the kernel is a leaf crate without faer.
+//! the static solves (see its `lu` module); and `cellarray-kernel`'s steady-state solve uses a
+//! small dense LU per coupled group, because that crate is a leaf without faer.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};

@@ -1,12 +1,12 @@
-//! A [`Model`] built from a stamped [`StateSpace`]: CSR matrices and interpreted kernels.
+//! A [`Model`] built from a stamped [`StateSpace`]: CSR matrices and interpreted tapes.
 
 use cellarray_kernel::{
-    KernelInstance, Mechanism, ParamTape, Source, StateSpace, Tape, TapeJacobian, Target,
+    Mechanism, ParamTape, RemainderInstance, Source, StateSpace, Tape, TapeJacobian, Target,
 };
 
 use crate::{Csr, Model};
 
-/// The runtime's general model: `dx = A x + B u + kernels`, `y = C x + D u + kernels`.
+/// The runtime's general model: `dx = A x + B u + remainders`, `y = C x + D u + remainders`.
 #[derive(Clone, Debug)]
 pub struct SparseModel {
     pub a: Csr,
@@ -17,14 +17,14 @@ pub struct SparseModel {
     states: Vec<String>,
     inputs: Vec<String>,
     outputs: Vec<String>,
-    kernels: Vec<Tape>,
-    instances: Vec<KernelInstance>,
-    /// Work buffer for kernel evaluation, sized once.
+    remainders: Vec<Tape>,
+    instances: Vec<RemainderInstance>,
+    /// Work buffer for remainder evaluation, sized once.
     work: Vec<f64>,
     pattern: Vec<(usize, usize)>,
-    /// The analytic Jacobian: kernels' symbolic derivatives and where their values go.
+    /// The analytic Jacobian: remainders' symbolic derivatives and where their values go.
     jac: JacobianPlan,
-    /// Tunable params: names, current values (the kernels read them), the rows scaled by a
+    /// Tunable params: names, current values (the remainders read them), the rows scaled by a
     /// tunable inverse mass and those inverse masses, recomputed when a param is set.
     params: Params,
     /// The history of every `delay(…)` line.
@@ -72,7 +72,7 @@ impl Mech {
 struct JacobianPlan {
     /// Pattern index of each entry of A (in A's CSR order).
     a_positions: Vec<usize>,
-    /// Symbolic Jacobian of each kernel.
+    /// Symbolic Jacobian of each remainder.
     tapes: Vec<TapeJacobian>,
     /// Per instance: (jacobian tape output, pattern index, scale).
     scatter: Vec<Vec<(usize, usize, f64)>>,
@@ -84,16 +84,16 @@ impl JacobianPlan {
         let index = |r: usize, c: usize| {
             pattern
                 .binary_search(&(r, c))
-                .expect("the Jacobian pattern covers A and every kernel read")
+                .expect("the Jacobian pattern covers A and every remainder read")
         };
         let a_positions = a.triplets().map(|(i, j, _)| index(i, j)).collect();
-        let tapes = ss.kernel_jacobians();
+        let tapes = ss.remainder_jacobians();
         let scatter = ss
             .nonlinear
             .instances
             .iter()
             .map(|inst| {
-                let jac = &tapes[inst.kernel];
+                let jac = &tapes[inst.remainder];
                 let mut plan = Vec::new();
                 for (e, &(k, s)) in jac.entries.iter().enumerate() {
                     let Source::State(col) = inst.syms[s as usize] else {
@@ -122,7 +122,7 @@ impl SparseModel {
     pub fn new(ss: &StateSpace) -> SparseModel {
         let slots = ss
             .nonlinear
-            .kernels
+            .remainders
             .iter()
             .map(Tape::slots)
             .max()
@@ -139,7 +139,7 @@ impl SparseModel {
             states: ss.states.clone(),
             inputs: ss.inputs.clone(),
             outputs: ss.outputs.clone(),
-            kernels: ss.nonlinear.kernels.clone(),
+            remainders: ss.nonlinear.remainders.clone(),
             instances: ss.nonlinear.instances.clone(),
             work: vec![0.0; slots],
             pattern,
@@ -154,7 +154,7 @@ impl SparseModel {
         self.instances.is_empty() && self.params.scales.is_empty() && self.mech.is_empty()
     }
 
-    /// [`Model::derivatives`] of a model with a mechanism: its tape first (the kernels read
+    /// [`Model::derivatives`] of a model with a mechanism: its tape first (the remainders read
     /// the kinematic nodes), the mass-matrix solve last.
     #[inline(never)]
     fn mechanism_derivatives(&mut self, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
@@ -162,7 +162,7 @@ impl SparseModel {
         self.a.mul(x, dx);
         self.b.mul_add(u, dx);
         if !self.instances.is_empty() {
-            self.kernels(t, x, u, Some(dx), None);
+            self.add_remainders(t, x, u, Some(dx), None);
         }
         self.params.scale_rows(dx);
         let m = &mut self.mech;
@@ -177,7 +177,7 @@ impl SparseModel {
         self.c.mul(x, y);
         self.d.mul_add(u, y);
         if !self.instances.is_empty() {
-            self.kernels(t, x, u, None, Some(y));
+            self.add_remainders(t, x, u, None, Some(y));
         }
         self.mech
             .m
@@ -200,7 +200,7 @@ impl SparseModel {
         &self.mech.m
     }
 
-    fn kernels(
+    fn add_remainders(
         &mut self,
         t: f64,
         x: &[f64],
@@ -214,7 +214,7 @@ impl SparseModel {
         }
         let mech = &mut self.mech;
         for inst in &self.instances {
-            let tape = &self.kernels[inst.kernel];
+            let tape = &self.remainders[inst.remainder];
             let p = &self.params.values;
             let dl = &self.delays.current;
             let aux = &mech.work;
@@ -266,7 +266,7 @@ impl Model for SparseModel {
         self.a.mul(x, dx);
         self.b.mul_add(u, dx);
         if !self.instances.is_empty() {
-            self.kernels(t, x, u, Some(dx), None);
+            self.add_remainders(t, x, u, Some(dx), None);
         }
         self.params.scale_rows(dx);
     }
@@ -277,7 +277,7 @@ impl Model for SparseModel {
         self.c.mul(x, y);
         self.d.mul_add(u, y);
         if !self.instances.is_empty() {
-            self.kernels(t, x, u, None, Some(y));
+            self.add_remainders(t, x, u, None, Some(y));
         }
     }
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
@@ -290,7 +290,7 @@ impl Model for SparseModel {
         let dl = &self.delays.current;
         let mech = &self.mech;
         for inst in &self.instances {
-            let tape = &self.kernels[inst.kernel];
+            let tape = &self.remainders[inst.remainder];
             tape.eval(
                 &|s| source_value(&inst.syms[s as usize], p, dl, &mech.m, &mech.work, t, x, u),
                 &mut self.work,
@@ -352,7 +352,7 @@ impl Model for SparseModel {
             {
                 continue;
             }
-            let tape = &self.kernels[inst.kernel];
+            let tape = &self.remainders[inst.remainder];
             let dl = &self.delays.current;
             let mech = &self.mech;
             tape.eval(
@@ -383,7 +383,7 @@ impl Model for SparseModel {
             values[p] += v;
         }
         for (inst, scatter) in self.instances.iter().zip(&plan.scatter) {
-            let jac = &plan.tapes[inst.kernel];
+            let jac = &plan.tapes[inst.remainder];
             let p = &self.params.values;
             let dl = &self.delays.current;
             let m = &self.mech;
@@ -586,7 +586,7 @@ impl SparseModel {
     }
 }
 
-/// The value of a kernel symbol read from `source`; a kinematic node's value comes from the
+/// The value of a remainder symbol read from `source`; a kinematic node's value comes from the
 /// mechanism's evaluated tape `aux`.
 #[allow(clippy::too_many_arguments)]
 fn source_value(

@@ -1,6 +1,6 @@
 //! After construction the runtime allocates nothing: RK4 and trapezoid steps, dopri5 runs,
 //! and `SparseModel::derivatives`/`outputs` on a linear 1,000-cell array and on an array of
-//! nonlinear cells, on the reflex-controlled muscle pair (kernels and delay lines) and on a
+//! nonlinear cells, on the reflex-controlled muscle pair (remainders and delay lines) and on a
 //! two-link arm with elements along a muscle path (a mechanism: its tape, the forces on its
 //! kinematic nodes, the Cholesky solve), driven by every kind of signal.
 //!
@@ -186,7 +186,7 @@ fn stepping_allocates_nothing() {
     let nl = stamp(NONLINEAR, "Nonlinear");
     assert!(
         !nl.nonlinear.is_empty(),
-        "the Nl cell keeps nonlinear kernels"
+        "the Nl cell keeps nonlinear remainders"
     );
 
     let names = [
@@ -196,7 +196,7 @@ fn stepping_allocates_nothing() {
         "Dopri5::solve",
     ];
     let mut report = Vec::new();
-    // the reflex-controlled muscle pair: kernels and two delay lines (histories fill up)
+    // the reflex-controlled muscle pair: remainders and two delay lines (histories fill up)
     let reflex = {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/reflex_rod.cell");

@@ -1,5 +1,5 @@
-//! `cellarray!` on the nonlinear models: the Haeufle muscle (kernels), the
-//! reflex-controlled pair (kernels, two delay lines, and an `import` of the muscle
+//! `cellarray!` on the nonlinear models: the Haeufle muscle (remainders), the
+//! reflex-controlled pair (remainders, two delay lines, and an `import` of the muscle
 //! library) and the arm with six muscles (a mechanism: muscles along paths, the mass-matrix
 //! solve). Each macro-embedded model steps exactly like the runtime's interpreted
 //! `SparseModel` with `integrate::Rk4` on the same inputs and step (to 1e-12 of each

@@ -98,7 +98,7 @@ fn close(a: f64, b: f64, tol: f64) {
 
 #[test]
 fn binning_equals_exact_cmi_of_a_known_discrete_distribution() {
-    // W ∈ {0, 1, 2}, A ∈ {0, 1}; an arbitrary kernel with every kind of cell.
+    // W ∈ {0, 1, 2}, A ∈ {0, 1}; an arbitrary count table with every kind of entry (0, 1, many).
     let count = vec![
         vec![vec![5, 1, 0], vec![0, 3, 2]],
         vec![vec![2, 2, 2], vec![1, 0, 7]],

@@ -579,7 +579,11 @@ fn an_exactly_singular_implicit_matrix_is_an_error_not_a_panic() {
              array A {{ cell = Grow; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }}"
         );
         let ss = stamp(&text, "A");
-        assert_eq!(ss.nonlinear.kernels.is_empty(), name == "linear", "{name}");
+        assert_eq!(
+            ss.nonlinear.remainders.is_empty(),
+            name == "linear",
+            "{name}"
+        );
         let mut model = SparseModel::new(&ss);
         let mut d = Drive {
             signals: vec![None; ss.inputs.len()],

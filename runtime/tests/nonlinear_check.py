@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cross-check for runtime/tests/nonlinear_examples.rs: the thesis's §5.4.2 non-linear array
 (examples/stiffening.cell), with its right-hand side written out here by hand from the
-physics, not from the compiler's matrices or kernels.
+physics, not from the compiler's matrices or remainders.
 
     nonlinear_check.py F T_ON T_OFF T_END SAMPLES OUT.csv
 

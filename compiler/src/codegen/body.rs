@@ -3,20 +3,20 @@
 //! out by one writer per language ([`super::c`], [`super::rust`]).
 //!
 //! The linear part is straight-line statements or static CSR tables with a loop, or (for
-//! large arrays) one loop per cell variant (planned in `cells`); the nonlinear kernels are
+//! large arrays) one loop per cell variant (planned in `cells`); the nonlinear remainders are
 //! straight-line functions driven by static instance tables. The evaluation order matches
-//! the runtime's (`A x`, then `+ B u`, then the kernels, then the tunable masses' row
+//! the runtime's (`A x`, then `+ B u`, then the remainders, then the tunable masses' row
 //! scales) so results agree to rounding.
 //!
 //! A model with tunable params or delay lines reads them from `p` (an argument of the
 //! derivative and output functions, which the C and Rust models keep in their instance):
-//! kernels read `p[i]` where the runtime reads `Source::Param(i)`, and `p[np + l]` where it
+//! remainders read `p[i]` where the runtime reads `Source::Param(i)`, and `p[np + l]` where it
 //! reads `Source::Delay(l)`.
 //!
 //! A model with a mechanism evaluates its tape first into a local array `mv` (the values of
 //! [`cellarray_kernel::MechLayout`] order: the kinematic nodes' positions and velocities,
-//! which kernels read where the runtime reads `Source::Aux(i)`, the Jacobian, the mass
-//! matrix, the bias, the geometric outputs); kernels add the forces on the kinematic nodes
+//! which remainders read where the runtime reads `Source::Aux(i)`, the Jacobian, the mass
+//! matrix, the bias, the geometric outputs); remainders add the forces on the kinematic nodes
 //! to a local array `fa`; after the mass scales the finish scatters them into the
 //! coordinates' velocity rows, adds the bias and solves `M q̈ = Q + h` by Cholesky in the
 //! arithmetic order of `cellarray_kernel::mechanism::cholesky_solve` (NaN rows on a failed
@@ -49,8 +49,8 @@ impl Strategy {
     /// The rules are measured (BENCHMARKS.md, "Generated code against CasADi"): with
     /// nonlinear cells `cells` executes 0.68–0.74 of `inline`'s instructions per RK4 step at
     /// every size tried (1 to 1,000 cells: one loop per variant with the cell's indices in
-    /// one table row, where `inline` and `csr` dispatch every kernel symbol and scatter
-    /// target through the generic kernel tables) and compiles in about a tenth of the time
+    /// one table row, where `inline` and `csr` dispatch every remainder symbol and scatter
+    /// target through the generic remainder tables) and compiles in about a tenth of the time
     /// at 1,000 cells; for linear models `inline` executes 0.6–0.7 of `cells`' instructions
     /// while small.
     pub fn auto(ss: &StateSpace) -> Strategy {
@@ -70,7 +70,7 @@ impl Strategy {
 /// Whether the per-variant loops can express the model: every cell input has at most one
 /// driving model input, and the structure is present.
 pub fn cells_supported(ss: &StateSpace) -> bool {
-    // tunable params and delay lines are read by the kernels and the mass scales, which the
+    // tunable params and delay lines are read by the remainders and the mass scales, which the
     // loops lack; so are the mechanism's kinematic nodes
     !ss.has_params_or_delays()
         && ss.mechanism.is_empty()
@@ -207,7 +207,7 @@ impl MatVec {
     }
 }
 
-/// How the kernel dispatcher reads one symbol of an instance: the value of `SYM_KIND`.
+/// How the remainder dispatcher reads one symbol of an instance: the value of `SYM_KIND`.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum SymKind {
     /// `x[SYM_IDX]`.
@@ -236,7 +236,7 @@ impl SymKind {
     }
 }
 
-/// Which vector a kernel call adds to: the dispatcher's `which` argument and the value of
+/// Which vector a remainder call adds to: the dispatcher's `which` argument and the value of
 /// `TGT_KIND`.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Which {
@@ -261,31 +261,31 @@ impl Which {
     }
 }
 
-/// The instance tables of the kernel dispatcher, which evaluates every kernel instance and
+/// The instance tables of the remainder dispatcher, which evaluates every remainder instance and
 /// adds its outputs to one [`Which`] vector.
 #[derive(Clone, Debug)]
 pub struct Dispatch {
-    /// `INST_KERNEL`, `SYM_OFF`, `SYM_KIND`, `SYM_IDX`, `COMBO_OFF`, `COMBO_COL`,
+    /// `INST_REMAINDER`, `SYM_OFF`, `SYM_KIND`, `SYM_IDX`, `COMBO_OFF`, `COMBO_COL`,
     /// `COMBO_GAIN`, `OUT_OFF`, `TGT_OFF`, `TGT_KIND`, `TGT_ROW`, `TGT_SCALE`.
     pub tables: Vec<Table>,
     pub instances: usize,
-    pub kernels: usize,
+    pub remainders: usize,
     /// The most symbols an instance has (at least 1).
     pub max_syms: usize,
-    /// The most outputs a kernel has (at least 1).
+    /// The most outputs a remainder has (at least 1).
     pub max_out: usize,
 }
 
 impl Dispatch {
     fn new(ss: &StateSpace) -> Dispatch {
         let nl = &ss.nonlinear;
-        let mut inst_kernel = Vec::new();
+        let mut inst_remainder = Vec::new();
         let (mut sym_off, mut sym_kind, mut sym_idx) = (vec![0usize], Vec::new(), Vec::new());
         let (mut combo_off, mut combo_col, mut combo_gain) = (vec![0usize], Vec::new(), Vec::new());
         let (mut out_off, mut tgt_off) = (vec![0usize], vec![0usize]);
         let (mut tgt_kind, mut tgt_row, mut tgt_scale) = (Vec::new(), Vec::new(), Vec::new());
         for inst in &nl.instances {
-            inst_kernel.push(inst.kernel);
+            inst_remainder.push(inst.remainder);
             for s in &inst.syms {
                 let (kind, idx) = match s {
                     Source::State(j) => (SymKind::State, *j),
@@ -325,11 +325,11 @@ impl Dispatch {
             out_off.push(tgt_off.len() - 1);
         }
         let max_syms = nl.instances.iter().map(|i| i.syms.len()).max();
-        let max_out = nl.kernels.iter().map(|t| t.outputs.len()).max();
+        let max_out = nl.remainders.iter().map(|t| t.outputs.len()).max();
         use Values::{Index, Kind, Real};
         Dispatch {
             tables: vec![
-                Table::new("INST_KERNEL", Index(inst_kernel)),
+                Table::new("INST_REMAINDER", Index(inst_remainder)),
                 Table::new("SYM_OFF", Index(sym_off)),
                 Table::new("SYM_KIND", Kind(sym_kind)),
                 Table::new("SYM_IDX", Index(sym_idx)),
@@ -343,7 +343,7 @@ impl Dispatch {
                 Table::new("TGT_SCALE", Real(tgt_scale)),
             ],
             instances: nl.instances.len(),
-            kernels: nl.kernels.len(),
+            remainders: nl.remainders.len(),
             max_syms: max_syms.unwrap_or(1).max(1),
             max_out: max_out.unwrap_or(1).max(1),
         }
@@ -377,7 +377,7 @@ pub enum CellValue {
 pub enum CellStmt {
     /// `s<sym> = value`.
     Sym { sym: usize, value: CellValue },
-    /// `e<eq> = Σ coef · s<sym>` (0 without terms); `accumulates` when the kernel's outputs
+    /// `e<eq> = Σ coef · s<sym>` (0 without terms); `accumulates` when the remainder's outputs
     /// are added to it.
     Eq {
         eq: usize,
@@ -386,9 +386,9 @@ pub enum CellStmt {
     },
     /// `e<eq> = -e<of>` (the right end's force of a cell whose left one is `e<of>`).
     Neg { eq: usize, of: usize },
-    /// `o = kernel_<kernel>(s0 … s<nsyms - 1>)`, `nout` outputs.
-    Kernel {
-        kernel: usize,
+    /// `o = remainder_<remainder>(s0 … s<nsyms - 1>)`, `nout` outputs.
+    Remainder {
+        remainder: usize,
         nsyms: usize,
         nout: usize,
     },
@@ -484,7 +484,7 @@ pub struct CellLoops {
 pub enum Linear {
     /// `dx = A x`, `dx += B u`.
     Matrices(Box<[MatVec; 2]>),
-    /// Per-variant loops (which evaluate the kernels in place).
+    /// Per-variant loops (which evaluate the remainders in place).
     Cells(CellLoops),
 }
 
@@ -560,9 +560,9 @@ pub struct Body<'a> {
     pub derivative: Linear,
     /// `y = C x`, `y += D u`.
     pub outputs: [MatVec; 2],
-    /// The kernels' tapes, each a straight-line function `kernel_<k>`.
-    pub kernels: &'a [Tape],
-    /// Present when the model has kernel instances.
+    /// The remainders' tapes, each a straight-line function `remainder_<k>`.
+    pub remainders: &'a [Tape],
+    /// Present when the model has remainder instances.
     pub dispatch: Option<Dispatch>,
     /// The tunable inverse masses (a tape `inv_mass` of the params) and the velocity rows
     /// each scales.
@@ -598,7 +598,7 @@ impl<'a> Body<'a> {
         Body {
             derivative,
             outputs,
-            kernels: if nl.is_empty() { &[] } else { &nl.kernels },
+            remainders: if nl.is_empty() { &[] } else { &nl.remainders },
             dispatch: (!nl.is_empty()).then(|| Dispatch::new(ss)),
             mass_scales: (!ms.is_empty()).then_some((&ms.tape, &ms.rows[..])),
             reads_p: ss.has_params_or_delays(),
@@ -608,7 +608,7 @@ impl<'a> Body<'a> {
     }
 
     /// Whether the derivative calls the dispatcher (the per-variant loops evaluate each
-    /// cell's kernel in place).
+    /// cell's remainder in place).
     pub fn derivative_dispatches(&self) -> bool {
         self.dispatch.is_some() && matches!(self.derivative, Linear::Matrices(_))
     }

@@ -75,7 +75,7 @@ pub fn data(
         "p_arg": if ss.has_params_or_delays() { "m->p, " } else { "" },
         "x0": if ss.x0.is_empty() { "0.0".to_string() } else { ss.x0.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", ") },
         "tables": b.tables,
-        "kernels": b.kernels,
+        "remainders": b.remainders,
         "derivatives": b.derivatives.trim_end(),
         "outputs": b.outputs.trim_end(),
         "which_delay": Which::Delay.code(),
@@ -103,8 +103,8 @@ pub fn emit(ss: &StateSpace, opts: &Options, strategy: Strategy) -> Vec<(String,
 pub(crate) struct Text {
     /// File-scope tables.
     pub tables: String,
-    /// The kernel functions, the dispatcher and the inverse masses.
-    pub kernels: String,
+    /// The remainder functions, the dispatcher and the inverse masses.
+    pub remainders: String,
     pub derivatives: String,
     pub outputs: String,
 }
@@ -150,16 +150,16 @@ impl Writer {
                 self.matvec(m)
             })
             .collect();
-        let mut kernels = String::new();
+        let mut remainders = String::new();
         if let Some(d) = &b.dispatch {
-            for (k, tape) in b.kernels.iter().enumerate() {
-                kernels.push_str(&self.tape_fn(&format!("{}kernel_{k}", self.prefix), tape));
+            for (k, tape) in b.remainders.iter().enumerate() {
+                remainders.push_str(&self.tape_fn(&format!("{}remainder_{k}", self.prefix), tape));
             }
             tables.push_str(&self.tables(&d.tables));
             let mech = b.mechanism.is_some();
             let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, "");
-            kernels.push_str(&render(
-                include_str!("../../templates/c/kernels.c.hbs"),
+            remainders.push_str(&render(
+                include_str!("../../templates/c/remainders.c.hbs"),
                 &data,
             ));
             let args = if mech { "mv, fa, " } else { "" };
@@ -178,7 +178,7 @@ impl Writer {
         }
         if let Some((tape, rows)) = b.mass_scales {
             // velocity rows of nodes with a tunable mass: the forces times 1/mass(p)
-            kernels.push_str(&self.tape_fn(&format!("{}inv_mass", self.prefix), tape));
+            remainders.push_str(&self.tape_fn(&format!("{}inv_mass", self.prefix), tape));
             deriv.push_str(&format!(
                 "    {{\n        double im[{}];\n        {}inv_mass(p, im);\n",
                 rows.len(),
@@ -190,8 +190,8 @@ impl Writer {
             deriv.push_str("    }\n");
         }
         if let Some(m) = &b.mechanism {
-            kernels.push_str(&self.mechanism_fns(m, b.reads_p));
-            // the tape at x first (kinematic nodes for the kernels), the finish last
+            remainders.push_str(&self.mechanism_fns(m, b.reads_p));
+            // the tape at x first (kinematic nodes for the remainders), the finish last
             let p = if b.reads_p { "p, " } else { "" };
             let start = format!(
                 "    double mv[{}];\n    double fa[{}] = {{ 0.0 }};\n    {}mechanism({p}x, mv);\n",
@@ -218,7 +218,7 @@ impl Writer {
         };
         Text {
             tables,
-            kernels,
+            remainders,
             // a model without states (or without outputs) writes nothing into dx (y)
             derivatives: format!("{unused}    (void)dx;\n{deriv}"),
             outputs: format!("{unused}    (void)y;\n{outs}"),
@@ -303,14 +303,14 @@ impl Writer {
                         format!("{ind}double e{eq} = {};\n", text::affine(terms))
                     }
                     CellStmt::Neg { eq, of } => format!("{ind}double e{eq} = -e{of};\n"),
-                    CellStmt::Kernel {
-                        kernel,
+                    CellStmt::Remainder {
+                        remainder,
                         nsyms,
                         nout,
                     } => {
                         let syms: Vec<String> = (0..*nsyms).map(|k| format!("s{k}")).collect();
                         format!(
-                            "{ind}const double sv[{nsyms}] = {{ {} }};\n{ind}double o[{nout}];\n{ind}{}kernel_{kernel}(sv, o);\n",
+                            "{ind}const double sv[{nsyms}] = {{ {} }};\n{ind}double o[{nout}];\n{ind}{}remainder_{remainder}(sv, o);\n",
                             syms.join(", "),
                             self.prefix
                         )

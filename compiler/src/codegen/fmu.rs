@@ -1,7 +1,7 @@
 //! The FMI 2.0 source FMU target: `modelDescription.xml` and one C source (the model of
 //! the C target plus the `fmi2…` functions for Model Exchange and Co-Simulation), zipped.
 //! Variables keep the model's names; the `ModelStructure` dependencies come from the
-//! stamped sparsity (A/B, C/D and the kernels' reads).
+//! stamped sparsity (A/B, C/D and the remainders' reads).
 
 use std::io::Write;
 

@@ -1,6 +1,6 @@
 //! Code generation: a stamped model → flat, allocation-free Rust, C, or an FMI 2.0 source
 //! FMU. Handlebars templates under `compiler/templates/` give each file its shape; the numeric body
-//! (matrix products, kernels) is planned once by [`body`], in no language, and written out
+//! (matrix products, remainders) is planned once by [`body`], in no language, and written out
 //! by [`c`] and [`rust`] (the FMU reuses the C writer). Output is deterministic: the same
 //! model gives the same bytes. The FMU writer (and its zip) comes with the `fmu` feature.
 

@@ -59,14 +59,14 @@ pub fn emit_with_runtime(
     runtime: &str,
 ) -> String {
     let ty = type_name(ss);
-    let kprefix = format!("__{}_", ty.to_lowercase());
+    let fprefix = format!("__{}_", ty.to_lowercase());
     let plan = Body::plan(ss, strategy);
-    let b = Writer::new(&kprefix).body(&plan);
+    let b = Writer::new(&fprefix).body(&plan);
     // the delay lines' inputs may read the kinematic nodes: evaluate the mechanism first
     let (delay_mech, mech_args) = match &plan.mechanism {
         Some(m) => (
             format!(
-                "let mut mv = [0.0f64; {}];\n        let mut fa = [0.0f64; {}];\n        {kprefix}mechanism(&self.p, x, &mut mv);\n        ",
+                "let mut mv = [0.0f64; {}];\n        let mut fa = [0.0f64; {}];\n        {fprefix}mechanism(&self.p, x, &mut mv);\n        ",
                 m.values, m.forces
             ),
             "&mv, &mut fa, ",
@@ -135,7 +135,7 @@ pub fn emit_with_runtime(
         "nd": nd,
         "npd": ss.n_params_and_delays(),
         "tau": ss.delays.iter().map(|v| num(*v)).collect::<Vec<_>>().join(", "),
-        "kprefix": kprefix,
+        "fprefix": fprefix,
         "param_names": names(&param_names),
         "param_defaults": ss.params.iter().map(|p| num(p.1)).collect::<Vec<_>>().join(", "),
         "p_decl": if has_p { "p: &[f64], " } else { "" },
@@ -153,7 +153,7 @@ pub fn emit_with_runtime(
         "derivatives": indent(&b.derivatives, "    "),
         "outputs": indent(&b.outputs, "    "),
         "accessors": accessors,
-        "kernels": b.kernels,
+        "remainders": b.remainders,
         "which_delay": Which::Delay.code(),
         "delay_times": delay_times(ss),
     });
@@ -167,8 +167,8 @@ pub fn emit_with_runtime(
 
 /// The Rust text of a planned body.
 struct Text {
-    /// The kernel functions, the dispatcher and the inverse masses.
-    kernels: String,
+    /// The remainder functions, the dispatcher and the inverse masses.
+    remainders: String,
     derivatives: String,
     outputs: String,
 }
@@ -196,16 +196,16 @@ impl Writer {
             Linear::Cells(loops) => self.cell_loops(loops),
         };
         let mut outs: String = b.outputs.iter().map(|m| self.matvec(m)).collect();
-        let mut kernels = String::new();
+        let mut remainders = String::new();
         if let Some(d) = &b.dispatch {
-            for (k, tape) in b.kernels.iter().enumerate() {
-                kernels.push_str(&self.tape_fn(&format!("{}kernel_{k}", self.prefix), tape));
+            for (k, tape) in b.remainders.iter().enumerate() {
+                remainders.push_str(&self.tape_fn(&format!("{}remainder_{k}", self.prefix), tape));
             }
             let tables = indent_lines(&self.tables(&d.tables), IND);
             let mech = b.mechanism.is_some();
             let data = text::dispatch_data(d, &self.prefix, &self.upper, b.reads_p, mech, &tables);
-            kernels.push_str(&render(
-                include_str!("../../templates/rust/kernels.rs.hbs"),
+            remainders.push_str(&render(
+                include_str!("../../templates/rust/remainders.rs.hbs"),
                 &data,
             ));
             let args = if mech { "&mv, &mut fa, " } else { "" };
@@ -224,7 +224,7 @@ impl Writer {
         }
         if let Some((tape, rows)) = b.mass_scales {
             // velocity rows of nodes with a tunable mass: the forces times 1/mass(p)
-            kernels.push_str(&self.tape_fn(&format!("{}inv_mass", self.prefix), tape));
+            remainders.push_str(&self.tape_fn(&format!("{}inv_mass", self.prefix), tape));
             deriv.push_str(&format!(
                 "    let mut im = [0.0f64; {}];\n    {}inv_mass(p, &mut im);\n",
                 rows.len(),
@@ -235,14 +235,14 @@ impl Writer {
             }
         }
         if let Some(m) = &b.mechanism {
-            kernels.push_str(&self.mechanism_fns(m, b.reads_p));
-            // the tape at x first (kinematic nodes for the kernels), the finish last
+            remainders.push_str(&self.mechanism_fns(m, b.reads_p));
+            // the tape at x first (kinematic nodes for the remainders), the finish last
             let p = if b.reads_p { "p, " } else { "" };
             let mv = format!(
                 "    let mut mv = [0.0f64; {}];\n    {}mechanism({p}x, &mut mv);\n",
                 m.values, self.prefix
             );
-            // the kernels add to the forces; without kernels they stay 0
+            // the remainders add to the forces; without remainders they stay 0
             let fa_mut = if b.dispatch.is_some() { "mut " } else { "" };
             let fa = format!("    let {fa_mut}fa = [0.0f64; {}];\n", m.forces);
             deriv = format!(
@@ -262,7 +262,7 @@ impl Writer {
             "    let _ = (t, &x, &u);\n"
         };
         Text {
-            kernels,
+            remainders,
             // a model without states (or without outputs) writes nothing into dx (y)
             derivatives: format!("{unused}    let _ = &dx;\n{deriv}"),
             outputs: format!("{unused}    let _ = &y;\n{outs}"),
@@ -347,14 +347,14 @@ impl Writer {
                         format!("{ind}let {m}e{eq}: f64 = {};\n", text::affine(terms))
                     }
                     CellStmt::Neg { eq, of } => format!("{ind}let e{eq}: f64 = -e{of};\n"),
-                    CellStmt::Kernel {
-                        kernel,
+                    CellStmt::Remainder {
+                        remainder,
                         nsyms,
                         nout,
                     } => {
                         let syms: Vec<String> = (0..*nsyms).map(|k| format!("s{k}")).collect();
                         format!(
-                            "{ind}let sv: [f64; {nsyms}] = [{}];\n{ind}let mut o = [0.0f64; {nout}];\n{ind}{}kernel_{kernel}(&sv, &mut o);\n",
+                            "{ind}let sv: [f64; {nsyms}] = [{}];\n{ind}let mut o = [0.0f64; {nout}];\n{ind}{}remainder_{remainder}(&sv, &mut o);\n",
                             syms.join(", "),
                             self.prefix
                         )
@@ -400,7 +400,7 @@ impl Writer {
 
     /// The mechanism's functions: its tape `<prefix>mechanism(p, x, mv)` and the finish
     /// `<prefix>mech_finish(mv, fa, dx)`, which solves with the runtime's
-    /// `cholesky_solve` (the kernel's, as the runtime runs it).
+    /// `cholesky_solve` (`cellarray_kernel`'s, as the runtime runs it).
     fn mechanism_fns(&self, m: &MechPlan, reads_p: bool) -> String {
         let pre = &self.prefix;
         let nx = m.nx;

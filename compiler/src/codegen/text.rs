@@ -161,18 +161,18 @@ pub fn cell_stmt(s: &CellStmt, upper: &str, ind: &str, g: &Group) -> Option<Stri
     })
 }
 
-/// The call of the kernel dispatcher that adds to `out`; `mech` is the language's spelling
+/// The call of the remainder dispatcher that adds to `out`; `mech` is the language's spelling
 /// of the mechanism's arguments (`mv, fa, `), empty without one.
 pub fn dispatch_call(prefix: &str, reads_p: bool, mech: &str, out: Vector, which: Which) -> String {
     let p = if reads_p { "p, " } else { "" };
     format!(
-        "    {prefix}kernels({p}t, x, u, {mech}{}, {});\n",
+        "    {prefix}remainders({p}t, x, u, {mech}{}, {});\n",
         out.name(),
         which.code()
     )
 }
 
-/// The template data of the kernel dispatcher.
+/// The template data of the remainder dispatcher.
 pub fn dispatch_data(
     d: &Dispatch,
     prefix: &str,
@@ -192,7 +192,7 @@ pub fn dispatch_data(
         "instances": d.instances,
         "max_syms": d.max_syms,
         "max_out": d.max_out,
-        "kernels": (0..d.kernels).collect::<Vec<_>>(),
+        "remainders": (0..d.remainders).collect::<Vec<_>>(),
         "state": SymKind::State.code(),
         "inputs": SymKind::Inputs.code(),
         "time": SymKind::Time.code(),
@@ -223,7 +223,7 @@ pub fn mech_scatter(m: &MechPlan, ind: &str) -> String {
         .collect()
 }
 
-/// The outputs a mechanism adds after the kernels': geometric outputs, then moments.
+/// The outputs a mechanism adds after the remainders': geometric outputs, then moments.
 pub fn mech_outputs(m: &MechPlan, ind: &str) -> String {
     let mut s: String = m
         .outputs

@@ -1,10 +1,10 @@
 //! One cell variant's equations in symbolic form, split into constant coefficients (stamped)
-//! and a nonlinear remainder (a kernel).
+//! and a nonlinear remainder (a tape).
 //!
 //! Local symbols of a cell are numbered as in [`cellarray_kernel::symbols`]: the ends, `t`,
 //! its states, its inputs, then the tunable params of the model it reads, then its delay
 //! lines. Equations: 0 `E_L`, 1 `E_R`, then `dw_q/dt` for each state. A tunable param is a symbol like the others but not one the
-//! affine split takes coefficients on: a term it multiplies stays in the kernel.
+//! affine split takes coefficients on: a term it multiplies stays in the remainder.
 
 use std::collections::HashMap;
 
@@ -23,12 +23,12 @@ pub struct CellEquations {
     /// Affine part of each equation (`E_L`, `E_R`, `der` of each state).
     pub eqs: Vec<Affine>,
     /// The nonlinear remainders, when any: a tape and, per tape output, its equation.
-    pub kernel: Option<(Tape, Vec<usize>)>,
+    pub remainder: Option<(Tape, Vec<usize>)>,
     /// The model params the cell reads: local symbol `input_sym(inputs) + k` is param
     /// `params[k]`.
     pub params: Vec<usize>,
     /// The delay time of each `delay(…)` in the cell (at the params' defaults): local
-    /// symbol `input_sym(inputs) + params.len() + d` reads line d, and the kernel output
+    /// symbol `input_sym(inputs) + params.len() + d` reads line d, and the remainder output
     /// whose equation index is `2 + states + d` is its input.
     pub delays: Vec<f64>,
     /// Per delay line, its time as an expression over the model's tunable params when it
@@ -56,7 +56,7 @@ impl CellEquations {
 /// that depend on the model's tunable params (expressions over them, see
 /// [`crate::ir::CellVariant::tunable`]); they stay symbolic. A `kinematic` cell (one on a
 /// mechanism's kinematic node, whose position is not a state) has no affine part: all of
-/// every equation is kernel.
+/// every equation is remainder.
 pub fn cell_equations(
     pool: &mut Pool,
     ct: &CellType,
@@ -137,12 +137,12 @@ pub fn cell_equations(
         roots.push(line.input);
         which.push(2 + q + d);
     }
-    let kernel = (!roots.is_empty()).then(|| (pool.tape(&roots), which));
+    let remainder = (!roots.is_empty()).then(|| (pool.tape(&roots), which));
     CellEquations {
         states: q,
         inputs: ct.inputs.len(),
         eqs,
-        kernel,
+        remainder,
         params: used,
         delays: delays.iter().map(|d| d.tau).collect(),
         delay_tunable: delays.into_iter().map(|d| d.tunable).collect(),

@@ -10,7 +10,7 @@
 //! cell state's own equation, and the outputs. Cost O(nnz); no dense intermediate.
 //!
 //! Tunable params stay symbols: a term whose coefficient depends on one goes to the cell's
-//! kernel, which reads the param ([`Source::Param`]); a node whose mass depends on one has
+//! remainder, which reads the param ([`Source::Param`]); a node whose mass depends on one has
 //! its forces stamped unscaled and its velocity row scaled at run time ([`ParamTape`]).
 
 mod equations;
@@ -19,7 +19,7 @@ mod mechanics;
 
 use cellarray_kernel::{CellInfo, Local, LocalSymbols, NodeInfo, Slot, Structure, VariantInfo};
 pub use cellarray_kernel::{
-    KernelInstance, Linearized, Nonlinear, ParamTape, Source, Sparse, StateSpace, Target,
+    Linearized, Nonlinear, ParamTape, RemainderInstance, Source, Sparse, StateSpace, Target,
 };
 pub use equations::{cell_equations, CellEquations};
 
@@ -84,7 +84,7 @@ fn stamp_flat(model: &Module, name: &str, flat: Flat) -> Result<StateSpace, Stam
         pool: Pool::new(),
         cache: HashMap::new(),
         eqs: Vec::new(),
-        kernel_of: Vec::new(),
+        remainder_of: Vec::new(),
         nonlinear: Nonlinear::default(),
         t: Triplets::default(),
         structure: structure(&flat),
@@ -196,8 +196,8 @@ struct Stamper<'m, 'f> {
     /// The equations of each (cell type, param values, tunables) seen, by index in `eqs`.
     cache: HashMap<(CellTypeId, Vec<u64>, String), usize>,
     eqs: Vec<CellEquations>,
-    /// The kernel of each entry of `eqs`, if it has one.
-    kernel_of: Vec<Option<usize>>,
+    /// The remainder of each entry of `eqs`, if it has one.
+    remainder_of: Vec<Option<usize>>,
     nonlinear: Nonlinear,
     t: Triplets,
     structure: Structure,
@@ -236,7 +236,7 @@ impl Stamper<'_, '_> {
     /// The index in `eqs` of the equations of primitive cell `p`, derived once per variant.
     fn equations_of(&mut self, p: &Prim) -> Result<usize, StampError> {
         let v = &p.variant;
-        // a cell on a kinematic node reads and drives it through its kernel only
+        // a cell on a kinematic node reads and drives it through its remainder only
         let kinematic =
             self.flat.nodes[p.left].aux().is_some() || self.flat.nodes[p.right].aux().is_some();
         let key = (
@@ -276,7 +276,7 @@ impl Stamper<'_, '_> {
         }
         // a constant of the nonlinear part that is not finite (a param folded into `1/p`,
         // `exp(p)`, … in a branch not taken at the initial state) has no value in any target
-        let bad_const = e.kernel.as_ref().and_then(|(tape, which)| {
+        let bad_const = e.remainder.as_ref().and_then(|(tape, which)| {
             let (c, k) = non_finite_constant(tape)?;
             Some((
                 c,
@@ -304,19 +304,22 @@ impl Stamper<'_, '_> {
                 diagnostic: Some(Box::new(diagnostic)),
             });
         }
-        let kidx = e.kernel.as_ref().map(|(tape, _)| {
-            self.nonlinear.kernels.push(tape.clone());
-            self.nonlinear.kernels.len() - 1
+        let ridx = e.remainder.as_ref().map(|(tape, _)| {
+            self.nonlinear.remainders.push(tape.clone());
+            self.nonlinear.remainders.len() - 1
         });
-        self.kernel_of.push(kidx);
+        self.remainder_of.push(ridx);
         self.structure.variants.push(VariantInfo {
             states: e.states,
             inputs: e.inputs,
             eqs: e.eqs.iter().map(|a| a.coefs.clone()).collect(),
-            kernel: kidx.map(|k| {
+            remainder: ridx.map(|k| {
                 (
                     k,
-                    e.kernel.as_ref().map(|x| x.1.clone()).unwrap_or_default(),
+                    e.remainder
+                        .as_ref()
+                        .map(|x| x.1.clone())
+                        .unwrap_or_default(),
                 )
             }),
         });
@@ -326,7 +329,7 @@ impl Stamper<'_, '_> {
     }
 
     /// Stamp primitive cell `pi`: its affine part into the triplets, its nonlinear part as a
-    /// kernel instance, its delay lines.
+    /// remainder instance, its delay lines.
     fn prim(&mut self, pi: usize, p: &Prim) -> Result<(), StampError> {
         let delay_base = self.delays.len();
         let ei = self.equations_of(p)?;
@@ -348,9 +351,9 @@ impl Stamper<'_, '_> {
             n_aux: self.flat.aux.len(),
         };
         self.t.scatter(e, &rows, &sources);
-        if let (Some(kernel), Some((_, which))) = (self.kernel_of[ei], &e.kernel) {
+        if let (Some(remainder), Some((_, which))) = (self.remainder_of[ei], &e.remainder) {
             let instance =
-                kernel_instance(self.model, self.flat, pi, kernel, which, &rows, &sources);
+                remainder_instance(self.model, self.flat, pi, remainder, which, &rows, &sources);
             self.nonlinear.instances.push(instance);
         }
         for (&tau, tunable) in e.delays.iter().zip(&e.delay_tunable) {
@@ -483,20 +486,20 @@ impl Sources<'_> {
     }
 }
 
-/// The kernel instance of primitive cell `pi`: the sources of its symbols and the targets of
-/// the kernel outputs `which`.
-fn kernel_instance(
+/// The remainder instance of primitive cell `pi`: the sources of its symbols and the targets of
+/// the remainder outputs `which`.
+fn remainder_instance(
     model: &Module,
     flat: &Flat,
     pi: usize,
-    kernel: usize,
+    remainder: usize,
     which: &[usize],
     rows: &[Vec<(Target, f64)>],
     sources: &Sources,
-) -> KernelInstance {
+) -> RemainderInstance {
     let (e, p) = (sources.e, sources.p);
     let nsyms = e.symbols().len();
-    // a delay line's input is a kernel output of its own (equation 2 + states + d)
+    // a delay line's input is a remainder output of its own (equation 2 + states + d)
     let target_of = |k: usize| -> Vec<(Target, f64)> {
         if k < rows.len() {
             rows[k].clone()
@@ -506,8 +509,8 @@ fn kernel_instance(
     };
     let ct = &model.cells[p.variant.cell_type];
     let states: Vec<&str> = p.states.iter().map(|&s| flat.states[s].as_str()).collect();
-    KernelInstance {
-        kernel,
+    RemainderInstance {
+        remainder,
         syms: (0..nsyms as u32).map(|s| sources.of(s)).collect(),
         targets: which.iter().map(|&k| target_of(k)).collect(),
         label: if states.is_empty() {
@@ -747,7 +750,7 @@ fn overflowed_sum(
     })
 }
 
-/// The primitive cell whose kernel instance is labelled `label` (a message's "cell 3 (…)").
+/// The primitive cell whose remainder instance is labelled `label` (a message's "cell 3 (…)").
 fn instance_prim<'f, 'm>(
     ss: &StateSpace,
     prims: &'f [Prim<'m>],
@@ -758,7 +761,7 @@ fn instance_prim<'f, 'm>(
         .structure
         .variants
         .iter()
-        .position(|v| v.kernel.as_ref().map(|k| k.0) == Some(inst.kernel))?;
+        .position(|v| v.remainder.as_ref().map(|k| k.0) == Some(inst.remainder))?;
     let pi = ss
         .structure
         .cells

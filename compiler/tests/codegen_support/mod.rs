@@ -85,7 +85,7 @@ pub fn big1000() -> StateSpace {
 }
 
 /// The constant inputs every test drives a model with: control inputs cycle through
-/// 0.8, -0.5, 1.2, 0.3 (both signs, so `max`/`min` kernels take both branches); a right end
+/// 0.8, -0.5, 1.2, 0.3 (both signs, so `max`/`min` remainders take both branches); a right end
 /// `zR` is held displaced by 0.2 mm; every other prescribed input stays 0.
 pub fn constant_inputs(ss: &StateSpace) -> Vec<f64> {
     let first = ss.inputs.len() - ss.n_controls;

@@ -99,14 +99,14 @@ impl Network {
         let mut constants = vec![Vec::new(); st.variants.len()];
         let mut nonlinear = vec![false; st.variants.len()];
         for (v, info) in st.variants.iter().enumerate() {
-            let Some((k, which)) = &info.kernel else {
+            let Some((k, which)) = &info.remainder else {
                 continue;
             };
             let tape = ss
                 .nonlinear
-                .kernels
+                .remainders
                 .get(*k)
-                .ok_or_else(|| AnalysisError::NotAnArray("a kernel is missing".into()))?;
+                .ok_or_else(|| AnalysisError::NotAnArray("a remainder is missing".into()))?;
             if tape.symbols().is_empty() {
                 let mut work = vec![0.0; tape.slots()];
                 tape.eval(&|_| 0.0, &mut work);

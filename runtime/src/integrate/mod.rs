@@ -3,7 +3,7 @@
 //! nonlinear ones; with the runtime's `implicit` feature). Each owns its buffers, sized at
 //! construction: a step allocates nothing.
 
-// Numerical kernels walk several arrays with one index: the index loop is the clear form.
+// Numerical loops walk several arrays with one index: the index loop is the clear form.
 #![allow(clippy::needless_range_loop)]
 
 mod dopri5;

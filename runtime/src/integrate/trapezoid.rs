@@ -8,7 +8,7 @@ use crate::{Csr, Model};
 /// its own advice (another step, another method) in its own terms.
 #[derive(Clone, Debug, PartialEq)]
 pub enum TrapezoidError {
-    /// The model has nonlinear kernels (those run under [`super::NewtonTrapezoid`]).
+    /// The model has nonlinear remainders (those run under [`super::NewtonTrapezoid`]).
     Nonlinear,
     /// `I − h/2·A` is singular for this step.
     Singular,

@@ -277,7 +277,7 @@ fn state_space_section(s: &mut String, ss: &StateSpace, what: &str) {
     if !ss.nonlinear.is_empty() {
         let _ = writeln!(
             s,
-            "<p>{} cell{} with nonlinear remainders (kernels, not part of the matrices).</p>",
+            "<p>{} cell{} with nonlinear remainders (not part of the matrices).</p>",
             ss.nonlinear.instances.len(),
             if ss.nonlinear.instances.len() == 1 {
                 ""

@@ -103,15 +103,15 @@ fn group(ss: &StateSpace, gi: usize, sig: &Signature, cells: &[usize]) -> Option
     if !(0..var.eqs.len()).any(|k| plan.needed(k)) {
         return None;
     }
-    let kernel_needed = var
-        .kernel
+    let remainder_needed = var
+        .remainder
         .as_ref()
         .is_some_and(|(_, w)| w.iter().any(|&k| plan.needed(k)));
-    let used = plan.used(kernel_needed);
+    let used = plan.used(remainder_needed);
     plan.read_ends(reads, &used);
     let state_cols = plan.read_states(&used);
     plan.read_inputs(ins, &used);
-    plan.equations(kernel_needed);
+    plan.equations(remainder_needed);
     plan.forces();
     Some(plan.finish(&state_cols))
 }
@@ -145,9 +145,9 @@ impl GroupPlan<'_> {
         self.cols.len() - 1
     }
 
-    /// Which local symbols the needed equations (and the kernel, if needed: all) read.
-    fn used(&self, kernel_needed: bool) -> Vec<bool> {
-        let mut used = vec![kernel_needed; self.var.symbols().len()];
+    /// Which local symbols the needed equations (and the remainder, if needed: all) read.
+    fn used(&self, remainder_needed: bool) -> Vec<bool> {
+        let mut used = vec![remainder_needed; self.var.symbols().len()];
         for (k, eq) in self.var.eqs.iter().enumerate() {
             if self.needed(k) {
                 for &(sym, _) in eq {
@@ -259,10 +259,11 @@ impl GroupPlan<'_> {
     }
 
     /// The needed equations (the right end's force as the left's negated when it is), then
-    /// the kernel and the outputs it adds.
-    fn equations(&mut self, kernel_needed: bool) {
+    /// the remainder and the outputs it adds.
+    fn equations(&mut self, remainder_needed: bool) {
         let var = self.var;
-        let kernel_outputs = |k: usize| var.kernel.as_ref().is_some_and(|(_, w)| w.contains(&k));
+        let remainder_outputs =
+            |k: usize| var.remainder.as_ref().is_some_and(|(_, w)| w.contains(&k));
         // the force on the right end is the left's negated (a cell's tension pulls both ends):
         // computed once, `e1 = -e0`, the same value to the bit (rounding is symmetric)
         let negated = |a: &[(u32, f64)], b: &[(u32, f64)]| {
@@ -271,8 +272,8 @@ impl GroupPlan<'_> {
         let tension_once = var.eqs.len() > 1
             && self.needed(0)
             && self.needed(1)
-            && !kernel_outputs(0)
-            && !kernel_outputs(1)
+            && !remainder_outputs(0)
+            && !remainder_outputs(1)
             && !var.eqs[0].is_empty()
             && negated(&var.eqs[0], &var.eqs[1]);
         for (k, eq) in var.eqs.iter().enumerate() {
@@ -282,13 +283,13 @@ impl GroupPlan<'_> {
                 self.body.push(CellStmt::Eq {
                     eq: k,
                     terms: eq.clone(),
-                    accumulates: kernel_outputs(k),
+                    accumulates: remainder_outputs(k),
                 });
             }
         }
-        if let Some((kernel, which)) = var.kernel.as_ref().filter(|_| kernel_needed) {
-            self.body.push(CellStmt::Kernel {
-                kernel: *kernel,
+        if let Some((remainder, which)) = var.remainder.as_ref().filter(|_| remainder_needed) {
+            self.body.push(CellStmt::Remainder {
+                remainder: *remainder,
                 nsyms: var.symbols().len(),
                 nout: which.len().max(1),
             });

@@ -2,7 +2,7 @@
 #include "arm.h"
 #include <math.h>
 
-static const int ARM_INST_KERNEL[2] = {
+static const int ARM_INST_REMAINDER[2] = {
     0, 1
 };
 static const int ARM_SYM_OFF[3] = {
@@ -44,7 +44,7 @@ const char *const arm_input_names[1] = { "tendon.a" };
 const char *const arm_output_names[8] = { "elbow_angle", "len", "arm", "ix", "tendon.force", "spring.moment", "tendon.moment", "elbow.moment" };
 
 static const double arm_x0[5] = { 0.4, 1.2, 0.5, -0.8, 0.1 };
-static void arm_kernel_0(const double *s, double *o)
+static void arm_remainder_0(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -54,7 +54,7 @@ static void arm_kernel_0(const double *s, double *o)
     o[0] = v2;
     o[1] = v3;
 }
-static void arm_kernel_1(const double *s, double *o)
+static void arm_remainder_1(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -77,10 +77,10 @@ static void arm_kernel_1(const double *s, double *o)
     o[1] = v13;
     o[2] = v15;
 }
-/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+/* Add the remainders' contributions: to dx (which = 0), to y (which = 1), or to the
    delay lines' inputs (which = 2). They read the kinematic nodes from mv (the mechanism's
    values) and add the forces on them to fa, whatever which is. */
-static void arm_kernels(double t, const double *x, const double *u, const double *mv, double *fa, double *out, int which)
+static void arm_remainders(double t, const double *x, const double *u, const double *mv, double *fa, double *out, int which)
 {
     double s[7], o[3];
     int i, j, c, k, g;
@@ -98,9 +98,9 @@ static void arm_kernels(double t, const double *x, const double *u, const double
             }
             s[j - ARM_SYM_OFF[i]] = v;
         }
-        switch (ARM_INST_KERNEL[i]) {
-        case 0: arm_kernel_0(s, o); break;
-        case 1: arm_kernel_1(s, o); break;
+        switch (ARM_INST_REMAINDER[i]) {
+        case 0: arm_remainder_0(s, o); break;
+        case 1: arm_remainder_1(s, o); break;
         default: break;
         }
         for (k = ARM_OUT_OFF[i]; k < ARM_OUT_OFF[i + 1]; k++) {
@@ -350,7 +350,7 @@ void arm_derivatives(double t, const double *x, const double *u, double *dx)
     dx[2] = -0.08 * x[2];
     dx[3] = -0.05 * x[3];
     dx[4] = 0.0;
-    arm_kernels(t, x, u, mv, fa, dx, 0);
+    arm_remainders(t, x, u, mv, fa, dx, 0);
     arm_mech_finish(mv, fa, dx);
 }
 
@@ -371,7 +371,7 @@ void arm_outputs(double t, const double *x, const double *u, double *y)
     y[5] = 0.0;
     y[6] = 0.0;
     y[7] = -0.05 * x[3];
-    arm_kernels(t, x, u, mv, fa, y, 1);
+    arm_remainders(t, x, u, mv, fa, y, 1);
     y[1] += mv[13];
     y[2] += mv[14];
     y[3] += mv[15];

@@ -54,7 +54,7 @@ impl Arm {
         dx[2] = -0.08 * x[2];
         dx[3] = -0.05 * x[3];
         dx[4] = 0.0;
-        __arm_kernels(t, x, u, &mv, &mut fa, dx, 0);
+        __arm_remainders(t, x, u, &mv, &mut fa, dx, 0);
         __arm_mech_finish(&mv, &fa, dx);
     }
 
@@ -73,7 +73,7 @@ impl Arm {
         y[5] = 0.0;
         y[6] = 0.0;
         y[7] = -0.05 * x[3];
-        __arm_kernels(t, x, u, &mv, &mut fa, y, 1);
+        __arm_remainders(t, x, u, &mv, &mut fa, y, 1);
         y[1] += mv[13];
         y[2] += mv[14];
         y[3] += mv[15];
@@ -255,7 +255,7 @@ impl ::cellarray::__private::Model for Arm {
     }
 }
 #[allow(clippy::all, unused_parens)]
-fn __arm_kernel_0(s: &[f64], o: &mut [f64]) {
+fn __arm_remainder_0(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[1];
     let v1: f64 = s[0];
@@ -265,7 +265,7 @@ fn __arm_kernel_0(s: &[f64], o: &mut [f64]) {
     o[1] = v3;
 }
 #[allow(clippy::all, unused_parens)]
-fn __arm_kernel_1(s: &[f64], o: &mut [f64]) {
+fn __arm_remainder_1(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[1];
     let v1: f64 = s[0];
@@ -287,12 +287,12 @@ fn __arm_kernel_1(s: &[f64], o: &mut [f64]) {
     o[1] = v13;
     o[2] = v15;
 }
-/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// Add the remainders' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
 /// delay lines' inputs (`which` = 2). They read the kinematic nodes from `mv` (the
 /// mechanism's values) and add the forces on them to `fa`, whatever `which` is.
 #[allow(clippy::all)]
-fn __arm_kernels(t: f64, x: &[f64], u: &[f64], mv: &[f64], fa: &mut [f64], out: &mut [f64], which: u8) {
-    static __ARM_INST_KERNEL: [usize; 2] = [
+fn __arm_remainders(t: f64, x: &[f64], u: &[f64], mv: &[f64], fa: &mut [f64], out: &mut [f64], which: u8) {
+    static __ARM_INST_REMAINDER: [usize; 2] = [
         0, 1
     ];
     static __ARM_SYM_OFF: [usize; 3] = [
@@ -347,9 +347,9 @@ fn __arm_kernels(t: f64, x: &[f64], u: &[f64], mv: &[f64], fa: &mut [f64], out: 
             };
             s[j - __ARM_SYM_OFF[i]] = v;
         }
-        match __ARM_INST_KERNEL[i] {
-            0 => __arm_kernel_0(&s, &mut o),
-            1 => __arm_kernel_1(&s, &mut o),
+        match __ARM_INST_REMAINDER[i] {
+            0 => __arm_remainder_0(&s, &mut o),
+            1 => __arm_remainder_1(&s, &mut o),
             _ => {}
         }
         for k in __ARM_OUT_OFF[i]..__ARM_OUT_OFF[i + 1] {

@@ -35,7 +35,7 @@ static const int BRIDGE_D_IDX[6] = {
 static const double BRIDGE_D_VAL[6] = {
     -2.0, 1.0, 1.0, -2.0, -1.0, -1.0
 };
-static const int BRIDGE_INST_KERNEL[1] = {
+static const int BRIDGE_INST_REMAINDER[1] = {
     0
 };
 static const int BRIDGE_SYM_OFF[2] = {
@@ -77,7 +77,7 @@ const char *const bridge_input_names[9] = { "zL", "zR", "vL", "vR", "theta[1]", 
 const char *const bridge_output_names[2] = { "F_L", "F_R" };
 
 static const double bridge_x0[4] = { 0.0, 0.0, 0.0, 0.0 };
-static void bridge_kernel_0(const double *s, double *o)
+static void bridge_remainder_0(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -98,9 +98,9 @@ static void bridge_kernel_0(const double *s, double *o)
     o[0] = v13;
     o[1] = v14;
 }
-/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+/* Add the remainders' contributions: to dx (which = 0), to y (which = 1), or to the
    delay lines' inputs (which = 2). */
-static void bridge_kernels(double t, const double *x, const double *u, double *out, int which)
+static void bridge_remainders(double t, const double *x, const double *u, double *out, int which)
 {
     double s[6], o[2];
     int i, j, c, k, g;
@@ -117,8 +117,8 @@ static void bridge_kernels(double t, const double *x, const double *u, double *o
             }
             s[j - BRIDGE_SYM_OFF[i]] = v;
         }
-        switch (BRIDGE_INST_KERNEL[i]) {
-        case 0: bridge_kernel_0(s, o); break;
+        switch (BRIDGE_INST_REMAINDER[i]) {
+        case 0: bridge_remainder_0(s, o); break;
         default: break;
         }
         for (k = BRIDGE_OUT_OFF[i]; k < BRIDGE_OUT_OFF[i + 1]; k++) {
@@ -196,7 +196,7 @@ void bridge_derivatives(double t, const double *x, const double *u, double *dx)
             double e1 = 0.0;
             const double sv[6] = { s0, s1, s2, s3, s4, s5 };
             double o[2];
-            bridge_kernel_0(sv, o);
+            bridge_remainder_0(sv, o);
             e0 += o[0];
             e1 += o[1];
             dx[r[5]] += e0 * 1.0;
@@ -227,7 +227,7 @@ void bridge_outputs(double t, const double *x, const double *u, double *y)
             y[i] += s;
         }
     }
-    bridge_kernels(t, x, u, y, 1);
+    bridge_remainders(t, x, u, y, 1);
 }
 
 void bridge_step_rk4(bridge_model *m, double h)

@@ -93,7 +93,7 @@ impl Bridge {
             let mut e1: f64 = 0.0;
             let sv: [f64; 6] = [s0, s1, s2, s3, s4, s5];
             let mut o = [0.0f64; 2];
-            __bridge_kernel_0(&sv, &mut o);
+            __bridge_remainder_0(&sv, &mut o);
             e0 += o[0];
             e1 += o[1];
             dx[r[5]] += e0 * 1.0;
@@ -137,7 +137,7 @@ impl Bridge {
             }
             y[i] += s;
         }
-        __bridge_kernels(t, x, u, y, 1);
+        __bridge_remainders(t, x, u, y, 1);
     }
 
     /// Set an input by name; panics on a name the model does not have.
@@ -318,7 +318,7 @@ impl ::cellarray::__private::Model for Bridge {
     }
 }
 #[allow(clippy::all, unused_parens)]
-fn __bridge_kernel_0(s: &[f64], o: &mut [f64]) {
+fn __bridge_remainder_0(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[1];
     let v1: f64 = s[0];
@@ -338,11 +338,11 @@ fn __bridge_kernel_0(s: &[f64], o: &mut [f64]) {
     o[0] = v13;
     o[1] = v14;
 }
-/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// Add the remainders' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
 /// delay lines' inputs (`which` = 2).
 #[allow(clippy::all)]
-fn __bridge_kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
-    static __BRIDGE_INST_KERNEL: [usize; 1] = [
+fn __bridge_remainders(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
+    static __BRIDGE_INST_REMAINDER: [usize; 1] = [
         0
     ];
     static __BRIDGE_SYM_OFF: [usize; 2] = [
@@ -396,8 +396,8 @@ fn __bridge_kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
             };
             s[j - __BRIDGE_SYM_OFF[i]] = v;
         }
-        match __BRIDGE_INST_KERNEL[i] {
-            0 => __bridge_kernel_0(&s, &mut o),
+        match __BRIDGE_INST_REMAINDER[i] {
+            0 => __bridge_remainder_0(&s, &mut o),
             _ => {}
         }
         for k in __BRIDGE_OUT_OFF[i]..__BRIDGE_OUT_OFF[i + 1] {

@@ -2,7 +2,7 @@
 #include "delayed.h"
 #include <math.h>
 
-static const int DELAYED_INST_KERNEL[2] = {
+static const int DELAYED_INST_REMAINDER[2] = {
     0, 1
 };
 static const int DELAYED_SYM_OFF[3] = {
@@ -45,7 +45,7 @@ const char *const delayed_output_names[2] = { "F_L", "F_R" };
 
 static const double delayed_x0[4] = { 0.0, 0.0, 0.0, 0.0 };
 static const double delayed_tau[2] = { 0.02, 0.05 };
-static void delayed_kernel_0(const double *s, double *o)
+static void delayed_remainder_0(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -56,7 +56,7 @@ static void delayed_kernel_0(const double *s, double *o)
     o[0] = v4;
     o[1] = v2;
 }
-static void delayed_kernel_1(const double *s, double *o)
+static void delayed_remainder_1(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -67,9 +67,9 @@ static void delayed_kernel_1(const double *s, double *o)
     o[0] = v4;
     o[1] = v2;
 }
-/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+/* Add the remainders' contributions: to dx (which = 0), to y (which = 1), or to the
    delay lines' inputs (which = 2). */
-static void delayed_kernels(const double *p, double t, const double *x, const double *u, double *out, int which)
+static void delayed_remainders(const double *p, double t, const double *x, const double *u, double *out, int which)
 {
     double s[8], o[2];
     int i, j, c, k, g;
@@ -87,9 +87,9 @@ static void delayed_kernels(const double *p, double t, const double *x, const do
             }
             s[j - DELAYED_SYM_OFF[i]] = v;
         }
-        switch (DELAYED_INST_KERNEL[i]) {
-        case 0: delayed_kernel_0(s, o); break;
-        case 1: delayed_kernel_1(s, o); break;
+        switch (DELAYED_INST_REMAINDER[i]) {
+        case 0: delayed_remainder_0(s, o); break;
+        case 1: delayed_remainder_1(s, o); break;
         default: break;
         }
         for (k = DELAYED_OUT_OFF[i]; k < DELAYED_OUT_OFF[i + 1]; k++) {
@@ -178,7 +178,7 @@ void delayed_delay_record(delayed_model *m)
     delayed_delay_update(m, m->t);
     delayed_delay_times(m->p, tau);
     for (l = 0; l < DELAYED_N_DELAYS; l++) din[l] = 0.0;
-    delayed_kernels(m->p, m->t, m->x, m->u, din, 2);
+    delayed_remainders(m->p, m->t, m->x, m->u, din, 2);
     for (l = 0; l < DELAYED_N_DELAYS; l++) {
         n = m->dl_len[l];
         if (n > 0) {
@@ -210,7 +210,7 @@ void delayed_derivatives(const double *p, double t, const double *x, const doubl
     dx[1] += (5000.0 * u[0] + 5000.0 * u[1]);
     dx[2] += u[4];
     dx[3] += u[4];
-    delayed_kernels(p, t, x, u, dx, 0);
+    delayed_remainders(p, t, x, u, dx, 0);
 }
 
 void delayed_outputs(const double *p, double t, const double *x, const double *u, double *y)
@@ -224,7 +224,7 @@ void delayed_outputs(const double *p, double t, const double *x, const double *u
     y[1] = 50.0 * x[0] + -x[3];
     y[0] += -50.0 * u[0];
     y[1] += -50.0 * u[1];
-    delayed_kernels(p, t, x, u, y, 1);
+    delayed_remainders(p, t, x, u, y, 1);
 }
 
 void delayed_step_rk4(delayed_model *m, double h)

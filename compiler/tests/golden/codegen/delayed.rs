@@ -63,7 +63,7 @@ impl Delayed {
         dx[1] += (5000.0 * u[0] + 5000.0 * u[1]);
         dx[2] += u[4];
         dx[3] += u[4];
-        __delayed_kernels(p, t, x, u, dx, 0);
+        __delayed_remainders(p, t, x, u, dx, 0);
     }
 
     /// `y = g(t, x, u)`.
@@ -74,7 +74,7 @@ impl Delayed {
         y[1] = 50.0 * x[0] + -x[3];
         y[0] += -50.0 * u[0];
         y[1] += -50.0 * u[1];
-        __delayed_kernels(p, t, x, u, y, 1);
+        __delayed_remainders(p, t, x, u, y, 1);
     }
 
     /// Set an input by name; panics on a name the model does not have.
@@ -156,7 +156,7 @@ impl Delayed {
     pub fn delay_record(&mut self, t: f64, x: &[f64], u: &[f64]) {
         Self::sync_delays(&mut self.delays, &mut self.p, t);
         self.din.fill(0.0);
-        __delayed_kernels(&self.p, t, x, u, &mut self.din, 2);
+        __delayed_remainders(&self.p, t, x, u, &mut self.din, 2);
         for l in 0..2 {
             self.delays.record(l, t, self.din[l]);
         }
@@ -283,7 +283,7 @@ impl ::cellarray::__private::Model for Delayed {
     }
 }
 #[allow(clippy::all, unused_parens)]
-fn __delayed_kernel_0(s: &[f64], o: &mut [f64]) {
+fn __delayed_remainder_0(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[1];
     let v1: f64 = s[0];
@@ -294,7 +294,7 @@ fn __delayed_kernel_0(s: &[f64], o: &mut [f64]) {
     o[1] = v2;
 }
 #[allow(clippy::all, unused_parens)]
-fn __delayed_kernel_1(s: &[f64], o: &mut [f64]) {
+fn __delayed_remainder_1(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[1];
     let v1: f64 = s[0];
@@ -304,11 +304,11 @@ fn __delayed_kernel_1(s: &[f64], o: &mut [f64]) {
     o[0] = v4;
     o[1] = v2;
 }
-/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// Add the remainders' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
 /// delay lines' inputs (`which` = 2).
 #[allow(clippy::all)]
-fn __delayed_kernels(p: &[f64], t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
-    static __DELAYED_INST_KERNEL: [usize; 2] = [
+fn __delayed_remainders(p: &[f64], t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
+    static __DELAYED_INST_REMAINDER: [usize; 2] = [
         0, 1
     ];
     static __DELAYED_SYM_OFF: [usize; 3] = [
@@ -363,9 +363,9 @@ fn __delayed_kernels(p: &[f64], t: f64, x: &[f64], u: &[f64], out: &mut [f64], w
             };
             s[j - __DELAYED_SYM_OFF[i]] = v;
         }
-        match __DELAYED_INST_KERNEL[i] {
-            0 => __delayed_kernel_0(&s, &mut o),
-            1 => __delayed_kernel_1(&s, &mut o),
+        match __DELAYED_INST_REMAINDER[i] {
+            0 => __delayed_remainder_0(&s, &mut o),
+            1 => __delayed_remainder_1(&s, &mut o),
             _ => {}
         }
         for k in __DELAYED_OUT_OFF[i]..__DELAYED_OUT_OFF[i + 1] {

@@ -3,7 +3,7 @@
 #include <math.h>
 #include <string.h>
 
-static const int DELAYEDTUNABLE_INST_KERNEL[2] = {
+static const int DELAYEDTUNABLE_INST_REMAINDER[2] = {
     0, 1
 };
 static const int DELAYEDTUNABLE_SYM_OFF[3] = {
@@ -49,7 +49,7 @@ const double delayedtunable_param_defaults[1] = { 0.02 };
 
 static const double delayedtunable_x0[4] = { 0.0, 0.0, 0.0, 0.0 };
 static const double delayedtunable_tau[2] = { 0.02, 0.05 };
-static void delayedtunable_kernel_0(const double *s, double *o)
+static void delayedtunable_remainder_0(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -60,7 +60,7 @@ static void delayedtunable_kernel_0(const double *s, double *o)
     o[0] = v4;
     o[1] = v2;
 }
-static void delayedtunable_kernel_1(const double *s, double *o)
+static void delayedtunable_remainder_1(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[7];
@@ -71,9 +71,9 @@ static void delayedtunable_kernel_1(const double *s, double *o)
     o[0] = v4;
     o[1] = v3;
 }
-/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+/* Add the remainders' contributions: to dx (which = 0), to y (which = 1), or to the
    delay lines' inputs (which = 2). */
-static void delayedtunable_kernels(const double *p, double t, const double *x, const double *u, double *out, int which)
+static void delayedtunable_remainders(const double *p, double t, const double *x, const double *u, double *out, int which)
 {
     double s[9], o[2];
     int i, j, c, k, g;
@@ -91,9 +91,9 @@ static void delayedtunable_kernels(const double *p, double t, const double *x, c
             }
             s[j - DELAYEDTUNABLE_SYM_OFF[i]] = v;
         }
-        switch (DELAYEDTUNABLE_INST_KERNEL[i]) {
-        case 0: delayedtunable_kernel_0(s, o); break;
-        case 1: delayedtunable_kernel_1(s, o); break;
+        switch (DELAYEDTUNABLE_INST_REMAINDER[i]) {
+        case 0: delayedtunable_remainder_0(s, o); break;
+        case 1: delayedtunable_remainder_1(s, o); break;
         default: break;
         }
         for (k = DELAYEDTUNABLE_OUT_OFF[i]; k < DELAYEDTUNABLE_OUT_OFF[i + 1]; k++) {
@@ -196,7 +196,7 @@ void delayedtunable_delay_record(delayedtunable_model *m)
     delayedtunable_delay_update(m, m->t);
     delayedtunable_delay_times(m->p, tau);
     for (l = 0; l < DELAYEDTUNABLE_N_DELAYS; l++) din[l] = 0.0;
-    delayedtunable_kernels(m->p, m->t, m->x, m->u, din, 2);
+    delayedtunable_remainders(m->p, m->t, m->x, m->u, din, 2);
     for (l = 0; l < DELAYEDTUNABLE_N_DELAYS; l++) {
         n = m->dl_len[l];
         if (n > 0) {
@@ -245,7 +245,7 @@ void delayedtunable_derivatives(const double *p, double t, const double *x, cons
     dx[1] += (5000.0 * u[0] + 5000.0 * u[1]);
     dx[2] += u[4];
     dx[3] += u[4];
-    delayedtunable_kernels(p, t, x, u, dx, 0);
+    delayedtunable_remainders(p, t, x, u, dx, 0);
 }
 
 void delayedtunable_outputs(const double *p, double t, const double *x, const double *u, double *y)
@@ -259,7 +259,7 @@ void delayedtunable_outputs(const double *p, double t, const double *x, const do
     y[1] = 50.0 * x[0] + -x[3];
     y[0] += -50.0 * u[0];
     y[1] += -50.0 * u[1];
-    delayedtunable_kernels(p, t, x, u, y, 1);
+    delayedtunable_remainders(p, t, x, u, y, 1);
 }
 
 void delayedtunable_step_rk4(delayedtunable_model *m, double h)

@@ -37,7 +37,7 @@ static const int SOFT6_D_IDX[4] = {
 static const double SOFT6_D_VAL[4] = {
     -40.0, 2.0, -20.0, -1.0
 };
-static const int SOFT6_INST_KERNEL[6] = {
+static const int SOFT6_INST_REMAINDER[6] = {
     0, 0, 0, 0, 0, 0
 };
 static const int SOFT6_SYM_OFF[7] = {
@@ -87,7 +87,7 @@ const char *const soft6_input_names[6] = { "zL", "zR", "vL", "vR", "g1", "g2" };
 const char *const soft6_output_names[2] = { "F_L", "F_R" };
 
 static const double soft6_x0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-static void soft6_kernel_0(const double *s, double *o)
+static void soft6_remainder_0(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -129,9 +129,9 @@ static void soft6_kernel_0(const double *s, double *o)
     o[1] = v33;
     o[2] = v34;
 }
-/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+/* Add the remainders' contributions: to dx (which = 0), to y (which = 1), or to the
    delay lines' inputs (which = 2). */
-static void soft6_kernels(double t, const double *x, const double *u, double *out, int which)
+static void soft6_remainders(double t, const double *x, const double *u, double *out, int which)
 {
     double s[7], o[3];
     int i, j, c, k, g;
@@ -148,8 +148,8 @@ static void soft6_kernels(double t, const double *x, const double *u, double *ou
             }
             s[j - SOFT6_SYM_OFF[i]] = v;
         }
-        switch (SOFT6_INST_KERNEL[i]) {
-        case 0: soft6_kernel_0(s, o); break;
+        switch (SOFT6_INST_REMAINDER[i]) {
+        case 0: soft6_remainder_0(s, o); break;
         default: break;
         }
         for (k = SOFT6_OUT_OFF[i]; k < SOFT6_OUT_OFF[i + 1]; k++) {
@@ -206,7 +206,7 @@ void soft6_derivatives(double t, const double *x, const double *u, double *dx)
             double e2 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
             const double sv[7] = { s0, s1, s2, s3, s4, s5, s6 };
             double o[3];
-            soft6_kernel_0(sv, o);
+            soft6_remainder_0(sv, o);
             e1 += o[1];
             e2 += o[2];
             dx[r[6]] += e1 * 63.171193935565384;
@@ -229,7 +229,7 @@ void soft6_derivatives(double t, const double *x, const double *u, double *dx)
             double e2 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
             const double sv[7] = { s0, s1, s2, s3, s4, s5, s6 };
             double o[3];
-            soft6_kernel_0(sv, o);
+            soft6_remainder_0(sv, o);
             e0 += o[0];
             e1 += o[1];
             e2 += o[2];
@@ -253,7 +253,7 @@ void soft6_derivatives(double t, const double *x, const double *u, double *dx)
             double e2 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
             const double sv[7] = { s0, s1, s2, s3, s4, s5, s6 };
             double o[3];
-            soft6_kernel_0(sv, o);
+            soft6_remainder_0(sv, o);
             e0 += o[0];
             e2 += o[2];
             dx[r[6]] += e0 * 63.171193935565384;
@@ -284,7 +284,7 @@ void soft6_outputs(double t, const double *x, const double *u, double *y)
             y[i] += s;
         }
     }
-    soft6_kernels(t, x, u, y, 1);
+    soft6_remainders(t, x, u, y, 1);
 }
 
 void soft6_step_rk4(soft6_model *m, double h)

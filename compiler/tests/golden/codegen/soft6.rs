@@ -72,7 +72,7 @@ impl Soft6 {
             let mut e2: f64 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
             let sv: [f64; 7] = [s0, s1, s2, s3, s4, s5, s6];
             let mut o = [0.0f64; 3];
-            __soft6_kernel_0(&sv, &mut o);
+            __soft6_remainder_0(&sv, &mut o);
             e1 += o[1];
             e2 += o[2];
             dx[r[6]] += e1 * 63.171193935565384;
@@ -97,7 +97,7 @@ impl Soft6 {
             let mut e2: f64 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
             let sv: [f64; 7] = [s0, s1, s2, s3, s4, s5, s6];
             let mut o = [0.0f64; 3];
-            __soft6_kernel_0(&sv, &mut o);
+            __soft6_remainder_0(&sv, &mut o);
             e0 += o[0];
             e1 += o[1];
             e2 += o[2];
@@ -121,7 +121,7 @@ impl Soft6 {
             let mut e2: f64 = -0.77304 * s0 + 0.77304 * s1 + -1.0 * s2 + 1.0 * s3 + -2.77304 * s5;
             let sv: [f64; 7] = [s0, s1, s2, s3, s4, s5, s6];
             let mut o = [0.0f64; 3];
-            __soft6_kernel_0(&sv, &mut o);
+            __soft6_remainder_0(&sv, &mut o);
             e0 += o[0];
             e2 += o[2];
             dx[r[6]] += e0 * 63.171193935565384;
@@ -165,7 +165,7 @@ impl Soft6 {
             }
             y[i] += s;
         }
-        __soft6_kernels(t, x, u, y, 1);
+        __soft6_remainders(t, x, u, y, 1);
     }
 
     /// Set an input by name; panics on a name the model does not have.
@@ -331,7 +331,7 @@ impl ::cellarray::__private::Model for Soft6 {
     }
 }
 #[allow(clippy::all, unused_parens)]
-fn __soft6_kernel_0(s: &[f64], o: &mut [f64]) {
+fn __soft6_remainder_0(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[1];
     let v1: f64 = s[0];
@@ -372,11 +372,11 @@ fn __soft6_kernel_0(s: &[f64], o: &mut [f64]) {
     o[1] = v33;
     o[2] = v34;
 }
-/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// Add the remainders' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
 /// delay lines' inputs (`which` = 2).
 #[allow(clippy::all)]
-fn __soft6_kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
-    static __SOFT6_INST_KERNEL: [usize; 6] = [
+fn __soft6_remainders(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
+    static __SOFT6_INST_REMAINDER: [usize; 6] = [
         0, 0, 0, 0, 0, 0
     ];
     static __SOFT6_SYM_OFF: [usize; 7] = [
@@ -438,8 +438,8 @@ fn __soft6_kernels(t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
             };
             s[j - __SOFT6_SYM_OFF[i]] = v;
         }
-        match __SOFT6_INST_KERNEL[i] {
-            0 => __soft6_kernel_0(&s, &mut o),
+        match __SOFT6_INST_REMAINDER[i] {
+            0 => __soft6_remainder_0(&s, &mut o),
             _ => {}
         }
         for k in __SOFT6_OUT_OFF[i]..__SOFT6_OUT_OFF[i + 1] {

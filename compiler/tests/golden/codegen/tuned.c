@@ -3,7 +3,7 @@
 #include <math.h>
 #include <string.h>
 
-static const int TUNED_INST_KERNEL[5] = {
+static const int TUNED_INST_REMAINDER[5] = {
     0, 0, 0, 1, 0
 };
 static const int TUNED_SYM_OFF[6] = {
@@ -53,7 +53,7 @@ const char *const tuned_param_names[2] = { "k", "m" };
 const double tuned_param_defaults[2] = { 50.0, 0.02 };
 
 static const double tuned_x0[8] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-static void tuned_kernel_0(const double *s, double *o)
+static void tuned_remainder_0(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[7];
@@ -70,7 +70,7 @@ static void tuned_kernel_0(const double *s, double *o)
     o[1] = v9;
     o[2] = v8;
 }
-static void tuned_kernel_1(const double *s, double *o)
+static void tuned_remainder_1(const double *s, double *o)
 {
     (void)s;
     const double v0 = s[1];
@@ -84,9 +84,9 @@ static void tuned_kernel_1(const double *s, double *o)
     o[0] = v6;
     o[1] = v7;
 }
-/* Add the kernels' contributions: to dx (which = 0), to y (which = 1), or to the
+/* Add the remainders' contributions: to dx (which = 0), to y (which = 1), or to the
    delay lines' inputs (which = 2). */
-static void tuned_kernels(const double *p, double t, const double *x, const double *u, double *out, int which)
+static void tuned_remainders(const double *p, double t, const double *x, const double *u, double *out, int which)
 {
     double s[8], o[3];
     int i, j, c, k, g;
@@ -104,9 +104,9 @@ static void tuned_kernels(const double *p, double t, const double *x, const doub
             }
             s[j - TUNED_SYM_OFF[i]] = v;
         }
-        switch (TUNED_INST_KERNEL[i]) {
-        case 0: tuned_kernel_0(s, o); break;
-        case 1: tuned_kernel_1(s, o); break;
+        switch (TUNED_INST_REMAINDER[i]) {
+        case 0: tuned_remainder_0(s, o); break;
+        case 1: tuned_remainder_1(s, o); break;
         default: break;
         }
         for (k = TUNED_OUT_OFF[i]; k < TUNED_OUT_OFF[i + 1]; k++) {
@@ -183,7 +183,7 @@ void tuned_derivatives(const double *p, double t, const double *x, const double 
     dx[5] += (-u[2] + -0.0044444444444444444 * u[4]);
     dx[6] += (-u[2] + -0.0044444444444444444 * u[4]);
     dx[7] += (u[3] + -0.0044444444444444444 * u[4]);
-    tuned_kernels(p, t, x, u, dx, 0);
+    tuned_remainders(p, t, x, u, dx, 0);
     {
         double im[1];
         tuned_inv_mass(p, im);
@@ -202,7 +202,7 @@ void tuned_outputs(const double *p, double t, const double *x, const double *u, 
     y[1] = 20.0 * x[1];
     y[0] += (-60.0 * u[0] + 6.0 * u[4]);
     y[1] += (-20.0 * u[1] + -2.0 * u[4]);
-    tuned_kernels(p, t, x, u, y, 1);
+    tuned_remainders(p, t, x, u, y, 1);
 }
 
 void tuned_step_rk4(tuned_model *m, double h)

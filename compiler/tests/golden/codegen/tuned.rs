@@ -67,7 +67,7 @@ impl Tuned {
         dx[5] += (-u[2] + -0.0044444444444444444 * u[4]);
         dx[6] += (-u[2] + -0.0044444444444444444 * u[4]);
         dx[7] += (u[3] + -0.0044444444444444444 * u[4]);
-        __tuned_kernels(p, t, x, u, dx, 0);
+        __tuned_remainders(p, t, x, u, dx, 0);
         let mut im = [0.0f64; 1];
         __tuned_inv_mass(p, &mut im);
         dx[2] *= im[0];
@@ -81,7 +81,7 @@ impl Tuned {
         y[1] = 20.0 * x[1];
         y[0] += (-60.0 * u[0] + 6.0 * u[4]);
         y[1] += (-20.0 * u[1] + -2.0 * u[4]);
-        __tuned_kernels(p, t, x, u, y, 1);
+        __tuned_remainders(p, t, x, u, y, 1);
     }
 
     /// Set an input by name; panics on a name the model does not have.
@@ -274,7 +274,7 @@ impl ::cellarray::__private::Model for Tuned {
     }
 }
 #[allow(clippy::all, unused_parens)]
-fn __tuned_kernel_0(s: &[f64], o: &mut [f64]) {
+fn __tuned_remainder_0(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[7];
     let v1: f64 = s[1];
@@ -291,7 +291,7 @@ fn __tuned_kernel_0(s: &[f64], o: &mut [f64]) {
     o[2] = v8;
 }
 #[allow(clippy::all, unused_parens)]
-fn __tuned_kernel_1(s: &[f64], o: &mut [f64]) {
+fn __tuned_remainder_1(s: &[f64], o: &mut [f64]) {
     let _ = s;
     let v0: f64 = s[1];
     let v1: f64 = s[0];
@@ -304,11 +304,11 @@ fn __tuned_kernel_1(s: &[f64], o: &mut [f64]) {
     o[0] = v6;
     o[1] = v7;
 }
-/// Add the kernels' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
+/// Add the remainders' contributions: to dx (`which` = 0), to y (`which` = 1), or to the
 /// delay lines' inputs (`which` = 2).
 #[allow(clippy::all)]
-fn __tuned_kernels(p: &[f64], t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
-    static __TUNED_INST_KERNEL: [usize; 5] = [
+fn __tuned_remainders(p: &[f64], t: f64, x: &[f64], u: &[f64], out: &mut [f64], which: u8) {
+    static __TUNED_INST_REMAINDER: [usize; 5] = [
         0, 0, 0, 1, 0
     ];
     static __TUNED_SYM_OFF: [usize; 6] = [
@@ -369,9 +369,9 @@ fn __tuned_kernels(p: &[f64], t: f64, x: &[f64], u: &[f64], out: &mut [f64], whi
             };
             s[j - __TUNED_SYM_OFF[i]] = v;
         }
-        match __TUNED_INST_KERNEL[i] {
-            0 => __tuned_kernel_0(&s, &mut o),
-            1 => __tuned_kernel_1(&s, &mut o),
+        match __TUNED_INST_REMAINDER[i] {
+            0 => __tuned_remainder_0(&s, &mut o),
+            1 => __tuned_remainder_1(&s, &mut o),
             _ => {}
         }
         for k in __TUNED_OUT_OFF[i]..__TUNED_OUT_OFF[i + 1] {
