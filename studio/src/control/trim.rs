@@ -174,6 +174,122 @@ fn largest(r: &[f64], rows: &[usize]) -> (usize, f64) {
         })
 }
 
+/// The equations left to the inputs: the held states' derivatives (the others are settled)
+/// that some input moves, relative to the Jacobian's largest entry.
+fn input_rows(jac: &DMatrix<f64>, held: &[usize]) -> Vec<usize> {
+    let scale = jac.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    held.iter()
+        .copied()
+        .filter(|&i| jac.row(i).iter().any(|v| v.abs() > 1e-9 * scale))
+        .collect()
+}
+
+/// The QP step from `w`, with the active set updated until the step respects the bounds
+/// (a bound the full step crosses becomes active, one whose multiplier pulls inwards is
+/// freed), and the merit weight `rho` raised to the multipliers; `None` when no step was
+/// tried to the end.
+fn qp_step(
+    e: &Eval,
+    w: &[f64],
+    jac: &DMatrix<f64>,
+    r: &[f64],
+    rows: &[usize],
+    active: &mut [Option<f64>],
+    rho: &mut f64,
+) -> Option<Vec<f64>> {
+    let n = e.n();
+    let p = e.p;
+    let bounds = |k: usize| (p.free[k].1, p.free[k].2);
+    let mut step = None;
+    for _ in 0..=2 * n + 1 {
+        let (dw, nu) = kkt_step(e, w, jac, r, rows, active);
+        // a bound the full step crosses becomes active
+        let mut crossed = false;
+        for k in 0..n {
+            if active[k].is_some() {
+                continue;
+            }
+            let (lo, hi) = bounds(k);
+            let v = w[k] + dw[k];
+            if v < lo - 1e-14 {
+                active[k] = Some(lo);
+                crossed = true;
+            } else if v > hi + 1e-14 {
+                active[k] = Some(hi);
+                crossed = true;
+            }
+        }
+        if crossed {
+            continue;
+        }
+        // a bound whose multiplier pulls inwards is freed
+        let mut freed = false;
+        for k in 0..n {
+            let Some(b) = active[k] else { continue };
+            let (lo, hi) = bounds(k);
+            if lo == hi {
+                continue;
+            }
+            let mut g = w[k] + dw[k] - p.u_des;
+            for (q, &i) in rows.iter().enumerate() {
+                g += jac[(i, k)] * nu[q];
+            }
+            // the Lagrangian's slope: at the lower bound it must not fall inwards
+            if (b == lo && g < -1e-9) || (b == hi && g > 1e-9) {
+                active[k] = None;
+                freed = true;
+            }
+        }
+        let nu_max = nu.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        *rho = rho.max(2.0 * nu_max + 1.0).min(MAX_RHO);
+        step = Some(dw);
+        if !freed {
+            break;
+        }
+    }
+    step
+}
+
+/// A backtracking step along `dw` (clamped to the bounds) on the merit
+/// `objective + rho·‖f‖₁`, or accepted when the equations' violation falls clearly; `w`
+/// and `r` moved to the point accepted. Whether one was.
+fn line_search(
+    e: &Eval,
+    w: &mut Vec<f64>,
+    r: &mut Vec<f64>,
+    dw: &[f64],
+    rows: &[usize],
+    rho: f64,
+) -> bool {
+    let n = e.n();
+    let p = e.p;
+    let bounds = |k: usize| (p.free[k].1, p.free[k].2);
+    let violation = |r: &[f64]| rows.iter().map(|&i| r[i].abs()).sum::<f64>();
+    let merit = |w: &[f64], r: &[f64]| e.objective(w) + rho * violation(r);
+    let m0 = merit(w, r);
+    let mut alpha = 1.0;
+    while alpha > 1e-6 {
+        let trial: Vec<f64> = (0..n)
+            .map(|k| {
+                let (lo, hi) = bounds(k);
+                (w[k] + alpha * dw[k]).clamp(lo, hi)
+            })
+            .collect();
+        let rt = e.f(&trial);
+        // accepted when the merit falls, or (a filter's second test) when the
+        // equations' violation falls clearly
+        if rt.iter().all(|v| v.is_finite())
+            && (merit(&trial, &rt) <= m0 * (1.0 + 1e-12) || violation(&rt) <= 0.5 * violation(r))
+        {
+            *w = trial;
+            *r = rt;
+            return true;
+        }
+        alpha /= 2.0;
+    }
+    false
+}
+
 /// Find the rest point of `p` closest to its desired input level.
 pub fn trim(ss: &StateSpace, p: &TrimProblem) -> Result<Trim, TrimError> {
     let nx = ss.states.len();
@@ -211,14 +327,9 @@ pub fn trim(ss: &StateSpace, p: &TrimProblem) -> Result<Trim, TrimError> {
         if let Some(s) = (0..nx).find(|&r| jac.row(r).iter().any(|v| !v.is_finite())) {
             return Err(TrimError::NotFinite { state: s });
         }
-        // the equations left to the inputs: the held states' derivatives (the others are
-        // settled); one no input moves is dropped when zero and reported when not
-        let scale = jac.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
-        let rows: Vec<usize> = held
-            .iter()
-            .copied()
-            .filter(|&i| jac.row(i).iter().any(|v| v.abs() > 1e-9 * scale))
-            .collect();
+        // the equations left to the inputs; one no input moves is dropped when zero and
+        // reported when not
+        let rows = input_rows(&jac, &held);
         if let Some(&i) = held
             .iter()
             .find(|i| !rows.contains(i) && r[**i].abs() > TOL)
@@ -229,83 +340,10 @@ pub fn trim(ss: &StateSpace, p: &TrimProblem) -> Result<Trim, TrimError> {
         if res < TOL {
             return finish(&e, &w, &r, &active, iterations);
         }
-        // the QP step, with the active set updated until the step respects the bounds
-        let mut step = None;
-        for _ in 0..=2 * n + 1 {
-            let (dw, nu) = kkt_step(&e, &w, &jac, &r, &rows, &active);
-            // a bound the full step crosses becomes active
-            let mut crossed = false;
-            for k in 0..n {
-                if active[k].is_some() {
-                    continue;
-                }
-                let (lo, hi) = bounds(k);
-                let v = w[k] + dw[k];
-                if v < lo - 1e-14 {
-                    active[k] = Some(lo);
-                    crossed = true;
-                } else if v > hi + 1e-14 {
-                    active[k] = Some(hi);
-                    crossed = true;
-                }
-            }
-            if crossed {
-                continue;
-            }
-            // a bound whose multiplier pulls inwards is freed
-            let mut freed = false;
-            for k in 0..n {
-                let Some(b) = active[k] else { continue };
-                let (lo, hi) = bounds(k);
-                if lo == hi {
-                    continue;
-                }
-                let mut g = w[k] + dw[k] - p.u_des;
-                for (q, &i) in rows.iter().enumerate() {
-                    g += jac[(i, k)] * nu[q];
-                }
-                // the Lagrangian's slope: at the lower bound it must not fall inwards
-                if (b == lo && g < -1e-9) || (b == hi && g > 1e-9) {
-                    active[k] = None;
-                    freed = true;
-                }
-            }
-            let nu_max = nu.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            rho = rho.max(2.0 * nu_max + 1.0).min(MAX_RHO);
-            step = Some(dw);
-            if !freed {
-                break;
-            }
-        }
-        let Some(dw) = step else {
+        let Some(dw) = qp_step(&e, &w, &jac, &r, &rows, &mut active, &mut rho) else {
             return Err(infeasible(&e, &w, &r, worst));
         };
-        let violation = |r: &[f64]| rows.iter().map(|&i| r[i].abs()).sum::<f64>();
-        let merit = |w: &[f64], r: &[f64]| e.objective(w) + rho * violation(r);
-        let m0 = merit(&w, &r);
-        let mut alpha = 1.0;
-        let mut accepted = false;
-        while alpha > 1e-6 {
-            let trial: Vec<f64> = (0..n)
-                .map(|k| {
-                    let (lo, hi) = bounds(k);
-                    (w[k] + alpha * dw[k]).clamp(lo, hi)
-                })
-                .collect();
-            let rt = e.f(&trial);
-            // accepted when the merit falls, or (a filter's second test) when the
-            // equations' violation falls clearly
-            if rt.iter().all(|v| v.is_finite())
-                && (merit(&trial, &rt) <= m0 * (1.0 + 1e-12)
-                    || violation(&rt) <= 0.5 * violation(&r))
-            {
-                w = trial;
-                r = rt;
-                accepted = true;
-                break;
-            }
-            alpha /= 2.0;
-        }
+        let accepted = line_search(&e, &mut w, &mut r, &dw, &rows, rho);
         let (_, res_now) = largest(&r, &rows);
         if res_now < TOL {
             return finish(&e, &w, &r, &active, iterations);
