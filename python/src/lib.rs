@@ -25,7 +25,7 @@ use cellarray::mc::{Estimator, Run};
 use cellarray::method::{MethodError, MethodName, MethodRequest};
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate_with, Method, RunStats, SimError};
-use cellarray::start::{start_state, LimitWatch, Posture, StateValue};
+use cellarray::start::{start_state, Crossing, LimitWatch, Posture, StateValue};
 use cellarray::{Model as _, SparseModel, StateSpace};
 use cellc::diagnostics::SourceMap;
 use cellc::topology::enumerate::{self, Enumerator};
@@ -450,6 +450,257 @@ fn read_posture(
     Ok((p.model, p.t, states, p.inputs))
 }
 
+/// The integration method a `simulate` call asks for, and the request it was resolved from
+/// (for the messages of the later checks).
+fn simulate_method(
+    method: Option<&str>,
+    dt: Option<f64>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    t_end: f64,
+) -> PyResult<(Method, MethodRequest)> {
+    let name = match method {
+        None => None,
+        Some(m) => Some(MethodName::from_name(m).ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "unknown method {m:?}; the methods are 'rk4', 'dopri5', 'trapezoid'"
+            ))
+        })?),
+    };
+    let req = MethodRequest {
+        name,
+        dt,
+        rtol,
+        atol,
+        t_end,
+    };
+    let method = req.resolve().map_err(|e| method_error(e, &req))?;
+    Ok((method, req))
+}
+
+/// Every input's source: the ones `signals` gives (`(input, spec)`), none for the others.
+fn input_sources(
+    ss: &StateSpace,
+    signals: &[(usize, Bound<'_, PyTuple>)],
+) -> PyResult<Vec<Option<Source>>> {
+    let mut sources: Vec<Option<Source>> = (0..ss.inputs.len()).map(|_| None).collect();
+    for (k, spec) in signals {
+        let slot = sources
+            .get_mut(*k)
+            .ok_or_else(|| PyValueError::new_err(format!("no input {k}")))?;
+        *slot = Some(source(*k, &ss.inputs[*k], spec)?);
+    }
+    Ok(sources)
+}
+
+/// The runtime model of `ss` for a run: `params` set and checked, the delays checked
+/// against the method, started from `x0` (`(name, value, in degrees)`) when given.
+fn run_model(
+    ss: &StateSpace,
+    params: &[(String, f64)],
+    method: Method,
+    t_end: f64,
+    req: &MethodRequest,
+    x0: Option<Vec<(String, f64, bool)>>,
+) -> PyResult<SparseModel> {
+    let mut rt = SparseModel::new(ss);
+    for (name, value) in params {
+        rt.set_param(name, *value)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+    rt.check_params()
+        .map_err(|e| PyValueError::new_err(format!("params {params:?}: {e}")))?;
+    cellarray::method::check_delays(method, rt.delay_times(), t_end)
+        .map_err(|e| method_error(e, req))?;
+    if let Some(values) = x0 {
+        let values: Vec<StateValue> = values
+            .into_iter()
+            .map(|(name, value, degrees)| StateValue {
+                name,
+                value,
+                degrees,
+            })
+            .collect();
+        let start = start_state(
+            &ss.model,
+            &ss.states,
+            &ss.x0,
+            &ss.mechanism,
+            &[("x0", &values)],
+        )
+        .map_err(|e| match e.is_unknown() {
+            true => PyKeyError::new_err(e.to_string()),
+            false => PyValueError::new_err(e.to_string()),
+        })?;
+        rt.set_initial_state(&start);
+    }
+    Ok(rt)
+}
+
+/// How many samples a run is expected to record (for the buffers' capacity), at most 1e7.
+fn sample_capacity(method: Method, t_end: f64, every: usize) -> usize {
+    let estimate = match method {
+        Method::Rk4 { dt } | Method::Trapezoid { dt } => t_end / dt,
+        Method::Dopri5 { dt_out, .. } => t_end / dt_out,
+    } / every.max(1) as f64
+        + 2.0;
+    (estimate.min(1e7)) as usize
+}
+
+/// A run's settings besides its model and its inputs.
+#[derive(Clone, Copy)]
+struct RunSpec {
+    method: Method,
+    t_end: f64,
+    every: usize,
+    record_states: bool,
+    record_inputs: bool,
+    /// The samples expected (see [`sample_capacity`]).
+    capacity: usize,
+    n_out: usize,
+    n_x: usize,
+}
+
+/// What a run recorded, flat and sample-major: times, outputs, states and inputs (empty
+/// when not recorded), the final state and the coordinates' limit crossings.
+struct Recorded {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    last: Vec<f64>,
+    crossings: Vec<Crossing>,
+}
+
+/// The run itself (called with the GIL released): integrate, recording the samples and
+/// watching the limits and Ctrl-C, then evaluate the inputs at the samples if asked; how
+/// it ended, and what it recorded.
+fn run_recorded(
+    mut rt: SparseModel,
+    sources: Vec<Option<Source>>,
+    names: &[String],
+    mut limits: LimitWatch,
+    spec: RunSpec,
+) -> (Result<RunStats, PyErr>, Recorded) {
+    let RunSpec {
+        method,
+        t_end,
+        every,
+        record_states,
+        record_inputs,
+        capacity,
+        n_out,
+        n_x,
+    } = spec;
+    let n_in = names.len();
+    let failure = RefCell::new(None);
+    let mut drive = PyDrive {
+        sources,
+        names,
+        failure: &failure,
+    };
+    let mut t: Vec<f64> = Vec::with_capacity(capacity);
+    let mut y: Vec<f64> = Vec::with_capacity(capacity * n_out);
+    let mut x: Vec<f64> = Vec::new();
+    let mut last = vec![0.0; n_x];
+    let mut record = |ti: f64, xi: &[f64], yi: &[f64]| {
+        t.push(ti);
+        y.extend_from_slice(yi);
+        if record_states {
+            x.extend_from_slice(xi);
+        }
+        last.copy_from_slice(xi);
+        limits.observe(ti, xi);
+    };
+    let mut interrupts = Interrupts::new();
+    let mut steps = 0u32;
+    let mut progress = |_t: f64| {
+        if failure.borrow().is_some() {
+            return false;
+        }
+        steps = steps.wrapping_add(1);
+        if steps.is_multiple_of(64) {
+            if let Err(e) = interrupts.check() {
+                *failure.borrow_mut() = Some(e);
+                return false;
+            }
+        }
+        true
+    };
+    let r = simulate_with(
+        &mut rt,
+        &mut drive,
+        method,
+        t_end,
+        every,
+        &mut record,
+        &mut progress,
+    );
+    // the inputs at the samples: the same sources evaluated again
+    let mut u = Vec::new();
+    if record_inputs && r.is_ok() {
+        let mut ui = vec![0.0; n_in];
+        u.reserve(t.len() * n_in);
+        for &ti in &t {
+            drive.eval(ti, &mut ui);
+            u.extend_from_slice(&ui);
+        }
+    }
+    let r: Result<RunStats, PyErr> = match (failure.into_inner(), r) {
+        (Some(e), _) => Err(e),
+        (None, Err(e)) => Err(sim_error(&e, &rt.state_names())),
+        (None, Ok(s)) => Ok(s),
+    };
+    let crossings = limits.crossings();
+    (
+        r,
+        Recorded {
+            t,
+            y,
+            x,
+            u,
+            last,
+            crossings,
+        },
+    )
+}
+
+/// What `simulate` returns: `(t, y, x or None, u or None, stats, the final state)`.
+fn simulate_answer<'py>(
+    py: Python<'py>,
+    stats: RunStats,
+    rec: Recorded,
+    record_states: bool,
+    record_inputs: bool,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let d = PyDict::new(py);
+    d.set_item("steps", stats.steps)?;
+    d.set_item("rejected", stats.rejected)?;
+    d.set_item("samples", stats.samples)?;
+    d.set_item("t_end", stats.t_end)?;
+    let optional = |on: bool, v: &[f64]| -> PyResult<Bound<'py, PyAny>> {
+        Ok(match on {
+            true => f64_bytes(py, v)?.into_any(),
+            false => py.None().into_bound(py),
+        })
+    };
+    let (x, u) = (
+        optional(record_states, &rec.x)?,
+        optional(record_inputs, &rec.u)?,
+    );
+    PyTuple::new(
+        py,
+        [
+            f64_bytes(py, &rec.t)?.into_any(),
+            f64_bytes(py, &rec.y)?.into_any(),
+            x,
+            u,
+            d.into_any(),
+            rec.last.into_pyobject(py)?.into_any(),
+        ],
+    )
+}
+
 #[pymethods]
 impl NativeModel {
     #[getter]
@@ -539,161 +790,29 @@ impl NativeModel {
         x0: Option<Vec<(String, f64, bool)>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
         let ss = &self.ss;
-        let name = match method {
-            None => None,
-            Some(m) => Some(MethodName::from_name(m).ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "unknown method {m:?}; the methods are 'rk4', 'dopri5', 'trapezoid'"
-                ))
-            })?),
-        };
-        let req = MethodRequest {
-            name,
-            dt,
-            rtol,
-            atol,
-            t_end,
-        };
-        let method = req.resolve().map_err(|e| method_error(e, &req))?;
-        let mut sources: Vec<Option<Source>> = (0..ss.inputs.len()).map(|_| None).collect();
-        for (k, spec) in &signals {
-            let slot = sources
-                .get_mut(*k)
-                .ok_or_else(|| PyValueError::new_err(format!("no input {k}")))?;
-            *slot = Some(source(*k, &ss.inputs[*k], spec)?);
-        }
-        let mut rt = SparseModel::new(ss);
-        for (name, value) in &params {
-            rt.set_param(name, *value)
-                .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        }
-        rt.check_params()
-            .map_err(|e| PyValueError::new_err(format!("params {params:?}: {e}")))?;
-        cellarray::method::check_delays(method, rt.delay_times(), t_end)
-            .map_err(|e| method_error(e, &req))?;
-        if let Some(values) = x0 {
-            let values: Vec<StateValue> = values
-                .into_iter()
-                .map(|(name, value, degrees)| StateValue {
-                    name,
-                    value,
-                    degrees,
-                })
-                .collect();
-            let start = start_state(
-                &ss.model,
-                &ss.states,
-                &ss.x0,
-                &ss.mechanism,
-                &[("x0", &values)],
-            )
-            .map_err(|e| match e.is_unknown() {
-                true => PyKeyError::new_err(e.to_string()),
-                false => PyValueError::new_err(e.to_string()),
-            })?;
-            rt.set_initial_state(&start);
-        }
-        let mut limits = LimitWatch::new(rt.mechanism());
+        let (method, req) = simulate_method(method, dt, rtol, atol, t_end)?;
+        let sources = input_sources(ss, &signals)?;
+        let rt = run_model(ss, &params, method, t_end, &req, x0)?;
+        let limits = LimitWatch::new(rt.mechanism());
         let names = &ss.inputs;
-        let n_out = ss.outputs.len();
-        let estimate = match method {
-            Method::Rk4 { dt } | Method::Trapezoid { dt } => t_end / dt,
-            Method::Dopri5 { dt_out, .. } => t_end / dt_out,
-        } / every.max(1) as f64
-            + 2.0;
-        let capacity = (estimate.min(1e7)) as usize;
-        let n_in = ss.inputs.len();
-        let n_x = ss.states.len();
-        let (result, t, y, x, u, last, crossings) = py.detach(move || {
-            let failure = RefCell::new(None);
-            let mut drive = PyDrive {
-                sources,
-                names,
-                failure: &failure,
-            };
-            let mut t: Vec<f64> = Vec::with_capacity(capacity);
-            let mut y: Vec<f64> = Vec::with_capacity(capacity * n_out);
-            let mut x: Vec<f64> = Vec::new();
-            let mut last = vec![0.0; n_x];
-            let mut record = |ti: f64, xi: &[f64], yi: &[f64]| {
-                t.push(ti);
-                y.extend_from_slice(yi);
-                if record_states {
-                    x.extend_from_slice(xi);
-                }
-                last.copy_from_slice(xi);
-                limits.observe(ti, xi);
-            };
-            let mut interrupts = Interrupts::new();
-            let mut steps = 0u32;
-            let mut progress = |_t: f64| {
-                if failure.borrow().is_some() {
-                    return false;
-                }
-                steps = steps.wrapping_add(1);
-                if steps.is_multiple_of(64) {
-                    if let Err(e) = interrupts.check() {
-                        *failure.borrow_mut() = Some(e);
-                        return false;
-                    }
-                }
-                true
-            };
-            let r = simulate_with(
-                &mut rt,
-                &mut drive,
-                method,
-                t_end,
-                every,
-                &mut record,
-                &mut progress,
-            );
-            // the inputs at the samples: the same sources evaluated again
-            let mut u = Vec::new();
-            if record_inputs && r.is_ok() {
-                let mut ui = vec![0.0; n_in];
-                u.reserve(t.len() * n_in);
-                for &ti in &t {
-                    drive.eval(ti, &mut ui);
-                    u.extend_from_slice(&ui);
-                }
-            }
-            let r: Result<RunStats, PyErr> = match (failure.into_inner(), r) {
-                (Some(e), _) => Err(e),
-                (None, Err(e)) => Err(sim_error(&e, &rt.state_names())),
-                (None, Ok(s)) => Ok(s),
-            };
-            (r, t, y, x, u, last, limits.crossings())
-        });
+        let spec = RunSpec {
+            method,
+            t_end,
+            every,
+            record_states,
+            record_inputs,
+            capacity: sample_capacity(method, t_end, every),
+            n_out: ss.outputs.len(),
+            n_x: ss.states.len(),
+        };
+        let (result, rec) = py.detach(move || run_recorded(rt, sources, names, limits, spec));
         // the crossings before the run ended, whether it ended well or not
-        for c in &crossings {
+        for c in &rec.crossings {
             let category = py.get_type::<LimitWarning>();
             PyErr::warn(py, &category, &std::ffi::CString::new(c.to_string())?, 2)?;
         }
         let stats = result?;
-        let d = PyDict::new(py);
-        d.set_item("steps", stats.steps)?;
-        d.set_item("rejected", stats.rejected)?;
-        d.set_item("samples", stats.samples)?;
-        d.set_item("t_end", stats.t_end)?;
-        let optional = |on: bool, v: &[f64]| -> PyResult<Bound<'py, PyAny>> {
-            Ok(match on {
-                true => f64_bytes(py, v)?.into_any(),
-                false => py.None().into_bound(py),
-            })
-        };
-        let (x, u) = (optional(record_states, &x)?, optional(record_inputs, &u)?);
-        PyTuple::new(
-            py,
-            [
-                f64_bytes(py, &t)?.into_any(),
-                f64_bytes(py, &y)?.into_any(),
-                x,
-                u,
-                d.into_any(),
-                last.into_pyobject(py)?.into_any(),
-            ],
-        )
+        simulate_answer(py, stats, rec, record_states, record_inputs)
     }
 
     /// The linearisation at `(t, x, u)` (`x` default: the initial state): A, B, C, D as
