@@ -309,8 +309,12 @@ impl Write for Csv<'_> {
 }
 
 /// The method of the run (`cellarray::method` checks the request), its errors worded with
-/// the CLI's flags.
+/// the CLI's flags; `--every` checked first.
 fn method(args: &SimulateArgs) -> Result<Method, Failure> {
+    if args.every == 0 {
+        eprintln!("error: --every 0 keeps no step; give a whole number ≥ 1 (1 keeps every step)");
+        return Err(Failure::User);
+    }
     let req = MethodRequest {
         name: args.method.map(MethodArg::method),
         dt: args.dt,
