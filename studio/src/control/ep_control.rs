@@ -187,9 +187,8 @@ pub fn movement(
     dt: f64,
     every: usize,
 ) -> Result<Vec<(f64, Vec<f64>)>, EpError> {
-    let mut start = ss.clone();
-    start.x0 = cmds.rests[0].x.clone();
-    let mut model = SparseModel::new(&start);
+    let mut model = SparseModel::new(ss);
+    model.set_initial_state(&cmds.rests[0].x);
     for (n, v) in params {
         model.set_param(n, *v).map_err(EpError::Param)?;
     }
