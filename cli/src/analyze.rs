@@ -74,7 +74,7 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
             return Err(Failure::User);
         }
     }
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match args.format {
         Format::Json => {
             let _ = writeln!(out, "{}", a.to_json(&args.model));
@@ -182,7 +182,7 @@ fn variance_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let sens = &r.props.sensitivity;
     let maxf = r.props.max_force;
-    let path = crate::output::partial_path(&dir.join("variance.svg"));
+    let mut svg = String::new();
     let curve: Vec<(f64, f64)> = (0..=100)
         .map(|i| {
             let p = i as f64 / 100.0;
@@ -191,7 +191,7 @@ fn variance_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
         })
         .collect();
     let top = curve.iter().fold(0.0f64, |m, c| m.max(c.1)).max(1e-12) * 1.1;
-    let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
+    let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{title}: broadcast variance"), ("sans-serif", 22))
@@ -211,8 +211,9 @@ fn variance_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
         .draw_series(LineSeries::new(curve, color.stroke_width(2)))
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))?;
+    drop(chart);
     drop(root);
-    std::fs::rename(&path, dir.join("variance.svg")).map_err(|x| e(&x))?;
+    cellarray::files::write_whole(&dir.join("variance.svg"), svg.as_bytes()).map_err(|x| e(&x))?;
 
     Ok(())
 }
@@ -223,8 +224,8 @@ fn pmf_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let sens = &r.props.sensitivity;
     let maxf = r.props.max_force;
-    let path = crate::output::partial_path(&dir.join("pmf.svg"));
-    let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -259,8 +260,9 @@ fn pmf_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
             .map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))?;
+    drop(chart);
     drop(root);
-    std::fs::rename(&path, dir.join("pmf.svg")).map_err(|x| e(&x))?;
+    cellarray::files::write_whole(&dir.join("pmf.svg"), svg.as_bytes()).map_err(|x| e(&x))?;
 
     Ok(())
 }
@@ -270,13 +272,13 @@ fn recruitment_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
     use plotters::prelude::*;
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let color = Palette99::pick(0).to_rgba();
-    let path = crate::output::partial_path(&dir.join("recruitment.svg"));
+    let mut svg = String::new();
     let levels = r.recruitment.len().saturating_sub(1).max(1) as f64;
     let (lo, hi) = r.recruitment.iter().fold((0.0f64, 0.0f64), |(l, h), s| {
         (l.min(s.tension), h.max(s.tension))
     });
     let pad = ((hi - lo) * 0.05).max(1e-12);
-    let root = SVGBackend::new(&path, (900, 540)).into_drawing_area();
+    let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{title}: recruitment"), ("sans-serif", 22))
@@ -306,7 +308,9 @@ fn recruitment_plot(dir: &Path, title: &str, r: &Report) -> Result<(), String> {
         .draw_series(LineSeries::new(stairs, color.stroke_width(2)))
         .map_err(|x| e(&x))?;
     root.present().map_err(|x| e(&x))?;
+    drop(chart);
     drop(root);
-    std::fs::rename(&path, dir.join("recruitment.svg")).map_err(|x| e(&x))?;
+    cellarray::files::write_whole(&dir.join("recruitment.svg"), svg.as_bytes())
+        .map_err(|x| e(&x))?;
     Ok(())
 }

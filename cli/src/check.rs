@@ -50,7 +50,7 @@ pub fn run(args: CheckArgs) -> Outcome {
         return Err(Failure::User);
     }
     let model = c.module;
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     for a in &model.arrays {
         let ctrl = a.controls.len();
         let _ = writeln!(

@@ -20,6 +20,28 @@ pub enum Format {
     Json,
 }
 
+/// The text of `path` (`-`: standard input), through the one opener
+/// (`cellarray::files::read`: devices refused, at most `MAX_TEXT_BYTES`); `what` names the
+/// kind of file in the error past the limit.
+pub fn read_text(path: &Path, what: &'static str) -> Result<String, Failure> {
+    use cellarray::files::{Limited, MAX_TEXT_BYTES};
+    let shown = path.display();
+    let text = if path.as_os_str() == "-" {
+        let mut s = String::new();
+        std::io::Read::read_to_string(
+            &mut Limited::new(std::io::stdin().lock(), MAX_TEXT_BYTES, what),
+            &mut s,
+        )
+        .map(|_| s)
+    } else {
+        cellarray::files::read_text(path, MAX_TEXT_BYTES, what)
+    };
+    text.map_err(|e| {
+        eprintln!("error: cannot read {shown}: {e}");
+        Failure::User
+    })
+}
+
 /// Whether diagnostics on stderr are coloured.
 pub fn color() -> bool {
     std::io::stderr().is_terminal()
@@ -97,7 +119,7 @@ pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
 
 /// Print a state space as `cellc matrices` does: `json` as given, or the text form.
 pub fn print_state_space(ss: &cellc::stamp::StateSpace, json: serde_json::Value, format: Format) {
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match format {
         Format::Json => {
             let _ = writeln!(out, "{json}");
@@ -179,12 +201,11 @@ fn print_sparse(
 /// Lines against one abscissa, one per name, as an SVG: `series` holds `(x, y per name)`;
 /// `axes` are the axis descriptions.
 pub fn line_plot(
-    path: &std::path::Path,
     title: &str,
     axes: (&str, &str),
     names: &[String],
     series: &[(f64, Vec<f64>)],
-) -> Result<(), String> {
+) -> Result<String, String> {
     use plotters::prelude::*;
     let (t0, t1) = (
         series.first().map_or(0.0, |s| s.0),
@@ -201,7 +222,8 @@ pub fn line_plot(
         (lo, hi) = (-1.0, 1.0);
     }
     let pad = ((hi - lo) * 0.05).max(1e-12);
-    let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
@@ -236,5 +258,7 @@ pub fn line_plot(
         .draw()
         .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;
-    Ok(())
+    drop(chart);
+    drop(root);
+    Ok(svg)
 }

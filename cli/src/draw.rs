@@ -2,7 +2,6 @@
 //! sheet of many fingerprints (every topology of N cells, or a list). The drawing is
 //! `cellarray_studio::pictures::draw`; this module parses the arguments and writes the file.
 
-use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
 use cellarray_studio::pictures::draw::{self, Picture, SystemOptions};
@@ -82,16 +81,7 @@ fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
 }
 
 fn write(out: &Path, pic: &Picture) -> Outcome {
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!("error: cannot create {}: {e}", dir.display());
-            return Err(Failure::User);
-        }
-    }
-    std::fs::write(out, pic.to_svg()).map_err(|e| {
-        eprintln!("error: cannot write {}: {e}", out.display());
-        Failure::User
-    })
+    crate::output::write_whole(out, pic.to_svg().as_bytes(), "--out")
 }
 
 fn too_many(what: &str, k: usize) -> Failure {
@@ -142,27 +132,7 @@ pub fn run(args: DrawArgs) -> Outcome {
         );
         draw::draw_sheet(&title, &fps)
     } else if let Some(list) = &args.list {
-        let text = if list.as_os_str() == "-" {
-            let mut s = String::new();
-            for line in std::io::stdin().lock().lines() {
-                match line {
-                    Ok(l) => {
-                        s.push_str(&l);
-                        s.push('\n');
-                    }
-                    Err(e) => {
-                        eprintln!("error: cannot read stdin: {e}");
-                        return Err(Failure::User);
-                    }
-                }
-            }
-            s
-        } else {
-            std::fs::read_to_string(list).map_err(|e| {
-                eprintln!("error: cannot read {}: {e}", list.display());
-                Failure::User
-            })?
-        };
+        let text = crate::common::read_text(list, "a fingerprint list")?;
         let mut fps = Vec::new();
         for (i, line) in text.lines().enumerate() {
             let line = line.trim().trim_matches('"');

@@ -26,7 +26,7 @@ pub struct ExplainArgs {
 }
 
 pub fn run(args: ExplainArgs) -> Outcome {
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     if args.list {
         let text = if args.markdown {
             catalogue::markdown_table()

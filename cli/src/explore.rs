@@ -229,7 +229,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         );
     }
     let mut e = Enumerator::range(n, start, end);
-    let mut out = BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let mut out = BufWriter::with_capacity(1 << 16, crate::stdio::stdout());
     let mut line = Vec::with_capacity(256);
     let mut kept: u128 = 0;
     let (bar, mut seen) = (progress(end - start), 0u64);
@@ -371,7 +371,7 @@ pub fn same(args: SameArgs) -> Outcome {
         return Err(Failure::User);
     }
     let verdict = canon::same(&a, &b);
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     let word = match verdict {
         Same::Identical(_) => "identical",
         Same::Mirror(_) => "mirror",
@@ -461,7 +461,7 @@ pub fn mirror(args: MirrorArgs) -> Outcome {
         }
     };
     let m = canon::mirror(&t);
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match Fingerprint::from_topology(&m) {
         Some(l) => {
             let _ = writeln!(out, "{}", canon::tidy(&l.fingerprint));

@@ -81,8 +81,7 @@ fn read_point(
     x: &mut [f64],
     u: &mut [f64],
 ) -> Result<(), Failure> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| user(format!("cannot read {}: {e}", path.display())))?;
+    let text = crate::common::read_text(path, "a posture file")?;
     let json: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
         user(format!(
             "{}:{}:{}: not valid JSON: {e}",

@@ -4,6 +4,23 @@
 //! stdout and diagnostics on stderr. Exit codes: 0 success, 1 user error (bad model, bad
 //! arguments), 2 internal error (a bug: a panic is caught and reported as one).
 
+/// `println!` and friends for the whole crate (they shadow std's): standard output and
+/// error through [`stdio`], which never panics on a closed pipe or a full device.
+macro_rules! println {
+    () => { $crate::stdio::out(format_args!("\n")) };
+    ($($t:tt)*) => { $crate::stdio::out(format_args!("{}\n", format_args!($($t)*))) };
+}
+macro_rules! print {
+    ($($t:tt)*) => { $crate::stdio::out(format_args!($($t)*)) };
+}
+macro_rules! eprintln {
+    () => { $crate::stdio::err(format_args!("\n")) };
+    ($($t:tt)*) => { $crate::stdio::err(format_args!("{}\n", format_args!($($t)*))) };
+}
+macro_rules! eprint {
+    ($($t:tt)*) => { $crate::stdio::err(format_args!($($t)*)) };
+}
+
 mod analyze;
 mod check;
 mod cli;
@@ -20,6 +37,7 @@ mod output;
 mod plot_design;
 mod report;
 mod simulate;
+mod stdio;
 mod sweep;
 mod topology;
 mod trim;
@@ -29,6 +47,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
+    stdio::quiet_on_closed_pipes();
     output::report_interrupts();
     std::panic::set_hook(Box::new(|info| {
         eprintln!("internal error: {info}");

@@ -166,7 +166,7 @@ pub fn run(args: McArgs) -> Outcome {
             return Err(Failure::User);
         }
     };
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match args.format {
         Format::Json => {
             let _ = writeln!(out, "{}", json(&args, &world, &action, &report));

@@ -174,8 +174,8 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
                 format!(" ({unit})")
             }
         );
-        crate::output::draw_whole(p, "--plot", |at| {
-            line_plot(at, &title, (&x_desc, "moment arm (cm)"), &names, &series)
+        crate::output::draw_whole(p, "--plot", || {
+            line_plot(&title, (&x_desc, "moment arm (cm)"), &names, &series)
         })?;
     }
     Ok(())

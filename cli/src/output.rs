@@ -1,62 +1,57 @@
-//! Where the CLI's output files go. A missing folder is created only one level deep, and the
-//! CLI says so (a mistyped path must not grow a tree of folders, least of all at the root).
-//! A file is written under a marked name, `NAME.partial` next to `NAME`, and renamed to
-//! `NAME` only once it is complete: a run that fails part way (a divergence, a domain
-//! error, a write error, Ctrl-C) leaves no truncated `NAME` and does not destroy the `NAME`
-//! that was there; what was written before the failure stays in `NAME.partial`, and a
-//! failure the CLI sees says where.
+//! Where the CLI's output files go: a thin shell over `cellarray_kernel::files::write` (one
+//! rule for every command: a regular or new file replaced whole through `NAME.partial`, a
+//! device, a pipe or `/dev/stdout` written in place, a symlink's target written, no folder
+//! made on the way) that prints its errors and, on Ctrl-C, says where the partial results
+//! of the files being written are.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
+
+use cellarray::files::{Output, WriteError};
 
 use crate::common::Failure;
 
-/// `NAME.partial` next to `path`.
-pub fn partial_path(path: &Path) -> PathBuf {
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".partial");
-    path.with_file_name(name)
+/// Print a write error for `what` (e.g. "--out"), with the way out where there is one.
+fn failed(what: &str, e: &WriteError) -> Failure {
+    eprintln!("error: {what}: {e}");
+    if let WriteError::NoFolder { .. } = e {
+        eprintln!("  = help: create the folder first, or check the path");
+    }
+    Failure::User
 }
 
-/// Make sure folder `dir` exists: create it when its parent exists (saying so), refuse when
-/// more than the last level is missing.
+/// Make sure output folder `dir` (the C target's, a folder of plots) exists: create it
+/// when its parent exists (saying so), refuse when more is missing.
 pub fn ensure_dir(dir: &Path, what: &str) -> Result<(), Failure> {
-    if dir.as_os_str().is_empty() || dir.is_dir() {
-        return Ok(());
-    }
-    if dir.exists() {
-        eprintln!("error: {what}: {} is not a folder", dir.display());
-        return Err(Failure::User);
-    }
-    let parent = dir.parent().filter(|p| !p.as_os_str().is_empty());
-    if let Some(p) = parent.filter(|p| !p.is_dir()) {
-        eprintln!(
-            "error: {what}: folder {} does not exist (nor does {}); only the last folder of \
-             a path is created",
-            dir.display(),
-            p.display()
-        );
-        eprintln!("  = help: create the folders first (mkdir -p), or check the path");
-        return Err(Failure::User);
-    }
-    match std::fs::create_dir(dir) {
-        Ok(()) => {
+    match cellarray::files::ensure_output_dir(dir) {
+        Ok(true) => {
             eprintln!("note: created folder {}", dir.display());
             Ok(())
         }
-        Err(e) => {
-            eprintln!("error: {what}: cannot create folder {}: {e}", dir.display());
-            Err(Failure::User)
-        }
+        Ok(false) => Ok(()),
+        Err(e) => Err(failed(what, &e)),
     }
 }
 
-/// [`ensure_dir`] for the folder `path` goes in.
-pub fn ensure_parent(path: &Path, what: &str) -> Result<(), Failure> {
-    match path.parent() {
-        Some(dir) => ensure_dir(dir, what),
-        None => Ok(()),
+/// Check before a long run that `path` could be written: its folder exists and it is not
+/// a folder (nothing is created).
+pub fn check_path(path: &Path, what: &str) -> Result<(), Failure> {
+    if path.is_dir() {
+        return Err(failed(
+            what,
+            &WriteError::IsFolder {
+                path: path.to_path_buf(),
+            },
+        ));
+    }
+    match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(dir) if !dir.is_dir() => Err(failed(
+            what,
+            &WriteError::NoFolder {
+                folder: dir.to_path_buf(),
+            },
+        )),
+        _ => Ok(()),
     }
 }
 
@@ -69,141 +64,97 @@ pub fn report_interrupts() {
     let _ = ctrlc::set_handler(|| {
         let active = ACTIVE.lock().map(|a| a.clone()).unwrap_or_default();
         for (partial, path) in active {
-            let kept = if path.exists() {
-                format!("; {} is unchanged", path.display())
-            } else {
-                String::new()
-            };
             eprintln!(
-                "note: interrupted: the partial results are in {}{kept}",
-                partial.display()
+                "note: interrupted: the partial results are in {}{}",
+                partial.display(),
+                kept(&path)
             );
         }
         std::process::exit(130);
     });
 }
 
-fn track(partial: &Path, path: &Path, on: bool) {
+/// "; NAME is unchanged" when there is a `NAME` a failed run left alone.
+fn kept(path: &Path) -> String {
+    if path.exists() {
+        format!("; {} is unchanged", path.display())
+    } else {
+        String::new()
+    }
+}
+
+fn track(out: &Output, on: bool) {
+    let Some(partial) = out.partial() else {
+        return;
+    };
     if let Ok(mut a) = ACTIVE.lock() {
         a.retain(|(p, _)| p != partial);
         if on {
-            a.push((partial.to_path_buf(), path.to_path_buf()));
+            a.push((partial.to_path_buf(), out.path().to_path_buf()));
         }
     }
 }
 
-/// A file being written under its `.partial` name.
+/// An output file being written (see [`Output`]).
 pub struct Staged {
-    path: PathBuf,
-    partial: PathBuf,
-    file: BufWriter<File>,
+    out: Output,
+    what: String,
 }
 
 impl Staged {
-    /// Start writing `path` (for `what`, e.g. "--out"): its folder is made if needed.
+    /// Start writing `path` (for `what`, e.g. "--out").
     pub fn create(path: &Path, what: &str) -> Result<Staged, Failure> {
-        if path.is_dir() {
-            eprintln!("error: {what}: {} is a folder", path.display());
-            return Err(Failure::User);
-        }
-        ensure_parent(path, what)?;
-        let partial = partial_path(path);
-        match File::create(&partial) {
-            Ok(f) => {
-                track(&partial, path, true);
-                Ok(Staged {
-                    path: path.to_path_buf(),
-                    partial,
-                    file: BufWriter::new(f),
-                })
-            }
-            Err(e) => {
-                eprintln!("error: cannot write {}: {e}", partial.display());
-                Err(Failure::User)
-            }
-        }
-    }
-
-    /// The file is complete: give it its name.
-    pub fn commit(mut self) -> Result<(), Failure> {
-        track(&self.partial, &self.path, false);
-        if let Err(e) = self.file.flush() {
-            eprintln!("error: cannot write {}: {e}", self.partial.display());
-            self.abandon();
-            return Err(Failure::User);
-        }
-        std::fs::rename(&self.partial, &self.path).map_err(|e| {
-            eprintln!(
-                "error: cannot rename {} to {}: {e}",
-                self.partial.display(),
-                self.path.display()
-            );
-            Failure::User
+        let out = Output::create(path).map_err(|e| failed(what, &e))?;
+        track(&out, true);
+        Ok(Staged {
+            out,
+            what: what.to_string(),
         })
     }
 
+    /// The file is complete: give it its name.
+    pub fn commit(self) -> Result<(), Failure> {
+        track(&self.out, false);
+        self.out.commit().map_err(|e| failed(&self.what, &e))
+    }
+
     /// The run failed: keep what was written under the `.partial` name and say where.
-    pub fn abandon(mut self) {
-        track(&self.partial, &self.path, false);
-        let _ = self.file.flush();
-        let kept = if self.path.exists() {
-            format!("; {} is unchanged", self.path.display())
-        } else {
-            String::new()
-        };
-        eprintln!(
-            "note: the partial results are in {}{kept}",
-            self.partial.display()
-        );
+    pub fn abandon(self) {
+        track(&self.out, false);
+        let path = self.out.path().to_path_buf();
+        if let Some(partial) = self.out.abandon() {
+            eprintln!(
+                "note: the partial results are in {}{}",
+                partial.display(),
+                kept(&path)
+            );
+        }
     }
 }
 
 impl Write for Staged {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.file.write(buf)
+        self.out.write(buf)
     }
     fn flush(&mut self) -> std::io::Result<()> {
-        self.file.flush()
+        self.out.flush()
     }
 }
 
-/// Write `bytes` to `path` whole: under the `.partial` name, then renamed.
+/// Write `bytes` to `path` whole.
 pub fn write_whole(path: &Path, bytes: &[u8], what: &str) -> Result<(), Failure> {
-    let mut s = Staged::create(path, what)?;
-    if let Err(e) = s.write_all(bytes) {
-        eprintln!("error: cannot write {}: {e}", s.partial.display());
-        s.abandon();
-        return Err(Failure::User);
-    }
-    s.commit()
+    cellarray::files::write_whole(path, bytes).map_err(|e| failed(what, &e))
 }
 
-/// Draw a file with `draw` (given the path to draw at: the `.partial` name), then rename it
-/// to `path`; a failed drawing is left under the `.partial` name.
+/// Draw a file with `draw` (which gives its text), then write it whole to `path`.
 pub fn draw_whole(
     path: &Path,
     what: &str,
-    draw: impl FnOnce(&Path) -> Result<(), String>,
+    draw: impl FnOnce() -> Result<String, String>,
 ) -> Result<(), Failure> {
-    if path.is_dir() {
-        eprintln!("error: {what}: {} is a folder", path.display());
-        return Err(Failure::User);
-    }
-    ensure_parent(path, what)?;
-    let partial = partial_path(path);
-    if let Err(e) = draw(&partial) {
+    let text = draw().map_err(|e| {
         eprintln!("error: cannot draw {}: {e}", path.display());
-        if partial.exists() {
-            eprintln!("note: the partial drawing is in {}", partial.display());
-        }
-        return Err(Failure::User);
-    }
-    std::fs::rename(&partial, path).map_err(|e| {
-        eprintln!(
-            "error: cannot rename {} to {}: {e}",
-            partial.display(),
-            path.display()
-        );
         Failure::User
-    })
+    })?;
+    write_whole(path, text.as_bytes(), what)
 }

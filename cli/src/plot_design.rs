@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use cellarray::files::{Limited, MAX_TEXT_BYTES};
 use cellarray_studio::pictures::design;
 
 use crate::common::{Failure, Outcome};
@@ -45,12 +46,13 @@ pub fn run(args: PlotDesignArgs) -> Outcome {
     } else {
         Some(&keep)
     };
+    let what = "a design CSV";
     let read = if args.csv.as_os_str() == "-" {
-        design::read_csv(std::io::stdin().lock(), "<stdin>", keep_ref).map_err(|e| e.to_string())
+        let stdin = Limited::new(std::io::stdin().lock(), MAX_TEXT_BYTES, what);
+        design::read_csv(stdin, "<stdin>", keep_ref).map_err(|e| e.to_string())
     } else {
-        match std::fs::File::open(&args.csv) {
-            Ok(f) => design::read_csv(std::io::BufReader::new(f), &source, keep_ref)
-                .map_err(|e| e.to_string()),
+        match cellarray::files::open_limited(&args.csv, MAX_TEXT_BYTES, what) {
+            Ok(f) => design::read_csv(f, &source, keep_ref).map_err(|e| e.to_string()),
             Err(e) => Err(format!("cannot read {source}: {e}")),
         }
     };

@@ -84,14 +84,5 @@ pub fn run(args: ReportArgs) -> Outcome {
         eprintln!("error: {}: {e}", args.file.display());
         Failure::User
     })?;
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if let Err(e) = std::fs::create_dir_all(dir) {
-            eprintln!("error: cannot create {}: {e}", dir.display());
-            return Err(Failure::User);
-        }
-    }
-    std::fs::write(&args.out, html).map_err(|e| {
-        eprintln!("error: cannot write {}: {e}", args.out.display());
-        Failure::User
-    })
+    crate::output::write_whole(&args.out, html.as_bytes(), "--out")
 }

@@ -4,6 +4,7 @@
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::PathBuf;
 
+use cellarray::files::MAX_TEXT_BYTES;
 use cellarray::integrate::{NewtonError, TrapezoidError};
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method, SimError};
@@ -149,10 +150,10 @@ pub fn run(args: SimulateArgs) -> Outcome {
     let mut drive = Drive { signals };
     // the plot's (and the final state's) folder is checked before the run, not after it
     if let Some(p) = &args.plot {
-        crate::output::ensure_parent(p, "--plot")?;
+        crate::output::check_path(p, "--plot")?;
     }
     if let Some(p) = &args.final_state {
-        crate::output::ensure_parent(p, "--final-state")?;
+        crate::output::check_path(p, "--final-state")?;
     }
     let mut out = open_csv(&args)?;
     let _ = writeln!(out, "{}", header(&args, &ss, levels.as_ref()).join(","));
@@ -206,8 +207,8 @@ pub fn run(args: SimulateArgs) -> Outcome {
     }
     out.commit()?;
     if let Some(p) = &args.plot {
-        crate::output::draw_whole(p, "--plot", |at| {
-            crate::common::line_plot(at, &ss.model, ("t (s)", "output"), &ss.outputs, &series)
+        crate::output::draw_whole(p, "--plot", || {
+            crate::common::line_plot(&ss.model, ("t (s)", "output"), &ss.outputs, &series)
         })?;
     }
     if let Some(p) = &args.final_state {
@@ -235,7 +236,7 @@ fn start(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<(Vec<f64>, H
     let mut held = Vec::new();
     let shown = args.init.as_ref().map(|p| p.display().to_string());
     if let (Some(path), Some(shown)) = (&args.init, &shown) {
-        let text = std::fs::read_to_string(path)
+        let text = cellarray::files::read_text(path, MAX_TEXT_BYTES, "a posture file")
             .map_err(|e| user(format!("--init: cannot read {shown}: {e}")))?;
         let posture = Posture::parse(&text).map_err(|e| user(format!("--init {shown}: {e}")))?;
         if let Some(m) = posture.model.as_deref().filter(|m| *m != ss.model) {
@@ -271,12 +272,12 @@ fn start(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<(Vec<f64>, H
 }
 
 /// Where the CSV goes: stdout, or a file written whole (see [`crate::output`]).
-enum Csv<'a> {
-    Stdout(BufWriter<std::io::StdoutLock<'a>>),
+enum Csv {
+    Stdout(BufWriter<crate::stdio::Stdout>),
     File(crate::output::Staged),
 }
 
-impl Csv<'_> {
+impl Csv {
     fn commit(self) -> Outcome {
         match self {
             Csv::Stdout(mut w) => w.flush().map_err(|e| {
@@ -293,7 +294,7 @@ impl Csv<'_> {
     }
 }
 
-impl Write for Csv<'_> {
+impl Write for Csv {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         match self {
             Csv::Stdout(w) => w.write(buf),
@@ -459,10 +460,10 @@ fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<Spar
 }
 
 /// Where the CSV goes: `--out`, else stdout.
-fn open_csv(args: &SimulateArgs) -> Result<Csv<'static>, Failure> {
+fn open_csv(args: &SimulateArgs) -> Result<Csv, Failure> {
     Ok(match &args.out {
         Some(p) => Csv::File(crate::output::Staged::create(p, "--out")?),
-        None => Csv::Stdout(BufWriter::new(std::io::stdout().lock())),
+        None => Csv::Stdout(BufWriter::new(crate::stdio::stdout())),
     })
 }
 

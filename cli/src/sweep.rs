@@ -98,7 +98,8 @@ fn analyser(args: &SweepArgs) -> Result<Analyser, String> {
     let cells = match &args.cells_file {
         Some(p) => Some((
             p.display().to_string(),
-            std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?,
+            cellarray::files::read_text(p, cellc::driver::MAX_MODEL_BYTES, "a model file")
+                .map_err(|e| format!("cannot read {}: {e}", p.display()))?,
         )),
         None => None,
     };
@@ -283,7 +284,7 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         indicatif::ProgressBar::hidden()
     };
     let mut writer = RowWriter {
-        out: std::io::BufWriter::new(std::io::stdout().lock()),
+        out: std::io::BufWriter::new(crate::stdio::stdout()),
         format: args.format,
         first_json: true,
     };

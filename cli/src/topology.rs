@@ -55,7 +55,7 @@ pub fn run(args: TopologyArgs) -> Outcome {
                 return Err(Failure::User);
             }
         };
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match args.format {
         Format::Json => {
             let v = serde_json::json!({

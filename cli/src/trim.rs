@@ -274,6 +274,6 @@ pub fn run(args: TrimArgs) -> Outcome {
         }
     }
     // a closed pipe (`| head`) is not an error
-    let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
+    let _ = std::io::Write::write_all(&mut crate::stdio::stdout(), out.as_bytes());
     Ok(())
 }

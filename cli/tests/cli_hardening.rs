@@ -1,6 +1,6 @@
 //! The edges an outside test found in the CLI: devices and directories as input, caps on
 //! what is read, flags given twice or out of range, the same rules for `table()` data as
-//! for `cellc mc`, output folders created one level deep at most, runs that would not end
+//! for `cellc mc`, no folder made on the way to an output, runs that would not end
 //! refused up front, and failed runs that leave neither a truncated file under the name
 //! asked for nor a destroyed old one. Each is exit 1 with a message that says what to do.
 
@@ -147,23 +147,14 @@ fn table_data_follows_the_rules_of_mc() {
 }
 
 #[test]
-fn output_folders_are_created_one_level_deep_and_said() {
+fn no_folder_is_made_on_the_way_to_an_output_and_an_output_folder_is_said() {
     let d = scratch("folders");
-    let deep = d.join("a/b/out.csv").display().to_string();
+    let one = d.join("a/out.csv").display().to_string();
     fails(
-        &refs(&sim(&["--out", &deep])),
-        &["only the last folder of a path is created"],
+        &refs(&sim(&["--out", &one])),
+        &["folder", "does not exist", "mkdir -p"],
     );
     assert!(!d.join("a").exists(), "no folder made");
-    let one = d.join("a/out.csv").display().to_string();
-    let o = cellc(&refs(&sim(&["--out", &one])));
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    assert!(
-        text(&o.stderr).contains("note: created folder"),
-        "{}",
-        text(&o.stderr)
-    );
-    assert!(d.join("a/out.csv").is_file());
     let deep = d.join("x/y/gen.rs").display().to_string();
     fails(
         &[
@@ -176,7 +167,7 @@ fn output_folders_are_created_one_level_deep_and_said() {
             "--out",
             &deep,
         ],
-        &["only the last folder"],
+        &["does not exist"],
     );
     let deep = d.join("p/q").display().to_string();
     fails(
@@ -188,8 +179,25 @@ fn output_folders_are_created_one_level_deep_and_said() {
             "--plot",
             &deep,
         ],
-        &["only the last folder"],
+        &["does not exist"],
     );
+    // the folder of plots itself is made when its parent exists, and said
+    let dir = d.join("p").display().to_string();
+    let o = cellc(&[
+        "analyze",
+        "examples/thesis6.cell",
+        "--model",
+        "Thesis6",
+        "--plot",
+        &dir,
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("note: created folder"),
+        "{}",
+        text(&o.stderr)
+    );
+    assert!(d.join("p/variance.svg").is_file());
 }
 
 #[test]

@@ -59,6 +59,7 @@ pub mod start;
 #[cfg(not(feature = "implicit"))]
 mod without_implicit;
 
+pub use cellarray_kernel::files;
 pub use cellarray_kernel::StateSpace;
 pub use csr::Csr;
 pub use model::Model;

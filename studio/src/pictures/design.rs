@@ -191,13 +191,9 @@ pub enum DesignError {
     NoPoints,
     /// plotters could not draw (its message).
     Plot(String),
-    /// The directory for the plots cannot be created.
-    CreateDir { dir: PathBuf, error: std::io::Error },
-    /// A plot cannot be written.
-    Write {
-        path: PathBuf,
-        error: std::io::Error,
-    },
+    /// The folder for the plots cannot be made, or a plot cannot be written (the one
+    /// output rule: `cellarray::files::write`).
+    Write(cellarray::files::WriteError),
 }
 
 impl std::fmt::Display for DesignError {
@@ -231,12 +227,7 @@ impl std::fmt::Display for DesignError {
             ),
             DesignError::NoPoints => f.write_str("there are no points to plot"),
             DesignError::Plot(message) => f.write_str(message),
-            DesignError::CreateDir { dir, error } => {
-                write!(f, "cannot create {}: {error}", dir.display())
-            }
-            DesignError::Write { path, error } => {
-                write!(f, "cannot write {}: {error}", path.display())
-            }
+            DesignError::Write(error) => error.fmt(f),
         }
     }
 }
@@ -245,7 +236,7 @@ impl std::error::Error for DesignError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             DesignError::Header { error, .. } | DesignError::Record { error, .. } => Some(error),
-            DesignError::CreateDir { error, .. } | DesignError::Write { error, .. } => Some(error),
+            DesignError::Write(error) => Some(error),
             _ => None,
         }
     }
@@ -388,12 +379,10 @@ fn xy(p: &DesignPoint, a: Axes) -> (f64, f64) {
     }
 }
 
-/// Write `force_travel.svg` and `stiffness_travel.svg` into `dir`; gives their paths.
+/// Write `force_travel.svg` and `stiffness_travel.svg` into `dir` (made when its parent
+/// exists); gives their paths.
 pub fn plot(d: &Design, title: &str, dir: &Path) -> Result<Vec<PathBuf>, DesignError> {
-    std::fs::create_dir_all(dir).map_err(|error| DesignError::CreateDir {
-        dir: dir.to_path_buf(),
-        error,
-    })?;
+    cellarray::files::ensure_output_dir(dir).map_err(DesignError::Write)?;
     let mut out = Vec::new();
     for (name, axes) in [
         ("force_travel.svg", Axes::ForceTravel),
@@ -401,9 +390,7 @@ pub fn plot(d: &Design, title: &str, dir: &Path) -> Result<Vec<PathBuf>, DesignE
     ] {
         let svg = plot_svg(d, title, axes)?;
         let path = dir.join(name);
-        if let Err(error) = std::fs::write(&path, svg) {
-            return Err(DesignError::Write { path, error });
-        }
+        cellarray::files::write_whole(&path, svg.as_bytes()).map_err(DesignError::Write)?;
         out.push(path);
     }
     Ok(out)
