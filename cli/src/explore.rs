@@ -278,13 +278,10 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
     Ok(())
 }
 
-/// A closed pipe (`| head`) ends the listing quietly; other write errors are reported.
+/// A closed pipe (`| head`) ends the listing quietly; other write errors are reported
+/// (both by [`crate::stdio::out_failed`], once).
 fn write_failed(err: std::io::Error) -> Outcome {
-    if err.kind() == std::io::ErrorKind::BrokenPipe {
-        return Ok(());
-    }
-    eprintln!("error: cannot write the list: {err}");
-    Err(Failure::User)
+    crate::stdio::out_failed(&err)
 }
 
 #[derive(clap::Args)]

@@ -47,7 +47,6 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    stdio::quiet_on_closed_pipes();
     output::report_interrupts();
     std::panic::set_hook(Box::new(|info| {
         eprintln!("internal error: {info}");

@@ -1,23 +1,14 @@
-//! The CLI's standard output and standard error, which never panic. A closed pipe on either
-//! (`cellc … | head`) ends the command quietly, as Unix tools end: SIGPIPE is restored to
-//! its default action at start-up (Rust ignores it), and a write that still sees `EPIPE`
-//! exits quietly. Another failure of standard output (`> /dev/full`) is an error, exit 1;
-//! a failing standard error is ignored (there is nowhere left to report it). The crate's
+//! The CLI's standard output and standard error, which never panic. A closed standard
+//! output (`cellc … | head`) ends the command quietly with exit 0, as `head` asked for no
+//! more; another failure of standard output (`> /dev/full`) is an error, exit 1. A failing
+//! standard error (closed, full) is ignored: there is nowhere left to report it, and the
+//! command ends with its own exit code. The crate's
 //! `println!`, `print!`, `eprintln!` and `eprint!` are defined in `main.rs` over these.
 
 use std::io::Write;
 
-/// Let a closed pipe end the process quietly (the default action of SIGPIPE).
-pub fn quiet_on_closed_pipes() {
-    #[cfg(unix)]
-    // SAFETY: setting a signal's disposition to its default has no preconditions.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
-}
-
 /// Standard output could not be written: end the command (quietly for a closed pipe).
-fn out_failed(e: &std::io::Error) -> ! {
+pub fn out_failed(e: &std::io::Error) -> ! {
     if e.kind() == std::io::ErrorKind::BrokenPipe {
         std::process::exit(0);
     }
