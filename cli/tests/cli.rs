@@ -1,4 +1,5 @@
 //! End-to-end tests of the `cellc` binary: exit codes, stdout, and diagnostics on stderr.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::PathBuf;
 use std::process::Output;

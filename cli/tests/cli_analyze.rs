@@ -1,5 +1,6 @@
 //! End-to-end tests of `cellc analyze`: the JSON keys and values for the thesis's arrays,
 //! the text form, `--pmf`, `--plot`, and bad input.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;

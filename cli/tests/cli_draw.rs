@@ -2,6 +2,7 @@
 //! and `cellc report`: files are written where asked; unknown models, bad fingerprints,
 //! sheets too large and design CSVs without the needed columns are errors (exit 1) that say
 //! what is wrong.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;

@@ -5,6 +5,7 @@
 //! coordinates is an error (exit 1) that says what is wrong, and writes no file. The
 //! README's picture `docs/arm26_drawing.svg` is what the README's command draws
 //! (`UPDATE_GOLDEN=1` rewrites it).
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;

@@ -3,6 +3,7 @@
 //! for `cellc mc`, no folder made on the way to an output, runs that would not end
 //! refused up front, and failed runs that leave neither a truncated file under the name
 //! asked for nor a destroyed old one. Each is exit 1 with a message that says what to do.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -2,6 +2,7 @@
 //! keys and values against exact discrete answers, the text form, pooled files, and bad
 //! input (unknown column, malformed CSV with its line number, too few rows) as exit 1 with a
 //! clear message, never a panic.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::PathBuf;
 #[path = "support/cellc_cli.rs"]

@@ -3,6 +3,7 @@
 //! are written in place; a symlink's target is written and the link kept; no folder is
 //! made on the way to an output. Device nodes are made in a scratch folder with `mknod`
 //! (the tests run as root), so a regression replaces a scratch node, not `/dev/null`.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 #![cfg(unix)]
 
 use std::os::unix::fs::FileTypeExt;

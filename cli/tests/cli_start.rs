@@ -4,6 +4,7 @@
 //! writes the end of a run in the form `--init` reads, so that runs chain — one run of 2T
 //! equals two chained runs of T (RK4, an ODE without delays) — and the refusals: unknown
 //! names (with a suggestion), values that are not finite, coordinates outside their limits.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;

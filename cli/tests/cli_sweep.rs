@@ -1,5 +1,6 @@
 //! `cellc enumerate N --analyze`: every topology's static properties, filtered and sorted,
 //! checked against closed forms and against `cellc analyze` on the same array.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::process::Output;
 #[path = "support/cellc_cli.rs"]

@@ -8,6 +8,7 @@
 //!
 //! Without chromium the test says so loudly and passes, unless `CELLARRAY_REQUIRE_BROWSER=1`
 //! (set by `scripts/test` when it could install chromium), when it fails.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

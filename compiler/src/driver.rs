@@ -7,6 +7,7 @@
 
 use std::path::Path;
 
+use cellarray_kernel::files::FileId;
 use cellarray_kernel::StateSpace;
 
 use crate::codegen::{self, Options};
@@ -275,8 +276,8 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let (mut ast, mut diagnostics) = crate::syntax::parse_file(file, text);
-    let mut seen: Vec<std::path::PathBuf> = path
-        .and_then(|p| p.canonicalize().ok())
+    let mut seen: Vec<FileId> = path
+        .and_then(|p| cellarray_kernel::files::identity(p).ok())
         .into_iter()
         .collect();
     let imports = std::mem::take(&mut ast.imports);
@@ -312,13 +313,14 @@ fn import(
     path: &Path,
     from: crate::diagnostics::Span,
     sources: &mut SourceMap,
-    seen: &mut Vec<std::path::PathBuf>,
+    seen: &mut Vec<FileId>,
     items: &mut Vec<crate::syntax::ast::Item>,
     broken: &mut Vec<String>,
     diags: &mut Vec<Diagnostic>,
 ) {
     let shown = path.display().to_string();
-    let canonical = match path.canonicalize() {
+    // a file, however named (`/dev/stdin` for a pipe has no canonical path)
+    let canonical = match cellarray_kernel::files::identity(path) {
         Ok(c) => c,
         Err(e) => {
             diags.push(

@@ -13,6 +13,8 @@
 pub mod codegen;
 pub mod diagnostics;
 pub mod driver;
+/// The one opener and writer of a user's files (re-exported for the front ends).
+pub use cellarray_kernel::files;
 pub mod ir;
 pub mod sema;
 pub mod stamp;

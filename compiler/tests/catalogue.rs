@@ -3,6 +3,7 @@
 //! raises exactly its code (compiled, or stamped for what only stamping finds); the README's
 //! table is the catalogue's (`UPDATE_GOLDEN=1 cargo test -p cellc --test catalogue` rewrites
 //! it between its markers).
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};

@@ -11,6 +11,7 @@
 //! UndefinedBehaviorSanitizer (leak checks on), which need no extra tool.
 //!
 //! Measured figures are printed (`cargo test -- --nocapture` shows them).
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 mod codegen_support;
 

@@ -17,6 +17,7 @@
 //!   and Rust, where the reference does, and the run goes on (no crash);
 //! - the generated Rust steps without allocating (a counting allocator in the crate), and
 //!   its Newton trapezoid equals the runtime's to 1e-10.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 mod codegen_support;
 

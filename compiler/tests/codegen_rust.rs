@@ -13,6 +13,7 @@
 //!
 //! Edge cases (a model without states, without outputs, a group named `input`, a model
 //! named `f64`) each build in a crate of their own; those that fail are ignored as bugs.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 mod codegen_support;
 

@@ -11,6 +11,7 @@
 //! --test diagnostics` rewrites them.
 //!
 //! Tests marked `#[ignore = "bug: …"]` state the correct behaviour of a known compiler bug.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::{Path, PathBuf};
 

@@ -9,6 +9,7 @@
 //!
 //! The Python interpreter (with fmpy, and cmake in the same venv) comes from
 //! `CELLARRAY_PYTHON`; without it the test is skipped with a notice, except under CI.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 mod codegen_support;
 

@@ -1,5 +1,6 @@
 //! `import "path";`: items of other files, paths relative to the importing file, each file
 //! read once (diamonds and cycles are harmless), and every problem located in the right file.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::PathBuf;
 

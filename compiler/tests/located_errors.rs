@@ -1,6 +1,7 @@
 //! Errors found only when a model is stamped point at the equation (and at the param that
 //! made it fail), and a file that is not UTF-8 text, or not a file at all, is refused with
 //! the place of its first bad byte or the reason.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::PathBuf;
 

@@ -5,6 +5,7 @@
 //! The expected IR values are written out here from the model text (lengths, default joint
 //! points, normalised axes, node and state order), not read back from the compiler; the
 //! bad-input tests check each error's code, message and `file:line:col`.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::f64::consts::PI;
 use std::path::Path;

@@ -10,6 +10,7 @@
 //! the expected answer to bad input and is not a finding.
 //!
 //! Everything is deterministic for a seed: the generator is a splitmix64 stream.
+#![allow(clippy::disallowed_methods)] // the fuzzer's own corpus and scratch crates
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};

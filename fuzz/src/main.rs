@@ -1,6 +1,7 @@
 //! `cellarray-fuzz [ITERATIONS] [SEED]`: a long fuzzing campaign (see the library's docs).
 //! Findings are written to `target/fuzz-findings/` (one file each) and the exit code is 1
 //! when there are any. Progress goes to stderr every 1,000 inputs.
+#![allow(clippy::disallowed_methods)] // the fuzzer writes its own findings
 
 use std::path::PathBuf;
 

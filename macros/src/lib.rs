@@ -149,7 +149,7 @@ fn expand(input: TokenStream) -> TokenStream {
         Source::File(lit) => {
             let rel = lit.value();
             let path = base.join(&rel);
-            match std::fs::read_to_string(&path) {
+            match cellc::files::read_text(&path, cellc::driver::MAX_MODEL_BYTES, "a model file") {
                 Ok(t) => (rel, t, lit.span(), Some(path)),
                 Err(e) => {
                     return fail(

@@ -443,8 +443,9 @@ fn read_posture(
     Vec<(String, f64)>,
 )> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| PyValueError::new_err(format!("cannot read {shown}: {e}")))?;
+    let text =
+        cellarray::files::read_text(&path, cellarray::files::MAX_TEXT_BYTES, "a posture file")
+            .map_err(|e| PyValueError::new_err(format!("cannot read {shown}: {e}")))?;
     let p = Posture::parse(&text).map_err(|e| PyValueError::new_err(format!("{shown}: {e}")))?;
     let states = p.states.into_iter().map(|v| (v.name, v.value)).collect();
     Ok((p.model, p.t, states, p.inputs))

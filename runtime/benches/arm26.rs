@@ -10,6 +10,7 @@
 //! 1e-5 and 1e-3 over the same 10 s.
 //!
 //! `cargo bench -p cellarray --bench arm26`
+#![allow(clippy::disallowed_methods)] // a benchmark reads and writes its own files
 
 use std::hint::black_box;
 use std::path::PathBuf;

@@ -4,6 +4,7 @@
 //! take to compile them, and the time `emit` itself takes.
 //!
 //! `cargo bench -p cellarray --bench codegen`
+#![allow(clippy::disallowed_methods)] // a benchmark reads and writes its own files
 
 use testkit::bench_model as common;
 

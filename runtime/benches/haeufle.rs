@@ -7,6 +7,7 @@
 //! steps. Criterion then times one interpreted step on its own.
 //!
 //! `cargo bench -p cellarray --bench haeufle`
+#![allow(clippy::disallowed_methods)] // a benchmark reads and writes its own files
 
 use std::hint::black_box;
 use std::path::PathBuf;

@@ -9,6 +9,7 @@
 //! Then criterion times one full simulation of each at its step.
 //!
 //! `cargo bench -p cellarray --bench implicit`
+#![allow(clippy::disallowed_methods)] // a benchmark reads and writes its own files
 
 use std::hint::black_box;
 

@@ -4,6 +4,7 @@
 //! 1,000 and 10,000 cells.
 //!
 //! `cargo bench -p cellarray --bench macro_step`
+#![allow(clippy::disallowed_methods)] // a benchmark reads and writes its own files
 
 use std::hint::black_box;
 use std::path::PathBuf;

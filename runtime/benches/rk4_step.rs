@@ -5,6 +5,7 @@
 //!
 //! `cargo bench -p cellarray --bench rk4_step` (SciPy when CELLARRAY_PYTHON names a Python
 //! with numpy and scipy, as `./scripts/test` sets up in `.venv`).
+#![allow(clippy::disallowed_methods)] // a benchmark reads and writes its own files
 
 use testkit::bench_model as common;
 

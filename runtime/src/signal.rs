@@ -572,6 +572,7 @@ pub fn table(text: &str, column: usize) -> Result<Signal, String> {
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // the tests write their fixtures directly
 mod tests {
     use super::*;
 

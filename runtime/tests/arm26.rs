@@ -11,6 +11,7 @@
 //!
 //! The Python checks need `CELLARRAY_PYTHON` (a Python with numpy, scipy and sympy: the test
 //! command's venv).
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::PathBuf;
 use std::process::Command;

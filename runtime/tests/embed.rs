@@ -3,6 +3,7 @@
 //! and without zip anywhere, the macro's compiler included (`cargo tree -e normal`), and
 //! runs RK4 steps of an embedded model. The crate resolves with the workspace's
 //! `Cargo.lock` (copied next to it) and builds in `target/embed-test`.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

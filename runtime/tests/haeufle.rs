@@ -13,6 +13,7 @@
 //!   der(lCE) is the cell's solved CE velocity, `F_L` is F_MTU = F_SEE + F_SDE.
 //!
 //! Measured figures are printed (`cargo test -p cellarray --test haeufle -- --nocapture`).
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::path::{Path, PathBuf};
 

@@ -2,6 +2,7 @@
 //! Jacobian it uses, and linearisation at an operating point — each checked against
 //! something independent: central differences of the right-hand side, a tight dopri5
 //! solution, the linear trapezoid on a linear model, and the second-order error law.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method, SimError};

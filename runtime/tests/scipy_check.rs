@@ -5,6 +5,7 @@
 //!
 //! The Python interpreter (with numpy and scipy) comes from `CELLARRAY_PYTHON`. Without it
 //! the test is skipped with a notice, except under CI (`CI` set), where it fails.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use testkit::csv::read_csv;
 

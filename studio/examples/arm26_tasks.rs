@@ -5,6 +5,7 @@
 //! and φ(t) of the repetitions overlaid.
 //!
 //! `cargo run --release -p cellarray-studio --example arm26_tasks -- DIR [SEED]`
+#![allow(clippy::disallowed_methods)] // an example writes its own outputs
 
 use std::fmt::Write as _;
 

@@ -2,6 +2,7 @@
 //! greys out the points a filter dropped; above 50,000 points the plot is binned, so all
 //! 2,681,903 fourteen-cell topologies' worth of points give an SVG of a few MB; a CSV
 //! without the needed columns is an error that names them.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use cellarray_studio::pictures::design::{self, Design, DesignPoint};
 

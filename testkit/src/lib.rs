@@ -9,6 +9,7 @@
 //! - [`bench_model`]: the N-cell array the benchmarks share.
 //! - [`arm`]: a two-link arm with elements along a path and on its coordinates (a
 //!   mechanism built as IR), for the code generators' and the runtime's tests.
+#![allow(clippy::disallowed_methods)] // test helpers read and write fixtures
 
 pub mod alloc;
 pub mod arm;

@@ -1,6 +1,7 @@
 //! Running the `cellc` binary from the CLI tests: in the repository root, with its output
 //! captured. A test file of the `cellc-cli` package includes it with
 //! `#[path = "support/cellc_cli.rs"] mod cellc_cli;`.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 #![allow(dead_code)] // each test file uses its own subset
 
 use std::path::{Path, PathBuf};

@@ -1,6 +1,7 @@
 //! Shared helpers of the code-generation tests (`codegen_golden`, `codegen_c`,
 //! `codegen_rust`, `fmu`): the test models, the runtime's reference runs with constant
 //! inputs, trajectory comparison, scratch directories and the Python of the test command.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};

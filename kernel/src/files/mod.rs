@@ -7,5 +7,5 @@
 pub mod read;
 pub mod write;
 
-pub use read::{open_limited, read_limited, read_text, Limited, MAX_TEXT_BYTES};
+pub use read::{identity, open_limited, read_limited, read_text, FileId, Limited, MAX_TEXT_BYTES};
 pub use write::{ensure_output_dir, partial_path, write_whole, Output, WriteError};

@@ -70,6 +70,28 @@ pub fn read_text(path: &Path, limit: u64, what: &'static str) -> std::io::Result
         .map_err(|_| Error::new(ErrorKind::InvalidData, "it is not UTF-8 text"))
 }
 
+/// What identifies a file however it is named (symlinks, `..`, `/dev/stdin` for a pipe):
+/// its device and inode on Unix, its canonical path elsewhere.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FileId(
+    #[cfg(unix)] (u64, u64),
+    #[cfg(not(unix))] std::path::PathBuf,
+);
+
+/// The [`FileId`] of `path` (an error when it does not exist).
+pub fn identity(path: &Path) -> std::io::Result<FileId> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        let m = std::fs::metadata(path)?;
+        Ok(FileId((m.dev(), m.ino())))
+    }
+    #[cfg(not(unix))]
+    {
+        path.canonicalize().map(FileId)
+    }
+}
+
 /// Open for reading without waiting for a named pipe's writer (`O_NONBLOCK`), then make
 /// reads block again, so a pipe with a writer is read as a stream and one without reads
 /// as empty.

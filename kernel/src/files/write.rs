@@ -91,6 +91,7 @@ impl Output {
                 .open(p)
                 .map_err(io(p))?,
             Place::Staged { path, partial } => {
+                #[allow(clippy::disallowed_methods)] // the one writer of a user's files
                 let file = File::create(partial).map_err(io(partial))?;
                 if let Ok(m) = std::fs::metadata(path) {
                     // a replaced file keeps its permissions
