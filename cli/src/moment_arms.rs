@@ -101,7 +101,11 @@ pub(crate) fn postures(
     Ok(at)
 }
 
-/// The values of LOW:HIGH:STEP (HIGH included when the steps reach it).
+/// The most points `--range` may have.
+const MAX_POINTS: usize = 1_000_000;
+
+/// The values of LOW:HIGH:STEP (HIGH included when the steps reach it), at most
+/// [`MAX_POINTS`].
 fn range(s: &str) -> Result<Vec<f64>, Failure> {
     let parts: Vec<&str> = s.split(':').collect();
     let [lo, hi, step] = parts[..] else {
@@ -119,12 +123,21 @@ fn range(s: &str) -> Result<Vec<f64>, Failure> {
             "--range `{s}`: needs LOW <= HIGH and a positive STEP"
         )));
     }
-    let n = ((hi - lo) / step + 1e-9).floor() as usize + 1;
-    if n > 1_000_000 {
+    // counted in floating point first: (HIGH − LOW)/STEP may be past any integer (or inf)
+    let steps = ((hi - lo) / step + 1e-9).floor();
+    if !(steps < MAX_POINTS as f64) {
         return Err(user(format!(
-            "--range `{s}` has {n} points; at most 1,000,000 (take a larger STEP)"
+            "--range `{s}` has {} points; at most 1,000,000 (take a larger STEP)",
+            if steps < 1e15 {
+                (steps as u64 + 1).to_string()
+            } else if steps.is_finite() {
+                format!("about {steps:.1e}")
+            } else {
+                "too many".to_string()
+            }
         )));
     }
+    let n = steps as usize + 1;
     Ok((0..n).map(|k| lo + k as f64 * step).collect())
 }
 

@@ -112,3 +112,48 @@ fn moment_arms_sweeps_and_refuses_what_it_cannot() {
         text(&out.stderr)
     );
 }
+
+/// A range whose number of points does not fit (the count overflowed and gave a header-only
+/// table with exit 0) is refused at `--range`, before the model is read.
+#[test]
+fn a_range_whose_count_does_not_fit_is_refused() {
+    for range in [
+        "0:1:5e-20",
+        "0:1:6e-20",
+        "0:1:1e-300",
+        "0:1e308:1e-308",
+        "-1e308:1e308:1",
+        "0:1:1e-6",
+    ] {
+        let o = cellc(&[
+            "moment-arms",
+            "examples/arm26.cell",
+            "--model",
+            "Arm26",
+            "--coord",
+            "phi",
+            "--range",
+            range,
+        ]);
+        let err = text(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{range}: {err}");
+        assert!(
+            err.contains(&format!("--range `{range}`")) && err.contains("at most 1,000,000"),
+            "{range}: {err}"
+        );
+        assert!(o.stdout.is_empty(), "{range}: no table");
+    }
+    // the largest range allowed still runs to its end point
+    let o = cellc(&[
+        "moment-arms",
+        "examples/arm26.cell",
+        "--model",
+        "Arm26",
+        "--coord",
+        "phi",
+        "--range",
+        "0:1:0.25",
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(text(&o.stdout).lines().count(), 6);
+}
