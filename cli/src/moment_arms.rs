@@ -123,9 +123,10 @@ fn range(s: &str) -> Result<Vec<f64>, Failure> {
             "--range `{s}`: needs LOW <= HIGH and a positive STEP"
         )));
     }
-    // counted in floating point first: (HIGH − LOW)/STEP may be past any integer (or inf)
+    // counted in floating point first: (HIGH − LOW)/STEP may be past any integer (or inf;
+    // never NaN: the three are finite and STEP > 0)
     let steps = ((hi - lo) / step + 1e-9).floor();
-    if !(steps < MAX_POINTS as f64) {
+    if steps >= MAX_POINTS as f64 {
         return Err(user(format!(
             "--range `{s}` has {} points; at most 1,000,000 (take a larger STEP)",
             if steps < 1e15 {
