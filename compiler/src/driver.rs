@@ -299,12 +299,61 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
     let (module, mut more) = crate::sema::check(&ast, &prelude);
     diagnostics.append(&mut more);
+    diagnostics.extend(generated_names(&module));
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Compilation {
         sources,
         module: ok.then_some(module),
         diagnostics,
     }
+}
+
+/// The most characters the C name of a model may have: its C and FMU files and every C
+/// identifier of its API start with it (`thesis6.h`, `thesis6_step_rk4`).
+pub const MAX_C_NAME: usize = 64;
+
+/// E0121 for each model (array or system) whose generated files and C identifiers cannot
+/// be named after it: a C name longer than [`MAX_C_NAME`], or the same C name as an
+/// earlier model of the file (`__x` and `x` would overwrite each other's files).
+fn generated_names(module: &Module) -> Vec<Diagnostic> {
+    let models = module
+        .arrays
+        .iter()
+        .map(|a| (&a.name, a.span))
+        .chain(module.systems.iter().map(|s| (&s.name, s.span)));
+    let mut seen: Vec<(String, &String, crate::diagnostics::Span)> = Vec::new();
+    let mut diags = Vec::new();
+    for (name, span) in models {
+        let c = codegen::names::mangle(name).to_lowercase();
+        if c.chars().count() > MAX_C_NAME {
+            diags.push(
+                Diagnostic::error(
+                    "E0121",
+                    format!(
+                        "the model name is {} characters long; its C name may have at most                          {MAX_C_NAME}",
+                        name.chars().count()
+                    ),
+                )
+                .at(span, "named here")
+                .help("give the model a shorter name (its generated files are named after it)"),
+            );
+        } else if let Some((_, first, at)) = seen.iter().find(|(other, ..)| *other == c) {
+            diags.push(
+                Diagnostic::error(
+                    "E0121",
+                    format!("`{name}` and `{first}` have the same C name `{c}`"),
+                )
+                .at(span, format!("its files would be `{c}.h` and `{c}.c`"))
+                .also(*at, "the other model of that C name")
+                .help(
+                    "rename one of them: letters, digits and single underscores keep names apart",
+                ),
+            );
+        } else {
+            seen.push((c, name, span));
+        }
+    }
+    diags
 }
 
 /// Read, parse and add the items of an imported file (and, first, of its own imports) to

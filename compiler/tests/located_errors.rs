@@ -170,3 +170,37 @@ fn e0226_also_points_at_the_equation() {
     assert!(text.contains("force = sqrt(k) + xR - xL;"), "{text}");
     assert!(text.contains("this equation"), "{text}");
 }
+
+/// A model's C and FMU files are named after it: a name too long for a file name, and two
+/// names with the same C name (`__x` and `x` overwrote each other's files), are E0121 at
+/// the model's name.
+#[test]
+fn model_names_that_cannot_name_their_files_are_located() {
+    let cell = "cell C { force = xR - xL; }\n";
+    let array = |name: &str| {
+        format!("array {name} {{ cell = C; mass = 1; fingerprint = [# | 1 ; 1 | #]; }}\n")
+    };
+    let long = "M".repeat(10_000);
+    let c = cellc::compile_str("m.cell", &format!("{cell}{}", array(&long)));
+    let text = c.render(false);
+    assert!(c.has_errors(), "{text}");
+    assert!(
+        text.contains("error[E0121]") && text.contains("m.cell:2:7"),
+        "{text}"
+    );
+    assert!(text.contains("10000 characters long"), "{text}");
+    assert!(!text.contains("File name too long"), "{text}");
+    let c = cellc::compile_str("m.cell", &format!("{cell}{}{}", array("x"), array("__x")));
+    let text = c.render(false);
+    assert!(
+        text.contains("error[E0121]") && text.contains("m.cell:3:7"),
+        "{text}"
+    );
+    assert!(
+        text.contains("`__x` and `x` have the same C name `x`"),
+        "{text}"
+    );
+    // names that differ in C stay apart
+    let c = cellc::compile_str("m.cell", &format!("{cell}{}{}", array("x"), array("x_2")));
+    assert!(!c.has_errors(), "{}", c.render(false));
+}

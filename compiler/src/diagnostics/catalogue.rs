@@ -306,6 +306,20 @@ static CATALOGUE: &[Entry] = &[
         "system S { node l port; node r port; element e = M between l r; }\n\
          cell M = system S;",
     ),
+    entry(
+        "E0121",
+        "a model name its generated files cannot be named after",
+        "The C and FMU targets name a model's files and C identifiers after its name, with \
+         every character other than a letter or digit an underscore, repeated and leading \
+         underscores dropped, in lower case (`Thesis6` → `thesis6.h`, `thesis6_step_rk4`). Two \
+         arrays or systems of one file with the same such name (`__x` and `x`, `Arm` and \
+         `arm`) would overwrite each other's files, and a name longer than 64 characters \
+         makes file names and identifiers longer than systems and C compilers take. Rename \
+         the model.",
+        "cell C { force = xR - xL; }\n\
+         array arm { cell = C; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n\
+         array Arm { cell = C; mass = 1; fingerprint = [# | 1 ; 1 | #]; }",
+    ),
     // ---------------------------------------------------------------- arrays
     entry(
         "E0201",
