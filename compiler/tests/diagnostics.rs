@@ -1844,3 +1844,55 @@ fn warnings_about_other_models_are_left_out_for_one_model() {
     assert!(c.has_errors());
     assert_eq!(c.render_for("Busy", false), c.render(false));
 }
+
+/// 10⁵ errors once gave 30 MB of stderr: the first MAX_SHOWN are shown and a note counts
+/// the rest.
+#[test]
+fn the_number_of_diagnostics_shown_is_capped() {
+    let src: String = (0..1000)
+        .map(|i| format!("cell C{i} {{ force = ; }}\n"))
+        .collect();
+    let c = cellc::compile_str("m.cell", &src);
+    let n = c.errors().count();
+    assert!(n >= 1000, "{n}");
+    let text = c.render(false);
+    let shown = cellc::diagnostics::MAX_SHOWN;
+    assert_eq!(text.matches("error[").count(), shown, "{}", &text[..500]);
+    assert!(
+        text.contains(&format!("note: … and {} more errors", n - shown)),
+        "{}",
+        &text[text.len() - 400..]
+    );
+}
+
+/// A 100,000-character line is not echoed whole: a window around the caret is, and the
+/// location is still the column in the whole line.
+#[test]
+fn a_long_line_is_cut_around_the_caret() {
+    let pad = " ".repeat(50_000);
+    let src = format!("cell C {{ param k = 1;{pad}force = k*(xR - xL) + nope;{pad} }}\n");
+    let c = cellc::compile_str("m.cell", &src);
+    let text = c.render(false);
+    assert!(text.contains("error[E0"), "{text}");
+    let col = src.find("nope").unwrap() + 1;
+    assert!(text.contains(&format!("m.cell:1:{col}")), "{text}");
+    assert!(text.len() < 2_000, "{} bytes", text.len());
+    assert!(text.contains("…") && text.contains("+ nope;"), "{text}");
+    // the caret is under `nope`
+    let line = text.lines().find(|l| l.contains("+ nope;")).unwrap();
+    let caret = text
+        .lines()
+        .skip_while(|l| !l.contains("+ nope;"))
+        .nth(1)
+        .unwrap();
+    let chars = |s: &str, i: usize| s[..i].chars().count();
+    let at = chars(line, line.find("nope").unwrap());
+    assert_eq!(
+        chars(caret, caret.find('^').unwrap()),
+        at,
+        "{line}\n{caret}"
+    );
+    // a short line is shown whole, as before
+    let c = cellc::compile_str("m.cell", "cell C { force = k; }\n");
+    assert!(c.render(false).contains("1 │ cell C { force = k; }"));
+}

@@ -7,6 +7,12 @@
 //! Every code, with its title, explanation and an example, is listed in [`catalogue`].
 
 pub mod catalogue;
+mod cut;
+
+pub use cut::MAX_LINE;
+
+/// The most diagnostics [`SourceMap::render`] shows; a note counts the rest.
+pub const MAX_SHOWN: usize = 100;
 
 use codespan_reporting::diagnostic as cs;
 use codespan_reporting::files::SimpleFiles;
@@ -183,7 +189,35 @@ impl SourceMap {
         Some((span.file, lo..hi))
     }
 
-    /// Render diagnostics as text the way a terminal shows them (colour optional).
+    /// A diagnostic as codespan shows it (labels clamped into their files).
+    fn codespan(&self, d: &Diagnostic) -> cs::Diagnostic<FileId> {
+        let severity = match d.severity {
+            Severity::Error => cs::Severity::Error,
+            Severity::Warning => cs::Severity::Warning,
+        };
+        let labels = d
+            .labels
+            .iter()
+            .filter_map(|l| {
+                let (file, range) = self.clamp(l.span)?;
+                let style = if l.primary {
+                    cs::LabelStyle::Primary
+                } else {
+                    cs::LabelStyle::Secondary
+                };
+                Some(cs::Label::new(style, file, range).with_message(l.message.clone()))
+            })
+            .collect();
+        cs::Diagnostic::new(severity)
+            .with_code(d.code)
+            .with_message(d.message.clone())
+            .with_labels(labels)
+            .with_notes(d.notes.clone())
+    }
+
+    /// Render diagnostics as text the way a terminal shows them (colour optional): at most
+    /// [`MAX_SHOWN`] (a note counts the rest), a line longer than [`MAX_LINE`] characters
+    /// cut around its caret.
     pub fn render(&self, diagnostics: &[Diagnostic], color: bool) -> String {
         let mut buf = if color {
             term::termcolor::Buffer::ansi()
@@ -191,32 +225,44 @@ impl SourceMap {
             term::termcolor::Buffer::no_color()
         };
         let config = term::Config::default();
-        for d in diagnostics {
-            let severity = match d.severity {
-                Severity::Error => cs::Severity::Error,
-                Severity::Warning => cs::Severity::Warning,
-            };
-            let labels = d
+        for d in diagnostics.iter().take(MAX_SHOWN) {
+            let diag = self.codespan(d);
+            let at: Vec<(FileId, usize)> = diag
                 .labels
                 .iter()
-                .filter_map(|l| {
-                    let (file, range) = self.clamp(l.span)?;
-                    let style = if l.primary {
-                        cs::LabelStyle::Primary
-                    } else {
-                        cs::LabelStyle::Secondary
-                    };
-                    Some(cs::Label::new(style, file, range).with_message(l.message.clone()))
-                })
+                .map(|l| (l.file_id, l.range.start))
+                .filter(|&(f, o)| cut::on_long_line(self.text(f), o))
                 .collect();
-            let diag = cs::Diagnostic::new(severity)
-                .with_code(d.code)
-                .with_message(d.message.clone())
-                .with_labels(labels)
-                .with_notes(d.notes.clone());
-            if term::emit(&mut buf, &config, &self.files, &diag).is_err() {
+            let shown = if at.is_empty() {
+                term::emit(&mut buf, &config, &self.files, &diag)
+            } else {
+                let view = cut::CutFiles::new(&self.files, &at);
+                let mut diag = diag;
+                for l in &mut diag.labels {
+                    l.range = view.map(l.file_id, l.range.clone());
+                }
+                term::emit(&mut buf, &config, &view, &diag)
+            };
+            if shown.is_err() {
                 buf_write_plain(&mut buf, d);
             }
+        }
+        if let Some(rest) = diagnostics.get(MAX_SHOWN..).filter(|r| !r.is_empty()) {
+            use std::io::Write;
+            let errors = rest.iter().filter(|d| d.is_error()).count();
+            let warnings = rest.len() - errors;
+            let mut more = Vec::new();
+            for (n, what) in [(errors, "error"), (warnings, "warning")] {
+                if n > 0 {
+                    more.push(format!("{n} more {what}{}", plural(n)));
+                }
+            }
+            let _ = writeln!(
+                buf,
+                "note: … and {} (only the first {MAX_SHOWN} diagnostics are shown; fix these \
+                 first)\n",
+                more.join(" and ")
+            );
         }
         String::from_utf8_lossy(buf.as_slice()).into_owned()
     }
