@@ -10,7 +10,14 @@
 //! the expected answer to bad input and is not a finding.
 //!
 //! Everything is deterministic for a seed: the generator is a splitmix64 stream.
+//!
+//! [`cli_io`] fuzzes the `cellc` binary's files and standard streams (devices, pipes and
+//! symlinks as outputs, devices and pipes as inputs, closed and full stdout/stderr); its
+//! bounded run is in the CLI's tests (`cli/tests/fuzz_io.rs`), where the binary is built.
 #![allow(clippy::disallowed_methods)] // the fuzzer's own corpus and scratch crates
+
+#[cfg(unix)]
+pub mod cli_io;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
