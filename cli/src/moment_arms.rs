@@ -9,14 +9,15 @@ use crate::common::{compile_with_sources, line_plot, stamp, Failure, Outcome};
 
 pub const HELP: &str = "Examples:
   cellc moment-arms examples/arm26.cell --model Arm26 --coord phi --range 0:150:1 --degrees \\
-      --at psi=57 --plot docs/arm26_elbow_arms.svg
+      --at psi=57 --plot out/arm26_elbow_arms.svg
   cellc moment-arms examples/arm26.cell --model Arm26 --coord psi --range -30:150:1 --degrees \\
       --at phi=70 --csv shoulder.csv
 
 A moment arm is r = -dl/dq of the element's path length l: positive when the element's tension
 drives the coordinate positive. With --degrees, --range and --at are in degrees (for angle
 coordinates) and the CSV's first column too; lengths and moment arms are in metres (the plot
-shows centimetres). Without --csv the table goes to standard output.";
+shows centimetres). Without --csv or --plot the table goes to standard output (with --plot,
+`--csv /dev/stdout` prints it too).";
 
 #[derive(Args)]
 pub struct MomentArmsArgs {
@@ -156,9 +157,10 @@ pub fn run(args: MomentArmsArgs) -> Outcome {
     let table = cellarray_studio::studies::moment_arms::moment_arms(&ss, &args.coord, &values, &at)
         .map_err(|e| user(e.to_string()))?;
     let csv = table.csv(&shown);
-    match &args.csv {
-        Some(p) => crate::output::write_whole(p, csv.as_bytes(), "--csv")?,
-        None => print!("{csv}"),
+    match (&args.csv, &args.plot) {
+        (Some(p), _) => crate::output::write_whole(p, csv.as_bytes(), "--csv")?,
+        (None, None) => print!("{csv}"),
+        (None, Some(_)) => {} // a plot alone: no table on the terminal
     }
     if let Some(p) = &args.plot {
         let c = table

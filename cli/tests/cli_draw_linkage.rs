@@ -125,7 +125,8 @@ fn bad_postures_are_errors_that_say_what_is_wrong() {
 }
 
 /// `cellc draw examples/arm26.cell --model Arm26 --at psi=30deg,phi=90deg --out
-/// docs/arm26_drawing.svg`, as the README shows it.
+/// out/arm26_drawing.svg`, as the README shows it, draws the README's picture
+/// `docs/arm26_drawing.svg`.
 #[test]
 fn the_readme_picture_is_what_the_readme_command_draws() {
     let d = scratch("draw_linkage", "readme");

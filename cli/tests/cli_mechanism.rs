@@ -2,6 +2,7 @@
 //! reported with the time and the posture (fixed step and adaptive alike), a coordinate that
 //! leaves its limits is reported, and `moment-arms` writes the table and refuses what it
 //! cannot sweep.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;
@@ -156,4 +157,34 @@ fn a_range_whose_count_does_not_fit_is_refused() {
     ]);
     assert!(o.status.success(), "{}", text(&o.stderr));
     assert_eq!(text(&o.stdout).lines().count(), 6);
+}
+
+/// `moment-arms --plot` alone draws the plot and prints no table (it flooded the terminal
+/// with CSV); `--csv /dev/stdout` asks for both.
+#[test]
+fn moment_arms_with_only_a_plot_prints_no_table() {
+    let d = scratch("mech", "arms_plot");
+    let svg = d.join("arms.svg").display().to_string();
+    let base = [
+        "moment-arms",
+        "examples/arm26.cell",
+        "--model",
+        "Arm26",
+        "--coord",
+        "phi",
+        "--range",
+        "60:80:10",
+        "--degrees",
+        "--plot",
+        &svg,
+    ];
+    let o = cellc(&base);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(o.stdout.is_empty(), "{}", text(&o.stdout));
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let mut both = base.to_vec();
+    both.extend(["--csv", "/dev/stdout"]);
+    let o = cellc(&both);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert_eq!(text(&o.stdout).lines().count(), 4);
 }
