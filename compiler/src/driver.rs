@@ -10,7 +10,7 @@ use std::path::Path;
 use cellarray_kernel::StateSpace;
 
 use crate::codegen::{self, Options};
-use crate::diagnostics::{Diagnostic, SourceMap};
+use crate::diagnostics::{Diagnostic, Located, SourceMap};
 use crate::ir::Module;
 use crate::stamp::StampError;
 use crate::topology::Fingerprint;
@@ -80,6 +80,31 @@ impl Compilation {
                 format!("{}{}\n", self.render(color), summary(shown, *count))
             }
             EmitError::Stamp(e) => stamp_failure(&self.sources, e, shown, model, color),
+        }
+    }
+
+    /// The diagnostics behind a failure of [`load`] or [`emit`], located ([`Located`]):
+    /// every diagnostic of the source (warnings too) for errors in it; the stamping error's
+    /// one diagnostic, or its message with no place, for a model that cannot be stamped.
+    pub fn failure_diagnostics(&self, e: &EmitError) -> Vec<Located> {
+        match e {
+            EmitError::Source { .. } => self
+                .diagnostics
+                .iter()
+                .map(|d| self.sources.locate(d))
+                .collect(),
+            EmitError::Stamp(e) => match e.diagnostic.as_deref() {
+                Some(d) => vec![self.sources.locate(d)],
+                None => vec![Located {
+                    severity: crate::diagnostics::Severity::Error,
+                    code: None,
+                    message: e.message.clone(),
+                    file: None,
+                    line: None,
+                    column: None,
+                    notes: Vec::new(),
+                }],
+            },
         }
     }
 
@@ -185,7 +210,14 @@ pub fn stamp_failure(
 /// compilation comes back either way, for its diagnostics (warnings too) and the sources
 /// they point into.
 pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, EmitError>) {
-    let c = match input {
+    let c = compile(input);
+    let result = stamp_compiled(&c, model);
+    (c, result)
+}
+
+/// Compile `input` (a file, or text already read) with its imports.
+pub fn compile(input: Input<'_>) -> Compilation {
+    match input {
         Input::File(path) => compile_file(path),
         Input::Text {
             name,
@@ -193,14 +225,17 @@ pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, E
             dir,
             path,
         } => compile_str_in(name, text, dir, path),
-    };
-    let result = match &c.module {
+    }
+}
+
+/// Stamp model `model` of a compilation ([`load`]'s second half).
+pub fn stamp_compiled(c: &Compilation, model: &str) -> Result<StateSpace, EmitError> {
+    match &c.module {
         Some(m) if !c.has_errors() => crate::stamp::stamp(m, model).map_err(EmitError::Stamp),
         _ => Err(EmitError::Source {
             count: c.errors().count(),
         }),
-    };
-    (c, result)
+    }
 }
 
 /// Compile, stamp model `model` and write it with `target`'s generator: what `cellc emit`

@@ -590,6 +590,20 @@ impl Module {
     pub fn cell(&self, name: &str) -> Option<&CellType> {
         self.cells.iter().find(|c| c.name == name)
     }
+    /// The model a command means when it is given none: the file's one system, or, with no
+    /// system, its one array. `Err` lists the candidates when there are several (or none).
+    pub fn sole_model(&self) -> Result<&str, Vec<&str>> {
+        match (self.systems.as_slice(), self.arrays.as_slice()) {
+            ([s], _) => Ok(&s.name),
+            ([], [a]) => Ok(&a.name),
+            _ => Err(self
+                .systems
+                .iter()
+                .map(|s| s.name.as_str())
+                .chain(self.arrays.iter().map(|a| a.name.as_str()))
+                .collect()),
+        }
+    }
     pub fn system(&self, name: &str) -> Option<&System> {
         self.systems.iter().find(|s| s.name == name)
     }

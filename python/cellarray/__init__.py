@@ -10,6 +10,18 @@ SciPy sparse matrices and plain dicts.
 >>> r = m.simulate(1.0, dt=1e-3, all_inputs="step(0.5, 1)")
 >>> r.t.shape, r["F_L"].shape          # doctest: +SKIP
 
+Names and values follow one scheme: a list of names is a ``*_names`` tuple
+(``Model.state_names``, ``input_names``, ``output_names``, ``control_names``,
+``param_names``); several values with names are a :class:`Named` mapping (name → value)
+that is also one NumPy array in name order (``Result.outputs``, ``Result.states``,
+``Result.inputs``, and the operating point of :meth:`Model.linearize`); ``record_states`` and
+``record_inputs`` ask a run to keep states and inputs. The spellings of 0.x before this
+(``Model.states`` for names, ``simulate(states=True)``) still work for one release and warn
+with a ``DeprecationWarning``.
+
+Models and results pickle (a model as its bundled source text), so they go to
+``multiprocessing`` workers, joblib and Dask tasks as they are.
+
 Long calls release the GIL and stop with ``KeyboardInterrupt`` on Ctrl-C. Inputs given as
 Python callables are the slow path: each call takes the GIL. ``cellarray.dask`` splits
 parameter grids, topology sweeps and Monte Carlo runs over a ``dask.distributed`` cluster.
@@ -17,19 +29,32 @@ parameter grids, topology sweeps and Monte Carlo runs over a ``dask.distributed`
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import os
 import warnings
-from typing import Any, Callable, Iterator, Mapping, Optional, Sequence, Union
+from typing import TYPE_CHECKING, Any, Callable, Iterator, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _native
+from ._bundle import Bundle
+from ._named import Named, deprecated
 from ._native import CompileError, LimitWarning, SimulationError, TrimInfeasible
 
+if TYPE_CHECKING:
+    import pandas
+    from matplotlib.axes import Axes
+
+#: The package's version (the workspace's, as ``cellc --version`` prints it).
+__version__: str = _native.__version__
+
 __all__ = [
+    "__version__",
     "CompileError",
+    "Diagnostic",
+    "Named",
     "SimulationError",
     "LimitWarning",
     "TrimInfeasible",
@@ -52,23 +77,62 @@ TOPOLOGY_COLUMNS = tuple(_native.topology_columns())
 Input = Union[float, str, tuple, Callable[[float], float]]
 
 
-def load(path: Union[str, os.PathLike], model: str) -> "Model":
+class Diagnostic(NamedTuple):
+    """One diagnostic of a :class:`CompileError` (``e.diagnostics``): ``severity``
+    (``"error"`` or ``"warning"``), ``code`` (``"E0101"``…, ``cellc explain CODE`` explains
+    it; ``None`` for a stamping failure with no code), ``message``, where its primary label
+    is (``file``, 1-based ``line`` and ``column``; ``None`` when no one place is the cause),
+    and its ``help:``/``note:`` lines."""
+
+    severity: str
+    code: Optional[str]
+    message: str
+    file: Optional[str]
+    line: Optional[int]
+    column: Optional[int]
+    notes: Tuple[str, ...]
+
+
+def _compiled(call: Callable[[], Any]) -> Any:
+    """``call()``, its :class:`CompileError` given ``diagnostics`` as :class:`Diagnostic`\ s."""
+    try:
+        return call()
+    except CompileError as e:
+        raw = getattr(e, "diagnostics", ())
+        e.diagnostics = [Diagnostic(sev, code, msg, file, line, col, tuple(notes)) for sev, code, msg, file, line, col, notes in raw]
+        raise
+
+
+def load(path: Union[str, "os.PathLike[str]"], model: Optional[str] = None) -> "Model":
     """Compile the ``.cell`` file at ``path`` (its imports relative to its folder) and stamp
-    its array or system ``model``. Raises :class:`CompileError` with the located diagnostics
-    (``file:line:col``, the source line, a caret) when it does not compile."""
+    its array or system ``model`` — by default the file's one system, or with no system its
+    one array (a file with several asks for the name). Raises ``FileNotFoundError`` or
+    ``IsADirectoryError`` for a path that is not a file, and :class:`CompileError` with the
+    located diagnostics (its text: ``file:line:col``, the source line, a caret; its
+    ``diagnostics``: :class:`Diagnostic` tuples) when it does not compile."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path must be a str or os.PathLike, not {type(path).__name__}")
     path = os.fspath(path)
-    _check_str("model", model)
-    m = Model(_native.load(path, model), ("file", path))
-    return m
+    if model is not None:
+        _check_str("model", model)
+    if os.path.isdir(path):
+        raise IsADirectoryError(errno.EISDIR, "a folder, not a .cell file", path)
+    if not os.path.exists(path):
+        raise FileNotFoundError(errno.ENOENT, "no such .cell file", path)
+    native = _compiled(lambda: _native.load(path, model))
+    return Model(native, ("file", path))
 
 
-def loads(text: str, model: str, *, name: str = "<string>", dir: Union[str, os.PathLike] = ".") -> "Model":
+def loads(text: str, model: Optional[str] = None, *, name: str = "<string>", dir: Union[str, "os.PathLike[str]"] = ".") -> "Model":
     """Compile model text; ``name`` is the file name diagnostics show and ``dir`` the folder
-    its imports are relative to."""
+    its imports are relative to; ``model`` as for :func:`load`."""
     _check_str("text", text)
-    _check_str("model", model)
+    if model is not None:
+        _check_str("model", model)
     _check_str("name", name)
-    return Model(_native.loads(text, model, name, os.fspath(dir)), ("text", text, name, os.fspath(dir)))
+    folder = os.fspath(dir)
+    native = _compiled(lambda: _native.loads(text, model, name, folder))
+    return Model(native, ("text", text, name, folder))
 
 
 def _check_str(what: str, v: Any) -> None:
@@ -94,79 +158,178 @@ def _sparse(triplets):
 
 class Result:
     """A simulation: ``t`` (samples), ``y`` (samples × outputs), ``x`` (samples × states, when
-    asked for with ``states=True``), ``u`` (samples × inputs, with ``record_inputs=True``),
-    and each column by name: ``r["F_L"]``, ``r.outputs``, ``r.states``, ``r.inputs``. The arrays are read-only views of the buffers the run filled (no copy per
-    sample); ``np.array(r.y)`` gives a writable copy."""
+    asked for with ``record_states=True``), ``u`` (samples × inputs, with
+    ``record_inputs=True``); by name through :class:`Named` mappings ``r.outputs``,
+    ``r.states``, ``r.inputs``, or any of them as ``r["F_L"]``. The arrays are read-only views
+    of the buffers the run filled (no copy per sample); ``np.array(r.y)`` gives a writable
+    copy. A result pickles with its model."""
 
-    def __init__(self, model: "Model", t: np.ndarray, y: np.ndarray, x: Optional[np.ndarray], u: Optional[np.ndarray], stats: dict, final: Optional[list] = None):
+    def __init__(
+        self,
+        model: "Model",
+        t: np.ndarray,
+        y: np.ndarray,
+        x: Optional[np.ndarray],
+        u: Optional[np.ndarray],
+        stats: dict,
+        final: Optional[List[float]] = None,
+    ) -> None:
         self.model = model
-        self._final = final
+        self._final = list(final or [])
         self.t = t
         self.y = y
         self.x = x
         self.u = u
         self.stats = stats
-        self.outputs = {name: y[:, k] for k, name in enumerate(model.outputs)}
-        self.states = {} if x is None else {name: x[:, k] for k, name in enumerate(model.states)}
-        self.inputs = {} if u is None else {name: u[:, k] for k, name in enumerate(model.inputs)}
+        for a in (t, y, x, u):
+            if a is not None:
+                a.flags.writeable = False
+        self.outputs = Named(model.output_names, y, "output")
+        empty = np.empty((len(t), 0))
+        self.states = Named(model.state_names if x is not None else (), empty if x is None else x, "recorded state")
+        self.inputs = Named(model.input_names if u is not None else (), empty if u is None else u, "recorded input")
+
+    def __reduce__(self) -> tuple:
+        return (Result, (self.model, np.array(self.t), np.array(self.y), _copy(self.x), _copy(self.u), dict(self.stats), list(self._final)))
 
     @property
     def final_state(self) -> dict:
-        """The state at the end of the run by name (recorded whether or not ``states=True``):
-        ``m.simulate(…, x0=r.final_state)`` goes on from there."""
-        return dict(zip(self.model.states, self._final or []))
+        """The state at the end of the run by name (recorded whether or not
+        ``record_states=True``): ``m.simulate(…, x0=r.final_state)`` goes on from there."""
+        return dict(zip(self.model.state_names, self._final))
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "t":
             return self.t
-        if name in self.outputs:
-            return self.outputs[name]
-        if name in self.states:
-            return self.states[name]
-        if name in self.inputs:
-            return self.inputs[name]
+        for named in (self.outputs, self.states, self.inputs):
+            if name in named:
+                return np.asarray(named[name])
         hint = ""
-        if self.x is None and name in self.model.states:
-            hint = " (it is a state: simulate with states=True)"
-        elif self.u is None and name in self.model.inputs:
+        if self.x is None and name in self.model.state_names:
+            hint = " (it is a state: simulate with record_states=True)"
+        elif self.u is None and name in self.model.input_names:
             hint = " (it is an input: simulate with record_inputs=True)"
-        raise KeyError(f"{self.model.name} has no output `{name}`{hint}; its outputs are: {', '.join(self.model.outputs)}")
+        raise KeyError(f"{self.model.name} has no output `{name}`{hint}; its outputs are: {', '.join(self.model.output_names)}")
+
+    def to_pandas(self) -> "pandas.DataFrame":
+        """The samples as a ``pandas.DataFrame`` indexed by ``t``: a column per output, then
+        the recorded states and inputs (pandas is optional: ``pip install pandas``)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("Result.to_pandas() needs pandas: pip install pandas") from None
+        columns: dict = {}
+        for named in (self.outputs, self.states, self.inputs):
+            for name in named:
+                columns.setdefault(name, np.asarray(named[name]))
+        return pd.DataFrame(columns, index=pd.Index(np.asarray(self.t), name="t"))
+
+    def plot(self, *names: str, ax: Optional["Axes"] = None) -> "Axes":
+        """Plot ``names`` (default: every output) against ``t`` on ``ax`` (a new figure by
+        default), labelled by name, and return the axes (matplotlib is optional)."""
+        try:
+            import matplotlib.pyplot as plt
+        except ImportError:
+            raise ImportError("Result.plot() needs matplotlib: pip install matplotlib") from None
+        if ax is None:
+            _, ax = plt.subplots(figsize=(7, 3))
+        for name in names or self.model.output_names:
+            ax.plot(self.t, self[name], label=name)
+        ax.set_xlabel("t (s)")
+        ax.set_title(self.model.name)
+        ax.legend(loc="best", fontsize="small")
+        return ax
 
     def __repr__(self) -> str:
-        return f"<cellarray.Result {self.model.name}: {len(self.t)} samples of {len(self.model.outputs)} outputs, t = 0…{self.stats['t_end']}>"
+        return f"<cellarray.Result {self.model.name}: {len(self.t)} samples of {len(self.outputs)} outputs, t = 0…{self.stats['t_end']}>"
+
+
+def _copy(a: Optional[np.ndarray]) -> Optional[np.ndarray]:
+    return None if a is None else np.array(a)
 
 
 class Model:
-    """A compiled and stamped model (an array or a system of a ``.cell`` file)."""
+    """A compiled and stamped model (an array or a system of a ``.cell`` file). Two models
+    are equal when they are the same model of the same source text; a model pickles as its
+    bundled source (its file, its imports) and its name, and unpickles by compiling that
+    once per process."""
 
-    def __init__(self, native, origin):
+    def __init__(self, native: Any, origin: tuple) -> None:
         self._native = native
         self._origin = origin
         if native.warnings:
             warnings.warn(native.warnings, stacklevel=3)
 
+    # --- pickling and equality
+    def bundle(self) -> Bundle:
+        """The model's source with every file it imports, as text (what pickling sends)."""
+        return Bundle.of(self)
+
+    def __reduce__(self) -> tuple:
+        return (_unpickle_model, (self.bundle(),))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Model):
+            return NotImplemented
+        return self.name == other.name and self.bundle().files == other.bundle().files
+
+    def __hash__(self) -> int:
+        return hash((self.name, self.bundle().files))
+
     # --- names
     @property
     def name(self) -> str:
-        return self._native.name
+        return str(self._native.name)
 
     @property
-    def states(self) -> list:
-        return self._native.states
+    def state_names(self) -> Tuple[str, ...]:
+        """The states, in the order of ``x0``, ``Result.x`` and the matrices' rows."""
+        return tuple(self._native.states)
 
     @property
-    def inputs(self) -> list:
-        return self._native.inputs
+    def input_names(self) -> Tuple[str, ...]:
+        """The inputs (the cells' inputs, then the control inputs, one per group)."""
+        return tuple(self._native.inputs)
 
     @property
-    def outputs(self) -> list:
-        return self._native.outputs
+    def output_names(self) -> Tuple[str, ...]:
+        return tuple(self._native.outputs)
 
     @property
-    def controls(self) -> list:
+    def control_names(self) -> Tuple[str, ...]:
         """The control inputs (one per group): the last inputs."""
         n = self._native.n_controls
-        return self.inputs[len(self.inputs) - n:] if n else []
+        names = self.input_names
+        return names[len(names) - n:] if n else ()
+
+    @property
+    def param_names(self) -> Tuple[str, ...]:
+        """The tunable params (``simulate(params=…)``)."""
+        return tuple(name for name, _ in self._native.params)
+
+    @property
+    def states(self) -> List[str]:
+        """Deprecated: :attr:`state_names`."""
+        deprecated("Model.states", "Model.state_names")
+        return list(self.state_names)
+
+    @property
+    def inputs(self) -> List[str]:
+        """Deprecated: :attr:`input_names`."""
+        deprecated("Model.inputs", "Model.input_names")
+        return list(self.input_names)
+
+    @property
+    def outputs(self) -> List[str]:
+        """Deprecated: :attr:`output_names`."""
+        deprecated("Model.outputs", "Model.output_names")
+        return list(self.output_names)
+
+    @property
+    def controls(self) -> List[str]:
+        """Deprecated: :attr:`control_names`."""
+        deprecated("Model.controls", "Model.control_names")
+        return list(self.control_names)
 
     @property
     def params(self) -> dict:
@@ -180,15 +343,24 @@ class Model:
 
     @property
     def is_linear(self) -> bool:
-        return self._native.is_linear
+        return bool(self._native.is_linear)
 
     @property
-    def files(self) -> list:
+    def files(self) -> List[Tuple[str, str]]:
         """``(path, text)`` of every file the model was read from, its own first."""
-        return self._native.files
+        return list(self._native.files)
 
     def __repr__(self) -> str:
-        return f"<cellarray.Model {self.name}: {len(self.states)} states, {len(self.inputs)} inputs, {len(self.outputs)} outputs>"
+        return f"<cellarray.Model {self.name}: {len(self.state_names)} states, {len(self.input_names)} inputs, {len(self.output_names)} outputs>"
+
+    def svg(self) -> str:
+        """The model drawn as ``cellc draw`` draws it, as SVG text."""
+        return str(self._native.draw_svg())
+
+    def _repr_html_(self) -> str:
+        from ._notebook import model_html
+
+        return model_html(self)
 
     # --- equations
     def matrices(self) -> dict:
@@ -199,17 +371,24 @@ class Model:
 
     def linearize(self, x: Any = None, u: Any = None, t: float = 0.0) -> dict:
         """The linearisation at an operating point: ``{"A", "B", "C", "D"}`` (sparse) and
-        ``"operating_point"`` ``{"t", "x", "u", "dx", "y"}``. ``x`` defaults to the initial
+        ``"operating_point"`` ``{"t", "x", "u", "dx", "y"}`` (``t`` a number, the others
+        :class:`Named`: by name, or ``np.asarray`` in order). ``x`` defaults to the initial
         state and ``u`` to zeros; each may be an array of every value or a dict of names
         (the rest keep their default)."""
         t = _finite("t", t)
-        xv = self._point("state", self.states, x, self.x0)
-        uv = self._point("input", self.inputs, u, np.zeros(len(self.inputs)))
+        xv = self._point("state", self.state_names, x, self.x0)
+        uv = self._point("input", self.input_names, u, np.zeros(len(self.input_names)))
         r = self._native.linearize(t, xv.tolist(), uv.tolist())
-        op = {"t": r["t"], "x": dict(zip(self.states, r["x"])), "u": dict(zip(self.inputs, r["u"])), "dx": np.array(r["dx"]), "y": np.array(r["y"])}
+        op = {
+            "t": r["t"],
+            "x": Named(self.state_names, r["x"], "state"),
+            "u": Named(self.input_names, r["u"], "input"),
+            "dx": Named(self.state_names, r["dx"], "state"),
+            "y": Named(self.output_names, r["y"], "output"),
+        }
         return {"A": _sparse(r["A"]), "B": _sparse(r["B"]), "C": _sparse(r["C"]), "D": _sparse(r["D"]), "operating_point": op}
 
-    def _point(self, what: str, names: list, v: Any, default: np.ndarray) -> np.ndarray:
+    def _point(self, what: str, names: Sequence[str], v: Any, default: np.ndarray) -> np.ndarray:
         out = np.array(default, dtype=float)
         if v is None:
             return out
@@ -217,7 +396,7 @@ class Model:
             for k, val in v.items():
                 if k not in names:
                     raise ValueError(f"{self.name} has no {what} `{k}`; its {what}s are: {', '.join(names) or '(none)'}")
-                out[names.index(k)] = _finite(f"{what} `{k}`", val)
+                out[list(names).index(k)] = _finite(f"{what} `{k}`", val)
             return out
         arr = np.asarray(v, dtype=float).ravel()
         if arr.shape != out.shape:
@@ -294,9 +473,10 @@ class Model:
         all_inputs: Optional[Input] = None,
         params: Optional[Mapping[str, float]] = None,
         every: int = 1,
-        states: bool = False,
+        record_states: bool = False,
         record_inputs: bool = False,
         x0: Any = None,
+        states: Optional[bool] = None,
     ) -> Result:
         """Integrate from the initial state (or ``x0``) over ``[0, t_end]``, as ``cellc
         simulate`` does.
@@ -311,8 +491,10 @@ class Model:
         ``f(t) -> float`` (the slow path: it is called with the GIL at every evaluation).
         ``all_inputs`` drives every control input (group); ``inputs`` overrides it per name.
         Inputs not given stay 0. ``params`` sets tunable params for this run. ``every=K``
-        keeps every K-th step; ``states=True`` records the states too, ``record_inputs=True``
-        the inputs' values at the samples.
+        keeps every K-th step (K at most the run's number of steps);
+        ``record_states=True`` records the states too, ``record_inputs=True`` the inputs'
+        values at the samples (``states=True`` is the deprecated spelling of
+        ``record_states``).
 
         ``x0`` starts the run elsewhere: a dict of state names to values (a coordinate's name,
         ``"psi"``, sets its position ``"psi.q"``; a value may be a text in degrees,
@@ -325,19 +507,10 @@ class Model:
         A coordinate that leaves its limits gives a :class:`LimitWarning` (the first time for
         each: its name, its limits, the time and the value, checked at the recorded samples).
         """
-        t_end = _finite("t_end", t_end)
-        if t_end <= 0:
-            raise ValueError(f"t_end must be a positive time, not {t_end}")
-        if dt is not None:
-            dt = _finite("dt", dt)
-            if dt <= 0:
-                raise ValueError(f"dt must be a positive step, not {dt}")
-        if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
-            raise ValueError(f"every must be a whole number ≥ 1 (1 keeps every step), not {every!r}")
-        if method is not None:
-            _check_str("method", method)
-        rtol_v = None if rtol is None else _finite("rtol", rtol)
-        atol_v = None if atol is None else _finite("atol", atol)
+        if states is not None:
+            deprecated("simulate(states=…)", "simulate(record_states=…)")
+            record_states = states
+        t_end, dt, rtol_v, atol_v = _run_args(t_end, dt, method, rtol, atol, every)
         signals = self._signals(inputs, all_inputs)
         ps = []
         for k, v in (params or {}).items():
@@ -345,12 +518,12 @@ class Model:
             ps.append((k, _finite(f"param `{k}`", v)))
         start = self._start(x0)
         tb, yb, xb, ub, stats, final = self._native.simulate(
-            t_end, method, dt, rtol_v, atol_v, int(every), signals, ps, bool(states), bool(record_inputs), start
+            t_end, method, dt, rtol_v, atol_v, int(every), signals, ps, bool(record_states), bool(record_inputs), start
         )
         t = np.frombuffer(tb, dtype=np.float64)
-        y = np.frombuffer(yb, dtype=np.float64).reshape(len(t), len(self.outputs))
-        x = None if xb is None else np.frombuffer(xb, dtype=np.float64).reshape(len(t), len(self.states))
-        u = None if ub is None else np.frombuffer(ub, dtype=np.float64).reshape(len(t), len(self.inputs))
+        y = np.frombuffer(yb, dtype=np.float64).reshape(len(t), len(self.output_names))
+        x = None if xb is None else np.frombuffer(xb, dtype=np.float64).reshape(len(t), len(self.state_names))
+        u = None if ub is None else np.frombuffer(ub, dtype=np.float64).reshape(len(t), len(self.input_names))
         return Result(self, t, y, x, u, stats, final)
 
     def _start(self, x0: Any) -> Optional[list]:
@@ -375,28 +548,57 @@ class Model:
         except (TypeError, ValueError):
             raise TypeError(
                 f"x0 must be a dict of state names to values, a trim result, a posture file's path or an array of "
-                f"{len(self.states)} values, not {type(x0).__name__}"
+                f"{len(self.state_names)} values, not {type(x0).__name__}"
             ) from None
-        if arr.ndim != 1 or arr.size != len(self.states):
-            raise ValueError(f"x0: an array needs one value per state, {len(self.states)}, not shape {arr.shape}")
-        return [(n, float(v), False) for n, v in zip(self.states, arr.tolist())]
+        if arr.ndim != 1 or arr.size != len(self.state_names):
+            raise ValueError(f"x0: an array needs one value per state, {len(self.state_names)}, not shape {arr.shape}")
+        return [(n, float(v), False) for n, v in zip(self.state_names, arr.tolist())]
 
     def _signals(self, inputs, all_inputs) -> list:
         specs = {}
         if all_inputs is not None:
-            if not self.controls:
+            if not self.control_names:
                 warnings.warn(f"{self.name} has no control inputs; all_inputs drives nothing", stacklevel=3)
-            for name in self.controls:
+            for name in self.control_names:
                 specs[name] = _input_spec(name, all_inputs)
         if inputs is not None:
             if not isinstance(inputs, Mapping):
                 raise TypeError(f"inputs must be a dict of input names to signals, not {type(inputs).__name__}")
             for name, v in inputs.items():
                 _check_str("an input name", name)
-                if name not in self.inputs:
-                    raise ValueError(f"{self.name} has no input `{name}`; its inputs are: {', '.join(self.inputs) or '(none)'}")
+                if name not in self.input_names:
+                    raise ValueError(f"{self.name} has no input `{name}`; its inputs are: {', '.join(self.input_names) or '(none)'}")
                 specs[name] = _input_spec(name, v)
-        return [(self.inputs.index(name), spec) for name, spec in specs.items()]
+        names = list(self.input_names)
+        return [(names.index(name), spec) for name, spec in specs.items()]
+
+
+def _run_args(t_end: Any, dt: Any, method: Any, rtol: Any, atol: Any, every: Any) -> Tuple[float, Optional[float], Optional[float], Optional[float]]:
+    """The integrator settings of a run checked, each error naming its argument and what it
+    accepts: ``(t_end, dt, rtol, atol)`` as numbers. Shared by :meth:`Model.simulate` and
+    the Dask helpers, which check on the client before submitting anything."""
+    t_end = _finite("t_end", t_end)
+    if t_end <= 0:
+        raise ValueError(f"t_end must be a positive time, not {t_end}")
+    if dt is not None:
+        dt = _finite("dt", dt)
+        if dt <= 0:
+            raise ValueError(f"dt must be a positive step, not {dt}")
+    if method is not None:
+        _check_str("method", method)
+        if method not in _native.METHODS:
+            raise ValueError(f"method must be one of {', '.join(map(repr, _native.METHODS))}, not {method!r}")
+    rtol_v = None if rtol is None else _finite("rtol", rtol)
+    atol_v = None if atol is None else _finite("atol", atol)
+    if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+        raise ValueError(f"every must be a whole number ≥ 1 (1 keeps every step), not {every!r}")
+    steps = math.ceil(t_end / (dt if dt is not None else t_end / 1000) * (1 - 1e-12))
+    if every > max(steps, 1):
+        raise ValueError(
+            f"every must be at most the run's number of steps, {steps} (t_end / dt), not {every}: "
+            "larger keeps only the first sample"
+        )
+    return t_end, dt, rtol_v, atol_v
 
 
 def _start_value(name: str, v: Any, what: str = "x0") -> tuple:
@@ -449,14 +651,18 @@ def _input_spec(name: str, v: Any) -> tuple:
 def _index(what: str, v: Any) -> Optional[str]:
     if v is None:
         return None
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-        raise ValueError(f"{what} must be a whole number ≥ 0, not {v!r}")
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise TypeError(f"{what} must be a whole number (an index into the list), not {type(v).__name__}")
+    if v < 0:
+        raise ValueError(f"{what} must be an index ≥ 0 into the list of topologies, not {v!r}")
     return str(int(v))
 
 
 def _cells(n: Any) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise TypeError(f"the number of cells must be a whole number, not {type(n).__name__}")
+        raise TypeError(f"n (the number of cells) must be a whole number, not {type(n).__name__}")
+    if not 1 <= n <= _native.MAX_CELLS:
+        raise ValueError(f"n (the number of cells) must be 1 to {_native.MAX_CELLS}, not {n!r}")
     return int(n)
 
 
@@ -553,8 +759,24 @@ def mc(runs: Sequence[tuple], *, lag: int = 1, estimator: str = "binning", bins:
     binning)."""
     if isinstance(runs, tuple) and len(runs) == 2 and not isinstance(runs[0], tuple):
         runs = [runs]
+    _mc_args(lag, estimator, bins, k)
     cols = [(_columns("world", i, w), _columns("action", i, a)) for i, (w, a) in enumerate(runs)]
-    for name, v in (("lag", lag), ("bins", bins), ("k", k)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-            raise ValueError(f"{name} must be a whole number, not {v!r}")
-    return _native.mc(cols, int(lag), estimator, int(bins), int(k))
+    return dict(_native.mc(cols, int(lag), estimator, int(bins), int(k)))
+
+
+def _mc_args(lag: Any, estimator: Any, bins: Any, k: Any) -> None:
+    """The estimator's settings checked, each error naming its argument and its range."""
+    _check_str("estimator", estimator)
+    if estimator not in ("binning", "knn"):
+        raise ValueError(f"estimator must be 'binning' or 'knn', not {estimator!r}")
+    for name, v, low in (("lag", lag, 1), ("bins", bins, 2), ("k", k, 1)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"{name} must be a whole number, not {type(v).__name__}")
+        if not low <= v <= 2**31:
+            raise ValueError(f"{name} must be a whole number from {low} to 2**31, not {v!r}")
+
+
+def _unpickle_model(bundle: Bundle) -> Model:
+    """A pickled :class:`Model` back: its bundle compiled in this process (once per bundle)."""
+    model, _ = bundle.open()
+    return model

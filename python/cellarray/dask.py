@@ -20,114 +20,16 @@ The same code runs on a laptop (``Client(LocalCluster())``), a scheduler address
 
 from __future__ import annotations
 
-import hashlib
 import itertools
 import os
-import re
-import tempfile
-from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
 import cellarray
+from ._bundle import Bundle, compiles
 
 __all__ = ["Bundle", "grid", "topology_table", "mc_runs", "compiles"]
-
-# data files named by signals: table(path[, column]) and steps(path[, column])
-_DATA = re.compile(r"\b(table|steps)\(\s*([^,)]+?)\s*(?=[,)])")
-
-
-@dataclass(frozen=True)
-class Bundle:
-    """A model and everything it reads, as text: ``files`` maps paths relative to a common
-    root to their text, ``main`` is the model's own file among them, ``model`` the array or
-    system to stamp; ``data`` maps the data files of signals (their paths as given on the
-    client) to ``(name in the bundle, text)``."""
-
-    files: tuple
-    main: str
-    model: str
-    data: tuple = field(default=())
-
-    @staticmethod
-    def of(model: "cellarray.Model", signals: Sequence[Any] = ()) -> "Bundle":
-        """Pack ``model`` (its file and imports) and the data files the signal texts in
-        ``signals`` read."""
-        origin = model._origin
-        files = [(os.path.abspath(p), t) for p, t in model.files if os.path.isabs(p)]
-        if origin[0] == "file":
-            main_abs = os.path.abspath(origin[1])
-            main_text = dict(files).get(main_abs)
-            if main_text is None:
-                with open(main_abs, encoding="utf-8") as f:
-                    main_text = f.read()
-        else:
-            _, main_text, name, folder = origin
-            main_abs = os.path.join(os.path.abspath(folder), "__main__.cell")
-        others = [(p, t) for p, t in files if p != main_abs]
-        root = os.path.commonpath([os.path.dirname(main_abs)] + [os.path.dirname(p) for p, _ in others])
-        packed = [(os.path.relpath(main_abs, root), main_text)] + [(os.path.relpath(p, root), t) for p, t in others]
-        data = []
-        for text in signals:
-            for m in _DATA.finditer(text):
-                path = m.group(2)
-                if path not in dict(data):
-                    with open(path, encoding="utf-8") as f:
-                        data.append((path, (f"data/{len(data)}_{os.path.basename(path)}", f.read())))
-        return Bundle(tuple(packed), packed[0][0], model.name, tuple(data))
-
-    def key(self) -> str:
-        h = hashlib.sha256()
-        for part in (self.model, self.main, *itertools.chain.from_iterable(self.files)):
-            h.update(part.encode())
-            h.update(b"\0")
-        for path, (name, text) in self.data:
-            h.update(f"{path}\0{name}\0{text}\0".encode())
-        return h.hexdigest()
-
-    def open(self) -> tuple:
-        """On a worker: ``(model, folder)``, the model compiled in this process's private
-        copy of the bundle, once per bundle (cached)."""
-        key = self.key()
-        if key not in _CACHE:
-            folder = tempfile.mkdtemp(prefix="cellarray-bundle-")
-            for rel, text in list(self.files) + [d for _, d in self.data]:
-                path = os.path.join(folder, rel)
-                os.makedirs(os.path.dirname(path), exist_ok=True)
-                with open(path, "w", encoding="utf-8") as f:
-                    f.write(text)
-            _COMPILES[key] = _COMPILES.get(key, 0) + 1
-            _CACHE[key] = (cellarray.load(os.path.join(folder, self.main), self.model), folder)
-        return _CACHE[key]
-
-    def signal(self, text: str, folder: str) -> str:
-        """A signal text with its data files' paths pointing into the worker's copy."""
-        names = dict(self.data)
-
-        def swap(m):
-            name = names.get(m.group(2))
-            return m.group(0) if name is None else f"{m.group(1)}({os.path.join(folder, name[0])}"
-
-        return _DATA.sub(swap, text)
-
-    def inputs(self, inputs: Optional[Mapping[str, Any]], all_inputs: Any, folder: str) -> tuple:
-        """``inputs`` and ``all_inputs`` with every signal text's data files in the worker's
-        copy (:meth:`signal`)."""
-        local = lambda v: self.signal(v, folder) if isinstance(v, str) else v
-        return (None if inputs is None else {k: local(v) for k, v in inputs.items()}), local(all_inputs)
-
-
-# per worker process: compiled bundles, and how often each was compiled (for tests)
-_CACHE: dict = {}
-_COMPILES: dict = {}
-
-
-def compiles() -> dict:
-    """How many times this process compiled each bundle (run it on the workers with
-    ``client.run(cellarray.dask.compiles)``)."""
-    return dict(_COMPILES)
-
 
 def _texts(*specs) -> list:
     out = []
@@ -184,6 +86,9 @@ def grid(
     in run order: the params, then ``summary(result)`` (a dict of numbers; default: the
     final value of every output)."""
     runs = _runs_of(params)
+    cellarray._run_args(t_end, dt, method, rtol, atol, every)
+    if summary is not None and not callable(summary):
+        raise TypeError(f"summary must be a callable f(result) -> dict of numbers, not {type(summary).__name__}")
     if isinstance(model, Bundle):
         bundle = model
     else:
@@ -213,6 +118,10 @@ def topology_table(client, n: int, *, cell: str = "Spring", cells=None, mass: fl
     ``tasks`` contiguous ranges of the list (default: four per worker), one task each; the
     parts are joined in list order, so the table equals the serial one."""
     total = cellarray.count_topologies(n)
+    cellarray._check_str("cell", cell)
+    cellarray._finite("mass", mass)
+    if tasks is not None and (isinstance(tasks, bool) or not isinstance(tasks, (int, np.integer)) or tasks < 1):
+        raise ValueError(f"tasks must be a whole number ≥ 1, not {tasks!r}")
     if tasks is None:
         tasks = 4 * max(1, len(client.scheduler_info().get("workers", {})))
     tasks = max(1, min(int(tasks), total))
@@ -256,11 +165,17 @@ def mc_runs(
     runs = [dict(r) for r in runs]
     if not runs:
         raise ValueError("no runs to simulate")
+    cellarray._run_args(t_end, dt, method, None, None, every)
+    cellarray._mc_args(lag, estimator, bins, k)
+    for i, r in enumerate(runs):
+        unknown = sorted(set(r) - {"inputs", "all_inputs", "params"})
+        if unknown:
+            raise ValueError(f"runs[{i}]: unknown key `{unknown[0]}`; a run has `inputs`, `all_inputs` and `params`")
     if isinstance(model, Bundle):
         bundle = model
     else:
         for c in list(world) + list(action):
-            if c not in model.outputs and c not in model.states and c not in model.inputs:
+            if c not in model.output_names and c not in model.state_names and c not in model.input_names:
                 raise ValueError(f"{model.name} has no output, state or input `{c}`")
         texts = []
         for r in runs:

@@ -129,18 +129,78 @@ struct NativeModel {
     warnings: String,
 }
 
-/// Model `model` of `input`, compiled and stamped by the library's one `load`; a failure is
-/// a `CompileError` with the text `cellc` prints (the located diagnostics and the summary
-/// line).
-fn build(input: cellc::driver::Input<'_>, shown: &str, model: &str) -> PyResult<NativeModel> {
-    let (c, result) = cellc::driver::load(input, model);
-    let ss = result.map_err(|e| {
-        let text = c.failure_text(&e, shown, model, false);
-        CompileError::new_err(text.trim_end().to_string())
+/// A diagnostic as Python gets it: `(severity, code, message, file, line, column, notes)`.
+type PyDiagnostic = (
+    &'static str,
+    Option<&'static str>,
+    String,
+    Option<String>,
+    Option<usize>,
+    Option<usize>,
+    Vec<String>,
+);
+
+fn py_diagnostic(d: cellc::diagnostics::Located) -> PyDiagnostic {
+    let severity = match d.severity {
+        cellc::diagnostics::Severity::Error => "error",
+        cellc::diagnostics::Severity::Warning => "warning",
+    };
+    (
+        severity, d.code, d.message, d.file, d.line, d.column, d.notes,
+    )
+}
+
+/// A `CompileError` whose message is `text` and whose `diagnostics` attribute holds
+/// `diagnostics` (the Python half turns them into `cellarray.Diagnostic`s).
+fn compile_error(text: String, diagnostics: Vec<PyDiagnostic>) -> PyErr {
+    let err = CompileError::new_err(text);
+    Python::attach(|py| {
+        let _ = err.value(py).setattr("diagnostics", diagnostics);
+    });
+    err
+}
+
+/// Model `model` of `input` (or, when `None`, the file's one model: see
+/// `Module::sole_model`), compiled and stamped by the library's `compile` and
+/// `stamp_compiled`; a failure is a `CompileError` with the text `cellc` prints (the located
+/// diagnostics and the summary line) and the diagnostics as data.
+fn build(
+    input: cellc::driver::Input<'_>,
+    shown: &str,
+    model: Option<&str>,
+) -> PyResult<NativeModel> {
+    let c = cellc::driver::compile(input);
+    let model = match (model, c.module.as_ref().filter(|_| !c.has_errors())) {
+        (Some(m), _) => m.to_string(),
+        (None, Some(module)) => match module.sole_model() {
+            Ok(m) => m.to_string(),
+            Err(names) => {
+                let text = match names.is_empty() {
+                    true => format!("{shown} defines no array or system to load"),
+                    false => format!(
+                        "{shown} defines {} models ({}): name the one to load, e.g. load(path, \"{}\")",
+                        names.len(),
+                        names.join(", "),
+                        names[0]
+                    ),
+                };
+                return Err(PyValueError::new_err(text));
+            }
+        },
+        (None, None) => String::new(),
+    };
+    let ss = cellc::driver::stamp_compiled(&c, &model).map_err(|e| {
+        let text = c.failure_text(&e, shown, &model, false);
+        let diagnostics = c
+            .failure_diagnostics(&e)
+            .into_iter()
+            .map(py_diagnostic)
+            .collect();
+        compile_error(text.trim_end().to_string(), diagnostics)
     })?;
-    let warnings = c.warnings_for(model, false);
+    let warnings = c.warnings_for(&model, false);
     let Some(module) = c.module else {
-        return Err(CompileError::new_err(cellc::driver::summary(shown, 0)));
+        return Err(compile_error(cellc::driver::summary(shown, 0), Vec::new()));
     };
     Ok(NativeModel {
         ss,
@@ -268,7 +328,8 @@ fn files_read(sources: &SourceMap) -> Vec<(String, String)> {
 
 /// Compile the file at `path` (its imports relative to its folder) and stamp `model`.
 #[pyfunction]
-fn load(py: Python<'_>, path: PathBuf, model: &str) -> PyResult<NativeModel> {
+#[pyo3(signature = (path, model=None))]
+fn load(py: Python<'_>, path: PathBuf, model: Option<&str>) -> PyResult<NativeModel> {
     let shown = path.display().to_string();
     py.detach(|| build(cellc::driver::Input::File(&path), &shown, model))
 }
@@ -276,10 +337,11 @@ fn load(py: Python<'_>, path: PathBuf, model: &str) -> PyResult<NativeModel> {
 /// Compile model text (`name` shown in diagnostics, imports relative to `dir`) and stamp
 /// `model`.
 #[pyfunction]
+#[pyo3(signature = (text, model, name, dir))]
 fn loads(
     py: Python<'_>,
     text: &str,
-    model: &str,
+    model: Option<&str>,
     name: &str,
     dir: PathBuf,
 ) -> PyResult<NativeModel> {
@@ -930,6 +992,15 @@ impl NativeModel {
         .map_err(PyValueError::new_err)
     }
 
+    /// The model drawn as `cellc draw` draws it (an array's cells and masses; a system's
+    /// network and, with a mechanism, its linkage at the initial posture), as SVG text.
+    fn draw_svg(&self) -> PyResult<String> {
+        let opts = cellarray_studio::pictures::draw::SystemOptions::default();
+        cellarray_studio::pictures::draw::draw_model(&self.module, &self.ss.model, &opts)
+            .map(|p| p.to_svg())
+            .map_err(|e| PyValueError::new_err(format!("{}: {e}", self.ss.model)))
+    }
+
     /// The topology of this model, when it is an array.
     fn topology(&self) -> PyResult<String> {
         let t = self.array_topology()?;
@@ -1008,9 +1079,19 @@ fn range_of(n: usize, start: &str, end: Option<&str>) -> PyResult<(u128, u128)> 
         s.parse::<u128>()
             .map_err(|_| PyValueError::new_err(format!("`{s}` is not a fingerprint index")))
     };
-    let start = parse(start)?.min(total);
-    let end = end.map(parse).transpose()?.unwrap_or(total).min(total);
-    Ok((start, end.max(start)))
+    let start = parse(start)?;
+    let end = end.map(parse).transpose()?.unwrap_or(total);
+    if end > total {
+        return Err(PyValueError::new_err(format!(
+            "end must be at most {total} (the number of topologies with {n} cells), not {end}"
+        )));
+    }
+    if start >= end {
+        return Err(PyValueError::new_err(format!(
+            "start must be below end ({end}), not {start}: the range start..end is empty"
+        )));
+    }
+    Ok((start, end))
 }
 
 /// The fingerprints of `n` cells with indices `start..end` of the list, one at a time.
@@ -1158,6 +1239,10 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("LimitWarning", py.get_type::<LimitWarning>())?;
     m.add("TrimInfeasible", py.get_type::<TrimInfeasible>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MAX_CELLS", enumerate::MAX_N)?;
+    let methods: Vec<&str> = MethodName::ALL.iter().map(|m| m.name()).collect();
+    m.add("METHODS", methods)?;
     m.add_class::<NativeModel>()?;
     m.add_class::<Topologies>()?;
     m.add_function(wrap_pyfunction!(load, m)?)?;

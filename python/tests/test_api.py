@@ -42,13 +42,13 @@ def test_simulate_equals_the_cli(cellc, file, model, args, kwargs):
     out = cellc("simulate", file, "--model", model, "--t-end", "1", "--states", *args)
     header, data = read_csv(out)
     m = ca.load(file, model)
-    r = m.simulate(1.0, states=True, **kwargs)
-    assert header == ["t"] + m.outputs + m.states
-    assert r.y.shape == (len(data), len(m.outputs)) and r.x.shape == (len(data), len(m.states))
+    r = m.simulate(1.0, record_states=True, **kwargs)
+    assert tuple(header) == ("t",) + m.output_names + m.state_names
+    assert r.y.shape == (len(data), len(m.output_names)) and r.x.shape == (len(data), len(m.state_names))
     np.testing.assert_array_equal(r.t, data[:, 0])
-    np.testing.assert_array_equal(r.y, data[:, 1 : 1 + len(m.outputs)])
-    np.testing.assert_array_equal(r.x, data[:, 1 + len(m.outputs) :])
-    for k, name in enumerate(m.outputs):
+    np.testing.assert_array_equal(r.y, data[:, 1 : 1 + len(m.output_names)])
+    np.testing.assert_array_equal(r.x, data[:, 1 + len(m.output_names) :])
+    for k, name in enumerate(m.output_names):
         np.testing.assert_array_equal(r[name], data[:, 1 + k])
     assert r.stats["samples"] == len(data)
 
@@ -71,9 +71,9 @@ def test_arrays_callables_and_table_files_give_the_same_run(tmp_path):
 
 def test_results_are_views_of_one_buffer_not_copies_per_sample():
     m = ca.load("examples/thesis6.cell", "Thesis6")
-    r = m.simulate(1.0, dt=1e-3, all_inputs="step(0.5, 1)", states=True)
+    r = m.simulate(1.0, dt=1e-3, all_inputs="step(0.5, 1)", record_states=True)
     assert isinstance(r.y.base, (bytes, memoryview)) or isinstance(getattr(r.y.base, "base", None), bytes)
-    assert np.shares_memory(r["F_L"], r.y) and np.shares_memory(r.states[m.states[0]], r.x)
+    assert np.shares_memory(r["F_L"], r.y) and np.shares_memory(r.states[m.state_names[0]], r.x)
     assert not r.y.flags.writeable
 
 
@@ -83,12 +83,12 @@ def test_a_newton_check_on_the_thesis_worked_example():
     m = ca.load("examples/thesis6.cell", "Thesis6")
     mats = m.matrices()
     a, b, c, d = (mats[k].toarray() for k in "ABCD")
-    u = np.zeros(len(m.inputs))
-    for name in m.controls:
-        u[m.inputs.index(name)] = 1.0
-    r = m.simulate(60.0, dt=1e-3, all_inputs=1.0, every=1000, states=True)
+    u = np.zeros(len(m.input_names))
+    for name in m.control_names:
+        u[m.input_names.index(name)] = 1.0
+    r = m.simulate(60.0, dt=1e-3, all_inputs=1.0, every=1000, record_states=True)
     x_end = r.x[-1]
-    free = [i for i in range(len(m.states))]
+    free = [i for i in range(len(m.state_names))]
     x_eq = np.linalg.lstsq(a[np.ix_(free, free)], -(b @ u)[free], rcond=None)[0]
     np.testing.assert_allclose(c @ x_eq + d @ u, r.y[-1], rtol=1e-6, atol=1e-9)
     np.testing.assert_allclose(x_end, x_eq, rtol=1e-6, atol=1e-9)
@@ -100,7 +100,7 @@ def test_a_newton_check_on_the_thesis_worked_example():
 def test_matrices_equal_the_cli(cellc):
     want = json.loads(cellc("matrices", "examples/tour.cell", "--model", "Bridge"))
     m = ca.load("examples/tour.cell", "Bridge")
-    assert want["states"] == m.states and want["inputs"] == m.inputs and want["outputs"] == m.outputs
+    assert (tuple(want["states"]), tuple(want["inputs"]), tuple(want["outputs"])) == (m.state_names, m.input_names, m.output_names)
     got = m.matrices()
     for k in "ABCD":
         dense = np.zeros(want[k]["shape"])
@@ -112,9 +112,9 @@ def test_matrices_equal_the_cli(cellc):
 def test_linearize_equals_the_cli(cellc, tmp_path):
     file, name = "examples/tour.cell", "Bridge"
     m = ca.load(file, name)
-    x = m.x0 + 0.01 * np.arange(len(m.states))
+    x = m.x0 + 0.01 * np.arange(len(m.state_names))
     point = tmp_path / "op.json"
-    point.write_text(json.dumps({"x": dict(zip(m.states, x.tolist())), "t": 0.25}))
+    point.write_text(json.dumps({"x": dict(zip(m.state_names, x.tolist())), "t": 0.25}))
     want = json.loads(cellc("linearize", file, "--model", name, "--at", str(point)))
     got = m.linearize(x=x, t=0.25)
     for k in "ABCD":
@@ -124,7 +124,7 @@ def test_linearize_equals_the_cli(cellc, tmp_path):
         np.testing.assert_array_equal(got[k].toarray(), dense)
     np.testing.assert_array_equal(got["operating_point"]["dx"], want["operating_point"]["dx"])
     # by names: the rest keep their initial value
-    first = m.states[0]
+    first = m.state_names[0]
     one = m.linearize(x={first: 0.5})
     assert one["operating_point"]["x"][first] == 0.5
 
@@ -133,8 +133,8 @@ def test_linearize_of_a_nonlinear_model_matches_finite_differences():
     """A (and B) of a nonlinear model against central differences of dx = f(x, u), the
     derivative the linearisation reports at each point."""
     m = ca.load("examples/stiffening.cell", _first_model("examples/stiffening.cell"))
-    x = m.x0 + 1e-2 * (1 + np.arange(len(m.states))) / len(m.states)
-    u = np.full(len(m.inputs), 0.3)
+    x = m.x0 + 1e-2 * (1 + np.arange(len(m.state_names))) / len(m.state_names)
+    u = np.full(len(m.input_names), 0.3)
     lin = m.linearize(x=x, u=u)
     assert not m.is_linear
     f = lambda xx, uu: m.linearize(x=xx, u=uu)["operating_point"]["dx"]
@@ -241,7 +241,7 @@ def test_compile_errors_are_located():
     assert "bad.cell:2:" in msg and "^" in msg and "error[E" in msg
     with pytest.raises(ca.CompileError, match="no array or system named `Nope`; the models are: Thesis6"):
         ca.load("examples/thesis6.cell", "Nope")
-    with pytest.raises(ca.CompileError, match="cannot read"):
+    with pytest.raises(FileNotFoundError, match="no_such_file.cell"):
         ca.load("examples/no_such_file.cell", "X")
     assert issubclass(ca.CompileError, ValueError)
 
@@ -259,7 +259,7 @@ def test_bad_arguments_raise_clear_exceptions():
         (dict(t_end="1", dt=1e-3), TypeError, "t_end must be a number"),
         (dict(t_end=-1, dt=1e-3), ValueError, "t_end must be a positive time"),
         (dict(t_end=1, dt=0), ValueError, "dt must be a positive step"),
-        (dict(t_end=1, method="euler", dt=1e-3), ValueError, "unknown method"),
+        (dict(t_end=1, method="euler", dt=1e-3), ValueError, "method must be one of 'rk4', 'dopri5', 'trapezoid', not 'euler'"),
         (dict(t_end=1, method="rk4"), ValueError, "needs a step"),
         (dict(t_end=1, dt=1e-3, rtol=1e-3, method="rk4"), ValueError, "rtol and atol"),
         (dict(t_end=1, dt=1e-3, every=0), ValueError, "every must be"),

@@ -39,7 +39,7 @@ def test_a_parameter_grid_equals_the_serial_runs(client):
     sim = dict(t_end=0.2, dt=1e-4, all_inputs="ramp(0, 0.1, 1)")
     table = cd.grid(client, m, grid, **sim)
     runs = [{"k": k, "m": mm} for k in grid["k"] for mm in grid["m"]]
-    assert table.dtype.names == ("k", "m", *m.outputs)
+    assert table.dtype.names == ("k", "m", *m.output_names)
     assert [tuple(r) for r in table] == serial_grid(m, runs, **sim)
     # a list of runs, and a summary of one's own
     table = cd.grid(client, m, [{"k": 55.0}, {"k": 45.0}], summary=lambda r: {"peak": float(np.abs(r.y).max())}, **sim)
@@ -86,7 +86,7 @@ def test_monte_carlo_runs_feed_one_estimate(client):
     got = cd.mc_runs(client, m, runs, **kw, bins=4)
     series = []
     for r in runs:
-        res = m.simulate(4.0, dt=1e-3, every=10, all_inputs=r["all_inputs"], states=True, record_inputs=True)
+        res = m.simulate(4.0, dt=1e-3, every=10, all_inputs=r["all_inputs"], record_states=True, record_inputs=True)
         series.append((np.column_stack([res["x"], res["v"]]), np.column_stack([res["act.g1"], res["act.g2"]])))
     want = ca.mc(series, bins=4)
     for k in ("mc_w_bits", "mc_a_bits", "samples"):

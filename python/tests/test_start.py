@@ -38,39 +38,39 @@ def test_every_form_of_x0_starts_where_the_cli_starts(ep, cellc):
     inputs = {k: v for k, v in trim["inputs"].items()}
     out = cellc("simulate", ARM, "--model", "Arm26", "--t-end", "0.05", "--dt", "1e-3", "--states", "--init", str(ep), "--init-inputs")
     header, data = read_csv(out)
-    x_cli = data[:, 1 + len(m.outputs) :]
+    x_cli = data[:, 1 + len(m.output_names) :]
     runs = {
-        "path": m.simulate(0.05, dt=1e-3, inputs=inputs, states=True, x0=ep),
-        "str path": m.simulate(0.05, dt=1e-3, inputs=inputs, states=True, x0=str(ep)),
-        "trim dict": m.simulate(0.05, dt=1e-3, inputs=inputs, states=True, x0=trim),
-        "states dict": m.simulate(0.05, dt=1e-3, inputs=inputs, states=True, x0=trim["states"]),
-        "array": m.simulate(0.05, dt=1e-3, inputs=inputs, states=True, x0=np.array([trim["states"][s] for s in m.states])),
-        "list": m.simulate(0.05, dt=1e-3, inputs=inputs, states=True, x0=[trim["states"][s] for s in m.states]),
+        "path": m.simulate(0.05, dt=1e-3, inputs=inputs, record_states=True, x0=ep),
+        "str path": m.simulate(0.05, dt=1e-3, inputs=inputs, record_states=True, x0=str(ep)),
+        "trim dict": m.simulate(0.05, dt=1e-3, inputs=inputs, record_states=True, x0=trim),
+        "states dict": m.simulate(0.05, dt=1e-3, inputs=inputs, record_states=True, x0=trim["states"]),
+        "array": m.simulate(0.05, dt=1e-3, inputs=inputs, record_states=True, x0=np.array([trim["states"][s] for s in m.state_names])),
+        "list": m.simulate(0.05, dt=1e-3, inputs=inputs, record_states=True, x0=[trim["states"][s] for s in m.state_names]),
     }
     for what, r in runs.items():
         np.testing.assert_array_equal(r.x, x_cli, err_msg=what)
-    np.testing.assert_array_equal(runs["path"].x[0], [trim["states"][s] for s in m.states])
+    np.testing.assert_array_equal(runs["path"].x[0], [trim["states"][s] for s in m.state_names])
 
 
 def test_names_degrees_and_defaults(cellc):
     m = ca.load(ARM, "ArmMechanics")
-    r = m.simulate(0.01, dt=1e-3, states=True, x0={"psi": "30deg", "phi.rate": 2.0})
-    x = dict(zip(m.states, r.x[0]))
+    r = m.simulate(0.01, dt=1e-3, record_states=True, x0={"psi": "30deg", "phi.rate": 2.0})
+    x = dict(zip(m.state_names, r.x[0]))
     assert x["psi.q"] == 30 * math.pi / 180
     assert x["phi.rate"] == 2.0
-    assert x["phi.q"] == m.x0[m.states.index("phi.q")], "not given: the model's initial value"
+    assert x["phi.q"] == m.x0[m.state_names.index("phi.q")], "not given: the model's initial value"
     _, data = read_csv(cellc("simulate", ARM, "--model", "ArmMechanics", "--t-end", "0.01", "--dt", "1e-3", "--states", "--state", "psi=30deg,phi.rate=2"))
-    np.testing.assert_array_equal(r.x, data[:, 1 + len(m.outputs) :])
+    np.testing.assert_array_equal(r.x, data[:, 1 + len(m.output_names) :])
 
 
 def test_runs_chain_through_the_final_state():
     m = ca.load(ARM, "ArmMechanics")
     start = {"psi": 40 * math.pi / 180, "phi": 80 * math.pi / 180}
-    whole = m.simulate(0.8, dt=1e-3, states=True, x0=start)
-    first = m.simulate(0.4, dt=1e-3, states=True, x0=start)
-    second = m.simulate(0.4, dt=1e-3, states=True, x0=first.final_state)
+    whole = m.simulate(0.8, dt=1e-3, record_states=True, x0=start)
+    first = m.simulate(0.4, dt=1e-3, record_states=True, x0=start)
+    second = m.simulate(0.4, dt=1e-3, record_states=True, x0=first.final_state)
     np.testing.assert_array_equal(second.x[0], first.x[-1])
-    assert list(first.final_state) == m.states
+    assert tuple(first.final_state) == m.state_names
     end_whole = np.array(list(whole.final_state.values()))
     end_chain = np.array(list(second.final_state.values()))
     np.testing.assert_allclose(end_chain, end_whole, rtol=1e-12, atol=1e-12)
@@ -92,7 +92,7 @@ def test_bad_start_values_are_refused_by_name(tmp_path):
     with pytest.raises(ValueError, match="outside the limits of `psi`"):
         m.simulate(0.01, dt=1e-3, x0={"states": {"psi.q": -2.0}})
     x = m.x0.copy()
-    x[m.states.index("phi.q")] = 3.0
+    x[m.state_names.index("phi.q")] = 3.0
     with pytest.raises(ValueError, match=r"x0: `phi` = 3 is outside the limits of `phi`, \[0, 2.79"):
         m.simulate(0.01, dt=1e-3, x0=x)
     with pytest.raises(ValueError, match="one value per state, 16"):

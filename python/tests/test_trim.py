@@ -19,7 +19,7 @@ def test_trim_equals_the_cli_and_starts_a_run_at_rest(cellc):
     assert t == json.loads(out)
     assert t["states"]["psi.q"] == pytest.approx(math.radians(76.4), abs=1e-15)
     assert t["residual"] < 1e-5
-    assert sorted(t["free"]) == sorted(n for n in m.inputs if n.endswith(".u"))
+    assert sorted(t["free"]) == sorted(n for n in m.input_names if n.endswith(".u"))
     # a run from the trimmed state, its inputs held, stays put
     held = {n: f"const({v!r})" for n, v in t["inputs"].items()}
     r = m.simulate(0.2, dt=1e-3, x0=t, inputs=held)

@@ -229,6 +229,41 @@ impl SourceMap {
     }
 }
 
+/// A diagnostic as plain data for a front end that is not a terminal (the Python package,
+/// an editor): where its primary label is (file, 1-based line and column in characters),
+/// what it says, and its help and note lines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Located {
+    pub severity: Severity,
+    /// The catalogue code; `None` for a failure that has none (a stamping error with no
+    /// one place in the source).
+    pub code: Option<&'static str>,
+    pub message: String,
+    /// The file of the primary label; `None` when no one place in the source is the cause.
+    pub file: Option<String>,
+    pub line: Option<usize>,
+    pub column: Option<usize>,
+    pub notes: Vec<String>,
+}
+
+impl SourceMap {
+    /// `d` located in these files ([`Located`]).
+    pub fn locate(&self, d: &Diagnostic) -> Located {
+        let at = d
+            .primary_span()
+            .map(|s| (self.name(s.file).to_string(), self.line_col(s.file, s.lo)));
+        Located {
+            severity: d.severity,
+            code: Some(d.code),
+            message: d.message.clone(),
+            line: at.as_ref().map(|a| a.1 .0),
+            column: at.as_ref().map(|a| a.1 .1),
+            file: at.map(|a| a.0),
+            notes: d.notes.clone(),
+        }
+    }
+}
+
 fn buf_write_plain(buf: &mut term::termcolor::Buffer, d: &Diagnostic) {
     use std::io::Write;
     let _ = writeln!(buf, "error[{}]: {}", d.code, d.message);
