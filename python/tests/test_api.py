@@ -358,7 +358,9 @@ go = lambda: ca.mc((w, a), estimator="knn", k=4)
 
 @pytest.mark.parametrize("call", sorted(LONG_CALLS))
 def test_ctrl_c_interrupts_a_long_call(call):
-    code = "import sys, time, cellarray as ca\n" + LONG_CALLS[call] + textwrap.dedent(
+    # the child installs Python's Ctrl-C handler itself: a runner started in the background
+    # (`nohup ./scripts/test &`) passes SIGINT on as ignored, and Python then installs none
+    code = "import signal, sys, time, cellarray as ca\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n" + LONG_CALLS[call] + textwrap.dedent(
         """
         print("ready", flush=True)
         t0 = time.perf_counter()

@@ -3,6 +3,7 @@ exactly (rows, order, numbers), models travel self-contained and compile once pe
 a worker killed mid-sweep costs a retry, and failures on a worker are clear exceptions."""
 
 import os
+import re
 import shutil
 import signal
 import threading
@@ -132,3 +133,41 @@ def test_a_model_that_fails_to_compile_on_a_worker_is_a_clear_exception(client):
     m = ca.load("examples/tunable.cell", "Tuned")
     with pytest.raises(ValueError, match="no tunable param `nope`"):
         cd.grid(client, m, {"nope": [1.0]}, t_end=0.1, dt=1e-3)
+
+
+def _final_outputs(model):
+    return tuple(float(v) for v in model.simulate(0.1, dt=1e-4, all_inputs="step(0.02, 1)").y[-1])
+
+
+def test_a_plain_model_goes_to_a_dask_task(client):
+    """A Model pickles as its source: submitted as an argument, it compiles on the worker."""
+    m = ca.load("examples/tunable.cell", "Tuned")
+    assert client.submit(_final_outputs, m, pure=False).result() == _final_outputs(m)
+    back = client.submit(lambda mm: mm, m, pure=False).result()
+    assert back == m
+
+
+@pytest.mark.parametrize(
+    "call, text",
+    [
+        (lambda c, m: cd.grid(c, m, {"k": [1.0]}, t_end=0.1, dt=0), "dt must be a positive step"),
+        (lambda c, m: cd.grid(c, m, {"k": [1.0]}, t_end=0.1, dt=1e-3, every=10**6), "every must be at most"),
+        (lambda c, m: cd.grid(c, m, {"k": [1.0]}, t_end=0.1, method="euler", dt=1e-3), "method must be one of"),
+        (lambda c, m: cd.mc_runs(c, m, [{}], world=["x"], action=["x"], t_end=0.1, dt=1e-3, lag=0), "lag must be"),
+        (lambda c, m: cd.mc_runs(c, m, [{"input": {}}], world=["x"], action=["x"], t_end=0.1, dt=1e-3), "unknown key `input`"),
+        (lambda c, m: cd.topology_table(c, 4, tasks=0), "tasks must be a whole number"),
+        (lambda c, m: cd.topology_table(c, 0), "n (the number of cells) must be 1 to"),
+    ],
+)
+def test_dask_helpers_check_their_arguments_on_the_client(client, call, text):
+    class NoSubmit:
+        """The client, but submitting anything fails the test."""
+
+        def __getattr__(self, name):
+            if name in ("submit", "map", "compute"):
+                raise AssertionError(f"client.{name} was called before the arguments were checked")
+            return getattr(client, name)
+
+    m = ca.load("examples/tunable.cell", "Tuned")
+    with pytest.raises(ValueError, match=re.escape(text)):
+        call(NoSubmit(), m)

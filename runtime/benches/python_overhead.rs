@@ -1,4 +1,5 @@
 //! The Python package's overhead: a 1,000-cell damped Hill array (testkit's benchmark model,
+//! kept as runtime/benches/models/big1000.cell, which testkit's tests check is the same model;
 //! one group driving every cell with `sine(0.5, 2, 0)`) simulated with RK4 through
 //! `cellarray.Model.simulate` (signal inputs, NumPy arrays out) against the same integration
 //! run by the Rust runtime in this process (`simulate` with a recorder that keeps the
@@ -6,7 +7,8 @@
 //! Both runs' last samples must be equal to the bit before anything is timed.
 //!
 //! `cargo bench -p cellarray --bench python_overhead`, with CELLARRAY_PYTHON naming a Python
-//! that has `cellarray` installed (`./scripts/test` installs it into `.venv`).
+//! that has `cellarray` installed (`./scripts/test` installs it into `.venv`). The Python half
+//! alone, from the file: `python runtime/benches/python_overhead.py`.
 
 use std::hint::black_box;
 use std::process::Command;
@@ -116,13 +118,13 @@ fn main() {
         eprintln!("python_overhead: skipped: set CELLARRAY_PYTHON to a Python with `cellarray` installed (./scripts/test makes .venv)");
         return;
     };
-    let text = testkit::bench_model::source(CELLS, &format!("group all = [1..{CELLS}];"));
+    let text = include_str!("models/big1000.cell");
     let ss = testkit::bench_model::stamped(CELLS);
     rust_run(&ss, T_END / 10.0); // warm-up
     let (mut rust, mut py) = (Vec::new(), Vec::new());
     for round in 0..ROUNDS {
         let (r, yr) = rust_run(&ss, T_END);
-        let (p, yp) = match python_run(&python, &text, T_END) {
+        let (p, yp) = match python_run(&python, text, T_END) {
             Ok(v) => v,
             Err(e) => {
                 eprintln!("python_overhead: the Python run failed:\n{e}");
