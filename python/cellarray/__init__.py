@@ -34,9 +34,10 @@ import json
 import math
 import os
 import warnings
-from typing import TYPE_CHECKING, Any, Callable, Iterator, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Union
+from typing import TYPE_CHECKING, Any, Callable, Dict, Iterator, List, Mapping, NamedTuple, Optional, Sequence, Tuple, Type, TypeVar, Union, cast
 
 import numpy as np
+import numpy.typing as npt
 
 from . import _native
 from ._bundle import Bundle
@@ -45,6 +46,7 @@ from ._native import CompileError, LimitWarning, SimulationError, TrimInfeasible
 
 if TYPE_CHECKING:
     import pandas
+    import scipy.sparse
     from matplotlib.axes import Axes
 
 #: The package's version (the workspace's, as ``cellc --version`` prints it).
@@ -74,7 +76,13 @@ __all__ = [
 #: The columns of :func:`topology_table` after ``fingerprint``.
 TOPOLOGY_COLUMNS = tuple(_native.topology_columns())
 
-Input = Union[float, str, tuple, Callable[[float], float]]
+Input = Union[float, str, Tuple[npt.ArrayLike, npt.ArrayLike], Callable[[float], float]]
+
+#: What ``simulate(x0=…)`` takes: a dict of state names to values, a trim result (or
+#: anything dict-like with a ``"states"`` dict), a posture file's path, or an array.
+Start = Union[Mapping[str, Any], str, "os.PathLike[str]", npt.ArrayLike]
+
+_T = TypeVar("_T")
 
 
 class Diagnostic(NamedTuple):
@@ -93,7 +101,7 @@ class Diagnostic(NamedTuple):
     notes: Tuple[str, ...]
 
 
-def _compiled(call: Callable[[], Any]) -> Any:
+def _compiled(call: Callable[[], _T]) -> _T:
     """``call()``, its :class:`CompileError` given ``diagnostics`` as :class:`Diagnostic`\ s."""
     try:
         return call()
@@ -149,7 +157,7 @@ def _finite(what: str, v: Any) -> float:
     return f
 
 
-def _sparse(triplets):
+def _sparse(triplets: _native.Triplets) -> "scipy.sparse.csr_array":
     import scipy.sparse
 
     rows, cols, i, j, v = triplets
@@ -167,11 +175,11 @@ class Result:
     def __init__(
         self,
         model: "Model",
-        t: np.ndarray,
-        y: np.ndarray,
-        x: Optional[np.ndarray],
-        u: Optional[np.ndarray],
-        stats: dict,
+        t: npt.NDArray[np.float64],
+        y: npt.NDArray[np.float64],
+        x: Optional[npt.NDArray[np.float64]],
+        u: Optional[npt.NDArray[np.float64]],
+        stats: Dict[str, Any],
         final: Optional[List[float]] = None,
     ) -> None:
         self.model = model
@@ -189,16 +197,16 @@ class Result:
         self.states = Named(model.state_names if x is not None else (), empty if x is None else x, "recorded state")
         self.inputs = Named(model.input_names if u is not None else (), empty if u is None else u, "recorded input")
 
-    def __reduce__(self) -> tuple:
+    def __reduce__(self) -> Tuple[Type[Result], Tuple[Any, ...]]:
         return (Result, (self.model, np.array(self.t), np.array(self.y), _copy(self.x), _copy(self.u), dict(self.stats), list(self._final)))
 
     @property
-    def final_state(self) -> dict:
+    def final_state(self) -> Dict[str, float]:
         """The state at the end of the run by name (recorded whether or not
         ``record_states=True``): ``m.simulate(…, x0=r.final_state)`` goes on from there."""
         return dict(zip(self.model.state_names, self._final))
 
-    def __getitem__(self, name: str) -> np.ndarray:
+    def __getitem__(self, name: str) -> npt.NDArray[np.float64]:
         if name == "t":
             return self.t
         for named in (self.outputs, self.states, self.inputs):
@@ -218,11 +226,12 @@ class Result:
             import pandas as pd
         except ImportError:
             raise ImportError("Result.to_pandas() needs pandas: pip install pandas") from None
-        columns: dict = {}
+        columns: Dict[str, npt.NDArray[np.float64]] = {}
         for named in (self.outputs, self.states, self.inputs):
             for name in named:
                 columns.setdefault(name, np.asarray(named[name]))
-        return pd.DataFrame(columns, index=pd.Index(np.asarray(self.t), name="t"))
+        frame: "pandas.DataFrame" = pd.DataFrame(columns, index=pd.Index(np.asarray(self.t), name="t"))
+        return frame
 
     def plot(self, *names: str, ax: Optional["Axes"] = None) -> "Axes":
         """Plot ``names`` (default: every output) against ``t`` on ``ax`` (a new figure by
@@ -244,7 +253,7 @@ class Result:
         return f"<cellarray.Result {self.model.name}: {len(self.t)} samples of {len(self.outputs)} outputs, t = 0…{self.stats['t_end']}>"
 
 
-def _copy(a: Optional[np.ndarray]) -> Optional[np.ndarray]:
+def _copy(a: Optional[npt.NDArray[np.float64]]) -> Optional[npt.NDArray[np.float64]]:
     return None if a is None else np.array(a)
 
 
@@ -254,7 +263,7 @@ class Model:
     bundled source (its file, its imports) and its name, and unpickles by compiling that
     once per process."""
 
-    def __init__(self, native: Any, origin: tuple) -> None:
+    def __init__(self, native: _native.NativeModel, origin: Tuple[str, ...]) -> None:
         self._native = native
         self._origin = origin
         if native.warnings:
@@ -265,7 +274,7 @@ class Model:
         """The model's source with every file it imports, as text (what pickling sends)."""
         return Bundle.of(self)
 
-    def __reduce__(self) -> tuple:
+    def __reduce__(self) -> Tuple[Callable[[Bundle], Model], Tuple[Bundle]]:
         return (_unpickle_model, (self.bundle(),))
 
     def __eq__(self, other: object) -> bool:
@@ -332,12 +341,12 @@ class Model:
         return list(self.control_names)
 
     @property
-    def params(self) -> dict:
+    def params(self) -> Dict[str, float]:
         """The tunable params and their defaults."""
         return dict(self._native.params)
 
     @property
-    def x0(self) -> np.ndarray:
+    def x0(self) -> npt.NDArray[np.float64]:
         """The initial state."""
         return np.array(self._native.x0)
 
@@ -363,13 +372,18 @@ class Model:
         return model_html(self)
 
     # --- equations
-    def matrices(self) -> dict:
+    def matrices(self) -> Dict[str, "scipy.sparse.csr_array"]:
         """``{"A", "B", "C", "D"}`` as ``scipy.sparse.csr_array``: ``dx = A x + B u (+ the
         nonlinear remainders, not in these)``, ``y = C x + D u``."""
         a, b, c, d = self._native.matrices()
         return {"A": _sparse(a), "B": _sparse(b), "C": _sparse(c), "D": _sparse(d)}
 
-    def linearize(self, x: Any = None, u: Any = None, t: float = 0.0) -> dict:
+    def linearize(
+        self,
+        x: Union[Mapping[str, float], npt.ArrayLike, None] = None,
+        u: Union[Mapping[str, float], npt.ArrayLike, None] = None,
+        t: float = 0.0,
+    ) -> Dict[str, Any]:
         """The linearisation at an operating point: ``{"A", "B", "C", "D"}`` (sparse) and
         ``"operating_point"`` ``{"t", "x", "u", "dx", "y"}`` (``t`` a number, the others
         :class:`Named`: by name, or ``np.asarray`` in order). ``x`` defaults to the initial
@@ -388,7 +402,7 @@ class Model:
         }
         return {"A": _sparse(r["A"]), "B": _sparse(r["B"]), "C": _sparse(r["C"]), "D": _sparse(r["D"]), "operating_point": op}
 
-    def _point(self, what: str, names: Sequence[str], v: Any, default: np.ndarray) -> np.ndarray:
+    def _point(self, what: str, names: Sequence[str], v: Any, default: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         out = np.array(default, dtype=float)
         if v is None:
             return out
@@ -405,25 +419,26 @@ class Model:
             raise ValueError(f"{what}s must be finite numbers")
         return arr
 
-    def analyze(self, pmf: Optional[float] = None) -> dict:
+    def analyze(self, pmf: Optional[float] = None) -> Dict[str, Any]:
         """The static, stochastic and robustness properties (thesis ch. 5) as the dict of
         ``cellc analyze --format json``: stiffness, max_force, free_displacement, travel,
         mclu, critical_cell (1-based), wfff, sensitivity, broadcast, recruitment… and, with
         ``pmf=p``, the exact probability mass function of the tension."""
         if pmf is not None:
             pmf = _finite("pmf", pmf)
-        return json.loads(self._native.analyze(pmf))
+        analysis: Dict[str, Any] = json.loads(self._native.analyze(pmf))
+        return analysis
 
     def trim(
         self,
-        hold: Mapping,
+        hold: Mapping[str, Union[float, str]],
         free: Union[str, Sequence[str]],
         *,
-        bounds: tuple = (0.0, 1.0),
+        bounds: Tuple[float, float] = (0.0, 1.0),
         u_des: float = 0.0,
-        inputs: Optional[Mapping] = None,
-        params: Optional[Mapping] = None,
-    ) -> dict:
+        inputs: Optional[Mapping[str, float]] = None,
+        params: Optional[Mapping[str, float]] = None,
+    ) -> Dict[str, Any]:
         """An equilibrium posture, as ``cellc trim``: the coordinates (or states) in ``hold``
         held at their values (a number, or a text in degrees such as ``"76.4deg"``; a
         coordinate's rate is held at 0), every other state where its derivative vanishes, and
@@ -453,7 +468,8 @@ class Model:
         u_des = _finite("u_des", u_des)
         fixed = [(str(k), _finite(f"inputs[{k!r}]", v)) for k, v in (inputs or {}).items()]
         ps = [(str(k), _finite(f"params[{k!r}]", v)) for k, v in (params or {}).items()]
-        return json.loads(self._native.trim(held, [f.strip() for f in free], (lo, hi), u_des, fixed, ps))
+        posture: Dict[str, Any] = json.loads(self._native.trim(held, [f.strip() for f in free], (lo, hi), u_des, fixed, ps))
+        return posture
 
     def topology(self) -> Optional[str]:
         """This array's fingerprint (``None`` when it is not layered)."""
@@ -475,7 +491,7 @@ class Model:
         every: int = 1,
         record_states: bool = False,
         record_inputs: bool = False,
-        x0: Any = None,
+        x0: Optional[Start] = None,
         states: Optional[bool] = None,
     ) -> Result:
         """Integrate from the initial state (or ``x0``) over ``[0, t_end]``, as ``cellc
@@ -526,7 +542,7 @@ class Model:
         u = None if ub is None else np.frombuffer(ub, dtype=np.float64).reshape(len(t), len(self.input_names))
         return Result(self, t, y, x, u, stats, final)
 
-    def _start(self, x0: Any) -> Optional[list]:
+    def _start(self, x0: Any) -> Optional[List[Tuple[str, float, bool]]]:
         """``x0`` as ``[(name, value, in degrees)]`` for the runtime's one check of start
         values (names, finiteness, joint limits)."""
         if x0 is None:
@@ -554,8 +570,8 @@ class Model:
             raise ValueError(f"x0: an array needs one value per state, {len(self.state_names)}, not shape {arr.shape}")
         return [(n, float(v), False) for n, v in zip(self.state_names, arr.tolist())]
 
-    def _signals(self, inputs, all_inputs) -> list:
-        specs = {}
+    def _signals(self, inputs: Optional[Mapping[str, Input]], all_inputs: Optional[Input]) -> List[Tuple[int, _native.Signal]]:
+        specs: Dict[str, _native.Signal] = {}
         if all_inputs is not None:
             if not self.control_names:
                 warnings.warn(f"{self.name} has no control inputs; all_inputs drives nothing", stacklevel=3)
@@ -601,7 +617,7 @@ def _run_args(t_end: Any, dt: Any, method: Any, rtol: Any, atol: Any, every: Any
     return t_end, dt, rtol_v, atol_v
 
 
-def _start_value(name: str, v: Any, what: str = "x0") -> tuple:
+def _start_value(name: str, v: Any, what: str = "x0") -> Tuple[str, float, bool]:
     """``(name, value, in degrees)`` of one start value: a number, or a text such as
     ``"76.4deg"`` (degrees) or ``"1.3rad"``; finiteness and limits are checked natively."""
     if isinstance(v, str):
@@ -618,7 +634,7 @@ def _start_value(name: str, v: Any, what: str = "x0") -> tuple:
     return (name, float(v), False)
 
 
-def _input_spec(name: str, v: Any) -> tuple:
+def _input_spec(name: str, v: Any) -> _native.Signal:
     """The tagged form the native module takes: ``("const", v)``, ``("text", s)``,
     ``("table", t, v)`` or ``("call", f)``."""
     if isinstance(v, str):
@@ -671,21 +687,21 @@ def count_topologies(n: int) -> int:
     return int(_native.count_topologies(_cells(n)))
 
 
-def topologies(n: int, start: int = 0, end: Optional[int] = None) -> Iterator[str]:
+def topologies(n: int, start: Optional[int] = 0, end: Optional[int] = None) -> Iterator[str]:
     """The fingerprints of ``n`` cells in the deterministic order of ``cellc enumerate``,
-    from index ``start`` to ``end`` (default: the last), one at a time."""
-    return _native.topologies(_cells(n), _index("start", start), _index("end", end))
+    from index ``start`` (``None``: 0) to ``end`` (default: the last), one at a time."""
+    return _native.topologies(_cells(n), _index("start", start) or "0", _index("end", end))
 
 
 def topology_table(
     n: int,
     *,
     cell: str = "Spring",
-    cells: Union[str, os.PathLike, None] = None,
+    cells: Union[str, "os.PathLike[str]", None] = None,
     mass: float = 1.0,
-    start: int = 0,
+    start: Optional[int] = 0,
     end: Optional[int] = None,
-) -> np.ndarray:
+) -> npt.NDArray[np.void]:
     """The static properties of every topology with ``n`` cells (``cellc enumerate N
     --analyze``), in parallel, as a NumPy structured array in list order: ``fingerprint``
     and the :data:`TOPOLOGY_COLUMNS`. ``cell`` is the cell at every position (``"Spring"``,
@@ -696,7 +712,7 @@ def topology_table(
     return _table(_cells(n), cell, _cell_source(cells), _finite("mass", mass), _index("start", start), _index("end", end))
 
 
-def _cell_source(cells) -> Optional[tuple]:
+def _cell_source(cells: Union[str, "os.PathLike[str]", None]) -> Optional[Tuple[str, str]]:
     if cells is None:
         return None
     if isinstance(cells, os.PathLike) or (isinstance(cells, str) and "{" not in cells):
@@ -707,7 +723,7 @@ def _cell_source(cells) -> Optional[tuple]:
     return ("<cells>", cells)
 
 
-def _table(n, cell, cells, mass, start, end) -> np.ndarray:
+def _table(n: int, cell: str, cells: Optional[Tuple[str, str]], mass: float, start: Optional[str], end: Optional[str]) -> npt.NDArray[np.void]:
     fps, values, failed = _native.topology_table(n, start or "0", end, cell, cells, mass)
     width = max((len(f) for f in fps), default=1)
     dtype = np.dtype([("fingerprint", f"U{width}")] + [(c, "f8") for c in TOPOLOGY_COLUMNS], metadata={"failed": failed})
@@ -719,7 +735,7 @@ def _table(n, cell, cells, mass, start, end) -> np.ndarray:
     return table
 
 
-def _topology_arg(what: str, v: Any):
+def _topology_arg(what: str, v: Any) -> Union[str, _native.NativeModel]:
     if isinstance(v, Model):
         return v._native
     if isinstance(v, str):
@@ -741,7 +757,11 @@ def mirror(a: Union[str, Model]) -> Optional[str]:
 
 # --- morphological computation
 
-def _columns(what: str, run: int, a: Any) -> list:
+#: One run for :func:`mc`: ``(world, action)``, each samples × columns (or 1-D for one column).
+Run = Tuple[npt.ArrayLike, npt.ArrayLike]
+
+
+def _columns(what: str, run: int, a: npt.ArrayLike) -> List[List[float]]:
     arr = np.asarray(a, dtype=float)
     if arr.ndim == 1:
         arr = arr[:, None]
@@ -750,7 +770,7 @@ def _columns(what: str, run: int, a: Any) -> list:
     return [np.ascontiguousarray(arr[:, k]).tolist() for k in range(arr.shape[1])]
 
 
-def mc(runs: Sequence[tuple], *, lag: int = 1, estimator: str = "binning", bins: int = 8, k: int = 4) -> dict:
+def mc(runs: Union[Run, Sequence[Run]], *, lag: int = 1, estimator: str = "binning", bins: int = 8, k: int = 4) -> Dict[str, Any]:
     """Morphological computation (the Haeufle et al. supplement's eqs 1–7) from runs of
     ``(world, action)``, each an array of samples × columns (or 1-D for one column); pairs
     (W, W') are formed inside each run, ``lag`` samples apart. ``estimator``: ``"binning"``
@@ -758,9 +778,11 @@ def mc(runs: Sequence[tuple], *, lag: int = 1, estimator: str = "binning", bins:
     mc_w_normalised, mc_a_bits, mc_a_normalised, world_states, samples (and occupancy for
     binning)."""
     if isinstance(runs, tuple) and len(runs) == 2 and not isinstance(runs[0], tuple):
-        runs = [runs]
+        pairs: Sequence[Run] = [runs]
+    else:
+        pairs = cast("Sequence[Run]", runs)
     _mc_args(lag, estimator, bins, k)
-    cols = [(_columns("world", i, w), _columns("action", i, a)) for i, (w, a) in enumerate(runs)]
+    cols = [(_columns("world", i, w), _columns("action", i, a)) for i, (w, a) in enumerate(pairs)]
     return dict(_native.mc(cols, int(lag), estimator, int(bins), int(k)))
 
 

@@ -10,7 +10,7 @@ import os
 import re
 import tempfile
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Mapping, Optional, Sequence
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 if TYPE_CHECKING:
     from . import Model
@@ -26,13 +26,13 @@ class Bundle:
     system to stamp; ``data`` maps the data files of signals (their paths as given on the
     client) to ``(name in the bundle, text)``."""
 
-    files: tuple
+    files: Tuple[Tuple[str, str], ...]
     main: str
     model: str
-    data: tuple = field(default=())
+    data: Tuple[Tuple[str, Tuple[str, str]], ...] = field(default=())
 
     @staticmethod
-    def of(model: "Model", signals: Sequence[Any] = ()) -> "Bundle":
+    def of(model: "Model", signals: Sequence[str] = ()) -> "Bundle":
         """Pack ``model`` (its file and imports) and the data files the signal texts in
         ``signals`` read."""
         origin = model._origin
@@ -49,7 +49,7 @@ class Bundle:
         others = [(p, t) for p, t in files if p != main_abs]
         root = os.path.commonpath([os.path.dirname(main_abs)] + [os.path.dirname(p) for p, _ in others])
         packed = [(os.path.relpath(main_abs, root), main_text)] + [(os.path.relpath(p, root), t) for p, t in others]
-        data = []
+        data: List[Tuple[str, Tuple[str, str]]] = []
         for text in signals:
             for m in _DATA.finditer(text):
                 path = m.group(2)
@@ -67,7 +67,7 @@ class Bundle:
             h.update(f"{path}\0{name}\0{text}\0".encode())
         return h.hexdigest()
 
-    def open(self) -> tuple:
+    def open(self) -> Tuple["Model", str]:
         """On a worker: ``(model, folder)``, the model compiled in this process's private
         copy of the bundle, once per bundle (cached)."""
         key = self.key()
@@ -88,25 +88,25 @@ class Bundle:
         """A signal text with its data files' paths pointing into the worker's copy."""
         names = dict(self.data)
 
-        def swap(m):
+        def swap(m: "re.Match[str]") -> str:
             name = names.get(m.group(2))
             return m.group(0) if name is None else f"{m.group(1)}({os.path.join(folder, name[0])}"
 
         return _DATA.sub(swap, text)
 
-    def inputs(self, inputs: Optional[Mapping[str, Any]], all_inputs: Any, folder: str) -> tuple:
+    def inputs(self, inputs: Optional[Mapping[str, Any]], all_inputs: Any, folder: str) -> Tuple[Optional[Dict[str, Any]], Any]:
         """``inputs`` and ``all_inputs`` with every signal text's data files in the worker's
         copy (:meth:`signal`)."""
-        local = lambda v: self.signal(v, folder) if isinstance(v, str) else v
+        local: Callable[[Any], Any] = lambda v: self.signal(v, folder) if isinstance(v, str) else v
         return (None if inputs is None else {k: local(v) for k, v in inputs.items()}), local(all_inputs)
 
 
 # per worker process: compiled bundles, and how often each was compiled (for tests)
-_CACHE: dict = {}
-_COMPILES: dict = {}
+_CACHE: Dict[str, Tuple["Model", str]] = {}
+_COMPILES: Dict[str, int] = {}
 
 
-def compiles() -> dict:
+def compiles() -> Dict[str, int]:
     """How many times this process compiled each bundle (run it on the workers with
     ``client.run(cellarray.dask.compiles)``)."""
     return dict(_COMPILES)

@@ -9,7 +9,7 @@ tuples (``Model.state_names``)."""
 from __future__ import annotations
 
 import warnings
-from typing import Any, Iterator, Mapping, Sequence, Union
+from typing import Any, Iterator, Mapping, Optional, Sequence, Tuple, Type, Union, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -36,7 +36,7 @@ class Named(Mapping[str, Any], np.lib.mixins.NDArrayOperatorsMixin):
         self._what = what
 
     @property
-    def names(self) -> tuple:
+    def names(self) -> Tuple[str, ...]:
         """The names, in the order of the array's last axis."""
         return self._names
 
@@ -48,11 +48,13 @@ class Named(Mapping[str, Any], np.lib.mixins.NDArrayOperatorsMixin):
                 DeprecationWarning,
                 stacklevel=2,
             )
-            return self._array[..., int(key)]
-        k = self._index.get(key)  # type: ignore[call-overload]
+            return self._array[int(key)] if self._array.ndim == 1 else self._array[..., int(key)]
+        # a str, or a bool (an int, but no position): the name lookup misses it
+        k = self._index.get(cast(str, key))
         if k is None:
             raise KeyError(f"no {self._what} `{key}`; the {self._what}s are: {', '.join(self._names) or '(none)'}")
-        return self._array[..., k]
+        # a number (np.float64) of a 1-D mapping, a column of a 2-D one
+        return self._array[k] if self._array.ndim == 1 else self._array[..., k]
 
     def __iter__(self) -> Iterator[str]:
         return iter(self._names)
@@ -60,19 +62,19 @@ class Named(Mapping[str, Any], np.lib.mixins.NDArrayOperatorsMixin):
     def __len__(self) -> int:
         return len(self._names)
 
-    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+    def __array__(self, dtype: Optional[npt.DTypeLike] = None, copy: Optional[bool] = None) -> npt.NDArray[Any]:
         return self._array if dtype is None else self._array.astype(dtype)
 
     def __array_ufunc__(self, ufunc: Any, method: str, *inputs: Any, **kwargs: Any) -> Any:
         args = [np.asarray(a) if isinstance(a, Named) else a for a in inputs]
         return getattr(ufunc, method)(*args, **kwargs)
 
-    def __eq__(self, other: object) -> bool:  # type: ignore[override]
+    def __eq__(self, other: object) -> bool:
         if isinstance(other, Named):
             return self._names == other._names and np.array_equal(self._array, other._array)
         return Mapping.__eq__(self, other)
 
-    __hash__ = None  # type: ignore[assignment]
+    __hash__ = None  # type: ignore[assignment]  # unhashable, as a Mapping: typeshed types object.__hash__ as a method
 
     def __repr__(self) -> str:
         if self._array.ndim == 1:
@@ -80,7 +82,7 @@ class Named(Mapping[str, Any], np.lib.mixins.NDArrayOperatorsMixin):
             return f"Named({{{inner}}})"
         return f"Named({list(self._names)!r}, {self._array.shape[0]} samples)"
 
-    def __reduce__(self) -> tuple:
+    def __reduce__(self) -> Tuple[Type[Named], Tuple[Tuple[str, ...], npt.NDArray[np.float64], str]]:
         return (Named, (self._names, np.array(self._array), self._what))
 
 

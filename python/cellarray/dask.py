@@ -22,17 +22,33 @@ from __future__ import annotations
 
 import itertools
 import os
-from typing import Any, Callable, Mapping, Optional, Sequence
+from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Protocol, Sequence, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
 
 import cellarray
 from ._bundle import Bundle, compiles
 
 __all__ = ["Bundle", "grid", "topology_table", "mc_runs", "compiles"]
 
-def _texts(*specs) -> list:
-    out = []
+
+class _Client(Protocol):
+    """What the helpers use of a ``distributed.Client``."""
+
+    def submit(self, func: Callable[..., Any], *args: Any, **kwargs: Any) -> Any: ...
+    def gather(self, futures: Any) -> Any: ...
+    def scheduler_info(self) -> Mapping[str, Any]: ...
+
+
+#: The runs of :func:`grid`: a grid ``{name: [values…]}`` or a list of ``{name: value}``.
+Params = Union[Mapping[str, Iterable[float]], Iterable[Mapping[str, float]]]
+#: A run's summary: the result's numbers by name.
+Summary = Callable[["cellarray.Result"], Mapping[str, float]]
+
+
+def _texts(*specs: Any) -> List[str]:
+    out: List[str] = []
     for s in specs:
         if isinstance(s, str):
             out.append(s)
@@ -41,15 +57,17 @@ def _texts(*specs) -> list:
     return out
 
 
-def _run(bundle: Bundle, sim: dict, params: dict, inputs: Optional[dict], all_inputs: Any, summary: Optional[Callable]) -> tuple:
+def _run(
+    bundle: Bundle, sim: Dict[str, Any], params: Dict[str, float], inputs: Optional[Mapping[str, Any]], all_inputs: Any, summary: Optional[Summary]
+) -> Tuple[Tuple[float, ...], Tuple[str, ...]]:
     model, folder = bundle.open()
     inputs, all_inputs = bundle.inputs(inputs, all_inputs, folder)
     r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=params, **sim)
-    values = summary(r) if summary is not None else {name: float(col[-1]) for name, col in r.outputs.items()}
+    values: Mapping[str, float] = summary(r) if summary is not None else {name: float(col[-1]) for name, col in r.outputs.items()}
     return tuple(float(values[k]) for k in values), tuple(values)
 
 
-def _runs_of(params) -> list:
+def _runs_of(params: Params) -> List[Dict[str, float]]:
     """A grid ``{name: [values…]}`` (every combination, the last name varying fastest) or a
     list of ``{name: value}``."""
     if isinstance(params, Mapping):
@@ -65,9 +83,9 @@ def _runs_of(params) -> list:
 
 
 def grid(
-    client,
-    model: "cellarray.Model",
-    params,
+    client: _Client,
+    model: Union["cellarray.Model", Bundle],
+    params: Params,
     *,
     t_end: float,
     dt: Optional[float] = None,
@@ -77,8 +95,8 @@ def grid(
     inputs: Optional[Mapping[str, Any]] = None,
     all_inputs: Any = None,
     every: int = 1,
-    summary: Optional[Callable] = None,
-) -> np.ndarray:
+    summary: Optional[Summary] = None,
+) -> npt.NDArray[np.void]:
     """Simulate ``model`` (a :class:`cellarray.Model`, or a :class:`Bundle` packed before)
     once per run of ``params`` (a grid ``{name: [values…]}`` or a list of ``{name: value}``)
     on the cluster, all with the same inputs and integrator settings
@@ -97,7 +115,7 @@ def grid(
             if unknown:
                 raise ValueError(f"{model.name} has no tunable param `{unknown[0]}`; its params are: {', '.join(model.params) or '(none)'}")
         bundle = Bundle.of(model, _texts(inputs, all_inputs))
-    sim = dict(t_end=t_end, dt=dt, method=method, rtol=rtol, atol=atol, every=every)
+    sim: Dict[str, Any] = dict(t_end=t_end, dt=dt, method=method, rtol=rtol, atol=atol, every=every)
     futures = [client.submit(_run, bundle, sim, p, inputs, all_inputs, summary, pure=False) for p in runs]
     results = client.gather(futures)
     names = list(runs[0])
@@ -109,11 +127,19 @@ def grid(
     return table
 
 
-def _table_part(n, cell, cells, mass, start, end):
+def _table_part(n: int, cell: str, cells: Optional[Tuple[str, str]], mass: float, start: int, end: int) -> npt.NDArray[np.void]:
     return cellarray._table(n, cell, cells, mass, str(start), str(end))
 
 
-def topology_table(client, n: int, *, cell: str = "Spring", cells=None, mass: float = 1.0, tasks: Optional[int] = None) -> np.ndarray:
+def topology_table(
+    client: _Client,
+    n: int,
+    *,
+    cell: str = "Spring",
+    cells: Union[str, "os.PathLike[str]", None] = None,
+    mass: float = 1.0,
+    tasks: Optional[int] = None,
+) -> npt.NDArray[np.void]:
     """:func:`cellarray.topology_table` of every topology with ``n`` cells, split into
     ``tasks`` contiguous ranges of the list (default: four per worker), one task each; the
     parts are joined in list order, so the table equals the serial one."""
@@ -134,7 +160,9 @@ def topology_table(client, n: int, *, cell: str = "Spring", cells=None, mass: fl
     return np.concatenate([p.astype(dtype) for p in parts]).astype(dtype)
 
 
-def _mc_run(bundle: Bundle, sim: dict, run: dict, world: list, action: list) -> tuple:
+def _mc_run(
+    bundle: Bundle, sim: Dict[str, Any], run: Mapping[str, Any], world: List[str], action: List[str]
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     model, folder = bundle.open()
     inputs, all_inputs = bundle.inputs(run.get("inputs"), run.get("all_inputs"), folder)
     r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=run.get("params"), states=True, record_inputs=True, **sim)
@@ -142,8 +170,8 @@ def _mc_run(bundle: Bundle, sim: dict, run: dict, world: list, action: list) -> 
 
 
 def mc_runs(
-    client,
-    model: "cellarray.Model",
+    client: _Client,
+    model: Union["cellarray.Model", Bundle],
     runs: Sequence[Mapping[str, Any]],
     *,
     world: Sequence[str],
@@ -156,7 +184,7 @@ def mc_runs(
     estimator: str = "binning",
     bins: int = 8,
     k: int = 4,
-) -> dict:
+) -> Dict[str, Any]:
     """Simulate each run (a dict of ``inputs``, ``all_inputs`` and ``params``, e.g. the same
     broadcast command with different seeds) on the cluster, take the ``world`` and
     ``action`` columns (outputs, states or inputs by name) of each, and estimate morphological
@@ -177,11 +205,11 @@ def mc_runs(
         for c in list(world) + list(action):
             if c not in model.output_names and c not in model.state_names and c not in model.input_names:
                 raise ValueError(f"{model.name} has no output, state or input `{c}`")
-        texts = []
+        texts: List[str] = []
         for r in runs:
             texts += _texts(r.get("inputs", {}), r.get("all_inputs"))
         bundle = Bundle.of(model, texts)
-    sim = dict(t_end=t_end, dt=dt, method=method, every=every)
+    sim: Dict[str, Any] = dict(t_end=t_end, dt=dt, method=method, every=every)
     futures = [client.submit(_mc_run, bundle, sim, r, list(world), list(action), pure=False) for r in runs]
     series = client.gather(futures)
     est = cellarray.mc(series, lag=lag, estimator=estimator, bins=bins, k=k)

@@ -3,10 +3,17 @@
 
 import os
 import subprocess
+from typing import Protocol
 
 import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+class Cellc(Protocol):
+    """The `cellc` fixture: run `cellc ARGS…` in the repository, its stdout."""
+
+    def __call__(self, *args: str) -> str: ...
 
 
 def _cellc() -> str:
@@ -22,7 +29,7 @@ def repo() -> str:
 
 
 @pytest.fixture(scope="session")
-def cellc():
+def cellc() -> Cellc:
     """Run `cellc ARGS…` in the repository; returns its stdout (it must succeed)."""
     exe = _cellc()
 
@@ -35,5 +42,5 @@ def cellc():
 
 
 @pytest.fixture(autouse=True)
-def _in_repo(monkeypatch):
+def _in_repo(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(REPO)

@@ -12,14 +12,18 @@ import sys
 import textwrap
 import threading
 import time
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Tuple, Type, cast
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 import cellarray as ca
+from conftest import Cellc
 
 
-def read_csv(text):
+def read_csv(text: str) -> Tuple[List[str], npt.NDArray[np.float64]]:
     rows = list(csv.reader(io.StringIO(text)))
     return rows[0], np.array([[float(v) for v in r] for r in rows[1:]])
 
@@ -38,12 +42,13 @@ def read_csv(text):
         ("examples/mc_load.cell", "Rod", ["--dt", "1e-3", "--every", "10", "--all-inputs", "broadcast(0.5, 20, 1)"], dict(dt=1e-3, every=10, all_inputs="broadcast(0.5, 20, 1)")),
     ],
 )
-def test_simulate_equals_the_cli(cellc, file, model, args, kwargs):
+def test_simulate_equals_the_cli(cellc: Cellc, file: str, model: str, args: List[str], kwargs: Dict[str, Any]) -> None:
     out = cellc("simulate", file, "--model", model, "--t-end", "1", "--states", *args)
     header, data = read_csv(out)
     m = ca.load(file, model)
     r = m.simulate(1.0, record_states=True, **kwargs)
     assert tuple(header) == ("t",) + m.output_names + m.state_names
+    assert r.x is not None
     assert r.y.shape == (len(data), len(m.output_names)) and r.x.shape == (len(data), len(m.state_names))
     np.testing.assert_array_equal(r.t, data[:, 0])
     np.testing.assert_array_equal(r.y, data[:, 1 : 1 + len(m.output_names)])
@@ -53,7 +58,7 @@ def test_simulate_equals_the_cli(cellc, file, model, args, kwargs):
     assert r.stats["samples"] == len(data)
 
 
-def test_arrays_callables_and_table_files_give_the_same_run(tmp_path):
+def test_arrays_callables_and_table_files_give_the_same_run(tmp_path: Path) -> None:
     m = ca.load("examples/thesis6.cell", "Thesis6")
     t = np.linspace(0, 1, 11)
     v = np.sin(3 * t)
@@ -69,7 +74,7 @@ def test_arrays_callables_and_table_files_give_the_same_run(tmp_path):
     np.testing.assert_array_equal(m.simulate(0.5, dt=1e-3, all_inputs=0.7).y, m.simulate(0.5, dt=1e-3, all_inputs="const(0.7)").y)
 
 
-def test_results_are_views_of_one_buffer_not_copies_per_sample():
+def test_results_are_views_of_one_buffer_not_copies_per_sample() -> None:
     m = ca.load("examples/thesis6.cell", "Thesis6")
     r = m.simulate(1.0, dt=1e-3, all_inputs="step(0.5, 1)", record_states=True)
     assert isinstance(r.y.base, (bytes, memoryview)) or isinstance(getattr(r.y.base, "base", None), bytes)
@@ -77,7 +82,7 @@ def test_results_are_views_of_one_buffer_not_copies_per_sample():
     assert not r.y.flags.writeable
 
 
-def test_a_newton_check_on_the_thesis_worked_example():
+def test_a_newton_check_on_the_thesis_worked_example() -> None:
     """Thesis6 driven fully on: at rest the end force equals what the matrices say, f = 0 →
     x = -A⁻¹ B u, and F_L = C x + D u (first principles, not the simulator)."""
     m = ca.load("examples/thesis6.cell", "Thesis6")
@@ -87,6 +92,7 @@ def test_a_newton_check_on_the_thesis_worked_example():
     for name in m.control_names:
         u[m.input_names.index(name)] = 1.0
     r = m.simulate(60.0, dt=1e-3, all_inputs=1.0, every=1000, record_states=True)
+    assert r.x is not None
     x_end = r.x[-1]
     free = [i for i in range(len(m.state_names))]
     x_eq = np.linalg.lstsq(a[np.ix_(free, free)], -(b @ u)[free], rcond=None)[0]
@@ -97,7 +103,7 @@ def test_a_newton_check_on_the_thesis_worked_example():
 # --- matrices, linearisation, analysis, topologies equal the CLI's
 
 
-def test_matrices_equal_the_cli(cellc):
+def test_matrices_equal_the_cli(cellc: Cellc) -> None:
     want = json.loads(cellc("matrices", "examples/tour.cell", "--model", "Bridge"))
     m = ca.load("examples/tour.cell", "Bridge")
     assert (tuple(want["states"]), tuple(want["inputs"]), tuple(want["outputs"])) == (m.state_names, m.input_names, m.output_names)
@@ -109,7 +115,7 @@ def test_matrices_equal_the_cli(cellc):
         np.testing.assert_array_equal(got[k].toarray(), dense)
 
 
-def test_linearize_equals_the_cli(cellc, tmp_path):
+def test_linearize_equals_the_cli(cellc: Cellc, tmp_path: Path) -> None:
     file, name = "examples/tour.cell", "Bridge"
     m = ca.load(file, name)
     x = m.x0 + 0.01 * np.arange(len(m.state_names))
@@ -129,7 +135,7 @@ def test_linearize_equals_the_cli(cellc, tmp_path):
     assert one["operating_point"]["x"][first] == 0.5
 
 
-def test_linearize_of_a_nonlinear_model_matches_finite_differences():
+def test_linearize_of_a_nonlinear_model_matches_finite_differences() -> None:
     """A (and B) of a nonlinear model against central differences of dx = f(x, u), the
     derivative the linearisation reports at each point."""
     m = ca.load("examples/stiffening.cell", _first_model("examples/stiffening.cell"))
@@ -137,7 +143,7 @@ def test_linearize_of_a_nonlinear_model_matches_finite_differences():
     u = np.full(len(m.input_names), 0.3)
     lin = m.linearize(x=x, u=u)
     assert not m.is_linear
-    f = lambda xx, uu: m.linearize(x=xx, u=uu)["operating_point"]["dx"]
+    f: Callable[[npt.NDArray[np.float64], npt.NDArray[np.float64]], ca.Named] = lambda xx, uu: m.linearize(x=xx, u=uu)["operating_point"]["dx"]
     h = 1e-6
     a = np.column_stack([(f(x + h * e, u) - f(x - h * e, u)) / (2 * h) for e in np.eye(len(x))])
     b = np.column_stack([(f(x, u + h * e) - f(x, u - h * e)) / (2 * h) for e in np.eye(len(u))])
@@ -146,7 +152,7 @@ def test_linearize_of_a_nonlinear_model_matches_finite_differences():
     np.testing.assert_allclose(lin["B"].toarray(), b, rtol=0, atol=1e-6 * scale)
 
 
-def _first_model(path):
+def _first_model(path: str) -> str:
     with open(path) as f:
         for line in f:
             if line.startswith(("array ", "system ")):
@@ -154,14 +160,14 @@ def _first_model(path):
     raise AssertionError(f"no model in {path}")
 
 
-def test_analyze_equals_the_cli(cellc):
+def test_analyze_equals_the_cli(cellc: Cellc) -> None:
     for model in ["FourParallel", "Solenoid18"]:
         want = json.loads(cellc("analyze", "examples/analysis.cell", "--model", model, "--pmf", "0.5"))
         got = ca.load("examples/analysis.cell", model).analyze(pmf=0.5)
         assert got == want
 
 
-def test_topologies_and_their_table_equal_the_cli(cellc):
+def test_topologies_and_their_table_equal_the_cli(cellc: Cellc) -> None:
     assert list(ca.topologies(5)) == cellc("enumerate", "5").split("\n")[:-1]
     assert ca.count_topologies(12) == int(cellc("enumerate", "12", "--count"))
     assert list(ca.topologies(6, start=10, end=20)) == cellc("enumerate", "6").split("\n")[10:20]
@@ -179,7 +185,7 @@ def test_topologies_and_their_table_equal_the_cli(cellc):
     assert (part == table[5:17]).all()
 
 
-def test_topology_table_with_another_cell(cellc, tmp_path):
+def test_topology_table_with_another_cell(cellc: Cellc, tmp_path: Path) -> None:
     cells = tmp_path / "cells.cell"
     cells.write_text("cell Stiff { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n")
     want = cellc("enumerate", "4", "--analyze", "--cells", str(cells), "--cell", "Stiff(k = 3)").strip().split("\n")[1:]
@@ -190,31 +196,34 @@ def test_topology_table_with_another_cell(cellc, tmp_path):
     assert math.isclose(series["stiffness"][0], 3 / 4, rel_tol=1e-12)
 
 
-def test_same_and_mirror_equal_the_cli(cellc):
+def test_same_and_mirror_equal_the_cli(cellc: Cellc) -> None:
     a, b = "[# | 3 | 1 ; 2 | 1 | #]", "[# | 1 | 3 ; 1 | 2 | #]"
     assert ca.same(a, b) == cellc("same", a, b).strip() == "mirror"
     assert ca.same(a, a) == "identical"
     assert ca.same(a, "[# | 1 | 1 ; 1 | 1 | #]") == "neither"
     assert ca.mirror(a) == cellc("mirror", a).strip()
     m = ca.load("examples/thesis6.cell", "Thesis6")
-    assert ca.same(m, m.topology()) == "identical"
+    fp = m.topology()
+    assert fp is not None
+    assert ca.same(m, fp) == "identical"
 
 
 # --- morphological computation against a plug-in estimate written here
 
 
-def _entropy(*cols):
+def _entropy(*cols: npt.NDArray[np.int_]) -> float:
     _, counts = np.unique(np.stack(cols, axis=1), axis=0, return_counts=True)
     p = counts / counts.sum()
     return float(-(p * np.log2(p)).sum())
 
 
-def _bins(x, n):
+def _bins(x: npt.NDArray[np.float64], n: int) -> npt.NDArray[np.int_]:
     lo, hi = x.min(), x.max()
-    return np.minimum(((x - lo) / (hi - lo) * n).astype(int), n - 1)
+    binned: npt.NDArray[np.int_] = np.minimum(((x - lo) / (hi - lo) * n).astype(int), n - 1)
+    return binned
 
 
-def test_mc_binning_equals_plug_in_entropies():
+def test_mc_binning_equals_plug_in_entropies() -> None:
     rng = np.random.default_rng(7)
     a = rng.random(4000)
     w = np.cumsum(rng.standard_normal(4000)) * 0.1 + a
@@ -234,7 +243,7 @@ def test_mc_binning_equals_plug_in_entropies():
 # --- bad input: exceptions with clear messages, never a crash
 
 
-def test_compile_errors_are_located():
+def test_compile_errors_are_located() -> None:
     with pytest.raises(ca.CompileError) as e:
         ca.loads("cell X {\n  force = k*(xR - xL);\n}\narray A { cell = X; fingerprint = [# ; 1 | #]; }\n", "A", name="bad.cell")
     msg = str(e.value)
@@ -246,9 +255,9 @@ def test_compile_errors_are_located():
     assert issubclass(ca.CompileError, ValueError)
 
 
-def test_bad_arguments_raise_clear_exceptions():
+def test_bad_arguments_raise_clear_exceptions() -> None:
     m = ca.load("examples/thesis6.cell", "Thesis6")
-    cases = [
+    cases: List[Tuple[Dict[str, Any], Type[Exception], str]] = [
         (dict(t_end=1, dt=1e-3, inputs={"nope": 1}), ValueError, "has no input `nope`; its inputs are: zL, zR"),
         (dict(t_end=1, dt=1e-3, inputs={"zR": float("nan")}), ValueError, "must be a finite number"),
         (dict(t_end=1, dt=1e-3, inputs={"zR": "stepp(1)"}), ValueError, "bad signal for input `zR`"),
@@ -276,7 +285,7 @@ def test_bad_arguments_raise_clear_exceptions():
     with pytest.raises(ValueError, match="a mass must be positive"):
         t.simulate(0.1, dt=1e-4, params={"m": -1})
     with pytest.raises(TypeError):
-        ca.load(3, "Thesis6")
+        ca.load(cast(Any, 3), "Thesis6")  # not a path, on purpose
     with pytest.raises(ValueError, match="1 to"):
         ca.count_topologies(0)
     with pytest.raises(ValueError):
@@ -287,10 +296,10 @@ def test_bad_arguments_raise_clear_exceptions():
         ca.mc((np.array([1.0, np.nan, 2.0]), np.array([1.0, 2.0, 3.0])))
 
 
-def test_a_failing_callable_is_an_exception_and_the_interpreter_lives_on():
+def test_a_failing_callable_is_an_exception_and_the_interpreter_lives_on() -> None:
     m = ca.load("examples/thesis6.cell", "Thesis6")
 
-    def boom(t):
+    def boom(t: float) -> float:
         if t > 0.01:
             raise RuntimeError("boom at %g" % t)
         return 0.0
@@ -300,23 +309,23 @@ def test_a_failing_callable_is_an_exception_and_the_interpreter_lives_on():
     with pytest.raises(ValueError, match="returned NaN"):
         m.simulate(1.0, dt=1e-3, inputs={"zR": lambda t: float("nan")})
     with pytest.raises(TypeError, match="must return a number"):
-        m.simulate(1.0, dt=1e-3, inputs={"zR": lambda t: "x"})
+        m.simulate(1.0, dt=1e-3, inputs={"zR": cast(Any, lambda t: "x")})  # not a number, on purpose
     assert m.simulate(0.01, dt=1e-3).t[-1] == 0.01
 
 
-def test_a_diverging_run_is_a_simulation_error():
+def test_a_diverging_run_is_a_simulation_error() -> None:
     # RK4 far beyond its stability limit (the CLI's divergence case)
     m = ca.load("examples/thesis6.cell", "Thesis6")
     with pytest.raises(ca.SimulationError, match="(?s)diverged at t = .* became .*method=\"trapezoid\""):
         m.simulate(5000.0, dt=0.5, all_inputs=1.0)
 
 
-def test_long_calls_release_the_gil():
+def test_long_calls_release_the_gil() -> None:
     m = ca.load("runtime/benches/models/big1000.cell", _big_model())
-    ticks = []
+    ticks: List[float] = []
     done = threading.Event()
 
-    def count():
+    def count() -> None:
         while not done.is_set():
             ticks.append(time.perf_counter())
             time.sleep(0.005)
@@ -333,7 +342,7 @@ def test_long_calls_release_the_gil():
     assert t1 - t0 > 0.2 and len(during) > 0.3 * (t1 - t0) / 0.005
 
 
-def _big_model():
+def _big_model() -> str:
     with open("runtime/benches/models/big1000.cell") as f:
         for line in f:
             if line.startswith("array "):
@@ -357,7 +366,7 @@ go = lambda: ca.mc((w, a), estimator="knn", k=4)
 
 
 @pytest.mark.parametrize("call", sorted(LONG_CALLS))
-def test_ctrl_c_interrupts_a_long_call(call):
+def test_ctrl_c_interrupts_a_long_call(call: str) -> None:
     # the child installs Python's Ctrl-C handler itself: a runner started in the background
     # (`nohup ./scripts/test &`) passes SIGINT on as ignored, and Python then installs none
     code = "import signal, sys, time, cellarray as ca\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n" + LONG_CALLS[call] + textwrap.dedent(
@@ -373,6 +382,7 @@ def test_ctrl_c_interrupts_a_long_call(call):
         """
     )
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert p.stdout is not None
     assert p.stdout.readline().strip() == "ready"
     time.sleep(1.0)
     p.send_signal(signal.SIGINT)
@@ -384,7 +394,7 @@ def test_ctrl_c_interrupts_a_long_call(call):
     assert p.returncode == 0 and "interrupted after" in out, out
 
 
-def test_loading_one_model_warns_only_about_that_model():
+def test_loading_one_model_warns_only_about_that_model() -> None:
     """examples/analysis.cell warns (W0202) about its array Recruit14: loading another model
     of the file says nothing, loading Recruit14 gives the located warning."""
     import warnings
@@ -397,7 +407,7 @@ def test_loading_one_model_warns_only_about_that_model():
 
 
 @pytest.mark.parametrize("method", ["binning", "knn"])
-def test_mc_equals_the_cli(cellc, tmp_path, method):
+def test_mc_equals_the_cli(cellc: Cellc, tmp_path: Path, method: str) -> None:
     # one simulated run of the MC example model, read by both from the same CSV
     run = tmp_path / "run.csv"
     cellc("simulate", "examples/mc_load.cell", "--model", "Rod", "--t-end", "4", "--dt", "1e-3",

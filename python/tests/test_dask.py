@@ -8,8 +8,11 @@ import shutil
 import signal
 import threading
 import time
+from pathlib import Path
+from typing import Any, Callable, Dict, Iterator, List, Sequence, Tuple
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 from distributed import Client, LocalCluster
 
@@ -18,7 +21,7 @@ import cellarray.dask as cd
 
 
 @pytest.fixture(scope="module")
-def client():
+def client() -> Iterator[Client]:
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     c = Client(cluster)
     yield c
@@ -26,18 +29,18 @@ def client():
     cluster.close()
 
 
-def serial_grid(model, runs, **sim):
-    rows = []
+def serial_grid(model: ca.Model, runs: Sequence[Dict[str, float]], **sim: Any) -> List[Tuple[float, ...]]:
+    rows: List[Tuple[float, ...]] = []
     for p in runs:
         r = model.simulate(params=p, **sim)
         rows.append(tuple(p.values()) + tuple(float(c[-1]) for c in r.outputs.values()))
     return rows
 
 
-def test_a_parameter_grid_equals_the_serial_runs(client):
+def test_a_parameter_grid_equals_the_serial_runs(client: Client) -> None:
     m = ca.load("examples/tunable.cell", "Tuned")
     grid = {"k": [40.0, 50.0, 60.0], "m": [0.02, 0.03]}
-    sim = dict(t_end=0.2, dt=1e-4, all_inputs="ramp(0, 0.1, 1)")
+    sim: Dict[str, Any] = dict(t_end=0.2, dt=1e-4, all_inputs="ramp(0, 0.1, 1)")
     table = cd.grid(client, m, grid, **sim)
     runs = [{"k": k, "m": mm} for k in grid["k"] for mm in grid["m"]]
     assert table.dtype.names == ("k", "m", *m.output_names)
@@ -48,7 +51,7 @@ def test_a_parameter_grid_equals_the_serial_runs(client):
     assert table["peak"][1] == float(np.abs(m.simulate(params={"k": 45.0}, **sim).y).max())
 
 
-def test_models_travel_with_their_imports_and_data_files(client, tmp_path):
+def test_models_travel_with_their_imports_and_data_files(client: Client, tmp_path: Path) -> None:
     lib = tmp_path / "lib"
     lib.mkdir()
     (lib / "cells.cell").write_text("cell Soft { param k = 1.0; param c = 0.5; input theta; force = k*(xR - xL) + c*(vR - vL) + theta; }\n")
@@ -56,7 +59,7 @@ def test_models_travel_with_their_imports_and_data_files(client, tmp_path):
     profile = tmp_path / "profile.csv"
     profile.write_text("t,v\n0,0\n0.05,1\n0.1,0.2\n")
     m = ca.loads(text, "Pair", name="pair.cell", dir=str(tmp_path))
-    sim = dict(t_end=0.15, dt=1e-4, all_inputs=f"table({profile})")
+    sim: Dict[str, Any] = dict(t_end=0.15, dt=1e-4, all_inputs=f"table({profile})")
     runs = [{"k": k} for k in (30.0, 40.0, 50.0)]
     want = serial_grid(m, runs, **sim)
     bundle = cd.Bundle.of(m, [sim["all_inputs"]])
@@ -72,20 +75,22 @@ def test_models_travel_with_their_imports_and_data_files(client, tmp_path):
     assert sum(c.get(key, 0) for c in counts.values()) >= 1
 
 
-def test_every_topology_equals_the_serial_table(client):
+def test_every_topology_equals_the_serial_table(client: Client) -> None:
     serial = ca.topology_table(7)
     parallel = cd.topology_table(client, 7, tasks=5)
-    assert len(parallel) == len(serial) == ca.count_topologies(7) - serial.dtype.metadata["failed"]
+    serial_meta, parallel_meta = serial.dtype.metadata, parallel.dtype.metadata
+    assert serial_meta is not None and parallel_meta is not None
+    assert len(parallel) == len(serial) == ca.count_topologies(7) - serial_meta["failed"]
     assert (parallel == serial).all()
-    assert parallel.dtype.metadata["failed"] == serial.dtype.metadata["failed"]
+    assert parallel_meta["failed"] == serial_meta["failed"]
 
 
-def test_monte_carlo_runs_feed_one_estimate(client):
+def test_monte_carlo_runs_feed_one_estimate(client: Client) -> None:
     m = ca.load("examples/mc_load.cell", "Rod")
     runs = [{"all_inputs": f"broadcast(0.5, 20, {seed})"} for seed in range(1, 5)]
-    kw = dict(world=["x", "v"], action=["act.g1", "act.g2"], t_end=4.0, dt=1e-3, every=10)
+    kw: Dict[str, Any] = dict(world=["x", "v"], action=["act.g1", "act.g2"], t_end=4.0, dt=1e-3, every=10)
     got = cd.mc_runs(client, m, runs, **kw, bins=4)
-    series = []
+    series: List[Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = []
     for r in runs:
         res = m.simulate(4.0, dt=1e-3, every=10, all_inputs=r["all_inputs"], record_states=True, record_inputs=True)
         series.append((np.column_stack([res["x"], res["v"]]), np.column_stack([res["act.g1"], res["act.g2"]])))
@@ -97,16 +102,16 @@ def test_monte_carlo_runs_feed_one_estimate(client):
         np.testing.assert_array_equal(ga, wa)
 
 
-def test_a_worker_killed_mid_sweep_costs_a_retry_not_a_row(client):
+def test_a_worker_killed_mid_sweep_costs_a_retry_not_a_row(client: Client) -> None:
     m = ca.load("examples/tunable.cell", "Tuned")
-    sim = dict(t_end=2.0, dt=2e-5, all_inputs="sine(0.5, 3, 0)")
+    sim: Dict[str, Any] = dict(t_end=2.0, dt=2e-5, all_inputs="sine(0.5, 3, 0)")
     runs = [{"k": 40.0 + i} for i in range(10)]
     t0 = time.perf_counter()
     m.simulate(params=runs[0], **sim)
     one = time.perf_counter() - t0
     want = serial_grid(m, runs, **sim)
     pids = client.run(os.getpid)
-    out = {}
+    out: Dict[str, npt.NDArray[np.void]] = {}
     th = threading.Thread(target=lambda: out.setdefault("table", cd.grid(client, m, runs, **sim)))
     th.start()
     # kill one worker while it is running a task
@@ -123,7 +128,7 @@ def test_a_worker_killed_mid_sweep_costs_a_retry_not_a_row(client):
     assert victim not in client.run(os.getpid).values()
 
 
-def test_a_model_that_fails_to_compile_on_a_worker_is_a_clear_exception(client):
+def test_a_model_that_fails_to_compile_on_a_worker_is_a_clear_exception(client: Client) -> None:
     broken = cd.Bundle(files=(("m.cell", "cell X {\n  force = ;\n}\n"),), main="m.cell", model="X")
     with pytest.raises(ca.CompileError) as e:
         client.submit(lambda b: b.open(), broken, pure=False).result()
@@ -135,11 +140,11 @@ def test_a_model_that_fails_to_compile_on_a_worker_is_a_clear_exception(client):
         cd.grid(client, m, {"nope": [1.0]}, t_end=0.1, dt=1e-3)
 
 
-def _final_outputs(model):
+def _final_outputs(model: ca.Model) -> Tuple[float, ...]:
     return tuple(float(v) for v in model.simulate(0.1, dt=1e-4, all_inputs="step(0.02, 1)").y[-1])
 
 
-def test_a_plain_model_goes_to_a_dask_task(client):
+def test_a_plain_model_goes_to_a_dask_task(client: Client) -> None:
     """A Model pickles as its source: submitted as an argument, it compiles on the worker."""
     m = ca.load("examples/tunable.cell", "Tuned")
     assert client.submit(_final_outputs, m, pure=False).result() == _final_outputs(m)
@@ -159,11 +164,11 @@ def test_a_plain_model_goes_to_a_dask_task(client):
         (lambda c, m: cd.topology_table(c, 0), "n (the number of cells) must be 1 to"),
     ],
 )
-def test_dask_helpers_check_their_arguments_on_the_client(client, call, text):
+def test_dask_helpers_check_their_arguments_on_the_client(client: Client, call: Callable[[Any, ca.Model], Any], text: str) -> None:
     class NoSubmit:
         """The client, but submitting anything fails the test."""
 
-        def __getattr__(self, name):
+        def __getattr__(self, name: str) -> Any:
             if name in ("submit", "map", "compute"):
                 raise AssertionError(f"client.{name} was called before the arguments were checked")
             return getattr(client, name)

@@ -8,7 +8,7 @@ from nbclient import NotebookClient
 from conftest import REPO
 
 
-def test_the_tour_notebook_runs():
+def test_the_tour_notebook_runs() -> None:
     path = os.path.join(REPO, "examples", "notebooks", "tour.ipynb")
     nb = nbformat.read(path, as_version=4)
     NotebookClient(nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": os.path.dirname(path)}}).execute()

@@ -12,13 +12,13 @@ import re
 import subprocess
 import warnings
 from pathlib import Path
-from typing import Any, Tuple
+from typing import Any, Callable, Tuple, Type
 
 import numpy as np
 import pytest
 
 import cellarray as ca
-from conftest import REPO
+from conftest import REPO, Cellc
 
 
 def _last_outputs(model: ca.Model) -> Tuple[float, ...]:
@@ -68,6 +68,7 @@ def test_one_naming_scheme() -> None:
     assert isinstance(m.state_names, tuple) and all(isinstance(n, str) for n in m.state_names)
     assert m.control_names == m.input_names[-6:] and m.param_names == tuple(m.params)
     r = m.simulate(0.05, dt=1e-3, all_inputs=1.0, record_states=True)
+    assert r.x is not None
     # arrays by name through one mapping type, which is also the array in name order
     for named, names, arr in ((r.outputs, m.output_names, r.y), (r.states, m.state_names, r.x)):
         assert isinstance(named, ca.Named) and named.names == names and tuple(named) == names
@@ -94,7 +95,7 @@ def test_one_naming_scheme() -> None:
         ("indexing by position", lambda m: m.linearize()["operating_point"]["dx"][0]),
     ],
 )
-def test_the_old_spellings_still_work_and_warn(old: str, call: Any) -> None:
+def test_the_old_spellings_still_work_and_warn(old: str, call: Callable[[ca.Model], Any]) -> None:
     m = ca.load("examples/thesis6.cell")
     with pytest.warns(DeprecationWarning, match=re.escape(old)):
         v = call(m)
@@ -144,14 +145,14 @@ def test_load_takes_the_one_model_of_a_file_and_asks_when_there_are_several() ->
         (lambda m: ca.mc((np.zeros(10), np.zeros(10)), estimator="kde"), ValueError, "estimator must be 'binning' or 'knn'"),
     ],
 )
-def test_argument_errors_name_the_argument_and_its_range(call: Any, exc: type, text: str) -> None:
+def test_argument_errors_name_the_argument_and_its_range(call: Callable[[ca.Model], Any], exc: Type[Exception], text: str) -> None:
     m = ca.load("examples/thesis6.cell")
     with pytest.raises(exc) as e:
         call(m)
     assert text in str(e.value)
 
 
-def test_the_version_is_the_workspace_version(cellc: Any) -> None:
+def test_the_version_is_the_workspace_version(cellc: Cellc) -> None:
     assert re.fullmatch(r"\d+\.\d+\.\d+", ca.__version__)
     assert cellc("--version").split()[-1] == ca.__version__
     import importlib.metadata
@@ -204,3 +205,8 @@ def test_no_warnings_from_a_clean_model() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         ca.load("examples/thesis6.cell").simulate(0.01, dt=1e-3)
+
+
+def test_topologies_from_start_none_begin_at_the_first() -> None:
+    assert list(ca.topologies(4, start=None)) == list(ca.topologies(4)) == list(ca.topologies(4, start=0))
+    assert (ca.topology_table(4, start=None) == ca.topology_table(4)).all()

@@ -8,22 +8,26 @@ import math
 import os
 import subprocess
 import warnings
+from pathlib import Path
+from typing import Any, List, Tuple, cast
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 
 import cellarray as ca
+from conftest import Cellc
 
 ARM = "examples/arm26.cell"
 
 
-def read_csv(text):
+def read_csv(text: str) -> Tuple[List[str], npt.NDArray[np.float64]]:
     lines = text.strip().splitlines()
     return lines[0].split(","), np.array([[float(v) for v in l.split(",")] for l in lines[1:]])
 
 
 @pytest.fixture(scope="module")
-def ep(tmp_path_factory, cellc):
+def ep(tmp_path_factory: pytest.TempPathFactory, cellc: Cellc) -> Path:
     """The trimmed posture of the first EP of movement 1→4, as `cellc trim` writes it."""
     path = tmp_path_factory.mktemp("start") / "ep.json"
     path.write_text(
@@ -32,7 +36,7 @@ def ep(tmp_path_factory, cellc):
     return path
 
 
-def test_every_form_of_x0_starts_where_the_cli_starts(ep, cellc):
+def test_every_form_of_x0_starts_where_the_cli_starts(ep: Path, cellc: Cellc) -> None:
     m = ca.load(ARM, "Arm26")
     trim = json.loads(ep.read_text())
     inputs = {k: v for k, v in trim["inputs"].items()}
@@ -49,12 +53,15 @@ def test_every_form_of_x0_starts_where_the_cli_starts(ep, cellc):
     }
     for what, r in runs.items():
         np.testing.assert_array_equal(r.x, x_cli, err_msg=what)
-    np.testing.assert_array_equal(runs["path"].x[0], [trim["states"][s] for s in m.state_names])
+    x = runs["path"].x
+    assert x is not None
+    np.testing.assert_array_equal(x[0], [trim["states"][s] for s in m.state_names])
 
 
-def test_names_degrees_and_defaults(cellc):
+def test_names_degrees_and_defaults(cellc: Cellc) -> None:
     m = ca.load(ARM, "ArmMechanics")
     r = m.simulate(0.01, dt=1e-3, record_states=True, x0={"psi": "30deg", "phi.rate": 2.0})
+    assert r.x is not None
     x = dict(zip(m.state_names, r.x[0]))
     assert x["psi.q"] == 30 * math.pi / 180
     assert x["phi.rate"] == 2.0
@@ -63,12 +70,13 @@ def test_names_degrees_and_defaults(cellc):
     np.testing.assert_array_equal(r.x, data[:, 1 + len(m.output_names) :])
 
 
-def test_runs_chain_through_the_final_state():
+def test_runs_chain_through_the_final_state() -> None:
     m = ca.load(ARM, "ArmMechanics")
     start = {"psi": 40 * math.pi / 180, "phi": 80 * math.pi / 180}
     whole = m.simulate(0.8, dt=1e-3, record_states=True, x0=start)
     first = m.simulate(0.4, dt=1e-3, record_states=True, x0=start)
     second = m.simulate(0.4, dt=1e-3, record_states=True, x0=first.final_state)
+    assert whole.x is not None and first.x is not None and second.x is not None
     np.testing.assert_array_equal(second.x[0], first.x[-1])
     assert tuple(first.final_state) == m.state_names
     end_whole = np.array(list(whole.final_state.values()))
@@ -77,7 +85,7 @@ def test_runs_chain_through_the_final_state():
     assert abs(whole.x[-1, 0] - whole.x[0, 0]) > 0.1, "the arm moved"
 
 
-def test_bad_start_values_are_refused_by_name(tmp_path):
+def test_bad_start_values_are_refused_by_name(tmp_path: Path) -> None:
     m = ca.load(ARM, "Arm26")
     with pytest.raises(KeyError, match="no state or coordinate `ph`; did you mean `phi`"):
         m.simulate(0.01, dt=1e-3, x0={"ph": 1.0})
@@ -102,7 +110,7 @@ def test_bad_start_values_are_refused_by_name(tmp_path):
     with pytest.raises(TypeError, match="must be a number"):
         m.simulate(0.01, dt=1e-3, x0={"psi": None})
     with pytest.raises(TypeError, match="x0 must be"):
-        m.simulate(0.01, dt=1e-3, x0=object())
+        m.simulate(0.01, dt=1e-3, x0=cast(Any, object()))  # not a start, on purpose
     bad = tmp_path / "bad.json"
     bad.write_text('{"states": {"phi.q": null}}')
     with pytest.raises(ValueError, match="`phi.q` = NaN is not a finite number"):
@@ -114,7 +122,7 @@ def test_bad_start_values_are_refused_by_name(tmp_path):
         m.simulate(0.01, dt=1e-3, x0=tmp_path / "missing.json")
 
 
-def test_a_coordinate_leaving_its_limits_warns_as_the_cli_does(repo):
+def test_a_coordinate_leaving_its_limits_warns_as_the_cli_does(repo: str) -> None:
     m = ca.load(ARM, "Arm26")
     # muscles off: the arm falls, the elbow past 0 at t = 0.358 and the shoulder past -60°
     with pytest.warns(ca.LimitWarning) as got:

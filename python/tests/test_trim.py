@@ -3,15 +3,17 @@
 
 import json
 import math
+from typing import Any, cast
 
 import pytest
 
 import cellarray as ca
+from conftest import Cellc
 
 ARM = "examples/arm26.cell"
 
 
-def test_trim_equals_the_cli_and_starts_a_run_at_rest(cellc):
+def test_trim_equals_the_cli_and_starts_a_run_at_rest(cellc: Cellc) -> None:
     m = ca.load(ARM, "Arm26")
     t = m.trim({"psi": "76.4deg", "phi": "61.1deg"}, "*.u", u_des=0.1)
     out = cellc("trim", ARM, "--model", "Arm26", "--hold", "psi=76.4deg,phi=61.1deg",
@@ -26,7 +28,7 @@ def test_trim_equals_the_cli_and_starts_a_run_at_rest(cellc):
     assert abs(r["psi"][-1] - r["psi"][0]) < 1e-6
 
 
-def test_trim_refuses_by_argument():
+def test_trim_refuses_by_argument() -> None:
     m = ca.load(ARM, "Arm26")
     with pytest.raises(KeyError, match="no coordinate or state `elbow`"):
         m.trim({"elbow": 1.0}, "*.u")
@@ -43,6 +45,6 @@ def test_trim_refuses_by_argument():
     with pytest.raises(ValueError, match="also free"):
         m.trim({"psi": 1.0}, "*.u", inputs={"MEF.u": 0.1})
     with pytest.raises(TypeError):
-        m.trim([("psi", 1.0)], "*.u")
+        m.trim(cast(Any, [("psi", 1.0)]), "*.u")  # not a mapping, on purpose
     with pytest.raises(ca.TrimInfeasible, match="the generalized force about `psi` cannot be balanced"):
         m.trim({"psi": "120deg", "phi": "10deg"}, "*.u", bounds=(0.0, 0.02))
