@@ -102,7 +102,7 @@ class Diagnostic(NamedTuple):
 
 
 def _compiled(call: Callable[[], _T]) -> _T:
-    """``call()``, its :class:`CompileError` given ``diagnostics`` as :class:`Diagnostic`\ s."""
+    """``call()``, its :class:`CompileError` given ``diagnostics`` as :class:`Diagnostic` tuples."""
     try:
         return call()
     except CompileError as e:

@@ -165,7 +165,7 @@ def _mc_run(
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     model, folder = bundle.open()
     inputs, all_inputs = bundle.inputs(run.get("inputs"), run.get("all_inputs"), folder)
-    r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=run.get("params"), states=True, record_inputs=True, **sim)
+    r = model.simulate(inputs=inputs, all_inputs=all_inputs, params=run.get("params"), record_states=True, record_inputs=True, **sim)
     return np.column_stack([r[c] for c in world]), np.column_stack([r[c] for c in action])
 
 
