@@ -44,6 +44,9 @@ enum Command {
     /// Print the mirror image of an array (turned end for end).
     #[command(after_help = crate::explore::MIRROR_HELP)]
     Mirror(crate::explore::MirrorArgs),
+    /// How alike two arrays are: the thesis's distance, the common root and the steps to each.
+    #[command(after_help = crate::similarity::HELP)]
+    Similarity(crate::similarity::SimilarityArgs),
     /// Linearise a model at an operating point: A, B, C, D as `cellc matrices` prints them.
     #[command(after_help = crate::linearize::HELP)]
     Linearize(crate::linearize::LinearizeArgs),
@@ -83,6 +86,7 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Enumerate(args) => crate::explore::enumerate(args),
         Command::Same(args) => crate::explore::same(args),
         Command::Mirror(args) => crate::explore::mirror(args),
+        Command::Similarity(args) => crate::similarity::run(args),
         Command::Analyze(args) => crate::analyze::run(args),
         Command::Mc(args) => crate::mc::run(args),
         Command::Linearize(args) => crate::linearize::run(args),

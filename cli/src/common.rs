@@ -78,6 +78,11 @@ pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::Stat
 
 /// The topology of array `name` in `file`, or a message listing the file's arrays.
 pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
+    array_with_cell_types(file, name).map(|a| a.0)
+}
+
+/// [`array_topology`] and the cell type of each cell, by name.
+pub fn array_with_cell_types(file: &Path, name: &str) -> Result<(Topology, Vec<String>), Failure> {
     let model = compile(file)?;
     let Some(a) = model.array(name) else {
         let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
@@ -92,7 +97,12 @@ pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
         );
         return Err(Failure::User);
     };
-    Ok(a.topology.clone())
+    let types = model
+        .array_cell_types(a)
+        .iter()
+        .map(|t| t.to_string())
+        .collect();
+    Ok((a.topology.clone(), types))
 }
 
 /// Print a state space as `cellc matrices` does: `json` as given, or the text form.

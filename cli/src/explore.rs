@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use cellc::topology::canon::{self, Same};
 use cellc::topology::enumerate::{self, Enumerator, Shard};
+use cellc::topology::{similarity, subarray};
 use cellc::topology::{Fingerprint, Topology};
 
 use crate::common::{color, Failure, Outcome};
@@ -289,6 +290,16 @@ fn write_failed(err: std::io::Error) -> Outcome {
 
 #[derive(clap::Args)]
 pub struct SameArgs {
+    #[command(flatten)]
+    pub pair: PairArgs,
+    /// Also print how masses and cells of A map to those of B.
+    #[arg(long)]
+    pub explain: bool,
+}
+
+/// Two arrays A and B, each a fingerprint or an array of a file.
+#[derive(clap::Args)]
+pub struct PairArgs {
     /// A and B as fingerprints, e.g. '[# | 3 | 1 ; 2 | 1 | #]' (the sides not given with
     /// --array-a/--array-b, A first; quote them in the shell).
     #[arg(value_name = "FINGERPRINT", num_args = 0..=2)]
@@ -308,9 +319,6 @@ pub struct SameArgs {
     /// Read B as this array of --from-b or --from.
     #[arg(long, value_name = "NAME")]
     pub array_b: Option<String>,
-    /// Also print how masses and cells of A map to those of B.
-    #[arg(long)]
-    pub explain: bool,
 }
 
 /// A topology read from a fingerprint argument or from an array in a file.
@@ -322,19 +330,19 @@ fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
     })
 }
 
-fn array_from(file: &Path, name: &str) -> Result<Topology, Failure> {
-    crate::common::array_topology(file, name)
-}
-
-fn side(
+/// One side of a comparison: from `--array-X NAME` (with its file) or the next FINGERPRINT
+/// argument; with the cell type of each cell when it comes from a file.
+pub(crate) fn side(
     what: &str,
     array: Option<&str>,
     file: Option<&Path>,
     fingerprints: &mut std::vec::IntoIter<String>,
-) -> Result<Topology, Failure> {
+) -> Result<(Topology, Option<Vec<String>>), Failure> {
     let flag = what.to_lowercase();
     match (array, file) {
-        (Some(name), Some(file)) => array_from(file, name),
+        (Some(name), Some(file)) => {
+            crate::common::array_with_cell_types(file, name).map(|(t, c)| (t, Some(c)))
+        }
         (Some(_), None) => {
             eprintln!(
                 "error: --array-{flag} needs the file it is in: add --from-{flag} FILE or --from FILE"
@@ -342,7 +350,7 @@ fn side(
             Err(Failure::User)
         }
         (None, _) => match fingerprints.next() {
-            Some(text) => Ok(fingerprint_arg(what, &text)?.to_topology()),
+            Some(text) => Ok((fingerprint_arg(what, &text)?.to_topology(), None)),
             None => {
                 eprintln!(
                     "error: {what} is missing: give it as a FINGERPRINT argument or with \
@@ -354,8 +362,15 @@ fn side(
     }
 }
 
-pub fn same(args: SameArgs) -> Outcome {
-    let mut fps = args.fingerprints.into_iter();
+/// A and B of `same` and `similarity`, with the cell types of those read from files.
+pub(crate) type Sides = (
+    (Topology, Option<Vec<String>>),
+    (Topology, Option<Vec<String>>),
+);
+
+/// Read A and B as `same` takes them.
+pub(crate) fn sides(args: &PairArgs) -> Result<Sides, Failure> {
+    let mut fps = args.fingerprints.clone().into_iter();
     let file_a = args.from_a.as_deref().or(args.from.as_deref());
     let file_b = args.from_b.as_deref().or(args.from.as_deref());
     if args.from.is_some() && args.array_a.is_none() && args.array_b.is_none() {
@@ -370,6 +385,11 @@ pub fn same(args: SameArgs) -> Outcome {
         );
         return Err(Failure::User);
     }
+    Ok((a, b))
+}
+
+pub fn same(args: SameArgs) -> Outcome {
+    let ((a, _), (b, _)) = sides(&args.pair)?;
     let verdict = canon::same(&a, &b);
     let mut out = std::io::stdout().lock();
     let word = match verdict {
@@ -449,27 +469,98 @@ pub struct MirrorArgs {
     /// The array to mirror (with --from).
     #[arg(long, value_name = "NAME", requires = "from")]
     pub array: Option<String>,
+    /// Mirror only the sub-array of these cells (1-based, e.g. `3,4,5` or `3..5`) end for
+    /// end between the one mass on each of its sides (thesis eq 8).
+    #[arg(long, value_name = "CELLS")]
+    pub sub: Option<String>,
 }
 
 pub fn mirror(args: MirrorArgs) -> Outcome {
     let t = match (&args.fingerprint, &args.from, &args.array) {
         (Some(text), _, _) => fingerprint_arg("fingerprint", text)?.to_topology(),
-        (None, Some(file), Some(name)) => array_from(file, name)?,
+        (None, Some(file), Some(name)) => crate::common::array_topology(file, name)?,
         _ => {
             eprintln!("error: give a FINGERPRINT, or --from FILE --array NAME");
             return Err(Failure::User);
         }
     };
+    if let Some(cells) = &args.sub {
+        return mirror_sub(&t, cells);
+    }
     let m = canon::mirror(&t);
+    print_array(&m, "the mirror image");
+    if canon::is_symmetric(&t) {
+        eprintln!("note: this array is its own mirror image (identical up to renumbering)");
+    }
+    Ok(())
+}
+
+/// The sub-array mirror of `t` (`--sub CELLS`), or the located reason the cells are not a
+/// sub-array.
+fn mirror_sub(t: &Topology, text: &str) -> Outcome {
+    let bad = |message: &str, at: std::ops::Range<usize>, help: &str| {
+        let width = at.end.saturating_sub(at.start).max(1);
+        eprintln!(
+            "error: --sub: {message}\n  {text}\n  {}{}\n  = help: {help}",
+            " ".repeat(at.start.min(text.len())),
+            "^".repeat(width)
+        );
+        Err(Failure::User)
+    };
+    let given = match subarray::parse_cell_set(text) {
+        Ok(g) => g,
+        Err((message, at)) => {
+            return bad(
+                &message,
+                at..at + 1,
+                "list cells by number, 1-based: `3,4,5` or `3..5`",
+            )
+        }
+    };
+    let cells: Vec<usize> = given.iter().map(|g| g.0).collect();
+    let s = match subarray::sub_array(t, &cells) {
+        Ok(s) => s,
+        Err(e) => {
+            let blamed = subarray::blamed_cell(t, &cells, &e);
+            let mut spans = given.iter().filter(|g| Some(g.0) == blamed);
+            let at = match e {
+                subarray::SubArrayError::Repeated { .. } => spans.next_back(),
+                _ => spans.next(),
+            }
+            .map_or(0..text.len(), |g| g.1.clone());
+            return bad(
+                &format!(
+                    "cells {} are not a sub-array: {e}",
+                    similarity::one_based(&cells)
+                ),
+                at,
+                "a sub-array is cells that meet the rest of the array at one mass on each \
+                 side, every other mass they touch touched by them alone (cellc topology \
+                 shows which masses each cell joins)",
+            );
+        }
+    };
+    eprintln!(
+        "note: cells {} turned end for end between masses {} and {}",
+        similarity::one_based(&s.cells),
+        s.left + 1,
+        s.right + 1
+    );
+    print_array(&subarray::mirror_sub(t, &s), "the result");
+    Ok(())
+}
+
+/// An array as its fingerprint when layered, else its G and H and `connect` lines.
+fn print_array(m: &Topology, what: &str) {
     let mut out = std::io::stdout().lock();
-    match Fingerprint::from_topology(&m) {
+    match Fingerprint::from_topology(m) {
         Some(l) => {
             let _ = writeln!(out, "{}", canon::tidy(&l.fingerprint));
         }
         None => {
             let _ = writeln!(
                 out,
-                "not layered: the mirror image as G and H, and as `connect` lines"
+                "not layered: {what} as G and H, and as `connect` lines"
             );
             let _ = writeln!(out, "masses: {}, cells: {}", m.masses, m.cells());
             let _ = writeln!(out);
@@ -504,10 +595,6 @@ pub fn mirror(args: MirrorArgs) -> Outcome {
             }
         }
     }
-    if canon::is_symmetric(&t) {
-        eprintln!("note: this array is its own mirror image (identical up to renumbering)");
-    }
-    Ok(())
 }
 
 fn join(row: &[u8]) -> String {

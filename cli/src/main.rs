@@ -19,6 +19,7 @@ mod moment_arms;
 mod output;
 mod plot_design;
 mod report;
+mod similarity;
 mod simulate;
 mod sweep;
 mod topology;

@@ -590,6 +590,12 @@ impl Module {
     pub fn cell(&self, name: &str) -> Option<&CellType> {
         self.cells.iter().find(|c| c.name == name)
     }
+    /// The cell type of each cell of array `a`, by name.
+    pub fn array_cell_types<'m>(&'m self, a: &Array) -> Vec<&'m str> {
+        (0..a.topology.cells())
+            .map(|n| self.cells[a.variant_of(n).cell_type].name.as_str())
+            .collect()
+    }
     pub fn system(&self, name: &str) -> Option<&System> {
         self.systems.iter().find(|s| s.name == name)
     }

@@ -8,6 +8,8 @@
 pub mod canon;
 pub mod enumerate;
 pub mod fingerprint;
+pub mod similarity;
+pub mod subarray;
 
 pub use fingerprint::{Fingerprint, FpEntryRef, FpError, FpMass, Layered};
 
