@@ -337,13 +337,13 @@ impl std::fmt::Display for CellTypeMismatch {
                 other,
             } => write!(
                 f,
-                "array {} mixes cell types: cell 1 is `{first}` but cell {} is `{other}`;                  the distance counts cells and masses, so it compares arrays of one cell type",
+                "array {} mixes cell types: cell 1 is `{first}` but cell {} is `{other}`; the distance counts cells and masses, so it compares arrays of one cell type",
                 if *a { "A" } else { "B" },
                 cell + 1
             ),
             CellTypeMismatch::Differ { a, b } => write!(
                 f,
-                "the arrays have different cell types: A's cells are `{a}`, B's are `{b}`;                  the distance counts cells and masses, so it compares arrays of one cell type"
+                "the arrays have different cell types: A's cells are `{a}`, B's are `{b}`; the distance counts cells and masses, so it compares arrays of one cell type"
             ),
         }
     }

@@ -216,17 +216,31 @@ impl Analyser {
             .iter()
             .map(|l| l.iter().map(|m| (m.front.as_deref(), m.back)));
         let r = self.sweep.analyse_layers(layers).ok()?;
-        Some([
-            r.stiffness,
-            r.max_force,
-            r.free_displacement,
-            r.travel,
-            r.mclu as f64,
-            r.variance_normalized,
-            r.masses as f64,
-            fp.layers.len() as f64 - 1.0,
-        ])
+        Some(row(&r, fp.layers.len() as f64 - 1.0))
     }
+
+    /// Any topology's properties, layered or not (`layers` is NaN when it is not layered);
+    /// `None` when it cannot be analysed.
+    pub fn analyse_topology(&mut self, t: &cellc::topology::Topology) -> Option<Row> {
+        let r = self.sweep.analyse(t.masses, &t.left, &t.right).ok()?;
+        let layers = Fingerprint::from_topology(t)
+            .map_or(f64::NAN, |l| l.fingerprint.layers.len() as f64 - 1.0);
+        Some(row(&r, layers))
+    }
+}
+
+/// A sweep row in [`COLUMNS`] order.
+fn row(r: &analysis::SweepRow, layers: f64) -> Row {
+    [
+        r.stiffness,
+        r.max_force,
+        r.free_displacement,
+        r.travel,
+        r.mclu as f64,
+        r.variance_normalized,
+        r.masses as f64,
+        layers,
+    ]
 }
 
 /// `start..end` in consecutive ranges of at most 2,048 fingerprints: the units of work a
