@@ -43,6 +43,7 @@ __all__ = [
     "TOPOLOGY_COLUMNS",
     "same",
     "mirror",
+    "similarity",
     "mc",
 ]
 
@@ -531,6 +532,17 @@ def mirror(a: Union[str, Model]) -> Optional[str]:
     """The fingerprint of the mirror image (the array turned end for end); ``None`` when the
     mirror image is not layered."""
     return _native.mirror(_topology_arg("a", a))
+
+
+def similarity(a: Union[str, Model], b: Union[str, Model]) -> dict:
+    """The thesis's similarity distance of two arrays (fingerprints or array models
+    of one cell type), as ``cellc similarity --format json`` gives it: ``distance``, ``root``
+    (the best common root's fingerprint) and, for ``a`` and ``b``, ``root_cells``, ``grown``
+    and ``steps`` (from the root to the array, in words). Identical arrays are at 0, mirror
+    images at 1; each array has at most 16 cells."""
+    import json
+
+    return json.loads(_native.similarity(_topology_arg("a", a), _topology_arg("b", b)))
 
 
 # --- morphological computation

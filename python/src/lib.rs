@@ -984,6 +984,41 @@ fn mirror(a: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
     Ok(Fingerprint::from_topology(&m).map(|l| canon::tidy(&l.fingerprint).to_string()))
 }
 
+/// The similarity distance of two arrays, the best common root and the steps to each, as
+/// the JSON text of `cellc similarity --format json`; two array models must be of one cell
+/// type.
+#[pyfunction]
+fn similarity(a: &Bound<'_, PyAny>, b: &Bound<'_, PyAny>) -> PyResult<String> {
+    use cellc::topology::similarity as sim;
+    if let (Ok(ma), Ok(mb)) = (a.cast::<NativeModel>(), b.cast::<NativeModel>()) {
+        let types = |m: &NativeModel| -> Vec<String> {
+            m.module
+                .array(&m.ss.model)
+                .map(|arr| {
+                    m.module
+                        .array_cell_types(arr)
+                        .iter()
+                        .map(|t| t.to_string())
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
+        let (ta, tb) = (types(ma.get()), types(mb.get()));
+        let (ta, tb): (Vec<&str>, Vec<&str>) = (
+            ta.iter().map(String::as_str).collect(),
+            tb.iter().map(String::as_str).collect(),
+        );
+        sim::same_cell_type(&ta, &tb).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+    let s = sim::similarity(&topology_of(a)?, &topology_of(b)?).map_err(|(is_a, e)| {
+        PyValueError::new_err(format!(
+            "array {} cannot be compared: {e}",
+            if is_a { "a" } else { "b" }
+        ))
+    })?;
+    Ok(s.to_json().to_string())
+}
+
 /// The number of topologies with `n` cells, as decimal text (it may pass 2^64).
 #[pyfunction]
 fn count_topologies(n: usize) -> PyResult<String> {
@@ -1164,6 +1199,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(loads, m)?)?;
     m.add_function(wrap_pyfunction!(same, m)?)?;
     m.add_function(wrap_pyfunction!(mirror, m)?)?;
+    m.add_function(wrap_pyfunction!(similarity, m)?)?;
     m.add_function(wrap_pyfunction!(count_topologies, m)?)?;
     m.add_function(wrap_pyfunction!(topologies, m)?)?;
     m.add_function(wrap_pyfunction!(topology_table, m)?)?;
