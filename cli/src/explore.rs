@@ -128,6 +128,14 @@ pub struct EnumerateArgs {
     /// (force_travel.svg, stiffness_travel.svg; the rows --where keeps highlighted).
     #[arg(long, value_name = "DIR", requires = "analyze")]
     pub plot: Option<PathBuf>,
+    /// Measure the similarity distance of every topology to this array (a fingerprint): with
+    /// --within, list only those within the distance; with --analyze, a `distance` column
+    /// (and the plots coloured by it). N and A have at most 16 cells.
+    #[arg(long, value_name = "FINGERPRINT")]
+    pub near: Option<String>,
+    /// With --near: only the topologies at most this distance from it.
+    #[arg(long, value_name = "D", requires = "near")]
+    pub within: Option<u32>,
     /// Run even when the estimate (from the count) is longer than ten minutes.
     #[arg(long)]
     pub allow_long: bool,
@@ -141,6 +149,8 @@ const LONG_RUN: f64 = 600.0;
 const PER_LISTED: f64 = 3e-7;
 const PER_UNIQUE: f64 = 3e-6;
 const PER_ANALYZED: f64 = 2e-5;
+/// A similarity distance (`--near`), per topology of 10 cells, one core.
+const PER_NEAR: f64 = 2e-3;
 
 /// A duration for a message: seconds, minutes, hours, days or years.
 fn human(secs: f64) -> String {
@@ -160,7 +170,9 @@ fn human(secs: f64) -> String {
 
 /// Refuse a listing estimated to take longer than [`LONG_RUN`] unless `--allow-long`.
 fn check_long(args: &EnumerateArgs, items: u128) -> Outcome {
-    let (per, what) = if args.analyze {
+    let (per, what) = if args.near.is_some() {
+        (PER_NEAR, "measure the distance of")
+    } else if args.analyze {
         (PER_ANALYZED, "analyse")
     } else if args.unique {
         (PER_UNIQUE, "check for identical topologies")
@@ -209,7 +221,17 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         return Ok(());
     }
     check_long(&args, end - start)?;
+    let near = near_roots(&args)?;
     if args.analyze {
+        let mut conds = args.conds;
+        if let Some(d) = args.within {
+            conds.push(
+                crate::sweep::parse_cond(&format!("distance<={d}")).map_err(|e| {
+                    eprintln!("error: {e}");
+                    Failure::User
+                })?,
+            );
+        }
         if args.unique || args.count {
             eprintln!("error: --analyze lists every topology of the shard; it does not combine with --unique or --count");
             return Err(Failure::User);
@@ -222,10 +244,11 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
                 cell: args.cell,
                 cells_file: args.cells_file,
                 mass: args.mass,
-                conds: args.conds,
+                conds,
                 sort: args.sort,
                 format: args.format,
                 plot: args.plot,
+                near,
             },
         );
     }
@@ -241,6 +264,11 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         }
         if args.unique && canon::representative(&fp.to_topology()).as_ref() != Some(fp) {
             continue;
+        }
+        if let (Some(a), Some(d)) = (&near, args.within) {
+            if crate::sweep::distance_to(a, &fp.to_topology()) > d {
+                continue;
+            }
         }
         kept += 1;
         if args.count {
@@ -277,6 +305,35 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         );
     }
     Ok(())
+}
+
+/// `--near A`: A's roots, once; `--within` becomes a `--where` on the distance of an
+/// analysis. A listing without --analyze needs --within.
+fn near_roots(args: &EnumerateArgs) -> Result<Option<similarity::Roots>, Failure> {
+    let Some(text) = &args.near else {
+        return Ok(None);
+    };
+    if !args.analyze && args.within.is_none() {
+        eprintln!(
+            "error: --near lists the topologies within a distance of A: add --within D (or \
+             --analyze, for a distance column)"
+        );
+        return Err(Failure::User);
+    }
+    if args.cells > similarity::MAX_CELLS {
+        eprintln!(
+            "error: --near measures exact distances, which take topologies of at most {} \
+             cells, not {}",
+            similarity::MAX_CELLS,
+            args.cells
+        );
+        return Err(Failure::User);
+    }
+    let a = fingerprint_arg("--near", text)?.to_topology();
+    similarity::Roots::new(&a).map(Some).map_err(|e| {
+        eprintln!("error: --near: the array cannot be compared: {e}");
+        Failure::User
+    })
 }
 
 /// A closed pipe (`| head`) ends the listing quietly; other write errors are reported.

@@ -12,8 +12,17 @@ use std::path::PathBuf;
 
 use cellarray_studio::studies::sweep::{self as core, Analyser, SweepCell, COLUMNS};
 use cellc::topology::enumerate::Enumerator;
+use cellc::topology::similarity;
 
 use crate::common::{Failure, Outcome};
+
+/// The column `--near A` adds after the properties: the similarity distance to A.
+pub const DISTANCE: &str = "distance";
+
+/// The name of column `k` of a row: a property, or (after them) the distance.
+fn column(k: usize) -> &'static str {
+    COLUMNS.get(k).copied().unwrap_or(DISTANCE)
+}
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum SweepFormat {
@@ -40,12 +49,16 @@ pub fn parse_cond(s: &str) -> Result<Cond, String> {
         })?;
     let key = s[..pos].trim();
     let value = s[pos + op.len()..].trim();
-    let key = COLUMNS.iter().position(|c| *c == key).ok_or_else(|| {
-        format!(
-            "`{key}` is not a property; the properties are {}",
-            COLUMNS.join(", ")
-        )
-    })?;
+    let key = COLUMNS
+        .iter()
+        .chain(std::iter::once(&DISTANCE))
+        .position(|c| *c == key)
+        .ok_or_else(|| {
+            format!(
+                "`{key}` is not a property; the properties are {} (and {DISTANCE}, with --near)",
+                COLUMNS.join(", ")
+            )
+        })?;
     let value: f64 = value
         .parse()
         .map_err(|_| format!("`{value}` is not a number"))?;
@@ -57,8 +70,14 @@ pub fn parse_cond(s: &str) -> Result<Cond, String> {
 }
 
 impl Cond {
+    /// Whether it holds for a row (false for the distance of a row without one).
     fn holds(&self, row: &[f64]) -> bool {
-        self.test(row[self.key])
+        row.get(self.key).is_some_and(|&v| self.test(v))
+    }
+
+    /// Whether the condition is on the distance column.
+    pub fn on_distance(&self) -> bool {
+        self.key == COLUMNS.len()
     }
 
     /// Whether the condition holds for a row of a CSV with this header (false when the
@@ -66,7 +85,7 @@ impl Cond {
     pub fn holds_named(&self, header: &[String], values: &[f64]) -> bool {
         header
             .iter()
-            .position(|h| h == COLUMNS[self.key])
+            .position(|h| h == column(self.key))
             .is_some_and(|k| self.test(values[k]))
     }
 
@@ -91,6 +110,8 @@ pub struct SweepArgs {
     pub format: SweepFormat,
     /// Plot the design space of every analysed topology into this directory.
     pub plot: Option<PathBuf>,
+    /// `--near A`: the roots of A, for a distance column (and colouring the plots by it).
+    pub near: Option<similarity::Roots>,
 }
 
 /// The analyser of the sweep's cell: `--cells` read, `--cell` and `--mass` checked.
@@ -115,24 +136,30 @@ fn analyser(args: &SweepArgs) -> Result<Analyser, String> {
 #[derive(Default)]
 struct ChunkOut {
     text: String,
-    rows: Vec<(String, core::Row)>,
+    rows: Vec<(String, Vec<f64>)>,
     failed: usize,
     /// With --plot: every analysed topology, kept or not.
     points: Vec<cellarray_studio::pictures::design::DesignPoint>,
 }
 
 /// `--sort KEY` or `--sort -KEY` as (column, descending).
-fn sort_key(sort: &Option<String>) -> Result<Option<(usize, bool)>, Failure> {
+fn sort_key(sort: &Option<String>, near: bool) -> Result<Option<(usize, bool)>, Failure> {
     let Some(s) = sort else { return Ok(None) };
     let (desc, key) = s
         .strip_prefix('-')
         .map_or((false, s.as_str()), |k| (true, k));
-    match COLUMNS.iter().position(|c| *c == key) {
+    let keys = COLUMNS.len() + usize::from(near);
+    match (0..keys).position(|k| column(k) == key) {
         Some(k) => Ok(Some((k, desc))),
         None => {
             eprintln!(
-                "error: --sort `{key}` is not a property; the properties are {}",
-                COLUMNS.join(", ")
+                "error: --sort `{key}` is not a property; the properties are {}{}",
+                COLUMNS.join(", "),
+                if near {
+                    ", distance"
+                } else {
+                    " (and distance, with --near)"
+                }
             );
             Err(Failure::User)
         }
@@ -144,6 +171,8 @@ struct RowWriter<W: Write> {
     out: W,
     format: SweepFormat,
     first_json: bool,
+    /// With a distance column.
+    near: bool,
 }
 
 impl<W: Write> RowWriter<W> {
@@ -153,6 +182,7 @@ impl<W: Write> RowWriter<W> {
             SweepFormat::Csv => {
                 let header = std::iter::once("fingerprint")
                     .chain(COLUMNS.iter().copied())
+                    .chain(self.near.then_some(DISTANCE))
                     .collect::<Vec<_>>()
                     .join(",");
                 writeln!(self.out, "{header}")
@@ -198,8 +228,8 @@ fn format_row(format: SweepFormat, out: &mut String, fp: &str, row: &[f64]) {
         SweepFormat::Json => {
             let mut obj = serde_json::Map::new();
             obj.insert("fingerprint".into(), fp.into());
-            for (k, v) in COLUMNS.iter().zip(row) {
-                obj.insert(k.to_string(), serde_json::json!(v));
+            for (k, v) in row.iter().enumerate() {
+                obj.insert(column(k).to_string(), serde_json::json!(v));
             }
             let _ = writeln!(out, "{}", serde_json::Value::Object(obj));
         }
@@ -221,7 +251,7 @@ fn io(r: std::io::Result<()>) -> Outcome {
 /// What the sweep keeps besides the rows it writes as it goes.
 struct Kept {
     failed: usize,
-    rows: Vec<(String, core::Row)>,
+    rows: Vec<(String, Vec<f64>)>,
     points: Vec<cellarray_studio::pictures::design::DesignPoint>,
 }
 
@@ -240,10 +270,16 @@ fn chunk(
     let mut e = Enumerator::range(n, a, b);
     let mut c = ChunkOut::default();
     while let Some(fp) = e.advance() {
-        let Some(row) = sweep.analyse(fp) else {
+        let Some(props) = sweep.analyse(fp) else {
             c.failed += 1;
             continue;
         };
+        let mut row = props.to_vec();
+        let distance = args
+            .near
+            .as_ref()
+            .map(|a| distance_to(a, &fp.to_topology()));
+        row.extend(distance.map(f64::from));
         let kept = args.conds.iter().all(|k| k.holds(&row));
         if plotting {
             c.points
@@ -252,6 +288,7 @@ fn chunk(
                     max_force: row[1],
                     travel: row[3],
                     mclu: row[4] as u32,
+                    distance,
                     kept,
                     fig33: if fig33_cells { fig33.which(fp) } else { None },
                 });
@@ -275,7 +312,11 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         eprintln!("error: {e}");
         Failure::User
     })?;
-    let sort_key = sort_key(&args.sort)?;
+    let sort_key = sort_key(&args.sort, args.near.is_some())?;
+    if args.near.is_none() && args.conds.iter().any(Cond::on_distance) {
+        eprintln!("error: --where on the distance needs --near A (the array it is measured to)");
+        return Err(Failure::User);
+    }
     let total = (end - start) as u64;
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(total)
@@ -286,6 +327,7 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         out: std::io::BufWriter::new(std::io::stdout().lock()),
         format: args.format,
         first_json: true,
+        near: args.near.is_some(),
     };
     io(writer.start())?;
     let mut kept = Kept {
@@ -343,7 +385,7 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
 /// The kept rows sorted by column `k` (descending with `desc`), written.
 fn write_sorted<W: Write>(
     writer: &mut RowWriter<W>,
-    rows: &mut [(String, core::Row)],
+    rows: &mut [(String, Vec<f64>)],
     k: usize,
     desc: bool,
 ) -> Outcome {
@@ -364,6 +406,14 @@ fn write_sorted<W: Write>(
         io(writer.emit(&text))?;
     }
     Ok(())
+}
+
+/// The similarity distance of a topology to the array whose roots are `near` (both of at
+/// most 16 cells: `enumerate` checks N before).
+pub fn distance_to(near: &similarity::Roots, t: &cellc::topology::Topology) -> u32 {
+    similarity::Roots::new(t).map_or(u32::MAX, |r| {
+        u32::try_from(similarity::distance_between(near, &r)).unwrap_or(u32::MAX)
+    })
 }
 
 /// `--plot DIR`: the design space of every analysed topology.

@@ -112,3 +112,52 @@ fn mirror_sub_turns_a_block_end_for_end_and_back() {
     // the whole array: the same as `cellc mirror`
     assert_eq!(ok(&["mirror", fp, "--sub", "1..5"]), ok(&["mirror", fp]));
 }
+
+/// The distance of `similarity A B`, read from its first line.
+fn distance(a: &str, b: &str) -> u32 {
+    let out = ok(&["similarity", a, b]);
+    out.lines()
+        .next()
+        .unwrap()
+        .trim_start_matches("distance: ")
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn enumerate_near_within_lists_what_similarity_measures() {
+    let near: Vec<String> = ok(&["enumerate", "4", "--near", A, "--within", "2"])
+        .lines()
+        .map(str::to_string)
+        .collect();
+    let all = ok(&["enumerate", "4"]);
+    let expected: Vec<String> = all
+        .lines()
+        .filter(|fp| distance(A, fp) <= 2)
+        .map(str::to_string)
+        .collect();
+    assert_eq!(near, expected);
+    assert!(!near.is_empty() && near.len() < all.lines().count());
+    // the --analyze table's distance column is the same distance
+    let csv = ok(&["enumerate", "4", "--analyze", "--near", A]);
+    let mut lines = csv.lines();
+    assert!(lines.next().unwrap().ends_with(",layers,distance"));
+    for line in lines {
+        let (fp, rest) = line[1..].split_once("\",").unwrap();
+        let d: f64 = rest.rsplit(',').next().unwrap().parse().unwrap();
+        assert_eq!(d as u32, distance(A, fp), "{fp}");
+    }
+    let e = fails(&["enumerate", "4", "--near", A]);
+    assert!(e.contains("add --within D"), "{e}");
+    let e = fails(&["enumerate", "4", "--analyze", "--where", "distance<2"]);
+    assert!(e.contains("needs --near A"), "{e}");
+    let e = fails(&[
+        "enumerate",
+        "4",
+        "--near",
+        "[# | 3 ; 1 | #]",
+        "--within",
+        "1",
+    ]);
+    assert!(e.contains("error[E0300]") && e.contains("<--near>"), "{e}");
+}

@@ -14,6 +14,7 @@ fn point(i: usize) -> DesignPoint {
         travel: 0.1 + 10.0 * b * (1.0 - a),
         stiffness: 0.1 + a * a * 5.0,
         mclu: 1 + (i % 5) as u32,
+        distance: None,
         kept: i.is_multiple_of(3),
         fig33: None,
     }
@@ -96,4 +97,27 @@ fn a_csv_without_the_columns_is_an_error_naming_them() {
         e.contains("y.csv:2") && e.contains("oops") && e.contains("travel"),
         "{e}"
     );
+}
+
+#[test]
+fn a_run_with_distances_is_coloured_by_distance() {
+    let d = Design {
+        points: (0..200)
+            .map(|i| DesignPoint {
+                distance: Some((i % 4) as u32),
+                ..point(i)
+            })
+            .collect(),
+        filtered: false,
+    };
+    let svg = design::force_travel_svg(&d, "near").unwrap();
+    for k in 0..4 {
+        assert!(svg.contains(&format!("distance {k}")), "distance {k}");
+    }
+    assert!(!svg.contains("MCLU"));
+    // the CSV's distance column is read back
+    let csv = "fingerprint,stiffness,max_force,free_displacement,travel,mclu,variance_normalized,masses,layers,distance\n\
+               \"[# | 1 ; 1 | #]\",1,1,1,0.5,1,0.25,2,1,2\n";
+    let d = design::read_csv(csv.as_bytes(), "t.csv", None).unwrap();
+    assert_eq!(d.points[0].distance, Some(2));
 }

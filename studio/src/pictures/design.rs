@@ -1,6 +1,7 @@
 //! Plots of a design space: the static properties of many topologies (a sweep of
 //! `enumerate --analyze`, or the CSV it wrote) as max force against travel and stiffness
-//! against travel, coloured by MCLU, with the Pareto front of (max force, travel), both
+//! against travel, coloured by MCLU (or by the similarity distance to a chosen array, when
+//! the run measured one: a `distance` column), with the Pareto front of (max force, travel), both
 //! maximised, marked; the points a filter kept highlighted among all analysed; and the
 //! thesis's Fig. 33 arrays labelled when they are in the set.
 //!
@@ -29,6 +30,9 @@ pub struct DesignPoint {
     pub travel: f64,
     pub stiffness: f64,
     pub mclu: u32,
+    /// The similarity distance to a chosen array, when the run measured one: the plots are
+    /// then coloured by it instead of by MCLU.
+    pub distance: Option<u32>,
     /// Kept by the run's filter (every point, when there was none).
     pub kept: bool,
     /// Which of the thesis's Fig. 33 arrays it is (index into [`FIG33`]).
@@ -293,6 +297,7 @@ pub fn read_csv(
         col("stiffness"),
         col("mclu"),
     );
+    let cd = header.iter().position(|h| h == "distance");
     let fig = Fig33::new();
     let mut d = Design {
         points: Vec::new(),
@@ -352,6 +357,10 @@ pub fn read_csv(
             travel: tr,
             stiffness: st,
             mclu: mc.max(0.0) as u32,
+            distance: cd
+                .map(|c| values[c])
+                .filter(|v| v.is_finite() && *v >= 0.0)
+                .map(|v| v as u32),
             kept: keep.is_none_or(|k| k(&header, &values)),
             fig33,
         });
@@ -372,6 +381,76 @@ fn mclu_color(m: u32) -> RGBColor {
         RGBColor(23, 190, 207),
     ];
     C[(m.saturating_sub(1) as usize) % C.len()]
+}
+
+/// What the marks are coloured by: the similarity distance when every point has one, else
+/// MCLU. Keys run from `first` to `last`.
+#[derive(Clone, Copy)]
+struct Colouring {
+    distance: bool,
+    first: u32,
+    last: u32,
+}
+
+impl Colouring {
+    fn of(d: &Design) -> Colouring {
+        let distance = !d.points.is_empty() && d.points.iter().all(|p| p.distance.is_some());
+        let last = d
+            .points
+            .iter()
+            .map(|p| Colouring::key_of(p, distance))
+            .max();
+        Colouring {
+            distance,
+            first: u32::from(!distance),
+            last: last.unwrap_or(1),
+        }
+    }
+
+    fn key_of(p: &DesignPoint, distance: bool) -> u32 {
+        if distance {
+            p.distance.unwrap_or(0)
+        } else {
+            p.mclu
+        }
+    }
+
+    fn key(&self, p: &DesignPoint) -> u32 {
+        Colouring::key_of(p, self.distance)
+    }
+
+    /// MCLU's eight colours; a distance on a ramp from dark violet (0) to yellow (the
+    /// largest), through teal.
+    fn color(&self, k: u32) -> RGBColor {
+        if !self.distance {
+            return mclu_color(k);
+        }
+        let t = if self.last == 0 {
+            0.0
+        } else {
+            f64::from(k) / f64::from(self.last)
+        };
+        let stops = [
+            (68.0, 1.0, 84.0),
+            (33.0, 145.0, 140.0),
+            (253.0, 231.0, 37.0),
+        ];
+        let (a, b, u) = if t < 0.5 {
+            (stops[0], stops[1], t * 2.0)
+        } else {
+            (stops[1], stops[2], t * 2.0 - 1.0)
+        };
+        let mix = |x: f64, y: f64| (x + (y - x) * u).round() as u8;
+        RGBColor(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+    }
+
+    fn label(&self, k: u32) -> String {
+        if self.distance {
+            format!("distance {k}")
+        } else {
+            format!("MCLU {k}")
+        }
+    }
 }
 
 /// Which two properties a plot shows.
@@ -450,10 +529,12 @@ fn draw_density(
     let e = plot_error;
     let grey = RGBColor(190, 190, 190);
     let (bx, by) = BINS;
-    // per bin: count, kept count, and counts per MCLU (capped at 8 colours)
+    // per bin: count, kept count, and counts per colour key (MCLU capped at 8 colours)
+    let c = Colouring::of(d);
+    let keys = if c.distance { c.last as usize + 1 } else { 9 };
     let mut count = vec![0u32; bx * by];
     let mut kept = vec![0u32; bx * by];
-    let mut per = vec![[0u32; 9]; bx * by];
+    let mut per = vec![vec![0u32; keys]; bx * by];
     for p in &d.points {
         let (x, y) = xy(p, axes);
         if !(x.is_finite() && y.is_finite()) {
@@ -465,7 +546,7 @@ fn draw_density(
         count[k] += 1;
         if p.kept {
             kept[k] += 1;
-            per[k][(p.mclu as usize).min(8)] += 1;
+            per[k][(c.key(p) as usize).min(keys - 1)] += 1;
         }
     }
     let top = count.iter().copied().max().unwrap_or(1).max(1) as f64;
@@ -478,10 +559,10 @@ fn draw_density(
             }
             let shade = 0.25 + 0.75 * ((count[k] as f64).ln_1p() / top.ln_1p());
             let color = if kept[k] > 0 {
-                let m = (0..9)
+                let m = (0..keys)
                     .max_by_key(|&m| (per[k][m], std::cmp::Reverse(m)))
                     .unwrap_or(1);
-                mclu_color(m as u32)
+                c.color(m as u32)
             } else {
                 grey
             };
@@ -523,20 +604,25 @@ fn draw_marks(
             )
             .map_err(|x| e(&x))?;
     }
-    for m in 1..=max_mclu {
-        if !d.points.iter().any(|p| p.kept && p.mclu == m) {
+    let colouring = Colouring::of(d);
+    for m in colouring.first
+        ..=colouring
+            .last
+            .max(max_mclu * u32::from(!colouring.distance))
+    {
+        if !d.points.iter().any(|p| p.kept && colouring.key(p) == m) {
             continue;
         }
-        let c = mclu_color(m);
+        let c = colouring.color(m);
         let s = chart
             .draw_series(
                 d.points
                     .iter()
-                    .filter(|p| p.kept && p.mclu == m)
+                    .filter(|p| p.kept && colouring.key(p) == m)
                     .map(|p| Circle::new(xy(p, axes), 3, c.mix(0.8).filled())),
             )
             .map_err(|x| e(&x))?;
-        s.label(format!("MCLU {m}"))
+        s.label(colouring.label(m))
             .legend(move |(x, y)| Circle::new((x, y), 4, c.filled()));
     }
     if d.filtered {
@@ -558,15 +644,21 @@ fn draw_density_legend(
     origin: (f64, f64),
 ) -> Result<(), DesignError> {
     let e = plot_error;
-    for m in 1..=max_mclu.min(8) {
-        if !d.points.iter().any(|p| p.kept && p.mclu == m) {
+    let colouring = Colouring::of(d);
+    let last = if colouring.distance {
+        colouring.last
+    } else {
+        max_mclu.min(8)
+    };
+    for m in colouring.first..=last {
+        if !d.points.iter().any(|p| p.kept && colouring.key(p) == m) {
             continue;
         }
-        let c = mclu_color(m);
+        let c = colouring.color(m);
         chart
             .draw_series(std::iter::once(Circle::new(origin, 0, c.filled())))
             .map_err(|x| e(&x))?
-            .label(format!("MCLU {m} (most in bin)"))
+            .label(format!("{} (most in bin)", colouring.label(m)))
             .legend(move |(x, y)| Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], c.filled()));
     }
     Ok(())
@@ -699,6 +791,7 @@ mod tests {
             travel: t,
             stiffness: 1.0,
             mclu: 1,
+            distance: None,
             kept: true,
             fig33: None,
         }
