@@ -3,4 +3,5 @@
 
 pub mod analysis;
 pub mod moment_arms;
+pub mod similarity;
 pub mod sweep;
