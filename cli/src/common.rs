@@ -78,12 +78,21 @@ pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::Stat
 
 /// The topology of array `name` in `file`, or a message listing the file's arrays.
 pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
-    array_with_cell_types(file, name).map(|a| a.0)
+    array_with_cell_types(file, name).map(|a| a.topology)
 }
 
-/// [`array_topology`] and the cell type of each cell, by name.
-pub fn array_with_cell_types(file: &Path, name: &str) -> Result<(Topology, Vec<String>), Failure> {
-    let model = compile(file)?;
+/// An array read from a file for a comparison: its topology, the cell type of each cell (by
+/// name) and where it is declared (`file:line:col`).
+pub struct ArrayRead {
+    pub topology: Topology,
+    pub cell_types: Vec<String>,
+    pub at: String,
+}
+
+/// [`array_topology`], the cell type of each cell and where the array is.
+pub fn array_with_cell_types(file: &Path, name: &str) -> Result<ArrayRead, Failure> {
+    let compiled = compile_with_sources(file, None)?;
+    let model = &compiled.module;
     let Some(a) = model.array(name) else {
         let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
         eprintln!(
@@ -97,12 +106,15 @@ pub fn array_with_cell_types(file: &Path, name: &str) -> Result<(Topology, Vec<S
         );
         return Err(Failure::User);
     };
-    let types = model
-        .array_cell_types(a)
-        .iter()
-        .map(|t| t.to_string())
-        .collect();
-    Ok((a.topology.clone(), types))
+    Ok(ArrayRead {
+        topology: a.topology.clone(),
+        cell_types: model
+            .array_cell_types(a)
+            .iter()
+            .map(|t| t.to_string())
+            .collect(),
+        at: compiled.sources.location(a.span),
+    })
 }
 
 /// Print a state space as `cellc matrices` does: `json` as given, or the text form.

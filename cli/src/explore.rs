@@ -24,6 +24,7 @@ pub const ENUMERATE_HELP: &str = "Examples:
   cellc enumerate 14 --count           # 2681903, computed without listing
   cellc enumerate 9 --unique           # one per class of identical topologies; count on stderr
   cellc enumerate 14 --shard 3/8       # the third of eight contiguous slices of the list
+  cellc enumerate 6 --near '[# | 3 | 1 ; 2 | 1 | #]' --within 4   # within similarity distance 4
 
 Each line is a fingerprint that `cellc topology` accepts. The order is fixed: cells leaving the
 left end ascending, then per layer the set partition (restricted-growth order), the cells sent
@@ -48,11 +49,17 @@ sides are FINGERPRINT arguments, A first. --explain adds the renumbering from A 
 pub const MIRROR_HELP: &str = "Examples:
   cellc mirror '[# | 3 | 1 ; 2 | 1 | #]'                   # [# | 1 | 3 ; 1 | 2 | #]
   cellc mirror --from examples/tour.cell --array Bridge
+  cellc mirror '[# | 3 | 1 | 3 ; 2 | 1 | 2 | #]' --sub 1..3  # [# | 1 | 3 | 3 ; 1 | 2 | 2 | #]
 
 The mirror image (thesis §2.5.2.1) turns the array end for end: G and H exchange roles and
 the mass order reverses, so the left end becomes the right end. Prints its fingerprint when
 layered (always, for a layered array), else its G and H and `connect` lines. It has the
-same static properties as the original but in general different end-force dynamics.";
+same static properties as the original but in general different end-force dynamics.
+
+--sub CELLS mirrors only the sub-array of those cells (thesis eq 8; 1-based, `3,4,5` or
+`3..5`): they must meet the rest of the array at one mass on each side, every other mass
+they touch touched by them alone; it is turned end for end between those two masses. A set
+that is not such a sub-array is refused with the reason.";
 
 /// N for `enumerate`: 1 to `MAX_N`.
 fn parse_cells(s: &str) -> Result<usize, String> {
@@ -388,17 +395,17 @@ fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
 }
 
 /// One side of a comparison: from `--array-X NAME` (with its file) or the next FINGERPRINT
-/// argument; with the cell type of each cell when it comes from a file.
+/// argument; with its cell types and place when it comes from a file.
 pub(crate) fn side(
     what: &str,
     array: Option<&str>,
     file: Option<&Path>,
     fingerprints: &mut std::vec::IntoIter<String>,
-) -> Result<(Topology, Option<Vec<String>>), Failure> {
+) -> Result<Side, Failure> {
     let flag = what.to_lowercase();
     match (array, file) {
         (Some(name), Some(file)) => {
-            crate::common::array_with_cell_types(file, name).map(|(t, c)| (t, Some(c)))
+            crate::common::array_with_cell_types(file, name).map(|a| (a.topology.clone(), Some(a)))
         }
         (Some(_), None) => {
             eprintln!(
@@ -419,11 +426,11 @@ pub(crate) fn side(
     }
 }
 
-/// A and B of `same` and `similarity`, with the cell types of those read from files.
-pub(crate) type Sides = (
-    (Topology, Option<Vec<String>>),
-    (Topology, Option<Vec<String>>),
-);
+/// One side: its topology, and what a file says of it when it was read from one.
+pub(crate) type Side = (Topology, Option<crate::common::ArrayRead>);
+
+/// A and B of `same` and `similarity`.
+pub(crate) type Sides = (Side, Side);
 
 /// Read A and B as `same` takes them.
 pub(crate) fn sides(args: &PairArgs) -> Result<Sides, Failure> {

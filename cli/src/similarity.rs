@@ -29,14 +29,21 @@ pub struct SimilarityArgs {
 }
 
 pub fn run(args: SimilarityArgs) -> Outcome {
-    let ((a, types_a), (b, types_b)) = sides(&args.pair)?;
-    if let (Some(ta), Some(tb)) = (&types_a, &types_b) {
-        let ta: Vec<&str> = ta.iter().map(String::as_str).collect();
-        let tb: Vec<&str> = tb.iter().map(String::as_str).collect();
-        if let Err(e) = similarity::same_cell_type(&ta, &tb) {
-            eprintln!("error: {e}");
-            return Err(Failure::User);
+    let ((a, read_a), (b, read_b)) = sides(&args.pair)?;
+    let types = |r: &Option<crate::common::ArrayRead>| -> Vec<String> {
+        r.as_ref().map(|r| r.cell_types.clone()).unwrap_or_default()
+    };
+    let (ta, tb) = (types(&read_a), types(&read_b));
+    let ta: Vec<&str> = ta.iter().map(String::as_str).collect();
+    let tb: Vec<&str> = tb.iter().map(String::as_str).collect();
+    if let Err(e) = similarity::same_cell_type(&ta, &tb) {
+        eprintln!("error: {e}");
+        for (name, r) in [("A", &read_a), ("B", &read_b)] {
+            if let Some(r) = r {
+                eprintln!("  --> {} ({name})", r.at);
+            }
         }
+        return Err(Failure::User);
     }
     let s = match similarity::similarity(&a, &b) {
         Ok(s) => s,

@@ -79,7 +79,9 @@ fn bad_input_is_located() {
         "Q",
     ]);
     assert!(
-        e.contains("different cell types: A's cells are `Spring`, B's are `Stiff`"),
+        e.contains("different cell types: A's cells are `Spring`, B's are `Stiff`")
+            && e.contains("two.cell:3:7 (A)\n")
+            && e.contains("two.cell:4:7 (B)\n"),
         "{e}"
     );
     // a fingerprint side has no cell type: compared with either
