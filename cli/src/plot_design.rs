@@ -33,8 +33,9 @@ The CSV needs the columns fingerprint, max_force, travel, stiffness and mclu. Ab
 rows the plots show density (a grid of bins shaded by count, coloured by the MCLU most of
 their points have) instead of one mark per row, so the files stay small. The Pareto front of
 (max force, travel), both maximised, is marked; the thesis's Fig. 33 arrays are labelled
-when they are among the rows. `enumerate --analyze --plot DIR` draws the same plots of the
-run itself, with the rows --where keeps highlighted among all analysed.";
+when they are among the rows. A CSV with a `distance` column (`enumerate --analyze --near A`)
+is coloured by distance instead of MCLU. `enumerate --analyze --plot DIR` draws the same
+plots of the run itself, with the rows --where keeps highlighted among all analysed.";
 
 pub fn run(args: PlotDesignArgs) -> Outcome {
     let source = args.csv.display().to_string();

@@ -379,6 +379,19 @@ fn every_route_leads_from_the_root_to_its_array_in_as_many_steps_as_the_distance
 
 #[test]
 fn identical_is_zero_symmetric_and_a_mirror_image_at_most_one() {
+    // every fingerprint, not only the classes the other tests take: at 0 from its class's
+    // representative (the distance depends on the class alone)
+    for n in 1..=5 {
+        enumerate::for_each(n, |fp| {
+            let t = fp.to_topology();
+            let rep = canon::representative(&t).unwrap().to_topology();
+            assert_eq!(
+                similarity::similarity(&t, &rep).unwrap().distance,
+                0,
+                "{fp}"
+            );
+        });
+    }
     let all: Vec<Topology> = (1..=6).flat_map(classes).collect();
     for a in &all {
         let ra = Roots::new(a).unwrap();
@@ -403,12 +416,14 @@ fn identical_is_zero_symmetric_and_a_mirror_image_at_most_one() {
     }
 }
 
-/// The triangle inequality d(A, C) ≤ d(A, B) + d(B, C), over every triple of topologies of
-/// 1 to 5 cells: it holds (the distance is a minimum over roots, and a root of A and B and
-/// one of B and C need not share anything, yet no triple breaks it at these sizes).
+/// The triangle inequality d(A, C) ≤ d(A, B) + d(B, C), over every triple of the 85 classes
+/// of 1 to 6 cells (614,125 triples): it holds. It is not obvious — the distance is a minimum
+/// over roots, and a root of A and B and one of B and C need not share anything — and it is
+/// not proven here beyond these sizes.
 #[test]
-fn the_triangle_inequality_over_every_triple_up_to_five_cells() {
-    let all: Vec<Topology> = (1..=5).flat_map(classes).collect();
+fn the_triangle_inequality_over_every_triple_up_to_six_cells() {
+    let all: Vec<Topology> = (1..=6).flat_map(classes).collect();
+    assert_eq!(all.len(), 85);
     let roots: Vec<Roots> = all.iter().map(|t| Roots::new(t).unwrap()).collect();
     let n = all.len();
     let mut d = vec![vec![0; n]; n];
