@@ -540,8 +540,6 @@ def similarity(a: Union[str, Model], b: Union[str, Model]) -> dict:
     (the best common root's fingerprint) and, for ``a`` and ``b``, ``root_cells``, ``grown``
     and ``steps`` (from the root to the array, in words). Identical arrays are at 0, mirror
     images at 1; each array has at most 16 cells."""
-    import json
-
     return json.loads(_native.similarity(_topology_arg("a", a), _topology_arg("b", b)))
 
 
