@@ -86,7 +86,8 @@ pub struct EnumerateArgs {
     #[arg(value_name = "N", value_parser = parse_cells)]
     pub cells: usize,
     /// Print how many topologies there are instead of listing them (instant, combinatorial;
-    /// with --unique, the number of classes, counted by listing).
+    /// with --unique, the number of classes, and with --near, the number within the
+    /// distance, counted by listing).
     #[arg(long)]
     pub count: bool,
     /// Only one representative per class of identical topologies (the same array up to
@@ -156,8 +157,9 @@ const LONG_RUN: f64 = 600.0;
 const PER_LISTED: f64 = 3e-7;
 const PER_UNIQUE: f64 = 3e-6;
 const PER_ANALYZED: f64 = 2e-5;
-/// A similarity distance (`--near`), per topology of 10 cells, one core.
-const PER_NEAR: f64 = 2e-3;
+/// A similarity distance (`--near`), per topology and per set of its cells (2^N sets; a
+/// mirror orbit of about ten arrays): 9 ms a ten-cell topology in BENCHMARKS.md.
+const PER_NEAR_SET: f64 = 1e-5;
 
 /// A duration for a message: seconds, minutes, hours, days or years.
 fn human(secs: f64) -> String {
@@ -178,7 +180,10 @@ fn human(secs: f64) -> String {
 /// Refuse a listing estimated to take longer than [`LONG_RUN`] unless `--allow-long`.
 fn check_long(args: &EnumerateArgs, items: u128) -> Outcome {
     let (per, what) = if args.near.is_some() {
-        (PER_NEAR, "measure the distance of")
+        (
+            PER_NEAR_SET * 2f64.powi(args.cells.min(64) as i32),
+            "measure the distance of",
+        )
     } else if args.analyze {
         (PER_ANALYZED, "analyse")
     } else if args.unique {
@@ -223,7 +228,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
     let shard = args.shard.unwrap_or(Shard::ALL);
     let total = enumerate::count(n);
     let (start, end) = shard.range(total);
-    if args.count && !args.unique {
+    if args.count && !args.unique && args.near.is_none() {
         println!("{}", end - start);
         return Ok(());
     }

@@ -139,6 +139,10 @@ fn enumerate_near_within_lists_what_similarity_measures() {
         .map(str::to_string)
         .collect();
     assert_eq!(near, expected);
+    assert_eq!(
+        ok(&["enumerate", "4", "--near", A, "--within", "2", "--count"]),
+        format!("{}\n", near.len())
+    );
     assert!(!near.is_empty() && near.len() < all.lines().count());
     // the --analyze table's distance column is the same distance
     let csv = ok(&["enumerate", "4", "--analyze", "--near", A]);
