@@ -756,13 +756,14 @@ def mirror(a: Union[str, Model]) -> Optional[str]:
     return _native.mirror(_topology_arg("a", a))
 
 
-def similarity(a: Union[str, Model], b: Union[str, Model]) -> dict:
+def similarity(a: Union[str, Model], b: Union[str, Model]) -> Dict[str, Any]:
     """The thesis's similarity distance of two arrays (fingerprints or array models
     of one cell type), as ``cellc similarity --format json`` gives it: ``distance``, ``root``
     (the best common root's fingerprint) and, for ``a`` and ``b``, ``root_cells``, ``grown``
     and ``steps`` (from the root to the array, in words). Identical arrays are at 0, mirror
     images at 1; each array has at most 16 cells."""
-    return json.loads(_native.similarity(_topology_arg("a", a), _topology_arg("b", b)))
+    result: Dict[str, Any] = json.loads(_native.similarity(_topology_arg("a", a), _topology_arg("b", b)))
+    return result
 
 
 # --- morphological computation

@@ -7,6 +7,7 @@ import json
 import pytest
 
 import cellarray as ca
+from conftest import Cellc
 
 A = "[# | 3 | 1 ; 2 | 1 | #]"
 
@@ -15,18 +16,20 @@ A = "[# | 3 | 1 ; 2 | 1 | #]"
     "b",
     [A, "[# | 1 | 3 ; 1 | 2 | #]", "[# | 3 | 1 | 3 ; 2 | 1 | 2 | #]", "[# | 1 ; 1 | #]", "[# | 7 | 1 ; 3 | 1 | #]"],
 )
-def test_similarity_equals_the_cli(cellc, b):
+def test_similarity_equals_the_cli(cellc: Cellc, b: str) -> None:
     got = ca.similarity(A, b)
     assert got == json.loads(cellc("similarity", A, b, "--format", "json"))
     assert got["distance"] == len(got["a"]["steps"]) + len(got["b"]["steps"])
 
 
-def test_identical_zero_mirror_one():
+def test_identical_zero_mirror_one() -> None:
     assert ca.similarity(A, A)["distance"] == 0
-    assert ca.similarity(A, ca.mirror(A))["distance"] == 1
+    image = ca.mirror(A)
+    assert image is not None
+    assert ca.similarity(A, image)["distance"] == 1
 
 
-def test_models_of_different_cell_types_are_refused():
+def test_models_of_different_cell_types_are_refused() -> None:
     m = ca.loads(
         "cell Spring { param k = 1.0; input theta; force = k*(xR - xL) + theta; }\n"
         "cell Stiff { param k = 9.0; input theta; force = k*(xR - xL) + theta; }\n"
@@ -44,6 +47,6 @@ def test_models_of_different_cell_types_are_refused():
     assert ca.similarity(m, A)["distance"] == 0
 
 
-def test_a_malformed_fingerprint_is_located():
+def test_a_malformed_fingerprint_is_located() -> None:
     with pytest.raises(ValueError, match="E0300"):
         ca.similarity(A, "[# | 7 | 1 ; 1 | 1 | #]")
