@@ -265,7 +265,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         );
     }
     let mut e = Enumerator::range(n, start, end);
-    let mut out = BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let mut out = BufWriter::with_capacity(1 << 16, crate::stdio::stdout());
     let mut line = Vec::with_capacity(256);
     let mut kept: u128 = 0;
     let (bar, mut seen) = (progress(end - start), 0u64);
@@ -348,13 +348,10 @@ fn near_roots(args: &EnumerateArgs) -> Result<Option<similarity::Roots>, Failure
     })
 }
 
-/// A closed pipe (`| head`) ends the listing quietly; other write errors are reported.
+/// A closed pipe (`| head`) ends the listing quietly; other write errors are reported
+/// (both by [`crate::stdio::out_failed`], once).
 fn write_failed(err: std::io::Error) -> Outcome {
-    if err.kind() == std::io::ErrorKind::BrokenPipe {
-        return Ok(());
-    }
-    eprintln!("error: cannot write the list: {err}");
-    Err(Failure::User)
+    crate::stdio::out_failed(&err)
 }
 
 #[derive(clap::Args)]
@@ -460,7 +457,7 @@ pub(crate) fn sides(args: &PairArgs) -> Result<Sides, Failure> {
 pub fn same(args: SameArgs) -> Outcome {
     let ((a, _), (b, _)) = sides(&args.pair)?;
     let verdict = canon::same(&a, &b);
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     let word = match verdict {
         Same::Identical(_) => "identical",
         Same::Mirror(_) => "mirror",
@@ -621,7 +618,7 @@ fn mirror_sub(t: &Topology, text: &str) -> Outcome {
 
 /// An array as its fingerprint when layered, else its G and H and `connect` lines.
 fn print_array(m: &Topology, what: &str) {
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match Fingerprint::from_topology(m) {
         Some(l) => {
             let _ = writeln!(out, "{}", canon::tidy(&l.fingerprint));

@@ -1,6 +1,7 @@
 //! End-to-end tests of `cellc similarity` and `cellc mirror --sub`: the distance and the
 //! route printed, the JSON, and bad input (a malformed fingerprint, arrays of different cell
 //! types, cells that are not a sub-array) exiting 1 with a located message.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;

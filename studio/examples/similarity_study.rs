@@ -56,6 +56,7 @@ fn main() {
     let svg =
         pictures::similarity::svg(&[("N = 7, all pairs", &seven), ("N = 10, 300 sampled", &ten)])
             .expect("the plot draws");
-    std::fs::write(&out, svg).expect("write the plot");
+    cellarray::files::write_whole(std::path::Path::new(&out), svg.as_bytes())
+        .expect("write the plot");
     eprintln!("wrote {out} in {:.1} s", t.elapsed().as_secs_f64());
 }
