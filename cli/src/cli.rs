@@ -16,6 +16,11 @@ use crate::common::Outcome;
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The most cells and masses a model may expand to, every macro-cell expanded (default
+    /// 1000000, or the environment variable CELLC_MAX_CELLS): a larger model is refused
+    /// (E0130) before it is expanded.
+    #[arg(long, global = true, value_name = "N")]
+    max_cells: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -74,6 +79,7 @@ enum Command {
 }
 
 pub fn run(cli: Cli) -> Outcome {
+    crate::common::set_max_cells(cli.max_cells)?;
     match cli.command {
         Command::Check(args) => crate::check::run(args),
         Command::Simulate(args) => crate::simulate::run(args),

@@ -25,6 +25,43 @@ pub fn color() -> bool {
     std::io::stderr().is_terminal()
 }
 
+/// The compile options of this run: `--max-cells`, else `CELLC_MAX_CELLS`, else the default.
+static COMPILE_OPTIONS: std::sync::OnceLock<cellc::CompileOptions> = std::sync::OnceLock::new();
+
+/// Settle the expansion limit from `--max-cells` or the environment variable
+/// `CELLC_MAX_CELLS` (the flag wins); an environment value that is not a count is an error.
+pub fn set_max_cells(flag: Option<u64>) -> Outcome {
+    let env = std::env::var("CELLC_MAX_CELLS").ok();
+    let max_cells = match (flag, env) {
+        (Some(n), _) => n,
+        (None, Some(v)) => v.trim().parse().map_err(|_| {
+            eprintln!(
+                "error: CELLC_MAX_CELLS={v:?} is not a count\n  = help: give a whole number like 10000000, or unset it for the default of {}",
+                cellc::sema::size::MAX_CELLS
+            );
+            Failure::User
+        })?,
+        (None, None) => cellc::sema::size::MAX_CELLS,
+    };
+    let _ = COMPILE_OPTIONS.set(cellc::CompileOptions { max_cells });
+    Ok(())
+}
+
+/// The compile options of this run (see [`set_max_cells`]).
+pub fn compile_options() -> cellc::CompileOptions {
+    COMPILE_OPTIONS.get().copied().unwrap_or_default()
+}
+
+/// After a model refused as too large (E0130): how to raise the limit from the command line.
+pub fn limit_hint(c: &cellc::Compilation) {
+    if c.errors().any(|d| d.code == "E0130") {
+        eprintln!(
+            "hint: `--max-cells N` (or the environment variable CELLC_MAX_CELLS) raises the limit of {} cells and masses",
+            compile_options().max_cells
+        );
+    }
+}
+
 /// A model that compiled, with the sources its diagnostics point into.
 pub struct Compiled {
     pub module: cellc::ir::Module,
@@ -39,7 +76,7 @@ pub fn compile(file: &Path) -> Result<cellc::ir::Module, Failure> {
 /// [`compile`], keeping the sources for located errors of later stages ([`stamp`]). With
 /// `model`, the warnings about the file's other models are left out.
 pub fn compile_with_sources(file: &Path, model: Option<&str>) -> Result<Compiled, Failure> {
-    let c = cellc::compile_file(file);
+    let c = cellc::compile_file_with(file, &compile_options());
     if !c.diagnostics.is_empty() {
         eprint!(
             "{}",
@@ -52,6 +89,7 @@ pub fn compile_with_sources(file: &Path, model: Option<&str>) -> Result<Compiled
     if c.has_errors() {
         let n = c.errors().count();
         eprintln!("{}", cellc::driver::summary(&file.display().to_string(), n));
+        limit_hint(&c);
         return Err(Failure::User);
     }
     match c.module {

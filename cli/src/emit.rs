@@ -73,7 +73,13 @@ pub fn run(args: EmitArgs) -> Outcome {
         TargetArg::C => Target::C,
         TargetArg::Fmu => Target::Fmu,
     };
-    let (c, result) = driver::emit(Input::File(&args.file), &args.model, target, &opts);
+    let (c, result) = driver::emit_with(
+        Input::File(&args.file),
+        &args.model,
+        target,
+        &opts,
+        &crate::common::compile_options(),
+    );
     let file = args.file.display();
     let emitted = match result {
         Ok(emitted) => {
@@ -90,6 +96,7 @@ pub fn run(args: EmitArgs) -> Outcome {
                 "{}",
                 c.failure_text(&e, &file.to_string(), &args.model, color())
             );
+            crate::common::limit_hint(&c);
             return Err(Failure::User);
         }
     };

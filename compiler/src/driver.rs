@@ -185,14 +185,23 @@ pub fn stamp_failure(
 /// compilation comes back either way, for its diagnostics (warnings too) and the sources
 /// they point into.
 pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, EmitError>) {
+    load_with(input, model, &CompileOptions::default())
+}
+
+/// [`load`] with compile options other than the defaults.
+pub fn load_with(
+    input: Input<'_>,
+    model: &str,
+    compile: &CompileOptions,
+) -> (Compilation, Result<StateSpace, EmitError>) {
     let c = match input {
-        Input::File(path) => compile_file(path),
+        Input::File(path) => compile_file_with(path, compile),
         Input::Text {
             name,
             text,
             dir,
             path,
-        } => compile_str_in(name, text, dir, path),
+        } => compile_str_in_with(name, text, dir, path, compile),
     };
     let result = match &c.module {
         Some(m) if !c.has_errors() => crate::stamp::stamp(m, model).map_err(EmitError::Stamp),
@@ -212,7 +221,18 @@ pub fn emit(
     target: Target<'_>,
     opts: &Options,
 ) -> (Compilation, Result<Emitted, EmitError>) {
-    let (c, result) = load(input, model);
+    emit_with(input, model, target, opts, &CompileOptions::default())
+}
+
+/// [`emit`] with compile options other than the defaults.
+pub fn emit_with(
+    input: Input<'_>,
+    model: &str,
+    target: Target<'_>,
+    opts: &Options,
+    compile: &CompileOptions,
+) -> (Compilation, Result<Emitted, EmitError>) {
+    let (c, result) = load_with(input, model, compile);
     let result = result.map(|ss| Emitted {
         generated: generate(&ss, target, opts),
         state_space: ss,
@@ -269,9 +289,37 @@ pub fn compile_str(name: &str, text: &str) -> Compilation {
     compile_str_in(name, text, Path::new("."), None)
 }
 
+/// How a file is compiled: the limits that keep a small file from standing for a model
+/// too large for memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CompileOptions {
+    /// The most cells and masses an array or system may expand to, every macro-cell
+    /// expanded (E0130); [`crate::sema::size::MAX_CELLS`] by default.
+    pub max_cells: u64,
+}
+
+impl Default for CompileOptions {
+    fn default() -> Self {
+        CompileOptions {
+            max_cells: crate::sema::size::MAX_CELLS,
+        }
+    }
+}
+
 /// Compile model text whose imports are relative to `dir`; `path` is the file the text
 /// came from, if any (so that importing it again is a no-op).
 pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -> Compilation {
+    compile_str_in_with(name, text, dir, path, &CompileOptions::default())
+}
+
+/// [`compile_str_in`] with options other than the defaults.
+pub fn compile_str_in_with(
+    name: &str,
+    text: &str,
+    dir: &Path,
+    path: Option<&Path>,
+    opts: &CompileOptions,
+) -> Compilation {
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let (mut ast, mut diagnostics) = crate::syntax::parse_file(file, text);
@@ -296,7 +344,7 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     ast.items = imported;
     let prelude_file = sources.add("<prelude>", crate::sema::PRELUDE);
     let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
-    let (module, mut more) = crate::sema::check(&ast, &prelude);
+    let (module, mut more) = crate::sema::check(&ast, &prelude, opts.max_cells);
     diagnostics.append(&mut more);
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Compilation {
@@ -371,12 +419,17 @@ fn import(
 /// Compile a model file from disk. A file that cannot be read is an error diagnostic.
 /// Its imports are relative to its directory.
 pub fn compile_file(path: &Path) -> Compilation {
+    compile_file_with(path, &CompileOptions::default())
+}
+
+/// [`compile_file`] with options other than the defaults.
+pub fn compile_file_with(path: &Path, opts: &CompileOptions) -> Compilation {
     let shown = path.display().to_string();
     match read_source(path) {
         Ok(bytes) => match String::from_utf8(bytes) {
             Ok(text) => {
                 let dir = path.parent().unwrap_or(Path::new("."));
-                compile_str_in(&shown, &text, dir, Some(path))
+                compile_str_in_with(&shown, &text, dir, Some(path), opts)
             }
             Err(e) => {
                 let (lossy, (message, at)) = not_utf8(&shown, e);

@@ -22,4 +22,7 @@ pub use syntax::ast;
 pub mod topology;
 pub mod transform;
 
-pub use driver::{compile_file, compile_str, compile_str_in, fingerprint_str, Compilation};
+pub use driver::{
+    compile_file, compile_file_with, compile_str, compile_str_in, fingerprint_str, Compilation,
+    CompileOptions,
+};

@@ -58,3 +58,57 @@ pub fn assert_counting() {
     let n = allocations(|| drop(std::hint::black_box(Box::new(7u64))));
     assert_eq!(n, 1, "the counting allocator is not counting");
 }
+
+/// A global allocator that keeps the peak of the bytes held at once, for the tests that
+/// check an input is refused before it is expanded: install it with
+/// `#[global_allocator] static ALLOC: testkit::alloc::Peak = testkit::alloc::Peak;`.
+pub struct Peak;
+
+static HELD: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+fn held(delta: isize) {
+    let now = if delta >= 0 {
+        HELD.fetch_add(delta as usize, Ordering::Relaxed) + delta as usize
+    } else {
+        HELD.fetch_sub(delta.unsigned_abs(), Ordering::Relaxed) - delta.unsigned_abs()
+    };
+    PEAK.fetch_max(now, Ordering::Relaxed);
+}
+
+unsafe impl GlobalAlloc for Peak {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let p = System.alloc(layout);
+        if !p.is_null() {
+            held(layout.size() as isize);
+        }
+        p
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        let p = System.alloc_zeroed(layout);
+        if !p.is_null() {
+            held(layout.size() as isize);
+        }
+        p
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        let p = System.realloc(ptr, layout, new_size);
+        if !p.is_null() {
+            held(new_size as isize - layout.size() as isize);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout);
+        held(-(layout.size() as isize));
+    }
+}
+
+/// The most bytes held at once (by every thread) while `f` runs, above what was held when
+/// it started; meaningful only with [`Peak`] installed.
+pub fn peak_bytes(f: impl FnOnce()) -> usize {
+    let start = HELD.load(Ordering::Relaxed);
+    PEAK.store(start, Ordering::Relaxed);
+    f();
+    PEAK.load(Ordering::Relaxed) - start
+}

@@ -306,6 +306,22 @@ static CATALOGUE: &[Entry] = &[
         "system S { node l port; node r port; element e = M between l r; }\n\
          cell M = system S;",
     ),
+    entry(
+        "E0130",
+        "an array or system that expands to too many cells and masses",
+        "An array or system stands for more cells and masses than the limit (a million by \
+         default) once every macro-cell is expanded into its system: ten macro-cells of ten \
+         macro-cells of … stand for 10^k cells in a few lines. The error points at the use \
+         that passes the limit; the items that use a refused one are not reported again. Use \
+         fewer or smaller cells, or, if the machine has the memory (about a gigabyte per \
+         million), raise the limit: `cellc --max-cells N` or the environment variable \
+         `CELLC_MAX_CELLS`, `CompileOptions::max_cells` in the library.",
+        "cell C { force = xR - xL; }\n\
+         array A { cell = C; mass = 1; fingerprint = [# | FFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFF ; 1000 | #]; }\n\
+         system S { node l port; node m mass 1; node r port; element a = A between l m; element k = Spring between m r; }\n\
+         cell M = system S;\n\
+         array B { cell = M; mass = 1; fingerprint = [# | FFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFF ; 1000 | #]; }",
+    ),
     // ---------------------------------------------------------------- arrays
     entry(
         "E0201",

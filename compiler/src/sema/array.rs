@@ -14,12 +14,15 @@ pub(crate) struct Context<'a> {
     pub cells: &'a [ir::CellType],
     /// Cell types that exist but failed their own checks.
     pub broken: &'a [String],
+    /// The expanded size of the items checked so far, and the limit.
+    pub sizes: &'a super::size::Sizes,
 }
 
 /// Names the array's control inputs may not take: they name the end inputs.
 const END_INPUTS: [&str; 4] = ["zL", "zR", "vL", "vR"];
 
-type Checked = (ir::Array, Vec<Diagnostic>);
+/// The array, its expanded size (cells and masses) and its warnings.
+type Checked = (ir::Array, u64, Vec<Diagnostic>);
 /// A cell's type, its param overrides and where they were set.
 type TypeSetting = (usize, Vec<Setting>, Span);
 
@@ -41,6 +44,8 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
         known: counts.is_some(),
     };
     let cells = ck.cell_types(&scope, sizes);
+    // refused before the controls of a huge expansion are listed
+    let size = ck.size(&cells, sizes).map_err(|d| vec![d])?;
     let masses = ck.masses(&scope, sizes);
     let controls = ck.groups(&scope, &cells, sizes);
 
@@ -67,6 +72,7 @@ pub(crate) fn check_array(cx: &Context, a: &ast::ArrayDef) -> Result<Checked, Ve
             params: tunables,
             mass_tunable,
         },
+        size,
         ck.warnings,
     ))
 }
@@ -368,6 +374,28 @@ impl<'a> Checker<'a> {
             );
         }
         CellTypes { cell_of, default }
+    }
+
+    /// The expanded size: the inner masses and each cell's size (a macro-cell's whole
+    /// system), E0130 at the cell setting whose cells pass the limit.
+    fn size(&self, cells: &CellTypes, sizes: Sizes) -> Result<u64, Diagnostic> {
+        let own = sizes.masses.saturating_sub(2) as u64;
+        let mut tally = super::size::Tally::new(self.cx.sizes, own);
+        // the cells of one setting (its statement) counted together, in statement order
+        let mut uses: HashMap<(Span, usize), u64> = HashMap::new();
+        for n in 0..sizes.cells {
+            if let Some((ti, _, span)) = cells.of(n) {
+                *uses.entry((*span, *ti)).or_default() += 1;
+            }
+        }
+        let mut uses: Vec<((Span, usize), u64)> = uses.into_iter().collect();
+        uses.sort_by_key(|((span, ti), _)| (span.lo, *ti));
+        let what = format!("array `{}`", self.name);
+        for ((span, ti), count) in uses {
+            let ct = &self.cx.cells[ti];
+            tally.add(count, self.cx.sizes.cell(ct), span, &what, &ct.name)?;
+        }
+        Ok(tally.total())
     }
 
     /// The mass values, from `mass N = …;` and the default `mass = …;`.

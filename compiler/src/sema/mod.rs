@@ -13,6 +13,7 @@ pub(crate) mod can_start;
 mod cell;
 mod params;
 mod preset;
+pub mod size;
 mod system;
 
 use std::collections::{HashMap, HashSet};
@@ -35,10 +36,16 @@ cell Torque { input tau; force_left = -tau; force_right = tau; }
 ";
 
 /// Check a parsed file against the prelude. Returns the model of everything that checked,
-/// and all diagnostics.
-pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnostic>) {
+/// and all diagnostics. An array or system whose expanded size (cells and masses, every
+/// macro-cell expanded) passes `max_cells` is refused ([`size`]).
+pub fn check(
+    file: &ast::File,
+    prelude: &ast::File,
+    max_cells: u64,
+) -> (ir::Module, Vec<Diagnostic>) {
     let mut diags = Vec::new();
     let items = items(file, prelude, &mut diags);
+    let mut sizes = size::Sizes::new(max_cells);
 
     let mut model = ir::Module::default();
     // items that did not parse were reported by the parser
@@ -76,7 +83,7 @@ pub fn check(file: &ast::File, prelude: &ast::File) -> (ir::Module, Vec<Diagnost
             done.insert(item);
             progress = true;
             let name = item.name().name.clone();
-            let result = check_item(&mut model, &broken, item);
+            let result = check_item(&mut model, &mut sizes, &broken, item);
             match result {
                 Ok(mut warnings) => diags.append(&mut warnings),
                 Err(mut d) => {
@@ -148,6 +155,7 @@ fn items<'a>(
 /// `model`; its warnings, or its errors.
 fn check_item(
     model: &mut ir::Module,
+    sizes: &mut size::Sizes,
     broken: &[String],
     item: &ast::Item,
 ) -> Result<Vec<Diagnostic>, Vec<Diagnostic>> {
@@ -156,14 +164,17 @@ fn check_item(
             let cx = array::Context {
                 cells: &model.cells,
                 broken,
+                sizes,
             };
-            array::check_array(&cx, a).map(|(arr, w)| {
+            array::check_array(&cx, a).map(|(arr, size, w)| {
                 model.arrays.push(arr);
+                sizes.push_array(size);
                 w
             })
         }
-        ast::Item::System(s) => system::check_system(model, broken, s).map(|sys| {
+        ast::Item::System(s) => system::check_system(model, sizes, broken, s).map(|(sys, size)| {
             model.systems.push(sys);
+            sizes.push_system(size);
             Vec::new()
         }),
         ast::Item::CellAlias { name, system, .. } => {

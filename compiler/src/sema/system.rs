@@ -18,13 +18,16 @@ use crate::ir::{self, Element, ElementKind, End, Named, NodeKind, OutputKind};
 /// point, and the hidden node the elements placed `along` something pull against.
 const GROUND: &str = "ground";
 
+/// A checked system and its expanded size (cells and masses).
 pub(crate) fn check_system(
     model: &ir::Module,
+    sizes: &super::size::Sizes,
     broken: &[String],
     s: &ast::SystemDef,
-) -> Result<ir::System, Vec<Diagnostic>> {
+) -> Result<(ir::System, u64), Vec<Diagnostic>> {
     let mut ck = Checker {
         model,
+        sizes,
         broken,
         s,
         sname: &s.name.name,
@@ -75,19 +78,23 @@ pub(crate) fn check_system(
         _ => format!("{}.v", n.name),
     }));
     states.extend(elements.states);
-    Ok(ir::System {
-        name: ck.sname.clone(),
-        span: s.name.span,
-        nodes,
-        elements: elements.elements,
-        outputs,
-        controls: elements.controls,
-        states,
-        params: tunables,
-        mass_tunable,
-        mechanism: std::mem::take(&mut mech.ir),
-        mech_outputs,
-    })
+    let size = elements.size;
+    Ok((
+        ir::System {
+            name: ck.sname.clone(),
+            span: s.name.span,
+            nodes,
+            elements: elements.elements,
+            outputs,
+            controls: elements.controls,
+            states,
+            params: tunables,
+            mass_tunable,
+            mechanism: std::mem::take(&mut mech.ir),
+            mech_outputs,
+        },
+        size,
+    ))
 }
 
 /// The nodes of a system, the nodes whose mass is tunable (`(node index, expression)`), and
@@ -98,17 +105,21 @@ type Nodes = (
     Vec<Named<ir::Coord>>,
 );
 
-/// The elements of a system with the names of the controls and states they bring.
+/// The elements of a system with the names of the controls and states they bring, and the
+/// system's expanded size.
 #[derive(Default)]
 struct Elements {
     elements: Vec<Element>,
     controls: Vec<String>,
     states: Vec<String>,
+    size: u64,
 }
 
 /// The checks of one system, one method per part, collecting errors in order.
 struct Checker<'a> {
     model: &'a ir::Module,
+    /// The expanded size of the arrays and systems checked so far, and the limit.
+    sizes: &'a super::size::Sizes,
     /// Cells and arrays that exist but failed their own checks.
     broken: &'a [String],
     s: &'a ast::SystemDef,
@@ -321,6 +332,10 @@ impl<'a> Checker<'a> {
     ) -> Option<Elements> {
         let mut out = Elements::default();
         let mut uses_broken = false;
+        // a port is the node of the array or system the macro-cell sits in
+        let own = nodes.iter().filter(|n| n.value != NodeKind::Port).count();
+        let mut tally = super::size::Tally::new(self.sizes, own as u64);
+        let what = format!("system `{}`", self.sname);
         for st in &self.s.stmts {
             let SystemStmt::Element {
                 name,
@@ -361,6 +376,11 @@ impl<'a> Checker<'a> {
                 }
             };
             let tname = &target.cell.name;
+            // refused before the controls and states of a huge expansion are listed
+            if let Err(d) = tally.add(1, self.element_size(tname), target.span, &what, tname) {
+                self.errs.push(d);
+                return None;
+            }
             let kind = if let Some(ti) = self.model.cells.iter().position(|c| &c.name == tname) {
                 self.cell_element(scope, name, target, ti, &mut out)
             } else if let Some(ai) = self.model.array_id(tname) {
@@ -383,7 +403,20 @@ impl<'a> Checker<'a> {
                 });
             }
         }
+        out.size = tally.total();
         (!uses_broken).then_some(out)
+    }
+
+    /// The expanded size of one element of type `tname` (a cell, a macro-cell or an array;
+    /// 0 for an unknown name, which is reported on its own).
+    fn element_size(&self, tname: &str) -> u64 {
+        if let Some(ct) = self.model.cell(tname) {
+            self.sizes.cell(ct)
+        } else if let Some(ai) = self.model.array_id(tname) {
+            self.sizes.array(ai)
+        } else {
+            0
+        }
     }
 
     /// An element of cell type `ti` with the param settings of `target`.
