@@ -94,7 +94,7 @@ fn write(out: &Path, pic: &Picture) -> Outcome {
     })
 }
 
-fn too_many(what: &str, k: usize) -> Failure {
+fn too_many(what: &str, k: impl std::fmt::Display) -> Failure {
     eprintln!(
         "error: there are {k} topologies {what}, more than the {SHEET_LIMIT} one sheet draws; \
          use --unique, fewer cells, or a shorter --list (e.g. `cellc enumerate N --shard 1/10`)"
@@ -115,10 +115,7 @@ pub fn run(args: DrawArgs) -> Outcome {
         }
         let total = enumerate::count(n);
         if !args.unique && total > SHEET_LIMIT as u128 {
-            return Err(too_many(
-                &format!("with {n} cells"),
-                total.min(usize::MAX as u128) as usize,
-            ));
+            return Err(too_many(&format!("with {n} cells"), total));
         }
         let mut e = Enumerator::range(n, 0, total);
         let mut fps = Vec::new();

@@ -182,6 +182,27 @@ fn check_long(args: &EnumerateArgs, items: u128) -> Outcome {
     Err(Failure::User)
 }
 
+/// Refuse `--analyze` over more topologies than a run can count (2^64: its rows, its
+/// progress and the `failed` note are counted in 64 bits), whatever `--allow-long` says.
+fn check_countable(args: &EnumerateArgs, items: u128) -> Outcome {
+    if u64::try_from(items).is_ok() {
+        return Ok(());
+    }
+    let part = if args.shard.is_some() {
+        "this shard has"
+    } else {
+        "there are"
+    };
+    eprintln!(
+        "error: --analyze with N = {}: {part} {items} topologies, more than the 2^64 (about 1.8e19) one run can count",
+        args.cells
+    );
+    eprintln!(
+        "  = help: take a part with --shard K/N (each part under 2^64 topologies), or use --count alone"
+    );
+    Err(Failure::User)
+}
+
 /// A progress bar over `total` fingerprints on a terminal's stderr, else a hidden one.
 fn progress(total: u128) -> indicatif::ProgressBar {
     if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -213,6 +234,7 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
             eprintln!("error: --analyze lists every topology of the shard; it does not combine with --unique or --count");
             return Err(Failure::User);
         }
+        check_countable(&args, end - start)?;
         return crate::sweep::run(
             n,
             start,

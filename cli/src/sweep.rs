@@ -276,7 +276,8 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         Failure::User
     })?;
     let sort_key = sort_key(&args.sort)?;
-    let total = (end - start) as u64;
+    // `enumerate` refuses more than u64::MAX (check_countable)
+    let total = u64::try_from(end - start).unwrap_or(u64::MAX);
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(total)
     } else {

@@ -122,3 +122,78 @@ fn a_model_of_a_hundred_billion_cells_is_refused_within_bounded_memory() {
     assert!(!std::path::Path::new(&svg).exists());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// `sh -c script` in the repository root (`CELLC` is the binary), its exit code and output.
+fn shell(script: &str) -> (Option<i32>, String, String) {
+    let o = Command::new("bash")
+        .arg("-c")
+        .arg(script)
+        .env("CELLC", env!("CARGO_BIN_EXE_cellc"))
+        .current_dir(root())
+        .output()
+        .expect("run bash");
+    (o.status.code(), text(&o.stdout), text(&o.stderr))
+}
+
+#[test]
+fn analyzing_more_topologies_than_a_run_can_count_is_refused() {
+    for n in ["32", "35", "40", "50"] {
+        let (code, out, err) = run(&["enumerate", n, "--analyze", "--allow-long"], None);
+        assert_eq!(code, Some(1), "N = {n}: {err}");
+        assert!(out.is_empty(), "{out}");
+        assert!(!err.contains("internal error"), "{err}");
+        assert!(
+            err.contains(&format!("error: --analyze with N = {n}: there are "))
+                && err.contains("topologies, more than the 2^64"),
+            "{err}"
+        );
+        assert!(err.contains("--shard K/N"), "{err}");
+    }
+    // the true count of N = 40, as `--count` prints it
+    let (_, err_count, err) = run(&["enumerate", "40", "--analyze", "--allow-long"], None);
+    assert!(err_count.is_empty());
+    assert!(
+        err.contains("there are 12506469882707880525708764255 topologies"),
+        "{err}"
+    );
+    // a shard small enough is analysed (its first rows, then the pipe closes)
+    let (code, out, err) = shell(
+        "set -o pipefail; ulimit -v 1500000; \"$CELLC\" enumerate 40 --analyze --allow-long --shard 1/100000000000 | head -n 2",
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(out.lines().count(), 2, "{out}");
+}
+
+/// N = 24 (4.5e13 topologies) streams: the first rows come out at once, in bounded memory;
+/// the table of every chunk was allocated up front before (hundreds of GB, an abort).
+#[test]
+fn a_long_analysis_streams_its_rows() {
+    let (code, out, err) = shell(
+        "set -o pipefail; ulimit -v 1500000; \"$CELLC\" enumerate 24 --analyze --allow-long | head -n 3",
+    );
+    assert_eq!(code, Some(0), "{err}");
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 3, "{out}");
+    assert!(lines[0].starts_with("fingerprint,stiffness"), "{out}");
+    assert!(lines[1].starts_with("\"[# |"), "{out}");
+}
+
+#[test]
+fn a_sheet_of_too_many_topologies_says_how_many() {
+    let (code, _, err) = run(
+        &[
+            "draw",
+            "--enumerate",
+            "50",
+            "--out",
+            "/tmp/never-written.svg",
+        ],
+        None,
+    );
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("there are 113872933882691112974117489391910896410 topologies with 50 cells"),
+        "{err}"
+    );
+    assert!(!err.contains("18446744073709551615"), "{err}");
+}

@@ -230,12 +230,14 @@ impl Analyser {
 }
 
 /// `start..end` in consecutive ranges of at most 2,048 fingerprints: the units of work a
-/// front end hands its threads, in list order.
-pub fn chunks(start: u128, end: u128) -> Vec<(u128, u128)> {
+/// front end hands its threads, in list order. Made as they are taken, so a range of 10^30
+/// fingerprints costs nothing up front.
+pub fn chunks(start: u128, end: u128) -> impl Iterator<Item = (u128, u128)> {
     const CHUNK: u128 = 2048;
-    (0..end.saturating_sub(start).div_ceil(CHUNK))
-        .map(|k| (start + k * CHUNK, (start + (k + 1) * CHUNK).min(end)))
-        .collect()
+    (0..end.saturating_sub(start).div_ceil(CHUNK)).map(move |k| {
+        let a = start + k * CHUNK;
+        (a, a.saturating_add(CHUNK).min(end))
+    })
 }
 
 /// Fingerprints `start..end` analysed in parallel, the one loop of `cellc enumerate
@@ -252,7 +254,12 @@ pub fn par_chunks<T: Send>(
     mut done: impl FnMut(Vec<T>) -> bool,
 ) {
     use rayon::prelude::*;
-    for batch in chunks(start, end).chunks(64) {
+    let mut all = chunks(start, end);
+    loop {
+        let batch: Vec<(u128, u128)> = all.by_ref().take(64).collect();
+        if batch.is_empty() {
+            return;
+        }
         let results: Vec<T> = batch
             .par_iter()
             .map_init(|| analyser.clone(), |an, &(a, b)| visit(an, a, b))
@@ -296,6 +303,18 @@ pub fn write_fingerprint(out: &mut String, fp: &Fingerprint) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn chunks_are_made_as_they_are_taken() {
+        // 1.25e28 fingerprints (N = 40): nothing is listed up front
+        let total = cellc::topology::enumerate::count(40);
+        let mut c = chunks(0, total);
+        assert_eq!(c.next(), Some((0, 2048)));
+        assert_eq!(c.next(), Some((2048, 4096)));
+        let last = chunks(total - 3000, total).last();
+        assert_eq!(last, Some((total - 3000 + 2048, total)));
+        assert_eq!(chunks(5, 5).next(), None);
+    }
 
     #[test]
     fn cell_refs() {
