@@ -354,25 +354,6 @@ fn fmus_validate_compile_and_match_the_runtime() {
     }
 }
 
-/// fmpy's copy of the FMI 2.0 headers (`fmi2Functions.h` …).
-fn fmi2_headers(python: &str) -> std::path::PathBuf {
-    let out = Command::new(python)
-        .args([
-            "-c",
-            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))",
-        ])
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run {python}: {e}"));
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let dir = std::path::PathBuf::from(String::from_utf8(out.stdout).unwrap().trim());
-    assert!(dir.join("fmi2Functions.h").is_file(), "{}", dir.display());
-    dir
-}
-
 /// Compile the FMU source of `ss` in `strategies` with
 /// `gcc -std=c99 -O2 -Wall -Wextra -Wpedantic -Werror`; `Err` with the messages.
 fn strict_c99(
@@ -381,7 +362,7 @@ fn strict_c99(
     ss: &StateSpace,
     strategies: &[Strategy],
 ) -> Result<(), String> {
-    let include = fmi2_headers(python);
+    let include = sup::fmi2_headers(python);
     for &strategy in strategies {
         let dir = sup::scratch(&format!("fmu_c99/{name}_{strategy:?}"));
         let o = Options {

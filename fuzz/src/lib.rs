@@ -10,6 +10,11 @@
 //! the expected answer to bad input and is not a finding.
 //!
 //! Everything is deterministic for a seed: the generator is a splitmix64 stream.
+//!
+//! [`fmi`] runs random FMI 2.0 call sequences on the FMUs of generated models, checked
+//! against the standard's state tables.
+
+pub mod fmi;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};

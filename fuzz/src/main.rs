@@ -27,15 +27,46 @@ fn main() -> std::process::ExitCode {
         "{} inputs: {} compiled, {} models stamped and simulated; emitted C compiled: {}, emitted Rust checked: {}; {} finding(s)",
         r.inputs, r.compiled, r.stamped, r.c_compiled, r.rust_checked, r.findings.len()
     );
+    let mut findings = r.findings;
+    if let Some(include) = fmi2_headers() {
+        match cellarray_fuzz::fmi::sequences(
+            &include,
+            &root.join("target/fuzz-work/fmi"),
+            seed,
+            40,
+            1000,
+        ) {
+            Ok(run) => println!(
+                "FMI call sequences: {} FMUs × 1000, none broke the standard's tables",
+                run.models
+            ),
+            Err(f) => findings.push(f),
+        }
+    }
     let dir = root.join("target/fuzz-findings");
     let _ = std::fs::create_dir_all(&dir);
-    for (k, f) in r.findings.iter().enumerate() {
+    for (k, f) in findings.iter().enumerate() {
         println!("finding {k}: {}", f.what);
         let _ = std::fs::write(dir.join(format!("finding-{seed}-{k}.cell")), &f.input);
     }
-    if r.findings.is_empty() {
+    if findings.is_empty() {
         std::process::ExitCode::SUCCESS
     } else {
         std::process::ExitCode::from(1)
     }
+}
+
+/// fmpy's FMI 2.0 headers, when `CELLARRAY_PYTHON` names a Python with fmpy.
+fn fmi2_headers() -> Option<PathBuf> {
+    let python = std::env::var("CELLARRAY_PYTHON").ok()?;
+    let out = std::process::Command::new(python)
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))",
+        ])
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| PathBuf::from(String::from_utf8_lossy(&out.stdout).trim()))
 }

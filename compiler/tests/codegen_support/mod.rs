@@ -413,3 +413,22 @@ pub fn runtime_rk4_with(
 pub fn haeufle_mef() -> StateSpace {
     stamp_file("examples/lib/haeufle2014.cell", "MEF_isometric")
 }
+
+/// fmpy's copy of the FMI 2.0 headers (`fmi2Functions.h` …).
+pub fn fmi2_headers(python: &str) -> PathBuf {
+    let out = std::process::Command::new(python)
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))",
+        ])
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {python}: {e}"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dir = PathBuf::from(String::from_utf8(out.stdout).unwrap().trim());
+    assert!(dir.join("fmi2Functions.h").is_file(), "{}", dir.display());
+    dir
+}

@@ -223,12 +223,28 @@ int delayedtunable_param_index(const char *name)
     return -1;
 }
 
+int delayedtunable_set_param_at(delayedtunable_model *m, int i, double value)
+{
+    double tau[DELAYEDTUNABLE_N_DELAYS], old;
+    int l;
+    if (i < 0 || i >= DELAYEDTUNABLE_N_PARAMS) return -1;
+    if (!isfinite(value)) return -2;
+    /* the delay times at the new value: each must stay positive */
+    old = m->p[i];
+    m->p[i] = value;
+    delayedtunable_delay_times(m->p, tau);
+    for (l = 0; l < DELAYEDTUNABLE_N_DELAYS; l++) {
+        if (!(tau[l] > 0.0) || !isfinite(tau[l])) {
+            m->p[i] = old;
+            return -3;
+        }
+    }
+    return 0;
+}
+
 int delayedtunable_set_param(delayedtunable_model *m, const char *name, double value)
 {
-    int i = delayedtunable_param_index(name);
-    if (i < 0) return -1;
-    m->p[i] = value;
-    return 0;
+    return delayedtunable_set_param_at(m, delayedtunable_param_index(name), value);
 }
 
 void delayedtunable_derivatives(const double *p, double t, const double *x, const double *u, double *dx)

@@ -44,7 +44,10 @@ void delayedtunable_derivatives(const double *p, double t, const double *x, cons
 void delayedtunable_outputs(const double *p, double t, const double *x, const double *u, double *y);
 /* The index of a tunable param, or -1. */
 int delayedtunable_param_index(const char *name);
-/* Set a tunable param by name (m->p[i] = value sets it by index); -1 for an unknown name. */
+/* Set tunable param i: 0, or -1 for an unknown index, -2 for a value that is NaN or
+   infinite, -3 for one that makes a delay time zero or negative (nothing is set then). */
+int delayedtunable_set_param_at(delayedtunable_model *m, int i, double value);
+/* Set a tunable param by name: as delayedtunable_set_param_at, -1 for an unknown name. */
 int delayedtunable_set_param(delayedtunable_model *m, const char *name, double value);
 /* Record the delay lines' inputs at (m->t, m->x, m->u): call at the start of every step
    (delayedtunable_step_rk4 does). Times not after the last record (by tau/(capacity - 8)) are skipped. */

@@ -154,12 +154,17 @@ int tuned_param_index(const char *name)
     return -1;
 }
 
-int tuned_set_param(tuned_model *m, const char *name, double value)
+int tuned_set_param_at(tuned_model *m, int i, double value)
 {
-    int i = tuned_param_index(name);
-    if (i < 0) return -1;
+    if (i < 0 || i >= TUNED_N_PARAMS) return -1;
+    if (!isfinite(value)) return -2;
     m->p[i] = value;
     return 0;
+}
+
+int tuned_set_param(tuned_model *m, const char *name, double value)
+{
+    return tuned_set_param_at(m, tuned_param_index(name), value);
 }
 
 void tuned_derivatives(const double *p, double t, const double *x, const double *u, double *dx)

@@ -38,7 +38,10 @@ void tuned_derivatives(const double *p, double t, const double *x, const double 
 void tuned_outputs(const double *p, double t, const double *x, const double *u, double *y);
 /* The index of a tunable param, or -1. */
 int tuned_param_index(const char *name);
-/* Set a tunable param by name (m->p[i] = value sets it by index); -1 for an unknown name. */
+/* Set tunable param i: 0, or -1 for an unknown index, -2 for a value that is NaN or
+   infinite, -3 for one that makes a delay time zero or negative (nothing is set then). */
+int tuned_set_param_at(tuned_model *m, int i, double value);
+/* Set a tunable param by name: as tuned_set_param_at, -1 for an unknown name. */
 int tuned_set_param(tuned_model *m, const char *name, double value);
 /* One classical RK4 step of m->x from m->t, inputs m->u held over the step. */
 void tuned_step_rk4(tuned_model *m, double h);
