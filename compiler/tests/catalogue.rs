@@ -220,7 +220,7 @@ fn nearest_suggests_a_code_of_the_same_range() {
     assert_eq!(near("E0239"), Some("E0238"));
     assert_eq!(near("E250"), Some("E0250"));
     assert_eq!(near("e0405"), Some("E0404"));
-    assert_eq!(near("W0203"), Some("W0202"));
+    assert_eq!(near("W0204"), Some("W0203"));
     assert_eq!(near("E0999"), None);
     assert_eq!(near("E05"), Some("E0005"));
     assert_eq!(near("hello"), None);

@@ -432,6 +432,10 @@ static int {pre}cholesky(double *l, double *b)
 "#
         ));
         let mut solve = text::mech_scatter(m, IND);
+        if m.scatter.is_empty() {
+            // no element along a path: the kinematic nodes' forces are not read
+            solve.push_str(&format!("{IND}(void)fa;\n"));
+        }
         for (i, r) in m.rows.iter().enumerate() {
             solve.push_str(&format!("{IND}b[{i}] = dx[{r}] + mv[{}];\n", m.bias + i));
         }

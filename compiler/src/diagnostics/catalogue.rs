@@ -913,4 +913,16 @@ static CATALOGUE: &[Entry] = &[
         "cell C { input u; force = u; }\narray A { cell = C; mass = 1; \
          fingerprint = [# | 3 ; 2 | #]; group g = [1]; }",
     ),
+    entry(
+        "W0203",
+        "a path (or a segment of one) of zero length",
+        "Two consecutive points of a path are at one place at every posture: the same point \
+         twice, or points fixed at one spot of one frame (a point at a revolute link's origin \
+         is at its joint). That segment adds nothing to the path's length and has no \
+         direction, so the force along it acts nowhere; a path of two such points has no \
+         length at all. Drop the repeated point or move one of the two.",
+        "system S { coord q = 0.5; link l revolute q { length = 0.3; com = 0.15; mass = 1; inertia = 0.01; }\n\
+         point a on ground at (0.1, 0); point b on l at (0, -0.2);\n\
+         path p = a, b, b; element s = Spring along p ref 0.1; }",
+    ),
 ];

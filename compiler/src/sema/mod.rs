@@ -172,11 +172,13 @@ fn check_item(
                 w
             })
         }
-        ast::Item::System(s) => system::check_system(model, sizes, broken, s).map(|(sys, size)| {
-            model.systems.push(sys);
-            sizes.push_system(size);
-            Vec::new()
-        }),
+        ast::Item::System(s) => {
+            system::check_system(model, sizes, broken, s).map(|(sys, size, warnings)| {
+                model.systems.push(sys);
+                sizes.push_system(size);
+                warnings
+            })
+        }
         ast::Item::CellAlias { name, system, .. } => {
             system::macro_cell(model, broken, name, system).map(|ct| {
                 model.cells.push(ct);

@@ -18,13 +18,13 @@ use crate::ir::{self, Element, ElementKind, End, Named, NodeKind, OutputKind};
 /// point, and the hidden node the elements placed `along` something pull against.
 const GROUND: &str = "ground";
 
-/// A checked system and its expanded size (cells and masses).
+/// A checked system, its expanded size (cells and masses) and its warnings.
 pub(crate) fn check_system(
     model: &ir::Module,
     sizes: &super::size::Sizes,
     broken: &[String],
     s: &ast::SystemDef,
-) -> Result<(ir::System, u64), Vec<Diagnostic>> {
+) -> Result<(ir::System, u64, Vec<Diagnostic>), Vec<Diagnostic>> {
     let mut ck = Checker {
         model,
         sizes,
@@ -37,6 +37,7 @@ pub(crate) fn check_system(
         placed_along: Vec::new(),
         parts: mechanism::Parts::default(),
         errs: Vec::new(),
+        warnings: Vec::new(),
     };
     let decls: Vec<&ast::ModelParam> = s
         .stmts
@@ -94,6 +95,7 @@ pub(crate) fn check_system(
             mech_outputs,
         },
         size,
+        ck.warnings,
     ))
 }
 
@@ -136,6 +138,7 @@ struct Checker<'a> {
     /// The links, points and paths whose names were accepted, in statement order.
     parts: mechanism::Parts<'a>,
     errs: Vec<Diagnostic>,
+    warnings: Vec<Diagnostic>,
 }
 
 /// What a name of a system declares.

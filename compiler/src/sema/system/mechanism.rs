@@ -338,6 +338,9 @@ impl<'a> Checker<'a> {
                 continue;
             };
             let path = self.path(name, points, *span);
+            if let Some(w) = zero_segment(&m.ir, &path, name, points) {
+                self.warnings.push(w.about(self.sname.as_str()));
+            }
             m.ir.paths.push(Named {
                 name: name.name.clone(),
                 span: name.span,
@@ -1082,4 +1085,56 @@ impl Names for MechNames<'_> {
             Ok(Expr::Var(Var::Mech(v)))
         })())
     }
+}
+
+/// Where point `p` is, reduced to the first frame it is fixed in: a point at the joint of a
+/// revolute link (its origin) is the joint's point of the link's parent, and so on down.
+fn anchor(mech: &ir::Mechanism, p: &ir::Point) -> (Option<usize>, ir::Vec2) {
+    let (mut frame, mut at) = (p.link, p.at);
+    while let Some(l) = frame {
+        match mech.links.get(l).map(|l| (&l.value.joint, l.value.parent)) {
+            Some((ir::Joint::Revolute { at: joint, .. }, parent)) if at == [0.0, 0.0] => {
+                frame = parent;
+                at = *joint;
+            }
+            _ => break,
+        }
+    }
+    (frame, at)
+}
+
+/// W0203: two consecutive points of a path that are one place at every posture (the same
+/// point twice, or points fixed at one spot of one frame): a segment of zero length, whose
+/// direction is undefined.
+fn zero_segment(
+    mech: &ir::Mechanism,
+    path: &ir::Path,
+    name: &ast::Ident,
+    pts: &[(ast::Ident, Option<ast::Ident>)],
+) -> Option<Diagnostic> {
+    let at = |k: usize| {
+        mech.points
+            .get(path.points[k].point)
+            .map(|p| anchor(mech, &p.value))
+    };
+    let k = (1..path.points.len().min(pts.len()))
+        .find(|&k| at(k - 1).is_some() && at(k - 1) == at(k))?;
+    let (a, b) = (&pts[k - 1].0, &pts[k].0);
+    let whole = path.points.len() == 2;
+    Some(
+        Diagnostic::warning(
+            "W0203",
+            format!(
+                "{}path `{}` has zero length at every posture: `{}` and `{}` are one place",
+                if whole { "" } else { "a segment of " },
+                name.name,
+                a.name,
+                b.name
+            ),
+        )
+        .at(b.span, "at the same place as the point before it")
+        .also(a.span, "this point")
+        .note("a segment of zero length adds nothing to the path's length and has no direction: the force along it acts nowhere")
+        .help("drop the repeated point, or move one of the two"),
+    )
 }
