@@ -44,6 +44,21 @@ wfff [{k, broken_cells, max_force, loss, stiffness, sensitivity, exact}], sensit
 variance_normalized}], recruitment [{level, group, tension, tension_normalized}] and, with
 --pmf P, pmf {p, points [{tension, probability}]}.";
 
+/// A refusal shown at its place in the source, with the file's summary line.
+fn located(
+    file: &Path,
+    model: &str,
+    sources: &cellc::diagnostics::SourceMap,
+    d: cellc::diagnostics::Diagnostic,
+) -> Failure {
+    let shown = file.display().to_string();
+    eprint!(
+        "{}",
+        cellc::driver::located_failure(sources, &d, &shown, model, crate::common::color())
+    );
+    Failure::User
+}
+
 fn fail(file: &Path, e: impl std::fmt::Display) -> Failure {
     eprintln!("error: {}: {e}", file.display());
     Failure::User
@@ -66,7 +81,14 @@ pub fn run(args: AnalyzeArgs) -> Outcome {
     {
         stamp(&args.file, &compiled, &args.model)?;
     }
-    let a = analyze(compiled.module, &args.model, args.pmf).map_err(|e| fail(&args.file, e))?;
+    let sites = cellarray_studio::studies::analysis::Sites::of(&compiled.module, &args.model);
+    let sources = compiled.sources;
+    let a = analyze(compiled.module, &args.model, args.pmf).map_err(|e| {
+        match e.diagnostic(&sites) {
+            Some(d) => located(&args.file, &args.model, &sources, d),
+            None => fail(&args.file, e),
+        }
+    })?;
     let (r, pmf) = (&a.report, a.pmf.as_ref());
     if let Some(dir) = &args.plot {
         if let Err(e) = plots(dir, &args.model, r) {

@@ -200,7 +200,24 @@ pub fn run(args: SimulateArgs) -> Outcome {
         return Err(Failure::User);
     }
     if let Err(e) = result {
-        report(&e, &rt);
+        report(
+            &e,
+            &rt,
+            &|d| {
+                let shown = args.file.display().to_string();
+                eprint!(
+                    "{}",
+                    cellc::driver::located_failure(
+                        &compiled.sources,
+                        &d,
+                        &shown,
+                        &args.model,
+                        crate::common::color()
+                    )
+                );
+            },
+            &compiled.module,
+        );
         out.abandon();
         return Err(Failure::User);
     }
@@ -516,8 +533,14 @@ fn progress_bar() -> indicatif::ProgressBar {
     }
 }
 
-/// Why the run failed, with a hint in terms of this command's flags.
-fn report(e: &SimError, rt: &SparseModel) {
+/// Why the run failed, with a hint in terms of this command's flags; an equation that
+/// cannot be evaluated is shown at its place in `module` through `located`.
+fn report(
+    e: &SimError,
+    rt: &SparseModel,
+    located: &dyn Fn(cellc::diagnostics::Diagnostic),
+    module: &cellc::ir::Module,
+) {
     match e {
         SimError::Diverged { t, state, value } => {
             eprintln!(
@@ -535,11 +558,24 @@ fn report(e: &SimError, rt: &SparseModel) {
             );
         }
         SimError::Domain { t, cell, equation } => {
-            eprintln!(
-                "error: at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
+            let message = format!(
+                "at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
                  square root or logarithm of a negative number, a division by zero, …)"
             );
-            eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
+            let help = "guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state";
+            match cellc::stamp::run_failure(
+                module,
+                cell,
+                equation,
+                message.clone(),
+                "not a finite number here",
+            ) {
+                Some(d) => located(d.help(help)),
+                None => {
+                    eprintln!("error: {message}");
+                    eprintln!("  = help: {help}");
+                }
+            }
         }
         SimError::StepTooSmall { t, blow_up } => {
             eprintln!("error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level");

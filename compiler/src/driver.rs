@@ -173,12 +173,24 @@ pub fn stamp_failure(
     color: bool,
 ) -> String {
     match e.diagnostic.as_deref() {
-        Some(d) => format!(
-            "{}error: {shown} has 1 error (in model `{model}`)\n",
-            sources.render(std::slice::from_ref(d), color)
-        ),
+        Some(d) => located_failure(sources, d, shown, model, color),
         None => format!("error: {shown}: {e}\n"),
     }
+}
+
+/// A located diagnostic about model `model` (a stamping, analysis or run failure) and
+/// `error: FILE has 1 error (in model `M`)`. Ends with a newline.
+pub fn located_failure(
+    sources: &SourceMap,
+    d: &Diagnostic,
+    shown: &str,
+    model: &str,
+    color: bool,
+) -> String {
+    format!(
+        "{}error: {shown} has 1 error (in model `{model}`)\n",
+        sources.render(std::slice::from_ref(d), color)
+    )
 }
 
 /// Compile and stamp model `model`: what every command on one model starts from. The

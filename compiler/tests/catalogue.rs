@@ -134,7 +134,13 @@ fn entries_are_well_formed_and_in_order() {
         .filter(|e| e.example.is_none())
         .map(|e| e.code)
         .collect();
-    assert_eq!(without, ["E0003"], "entries without an example are few");
+    // a file that cannot be read, and what only a later stage finds: a run (E0272) and the
+    // static analysis (E0501, E0502)
+    assert_eq!(
+        without,
+        ["E0003", "E0272", "E0501", "E0502"],
+        "entries without an example are few"
+    );
 }
 
 /// The codes `src` raises: those of its diagnostics, or, when it compiles without errors,

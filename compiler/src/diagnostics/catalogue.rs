@@ -838,6 +838,21 @@ static CATALOGUE: &[Entry] = &[
         "cell RC { param b = 4.9e-324; state c = 0.0; force = c; der(c) = (vR - c)/b; }\n\
          array A { cell = RC; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }",
     ),
+    Entry {
+        code: "E0272",
+        title: "an equation that cannot be evaluated during a run",
+        explanation: "During a simulation an equation of a cell gave a value that is not a \
+                      number (a square root or logarithm of a negative number, a division by \
+                      zero) at a time and state the initial state did not reach. The error \
+                      points at the equation and gives the time. Guard the expression \
+                      (`sqrt(max(x, 0))`, `if(…)`), or check the params and the initial \
+                      state.",
+        example: None,
+        raised_by: Some(
+            "`cellc simulate` on a model whose equation fails later in the run, e.g. \
+             `der(w) = -w + sqrt(0.001 - t);` simulated past t = 0.001 s",
+        ),
+    },
     // ---------------------------------------------------------------- fingerprints
     entry(
         "E0300",
@@ -895,6 +910,37 @@ static CATALOGUE: &[Entry] = &[
          point o on ground at (0, 0.1); point v on ground at (0.02, 0.0);\n\
          point i on upper at (0, -0.2); path p = o, v wraps upper, i; }",
     ),
+    // ---------------------------------------------------------------- analysis
+    Entry {
+        code: "E0501",
+        title: "a model the static analysis does not take",
+        explanation: "`analyze` takes an array or a two-port system (two `port` nodes, no \
+                      `input` node) whose cells are affine: a nonlinear cell (the error \
+                      points at its cell type), a system with another number of ports or an \
+                      input node (at the system) has no static force function to compute. \
+                      Simulate a nonlinear model to steady state instead, or give the system \
+                      exactly two ports.",
+        example: None,
+        raised_by: Some(
+            "`cellc analyze` on an array of nonlinear cells or on a system that is not a \
+             two-port",
+        ),
+    },
+    Entry {
+        code: "E0502",
+        title: "a model whose static analysis has no answer",
+        explanation: "The static analysis of the model (at its name) has no answer: its \
+                      end-to-end stiffness is zero (the free displacement is unbounded), its \
+                      matrix A is singular (a mass joined to neither end, cells without \
+                      stiffness), its ends are not joined by cells, or no control input moves \
+                      the tension (nothing to normalise by). Add stiffness between the ends, \
+                      or an input to the cells.",
+        example: None,
+        raised_by: Some(
+            "`cellc analyze` on an array of force-only cells (zero stiffness) or of \
+             cells without an input (no maximum force)",
+        ),
+    },
     // ---------------------------------------------------------------- warnings
     entry(
         "W0201",

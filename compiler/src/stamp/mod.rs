@@ -788,6 +788,22 @@ fn equation<'c>(ct: &'c crate::ir::CellType, eq: &str) -> Option<(&'c crate::ir:
     Some((e.0, e.1.copied().unwrap_or(ct.span)))
 }
 
+/// E0272: equation `eq` of the cell a remainder instance's `label` names (`cell 3 (\`R\`,
+/// states …)`, as [`cellarray_kernel::Nonlinear`]'s instances and a run's "cannot be
+/// evaluated" give it) as a diagnostic at the equation, labelled `what`; `None` when the
+/// label names no cell type of `model` or the equation has no source (a delay line's input).
+pub fn run_failure(
+    model: &Module,
+    label: &str,
+    eq: &str,
+    message: String,
+    what: &str,
+) -> Option<Diagnostic> {
+    let ct = model.cell(label.split('`').nth(1)?)?;
+    let (_, span) = equation(ct, eq)?;
+    Some(Diagnostic::error("E0272", message).at(span, what))
+}
+
 /// The params an expression of `ct` reads, directly or through its lets, in order.
 fn params_read(ct: &crate::ir::CellType, e: &crate::ir::Expr) -> Vec<usize> {
     use crate::ir::Var;

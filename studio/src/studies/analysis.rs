@@ -11,7 +11,7 @@
 
 use cellarray::analysis::{self, AnalysisError, Layout, Properties};
 use cellarray::StateSpace;
-use cellc::diagnostics::{agree, plural};
+use cellc::diagnostics::{agree, plural, Diagnostic, Span};
 use cellc::ir::{Array, Module};
 use cellc::stamp::StampError;
 use cellc::transform::{self, TwoPortError};
@@ -126,6 +126,93 @@ impl std::fmt::Display for AnalyzeError {
 }
 
 impl std::error::Error for AnalyzeError {}
+
+/// Where in the source an [`AnalyzeError`] points, taken from the module before the analysis
+/// consumes it: the analysed model's name, its `input` node (a system's), and every cell
+/// type's name.
+#[derive(Clone, Debug, Default)]
+pub struct Sites {
+    model: Option<(String, Span)>,
+    input_node: Option<Span>,
+    cells: Vec<(String, Span)>,
+}
+
+impl Sites {
+    /// The sites of model `name` in `model`.
+    pub fn of(model: &Module, name: &str) -> Sites {
+        let array = model.array(name).map(|a| a.span);
+        let system = model.system(name);
+        Sites {
+            model: array
+                .or(system.map(|s| s.span))
+                .map(|span| (name.to_string(), span)),
+            input_node: system.and_then(|s| {
+                s.nodes
+                    .iter()
+                    .find(|n| n.value == cellc::ir::NodeKind::Input)
+                    .map(|n| n.span)
+            }),
+            cells: model
+                .cells
+                .iter()
+                .map(|c| (c.name.clone(), c.span))
+                .collect(),
+        }
+    }
+}
+
+impl AnalyzeError {
+    /// The error as a located diagnostic, where one place of the source is its cause: E0501
+    /// (a model the analysis does not take: nonlinear cells, not a two-port) at the cell
+    /// type or the system, E0502 (a model without an answer: singular, no stiffness, no
+    /// force) at the model. A stamping error's own diagnostic; `None` for an unknown name or
+    /// a bad probability.
+    pub fn diagnostic(&self, sites: &Sites) -> Option<Diagnostic> {
+        let model = sites.model.as_ref().map(|m| m.1);
+        let message = self.to_string();
+        match self {
+            AnalyzeError::Stamp(e) => e.diagnostic.as_deref().cloned(),
+            AnalyzeError::Nonlinear { cell_type, .. } => {
+                let at = sites.cells.iter().find(|c| &c.0 == cell_type).map(|c| c.1)?;
+                let mut d = Diagnostic::error("E0501", message).at(at, "a nonlinear cell type");
+                if let Some(m) = model {
+                    d = d.also(m, "analysed here");
+                }
+                Some(d.help("simulate it to steady state (`simulate`) instead, or use linear cells"))
+            }
+            AnalyzeError::InputNode { .. } => {
+                let d = Diagnostic::error("E0501", message).at(model?, "not a two-port system");
+                Some(match sites.input_node {
+                    Some(n) => d.also(n, "an `input` node"),
+                    None => d,
+                })
+            }
+            AnalyzeError::NotTwoPort { .. } => Some(
+                Diagnostic::error("E0501", message)
+                    .at(model?, "not a two-port system")
+                    .help("give it exactly two `port` nodes, its ends"),
+            ),
+            AnalyzeError::Analysis(e) => Some(
+                Diagnostic::error("E0502", message)
+                    .at(model?, "analysed here")
+                    .note(match e {
+                        AnalysisError::ZeroStiffness | AnalysisError::Singular { .. } => {
+                            "the static force function needs a stiff path between the ends and a determined position of every mass"
+                        }
+                        _ => "the static analysis of this model has no answer",
+                    }),
+            ),
+            AnalyzeError::NoMaxForce { .. } => Some(
+                Diagnostic::error("E0502", message)
+                    .at(model?, "analysed here")
+                    .help("give its cells an input that moves the tension (and a group)"),
+            ),
+            AnalyzeError::NoModel { .. }
+            | AnalyzeError::NoArray { .. }
+            | AnalyzeError::PmfProbability(_) => None,
+        }
+    }
+}
 
 impl From<StampError> for AnalyzeError {
     fn from(e: StampError) -> Self {
