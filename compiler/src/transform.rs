@@ -29,8 +29,40 @@ pub fn layout(a: &Array) -> Layout {
                 cells
             })
             .collect(),
-        cell_kind: a.cell_variant.iter().map(|v| v.index()).collect(),
+        cell_kind: cell_kinds(a),
     }
+}
+
+/// Each cell's kind for [`Layout::cell_kind`]: its variant and how its private controls (the
+/// controls that drive it alone) reach it — which inputs, with which gain. Two cells of one
+/// kind between the same masses and with the same shared controls are then interchangeable
+/// (swapping them with their private controls maps the array onto itself).
+fn cell_kinds(a: &Array) -> Vec<usize> {
+    /// How a private control reaches its cell: the inputs, the gain's bits.
+    type Private = (Vec<usize>, u64);
+    let n = a.topology.cells();
+    let mut private: Vec<Vec<Private>> = vec![Vec::new(); n];
+    for c in &a.controls {
+        let Some(first) = c.targets.first() else {
+            continue;
+        };
+        if c.targets.iter().all(|t| t.cell == first.cell) && first.cell < n {
+            let mut inputs: Vec<usize> = c.targets.iter().map(|t| t.input).collect();
+            inputs.sort_unstable();
+            private[first.cell].push((inputs, c.gain.to_bits()));
+        }
+    }
+    let mut ids: std::collections::HashMap<(usize, Vec<Private>), usize> =
+        std::collections::HashMap::new();
+    a.cell_variant
+        .iter()
+        .zip(private)
+        .map(|(v, mut p)| {
+            p.sort_unstable();
+            let next = ids.len();
+            *ids.entry((v.index(), p)).or_insert(next)
+        })
+        .collect()
 }
 
 /// The array restricted to the cells and masses of `sub` (controls keep their order; a

@@ -13,9 +13,11 @@ pub struct Layout {
     pub right: Vec<usize>,
     /// For each control input (in input order): the cells it drives.
     pub control_cells: Vec<Vec<usize>>,
-    /// Optional: a kind per cell (e.g. the compiler's cell variant), empty if unknown. Two
-    /// cells of one kind between the same masses with the same controls are interchangeable,
-    /// so a break search tries only one of them.
+    /// Optional: a kind per cell, empty if unknown. A kind stands for the cell's equations
+    /// (the compiler's cell variant) and for how its private controls (those that drive it
+    /// alone) reach it: their inputs and gains. Two cells of one kind between the same
+    /// masses with the same shared controls (those that drive several cells) are
+    /// interchangeable, so a break search tries only one of them.
     pub cell_kind: Vec<usize>,
 }
 

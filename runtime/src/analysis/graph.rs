@@ -10,8 +10,8 @@ pub fn check(layout: &Layout) -> Result<(), AnalysisError> {
 }
 
 /// MCLU: the fewest cells whose break leaves no chain of cells between the two ends — the
-/// edge connectivity of the ends, as the maximum flow with unit capacity per cell
-/// (Edmonds–Karp: one breadth-first augmenting path per unit, O(MCLU · cells)).
+/// edge connectivity of the ends, as the maximum flow with unit capacity per cell (Dinic's
+/// algorithm, see [`GraphScratch::mclu`]).
 pub fn mclu(layout: &Layout) -> usize {
     GraphScratch::default().mclu(layout.masses, &layout.left, &layout.right)
 }
@@ -88,7 +88,11 @@ impl GraphScratch {
         Ok(())
     }
 
-    /// See [`mclu`].
+    /// See [`mclu`]. Dinic's algorithm: a breadth-first search levels the masses by their
+    /// distance from the left end in the residual graph, then a depth-first search (with a
+    /// cursor per mass, iterative) pushes unit flows along level-increasing paths until none
+    /// is left; repeat until the right end is out of reach. With unit capacities that is
+    /// O(cells · √cells), and one phase (O(cells)) for cells in parallel.
     pub fn mclu(&mut self, masses: usize, left: &[usize], right: &[usize]) -> usize {
         if masses < 2 {
             return 0;
@@ -98,24 +102,28 @@ impl GraphScratch {
         self.flow.clear();
         self.flow.resize(left.len(), 0);
         let mut total = 0;
+        // the direction of cell n seen from mass a: +1 left to right
+        let dir = |n: usize, a: usize| -> i8 {
+            if left[n] == a {
+                1
+            } else {
+                -1
+            }
+        };
         loop {
+            // levels (in `prev[.].0`; usize::MAX: unreached or a dead end)
             self.prev.clear();
-            self.prev.resize(masses, (usize::MAX, usize::MAX));
-            self.prev[s] = (s, usize::MAX);
+            self.prev.resize(masses, (usize::MAX, 0));
+            self.prev[s].0 = 0;
             self.queue.clear();
             self.queue.push(s);
             let mut head = 0;
             while head < self.queue.len() {
                 let a = self.queue[head];
                 head += 1;
-                if a == t {
-                    break;
-                }
                 for &(b, n) in &self.adj[self.start[a]..self.start[a + 1]] {
-                    // residual capacity from a to b through cell n
-                    let dir: i8 = if left[n] == a { 1 } else { -1 };
-                    if self.prev[b].0 == usize::MAX && self.flow[n] != dir {
-                        self.prev[b] = (a, n);
+                    if self.prev[b].0 == usize::MAX && self.flow[n] != dir(n, a) {
+                        self.prev[b].0 = self.prev[a].0 + 1;
                         self.queue.push(b);
                     }
                 }
@@ -123,13 +131,51 @@ impl GraphScratch {
             if self.prev[t].0 == usize::MAX {
                 return total;
             }
-            let mut b = t;
-            while b != s {
-                let (a, n) = self.prev[b];
-                self.flow[n] += if left[n] == a { 1 } else { -1 };
-                b = a;
+            // the cursor of each mass: the next arc to try (in `prev[.].1`)
+            for a in 0..masses {
+                self.prev[a].1 = self.start[a];
             }
-            total += 1;
+            // the path from s: masses in `stack`, cells in `queue`
+            self.stack.clear();
+            self.stack.push(s);
+            self.queue.clear();
+            while let Some(&a) = self.stack.last() {
+                if a == t {
+                    for (k, &n) in self.queue.iter().enumerate() {
+                        self.flow[n] += dir(n, self.stack[k]);
+                    }
+                    total += 1;
+                    self.stack.truncate(1);
+                    self.queue.clear();
+                    continue;
+                }
+                let level = self.prev[a].0;
+                let mut next = None;
+                while self.prev[a].1 < self.start[a + 1] {
+                    let (b, n) = self.adj[self.prev[a].1];
+                    if self.flow[n] != dir(n, a) && self.prev[b].0 == level + 1 {
+                        next = Some((b, n));
+                        break;
+                    }
+                    self.prev[a].1 += 1;
+                }
+                match next {
+                    Some((b, n)) => {
+                        self.stack.push(b);
+                        self.queue.push(n);
+                    }
+                    None => {
+                        // a dead end for this phase
+                        self.prev[a].0 = usize::MAX;
+                        self.stack.pop();
+                        self.queue.pop();
+                        match self.stack.last() {
+                            Some(&p) => self.prev[p].1 += 1,
+                            None => break,
+                        }
+                    }
+                }
+            }
         }
     }
 }

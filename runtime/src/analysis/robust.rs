@@ -163,14 +163,19 @@ where
 }
 
 /// Each cell's class of interchangeable cells, as the class's first cell: cells between
-/// the same nodes, of the same kind and on the same controls (every cell its own class
-/// when the layout has no kinds).
+/// the same nodes, of the same kind and on the same shared controls (a control that drives
+/// one cell alone is part of its kind, see [`Layout::cell_kind`]); every cell its own class
+/// when the layout has no kinds. Each class is tried once, so an array of n parallel cells
+/// with a control each is one class, not n.
 fn classes(layout: &Layout) -> Vec<usize> {
     let n = layout.cells();
     let mut class: Vec<usize> = (0..n).collect();
     if layout.cell_kind.len() == n {
         let mut controls: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (v, cs) in layout.control_cells.iter().enumerate() {
+            if cs.len() < 2 {
+                continue;
+            }
             for &c in cs {
                 controls[c].push(v);
             }
