@@ -12,9 +12,11 @@
 //! Everything is deterministic for a seed: the generator is a splitmix64 stream.
 //!
 //! [`fmi`] runs random FMI 2.0 call sequences on the FMUs of generated models, checked
-//! against the standard's state tables.
+//! against the standard's state tables; [`nested`] generates macro-cells nested to random
+//! widths and depths, which the expansion limit must refuse or let through.
 
 pub mod fmi;
+pub mod nested;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -379,7 +381,7 @@ pub struct Finding {
     pub input: String,
 }
 
-fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
+pub(crate) fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
     p.downcast_ref::<String>()
         .cloned()
         .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
