@@ -11,6 +11,7 @@ use cellarray::start::{start_state, LimitWatch, Posture, StateValue};
 use cellarray::{Model, SparseModel};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
+use cellc::diagnostics::number;
 
 use cellarray::method::{MethodError, MethodName, MethodRequest, MAX_STEPS};
 
@@ -346,9 +347,25 @@ fn method(args: &SimulateArgs) -> Result<Method, Failure> {
 fn method_error(e: MethodError, t_end: f64) -> Failure {
     match e {
         MethodError::BadTEnd => {
-            eprintln!("error: --t-end must be a positive time, not {t_end}")
+            eprintln!(
+                "error: --t-end must be a positive time, not {}",
+                number(t_end)
+            )
         }
-        MethodError::BadDt { dt } => eprintln!("error: --dt must be a positive step, not {dt}"),
+        MethodError::BadDt { dt } => {
+            eprintln!("error: --dt must be a positive step, not {}", number(dt))
+        }
+        MethodError::StepLongerThanRun { dt } => {
+            eprintln!(
+                "error: --dt {} is longer than the whole run (--t-end {})",
+                number(dt),
+                number(t_end)
+            );
+            eprintln!(
+                "  = help: give a step shorter than --t-end, e.g. --dt {}",
+                number(t_end / 1000.0)
+            );
+        }
         MethodError::TolerancesIgnored { method } => {
             eprintln!(
                 "error: --rtol and --atol set dopri5's tolerances; --method {} takes a fixed \
@@ -377,7 +394,8 @@ fn method_error(e: MethodError, t_end: f64) -> Failure {
         MethodError::DelayTooShort { tau, steps } => {
             eprintln!(
                 "error: the shortest delay time is {tau:e} s, and dopri5 keeps its steps below \
-                 a hundredth of it: {steps:.1e} steps to --t-end {t_end}"
+                 a hundredth of it: {steps:.1e} steps to --t-end {}",
+                number(t_end)
             );
             eprintln!("  = help: use a fixed step (--method rk4 --dt …), or a longer delay time");
         }
@@ -544,8 +562,9 @@ fn report(
     match e {
         SimError::Diverged { t, state, value } => {
             eprintln!(
-                "error: the simulation diverged at t = {t:.6e} s: state `{}` became {value}",
-                rt.state_names()[*state]
+                "error: the simulation diverged at t = {t:.6e} s: state `{}` became {}",
+                rt.state_names()[*state],
+                number(*value)
             );
             eprintln!("  = help: try a smaller --dt (or tighter --rtol with dopri5), or the implicit --method trapezoid (stiff springs between light masses need it)");
         }

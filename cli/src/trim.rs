@@ -150,7 +150,10 @@ fn request_error(e: RequestError, args: &TrimArgs, req: &TrimRequest, ss: &State
         RequestError::NoFree => {
             "no free inputs: name the inputs the solve may choose with --free".to_string()
         }
-        RequestError::BadUDes => "--u-des must be a finite number".to_string(),
+        RequestError::BadUDes => {
+            "--u-des must be a finite number near the bounds (its squared distance to them must be finite)"
+                .to_string()
+        }
         RequestError::UnknownInput { k } => format!(
             "--input `{}`: {model} has no input `{}` (its inputs: {})",
             args.input[k],

@@ -31,4 +31,4 @@ pub use steady::SteadyError;
 pub use symbols::{Local, LocalSymbols};
 pub use tape::{Op, Tape, TapeJacobian};
 pub use union_find::UnionFind;
-pub use words::{agree, plural, suggest};
+pub use words::{agree, number, plural, suggest};

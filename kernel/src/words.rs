@@ -2,6 +2,18 @@
 //! cells"; "has"/"have") and the "did you mean" of a misspelt name. One definition, so that
 //! compiler, runtime and CLI messages read alike.
 
+/// A number for a message: the shortest text that reads back as the same `f64`, in plain
+/// form for magnitudes from 1e-5 to below 1e16 (`0.25`, `1420`), in exponent form beyond
+/// (`1e308`, `1e-320`, `4.9e-324`), and `NaN`, `inf`, `-inf`. One formatter, so that no
+/// message prints a number with hundreds of digits.
+pub fn number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-5..1e16).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
 /// `"s"` unless `n` is 1: the ending of a counted noun in a message ("1 cell", "2 cells").
 pub fn plural(n: usize) -> &'static str {
     agree(n, "", "s")
@@ -61,5 +73,32 @@ mod tests {
         assert_eq!(format!("2 cell{}", plural(2)), "2 cells");
         assert_eq!(agree(1, "has", "have"), "has");
         assert_eq!(agree(3, "has", "have"), "have");
+    }
+}
+
+#[cfg(test)]
+mod number_tests {
+    use super::number;
+
+    #[test]
+    fn numbers_are_short_and_read_back() {
+        for (v, text) in [
+            (0.0, "0"),
+            (0.25, "0.25"),
+            (1420.0, "1420"),
+            (-2.5e-3, "-0.0025"),
+            (1e308, "1e308"),
+            (1e-320, "1e-320"),
+            (4.9e-324, "5e-324"),
+            (1.2345678901234567e20, "1.2345678901234567e20"),
+            (f64::NAN, "NaN"),
+            (f64::NEG_INFINITY, "-inf"),
+        ] {
+            assert_eq!(number(v), text);
+            if v.is_finite() {
+                assert_eq!(number(v).parse::<f64>().unwrap(), v);
+            }
+        }
+        assert!(number(f64::MAX).len() < 30);
     }
 }

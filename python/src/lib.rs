@@ -157,6 +157,9 @@ fn method_error(e: MethodError, req: &MethodRequest) -> PyErr {
     PyValueError::new_err(match e {
         MethodError::BadTEnd => format!("t_end must be a positive time, not {t_end}"),
         MethodError::BadDt { dt } => format!("dt must be a positive step, not {dt}"),
+        MethodError::StepLongerThanRun { dt } => {
+            format!("dt = {dt:e} is longer than the whole run (t_end = {t_end:e})")
+        }
         MethodError::TolerancesIgnored { method } => format!(
             "rtol and atol set dopri5's tolerances; method='{}' takes a fixed step dt and \
              would ignore them",

@@ -54,6 +54,8 @@ pub enum MethodError {
     BadTEnd,
     /// The step is not a positive finite number.
     BadDt { dt: f64 },
+    /// The step (or dopri5's output interval) is longer than the whole run.
+    StepLongerThanRun { dt: f64 },
     /// Tolerances given to a fixed-step method, which would ignore them.
     TolerancesIgnored { method: MethodName },
     /// A fixed-step method without a step.
@@ -78,6 +80,9 @@ impl MethodRequest {
         }
         if let Some(dt) = self.dt.filter(|dt| !(*dt > 0.0 && dt.is_finite())) {
             return Err(MethodError::BadDt { dt });
+        }
+        if let Some(dt) = self.dt.filter(|&dt| dt > self.t_end) {
+            return Err(MethodError::StepLongerThanRun { dt });
         }
         let tolerances = self.rtol.is_some() || self.atol.is_some();
         let name = self.name.unwrap_or(if self.dt.is_some() && !tolerances {

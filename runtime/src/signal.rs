@@ -205,7 +205,7 @@ impl Signal {
             return Err(err("empty signal".into(), 0));
         }
         if let Ok(v) = s.parse::<f64>() {
-            return finite(v, lead).map(Signal::Const);
+            return literal(s, v, lead).map(Signal::Const);
         }
         Call::split(s, lead)?.build()
     }
@@ -261,7 +261,7 @@ impl<'a> Call<'a> {
         let t = a.trim();
         let at = at + (a.len() - a.trim_start().len());
         match t.parse::<f64>() {
-            Ok(v) => finite(v, at),
+            Ok(v) => literal(t, v, at),
             Err(_) => Err(err(format!("`{t}` is not a number"), at)),
         }
     }
@@ -471,6 +471,21 @@ impl<'a> Call<'a> {
             },
         )
     }
+}
+
+/// The number `text` reads as (`v`), refused when it is not finite or when the text is not
+/// zero but the number is (`1e-400` underflows to 0: beyond the smallest `f64`, 4.9e-324).
+fn literal(text: &str, v: f64, at: usize) -> Result<f64, SignalError> {
+    let mantissa = text.split(['e', 'E']).next().unwrap_or("");
+    if v == 0.0 && mantissa.bytes().any(|b| (b'1'..=b'9').contains(&b)) {
+        return Err(err(
+            format!(
+                "`{text}` underflows to 0: the smallest positive number is about 4.9e-324; write 0 if that is meant"
+            ),
+            at,
+        ));
+    }
+    finite(v, at)
 }
 
 fn finite(v: f64, at: usize) -> Result<f64, SignalError> {

@@ -62,7 +62,7 @@ pub struct Diagnostic {
 }
 
 /// Counted words for messages ("1 cell", "2 cells"), shared with the runtime and the CLI.
-pub use cellarray_kernel::{agree, plural};
+pub use cellarray_kernel::{agree, number, plural};
 
 impl Diagnostic {
     pub fn error(code: &'static str, message: impl Into<String>) -> Diagnostic {

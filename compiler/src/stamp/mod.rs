@@ -823,13 +823,9 @@ fn params_read(ct: &crate::ir::CellType, e: &crate::ir::Expr) -> Vec<usize> {
     params
 }
 
-/// A param value for a message: `0`, or in exponent form (`1e-320`, `4.406874e-317`).
+/// A param value for a message (the one formatter of messages).
 fn short(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else {
-        format!("{v:e}")
-    }
+    crate::diagnostics::number(v)
 }
 
 /// A located error for equation `eq` of `ct` (its params `values` as this cell has them):

@@ -51,7 +51,7 @@ pub enum RequestError {
     NoMatch { k: usize },
     /// No free inputs.
     NoFree,
-    /// `u_des` is not finite.
+    /// `u_des` is not finite, or so far from the bounds that the objective overflows.
     BadUDes,
     /// `inputs[k]` is not an input of the model.
     UnknownInput { k: usize },
@@ -94,7 +94,9 @@ impl TrimRequest {
         if free.is_empty() {
             return Err(RequestError::NoFree);
         }
-        if !self.u_des.is_finite() {
+        // the objective sums (u - u_des)^2 over the inputs: it must not overflow
+        let far = (self.u_des - lo).abs().max((self.u_des - hi).abs());
+        if !(far * far * free.len() as f64).is_finite() {
             return Err(RequestError::BadUDes);
         }
         let mut u = vec![0.0; ss.inputs.len()];

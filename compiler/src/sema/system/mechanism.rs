@@ -9,7 +9,7 @@
 
 use super::{Checker, What, GROUND};
 use crate::ast::{self, ExprKind, JointKind, MechSetting, SystemStmt};
-use crate::diagnostics::{Diagnostic, Span};
+use crate::diagnostics::{number, Diagnostic, Span};
 use crate::ir::{self, Element, Expr, MVar, Named, NodeKind, OutputKind, Var};
 use crate::sema::cell::{lower, Names};
 use crate::sema::params::Scope;
@@ -285,7 +285,10 @@ impl<'a> Checker<'a> {
                     Diagnostic::error(
                         "E0259",
                         format!(
-                            "coordinate `{n}` starts at {init_v}, outside its limits [{a}, {b}]"
+                            "coordinate `{n}` starts at {}, outside its limits [{}, {}]",
+                            number(init_v),
+                            number(a),
+                            number(b)
                         ),
                     )
                     .at(init.span, "initial value outside the limits")
