@@ -1,8 +1,9 @@
 //! How `cellc analyze` (and `report`, which runs it) scales: the whole analysis of n cells
 //! in parallel, each with its own control (the case that was quadratic: every cell was its
 //! own class of the break search, and the MCLU took one augmenting path per cell), and of
-//! the benchmarks' array (layers of ten in parallel, in series, a control per cell), for
-//! n = 1,000, 10,000 and 100,000; against, in the same run, what any analysis must do once:
+//! the benchmarks' array (layers of ten in parallel, in series, a control per cell: n/10
+//! classes), for n = 1,000, 10,000 and 100,000 (the layers to 10,000); against, in the same
+//! run, what any analysis must do once:
 //! stamp the array and solve its static force function. Their ratio staying flat over n is
 //! the near-linear scaling.
 //!
@@ -39,11 +40,21 @@ fn force_function(m: &cellc::ir::Module) -> f64 {
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("analyze_scaling");
     g.sample_size(10);
-    for (shape, source) in [
-        ("parallel", parallel as fn(usize) -> String),
-        ("layers", |n| testkit::bench_model::source(n, "")),
+    // the layered array's break search tries one cell per layer (a class each), each try
+    // a static solve of the rest: n/10 · O(n); 100,000 cells would take minutes a run
+    for (shape, source, sizes) in [
+        (
+            "parallel",
+            parallel as fn(usize) -> String,
+            &[1_000usize, 10_000, 100_000][..],
+        ),
+        (
+            "layers",
+            |n| testkit::bench_model::source(n, ""),
+            &[1_000, 3_000, 10_000][..],
+        ),
     ] {
-        for n in [1_000usize, 10_000, 100_000] {
+        for &n in sizes {
             let m = module(&source(n));
             g.bench_with_input(
                 BenchmarkId::new(format!("{shape}/stamp_and_solve"), n),

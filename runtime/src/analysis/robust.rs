@@ -82,7 +82,14 @@ where
                 sensitivity: vec![0.0; nc],
             });
         };
-        if let Some(l) = cache.get(&sub.cells) {
+        // keyed by the cells gone (broken or left dangling): the same sub-array, and few
+        // cells a key, where the surviving ones would be nearly all of a large array each
+        let mut kept = vec![false; n];
+        for &c in &sub.cells {
+            kept[c] = true;
+        }
+        let gone: Vec<usize> = (0..n).filter(|&c| !kept[c]).collect();
+        if let Some(l) = cache.get(&gone) {
             return Ok(l.clone());
         }
         let ff = force_of(&sub)?;
@@ -91,7 +98,7 @@ where
             stiffness: ff.tension[1],
             sensitivity: ff.tension_controls().to_vec(),
         };
-        cache.insert(sub.cells, l.clone());
+        cache.insert(gone, l.clone());
         Ok(l)
     };
     // classes of interchangeable cells (see `Layout::cell_kind`); a search tries one of each
