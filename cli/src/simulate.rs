@@ -12,6 +12,7 @@ use cellarray::start::{start_state, LimitWatch, Posture, StateValue};
 use cellarray::{Model, SparseModel};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
+use cellc::diagnostics::number;
 
 use cellarray::method::{MethodError, MethodName, MethodRequest, MAX_STEPS};
 
@@ -201,7 +202,24 @@ pub fn run(args: SimulateArgs) -> Outcome {
         return Err(Failure::User);
     }
     if let Err(e) = result {
-        report(&e, &rt);
+        report(
+            &e,
+            &rt,
+            &|d| {
+                let shown = args.file.display().to_string();
+                eprint!(
+                    "{}",
+                    cellc::driver::located_failure(
+                        &compiled.sources,
+                        &d,
+                        &shown,
+                        &args.model,
+                        crate::common::color()
+                    )
+                );
+            },
+            &compiled.module,
+        );
         out.abandon();
         return Err(Failure::User);
     }
@@ -330,9 +348,25 @@ fn method(args: &SimulateArgs) -> Result<Method, Failure> {
 fn method_error(e: MethodError, t_end: f64) -> Failure {
     match e {
         MethodError::BadTEnd => {
-            eprintln!("error: --t-end must be a positive time, not {t_end}")
+            eprintln!(
+                "error: --t-end must be a positive time, not {}",
+                number(t_end)
+            )
         }
-        MethodError::BadDt { dt } => eprintln!("error: --dt must be a positive step, not {dt}"),
+        MethodError::BadDt { dt } => {
+            eprintln!("error: --dt must be a positive step, not {}", number(dt))
+        }
+        MethodError::StepLongerThanRun { dt } => {
+            eprintln!(
+                "error: --dt {} is longer than the whole run (--t-end {})",
+                number(dt),
+                number(t_end)
+            );
+            eprintln!(
+                "  = help: give a step shorter than --t-end, e.g. --dt {}",
+                number(t_end / 1000.0)
+            );
+        }
         MethodError::TolerancesIgnored { method } => {
             eprintln!(
                 "error: --rtol and --atol set dopri5's tolerances; --method {} takes a fixed \
@@ -361,7 +395,8 @@ fn method_error(e: MethodError, t_end: f64) -> Failure {
         MethodError::DelayTooShort { tau, steps } => {
             eprintln!(
                 "error: the shortest delay time is {tau:e} s, and dopri5 keeps its steps below \
-                 a hundredth of it: {steps:.1e} steps to --t-end {t_end}"
+                 a hundredth of it: {steps:.1e} steps to --t-end {}",
+                number(t_end)
             );
             eprintln!("  = help: use a fixed step (--method rk4 --dt …), or a longer delay time");
         }
@@ -517,13 +552,20 @@ fn progress_bar() -> indicatif::ProgressBar {
     }
 }
 
-/// Why the run failed, with a hint in terms of this command's flags.
-fn report(e: &SimError, rt: &SparseModel) {
+/// Why the run failed, with a hint in terms of this command's flags; an equation that
+/// cannot be evaluated is shown at its place in `module` through `located`.
+fn report(
+    e: &SimError,
+    rt: &SparseModel,
+    located: &dyn Fn(cellc::diagnostics::Diagnostic),
+    module: &cellc::ir::Module,
+) {
     match e {
         SimError::Diverged { t, state, value } => {
             eprintln!(
-                "error: the simulation diverged at t = {t:.6e} s: state `{}` became {value}",
-                rt.state_names()[*state]
+                "error: the simulation diverged at t = {t:.6e} s: state `{}` became {}",
+                rt.state_names()[*state],
+                number(*value)
             );
             eprintln!("  = help: try a smaller --dt (or tighter --rtol with dopri5), or the implicit --method trapezoid (stiff springs between light masses need it)");
         }
@@ -536,11 +578,24 @@ fn report(e: &SimError, rt: &SparseModel) {
             );
         }
         SimError::Domain { t, cell, equation } => {
-            eprintln!(
-                "error: at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
+            let message = format!(
+                "at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
                  square root or logarithm of a negative number, a division by zero, …)"
             );
-            eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
+            let help = "guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state";
+            match cellc::stamp::run_failure(
+                module,
+                cell,
+                equation,
+                message.clone(),
+                "not a finite number here",
+            ) {
+                Some(d) => located(d.help(help)),
+                None => {
+                    eprintln!("error: {message}");
+                    eprintln!("  = help: {help}");
+                }
+            }
         }
         SimError::StepTooSmall { t, blow_up } => {
             eprintln!("error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level");

@@ -318,7 +318,8 @@ pub fn run(n: usize, start: u128, end: u128, args: SweepArgs) -> Outcome {
         eprintln!("error: --where on the distance needs --near A (the array it is measured to)");
         return Err(Failure::User);
     }
-    let total = (end - start) as u64;
+    // `enumerate` refuses more than u64::MAX (check_countable)
+    let total = u64::try_from(end - start).unwrap_or(u64::MAX);
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(total)
     } else {

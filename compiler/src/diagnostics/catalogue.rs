@@ -320,6 +320,22 @@ static CATALOGUE: &[Entry] = &[
          array arm { cell = C; mass = 1; fingerprint = [# | 1 ; 1 | #]; }\n\
          array Arm { cell = C; mass = 1; fingerprint = [# | 1 ; 1 | #]; }",
     ),
+    entry(
+        "E0130",
+        "an array or system that expands to too many cells and masses",
+        "An array or system stands for more cells and masses than the limit (a million by \
+         default) once every macro-cell is expanded into its system: ten macro-cells of ten \
+         macro-cells of … stand for 10^k cells in a few lines. The error points at the use \
+         that passes the limit; the items that use a refused one are not reported again. Use \
+         fewer or smaller cells, or, if the machine has the memory (about a gigabyte per \
+         million), raise the limit: `cellc --max-cells N` or the environment variable \
+         `CELLC_MAX_CELLS`, `CompileOptions::max_cells` in the library.",
+        "cell C { force = xR - xL; }\n\
+         array A { cell = C; mass = 1; fingerprint = [# | FFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFF ; 1000 | #]; }\n\
+         system S { node l port; node m mass 1; node r port; element a = A between l m; element k = Spring between m r; }\n\
+         cell M = system S;\n\
+         array B { cell = M; mass = 1; fingerprint = [# | FFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFF ; 1000 | #]; }",
+    ),
     // ---------------------------------------------------------------- arrays
     entry(
         "E0201",
@@ -836,6 +852,21 @@ static CATALOGUE: &[Entry] = &[
         "cell RC { param b = 4.9e-324; state c = 0.0; force = c; der(c) = (vR - c)/b; }\n\
          array A { cell = RC; mass = 1.0; fingerprint = [# | 1 ; 1 | #]; }",
     ),
+    Entry {
+        code: "E0272",
+        title: "an equation that cannot be evaluated during a run",
+        explanation: "During a simulation an equation of a cell gave a value that is not a \
+                      number (a square root or logarithm of a negative number, a division by \
+                      zero) at a time and state the initial state did not reach. The error \
+                      points at the equation and gives the time. Guard the expression \
+                      (`sqrt(max(x, 0))`, `if(…)`), or check the params and the initial \
+                      state.",
+        example: None,
+        raised_by: Some(
+            "`cellc simulate` on a model whose equation fails later in the run, e.g. \
+             `der(w) = -w + sqrt(0.001 - t);` simulated past t = 0.001 s",
+        ),
+    },
     // ---------------------------------------------------------------- fingerprints
     entry(
         "E0300",
@@ -893,6 +924,37 @@ static CATALOGUE: &[Entry] = &[
          point o on ground at (0, 0.1); point v on ground at (0.02, 0.0);\n\
          point i on upper at (0, -0.2); path p = o, v wraps upper, i; }",
     ),
+    // ---------------------------------------------------------------- analysis
+    Entry {
+        code: "E0501",
+        title: "a model the static analysis does not take",
+        explanation: "`analyze` takes an array or a two-port system (two `port` nodes, no \
+                      `input` node) whose cells are affine: a nonlinear cell (the error \
+                      points at its cell type), a system with another number of ports or an \
+                      input node (at the system) has no static force function to compute. \
+                      Simulate a nonlinear model to steady state instead, or give the system \
+                      exactly two ports.",
+        example: None,
+        raised_by: Some(
+            "`cellc analyze` on an array of nonlinear cells or on a system that is not a \
+             two-port",
+        ),
+    },
+    Entry {
+        code: "E0502",
+        title: "a model whose static analysis has no answer",
+        explanation: "The static analysis of the model (at its name) has no answer: its \
+                      end-to-end stiffness is zero (the free displacement is unbounded), its \
+                      matrix A is singular (a mass joined to neither end, cells without \
+                      stiffness), its ends are not joined by cells, or no control input moves \
+                      the tension (nothing to normalise by). Add stiffness between the ends, \
+                      or an input to the cells.",
+        example: None,
+        raised_by: Some(
+            "`cellc analyze` on an array of force-only cells (zero stiffness) or of \
+             cells without an input (no maximum force)",
+        ),
+    },
     // ---------------------------------------------------------------- warnings
     entry(
         "W0201",
@@ -910,5 +972,17 @@ static CATALOGUE: &[Entry] = &[
          stays 0. Add them to a group, or ignore the warning if that is meant.",
         "cell C { input u; force = u; }\narray A { cell = C; mass = 1; \
          fingerprint = [# | 3 ; 2 | #]; group g = [1]; }",
+    ),
+    entry(
+        "W0203",
+        "a path (or a segment of one) of zero length",
+        "Two consecutive points of a path are at one place at every posture: the same point \
+         twice, or points fixed at one spot of one frame (a point at a revolute link's origin \
+         is at its joint). That segment adds nothing to the path's length and has no \
+         direction, so the force along it acts nowhere; a path of two such points has no \
+         length at all. Drop the repeated point or move one of the two.",
+        "system S { coord q = 0.5; link l revolute q { length = 0.3; com = 0.15; mass = 1; inertia = 0.01; }\n\
+         point a on ground at (0.1, 0); point b on l at (0, -0.2);\n\
+         path p = a, b, b; element s = Spring along p ref 0.1; }",
     ),
 ];
