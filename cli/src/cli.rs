@@ -16,6 +16,11 @@ use crate::common::Outcome;
 pub struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The most cells and masses a model may expand to, every macro-cell expanded (default
+    /// 1000000, or the environment variable CELLC_MAX_CELLS): a larger model is refused
+    /// (E0130) before it is expanded.
+    #[arg(long, global = true, value_name = "N")]
+    max_cells: Option<u64>,
 }
 
 #[derive(Subcommand)]
@@ -44,6 +49,9 @@ enum Command {
     /// Print the mirror image of an array (turned end for end).
     #[command(after_help = crate::explore::MIRROR_HELP)]
     Mirror(crate::explore::MirrorArgs),
+    /// How alike two arrays are: the thesis's distance, the common root and the steps to each.
+    #[command(after_help = crate::similarity::HELP)]
+    Similarity(crate::similarity::SimilarityArgs),
     /// Linearise a model at an operating point: A, B, C, D as `cellc matrices` prints them.
     #[command(after_help = crate::linearize::HELP)]
     Linearize(crate::linearize::LinearizeArgs),
@@ -74,6 +82,7 @@ enum Command {
 }
 
 pub fn run(cli: Cli) -> Outcome {
+    crate::common::set_max_cells(cli.max_cells)?;
     match cli.command {
         Command::Check(args) => crate::check::run(args),
         Command::Simulate(args) => crate::simulate::run(args),
@@ -83,6 +92,7 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Enumerate(args) => crate::explore::enumerate(args),
         Command::Same(args) => crate::explore::same(args),
         Command::Mirror(args) => crate::explore::mirror(args),
+        Command::Similarity(args) => crate::similarity::run(args),
         Command::Analyze(args) => crate::analyze::run(args),
         Command::Mc(args) => crate::mc::run(args),
         Command::Linearize(args) => crate::linearize::run(args),

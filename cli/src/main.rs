@@ -36,6 +36,7 @@ mod moment_arms;
 mod output;
 mod plot_design;
 mod report;
+mod similarity;
 mod simulate;
 mod stdio;
 mod sweep;

@@ -11,7 +11,7 @@ use cellarray_kernel::files::FileId;
 use cellarray_kernel::StateSpace;
 
 use crate::codegen::{self, Options};
-use crate::diagnostics::{Diagnostic, SourceMap};
+use crate::diagnostics::{Diagnostic, Located, SourceMap};
 use crate::ir::Module;
 use crate::stamp::StampError;
 use crate::topology::Fingerprint;
@@ -81,6 +81,31 @@ impl Compilation {
                 format!("{}{}\n", self.render(color), summary(shown, *count))
             }
             EmitError::Stamp(e) => stamp_failure(&self.sources, e, shown, model, color),
+        }
+    }
+
+    /// The diagnostics behind a failure of [`load`] or [`emit`], located ([`Located`]):
+    /// every diagnostic of the source (warnings too) for errors in it; the stamping error's
+    /// one diagnostic, or its message with no place, for a model that cannot be stamped.
+    pub fn failure_diagnostics(&self, e: &EmitError) -> Vec<Located> {
+        match e {
+            EmitError::Source { .. } => self
+                .diagnostics
+                .iter()
+                .map(|d| self.sources.locate(d))
+                .collect(),
+            EmitError::Stamp(e) => match e.diagnostic.as_deref() {
+                Some(d) => vec![self.sources.locate(d)],
+                None => vec![Located {
+                    severity: crate::diagnostics::Severity::Error,
+                    code: None,
+                    message: e.message.clone(),
+                    file: None,
+                    line: None,
+                    column: None,
+                    notes: Vec::new(),
+                }],
+            },
         }
     }
 
@@ -174,34 +199,70 @@ pub fn stamp_failure(
     color: bool,
 ) -> String {
     match e.diagnostic.as_deref() {
-        Some(d) => format!(
-            "{}error: {shown} has 1 error (in model `{model}`)\n",
-            sources.render(std::slice::from_ref(d), color)
-        ),
+        Some(d) => located_failure(sources, d, shown, model, color),
         None => format!("error: {shown}: {e}\n"),
     }
+}
+
+/// A located diagnostic about model `model` (a stamping, analysis or run failure) and
+/// `error: FILE has 1 error (in model `M`)`. Ends with a newline.
+pub fn located_failure(
+    sources: &SourceMap,
+    d: &Diagnostic,
+    shown: &str,
+    model: &str,
+    color: bool,
+) -> String {
+    format!(
+        "{}error: {shown} has 1 error (in model `{model}`)\n",
+        sources.render(std::slice::from_ref(d), color)
+    )
 }
 
 /// Compile and stamp model `model`: what every command on one model starts from. The
 /// compilation comes back either way, for its diagnostics (warnings too) and the sources
 /// they point into.
 pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, EmitError>) {
-    let c = match input {
-        Input::File(path) => compile_file(path),
+    load_with(input, model, &CompileOptions::default())
+}
+
+/// [`load`] with compile options other than the defaults.
+pub fn load_with(
+    input: Input<'_>,
+    model: &str,
+    compile: &CompileOptions,
+) -> (Compilation, Result<StateSpace, EmitError>) {
+    let c = compile_with(input, compile);
+    let result = stamp_compiled(&c, model);
+    (c, result)
+}
+
+/// Compile `input` (a file, or text already read) with its imports.
+pub fn compile(input: Input<'_>) -> Compilation {
+    compile_with(input, &CompileOptions::default())
+}
+
+/// [`compile`] with compile options other than the defaults.
+pub fn compile_with(input: Input<'_>, compile: &CompileOptions) -> Compilation {
+    match input {
+        Input::File(path) => compile_file_with(path, compile),
         Input::Text {
             name,
             text,
             dir,
             path,
-        } => compile_str_in(name, text, dir, path),
-    };
-    let result = match &c.module {
+        } => compile_str_in_with(name, text, dir, path, compile),
+    }
+}
+
+/// Stamp model `model` of a compilation ([`load`]'s second half).
+pub fn stamp_compiled(c: &Compilation, model: &str) -> Result<StateSpace, EmitError> {
+    match &c.module {
         Some(m) if !c.has_errors() => crate::stamp::stamp(m, model).map_err(EmitError::Stamp),
         _ => Err(EmitError::Source {
             count: c.errors().count(),
         }),
-    };
-    (c, result)
+    }
 }
 
 /// Compile, stamp model `model` and write it with `target`'s generator: what `cellc emit`
@@ -213,7 +274,18 @@ pub fn emit(
     target: Target<'_>,
     opts: &Options,
 ) -> (Compilation, Result<Emitted, EmitError>) {
-    let (c, result) = load(input, model);
+    emit_with(input, model, target, opts, &CompileOptions::default())
+}
+
+/// [`emit`] with compile options other than the defaults.
+pub fn emit_with(
+    input: Input<'_>,
+    model: &str,
+    target: Target<'_>,
+    opts: &Options,
+    compile: &CompileOptions,
+) -> (Compilation, Result<Emitted, EmitError>) {
+    let (c, result) = load_with(input, model, compile);
     let result = result.map(|ss| Emitted {
         generated: generate(&ss, target, opts),
         state_space: ss,
@@ -270,9 +342,37 @@ pub fn compile_str(name: &str, text: &str) -> Compilation {
     compile_str_in(name, text, Path::new("."), None)
 }
 
+/// How a file is compiled: the limits that keep a small file from standing for a model
+/// too large for memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CompileOptions {
+    /// The most cells and masses an array or system may expand to, every macro-cell
+    /// expanded (E0130); [`crate::sema::size::MAX_CELLS`] by default.
+    pub max_cells: u64,
+}
+
+impl Default for CompileOptions {
+    fn default() -> Self {
+        CompileOptions {
+            max_cells: crate::sema::size::MAX_CELLS,
+        }
+    }
+}
+
 /// Compile model text whose imports are relative to `dir`; `path` is the file the text
 /// came from, if any (so that importing it again is a no-op).
 pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -> Compilation {
+    compile_str_in_with(name, text, dir, path, &CompileOptions::default())
+}
+
+/// [`compile_str_in`] with options other than the defaults.
+pub fn compile_str_in_with(
+    name: &str,
+    text: &str,
+    dir: &Path,
+    path: Option<&Path>,
+    opts: &CompileOptions,
+) -> Compilation {
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let (mut ast, mut diagnostics) = crate::syntax::parse_file(file, text);
@@ -297,7 +397,7 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     ast.items = imported;
     let prelude_file = sources.add("<prelude>", crate::sema::PRELUDE);
     let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
-    let (module, mut more) = crate::sema::check(&ast, &prelude);
+    let (module, mut more) = crate::sema::check(&ast, &prelude, opts.max_cells);
     diagnostics.append(&mut more);
     diagnostics.extend(generated_names(&module));
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
@@ -422,12 +522,17 @@ fn import(
 /// Compile a model file from disk. A file that cannot be read is an error diagnostic.
 /// Its imports are relative to its directory.
 pub fn compile_file(path: &Path) -> Compilation {
+    compile_file_with(path, &CompileOptions::default())
+}
+
+/// [`compile_file`] with options other than the defaults.
+pub fn compile_file_with(path: &Path, opts: &CompileOptions) -> Compilation {
     let shown = path.display().to_string();
     match read_source(path) {
         Ok(bytes) => match String::from_utf8(bytes) {
             Ok(text) => {
                 let dir = path.parent().unwrap_or(Path::new("."));
-                compile_str_in(&shown, &text, dir, Some(path))
+                compile_str_in_with(&shown, &text, dir, Some(path), opts)
             }
             Err(e) => {
                 let (lossy, (message, at)) = not_utf8(&shown, e);

@@ -11,13 +11,19 @@
 //!
 //! Everything is deterministic for a seed: the generator is a splitmix64 stream.
 //!
-//! [`cli_io`] fuzzes the `cellc` binary's files and standard streams (devices, pipes and
-//! symlinks as outputs, devices and pipes as inputs, closed and full stdout/stderr); its
-//! bounded run is in the CLI's tests (`cli/tests/fuzz_io.rs`), where the binary is built.
+//! [`fmi`] runs random FMI 2.0 call sequences on the FMUs of generated models, checked
+//! against the standard's state tables; [`nested`] generates macro-cells nested to random
+//! widths and depths, which the expansion limit must refuse or let through; [`cli_io`]
+//! fuzzes the `cellc` binary's files and standard streams (devices, pipes and symlinks as
+//! outputs, devices and pipes as inputs, closed and full stdout/stderr), its bounded run in
+//! the CLI's tests (`cli/tests/fuzz_io.rs`), where the binary is built.
+
 #![allow(clippy::disallowed_methods)] // the fuzzer's own corpus and scratch crates
 
 #[cfg(unix)]
 pub mod cli_io;
+pub mod fmi;
+pub mod nested;
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -382,7 +388,7 @@ pub struct Finding {
     pub input: String,
 }
 
-fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
+pub(crate) fn panic_text(p: Box<dyn std::any::Any + Send>) -> String {
     p.downcast_ref::<String>()
         .cloned()
         .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))

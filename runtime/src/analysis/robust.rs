@@ -82,7 +82,14 @@ where
                 sensitivity: vec![0.0; nc],
             });
         };
-        if let Some(l) = cache.get(&sub.cells) {
+        // keyed by the cells gone (broken or left dangling): the same sub-array, and few
+        // cells a key, where the surviving ones would be nearly all of a large array each
+        let mut kept = vec![false; n];
+        for &c in &sub.cells {
+            kept[c] = true;
+        }
+        let gone: Vec<usize> = (0..n).filter(|&c| !kept[c]).collect();
+        if let Some(l) = cache.get(&gone) {
             return Ok(l.clone());
         }
         let ff = force_of(&sub)?;
@@ -91,7 +98,7 @@ where
             stiffness: ff.tension[1],
             sensitivity: ff.tension_controls().to_vec(),
         };
-        cache.insert(sub.cells, l.clone());
+        cache.insert(gone, l.clone());
         Ok(l)
     };
     // classes of interchangeable cells (see `Layout::cell_kind`); a search tries one of each
@@ -163,14 +170,19 @@ where
 }
 
 /// Each cell's class of interchangeable cells, as the class's first cell: cells between
-/// the same nodes, of the same kind and on the same controls (every cell its own class
-/// when the layout has no kinds).
+/// the same nodes, of the same kind and on the same shared controls (a control that drives
+/// one cell alone is part of its kind, see [`Layout::cell_kind`]); every cell its own class
+/// when the layout has no kinds. Each class is tried once, so an array of n parallel cells
+/// with a control each is one class, not n.
 fn classes(layout: &Layout) -> Vec<usize> {
     let n = layout.cells();
     let mut class: Vec<usize> = (0..n).collect();
     if layout.cell_kind.len() == n {
         let mut controls: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (v, cs) in layout.control_cells.iter().enumerate() {
+            if cs.len() < 2 {
+                continue;
+            }
             for &c in cs {
                 controls[c].push(v);
             }
