@@ -68,6 +68,9 @@ enum Command {
     /// An equilibrium posture: the inputs nearest a desired level that hold it at rest.
     #[command(after_help = crate::trim::HELP)]
     Trim(crate::trim::TrimArgs),
+    /// Rewrite model files in the canonical layout (`--check`: list the files that would change).
+    #[command(after_help = crate::fmt::HELP)]
+    Fmt(crate::fmt::FmtArgs),
     /// Explain an error code (what it means, how to fix it, a model that raises it).
     #[command(after_help = crate::explain::HELP)]
     Explain(crate::explain::ExplainArgs),
@@ -92,5 +95,6 @@ pub fn run(cli: Cli) -> Outcome {
         Command::PlotDesign(args) => crate::plot_design::run(args),
         Command::Report(args) => crate::report::run(args),
         Command::Explain(args) => crate::explain::run(args),
+        Command::Fmt(args) => crate::fmt::run(args),
     }
 }

@@ -6,9 +6,10 @@ use std::path::Path;
 
 use cellc::topology::Topology;
 
-/// A user error whose message has already been printed.
+/// A failure whose message has already been printed: the user's (exit 1) or a bug (exit 2).
 pub enum Failure {
     User,
+    Internal,
 }
 
 pub type Outcome = Result<(), Failure>;

@@ -12,6 +12,7 @@ mod draw;
 mod emit;
 mod explain;
 mod explore;
+mod fmt;
 mod linearize;
 mod matrices;
 mod mc;
@@ -45,6 +46,7 @@ fn main() -> ExitCode {
     match std::panic::catch_unwind(move || cli::run(cli)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(common::Failure::User)) => ExitCode::from(1),
+        Ok(Err(common::Failure::Internal)) => ExitCode::from(2),
         Err(_) => ExitCode::from(2),
     }
 }

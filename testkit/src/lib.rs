@@ -2,6 +2,7 @@
 //! only, never published. A helper that one crate's tests use stays in that crate's `tests/`
 //! folder instead.
 //!
+//! - [`format`]: the formatter's promises (idempotent, same equations) on one text.
 //! - [`golden`]: the one golden-file harness (compare, show a diff, `UPDATE_GOLDEN=1`
 //!   rewrites).
 //! - [`csv`]: reading the CSV files that `cellc simulate`, SciPy scripts and fmpy write.
@@ -14,4 +15,5 @@ pub mod alloc;
 pub mod arm;
 pub mod bench_model;
 pub mod csv;
+pub mod format;
 pub mod golden;
