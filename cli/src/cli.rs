@@ -71,6 +71,9 @@ enum Command {
     /// Rewrite model files in the canonical layout (`--check`: list the files that would change).
     #[command(after_help = crate::fmt::HELP)]
     Fmt(crate::fmt::FmtArgs),
+    /// A Language Server Protocol server on stdio, for editors (diagnostics, hover, formatting, …).
+    #[command(after_help = crate::lsp::HELP)]
+    Lsp(crate::lsp::LspArgs),
     /// Explain an error code (what it means, how to fix it, a model that raises it).
     #[command(after_help = crate::explain::HELP)]
     Explain(crate::explain::ExplainArgs),
@@ -96,5 +99,6 @@ pub fn run(cli: Cli) -> Outcome {
         Command::Report(args) => crate::report::run(args),
         Command::Explain(args) => crate::explain::run(args),
         Command::Fmt(args) => crate::fmt::run(args),
+        Command::Lsp(args) => crate::lsp::run(args),
     }
 }

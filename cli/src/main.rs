@@ -14,6 +14,7 @@ mod explain;
 mod explore;
 mod fmt;
 mod linearize;
+mod lsp;
 mod matrices;
 mod mc;
 mod moment_arms;

@@ -5,7 +5,7 @@
 //! with [`topology`] holding incidence matrices and fingerprints. Problems at any stage are
 //! [`diagnostics::Diagnostic`]s, rendered in one place. The CLI and the proc macro call the
 //! same entry points in [`driver`]; `cellc emit` and `cellarray!` run the same pipeline,
-//! [`driver::emit`].
+//! [`driver::emit`]. [`ide`] answers an editor's questions (the language server `cellc lsp`).
 //!
 //! Feature `fmu` (on by default): the FMI 2.0 source FMU writer ([`codegen::fmu`]) and the
 //! zip it needs. The `cellarray!` macro builds this crate without it.
@@ -13,6 +13,7 @@
 pub mod codegen;
 pub mod diagnostics;
 pub mod driver;
+pub mod ide;
 pub mod ir;
 pub mod sema;
 pub mod stamp;
