@@ -2,7 +2,7 @@
 //! checked by the engine VS Code uses (`vscode-textmate` with `vscode-oniguruma`, run by
 //! `editors/vscode/test/tokenize.js` under Node.js) on every example and test model:
 //! keywords, numbers, comments and strings get their scopes; and a grammar without its
-//! number rule fails the same check. Without node or the test's node modules (`npm ci` in
+//! number rule fails the same check. Without node or the test's node modules (`npm install` in
 //! `editors/vscode/test`, which `scripts/test` runs) the test is skipped, loudly, unless
 //! `CELLARRAY_REQUIRE_NODE=1` says they must be there.
 
@@ -20,7 +20,7 @@ fn tokenize(files: &[PathBuf], grammar: Option<&Path>) -> Option<Output> {
     let required = std::env::var_os("CELLARRAY_REQUIRE_NODE").is_some_and(|v| v == "1");
     let missing = |why: &str| {
         assert!(!required, "CELLARRAY_REQUIRE_NODE=1 but {why}");
-        eprintln!("SKIPPED: {why}: the TextMate grammar is not checked (run `npm ci` in editors/vscode/test)");
+        eprintln!("SKIPPED: {why}: the TextMate grammar is not checked (run `npm install` in editors/vscode/test)");
         None
     };
     if !test.join("node_modules/vscode-textmate").is_dir() {
