@@ -60,9 +60,18 @@ fn keywords_numbers_comments_and_strings_get_their_scopes() {
         return;
     };
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{out}\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{out}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let counts: serde_json::Value = serde_json::from_str(out.trim()).expect("the counts");
-    for (what, least) in [("keyword", 500), ("number", 500), ("comment", 100), ("string", 1)] {
+    for (what, least) in [
+        ("keyword", 500),
+        ("number", 500),
+        ("comment", 100),
+        ("string", 1),
+    ] {
         let n = counts[what].as_u64().unwrap_or(0);
         assert!(n >= least, "{n} {what} tokens scoped: {counts}");
     }
