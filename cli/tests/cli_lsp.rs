@@ -8,132 +8,13 @@
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;
 
-use std::io::{BufRead, BufReader, Read, Write};
-use std::process::{Child, ChildStdin, Command, Stdio};
-use std::sync::mpsc::{channel, Receiver};
-use std::time::Duration;
+#[path = "support/lsp_client.rs"]
+mod lsp_client;
 
 use cellc_cli::{root, scratch};
+use lsp_client::Client;
 use lsp_types::Url;
 use serde_json::{json, Value};
-
-struct Client {
-    child: Child,
-    stdin: ChildStdin,
-    inbox: Receiver<Value>,
-    next_id: i64,
-}
-
-/// Read `Content-Length` framed messages from the server.
-fn frames(out: impl Read + Send + 'static) -> Receiver<Value> {
-    let (tx, rx) = channel();
-    std::thread::spawn(move || {
-        let mut r = BufReader::new(out);
-        loop {
-            let mut len = 0usize;
-            loop {
-                let mut line = String::new();
-                if r.read_line(&mut line).unwrap_or(0) == 0 {
-                    return;
-                }
-                let line = line.trim_end();
-                if line.is_empty() {
-                    break;
-                }
-                if let Some(v) = line.strip_prefix("Content-Length:") {
-                    len = v.trim().parse().expect("a length");
-                }
-            }
-            let mut body = vec![0; len];
-            if r.read_exact(&mut body).is_err() {
-                return;
-            }
-            if tx
-                .send(serde_json::from_slice(&body).expect("the server sends JSON"))
-                .is_err()
-            {
-                return;
-            }
-        }
-    });
-    rx
-}
-
-impl Client {
-    fn start() -> Client {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_cellc"))
-            .arg("lsp")
-            .current_dir(root())
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .expect("start cellc lsp");
-        let stdin = child.stdin.take().expect("stdin");
-        let inbox = frames(child.stdout.take().expect("stdout"));
-        Client {
-            child,
-            stdin,
-            inbox,
-            next_id: 1,
-        }
-    }
-
-    fn send_raw(&mut self, bytes: &[u8]) {
-        self.stdin.write_all(bytes).expect("write to the server");
-        self.stdin.flush().expect("flush");
-    }
-
-    fn send(&mut self, v: Value) {
-        let body = v.to_string();
-        self.send_raw(format!("Content-Length: {}\r\n\r\n{body}", body.len()).as_bytes());
-    }
-
-    fn next(&mut self) -> Value {
-        self.inbox
-            .recv_timeout(Duration::from_secs(120))
-            .expect("an answer from the server")
-    }
-
-    /// Send request `method` and wait for its response (notifications on the way are
-    /// dropped).
-    fn request(&mut self, method: &str, params: Value) -> Value {
-        let id = self.next_id;
-        self.next_id += 1;
-        self.send(json!({"jsonrpc": "2.0", "id": id, "method": method, "params": params}));
-        loop {
-            let m = self.next();
-            if m["id"] == json!(id) {
-                return m;
-            }
-        }
-    }
-
-    fn notify(&mut self, method: &str, params: Value) {
-        self.send(json!({"jsonrpc": "2.0", "method": method, "params": params}));
-    }
-
-    /// The next diagnostics published for `uri`.
-    fn diagnostics_for(&mut self, uri: &Url) -> Vec<Value> {
-        loop {
-            let m = self.next();
-            if m["method"] == "textDocument/publishDiagnostics"
-                && m["params"]["uri"] == uri.as_str()
-            {
-                return m["params"]["diagnostics"]
-                    .as_array()
-                    .cloned()
-                    .unwrap_or_default();
-            }
-        }
-    }
-
-    fn change(&mut self, uri: &Url, version: i32, text: &str) {
-        self.notify(
-            "textDocument/didChange",
-            json!({"textDocument": {"uri": uri, "version": version}, "contentChanges": [{"text": text}]}),
-        );
-    }
-}
 
 /// The line and UTF-16 column of byte `at` (the arm is ASCII where the test points).
 fn pos(text: &str, at: usize) -> Value {
@@ -154,7 +35,7 @@ fn a_client_edits_the_arm_and_asks_about_it() {
         .expect("the arm");
     let uri = Url::from_file_path(&path).expect("a file URI");
     let arm = std::fs::read_to_string(&path).expect("the arm");
-    let mut c = Client::start();
+    let mut c = Client::start(env!("CARGO_BIN_EXE_cellc").as_ref(), &root());
     let init = c.request(
         "initialize",
         json!({"processId": null, "rootUri": null, "capabilities": {}}),
@@ -355,7 +236,7 @@ fn a_client_edits_the_arm_and_asks_about_it() {
 
 #[test]
 fn bad_input_is_answered_in_the_protocol_and_the_server_keeps_running() {
-    let mut c = Client::start();
+    let mut c = Client::start(env!("CARGO_BIN_EXE_cellc").as_ref(), &root());
     c.request(
         "initialize",
         json!({"processId": null, "rootUri": null, "capabilities": {}}),
