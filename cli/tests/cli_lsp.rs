@@ -275,6 +275,18 @@ fn bad_input_is_answered_in_the_protocol_and_the_server_keeps_running() {
     let ds = c.diagnostics_for(&uri);
     assert!(ds.iter().any(|d| d["code"] == "E0005"), "{ds:?}");
 
+    // an error inside an imported file is published for that file
+    std::fs::write(d.join("lib.cell"), "cell L {\n    force = ;\n}\n").unwrap();
+    let user = d.join("user.cell");
+    let text = "import \"lib.cell\";\ncell U { force = 1; }\n";
+    std::fs::write(&user, text).unwrap();
+    let user_uri = Url::from_file_path(&user).unwrap();
+    let lib_uri = Url::from_file_path(d.join("lib.cell")).unwrap();
+    c.notify("textDocument/didOpen", json!({"textDocument": {"uri": user_uri, "languageId": "cell", "version": 1, "text": text}}));
+    let ds = c.diagnostics_for(&lib_uri);
+    assert_eq!(errors(&ds).len(), 1, "{ds:?}");
+    assert_eq!(ds[0]["range"]["start"]["line"], 1, "{:?}", ds[0]);
+
     // a 50 MB document: refused with a diagnostic, the server still answers
     let big = format!(
         "cell S {{ force = 1; }}\n{}",

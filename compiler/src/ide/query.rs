@@ -293,6 +293,26 @@ mod tests {
     }
 
     #[test]
+    fn hover_tells_an_arrays_counts_and_a_cells_folded_params() {
+        let a = crate::ide::Analysis::new("m.cell", MODEL, std::path::Path::new("."), None);
+        assert!(
+            !a.compilation.has_errors(),
+            "{}",
+            a.compilation.render(false)
+        );
+        let module = a.compilation.module.as_ref();
+        let at = |s: &str| a.index.def_at(0, MODEL.find(s).unwrap()).unwrap();
+        let array = hover(&a.index, at("A {"), &a.compilation.sources, module);
+        assert!(array.contains("1 cells, 2 masses"), "{array}");
+        assert!(array.contains("fingerprint `[# | 1 ; 1 | #]`"), "{array}");
+        let cell = hover(&a.index, at("S {"), &a.compilation.sources, module);
+        assert!(cell.contains("`k = 2`") && cell.contains("`u`"), "{cell}");
+        // without a checked module (a file with errors), the params as written
+        let cell = hover(&a.index, at("S {"), &a.compilation.sources, None);
+        assert!(cell.contains("param k = 2;"), "{cell}");
+    }
+
+    #[test]
     fn an_override_list_completes_the_cells_params() {
         let ix = index(MODEL);
         let at = MODEL.find("S(k").unwrap() + 2;
