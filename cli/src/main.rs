@@ -29,7 +29,9 @@ mod draw;
 mod emit;
 mod explain;
 mod explore;
+mod fmt;
 mod linearize;
+mod lsp;
 mod matrices;
 mod mc;
 mod moment_arms;
@@ -64,6 +66,7 @@ fn main() -> ExitCode {
     match std::panic::catch_unwind(move || cli::run(cli)) {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(common::Failure::User)) => ExitCode::from(1),
+        Ok(Err(common::Failure::Internal)) => ExitCode::from(2),
         Err(_) => ExitCode::from(2),
     }
 }
