@@ -13,6 +13,10 @@
 //! - `broadcast(p, rate_hz, seed[, v])` — every `1/rate` s the input is redrawn: `v` with
 //!   probability `p`, else 0; reproducible for a seed, independent between inputs
 //!
+//! Any number may instead be a named placeholder `$name` (a fit variable, `cellc fit --var`):
+//! [`Signal::parse_with`] gives it a value, [`placeholders`] lists them; [`Signal::parse`]
+//! refuses them.
+//!
 //! Evaluating a signal never allocates.
 
 use cellarray_kernel::plural;
@@ -199,15 +203,68 @@ impl Signal {
     /// Parse the text form (see the module docs). `table` files are read relative to the
     /// current directory.
     pub fn parse(text: &str) -> Result<Signal, SignalError> {
+        Signal::parse_with(text, &|_| None)
+    }
+
+    /// [`Signal::parse`] with a value for each placeholder `$name`: `value(name)` (`None`:
+    /// an error that names it).
+    pub fn parse_with(text: &str, value: Values) -> Result<Signal, SignalError> {
         let s = text.trim();
         let lead = text.len() - text.trim_start().len();
         if s.is_empty() {
             return Err(err("empty signal".into(), 0));
         }
-        if let Ok(v) = s.parse::<f64>() {
-            return finite(v, lead).map(Signal::Const);
+        if !s.contains('(') {
+            return number(s, lead, value).map(Signal::Const);
         }
-        Call::split(s, lead)?.build()
+        let mut call = Call::split(s, lead)?;
+        call.value = value;
+        call.build()
+    }
+}
+
+/// The value of a placeholder `$name`, by name (`None`: there is none of that name).
+pub type Values<'v> = &'v dyn Fn(&str) -> Option<f64>;
+
+/// Every placeholder `$name` in a signal text, with the byte offset of its `$`, in order.
+pub fn placeholders(text: &str) -> Vec<(String, usize)> {
+    let mut found = Vec::new();
+    for (at, _) in text.match_indices('$') {
+        let name: String = text[at + 1..]
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        found.push((name, at));
+    }
+    found
+}
+
+/// One number of a signal text (trimmed `t` at byte `at`): a finite literal, or a
+/// placeholder `$name` that `value` knows (the messages are those of a whole signal that is
+/// not a call).
+fn number(t: &str, at: usize, value: Values) -> Result<f64, SignalError> {
+    if let Some(name) = t.strip_prefix('$') {
+        let ok = !name.is_empty() && name.chars().all(|c| c.is_alphanumeric() || c == '_');
+        return match value(name) {
+            Some(v) if ok => finite(v, at),
+            _ if !ok => Err(err(
+                format!("`{t}` is not a placeholder: write `$` and a name, as in `$t_switch`"),
+                at,
+            )),
+            _ => Err(err(
+                format!(
+                    "placeholder `{t}` has no value: placeholders are fit variables (`cellc fit --var {name}=START,LO,HI`)"
+                ),
+                at,
+            )),
+        };
+    }
+    match t.parse::<f64>() {
+        Ok(v) => finite(v, at),
+        Err(_) => Err(err(
+            format!("`{t}` is neither a number nor a signal like `step(0.1, 1)`"),
+            at,
+        )),
     }
 }
 
@@ -223,6 +280,8 @@ struct Call<'a> {
     args: Vec<(&'a str, usize)>,
     /// Where the trimmed text starts: errors about the whole call point here.
     lead: usize,
+    /// The values of the placeholders.
+    value: Values<'a>,
 }
 
 impl<'a> Call<'a> {
@@ -252,7 +311,12 @@ impl<'a> Call<'a> {
         if !inner.trim().is_empty() || start > 0 {
             args.push((&inner[start..], base + start));
         }
-        Ok(Call { name, args, lead })
+        Ok(Call {
+            name,
+            args,
+            lead,
+            value: &|_| None,
+        })
     }
 
     /// Argument `k` as a finite number.
@@ -260,6 +324,9 @@ impl<'a> Call<'a> {
         let (a, at) = self.args[k];
         let t = a.trim();
         let at = at + (a.len() - a.trim_start().len());
+        if t.starts_with('$') {
+            return number(t, at, self.value);
+        }
         match t.parse::<f64>() {
             Ok(v) => finite(v, at),
             Err(_) => Err(err(format!("`{t}` is not a number"), at)),
@@ -428,6 +495,7 @@ impl<'a> Call<'a> {
             };
             let number = |x: &str| match x.trim().parse::<f64>() {
                 Ok(y) if y.is_finite() => Ok(y),
+                _ if x.trim().starts_with('$') => number(x.trim(), at, self.value),
                 _ => Err(err(format!("`{}` is not a finite number", x.trim()), at)),
             };
             let (tt, vv) = (number(tt)?, number(vv)?);
@@ -662,5 +730,28 @@ mod tests {
         assert!(Signal::parse("broadcast(1.5, 1, 1)").is_err());
         assert!(Signal::parse("pulse(0, 1, 1)").is_err());
         assert!(Signal::parse("step(1, 2").is_err());
+    }
+
+    #[test]
+    fn placeholders_take_values_or_name_themselves() {
+        let v = |n: &str| (n == "t_sw").then_some(0.25);
+        let s = Signal::parse_with("step($t_sw, 2)", &v).unwrap();
+        assert_eq!((s.value(0.24), s.value(0.25)), (0.0, 2.0));
+        let s = Signal::parse_with("steps(0: 1, $t_sw: 3)", &v).unwrap();
+        assert_eq!((s.value(0.2), s.value(0.3)), (1.0, 3.0));
+        assert_eq!(
+            Signal::parse_with(" $t_sw", &v).unwrap(),
+            Signal::Const(0.25)
+        );
+        let e = Signal::parse_with("step($t_on, 2)", &v).unwrap_err();
+        assert!(e.message.contains("`$t_on` has no value"), "{e}");
+        assert_eq!(e.at, 5);
+        let e = Signal::parse("step(0.1, $v)").unwrap_err();
+        assert!(e.message.contains("placeholder `$v`"), "{e}");
+        assert!(Signal::parse_with("step($, 1)", &v).is_err());
+        assert_eq!(
+            placeholders("steps(0: $a, $t1: $b2)"),
+            vec![("a".into(), 9), ("t1".into(), 13), ("b2".into(), 18)]
+        );
     }
 }
