@@ -493,12 +493,14 @@ impl<'a> Call<'a> {
             let Some((tt, vv)) = a.split_once(':') else {
                 return Err(err(format!("`{}` is not `time: value`", a.trim()), at));
             };
-            let number = |x: &str| match x.trim().parse::<f64>() {
+            // a placeholder's error points at it (the value after the `:` at `at_v`)
+            let at_v = at + tt.trim_start().len() + 1 + (vv.len() - vv.trim_start().len());
+            let number = |x: &str, at: usize| match x.trim().parse::<f64>() {
                 Ok(y) if y.is_finite() => Ok(y),
                 _ if x.trim().starts_with('$') => number(x.trim(), at, self.value),
                 _ => Err(err(format!("`{}` is not a finite number", x.trim()), at)),
             };
-            let (tt, vv) = (number(tt)?, number(vv)?);
+            let (tt, vv) = (number(tt, at)?, number(vv, at_v)?);
             if let Some(&last) = t.last() {
                 if tt <= last {
                     return Err(err(format!("times must increase: {tt} after {last}"), at));

@@ -322,10 +322,18 @@ fn bad_input_gives_clear_errors() {
     r.variables = vec![var("t_on", 0.1, 0.0, 1.0)];
     r.signals[0].1 = "step($t_off, 1)".into();
     let e = fails(&ss, good, &r);
-    assert!(e.contains("neither a tunable param"), "{e}");
-    r.variables = vec![var("t_off", 0.1, 0.0, 1.0), var("t_on", 0.1, 0.0, 1.0)];
+    assert!(
+        e.contains("`t_on` is neither") && e.contains("placeholders: $t_off"),
+        "{e}"
+    );
+    // a placeholder that no variable gives a value
+    r.signals[0].1 = "steps(0: 0, $t_on: $level)".into();
     let e = fails(&ss, good, &r);
-    assert!(e.contains("`$t_on`") || e.contains("t_on"), "{e}");
+    assert!(e.contains("placeholder `$level` has no value"), "{e}");
+    assert!(
+        e.contains("  steps(0: 0, $t_on: $level)\n                     ^\n"),
+        "{e}"
+    );
 }
 
 /// A cell whose force is `sqrt(k − 30)`: a run with k below 30 cannot be evaluated.
