@@ -373,3 +373,77 @@ fn a_model_that_fails_mid_fit_names_the_point() {
         "{shown}"
     );
 }
+
+/// The drive of the muscle: full stimulation, the right end moving ±1 cm at 2 Hz.
+const MUSCLE_DRIVE: [(&str, &str); 3] = [
+    ("u[1]", "1"),
+    ("zR", "sine(0.01, 2, 0)"),
+    ("vR", "sine(0.12566370614359174, 2, 1.5707963267948966)"),
+];
+
+#[test]
+fn a_haeufle_muscles_fmax_and_lceopt_come_back_from_a_force_trace() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/models/fit_muscle.cell");
+    let c = cellc::compile_file(&path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "MEF_fit").unwrap();
+    let input = |n: &str| ss.inputs.iter().position(|i| i == n).unwrap();
+    // the trace, made here with the runtime at the truth
+    let (truth, sigma, dt) = ([1420.0, 0.092], 5.0, 1e-3);
+    let mut m = SparseModel::new(&ss);
+    let mut signals = vec![None; ss.inputs.len()];
+    for (n, s) in MUSCLE_DRIVE {
+        signals[input(n)] = Some(Signal::parse(s).unwrap());
+    }
+    let mut rows = Vec::new();
+    let mut rec = |t: f64, _: &[f64], y: &[f64]| rows.push((t, y[0]));
+    let method = Method::Rk4 { dt };
+    let mut drive = Drive { signals };
+    simulate(&mut m, &mut drive, method, 0.5, 10, &mut rec, &mut |_| {}).unwrap();
+    let mut rng = StdRng::seed_from_u64(11);
+    let mut text = String::from("time,force\n");
+    for (t, f) in rows.iter().skip(1) {
+        text += &format!("{t},{}\n", f + sigma * normal(&mut rng));
+    }
+    let spec = DataSpec {
+        time: "time".into(),
+        columns: vec![ColumnSpec {
+            column: "force".into(),
+            target: Some("F_L".into()),
+            sigma: Some(sigma),
+            ..ColumnSpec::default()
+        }],
+        window: Some((0.02, 0.5)),
+    };
+    let d = read_measurements(&text, "force.csv", &spec, &ss).unwrap();
+    assert_eq!(d.t[0], 0.02);
+    let req = FitRequest {
+        variables: vec![
+            var("Fmax", 1200.0, 500.0, 3000.0),
+            var("lCEopt", 0.1, 0.06, 0.15),
+        ],
+        signals: MUSCLE_DRIVE
+            .iter()
+            .map(|(n, s)| (input(n), s.to_string()))
+            .collect(),
+        params: Vec::new(),
+        x0: None,
+        method,
+        solver: Solver::LevenbergMarquardt,
+        limits: Limits::default(),
+        differences: false,
+    };
+    let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
+    assert!(r.warnings.is_empty(), "{}", r.to_text());
+    for (e, t) in r.estimates.iter().zip(truth) {
+        assert_eq!(e.gradient, Gradient::Sensitivity);
+        assert!((e.value - t).abs() < 3.0 * e.std_error, "{}", r.to_text());
+        assert!(e.std_error < 0.01 * t, "{}", r.to_text());
+    }
+    assert!(
+        (r.columns[0].rms / sigma - 1.0).abs() < 0.25,
+        "{}",
+        r.to_text()
+    );
+}
