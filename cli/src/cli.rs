@@ -26,6 +26,10 @@ enum Command {
     /// Simulate an array or system and write its outputs (CSV) and a plot (SVG).
     #[command(after_help = crate::simulate::HELP)]
     Simulate(crate::simulate::SimulateArgs),
+    /// Fit tunable params and signal placeholders to measurements (CSV): values, standard
+    /// errors, correlations, residuals, and a plot of measured against fitted.
+    #[command(after_help = crate::fit::HELP)]
+    Fit(crate::fit::FitArgs),
     /// Generate code for an array or system: Rust, C, or an FMI 2.0 source FMU.
     #[command(after_help = crate::emit::HELP)]
     Emit(crate::emit::EmitArgs),
@@ -77,6 +81,7 @@ pub fn run(cli: Cli) -> Outcome {
     match cli.command {
         Command::Check(args) => crate::check::run(args),
         Command::Simulate(args) => crate::simulate::run(args),
+        Command::Fit(args) => crate::fit::run(args),
         Command::Emit(args) => crate::emit::run(args),
         Command::Matrices(args) => crate::matrices::run(args),
         Command::Topology(args) => crate::topology::run(args),

@@ -12,6 +12,7 @@ mod draw;
 mod emit;
 mod explain;
 mod explore;
+mod fit;
 mod linearize;
 mod matrices;
 mod mc;

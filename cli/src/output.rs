@@ -9,6 +9,7 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::common::Failure;
 
@@ -63,10 +64,32 @@ pub fn ensure_parent(path: &Path, what: &str) -> Result<(), Failure> {
 /// The files being written now, `(partial, final)`: what an interrupt reports.
 static ACTIVE: std::sync::Mutex<Vec<(PathBuf, PathBuf)>> = std::sync::Mutex::new(Vec::new());
 
+/// Whether Ctrl-C is caught (a fit keeps its best point) rather than ending the process.
+static CATCH: AtomicBool = AtomicBool::new(false);
+/// Whether a caught Ctrl-C came.
+static CAUGHT: AtomicBool = AtomicBool::new(false);
+
+/// Catch Ctrl-C from now on: [`interrupted`] tells; a second Ctrl-C ends the process.
+pub fn catch_interrupts() {
+    CATCH.store(true, Ordering::SeqCst);
+}
+
+/// Whether a caught Ctrl-C came.
+pub fn interrupted() -> bool {
+    CAUGHT.load(Ordering::SeqCst)
+}
+
 /// On Ctrl-C (SIGINT): say where the partial results of every file being written are and
-/// that the files asked for are unchanged, then exit with 130.
+/// that the files asked for are unchanged, then exit with 130 (unless [`catch_interrupts`]
+/// asked to be told, the first time).
 pub fn report_interrupts() {
     let _ = ctrlc::set_handler(|| {
+        if CATCH.load(Ordering::SeqCst) && !CAUGHT.swap(true, Ordering::SeqCst) {
+            eprintln!(
+                "\nnote: interrupted: finishing with the best point so far (Ctrl-C again to quit)"
+            );
+            return;
+        }
         let active = ACTIVE.lock().map(|a| a.clone()).unwrap_or_default();
         for (partial, path) in active {
             let kept = if path.exists() {

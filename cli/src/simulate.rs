@@ -22,7 +22,7 @@ pub enum MethodArg {
 }
 
 impl MethodArg {
-    fn method(self) -> MethodName {
+    pub fn method(self) -> MethodName {
         match self {
             MethodArg::Rk4 => MethodName::Rk4,
             MethodArg::Dopri5 => MethodName::Dopri5,
@@ -326,7 +326,7 @@ fn method(args: &SimulateArgs) -> Result<Method, Failure> {
 }
 
 /// A method error in the CLI's words.
-fn method_error(e: MethodError, t_end: f64) -> Failure {
+pub fn method_error(e: MethodError, t_end: f64) -> Failure {
     match e {
         MethodError::BadTEnd => {
             eprintln!("error: --t-end must be a positive time, not {t_end}")
@@ -374,21 +374,42 @@ fn signals(
     ss: &cellarray::StateSpace,
 ) -> Result<Vec<Option<Signal>>, Failure> {
     let mut signals: Vec<Option<Signal>> = vec![None; ss.inputs.len()];
+    for d in input_texts(ss, args.all_inputs.as_deref(), &args.inputs)? {
+        let s = Signal::parse(&d.text).map_err(|e| bad_signal(&d.what, &d.text, &e))?;
+        signals[d.input] = Some(s.with_stream(d.input as u64));
+    }
+    Ok(signals)
+}
+
+/// The signal text of a driven input, and the flag it came from (for messages).
+pub struct InputText {
+    pub input: usize,
+    pub text: String,
+    pub what: String,
+}
+
+/// The signal text of each driven input from `--all-inputs` (every control input) and
+/// `--input NAME=SIGNAL` (which take precedence), the names checked.
+pub fn input_texts(
+    ss: &cellarray::StateSpace,
+    all_inputs: Option<&str>,
+    inputs: &[String],
+) -> Result<Vec<InputText>, Failure> {
+    let mut texts: Vec<Option<(String, String)>> = vec![None; ss.inputs.len()];
     let first_control = ss.inputs.len() - ss.n_controls;
-    if let Some(text) = &args.all_inputs {
-        let s = Signal::parse(text).map_err(|e| bad_signal("--all-inputs", text, &e))?;
+    if let Some(text) = all_inputs {
         if ss.n_controls == 0 {
             eprintln!(
                 "warning: {} has no control inputs; --all-inputs drives nothing",
                 ss.model
             );
         }
-        for (k, slot) in signals.iter_mut().enumerate().skip(first_control) {
-            *slot = Some(s.clone().with_stream(k as u64));
+        for slot in texts.iter_mut().skip(first_control) {
+            *slot = Some((text.to_string(), "--all-inputs".to_string()));
         }
     }
     let mut seen: Vec<&str> = Vec::new();
-    for spec in &args.inputs {
+    for spec in inputs {
         let Some((name, text)) = spec.split_once('=') else {
             eprintln!(
                 "error: --input takes NAME=SIGNAL, e.g. --input 'g1=step(0.1, 11.1)'; got `{spec}`"
@@ -409,31 +430,30 @@ fn signals(
             );
             return Err(Failure::User);
         };
-        let s =
-            Signal::parse(text).map_err(|e| bad_signal(&format!("input `{name}`"), text, &e))?;
-        signals[k] = Some(s.with_stream(k as u64));
+        texts[k] = Some((text.to_string(), format!("input `{name}`")));
     }
-    Ok(signals)
+    Ok(texts
+        .into_iter()
+        .enumerate()
+        .filter_map(|(input, t)| t.map(|(text, what)| InputText { input, text, what }))
+        .collect())
 }
 
-/// The runtime model of `ss` with the `--param` values set (every tunable mass still
-/// positive).
-fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<SparseModel, Failure> {
-    let mut rt = SparseModel::new(ss);
-    let mut seen: Vec<&str> = Vec::new();
-    for spec in &args.params {
+/// `--param NAME=VALUE` settings, each a finite number, each name once.
+pub fn param_values(params: &[String]) -> Result<Vec<(String, f64)>, Failure> {
+    let mut found: Vec<(String, f64)> = Vec::new();
+    for spec in params {
         let Some((name, value)) = spec.split_once('=') else {
             eprintln!("error: --param `{spec}`: expected NAME=VALUE");
             return Err(Failure::User);
         };
-        if seen.contains(&name.trim()) {
+        if found.iter().any(|(n, _)| n == name.trim()) {
             eprintln!(
                 "error: --param `{spec}`: `{}` is set twice; give each param once",
                 name.trim()
             );
             return Err(Failure::User);
         }
-        seen.push(name.trim());
         let value: f64 = match value.trim().parse() {
             Ok(v) if f64::is_finite(v) => v,
             _ => {
@@ -444,8 +464,18 @@ fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<Spar
                 return Err(Failure::User);
             }
         };
-        if let Err(e) = rt.set_param(name.trim(), value) {
-            eprintln!("error: --param `{spec}`: {e}");
+        found.push((name.trim().to_string(), value));
+    }
+    Ok(found)
+}
+
+/// The runtime model of `ss` with the `--param` values set (every tunable mass still
+/// positive).
+fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<SparseModel, Failure> {
+    let mut rt = SparseModel::new(ss);
+    for (name, value) in param_values(&args.params)? {
+        if let Err(e) = rt.set_param(&name, value) {
+            eprintln!("error: --param `{name}={value}`: {e}");
             return Err(Failure::User);
         }
     }

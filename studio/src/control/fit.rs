@@ -605,7 +605,8 @@ impl<'t> Observer<'t> {
                 break;
             }
             let (t0, y0) = &self.prev;
-            let w = if t > *t0 {
+            // the first sample (t0 = −∞) and a time that is a sample's take the sample
+            let w = if t > *t0 && t0.is_finite() {
                 ((tk - t0) / (t - t0)).clamp(0.0, 1.0)
             } else {
                 1.0

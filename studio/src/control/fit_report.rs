@@ -322,6 +322,9 @@ fn rms(measured: &[f64], fitted: &[f64]) -> f64 {
 /// condition number of `J` with its columns scaled to unit length.
 fn covariance(j: &DMatrix<f64>) -> (DMatrix<f64>, f64) {
     let n = j.ncols();
+    if j.iter().any(|v| !v.is_finite()) {
+        return (DMatrix::from_element(n, n, f64::NAN), f64::INFINITY);
+    }
     let norms: Vec<f64> = (0..n).map(|c| j.column(c).norm()).collect();
     let mut scaled = j.clone();
     for (c, &v) in norms.iter().enumerate() {
