@@ -447,3 +447,32 @@ fn a_haeufle_muscles_fmax_and_lceopt_come_back_from_a_force_trace() {
         r.to_text()
     );
 }
+
+#[test]
+fn a_measurement_at_the_start_is_the_initial_sample() {
+    let ss = stamp_text(RIG, "Rig");
+    let rows = run(&ss, &[], PUSH, 0.2, 10);
+    let mut text = String::from("t,x\n");
+    for (t, y) in &rows {
+        text += &format!("{t},{}\n", y[0]);
+    }
+    let d = data(&ss, &text, None);
+    assert_eq!(d.t[0], 0.0);
+    let req = request(
+        &ss,
+        PUSH,
+        vec![var("act.k", 30.0, 1.0, 100.0)],
+        Solver::LevenbergMarquardt,
+    );
+    let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
+    assert!(
+        r.chi2.is_finite() && r.columns[0].fitted[0] == 0.0,
+        "{}",
+        r.to_text()
+    );
+    assert!(
+        (r.estimates[0].value / 40.0 - 1.0).abs() < 1e-6,
+        "{}",
+        r.to_text()
+    );
+}
