@@ -471,6 +471,71 @@ class Model:
         posture: Dict[str, Any] = json.loads(self._native.trim(held, [f.strip() for f in free], (lo, hi), u_des, fixed, ps))
         return posture
 
+    def fit(
+        self,
+        data: Union[str, "os.PathLike[str]", Mapping[str, npt.ArrayLike]],
+        variables: Mapping[str, Union[float, Tuple[float, float, float]]],
+        *,
+        time: str = "t",
+        columns: Optional[Union[Sequence[str], Mapping[str, str]]] = None,
+        sigma: Optional[Mapping[str, float]] = None,
+        weight: Optional[Mapping[str, float]] = None,
+        window: Optional[Tuple[float, float]] = None,
+        inputs: Optional[Mapping[str, Union[str, float]]] = None,
+        all_inputs: Optional[Union[str, float]] = None,
+        params: Optional[Mapping[str, float]] = None,
+        method: Optional[str] = None,
+        dt: Optional[float] = None,
+        rtol: Optional[float] = None,
+        atol: Optional[float] = None,
+        solver: str = "lm",
+        differences: bool = False,
+        max_iterations: int = 200,
+    ) -> Dict[str, Any]:
+        """Fit tunable params and signal placeholders to measurements, as ``cellc fit`` (the
+        same library function): ``data`` is a CSV file's path, or a dict of column names to
+        arrays (with the time column ``time``); ``variables`` maps each variable (a tunable
+        param, or a placeholder ``$name`` written in a signal text of ``inputs`` /
+        ``all_inputs``) to its start or ``(start, lo, hi)``. ``columns`` names the measured
+        columns (a list, or a dict column → the output or state it measures; default every
+        column named like one), ``sigma`` their noise levels (weights 1/σ²; standard errors
+        then absolute), ``weight`` relative weights, ``window`` the time span kept. Signals
+        are numbers or texts (the CLI's forms). ``solver``: ``"lm"`` (Levenberg–Marquardt,
+        Jacobian from forward sensitivities where it can) or ``"nelder-mead"``. Returns the
+        dict of ``cellc fit --format json`` (``"variables"`` with ``value``, ``std_error``,
+        ``derivatives``; ``"correlations"``, ``"columns"``, ``"warnings"``…). Ctrl-C stops the
+        search and returns the best point so far (its ``"end"`` is ``"stopped"``). A bad
+        measurement, variable or signal raises ``ValueError`` (an unknown input
+        ``KeyError``)."""
+        if isinstance(data, (str, os.PathLike)):
+            file = os.fspath(data)
+            with open(file, encoding="utf-8") as f:
+                text = f.read()
+        elif isinstance(data, Mapping):
+            file, text = "<data>", _csv_text(data)
+        else:
+            raise TypeError(f"data must be a CSV file's path or a dict of columns, not {type(data).__name__}")
+        if not isinstance(variables, Mapping) or not variables:
+            raise TypeError("variables must be a non-empty dict of names to a start or (start, lo, hi)")
+        vs = [_fit_variable(k, v) for k, v in variables.items()]
+        cols = _fit_columns(columns, sigma or {}, weight or {})
+        win = None if window is None else (_finite("window[0]", window[0]), _finite("window[1]", window[1]))
+        texts: Dict[str, str] = {}
+        if all_inputs is not None:
+            for name in self.control_names:
+                texts[name] = _fit_signal("all_inputs", all_inputs)
+        for name, v in (inputs or {}).items():
+            _check_str("an input name", name)
+            texts[name] = _fit_signal(f"input `{name}`", v)
+        ps = [(str(k), _finite(f"param `{k}`", v)) for k, v in (params or {}).items()]
+        report: Dict[str, Any] = json.loads(
+            self._native.fit(
+                text, file, time, cols, win, vs, list(texts.items()), ps, method, dt, rtol, atol,
+                solver, bool(differences), int(max_iterations),
+            )
+        )
+        return report
+
     def topology(self) -> Optional[str]:
         """This array's fingerprint (``None`` when it is not layered)."""
         fp = self._native.topology()
@@ -615,6 +680,59 @@ def _run_args(t_end: Any, dt: Any, method: Any, rtol: Any, atol: Any, every: Any
             "larger keeps only the first sample"
         )
     return t_end, dt, rtol_v, atol_v
+
+
+def _csv_text(data: Mapping[str, npt.ArrayLike]) -> str:
+    """A dict of equally long columns as CSV text (repr of each float: exact)."""
+    names = [str(k) for k in data]
+    cols = [np.asarray(data[k], dtype=float).ravel() for k in data]
+    if not cols or any(c.size != cols[0].size for c in cols):
+        raise ValueError("data: every column needs as many values as the others")
+    lines = [",".join(names)]
+    lines += [",".join(repr(float(c[i])) for c in cols) for i in range(cols[0].size)]
+    return "\n".join(lines) + "\n"
+
+
+def _fit_variable(name: str, v: Any) -> Tuple[str, float, float, float]:
+    """A fit variable ``(name, start, lo, hi)`` (no bounds: ±inf)."""
+    _check_str("a variable name", name)
+    if isinstance(v, (tuple, list)):
+        if len(v) != 3:
+            raise ValueError(f"variable `{name}`: give a start or (start, lo, hi), not {v!r}")
+        lo = -math.inf if v[1] is None else float(v[1])
+        hi = math.inf if v[2] is None else float(v[2])
+        return (name.lstrip("$"), _finite(f"variable `{name}`", v[0]), lo, hi)
+    return (name.lstrip("$"), _finite(f"variable `{name}`", v), -math.inf, math.inf)
+
+
+def _fit_columns(
+    columns: Optional[Union[Sequence[str], Mapping[str, str]]], sigma: Mapping[str, float], weight: Mapping[str, float]
+) -> List[Tuple[str, Optional[str], Optional[float], Optional[float]]]:
+    """The measured columns ``(column, target, sigma, weight)`` the native fit takes."""
+    if columns is None:
+        named: Dict[str, Optional[str]] = {k: None for k in list(sigma) + list(weight)}
+    elif isinstance(columns, Mapping):
+        named = {str(k): str(v) for k, v in columns.items()}
+    elif isinstance(columns, str):
+        named = {columns: None}
+    else:
+        named = {str(k): None for k in columns}
+    for k in list(sigma) + list(weight):
+        if k not in named:
+            raise ValueError(f"sigma/weight `{k}` is not a measured column; name it in columns")
+    return [
+        (k, t, None if k not in sigma else float(sigma[k]), None if k not in weight else float(weight[k]))
+        for k, t in named.items()
+    ]
+
+
+def _fit_signal(what: str, v: Any) -> str:
+    """A fit's signal as text: a number or a signal text (placeholders ``$name`` allowed)."""
+    if isinstance(v, str):
+        return v
+    if isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool):
+        return repr(_finite(what, v))
+    raise TypeError(f"{what}: a fit's signal is a number or a signal text such as 'step($t_on, 1)', not {type(v).__name__}")
 
 
 def _start_value(name: str, v: Any, what: str = "x0") -> Tuple[str, float, bool]:

@@ -65,6 +65,24 @@ class NativeModel:
         inputs: List[Tuple[str, float]],
         params: List[Tuple[str, float]],
     ) -> str: ...
+    def fit(
+        self,
+        data: str,
+        file: str,
+        time: str,
+        columns: List[Tuple[str, Optional[str], Optional[float], Optional[float]]],
+        window: Optional[Tuple[float, float]],
+        variables: List[Tuple[str, float, float, float]],
+        signals: List[Tuple[str, str]],
+        params: List[Tuple[str, float]],
+        method: Optional[str],
+        dt: Optional[float],
+        rtol: Optional[float],
+        atol: Optional[float],
+        solver: str,
+        differences: bool,
+        max_iterations: int,
+    ) -> str: ...
     def analyze(self, pmf: Optional[float]) -> str: ...
     def draw_svg(self) -> str: ...
     def topology(self) -> str: ...

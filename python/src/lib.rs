@@ -11,6 +11,8 @@
 //! stop, on a thread of their own that an interrupt abandons); an input given as a Python
 //! callable takes the GIL for each of its calls.
 
+mod fit;
+
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -977,6 +979,50 @@ impl NativeModel {
                 )))
             }
         }
+    }
+
+    /// A fit to measurements (`cellc fit`): the CSV text `data` (shown as `file`), its time
+    /// column, the measured columns `(column, target, sigma, weight)` (none: every column
+    /// named like an output or state), a time window, the variables `(name, start, lo, hi)`,
+    /// the driven inputs' signal texts (placeholders `$name` allowed), held params, the
+    /// method, the solver; the JSON text of `cellc fit --format json`.
+    #[pyo3(signature = (data, file, time, columns, window, variables, signals, params, method, dt, rtol, atol, solver, differences, max_iterations))]
+    #[allow(clippy::too_many_arguments)]
+    fn fit(
+        &self,
+        py: Python<'_>,
+        data: String,
+        file: String,
+        time: String,
+        columns: Vec<fit::Column>,
+        window: Option<(f64, f64)>,
+        variables: Vec<(String, f64, f64, f64)>,
+        signals: Vec<(String, String)>,
+        params: Vec<(String, f64)>,
+        method: Option<&str>,
+        dt: Option<f64>,
+        rtol: Option<f64>,
+        atol: Option<f64>,
+        solver: String,
+        differences: bool,
+        max_iterations: usize,
+    ) -> PyResult<String> {
+        let ask = fit::Ask {
+            data,
+            file,
+            time,
+            columns,
+            window,
+            variables,
+            signals,
+            params,
+            solver,
+            differences,
+            max_iterations,
+        };
+        fit::run(py, &self.ss, ask, |t_end| {
+            simulate_method(method, dt, rtol, atol, t_end).map(|(m, _)| m)
+        })
     }
 
     /// The static, stochastic and robustness analysis as the JSON text of `cellc analyze`.
