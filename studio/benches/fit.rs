@@ -1,0 +1,167 @@
+//! Fits at scale, on a 1,000-cell damped Hill array (layers of ten in parallel, in series;
+//! both ends fixed, the end force measured): the Jacobian by forward sensitivities against
+//! central differences of whole runs, and whole fits of one tunable param shared by all
+//! 1,000 cells and of ten group gains (one per 100 cells), each as a ratio to one plain run of
+//! the same model measured in the same process, with the fits' iterations and model runs.
+//!
+//! `cargo bench -p cellarray-studio --bench fit`
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use cellarray::signal::Signal;
+use cellarray::simulate::{simulate, Drive, Method};
+use cellarray::{SparseModel, StateSpace};
+use cellarray_studio::control::fit::{fit, residuals_and_jacobian, FitRequest, Solver, Variable};
+use cellarray_studio::control::fit_data::{read_measurements, DataSpec};
+use cellarray_studio::control::fit_solve::Limits;
+
+const N: usize = 1000;
+const T_END: f64 = 0.05;
+const DT: f64 = 1e-4;
+const DRIVE: &str = "step(0.001, 1)";
+
+/// The array with a tunable `kpe` in every cell and a tunable gain `a1`…`a10` of the
+/// command in each hundred cells.
+fn model() -> StateSpace {
+    let cell = "cell Hill {
+        param kpe = 20.0; param kse = 386.52; param kae = 1000.0; param bde = 500.0;
+        param a = 1.0;
+        input theta; state w = 0.0; let ext = xR - xL;
+        force = kpe*ext + kae*w + a*theta;
+        der(w) = kse/bde*ext - (kse + kae)/bde*w - a*theta/bde + (vR - vL);
+    }\n";
+    let mut array = String::from("array Big {\n    tunable param kpe = 20.0;\n");
+    for g in 1..=10 {
+        array += &format!("    tunable param a{g} = 1.0;\n");
+    }
+    array += "    cell = Hill(kpe = kpe);\n";
+    for g in 1..=10 {
+        let (lo, hi) = ((g - 1) * 100 + 1, g * 100);
+        array += &format!("    cell {lo}..{hi} = Hill(kpe = kpe, a = a{g});\n");
+    }
+    array += &format!(
+        "    mass = 0.01583;\n    fingerprint = {};\n    group all = [1..{N}];\n}}\n",
+        testkit::bench_model::fingerprint(N)
+    );
+    let c = cellc::compile_str("fit1000.cell", &format!("{cell}{array}"));
+    assert!(!c.has_errors(), "{}", c.render(false));
+    cellc::stamp::stamp(c.module.as_ref().unwrap(), "Big").unwrap()
+}
+
+/// The end force every 10 steps of a plain run with `params` set, as a CSV text.
+fn measured(ss: &StateSpace, params: &[(&str, f64)]) -> String {
+    let mut m = SparseModel::new(ss);
+    for (n, v) in params {
+        m.set_param(n, *v).unwrap();
+    }
+    let mut signals = vec![None; ss.inputs.len()];
+    // the control input (group `all`) is the last
+    signals[ss.inputs.len() - 1] = Some(Signal::parse(DRIVE).unwrap());
+    let mut drive = Drive { signals };
+    let mut text = String::from("t,F_L\n");
+    let mut rec = |t: f64, _: &[f64], y: &[f64]| text += &format!("{t},{}\n", y[0]);
+    let method = Method::Rk4 { dt: DT };
+    simulate(&mut m, &mut drive, method, T_END, 10, &mut rec, &mut |_| {}).unwrap();
+    text
+}
+
+/// Median seconds of `reps` calls of `f`.
+fn time(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut v: Vec<f64> = (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[reps / 2]
+}
+
+fn request(ss: &StateSpace, variables: Vec<Variable>, differences: bool) -> FitRequest {
+    FitRequest {
+        variables,
+        signals: vec![(ss.inputs.len() - 1, DRIVE.to_string())],
+        params: Vec::new(),
+        x0: None,
+        method: Method::Rk4 { dt: DT },
+        solver: Solver::LevenbergMarquardt,
+        limits: Limits::default(),
+        differences,
+    }
+}
+
+fn var(name: &str, start: f64) -> Variable {
+    Variable {
+        name: name.into(),
+        start,
+        lo: 0.0,
+        hi: 1e3,
+    }
+}
+
+fn main() {
+    let ss = model();
+    let truth: Vec<(String, f64)> = std::iter::once(("kpe".to_string(), 25.0))
+        .chain((1..=10).map(|g| (format!("a{g}"), 1.0 + 0.05 * g as f64)))
+        .collect();
+    let at: Vec<(&str, f64)> = truth.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+    let text = measured(&ss, &at);
+    let data = read_measurements(&text, "fit1000.csv", &DataSpec::default(), &ss).unwrap();
+    println!(
+        "{N} cells, {} states; runs of {T_END} s at rk4 dt {DT}; {} measurements",
+        ss.states.len(),
+        data.t.len()
+    );
+    let run = time(5, || {
+        black_box(measured(&ss, &at));
+    });
+    println!("one plain run (baseline): {:.3} ms", run * 1e3);
+    let one = vec![var("kpe", 20.0)];
+    let gains: Vec<Variable> = (1..=10).map(|g| var(&format!("a{g}"), 1.0)).collect();
+    let held: Vec<(String, f64)> = vec![("kpe".into(), 25.0)];
+    for (what, vars, params) in [
+        ("1 shared param", one, truth[1..].to_vec()),
+        ("10 group gains", gains, held),
+    ] {
+        for differences in [false, true] {
+            let mut req = request(&ss, vars.clone(), differences);
+            req.params = params.clone();
+            let p: Vec<f64> = vars.iter().map(|v| v.start).collect();
+            let j = time(3, || {
+                black_box(residuals_and_jacobian(&ss, &data, &req, &p).unwrap());
+            });
+            let how = if differences {
+                "differences of whole runs"
+            } else {
+                "sensitivities"
+            };
+            println!(
+                "{what}: Jacobian by {how}: {:.3} ms = {:.2} runs",
+                j * 1e3,
+                j / run
+            );
+            let mut result = None;
+            let f = time(3, || {
+                result = Some(fit(&ss, &data, &req, &mut |_| true).unwrap());
+            });
+            let r = result.unwrap();
+            let worst = r
+                .estimates
+                .iter()
+                .map(|e| {
+                    let t = truth.iter().find(|(n, _)| *n == e.name).unwrap().1;
+                    (e.value / t - 1.0).abs()
+                })
+                .fold(0.0, f64::max);
+            println!(
+                "{what}: fit by {how}: {:.3} s = {:.1} runs; {} iterations, {} model runs; worst relative error {worst:.1e}",
+                f,
+                f / run,
+                r.iterations,
+                r.runs
+            );
+        }
+    }
+}
