@@ -109,10 +109,12 @@ pub enum FitError {
         measurements: usize,
         variables: usize,
     },
-    /// The model's run failed at this point of the variables.
+    /// The model's run failed at this point of the variables (`state`: the state that
+    /// diverged, by name, when one did).
     Run {
         at: Vec<(String, f64)>,
         error: SimError,
+        state: String,
     },
     /// The params at this point give an unphysical model (a mass or delay time ≤ 0).
     Unphysical { at: Vec<(String, f64)>, why: String },
@@ -155,14 +157,12 @@ impl std::fmt::Display for FitError {
                 f,
                 "{measurements} measured values cannot determine {variables} variables"
             ),
-            FitError::Run { at, error } => {
-                write!(
-                    f,
-                    "the model's run failed at {}: {}",
-                    point(at),
-                    sim_error(error)
-                )
-            }
+            FitError::Run { at, error, state } => write!(
+                f,
+                "the model's run failed at {}: {}",
+                point(at),
+                sim_error(error, state)
+            ),
             FitError::Unphysical { at, why } => write!(f, "at {}: {why}", point(at)),
         }
     }
@@ -184,12 +184,13 @@ pub fn point(at: &[(String, f64)]) -> String {
     parts.join(", ")
 }
 
-/// A run's failure in a sentence.
-fn sim_error(e: &SimError) -> String {
+/// A run's failure in a sentence (`state`: the name of the state that diverged).
+fn sim_error(e: &SimError, state: &str) -> String {
     match e {
-        SimError::Diverged { t, state, value } => {
-            format!("the simulation diverged at t = {t:e} s (state {state} became {value})")
-        }
+        SimError::Diverged { t, value, .. } => format!(
+            "the simulation diverged at t = {t:e} s (state `{state}` became {value}); try a \
+             smaller step, or narrower bounds"
+        ),
         SimError::Domain { t, cell, equation } => {
             format!("at t = {t:e} s, {cell}: `{equation}` cannot be evaluated")
         }
@@ -337,6 +338,28 @@ impl<'a> Evaluator<'a> {
         self.names.iter().cloned().zip(p.iter().copied()).collect()
     }
 
+    /// A failed run at `p` (with the sensitivities by the variables `params`, if any), its
+    /// state named.
+    fn failed(&self, p: &[f64], error: SimError, params: &[usize]) -> FitError {
+        let names = self.model.state_names();
+        let n = names.len();
+        let state = match &error {
+            SimError::Diverged { state, .. } if *state < n => names[*state].clone(),
+            SimError::Diverged { state, .. } => {
+                let by = params
+                    .get(state / n - 1)
+                    .map_or("?", |&k| self.names[k].as_str());
+                format!("d({})/d({by})", names[state % n])
+            }
+            _ => String::new(),
+        };
+        FitError::Run {
+            at: self.at(p),
+            error,
+            state,
+        }
+    }
+
     /// Set the params of `p` on the model and build the signals: the inputs of a run.
     fn set(&mut self, p: &[f64]) -> Result<Drive, FitError> {
         for (k, kind) in self.kinds.iter().enumerate() {
@@ -384,10 +407,7 @@ impl<'a> Evaluator<'a> {
             &mut obs,
             &pick,
         )
-        .map_err(|error| FitError::Run {
-            at: self.at(p),
-            error,
-        })?;
+        .map_err(|error| self.failed(p, error, &[]))?;
         Ok((0..nc)
             .map(|c| (0..nt).map(|k| obs.values[k][c]).collect())
             .collect())
@@ -427,12 +447,8 @@ impl<'a> Evaluator<'a> {
         self.runs += 1;
         let method = self.request.method;
         let mut aug = Sensitivities::new(&mut self.model, index, steps);
-        run(&mut aug, &mut drive, method, &self.data.t, &mut obs, &pick).map_err(|error| {
-            FitError::Run {
-                at: self.at(p),
-                error,
-            }
-        })?;
+        let ran = run(&mut aug, &mut drive, method, &self.data.t, &mut obs, &pick);
+        ran.map_err(|error| self.failed(p, error, params))?;
         Ok((0..blocks)
             .map(|b| {
                 (0..nc)
