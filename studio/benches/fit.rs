@@ -1,5 +1,6 @@
 //! Fits at scale, on a 1,000-cell damped Hill array (layers of ten in parallel, in series;
-//! both ends fixed, the end force measured): the Jacobian by forward sensitivities against
+//! both ends fixed; the end force and the positions of the nine masses between the groups
+//! measured): the Jacobian by forward sensitivities against
 //! central differences of whole runs, and whole fits of one tunable param shared by all
 //! 1,000 cells and of ten group gains (one per 100 cells), each as a ratio to one plain run of
 //! the same model measured in the same process, with the fits' iterations and model runs.
@@ -13,7 +14,7 @@ use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
 use cellarray_studio::control::fit::{fit, residuals_and_jacobian, FitRequest, Solver, Variable};
-use cellarray_studio::control::fit_data::{read_measurements, DataSpec};
+use cellarray_studio::control::fit_data::{read_measurements, ColumnSpec, DataSpec};
 use cellarray_studio::control::fit_solve::Limits;
 
 const N: usize = 1000;
@@ -49,21 +50,68 @@ fn model() -> StateSpace {
     cellc::stamp::stamp(c.module.as_ref().unwrap(), "Big").unwrap()
 }
 
-/// The end force every 10 steps of a plain run with `params` set, as a CSV text.
-fn measured(ss: &StateSpace, params: &[(&str, f64)]) -> String {
-    let mut m = SparseModel::new(ss);
-    for (n, v) in params {
-        m.set_param(n, *v).unwrap();
-    }
+/// The masses between the groups of 100 cells (after layers 10, 20, …, 90).
+fn boundaries() -> Vec<String> {
+    (1..10).map(|g| format!("p{}", 10 * g + 1)).collect()
+}
+
+/// The end force and the positions of the masses between the groups every 10 steps of a
+/// plain run of `m`, as a CSV text.
+fn measured(ss: &StateSpace, m: &mut SparseModel) -> String {
     let mut signals = vec![None; ss.inputs.len()];
     // the control input (group `all`) is the last
     signals[ss.inputs.len() - 1] = Some(Signal::parse(DRIVE).unwrap());
     let mut drive = Drive { signals };
-    let mut text = String::from("t,F_L\n");
-    let mut rec = |t: f64, _: &[f64], y: &[f64]| text += &format!("{t},{}\n", y[0]);
+    let at: Vec<usize> = boundaries()
+        .iter()
+        .map(|b| ss.states.iter().position(|s| s == b).unwrap())
+        .collect();
+    let mut text = format!("t,F_L,{}\n", boundaries().join(","));
+    let mut rec = |t: f64, x: &[f64], y: &[f64]| {
+        text += &format!("{t},{}", y[0]);
+        for &i in &at {
+            text += &format!(",{}", x[i]);
+        }
+        text += "\n";
+    };
     let method = Method::Rk4 { dt: DT };
-    simulate(&mut m, &mut drive, method, T_END, 10, &mut rec, &mut |_| {}).unwrap();
+    simulate(m, &mut drive, method, T_END, 10, &mut rec, &mut |_| {}).unwrap();
     text
+}
+
+/// Every measured column, each weighted by its own scale (a noise level of 0.1 % of its
+/// largest value).
+fn spec(text: &str) -> DataSpec {
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let names = std::iter::once("F_L".to_string()).chain(boundaries());
+    let columns = names
+        .enumerate()
+        .map(|(k, column)| {
+            let top = rows.iter().map(|r| r[k + 1].abs()).fold(0.0, f64::max);
+            ColumnSpec {
+                column,
+                sigma: Some(1e-3 * top.max(1e-12)),
+                ..ColumnSpec::default()
+            }
+        })
+        .collect();
+    DataSpec {
+        columns,
+        ..DataSpec::default()
+    }
+}
+
+/// The runtime model of `ss` with `params` set.
+fn runtime(ss: &StateSpace, params: &[(&str, f64)]) -> SparseModel {
+    let mut m = SparseModel::new(ss);
+    for (n, v) in params {
+        m.set_param(n, *v).unwrap();
+    }
+    m
 }
 
 /// Median seconds of `reps` calls of `f`.
@@ -107,17 +155,27 @@ fn main() {
         .chain((1..=10).map(|g| (format!("a{g}"), 1.0 + 0.05 * g as f64)))
         .collect();
     let at: Vec<(&str, f64)> = truth.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-    let text = measured(&ss, &at);
-    let data = read_measurements(&text, "fit1000.csv", &DataSpec::default(), &ss).unwrap();
+    let mut m = runtime(&ss, &at);
+    let text = measured(&ss, &mut m);
+    let data = read_measurements(&text, "fit1000.csv", &spec(&text), &ss).unwrap();
     println!(
-        "{N} cells, {} states; runs of {T_END} s at rk4 dt {DT}; {} measurements",
+        "{N} cells, {} states; runs of {T_END} s at rk4 dt {DT}; {} times × {} columns",
         ss.states.len(),
-        data.t.len()
+        data.t.len(),
+        data.columns.len()
     );
     let run = time(5, || {
-        black_box(measured(&ss, &at));
+        black_box(measured(&ss, &mut m));
     });
-    println!("one plain run (baseline): {:.3} ms", run * 1e3);
+    let build = time(5, || {
+        black_box(runtime(&ss, &at));
+    });
+    println!(
+        "one plain run (the baseline): {:.1} ms; building the runtime model (once per call \
+         below, subtracted from the ratios): {:.1} ms",
+        run * 1e3,
+        build * 1e3
+    );
     let one = vec![var("kpe", 20.0)];
     let gains: Vec<Variable> = (1..=10).map(|g| var(&format!("a{g}"), 1.0)).collect();
     let held: Vec<(String, f64)> = vec![("kpe".into(), 25.0)];
@@ -156,9 +214,9 @@ fn main() {
                 })
                 .fold(0.0, f64::max);
             println!(
-                "{what}: fit by {how}: {:.3} s = {:.1} runs; {} iterations, {} model runs; worst relative error {worst:.1e}",
+                "{what}: fit by {how}: {:.2} s = {:.1} runs; {} iterations, {} model runs; worst relative error {worst:.1e}",
                 f,
-                f / run,
+                (f - build) / run,
                 r.iterations,
                 r.runs
             );
