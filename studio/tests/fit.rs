@@ -476,3 +476,28 @@ fn a_measurement_at_the_start_is_the_initial_sample() {
         r.to_text()
     );
 }
+
+#[test]
+fn measurements_between_steps_are_interpolated() {
+    let ss = stamp_text(RIG, "Rig");
+    let rows = run(&ss, &[], PUSH, 0.2, 1);
+    // half a step after every 10th step: between the run's samples
+    let mut text = String::from("t,x\n");
+    for w in rows.windows(2).skip(1).step_by(10) {
+        let (t, x) = (0.5 * (w[0].0 + w[1].0), 0.5 * (w[0].1[0] + w[1].1[0]));
+        text += &format!("{t},{x}\n");
+    }
+    let d = data(&ss, &text, None);
+    let req = request(
+        &ss,
+        PUSH,
+        vec![var("act.k", 30.0, 1.0, 100.0)],
+        Solver::LevenbergMarquardt,
+    );
+    let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
+    assert!(
+        (r.estimates[0].value / 40.0 - 1.0).abs() < 1e-9,
+        "{}",
+        r.to_text()
+    );
+}

@@ -639,6 +639,25 @@ impl<'t> Observer<'t> {
     }
 }
 
+/// How many steps (or output intervals `h`) apart the run's samples may be: the greatest
+/// common divisor of the measurement times in steps when every time is a whole number of
+/// steps (to 1e-9 of one), so that the samples fall on the times; else 1.
+fn sampling(times: &[f64], h: f64) -> usize {
+    let mut g: u64 = 0;
+    for &t in times {
+        let k = (t / h).round();
+        if (t / h - k).abs() > 1e-9 * k.max(1.0) {
+            return 1;
+        }
+        let (mut a, mut b) = (g, k as u64);
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        g = a;
+    }
+    g.max(1) as usize
+}
+
 /// Writes the observed values of a sample `(x, y)` into `out`.
 type Pick<'a> = dyn Fn(&[f64], &[f64], &mut [f64]) + 'a;
 
@@ -651,12 +670,19 @@ fn run(
     obs: &mut Observer,
     pick: &Pick<'_>,
 ) -> Result<(), SimError> {
-    let t_end = times.last().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
+    // to the first step (or output interval) at or after the last time, so that every time
+    // lies between two samples of the regular grid
+    let h = sample_interval(method);
+    let last = times.last().copied().unwrap_or(0.0);
+    let t_end = ((last / h - 1e-9).ceil().max(1.0) * h).max(last);
     let mut sample = |t: f64, x: &[f64], y: &[f64]| {
         pick(x, y, &mut obs.now);
         obs.sample(t);
     };
-    simulate_with(model, drive, method, t_end, 1, &mut sample, &mut |_| true)?;
+    let every = sampling(times, h);
+    simulate_with(model, drive, method, t_end, every, &mut sample, &mut |_| {
+        true
+    })?;
     // a last time past the last sample by rounding takes the last sample
     while obs.values.len() < times.len() {
         obs.values.push(obs.now.clone());
