@@ -501,3 +501,22 @@ fn measurements_between_steps_are_interpolated() {
         r.to_text()
     );
 }
+
+#[test]
+fn a_short_row_and_an_empty_file_are_named() {
+    let ss = stamp_text(RIG, "Rig");
+    let spec = DataSpec::default();
+    let e = read_measurements("t,x\n0.1,1\n\n0.2\n", "m.csv", &spec, &ss).unwrap_err();
+    assert!(
+        e.contains("m.csv:4: 1 values where the header names 2 columns"),
+        "{e}"
+    );
+    let e = read_measurements("\n", "m.csv", &spec, &ss).unwrap_err();
+    assert!(e.contains("m.csv: empty"), "{e}");
+    // a quoted header and CRLF line ends read as plain ones
+    let d = read_measurements("\"t\",\"x\"\r\n0.1,1\r\n", "m.csv", &spec, &ss).unwrap();
+    assert_eq!(
+        (d.t.clone(), d.columns[0].values.clone()),
+        (vec![0.1], vec![1.0])
+    );
+}

@@ -87,15 +87,21 @@ pub fn read_measurements(
     spec: &DataSpec,
     ss: &StateSpace,
 ) -> Result<Measurements, String> {
-    let mut reader = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = reader
-        .headers()
-        .map_err(|e| format!("{file}: cannot read the header line: {e}"))?
-        .iter()
-        .map(str::to_string)
-        .collect();
+    // plain comma-separated lines, as the runtime's `table` signal reads them (no quoting;
+    // a header name may be quoted); blank lines are skipped
+    let cells = |line: &str| -> Vec<String> {
+        line.split(',')
+            .map(|c| c.trim().trim_matches('"').to_string())
+            .collect()
+    };
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, first)) = lines.next() else {
+        return Err(format!("{file}: empty; the first line names the columns"));
+    };
+    let header = cells(first);
     let find = |name: &str| header.iter().position(|h| h == name);
     let Some(t_col) = find(&spec.time) else {
         return Err(format!(
@@ -117,11 +123,18 @@ pub fn read_measurements(
         cols.push((k, measured(c, ss, file)?));
     }
     let mut t = Vec::new();
-    for (row, record) in reader.records().enumerate() {
-        let line = row + 2;
-        let record = record.map_err(|e| format!("{file}:{line}: {e}"))?;
+    for (row, text) in lines {
+        let line = row + 1;
+        let record = cells(text);
+        if record.len() != header.len() {
+            return Err(format!(
+                "{file}:{line}: {} values where the header names {} columns",
+                record.len(),
+                header.len()
+            ));
+        }
         let cell = |k: usize, name: &str| -> Result<f64, String> {
-            let s = record.get(k).unwrap_or("");
+            let s = record[k].as_str();
             match s.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
                 _ => Err(format!(
