@@ -520,3 +520,59 @@ fn a_short_row_and_an_empty_file_are_named() {
         (vec![0.1], vec![1.0])
     );
 }
+
+/// A spring whose stiffness is the product of two tunable params: only the product is
+/// determined.
+const PRODUCT: &str = "
+cell Twice { param a = 1.0; param b = 1.0; input u; force = a*b*(xR - xL) + u; }
+array Pair { tunable param a = 4.0; tunable param b = 10.0; cell = Twice(a = a, b = b); fingerprint = [# | 1 ; 1 | #]; group all = [1]; }
+system Bench {
+    node base fixed;
+    node tip mass 0.05;
+    element act = Pair between base tip;
+    element d = Damper(b = 0.5) between tip base;
+    output x = tip.x;
+}
+";
+
+#[test]
+fn a_bound_and_an_undetermined_pair_are_warned_about() {
+    let ss = stamp_text(RIG, "Rig");
+    let rows = run(&ss, &[], PUSH, 0.3, 10);
+    let d = data(&ss, &csv(&rows, 1e-4, 9), Some(1e-4));
+    // the truth (k = 40) lies beyond the upper bound
+    let req = request(
+        &ss,
+        PUSH,
+        vec![var("act.k", 20.0, 1.0, 30.0)],
+        Solver::LevenbergMarquardt,
+    );
+    let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
+    assert_eq!(r.estimates[0].bound, Some("upper"), "{}", r.to_text());
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("ended at its upper bound 30")),
+        "{:?}",
+        r.warnings
+    );
+    let ss = stamp_text(PRODUCT, "Bench");
+    let m = SparseModel::new(&ss);
+    assert_eq!(m.param_names(), ["act.a", "act.b"]);
+    let rows = run(&ss, &[], "step(0.01, 1)", 0.3, 10);
+    let d = data(&ss, &csv(&rows, 1e-4, 10), Some(1e-4));
+    let vars = vec![
+        var("act.a", 3.0, 0.1, 100.0),
+        var("act.b", 12.0, 0.1, 100.0),
+    ];
+    let req = request(&ss, "step(0.01, 1)", vars, Solver::LevenbergMarquardt);
+    let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
+    let product = r.estimates[0].value * r.estimates[1].value;
+    assert!((product / 40.0 - 1.0).abs() < 1e-3, "{}", r.to_text());
+    let warned = |s: &str| r.warnings.iter().any(|w| w.contains(s));
+    assert!(
+        warned("ill-conditioned") || warned("not determined") || warned("correlated"),
+        "{}",
+        r.to_text()
+    );
+}
