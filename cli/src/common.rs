@@ -6,9 +6,10 @@ use std::path::Path;
 
 use cellc::topology::Topology;
 
-/// A user error whose message has already been printed.
+/// A failure whose message has already been printed: the user's (exit 1) or a bug (exit 2).
 pub enum Failure {
     User,
+    Internal,
 }
 
 pub type Outcome = Result<(), Failure>;
@@ -20,9 +21,68 @@ pub enum Format {
     Json,
 }
 
+/// The text of `path` (`-`: standard input), through the one opener
+/// (`cellarray::files::read`: devices refused, at most `MAX_TEXT_BYTES`); `what` names the
+/// kind of file in the error past the limit.
+pub fn read_text(path: &Path, what: &'static str) -> Result<String, Failure> {
+    use cellarray::files::{Limited, MAX_TEXT_BYTES};
+    let shown = path.display();
+    let text = if path.as_os_str() == "-" {
+        let mut s = String::new();
+        std::io::Read::read_to_string(
+            &mut Limited::new(std::io::stdin().lock(), MAX_TEXT_BYTES, what),
+            &mut s,
+        )
+        .map(|_| s)
+    } else {
+        cellarray::files::read_text(path, MAX_TEXT_BYTES, what)
+    };
+    text.map_err(|e| {
+        eprintln!("error: cannot read {shown}: {e}");
+        Failure::User
+    })
+}
+
 /// Whether diagnostics on stderr are coloured.
 pub fn color() -> bool {
     std::io::stderr().is_terminal()
+}
+
+/// The compile options of this run: `--max-cells`, else `CELLC_MAX_CELLS`, else the default.
+static COMPILE_OPTIONS: std::sync::OnceLock<cellc::CompileOptions> = std::sync::OnceLock::new();
+
+/// Settle the expansion limit from `--max-cells` or the environment variable
+/// `CELLC_MAX_CELLS` (the flag wins); an environment value that is not a count is an error.
+pub fn set_max_cells(flag: Option<u64>) -> Outcome {
+    let env = std::env::var("CELLC_MAX_CELLS").ok();
+    let max_cells = match (flag, env) {
+        (Some(n), _) => n,
+        (None, Some(v)) => v.trim().parse().map_err(|_| {
+            eprintln!(
+                "error: CELLC_MAX_CELLS={v:?} is not a count\n  = help: give a whole number like 10000000, or unset it for the default of {}",
+                cellc::sema::size::MAX_CELLS
+            );
+            Failure::User
+        })?,
+        (None, None) => cellc::sema::size::MAX_CELLS,
+    };
+    let _ = COMPILE_OPTIONS.set(cellc::CompileOptions { max_cells });
+    Ok(())
+}
+
+/// The compile options of this run (see [`set_max_cells`]).
+pub fn compile_options() -> cellc::CompileOptions {
+    COMPILE_OPTIONS.get().copied().unwrap_or_default()
+}
+
+/// After a model refused as too large (E0130): how to raise the limit from the command line.
+pub fn limit_hint(c: &cellc::Compilation) {
+    if c.errors().any(|d| d.code == "E0130") {
+        eprintln!(
+            "hint: `--max-cells N` (or the environment variable CELLC_MAX_CELLS) raises the limit of {} cells and masses",
+            compile_options().max_cells
+        );
+    }
 }
 
 /// A model that compiled, with the sources its diagnostics point into.
@@ -39,7 +99,7 @@ pub fn compile(file: &Path) -> Result<cellc::ir::Module, Failure> {
 /// [`compile`], keeping the sources for located errors of later stages ([`stamp`]). With
 /// `model`, the warnings about the file's other models are left out.
 pub fn compile_with_sources(file: &Path, model: Option<&str>) -> Result<Compiled, Failure> {
-    let c = cellc::compile_file(file);
+    let c = cellc::compile_file_with(file, &compile_options());
     if !c.diagnostics.is_empty() {
         eprint!(
             "{}",
@@ -52,6 +112,7 @@ pub fn compile_with_sources(file: &Path, model: Option<&str>) -> Result<Compiled
     if c.has_errors() {
         let n = c.errors().count();
         eprintln!("{}", cellc::driver::summary(&file.display().to_string(), n));
+        limit_hint(&c);
         return Err(Failure::User);
     }
     match c.module {
@@ -78,7 +139,21 @@ pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::Stat
 
 /// The topology of array `name` in `file`, or a message listing the file's arrays.
 pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
-    let model = compile(file)?;
+    array_with_cell_types(file, name).map(|a| a.topology)
+}
+
+/// An array read from a file for a comparison: its topology, the cell type of each cell (by
+/// name) and where it is declared (`file:line:col`).
+pub struct ArrayRead {
+    pub topology: Topology,
+    pub cell_types: Vec<String>,
+    pub at: String,
+}
+
+/// [`array_topology`], the cell type of each cell and where the array is.
+pub fn array_with_cell_types(file: &Path, name: &str) -> Result<ArrayRead, Failure> {
+    let compiled = compile_with_sources(file, None)?;
+    let model = &compiled.module;
     let Some(a) = model.array(name) else {
         let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
         eprintln!(
@@ -92,12 +167,20 @@ pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
         );
         return Err(Failure::User);
     };
-    Ok(a.topology.clone())
+    Ok(ArrayRead {
+        topology: a.topology.clone(),
+        cell_types: model
+            .array_cell_types(a)
+            .iter()
+            .map(|t| t.to_string())
+            .collect(),
+        at: compiled.sources.location(a.span),
+    })
 }
 
 /// Print a state space as `cellc matrices` does: `json` as given, or the text form.
 pub fn print_state_space(ss: &cellc::stamp::StateSpace, json: serde_json::Value, format: Format) {
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match format {
         Format::Json => {
             let _ = writeln!(out, "{json}");
@@ -179,12 +262,11 @@ fn print_sparse(
 /// Lines against one abscissa, one per name, as an SVG: `series` holds `(x, y per name)`;
 /// `axes` are the axis descriptions.
 pub fn line_plot(
-    path: &std::path::Path,
     title: &str,
     axes: (&str, &str),
     names: &[String],
     series: &[(f64, Vec<f64>)],
-) -> Result<(), String> {
+) -> Result<String, String> {
     use plotters::prelude::*;
     let (t0, t1) = (
         series.first().map_or(0.0, |s| s.0),
@@ -201,7 +283,8 @@ pub fn line_plot(
         (lo, hi) = (-1.0, 1.0);
     }
     let pad = ((hi - lo) * 0.05).max(1e-12);
-    let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
@@ -236,5 +319,7 @@ pub fn line_plot(
         .draw()
         .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;
-    Ok(())
+    drop(chart);
+    drop(root);
+    Ok(svg)
 }

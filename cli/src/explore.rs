@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 
 use cellc::topology::canon::{self, Same};
 use cellc::topology::enumerate::{self, Enumerator, Shard};
+use cellc::topology::{similarity, subarray};
 use cellc::topology::{Fingerprint, Topology};
 
 use crate::common::{color, Failure, Outcome};
@@ -23,6 +24,7 @@ pub const ENUMERATE_HELP: &str = "Examples:
   cellc enumerate 14 --count           # 2681903, computed without listing
   cellc enumerate 9 --unique           # one per class of identical topologies; count on stderr
   cellc enumerate 14 --shard 3/8       # the third of eight contiguous slices of the list
+  cellc enumerate 6 --near '[# | 3 | 1 ; 2 | 1 | #]' --within 4   # within similarity distance 4
 
 Each line is a fingerprint that `cellc topology` accepts. The order is fixed: cells leaving the
 left end ascending, then per layer the set partition (restricted-growth order), the cells sent
@@ -47,11 +49,17 @@ sides are FINGERPRINT arguments, A first. --explain adds the renumbering from A 
 pub const MIRROR_HELP: &str = "Examples:
   cellc mirror '[# | 3 | 1 ; 2 | 1 | #]'                   # [# | 1 | 3 ; 1 | 2 | #]
   cellc mirror --from examples/tour.cell --array Bridge
+  cellc mirror '[# | 3 | 1 | 3 ; 2 | 1 | 2 | #]' --sub 1..3  # [# | 1 | 3 | 3 ; 1 | 2 | 2 | #]
 
 The mirror image (thesis §2.5.2.1) turns the array end for end: G and H exchange roles and
 the mass order reverses, so the left end becomes the right end. Prints its fingerprint when
 layered (always, for a layered array), else its G and H and `connect` lines. It has the
-same static properties as the original but in general different end-force dynamics.";
+same static properties as the original but in general different end-force dynamics.
+
+--sub CELLS mirrors only the sub-array of those cells (thesis eq 8; 1-based, `3,4,5` or
+`3..5`): they must meet the rest of the array at one mass on each side, every other mass
+they touch touched by them alone; it is turned end for end between those two masses. A set
+that is not such a sub-array is refused with the reason.";
 
 /// N for `enumerate`: 1 to `MAX_N`.
 fn parse_cells(s: &str) -> Result<usize, String> {
@@ -78,7 +86,8 @@ pub struct EnumerateArgs {
     #[arg(value_name = "N", value_parser = parse_cells)]
     pub cells: usize,
     /// Print how many topologies there are instead of listing them (instant, combinatorial;
-    /// with --unique, the number of classes, counted by listing).
+    /// with --unique, the number of classes, and with --near, the number within the
+    /// distance, counted by listing).
     #[arg(long)]
     pub count: bool,
     /// Only one representative per class of identical topologies (the same array up to
@@ -127,6 +136,14 @@ pub struct EnumerateArgs {
     /// (force_travel.svg, stiffness_travel.svg; the rows --where keeps highlighted).
     #[arg(long, value_name = "DIR", requires = "analyze")]
     pub plot: Option<PathBuf>,
+    /// Measure the similarity distance of every topology to this array (a fingerprint): with
+    /// --within, list only those within the distance; with --analyze, a `distance` column
+    /// (and the plots coloured by it). N and A have at most 16 cells.
+    #[arg(long, value_name = "FINGERPRINT")]
+    pub near: Option<String>,
+    /// With --near: only the topologies at most this distance from it.
+    #[arg(long, value_name = "D", requires = "near")]
+    pub within: Option<u32>,
     /// Run even when the estimate (from the count) is longer than ten minutes.
     #[arg(long)]
     pub allow_long: bool,
@@ -140,6 +157,9 @@ const LONG_RUN: f64 = 600.0;
 const PER_LISTED: f64 = 3e-7;
 const PER_UNIQUE: f64 = 3e-6;
 const PER_ANALYZED: f64 = 2e-5;
+/// A similarity distance (`--near`), per topology and per set of its cells (2^N sets; a
+/// mirror orbit of about ten arrays): 9 ms a ten-cell topology in BENCHMARKS.md.
+const PER_NEAR_SET: f64 = 1e-5;
 
 /// A duration for a message: seconds, minutes, hours, days or years.
 fn human(secs: f64) -> String {
@@ -159,7 +179,12 @@ fn human(secs: f64) -> String {
 
 /// Refuse a listing estimated to take longer than [`LONG_RUN`] unless `--allow-long`.
 fn check_long(args: &EnumerateArgs, items: u128) -> Outcome {
-    let (per, what) = if args.analyze {
+    let (per, what) = if args.near.is_some() {
+        (
+            PER_NEAR_SET * 2f64.powi(args.cells.min(64) as i32),
+            "measure the distance of",
+        )
+    } else if args.analyze {
         (PER_ANALYZED, "analyse")
     } else if args.unique {
         (PER_UNIQUE, "check for identical topologies")
@@ -178,6 +203,27 @@ fn check_long(args: &EnumerateArgs, items: u128) -> Outcome {
     );
     eprintln!(
         "  = help: add --allow-long to run it anyway, take a part with --shard K/N, or use --count alone (the number of topologies, computed without listing)"
+    );
+    Err(Failure::User)
+}
+
+/// Refuse `--analyze` over more topologies than a run can count (2^64: its rows, its
+/// progress and the `failed` note are counted in 64 bits), whatever `--allow-long` says.
+fn check_countable(args: &EnumerateArgs, items: u128) -> Outcome {
+    if u64::try_from(items).is_ok() {
+        return Ok(());
+    }
+    let part = if args.shard.is_some() {
+        "this shard has"
+    } else {
+        "there are"
+    };
+    eprintln!(
+        "error: --analyze with N = {}: {part} {items} topologies, more than the 2^64 (about 1.8e19) one run can count",
+        args.cells
+    );
+    eprintln!(
+        "  = help: take a part with --shard K/N (each part under 2^64 topologies), or use --count alone"
     );
     Err(Failure::User)
 }
@@ -203,12 +249,23 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
     let shard = args.shard.unwrap_or(Shard::ALL);
     let total = enumerate::count(n);
     let (start, end) = shard.range(total);
-    if args.count && !args.unique {
+    if args.count && !args.unique && args.near.is_none() {
         println!("{}", end - start);
         return Ok(());
     }
     check_long(&args, end - start)?;
+    let near = near_roots(&args)?;
     if args.analyze {
+        check_countable(&args, end - start)?;
+        let mut conds = args.conds;
+        if let Some(d) = args.within {
+            conds.push(
+                crate::sweep::parse_cond(&format!("distance<={d}")).map_err(|e| {
+                    eprintln!("error: {e}");
+                    Failure::User
+                })?,
+            );
+        }
         if args.unique || args.count {
             eprintln!("error: --analyze lists every topology of the shard; it does not combine with --unique or --count");
             return Err(Failure::User);
@@ -221,15 +278,16 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
                 cell: args.cell,
                 cells_file: args.cells_file,
                 mass: args.mass,
-                conds: args.conds,
+                conds,
                 sort: args.sort,
                 format: args.format,
                 plot: args.plot,
+                near,
             },
         );
     }
     let mut e = Enumerator::range(n, start, end);
-    let mut out = BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    let mut out = BufWriter::with_capacity(1 << 16, crate::stdio::stdout());
     let mut line = Vec::with_capacity(256);
     let mut kept: u128 = 0;
     let (bar, mut seen) = (progress(end - start), 0u64);
@@ -240,6 +298,11 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
         }
         if args.unique && canon::representative(&fp.to_topology()).as_ref() != Some(fp) {
             continue;
+        }
+        if let (Some(a), Some(d)) = (&near, args.within) {
+            if crate::sweep::distance_to(a, &fp.to_topology()) > d {
+                continue;
+            }
         }
         kept += 1;
         if args.count {
@@ -278,17 +341,53 @@ pub fn enumerate(args: EnumerateArgs) -> Outcome {
     Ok(())
 }
 
-/// A closed pipe (`| head`) ends the listing quietly; other write errors are reported.
-fn write_failed(err: std::io::Error) -> Outcome {
-    if err.kind() == std::io::ErrorKind::BrokenPipe {
-        return Ok(());
+/// `--near A`: A's roots, once; `--within` becomes a `--where` on the distance of an
+/// analysis. A listing without --analyze needs --within.
+fn near_roots(args: &EnumerateArgs) -> Result<Option<similarity::Roots>, Failure> {
+    let Some(text) = &args.near else {
+        return Ok(None);
+    };
+    if !args.analyze && args.within.is_none() {
+        eprintln!(
+            "error: --near lists the topologies within a distance of A: add --within D (or \
+             --analyze, for a distance column)"
+        );
+        return Err(Failure::User);
     }
-    eprintln!("error: cannot write the list: {err}");
-    Err(Failure::User)
+    if args.cells > similarity::MAX_CELLS {
+        eprintln!(
+            "error: --near measures exact distances, which take topologies of at most {} \
+             cells, not {}",
+            similarity::MAX_CELLS,
+            args.cells
+        );
+        return Err(Failure::User);
+    }
+    let a = fingerprint_arg("--near", text)?.to_topology();
+    similarity::Roots::new(&a).map(Some).map_err(|e| {
+        eprintln!("error: --near: the array cannot be compared: {e}");
+        Failure::User
+    })
+}
+
+/// A closed pipe (`| head`) ends the listing quietly; other write errors are reported
+/// (both by [`crate::stdio::out_failed`], once).
+fn write_failed(err: std::io::Error) -> Outcome {
+    crate::stdio::out_failed(&err)
 }
 
 #[derive(clap::Args)]
 pub struct SameArgs {
+    #[command(flatten)]
+    pub pair: PairArgs,
+    /// Also print how masses and cells of A map to those of B.
+    #[arg(long)]
+    pub explain: bool,
+}
+
+/// Two arrays A and B, each a fingerprint or an array of a file.
+#[derive(clap::Args)]
+pub struct PairArgs {
     /// A and B as fingerprints, e.g. '[# | 3 | 1 ; 2 | 1 | #]' (the sides not given with
     /// --array-a/--array-b, A first; quote them in the shell).
     #[arg(value_name = "FINGERPRINT", num_args = 0..=2)]
@@ -308,9 +407,6 @@ pub struct SameArgs {
     /// Read B as this array of --from-b or --from.
     #[arg(long, value_name = "NAME")]
     pub array_b: Option<String>,
-    /// Also print how masses and cells of A map to those of B.
-    #[arg(long)]
-    pub explain: bool,
 }
 
 /// A topology read from a fingerprint argument or from an array in a file.
@@ -322,19 +418,19 @@ fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
     })
 }
 
-fn array_from(file: &Path, name: &str) -> Result<Topology, Failure> {
-    crate::common::array_topology(file, name)
-}
-
-fn side(
+/// One side of a comparison: from `--array-X NAME` (with its file) or the next FINGERPRINT
+/// argument; with its cell types and place when it comes from a file.
+pub(crate) fn side(
     what: &str,
     array: Option<&str>,
     file: Option<&Path>,
     fingerprints: &mut std::vec::IntoIter<String>,
-) -> Result<Topology, Failure> {
+) -> Result<Side, Failure> {
     let flag = what.to_lowercase();
     match (array, file) {
-        (Some(name), Some(file)) => array_from(file, name),
+        (Some(name), Some(file)) => {
+            crate::common::array_with_cell_types(file, name).map(|a| (a.topology.clone(), Some(a)))
+        }
         (Some(_), None) => {
             eprintln!(
                 "error: --array-{flag} needs the file it is in: add --from-{flag} FILE or --from FILE"
@@ -342,7 +438,7 @@ fn side(
             Err(Failure::User)
         }
         (None, _) => match fingerprints.next() {
-            Some(text) => Ok(fingerprint_arg(what, &text)?.to_topology()),
+            Some(text) => Ok((fingerprint_arg(what, &text)?.to_topology(), None)),
             None => {
                 eprintln!(
                     "error: {what} is missing: give it as a FINGERPRINT argument or with \
@@ -354,8 +450,15 @@ fn side(
     }
 }
 
-pub fn same(args: SameArgs) -> Outcome {
-    let mut fps = args.fingerprints.into_iter();
+/// One side: its topology, and what a file says of it when it was read from one.
+pub(crate) type Side = (Topology, Option<crate::common::ArrayRead>);
+
+/// A and B of `same` and `similarity`.
+pub(crate) type Sides = (Side, Side);
+
+/// Read A and B as `same` takes them.
+pub(crate) fn sides(args: &PairArgs) -> Result<Sides, Failure> {
+    let mut fps = args.fingerprints.clone().into_iter();
     let file_a = args.from_a.as_deref().or(args.from.as_deref());
     let file_b = args.from_b.as_deref().or(args.from.as_deref());
     if args.from.is_some() && args.array_a.is_none() && args.array_b.is_none() {
@@ -370,8 +473,13 @@ pub fn same(args: SameArgs) -> Outcome {
         );
         return Err(Failure::User);
     }
+    Ok((a, b))
+}
+
+pub fn same(args: SameArgs) -> Outcome {
+    let ((a, _), (b, _)) = sides(&args.pair)?;
     let verdict = canon::same(&a, &b);
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     let word = match verdict {
         Same::Identical(_) => "identical",
         Same::Mirror(_) => "mirror",
@@ -449,27 +557,98 @@ pub struct MirrorArgs {
     /// The array to mirror (with --from).
     #[arg(long, value_name = "NAME", requires = "from")]
     pub array: Option<String>,
+    /// Mirror only the sub-array of these cells (1-based, e.g. `3,4,5` or `3..5`) end for
+    /// end between the one mass on each of its sides (thesis eq 8).
+    #[arg(long, value_name = "CELLS")]
+    pub sub: Option<String>,
 }
 
 pub fn mirror(args: MirrorArgs) -> Outcome {
     let t = match (&args.fingerprint, &args.from, &args.array) {
         (Some(text), _, _) => fingerprint_arg("fingerprint", text)?.to_topology(),
-        (None, Some(file), Some(name)) => array_from(file, name)?,
+        (None, Some(file), Some(name)) => crate::common::array_topology(file, name)?,
         _ => {
             eprintln!("error: give a FINGERPRINT, or --from FILE --array NAME");
             return Err(Failure::User);
         }
     };
+    if let Some(cells) = &args.sub {
+        return mirror_sub(&t, cells);
+    }
     let m = canon::mirror(&t);
-    let mut out = std::io::stdout().lock();
-    match Fingerprint::from_topology(&m) {
+    print_array(&m, "the mirror image");
+    if canon::is_symmetric(&t) {
+        eprintln!("note: this array is its own mirror image (identical up to renumbering)");
+    }
+    Ok(())
+}
+
+/// The sub-array mirror of `t` (`--sub CELLS`), or the located reason the cells are not a
+/// sub-array.
+fn mirror_sub(t: &Topology, text: &str) -> Outcome {
+    let bad = |message: &str, at: std::ops::Range<usize>, help: &str| {
+        let width = at.end.saturating_sub(at.start).max(1);
+        eprintln!(
+            "error: --sub: {message}\n  {text}\n  {}{}\n  = help: {help}",
+            " ".repeat(at.start.min(text.len())),
+            "^".repeat(width)
+        );
+        Err(Failure::User)
+    };
+    let given = match subarray::parse_cell_set(text) {
+        Ok(g) => g,
+        Err((message, at)) => {
+            return bad(
+                &message,
+                at..at + 1,
+                "list cells by number, 1-based: `3,4,5` or `3..5`",
+            )
+        }
+    };
+    let cells: Vec<usize> = given.iter().map(|g| g.0).collect();
+    let s = match subarray::sub_array(t, &cells) {
+        Ok(s) => s,
+        Err(e) => {
+            let blamed = subarray::blamed_cell(t, &cells, &e);
+            let mut spans = given.iter().filter(|g| Some(g.0) == blamed);
+            let at = match e {
+                subarray::SubArrayError::Repeated { .. } => spans.next_back(),
+                _ => spans.next(),
+            }
+            .map_or(0..text.len(), |g| g.1.clone());
+            return bad(
+                &format!(
+                    "cells {} are not a sub-array: {e}",
+                    similarity::one_based(&cells)
+                ),
+                at,
+                "a sub-array is cells that meet the rest of the array at one mass on each \
+                 side, every other mass they touch touched by them alone (cellc topology \
+                 shows which masses each cell joins)",
+            );
+        }
+    };
+    eprintln!(
+        "note: cells {} turned end for end between masses {} and {}",
+        similarity::one_based(&s.cells),
+        s.left + 1,
+        s.right + 1
+    );
+    print_array(&subarray::mirror_sub(t, &s), "the result");
+    Ok(())
+}
+
+/// An array as its fingerprint when layered, else its G and H and `connect` lines.
+fn print_array(m: &Topology, what: &str) {
+    let mut out = crate::stdio::stdout();
+    match Fingerprint::from_topology(m) {
         Some(l) => {
             let _ = writeln!(out, "{}", canon::tidy(&l.fingerprint));
         }
         None => {
             let _ = writeln!(
                 out,
-                "not layered: the mirror image as G and H, and as `connect` lines"
+                "not layered: {what} as G and H, and as `connect` lines"
             );
             let _ = writeln!(out, "masses: {}, cells: {}", m.masses, m.cells());
             let _ = writeln!(out);
@@ -504,10 +683,6 @@ pub fn mirror(args: MirrorArgs) -> Outcome {
             }
         }
     }
-    if canon::is_symmetric(&t) {
-        eprintln!("note: this array is its own mirror image (identical up to renumbering)");
-    }
-    Ok(())
 }
 
 fn join(row: &[u8]) -> String {

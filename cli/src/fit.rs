@@ -161,7 +161,7 @@ pub fn run(args: FitArgs) -> Outcome {
         differences: args.differences,
     };
     if let Some(p) = &args.plot {
-        crate::output::ensure_parent(p, "--plot")?;
+        crate::output::check_path(p, "--plot")?;
     }
     crate::output::catch_interrupts();
     let bar = progress_bar();

@@ -4,6 +4,7 @@
 use std::io::{BufWriter, IsTerminal, Write};
 use std::path::PathBuf;
 
+use cellarray::files::MAX_TEXT_BYTES;
 use cellarray::integrate::{NewtonError, TrapezoidError};
 use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method, SimError};
@@ -11,6 +12,7 @@ use cellarray::start::{start_state, LimitWatch, Posture, StateValue};
 use cellarray::{Model, SparseModel};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
+use cellc::diagnostics::number;
 
 use cellarray::method::{MethodError, MethodName, MethodRequest, MAX_STEPS};
 
@@ -149,10 +151,10 @@ pub fn run(args: SimulateArgs) -> Outcome {
     let mut drive = Drive { signals };
     // the plot's (and the final state's) folder is checked before the run, not after it
     if let Some(p) = &args.plot {
-        crate::output::ensure_parent(p, "--plot")?;
+        crate::output::check_path(p, "--plot")?;
     }
     if let Some(p) = &args.final_state {
-        crate::output::ensure_parent(p, "--final-state")?;
+        crate::output::check_path(p, "--final-state")?;
     }
     let mut out = open_csv(&args)?;
     let _ = writeln!(out, "{}", header(&args, &ss, levels.as_ref()).join(","));
@@ -200,14 +202,31 @@ pub fn run(args: SimulateArgs) -> Outcome {
         return Err(Failure::User);
     }
     if let Err(e) = result {
-        report(&e, &rt);
+        report(
+            &e,
+            &rt,
+            &|d| {
+                let shown = args.file.display().to_string();
+                eprint!(
+                    "{}",
+                    cellc::driver::located_failure(
+                        &compiled.sources,
+                        &d,
+                        &shown,
+                        &args.model,
+                        crate::common::color()
+                    )
+                );
+            },
+            &compiled.module,
+        );
         out.abandon();
         return Err(Failure::User);
     }
     out.commit()?;
     if let Some(p) = &args.plot {
-        crate::output::draw_whole(p, "--plot", |at| {
-            crate::common::line_plot(at, &ss.model, ("t (s)", "output"), &ss.outputs, &series)
+        crate::output::draw_whole(p, "--plot", || {
+            crate::common::line_plot(&ss.model, ("t (s)", "output"), &ss.outputs, &series)
         })?;
     }
     if let Some(p) = &args.final_state {
@@ -235,7 +254,7 @@ fn start(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<(Vec<f64>, H
     let mut held = Vec::new();
     let shown = args.init.as_ref().map(|p| p.display().to_string());
     if let (Some(path), Some(shown)) = (&args.init, &shown) {
-        let text = std::fs::read_to_string(path)
+        let text = cellarray::files::read_text(path, MAX_TEXT_BYTES, "a posture file")
             .map_err(|e| user(format!("--init: cannot read {shown}: {e}")))?;
         let posture = Posture::parse(&text).map_err(|e| user(format!("--init {shown}: {e}")))?;
         if let Some(m) = posture.model.as_deref().filter(|m| *m != ss.model) {
@@ -271,12 +290,12 @@ fn start(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<(Vec<f64>, H
 }
 
 /// Where the CSV goes: stdout, or a file written whole (see [`crate::output`]).
-enum Csv<'a> {
-    Stdout(BufWriter<std::io::StdoutLock<'a>>),
+enum Csv {
+    Stdout(BufWriter<crate::stdio::Stdout>),
     File(crate::output::Staged),
 }
 
-impl Csv<'_> {
+impl Csv {
     fn commit(self) -> Outcome {
         match self {
             Csv::Stdout(mut w) => w.flush().map_err(|e| {
@@ -293,7 +312,7 @@ impl Csv<'_> {
     }
 }
 
-impl Write for Csv<'_> {
+impl Write for Csv {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
         match self {
             Csv::Stdout(w) => w.write(buf),
@@ -329,9 +348,25 @@ fn method(args: &SimulateArgs) -> Result<Method, Failure> {
 pub fn method_error(e: MethodError, t_end: f64) -> Failure {
     match e {
         MethodError::BadTEnd => {
-            eprintln!("error: --t-end must be a positive time, not {t_end}")
+            eprintln!(
+                "error: --t-end must be a positive time, not {}",
+                number(t_end)
+            )
         }
-        MethodError::BadDt { dt } => eprintln!("error: --dt must be a positive step, not {dt}"),
+        MethodError::BadDt { dt } => {
+            eprintln!("error: --dt must be a positive step, not {}", number(dt))
+        }
+        MethodError::StepLongerThanRun { dt } => {
+            eprintln!(
+                "error: --dt {} is longer than the whole run (--t-end {})",
+                number(dt),
+                number(t_end)
+            );
+            eprintln!(
+                "  = help: give a step shorter than --t-end, e.g. --dt {}",
+                number(t_end / 1000.0)
+            );
+        }
         MethodError::TolerancesIgnored { method } => {
             eprintln!(
                 "error: --rtol and --atol set dopri5's tolerances; --method {} takes a fixed \
@@ -360,7 +395,8 @@ pub fn method_error(e: MethodError, t_end: f64) -> Failure {
         MethodError::DelayTooShort { tau, steps } => {
             eprintln!(
                 "error: the shortest delay time is {tau:e} s, and dopri5 keeps its steps below \
-                 a hundredth of it: {steps:.1e} steps to --t-end {t_end}"
+                 a hundredth of it: {steps:.1e} steps to --t-end {}",
+                number(t_end)
             );
             eprintln!("  = help: use a fixed step (--method rk4 --dt …), or a longer delay time");
         }
@@ -489,10 +525,10 @@ fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<Spar
 }
 
 /// Where the CSV goes: `--out`, else stdout.
-fn open_csv(args: &SimulateArgs) -> Result<Csv<'static>, Failure> {
+fn open_csv(args: &SimulateArgs) -> Result<Csv, Failure> {
     Ok(match &args.out {
         Some(p) => Csv::File(crate::output::Staged::create(p, "--out")?),
-        None => Csv::Stdout(BufWriter::new(std::io::stdout().lock())),
+        None => Csv::Stdout(BufWriter::new(crate::stdio::stdout())),
     })
 }
 
@@ -546,13 +582,20 @@ fn progress_bar() -> indicatif::ProgressBar {
     }
 }
 
-/// Why the run failed, with a hint in terms of this command's flags.
-fn report(e: &SimError, rt: &SparseModel) {
+/// Why the run failed, with a hint in terms of this command's flags; an equation that
+/// cannot be evaluated is shown at its place in `module` through `located`.
+fn report(
+    e: &SimError,
+    rt: &SparseModel,
+    located: &dyn Fn(cellc::diagnostics::Diagnostic),
+    module: &cellc::ir::Module,
+) {
     match e {
         SimError::Diverged { t, state, value } => {
             eprintln!(
-                "error: the simulation diverged at t = {t:.6e} s: state `{}` became {value}",
-                rt.state_names()[*state]
+                "error: the simulation diverged at t = {t:.6e} s: state `{}` became {}",
+                rt.state_names()[*state],
+                number(*value)
             );
             eprintln!("  = help: try a smaller --dt (or tighter --rtol with dopri5), or the implicit --method trapezoid (stiff springs between light masses need it)");
         }
@@ -565,11 +608,24 @@ fn report(e: &SimError, rt: &SparseModel) {
             );
         }
         SimError::Domain { t, cell, equation } => {
-            eprintln!(
-                "error: at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
+            let message = format!(
+                "at t = {t:.6e} s, {cell}: equation `{equation}` cannot be evaluated (a \
                  square root or logarithm of a negative number, a division by zero, …)"
             );
-            eprintln!("  = help: guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state");
+            let help = "guard the expression (e.g. `sqrt(max(x, 0))`, `if(…)`), or check the params and initial state";
+            match cellc::stamp::run_failure(
+                module,
+                cell,
+                equation,
+                message.clone(),
+                "not a finite number here",
+            ) {
+                Some(d) => located(d.help(help)),
+                None => {
+                    eprintln!("error: {message}");
+                    eprintln!("  = help: {help}");
+                }
+            }
         }
         SimError::StepTooSmall { t, blow_up } => {
             eprintln!("error: dopri5 stopped at t = {t:.6e} s: its step fell to rounding level");

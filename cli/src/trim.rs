@@ -150,7 +150,10 @@ fn request_error(e: RequestError, args: &TrimArgs, req: &TrimRequest, ss: &State
         RequestError::NoFree => {
             "no free inputs: name the inputs the solve may choose with --free".to_string()
         }
-        RequestError::BadUDes => "--u-des must be a finite number".to_string(),
+        RequestError::BadUDes => {
+            "--u-des must be a finite number near the bounds (its squared distance to them must be finite)"
+                .to_string()
+        }
         RequestError::UnknownInput { k } => format!(
             "--input `{}`: {model} has no input `{}` (its inputs: {})",
             args.input[k],
@@ -274,6 +277,6 @@ pub fn run(args: TrimArgs) -> Outcome {
         }
     }
     // a closed pipe (`| head`) is not an error
-    let _ = std::io::Write::write_all(&mut std::io::stdout(), out.as_bytes());
+    let _ = std::io::Write::write_all(&mut crate::stdio::stdout(), out.as_bytes());
     Ok(())
 }

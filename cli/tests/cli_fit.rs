@@ -3,6 +3,7 @@
 //! without the named column, a malformed `--var`, a variable that is not tunable, bounds
 //! that exclude the start, a placeholder without a variable — each with exit code 1 and a
 //! message, never a panic.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 #[path = "support/cellc_cli.rs"]
 mod cellc_cli;

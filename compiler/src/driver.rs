@@ -7,6 +7,7 @@
 
 use std::path::Path;
 
+use cellarray_kernel::files::FileId;
 use cellarray_kernel::StateSpace;
 
 use crate::codegen::{self, Options};
@@ -198,33 +199,59 @@ pub fn stamp_failure(
     color: bool,
 ) -> String {
     match e.diagnostic.as_deref() {
-        Some(d) => format!(
-            "{}error: {shown} has 1 error (in model `{model}`)\n",
-            sources.render(std::slice::from_ref(d), color)
-        ),
+        Some(d) => located_failure(sources, d, shown, model, color),
         None => format!("error: {shown}: {e}\n"),
     }
+}
+
+/// A located diagnostic about model `model` (a stamping, analysis or run failure) and
+/// `error: FILE has 1 error (in model `M`)`. Ends with a newline.
+pub fn located_failure(
+    sources: &SourceMap,
+    d: &Diagnostic,
+    shown: &str,
+    model: &str,
+    color: bool,
+) -> String {
+    format!(
+        "{}error: {shown} has 1 error (in model `{model}`)\n",
+        sources.render(std::slice::from_ref(d), color)
+    )
 }
 
 /// Compile and stamp model `model`: what every command on one model starts from. The
 /// compilation comes back either way, for its diagnostics (warnings too) and the sources
 /// they point into.
 pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, EmitError>) {
-    let c = compile(input);
+    load_with(input, model, &CompileOptions::default())
+}
+
+/// [`load`] with compile options other than the defaults.
+pub fn load_with(
+    input: Input<'_>,
+    model: &str,
+    compile: &CompileOptions,
+) -> (Compilation, Result<StateSpace, EmitError>) {
+    let c = compile_with(input, compile);
     let result = stamp_compiled(&c, model);
     (c, result)
 }
 
 /// Compile `input` (a file, or text already read) with its imports.
 pub fn compile(input: Input<'_>) -> Compilation {
+    compile_with(input, &CompileOptions::default())
+}
+
+/// [`compile`] with compile options other than the defaults.
+pub fn compile_with(input: Input<'_>, compile: &CompileOptions) -> Compilation {
     match input {
-        Input::File(path) => compile_file(path),
+        Input::File(path) => compile_file_with(path, compile),
         Input::Text {
             name,
             text,
             dir,
             path,
-        } => compile_str_in(name, text, dir, path),
+        } => compile_str_in_with(name, text, dir, path, compile),
     }
 }
 
@@ -247,7 +274,18 @@ pub fn emit(
     target: Target<'_>,
     opts: &Options,
 ) -> (Compilation, Result<Emitted, EmitError>) {
-    let (c, result) = load(input, model);
+    emit_with(input, model, target, opts, &CompileOptions::default())
+}
+
+/// [`emit`] with compile options other than the defaults.
+pub fn emit_with(
+    input: Input<'_>,
+    model: &str,
+    target: Target<'_>,
+    opts: &Options,
+    compile: &CompileOptions,
+) -> (Compilation, Result<Emitted, EmitError>) {
+    let (c, result) = load_with(input, model, compile);
     let result = result.map(|ss| Emitted {
         generated: generate(&ss, target, opts),
         state_space: ss,
@@ -304,14 +342,42 @@ pub fn compile_str(name: &str, text: &str) -> Compilation {
     compile_str_in(name, text, Path::new("."), None)
 }
 
+/// How a file is compiled: the limits that keep a small file from standing for a model
+/// too large for memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CompileOptions {
+    /// The most cells and masses an array or system may expand to, every macro-cell
+    /// expanded (E0130); [`crate::sema::size::MAX_CELLS`] by default.
+    pub max_cells: u64,
+}
+
+impl Default for CompileOptions {
+    fn default() -> Self {
+        CompileOptions {
+            max_cells: crate::sema::size::MAX_CELLS,
+        }
+    }
+}
+
 /// Compile model text whose imports are relative to `dir`; `path` is the file the text
 /// came from, if any (so that importing it again is a no-op).
 pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -> Compilation {
+    compile_str_in_with(name, text, dir, path, &CompileOptions::default())
+}
+
+/// [`compile_str_in`] with options other than the defaults.
+pub fn compile_str_in_with(
+    name: &str,
+    text: &str,
+    dir: &Path,
+    path: Option<&Path>,
+    opts: &CompileOptions,
+) -> Compilation {
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let (mut ast, mut diagnostics) = crate::syntax::parse_file(file, text);
-    let mut seen: Vec<std::path::PathBuf> = path
-        .and_then(|p| p.canonicalize().ok())
+    let mut seen: Vec<FileId> = path
+        .and_then(|p| cellarray_kernel::files::identity(p).ok())
         .into_iter()
         .collect();
     let imports = std::mem::take(&mut ast.imports);
@@ -331,8 +397,9 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     ast.items = imported;
     let prelude_file = sources.add("<prelude>", crate::sema::PRELUDE);
     let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
-    let (module, mut more) = crate::sema::check(&ast, &prelude);
+    let (module, mut more) = crate::sema::check(&ast, &prelude, opts.max_cells);
     diagnostics.append(&mut more);
+    diagnostics.extend(generated_names(&module));
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Compilation {
         sources,
@@ -341,19 +408,68 @@ pub fn compile_str_in(name: &str, text: &str, dir: &Path, path: Option<&Path>) -
     }
 }
 
+/// The most characters the C name of a model may have: its C and FMU files and every C
+/// identifier of its API start with it (`thesis6.h`, `thesis6_step_rk4`).
+pub const MAX_C_NAME: usize = 64;
+
+/// E0121 for each model (array or system) whose generated files and C identifiers cannot
+/// be named after it: a C name longer than [`MAX_C_NAME`], or the same C name as an
+/// earlier model of the file (`__x` and `x` would overwrite each other's files).
+fn generated_names(module: &Module) -> Vec<Diagnostic> {
+    let models = module
+        .arrays
+        .iter()
+        .map(|a| (&a.name, a.span))
+        .chain(module.systems.iter().map(|s| (&s.name, s.span)));
+    let mut seen: Vec<(String, &String, crate::diagnostics::Span)> = Vec::new();
+    let mut diags = Vec::new();
+    for (name, span) in models {
+        let c = codegen::names::mangle(name).to_lowercase();
+        if c.chars().count() > MAX_C_NAME {
+            diags.push(
+                Diagnostic::error(
+                    "E0121",
+                    format!(
+                        "the model name is {} characters long; its C name may have at most                          {MAX_C_NAME}",
+                        name.chars().count()
+                    ),
+                )
+                .at(span, "named here")
+                .help("give the model a shorter name (its generated files are named after it)"),
+            );
+        } else if let Some((_, first, at)) = seen.iter().find(|(other, ..)| *other == c) {
+            diags.push(
+                Diagnostic::error(
+                    "E0121",
+                    format!("`{name}` and `{first}` have the same C name `{c}`"),
+                )
+                .at(span, format!("its files would be `{c}.h` and `{c}.c`"))
+                .also(*at, "the other model of that C name")
+                .help(
+                    "rename one of them: letters, digits and single underscores keep names apart",
+                ),
+            );
+        } else {
+            seen.push((c, name, span));
+        }
+    }
+    diags
+}
+
 /// Read, parse and add the items of an imported file (and, first, of its own imports) to
 /// `items`. A file already read is skipped, so diamonds and cycles are harmless.
 fn import(
     path: &Path,
     from: crate::diagnostics::Span,
     sources: &mut SourceMap,
-    seen: &mut Vec<std::path::PathBuf>,
+    seen: &mut Vec<FileId>,
     items: &mut Vec<crate::syntax::ast::Item>,
     broken: &mut Vec<String>,
     diags: &mut Vec<Diagnostic>,
 ) {
     let shown = path.display().to_string();
-    let canonical = match path.canonicalize() {
+    // a file, however named (`/dev/stdin` for a pipe has no canonical path)
+    let canonical = match cellarray_kernel::files::identity(path) {
         Ok(c) => c,
         Err(e) => {
             diags.push(
@@ -406,12 +522,17 @@ fn import(
 /// Compile a model file from disk. A file that cannot be read is an error diagnostic.
 /// Its imports are relative to its directory.
 pub fn compile_file(path: &Path) -> Compilation {
+    compile_file_with(path, &CompileOptions::default())
+}
+
+/// [`compile_file`] with options other than the defaults.
+pub fn compile_file_with(path: &Path, opts: &CompileOptions) -> Compilation {
     let shown = path.display().to_string();
     match read_source(path) {
         Ok(bytes) => match String::from_utf8(bytes) {
             Ok(text) => {
                 let dir = path.parent().unwrap_or(Path::new("."));
-                compile_str_in(&shown, &text, dir, Some(path))
+                compile_str_in_with(&shown, &text, dir, Some(path), opts)
             }
             Err(e) => {
                 let (lossy, (message, at)) = not_utf8(&shown, e);

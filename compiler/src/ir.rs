@@ -604,6 +604,12 @@ impl Module {
                 .collect()),
         }
     }
+    /// The cell type of each cell of array `a`, by name.
+    pub fn array_cell_types<'m>(&'m self, a: &Array) -> Vec<&'m str> {
+        (0..a.topology.cells())
+            .map(|n| self.cells[a.variant_of(n).cell_type].name.as_str())
+            .collect()
+    }
     pub fn system(&self, name: &str) -> Option<&System> {
         self.systems.iter().find(|s| s.name == name)
     }

@@ -3,6 +3,7 @@
 //! raises exactly its code (compiled, or stamped for what only stamping finds); the README's
 //! table is the catalogue's (`UPDATE_GOLDEN=1 cargo test -p cellc --test catalogue` rewrites
 //! it between its markers).
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -134,7 +135,13 @@ fn entries_are_well_formed_and_in_order() {
         .filter(|e| e.example.is_none())
         .map(|e| e.code)
         .collect();
-    assert_eq!(without, ["E0003"], "entries without an example are few");
+    // a file that cannot be read, and what only a later stage finds: a run (E0272) and the
+    // static analysis (E0501, E0502)
+    assert_eq!(
+        without,
+        ["E0003", "E0272", "E0501", "E0502"],
+        "entries without an example are few"
+    );
 }
 
 /// The codes `src` raises: those of its diagnostics, or, when it compiles without errors,
@@ -220,7 +227,7 @@ fn nearest_suggests_a_code_of_the_same_range() {
     assert_eq!(near("E0239"), Some("E0238"));
     assert_eq!(near("E250"), Some("E0250"));
     assert_eq!(near("e0405"), Some("E0404"));
-    assert_eq!(near("W0203"), Some("W0202"));
+    assert_eq!(near("W0204"), Some("W0203"));
     assert_eq!(near("E0999"), None);
     assert_eq!(near("E05"), Some("E0005"));
     assert_eq!(near("hello"), None);

@@ -219,6 +219,9 @@ fn method_error(e: MethodError, req: &MethodRequest) -> PyErr {
     PyValueError::new_err(match e {
         MethodError::BadTEnd => format!("t_end must be a positive time, not {t_end}"),
         MethodError::BadDt { dt } => format!("dt must be a positive step, not {dt}"),
+        MethodError::StepLongerThanRun { dt } => {
+            format!("dt = {dt:e} is longer than the whole run (t_end = {t_end:e})")
+        }
         MethodError::TolerancesIgnored { method } => format!(
             "rtol and atol set dopri5's tolerances; method='{}' takes a fixed step dt and \
              would ignore them",
@@ -507,8 +510,9 @@ fn read_posture(
     Vec<(String, f64)>,
 )> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| PyValueError::new_err(format!("cannot read {shown}: {e}")))?;
+    let text =
+        cellarray::files::read_text(&path, cellarray::files::MAX_TEXT_BYTES, "a posture file")
+            .map_err(|e| PyValueError::new_err(format!("cannot read {shown}: {e}")))?;
     let p = Posture::parse(&text).map_err(|e| PyValueError::new_err(format!("{shown}: {e}")))?;
     let states = p.states.into_iter().map(|v| (v.name, v.value)).collect();
     Ok((p.model, p.t, states, p.inputs))
@@ -1101,6 +1105,41 @@ fn mirror(a: &Bound<'_, PyAny>) -> PyResult<Option<String>> {
     Ok(Fingerprint::from_topology(&m).map(|l| canon::tidy(&l.fingerprint).to_string()))
 }
 
+/// The similarity distance of two arrays, the best common root and the steps to each, as
+/// the JSON text of `cellc similarity --format json`; two array models must be of one cell
+/// type.
+#[pyfunction]
+fn similarity(a: &Bound<'_, PyAny>, b: &Bound<'_, PyAny>) -> PyResult<String> {
+    use cellc::topology::similarity as sim;
+    if let (Ok(ma), Ok(mb)) = (a.cast::<NativeModel>(), b.cast::<NativeModel>()) {
+        let types = |m: &NativeModel| -> Vec<String> {
+            m.module
+                .array(&m.ss.model)
+                .map(|arr| {
+                    m.module
+                        .array_cell_types(arr)
+                        .iter()
+                        .map(|t| t.to_string())
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
+        let (ta, tb) = (types(ma.get()), types(mb.get()));
+        let (ta, tb): (Vec<&str>, Vec<&str>) = (
+            ta.iter().map(String::as_str).collect(),
+            tb.iter().map(String::as_str).collect(),
+        );
+        sim::same_cell_type(&ta, &tb).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+    let s = sim::similarity(&topology_of(a)?, &topology_of(b)?).map_err(|(is_a, e)| {
+        PyValueError::new_err(format!(
+            "array {} cannot be compared: {e}",
+            if is_a { "a" } else { "b" }
+        ))
+    })?;
+    Ok(s.to_json().to_string())
+}
+
 /// The number of topologies with `n` cells, as decimal text (it may pass 2^64).
 #[pyfunction]
 fn count_topologies(n: usize) -> PyResult<String> {
@@ -1295,6 +1334,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(loads, m)?)?;
     m.add_function(wrap_pyfunction!(same, m)?)?;
     m.add_function(wrap_pyfunction!(mirror, m)?)?;
+    m.add_function(wrap_pyfunction!(similarity, m)?)?;
     m.add_function(wrap_pyfunction!(count_topologies, m)?)?;
     m.add_function(wrap_pyfunction!(topologies, m)?)?;
     m.add_function(wrap_pyfunction!(topology_table, m)?)?;

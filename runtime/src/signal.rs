@@ -260,7 +260,7 @@ fn number(t: &str, at: usize, value: Values) -> Result<f64, SignalError> {
         };
     }
     match t.parse::<f64>() {
-        Ok(v) => finite(v, at),
+        Ok(v) => literal(t, v, at),
         Err(_) => Err(err(
             format!("`{t}` is neither a number nor a signal like `step(0.1, 1)`"),
             at,
@@ -328,7 +328,7 @@ impl<'a> Call<'a> {
             return number(t, at, self.value);
         }
         match t.parse::<f64>() {
-            Ok(v) => finite(v, at),
+            Ok(v) => literal(t, v, at),
             Err(_) => Err(err(format!("`{t}` is not a number"), at)),
         }
     }
@@ -543,6 +543,21 @@ impl<'a> Call<'a> {
     }
 }
 
+/// The number `text` reads as (`v`), refused when it is not finite or when the text is not
+/// zero but the number is (`1e-400` underflows to 0: beyond the smallest `f64`, 4.9e-324).
+fn literal(text: &str, v: f64, at: usize) -> Result<f64, SignalError> {
+    let mantissa = text.split(['e', 'E']).next().unwrap_or("");
+    if v == 0.0 && mantissa.bytes().any(|b| (b'1'..=b'9').contains(&b)) {
+        return Err(err(
+            format!(
+                "`{text}` underflows to 0: the smallest positive number is about 4.9e-324; write 0 if that is meant"
+            ),
+            at,
+        ));
+    }
+    finite(v, at)
+}
+
 fn finite(v: f64, at: usize) -> Result<f64, SignalError> {
     if v.is_finite() {
         Ok(v)
@@ -642,6 +657,7 @@ pub fn table(text: &str, column: usize) -> Result<Signal, String> {
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // the tests write their fixtures directly
 mod tests {
     use super::*;
 

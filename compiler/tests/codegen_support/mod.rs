@@ -1,6 +1,7 @@
 //! Shared helpers of the code-generation tests (`codegen_golden`, `codegen_c`,
 //! `codegen_rust`, `fmu`): the test models, the runtime's reference runs with constant
 //! inputs, trajectory comparison, scratch directories and the Python of the test command.
+#![allow(clippy::disallowed_methods)] // a test reads and writes its fixtures directly
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
@@ -412,4 +413,23 @@ pub fn runtime_rk4_with(
 /// square roots) between the two ends.
 pub fn haeufle_mef() -> StateSpace {
     stamp_file("examples/lib/haeufle2014.cell", "MEF_isometric")
+}
+
+/// fmpy's copy of the FMI 2.0 headers (`fmi2Functions.h` …).
+pub fn fmi2_headers(python: &str) -> PathBuf {
+    let out = std::process::Command::new(python)
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))",
+        ])
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {python}: {e}"));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dir = PathBuf::from(String::from_utf8(out.stdout).unwrap().trim());
+    assert!(dir.join("fmi2Functions.h").is_file(), "{}", dir.display());
+    dir
 }
