@@ -29,6 +29,7 @@ mod draw;
 mod emit;
 mod explain;
 mod explore;
+mod fit;
 mod fmt;
 mod linearize;
 mod lsp;
