@@ -20,6 +20,28 @@ pub enum Format {
     Json,
 }
 
+/// The text of `path` (`-`: standard input), through the one opener
+/// (`cellarray::files::read`: devices refused, at most `MAX_TEXT_BYTES`); `what` names the
+/// kind of file in the error past the limit.
+pub fn read_text(path: &Path, what: &'static str) -> Result<String, Failure> {
+    use cellarray::files::{Limited, MAX_TEXT_BYTES};
+    let shown = path.display();
+    let text = if path.as_os_str() == "-" {
+        let mut s = String::new();
+        std::io::Read::read_to_string(
+            &mut Limited::new(std::io::stdin().lock(), MAX_TEXT_BYTES, what),
+            &mut s,
+        )
+        .map(|_| s)
+    } else {
+        cellarray::files::read_text(path, MAX_TEXT_BYTES, what)
+    };
+    text.map_err(|e| {
+        eprintln!("error: cannot read {shown}: {e}");
+        Failure::User
+    })
+}
+
 /// Whether diagnostics on stderr are coloured.
 pub fn color() -> bool {
     std::io::stderr().is_terminal()
@@ -116,7 +138,21 @@ pub fn stamp(file: &Path, c: &Compiled, name: &str) -> Result<cellc::stamp::Stat
 
 /// The topology of array `name` in `file`, or a message listing the file's arrays.
 pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
-    let model = compile(file)?;
+    array_with_cell_types(file, name).map(|a| a.topology)
+}
+
+/// An array read from a file for a comparison: its topology, the cell type of each cell (by
+/// name) and where it is declared (`file:line:col`).
+pub struct ArrayRead {
+    pub topology: Topology,
+    pub cell_types: Vec<String>,
+    pub at: String,
+}
+
+/// [`array_topology`], the cell type of each cell and where the array is.
+pub fn array_with_cell_types(file: &Path, name: &str) -> Result<ArrayRead, Failure> {
+    let compiled = compile_with_sources(file, None)?;
+    let model = &compiled.module;
     let Some(a) = model.array(name) else {
         let names: Vec<&str> = model.arrays.iter().map(|a| a.name.as_str()).collect();
         eprintln!(
@@ -130,12 +166,20 @@ pub fn array_topology(file: &Path, name: &str) -> Result<Topology, Failure> {
         );
         return Err(Failure::User);
     };
-    Ok(a.topology.clone())
+    Ok(ArrayRead {
+        topology: a.topology.clone(),
+        cell_types: model
+            .array_cell_types(a)
+            .iter()
+            .map(|t| t.to_string())
+            .collect(),
+        at: compiled.sources.location(a.span),
+    })
 }
 
 /// Print a state space as `cellc matrices` does: `json` as given, or the text form.
 pub fn print_state_space(ss: &cellc::stamp::StateSpace, json: serde_json::Value, format: Format) {
-    let mut out = std::io::stdout().lock();
+    let mut out = crate::stdio::stdout();
     match format {
         Format::Json => {
             let _ = writeln!(out, "{json}");
@@ -217,12 +261,11 @@ fn print_sparse(
 /// Lines against one abscissa, one per name, as an SVG: `series` holds `(x, y per name)`;
 /// `axes` are the axis descriptions.
 pub fn line_plot(
-    path: &std::path::Path,
     title: &str,
     axes: (&str, &str),
     names: &[String],
     series: &[(f64, Vec<f64>)],
-) -> Result<(), String> {
+) -> Result<String, String> {
     use plotters::prelude::*;
     let (t0, t1) = (
         series.first().map_or(0.0, |s| s.0),
@@ -239,7 +282,8 @@ pub fn line_plot(
         (lo, hi) = (-1.0, 1.0);
     }
     let pad = ((hi - lo) * 0.05).max(1e-12);
-    let root = SVGBackend::new(path, (900, 540)).into_drawing_area();
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
@@ -274,5 +318,7 @@ pub fn line_plot(
         .draw()
         .map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())?;
-    Ok(())
+    drop(chart);
+    drop(root);
+    Ok(svg)
 }

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use cellarray::files::{Limited, MAX_TEXT_BYTES};
 use cellarray_studio::pictures::design;
 
 use crate::common::{Failure, Outcome};
@@ -33,8 +34,9 @@ The CSV needs the columns fingerprint, max_force, travel, stiffness and mclu. Ab
 rows the plots show density (a grid of bins shaded by count, coloured by the MCLU most of
 their points have) instead of one mark per row, so the files stay small. The Pareto front of
 (max force, travel), both maximised, is marked; the thesis's Fig. 33 arrays are labelled
-when they are among the rows. `enumerate --analyze --plot DIR` draws the same plots of the
-run itself, with the rows --where keeps highlighted among all analysed.";
+when they are among the rows. A CSV with a `distance` column (`enumerate --analyze --near A`)
+is coloured by distance instead of MCLU. `enumerate --analyze --plot DIR` draws the same
+plots of the run itself, with the rows --where keeps highlighted among all analysed.";
 
 pub fn run(args: PlotDesignArgs) -> Outcome {
     let source = args.csv.display().to_string();
@@ -45,12 +47,13 @@ pub fn run(args: PlotDesignArgs) -> Outcome {
     } else {
         Some(&keep)
     };
+    let what = "a design CSV";
     let read = if args.csv.as_os_str() == "-" {
-        design::read_csv(std::io::stdin().lock(), "<stdin>", keep_ref).map_err(|e| e.to_string())
+        let stdin = Limited::new(std::io::stdin().lock(), MAX_TEXT_BYTES, what);
+        design::read_csv(stdin, "<stdin>", keep_ref).map_err(|e| e.to_string())
     } else {
-        match std::fs::File::open(&args.csv) {
-            Ok(f) => design::read_csv(std::io::BufReader::new(f), &source, keep_ref)
-                .map_err(|e| e.to_string()),
+        match cellarray::files::open_limited(&args.csv, MAX_TEXT_BYTES, what) {
+            Ok(f) => design::read_csv(f, &source, keep_ref).map_err(|e| e.to_string()),
             Err(e) => Err(format!("cannot read {source}: {e}")),
         }
     };

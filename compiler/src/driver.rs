@@ -7,10 +7,11 @@
 
 use std::path::Path;
 
+use cellarray_kernel::files::FileId;
 use cellarray_kernel::StateSpace;
 
 use crate::codegen::{self, Options};
-use crate::diagnostics::{Diagnostic, SourceMap};
+use crate::diagnostics::{Diagnostic, Located, SourceMap};
 use crate::ir::Module;
 use crate::stamp::StampError;
 use crate::topology::Fingerprint;
@@ -80,6 +81,31 @@ impl Compilation {
                 format!("{}{}\n", self.render(color), summary(shown, *count))
             }
             EmitError::Stamp(e) => stamp_failure(&self.sources, e, shown, model, color),
+        }
+    }
+
+    /// The diagnostics behind a failure of [`load`] or [`emit`], located ([`Located`]):
+    /// every diagnostic of the source (warnings too) for errors in it; the stamping error's
+    /// one diagnostic, or its message with no place, for a model that cannot be stamped.
+    pub fn failure_diagnostics(&self, e: &EmitError) -> Vec<Located> {
+        match e {
+            EmitError::Source { .. } => self
+                .diagnostics
+                .iter()
+                .map(|d| self.sources.locate(d))
+                .collect(),
+            EmitError::Stamp(e) => match e.diagnostic.as_deref() {
+                Some(d) => vec![self.sources.locate(d)],
+                None => vec![Located {
+                    severity: crate::diagnostics::Severity::Error,
+                    code: None,
+                    message: e.message.clone(),
+                    file: None,
+                    line: None,
+                    column: None,
+                    notes: Vec::new(),
+                }],
+            },
         }
     }
 
@@ -204,24 +230,39 @@ pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, E
 pub fn load_with(
     input: Input<'_>,
     model: &str,
-    compile: &CompileOptions,
+    opts: &CompileOptions,
 ) -> (Compilation, Result<StateSpace, EmitError>) {
-    let c = match input {
-        Input::File(path) => compile_file_with(path, compile),
+    let c = compile_with(input, opts);
+    let result = stamp_compiled(&c, model);
+    (c, result)
+}
+
+/// Compile `input` (a file, or text already read) with its imports.
+pub fn compile(input: Input<'_>) -> Compilation {
+    compile_with(input, &CompileOptions::default())
+}
+
+/// [`compile`] with compile options other than the defaults.
+pub fn compile_with(input: Input<'_>, opts: &CompileOptions) -> Compilation {
+    match input {
+        Input::File(path) => compile_file_with(path, opts),
         Input::Text {
             name,
             text,
             dir,
             path,
-        } => compile_str_in_with(name, text, dir, path, compile),
-    };
-    let result = match &c.module {
+        } => compile_str_in_with(name, text, dir, path, opts),
+    }
+}
+
+/// Stamp model `model` of a compilation ([`load`]'s second half).
+pub fn stamp_compiled(c: &Compilation, model: &str) -> Result<StateSpace, EmitError> {
+    match &c.module {
         Some(m) if !c.has_errors() => crate::stamp::stamp(m, model).map_err(EmitError::Stamp),
         _ => Err(EmitError::Source {
             count: c.errors().count(),
         }),
-    };
-    (c, result)
+    }
 }
 
 /// Compile, stamp model `model` and write it with `target`'s generator: what `cellc emit`
@@ -335,8 +376,8 @@ pub fn compile_str_in_with(
     let mut sources = SourceMap::new();
     let file = sources.add(name, text);
     let (mut ast, mut diagnostics) = crate::syntax::parse_file(file, text);
-    let mut seen: Vec<std::path::PathBuf> = path
-        .and_then(|p| p.canonicalize().ok())
+    let mut seen: Vec<FileId> = path
+        .and_then(|p| cellarray_kernel::files::identity(p).ok())
         .into_iter()
         .collect();
     let imports = std::mem::take(&mut ast.imports);
@@ -358,6 +399,7 @@ pub fn compile_str_in_with(
     let (prelude, _) = crate::syntax::parse_file(prelude_file, crate::sema::PRELUDE);
     let (module, mut more) = crate::sema::check(&ast, &prelude, opts.max_cells);
     diagnostics.append(&mut more);
+    diagnostics.extend(generated_names(&module));
     let ok = !diagnostics.iter().any(Diagnostic::is_error);
     Compilation {
         sources,
@@ -366,19 +408,68 @@ pub fn compile_str_in_with(
     }
 }
 
+/// The most characters the C name of a model may have: its C and FMU files and every C
+/// identifier of its API start with it (`thesis6.h`, `thesis6_step_rk4`).
+pub const MAX_C_NAME: usize = 64;
+
+/// E0121 for each model (array or system) whose generated files and C identifiers cannot
+/// be named after it: a C name longer than [`MAX_C_NAME`], or the same C name as an
+/// earlier model of the file (`__x` and `x` would overwrite each other's files).
+fn generated_names(module: &Module) -> Vec<Diagnostic> {
+    let models = module
+        .arrays
+        .iter()
+        .map(|a| (&a.name, a.span))
+        .chain(module.systems.iter().map(|s| (&s.name, s.span)));
+    let mut seen: Vec<(String, &String, crate::diagnostics::Span)> = Vec::new();
+    let mut diags = Vec::new();
+    for (name, span) in models {
+        let c = codegen::names::mangle(name).to_lowercase();
+        if c.chars().count() > MAX_C_NAME {
+            diags.push(
+                Diagnostic::error(
+                    "E0121",
+                    format!(
+                        "the model name is {} characters long; its C name may have at most                          {MAX_C_NAME}",
+                        name.chars().count()
+                    ),
+                )
+                .at(span, "named here")
+                .help("give the model a shorter name (its generated files are named after it)"),
+            );
+        } else if let Some((_, first, at)) = seen.iter().find(|(other, ..)| *other == c) {
+            diags.push(
+                Diagnostic::error(
+                    "E0121",
+                    format!("`{name}` and `{first}` have the same C name `{c}`"),
+                )
+                .at(span, format!("its files would be `{c}.h` and `{c}.c`"))
+                .also(*at, "the other model of that C name")
+                .help(
+                    "rename one of them: letters, digits and single underscores keep names apart",
+                ),
+            );
+        } else {
+            seen.push((c, name, span));
+        }
+    }
+    diags
+}
+
 /// Read, parse and add the items of an imported file (and, first, of its own imports) to
 /// `items`. A file already read is skipped, so diamonds and cycles are harmless.
 fn import(
     path: &Path,
     from: crate::diagnostics::Span,
     sources: &mut SourceMap,
-    seen: &mut Vec<std::path::PathBuf>,
+    seen: &mut Vec<FileId>,
     items: &mut Vec<crate::syntax::ast::Item>,
     broken: &mut Vec<String>,
     diags: &mut Vec<Diagnostic>,
 ) {
     let shown = path.display().to_string();
-    let canonical = match path.canonicalize() {
+    // a file, however named (`/dev/stdin` for a pipe has no canonical path)
+    let canonical = match cellarray_kernel::files::identity(path) {
         Ok(c) => c,
         Err(e) => {
             diags.push(

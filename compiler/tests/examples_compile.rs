@@ -4,6 +4,7 @@
 //! mechanisms: one without elements along a path (`examples/arm26.cell`'s `ArmMechanics`
 //! has none), a path through one point twice, a link of zero length. Those zero-length paths
 //! are warned about (W0203).
+#![allow(clippy::disallowed_methods)] // a test writes the emitted sources it compiles
 
 mod codegen_support;
 

@@ -15,6 +15,8 @@
 //! against the standard's state tables; [`nested`] generates macro-cells nested to random
 //! widths and depths, which the expansion limit must refuse or let through.
 
+#![allow(clippy::disallowed_methods)] // the fuzzer's own corpus and scratch crates
+
 pub mod fmi;
 pub mod nested;
 

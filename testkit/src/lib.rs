@@ -11,6 +11,7 @@
 //!   sequences against the standard's state tables), for the FMU tests and the fuzzer.
 //! - [`arm`]: a two-link arm with elements along a path and on its coordinates (a
 //!   mechanism built as IR), for the code generators' and the runtime's tests.
+#![allow(clippy::disallowed_methods)] // test helpers read and write fixtures
 
 pub mod alloc;
 pub mod arm;
