@@ -76,6 +76,12 @@ enum Command {
     /// An equilibrium posture: the inputs nearest a desired level that hold it at rest.
     #[command(after_help = crate::trim::HELP)]
     Trim(crate::trim::TrimArgs),
+    /// Rewrite model files in the canonical layout (`--check`: list the files that would change).
+    #[command(after_help = crate::fmt::HELP)]
+    Fmt(crate::fmt::FmtArgs),
+    /// A Language Server Protocol server on stdio, for editors (diagnostics, hover, formatting, …).
+    #[command(after_help = crate::lsp::HELP)]
+    Lsp(crate::lsp::LspArgs),
     /// Explain an error code (what it means, how to fix it, a model that raises it).
     #[command(after_help = crate::explain::HELP)]
     Explain(crate::explain::ExplainArgs),
@@ -102,5 +108,7 @@ pub fn run(cli: Cli) -> Outcome {
         Command::PlotDesign(args) => crate::plot_design::run(args),
         Command::Report(args) => crate::report::run(args),
         Command::Explain(args) => crate::explain::run(args),
+        Command::Fmt(args) => crate::fmt::run(args),
+        Command::Lsp(args) => crate::lsp::run(args),
     }
 }

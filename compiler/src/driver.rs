@@ -230,9 +230,9 @@ pub fn load(input: Input<'_>, model: &str) -> (Compilation, Result<StateSpace, E
 pub fn load_with(
     input: Input<'_>,
     model: &str,
-    opts: &CompileOptions,
+    compile: &CompileOptions,
 ) -> (Compilation, Result<StateSpace, EmitError>) {
-    let c = compile_with(input, opts);
+    let c = compile_with(input, compile);
     let result = stamp_compiled(&c, model);
     (c, result)
 }
@@ -243,15 +243,15 @@ pub fn compile(input: Input<'_>) -> Compilation {
 }
 
 /// [`compile`] with compile options other than the defaults.
-pub fn compile_with(input: Input<'_>, opts: &CompileOptions) -> Compilation {
+pub fn compile_with(input: Input<'_>, compile: &CompileOptions) -> Compilation {
     match input {
-        Input::File(path) => compile_file_with(path, opts),
+        Input::File(path) => compile_file_with(path, compile),
         Input::Text {
             name,
             text,
             dir,
             path,
-        } => compile_str_in_with(name, text, dir, path, opts),
+        } => compile_str_in_with(name, text, dir, path, compile),
     }
 }
 

@@ -2,6 +2,7 @@
 //! only, never published. A helper that one crate's tests use stays in that crate's `tests/`
 //! folder instead.
 //!
+//! - [`format`]: the formatter's promises (idempotent, same equations) on one text.
 //! - [`golden`]: the one golden-file harness (compare, show a diff, `UPDATE_GOLDEN=1`
 //!   rewrites).
 //! - [`csv`]: reading the CSV files that `cellc simulate`, SciPy scripts and fmpy write.
@@ -18,4 +19,5 @@ pub mod arm;
 pub mod bench_model;
 pub mod csv;
 pub mod fmu_calls;
+pub mod format;
 pub mod golden;
