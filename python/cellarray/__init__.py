@@ -267,13 +267,17 @@ class Model:
     def __init__(self, native: _native.NativeModel, origin: Tuple[str, ...]) -> None:
         self._native = native
         self._origin = origin
+        self._bundle: Optional[Bundle] = None
         if native.warnings:
             warnings.warn(native.warnings, stacklevel=3)
 
     # --- pickling and equality
     def bundle(self) -> Bundle:
-        """The model's source with every file it imports, as text (what pickling sends)."""
-        return Bundle.of(self)
+        """The model's source with every file it imports, as text (what pickling sends):
+        packed once, on first use (a model's texts do not change)."""
+        if self._bundle is None:
+            self._bundle = Bundle.of(self)
+        return self._bundle
 
     def __reduce__(self) -> Tuple[Callable[[Bundle], Model], Tuple[Bundle]]:
         return (_unpickle_model, (self.bundle(),))
