@@ -6,6 +6,9 @@ use cellarray_kernel::{
 
 use crate::{Csr, Model};
 
+mod tangent;
+pub use tangent::NoTangents;
+
 /// The runtime's general model: `dx = A x + B u + remainders`, `y = C x + D u + remainders`.
 #[derive(Clone, Debug)]
 pub struct SparseModel {
@@ -31,6 +34,8 @@ pub struct SparseModel {
     delays: crate::delay::DelayLines,
     /// Generalized coordinates and their mass-matrix solve, with its buffers.
     mech: Mech,
+    /// The symbolic derivatives for forward sensitivities.
+    tangents: tangent::Tangents,
 }
 
 /// A model's mechanism at run time: the tape's values at the last evaluation, the forces
@@ -130,6 +135,7 @@ impl SparseModel {
         let pattern = ss.jacobian_pattern();
         let a = Csr::from_sparse(&ss.a);
         let jac = JacobianPlan::new(ss, &a, &pattern);
+        let tangents = tangent::Tangents::new(ss, &jac.tapes);
         SparseModel {
             a,
             b: Csr::from_sparse(&ss.b),
@@ -147,6 +153,7 @@ impl SparseModel {
             params: Params::new(ss),
             delays: crate::delay::DelayLines::new(&ss.delays),
             mech: Mech::new(&ss.mechanism),
+            tangents,
         }
     }
 

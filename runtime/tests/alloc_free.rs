@@ -2,7 +2,8 @@
 //! and `SparseModel::derivatives`/`outputs` on a linear 1,000-cell array and on an array of
 //! nonlinear cells, on the reflex-controlled muscle pair (remainders and delay lines) and on a
 //! two-link arm with elements along a muscle path (a mechanism: its tape, the forces on its
-//! kinematic nodes, the Cholesky solve), driven by every kind of signal.
+//! kinematic nodes, the Cholesky solve), driven by every kind of signal; and the symbolic
+//! tangents of forward sensitivities (`prepare_tangents`, `tangent_derivatives`/`outputs`).
 //!
 //! A counting global allocator (testkit/src/alloc.rs) counts the allocations made
 //! on the measuring thread while it measures. One test function measures everything, so
@@ -228,6 +229,34 @@ fn stepping_allocates_nothing() {
             );
         }
     }
+    // the symbolic tangents of forward sensitivities: tunable stiffness, mass and load
+    let tuned = {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/tunable.cell");
+        let c = cellc::compile_file(&path);
+        assert!(!c.has_errors(), "{}", c.render(false));
+        cellc::stamp::stamp(&c.module.unwrap(), "TunedBench").unwrap()
+    };
+    let mut model = SparseModel::new(&tuned);
+    let (n, m, np) = (model.n_states(), model.n_outputs(), model.params().len());
+    let mut x = vec![0.0; n];
+    model.initial_state(&mut x);
+    let (s, u) = (vec![0.1; n], vec![0.5; model.n_inputs()]);
+    let (mut dx, mut dy) = (vec![0.0; n], vec![0.0; m]);
+    let c = allocations(|| {
+        for step in 0..100 {
+            model.prepare_tangents(step as f64 * 1e-3, &x, &u);
+            for j in 0..np {
+                model.tangent_derivatives(&s, Some(j), &mut dx);
+                model.tangent_outputs(&s, Some(j), &mut dy);
+            }
+        }
+    });
+    report.push(format!(
+        "tangents: prepare + {np} directions × 100: {c} allocations"
+    ));
+    assert_eq!(c, 0, "the tangents allocated:\n{}", report.join("\n"));
+    assert!(dx.iter().chain(&dy).all(|v| v.is_finite()) && dx.iter().any(|v| *v != 0.0));
     // the counter counts: a vector allocates once
     let c = allocations(|| {
         let v = std::hint::black_box(vec![1.0f64; 10]);

@@ -8,7 +8,7 @@ use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
 use cellarray_studio::control::fit::{
-    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Solver, Variable,
+    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Rhs, Solver, Variable,
 };
 use cellarray_studio::control::fit_data::{read_measurements, ColumnSpec, DataSpec, Measurements};
 use cellarray_studio::control::fit_solve::Limits;
@@ -128,23 +128,65 @@ fn request(ss: &StateSpace, signal: &str, variables: Vec<Variable>, solver: Solv
 const PUSH: &str = "steps(0: 0, 0.05: 2, 0.25: -1)";
 const TRUTH: [f64; 2] = [40.0, 0.5];
 
-#[test]
-fn sensitivities_equal_central_differences_of_whole_runs() {
-    let ss = stamp_text(RIG, "Rig");
-    let rows = run(&ss, &[], PUSH, 0.4, 10);
-    let d = data(&ss, &csv(&rows, 0.0, 1), None);
-    let p = [31.0, 0.9];
-    let vars = vec![var("act.k", p[0], 1.0, 100.0), var("act.c", p[1], 0.0, 5.0)];
-    let req = request(&ss, PUSH, vars, Solver::LevenbergMarquardt);
-    let (_, j) = residuals_and_jacobian(&ss, &d, &req, &p).unwrap();
+/// A pendulum on a tunable rotational spring and damper: a mechanism, whose sensitivities'
+/// right-hand side is differenced (its mass-matrix solve is not differentiated).
+const PENDULUM: &str = "
+cell Rot { param k = 1.0; param c = 0.1; input u; force = k*(xR - xL) + c*(vR - vL) + u; }
+system Pendulum {
+    tunable param k = 3.0;
+    tunable param c = 0.2;
+    gravity = 9.80665;
+    coord psi = 0.3;
+    link arm revolute psi { length = 0.3; com = 0.15; mass = 1.0; inertia = 0.01; }
+    element spring = Rot(k = k, c = c) along psi;
+    output x = psi;
+}
+";
+
+/// The Jacobian a fit takes at `p` (of `names`, output 0 measured) equals central
+/// differences of whole runs made by the runtime's own `simulate`, to 1e-5 of its largest
+/// entry, and its columns come from `gradient`.
+fn sensitivities_match_whole_runs(
+    ss: &StateSpace,
+    names: [&str; 2],
+    p: [f64; 2],
+    gradient: Gradient,
+) {
+    let rows = run(ss, &[], PUSH, 0.4, 10);
+    let d = data(ss, &csv(&rows, 0.0, 1), None);
+    let vars = vec![
+        var(names[0], p[0], 0.0, 100.0),
+        var(names[1], p[1], 0.0, 5.0),
+    ];
+    let req = request(ss, PUSH, vars, Solver::LevenbergMarquardt);
+    let mut watch = |_: &Progress| true;
+    let fitted = fit(
+        ss,
+        &d,
+        &FitRequest {
+            limits: Limits {
+                max_iterations: 1,
+                ..Limits::default()
+            },
+            ..req.clone()
+        },
+        &mut watch,
+    )
+    .unwrap();
+    assert!(
+        fitted.estimates.iter().all(|e| e.gradient == gradient),
+        "{:?}",
+        fitted.estimates
+    );
+    let (_, j) = residuals_and_jacobian(ss, &d, &req, &p).unwrap();
     // the same derivatives from whole runs, params moved by ±h
-    for (k, name) in ["act.k", "act.c"].iter().enumerate() {
+    for (k, name) in names.iter().enumerate() {
         let h = 1e-4 * p[k];
-        let mut at = vec![("act.k", p[0]), ("act.c", p[1])];
+        let mut at = vec![(names[0], p[0]), (names[1], p[1])];
         at[k].1 = p[k] + h;
-        let plus = run(&ss, &at, PUSH, 0.4, 10);
+        let plus = run(ss, &at, PUSH, 0.4, 10);
         at[k].1 = p[k] - h;
-        let minus = run(&ss, &at, PUSH, 0.4, 10);
+        let minus = run(ss, &at, PUSH, 0.4, 10);
         let scale = (1..plus.len())
             .map(|i| ((plus[i].1[0] - minus[i].1[0]) / (2.0 * h)).abs())
             .fold(0.0, f64::max);
@@ -159,6 +201,24 @@ fn sensitivities_equal_central_differences_of_whole_runs() {
             );
         }
     }
+}
+
+#[test]
+fn sensitivities_equal_central_differences_of_whole_runs() {
+    let rig = stamp_text(RIG, "Rig");
+    sensitivities_match_whole_runs(
+        &rig,
+        ["act.k", "act.c"],
+        [31.0, 0.9],
+        Gradient::Sensitivity(Rhs::Symbolic),
+    );
+    let pendulum = stamp_text(PENDULUM, "Pendulum");
+    sensitivities_match_whole_runs(
+        &pendulum,
+        ["k", "c"],
+        [2.0, 0.3],
+        Gradient::Sensitivity(Rhs::Mechanism),
+    );
 }
 
 /// Fit k and c to noisy data from the truth; `(estimates, standard errors)`.
@@ -189,7 +249,7 @@ fn a_linear_arrays_stiffness_and_damping_come_back_within_their_errors() {
     let req = request(&ss, PUSH, vars, Solver::LevenbergMarquardt);
     let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
     for (e, truth) in r.estimates.iter().zip(TRUTH) {
-        assert_eq!(e.gradient, Gradient::Sensitivity);
+        assert_eq!(e.gradient, Gradient::Sensitivity(Rhs::Symbolic));
         assert!(e.std_error > 0.0 && e.std_error < 0.1 * truth, "{e:?}");
         assert!(
             (e.value - truth).abs() < 3.0 * e.std_error,
@@ -437,7 +497,7 @@ fn a_haeufle_muscles_fmax_and_lceopt_come_back_from_a_force_trace() {
     let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
     assert!(r.warnings.is_empty(), "{}", r.to_text());
     for (e, t) in r.estimates.iter().zip(truth) {
-        assert_eq!(e.gradient, Gradient::Sensitivity);
+        assert_eq!(e.gradient, Gradient::Sensitivity(Rhs::Symbolic));
         assert!((e.value - t).abs() < 3.0 * e.std_error, "{}", r.to_text());
         assert!(e.std_error < 0.01 * t, "{}", r.to_text());
     }

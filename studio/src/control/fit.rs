@@ -39,10 +39,21 @@ pub enum Solver {
 /// Where a variable's column of the Jacobian comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Gradient {
-    /// Forward sensitivities integrated beside the state.
-    Sensitivity,
+    /// Forward sensitivities integrated beside the state, their right-hand side from
+    /// the symbolic tangent or differenced.
+    Sensitivity(Rhs),
     /// Central differences of whole runs, and why.
     Differences(Why),
+}
+
+/// How the right-hand side of a sensitivity, `∂f/∂x·S + ∂f/∂p`, is taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rhs {
+    /// The model's symbolic tangent (the tapes' Jacobians by state and by param).
+    Symbolic,
+    /// A central difference of `f` along `(S, e_p)`: a mechanism's mass-matrix solve is not
+    /// differentiated symbolically.
+    Mechanism,
 }
 
 /// Why a variable's derivatives are differences of whole runs.
@@ -307,7 +318,10 @@ impl<'a> Evaluator<'a> {
             .map(|k| match (k, why) {
                 (Kind::Placeholder, _) => Gradient::Differences(Why::Placeholder),
                 (Kind::Param(_), Some(w)) => Gradient::Differences(w),
-                (Kind::Param(_), None) => Gradient::Sensitivity,
+                (Kind::Param(_), None) if model.tangents_available().is_ok() => {
+                    Gradient::Sensitivity(Rhs::Symbolic)
+                }
+                (Kind::Param(_), None) => Gradient::Sensitivity(Rhs::Mechanism),
             })
             .collect();
         let n = request.variables.len();
@@ -538,7 +552,7 @@ impl LeastSquares for Evaluator<'_> {
 
     fn jacobian(&mut self, p: &[f64], r: &mut [f64], j: &mut DMatrix<f64>) -> Result<(), FitError> {
         let sensitive: Vec<usize> = (0..p.len())
-            .filter(|&k| self.gradients[k] == Gradient::Sensitivity)
+            .filter(|&k| matches!(self.gradients[k], Gradient::Sensitivity(_)))
             .collect();
         if sensitive.is_empty() {
             self.residuals(p, r)?;

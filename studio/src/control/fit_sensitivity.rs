@@ -4,20 +4,27 @@
 //!
 //! The augmented state is `[x; S_1; …; S_P]` with `dS_j/dt = ∂f/∂x · S_j + ∂f/∂p_j` and
 //! `S_j(0) = 0` (the initial state does not depend on the params); the augmented outputs are
-//! `[y; ∂y/∂p_1; …]` with `∂y/∂p_j = ∂g/∂x · S_j + ∂g/∂p_j`. Each right-hand side is the
-//! directional derivative of the model's own `f` (or `g`) along `(S_j, e_j)`, taken as a
-//! central difference of two evaluations with the param moved by `±h_j` and the state by
-//! `±h_j S_j`: exact for the affine part, `O(h²)` for the nonlinear kernels and the
-//! mechanism, and free of the integrator's step-size noise that differences of whole runs
-//! carry. A model with delay lines is not augmented (the delayed states' sensitivities
-//! would be missing): the fit differences whole runs for it.
+//! `[y; ∂y/∂p_1; …]` with `∂y/∂p_j = ∂g/∂x · S_j + ∂g/∂p_j`.
+//!
+//! The right-hand sides are the model's symbolic tangent ([`SparseModel::prepare_tangents`]:
+//! A, C, the remainder tapes' Jacobians by state and by param, the inverse-mass tape's by
+//! param), evaluated once per point for every block. A model with a mechanism has no
+//! symbolic tangent (its mass-matrix solve is not differentiated); there each right-hand side
+//! is the directional derivative of the model's own `f` (or `g`) along `(S_j, e_j)`, taken as
+//! a central difference of two evaluations with the param moved by `±h_j` and the state by
+//! `±h_j S_j` (`O(h²)`). Either way the sensitivities are those of the discrete run, free of
+//! the step-size noise that differences of whole runs carry. A model with delay lines is not
+//! augmented (the delayed states' sensitivities would need their own history): the fit
+//! differences whole runs for it.
 
 use cellarray::{Model, SparseModel};
 
 /// `model` with the sensitivities by its tunable params `params` (indices) beside its state;
-/// `steps[j]` is the difference step of param `params[j]`.
+/// `steps[j]` is the difference step of param `params[j]` where the tangent is differenced.
 pub struct Sensitivities<'m> {
     model: &'m mut SparseModel,
+    /// The model's symbolic tangent is used (else `f` is differenced along each block).
+    symbolic: bool,
     params: Vec<usize>,
     steps: Vec<f64>,
     x0: Vec<f64>,
@@ -34,6 +41,7 @@ impl<'m> Sensitivities<'m> {
         model.initial_state(&mut x0);
         let big = n.max(model.n_outputs());
         Sensitivities {
+            symbolic: model.tangents_available().is_ok(),
             model,
             params,
             steps,
@@ -87,6 +95,23 @@ impl<'m> Sensitivities<'m> {
             self.model.outputs(t, x, u, &mut out[..k]);
         } else {
             self.model.derivatives(t, x, u, &mut out[..k]);
+        }
+        if self.symbolic {
+            if k == 0 {
+                return;
+            }
+            self.model.prepare_tangents(t, x, u);
+            let (_, blocks) = out.split_at_mut(k);
+            for (j, o) in blocks.chunks_exact_mut(k).enumerate() {
+                let s = &xa[n * (j + 1)..n * (j + 2)];
+                let p = Some(self.params[j]);
+                if outputs {
+                    self.model.tangent_outputs(s, p, o);
+                } else {
+                    self.model.tangent_derivatives(s, p, o);
+                }
+            }
+            return;
         }
         for j in 0..self.params.len() {
             let s = &xa[n * (j + 1)..n * (j + 2)];

@@ -1,0 +1,177 @@
+//! The symbolic tangent of a `SparseModel` (`prepare_tangents`, `tangent_derivatives`,
+//! `tangent_outputs`: ∂f/∂x·s + ∂f/∂p_j and ∂g/∂x·s + ∂g/∂p_j from the tapes' symbolic
+//! Jacobians) against central differences of the model's own `derivatives` and `outputs`, at
+//! seeded random points, directions and params, on models where tunable params enter
+//! everywhere they can: a linear array's stiffness and damping, a tunable inner mass and a
+//! cubic spring (examples/tunable.cell), the Haeufle muscle's Fmax and lCEopt
+//! (studio/tests/models/fit_muscle.cell: powers, exponentials, `if`s), and a model whose only
+//! tunable param is a mass. A model with a mechanism or delay lines says it has none.
+#![allow(clippy::disallowed_methods)] // a test reads its fixtures directly
+
+use std::path::{Path, PathBuf};
+
+use cellarray::sparse_model::NoTangents;
+use cellarray::{Model, SparseModel, StateSpace};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn stamp_file(path: &Path, name: &str) -> StateSpace {
+    let c = cellc::compile_file(path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    cellc::stamp::stamp(&c.module.unwrap(), name).unwrap()
+}
+
+fn stamp_str(text: &str, name: &str) -> StateSpace {
+    let c = cellc::compile_str("<test>", text);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    cellc::stamp::stamp(&c.module.unwrap(), name).unwrap()
+}
+
+/// splitmix64 in [-1, 1).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        2.0 * (z >> 11) as f64 / (1u64 << 53) as f64 - 1.0
+    }
+}
+
+/// The largest difference between `a` and `b` relative to the largest `|b|` (or 1e-12).
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let scale = b.iter().fold(1e-12_f64, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+/// Check the tangents of `ss` at `trials` random points; returns the worst relative error.
+fn check(ss: &StateSpace, seed: u64, trials: usize) -> f64 {
+    let mut m = SparseModel::new(ss);
+    m.tangents_available().unwrap();
+    let (n, nu, ny, np) = (m.n_states(), m.n_inputs(), m.n_outputs(), m.params().len());
+    assert!(np > 0, "{}: no tunable params to check", ss.model);
+    let mut rng = Rng(seed);
+    let mut x0 = vec![0.0; n];
+    m.initial_state(&mut x0);
+    let defaults = m.params().to_vec();
+    let mut worst = 0.0_f64;
+    for _ in 0..trials {
+        let p: Vec<f64> = defaults
+            .iter()
+            .map(|d| d * (1.0 + 0.1 * rng.next()))
+            .collect();
+        for (i, v) in p.iter().enumerate() {
+            m.set_param_index(i, *v);
+        }
+        let x: Vec<f64> = x0
+            .iter()
+            .map(|v| v + 0.01 * v.abs().max(1e-3) * rng.next())
+            .collect();
+        let u: Vec<f64> = (0..nu).map(|_| 0.5 + 0.5 * rng.next()).collect();
+        let s: Vec<f64> = x.iter().map(|v| v.abs().max(1e-3) * rng.next()).collect();
+        let t = 0.1 + 0.05 * rng.next();
+        m.prepare_tangents(t, &x, &u);
+        let (mut dx_s, mut dy_s) = (vec![0.0; n], vec![0.0; ny]);
+        m.tangent_derivatives(&s, None, &mut dx_s);
+        m.tangent_outputs(&s, None, &mut dy_s);
+        let zero = vec![0.0; n];
+        for (j, &pj) in p.iter().enumerate() {
+            let (mut dx_p, mut dy_p) = (vec![0.0; n], vec![0.0; ny]);
+            m.tangent_derivatives(&zero, Some(j), &mut dx_p);
+            m.tangent_outputs(&zero, Some(j), &mut dy_p);
+            // the combined direction is the sum (the tangent is linear in it)
+            let (mut dx_b, mut dy_b) = (vec![0.0; n], vec![0.0; ny]);
+            m.tangent_derivatives(&s, Some(j), &mut dx_b);
+            m.tangent_outputs(&s, Some(j), &mut dy_b);
+            let sum = |a: &[f64], b: &[f64]| -> Vec<f64> {
+                a.iter().zip(b).map(|(a, b)| a + b).collect()
+            };
+            assert!(rel(&dx_b, &sum(&dx_s, &dx_p)) < 1e-12);
+            assert!(rel(&dy_b, &sum(&dy_s, &dy_p)) < 1e-12);
+            // central differences along (s, p_j e_j), Richardson-extrapolated (O(h⁴))
+            let mut central = |h: f64| -> (Vec<f64>, Vec<f64>) {
+                let (mut fp, mut fm, mut gp, mut gm) =
+                    (vec![0.0; n], vec![0.0; n], vec![0.0; ny], vec![0.0; ny]);
+                for (sign, f, g) in [(1.0, &mut fp, &mut gp), (-1.0, &mut fm, &mut gm)] {
+                    let xh: Vec<f64> = x.iter().zip(&s).map(|(x, s)| x + sign * h * s).collect();
+                    m.set_param_index(j, pj * (1.0 + sign * h));
+                    m.derivatives(t, &xh, &u, f);
+                    m.outputs(t, &xh, &u, g);
+                }
+                m.set_param_index(j, pj);
+                let d = |a: &[f64], b: &[f64]| -> Vec<f64> {
+                    a.iter().zip(b).map(|(a, b)| (a - b) / (2.0 * h)).collect()
+                };
+                (d(&fp, &fm), d(&gp, &gm))
+            };
+            let (h, half) = (central(1e-4), central(5e-5));
+            let richardson = |a: &[f64], b: &[f64]| -> Vec<f64> {
+                a.iter().zip(b).map(|(a, b)| (4.0 * b - a) / 3.0).collect()
+            };
+            let (fd_x, fd_y) = (richardson(&h.0, &half.0), richardson(&h.1, &half.1));
+            let expect_x: Vec<f64> = dx_s.iter().zip(&dx_p).map(|(a, b)| a + pj * b).collect();
+            let expect_y: Vec<f64> = dy_s.iter().zip(&dy_p).map(|(a, b)| a + pj * b).collect();
+            worst = worst.max(rel(&expect_x, &fd_x)).max(rel(&expect_y, &fd_y));
+            // the param's own column is not zero everywhere (the check would be empty)
+            assert!(
+                dx_p.iter().chain(&dy_p).any(|v| *v != 0.0),
+                "{}: ∂/∂{} is identically zero",
+                ss.model,
+                m.param_names()[j]
+            );
+        }
+    }
+    worst
+}
+
+#[test]
+fn the_symbolic_tangent_equals_central_differences_of_the_model() {
+    let tunable = root().join("examples/tunable.cell");
+    let muscle = root().join("studio/tests/models/fit_muscle.cell");
+    let cases = [
+        ("Tuned", stamp_file(&tunable, "Tuned")),
+        ("TunedBench", stamp_file(&tunable, "TunedBench")),
+        ("MEF_fit", stamp_file(&muscle, "MEF_fit")),
+        (
+            "Masses",
+            stamp_str(
+                "cell S { param k = 1.0; param c = 0.2; input u;
+                    force = k*(xR - xL) + c*(vR - vL) + u; }
+                 array Masses { tunable param m = 0.02; tunable param k = 40.0;
+                    cell = S(k = k); mass = m; mass 2 = 3*m^2 + 0.01;
+                    connect 1: 1 -> 2; connect 2: 2 -> 3; connect 3: 3 -> 4;
+                    connect 4: 1 -> 3; connect 5: 2 -> 4; group all = [1..5]; }",
+                "Masses",
+            ),
+        ),
+    ];
+    for (seed, (name, ss)) in cases.iter().enumerate() {
+        let worst = check(ss, 17 + seed as u64, 8);
+        println!("{name}: worst relative difference {worst:.1e}");
+        assert!(worst < 1e-6, "{name}: {worst:e}");
+    }
+}
+
+#[test]
+fn a_mechanism_or_delay_lines_have_no_symbolic_tangent() {
+    let delay = stamp_file(
+        &root().join("compiler/tests/models/delay.cell"),
+        "DelayedTunable",
+    );
+    assert_eq!(
+        SparseModel::new(&delay).tangents_available(),
+        Err(NoTangents::Delays)
+    );
+    let arm = stamp_file(&root().join("examples/arm26.cell"), "Arm26");
+    assert_eq!(
+        SparseModel::new(&arm).tangents_available(),
+        Err(NoTangents::Mechanism)
+    );
+}
