@@ -10,6 +10,8 @@ use cellc::topology::Topology;
 pub enum Failure {
     User,
     Internal,
+    /// Ctrl-C ended the work early, its results so far written (exit code 130).
+    Interrupted,
 }
 
 pub type Outcome = Result<(), Failure>;

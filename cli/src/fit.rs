@@ -8,10 +8,10 @@ use std::path::PathBuf;
 use cellarray::method::MethodRequest;
 use cellarray_studio::control::fit::{fit, FitRequest, Progress, Solver, Variable};
 use cellarray_studio::control::fit_data::{read_measurements, ColumnSpec, DataSpec};
-use cellarray_studio::control::fit_solve::Limits;
+use cellarray_studio::control::fit_solve::{End, Limits};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
-use crate::simulate::{input_texts, method_error, param_values, MethodArg};
+use crate::simulate::{input_texts, method_error, param_values, MethodArg, StartArgs};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum SolverArg {
@@ -68,6 +68,8 @@ pub struct FitArgs {
     /// Drive every control input with this signal.
     #[arg(long, value_name = "SIGNAL")]
     pub all_inputs: Option<String>,
+    #[command(flatten)]
+    pub start: StartArgs,
     /// Hold a tunable param at a value: NAME=VALUE (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     pub params: Vec<String>,
@@ -105,13 +107,19 @@ pub const HELP: &str = "Examples:
       --all-inputs 'step(0.01, 1)' --var kload=20,1,100 --column x --sigma x=1e-4
   cellc fit rig.cell --model Rig --data m.csv --dt 1e-3 --all-inputs 'steps(0: 0, $t_sw: 2)' \\
       --var t_sw=0.2,0.01,0.3 --var act.k=30,1,100 --solver nelder-mead --format json
+  cellc fit examples/arm26.cell --model ArmMechanics --data fall.csv --dt 1e-3 \
+      --state psi=30deg,phi=90deg --var kp=1,0,10    (start elsewhere: --init, --state)
 
 Variables: tunable params by name; a placeholder `$NAME` in any number of a signal is a
 variable NAME. The objective is Σ weight·(model − measured)² over the columns and times;
 standard errors and correlations come from the Jacobian at the optimum. With --solver lm
 the Jacobian of the tunable params comes from forward sensitivities integrated beside the
 state; placeholders, models with delay lines and --method trapezoid difference whole runs
-(the report says which). Ctrl-C stops the search and reports the best point so far.";
+(the report says which). Every run starts from the model's initial state, or from
+--init FILE.json (a posture: what `cellc trim --format json` or `cellc simulate
+--final-state` writes; --init-inputs also holds its inputs) and --state NAME=VALUE, as in
+`cellc simulate`; the start is not fitted. Ctrl-C stops the search after the iteration
+under way, reports the best point so far (and draws it with --plot), then exits with 130.";
 
 fn user(msg: String) -> Failure {
     eprintln!("error: {msg}");
@@ -140,15 +148,23 @@ pub fn run(args: FitArgs) -> Outcome {
     }
     .resolve()
     .map_err(|e| method_error(e, t_end))?;
-    let signals = input_texts(&ss, args.all_inputs.as_deref(), &args.inputs)?
-        .into_iter()
-        .map(|d| (d.input, d.text))
-        .collect();
+    let mut signals: Vec<(usize, String)> =
+        input_texts(&ss, args.all_inputs.as_deref(), &args.inputs)?
+            .into_iter()
+            .map(|d| (d.input, d.text))
+            .collect();
+    let (x0, held) = args.start.resolve(&ss)?;
+    for (k, v) in held {
+        // the user's signals take precedence over the held inputs of --init-inputs
+        if !signals.iter().any(|(i, _)| *i == k) {
+            signals.push((k, format!("{v:?}")));
+        }
+    }
     let request = FitRequest {
         variables,
         signals,
         params: param_values(&args.params)?,
-        x0: None,
+        x0: (x0 != ss.x0).then_some(x0),
         method,
         solver: match args.solver {
             SolverArg::Lm => Solver::LevenbergMarquardt,
@@ -165,6 +181,14 @@ pub fn run(args: FitArgs) -> Outcome {
     }
     crate::output::catch_interrupts();
     let bar = progress_bar();
+    if bar.is_hidden() {
+        // (on a terminal the progress line says it)
+        eprintln!(
+            "note: fitting {} variables to {} measured values; Ctrl-C stops at the best point so far",
+            request.variables.len(),
+            data.len()
+        );
+    }
     let mut watch = |p: &Progress| {
         bar.set_message(format!(
             "iteration {}, {} runs, cost {:.6e}",
@@ -186,7 +210,11 @@ pub fn run(args: FitArgs) -> Outcome {
             .map_err(|e| user(format!("cannot draw {}: {e}", p.display())))?;
         crate::output::write_whole(p, svg.as_bytes(), "--plot")?;
     }
-    Ok(())
+    // the best point so far is reported, and the exit code says it is not an optimum
+    match result.end {
+        End::Stopped => Err(Failure::Interrupted),
+        _ => Ok(()),
+    }
 }
 
 /// `NAME=START[,LO,HI]`.

@@ -68,6 +68,7 @@ fn main() -> ExitCode {
         Ok(Ok(())) => ExitCode::SUCCESS,
         Ok(Err(common::Failure::User)) => ExitCode::from(1),
         Ok(Err(common::Failure::Internal)) => ExitCode::from(2),
+        Ok(Err(common::Failure::Interrupted)) => ExitCode::from(130),
         Err(_) => ExitCode::from(2),
     }
 }

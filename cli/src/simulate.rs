@@ -82,6 +82,16 @@ pub struct SimulateArgs {
     /// Set a tunable param for this run: NAME=VALUE (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     pub params: Vec<String>,
+    #[command(flatten)]
+    pub start: StartArgs,
+    /// Write the final state (and the inputs at the end) here, in the JSON form --init reads.
+    #[arg(long, value_name = "FILE.json")]
+    pub final_state: Option<PathBuf>,
+}
+
+/// Where a run starts (`cellc simulate`, `cellc fit`).
+#[derive(clap::Args)]
+pub struct StartArgs {
     /// Start from the states of a posture file: what `cellc trim --format json` or
     /// `--final-state` writes (states not in it keep their initial values).
     #[arg(long, value_name = "FILE.json")]
@@ -93,10 +103,7 @@ pub struct SimulateArgs {
     /// Start a state at a value: NAME=VALUE, a coordinate in degrees with `deg` (`psi` is
     /// `psi.q`; repeatable or comma-joined; overrides --init).
     #[arg(long = "state", value_name = "NAME=VALUE", allow_hyphen_values = true)]
-    pub start: Vec<String>,
-    /// Write the final state (and the inputs at the end) here, in the JSON form --init reads.
-    #[arg(long, value_name = "FILE.json")]
-    pub final_state: Option<PathBuf>,
+    pub state: Vec<String>,
 }
 
 pub const HELP: &str = "Examples:
@@ -136,7 +143,7 @@ pub fn run(args: SimulateArgs) -> Outcome {
         return Err(Failure::User);
     }
     let mut rt = runtime_model(&args, &ss)?;
-    let (x0, held) = start(&args, &ss)?;
+    let (x0, held) = args.start.resolve(&ss)?;
     rt.set_initial_state(&x0);
     let mut signals = signals;
     for (k, v) in held {
@@ -241,52 +248,56 @@ pub fn run(args: SimulateArgs) -> Outcome {
 }
 
 /// `(input, value)` of each input `--init-inputs` holds.
-type Held = Vec<(usize, f64)>;
+pub type Held = Vec<(usize, f64)>;
 
-/// The run's initial state from `--init` and `--state` (over the model's initial values),
-/// and the inputs `--init-inputs` holds.
-fn start(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<(Vec<f64>, Held), Failure> {
-    let user = |msg: String| {
-        eprintln!("error: {msg}");
-        Failure::User
-    };
-    let mut file_states = Vec::new();
-    let mut held = Vec::new();
-    let shown = args.init.as_ref().map(|p| p.display().to_string());
-    if let (Some(path), Some(shown)) = (&args.init, &shown) {
-        let text = cellarray::files::read_text(path, MAX_TEXT_BYTES, "a posture file")
-            .map_err(|e| user(format!("--init: cannot read {shown}: {e}")))?;
-        let posture = Posture::parse(&text).map_err(|e| user(format!("--init {shown}: {e}")))?;
-        if let Some(m) = posture.model.as_deref().filter(|m| *m != ss.model) {
-            eprintln!(
-                "warning: --init {shown} is a posture of `{m}`, and this run is of `{}`",
-                ss.model
-            );
+impl StartArgs {
+    /// The run's initial state from `--init` and `--state` (over the model's initial values),
+    /// and the inputs `--init-inputs` holds.
+    pub fn resolve(&self, ss: &cellarray::StateSpace) -> Result<(Vec<f64>, Held), Failure> {
+        let args = self;
+        let user = |msg: String| {
+            eprintln!("error: {msg}");
+            Failure::User
+        };
+        let mut file_states = Vec::new();
+        let mut held = Vec::new();
+        let shown = args.init.as_ref().map(|p| p.display().to_string());
+        if let (Some(path), Some(shown)) = (&args.init, &shown) {
+            let text = cellarray::files::read_text(path, MAX_TEXT_BYTES, "a posture file")
+                .map_err(|e| user(format!("--init: cannot read {shown}: {e}")))?;
+            let posture =
+                Posture::parse(&text).map_err(|e| user(format!("--init {shown}: {e}")))?;
+            if let Some(m) = posture.model.as_deref().filter(|m| *m != ss.model) {
+                eprintln!(
+                    "warning: --init {shown} is a posture of `{m}`, and this run is of `{}`",
+                    ss.model
+                );
+            }
+            if args.init_inputs {
+                held = posture
+                    .input_values(&ss.inputs)
+                    .map_err(|e| user(format!("--init {shown}: {e}")))?;
+            }
+            file_states = posture.states;
         }
-        if args.init_inputs {
-            held = posture
-                .input_values(&ss.inputs)
-                .map_err(|e| user(format!("--init {shown}: {e}")))?;
+        let mut given = Vec::new();
+        for (name, value) in crate::moment_arms::postures("--state", &args.state, 1.0)? {
+            // limits are shown in degrees where the value was given in degrees
+            let degrees = args.state.iter().flat_map(|w| w.split(',')).any(|a| {
+                a.trim_start().starts_with(&format!("{name}=")) && a.trim_end().ends_with("deg")
+            });
+            given.push(StateValue {
+                name,
+                value,
+                degrees,
+            });
         }
-        file_states = posture.states;
+        let init = shown.map(|s| format!("--init {s}")).unwrap_or_default();
+        let sources: [(&str, &[StateValue]); 2] = [(&init, &file_states), ("--state", &given)];
+        let x0 = start_state(&ss.model, &ss.states, &ss.x0, &ss.mechanism, &sources)
+            .map_err(|e| user(e.to_string()))?;
+        Ok((x0, held))
     }
-    let mut given = Vec::new();
-    for (name, value) in crate::moment_arms::postures("--state", &args.start, 1.0)? {
-        // limits are shown in degrees where the value was given in degrees
-        let degrees = args.start.iter().flat_map(|w| w.split(',')).any(|a| {
-            a.trim_start().starts_with(&format!("{name}=")) && a.trim_end().ends_with("deg")
-        });
-        given.push(StateValue {
-            name,
-            value,
-            degrees,
-        });
-    }
-    let init = shown.map(|s| format!("--init {s}")).unwrap_or_default();
-    let sources: [(&str, &[StateValue]); 2] = [(&init, &file_states), ("--state", &given)];
-    let x0 = start_state(&ss.model, &ss.states, &ss.x0, &ss.mechanism, &sources)
-        .map_err(|e| user(e.to_string()))?;
-    Ok((x0, held))
 }
 
 /// Where the CSV goes: stdout, or a file written whole (see [`crate::output`]).

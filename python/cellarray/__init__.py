@@ -496,6 +496,7 @@ class Model:
         solver: str = "lm",
         differences: bool = False,
         max_iterations: int = 200,
+        x0: Optional[Start] = None,
     ) -> Dict[str, Any]:
         """Fit tunable params and signal placeholders to measurements, as ``cellc fit`` (the
         same library function): ``data`` is a CSV file's path, or a dict of column names to
@@ -505,7 +506,9 @@ class Model:
         columns (a list, or a dict column → the output or state it measures; default every
         column named like one), ``sigma`` their noise levels (weights 1/σ²; standard errors
         then absolute), ``weight`` relative weights, ``window`` the time span kept. Signals
-        are numbers or texts (the CLI's forms). ``solver``: ``"lm"`` (Levenberg–Marquardt,
+        are numbers or texts (the CLI's forms). Every run starts from the initial state, or
+        from ``x0`` in any form ``simulate`` takes (a dict of states, a trim result, a posture
+        file, an array); the start is not fitted. ``solver``: ``"lm"`` (Levenberg–Marquardt,
         Jacobian from forward sensitivities where it can) or ``"nelder-mead"``. Returns the
         dict of ``cellc fit --format json`` (``"variables"`` with ``value``, ``std_error``,
         ``derivatives``; ``"correlations"``, ``"columns"``, ``"warnings"``…). Ctrl-C stops the
@@ -536,7 +539,7 @@ class Model:
         report: Dict[str, Any] = json.loads(
             self._native.fit(
                 text, file, time, cols, win, vs, list(texts.items()), ps, method, dt, rtol, atol,
-                solver, bool(differences), int(max_iterations),
+                solver, bool(differences), int(max_iterations), self._start(x0),
             )
         )
         return report

@@ -28,6 +28,8 @@ pub struct Ask {
     pub solver: String,
     pub differences: bool,
     pub max_iterations: usize,
+    /// Every state's start (`None`: the model's initial state).
+    pub x0: Option<Vec<f64>>,
 }
 
 /// The fit's JSON report; `method(t_end)` resolves the run's method once the data's end is
@@ -87,7 +89,7 @@ pub fn run(
             .collect(),
         signals,
         params: ask.params,
-        x0: None,
+        x0: ask.x0,
         method,
         solver,
         limits: Limits {

@@ -581,28 +581,33 @@ fn run_model(
     cellarray::method::check_delays(method, rt.delay_times(), t_end)
         .map_err(|e| method_error(e, req))?;
     if let Some(values) = x0 {
-        let values: Vec<StateValue> = values
-            .into_iter()
-            .map(|(name, value, degrees)| StateValue {
-                name,
-                value,
-                degrees,
-            })
-            .collect();
-        let start = start_state(
-            &ss.model,
-            &ss.states,
-            &ss.x0,
-            &ss.mechanism,
-            &[("x0", &values)],
-        )
-        .map_err(|e| match e.is_unknown() {
-            true => PyKeyError::new_err(e.to_string()),
-            false => PyValueError::new_err(e.to_string()),
-        })?;
-        rt.set_initial_state(&start);
+        rt.set_initial_state(&start_values(ss, values)?);
     }
     Ok(rt)
+}
+
+/// Every state's start from `x0`'s `(name, value, in degrees)` over the model's initial
+/// values, checked by the runtime's `start_state` (an unknown name: `KeyError`).
+fn start_values(ss: &StateSpace, x0: Vec<(String, f64, bool)>) -> PyResult<Vec<f64>> {
+    let values: Vec<StateValue> = x0
+        .into_iter()
+        .map(|(name, value, degrees)| StateValue {
+            name,
+            value,
+            degrees,
+        })
+        .collect();
+    start_state(
+        &ss.model,
+        &ss.states,
+        &ss.x0,
+        &ss.mechanism,
+        &[("x0", &values)],
+    )
+    .map_err(|e| match e.is_unknown() {
+        true => PyKeyError::new_err(e.to_string()),
+        false => PyValueError::new_err(e.to_string()),
+    })
 }
 
 /// How many samples a run is expected to record (for the buffers' capacity), at most 1e7.
@@ -989,8 +994,9 @@ impl NativeModel {
     /// column, the measured columns `(column, target, sigma, weight)` (none: every column
     /// named like an output or state), a time window, the variables `(name, start, lo, hi)`,
     /// the driven inputs' signal texts (placeholders `$name` allowed), held params, the
-    /// method, the solver; the JSON text of `cellc fit --format json`.
-    #[pyo3(signature = (data, file, time, columns, window, variables, signals, params, method, dt, rtol, atol, solver, differences, max_iterations))]
+    /// method, the solver, the start `(name, value, in degrees)` of states not at their
+    /// initial values; the JSON text of `cellc fit --format json`.
+    #[pyo3(signature = (data, file, time, columns, window, variables, signals, params, method, dt, rtol, atol, solver, differences, max_iterations, x0=None))]
     #[allow(clippy::too_many_arguments)]
     fn fit(
         &self,
@@ -1010,8 +1016,11 @@ impl NativeModel {
         solver: String,
         differences: bool,
         max_iterations: usize,
+        x0: Option<Vec<(String, f64, bool)>>,
     ) -> PyResult<String> {
+        let x0 = x0.map(|v| start_values(&self.ss, v)).transpose()?;
         let ask = fit::Ask {
+            x0,
             data,
             file,
             time,

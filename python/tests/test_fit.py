@@ -41,6 +41,27 @@ def test_fit_equals_the_cli(cellc: Cellc) -> None:
     assert abs(got["variables"][0]["value"] - 30) < 4 * got["variables"][0]["std_error"]
 
 
+def test_fit_starts_at_x0_as_the_cli_starts_at_state(cellc: Cellc) -> None:
+    m = ca.load(TUNED, "TunedBench")
+    r = m.simulate(0.2, 1e-4, all_inputs=STEP, every=20, x0={"tip.x": 0.002})
+    data = {"t": r.t, "x": r["x"]}
+    got = m.fit(data, {"kload": (20, 1, 100)}, columns=["x"], dt=1e-4, all_inputs=STEP, x0={"tip.x": 0.002})
+    assert abs(got["variables"][0]["value"] / 30 - 1) < 1e-6
+    # from the model's own start the same data give something else
+    other = m.fit(data, {"kload": (20, 1, 100)}, columns=["x"], dt=1e-4, all_inputs=STEP)
+    assert abs(other["variables"][0]["value"] / 30 - 1) > 1e-3
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "m.csv")
+        with open(path, "w") as f:
+            f.write("t,x\n" + "".join(f"{float(t)!r},{float(x)!r}\n" for t, x in zip(data["t"], data["x"])))
+        out = cellc("fit", TUNED, "--model", "TunedBench", "--data", path, "--dt", "1e-4",
+                    "--all-inputs", STEP, "--var", "kload=20,1,100", "--column", "x",
+                    "--state", "tip.x=0.002", "--format", "json")
+    assert json.loads(out)["variables"][0]["value"] == pytest.approx(got["variables"][0]["value"], rel=1e-12)
+    with pytest.raises(KeyError, match="tip.y"):
+        m.fit(data, {"kload": 20}, columns=["x"], dt=1e-4, all_inputs=STEP, x0={"tip.y": 1.0})
+
+
 def test_fit_reaches_scipys_least_squares_optimum() -> None:
     m = ca.load(TUNED, "TunedBench")
     data = _measured(m, 2e-5, 2)
