@@ -84,13 +84,19 @@ impl Tape {
 
     /// The symbolic Jacobian of the outputs with respect to every symbol read.
     pub fn jacobian(&self) -> TapeJacobian {
+        self.jacobian_by(&self.symbols())
+    }
+
+    /// The symbolic Jacobian of the outputs with respect to the symbols `syms` only (those
+    /// the tape does not read give no entries).
+    pub fn jacobian_by(&self, syms: &[u32]) -> TapeJacobian {
         let mut b = Builder {
             ops: self.ops.clone(),
             zero: None,
         };
         let mut entries = Vec::new();
         let mut outputs = Vec::new();
-        for s in self.symbols() {
+        for &s in syms {
             let mut d: Vec<Option<usize>> = vec![None; self.ops.len()];
             for (i, op) in self.ops.iter().enumerate() {
                 d[i] = b.derive(op, i, s, &d);

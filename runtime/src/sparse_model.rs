@@ -135,7 +135,7 @@ impl SparseModel {
         let pattern = ss.jacobian_pattern();
         let a = Csr::from_sparse(&ss.a);
         let jac = JacobianPlan::new(ss, &a, &pattern);
-        let tangents = tangent::Tangents::new(ss, &jac.tapes);
+        let tangents = tangent::Tangents::new(ss);
         SparseModel {
             a,
             b: Csr::from_sparse(&ss.b),

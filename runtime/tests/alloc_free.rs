@@ -246,6 +246,8 @@ fn stepping_allocates_nothing() {
     let c = allocations(|| {
         for step in 0..100 {
             model.prepare_tangents(step as f64 * 1e-3, &x, &u);
+            model.prepared_derivatives(&mut dx);
+            model.prepared_outputs(&x, &u, &mut dy);
             for j in 0..np {
                 model.tangent_derivatives(&s, Some(j), &mut dx);
                 model.tangent_outputs(&s, Some(j), &mut dy);

@@ -1,6 +1,6 @@
 //! The symbolic tangent of a `SparseModel` (`prepare_tangents`, `tangent_derivatives`,
 //! `tangent_outputs`: ∂f/∂x·s + ∂f/∂p_j and ∂g/∂x·s + ∂g/∂p_j from the tapes' symbolic
-//! Jacobians) against central differences of the model's own `derivatives` and `outputs`, at
+//! Jacobians, and `prepared_derivatives`/`outputs`, f and g from the same evaluation) against central differences of the model's own `derivatives` and `outputs`, at
 //! seeded random points, directions and params, on models where tunable params enter
 //! everywhere they can: a linear array's stiffness and damping, a tunable inner mass and a
 //! cubic spring (examples/tunable.cell), the Haeufle muscle's Fmax and lCEopt
@@ -78,6 +78,18 @@ fn check(ss: &StateSpace, seed: u64, trials: usize) -> f64 {
         let s: Vec<f64> = x.iter().map(|v| v.abs().max(1e-3) * rng.next()).collect();
         let t = 0.1 + 0.05 * rng.next();
         m.prepare_tangents(t, &x, &u);
+        // f and g at the prepared point are the model's own
+        let (mut f, mut g, mut f0, mut g0) =
+            (vec![0.0; n], vec![0.0; ny], vec![0.0; n], vec![0.0; ny]);
+        m.prepared_derivatives(&mut f);
+        m.prepared_outputs(&x, &u, &mut g);
+        m.derivatives(t, &x, &u, &mut f0);
+        m.outputs(t, &x, &u, &mut g0);
+        assert!(
+            rel(&f, &f0) < 1e-13 && rel(&g, &g0) < 1e-13,
+            "{}: f {f:?} / {f0:?}",
+            ss.model
+        );
         let (mut dx_s, mut dy_s) = (vec![0.0; n], vec![0.0; ny]);
         m.tangent_derivatives(&s, None, &mut dx_s);
         m.tangent_outputs(&s, None, &mut dy_s);

@@ -2,8 +2,10 @@
 //! `∂g/∂x·s + ∂g/∂p_j` from symbolic derivatives only — A and C, the remainder tapes'
 //! Jacobians ([`cellarray_kernel::Tape::jacobian`], by state and by tunable param, since a
 //! tunable param is a symbol of the tapes) and the Jacobian of the inverse-mass tape by the
-//! params. [`SparseModel::prepare_tangents`] evaluates them once at a point, for any number
-//! of directions. A model with a mechanism or with delay lines has no symbolic tangent
+//! params. [`SparseModel::prepare_tangents`] evaluates them once at a point (the Jacobian
+//! tapes, by the symbols that are a state or a param in some use of the tape, hold the
+//! remainders' values too, so `f` and `g` there come with them), for any number of
+//! directions. A model with a mechanism or with delay lines has no symbolic tangent
 //! ([`NoTangents`]).
 
 use cellarray_kernel::{Source, StateSpace, TapeJacobian, Target};
@@ -39,6 +41,13 @@ enum By {
 /// The symbolic derivatives of a model at a prepared point.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Tangents {
+    /// Per remainder: its Jacobian by the symbols that are a state or a param somewhere.
+    tapes: Vec<TapeJacobian>,
+    work: Vec<f64>,
+    /// Per instance, where its remainder's values start in `r`.
+    r_offsets: Vec<usize>,
+    /// The remainders' values at the prepared point.
+    r: Vec<f64>,
     /// Per instance, its range of `terms`.
     ranges: Vec<(usize, usize)>,
     /// Per instance, where its Jacobian tape's outputs start in `values`.
@@ -54,13 +63,38 @@ pub(super) struct Tangents {
     mass_values: Vec<f64>,
     /// The right-hand side before the inverse masses, at the rows that have one.
     unscaled: Vec<f64>,
+    /// The right-hand side before the inverse masses, at the prepared point.
     full: Vec<f64>,
 }
 
 impl Tangents {
-    pub(super) fn new(ss: &StateSpace, tapes: &[TapeJacobian]) -> Tangents {
-        let mut t = Tangents::default();
-        for inst in &ss.nonlinear.instances {
+    pub(super) fn new(ss: &StateSpace) -> Tangents {
+        let nl = &ss.nonlinear;
+        // the symbols of each remainder that some use of it reads from a state or a param
+        let mut by: Vec<Vec<u32>> = vec![Vec::new(); nl.remainders.len()];
+        for inst in &nl.instances {
+            for (s, src) in inst.syms.iter().enumerate() {
+                if matches!(src, Source::State(_) | Source::Param(_)) {
+                    by[inst.remainder].push(s as u32);
+                }
+            }
+        }
+        let tapes: Vec<TapeJacobian> = nl
+            .remainders
+            .iter()
+            .zip(&mut by)
+            .map(|(tape, syms)| {
+                syms.sort_unstable();
+                syms.dedup();
+                tape.jacobian_by(syms)
+            })
+            .collect();
+        let mut t = Tangents {
+            work: vec![0.0; tapes.iter().map(|j| j.tape.slots()).max().unwrap_or(0)],
+            full: vec![0.0; ss.states.len()],
+            ..Tangents::default()
+        };
+        for inst in &nl.instances {
             let jac = &tapes[inst.remainder];
             let start = t.terms.len();
             let offset = t.values.len();
@@ -77,13 +111,15 @@ impl Tangents {
             t.ranges.push((start, t.terms.len()));
             t.offsets.push(offset);
             t.values.resize(offset + jac.tape.outputs.len(), 0.0);
+            t.r_offsets.push(t.r.len());
+            t.r.resize(t.r.len() + nl.remainders[inst.remainder].outputs.len(), 0.0);
         }
+        t.tapes = tapes;
         if !ss.mass_scales.is_empty() {
             t.mass = ss.mass_scales.tape.jacobian();
             t.mass_work = vec![0.0; t.mass.tape.slots()];
             t.mass_values = vec![0.0; t.mass.entries.len()];
             t.unscaled = vec![0.0; ss.mass_scales.rows.len()];
-            t.full = vec![0.0; ss.states.len()];
         }
         t
     }
@@ -111,35 +147,63 @@ impl SparseModel {
         if let Err(why) = self.tangents_available() {
             panic!("no symbolic tangents: {why}");
         }
-        let plan = &mut self.jac;
         let tan = &mut self.tangents;
         let (p, dl, m) = (&self.params.values, &self.delays.current, &self.mech);
-        for (inst, &offset) in self.instances.iter().zip(&tan.offsets) {
-            let jac = &plan.tapes[inst.remainder];
+        self.a.mul(x, &mut tan.full);
+        self.b.mul_add(u, &mut tan.full);
+        for (i, inst) in self.instances.iter().enumerate() {
+            let jac = &tan.tapes[inst.remainder];
             let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, &m.m, &m.work, t, x, u);
-            jac.tape.eval(&sym, &mut plan.work);
+            jac.tape.eval(&sym, &mut tan.work);
+            let offset = tan.offsets[i];
             for (v, &o) in tan.values[offset..].iter_mut().zip(&jac.tape.outputs) {
-                *v = plan.work[o];
+                *v = tan.work[o];
+            }
+            // the Jacobian tape starts with the remainder's own operations: its values
+            let r = &mut tan.r[tan.r_offsets[i]..];
+            for (k, &o) in self.remainders[inst.remainder].outputs.iter().enumerate() {
+                let v = tan.work[o];
+                r[k] = v;
+                for &(target, scale) in &inst.targets[k] {
+                    if let Target::Deriv(row) = target {
+                        tan.full[row] += scale * v;
+                    }
+                }
             }
         }
         if tan.unscaled.is_empty() {
             return;
         }
-        let mut full = std::mem::take(&mut self.tangents.full);
-        self.a.mul(x, &mut full);
-        self.b.mul_add(u, &mut full);
-        if !self.instances.is_empty() {
-            self.add_remainders(t, x, u, Some(&mut full), None);
-        }
-        let tan = &mut self.tangents;
         for (o, &r) in tan.unscaled.iter_mut().zip(&self.params.scales.rows) {
-            *o = full[r];
+            *o = tan.full[r];
         }
-        tan.full = full;
-        let p = &self.params.values;
         tan.mass.tape.eval(&|s| p[s as usize], &mut tan.mass_work);
         for (v, &o) in tan.mass_values.iter_mut().zip(&tan.mass.tape.outputs) {
             *v = tan.mass_work[o];
+        }
+    }
+
+    /// `f` at the point of the last [`SparseModel::prepare_tangents`] (what
+    /// [`crate::Model::derivatives`] gives there), into `dx`.
+    pub fn prepared_derivatives(&self, dx: &mut [f64]) {
+        dx.copy_from_slice(&self.tangents.full);
+        self.params.scale_rows(dx);
+    }
+
+    /// `g` at the point `(x, u)` of the last [`SparseModel::prepare_tangents`] (what
+    /// [`crate::Model::outputs`] gives there), into `y`.
+    pub fn prepared_outputs(&self, x: &[f64], u: &[f64], y: &mut [f64]) {
+        self.c.mul(x, y);
+        self.d.mul_add(u, y);
+        let tan = &self.tangents;
+        for (inst, &offset) in self.instances.iter().zip(&tan.r_offsets) {
+            for (k, targets) in inst.targets.iter().enumerate() {
+                for &(target, scale) in targets {
+                    if let Target::Output(row) = target {
+                        y[row] += scale * tan.r[offset + k];
+                    }
+                }
+            }
         }
     }
 

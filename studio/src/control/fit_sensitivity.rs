@@ -91,17 +91,18 @@ impl<'m> Sensitivities<'m> {
         let n = self.model.n_states();
         let k = if outputs { self.model.n_outputs() } else { n };
         let x = &xa[..n];
-        if outputs {
-            self.model.outputs(t, x, u, &mut out[..k]);
-        } else {
-            self.model.derivatives(t, x, u, &mut out[..k]);
-        }
         if self.symbolic {
             if k == 0 {
                 return;
             }
+            // f (or g) comes with the tangent's evaluation
             self.model.prepare_tangents(t, x, u);
-            let (_, blocks) = out.split_at_mut(k);
+            let (base, blocks) = out.split_at_mut(k);
+            if outputs {
+                self.model.prepared_outputs(x, u, base);
+            } else {
+                self.model.prepared_derivatives(base);
+            }
             for (j, o) in blocks.chunks_exact_mut(k).enumerate() {
                 let s = &xa[n * (j + 1)..n * (j + 2)];
                 let p = Some(self.params[j]);
@@ -112,6 +113,11 @@ impl<'m> Sensitivities<'m> {
                 }
             }
             return;
+        }
+        if outputs {
+            self.model.outputs(t, x, u, &mut out[..k]);
+        } else {
+            self.model.derivatives(t, x, u, &mut out[..k]);
         }
         for j in 0..self.params.len() {
             let s = &xa[n * (j + 1)..n * (j + 2)];
