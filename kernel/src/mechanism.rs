@@ -261,6 +261,14 @@ pub fn cholesky_solve(n: usize, l: &mut [f64], b: &mut [f64]) -> Result<(), NotP
             l[at(i, j)] = s / d;
         }
     }
+    cholesky_substitute(n, l, b);
+    Ok(())
+}
+
+/// Solve `L Lᵀ y = b` in place with the factor `l` that [`cholesky_solve`] left; `b` becomes
+/// `y` (another right-hand side with the same matrix).
+pub fn cholesky_substitute(n: usize, l: &[f64], b: &mut [f64]) {
+    let at = |i: usize, j: usize| i * (i + 1) / 2 + j;
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
@@ -275,7 +283,6 @@ pub fn cholesky_solve(n: usize, l: &mut [f64], b: &mut [f64]) -> Result<(), NotP
         }
         b[i] = s / l[at(i, i)];
     }
-    Ok(())
 }
 
 #[cfg(test)]
@@ -294,6 +301,13 @@ mod tests {
         cholesky_solve(3, &mut l, &mut b).unwrap();
         for i in 0..3 {
             assert!((b[i] - y[i]).abs() < 1e-14, "{b:?}");
+        }
+        // the factor left in `l` solves another right-hand side
+        let mut b2: Vec<f64> = (0..3).map(|i| m[i][i]).collect();
+        cholesky_substitute(3, &l, &mut b2);
+        for (i, row) in m.iter().enumerate() {
+            let back: f64 = (0..3).map(|j| row[j] * b2[j]).sum();
+            assert!((back - m[i][i]).abs() < 1e-13, "{b2:?}");
         }
         // [[1, 2], [2, 1]] has eigenvalues 3 and -1
         let mut l = vec![1.0, 2.0, 1.0];

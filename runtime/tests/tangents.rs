@@ -4,8 +4,11 @@
 //! seeded random points, directions and params, on models where tunable params enter
 //! everywhere they can: a linear array's stiffness and damping, a tunable inner mass and a
 //! cubic spring (examples/tunable.cell), the Haeufle muscle's Fmax and lCEopt
-//! (studio/tests/models/fit_muscle.cell: powers, exponentials, `if`s), and a model whose only
-//! tunable param is a mass. A model with a mechanism or delay lines says it has none.
+//! (studio/tests/models/fit_muscle.cell: powers, exponentials, `if`s), a model whose
+//! tunable params are masses, and two mechanisms: a pendulum on a tunable spring and damper,
+//! and a two-link arm with a nonlinear muscle along a path over a wrapping via point (the
+//! kinematic nodes, their forces' generalized forces and the mass-matrix solve). A model with
+//! delay lines says it has none.
 #![allow(clippy::disallowed_methods)] // a test reads its fixtures directly
 
 use std::path::{Path, PathBuf};
@@ -143,6 +146,50 @@ fn check(ss: &StateSpace, seed: u64, trials: usize) -> f64 {
     worst
 }
 
+/// A pendulum on a tunable rotational spring and damper.
+const PENDULUM: &str = "
+cell Rot { param k = 1.0; param c = 0.1; input u; force = k*(xR - xL) + c*(vR - vL) + u; }
+system Pendulum {
+    tunable param k = 3.0;
+    tunable param c = 0.2;
+    gravity = 9.80665;
+    coord psi = 0.3;
+    link arm revolute psi { length = 0.3; com = 0.15; mass = 1.0; inertia = 0.01; }
+    element spring = Rot(k = k, c = c) along psi;
+    output x = psi;
+    output moment = spring.force;
+}
+";
+
+/// Two links, a muscle with a state along a path over a wrapping via point, a damper on the
+/// elbow; outputs: the hand's x, the elbow angle and the muscle's force.
+const TWO_LINK: &str =
+    "cell Muscle { param k = 300.0; param c = 2.0; param f = 20.0; input a; state w = 0.1;
+    force = k*(xR - xL) + c*(vR - vL)*(1 + w^2) + f*a*w;
+    der(w) = 20*(a - w) + 0.5*tanh(vR - vL); }
+cell Rot { param k = 1.0; param c = 0.1; input u; force = k*(xR - xL) + c*(vR - vL) + u; }
+system TwoLink {
+    tunable param k = 300.0;
+    tunable param f = 20.0;
+    tunable param d = 0.3;
+    gravity = 9.80665;
+    coord psi = 0.6;
+    coord phi = 0.9 limits [0, 2.5];
+    link upper revolute psi { length = 0.3; com = 0.15; mass = 2.0; inertia = 0.02; }
+    link fore revolute phi on upper { length = 0.25; com = 0.12; mass = 1.2; inertia = 0.012; }
+    point hand on fore at (0, -0.25);
+    point o on ground at (0.02, 0.05);
+    point v on upper at (0.03, -0.25);
+    point i on fore at (0.02, -0.05);
+    path mus = o, v wraps fore, i;
+    element muscle = Muscle(k = k, f = f) along mus ref 0.3;
+    element damp = Rot(k = 0.5, c = d) along phi;
+    output hand_x = x(hand);
+    output phi = phi;
+    output F = muscle.force;
+}
+";
+
 #[test]
 fn the_symbolic_tangent_equals_central_differences_of_the_model() {
     let tunable = root().join("examples/tunable.cell");
@@ -163,6 +210,8 @@ fn the_symbolic_tangent_equals_central_differences_of_the_model() {
                 "Masses",
             ),
         ),
+        ("Pendulum", stamp_str(PENDULUM, "Pendulum")),
+        ("TwoLink", stamp_str(TWO_LINK, "TwoLink")),
     ];
     for (seed, (name, ss)) in cases.iter().enumerate() {
         let worst = check(ss, 17 + seed as u64, 8);
@@ -172,7 +221,7 @@ fn the_symbolic_tangent_equals_central_differences_of_the_model() {
 }
 
 #[test]
-fn a_mechanism_or_delay_lines_have_no_symbolic_tangent() {
+fn delay_lines_have_no_symbolic_tangent() {
     let delay = stamp_file(
         &root().join("compiler/tests/models/delay.cell"),
         "DelayedTunable",
@@ -181,9 +230,12 @@ fn a_mechanism_or_delay_lines_have_no_symbolic_tangent() {
         SparseModel::new(&delay).tangents_available(),
         Err(NoTangents::Delays)
     );
-    let arm = stamp_file(&root().join("examples/arm26.cell"), "Arm26");
+    let arm26 = root().join("examples/arm26.cell");
+    let reflex = stamp_file(&arm26, "Arm26");
     assert_eq!(
-        SparseModel::new(&arm).tangents_available(),
-        Err(NoTangents::Mechanism)
+        SparseModel::new(&reflex).tangents_available(),
+        Err(NoTangents::Delays)
     );
+    let mechanics = stamp_file(&arm26, "ArmMechanics");
+    assert_eq!(SparseModel::new(&mechanics).tangents_available(), Ok(()));
 }

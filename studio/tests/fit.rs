@@ -8,7 +8,7 @@ use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
 use cellarray_studio::control::fit::{
-    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Rhs, Solver, Variable,
+    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Solver, Variable,
 };
 use cellarray_studio::control::fit_data::{read_measurements, ColumnSpec, DataSpec, Measurements};
 use cellarray_studio::control::fit_solve::Limits;
@@ -128,8 +128,8 @@ fn request(ss: &StateSpace, signal: &str, variables: Vec<Variable>, solver: Solv
 const PUSH: &str = "steps(0: 0, 0.05: 2, 0.25: -1)";
 const TRUTH: [f64; 2] = [40.0, 0.5];
 
-/// A pendulum on a tunable rotational spring and damper: a mechanism, whose sensitivities'
-/// right-hand side is differenced (its mass-matrix solve is not differentiated).
+/// A pendulum on a tunable rotational spring and damper: a mechanism (its sensitivities go
+/// through the mass-matrix solve).
 const PENDULUM: &str = "
 cell Rot { param k = 1.0; param c = 0.1; input u; force = k*(xR - xL) + c*(vR - vL) + u; }
 system Pendulum {
@@ -206,19 +206,9 @@ fn sensitivities_match_whole_runs(
 #[test]
 fn sensitivities_equal_central_differences_of_whole_runs() {
     let rig = stamp_text(RIG, "Rig");
-    sensitivities_match_whole_runs(
-        &rig,
-        ["act.k", "act.c"],
-        [31.0, 0.9],
-        Gradient::Sensitivity(Rhs::Symbolic),
-    );
+    sensitivities_match_whole_runs(&rig, ["act.k", "act.c"], [31.0, 0.9], Gradient::Sensitivity);
     let pendulum = stamp_text(PENDULUM, "Pendulum");
-    sensitivities_match_whole_runs(
-        &pendulum,
-        ["k", "c"],
-        [2.0, 0.3],
-        Gradient::Sensitivity(Rhs::Mechanism),
-    );
+    sensitivities_match_whole_runs(&pendulum, ["k", "c"], [2.0, 0.3], Gradient::Sensitivity);
 }
 
 /// Fit k and c to noisy data from the truth; `(estimates, standard errors)`.
@@ -249,7 +239,7 @@ fn a_linear_arrays_stiffness_and_damping_come_back_within_their_errors() {
     let req = request(&ss, PUSH, vars, Solver::LevenbergMarquardt);
     let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
     for (e, truth) in r.estimates.iter().zip(TRUTH) {
-        assert_eq!(e.gradient, Gradient::Sensitivity(Rhs::Symbolic));
+        assert_eq!(e.gradient, Gradient::Sensitivity);
         assert!(e.std_error > 0.0 && e.std_error < 0.1 * truth, "{e:?}");
         assert!(
             (e.value - truth).abs() < 3.0 * e.std_error,
@@ -497,7 +487,7 @@ fn a_haeufle_muscles_fmax_and_lceopt_come_back_from_a_force_trace() {
     let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
     assert!(r.warnings.is_empty(), "{}", r.to_text());
     for (e, t) in r.estimates.iter().zip(truth) {
-        assert_eq!(e.gradient, Gradient::Sensitivity(Rhs::Symbolic));
+        assert_eq!(e.gradient, Gradient::Sensitivity);
         assert!((e.value - t).abs() < 3.0 * e.std_error, "{}", r.to_text());
         assert!(e.std_error < 0.01 * t, "{}", r.to_text());
     }

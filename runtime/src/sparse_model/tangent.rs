@@ -1,23 +1,22 @@
 //! The tangent of a [`SparseModel`], for forward sensitivities: `∂f/∂x·s + ∂f/∂p_j` and
 //! `∂g/∂x·s + ∂g/∂p_j` from symbolic derivatives only — A and C, the remainder tapes'
-//! Jacobians ([`cellarray_kernel::Tape::jacobian`], by state and by tunable param, since a
-//! tunable param is a symbol of the tapes) and the Jacobian of the inverse-mass tape by the
-//! params. [`SparseModel::prepare_tangents`] evaluates them once at a point (the Jacobian
-//! tapes, by the symbols that are a state or a param in some use of the tape, hold the
-//! remainders' values too, so `f` and `g` there come with them), for any number of
-//! directions. A model with a mechanism or with delay lines has no symbolic tangent
+//! Jacobians ([`cellarray_kernel::Tape::jacobian_by`], by state, by tunable param — a
+//! tunable param is a symbol of the tapes — and by kinematic node), the Jacobian of the
+//! inverse-mass tape by the params, and for a mechanism the Jacobian of its tape (geometry,
+//! mass matrix, bias) by the states and params, carried through the mass-matrix solve:
+//! `M da = db − dM·a`. [`SparseModel::prepare_tangents`] evaluates them once at a point (a
+//! Jacobian tape starts with its tape's own operations, so `f` and `g` there come with them),
+//! for any number of directions. A model with delay lines has no symbolic tangent
 //! ([`NoTangents`]).
 
-use cellarray_kernel::{Source, StateSpace, TapeJacobian, Target};
+use cellarray_kernel::mechanism::cholesky_substitute;
+use cellarray_kernel::{Mechanism, RemainderInstance, Source, StateSpace, TapeJacobian, Target};
 
 use super::{source_value, SparseModel};
 
 /// Why a model has no symbolic tangent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum NoTangents {
-    /// Its accelerations come from a mechanism's mass-matrix solve, which is not
-    /// differentiated symbolically.
-    Mechanism,
     /// A delayed value's derivative would need the history of the sensitivities.
     Delays,
 }
@@ -25,7 +24,6 @@ pub enum NoTangents {
 impl std::fmt::Display for NoTangents {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
-            NoTangents::Mechanism => "the model has a mechanism",
             NoTangents::Delays => "the model has delay lines",
         })
     }
@@ -36,12 +34,15 @@ impl std::fmt::Display for NoTangents {
 enum By {
     State(usize),
     Param(usize),
+    /// A kinematic node's position or velocity (a mechanism's tape output).
+    Aux(usize),
 }
 
 /// The symbolic derivatives of a model at a prepared point.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Tangents {
-    /// Per remainder: its Jacobian by the symbols that are a state or a param somewhere.
+    /// Per remainder: its Jacobian by the symbols that are a state, a param or a kinematic
+    /// node in some use of it.
     tapes: Vec<TapeJacobian>,
     work: Vec<f64>,
     /// Per instance, where its remainder's values start in `r`.
@@ -52,8 +53,8 @@ pub(super) struct Tangents {
     ranges: Vec<(usize, usize)>,
     /// Per instance, where its Jacobian tape's outputs start in `values`.
     offsets: Vec<usize>,
-    /// `(index into values, the instance's output, by what)`, entries by an input, the time
-    /// or nothing left out (their directions are zero).
+    /// `(index into values, the instance's output, by what)`; entries by an input, the time
+    /// or a fixed node are left out (their directions are zero).
     terms: Vec<(usize, usize, By)>,
     /// The remainders' Jacobian entries at the prepared point.
     values: Vec<f64>,
@@ -63,18 +64,42 @@ pub(super) struct Tangents {
     mass_values: Vec<f64>,
     /// The right-hand side before the inverse masses, at the rows that have one.
     unscaled: Vec<f64>,
-    /// The right-hand side before the inverse masses, at the prepared point.
+    /// The right-hand side before the inverse masses (and the mass-matrix solve).
     full: Vec<f64>,
+    /// `f` at the prepared point.
+    f: Vec<f64>,
+    mech: MechTangent,
+}
+
+/// A mechanism's part of the tangent.
+#[derive(Clone, Debug, Default)]
+struct MechTangent {
+    /// The mechanism's tape's Jacobian by the states and params it reads (symbol `j < n`:
+    /// state `j`, else param `j − n`); its work buffer holds the tape's own values too.
+    jac: TapeJacobian,
+    work: Vec<f64>,
+    /// The derivative of every tape output along the current direction.
+    dir: Vec<f64>,
+    /// The forces on the kinematic nodes at the point, and along the direction.
+    force: Vec<f64>,
+    dforce: Vec<f64>,
+    /// The coordinates' accelerations at the point.
+    accel: Vec<f64>,
+    /// The Cholesky factor of the mass matrix at the point, then the solve's right-hand side;
+    /// `factored` is false when the matrix was not positive definite.
+    chol: Vec<f64>,
+    factored: bool,
 }
 
 impl Tangents {
     pub(super) fn new(ss: &StateSpace) -> Tangents {
         let nl = &ss.nonlinear;
-        // the symbols of each remainder that some use of it reads from a state or a param
+        // the symbols of each remainder that some use of it reads from a state, a param or
+        // a kinematic node
         let mut by: Vec<Vec<u32>> = vec![Vec::new(); nl.remainders.len()];
         for inst in &nl.instances {
             for (s, src) in inst.syms.iter().enumerate() {
-                if matches!(src, Source::State(_) | Source::Param(_)) {
+                if matches!(src, Source::State(_) | Source::Param(_) | Source::Aux(_)) {
                     by[inst.remainder].push(s as u32);
                 }
             }
@@ -92,6 +117,7 @@ impl Tangents {
         let mut t = Tangents {
             work: vec![0.0; tapes.iter().map(|j| j.tape.slots()).max().unwrap_or(0)],
             full: vec![0.0; ss.states.len()],
+            f: vec![0.0; ss.states.len()],
             ..Tangents::default()
         };
         for inst in &nl.instances {
@@ -102,8 +128,9 @@ impl Tangents {
                 let by = match inst.syms[s as usize] {
                     Source::State(c) => By::State(c),
                     Source::Param(i) => By::Param(i),
-                    // inputs, the time and a fixed node do not move with x or p; kinematic
-                    // nodes and delayed values exist only where there are no tangents
+                    Source::Aux(i) => By::Aux(i),
+                    // inputs, the time and a fixed node do not move with x or p; delayed
+                    // values exist only where there are no tangents
                     _ => continue,
                 };
                 t.terms.push((offset + e, k, by));
@@ -121,16 +148,89 @@ impl Tangents {
             t.mass_values = vec![0.0; t.mass.entries.len()];
             t.unscaled = vec![0.0; ss.mass_scales.rows.len()];
         }
+        let m = &ss.mechanism;
+        if !m.is_empty() {
+            let jac = m.tape.jacobian();
+            t.mech = MechTangent {
+                work: vec![0.0; jac.tape.slots()],
+                dir: vec![0.0; m.tape.outputs.len()],
+                force: vec![0.0; m.n_aux],
+                dforce: vec![0.0; m.n_aux],
+                accel: vec![0.0; m.n()],
+                chol: vec![0.0; m.work_len().1],
+                factored: false,
+                jac,
+            };
+        }
         t
+    }
+}
+
+impl MechTangent {
+    /// The tape outputs' derivatives along `(s, e_param)` into `dir`; clears `dforce`.
+    fn along(&mut self, s: &[f64], param: Option<usize>) {
+        let n = s.len();
+        self.dir.fill(0.0);
+        for (&(k, sym), &slot) in self.jac.entries.iter().zip(&self.jac.tape.outputs) {
+            let sym = sym as usize;
+            let d = if sym < n {
+                s[sym]
+            } else if Some(sym - n) == param {
+                1.0
+            } else {
+                continue;
+            };
+            self.dir[k] += self.work[slot] * d;
+        }
+        self.dforce.fill(0.0);
+    }
+
+    /// The tangent of [`Mechanism::finish`]: `out`'s coordinate velocity rows hold the
+    /// tangent of the directly applied generalized forces; they become `da` from
+    /// `M da = dQ + dh − dM·a`.
+    fn finish(&mut self, m: &Mechanism, out: &mut [f64]) {
+        let lay = m.layout();
+        let n = m.n();
+        let (l, b) = self.chol.split_at_mut(n * (n + 1) / 2);
+        for (i, &(_, v)) in m.coords.iter().enumerate() {
+            b[i] = out[v] + self.dir[lay.bias + i];
+        }
+        for (e, &(k, c)) in m.jac.iter().enumerate() {
+            let arm = m.value(&self.work, lay.jac + e);
+            b[c] += self.dforce[k] * arm + self.force[k] * self.dir[lay.jac + e];
+        }
+        for (i, bi) in b.iter_mut().enumerate().take(n) {
+            for (j, a) in self.accel.iter().enumerate() {
+                let (hi, lo) = if i >= j { (i, j) } else { (j, i) };
+                *bi -= self.dir[lay.mass + hi * (hi + 1) / 2 + lo] * a;
+            }
+        }
+        if self.factored {
+            cholesky_substitute(n, l, b);
+        }
+        for (i, &(_, v)) in m.coords.iter().enumerate() {
+            out[v] = if self.factored { b[i] } else { f64::NAN };
+        }
+    }
+
+    /// The tangent of [`Mechanism::add_outputs`], added to `out`.
+    fn add_outputs(&self, m: &Mechanism, out: &mut [f64]) {
+        let lay = m.layout();
+        for (k, &row) in m.outputs.iter().enumerate() {
+            out[row] += self.dir[lay.outputs + k];
+        }
+        for &(row, e) in &m.moments {
+            let (node, _) = m.jac[e];
+            let arm = m.value(&self.work, lay.jac + e);
+            out[row] += self.dforce[node] * arm + self.force[node] * self.dir[lay.jac + e];
+        }
     }
 }
 
 impl SparseModel {
     /// Whether [`SparseModel::prepare_tangents`] and the tangents are available.
     pub fn tangents_available(&self) -> Result<(), NoTangents> {
-        if !self.mech.is_empty() {
-            Err(NoTangents::Mechanism)
-        } else if !self.delays.is_empty() {
+        if !self.delays.is_empty() {
             Err(NoTangents::Delays)
         } else {
             Ok(())
@@ -138,7 +238,8 @@ impl SparseModel {
     }
 
     /// Evaluate the model's symbolic derivatives at `(t, x, u)` and the current params, for
-    /// [`SparseModel::tangent_derivatives`] and [`SparseModel::tangent_outputs`].
+    /// [`SparseModel::tangent_derivatives`] and [`SparseModel::tangent_outputs`], and `f`
+    /// and `g` there ([`SparseModel::prepared_derivatives`], `prepared_outputs`).
     /// Allocation-free.
     ///
     /// # Panics
@@ -148,12 +249,24 @@ impl SparseModel {
             panic!("no symbolic tangents: {why}");
         }
         let tan = &mut self.tangents;
-        let (p, dl, m) = (&self.params.values, &self.delays.current, &self.mech);
+        let p = &self.params.values;
+        let (dl, m) = (&self.delays.current, &self.mech.m);
+        // the mechanism first: the remainders read its kinematic nodes
+        if !m.is_empty() {
+            let nx = x.len();
+            let sym = |s: u32| match s as usize {
+                s if s < nx => x[s],
+                s => p[s - nx],
+            };
+            tan.mech.jac.tape.eval(&sym, &mut tan.mech.work);
+            tan.mech.force.fill(0.0);
+        }
         self.a.mul(x, &mut tan.full);
         self.b.mul_add(u, &mut tan.full);
+        let aux = &tan.mech.work;
         for (i, inst) in self.instances.iter().enumerate() {
             let jac = &tan.tapes[inst.remainder];
-            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, &m.m, &m.work, t, x, u);
+            let sym = |s: u32| source_value(&inst.syms[s as usize], p, dl, m, aux, t, x, u);
             jac.tape.eval(&sym, &mut tan.work);
             let offset = tan.offsets[i];
             for (v, &o) in tan.values[offset..].iter_mut().zip(&jac.tape.outputs) {
@@ -165,29 +278,41 @@ impl SparseModel {
                 let v = tan.work[o];
                 r[k] = v;
                 for &(target, scale) in &inst.targets[k] {
-                    if let Target::Deriv(row) = target {
-                        tan.full[row] += scale * v;
+                    match target {
+                        Target::Deriv(row) => tan.full[row] += scale * v,
+                        Target::Aux(node) => tan.mech.force[node] += scale * v,
+                        _ => {}
                     }
                 }
             }
         }
-        if tan.unscaled.is_empty() {
-            return;
+        if !tan.unscaled.is_empty() {
+            for (o, &r) in tan.unscaled.iter_mut().zip(&self.params.scales.rows) {
+                *o = tan.full[r];
+            }
+            tan.mass.tape.eval(&|s| p[s as usize], &mut tan.mass_work);
+            for (v, &o) in tan.mass_values.iter_mut().zip(&tan.mass.tape.outputs) {
+                *v = tan.mass_work[o];
+            }
         }
-        for (o, &r) in tan.unscaled.iter_mut().zip(&self.params.scales.rows) {
-            *o = tan.full[r];
-        }
-        tan.mass.tape.eval(&|s| p[s as usize], &mut tan.mass_work);
-        for (v, &o) in tan.mass_values.iter_mut().zip(&tan.mass.tape.outputs) {
-            *v = tan.mass_work[o];
+        tan.f.copy_from_slice(&tan.full);
+        self.params.scale_rows(&mut tan.f);
+        if !m.is_empty() {
+            let mt = &mut tan.mech;
+            // (the factor of M stays in `chol` for the tangents' solves)
+            mt.factored = m
+                .finish(&mt.work, &mt.force, &mut tan.f, &mut mt.chol)
+                .is_ok();
+            for (a, &(_, v)) in mt.accel.iter_mut().zip(&m.coords) {
+                *a = tan.f[v];
+            }
         }
     }
 
     /// `f` at the point of the last [`SparseModel::prepare_tangents`] (what
     /// [`crate::Model::derivatives`] gives there), into `dx`.
     pub fn prepared_derivatives(&self, dx: &mut [f64]) {
-        dx.copy_from_slice(&self.tangents.full);
-        self.params.scale_rows(dx);
+        dx.copy_from_slice(&self.tangents.f);
     }
 
     /// `g` at the point `(x, u)` of the last [`SparseModel::prepare_tangents`] (what
@@ -205,50 +330,80 @@ impl SparseModel {
                 }
             }
         }
+        let m = &self.mech.m;
+        if !m.is_empty() {
+            m.add_outputs(&tan.mech.work, &tan.mech.force, y);
+        }
     }
 
     /// `∂f/∂x · s` plus, with `param`, `∂f/∂p_param`, at the point of the last
     /// [`SparseModel::prepare_tangents`], into `out`. Allocation-free.
-    pub fn tangent_derivatives(&self, s: &[f64], param: Option<usize>, out: &mut [f64]) {
-        self.a.mul(s, out);
-        self.add_remainder_tangents(s, param, out, true);
-        let tan = &self.tangents;
-        if tan.unscaled.is_empty() {
-            return;
+    pub fn tangent_derivatives(&mut self, s: &[f64], param: Option<usize>, out: &mut [f64]) {
+        let m = &self.mech.m;
+        let tan = &mut self.tangents;
+        if !m.is_empty() {
+            tan.mech.along(s, param);
         }
-        // d(f̃/m) = df̃/m + f̃ · d(1/m)
-        self.params.scale_rows(out);
-        let Some(param) = param else { return };
-        for (&(k, by), &v) in tan.mass.entries.iter().zip(&tan.mass_values) {
-            if by as usize == param {
-                out[self.params.scales.rows[k]] += tan.unscaled[k] * v;
+        self.a.mul(s, out);
+        add_remainder_tangents(&self.instances, tan, s, param, out, true);
+        if !tan.unscaled.is_empty() {
+            // d(f̃/m) = df̃/m + f̃ · d(1/m)
+            self.params.scale_rows(out);
+            if let Some(param) = param {
+                for (&(k, by), &v) in tan.mass.entries.iter().zip(&tan.mass_values) {
+                    if by as usize == param {
+                        out[self.params.scales.rows[k]] += tan.unscaled[k] * v;
+                    }
+                }
             }
+        }
+        if !m.is_empty() {
+            tan.mech.finish(m, out);
         }
     }
 
     /// `∂g/∂x · s` plus, with `param`, `∂g/∂p_param`, at the point of the last
     /// [`SparseModel::prepare_tangents`], into `out`. Allocation-free.
-    pub fn tangent_outputs(&self, s: &[f64], param: Option<usize>, out: &mut [f64]) {
+    pub fn tangent_outputs(&mut self, s: &[f64], param: Option<usize>, out: &mut [f64]) {
+        let m = &self.mech.m;
+        let tan = &mut self.tangents;
+        if !m.is_empty() {
+            tan.mech.along(s, param);
+        }
         self.c.mul(s, out);
-        self.add_remainder_tangents(s, param, out, false);
+        add_remainder_tangents(&self.instances, tan, s, param, out, false);
+        if !m.is_empty() {
+            tan.mech.add_outputs(m, out);
+        }
     }
+}
 
-    fn add_remainder_tangents(&self, s: &[f64], param: Option<usize>, out: &mut [f64], f: bool) {
-        let tan = &self.tangents;
-        for (inst, &(a, b)) in self.instances.iter().zip(&tan.ranges) {
-            for &(e, k, by) in &tan.terms[a..b] {
-                let d = match by {
-                    By::State(c) => s[c],
-                    By::Param(i) if Some(i) == param => 1.0,
-                    By::Param(_) => continue,
-                };
-                let v = tan.values[e] * d;
-                for &(target, scale) in &inst.targets[k] {
-                    match target {
-                        Target::Deriv(r) if f => out[r] += scale * v,
-                        Target::Output(r) if !f => out[r] += scale * v,
-                        _ => {}
-                    }
+/// The remainders' part of a tangent along `(s, e_param)` (and the mechanism's kinematic
+/// nodes' derivatives `tan.mech.dir`): into `out`'s derivative rows (`f`) or output rows,
+/// and the forces on kinematic nodes into `tan.mech.dforce`.
+fn add_remainder_tangents(
+    instances: &[RemainderInstance],
+    tan: &mut Tangents,
+    s: &[f64],
+    param: Option<usize>,
+    out: &mut [f64],
+    f: bool,
+) {
+    for (inst, &(a, b)) in instances.iter().zip(&tan.ranges) {
+        for &(e, k, by) in &tan.terms[a..b] {
+            let d = match by {
+                By::State(c) => s[c],
+                By::Param(i) if Some(i) == param => 1.0,
+                By::Param(_) => continue,
+                By::Aux(i) => tan.mech.dir[i],
+            };
+            let v = tan.values[e] * d;
+            for &(target, scale) in &inst.targets[k] {
+                match target {
+                    Target::Deriv(r) if f => out[r] += scale * v,
+                    Target::Output(r) if !f => out[r] += scale * v,
+                    Target::Aux(node) => tan.mech.dforce[node] += scale * v,
+                    _ => {}
                 }
             }
         }

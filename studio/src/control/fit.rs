@@ -39,21 +39,11 @@ pub enum Solver {
 /// Where a variable's column of the Jacobian comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Gradient {
-    /// Forward sensitivities integrated beside the state, their right-hand side from
-    /// the symbolic tangent or differenced.
-    Sensitivity(Rhs),
+    /// Forward sensitivities integrated beside the state (their right-hand side the model's
+    /// symbolic tangent).
+    Sensitivity,
     /// Central differences of whole runs, and why.
     Differences(Why),
-}
-
-/// How the right-hand side of a sensitivity, `∂f/∂x·S + ∂f/∂p`, is taken.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Rhs {
-    /// The model's symbolic tangent (the tapes' Jacobians by state and by param).
-    Symbolic,
-    /// A central difference of `f` along `(S, e_p)`: a mechanism's mass-matrix solve is not
-    /// differentiated symbolically.
-    Mechanism,
 }
 
 /// Why a variable's derivatives are differences of whole runs.
@@ -306,7 +296,7 @@ impl<'a> Evaluator<'a> {
         let kinds = kinds(&model, request)?;
         let why = if request.differences {
             Some(Why::Asked)
-        } else if !model.delay_times().is_empty() {
+        } else if model.tangents_available().is_err() {
             Some(Why::Delays)
         } else if matches!(request.method, Method::Trapezoid { .. }) {
             Some(Why::Trapezoid)
@@ -318,10 +308,7 @@ impl<'a> Evaluator<'a> {
             .map(|k| match (k, why) {
                 (Kind::Placeholder, _) => Gradient::Differences(Why::Placeholder),
                 (Kind::Param(_), Some(w)) => Gradient::Differences(w),
-                (Kind::Param(_), None) if model.tangents_available().is_ok() => {
-                    Gradient::Sensitivity(Rhs::Symbolic)
-                }
-                (Kind::Param(_), None) => Gradient::Sensitivity(Rhs::Mechanism),
+                (Kind::Param(_), None) => Gradient::Sensitivity,
             })
             .collect();
         let n = request.variables.len();
@@ -456,11 +443,10 @@ impl<'a> Evaluator<'a> {
                 Kind::Placeholder => unreachable!("placeholders are differenced"),
             })
             .collect();
-        let steps = params.iter().map(|&k| step(p[k])).collect();
         let mut obs = Observer::new(&self.data.t, nc * blocks);
         self.runs += 1;
         let method = self.request.method;
-        let mut aug = Sensitivities::new(&mut self.model, index, steps);
+        let mut aug = Sensitivities::new(&mut self.model, index);
         let ran = run(&mut aug, &mut drive, method, &self.data.t, &mut obs, &pick);
         ran.map_err(|error| self.failed(p, error, params))?;
         Ok((0..blocks)
@@ -552,7 +538,7 @@ impl LeastSquares for Evaluator<'_> {
 
     fn jacobian(&mut self, p: &[f64], r: &mut [f64], j: &mut DMatrix<f64>) -> Result<(), FitError> {
         let sensitive: Vec<usize> = (0..p.len())
-            .filter(|&k| matches!(self.gradients[k], Gradient::Sensitivity(_)))
+            .filter(|&k| self.gradients[k] == Gradient::Sensitivity)
             .collect();
         if sensitive.is_empty() {
             self.residuals(p, r)?;

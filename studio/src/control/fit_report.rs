@@ -7,7 +7,7 @@
 use nalgebra::DMatrix;
 use serde_json::json;
 
-use crate::control::fit::{FitRequest, Gradient, Rhs, Solver, Why};
+use crate::control::fit::{FitRequest, Gradient, Solver, Why};
 use crate::control::fit_data::Measurements;
 use crate::control::fit_solve::{End, Found};
 
@@ -290,10 +290,7 @@ pub fn solver_name(s: Solver) -> &'static str {
 /// How a variable's derivatives were taken, in words.
 pub fn gradient_name(g: Gradient) -> &'static str {
     match g {
-        Gradient::Sensitivity(Rhs::Symbolic) => "sensitivities",
-        Gradient::Sensitivity(Rhs::Mechanism) => {
-            "sensitivities (their right-hand side differenced: a mechanism)"
-        }
+        Gradient::Sensitivity => "sensitivities",
         Gradient::Differences(Why::Placeholder) => "differences (a signal placeholder)",
         Gradient::Differences(Why::Delays) => "differences (the model has delay lines)",
         Gradient::Differences(Why::Trapezoid) => "differences (the trapezoid rule)",
