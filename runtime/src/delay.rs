@@ -4,7 +4,9 @@
 //! as coarse as an importer's communication steps still reads smooth signals accurately.
 //! Before the first record, and before `t0 + tau`, a line reads its first recorded value
 //! (the initial history is the initial value); after the last record it holds the last.
-//! Nothing is allocated after construction.
+//! A record at a time before the last one starts the history again, so a model run a second
+//! time from t = 0 does not read the first run's past. Nothing is allocated after
+//! construction.
 
 /// Samples kept per line; a line records at most one sample per `tau / (CAPACITY − 8)`, so
 /// the window `[t − tau, t]` always fits.
@@ -44,13 +46,25 @@ impl DelayLines {
         (self.t[i], self.v[i])
     }
 
-    /// Record line `l`'s input `value` at time `t` (ignored unless `t` is after the last
-    /// record by the line's resolution).
+    /// Record line `l`'s input `value` at time `t`. A time before the last record starts a
+    /// new history (a new run of the same model, from its start); the last record's own
+    /// time replaces its value; a time after it by less than the line's resolution is
+    /// ignored.
     pub fn record(&mut self, l: usize, t: f64, value: f64) {
         let n = self.len[l];
         if n > 0 {
             let (last, _) = self.at(l, n - 1);
-            if t <= last || t - last < self.tau[l] / (CAPACITY - 8) as f64 {
+            if t < last {
+                self.start[l] = 0;
+                self.len[l] = 0;
+                return self.record(l, t, value);
+            }
+            if t == last {
+                let i = l * CAPACITY + (self.start[l] + n - 1) % CAPACITY;
+                self.v[i] = value;
+                return;
+            }
+            if t - last < self.tau[l] / (CAPACITY - 8) as f64 {
                 return;
             }
         }

@@ -703,3 +703,53 @@ fn simulate_with_takes_any_inputs_and_stops_when_asked() {
         }
     }
 }
+
+/// A model run a second time from t = 0 starts its delay lines' history again: the reflex
+/// rod (two delay lines) under a command of 0.1 after a first run under 0.3 equals a fresh
+/// model's run, with RK4 and with dopri5 (before the fix it read the first run's past).
+#[test]
+fn a_model_run_again_forgets_its_delay_history() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/reflex_rod.cell");
+    let c = cellc::compile_file(&path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "ReflexRod").unwrap();
+    assert_eq!(ss.delays.len(), 2);
+    let go = |m: &mut SparseModel, level: f64, method: Method| {
+        let mut drive = Drive {
+            signals: controls_stepped(&ss, level),
+        };
+        let mut all: Vec<f64> = Vec::new();
+        simulate(
+            m,
+            &mut drive,
+            method,
+            0.2,
+            10,
+            &mut |_, x, y| {
+                all.extend_from_slice(x);
+                all.extend_from_slice(y);
+            },
+            &mut |_| {},
+        )
+        .unwrap();
+        all
+    };
+    for method in [
+        Method::Rk4 { dt: 1e-4 },
+        Method::Dopri5 {
+            rtol: 1e-8,
+            atol: 1e-10,
+            dt_out: 1e-3,
+        },
+    ] {
+        let mut reused = SparseModel::new(&ss);
+        let first = go(&mut reused, 0.3, method);
+        let again = go(&mut reused, 0.1, method);
+        let fresh = go(&mut SparseModel::new(&ss), 0.1, method);
+        assert_eq!(again, fresh, "{method:?}");
+        assert_ne!(
+            first, fresh,
+            "{method:?}: the two commands gave the same run"
+        );
+    }
+}

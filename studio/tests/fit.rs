@@ -8,7 +8,7 @@ use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
 use cellarray_studio::control::fit::{
-    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Solver, Variable,
+    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Solver, Variable, Why,
 };
 use cellarray_studio::control::fit_data::{read_measurements, ColumnSpec, DataSpec, Measurements};
 use cellarray_studio::control::fit_solve::Limits;
@@ -625,4 +625,42 @@ fn a_bound_and_an_undetermined_pair_are_warned_about() {
         "{}",
         r.to_text()
     );
+}
+
+/// A reflex: the cell's activation follows its own stretch `tau` ago, with a tunable gain.
+const REFLEX: &str = "
+cell Reflex {
+    param kp = 2.0; param tau = 0.02; input u; state w = 0.0;
+    let ext = xR - xL;
+    force = 50*ext + w + u;
+    der(w) = -10*w - kp*100*delay(ext, tau);
+}
+array R { tunable param kp = 2.0; cell = Reflex(kp = kp); fingerprint = [# | 1 ; 1 | #]; group all = [1]; }
+system Reflexive {
+    node base fixed;
+    node tip mass 0.05;
+    element act = R between base tip;
+    element load = Spring(k = 30) between tip base;
+    output x = tip.x;
+}
+";
+
+/// A model with delay lines is fitted by differences of whole runs, each run from a fresh
+/// history (a run that read the previous run's past would not come back to the truth).
+#[test]
+fn a_reflex_gain_comes_back_through_its_delay_line() {
+    let ss = stamp_text(REFLEX, "Reflexive");
+    assert_eq!(ss.delays.len(), 1);
+    let rows = run(&ss, &[("act.kp", 3.0)], PUSH, 0.4, 10);
+    let d = data(&ss, &csv(&rows, 0.0, 1), None);
+    let req = request(
+        &ss,
+        PUSH,
+        vec![var("act.kp", 2.0, 0.0, 10.0)],
+        Solver::LevenbergMarquardt,
+    );
+    let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
+    let e = &r.estimates[0];
+    assert_eq!(e.gradient, Gradient::Differences(Why::Delays));
+    assert!((e.value / 3.0 - 1.0).abs() < 1e-6, "{e:?}");
 }
