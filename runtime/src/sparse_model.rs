@@ -7,7 +7,7 @@ use cellarray_kernel::{
 use crate::{Csr, Model};
 
 mod tangent;
-pub use tangent::NoTangents;
+pub use tangent::Direction;
 
 /// The runtime's general model: `dx = A x + B u + remainders`, `y = C x + D u + remainders`.
 #[derive(Clone, Debug)]

@@ -12,6 +12,7 @@
 use cellarray::integrate::{Dopri5, NewtonTrapezoid, Rk4, Trapezoid, TrapezoidError};
 use cellarray::signal::{table, Signal};
 use cellarray::simulate::Drive;
+use cellarray::sparse_model::Direction;
 use cellarray::{Model, SparseModel, StateSpace};
 
 #[global_allocator]
@@ -249,8 +250,22 @@ fn stepping_allocates_nothing() {
             model.prepared_derivatives(&mut dx);
             model.prepared_outputs(&x, &u, &mut dy);
             for j in 0..np {
-                model.tangent_derivatives(&s, Some(j), &mut dx);
-                model.tangent_outputs(&s, Some(j), &mut dy);
+                model.tangent_derivatives(
+                    Direction {
+                        states: &s,
+                        param: Some(j),
+                        delayed: &[],
+                    },
+                    &mut dx,
+                );
+                model.tangent_outputs(
+                    Direction {
+                        states: &s,
+                        param: Some(j),
+                        delayed: &[],
+                    },
+                    &mut dy,
+                );
             }
         }
     });

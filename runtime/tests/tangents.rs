@@ -7,13 +7,13 @@
 //! (studio/tests/models/fit_muscle.cell: powers, exponentials, `if`s), a model whose
 //! tunable params are masses, and two mechanisms: a pendulum on a tunable spring and damper,
 //! and a two-link arm with a nonlinear muscle along a path over a wrapping via point (the
-//! kinematic nodes, their forces' generalized forces and the mass-matrix solve). A model with
-//! delay lines says it has none.
+//! kinematic nodes, their forces' generalized forces and the mass-matrix solve). (Models with
+//! delay lines: their sensitivities against whole runs in studio/tests/fit.rs.)
 #![allow(clippy::disallowed_methods)] // a test reads its fixtures directly
 
 use std::path::{Path, PathBuf};
 
-use cellarray::sparse_model::NoTangents;
+use cellarray::sparse_model::Direction;
 use cellarray::{Model, SparseModel, StateSpace};
 
 fn root() -> PathBuf {
@@ -55,9 +55,17 @@ fn rel(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Check the tangents of `ss` at `trials` random points; returns the worst relative error.
+/// Along states `s` and param `param`, no delay lines.
+fn dir(s: &[f64], param: Option<usize>) -> Direction<'_> {
+    Direction {
+        states: s,
+        param,
+        delayed: &[],
+    }
+}
+
 fn check(ss: &StateSpace, seed: u64, trials: usize) -> f64 {
     let mut m = SparseModel::new(ss);
-    m.tangents_available().unwrap();
     let (n, nu, ny, np) = (m.n_states(), m.n_inputs(), m.n_outputs(), m.params().len());
     assert!(np > 0, "{}: no tunable params to check", ss.model);
     let mut rng = Rng(seed);
@@ -94,17 +102,17 @@ fn check(ss: &StateSpace, seed: u64, trials: usize) -> f64 {
             ss.model
         );
         let (mut dx_s, mut dy_s) = (vec![0.0; n], vec![0.0; ny]);
-        m.tangent_derivatives(&s, None, &mut dx_s);
-        m.tangent_outputs(&s, None, &mut dy_s);
+        m.tangent_derivatives(dir(&s, None), &mut dx_s);
+        m.tangent_outputs(dir(&s, None), &mut dy_s);
         let zero = vec![0.0; n];
         for (j, &pj) in p.iter().enumerate() {
             let (mut dx_p, mut dy_p) = (vec![0.0; n], vec![0.0; ny]);
-            m.tangent_derivatives(&zero, Some(j), &mut dx_p);
-            m.tangent_outputs(&zero, Some(j), &mut dy_p);
+            m.tangent_derivatives(dir(&zero, Some(j)), &mut dx_p);
+            m.tangent_outputs(dir(&zero, Some(j)), &mut dy_p);
             // the combined direction is the sum (the tangent is linear in it)
             let (mut dx_b, mut dy_b) = (vec![0.0; n], vec![0.0; ny]);
-            m.tangent_derivatives(&s, Some(j), &mut dx_b);
-            m.tangent_outputs(&s, Some(j), &mut dy_b);
+            m.tangent_derivatives(dir(&s, Some(j)), &mut dx_b);
+            m.tangent_outputs(dir(&s, Some(j)), &mut dy_b);
             let sum = |a: &[f64], b: &[f64]| -> Vec<f64> {
                 a.iter().zip(b).map(|(a, b)| a + b).collect()
             };
@@ -218,24 +226,4 @@ fn the_symbolic_tangent_equals_central_differences_of_the_model() {
         println!("{name}: worst relative difference {worst:.1e}");
         assert!(worst < 1e-6, "{name}: {worst:e}");
     }
-}
-
-#[test]
-fn delay_lines_have_no_symbolic_tangent() {
-    let delay = stamp_file(
-        &root().join("compiler/tests/models/delay.cell"),
-        "DelayedTunable",
-    );
-    assert_eq!(
-        SparseModel::new(&delay).tangents_available(),
-        Err(NoTangents::Delays)
-    );
-    let arm26 = root().join("examples/arm26.cell");
-    let reflex = stamp_file(&arm26, "Arm26");
-    assert_eq!(
-        SparseModel::new(&reflex).tangents_available(),
-        Err(NoTangents::Delays)
-    );
-    let mechanics = stamp_file(&arm26, "ArmMechanics");
-    assert_eq!(SparseModel::new(&mechanics).tangents_available(), Ok(()));
 }

@@ -8,7 +8,7 @@ use cellarray::signal::Signal;
 use cellarray::simulate::{simulate, Drive, Method};
 use cellarray::{SparseModel, StateSpace};
 use cellarray_studio::control::fit::{
-    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Solver, Variable, Why,
+    fit, residuals_and_jacobian, FitError, FitRequest, Gradient, Progress, Solver, Variable,
 };
 use cellarray_studio::control::fit_data::{read_measurements, ColumnSpec, DataSpec, Measurements};
 use cellarray_studio::control::fit_solve::Limits;
@@ -91,10 +91,12 @@ fn csv(rows: &[(f64, Vec<f64>)], sigma: f64, seed: u64) -> String {
     s
 }
 
+/// The measurements of [`csv`]: column `x` measures the model's first output.
 fn data(ss: &StateSpace, text: &str, sigma: Option<f64>) -> Measurements {
     let spec = DataSpec {
         columns: vec![ColumnSpec {
             column: "x".into(),
+            target: Some(ss.outputs[0].clone()),
             sigma,
             ..ColumnSpec::default()
         }],
@@ -635,7 +637,13 @@ cell Reflex {
     force = 50*ext + w + u;
     der(w) = -10*w - kp*100*delay(ext, tau);
 }
-array R { tunable param kp = 2.0; cell = Reflex(kp = kp); fingerprint = [# | 1 ; 1 | #]; group all = [1]; }
+array R {
+    tunable param kp = 2.0;
+    tunable param tau = 0.02;
+    cell = Reflex(kp = kp, tau = tau);
+    fingerprint = [# | 1 ; 1 | #];
+    group all = [1];
+}
 system Reflexive {
     node base fixed;
     node tip mass 0.05;
@@ -645,22 +653,53 @@ system Reflexive {
 }
 ";
 
-/// A model with delay lines is fitted by differences of whole runs, each run from a fresh
-/// history (a run that read the previous run's past would not come back to the truth).
+/// Arm26 itself: the mechanism, six Haeufle muscles along their wrapping paths, and the
+/// reflex's six delay lines, whose gain `kp` and delay `delta` are tunable: the shoulder
+/// angle's sensitivities by both equal differences of whole runs, with a delay of a whole
+/// number of steps (where the history's interpolant has a kink at every step and the
+/// sensitivity takes the mean of its two sides) and with one between steps.
+#[test]
+fn the_arms_sensitivities_by_its_reflex_gain_and_delay_equal_whole_runs() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/arm26.cell");
+    let c = cellc::compile_file(&path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let ss = cellc::stamp::stamp(&c.module.unwrap(), "Arm26").unwrap();
+    assert_eq!((ss.delays.len(), ss.outputs[0].as_str()), (6, "psi"));
+    assert!(!ss.mechanism.is_empty());
+    for delta in [0.0123, 0.012] {
+        sensitivities_match_whole_runs(&ss, ["kp", "delta"], [1.0, delta], Gradient::Sensitivity);
+    }
+}
+
+/// A model with delay lines: its sensitivities carry the delayed values' derivatives (the
+/// lines' inputs' tangents, recorded and read back, and the delay time's own derivative)
+/// and equal differences of whole runs by the gain and by the delay time; a fit gives the
+/// gain back, each of its runs from a fresh history (a run that read the previous run's past
+/// gave kp = 3.14 for a truth of 3).
 #[test]
 fn a_reflex_gain_comes_back_through_its_delay_line() {
     let ss = stamp_text(REFLEX, "Reflexive");
     assert_eq!(ss.delays.len(), 1);
+    sensitivities_match_whole_runs(
+        &ss,
+        ["act.kp", "act.tau"],
+        [2.5, 0.015],
+        Gradient::Sensitivity,
+    );
     let rows = run(&ss, &[("act.kp", 3.0)], PUSH, 0.4, 10);
     let d = data(&ss, &csv(&rows, 0.0, 1), None);
-    let req = request(
-        &ss,
-        PUSH,
-        vec![var("act.kp", 2.0, 0.0, 10.0)],
-        Solver::LevenbergMarquardt,
-    );
-    let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
-    let e = &r.estimates[0];
-    assert_eq!(e.gradient, Gradient::Differences(Why::Delays));
-    assert!((e.value / 3.0 - 1.0).abs() < 1e-6, "{e:?}");
+    for differences in [false, true] {
+        let req = FitRequest {
+            differences,
+            ..request(
+                &ss,
+                PUSH,
+                vec![var("act.kp", 2.0, 0.0, 10.0)],
+                Solver::LevenbergMarquardt,
+            )
+        };
+        let r = fit(&ss, &d, &req, &mut |_| true).unwrap();
+        let e = &r.estimates[0];
+        assert!((e.value / 3.0 - 1.0).abs() < 1e-6, "{e:?}");
+    }
 }

@@ -6,27 +6,33 @@
 //! mass matrix, bias) by the states and params, carried through the mass-matrix solve:
 //! `M da = db − dM·a`. [`SparseModel::prepare_tangents`] evaluates them once at a point (a
 //! Jacobian tape starts with its tape's own operations, so `f` and `g` there come with them),
-//! for any number of directions. A model with delay lines has no symbolic tangent
-//! ([`NoTangents`]).
+//! for any number of directions. A delayed value is a symbol like the others: its derivative
+//! along a direction is the caller's (the history of the delay lines' inputs' tangents, which
+//! [`SparseModel::tangent_delay_inputs`] gives at each step, read back like the values, less
+//! the slope times the delay time's derivative: [`SparseModel::delayed_slopes`],
+//! [`SparseModel::delay_time_tangents`]).
 
 use cellarray_kernel::mechanism::cholesky_substitute;
 use cellarray_kernel::{Mechanism, RemainderInstance, Source, StateSpace, TapeJacobian, Target};
 
 use super::{source_value, SparseModel};
 
-/// Why a model has no symbolic tangent.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum NoTangents {
-    /// A delayed value's derivative would need the history of the sensitivities.
-    Delays,
+/// A direction of the tangent: the states' `states`, a tunable param's unit vector (none:
+/// no param moves), and the derivative along it of every delay line's delayed value
+/// (`delayed`, one per line; empty for a model without delay lines).
+#[derive(Clone, Copy, Debug)]
+pub struct Direction<'a> {
+    pub states: &'a [f64],
+    pub param: Option<usize>,
+    pub delayed: &'a [f64],
 }
 
-impl std::fmt::Display for NoTangents {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            NoTangents::Delays => "the model has delay lines",
-        })
-    }
+/// Where a tangent of the remainders goes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Into {
+    Derivatives,
+    Outputs,
+    DelayInputs,
 }
 
 /// What a remainder's Jacobian entry is a derivative by.
@@ -36,6 +42,8 @@ enum By {
     Param(usize),
     /// A kinematic node's position or velocity (a mechanism's tape output).
     Aux(usize),
+    /// A delay line's delayed value.
+    Delay(usize),
 }
 
 /// The symbolic derivatives of a model at a prepared point.
@@ -64,6 +72,10 @@ pub(super) struct Tangents {
     mass_values: Vec<f64>,
     /// The right-hand side before the inverse masses, at the rows that have one.
     unscaled: Vec<f64>,
+    /// `∂tau_l/∂p_s` of each delay line whose time depends on the params, by param `s`.
+    delay_times: TapeJacobian,
+    delay_rows: Vec<usize>,
+    delay_work: Vec<f64>,
     /// The right-hand side before the inverse masses (and the mass-matrix solve).
     full: Vec<f64>,
     /// `f` at the prepared point.
@@ -94,12 +106,16 @@ struct MechTangent {
 impl Tangents {
     pub(super) fn new(ss: &StateSpace) -> Tangents {
         let nl = &ss.nonlinear;
-        // the symbols of each remainder that some use of it reads from a state, a param or
-        // a kinematic node
+        // the symbols of each remainder that some use of it reads from a state, a param, a
+        // kinematic node or a delay line
         let mut by: Vec<Vec<u32>> = vec![Vec::new(); nl.remainders.len()];
         for inst in &nl.instances {
             for (s, src) in inst.syms.iter().enumerate() {
-                if matches!(src, Source::State(_) | Source::Param(_) | Source::Aux(_)) {
+                let moves = matches!(
+                    src,
+                    Source::State(_) | Source::Param(_) | Source::Aux(_) | Source::Delay(_)
+                );
+                if moves {
                     by[inst.remainder].push(s as u32);
                 }
             }
@@ -129,8 +145,8 @@ impl Tangents {
                     Source::State(c) => By::State(c),
                     Source::Param(i) => By::Param(i),
                     Source::Aux(i) => By::Aux(i),
-                    // inputs, the time and a fixed node do not move with x or p; delayed
-                    // values exist only where there are no tangents
+                    Source::Delay(l) => By::Delay(l),
+                    // inputs, the time and a fixed node do not move with x or p
                     _ => continue,
                 };
                 t.terms.push((offset + e, k, by));
@@ -147,6 +163,11 @@ impl Tangents {
             t.mass_work = vec![0.0; t.mass.tape.slots()];
             t.mass_values = vec![0.0; t.mass.entries.len()];
             t.unscaled = vec![0.0; ss.mass_scales.rows.len()];
+        }
+        if !ss.delay_times.is_empty() {
+            t.delay_times = ss.delay_times.tape.jacobian();
+            t.delay_rows = ss.delay_times.rows.clone();
+            t.delay_work = vec![0.0; t.delay_times.tape.slots()];
         }
         let m = &ss.mechanism;
         if !m.is_empty() {
@@ -228,25 +249,13 @@ impl MechTangent {
 }
 
 impl SparseModel {
-    /// Whether [`SparseModel::prepare_tangents`] and the tangents are available.
-    pub fn tangents_available(&self) -> Result<(), NoTangents> {
-        if !self.delays.is_empty() {
-            Err(NoTangents::Delays)
-        } else {
-            Ok(())
-        }
-    }
-
     /// Evaluate the model's symbolic derivatives at `(t, x, u)` and the current params, for
     /// [`SparseModel::tangent_derivatives`] and [`SparseModel::tangent_outputs`], and `f`
     /// and `g` there ([`SparseModel::prepared_derivatives`], `prepared_outputs`).
     /// Allocation-free.
-    ///
-    /// # Panics
-    /// When [`SparseModel::tangents_available`] is an error.
     pub fn prepare_tangents(&mut self, t: f64, x: &[f64], u: &[f64]) {
-        if let Err(why) = self.tangents_available() {
-            panic!("no symbolic tangents: {why}");
+        if !self.delays.is_empty() {
+            self.delays.update(t);
         }
         let tan = &mut self.tangents;
         let p = &self.params.values;
@@ -336,20 +345,20 @@ impl SparseModel {
         }
     }
 
-    /// `∂f/∂x · s` plus, with `param`, `∂f/∂p_param`, at the point of the last
+    /// `∂f/∂x · s + ∂f/∂p · e + ∂f/∂(delayed) · d` along `dir`, at the point of the last
     /// [`SparseModel::prepare_tangents`], into `out`. Allocation-free.
-    pub fn tangent_derivatives(&mut self, s: &[f64], param: Option<usize>, out: &mut [f64]) {
+    pub fn tangent_derivatives(&mut self, dir: Direction, out: &mut [f64]) {
         let m = &self.mech.m;
         let tan = &mut self.tangents;
         if !m.is_empty() {
-            tan.mech.along(s, param);
+            tan.mech.along(dir.states, dir.param);
         }
-        self.a.mul(s, out);
-        add_remainder_tangents(&self.instances, tan, s, param, out, true);
+        self.a.mul(dir.states, out);
+        add_remainder_tangents(&self.instances, tan, dir, out, Into::Derivatives);
         if !tan.unscaled.is_empty() {
             // d(f̃/m) = df̃/m + f̃ · d(1/m)
             self.params.scale_rows(out);
-            if let Some(param) = param {
+            if let Some(param) = dir.param {
                 for (&(k, by), &v) in tan.mass.entries.iter().zip(&tan.mass_values) {
                     if by as usize == param {
                         out[self.params.scales.rows[k]] += tan.unscaled[k] * v;
@@ -362,47 +371,89 @@ impl SparseModel {
         }
     }
 
-    /// `∂g/∂x · s` plus, with `param`, `∂g/∂p_param`, at the point of the last
+    /// `∂g/∂x · s + ∂g/∂p · e + ∂g/∂(delayed) · d` along `dir`, at the point of the last
     /// [`SparseModel::prepare_tangents`], into `out`. Allocation-free.
-    pub fn tangent_outputs(&mut self, s: &[f64], param: Option<usize>, out: &mut [f64]) {
+    pub fn tangent_outputs(&mut self, dir: Direction, out: &mut [f64]) {
         let m = &self.mech.m;
         let tan = &mut self.tangents;
         if !m.is_empty() {
-            tan.mech.along(s, param);
+            tan.mech.along(dir.states, dir.param);
         }
-        self.c.mul(s, out);
-        add_remainder_tangents(&self.instances, tan, s, param, out, false);
+        self.c.mul(dir.states, out);
+        add_remainder_tangents(&self.instances, tan, dir, out, Into::Outputs);
         if !m.is_empty() {
             tan.mech.add_outputs(m, out);
         }
     }
+
+    /// The tangent along `dir` of every delay line's input (what [`crate::Model::accept`]
+    /// records), at the point of the last [`SparseModel::prepare_tangents`], into `out` (one
+    /// per line). Allocation-free.
+    pub fn tangent_delay_inputs(&mut self, dir: Direction, out: &mut [f64]) {
+        let m = &self.mech.m;
+        let tan = &mut self.tangents;
+        if !m.is_empty() {
+            tan.mech.along(dir.states, dir.param);
+        }
+        out.fill(0.0);
+        add_remainder_tangents(&self.instances, tan, dir, out, Into::DelayInputs);
+    }
+
+    /// The time derivative of every delay line's history at `t − tau` into `out` (one per
+    /// line): a delayed value moves by `−slope · d tau`.
+    pub fn delayed_slopes(&self, t: f64, out: &mut [f64]) {
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = self.delays.slope(l, t);
+        }
+    }
+
+    /// `∂tau_l/∂p_param` of every delay line at the current params into `out` (one per line;
+    /// zero for a line whose time is a constant). Allocation-free.
+    pub fn delay_time_tangents(&mut self, param: usize, out: &mut [f64]) {
+        out.fill(0.0);
+        let tan = &mut self.tangents;
+        if tan.delay_rows.is_empty() {
+            return;
+        }
+        let p = &self.params.values;
+        tan.delay_times
+            .tape
+            .eval(&|s| p[s as usize], &mut tan.delay_work);
+        let jac = &tan.delay_times;
+        for (&(k, by), &slot) in jac.entries.iter().zip(&jac.tape.outputs) {
+            if by as usize == param {
+                out[tan.delay_rows[k]] += tan.delay_work[slot];
+            }
+        }
+    }
 }
 
-/// The remainders' part of a tangent along `(s, e_param)` (and the mechanism's kinematic
-/// nodes' derivatives `tan.mech.dir`): into `out`'s derivative rows (`f`) or output rows,
+/// The remainders' part of a tangent along `dir` (and the mechanism's kinematic nodes'
+/// derivatives `tan.mech.dir`): into `out`'s derivative rows, output rows or delay lines,
 /// and the forces on kinematic nodes into `tan.mech.dforce`.
 fn add_remainder_tangents(
     instances: &[RemainderInstance],
     tan: &mut Tangents,
-    s: &[f64],
-    param: Option<usize>,
+    dir: Direction,
     out: &mut [f64],
-    f: bool,
+    into: Into,
 ) {
     for (inst, &(a, b)) in instances.iter().zip(&tan.ranges) {
         for &(e, k, by) in &tan.terms[a..b] {
             let d = match by {
-                By::State(c) => s[c],
-                By::Param(i) if Some(i) == param => 1.0,
+                By::State(c) => dir.states[c],
+                By::Param(i) if Some(i) == dir.param => 1.0,
                 By::Param(_) => continue,
                 By::Aux(i) => tan.mech.dir[i],
+                By::Delay(l) => dir.delayed[l],
             };
             let v = tan.values[e] * d;
             for &(target, scale) in &inst.targets[k] {
-                match target {
-                    Target::Deriv(r) if f => out[r] += scale * v,
-                    Target::Output(r) if !f => out[r] += scale * v,
-                    Target::Aux(node) => tan.mech.dforce[node] += scale * v,
+                match (target, into) {
+                    (Target::Deriv(r), Into::Derivatives)
+                    | (Target::Output(r), Into::Outputs)
+                    | (Target::Delay(r), Into::DelayInputs) => out[r] += scale * v,
+                    (Target::Aux(node), _) => tan.mech.dforce[node] += scale * v,
                     _ => {}
                 }
             }

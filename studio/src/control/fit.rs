@@ -51,8 +51,6 @@ pub enum Gradient {
 pub enum Why {
     /// A signal placeholder (a switching time or level): signals are not differentiated.
     Placeholder,
-    /// The model has delay lines.
-    Delays,
     /// The trapezoid rule (its Newton iteration is not augmented).
     Trapezoid,
     /// Asked for (`--differences`).
@@ -296,8 +294,6 @@ impl<'a> Evaluator<'a> {
         let kinds = kinds(&model, request)?;
         let why = if request.differences {
             Some(Why::Asked)
-        } else if model.tangents_available().is_err() {
-            Some(Why::Delays)
         } else if matches!(request.method, Method::Trapezoid { .. }) {
             Some(Why::Trapezoid)
         } else {
