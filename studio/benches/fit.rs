@@ -4,6 +4,10 @@
 //! central differences of whole runs, and whole fits of one tunable param shared by all
 //! 1,000 cells and of ten group gains (one per 100 cells), each as a ratio to one plain run of
 //! the same model measured in the same process, with the fits' iterations and model runs.
+//! Then Arm26 (examples/arm26.cell: the mechanism, six Haeufle muscles on their paths, the
+//! reflex's six delay lines): the Jacobian of the shoulder and elbow angles by the reflex
+//! gain `kp` and delay `delta`, by sensitivities (through the mass-matrix solve and the delay
+//! lines) and by differences of whole runs, against one plain run.
 //!
 //! `cargo bench -p cellarray-studio --bench fit`
 
@@ -222,4 +226,89 @@ fn main() {
             );
         }
     }
+    arm26();
+}
+
+/// The Arm26 Jacobian by `kp` and `delta`: sensitivities against differences of whole runs.
+fn arm26() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/arm26.cell");
+    let c = cellc::compile_file(&path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let ss = cellc::stamp::stamp(c.module.as_ref().unwrap(), "Arm26").unwrap();
+    let drive = "steps(0: 0, 0.05: 0.5, 0.25: 0.1)";
+    let (t_end, dt) = (0.3, 1e-4);
+    let mut m = runtime(&ss, &[("kp", 1.5), ("delta", 0.01)]);
+    let signals: Vec<Option<Signal>> = (0..ss.inputs.len())
+        .map(|k| (k >= ss.inputs.len() - ss.n_controls).then(|| Signal::parse(drive).unwrap()))
+        .collect();
+    let mut text = String::from("t,psi,phi\n");
+    let record = |m: &mut SparseModel, text: &mut String| {
+        text.truncate("t,psi,phi\n".len());
+        let mut rec = |t: f64, _: &[f64], y: &[f64]| *text += &format!("{t},{},{}\n", y[0], y[1]);
+        let mut d = Drive {
+            signals: signals.clone(),
+        };
+        simulate(
+            m,
+            &mut d,
+            Method::Rk4 { dt },
+            t_end,
+            100,
+            &mut rec,
+            &mut |_| {},
+        )
+        .unwrap();
+    };
+    record(&mut m, &mut text);
+    let run = time(5, || record(&mut m, &mut text.clone()));
+    let columns = ["psi", "phi"]
+        .iter()
+        .map(|c| ColumnSpec {
+            column: c.to_string(),
+            sigma: Some(1e-3),
+            ..ColumnSpec::default()
+        })
+        .collect();
+    let spec = DataSpec {
+        columns,
+        ..DataSpec::default()
+    };
+    let data = read_measurements(&text, "arm26.csv", &spec, &ss).unwrap();
+    println!(
+        "Arm26: {} states, {} delay lines; runs of {t_end} s at rk4 dt {dt}; one plain run \
+         (the baseline): {:.1} ms",
+        ss.states.len(),
+        ss.delays.len(),
+        run * 1e3
+    );
+    let vars = vec![var("kp", 1.0), var("delta", 0.012)];
+    let p: Vec<f64> = vars.iter().map(|v| v.start).collect();
+    let mut jacobians = Vec::new();
+    for differences in [false, true] {
+        let mut req = request(&ss, vars.clone(), differences);
+        req.signals = (ss.inputs.len() - ss.n_controls..ss.inputs.len())
+            .map(|k| (k, drive.to_string()))
+            .collect();
+        req.method = Method::Rk4 { dt };
+        let mut got = None;
+        let j = time(3, || {
+            got = Some(residuals_and_jacobian(&ss, &data, &req, &p).unwrap().1);
+        });
+        let how = if differences {
+            "differences of whole runs"
+        } else {
+            "sensitivities"
+        };
+        println!(
+            "Arm26 (kp, delta): Jacobian by {how}: {:.1} ms = {:.2} runs",
+            j * 1e3,
+            j / run
+        );
+        jacobians.push(got.unwrap());
+    }
+    let top = jacobians[1].amax();
+    let worst = (&jacobians[0] - &jacobians[1]).amax() / top;
+    println!(
+        "Arm26 (kp, delta): sensitivities against differences: {worst:.1e} of the largest entry"
+    );
 }

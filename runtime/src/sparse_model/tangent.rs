@@ -1,7 +1,8 @@
 //! The tangent of a [`SparseModel`], for forward sensitivities: `∂f/∂x·s + ∂f/∂p_j` and
 //! `∂g/∂x·s + ∂g/∂p_j` from symbolic derivatives only — A and C, the remainder tapes'
 //! Jacobians ([`cellarray_kernel::Tape::jacobian_by`], by state, by tunable param — a
-//! tunable param is a symbol of the tapes — and by kinematic node), the Jacobian of the
+//! tunable param is a symbol of the tapes —, by kinematic node and by delayed value), the
+//! Jacobian of the
 //! inverse-mass tape by the params, and for a mechanism the Jacobian of its tape (geometry,
 //! mass matrix, bias) by the states and params, carried through the mass-matrix solve:
 //! `M da = db − dM·a`. [`SparseModel::prepare_tangents`] evaluates them once at a point (a
@@ -27,9 +28,9 @@ pub struct Direction<'a> {
     pub delayed: &'a [f64],
 }
 
-/// Where a tangent of the remainders goes.
+/// Which rows a tangent of the remainders goes to.
 #[derive(Clone, Copy, PartialEq, Eq)]
-enum Into {
+enum Rows {
     Derivatives,
     Outputs,
     DelayInputs,
@@ -49,8 +50,8 @@ enum By {
 /// The symbolic derivatives of a model at a prepared point.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Tangents {
-    /// Per remainder: its Jacobian by the symbols that are a state, a param or a kinematic
-    /// node in some use of it.
+    /// Per remainder: its Jacobian by the symbols that are a state, a param, a kinematic
+    /// node or a delayed value in some use of it.
     tapes: Vec<TapeJacobian>,
     work: Vec<f64>,
     /// Per instance, where its remainder's values start in `r`.
@@ -354,7 +355,7 @@ impl SparseModel {
             tan.mech.along(dir.states, dir.param);
         }
         self.a.mul(dir.states, out);
-        add_remainder_tangents(&self.instances, tan, dir, out, Into::Derivatives);
+        add_remainder_tangents(&self.instances, tan, dir, out, Rows::Derivatives);
         if !tan.unscaled.is_empty() {
             // d(f̃/m) = df̃/m + f̃ · d(1/m)
             self.params.scale_rows(out);
@@ -380,7 +381,7 @@ impl SparseModel {
             tan.mech.along(dir.states, dir.param);
         }
         self.c.mul(dir.states, out);
-        add_remainder_tangents(&self.instances, tan, dir, out, Into::Outputs);
+        add_remainder_tangents(&self.instances, tan, dir, out, Rows::Outputs);
         if !m.is_empty() {
             tan.mech.add_outputs(m, out);
         }
@@ -396,7 +397,7 @@ impl SparseModel {
             tan.mech.along(dir.states, dir.param);
         }
         out.fill(0.0);
-        add_remainder_tangents(&self.instances, tan, dir, out, Into::DelayInputs);
+        add_remainder_tangents(&self.instances, tan, dir, out, Rows::DelayInputs);
     }
 
     /// The time derivative of every delay line's history at `t − tau` into `out` (one per
@@ -436,7 +437,7 @@ fn add_remainder_tangents(
     tan: &mut Tangents,
     dir: Direction,
     out: &mut [f64],
-    into: Into,
+    rows: Rows,
 ) {
     for (inst, &(a, b)) in instances.iter().zip(&tan.ranges) {
         for &(e, k, by) in &tan.terms[a..b] {
@@ -449,10 +450,10 @@ fn add_remainder_tangents(
             };
             let v = tan.values[e] * d;
             for &(target, scale) in &inst.targets[k] {
-                match (target, into) {
-                    (Target::Deriv(r), Into::Derivatives)
-                    | (Target::Output(r), Into::Outputs)
-                    | (Target::Delay(r), Into::DelayInputs) => out[r] += scale * v,
+                match (target, rows) {
+                    (Target::Deriv(r), Rows::Derivatives)
+                    | (Target::Output(r), Rows::Outputs)
+                    | (Target::Delay(r), Rows::DelayInputs) => out[r] += scale * v,
                     (Target::Aux(node), _) => tan.mech.dforce[node] += scale * v,
                     _ => {}
                 }
