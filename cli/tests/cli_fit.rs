@@ -13,25 +13,7 @@ const TUNED: &str = "examples/tunable.cell";
 
 /// Measurements of TunedBench (kload = 30, act.k = 50) at every 2 ms from t = 0.
 fn measured(dir: &std::path::Path) -> String {
-    let out = dir.join("m.csv").display().to_string();
-    let o = cellc(&[
-        "simulate",
-        TUNED,
-        "--model",
-        "TunedBench",
-        "--t-end",
-        "0.2",
-        "--dt",
-        "1e-4",
-        "--every",
-        "20",
-        "--all-inputs",
-        "step(0.01, 1)",
-        "--out",
-        &out,
-    ]);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    out
+    simulated(dir, "m.csv", &["--all-inputs", "step(0.01, 1)"])
 }
 
 fn fit(data: &str, extra: &[&str]) -> std::process::Output {

@@ -154,21 +154,6 @@ fn check(ss: &StateSpace, seed: u64, trials: usize) -> f64 {
     worst
 }
 
-/// A pendulum on a tunable rotational spring and damper.
-const PENDULUM: &str = "
-cell Rot { param k = 1.0; param c = 0.1; input u; force = k*(xR - xL) + c*(vR - vL) + u; }
-system Pendulum {
-    tunable param k = 3.0;
-    tunable param c = 0.2;
-    gravity = 9.80665;
-    coord psi = 0.3;
-    link arm revolute psi { length = 0.3; com = 0.15; mass = 1.0; inertia = 0.01; }
-    element spring = Rot(k = k, c = c) along psi;
-    output x = psi;
-    output moment = spring.force;
-}
-";
-
 /// Two links, a muscle with a state along a path over a wrapping via point, a damper on the
 /// elbow; outputs: the hand's x, the elbow angle and the muscle's force.
 const TWO_LINK: &str =
@@ -218,7 +203,13 @@ fn the_symbolic_tangent_equals_central_differences_of_the_model() {
                 "Masses",
             ),
         ),
-        ("Pendulum", stamp_str(PENDULUM, "Pendulum")),
+        (
+            "Pendulum",
+            stamp_file(
+                &root().join("studio/tests/models/pendulum.cell"),
+                "Pendulum",
+            ),
+        ),
         ("TwoLink", stamp_str(TWO_LINK, "TwoLink")),
     ];
     for (seed, (name, ss)) in cases.iter().enumerate() {

@@ -130,21 +130,6 @@ fn request(ss: &StateSpace, signal: &str, variables: Vec<Variable>, solver: Solv
 const PUSH: &str = "steps(0: 0, 0.05: 2, 0.25: -1)";
 const TRUTH: [f64; 2] = [40.0, 0.5];
 
-/// A pendulum on a tunable rotational spring and damper: a mechanism (its sensitivities go
-/// through the mass-matrix solve).
-const PENDULUM: &str = "
-cell Rot { param k = 1.0; param c = 0.1; input u; force = k*(xR - xL) + c*(vR - vL) + u; }
-system Pendulum {
-    tunable param k = 3.0;
-    tunable param c = 0.2;
-    gravity = 9.80665;
-    coord psi = 0.3;
-    link arm revolute psi { length = 0.3; com = 0.15; mass = 1.0; inertia = 0.01; }
-    element spring = Rot(k = k, c = c) along psi;
-    output x = psi;
-}
-";
-
 /// The Jacobian a fit takes at `p` (of `names`, output 0 measured) equals central
 /// differences of whole runs made by the runtime's own `simulate`, to 1e-5 of its largest
 /// entry, and its columns come from `gradient`.
@@ -209,7 +194,11 @@ fn sensitivities_match_whole_runs(
 fn sensitivities_equal_central_differences_of_whole_runs() {
     let rig = stamp_text(RIG, "Rig");
     sensitivities_match_whole_runs(&rig, ["act.k", "act.c"], [31.0, 0.9], Gradient::Sensitivity);
-    let pendulum = stamp_text(PENDULUM, "Pendulum");
+    // a mechanism: the sensitivities go through its mass-matrix solve
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/models/pendulum.cell");
+    let c = cellc::compile_file(&path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let pendulum = cellc::stamp::stamp(&c.module.unwrap(), "Pendulum").unwrap();
     sensitivities_match_whole_runs(&pendulum, ["k", "c"], [2.0, 0.3], Gradient::Sensitivity);
 }
 
