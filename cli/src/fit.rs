@@ -5,13 +5,12 @@
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
-use cellarray::method::MethodRequest;
 use cellarray_studio::control::fit::{fit, FitRequest, Progress, Solver, Variable};
 use cellarray_studio::control::fit_data::{read_measurements, ColumnSpec, DataSpec};
 use cellarray_studio::control::fit_solve::{End, Limits};
 
 use crate::common::{compile_with_sources, stamp, Failure, Outcome};
-use crate::simulate::{input_texts, method_error, param_values, MethodArg, StartArgs};
+use crate::simulate::{input_texts, method_error, param_values, DriveArgs, MethodArgs, StartArgs};
 
 #[derive(Clone, Copy, clap::ValueEnum, PartialEq)]
 pub enum SolverArg {
@@ -62,29 +61,12 @@ pub struct FitArgs {
     /// Keep the measurements in [T0, T1] only.
     #[arg(long, value_name = "T0,T1")]
     pub window: Option<String>,
-    /// Drive one input: NAME=SIGNAL, placeholders `$NAME` allowed (repeatable).
-    #[arg(long = "input", value_name = "NAME=SIGNAL")]
-    pub inputs: Vec<String>,
-    /// Drive every control input with this signal.
-    #[arg(long, value_name = "SIGNAL")]
-    pub all_inputs: Option<String>,
     #[command(flatten)]
     pub start: StartArgs,
-    /// Hold a tunable param at a value: NAME=VALUE (repeatable).
-    #[arg(long = "param", value_name = "NAME=VALUE")]
-    pub params: Vec<String>,
-    /// Step (rk4, trapezoid) or output interval (dopri5), s.
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Relative tolerance (dopri5) [default: 1e-6].
-    #[arg(long)]
-    pub rtol: Option<f64>,
-    /// Absolute tolerance (dopri5) [default: 1e-9].
-    #[arg(long)]
-    pub atol: Option<f64>,
-    /// Integrator; default rk4 with --dt alone, else dopri5.
-    #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
+    #[command(flatten)]
+    pub integrator: MethodArgs,
+    #[command(flatten)]
+    pub drive: DriveArgs,
     /// The minimiser.
     #[arg(long, value_enum, default_value = "lm")]
     pub solver: SolverArg,
@@ -139,17 +121,13 @@ pub fn run(args: FitArgs) -> Outcome {
         .map_err(|e| user(format!("--data: cannot read {shown}: {e}")))?;
     let data = read_measurements(&text, &shown, &data_spec(&args)?, &ss).map_err(user)?;
     let t_end = data.t.last().copied().unwrap_or(0.0);
-    let method = MethodRequest {
-        name: args.method.map(MethodArg::method),
-        dt: args.dt,
-        rtol: args.rtol,
-        atol: args.atol,
-        t_end,
-    }
-    .resolve()
-    .map_err(|e| method_error(e, t_end))?;
+    let method = args
+        .integrator
+        .request(t_end)
+        .resolve()
+        .map_err(|e| method_error(e, t_end))?;
     let mut signals: Vec<(usize, String)> =
-        input_texts(&ss, args.all_inputs.as_deref(), &args.inputs)?
+        input_texts(&ss, args.drive.all_inputs.as_deref(), &args.drive.inputs)?
             .into_iter()
             .map(|d| (d.input, d.text))
             .collect();
@@ -163,7 +141,7 @@ pub fn run(args: FitArgs) -> Outcome {
     let request = FitRequest {
         variables,
         signals,
-        params: param_values(&args.params)?,
+        params: param_values(&args.drive.params)?,
         x0: (x0 != ss.x0).then_some(x0),
         method,
         solver: match args.solver {

@@ -43,25 +43,10 @@ pub struct SimulateArgs {
     /// End time, s.
     #[arg(long)]
     pub t_end: f64,
-    /// Step (rk4, trapezoid) or output interval (dopri5), s.
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Relative tolerance (dopri5) [default: 1e-6].
-    #[arg(long)]
-    pub rtol: Option<f64>,
-    /// Absolute tolerance (dopri5) [default: 1e-9].
-    #[arg(long)]
-    pub atol: Option<f64>,
-    /// Integrator; default rk4 with --dt alone, else dopri5 (where --dt is the output
-    /// interval).
-    #[arg(long, value_enum)]
-    pub method: Option<MethodArg>,
-    /// Drive one input: NAME=SIGNAL (repeatable).
-    #[arg(long = "input", value_name = "NAME=SIGNAL")]
-    pub inputs: Vec<String>,
-    /// Drive every control input (groups) with this signal.
-    #[arg(long, value_name = "SIGNAL")]
-    pub all_inputs: Option<String>,
+    #[command(flatten)]
+    pub integrator: MethodArgs,
+    #[command(flatten)]
+    pub drive: DriveArgs,
     /// Write the CSV here instead of stdout.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -79,14 +64,57 @@ pub struct SimulateArgs {
     /// input driven by `broadcast`.
     #[arg(long)]
     pub controls: bool,
-    /// Set a tunable param for this run: NAME=VALUE (repeatable).
-    #[arg(long = "param", value_name = "NAME=VALUE")]
-    pub params: Vec<String>,
     #[command(flatten)]
     pub start: StartArgs,
     /// Write the final state (and the inputs at the end) here, in the JSON form --init reads.
     #[arg(long, value_name = "FILE.json")]
     pub final_state: Option<PathBuf>,
+}
+
+/// The integrator of a run (`cellc simulate`, `cellc fit`).
+#[derive(clap::Args)]
+pub struct MethodArgs {
+    /// Step (rk4, trapezoid) or output interval (dopri5), s.
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Relative tolerance (dopri5) [default: 1e-6].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (dopri5) [default: 1e-9].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Integrator; default rk4 with --dt alone, else dopri5 (where --dt is the output
+    /// interval).
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+}
+
+impl MethodArgs {
+    /// The request `cellarray::method` checks, for a run to `t_end`.
+    pub fn request(&self, t_end: f64) -> MethodRequest {
+        MethodRequest {
+            name: self.method.map(MethodArg::method),
+            dt: self.dt,
+            rtol: self.rtol,
+            atol: self.atol,
+            t_end,
+        }
+    }
+}
+
+/// What drives a run's inputs and sets its tunable params (`cellc simulate`, `cellc fit`).
+#[derive(clap::Args)]
+pub struct DriveArgs {
+    /// Drive one input: NAME=SIGNAL (repeatable; in `cellc fit` a signal may hold
+    /// placeholders `$NAME`).
+    #[arg(long = "input", value_name = "NAME=SIGNAL")]
+    pub inputs: Vec<String>,
+    /// Drive every control input (groups) with this signal.
+    #[arg(long, value_name = "SIGNAL")]
+    pub all_inputs: Option<String>,
+    /// Set a tunable param for the run: NAME=VALUE (repeatable; `cellc fit` holds it there).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
 }
 
 /// Where a run starts (`cellc simulate`, `cellc fit`).
@@ -345,13 +373,7 @@ fn method(args: &SimulateArgs) -> Result<Method, Failure> {
         eprintln!("error: --every 0 keeps no step; give a whole number ≥ 1 (1 keeps every step)");
         return Err(Failure::User);
     }
-    let req = MethodRequest {
-        name: args.method.map(MethodArg::method),
-        dt: args.dt,
-        rtol: args.rtol,
-        atol: args.atol,
-        t_end: args.t_end,
-    };
+    let req = args.integrator.request(args.t_end);
     req.resolve().map_err(|e| method_error(e, args.t_end))
 }
 
@@ -421,7 +443,7 @@ fn signals(
     ss: &cellarray::StateSpace,
 ) -> Result<Vec<Option<Signal>>, Failure> {
     let mut signals: Vec<Option<Signal>> = vec![None; ss.inputs.len()];
-    for d in input_texts(ss, args.all_inputs.as_deref(), &args.inputs)? {
+    for d in input_texts(ss, args.drive.all_inputs.as_deref(), &args.drive.inputs)? {
         let s = Signal::parse(&d.text).map_err(|e| bad_signal(&d.what, &d.text, &e))?;
         signals[d.input] = Some(s.with_stream(d.input as u64));
     }
@@ -520,7 +542,7 @@ pub fn param_values(params: &[String]) -> Result<Vec<(String, f64)>, Failure> {
 /// positive).
 fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<SparseModel, Failure> {
     let mut rt = SparseModel::new(ss);
-    for (name, value) in param_values(&args.params)? {
+    for (name, value) in param_values(&args.drive.params)? {
         if let Err(e) = rt.set_param(&name, value) {
             eprintln!("error: --param `{name}={value}`: {e}");
             return Err(Failure::User);
@@ -529,7 +551,10 @@ fn runtime_model(args: &SimulateArgs, ss: &cellarray::StateSpace) -> Result<Spar
     // a tunable mass or delay time must stay positive (constant ones are checked when
     // compiled, E0216 and E0225)
     if let Err(e) = rt.check_params() {
-        eprintln!("error: --param {}: {e}", args.params.join(" --param "));
+        eprintln!(
+            "error: --param {}: {e}",
+            args.drive.params.join(" --param ")
+        );
         return Err(Failure::User);
     }
     Ok(rt)
