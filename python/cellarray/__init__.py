@@ -112,13 +112,33 @@ def _compiled(call: Callable[[], _T]) -> _T:
         raise
 
 
-def load(path: Union[str, "os.PathLike[str]"], model: Optional[str] = None) -> "Model":
+def _max_cells(v: Any) -> Optional[int]:
+    """The expansion limit: ``v``, else ``CELLC_MAX_CELLS`` (as the CLI reads it), else
+    ``None`` (the compiler's default, a million cells and masses)."""
+    if v is None:
+        env = os.environ.get("CELLC_MAX_CELLS")
+        if env is None:
+            return None
+        if not env.strip().isdigit():
+            raise ValueError(f"CELLC_MAX_CELLS={env!r} is not a count; give a whole number like 10000000, or unset it")
+        return int(env)
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise TypeError(f"max_cells must be an int, not {type(v).__name__}")
+    if v < 0 or v >= 2**64:
+        raise ValueError(f"max_cells must be a count from 0 to 2**64 - 1, not {v}")
+    return v
+
+
+def load(path: Union[str, "os.PathLike[str]"], model: Optional[str] = None, *, max_cells: Optional[int] = None) -> "Model":
     """Compile the ``.cell`` file at ``path`` (its imports relative to its folder) and stamp
     its array or system ``model`` — by default the file's one system, or with no system its
     one array (a file with several asks for the name). Raises ``FileNotFoundError`` or
     ``IsADirectoryError`` for a path that is not a file, and :class:`CompileError` with the
     located diagnostics (its text: ``file:line:col``, the source line, a caret; its
-    ``diagnostics``: :class:`Diagnostic` tuples) when it does not compile."""
+    ``diagnostics``: :class:`Diagnostic` tuples) when it does not compile. An array or
+    system that expands (every macro-cell expanded) to more than ``max_cells`` cells and
+    masses is refused (E0130) before it is built; the limit is ``CELLC_MAX_CELLS`` when
+    that is set, else a million, and a pickled model carries its own."""
     if not isinstance(path, (str, os.PathLike)):
         raise TypeError(f"path must be a str or os.PathLike, not {type(path).__name__}")
     path = os.fspath(path)
@@ -128,20 +148,25 @@ def load(path: Union[str, "os.PathLike[str]"], model: Optional[str] = None) -> "
         raise IsADirectoryError(errno.EISDIR, "a folder, not a .cell file", path)
     if not os.path.exists(path):
         raise FileNotFoundError(errno.ENOENT, "no such .cell file", path)
-    native = _compiled(lambda: _native.load(path, model))
-    return Model(native, ("file", path))
+    limit = _max_cells(max_cells)
+    native = _compiled(lambda: _native.load(path, model, limit))
+    return Model(native, ("file", path), limit)
 
 
-def loads(text: str, model: Optional[str] = None, *, name: str = "<string>", dir: Union[str, "os.PathLike[str]"] = ".") -> "Model":
+def loads(
+    text: str, model: Optional[str] = None, *, name: str = "<string>", dir: Union[str, "os.PathLike[str]"] = ".",
+    max_cells: Optional[int] = None,
+) -> "Model":
     """Compile model text; ``name`` is the file name diagnostics show and ``dir`` the folder
-    its imports are relative to; ``model`` as for :func:`load`."""
+    its imports are relative to; ``model`` and ``max_cells`` as for :func:`load`."""
     _check_str("text", text)
     if model is not None:
         _check_str("model", model)
     _check_str("name", name)
     folder = os.fspath(dir)
-    native = _compiled(lambda: _native.loads(text, model, name, folder))
-    return Model(native, ("text", text, name, folder))
+    limit = _max_cells(max_cells)
+    native = _compiled(lambda: _native.loads(text, model, name, folder, limit))
+    return Model(native, ("text", text, name, folder), limit)
 
 
 def _check_str(what: str, v: Any) -> None:
@@ -264,9 +289,10 @@ class Model:
     bundled source (its file, its imports) and its name, and unpickles by compiling that
     once per process."""
 
-    def __init__(self, native: _native.NativeModel, origin: Tuple[str, ...]) -> None:
+    def __init__(self, native: _native.NativeModel, origin: Tuple[str, ...], max_cells: Optional[int] = None) -> None:
         self._native = native
         self._origin = origin
+        self._max_cells = max_cells
         self._bundle: Optional[Bundle] = None
         if native.warnings:
             warnings.warn(native.warnings, stacklevel=3)
@@ -294,6 +320,11 @@ class Model:
     @property
     def name(self) -> str:
         return str(self._native.name)
+
+    @property
+    def max_cells(self) -> Optional[int]:
+        """The expansion limit the model was compiled under (``None``: the default)."""
+        return self._max_cells
 
     @property
     def state_names(self) -> Tuple[str, ...]:

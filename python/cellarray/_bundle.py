@@ -24,12 +24,14 @@ class Bundle:
     """A model and everything it reads, as text: ``files`` maps paths relative to a common
     root to their text, ``main`` is the model's own file among them, ``model`` the array or
     system to stamp; ``data`` maps the data files of signals (their paths as given on the
-    client) to ``(name in the bundle, text)``."""
+    client) to ``(name in the bundle, text)``; ``max_cells`` is the expansion limit the model
+    was compiled under (``None``: the default), used again where it is opened."""
 
     files: Tuple[Tuple[str, str], ...]
     main: str
     model: str
     data: Tuple[Tuple[str, Tuple[str, str]], ...] = field(default=())
+    max_cells: Optional[int] = None
 
     @staticmethod
     def of(model: "Model", signals: Sequence[str] = ()) -> "Bundle":
@@ -56,7 +58,7 @@ class Bundle:
                 if path not in dict(data):
                     with open(path, encoding="utf-8") as f:
                         data.append((path, (f"data/{len(data)}_{os.path.basename(path)}", f.read())))
-        return Bundle(tuple(packed), packed[0][0], model.name, tuple(data))
+        return Bundle(tuple(packed), packed[0][0], model.name, tuple(data), model.max_cells)
 
     def key(self) -> str:
         h = hashlib.sha256()
@@ -65,6 +67,7 @@ class Bundle:
             h.update(b"\0")
         for path, (name, text) in self.data:
             h.update(f"{path}\0{name}\0{text}\0".encode())
+        h.update(f"max_cells\0{self.max_cells}".encode())
         return h.hexdigest()
 
     def open(self) -> Tuple["Model", str]:
@@ -81,7 +84,7 @@ class Bundle:
             _COMPILES[key] = _COMPILES.get(key, 0) + 1
             from . import load
 
-            _CACHE[key] = (load(os.path.join(folder, self.main), self.model), folder)
+            _CACHE[key] = (load(os.path.join(folder, self.main), self.model, max_cells=self.max_cells), folder)
         return _CACHE[key]
 
     def signal(self, text: str, folder: str) -> str:

@@ -170,8 +170,13 @@ fn build(
     input: cellc::driver::Input<'_>,
     shown: &str,
     model: Option<&str>,
+    max_cells: Option<u64>,
 ) -> PyResult<NativeModel> {
-    let c = cellc::driver::compile(input);
+    let mut options = cellc::CompileOptions::default();
+    if let Some(n) = max_cells {
+        options.max_cells = n;
+    }
+    let c = cellc::driver::compile_with(input, &options);
     let model = match (model, c.module.as_ref().filter(|_| !c.has_errors())) {
         (Some(m), _) => m.to_string(),
         (None, Some(module)) => match module.sole_model() {
@@ -331,24 +336,32 @@ fn files_read(sources: &SourceMap) -> Vec<(String, String)> {
         .collect()
 }
 
-/// Compile the file at `path` (its imports relative to its folder) and stamp `model`.
+/// Compile the file at `path` (its imports relative to its folder) and stamp `model`; an
+/// array or system expanding to more than `max_cells` cells and masses is refused (E0130;
+/// `None`: the compiler's default).
 #[pyfunction]
-#[pyo3(signature = (path, model=None))]
-fn load(py: Python<'_>, path: PathBuf, model: Option<&str>) -> PyResult<NativeModel> {
+#[pyo3(signature = (path, model=None, max_cells=None))]
+fn load(
+    py: Python<'_>,
+    path: PathBuf,
+    model: Option<&str>,
+    max_cells: Option<u64>,
+) -> PyResult<NativeModel> {
     let shown = path.display().to_string();
-    py.detach(|| build(cellc::driver::Input::File(&path), &shown, model))
+    py.detach(|| build(cellc::driver::Input::File(&path), &shown, model, max_cells))
 }
 
 /// Compile model text (`name` shown in diagnostics, imports relative to `dir`) and stamp
-/// `model`.
+/// `model`, as [`load`].
 #[pyfunction]
-#[pyo3(signature = (text, model, name, dir))]
+#[pyo3(signature = (text, model, name, dir, max_cells=None))]
 fn loads(
     py: Python<'_>,
     text: &str,
     model: Option<&str>,
     name: &str,
     dir: PathBuf,
+    max_cells: Option<u64>,
 ) -> PyResult<NativeModel> {
     let input = cellc::driver::Input::Text {
         name,
@@ -356,7 +369,7 @@ fn loads(
         dir: &dir,
         path: None,
     };
-    py.detach(|| build(input, name, model))
+    py.detach(|| build(input, name, model, max_cells))
 }
 
 /// One input's source: a runtime signal, or a Python callable of time.

@@ -210,3 +210,30 @@ def test_no_warnings_from_a_clean_model() -> None:
 def test_topologies_from_start_none_begin_at_the_first() -> None:
     assert list(ca.topologies(4, start=None)) == list(ca.topologies(4)) == list(ca.topologies(4, start=0))
     assert (ca.topology_table(4, start=None) == ca.topology_table(4)).all()
+
+
+def test_the_expansion_limit_is_set_checked_and_pickled(monkeypatch: pytest.MonkeyPatch) -> None:
+    text = "cell C { param k = 1.0; force = k*(xR - xL); }\narray A { cell = C; mass = 0.01; fingerprint = [# | 3 | 3 ; 2 | 2 | #]; }\n"
+    # four cells and one inner mass: a limit of 4 refuses the array, with E0130 at its cells
+    ca.loads(text, "A", max_cells=5)
+    with pytest.raises(ca.CompileError) as e:
+        ca.loads(text, "A", max_cells=4)
+    assert [d.code for d in e.value.diagnostics] == ["E0130"]
+    assert e.value.diagnostics[0].line == 2
+    m = ca.loads(text, "A", max_cells=100)
+    assert m.max_cells == 100 and ca.loads(text, "A").max_cells is None
+    # a pickled model carries its limit, and opens under it
+    back = pickle.loads(pickle.dumps(m))
+    assert back == m and back.max_cells == 100 and back.bundle().max_cells == 100
+    # the CLI's environment variable, when no limit is given
+    monkeypatch.setenv("CELLC_MAX_CELLS", "4")
+    with pytest.raises(ca.CompileError, match="E0130"):
+        ca.loads(text, "A")
+    assert ca.loads(text, "A", max_cells=100).max_cells == 100
+    monkeypatch.setenv("CELLC_MAX_CELLS", "lots")
+    with pytest.raises(ValueError, match="CELLC_MAX_CELLS='lots' is not a count"):
+        ca.loads(text, "A")
+    monkeypatch.delenv("CELLC_MAX_CELLS")
+    for bad, exc in [(True, TypeError), (2.5, TypeError), ("9", TypeError), (-1, ValueError), (2**64, ValueError)]:
+        with pytest.raises(exc, match="max_cells"):
+            ca.loads(text, "A", max_cells=bad)  # type: ignore[arg-type]

@@ -329,7 +329,8 @@ static CATALOGUE: &[Entry] = &[
          that passes the limit; the items that use a refused one are not reported again. Use \
          fewer or smaller cells, or, if the machine has the memory (about a gigabyte per \
          million), raise the limit: `cellc --max-cells N` or the environment variable \
-         `CELLC_MAX_CELLS`, `CompileOptions::max_cells` in the library.",
+         `CELLC_MAX_CELLS`, `CompileOptions::max_cells` in the library, `max_cells=` in \
+         Python's `load`.",
         "cell C { force = xR - xL; }\n\
          array A { cell = C; mass = 1; fingerprint = [# | FFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFFF ; 1000 | #]; }\n\
          system S { node l port; node m mass 1; node r port; element a = A between l m; element k = Spring between m r; }\n\
