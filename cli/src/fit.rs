@@ -96,7 +96,7 @@ Variables: tunable params by name; a placeholder `$NAME` in any number of a sign
 variable NAME. The objective is Σ weight·(model − measured)² over the columns and times;
 standard errors and correlations come from the Jacobian at the optimum. With --solver lm
 the Jacobian of the tunable params comes from forward sensitivities integrated beside the
-state (through mechanisms and delay lines too); placeholders and --method trapezoid
+state (through mechanisms and delay lines too, by every integrator); placeholders
 difference whole runs (the report says which). Every run starts from the model's initial state, or from
 --init FILE.json (a posture: what `cellc trim --format json` or `cellc simulate
 --final-state` writes; --init-inputs also holds its inputs) and --state NAME=VALUE, as in

@@ -692,3 +692,45 @@ fn a_reflex_gain_comes_back_through_its_delay_line() {
         assert!((e.value / 3.0 - 1.0).abs() < 1e-6, "{e:?}");
     }
 }
+
+/// Under the trapezoid rule the sensitivities are integrated by its Newton iteration too
+/// (the model's Jacobian in every block): the Jacobian of a fit equals the one by
+/// differences of whole trapezoid runs, on the linear rig, the reflex (a delay line) and the
+/// pendulum (a mechanism, its Jacobian by differences over its pattern).
+#[test]
+fn trapezoid_sensitivities_equal_differences_of_whole_trapezoid_runs() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/models/pendulum.cell");
+    let c = cellc::compile_file(&path);
+    assert!(!c.has_errors(), "{}", c.render(false));
+    let pendulum = cellc::stamp::stamp(&c.module.unwrap(), "Pendulum").unwrap();
+    let cases = [
+        (stamp_text(RIG, "Rig"), ["act.k", "act.c"], [31.0, 0.9]),
+        (
+            stamp_text(REFLEX, "Reflexive"),
+            ["act.kp", "act.tau"],
+            [2.5, 0.0153],
+        ),
+        (pendulum, ["k", "c"], [2.0, 0.3]),
+    ];
+    for (ss, names, p) in cases {
+        let rows = run(&ss, &[], PUSH, 0.4, 10);
+        let d = data(&ss, &csv(&rows, 0.0, 1), None);
+        let vars = vec![
+            var(names[0], p[0], 0.0, 100.0),
+            var(names[1], p[1], 0.0, 5.0),
+        ];
+        let mut req = request(&ss, PUSH, vars, Solver::LevenbergMarquardt);
+        req.method = Method::Trapezoid { dt: DT };
+        let (_, sens) = residuals_and_jacobian(&ss, &d, &req, &p).unwrap();
+        req.differences = true;
+        let (_, diff) = residuals_and_jacobian(&ss, &d, &req, &p).unwrap();
+        let scale = diff.amax();
+        assert!(scale > 1e-6, "{}: no dependence", ss.model);
+        let worst = (&sens - &diff).amax() / scale;
+        println!(
+            "{}: trapezoid sensitivities against differences: {worst:.1e}",
+            ss.model
+        );
+        assert!(worst < 1e-5, "{}: {worst:e}", ss.model);
+    }
+}

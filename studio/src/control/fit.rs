@@ -51,8 +51,6 @@ pub enum Gradient {
 pub enum Why {
     /// A signal placeholder (a switching time or level): signals are not differentiated.
     Placeholder,
-    /// The trapezoid rule (its Newton iteration is not augmented).
-    Trapezoid,
     /// Asked for (`--differences`).
     Asked,
 }
@@ -292,13 +290,7 @@ impl<'a> Evaluator<'a> {
             model.set_initial_state(x0);
         }
         let kinds = kinds(&model, request)?;
-        let why = if request.differences {
-            Some(Why::Asked)
-        } else if matches!(request.method, Method::Trapezoid { .. }) {
-            Some(Why::Trapezoid)
-        } else {
-            None
-        };
+        let why = request.differences.then_some(Why::Asked);
         let gradients = kinds
             .iter()
             .map(|k| match (k, why) {

@@ -292,7 +292,6 @@ pub fn gradient_name(g: Gradient) -> &'static str {
     match g {
         Gradient::Sensitivity => "sensitivities",
         Gradient::Differences(Why::Placeholder) => "differences (a signal placeholder)",
-        Gradient::Differences(Why::Trapezoid) => "differences (the trapezoid rule)",
         Gradient::Differences(Why::Asked) => "differences (asked for)",
     }
 }

@@ -11,6 +11,9 @@
 //! evaluated once per point for `f` and every block, so the sensitivities are those of the
 //! discrete run, free of the step-size noise that differences of whole runs carry.
 //!
+//! The trapezoid rule's Newton iteration gets the model's Jacobian in every block
+//! ([`Model::jacobian_pattern`] below).
+//!
 //! `d` are the delay lines' delayed values, `d_l(t) = v_l(t − tau_l)`. Their derivatives are
 //! `D_{j,l}(t) = V_{j,l}(t − tau_l) − v̇_l(t − tau_l) · ∂tau_l/∂p_j`, where `V_{j,l}` is the
 //! tangent of line l's input along block j: recorded at every accepted step in delay lines of
@@ -157,8 +160,28 @@ impl Model for Sensitivities<'_> {
     fn outputs(&mut self, t: f64, x: &[f64], u: &[f64], y: &mut [f64]) {
         self.blocks(t, x, u, y, true);
     }
+    /// The model's pattern in every block: the Jacobian of the augmented system without
+    /// the sensitivities' own dependence on `x` (`∂(∂f/∂x·S_j)/∂x`), which the trapezoid
+    /// rule's Newton iteration then treats as a simplified Newton does (the blocks are
+    /// linear in `S_j`, so they converge with `x`).
     fn jacobian_pattern(&self) -> Vec<(usize, usize)> {
-        Vec::new()
+        let n = self.model.n_states();
+        let base = self.model.jacobian_pattern();
+        (0..=self.params.len())
+            .flat_map(|b| base.iter().map(move |&(r, c)| (b * n + r, b * n + c)))
+            .collect()
+    }
+    fn jacobian(&mut self, t: f64, xa: &[f64], u: &[f64], values: &mut [f64]) -> bool {
+        let n = self.model.n_states();
+        let m = values.len() / (1 + self.params.len());
+        let (first, rest) = values.split_at_mut(m);
+        if !self.model.jacobian(t, &xa[..n], u, first) {
+            return false;
+        }
+        for block in rest.chunks_exact_mut(m) {
+            block.copy_from_slice(first);
+        }
+        true
     }
     fn explain_non_finite(&mut self, t: f64, x: &[f64], u: &[f64]) -> Option<(String, String)> {
         let n = self.model.n_states();
