@@ -858,15 +858,20 @@ def topology_table(
     mass: float = 1.0,
     start: Optional[int] = 0,
     end: Optional[int] = None,
+    near: Union[str, "Model", None] = None,
 ) -> npt.NDArray[np.void]:
     """The static properties of every topology with ``n`` cells (``cellc enumerate N
     --analyze``), in parallel, as a NumPy structured array in list order: ``fingerprint``
     and the :data:`TOPOLOGY_COLUMNS`. ``cell`` is the cell at every position (``"Spring"``,
     the forced unit spring of the thesis's Fig. 33, or e.g. ``"Hill(k = 2)"``); ``cells`` a
-    ``.cell`` file (or text) with the cell types it may name. Topologies that cannot be
+    ``.cell`` file (or text) with the cell types it may name. With ``near`` (a fingerprint
+    or an array :class:`Model`, ``n`` at most 16) a last column ``distance`` holds each
+    topology's similarity distance to it (``cellc enumerate N --analyze --near A``; filter
+    ``table[table["distance"] <= d]`` for ``--within d``). Topologies that cannot be
     analysed are left out (``table.dtype.metadata["failed"]`` counts them)."""
     _check_str("cell", cell)
-    return _table(_cells(n), cell, _cell_source(cells), _finite("mass", mass), _index("start", start), _index("end", end))
+    target = None if near is None else _topology_arg("near", near)
+    return _table(_cells(n), cell, _cell_source(cells), _finite("mass", mass), _index("start", start), _index("end", end), target)
 
 
 def _cell_source(cells: Union[str, "os.PathLike[str]", None]) -> Optional[Tuple[str, str]]:
@@ -880,14 +885,18 @@ def _cell_source(cells: Union[str, "os.PathLike[str]", None]) -> Optional[Tuple[
     return ("<cells>", cells)
 
 
-def _table(n: int, cell: str, cells: Optional[Tuple[str, str]], mass: float, start: Optional[str], end: Optional[str]) -> npt.NDArray[np.void]:
-    fps, values, failed = _native.topology_table(n, start or "0", end, cell, cells, mass)
+def _table(
+    n: int, cell: str, cells: Optional[Tuple[str, str]], mass: float, start: Optional[str], end: Optional[str],
+    near: Union[str, _native.NativeModel, None] = None,
+) -> npt.NDArray[np.void]:
+    fps, values, failed = _native.topology_table(n, start or "0", end, cell, cells, mass, near)
+    columns = TOPOLOGY_COLUMNS + (() if near is None else ("distance",))
     width = max((len(f) for f in fps), default=1)
-    dtype = np.dtype([("fingerprint", f"U{width}")] + [(c, "f8") for c in TOPOLOGY_COLUMNS], metadata={"failed": failed})
+    dtype = np.dtype([("fingerprint", f"U{width}")] + [(c, "f8") for c in columns], metadata={"failed": failed})
     table = np.empty(len(fps), dtype=dtype)
     table["fingerprint"] = fps
-    v = np.frombuffer(values, dtype=np.float64).reshape(len(fps), len(TOPOLOGY_COLUMNS))
-    for k, c in enumerate(TOPOLOGY_COLUMNS):
+    v = np.frombuffer(values, dtype=np.float64).reshape(len(fps), len(columns))
+    for k, c in enumerate(columns):
         table[c] = v[:, k]
     return table
 

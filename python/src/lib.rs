@@ -1232,9 +1232,11 @@ fn topologies(n: usize, start: &str, end: Option<&str>) -> PyResult<Topologies> 
 }
 
 /// The analysed table of fingerprints `start..end` of `n` cells, in list order, in
-/// parallel: `(fingerprints, rows as bytes of f64 (8 columns), failed)`.
+/// parallel: `(fingerprints, rows as bytes of f64 (8 columns, and with `near` a ninth: the
+/// similarity distance to that array), failed)`.
 #[pyfunction]
-#[pyo3(signature = (n, start, end, cell, cells, mass))]
+#[pyo3(signature = (n, start, end, cell, cells, mass, near=None))]
+#[allow(clippy::too_many_arguments)]
 fn topology_table<'py>(
     py: Python<'py>,
     n: usize,
@@ -1243,9 +1245,31 @@ fn topology_table<'py>(
     cell: &str,
     cells: Option<(String, String)>,
     mass: f64,
+    near: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyTuple>> {
     use cellarray_studio::studies::sweep::{analyse_range, par_chunks, Analyser, SweepCell};
+    use cellc::topology::similarity as sim;
     let (a, b) = range_of(n, start, end)?;
+    if near.is_some() && n > sim::MAX_CELLS {
+        let most = sim::MAX_CELLS;
+        return Err(PyValueError::new_err(format!(
+            "near: the similarity distance is exact for topologies of at most {most} cells, \
+             not {n}"
+        )));
+    }
+    let near = match near {
+        None => None,
+        Some(v) => Some(sim::Roots::new(&topology_of(v)?).map_err(|e| {
+            PyValueError::new_err(format!("near: the array cannot be compared: {e}"))
+        })?),
+    };
+    // the distance of a listed fingerprint to `near` (NaN where it cannot be measured)
+    let distance = |fp: &str| -> f64 {
+        let (Some(r), (_, Ok(f))) = (&near, cellc::fingerprint_str("<fingerprint>", fp)) else {
+            return f64::NAN;
+        };
+        sim::Roots::new(&f.to_topology()).map_or(f64::NAN, |t| sim::distance_between(r, &t) as f64)
+    };
     let analyser = Analyser::new(&SweepCell {
         cells: cells.as_ref().map(|(n, t)| (n.as_str(), t.as_str())),
         cell,
@@ -1260,13 +1284,21 @@ fn topology_table<'py>(
             &analyser,
             a,
             b,
-            |an, x, y| analyse_range(an, n, x, y),
+            |an, x, y| {
+                let (rows, f) = analyse_range(an, n, x, y);
+                let d: Vec<f64> = match near {
+                    Some(_) => rows.iter().map(|(fp, _)| distance(fp)).collect(),
+                    None => Vec::new(),
+                };
+                (rows, f, d)
+            },
             |parts| {
-                for (rows, f) in parts {
+                for (rows, f, d) in parts {
                     failed += f;
-                    for (fp, row) in rows {
+                    for (k, (fp, row)) in rows.into_iter().enumerate() {
                         fps.push(fp);
                         values.extend_from_slice(&row);
+                        values.extend(d.get(k));
                     }
                 }
                 stop = interrupts.check();

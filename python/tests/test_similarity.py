@@ -50,3 +50,24 @@ def test_models_of_different_cell_types_are_refused() -> None:
 def test_a_malformed_fingerprint_is_located() -> None:
     with pytest.raises(ValueError, match="E0300"):
         ca.similarity(A, "[# | 7 | 1 ; 1 | 1 | #]")
+
+
+def test_a_topology_table_near_an_array_has_the_clis_distance_column(cellc: Cellc) -> None:
+    import csv
+    import io
+
+    near = ca.topology_table(5, near=A)
+    plain = ca.topology_table(5)
+    assert plain.dtype.names is not None
+    assert near.dtype.names == plain.dtype.names + ("distance",)
+    assert list(near["fingerprint"]) == list(plain["fingerprint"])
+    rows = list(csv.DictReader(io.StringIO(cellc("enumerate", "5", "--analyze", "--near", A))))
+    assert [r["fingerprint"] for r in rows] == list(near["fingerprint"])
+    assert [float(r["distance"]) for r in rows] == list(near["distance"])
+    assert (near["distance"] >= 1).all() and (near["distance"] == near["distance"].round()).all()  # A has fewer cells
+    # an array Model works as the target too, and the CLI's limits hold
+    assert list(ca.topology_table(5, near=ca.loads(f"cell S {{ force = xR - xL; }}\narray X {{ cell = S; mass = 1; fingerprint = {A}; }}"))["distance"]) == list(near["distance"])
+    with pytest.raises(ValueError, match="at most 16 cells"):
+        ca.topology_table(17, near=A, end=1)
+    with pytest.raises(TypeError, match="near must be a fingerprint"):
+        ca.topology_table(5, near=3)  # type: ignore[arg-type]
