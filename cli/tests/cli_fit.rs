@@ -16,7 +16,8 @@ fn measured(dir: &std::path::Path) -> String {
     simulated(dir, "m.csv", &["--all-inputs", "step(0.01, 1)"])
 }
 
-fn fit(data: &str, extra: &[&str]) -> std::process::Output {
+/// `cellc fit TunedBench --data DATA --dt 1e-4` and `extra`.
+fn fit_tuned(data: &str, extra: &[&str]) -> std::process::Output {
     let mut a = vec![
         "fit",
         TUNED,
@@ -26,11 +27,14 @@ fn fit(data: &str, extra: &[&str]) -> std::process::Output {
         data,
         "--dt",
         "1e-4",
-        "--all-inputs",
-        "step(0.01, 1)",
     ];
     a.extend_from_slice(extra);
     cellc(&a)
+}
+
+/// [`fit_tuned`] under the step of the measurements.
+fn fit(data: &str, extra: &[&str]) -> std::process::Output {
+    fit_tuned(data, &[&["--all-inputs", "step(0.01, 1)"], extra].concat())
 }
 
 #[test]
@@ -136,15 +140,7 @@ fn simulated(dir: &std::path::Path, name: &str, extra: &[&str]) -> String {
 
 /// The fitted `kload` of a fit of TunedBench to `data` with `extra` flags, from 20.
 fn kload(data: &str, extra: &[&str]) -> f64 {
-    let mut a = vec![
-        "fit",
-        TUNED,
-        "--model",
-        "TunedBench",
-        "--data",
-        data,
-        "--dt",
-        "1e-4",
+    let json = [
         "--var",
         "kload=20,1,100",
         "--column",
@@ -152,8 +148,7 @@ fn kload(data: &str, extra: &[&str]) -> f64 {
         "--format",
         "json",
     ];
-    a.extend_from_slice(extra);
-    let o = cellc(&a);
+    let o = fit_tuned(data, &[&json[..], extra].concat());
     assert!(o.status.success(), "{}", text(&o.stderr));
     let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     j["variables"][0]["value"].as_f64().unwrap()
