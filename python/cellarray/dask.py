@@ -127,8 +127,11 @@ def grid(
     return table
 
 
-def _table_part(n: int, cell: str, cells: Optional[Tuple[str, str]], mass: float, start: int, end: int) -> npt.NDArray[np.void]:
-    return cellarray._table(n, cell, cells, mass, str(start), str(end))
+def _table_part(
+    n: int, cell: str, cells: Optional[Tuple[str, str]], mass: float, start: int, end: int, near: Union[str, "cellarray.Model", None] = None,
+) -> npt.NDArray[np.void]:
+    target = None if near is None else cellarray._topology_arg("near", near)
+    return cellarray._table(n, cell, cells, mass, str(start), str(end), target)
 
 
 def topology_table(
@@ -139,10 +142,12 @@ def topology_table(
     cells: Union[str, "os.PathLike[str]", None] = None,
     mass: float = 1.0,
     tasks: Optional[int] = None,
+    near: Union[str, "cellarray.Model", None] = None,
 ) -> npt.NDArray[np.void]:
-    """:func:`cellarray.topology_table` of every topology with ``n`` cells, split into
-    ``tasks`` contiguous ranges of the list (default: four per worker), one task each; the
-    parts are joined in list order, so the table equals the serial one."""
+    """:func:`cellarray.topology_table` of every topology with ``n`` cells (with ``near``,
+    the ``distance`` column too), split into ``tasks`` contiguous ranges of the list
+    (default: four per worker), one task each; the parts are joined in list order, so the
+    table equals the serial one."""
     total = cellarray.count_topologies(n)
     cellarray._check_str("cell", cell)
     cellarray._finite("mass", mass)
@@ -152,11 +157,15 @@ def topology_table(
         tasks = 4 * max(1, len(client.scheduler_info().get("workers", {})))
     tasks = max(1, min(int(tasks), total))
     cells_src = cellarray._cell_source(cells)
+    if near is not None:
+        # on the client: the target's type and form, and N within the exact distance's reach
+        _table_part(n, cell, cells_src, float(mass), 0, 1, near)
     bounds = [total * k // tasks for k in range(tasks + 1)]
-    futures = [client.submit(_table_part, n, cell, cells_src, float(mass), a, b, pure=False) for a, b in zip(bounds, bounds[1:])]
+    futures = [client.submit(_table_part, n, cell, cells_src, float(mass), a, b, near, pure=False) for a, b in zip(bounds, bounds[1:])]
     parts = client.gather(futures)
     width = max(p.dtype["fingerprint"].itemsize // 4 for p in parts)
-    dtype = np.dtype([("fingerprint", f"U{width}")] + [(c, "f8") for c in cellarray.TOPOLOGY_COLUMNS], metadata={"failed": sum(p.dtype.metadata["failed"] for p in parts)})
+    columns = cellarray.TOPOLOGY_COLUMNS + (() if near is None else ("distance",))
+    dtype = np.dtype([("fingerprint", f"U{width}")] + [(c, "f8") for c in columns], metadata={"failed": sum(p.dtype.metadata["failed"] for p in parts)})
     return np.concatenate([p.astype(dtype) for p in parts]).astype(dtype)
 
 

@@ -83,6 +83,9 @@ def test_every_topology_equals_the_serial_table(client: Client) -> None:
     assert len(parallel) == len(serial) == ca.count_topologies(7) - serial_meta["failed"]
     assert (parallel == serial).all()
     assert parallel_meta["failed"] == serial_meta["failed"]
+    # with the distance to an array, from the tasks
+    near = "[# | 3 | 1 ; 2 | 1 | #]"
+    assert (cd.topology_table(client, 6, tasks=3, near=near) == ca.topology_table(6, near=near)).all()
 
 
 def test_monte_carlo_runs_feed_one_estimate(client: Client) -> None:
@@ -162,6 +165,8 @@ def test_a_plain_model_goes_to_a_dask_task(client: Client) -> None:
         (lambda c, m: cd.mc_runs(c, m, [{"input": {}}], world=["x"], action=["x"], t_end=0.1, dt=1e-3), "unknown key `input`"),
         (lambda c, m: cd.topology_table(c, 4, tasks=0), "tasks must be a whole number"),
         (lambda c, m: cd.topology_table(c, 0), "n (the number of cells) must be 1 to"),
+        (lambda c, m: cd.topology_table(c, 17, near="[# | 1 ; 1 | #]"), "at most 16 cells"),
+        (lambda c, m: cd.topology_table(c, 4, near="[# | 9 ; 1 | #]"), "malformed fingerprint"),
     ],
 )
 def test_dask_helpers_check_their_arguments_on_the_client(client: Client, call: Callable[[Any, ca.Model], Any], text: str) -> None:
