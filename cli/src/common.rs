@@ -325,3 +325,12 @@ pub fn line_plot(
     drop(root);
     Ok(svg)
 }
+
+/// A fingerprint argument parsed, its diagnostics rendered as from file `shown`.
+pub fn fingerprint_arg(shown: &str, text: &str) -> Result<cellc::topology::Fingerprint, Failure> {
+    let (sources, r) = cellc::fingerprint_str(shown, text);
+    r.map_err(|d| {
+        eprint!("{}", sources.render(&d, color()));
+        Failure::User
+    })
+}

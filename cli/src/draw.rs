@@ -7,9 +7,8 @@ use std::path::{Path, PathBuf};
 use cellarray_studio::pictures::draw::{self, Picture, SystemOptions};
 use cellc::topology::canon;
 use cellc::topology::enumerate::{self, Enumerator};
-use cellc::topology::Fingerprint;
 
-use crate::common::{color, compile, Failure, Outcome};
+use crate::common::{compile, fingerprint_arg, Failure, Outcome};
 
 /// The most drawings on one sheet.
 const SHEET_LIMIT: usize = 1000;
@@ -71,14 +70,6 @@ macro-cells nested; a system with a mechanism has its linkage drawn beside the n
 the initial posture or the one --at gives (links, joints, points, and every path through the
 via points it uses there, with a legend). Above 400 cells an array is drawn as a summary (layers as blocks with
 their counts). The output is deterministic.";
-
-fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
-    let (sources, r) = cellc::fingerprint_str(what, text);
-    r.map_err(|d| {
-        eprint!("{}", sources.render(&d, color()));
-        Failure::User
-    })
-}
 
 fn write(out: &Path, pic: &Picture) -> Outcome {
     crate::output::write_whole(out, pic.to_svg().as_bytes(), "--out")

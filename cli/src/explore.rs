@@ -17,7 +17,7 @@ use cellc::topology::enumerate::{self, Enumerator, Shard};
 use cellc::topology::{similarity, subarray};
 use cellc::topology::{Fingerprint, Topology};
 
-use crate::common::{color, Failure, Outcome};
+use crate::common::{Failure, Outcome};
 
 pub const ENUMERATE_HELP: &str = "Examples:
   cellc enumerate 5                    # the 23 five-cell topologies, one fingerprint per line
@@ -409,13 +409,9 @@ pub struct PairArgs {
     pub array_b: Option<String>,
 }
 
-/// A topology read from a fingerprint argument or from an array in a file.
+/// A fingerprint argument, its diagnostics shown as from `<what>`.
 fn fingerprint_arg(what: &str, text: &str) -> Result<Fingerprint, Failure> {
-    let (sources, r) = cellc::fingerprint_str(&format!("<{what}>"), text);
-    r.map_err(|d| {
-        eprint!("{}", sources.render(&d, color()));
-        Failure::User
-    })
+    crate::common::fingerprint_arg(&format!("<{what}>"), text)
 }
 
 /// One side of a comparison: from `--array-X NAME` (with its file) or the next FINGERPRINT

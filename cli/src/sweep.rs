@@ -413,9 +413,7 @@ fn write_sorted<W: Write>(
 /// The similarity distance of a topology to the array whose roots are `near` (both of at
 /// most 16 cells: `enumerate` checks N before).
 pub fn distance_to(near: &similarity::Roots, t: &cellc::topology::Topology) -> u32 {
-    similarity::Roots::new(t).map_or(u32::MAX, |r| {
-        u32::try_from(similarity::distance_between(near, &r)).unwrap_or(u32::MAX)
-    })
+    similarity::distance_to(near, t).map_or(u32::MAX, |d| u32::try_from(d).unwrap_or(u32::MAX))
 }
 
 /// `--plot DIR`: the design space of every analysed topology.

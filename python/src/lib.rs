@@ -1268,7 +1268,7 @@ fn topology_table<'py>(
         let (Some(r), (_, Ok(f))) = (&near, cellc::fingerprint_str("<fingerprint>", fp)) else {
             return f64::NAN;
         };
-        sim::Roots::new(&f.to_topology()).map_or(f64::NAN, |t| sim::distance_between(r, &t) as f64)
+        sim::distance_to(r, &f.to_topology()).map_or(f64::NAN, |d| d as f64)
     };
     let analyser = Analyser::new(&SweepCell {
         cells: cells.as_ref().map(|(n, t)| (n.as_str(), t.as_str())),

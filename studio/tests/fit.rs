@@ -41,6 +41,13 @@ fn stamp_text(text: &str, model: &str) -> StateSpace {
     cellc::stamp::stamp(&c.module.unwrap(), model).unwrap()
 }
 
+/// Model `name` of the file at `path` (relative to the studio crate).
+fn stamp_file(path: &str, name: &str) -> StateSpace {
+    let c = cellc::compile_file(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(path));
+    assert!(!c.has_errors(), "{}", c.render(false));
+    cellc::stamp::stamp(&c.module.unwrap(), name).unwrap()
+}
+
 const DT: f64 = 1e-3;
 
 /// The outputs of a run of `ss` with `params` set and the control input driven by
@@ -195,10 +202,7 @@ fn sensitivities_equal_central_differences_of_whole_runs() {
     let rig = stamp_text(RIG, "Rig");
     sensitivities_match_whole_runs(&rig, ["act.k", "act.c"], [31.0, 0.9], Gradient::Sensitivity);
     // a mechanism: the sensitivities go through its mass-matrix solve
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/models/pendulum.cell");
-    let c = cellc::compile_file(&path);
-    assert!(!c.has_errors(), "{}", c.render(false));
-    let pendulum = cellc::stamp::stamp(&c.module.unwrap(), "Pendulum").unwrap();
+    let pendulum = stamp_file("tests/models/pendulum.cell", "Pendulum");
     sensitivities_match_whole_runs(&pendulum, ["k", "c"], [2.0, 0.3], Gradient::Sensitivity);
 }
 
@@ -424,11 +428,7 @@ const MUSCLE_DRIVE: [(&str, &str); 3] = [
 
 #[test]
 fn a_haeufle_muscles_fmax_and_lceopt_come_back_from_a_force_trace() {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/models/fit_muscle.cell");
-    let c = cellc::compile_file(&path);
-    assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(&c.module.unwrap(), "MEF_fit").unwrap();
+    let ss = stamp_file("tests/models/fit_muscle.cell", "MEF_fit");
     let input = |n: &str| ss.inputs.iter().position(|i| i == n).unwrap();
     // the trace, made here with the runtime at the truth
     let (truth, sigma, dt) = ([1420.0, 0.092], 5.0, 1e-3);
@@ -649,10 +649,7 @@ system Reflexive {
 /// sensitivity takes the mean of its two sides) and with one between steps.
 #[test]
 fn the_arms_sensitivities_by_its_reflex_gain_and_delay_equal_whole_runs() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/arm26.cell");
-    let c = cellc::compile_file(&path);
-    assert!(!c.has_errors(), "{}", c.render(false));
-    let ss = cellc::stamp::stamp(&c.module.unwrap(), "Arm26").unwrap();
+    let ss = stamp_file("../examples/arm26.cell", "Arm26");
     assert_eq!((ss.delays.len(), ss.outputs[0].as_str()), (6, "psi"));
     assert!(!ss.mechanism.is_empty());
     for delta in [0.0123, 0.012] {
@@ -699,10 +696,7 @@ fn a_reflex_gain_comes_back_through_its_delay_line() {
 /// pendulum (a mechanism, its Jacobian by differences over its pattern).
 #[test]
 fn trapezoid_sensitivities_equal_differences_of_whole_trapezoid_runs() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/models/pendulum.cell");
-    let c = cellc::compile_file(&path);
-    assert!(!c.has_errors(), "{}", c.render(false));
-    let pendulum = cellc::stamp::stamp(&c.module.unwrap(), "Pendulum").unwrap();
+    let pendulum = stamp_file("tests/models/pendulum.cell", "Pendulum");
     let cases = [
         (stamp_text(RIG, "Rig"), ["act.k", "act.c"], [31.0, 0.9]),
         (

@@ -216,6 +216,13 @@ pub fn distance_between(a: &Roots, b: &Roots) -> usize {
     best_common(a, b).map_or(usize::MAX, |(_, d)| d)
 }
 
+/// The distance of `t` to the array whose roots are `near` (`enumerate --near`, Python's
+/// `topology_table(near=…)`); `None` when `t` cannot be compared (more than
+/// [`MAX_CELLS`] cells).
+pub fn distance_to(near: &Roots, t: &Topology) -> Option<usize> {
+    Roots::new(t).ok().map(|r| distance_between(near, &r))
+}
+
 /// The distance of A and B, the best common root and the steps from it to each. The error
 /// says which array (`true`: A) cannot be compared and why.
 pub fn similarity(a: &Topology, b: &Topology) -> Result<Similarity, (bool, SimilarityError)> {

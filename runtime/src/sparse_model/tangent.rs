@@ -346,14 +346,19 @@ impl SparseModel {
         }
     }
 
+    /// A mechanism's tape outputs' derivatives along `dir` (first in every tangent: the
+    /// remainders read its kinematic nodes).
+    fn mechanism_along(&mut self, dir: Direction) {
+        if !self.mech.m.is_empty() {
+            self.tangents.mech.along(dir.states, dir.param);
+        }
+    }
+
     /// `∂f/∂x · s + ∂f/∂p · e + ∂f/∂(delayed) · d` along `dir`, at the point of the last
     /// [`SparseModel::prepare_tangents`], into `out`. Allocation-free.
     pub fn tangent_derivatives(&mut self, dir: Direction, out: &mut [f64]) {
-        let m = &self.mech.m;
-        let tan = &mut self.tangents;
-        if !m.is_empty() {
-            tan.mech.along(dir.states, dir.param);
-        }
+        self.mechanism_along(dir);
+        let (m, tan) = (&self.mech.m, &mut self.tangents);
         self.a.mul(dir.states, out);
         add_remainder_tangents(&self.instances, tan, dir, out, Rows::Derivatives);
         if !tan.unscaled.is_empty() {
@@ -375,11 +380,8 @@ impl SparseModel {
     /// `∂g/∂x · s + ∂g/∂p · e + ∂g/∂(delayed) · d` along `dir`, at the point of the last
     /// [`SparseModel::prepare_tangents`], into `out`. Allocation-free.
     pub fn tangent_outputs(&mut self, dir: Direction, out: &mut [f64]) {
-        let m = &self.mech.m;
-        let tan = &mut self.tangents;
-        if !m.is_empty() {
-            tan.mech.along(dir.states, dir.param);
-        }
+        self.mechanism_along(dir);
+        let (m, tan) = (&self.mech.m, &mut self.tangents);
         self.c.mul(dir.states, out);
         add_remainder_tangents(&self.instances, tan, dir, out, Rows::Outputs);
         if !m.is_empty() {
@@ -391,13 +393,15 @@ impl SparseModel {
     /// records), at the point of the last [`SparseModel::prepare_tangents`], into `out` (one
     /// per line). Allocation-free.
     pub fn tangent_delay_inputs(&mut self, dir: Direction, out: &mut [f64]) {
-        let m = &self.mech.m;
-        let tan = &mut self.tangents;
-        if !m.is_empty() {
-            tan.mech.along(dir.states, dir.param);
-        }
+        self.mechanism_along(dir);
         out.fill(0.0);
-        add_remainder_tangents(&self.instances, tan, dir, out, Rows::DelayInputs);
+        add_remainder_tangents(
+            &self.instances,
+            &mut self.tangents,
+            dir,
+            out,
+            Rows::DelayInputs,
+        );
     }
 
     /// The time derivative of every delay line's history at `t − tau` into `out` (one per
